@@ -1,0 +1,135 @@
+"""The in-memory star catalog: columnar numpy arrays plus provenance.
+
+A :class:`Catalog` is immutable by convention: every screening step returns a
+new one built with :meth:`Catalog.take`. Positions are ICRS degrees at
+``epoch_yr`` (Julian years); proper motion in RA includes the cos(Dec) factor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import CatalogFormatError
+
+__all__ = ["Catalog", "COLUMNS"]
+
+# name -> (dtype, fill value where a source lacks the column)
+COLUMNS = {
+    "id": (np.int64, 0),
+    "ra_deg": (np.float64, np.nan),
+    "dec_deg": (np.float64, np.nan),
+    "vmag": (np.float64, np.nan),
+    "bv": (np.float64, np.nan),
+    "pm_ra_mas_per_yr": (np.float64, np.nan),
+    "pm_dec_mas_per_yr": (np.float64, np.nan),
+    "parallax_mas": (np.float64, np.nan),
+    "var_flag": (np.int8, 0),
+    "mult_flag": (np.int8, 0),
+}
+REQUIRED = ("ra_deg", "dec_deg", "vmag")
+
+
+@dataclass(frozen=True, eq=False)
+class Catalog:
+    """Stars as parallel arrays.
+
+    Columns (all length ``n``): ``id`` (int64), ``ra_deg``, ``dec_deg``,
+    ``vmag``, ``bv`` (NaN if unknown), ``pm_ra_mas_per_yr`` (RA*, i.e. times
+    cos Dec), ``pm_dec_mas_per_yr``, ``parallax_mas`` (NaN if unknown),
+    ``var_flag`` (Hipparcos H6: 0 none, 1-3 amplitude class) and ``mult_flag``
+    (1 if the source flags the entry as double or multiple).
+
+    ``source`` names the origin, ``source_sha256`` its checksum, ``notes`` are
+    counted gaps a reader skipped (e.g. Hipparcos entries without astrometry).
+    """
+
+    id: np.ndarray
+    ra_deg: np.ndarray
+    dec_deg: np.ndarray
+    vmag: np.ndarray
+    bv: np.ndarray
+    pm_ra_mas_per_yr: np.ndarray
+    pm_dec_mas_per_yr: np.ndarray
+    parallax_mas: np.ndarray
+    var_flag: np.ndarray
+    mult_flag: np.ndarray
+    epoch_yr: float = 2000.0
+    source: str = ""
+    source_sha256: str = ""
+    notes: tuple = field(default=())
+
+    @classmethod
+    def from_columns(cls, path="<arrays>", rows=None, **kw):
+        """Build a validated catalog from column arrays.
+
+        ``rows`` optionally gives the source line number of each entry, used
+        in error messages. Missing optional columns are filled; required ones
+        (``ra_deg``, ``dec_deg``, ``vmag``) raise :class:`CatalogFormatError`.
+        """
+        meta = {k: kw.pop(k) for k in ("epoch_yr", "source", "source_sha256", "notes") if k in kw}
+        unknown = set(kw) - set(COLUMNS)
+        if unknown:
+            raise TypeError(f"unknown catalog columns: {sorted(unknown)}")
+        n = None
+        for name in REQUIRED:
+            if name not in kw:
+                raise CatalogFormatError(path, None, name, None, "required column is missing")
+            n = len(kw[name])
+        cols = {}
+        for name, (dtype, fill) in COLUMNS.items():
+            if name in kw and kw[name] is not None:
+                arr = np.ascontiguousarray(kw[name], dtype=dtype)
+                if arr.shape != (n,):
+                    raise ValueError(f"column {name} has shape {arr.shape}, expected ({n},)")
+            elif name == "id":
+                arr = np.arange(1, n + 1, dtype=np.int64)
+            else:
+                arr = np.full(n, fill, dtype=dtype)
+            cols[name] = arr
+        cat = cls(**cols, **meta)
+        cat.validate(path, rows)
+        return cat
+
+    def validate(self, path="<arrays>", rows=None):
+        """Raise :class:`CatalogFormatError` at the first out-of-range value."""
+        checks = (
+            ("ra_deg", lambda a: np.isfinite(a) & (a >= 0.0) & (a < 360.0), "RA must lie in [0, 360) deg"),
+            ("dec_deg", lambda a: np.isfinite(a) & (a >= -90.0) & (a <= 90.0), "Dec must lie in [-90, 90] deg"),
+            ("vmag", np.isfinite, "magnitude is missing or not finite"),
+        )
+        for name, ok, reason in checks:
+            arr = getattr(self, name)
+            bad = np.flatnonzero(~ok(arr))
+            if bad.size:
+                i = int(bad[0])
+                line = None if rows is None else int(rows[i])
+                raise CatalogFormatError(path, line, name, float(arr[i]), reason)
+
+    def __len__(self):
+        return int(self.id.shape[0])
+
+    def columns(self):
+        """Dict of column name -> array, in :data:`COLUMNS` order."""
+        return {name: getattr(self, name) for name in COLUMNS}
+
+    def take(self, index):
+        """A new catalog holding the rows ``index`` (int array or bool mask)."""
+        cols = {name: arr[index] for name, arr in self.columns().items()}
+        return dataclasses.replace(self, **cols)
+
+    def replace(self, **changes):
+        """A copy with some columns or metadata replaced."""
+        return dataclasses.replace(self, **changes)
+
+    def sorted_by_magnitude(self):
+        """Rows ordered brightest first; ties broken by id, so the order is total."""
+        return self.take(np.lexsort((self.id, self.vmag)))
+
+    def unit_vectors(self):
+        """(n, 3) float64 unit vectors of the positions."""
+        from .geometry import radec_to_unit
+
+        return radec_to_unit(self.ra_deg, self.dec_deg)
