@@ -1,0 +1,213 @@
+"""Command line: ``starsieve build|stats|info``.
+
+Errors a user can cause print one line to stderr and exit with status 2;
+no output file is written by a run that fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+
+from . import __version__
+from .errors import StarsieveError
+
+__all__ = ["main"]
+
+
+def _sensor_from(args):
+    from .sensor import Sensor, parse_fov
+
+    fx, fy, shape = parse_fov(args.fov)
+    return Sensor(fov_x_deg=fx, fov_y_deg=fy, shape=shape, mag_limit=args.mag_limit, min_sep_deg=args.min_sep,
+                  stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
+
+
+@contextlib.contextmanager
+def _progress(total, desc):
+    """A progress bar on stderr when it is a terminal; otherwise silent."""
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=desc, unit="", leave=False, file=sys.stderr, dynamic_ncols=True) as bar:
+        yield bar.update
+
+
+def _load(args):
+    from .epoch import propagate
+    from .readers import load_catalog
+    from .readers.csvfile import parse_column_mapping
+
+    cat = load_catalog(args.catalog, columns=parse_column_mapping(args.columns), ra_unit=args.ra_unit)
+    return cat, propagate(cat, args.epoch)
+
+
+def _boresight(text):
+    try:
+        ra, dec = (float(x) for x in text.split(","))
+    except ValueError:
+        raise StarsieveError(f"boresight = {text!r} is not RA,DEC in degrees (e.g. 123.4,-41.9)") from None
+    if not (0 <= ra < 360 and -90 <= dec <= 90):
+        raise StarsieveError(f"boresight = {text!r} is outside RA [0, 360), Dec [-90, 90]")
+    return ra, dec
+
+
+def cmd_build(args):
+    from .outputs import catalog_csv_bytes, json_bytes, sha256_bytes, write_files
+    from .pipeline import screen
+    from .report import build_report
+    from .tables import table1, table2
+
+    sensor = _sensor_from(args)
+    boresight = _boresight(args.boresight)
+    if args.samples < 1 or args.stats_samples < 1:
+        raise StarsieveError("--samples and --stats-samples must be positive")
+    source, cat = _load(args)
+    for note in cat.notes:
+        print(f"note: {note['message']}", file=sys.stderr)
+    with _progress(args.samples, "boresights") as tick:
+        result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
+                        mag_step=args.mag_step, progress=tick)
+    params = {"catalog": args.catalog or "embedded", "fov": args.fov, "mag_limit": args.mag_limit,
+              "min_sep_deg": args.min_sep, "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
+              "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
+              "mag_step": args.mag_step}
+    with _progress(len(result.steps), "statistics") as tick:
+        report = build_report(result, source, params, args.stats_samples, boresight, progress=tick)
+    csv = catalog_csv_bytes(result.catalog)
+    report["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),
+                                         "epoch_yr": result.catalog.epoch_yr}}
+    write_files(args.out, {"catalog.csv": csv, "report.json": json_bytes(report)})
+    paper = sensor.fov_label() == "15x15" and sensor.stars_per_fov == 15 and abs(sensor.mag_limit - 5.6) < 1e-9 \
+        and sensor.min_sep_deg == 1.0
+    for r in result.rounds:
+        print(f"round {r['round']}: V <= {r['mag_limit']:.2f}: stars {' -> '.join(map(str, r['stars']))}; "
+              f"fewest in a sampled field {r['fewest_in_sampled_field']} (need {sensor.min_stars})")
+    print()
+    print(table1(report["steps"], paper=paper))
+    print()
+    print(table2(report["steps"], boresight, paper=paper and boresight == (123.4, -41.9)))
+    rect = report["steps"][-1]["fov"]["rectangle"]
+    print(f"\ntrue {sensor.fov_label()} field at random roll: {rect['min']}-{rect['max']} stars, "
+          f"P(>= {sensor.min_stars}) = {100 * rect['p_at_least_min_stars']:.3f}%")
+    print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars) and {args.out}/report.json")
+    return 0
+
+
+def cmd_stats(args):
+    from .outputs import json_bytes, write_files
+    from .report import catalog_statistics, input_record, sensor_record, stats_boresights, versions
+    from .tables import table1, table2
+
+    sensor = _sensor_from(args)
+    boresight = _boresight(args.boresight)
+    source, cat = _load(args)
+    ra, dec, roll = stats_boresights(args.seed, args.stats_samples)
+    s = catalog_statistics(cat, sensor, ra, dec, roll, boresight)
+    step = {"name": "catalog", **s}
+    print(table1([step], paper=False))
+    print()
+    print(table2([step], boresight, paper=False))
+    for shape in ("inscribed", "rectangle"):
+        f = s["fov"][shape]
+        print(f"{shape}: {f['min']}-{f['max']} stars, mode {f['mode']}, mean {f['mean']:.1f}, "
+              f"P(>= {sensor.min_stars}) = {100 * f['p_at_least_min_stars']:.3f}%")
+    pdb = s["pair_database"]
+    print(f"pair database (pairs closer than {pdb['radius_deg']:.4f} deg): {pdb['entries']} entries, "
+          f"{pdb['bytes']} bytes")
+    if args.json:
+        report = {"parameters": {"catalog": args.catalog, "seed": args.seed, "stats_samples": args.stats_samples,
+                                 "epoch_yr": args.epoch, "boresight_deg": list(boresight)},
+                  "versions": versions(), "input": input_record(source), "sensor": sensor_record(sensor), **s}
+        from pathlib import Path
+
+        p = Path(args.json)
+        write_files(p.parent if str(p.parent) else ".", {p.name: json_bytes(report)})
+    return 0
+
+
+def cmd_info(args):
+    from .readers.embedded import embedded_provenance
+    from .report import versions
+
+    for k, v in versions().items():
+        print(f"{k:<10} {v}")
+    prov = embedded_provenance()
+    print("\nembedded catalog:")
+    for k in ("description", "stars", "epoch_yr", "frame", "selection", "source_file", "source_sha256",
+              "source_uncompressed_md5", "sha256", "generator", "licence"):
+        print(f"  {k:<24} {prov[k]}")
+    for note in prov.get("notes", ()):
+        print(f"  note: {note['message']}")
+    return 0
+
+
+def _add_catalog_args(p):
+    p.add_argument("--catalog", default=None,
+                   help="embedded (default: Hipparcos V<=8), hipparcos, bsc5, bigsky, or a path "
+                        "(hip_main.dat[.gz], BSC5 xplanet text, .csv, .parquet)")
+    p.add_argument("--columns", default=None, metavar="NAME=HEADER,...",
+                   help="CSV/Parquet column mapping, e.g. ra_deg=RA,dec_deg=DE,vmag=V,id=HIP")
+    p.add_argument("--ra-unit", default="deg", choices=("deg", "hours"), help="unit of RA in CSV files")
+    p.add_argument("--epoch", type=float, default=2000.0, help="epoch of the output positions, Julian years "
+                                                               "(default 2000.0)")
+
+
+def _add_sensor_args(p):
+    p.add_argument("--fov", default="15x15", help="field FXxFY in degrees, or one number for a circular field's "
+                                                 "diameter (default 15x15)")
+    p.add_argument("--mag-limit", type=float, default=5.6, help="limiting V magnitude (default 5.6)")
+    p.add_argument("--min-sep", type=float, default=1.0, help="close-pair threshold, degrees (default 1.0)")
+    p.add_argument("--stars-per-fov", type=int, default=15, help="N_B brightest kept per field (default 15)")
+    p.add_argument("--min-stars", type=int, default=4, help="fewest stars the matcher needs per field (default 4)")
+    p.add_argument("--boresight", default="123.4,-41.9", help="RA,DEC (deg) of the field for Table 2 "
+                                                              "(default 123.4,-41.9)")
+    p.add_argument("--stats-samples", type=int, default=100_000,
+                   help="independent boresights for the statistics (default 100000)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+
+
+def parser():
+    from .steps import PAIR_POLICIES
+
+    ap = argparse.ArgumentParser(prog="starsieve", description="Navigation star catalogs for star sensors.")
+    ap.add_argument("--version", action="version", version=f"starsieve {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    b = sub.add_parser("build", help="screen a catalog into a navigation catalog (seed 000)")
+    _add_catalog_args(b)
+    _add_sensor_args(b)
+    b.add_argument("--pair-policy", default="fainter-of-pair", choices=PAIR_POLICIES,
+                   help="how close pairs are resolved (default fainter-of-pair)")
+    b.add_argument("--samples", type=int, default=100_000, help="random boresights M (default 100000)")
+    b.add_argument("--mag-step", type=float, default=0.1, help="raise of the limit per check round (default 0.1)")
+    b.add_argument("--out", required=True, help="output directory (catalog.csv, report.json)")
+    b.set_defaults(func=cmd_build)
+
+    s = sub.add_parser("stats", help="stars-per-field statistics of any catalog file")
+    s.add_argument("catalog", help="catalog name or path (see build --catalog)")
+    s.add_argument("--columns", default=None, help="CSV/Parquet column mapping")
+    s.add_argument("--ra-unit", default="deg", choices=("deg", "hours"))
+    s.add_argument("--epoch", type=float, default=2000.0, help="epoch, Julian years (default 2000.0)")
+    _add_sensor_args(s)
+    s.add_argument("--json", default=None, metavar="PATH", help="also write the statistics as JSON")
+    s.set_defaults(func=cmd_stats)
+
+    i = sub.add_parser("info", help="versions and the embedded catalog's provenance")
+    i.set_defaults(func=cmd_info)
+    return ap
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except StarsieveError as exc:
+        print(f"starsieve: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("starsieve: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,75 @@
+"""The seed-000 screening pipeline and its check loop.
+
+Steps: magnitude limit -> close pairs -> brightest N_B per circumscribed
+field over M random boresights. Check: every sampled field must hold at least
+``min_stars`` stars of the result; while one does not, the limiting magnitude
+is raised by ``mag_step`` and the steps run again on the same boresights.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import StarsieveError
+from .fields import FieldIndex
+from .geometry import random_boresights
+from .steps import brightest_per_fov, close_pairs, magnitude_limit
+
+__all__ = ["ScreeningResult", "screen", "rngs_for"]
+
+
+def rngs_for(seed):
+    """Independent generators for (build samples, statistics, rolls) from one seed."""
+    return [np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(3)]
+
+
+@dataclass
+class ScreeningResult:
+    """The steps of the final round, every round's record, and the boresights used."""
+
+    steps: list
+    rounds: list
+    sensor: object
+    boresights: tuple = field(repr=False)
+
+    @property
+    def catalog(self):
+        """The navigation catalog (the last step's stars)."""
+        return self.steps[-1].catalog
+
+
+def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
+           max_rounds=50, progress=None):
+    """Run the screening with the check loop; returns a :class:`ScreeningResult`.
+
+    ``catalog`` must already be at the wanted epoch. ``progress`` is an
+    optional callable (see :func:`steps.brightest_per_fov`). Raises
+    :class:`StarsieveError` if no limit up to ``max_rounds`` steps above
+    ``sensor.mag_limit`` (or the catalog's faintest star) satisfies the check.
+    """
+    if not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise StarsieveError(f"samples = {samples!r} must be a positive integer")
+    rng_build, _, _ = rngs_for(seed)
+    ra, dec = random_boresights(rng_build, int(samples))
+    rounds = []
+    faintest = float(np.max(catalog.vmag)) if len(catalog) else -np.inf
+    for k in range(max_rounds):
+        s = sensor.with_mag_limit(round(sensor.mag_limit + k * mag_step, 6))
+        steps = [magnitude_limit(catalog, s.mag_limit)]
+        steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
+        steps.append(brightest_per_fov(steps[-1].catalog, s, ra, dec, progress=progress))
+        nav = steps[-1].catalog
+        counts = FieldIndex(nav.ra_deg, nav.dec_deg).count_batch(ra, dec, s.circumscribed_radius_deg)
+        deficient = int(np.count_nonzero(counts < s.min_stars))
+        rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
+                       "fewest_in_sampled_field": int(counts.min()), "fields_below_min_stars": deficient})
+        if deficient == 0:
+            return ScreeningResult(steps, rounds, s, (ra, dec))
+        if s.mag_limit >= faintest:
+            break
+    raise StarsieveError(
+        f"no limiting magnitude from {sensor.mag_limit} to {rounds[-1]['mag_limit']} gives every sampled field "
+        f"{sensor.min_stars} stars (fewest: {rounds[-1]['fewest_in_sampled_field']}); use a deeper catalog, "
+        f"a larger field or a smaller --min-stars")

@@ -1,0 +1,50 @@
+"""Terminal tables in the layout of seed 000's Table 1 and Table 2."""
+
+from __future__ import annotations
+
+__all__ = ["PAPER", "table1", "table2", "step_label"]
+
+# Seed 000 (15x15 deg, V <= 5.6, 1 deg, N_B = 15): Tables 1 and 2.
+PAPER = {
+    "stars": [3209, 2732, 2455],
+    "range": [(7, 84), (6, 61), (6, 41)],
+    "mode": [21, 19, 20],
+    "share_below_31": [0.7108, 0.8209, 0.9572],
+    "around": [74, 54, 31],
+    "boresight": (123.4, -41.9),
+}
+_LABELS = {"magnitude_limit": "magnitude limit", "close_pairs": "close pairs", "brightest_per_fov": "brightest per FOV"}
+
+
+def step_label(name):
+    return _LABELS.get(name, name)
+
+
+def table1(steps, shape="circumscribed", paper=True):
+    """Stars per field after each step: catalog size, range, mode, mean, sd, W (<31)."""
+    lines = [f"Table 1 - stars per {shape} field after each step"
+             + (" (paper's figures in brackets)" if paper else ""),
+             f"{'step':<19}{'stars':>13}{'range':>15}{'mode':>10}{'mean':>7}{'sd':>6}{'W (<31)':>17}"]
+    for k, st in enumerate(steps):
+        s = st["fov"][shape]
+        p = paper and k < 3
+        stars = f"{st['stars']}" + (f" [{PAPER['stars'][k]}]" if p else "")
+        rng = f"{s['min']}-{s['max']}" + (f" [{PAPER['range'][k][0]}-{PAPER['range'][k][1]}]" if p else "")
+        mode = f"{s['mode']}" + (f" [{PAPER['mode'][k]}]" if p else "")
+        w = f"{100 * s['share_below_31']:.2f}%" + (f" [{100 * PAPER['share_below_31'][k]:.2f}%]" if p else "")
+        lines.append(f"{step_label(st['name']):<19}{stars:>13}{rng:>15}{mode:>10}{s['mean']:>7.1f}{s['sd']:>6.1f}"
+                     f"{w:>17}")
+    return "\n".join(lines)
+
+
+def table2(steps, boresight, paper=True):
+    """Stars of one field after each step (circumscribed circle and true rectangle at roll 0)."""
+    ra, dec = boresight
+    lines = [f"Table 2 - stars around boresight RA {ra:g} deg, Dec {dec:g} deg"
+             + (" (paper's figures in brackets)" if paper else ""),
+             f"{'step':<19}{'circumscribed':>16}{'rectangle':>11}"]
+    for k, st in enumerate(steps):
+        a = st["around"]
+        c = f"{a['circumscribed']}" + (f" [{PAPER['around'][k]}]" if paper and k < 3 else "")
+        lines.append(f"{step_label(st['name']):<19}{c:>16}{a['rectangle']:>11}")
+    return "\n".join(lines)
