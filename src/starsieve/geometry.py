@@ -40,10 +40,11 @@ def random_boresights(rng, m):
 
     alpha ~ U[0, 2 pi), delta = arcsin(beta) with beta ~ U[-1, 1]. Returns
     (ra_deg, dec_deg), each of shape (m,). ``rng`` is a numpy Generator.
+    Draws come in (alpha, beta) pairs, so the first k of m boresights are the
+    k boresights of the same seed: a larger M extends a smaller one.
     """
-    alpha = rng.random(m) * 360.0
-    beta = rng.random(m) * 2.0 - 1.0
-    return alpha, np.degrees(np.arcsin(beta))
+    u = rng.random((int(m), 2))
+    return u[:, 0] * 360.0, np.degrees(np.arcsin(u[:, 1] * 2.0 - 1.0))
 
 
 def angular_separation_deg(ra1, dec1, ra2, dec2):

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from ..errors import StarsieveError
@@ -16,27 +17,27 @@ from .embedded import read_embedded
 from .hipparcos import read_hipparcos
 from .parquet import read_parquet
 
-__all__ = ["load_catalog", "read_bsc5", "read_csv", "read_embedded", "read_hipparcos", "read_parquet",
-           "SHARED_DATA"]
+__all__ = ["load_catalog", "read_bsc5", "read_csv", "read_embedded", "read_hipparcos", "read_parquet"]
 
-# Where the developers' real catalogs live; users name paths instead.
-SHARED_DATA = Path(__file__).resolve().parents[4] / "shared" / "data"
 _NAMED = {"hipparcos": "hip_main.dat.gz", "bsc5": "bsc5_xplanet.txt", "bigsky": "bigsky.0.4.0.stars.mag11.parquet"}
 
 
 def _resolve_named(name):
-    for base in (Path.cwd() / ".." / "shared" / "data", SHARED_DATA):
-        path = base / _NAMED[name]
-        if path.exists():
-            return path
-    raise StarsieveError(f"catalog {name!r}: {_NAMED[name]} not found under ../shared/data; pass its path instead")
+    """A named catalog's file, in $STARSIEVE_DATA or else ../shared/data."""
+    base = Path(os.environ.get("STARSIEVE_DATA", Path.cwd().parent / "shared" / "data"))
+    path = base / _NAMED[name]
+    if path.exists():
+        return path
+    raise StarsieveError(f"catalog {name!r}: {path} not found; set STARSIEVE_DATA to the folder holding "
+                         f"{_NAMED[name]} or pass its path")
 
 
 def load_catalog(spec=None, columns=None, ra_unit="deg", epoch_yr=None):
     """Read a catalog by name or path.
 
     ``spec``: None or 'embedded' (the packaged Hipparcos V <= 8 subset),
-    'hipparcos', 'bsc5', 'bigsky' (looked up under ../shared/data), or a path:
+    'hipparcos', 'bsc5', 'bigsky' (looked up in $STARSIEVE_DATA, else
+    ../shared/data from the working directory), or a path:
     ``*.dat``/``*.dat.gz`` Hipparcos, ``*.parquet`` Parquet, ``*.csv`` CSV,
     other text files BSC5 (xplanet layout). ``columns``/``ra_unit``/``epoch_yr``
     apply to CSV and Parquet.

@@ -1,0 +1,66 @@
+import numpy as np
+import pytest
+
+import starsieve
+from starsieve import Sensor, StarsieveError
+from starsieve.pipeline import screen
+from starsieve.report import build_report
+from starsieve.tables import PAPER
+
+from conftest import BSC5, HIP, need, sky
+
+
+def test_check_loop_raises_the_limit_until_every_field_has_enough():
+    # a sky of bright stars too sparse for 4 per field, filled in by fainter ones
+    rng = np.random.default_rng(5)
+    n = 6000
+    ra, dec = rng.random(n) * 360, np.degrees(np.arcsin(rng.random(n) * 2 - 1))
+    mag = np.where(np.arange(n) < 300, 3.0, 6.0)
+    c = sky(ra, dec, mag)
+    r = screen(c, Sensor(mag_limit=5.5, min_stars=4), samples=2000, seed=1, mag_step=0.25)
+    assert [x["mag_limit"] for x in r.rounds] == [5.5, 5.75, 6.0]
+    assert r.rounds[0]["fields_below_min_stars"] > 0 and r.rounds[-1]["fields_below_min_stars"] == 0
+    assert r.sensor.mag_limit == 6.0
+
+
+def test_check_loop_gives_up_with_a_clear_error():
+    c = sky([0, 90, 180], [0, 0, 0], [1, 2, 3])
+    with pytest.raises(StarsieveError, match="no limiting magnitude from 5.6 .* gives every sampled field 4 stars"):
+        screen(c, Sensor(), samples=100, seed=0)
+
+
+def test_same_seed_same_catalog_other_seed_differs(embedded_j2000):
+    a = screen(embedded_j2000, Sensor(), samples=3000, seed=42).catalog
+    b = screen(embedded_j2000, Sensor(), samples=3000, seed=42).catalog
+    c = screen(embedded_j2000, Sensor(), samples=3000, seed=43).catalog
+    assert np.array_equal(a.id, b.id)
+    assert not np.array_equal(a.id, c.id)
+
+
+def test_union_grows_with_samples(embedded_j2000):
+    small = set(screen(embedded_j2000, Sensor(), samples=2000, seed=0).catalog.id)
+    # the larger run's boresights start with the smaller run's, so its union is a superset
+    large = set(screen(embedded_j2000, Sensor(), samples=20000, seed=0).catalog.id)
+    assert small < large
+
+
+def paper_run(catalog):
+    cat = starsieve.propagate(catalog, 2000.0)
+    r = screen(cat, Sensor(), samples=100_000, seed=0)
+    params = {"seed": 0}
+    return build_report(r, cat, params, 100_000, PAPER["boresight"])
+
+
+@pytest.mark.parametrize("path", [pytest.param(BSC5, marks=need(BSC5)), pytest.param(HIP, marks=need(HIP))],
+                         ids=["bsc5", "hipparcos"])
+def test_paper_figures_on_real_catalogs(path):
+    rep = paper_run(starsieve.load_catalog(str(path)))
+    for k, st in enumerate(rep["steps"]):
+        assert st["stars"] == pytest.approx(PAPER["stars"][k], rel=0.02), st["name"]
+        f = st["fov"]["circumscribed"]
+        lo, hi = PAPER["range"][k]
+        assert abs(f["min"] - lo) <= 2 and abs(f["max"] - hi) <= 4, st["name"]
+        assert abs(f["mode"] - PAPER["mode"][k]) <= 2
+        assert f["share_below_31"] == pytest.approx(PAPER["share_below_31"][k], abs=0.015)
+        assert abs(st["around"]["circumscribed"] - PAPER["around"][k]) <= 4
+    assert rep["rounds"] == rep["rounds"][:1]  # the paper's case passes the check at once
