@@ -1,0 +1,204 @@
+/*
+ * starsieve core: the octahedral latitude/longitude mesh of Huang et al.
+ * (2018) and a catalog index for field-of-view queries.
+ *
+ * C99, no dependencies beyond libm. Query paths never allocate: callers pass
+ * buffers with their capacities. Every function returns an int status
+ * (SS_OK = 0, negative on error); ss_status_message() gives its text.
+ * Angles are degrees unless a name says otherwise.
+ */
+#ifndef STARSIEVE_H
+#define STARSIEVE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define SS_MAX_LEVEL (16)
+#define SS_PI (3.14159265358979323846)
+#define SS_DEG2RAD (SS_PI / 180.0)
+#define SS_RAD2DEG (180.0 / SS_PI)
+
+/* Status codes. */
+#define SS_OK (0)
+#define SS_ELEVEL (-1)     /* level outside 1..SS_MAX_LEVEL */
+#define SS_EDOMAIN (-2)    /* an angle or count outside its range, or NaN */
+#define SS_ECELL (-3)      /* cell id outside 0..ss_mesh_n_cells(level)-1 */
+#define SS_ETRUNC (-4)     /* output buffer too small: results truncated */
+#define SS_ENULL (-5)      /* a required pointer is NULL */
+#define SS_EUNSORTED (-6)  /* index arrays are inconsistent */
+
+const char *ss_status_message(int status);
+
+/* ---- mesh ---------------------------------------------------------------- */
+
+/*
+ * ss_mesh_n_cells: cells of the mesh at a level.
+ *   Given:    level  1..SS_MAX_LEVEL
+ *   Returned: 8 * 4^(level-1), or 0 for a bad level.
+ */
+int64_t ss_mesh_n_cells(int level);
+
+/*
+ * ss_mesh_locate: the cell holding a direction, in O(1) arithmetic.
+ *   Given:    level        1..SS_MAX_LEVEL
+ *             ra_deg       right ascension, any finite value (taken mod 360)
+ *             dec_deg      declination in [-90, 90]
+ *   Returned: *cell        linear cell id, 0..n_cells-1
+ *   Status:   SS_OK, SS_ELEVEL, SS_EDOMAIN (non-finite RA, Dec out of range), SS_ENULL
+ *   Notes:    Octants 0-3 are north (RA quadrant 0-3), 4-7 south. Within an
+ *             octant, cells are numbered band by band from the pole, band j
+ *             (0-based) holding 2j+1 cells left to right in RA, so the id is
+ *             octant * 4^(level-1) + j^2 + position. Dec 0 belongs to the
+ *             north, RA 90k to the quadrant starting there.
+ */
+int ss_mesh_locate(int level, double ra_deg, double dec_deg, int64_t *cell);
+
+/*
+ * ss_mesh_locate_vec: as ss_mesh_locate for a vector (x, y, z), any length > 0.
+ */
+int ss_mesh_locate_vec(int level, const double xyz[3], int64_t *cell);
+
+/*
+ * ss_mesh_code: the paper's 2-D code of a cell.
+ *   Given:    level, cell
+ *   Returned: *octant (0-7), *lat_code (1 at the equator .. 2^(level-1) at
+ *             the pole), *lon_code (1 .. 2j+1, counted from the octant's RA start)
+ *   Status:   SS_OK, SS_ELEVEL, SS_ECELL, SS_ENULL
+ */
+int ss_mesh_code(int level, int64_t cell, int *octant, int *lat_code, int *lon_code);
+
+/*
+ * ss_mesh_from_code: inverse of ss_mesh_code.
+ *   Status:   SS_OK, SS_ELEVEL, SS_ECELL (a code outside the mesh), SS_ENULL
+ */
+int ss_mesh_from_code(int level, int octant, int lat_code, int lon_code, int64_t *cell);
+
+/*
+ * ss_mesh_vertices: the corners of a cell in the RA/Dec plane.
+ *   Returned: ra_deg[3], dec_deg[3]. Edges are straight lines in that
+ *             plane. The cell touching a pole has the pole as a whole edge:
+ *             its vertices are (ra0, dec_pole), (ra0, dec_b), (ra0 + 90, dec_b)
+ *             and it spans the full 90 deg of RA at every Dec.
+ *   Status:   SS_OK, SS_ELEVEL, SS_ECELL, SS_ENULL
+ */
+int ss_mesh_vertices(int level, int64_t cell, double ra_deg[3], double dec_deg[3]);
+
+/*
+ * ss_mesh_bounds: RA/Dec bounding box of a cell (degrees).
+ *   Status:   SS_OK, SS_ELEVEL, SS_ECELL, SS_ENULL
+ */
+int ss_mesh_bounds(int level, int64_t cell, double *ra_min, double *ra_max, double *dec_min, double *dec_max);
+
+/*
+ * ss_mesh_area: exact spherical area of a cell, steradians.
+ *   Notes:    The area of a region bounded by straight lines in (RA, Dec) is
+ *             the integral of its RA width times cos(Dec) over Dec, done in
+ *             closed form.
+ */
+int ss_mesh_area(int level, int64_t cell, double *area_sr);
+
+/*
+ * ss_mesh_cap_cells: every cell that may hold a point of a spherical cap.
+ *   Given:    level, ra_deg, dec_deg (centre), radius_deg in (0, 90],
+ *             capacity (entries of cells[])
+ *   Returned: cells[] ascending, *count (the full number, even when larger
+ *             than capacity)
+ *   Status:   SS_OK, SS_ETRUNC (only the first `capacity` written), SS_ELEVEL,
+ *             SS_EDOMAIN, SS_ENULL
+ *   Notes:    Complete: never misses a cell holding a point of the cap
+ *             (a margin of 1e-9 deg absorbs rounding). Cells are tested
+ *             against the cap band by band in RA/Dec terms.
+ */
+int ss_mesh_cap_cells(int level, double ra_deg, double dec_deg, double radius_deg, int64_t *cells,
+                      int64_t capacity, int64_t *count);
+
+/* ---- catalog index ------------------------------------------------------- */
+
+/*
+ * An index over n stars: stars are grouped by cell (cell k holds entries
+ * cell_start[k] .. cell_start[k+1]-1) and ordered by RA within a cell.
+ * All arrays belong to the caller; ss_index_build fills them.
+ */
+typedef struct {
+    int level;
+    int64_t n_stars;
+    const int64_t *cell_start; /* n_cells + 1 */
+    const int64_t *star_id;    /* n: the caller's index of each entry */
+    const double *ra_deg;      /* n: RA of each entry, [0, 360) */
+    const double *xyz;         /* 3n: unit vector of each entry */
+    const double *mag;         /* n: magnitude of each entry */
+} ss_index;
+
+/*
+ * ss_index_build: fill an index from star positions.
+ *   Given:    level, n, ra_deg[n] (any finite), dec_deg[n] in [-90, 90],
+ *             mag[n] (may be NULL: all 0)
+ *   Returned: cell_start[n_cells+1], star_id[n], ra_sorted[n], xyz[3n],
+ *             mag_sorted[n] (caller-allocated), and *index pointing at them
+ *   Status:   SS_OK, SS_ELEVEL, SS_EDOMAIN (a bad coordinate), SS_ENULL
+ *   Notes:    Uses qsort; no allocation.
+ */
+int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec_deg, const double *mag,
+                   int64_t *cell_start, int64_t *star_id, double *ra_sorted, double *xyz, double *mag_sorted,
+                   ss_index *index);
+
+/*
+ * ss_index_check: verify that an index's arrays are consistent (offsets
+ * non-decreasing and within n, every entry in its cell, RA sorted in a cell).
+ *   Status:   SS_OK, SS_EUNSORTED, SS_ENULL, SS_ELEVEL
+ */
+int ss_index_check(const ss_index *index);
+
+/* Counters a query may report (pass NULL to skip). */
+typedef struct {
+    int64_t cells;      /* cells visited */
+    int64_t candidates; /* stars whose distance was computed */
+    int64_t hits;       /* stars inside the cap */
+} ss_query_stats;
+
+/*
+ * ss_index_cone: stars within radius_deg of (ra_deg, dec_deg).
+ *   Given:    index, centre, radius_deg in (0, 90], capacity of out[]
+ *   Returned: out[] the caller's indices, ascending; *count (full number even
+ *             when it exceeds capacity); stats if not NULL (accumulated)
+ *   Status:   SS_OK, SS_ETRUNC, SS_EDOMAIN, SS_ENULL
+ */
+int ss_index_cone(const ss_index *index, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                  int64_t capacity, int64_t *count, ss_query_stats *stats);
+
+/*
+ * ss_index_cone_batch: ss_index_cone for m centres, results packed.
+ *   Returned: offsets[m+1] (cone k is out[offsets[k] .. offsets[k+1]-1]);
+ *             *done = cones completed.
+ *   Status:   SS_OK, or SS_ETRUNC when cone *done did not fit: call again
+ *             from there with a larger buffer. SS_EDOMAIN names no cone:
+ *             *done is the first bad centre.
+ */
+int ss_index_cone_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
+                        double radius_deg, int64_t *offsets, int64_t *out, int64_t capacity, int64_t *done,
+                        ss_query_stats *stats);
+
+/*
+ * ss_index_count_batch: number of stars in each of m cones, counts[m].
+ */
+int ss_index_count_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
+                         double radius_deg, int64_t *counts, ss_query_stats *stats);
+
+/*
+ * ss_index_brightest_batch: the n brightest stars of each of m cones.
+ *   Returned: out[m*n] row k holding cone k's stars brightest first (ties by
+ *             the caller's index), counts[m] = min(n, stars in cone k)
+ *   Status:   SS_OK, SS_EDOMAIN, SS_ENULL
+ */
+int ss_index_brightest_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
+                             double radius_deg, int64_t n, int64_t *out, int64_t *counts,
+                             ss_query_stats *stats);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* STARSIEVE_H */

@@ -1,0 +1,291 @@
+/*
+ * Catalog index on the mesh: stars grouped by cell (CSR offsets), ordered by
+ * RA inside a cell so that a query scans only the RA window of the cap over
+ * each band it touches (binary search), as Dec-zone indexes do.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "ss_mesh_internal.h"
+#include "starsieve.h"
+
+/* Heapsort of (key, id) pairs by key then id; in place, no allocation. */
+static int pair_less(double ka, int64_t ia, double kb, int64_t ib) { return ka < kb || (ka == kb && ia < ib); }
+
+static void sift(double *key, int64_t *id, int64_t start, int64_t end)
+{
+    int64_t root = start;
+    while (2 * root + 1 <= end) {
+        int64_t child = 2 * root + 1, sw = root;
+        if (pair_less(key[sw], id[sw], key[child], id[child])) sw = child;
+        if (child + 1 <= end && pair_less(key[sw], id[sw], key[child + 1], id[child + 1])) sw = child + 1;
+        if (sw == root) return;
+        double tk = key[root];
+        int64_t ti = id[root];
+        key[root] = key[sw];
+        id[root] = id[sw];
+        key[sw] = tk;
+        id[sw] = ti;
+        root = sw;
+    }
+}
+
+static void sort_pairs(double *key, int64_t *id, int64_t n)
+{
+    if (n < 2) return;
+    for (int64_t start = (n - 2) / 2; start >= 0; start--) sift(key, id, start, n - 1);
+    for (int64_t end = n - 1; end > 0; end--) {
+        double tk = key[0];
+        int64_t ti = id[0];
+        key[0] = key[end];
+        id[0] = id[end];
+        key[end] = tk;
+        id[end] = ti;
+        sift(key, id, 0, end - 1);
+    }
+}
+
+static void sort_ids(int64_t *a, int64_t n)
+{
+    /* insertion sort: cone results are short and arrive nearly sorted by cell */
+    for (int64_t i = 1; i < n; i++) {
+        int64_t v = a[i], j = i - 1;
+        while (j >= 0 && a[j] > v) {
+            a[j + 1] = a[j];
+            j--;
+        }
+        a[j + 1] = v;
+    }
+}
+
+int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec_deg, const double *mag,
+                   int64_t *cell_start, int64_t *star_id, double *ra_sorted, double *xyz, double *mag_sorted,
+                   ss_index *index)
+{
+    if (!index || !cell_start || (n > 0 && (!ra_deg || !dec_deg || !star_id || !ra_sorted || !xyz || !mag_sorted)))
+        return SS_ENULL;
+    memset(index, 0, sizeof *index);
+    if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
+    if (n < 0) return SS_EDOMAIN;
+    int64_t nc = ss_mesh_n_cells(level);
+    for (int64_t k = 0; k <= nc; k++) cell_start[k] = 0;
+    /* pass 1: count per cell; ra_sorted holds each star's cell for now
+     * (exact as a double) */
+    for (int64_t i = 0; i < n; i++) {
+        int64_t cell;
+        int st = ss_mesh_locate(level, ra_deg[i], dec_deg[i], &cell);
+        if (st) return st;
+        ra_sorted[i] = (double)cell;
+        cell_start[cell + 1]++;
+    }
+    for (int64_t k = 0; k < nc; k++) cell_start[k + 1] += cell_start[k];
+    /* pass 2: stable placement, cell_start[k] serving as cell k's cursor;
+     * afterwards it holds the end of cell k, so shift it back by one */
+    for (int64_t i = 0; i < n; i++) star_id[cell_start[(int64_t)ra_sorted[i]]++] = i;
+    for (int64_t k = nc; k > 0; k--) cell_start[k] = cell_start[k - 1];
+    cell_start[0] = 0;
+    for (int64_t p = 0; p < n; p++) {
+        double ra = fmod(ra_deg[star_id[p]], 360.0);
+        if (ra < 0.0) ra += 360.0;
+        if (ra >= 360.0) ra = 0.0;
+        ra_sorted[p] = ra;
+    }
+    for (int64_t k = 0; k < nc; k++) {
+        int64_t s = cell_start[k], e = cell_start[k + 1];
+        sort_pairs(ra_sorted + s, star_id + s, e - s);
+    }
+    for (int64_t p = 0; p < n; p++) {
+        int64_t i = star_id[p];
+        double a = ra_sorted[p] * SS_DEG2RAD, d = dec_deg[i] * SS_DEG2RAD;
+        xyz[3 * p] = cos(d) * cos(a);
+        xyz[3 * p + 1] = cos(d) * sin(a);
+        xyz[3 * p + 2] = sin(d);
+        mag_sorted[p] = mag ? mag[i] : 0.0;
+    }
+    index->level = level;
+    index->n_stars = n;
+    index->cell_start = cell_start;
+    index->star_id = star_id;
+    index->ra_deg = ra_sorted;
+    index->xyz = xyz;
+    index->mag = mag_sorted;
+    return SS_OK;
+}
+
+int ss_index_check(const ss_index *ix)
+{
+    if (!ix || !ix->cell_start) return SS_ENULL;
+    if (ix->level < 1 || ix->level > SS_MAX_LEVEL) return SS_ELEVEL;
+    int64_t nc = ss_mesh_n_cells(ix->level);
+    if (ix->cell_start[0] != 0 || ix->cell_start[nc] != ix->n_stars) return SS_EUNSORTED;
+    for (int64_t k = 0; k < nc; k++) {
+        int64_t s = ix->cell_start[k], e = ix->cell_start[k + 1];
+        if (e < s || e > ix->n_stars) return SS_EUNSORTED;
+        for (int64_t p = s; p < e; p++) {
+            int64_t cell;
+            double dec = asin(fmax(-1.0, fmin(1.0, ix->xyz[3 * p + 2]))) * SS_RAD2DEG;
+            if (ss_mesh_locate(ix->level, ix->ra_deg[p], dec, &cell) || cell != k) return SS_EUNSORTED;
+            if (p > s && ix->ra_deg[p] < ix->ra_deg[p - 1]) return SS_EUNSORTED;
+        }
+    }
+    return SS_OK;
+}
+
+/* ---- queries ------------------------------------------------------------- */
+
+enum { MODE_LIST, MODE_COUNT, MODE_BRIGHTEST };
+
+typedef struct {
+    const ss_index *ix;
+    double c[3], cos_r;
+    int mode;
+    int64_t *out, capacity, count, n_best;
+    ss_query_stats st;
+} query_ctx;
+
+static int64_t lower_bound(const double *a, int64_t s, int64_t e, double v)
+{
+    while (s < e) {
+        int64_t m = s + (e - s) / 2;
+        if (a[m] < v) s = m + 1;
+        else e = m;
+    }
+    return s;
+}
+
+static void keep_brightest(query_ctx *q, int64_t p)
+{
+    const ss_index *ix = q->ix;
+    double m = ix->mag[p];
+    int64_t id = ix->star_id[p], k = q->count < q->n_best ? q->count : q->n_best;
+    /* out[] holds entry positions p while the query runs, sorted by (mag, id) */
+    if (k == q->n_best) {
+        int64_t last = q->out[k - 1];
+        if (!pair_less(m, id, ix->mag[last], ix->star_id[last])) {
+            q->count++;
+            return;
+        }
+        k--;
+    }
+    int64_t j = k - 1;
+    while (j >= 0 && pair_less(m, id, ix->mag[q->out[j]], ix->star_id[q->out[j]])) {
+        q->out[j + 1] = q->out[j];
+        j--;
+    }
+    q->out[j + 1] = p;
+    q->count++;
+}
+
+static int visit_run(void *vctx, int octant, int64_t band, int64_t p1, int64_t p2, double ra_lo, double ra_hi)
+{
+    query_ctx *q = (query_ctx *)vctx;
+    const ss_index *ix = q->ix;
+    int64_t base = (int64_t)octant * ss_cells_per_octant(ix->level) + band * band;
+    for (int64_t cell = base + p1; cell <= base + p2; cell++) {
+        int64_t s = ix->cell_start[cell], e = ix->cell_start[cell + 1];
+        q->st.cells++;
+        if (s == e) continue;
+        int64_t a = lower_bound(ix->ra_deg, s, e, ra_lo);
+        for (int64_t p = a; p < e && ix->ra_deg[p] <= ra_hi; p++) {
+            const double *v = ix->xyz + 3 * p;
+            q->st.candidates++;
+            if (v[0] * q->c[0] + v[1] * q->c[1] + v[2] * q->c[2] < q->cos_r) continue;
+            q->st.hits++;
+            if (q->mode == MODE_BRIGHTEST) {
+                keep_brightest(q, p);
+            } else {
+                if (q->mode == MODE_LIST && q->count < q->capacity) q->out[q->count] = ix->star_id[p];
+                q->count++;
+            }
+        }
+    }
+    return 0;
+}
+
+static int run_query(query_ctx *q, double ra_deg, double dec_deg, double radius_deg)
+{
+    if (!(radius_deg > 0.0 && radius_deg <= 90.0) || !isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0))
+        return SS_EDOMAIN;
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD;
+    q->c[0] = cos(d) * cos(a);
+    q->c[1] = cos(d) * sin(a);
+    q->c[2] = sin(d);
+    q->cos_r = cos(radius_deg * SS_DEG2RAD);
+    q->count = 0;
+    return ss_cap_runs(q->ix->level, ra_deg, dec_deg, radius_deg, visit_run, q);
+}
+
+static void add_stats(ss_query_stats *to, const ss_query_stats *from)
+{
+    if (!to) return;
+    to->cells += from->cells;
+    to->candidates += from->candidates;
+    to->hits += from->hits;
+}
+
+int ss_index_cone(const ss_index *ix, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                  int64_t capacity, int64_t *count, ss_query_stats *stats)
+{
+    if (!ix || !count || (!out && capacity > 0)) return SS_ENULL;
+    *count = 0;
+    query_ctx q = {ix, {0, 0, 0}, 0, MODE_LIST, out, capacity < 0 ? 0 : capacity, 0, 0, {0, 0, 0}};
+    int st = run_query(&q, ra_deg, dec_deg, radius_deg);
+    if (st) return st;
+    *count = q.count;
+    add_stats(stats, &q.st);
+    if (q.count > q.capacity) return SS_ETRUNC;
+    sort_ids(out, q.count);
+    return SS_OK;
+}
+
+int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
+                        double radius_deg, int64_t *offsets, int64_t *out, int64_t capacity, int64_t *done,
+                        ss_query_stats *stats)
+{
+    if (!ix || !offsets || !done || (m > 0 && (!ra_deg || !dec_deg)) || (!out && capacity > 0)) return SS_ENULL;
+    *done = 0;
+    offsets[0] = 0;
+    int64_t used = 0;
+    for (int64_t k = 0; k < m; k++) {
+        int64_t cnt;
+        int st = ss_index_cone(ix, ra_deg[k], dec_deg[k], radius_deg, out ? out + used : NULL, capacity - used,
+                               &cnt, stats);
+        if (st == SS_ETRUNC) return SS_ETRUNC;
+        if (st) return st;
+        used += cnt;
+        offsets[k + 1] = used;
+        *done = k + 1;
+    }
+    return SS_OK;
+}
+
+int ss_index_count_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
+                         double radius_deg, int64_t *counts, ss_query_stats *stats)
+{
+    if (!ix || !counts || (m > 0 && (!ra_deg || !dec_deg))) return SS_ENULL;
+    for (int64_t k = 0; k < m; k++) {
+        query_ctx q = {ix, {0, 0, 0}, 0, MODE_COUNT, NULL, 0, 0, 0, {0, 0, 0}};
+        int st = run_query(&q, ra_deg[k], dec_deg[k], radius_deg);
+        if (st) return st;
+        counts[k] = q.count;
+        add_stats(stats, &q.st);
+    }
+    return SS_OK;
+}
+
+int ss_index_brightest_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
+                             double radius_deg, int64_t n, int64_t *out, int64_t *counts, ss_query_stats *stats)
+{
+    if (!ix || !counts || (m > 0 && (!ra_deg || !dec_deg || (n > 0 && !out)))) return SS_ENULL;
+    if (n < 1) return SS_EDOMAIN;
+    for (int64_t k = 0; k < m; k++) {
+        query_ctx q = {ix, {0, 0, 0}, 0, MODE_BRIGHTEST, out + k * n, 0, 0, n, {0, 0, 0}};
+        int st = run_query(&q, ra_deg[k], dec_deg[k], radius_deg);
+        if (st) return st;
+        int64_t c = q.count < n ? q.count : n;
+        for (int64_t j = 0; j < c; j++) out[k * n + j] = ix->star_id[out[k * n + j]];
+        counts[k] = c;
+        add_stats(stats, &q.st);
+    }
+    return SS_OK;
+}

@@ -1,0 +1,29 @@
+/* Shared between the mesh and index sources; not part of the public API. */
+#ifndef SS_MESH_INTERNAL_H
+#define SS_MESH_INTERNAL_H
+
+#include <stdint.h>
+
+/* A cell in octant-local coordinates x = (RA - RA0)/90, y = |Dec|/90:
+ * the band [ylo, yhi] and the cell's left/right edges at the bottom (xb)
+ * and top (xt) of the band; edges are straight between them. */
+typedef struct {
+    double ylo, yhi;
+    double xb[2], xt[2];
+} ss_shape;
+
+void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos);
+void ss_cell_shape(int level, int64_t band, int64_t pos, ss_shape *s);
+int ss_split_cell(int level, int64_t cell, int *octant, int64_t *band, int64_t *pos);
+
+/* Visit the (octant, band, first pos, last pos) cell runs a cap may touch,
+ * in ascending cell id, with the cap's RA window [ra_lo, ra_hi] (deg, may
+ * exceed [0, 360) by a wrap) over the band. Stops early if visit returns
+ * non-zero. */
+typedef int (*ss_run_visitor)(void *ctx, int octant, int64_t band, int64_t p1, int64_t p2, double ra_lo,
+                              double ra_hi);
+int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_run_visitor visit, void *ctx);
+
+static inline int64_t ss_cells_per_octant(int level) { return (int64_t)1 << (2 * (level - 1)); }
+
+#endif

@@ -1,0 +1,303 @@
+/*
+ * Tests of the starsieve core, in the manner of ERFA's t_erfa_c.c: each
+ * check prints on failure and counts; the exit status is the failure count.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ss_mesh_internal.h"
+#include "starsieve.h"
+
+static int failures = 0, checks = 0;
+
+static void viv(long long got, long long want, const char *what)
+{
+    checks++;
+    if (got != want) {
+        failures++;
+        printf("FAIL %s: %lld, expected %lld\n", what, got, want);
+    }
+}
+
+static void vvd(double got, double want, double tol, const char *what)
+{
+    checks++;
+    if (!(fabs(got - want) <= tol)) {
+        failures++;
+        printf("FAIL %s: %.15g, expected %.15g (tol %g)\n", what, got, want, tol);
+    }
+}
+
+/* splitmix64: a seeded, portable generator for the property checks */
+static unsigned long long rng_state = 12345;
+static double urand(void)
+{
+    unsigned long long z = (rng_state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    return (double)(z >> 11) / 9007199254740992.0;
+}
+static void random_dir(double *ra, double *dec)
+{
+    *ra = 360.0 * urand();
+    *dec = asin(2.0 * urand() - 1.0) * SS_RAD2DEG;
+}
+static double sep_deg(double ra1, double de1, double ra2, double de2)
+{
+    double a1 = ra1 * SS_DEG2RAD, d1 = de1 * SS_DEG2RAD, a2 = ra2 * SS_DEG2RAD, d2 = de2 * SS_DEG2RAD;
+    double x = cos(d1) * cos(a1) * cos(d2) * cos(a2) + cos(d1) * sin(a1) * cos(d2) * sin(a2) + sin(d1) * sin(d2);
+    double cx = cos(d1) * sin(a1) * sin(d2) - sin(d1) * cos(d2) * sin(a2);
+    double cy = sin(d1) * cos(d2) * cos(a2) - cos(d1) * cos(a1) * sin(d2);
+    double cz = cos(d1) * cos(a1) * cos(d2) * sin(a2) - cos(d1) * sin(a1) * cos(d2) * cos(a2);
+    return atan2(sqrt(cx * cx + cy * cy + cz * cz), x) * SS_RAD2DEG;
+}
+
+static void t_paper_example(void)
+{
+    int64_t cell;
+    int o, la, lo;
+    double r0, r1, d0, d1;
+    viv(ss_mesh_locate(3, 45.0, 35.0, &cell), SS_OK, "locate status");
+    viv(ss_mesh_code(3, cell, &o, &la, &lo), SS_OK, "code status");
+    viv(o, 0, "paper (45,35) octant");
+    viv(la, 2, "paper (45,35) latitude code");
+    viv(lo, 3, "paper (45,35) longitude code");
+    ss_mesh_bounds(3, cell, &r0, &r1, &d0, &d1);
+    vvd(r0, 22.5, 1e-12, "paper cell RA min");
+    vvd(r1, 67.5, 1e-12, "paper cell RA max");
+    vvd(d0, 22.5, 1e-12, "paper cell Dec min");
+    vvd(d1, 45.0, 1e-12, "paper cell Dec max");
+    /* the band Dec 22.5-45 of octant 0 at level 3: five cells (DESIGN.md) */
+    const double want[5][2] = {{0, 22.5}, {0, 45}, {22.5, 67.5}, {45, 90}, {67.5, 90}};
+    for (int k = 0; k < 5; k++) {
+        viv(ss_mesh_from_code(3, 0, 2, k + 1, &cell), SS_OK, "from_code");
+        ss_mesh_bounds(3, cell, &r0, &r1, &d0, &d1);
+        vvd(r0, want[k][0], 1e-12, "band 2 RA min");
+        vvd(r1, want[k][1], 1e-12, "band 2 RA max");
+    }
+}
+
+static void t_counts_codes_areas(void)
+{
+    for (int L = 1; L <= 7; L++) {
+        int64_t nc = ss_mesh_n_cells(L), n = (int64_t)1 << (L - 1);
+        viv(nc, 8LL << (2 * (L - 1)), "n_cells");
+        double total = 0.0;
+        for (int64_t c = 0; c < nc; c++) {
+            int o, la, lo;
+            int64_t back;
+            double a;
+            ss_mesh_code(L, c, &o, &la, &lo);
+            if (la < 1 || la > n || lo < 1 || lo > 2 * (n - la) + 1) viv(0, 1, "code in range");
+            ss_mesh_from_code(L, o, la, lo, &back);
+            if (back != c) viv(back, c, "from_code(code(c)) == c");
+            ss_mesh_area(L, c, &a);
+            if (!(a > 0.0)) vvd(a, 1.0, 0.0, "area > 0");
+            total += a;
+            /* the centroid of the cell's corners lies in the cell */
+            double ra[3], de[3];
+            ss_mesh_vertices(L, c, ra, de);
+            double rc = (ra[0] + ra[1] + ra[2]) / 3.0, dc = (de[0] + de[1] + de[2]) / 3.0;
+            int64_t got;
+            ss_mesh_locate(L, rc, dc, &got);
+            if (got != c) {
+                printf("  level %d cell %lld centroid (%g, %g)\n", L, (long long)c, rc, dc);
+                viv(got, c, "locate(centroid) == cell");
+            }
+        }
+        vvd(total, 4.0 * SS_PI, 1e-11, "areas sum to 4 pi");
+    }
+    /* band j from the pole holds 2j+1 cells */
+    int64_t cell;
+    viv(ss_mesh_from_code(4, 0, 1, 15, &cell), SS_OK, "equator band has 15 cells at level 4");
+    viv(ss_mesh_from_code(4, 0, 1, 16, &cell), SS_ECELL, "no 16th cell");
+    viv(ss_mesh_from_code(4, 0, 8, 1, &cell), SS_OK, "pole band at level 4");
+    viv(ss_mesh_from_code(4, 0, 9, 1, &cell), SS_ECELL, "no band 9");
+}
+
+static void t_locate_agrees_with_shapes(void)
+{
+    /* every random point lies inside the shape of the cell locate gives */
+    for (int L = 1; L <= 12; L++) {
+        for (int t = 0; t < 20000; t++) {
+            double ra, dec;
+            random_dir(&ra, &dec);
+            if (t < 8) {
+                ra = 90.0 * (t % 4);
+                dec = t < 4 ? 90.0 : -90.0 + 1e-13;
+            }
+            int64_t c, band, pos;
+            int o;
+            ss_mesh_locate(L, ra, dec, &c);
+            ss_split_cell(L, c, &o, &band, &pos);
+            ss_shape s;
+            ss_cell_shape(L, band, pos, &s);
+            double x = (fmod(ra, 360.0) - 90.0 * (o % 4)) / 90.0, y = fabs(dec) / 90.0;
+            double f = (y - s.ylo) / (s.yhi - s.ylo);
+            double left = s.xb[0] + f * (s.xt[0] - s.xb[0]), right = s.xb[1] + f * (s.xt[1] - s.xb[1]);
+            int ok = y >= s.ylo - 1e-12 && y <= s.yhi + 1e-12 && x >= left - 1e-12 && x <= right + 1e-12 &&
+                     ((dec < 0) == (o >= 4));
+            if (!ok) {
+                printf("  L %d (%g, %g) -> cell %lld band %lld pos %lld\n", L, ra, dec, (long long)c,
+                       (long long)band, (long long)pos);
+                viv(0, 1, "point inside its cell");
+                return;
+            }
+        }
+    }
+    checks++;
+}
+
+static int cmp64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+static void t_cap_cells_complete(void)
+{
+    static int64_t cells[1 << 20];
+    for (int t = 0; t < 3000; t++) {
+        int L = 1 + t % 10;
+        double ra, dec, r = 0.5 + 44.5 * urand();
+        random_dir(&ra, &dec);
+        if (t % 50 == 0) dec = 90.0 - 0.3 * urand(); /* near the poles */
+        if (t % 50 == 1) dec = -90.0 + 0.3 * urand();
+        if (t % 50 == 2) dec = 0.0;
+        if (t % 50 == 3) ra = 359.9 + 0.1 * urand();
+        int64_t count;
+        int st = ss_mesh_cap_cells(L, ra, dec, r, cells, 1 << 20, &count);
+        if (st) {
+            viv(st, SS_OK, "cap_cells status");
+            return;
+        }
+        for (int64_t k = 1; k < count; k++)
+            if (cells[k] <= cells[k - 1]) {
+                viv(0, 1, "cap cells ascending and unique");
+                return;
+            }
+        /* points inside the cap, including its rim */
+        for (int s = 0; s < 200; s++) {
+            double pr, pd;
+            random_dir(&pr, &pd);
+            if (s < 100) { /* concentrate samples near the cap */
+                double rho = r * sqrt(urand()) * (s < 20 ? 1.0 : 0.999999), phi = 2 * SS_PI * urand();
+                double a = ra * SS_DEG2RAD, d = dec * SS_DEG2RAD, rr = rho * SS_DEG2RAD;
+                double x = cos(rr), y = sin(rr) * cos(phi), z = sin(rr) * sin(phi);
+                /* rotate (1,0,0)-centred offsets onto the centre */
+                double X = x * cos(d) * cos(a) - y * sin(a) - z * sin(d) * cos(a);
+                double Y = x * cos(d) * sin(a) + y * cos(a) - z * sin(d) * sin(a);
+                double Z = x * sin(d) + z * cos(d);
+                pr = atan2(Y, X) * SS_RAD2DEG;
+                if (pr < 0) pr += 360.0;
+                pd = atan2(Z, hypot(X, Y)) * SS_RAD2DEG;
+            }
+            if (sep_deg(ra, dec, pr, pd) > r) continue;
+            int64_t c;
+            ss_mesh_locate(L, pr, pd, &c);
+            if (!bsearch(&c, cells, (size_t)count, sizeof c, cmp64)) {
+                printf("  L %d cap (%.12g, %.12g, %.12g) misses point (%.12g, %.12g) in cell %lld\n", L, ra, dec,
+                       r, pr, pd, (long long)c);
+                viv(0, 1, "cap_cells is complete");
+                return;
+            }
+        }
+    }
+    checks++;
+}
+
+static void t_index_matches_brute_force(void)
+{
+    enum { N = 20000 };
+    static double ra[N], dec[N], mag[N], ras[N], xyz[3 * N], mags[N];
+    static int64_t star_id[N], start[8 * 4096 + 1], out[N], best[15];
+    for (int i = 0; i < N; i++) {
+        random_dir(&ra[i], &dec[i]);
+        mag[i] = floor(80.0 * urand()) / 10.0;
+    }
+    ra[0] = 0.0;
+    dec[0] = 90.0;
+    ra[1] = 123.0;
+    dec[1] = -90.0;
+    for (int L = 1; L <= 7; L++) {
+        ss_index ix;
+        viv(ss_index_build(L, N, ra, dec, mag, start, star_id, ras, xyz, mags, &ix), SS_OK, "index build");
+        viv(ss_index_check(&ix), SS_OK, "index check");
+        for (int t = 0; t < 300; t++) {
+            double cra, cde, r = 0.2 + 30.0 * urand();
+            random_dir(&cra, &cde);
+            if (t == 0) cde = 90.0;
+            if (t == 1) cde = -89.9;
+            if (t == 2) cra = 359.99;
+            int64_t count, want = 0;
+            viv(ss_index_cone(&ix, cra, cde, r, out, N, &count, NULL), SS_OK, "cone status");
+            int64_t k = 0;
+            for (int i = 0; i < N; i++) {
+                double sd = sep_deg(cra, cde, ra[i], dec[i]);
+                if (fabs(sd - r) < 1e-9) { /* on the rim: either answer is right; skip the case */
+                    want = -1;
+                    break;
+                }
+                if (sd <= r) {
+                    if (k >= count || out[k] != i) {
+                        viv(k < count ? out[k] : -1, i, "cone == brute force");
+                        return;
+                    }
+                    k++;
+                    want++;
+                }
+            }
+            if (want >= 0) viv(count, want, "cone count == brute force");
+            if (want < 0) continue;
+            int64_t nb;
+            viv(ss_index_brightest_batch(&ix, 1, &cra, &cde, r, 15, best, &nb, NULL), SS_OK, "brightest");
+            viv(nb, count < 15 ? count : 15, "brightest count");
+            for (int64_t j = 0; j < nb; j++) { /* rank j: exactly j brighter stars (ties by index) */
+                int64_t brighter = 0;
+                for (int64_t q = 0; q < count; q++) {
+                    int64_t a = out[q], b = best[j];
+                    if (mag[a] < mag[b] || (mag[a] == mag[b] && a < b)) brighter++;
+                }
+                if (brighter != j) {
+                    viv(brighter, j, "brightest order");
+                    return;
+                }
+            }
+        }
+    }
+}
+
+static void t_bad_input(void)
+{
+    int64_t cell = 99, count = 99, buf[4];
+    viv(ss_mesh_locate(0, 0, 0, &cell), SS_ELEVEL, "level 0");
+    viv(ss_mesh_locate(17, 0, 0, &cell), SS_ELEVEL, "level 17");
+    viv(ss_mesh_locate(3, NAN, 0, &cell), SS_EDOMAIN, "RA NaN");
+    viv(ss_mesh_locate(3, 0, 90.5, &cell), SS_EDOMAIN, "Dec 90.5");
+    viv(cell, 0, "output zeroed on error");
+    viv(ss_mesh_locate(3, 0, 0, NULL), SS_ENULL, "NULL output");
+    viv(ss_mesh_code(3, -1, (int *)buf, (int *)buf, (int *)buf), SS_ECELL, "cell -1");
+    viv(ss_mesh_code(3, 128, (int *)buf, (int *)buf, (int *)buf), SS_ECELL, "cell 128 at level 3");
+    viv(ss_mesh_cap_cells(3, 0, 0, 0.0, buf, 4, &count), SS_EDOMAIN, "radius 0");
+    viv(ss_mesh_cap_cells(3, 0, 0, 91.0, buf, 4, &count), SS_EDOMAIN, "radius 91");
+    viv(ss_mesh_cap_cells(5, 10, 10, 20.0, buf, 4, &count), SS_ETRUNC, "truncated cap cells");
+    checks++;
+    if (count <= 4) viv(count, 5, "full count reported when truncated");
+    vvd(ss_mesh_locate(3, 720.0 + 45.0, 35.0, &cell) == SS_OK ? (double)cell : -1.0, 6.0, 0, "RA taken mod 360");
+    if (strcmp(ss_status_message(SS_ETRUNC), "output buffer too small") != 0) viv(0, 1, "status message");
+}
+
+int main(void)
+{
+    t_paper_example();
+    t_counts_codes_areas();
+    t_locate_agrees_with_shapes();
+    t_cap_cells_complete();
+    t_index_matches_brute_force();
+    t_bad_input();
+    printf("%d passed, %d failed\n", checks - failures, failures);
+    return failures ? 1 : 0;
+}
