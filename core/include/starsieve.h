@@ -172,6 +172,8 @@ int ss_index_cone(const ss_index *index, double ra_deg, double dec_deg, double r
 
 /*
  * ss_index_cone_batch: ss_index_cone for m centres, results packed.
+ *   Given:    sorted: non-zero to order each cone's indices ascending (else
+ *             they come cell by cell, which saves a sort of large cones)
  *   Returned: offsets[m+1] (cone k is out[offsets[k] .. offsets[k+1]-1]);
  *             *done = cones completed.
  *   Status:   SS_OK, or SS_ETRUNC when cone *done did not fit: call again
@@ -179,8 +181,8 @@ int ss_index_cone(const ss_index *index, double ra_deg, double dec_deg, double r
  *             *done is the first bad centre.
  */
 int ss_index_cone_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
-                        double radius_deg, int64_t *offsets, int64_t *out, int64_t capacity, int64_t *done,
-                        ss_query_stats *stats);
+                        double radius_deg, int sorted, int64_t *offsets, int64_t *out, int64_t capacity,
+                        int64_t *done, ss_query_stats *stats);
 
 /*
  * ss_index_count_batch: number of stars in each of m cones, counts[m].

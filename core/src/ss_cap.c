@@ -112,6 +112,28 @@ static int quadrant_window(double ra0, double hw, int o, double *lo, double *hi)
     return any;
 }
 
+/* The part of (ra0 - hw, ra0 + hw) inside quadrant o, if it is one piece; 0 otherwise. */
+static int inner_window(double ra0, double hw, int o, double *lo, double *hi)
+{
+    double q0 = 90.0 * o, q1 = q0 + 90.0;
+    int pieces = 0;
+    if (hw <= 0.0) return 0;
+    if (hw >= 180.0) {
+        *lo = q0;
+        *hi = q1;
+        return 1;
+    }
+    for (int k = -1; k <= 1; k++) {
+        double a = fmax(ra0 - hw + 360.0 * k, q0), b = fmin(ra0 + hw + 360.0 * k, q1);
+        if (a < b) {
+            *lo = a;
+            *hi = b;
+            pieces++;
+        }
+    }
+    return pieces == 1;
+}
+
 int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_run_visitor visit, void *ctx)
 {
     if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
@@ -122,12 +144,15 @@ int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_
     double r = radius_deg + SS_MARGIN_DEG;
     cap_t c = {sin(dec_deg * SS_DEG2RAD), cos(dec_deg * SS_DEG2RAD), cos(r * SS_DEG2RAD), dec_deg, r,
                dec_deg + r >= 90.0, dec_deg - r <= -90.0};
+    /* the cap shrunk by the margin, for windows that need no distance test */
+    cap_t ci = c;
+    ci.cos_r = cos((radius_deg - SS_MARGIN_DEG) * SS_DEG2RAD);
+    ci.pole_n = dec_deg + radius_deg - SS_MARGIN_DEG > 90.0;
+    ci.pole_s = dec_deg - radius_deg + SS_MARGIN_DEG < -90.0;
     double dmin = dec_deg - r, dmax = dec_deg + r;
     int64_t n = (int64_t)1 << (level - 1);
-    for (int octant = 0; octant < 8; octant++) {
-        int north = octant < 4, o = octant % 4;
-        /* |Dec| range of the cap within this hemisphere */
-        double alo, ahi;
+    for (int north = 1; north >= 0; north--) {
+        double alo, ahi; /* |Dec| range of the cap within this hemisphere */
         if (north) {
             if (dmax < 0.0) continue;
             alo = fmax(dmin, 0.0);
@@ -145,28 +170,44 @@ int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_
             double ylo = 1.0 - (double)(j + 1) / (double)n, yhi = 1.0 - (double)j / (double)n;
             double a1 = fmax(90.0 * ylo, alo), a2 = fmin(90.0 * yhi, ahi); /* |Dec| interval */
             if (a1 > a2) continue;
-            double band_lo = 1.0, band_hi = 0.0, ra_lo = 0.0, ra_hi = 0.0;
-            int64_t p1 = -1, p2 = -1;
+            double hw[SS_SLICES], bnd[SS_SLICES + 1], hw_band = 0.0;
+            for (int k = 0; k <= SS_SLICES; k++) bnd[k] = a1 + (a2 - a1) * k / SS_SLICES;
             for (int k = 0; k < SS_SLICES; k++) {
-                double b1 = a1 + (a2 - a1) * k / SS_SLICES, b2 = a1 + (a2 - a1) * (k + 1) / SS_SLICES;
-                double hw = north ? half_width_max(&c, b1, b2) : half_width_max(&c, -b2, -b1);
-                double xa, xb;
-                if (!quadrant_window(ra0, hw + SS_MARGIN_DEG, o, &xa, &xb)) continue;
-                xa -= 1e-12;
-                xb += 1e-12;
-                double s1 = (b1 / 90.0 - ylo) / (yhi - ylo), s2 = (b2 / 90.0 - ylo) / (yhi - ylo);
-                int64_t q1 = pos_in_band(j, xa, s1), q2 = pos_in_band(j, xa, s2);
-                int64_t r1 = pos_in_band(j, xb, s1), r2 = pos_in_band(j, xb, s2);
-                int64_t lo = q1 < q2 ? q1 : q2, hi = r1 > r2 ? r1 : r2;
-                if (p1 < 0 || lo < p1) p1 = lo;
-                if (hi > p2) p2 = hi;
-                band_lo = fmin(band_lo, xa);
-                band_hi = fmax(band_hi, xb);
+                hw[k] = north ? half_width_max(&c, bnd[k], bnd[k + 1]) : half_width_max(&c, -bnd[k + 1], -bnd[k]);
+                hw[k] += SS_MARGIN_DEG;
+                hw_band = fmax(hw_band, hw[k]);
             }
-            if (p1 < 0) continue;
-            ra_lo = 90.0 * o + 90.0 * band_lo;
-            ra_hi = 90.0 * o + 90.0 * band_hi;
-            if (visit(ctx, octant, j, p1, p2, ra_lo, ra_hi)) return SS_OK;
+            /* inside the shrunk cap over the whole band: the smaller end value */
+            double hw_in = 0.0;
+            if (90.0 * ylo >= alo && 90.0 * yhi <= ahi) {
+                double e1 = half_width(&ci, north ? 90.0 * ylo : -90.0 * ylo);
+                double e2 = half_width(&ci, north ? 90.0 * yhi : -90.0 * yhi);
+                hw_in = fmin(e1, e2) - SS_MARGIN_DEG;
+            }
+            for (int o = 0; o < 4; o++) {
+                int64_t p1 = -1, p2 = -1;
+                double band_lo = 1.0, band_hi = 0.0;
+                for (int k = 0; k < SS_SLICES; k++) {
+                    double xa, xb;
+                    if (!quadrant_window(ra0, hw[k], o, &xa, &xb)) continue;
+                    xa -= 1e-12;
+                    xb += 1e-12;
+                    double s1 = (bnd[k] / 90.0 - ylo) / (yhi - ylo), s2 = (bnd[k + 1] / 90.0 - ylo) / (yhi - ylo);
+                    int64_t q1 = pos_in_band(j, xa, s1), q2 = pos_in_band(j, xa, s2);
+                    int64_t r1 = pos_in_band(j, xb, s1), r2 = pos_in_band(j, xb, s2);
+                    int64_t lo = q1 < q2 ? q1 : q2, hi = r1 > r2 ? r1 : r2;
+                    if (p1 < 0 || lo < p1) p1 = lo;
+                    if (hi > p2) p2 = hi;
+                }
+                if (p1 < 0 || !quadrant_window(ra0, hw_band, o, &band_lo, &band_hi)) continue;
+                ss_run r = {north ? o : o + 4, j, p1, p2, 90.0 * o + 90.0 * band_lo - 1e-10,
+                            90.0 * o + 90.0 * band_hi + 1e-10, 1.0, 0.0};
+                if (!inner_window(ra0, hw_in, o, &r.in_lo, &r.in_hi)) {
+                    r.in_lo = 1.0;
+                    r.in_hi = 0.0;
+                }
+                if (visit(ctx, &r)) return SS_OK;
+            }
         }
     }
     return SS_OK;
@@ -177,13 +218,11 @@ typedef struct {
     int64_t *cells, capacity, count;
 } cells_ctx;
 
-static int collect_cells(void *vctx, int octant, int64_t band, int64_t p1, int64_t p2, double ra_lo, double ra_hi)
+static int collect_cells(void *vctx, const ss_run *r)
 {
     cells_ctx *x = (cells_ctx *)vctx;
-    (void)ra_lo;
-    (void)ra_hi;
-    int64_t base = (int64_t)octant * ss_cells_per_octant(x->level) + band * band;
-    for (int64_t p = p1; p <= p2; p++) {
+    int64_t base = (int64_t)r->octant * ss_cells_per_octant(x->level) + r->band * r->band;
+    for (int64_t p = r->p1; p <= r->p2; p++) {
         if (x->count < x->capacity) x->cells[x->count] = base + p;
         x->count++;
     }
@@ -199,5 +238,15 @@ int ss_mesh_cap_cells(int level, double ra_deg, double dec_deg, double radius_de
     int st = ss_cap_runs(level, ra_deg, dec_deg, radius_deg, collect_cells, &x);
     if (st) return st;
     *count = x.count;
-    return x.count > x.capacity ? SS_ETRUNC : SS_OK;
+    if (x.count > x.capacity) return SS_ETRUNC;
+    /* runs come hemisphere by hemisphere, band by band: put ids in order */
+    for (int64_t i = 1; i < x.count; i++) {
+        int64_t v = cells[i], k = i - 1;
+        while (k >= 0 && cells[k] > v) {
+            cells[k + 1] = cells[k];
+            k--;
+        }
+        cells[k + 1] = v;
+    }
+    return SS_OK;
 }

@@ -45,16 +45,40 @@ static void sort_pairs(double *key, int64_t *id, int64_t n)
     }
 }
 
+static void sift_ids(int64_t *a, int64_t start, int64_t end)
+{
+    int64_t root = start;
+    while (2 * root + 1 <= end) {
+        int64_t child = 2 * root + 1, sw = root;
+        if (a[sw] < a[child]) sw = child;
+        if (child + 1 <= end && a[sw] < a[child + 1]) sw = child + 1;
+        if (sw == root) return;
+        int64_t t = a[root];
+        a[root] = a[sw];
+        a[sw] = t;
+        root = sw;
+    }
+}
+
 static void sort_ids(int64_t *a, int64_t n)
 {
-    /* insertion sort: cone results are short and arrive nearly sorted by cell */
-    for (int64_t i = 1; i < n; i++) {
-        int64_t v = a[i], j = i - 1;
-        while (j >= 0 && a[j] > v) {
-            a[j + 1] = a[j];
-            j--;
+    if (n < 32) { /* short cone results: insertion sort */
+        for (int64_t i = 1; i < n; i++) {
+            int64_t v = a[i], j = i - 1;
+            while (j >= 0 && a[j] > v) {
+                a[j + 1] = a[j];
+                j--;
+            }
+            a[j + 1] = v;
         }
-        a[j + 1] = v;
+        return;
+    }
+    for (int64_t start = (n - 2) / 2; start >= 0; start--) sift_ids(a, start, n - 1);
+    for (int64_t end = n - 1; end > 0; end--) {
+        int64_t t = a[0];
+        a[0] = a[end];
+        a[end] = t;
+        sift_ids(a, 0, end - 1);
     }
 }
 
@@ -176,28 +200,72 @@ static void keep_brightest(query_ctx *q, int64_t p)
     q->count++;
 }
 
-static int visit_run(void *vctx, int octant, int64_t band, int64_t p1, int64_t p2, double ra_lo, double ra_hi)
+static int64_t upper_bound(const double *a, int64_t s, int64_t e, double v)
+{
+    while (s < e) {
+        int64_t m = s + (e - s) / 2;
+        if (a[m] <= v) s = m + 1;
+        else e = m;
+    }
+    return s;
+}
+
+/* Stars p in [a, b) need the distance test. */
+static void test_range(query_ctx *q, int64_t a, int64_t b)
+{
+    const ss_index *ix = q->ix;
+    const double *v = ix->xyz;
+    double c0 = q->c[0], c1 = q->c[1], c2 = q->c[2], cr = q->cos_r;
+    q->st.candidates += b - a;
+    for (int64_t p = a; p < b; p++) {
+        if (v[3 * p] * c0 + v[3 * p + 1] * c1 + v[3 * p + 2] * c2 < cr) continue;
+        q->st.hits++;
+        if (q->mode == MODE_BRIGHTEST) keep_brightest(q, p);
+        else {
+            if (q->mode == MODE_LIST && q->count < q->capacity) q->out[q->count] = ix->star_id[p];
+            q->count++;
+        }
+    }
+}
+
+/* Stars p in [a, b) are inside the cap. */
+static void accept_range(query_ctx *q, int64_t a, int64_t b)
+{
+    const ss_index *ix = q->ix;
+    q->st.candidates += b - a;
+    q->st.hits += b - a;
+    if (q->mode == MODE_COUNT) {
+        q->count += b - a;
+    } else if (q->mode == MODE_LIST) {
+        for (int64_t p = a; p < b; p++) {
+            if (q->count < q->capacity) q->out[q->count] = ix->star_id[p];
+            q->count++;
+        }
+    } else {
+        for (int64_t p = a; p < b; p++) keep_brightest(q, p);
+    }
+}
+
+static int visit_run(void *vctx, const ss_run *r)
 {
     query_ctx *q = (query_ctx *)vctx;
     const ss_index *ix = q->ix;
-    int64_t base = (int64_t)octant * ss_cells_per_octant(ix->level) + band * band;
-    for (int64_t cell = base + p1; cell <= base + p2; cell++) {
+    const double *ra = ix->ra_deg;
+    int64_t base = (int64_t)r->octant * ss_cells_per_octant(ix->level) + r->band * r->band;
+    int inner = r->in_lo <= r->in_hi;
+    for (int64_t cell = base + r->p1; cell <= base + r->p2; cell++) {
         int64_t s = ix->cell_start[cell], e = ix->cell_start[cell + 1];
         q->st.cells++;
         if (s == e) continue;
-        int64_t a = lower_bound(ix->ra_deg, s, e, ra_lo);
-        for (int64_t p = a; p < e && ix->ra_deg[p] <= ra_hi; p++) {
-            const double *v = ix->xyz + 3 * p;
-            q->st.candidates++;
-            if (v[0] * q->c[0] + v[1] * q->c[1] + v[2] * q->c[2] < q->cos_r) continue;
-            q->st.hits++;
-            if (q->mode == MODE_BRIGHTEST) {
-                keep_brightest(q, p);
-            } else {
-                if (q->mode == MODE_LIST && q->count < q->capacity) q->out[q->count] = ix->star_id[p];
-                q->count++;
-            }
+        int64_t a = lower_bound(ra, s, e, r->ra_lo), d = upper_bound(ra, a, e, r->ra_hi);
+        if (!inner) {
+            test_range(q, a, d);
+            continue;
         }
+        int64_t b = lower_bound(ra, a, d, r->in_lo), c = upper_bound(ra, b, d, r->in_hi);
+        test_range(q, a, b);
+        accept_range(q, b, c);
+        test_range(q, c, d);
     }
     return 0;
 }
@@ -223,8 +291,8 @@ static void add_stats(ss_query_stats *to, const ss_query_stats *from)
     to->hits += from->hits;
 }
 
-int ss_index_cone(const ss_index *ix, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
-                  int64_t capacity, int64_t *count, ss_query_stats *stats)
+static int cone(const ss_index *ix, double ra_deg, double dec_deg, double radius_deg, int sorted, int64_t *out,
+                int64_t capacity, int64_t *count, ss_query_stats *stats)
 {
     if (!ix || !count || (!out && capacity > 0)) return SS_ENULL;
     *count = 0;
@@ -234,13 +302,19 @@ int ss_index_cone(const ss_index *ix, double ra_deg, double dec_deg, double radi
     *count = q.count;
     add_stats(stats, &q.st);
     if (q.count > q.capacity) return SS_ETRUNC;
-    sort_ids(out, q.count);
+    if (sorted) sort_ids(out, q.count);
     return SS_OK;
 }
 
+int ss_index_cone(const ss_index *ix, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                  int64_t capacity, int64_t *count, ss_query_stats *stats)
+{
+    return cone(ix, ra_deg, dec_deg, radius_deg, 1, out, capacity, count, stats);
+}
+
 int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
-                        double radius_deg, int64_t *offsets, int64_t *out, int64_t capacity, int64_t *done,
-                        ss_query_stats *stats)
+                        double radius_deg, int sorted, int64_t *offsets, int64_t *out, int64_t capacity,
+                        int64_t *done, ss_query_stats *stats)
 {
     if (!ix || !offsets || !done || (m > 0 && (!ra_deg || !dec_deg)) || (!out && capacity > 0)) return SS_ENULL;
     *done = 0;
@@ -248,8 +322,8 @@ int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, con
     int64_t used = 0;
     for (int64_t k = 0; k < m; k++) {
         int64_t cnt;
-        int st = ss_index_cone(ix, ra_deg[k], dec_deg[k], radius_deg, out ? out + used : NULL, capacity - used,
-                               &cnt, stats);
+        int st = cone(ix, ra_deg[k], dec_deg[k], radius_deg, sorted, out ? out + used : NULL, capacity - used,
+                      &cnt, stats);
         if (st == SS_ETRUNC) return SS_ETRUNC;
         if (st) return st;
         used += cnt;

@@ -1,0 +1,16 @@
+"""Builds the C core (core/src, unchanged) into the extension starsieve._core."""
+
+import numpy
+from setuptools import Extension, setup
+
+setup(
+    ext_modules=[
+        Extension(
+            "starsieve._core",
+            sources=["src/starsieve/_core.c", "core/src/ss_mesh.c", "core/src/ss_cap.c", "core/src/ss_index.c",
+                     "core/src/ss_status.c"],
+            include_dirs=["core/include", numpy.get_include()],
+            extra_compile_args=["-std=c99", "-O2"],
+        )
+    ]
+)

@@ -1,0 +1,288 @@
+/*
+ * Thin numpy binding of the starsieve C core (core/src). Python validates
+ * and allocates (src/starsieve/mesh.py); these functions check buffer
+ * types and sizes once more, release the GIL and call the core.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include "starsieve.h"
+
+static PyObject *CoreError;
+
+static int raise_status(int st)
+{
+    PyErr_Format(CoreError, "starsieve core: %s (status %d)", ss_status_message(st), st);
+    return -1;
+}
+
+/* a C-contiguous, aligned, writeable-if-asked array of the given type and size (-1: any) */
+static int check(PyArrayObject *a, int type, npy_intp size, int writeable, const char *name)
+{
+    if (PyArray_TYPE(a) != type || !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) ||
+        (writeable && !PyArray_ISWRITEABLE(a))) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a contiguous %s array", name,
+                     type == NPY_FLOAT64 ? "float64" : "int64");
+        return -1;
+    }
+    if (size >= 0 && PyArray_SIZE(a) != size) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd elements, got %zd", name, (Py_ssize_t)size,
+                     (Py_ssize_t)PyArray_SIZE(a));
+        return -1;
+    }
+    return 0;
+}
+
+#define F64(a) ((double *)PyArray_DATA(a))
+#define I64(a) ((int64_t *)PyArray_DATA(a))
+
+static PyObject *py_locate(PyObject *self, PyObject *args)
+{
+    int level;
+    PyArrayObject *ra, *dec, *out;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iO!O!O!", &level, &PyArray_Type, &ra, &PyArray_Type, &dec, &PyArray_Type, &out))
+        return NULL;
+    npy_intp n = PyArray_SIZE(ra);
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, n, 0, "dec") ||
+        check(out, NPY_INT64, n, 1, "out"))
+        return NULL;
+    int st = SS_OK;
+    Py_BEGIN_ALLOW_THREADS
+    for (npy_intp i = 0; i < n && st == SS_OK; i++) st = ss_mesh_locate(level, F64(ra)[i], F64(dec)[i], I64(out) + i);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_cell_info(PyObject *self, PyObject *args)
+{
+    /* code, bounds, vertices and area of each cell, into caller arrays */
+    int level;
+    PyArrayObject *cells, *code, *bounds, *verts, *area;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iO!O!O!O!O!", &level, &PyArray_Type, &cells, &PyArray_Type, &code, &PyArray_Type,
+                          &bounds, &PyArray_Type, &verts, &PyArray_Type, &area))
+        return NULL;
+    npy_intp n = PyArray_SIZE(cells);
+    if (check(cells, NPY_INT64, -1, 0, "cells") || check(code, NPY_INT64, 3 * n, 1, "code") ||
+        check(bounds, NPY_FLOAT64, 4 * n, 1, "bounds") || check(verts, NPY_FLOAT64, 6 * n, 1, "vertices") ||
+        check(area, NPY_FLOAT64, n, 1, "area"))
+        return NULL;
+    int st = SS_OK;
+    Py_BEGIN_ALLOW_THREADS
+    for (npy_intp i = 0; i < n && st == SS_OK; i++) {
+        int o, la, lo;
+        int64_t c = I64(cells)[i];
+        double *b = F64(bounds) + 4 * i, *v = F64(verts) + 6 * i;
+        st = ss_mesh_code(level, c, &o, &la, &lo);
+        if (!st) st = ss_mesh_bounds(level, c, b, b + 1, b + 2, b + 3);
+        if (!st) st = ss_mesh_vertices(level, c, v, v + 3);
+        if (!st) st = ss_mesh_area(level, c, F64(area) + i);
+        I64(code)[3 * i] = o;
+        I64(code)[3 * i + 1] = la;
+        I64(code)[3 * i + 2] = lo;
+    }
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_cap_cells(PyObject *self, PyObject *args)
+{
+    int level;
+    double ra, dec, r;
+    PyArrayObject *out;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "idddO!", &level, &ra, &dec, &r, &PyArray_Type, &out)) return NULL;
+    if (check(out, NPY_INT64, -1, 1, "out")) return NULL;
+    int64_t count = 0;
+    int st = ss_mesh_cap_cells(level, ra, dec, r, I64(out), (int64_t)PyArray_SIZE(out), &count);
+    if (st && st != SS_ETRUNC) return raise_status(st), NULL;
+    return PyLong_FromLongLong((long long)count);
+}
+
+/* ---- index ---- */
+
+typedef struct {
+    PyArrayObject *start, *id, *ra, *xyz, *mag;
+} index_arrays;
+
+static int parse_index(PyObject *tuple, int *level, index_arrays *a, ss_index *ix)
+{
+    if (!PyArg_ParseTuple(tuple, "iO!O!O!O!O!", level, &PyArray_Type, &a->start, &PyArray_Type, &a->id,
+                          &PyArray_Type, &a->ra, &PyArray_Type, &a->xyz, &PyArray_Type, &a->mag))
+        return -1;
+    int64_t nc = ss_mesh_n_cells(*level);
+    if (!nc) return raise_status(SS_ELEVEL);
+    npy_intp n = PyArray_SIZE(a->id);
+    if (check(a->start, NPY_INT64, nc + 1, 0, "cell_start") || check(a->id, NPY_INT64, -1, 0, "star_id") ||
+        check(a->ra, NPY_FLOAT64, n, 0, "ra_sorted") || check(a->xyz, NPY_FLOAT64, 3 * n, 0, "xyz") ||
+        check(a->mag, NPY_FLOAT64, n, 0, "mag_sorted"))
+        return -1;
+    ix->level = *level;
+    ix->n_stars = n;
+    ix->cell_start = I64(a->start);
+    ix->star_id = I64(a->id);
+    ix->ra_deg = F64(a->ra);
+    ix->xyz = F64(a->xyz);
+    ix->mag = F64(a->mag);
+    /* offsets must stay inside the arrays: checked once per call, O(cells) */
+    const int64_t *s = ix->cell_start;
+    if (s[0] != 0 || s[nc] != n) return raise_status(SS_EUNSORTED);
+    for (int64_t k = 0; k < nc; k++)
+        if (s[k + 1] < s[k]) return raise_status(SS_EUNSORTED);
+    return 0;
+}
+
+static PyObject *py_index_build(PyObject *self, PyObject *args)
+{
+    PyObject *ixargs;
+    PyArrayObject *ra, *dec, *mag;
+    index_arrays a;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!", &PyTuple_Type, &ixargs, &PyArray_Type, &ra, &PyArray_Type, &dec,
+                          &PyArray_Type, &mag))
+        return NULL;
+    if (!PyArg_ParseTuple(ixargs, "iO!O!O!O!O!", &level, &PyArray_Type, &a.start, &PyArray_Type, &a.id,
+                          &PyArray_Type, &a.ra, &PyArray_Type, &a.xyz, &PyArray_Type, &a.mag))
+        return NULL;
+    int64_t nc = ss_mesh_n_cells(level);
+    if (!nc) return raise_status(SS_ELEVEL), NULL;
+    npy_intp n = PyArray_SIZE(ra);
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, n, 0, "dec") ||
+        check(mag, NPY_FLOAT64, n, 0, "mag") || check(a.start, NPY_INT64, nc + 1, 1, "cell_start") ||
+        check(a.id, NPY_INT64, n, 1, "star_id") || check(a.ra, NPY_FLOAT64, n, 1, "ra_sorted") ||
+        check(a.xyz, NPY_FLOAT64, 3 * n, 1, "xyz") || check(a.mag, NPY_FLOAT64, n, 1, "mag_sorted"))
+        return NULL;
+    ss_index ix;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_build(level, n, F64(ra), F64(dec), F64(mag), I64(a.start), I64(a.id), F64(a.ra), F64(a.xyz),
+                        F64(a.mag), &ix);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *stats_tuple(const ss_query_stats *s)
+{
+    return Py_BuildValue("LLL", (long long)s->cells, (long long)s->candidates, (long long)s->hits);
+}
+
+static PyObject *py_cone_batch(PyObject *self, PyObject *args)
+{
+    /* (index, ra, dec, r, sorted, offsets, out) -> (done, stats); done < m: out was too small */
+    PyObject *ixargs;
+    PyArrayObject *ra, *dec, *off, *out;
+    double r;
+    int sorted;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!dpO!O!", &PyTuple_Type, &ixargs, &PyArray_Type, &ra, &PyArray_Type, &dec, &r,
+                          &sorted, &PyArray_Type, &off, &PyArray_Type, &out))
+        return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(off, NPY_INT64, m + 1, 1, "offsets") || check(out, NPY_INT64, -1, 1, "out"))
+        return NULL;
+    ss_query_stats s = {0, 0, 0};
+    int64_t done = 0;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_cone_batch(&ix, m, F64(ra), F64(dec), r, sorted, I64(off), I64(out), (int64_t)PyArray_SIZE(out), &done, &s);
+    Py_END_ALLOW_THREADS
+    if (st && st != SS_ETRUNC) return raise_status(st), NULL;
+    return Py_BuildValue("LN", (long long)done, stats_tuple(&s));
+}
+
+static PyObject *py_count_batch(PyObject *self, PyObject *args)
+{
+    PyObject *ixargs;
+    PyArrayObject *ra, *dec, *out;
+    double r;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!dO!", &PyTuple_Type, &ixargs, &PyArray_Type, &ra, &PyArray_Type, &dec, &r,
+                          &PyArray_Type, &out))
+        return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(out, NPY_INT64, m, 1, "counts"))
+        return NULL;
+    ss_query_stats s = {0, 0, 0};
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_count_batch(&ix, m, F64(ra), F64(dec), r, I64(out), &s);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return stats_tuple(&s);
+}
+
+static PyObject *py_brightest_batch(PyObject *self, PyObject *args)
+{
+    PyObject *ixargs;
+    PyArrayObject *ra, *dec, *out, *counts;
+    double r;
+    long long nb;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!dLO!O!", &PyTuple_Type, &ixargs, &PyArray_Type, &ra, &PyArray_Type, &dec, &r,
+                          &nb, &PyArray_Type, &out, &PyArray_Type, &counts))
+        return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    if (nb < 1) return raise_status(SS_EDOMAIN), NULL;
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(out, NPY_INT64, m * (npy_intp)nb, 1, "out") || check(counts, NPY_INT64, m, 1, "counts"))
+        return NULL;
+    ss_query_stats s = {0, 0, 0};
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_brightest_batch(&ix, m, F64(ra), F64(dec), r, (int64_t)nb, I64(out), I64(counts), &s);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return stats_tuple(&s);
+}
+
+static PyMethodDef methods[] = {
+    {"locate", py_locate, METH_VARARGS, "locate(level, ra, dec, out): cell ids into out"},
+    {"cell_info", py_cell_info, METH_VARARGS, "cell_info(level, cells, code, bounds, vertices, area)"},
+    {"cap_cells", py_cap_cells, METH_VARARGS, "cap_cells(level, ra, dec, r, out) -> total count"},
+    {"index_build", py_index_build, METH_VARARGS, "index_build(index_arrays, ra, dec, mag)"},
+    {"cone_batch", py_cone_batch, METH_VARARGS, "cone_batch(index, ra, dec, r, offsets, out) -> (done, stats)"},
+    {"count_batch", py_count_batch, METH_VARARGS, "count_batch(index, ra, dec, r, counts) -> stats"},
+    {"brightest_batch", py_brightest_batch, METH_VARARGS,
+     "brightest_batch(index, ra, dec, r, n, out, counts) -> stats"},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_core", "starsieve C core binding", -1, methods,
+                                    NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__core(void)
+{
+    import_array();
+    PyObject *m = PyModule_Create(&module);
+    if (!m) return NULL;
+    CoreError = PyErr_NewException("starsieve._core.CoreError", PyExc_ValueError, NULL);
+    Py_XINCREF(CoreError);
+    if (PyModule_AddObject(m, "CoreError", CoreError) < 0) {
+        Py_XDECREF(CoreError);
+        Py_DECREF(m);
+        return NULL;
+    }
+    PyModule_AddIntConstant(m, "MAX_LEVEL", SS_MAX_LEVEL);
+    return m;
+}
