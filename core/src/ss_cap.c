@@ -20,7 +20,6 @@
 #include "starsieve.h"
 
 #define SS_MARGIN_DEG (1e-9)
-#define SS_SLICES (2)
 
 /* Position, within band `band`, of the cell holding local x at fraction s. */
 static int64_t pos_in_band(int64_t band, double x, double s)
@@ -60,23 +59,27 @@ typedef struct {
     int pole_n, pole_s;
 } cap_t;
 
-/* Cap half-width in RA (deg) at declination d (deg). */
-static double half_width(const cap_t *c, double d)
+/* Cap half-width in RA (deg) at a declination d (deg) given with its sine and cosine. */
+static double half_width_sc(const cap_t *c, double d, double sd, double cd)
 {
     if (d >= 90.0 - 1e-12) return c->pole_n ? 180.0 : 0.0;
     if (d <= -90.0 + 1e-12) return c->pole_s ? 180.0 : 0.0;
-    double cd = cos(d * SS_DEG2RAD);
     if (c->cd0 < 1e-15) return 180.0; /* centred on a pole: whole circles */
-    double arg = (c->cos_r - sin(d * SS_DEG2RAD) * c->sd0) / (cd * c->cd0);
+    double arg = (c->cos_r - sd * c->sd0) / (cd * c->cd0);
     if (arg <= -1.0) return 180.0;
     if (arg >= 1.0) return 0.0;
     return acos(arg) * SS_RAD2DEG;
 }
 
-/* Largest half-width over [d1, d2]. */
-static double half_width_max(const cap_t *c, double d1, double d2)
+static double half_width(const cap_t *c, double d)
 {
-    double h = fmax(half_width(c, d1), half_width(c, d2));
+    return half_width_sc(c, d, sin(d * SS_DEG2RAD), cos(d * SS_DEG2RAD));
+}
+
+/* Largest half-width over [d1, d2], given the values h1, h2 at the ends. */
+static double half_width_max(const cap_t *c, double d1, double d2, double h1, double h2)
+{
+    double h = fmax(h1, h2);
     double t = c->sd0 / c->cos_r;
     if (c->cos_r > 0.0 && fabs(t) <= 1.0) {
         double ds = asin(t) * SS_RAD2DEG;
@@ -166,42 +169,38 @@ int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_
         int64_t j2 = (int64_t)floor((1.0 - alo / 90.0) * (double)n);
         if (j1 < 0) j1 = 0;
         if (j2 > n - 1) j2 = n - 1;
+        /* half-widths at the band's upper |Dec| end, carried from band to band */
+        double up = -1.0, up_out = 0.0, up_in = 0.0;
         for (int64_t j = j1; j <= j2; j++) {
             double ylo = 1.0 - (double)(j + 1) / (double)n, yhi = 1.0 - (double)j / (double)n;
             double a1 = fmax(90.0 * ylo, alo), a2 = fmin(90.0 * yhi, ahi); /* |Dec| interval */
             if (a1 > a2) continue;
-            double hw[SS_SLICES], bnd[SS_SLICES + 1], hw_band = 0.0;
-            for (int k = 0; k <= SS_SLICES; k++) bnd[k] = a1 + (a2 - a1) * k / SS_SLICES;
-            for (int k = 0; k < SS_SLICES; k++) {
-                hw[k] = north ? half_width_max(&c, bnd[k], bnd[k + 1]) : half_width_max(&c, -bnd[k + 1], -bnd[k]);
-                hw[k] += SS_MARGIN_DEG;
-                hw_band = fmax(hw_band, hw[k]);
+            double d2 = north ? a2 : -a2, d1 = north ? a1 : -a1; /* signed Dec of the ends */
+            if (up != a2) {
+                double sd = sin(d2 * SS_DEG2RAD), cd = cos(d2 * SS_DEG2RAD);
+                up_out = half_width_sc(&c, d2, sd, cd);
+                up_in = half_width_sc(&ci, d2, sd, cd);
             }
-            /* inside the shrunk cap over the whole band: the smaller end value */
+            double sd = sin(d1 * SS_DEG2RAD), cd = cos(d1 * SS_DEG2RAD);
+            double lo_out = half_width_sc(&c, d1, sd, cd), lo_in = half_width_sc(&ci, d1, sd, cd);
+            double hw = (north ? half_width_max(&c, a1, a2, lo_out, up_out)
+                               : half_width_max(&c, -a2, -a1, up_out, lo_out)) + SS_MARGIN_DEG;
+            /* inside the shrunk cap over the whole band: the smaller end value
+             * (the half-width has no interior minimum) */
             double hw_in = 0.0;
-            if (90.0 * ylo >= alo && 90.0 * yhi <= ahi) {
-                double e1 = half_width(&ci, north ? 90.0 * ylo : -90.0 * ylo);
-                double e2 = half_width(&ci, north ? 90.0 * yhi : -90.0 * yhi);
-                hw_in = fmin(e1, e2) - SS_MARGIN_DEG;
-            }
+            if (90.0 * ylo >= alo && 90.0 * yhi <= ahi) hw_in = fmin(lo_in, up_in) - SS_MARGIN_DEG;
+            up = a1;
+            up_out = lo_out;
+            up_in = lo_in;
+            double s1 = (a1 / 90.0 - ylo) / (yhi - ylo), s2 = (a2 / 90.0 - ylo) / (yhi - ylo);
             for (int o = 0; o < 4; o++) {
-                int64_t p1 = -1, p2 = -1;
-                double band_lo = 1.0, band_hi = 0.0;
-                for (int k = 0; k < SS_SLICES; k++) {
-                    double xa, xb;
-                    if (!quadrant_window(ra0, hw[k], o, &xa, &xb)) continue;
-                    xa -= 1e-12;
-                    xb += 1e-12;
-                    double s1 = (bnd[k] / 90.0 - ylo) / (yhi - ylo), s2 = (bnd[k + 1] / 90.0 - ylo) / (yhi - ylo);
-                    int64_t q1 = pos_in_band(j, xa, s1), q2 = pos_in_band(j, xa, s2);
-                    int64_t r1 = pos_in_band(j, xb, s1), r2 = pos_in_band(j, xb, s2);
-                    int64_t lo = q1 < q2 ? q1 : q2, hi = r1 > r2 ? r1 : r2;
-                    if (p1 < 0 || lo < p1) p1 = lo;
-                    if (hi > p2) p2 = hi;
-                }
-                if (p1 < 0 || !quadrant_window(ra0, hw_band, o, &band_lo, &band_hi)) continue;
-                ss_run r = {north ? o : o + 4, j, p1, p2, 90.0 * o + 90.0 * band_lo - 1e-10,
-                            90.0 * o + 90.0 * band_hi + 1e-10, 1.0, 0.0};
+                double xa, xb;
+                if (!quadrant_window(ra0, hw, o, &xa, &xb)) continue;
+                double ea = xa - 1e-12, eb = xb + 1e-12;
+                int64_t q1 = pos_in_band(j, ea, s1), q2 = pos_in_band(j, ea, s2);
+                int64_t r1 = pos_in_band(j, eb, s1), r2 = pos_in_band(j, eb, s2);
+                ss_run r = {north ? o : o + 4, j, q1 < q2 ? q1 : q2, r1 > r2 ? r1 : r2,
+                            90.0 * o + 90.0 * xa - 1e-10, 90.0 * o + 90.0 * xb + 1e-10, 1.0, 0.0};
                 if (!inner_window(ra0, hw_in, o, &r.in_lo, &r.in_hi)) {
                     r.in_lo = 1.0;
                     r.in_hi = 0.0;

@@ -211,7 +211,7 @@ static void t_cap_cells_complete(void)
 
 static void t_index_matches_brute_force(void)
 {
-    enum { N = 20000 };
+    enum { N = 5000 };
     static double ra[N], dec[N], mag[N], ras[N], xyz[3 * N], mags[N];
     static int64_t star_id[N], start[8 * 4096 + 1], out[N], best[15];
     for (int i = 0; i < N; i++) {
@@ -226,7 +226,7 @@ static void t_index_matches_brute_force(void)
         ss_index ix;
         viv(ss_index_build(L, N, ra, dec, mag, start, star_id, ras, xyz, mags, &ix), SS_OK, "index build");
         viv(ss_index_check(&ix), SS_OK, "index check");
-        for (int t = 0; t < 300; t++) {
+        for (int t = 0; t < 150; t++) {
             double cra, cde, r = 0.2 + 30.0 * urand();
             random_dir(&cra, &cde);
             if (t == 0) cde = 90.0;

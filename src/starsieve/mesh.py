@@ -39,7 +39,7 @@ def _radec(ra_deg, dec_deg):
     bad = ~np.isfinite(ra) | ~(np.abs(dec) <= 90.0)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ParameterError(f"position {i}: (ra_deg, dec_deg) = ({ra[i]!r}, {dec[i]!r}) is not a finite RA "
+        raise ParameterError(f"position {i}: (ra_deg, dec_deg) = ({float(ra[i])!r}, {float(dec[i])!r}) is not a finite RA "
                              "with Dec in [-90, 90]")
     return ra, dec
 

@@ -1,0 +1,151 @@
+import numpy as np
+import pytest
+from hypothesis import example, given, settings, strategies as st
+
+from starsieve import ParameterError
+from starsieve.geometry import angular_separation_deg
+from starsieve.mesh import Mesh, MeshIndex, auto_level
+
+
+def test_paper_example():
+    # seed 001: level 3, the point (45, 35) has code (0, 2, 3), RA 22.5-67.5, Dec 22.5-45
+    m = Mesh(3)
+    c = m.locate(45.0, 35.0)
+    assert [int(a[0]) for a in m.code(c)] == [0, 2, 3]
+    assert [float(b[0]) for b in m.bounds(c)] == [22.5, 67.5, 22.5, 45.0]
+    # the band Dec 22.5-45 holds five cells with these RA ranges
+    ids = m.from_code(np.zeros(5), np.full(5, 2), np.arange(1, 6))
+    lo, hi, dlo, dhi = m.bounds(ids)
+    assert list(zip(lo, hi)) == [(0, 22.5), (0, 45), (22.5, 67.5), (45, 90), (67.5, 90)]
+    assert np.all(dlo == 22.5) and np.all(dhi == 45)
+
+
+@pytest.mark.parametrize("level", range(1, 9))
+def test_cells_bands_and_areas(level):
+    m = Mesh(level)
+    assert m.n_cells == 8 * 4 ** (level - 1)
+    ids = np.arange(m.n_cells)
+    o, la, lo = m.code(ids)
+    n = 2 ** (level - 1)
+    # band j from the pole (lat code n - j) holds 2j + 1 cells in each octant
+    counts = np.bincount(la[o == 0], minlength=n + 1)[1:]
+    assert counts.tolist() == [2 * (n - code) + 1 for code in range(1, n + 1)]
+    assert np.array_equal(m.from_code(o, la, lo), ids)
+    area = m.area(ids)
+    assert area.sum() == pytest.approx(4 * np.pi, rel=1e-12)
+    assert np.all(area > 0)
+    # latitude bands of equal height
+    _, _, dlo, dhi = m.bounds(ids)
+    assert np.allclose(dhi - dlo, 90.0 / n)
+
+
+def test_area_by_monte_carlo():
+    m = Mesh(4)
+    rng = np.random.default_rng(0)
+    k = 2_000_000
+    ra, dec = rng.random(k) * 360, np.degrees(np.arcsin(rng.random(k) * 2 - 1))
+    counts = np.bincount(m.locate(ra, dec), minlength=m.n_cells)
+    expected = k * m.area(np.arange(m.n_cells)) / (4 * np.pi)
+    assert np.all(np.abs(counts - expected) <= 5 * np.sqrt(expected))  # 5 sigma per cell
+
+
+@settings(max_examples=300, derandomize=True)
+@given(st.integers(1, 12), st.floats(0, 359.9999999), st.floats(-90, 90))
+@example(5, 0.0, 90.0)
+@example(5, 90.0, 0.0)
+@example(5, 359.9999999, -90.0)
+@example(12, 45.0, 89.99999)
+def test_every_direction_in_exactly_its_bounds(level, ra, dec):
+    m = Mesh(level)
+    c = m.locate(ra, dec)
+    ra_min, ra_max, dec_min, dec_max = (b[0] for b in m.bounds(c))
+    assert dec_min - 1e-9 <= dec <= dec_max + 1e-9
+    assert ra_min - 1e-9 <= ra <= ra_max + 1e-9 or abs(dec) > 90 - 90 / 2 ** (level - 1)
+
+
+@settings(max_examples=150, derandomize=True, deadline=None)
+@given(st.integers(1, 9), st.floats(0, 359.999), st.floats(-90, 90), st.floats(0.05, 45))
+@example(6, 0.0, 90.0, 10.5468)
+@example(6, 180.0, -89.5, 10.5468)
+@example(6, 359.99, 0.0, 5.66)
+@example(3, 45.0, 0.0, 45.0)
+def test_cap_cells_complete(level, ra, dec, radius):
+    m = Mesh(level)
+    cells = m.cap_cells(ra, dec, radius)
+    assert np.all(np.diff(cells) > 0)
+    rng = np.random.default_rng(int(ra * 1000) % 2**32)
+    # points in the cap (uniform in area) must all land in listed cells
+    k = 4000
+    rho = np.degrees(np.arccos(1 - rng.random(k) * (1 - np.cos(np.radians(radius)))))
+    phi = rng.random(k) * 2 * np.pi
+    from starsieve.geometry import radec_to_unit, sensor_axes, unit_to_radec
+    b, u, v = sensor_axes(np.array([ra]), np.array([dec]), np.array([0.0]))
+    pts = (np.cos(np.radians(rho))[:, None] * b + np.sin(np.radians(rho))[:, None] *
+           (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
+    pra, pdec = unit_to_radec(pts)
+    assert np.isin(m.locate(pra, pdec), cells).all()
+
+
+RNG = np.random.default_rng(8)
+N = 20000
+SRA = RNG.random(N) * 360
+SDEC = np.degrees(np.arcsin(RNG.random(N) * 2 - 1))
+SRA[:4], SDEC[:4] = [0, 90, 0, 359.9999], [90, -90, 0, 0]
+SMAG = np.round(RNG.random(N) * 9, 1)
+INDEXES = {L: MeshIndex(SRA, SDEC, SMAG, level=L) for L in (1, 4, 7)}
+
+
+@settings(max_examples=150, derandomize=True, deadline=None)
+@given(st.sampled_from([1, 4, 7]), st.floats(0, 359.999), st.floats(-90, 90), st.floats(0.1, 45))
+@example(4, 0.0, 90.0, 10.5468)
+@example(4, 0.0, -90.0, 5.66)
+@example(7, 359.9, 0.1, 8.0)
+@example(7, 0.05, -0.1, 8.0)
+def test_index_queries_equal_brute_force(level, ra, dec, radius):
+    ix = INDEXES[level]
+    sep = angular_separation_deg(SRA, SDEC, ra, dec)
+    rim = set(np.flatnonzero(np.abs(sep - radius) < 1e-9))
+    got = ix.cone(ra, dec, radius)
+    assert np.all(np.diff(got) > 0)  # sorted, no duplicates
+    assert set(got) ^ set(np.flatnonzero(sep <= radius)) <= rim
+    assert ix.count_batch([ra], [dec], radius)[0] == got.size
+    bright = ix.brightest(ra, dec, radius, 15)
+    assert bright.tolist() == got[np.lexsort((got, SMAG[got]))][:15].tolist()
+
+
+def test_batch_unsorted_is_the_same_set():
+    ix = INDEXES[4]
+    ra, dec = RNG.random(200) * 360, RNG.random(200) * 180 - 90
+    a_off, a = ix.cone_batch(ra, dec, 12.0)
+    b_off, b = ix.cone_batch(ra, dec, 12.0, sort=False)
+    assert np.array_equal(a_off, b_off)
+    for k in range(200):
+        assert sorted(b[b_off[k]:b_off[k + 1]]) == a[a_off[k]:a_off[k + 1]].tolist()
+
+
+def test_candidates_per_hit_at_auto_level():
+    ix = MeshIndex(SRA, SDEC, SMAG, radius_deg=10.5468)
+    ra, dec = RNG.random(2000) * 360, np.degrees(np.arcsin(RNG.random(2000) * 2 - 1))
+    ix.count_batch(ra, dec, 10.5468)
+    cells, candidates, hits = ix.last_stats
+    assert hits > 0 and candidates / hits <= 1.5
+
+
+def test_bad_arguments():
+    with pytest.raises(ParameterError, match="level = 0 is out of range"):
+        Mesh(0)
+    with pytest.raises(ParameterError, match="level = 17"):
+        Mesh(17)
+    with pytest.raises(ParameterError, match=r"\(ra_deg, dec_deg\) = \(10.0, 91.0\)"):
+        Mesh(3).locate(10.0, 91.0)
+    with pytest.raises(ParameterError, match="cell id 128 is out of range"):
+        Mesh(3).bounds(128)
+    with pytest.raises(ParameterError, match="radius_deg = 0"):
+        Mesh(3).cap_cells(0, 0, 0)
+    with pytest.raises(ParameterError, match=r"code \(0, 5, 1\)"):
+        Mesh(3).from_code(0, 5, 1)
+
+
+def test_auto_level_follows_radius_and_density():
+    assert auto_level(10**6, 10.5) > auto_level(10**6, 40)
+    assert auto_level(100, 1.0) <= auto_level(10**6, 1.0)
