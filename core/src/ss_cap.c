@@ -239,13 +239,6 @@ int ss_mesh_cap_cells(int level, double ra_deg, double dec_deg, double radius_de
     *count = x.count;
     if (x.count > x.capacity) return SS_ETRUNC;
     /* runs come hemisphere by hemisphere, band by band: put ids in order */
-    for (int64_t i = 1; i < x.count; i++) {
-        int64_t v = cells[i], k = i - 1;
-        while (k >= 0 && cells[k] > v) {
-            cells[k + 1] = cells[k];
-            k--;
-        }
-        cells[k + 1] = v;
-    }
+    ss_sort_i64(cells, x.count);
     return SS_OK;
 }

@@ -60,7 +60,7 @@ static void sift_ids(int64_t *a, int64_t start, int64_t end)
     }
 }
 
-static void sort_ids(int64_t *a, int64_t n)
+void ss_sort_i64(int64_t *a, int64_t n)
 {
     if (n < 32) { /* short cone results: insertion sort */
         for (int64_t i = 1; i < n; i++) {
@@ -302,7 +302,7 @@ static int cone(const ss_index *ix, double ra_deg, double dec_deg, double radius
     *count = q.count;
     add_stats(stats, &q.st);
     if (q.count > q.capacity) return SS_ETRUNC;
-    if (sorted) sort_ids(out, q.count);
+    if (sorted) ss_sort_i64(out, q.count);
     return SS_OK;
 }
 

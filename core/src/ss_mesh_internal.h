@@ -31,6 +31,9 @@ typedef struct {
 typedef int (*ss_run_visitor)(void *ctx, const ss_run *run);
 int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_run_visitor visit, void *ctx);
 
+/* Ascending sort in place (insertion for short arrays, else heapsort). */
+void ss_sort_i64(int64_t *a, int64_t n);
+
 static inline int64_t ss_cells_per_octant(int level) { return (int64_t)1 << (2 * (level - 1)); }
 
 #endif
