@@ -65,11 +65,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=20000)
     ap.add_argument("--sizes", default="5000,100000,1000000")
+    ap.add_argument("--no-bigsky", action="store_true", help="skip the Big Sky file even if present")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     skies = [(f"uniform {int(float(s))}", *uniform(int(float(s)), rng)) for s in args.sizes.split(",")]
     bigsky = Path(__file__).resolve().parents[2] / "shared" / "data" / "bigsky.0.4.0.stars.mag11.parquet"
-    if bigsky.exists():
+    if bigsky.exists() and not args.no_bigsky:
         from starsieve.readers import read_parquet
         cat = read_parquet(bigsky)
         skies.append((f"bigsky {len(cat)}", cat.ra_deg, cat.dec_deg))

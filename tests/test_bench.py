@@ -1,0 +1,31 @@
+"""One fast run of each benchmark script, so they keep working (they are not timed here)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def run(script, *args):
+    p = subprocess.run([sys.executable, str(BENCH / script), *args], capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return p.stdout
+
+
+def test_bench_build_smoke():
+    out = run("bench_build.py", "--samples", "2000", "--repeat", "1")
+    assert "identical" in out and "DIFFERENT" not in out
+
+
+def test_bench_cone_smoke():
+    pytest.importorskip("healpy")
+    out = run("bench_cone.py", "--queries", "200", "--sizes", "3000", "--no-bigsky")
+    assert "uniform 3000" in out and "DIFFER" not in out
+
+
+def test_bench_locate_smoke():
+    pytest.importorskip("healpy")
+    assert "ratio" in run("bench_locate.py", "--n", "10000")
