@@ -154,6 +154,15 @@ int ss_split_cell(int level, int64_t cell, int *octant, int64_t *band, int64_t *
     return SS_OK;
 }
 
+/* Octant, band and shape of a cell; status as ss_split_cell. */
+static int shape_of(int level, int64_t cell, int *octant, int64_t *band, ss_shape *s)
+{
+    int64_t pos;
+    int st = ss_split_cell(level, cell, octant, band, &pos);
+    if (!st) ss_cell_shape(level, *band, pos, s);
+    return st;
+}
+
 static int locate_xy_octant(int level, double ra_deg, double dec_deg, int64_t *cell)
 {
     double ra = fmod(ra_deg, 360.0);
@@ -218,14 +227,13 @@ int ss_mesh_vertices(int level, int64_t cell, double ra_deg[3], double dec_deg[3
 {
     if (!ra_deg || !dec_deg) return SS_ENULL;
     int octant;
-    int64_t band, pos;
-    int st = ss_split_cell(level, cell, &octant, &band, &pos);
+    int64_t band;
+    ss_shape s;
+    int st = shape_of(level, cell, &octant, &band, &s);
     if (st) {
         for (int a = 0; a < 3; a++) ra_deg[a] = dec_deg[a] = 0.0;
         return st;
     }
-    ss_shape s;
-    ss_cell_shape(level, band, pos, &s);
     double ra0 = 90.0 * (octant % 4), sign = octant < 4 ? 1.0 : -1.0;
     if (band == 0) {
         ra_deg[0] = ra0;
@@ -254,11 +262,10 @@ int ss_mesh_bounds(int level, int64_t cell, double *ra_min, double *ra_max, doub
     if (!ra_min || !ra_max || !dec_min || !dec_max) return SS_ENULL;
     *ra_min = *ra_max = *dec_min = *dec_max = 0.0;
     int octant;
-    int64_t band, pos;
-    int st = ss_split_cell(level, cell, &octant, &band, &pos);
-    if (st) return st;
+    int64_t band;
     ss_shape s;
-    ss_cell_shape(level, band, pos, &s);
+    int st = shape_of(level, cell, &octant, &band, &s);
+    if (st) return st;
     double ra0 = 90.0 * (octant % 4);
     *ra_min = ra0 + 90.0 * fmin(s.xb[0], s.xt[0]);
     *ra_max = ra0 + 90.0 * fmax(s.xb[1], s.xt[1]);
@@ -285,11 +292,10 @@ int ss_mesh_area(int level, int64_t cell, double *area_sr)
     if (!area_sr) return SS_ENULL;
     *area_sr = 0.0;
     int octant;
-    int64_t band, pos;
-    int st = ss_split_cell(level, cell, &octant, &band, &pos);
-    if (st) return st;
+    int64_t band;
     ss_shape s;
-    ss_cell_shape(level, band, pos, &s);
+    int st = shape_of(level, cell, &octant, &band, &s);
+    if (st) return st;
     /* width in RA (rad) is linear in Dec across the band; the area is
      * symmetric between hemispheres */
     double d0 = 0.5 * SS_PI * s.ylo, d1 = 0.5 * SS_PI * s.yhi;

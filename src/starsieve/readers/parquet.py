@@ -72,9 +72,7 @@ def read_parquet(path, columns=None, epoch_yr=None):
                 raise CatalogFormatError(path, None, "epoch_year", list(epochs[:3]),
                                          "mixed epochs; propagate the file to one epoch first")
             epoch_yr = float(epochs[0])
-    # Parquet has no lines: report a bad value by its row (1-based) in the field name.
-    for name in ("ra_deg", "dec_deg", "vmag"):
-        data[name] = np.asarray(data[name])
+    # Parquet has no lines: a bad value is reported by its row (1-based) as the "line".
     return Catalog.from_columns(path, rows=np.arange(1, table.num_rows + 1), epoch_yr=float(epoch_yr),
                                 source=f"Parquet: {path}", source_sha256=sha256_of(path), notes=tuple(notes),
                                 **data)

@@ -6,7 +6,6 @@ Every step takes a :class:`~starsieve.catalog.Catalog` and returns a
 
 from __future__ import annotations
 
-
 from .brightest_per_fov import brightest_per_fov
 from .close_pairs import PAIR_POLICIES, close_pairs
 from .magnitude_limit import magnitude_limit
