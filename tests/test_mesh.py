@@ -78,7 +78,7 @@ def test_cap_cells_complete(level, ra, dec, radius):
     k = 4000
     rho = np.degrees(np.arccos(1 - rng.random(k) * (1 - np.cos(np.radians(radius)))))
     phi = rng.random(k) * 2 * np.pi
-    from starsieve.geometry import radec_to_unit, sensor_axes, unit_to_radec
+    from starsieve.geometry import sensor_axes, unit_to_radec
     b, u, v = sensor_axes(np.array([ra]), np.array([dec]), np.array([0.0]))
     pts = (np.cos(np.radians(rho))[:, None] * b + np.sin(np.radians(rho))[:, None] *
            (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))

@@ -34,7 +34,7 @@ static int64_t clamp64(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo :
 
 void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
 {
-    double w = 1.0 - y, yp, l0, l1, l2, lam1, lam2;
+    double w = 1.0 - y, yp, l0, l1, lam1, lam2;
     int e, q, region;
     int64_t N, kv, k, jb, fa, row_cells_a, inv;
 
@@ -66,9 +66,7 @@ void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
         lam1 = x - 0.5 * lam2;
     }
     l1 = lam1 * (double)N;
-    l2 = lam2 * (double)N;
-    l0 = (double)N - l1 - l2;
-    (void)l2;
+    l0 = (double)N - l1 - lam2 * (double)N;
     k = (region == 1) ? N - 1 - kv : kv; /* lattice row of the band */
     jb = clamp64((int64_t)floor(l1), 0, N - 1 - k);
     fa = (int64_t)floor(l0);

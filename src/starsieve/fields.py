@@ -8,8 +8,6 @@ use only this class.
 
 from __future__ import annotations
 
-import numpy as np
-
 from .mesh import MeshIndex
 
 __all__ = ["FieldIndex"]

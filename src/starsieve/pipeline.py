@@ -61,7 +61,8 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
         steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
         steps.append(brightest_per_fov(steps[-1].catalog, s, ra, dec, progress=progress))
         nav = steps[-1].catalog
-        counts = FieldIndex(nav.ra_deg, nav.dec_deg).count_batch(ra, dec, s.circumscribed_radius_deg)
+        radius = s.circumscribed_radius_deg
+        counts = FieldIndex(nav.ra_deg, nav.dec_deg, radius_deg=radius).count_batch(ra, dec, radius)
         deficient = int(np.count_nonzero(counts < s.min_stars))
         rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
                        "fewest_in_sampled_field": int(counts.min()), "fields_below_min_stars": deficient})

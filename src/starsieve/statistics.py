@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .fields import FieldIndex
-from .geometry import chord_for_angle, in_rectangle, radec_to_unit, sensor_axes
+from .geometry import chord_for_angle, in_rectangle, sensor_axes
 
 __all__ = ["field_counts", "summarize_counts", "stars_around", "pair_database", "PERCENTILES", "W_THRESHOLD"]
 
@@ -26,7 +26,7 @@ def field_counts(catalog, sensor, ra_deg, dec_deg, roll_deg):
     Shapes: 'circumscribed', 'inscribed', 'rectangle' (for a circular sensor
     the rectangle is its circle).
     """
-    index = FieldIndex(catalog.ra_deg, catalog.dec_deg)
+    index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
     xyz = catalog.unit_vectors()
     out = {"circumscribed": [], "inscribed": [], "rectangle": []}
     for lo in range(0, len(ra_deg), CHUNK):

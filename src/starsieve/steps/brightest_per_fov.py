@@ -23,9 +23,9 @@ def brightest_per_fov(catalog, sensor, ra_deg, dec_deg, progress=None):
     Returns the step result; the record counts the boresights and how many
     fields held fewer than N_B stars.
     """
-    index = FieldIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag)
-    chosen = np.zeros(len(catalog), dtype=bool)
     radius = sensor.circumscribed_radius_deg
+    index = FieldIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, radius_deg=radius)
+    chosen = np.zeros(len(catalog), dtype=bool)
     short = 0
     for lo in range(0, len(ra_deg), CHUNK):
         hi = min(lo + CHUNK, len(ra_deg))
