@@ -10,7 +10,7 @@ setup(
             sources=["src/starsieve/_core.c", "core/src/ss_mesh.c", "core/src/ss_cap.c", "core/src/ss_index.c",
                      "core/src/ss_status.c"],
             include_dirs=["core/include", numpy.get_include()],
-            extra_compile_args=["-std=c99", "-O2"],
+            extra_compile_args=["-std=c99", "-O3"],
         )
     ]
 )

@@ -58,6 +58,15 @@ int64_t ss_mesh_n_cells(int level);
 int ss_mesh_locate(int level, double ra_deg, double dec_deg, int64_t *cell);
 
 /*
+ * ss_mesh_locate_batch: ss_mesh_locate for n directions.
+ *   Returned: cells[n]; *done = directions located (n on success)
+ *   Status:   SS_OK, SS_ELEVEL, SS_ENULL, or SS_EDOMAIN with *done the
+ *             first bad direction
+ */
+int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const double *dec_deg, int64_t *cells,
+                         int64_t *done);
+
+/*
  * ss_mesh_locate_vec: as ss_mesh_locate for a vector (x, y, z), any length > 0.
  */
 int ss_mesh_locate_vec(int level, const double xyz[3], int64_t *cell);

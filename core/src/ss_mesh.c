@@ -13,6 +13,7 @@
  * then barycentric floors in A, B or C.
  */
 #include <math.h>
+#include <string.h>
 
 #include "ss_mesh_internal.h"
 #include "starsieve.h"
@@ -32,23 +33,41 @@ static const double TRI[3][3][2] = {
 
 static int64_t clamp64(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
+/* floor for |v| < 2^62, without a libm call */
+static inline int64_t ifloor(double v)
+{
+    int64_t t = (int64_t)v;
+    return t - (v < (double)t);
+}
+
+/* q = halvings of the pole cell above a point at w = 1 - y in (0, 1]: the
+ * point is in the lower half of pole cell q when w is in (2^-(q+1), 2^-q].
+ * Read off the IEEE exponent: w = 1.f * 2^E gives q = -E - 1, or -E when
+ * f = 0 (w a power of two). */
+static inline int halvings(double w)
+{
+    uint64_t bits;
+    memcpy(&bits, &w, sizeof bits);
+    int e = (int)((bits >> 52) & 0x7ff) - 1023;
+    return (bits & 0xfffffffffffffULL) ? -e - 1 : -e;
+}
+
 void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
 {
     double w = 1.0 - y, yp, l0, l1, lam1, lam2;
-    int e, q, region;
+    int q, region;
     int64_t N, kv, k, jb, fa, row_cells_a, inv;
 
     *band = 0;
     *pos = 0;
     if (level == 1 || w <= 0.0) return;
-    /* q = floor(-log2 w): halvings of the pole cell above the point. */
-    double m = frexp(w, &e); /* w = m 2^e, m in [0.5, 1) */
-    q = (m == 0.5) ? 1 - e : -e;
+    if (w < 1e-300) return; /* subnormal: far inside the smallest pole cell */
+    q = halvings(w);
     if (q >= level - 1) return; /* inside the smallest pole cell */
-    yp = 1.0 - ldexp(w, q);    /* y in the halved pole cell, [0, 1/2) */
+    yp = 1.0 - w * (double)((int64_t)1 << q); /* y in the halved pole cell, [0, 1/2) */
     if (yp < 0.0) yp = 0.0;
     N = (int64_t)1 << (level - q - 2); /* rows of A, B, C */
-    kv = clamp64((int64_t)floor(2.0 * yp * (double)N), 0, N - 1);
+    kv = clamp64(ifloor(2.0 * yp * (double)N), 0, N - 1);
     if (x < 0.0) x = 0.0;
     if (x > 1.0) x = 1.0;
     if (x + yp < 0.5) region = 0;
@@ -68,9 +87,9 @@ void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
     l1 = lam1 * (double)N;
     l0 = (double)N - l1 - lam2 * (double)N;
     k = (region == 1) ? N - 1 - kv : kv; /* lattice row of the band */
-    jb = clamp64((int64_t)floor(l1), 0, N - 1 - k);
-    fa = (int64_t)floor(l0);
-    inv = (jb <= N - 2 - k) && (fa + jb <= N - 2 - k);
+    jb = clamp64(ifloor(l1), 0, N - 1 - k);
+    fa = ifloor(l0);
+    inv = (jb <= N - 2 - k) & (fa + jb <= N - 2 - k);
     row_cells_a = 2 * (N - kv) - 1;
     *band = 2 * N - 1 - kv;
     *pos = 2 * jb + inv;
@@ -161,19 +180,22 @@ static int shape_of(int level, int64_t cell, int *octant, int64_t *band, ss_shap
     return st;
 }
 
-static int locate_xy_octant(int level, double ra_deg, double dec_deg, int64_t *cell)
+static inline int64_t locate_valid(int level, double ra_deg, double dec_deg)
 {
-    double ra = fmod(ra_deg, 360.0);
-    if (ra < 0.0) ra += 360.0;
-    if (ra >= 360.0) ra = 0.0;
-    int quad = (int)(ra / 90.0);
+    double ra = ra_deg;
+    if (!(ra >= 0.0 && ra < 360.0)) { /* the common case needs no fmod */
+        ra = fmod(ra, 360.0);
+        if (ra < 0.0) ra += 360.0;
+        if (ra >= 360.0) ra = 0.0;
+    }
+    double t = ra * (1.0 / 90.0);
+    int quad = (int)t;
     if (quad > 3) quad = 3;
-    double x = (ra - 90.0 * quad) / 90.0, y = fabs(dec_deg) / 90.0;
+    double x = (ra - 90.0 * quad) * (1.0 / 90.0), y = fabs(dec_deg) * (1.0 / 90.0);
     int64_t band, pos;
     ss_locate_xy(level, x, y, &band, &pos);
     int octant = quad + (dec_deg < 0.0 ? 4 : 0);
-    *cell = (int64_t)octant * ss_cells_per_octant(level) + band * band + pos;
-    return SS_OK;
+    return (int64_t)octant * ss_cells_per_octant(level) + band * band + pos;
 }
 
 int ss_mesh_locate(int level, double ra_deg, double dec_deg, int64_t *cell)
@@ -182,7 +204,27 @@ int ss_mesh_locate(int level, double ra_deg, double dec_deg, int64_t *cell)
     *cell = 0;
     if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
     if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
-    return locate_xy_octant(level, ra_deg, dec_deg, cell);
+    *cell = locate_valid(level, ra_deg, dec_deg);
+    return SS_OK;
+}
+
+int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const double *dec_deg, int64_t *cells,
+                         int64_t *done)
+{
+    if (!done) return SS_ENULL;
+    *done = 0;
+    if (n > 0 && (!ra_deg || !dec_deg || !cells)) return SS_ENULL;
+    if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
+    for (int64_t i = 0; i < n; i++) {
+        double ra = ra_deg[i], dec = dec_deg[i];
+        if (!isfinite(ra) || !(dec >= -90.0 && dec <= 90.0)) {
+            *done = i;
+            return SS_EDOMAIN;
+        }
+        cells[i] = locate_valid(level, ra, dec);
+    }
+    *done = n;
+    return SS_OK;
 }
 
 int ss_mesh_locate_vec(int level, const double xyz[3], int64_t *cell)
@@ -193,7 +235,8 @@ int ss_mesh_locate_vec(int level, const double xyz[3], int64_t *cell)
     double rxy = hypot(xyz[0], xyz[1]);
     if (!isfinite(rxy) || !isfinite(xyz[2]) || (rxy == 0.0 && xyz[2] == 0.0)) return SS_EDOMAIN;
     double ra = atan2(xyz[1], xyz[0]) * SS_RAD2DEG, dec = atan2(xyz[2], rxy) * SS_RAD2DEG;
-    return locate_xy_octant(level, ra, dec, cell);
+    *cell = locate_valid(level, ra, dec);
+    return SS_OK;
 }
 
 int ss_mesh_code(int level, int64_t cell, int *octant, int *lat_code, int *lon_code)

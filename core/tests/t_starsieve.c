@@ -270,6 +270,45 @@ static void t_index_matches_brute_force(void)
     }
 }
 
+static void t_locate_batch(void)
+{
+    /* the batch equals one-by-one locate, on band edges, quadrant edges and
+     * wrapped RA included, and names the first bad direction */
+    enum { M = 64 };
+    double ra[M], dec[M];
+    int64_t cells[M], done, one;
+    for (int L = 1; L <= SS_MAX_LEVEL; L += 3) {
+        int64_t n = (int64_t)1 << (L - 1);
+        for (int i = 0; i < M; i++) {
+            int64_t j = i % (n + 1);
+            ra[i] = (i % 4) * 90.0 + (i % 3 == 0 ? 0.0 : (i % 3 == 1 ? -360.0 : 1e-13));
+            dec[i] = (i % 2 ? -1.0 : 1.0) * 90.0 * (1.0 - (double)j / (double)n);
+        }
+        viv(ss_mesh_locate_batch(L, M, ra, dec, cells, &done), SS_OK, "batch status");
+        viv(done, M, "batch done");
+        for (int i = 0; i < M; i++) {
+            ss_mesh_locate(L, ra[i], dec[i], &one);
+            viv(cells[i], one, "batch == single");
+            int oct;
+            int64_t band, pos;
+            ss_shape s;
+            ss_split_cell(L, one, &oct, &band, &pos);
+            ss_cell_shape(L, band, pos, &s);
+            double y = fabs(dec[i]) / 90.0;
+            checks++;
+            if (!(y >= s.ylo - 1e-15 && y <= s.yhi + 1e-15)) {
+                failures++;
+                printf("FAIL band edge: level %d dec %.17g in band %lld [%g, %g]\n", L, dec[i], (long long)band,
+                       s.ylo, s.yhi);
+            }
+        }
+    }
+    dec[3] = NAN;
+    viv(ss_mesh_locate_batch(5, M, ra, dec, cells, &done), SS_EDOMAIN, "batch bad direction");
+    viv(done, 3, "batch names the first bad direction");
+    viv(ss_mesh_locate_batch(5, 1, NULL, dec, cells, &done), SS_ENULL, "batch NULL input");
+}
+
 static void t_bad_input(void)
 {
     int64_t cell = 99, count = 99, buf[4];
@@ -297,6 +336,7 @@ int main(void)
     t_locate_agrees_with_shapes();
     t_cap_cells_complete();
     t_index_matches_brute_force();
+    t_locate_batch();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

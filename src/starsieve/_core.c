@@ -49,12 +49,14 @@ static PyObject *py_locate(PyObject *self, PyObject *args)
     if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, n, 0, "dec") ||
         check(out, NPY_INT64, n, 1, "out"))
         return NULL;
-    int st = SS_OK;
+    int st;
+    int64_t done = 0;
     Py_BEGIN_ALLOW_THREADS
-    for (npy_intp i = 0; i < n && st == SS_OK; i++) st = ss_mesh_locate(level, F64(ra)[i], F64(dec)[i], I64(out) + i);
+    st = ss_mesh_locate_batch(level, (int64_t)n, F64(ra), F64(dec), I64(out), &done);
     Py_END_ALLOW_THREADS
-    if (st) return raise_status(st), NULL;
-    Py_RETURN_NONE;
+    if (st && st != SS_EDOMAIN) return raise_status(st), NULL;
+    /* the index of the first bad direction, or -1 */
+    return PyLong_FromLongLong(st ? (long long)done : -1LL);
 }
 
 static PyObject *py_cell_info(PyObject *self, PyObject *args)

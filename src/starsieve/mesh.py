@@ -31,16 +31,24 @@ def _radius(radius_deg):
     return r
 
 
-def _radec(ra_deg, dec_deg):
+def _as_radec(ra_deg, dec_deg):
     ra = np.ascontiguousarray(np.atleast_1d(ra_deg), dtype=np.float64).ravel()
     dec = np.ascontiguousarray(np.atleast_1d(dec_deg), dtype=np.float64).ravel()
     if ra.shape != dec.shape:
         raise ParameterError(f"ra_deg and dec_deg differ in length ({ra.size} and {dec.size})")
+    return ra, dec
+
+
+def _bad_position(ra, dec, i):
+    return ParameterError(f"position {i}: (ra_deg, dec_deg) = ({float(ra[i])!r}, {float(dec[i])!r}) is not a finite RA "
+                          "with Dec in [-90, 90]")
+
+
+def _radec(ra_deg, dec_deg):
+    ra, dec = _as_radec(ra_deg, dec_deg)
     bad = ~np.isfinite(ra) | ~(np.abs(dec) <= 90.0)
     if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ParameterError(f"position {i}: (ra_deg, dec_deg) = ({float(ra[i])!r}, {float(dec[i])!r}) is not a finite RA "
-                             "with Dec in [-90, 90]")
+        raise _bad_position(ra, dec, int(np.flatnonzero(bad)[0]))
     return ra, dec
 
 
@@ -61,9 +69,11 @@ class Mesh:
 
     def locate(self, ra_deg, dec_deg):
         """Cell ids (int64) of directions."""
-        ra, dec = _radec(ra_deg, dec_deg)
+        ra, dec = _as_radec(ra_deg, dec_deg)
         out = np.empty(ra.size, dtype=np.int64)
-        _core.locate(self.level, ra, dec, out)
+        bad = _core.locate(self.level, ra, dec, out)  # the core checks each direction
+        if bad >= 0:
+            raise _bad_position(ra, dec, bad)
         return out
 
     def _cells(self, ids):
