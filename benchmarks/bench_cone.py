@@ -29,14 +29,14 @@ def uniform(n, rng):
 
 
 def timed(fn, min_time=0.5):
-    n, total = 0, 0.0
-    out = None
+    """Best time of repeated calls over at least ``min_time`` s (the machine is shared and noisy)."""
+    best, total, out = float("inf"), 0.0, None
     while total < min_time:
         t = time.perf_counter()
         out = fn()
-        total += time.perf_counter() - t
-        n += 1
-    return total / n, out
+        dt = time.perf_counter() - t
+        best, total = min(best, dt), total + dt
+    return best, out
 
 
 class HealpyBuckets:
@@ -79,22 +79,25 @@ def main(argv=None):
           f"{'healpy q/s':>11}{'ratio':>7}{'cand/hit':>9}")
     for name, ra, dec in skies:
         tree = cKDTree(radec_to_unit(ra, dec))
+        # the same centres for every method: fewer for the big skies, where
+        # cKDTree and the Python lists it returns are slow
+        nq = min(args.queries, 2000 if ra.size > 200_000 else args.queries)
+        cq = radec_to_unit(qra[:nq], qdec[:nq])
         for r in (5.66, 10.55):
             ix = MeshIndex(ra, dec, radius_deg=r)
-            t_mesh, c_mesh = timed(lambda: ix.cone_batch(qra, qdec, r, sort=False)[0])
-            ix.count_batch(qra, qdec, r)
+            buf = np.empty(1024 + nq * ix._expected_hits(r) * 3 // 2, np.int64)  # reused, as a caller would
+            t_mesh, c_mesh = timed(lambda: ix.cone_batch(qra[:nq], qdec[:nq], r, sort=False, out=buf)[0])
+            ix.count_batch(qra[:nq], qdec[:nq], r)
             cells, cand, hits = ix.last_stats
-            nq = min(args.queries, 2000 if ra.size > 200_000 else args.queries)
-            cq = radec_to_unit(qra[:nq], qdec[:nq])
             t_kd, c_kd = timed(lambda: tree.query_ball_point(cq, chord_for_angle(r), return_length=False), 0.2)
             hb = HealpyBuckets(ra, dec, nside=64 if ra.size > 50_000 else 16)
             nh = min(nq, 1000)
             t_hp, c_hp = timed(lambda: hb.counts(qra[:nh], qdec[:nh], r), 0.2)
-            same = np.array_equal(np.diff(c_mesh)[:nq], [len(x) for x in c_kd]) and \
+            same = np.array_equal(np.diff(c_mesh), [len(x) for x in c_kd]) and \
                 np.array_equal(np.diff(c_mesh)[:nh], c_hp)
-            mq, kq, hq = args.queries / t_mesh, nq / t_kd, nh / t_hp
+            mq, kq, hq = nq / t_mesh, nq / t_kd, nh / t_hp
             print(f"{name:<17}{r:>6.2f}{ix.level:>6}{mq:>11.0f}{kq:>11.0f}{mq / kq:>6.1f}x{hq:>11.0f}"
-                  f"{mq / hq:>6.1f}x{cand / hits:>9.3f}{'' if same else '  COUNTS DIFFER'}")
+                  f"{mq / hq:>6.1f}x{cand / hits:>9.3f}{'' if same else '  COUNTS DIFFER'}", flush=True)
             if not same:
                 return 1
     return 0

@@ -149,3 +149,59 @@ def test_bad_arguments():
 def test_auto_level_follows_radius_and_density():
     assert auto_level(10**6, 10.5) > auto_level(10**6, 40)
     assert auto_level(100, 1.0) <= auto_level(10**6, 1.0)
+
+
+@pytest.mark.parametrize("m", [1, 50, 3000, 20000])
+def test_brightest_union_equals_per_cone_lists(m):
+    # grouped by cell (m >= 64) or not, the union and the counts are those of
+    # one brightest-N query per boresight, poles and the RA wrap included
+    ix = MeshIndex(SRA, SDEC, SMAG, radius_deg=10.5468)
+    rng = np.random.default_rng(m)
+    ra, dec = rng.random(m) * 360, np.degrees(np.arcsin(rng.random(m) * 2 - 1))
+    ra[:3], dec[:3] = [0.0, 10.0, 359.99][:m], [90.0, -90.0, 0.0][:m]
+    off, idx = ix.brightest_batch(ra, dec, 10.5468, 15)
+    want = np.zeros(ix.n_stars, bool)
+    want[idx] = True
+    chosen, counts = ix.brightest_union(ra, dec, 10.5468, 15)
+    assert np.array_equal(chosen, want)
+    assert np.array_equal(counts, np.diff(off))
+
+
+def test_cone_batch_into_a_callers_buffer():
+    ix = MeshIndex(SRA, SDEC, SMAG, radius_deg=8.0)
+    ra, dec = RNG.random(300) * 360, np.degrees(np.arcsin(RNG.random(300) * 2 - 1))
+    want_off, want = ix.cone_batch(ra, dec, 8.0)
+    for size in (10, want.size, want.size + 50):  # too small: grown; big enough: a view of it
+        buf = np.full(size, -1, np.int64)
+        off, got = ix.cone_batch(ra, dec, 8.0, out=buf)
+        assert np.array_equal(off, want_off) and np.array_equal(got, want)
+        assert np.shares_memory(got, buf) == (size >= want.size)
+
+
+@pytest.mark.parametrize("radius", [5.66, 10.5468])
+def test_no_star_missed_or_repeated_over_1e5_cones(radius):
+    # 1e5 random cones plus pole, equator and RA-wrap centres, each against
+    # brute force: the listed stars are inside, distinct, and all of them
+    from starsieve.geometry import radec_to_unit
+    n = 3000
+    ix = MeshIndex(SRA[:n], SDEC[:n], radius_deg=radius)
+    rng = np.random.default_rng(int(radius * 100))
+    m = 100_000
+    ra, dec = rng.random(m) * 360, np.degrees(np.arcsin(rng.random(m) * 2 - 1))
+    special = [(0, 90), (0, -90), (123, 90 - 1e-9), (0, 0), (359.9999, 0), (0, 1e-12), (359.99, -45), (90, 0)]
+    ra[:len(special)], dec[:len(special)] = np.array(special, float).T
+    off, idx = ix.cone_batch(ra, dec, radius, sort=False)
+    stars, cos_r = radec_to_unit(SRA[:n], SDEC[:n]), np.cos(np.radians(radius))
+    for lo in range(0, m, 2500):
+        hi = lo + 2500
+        dots = radec_to_unit(ra[lo:hi], dec[lo:hi]) @ stars.T
+        inside = dots >= cos_r
+        rim = (np.abs(dots - cos_r) < 1e-12).any(axis=1)  # a star on the rim: rounding decides
+        got = idx[off[lo]:off[hi]]
+        cone = np.repeat(np.arange(hi - lo), np.diff(off[lo:hi + 1]))
+        flat = cone * n + got
+        assert np.unique(flat).size == flat.size, "a star listed twice in one cone"
+        ok = inside.ravel()[flat] | rim[cone]
+        assert ok.all(), "a star outside its cone"
+        counts = np.diff(off[lo:hi + 1])
+        assert np.array_equal(counts[~rim], inside.sum(axis=1)[~rim]), "a star missed"

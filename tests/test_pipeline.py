@@ -64,3 +64,21 @@ def test_paper_figures_on_real_catalogs(path):
         assert f["share_below_31"] == pytest.approx(PAPER["share_below_31"][k], abs=0.015)
         assert abs(st["around"]["circumscribed"] - PAPER["around"][k]) <= 4
     assert rep["rounds"] == rep["rounds"][:1]  # the paper's case passes the check at once
+
+
+@pytest.mark.parametrize("min_stars, mag_limit", [(3, 5.6), (7, 5.6), (12, 5.0), (15, 6.5), (15, 8.0)])
+def test_check_from_step3_equals_counting_each_field(embedded_j2000, min_stars, mag_limit):
+    # the check reads step 3's counts when it can; counting the result's
+    # stars in every sampled field gives the same minimum and shortfall (at
+    # V <= 8 every field holds N or more, so the check counts)
+    from starsieve.fields import FieldIndex
+    from starsieve.geometry import random_boresights
+    from starsieve.pipeline import _check
+    from starsieve.steps import brightest_per_fov, close_pairs, magnitude_limit
+    s = Sensor(min_stars=min_stars, mag_limit=mag_limit)
+    ra, dec = random_boresights(np.random.default_rng(3), 20000)
+    cat = close_pairs(magnitude_limit(embedded_j2000, mag_limit).catalog, s.min_sep_deg, "fainter-of-pair").catalog
+    step3 = brightest_per_fov(cat, s, ra, dec)
+    r = s.circumscribed_radius_deg
+    counts = FieldIndex(step3.catalog.ra_deg, step3.catalog.dec_deg, radius_deg=r).count_batch(ra, dec, r)
+    assert _check(step3, s, ra, dec) == (counts.min(), np.count_nonzero(counts < min_stars))

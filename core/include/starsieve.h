@@ -209,6 +209,41 @@ int ss_index_brightest_batch(const ss_index *index, int64_t m, const double *ra_
                              double radius_deg, int64_t n, int64_t *out, int64_t *counts,
                              ss_query_stats *stats);
 
+/*
+ * ss_index_brightest_union: mark the n brightest stars of each of m cones
+ * (seed 000's step 3: the union over sampled fields).
+ *   Given:    scratch[n] working space; chosen[n_stars] (caller's index),
+ *             left as given except that chosen stars are set to 1
+ *   Returned: counts[m] = min(n, stars in cone k) unless counts is NULL
+ *   Status:   SS_OK, SS_EDOMAIN (n < 1, a bad centre or radius), SS_ENULL
+ */
+int ss_index_brightest_union(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
+                             double radius_deg, int64_t n, int64_t *scratch, unsigned char *chosen, int64_t *counts,
+                             ss_query_stats *stats);
+
+/*
+ * ss_index_brightest_union_grouped: as ss_index_brightest_union, for many
+ * boresights grouped by the caller (e.g. by mesh cell): each group queries
+ * one cap of radius r + its spread, sorts those stars by magnitude, and
+ * each member scans that list brightest first until it has n stars.
+ *   Given:    order[m], a listing of the boresights (indices 0..m-1) with
+ *             group g at order[group_start[g] .. group_start[g+1]-1];
+ *             work[work_capacity] (>= n) for the shared lists; a group whose
+ *             list does not fit is answered one boresight at a time
+ *   Returned: chosen[] as ss_index_brightest_union; counts[m] = min(n, stars
+ *             in cone k); stats (hits = stars kept, candidates = distances
+ *             computed)
+ *   Status:   SS_OK, SS_EDOMAIN (n < 1, work_capacity < n, a bad centre or
+ *             radius), SS_EUNSORTED (group_start or order inconsistent), SS_ENULL
+ *   Notes:    The same stars as one query per boresight: each member's
+ *             field lies inside its group's cap, and the distance test is
+ *             the one the other queries use.
+ */
+int ss_index_brightest_union_grouped(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
+                                     const int64_t *order, int64_t n_groups, const int64_t *group_start,
+                                     double radius_deg, int64_t n, int64_t *work, int64_t work_capacity,
+                                     unsigned char *chosen, int64_t *counts, ss_query_stats *stats);
+
 #ifdef __cplusplus
 }
 #endif

@@ -21,32 +21,31 @@
 
 #define SS_MARGIN_DEG (1e-9)
 
-/* Position, within band `band`, of the cell holding local x at fraction s. */
-static int64_t pos_in_band(int64_t band, double x, double s)
+/* Position, within band `band` (lg = floor(log2 band)), of the cell holding
+ * local x at fraction s. */
+static int64_t pos_in_band(int64_t band, int lg, double x, double s)
 {
     if (band == 0) return 0;
-    int lg = 0;
-    while (((int64_t)2 << lg) <= band) lg++;
     int64_t N = (int64_t)1 << lg, kv = 2 * N - 1 - band, na = 2 * (N - kv) - 1;
     double u = 2.0 * (double)N * (x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x));
     if (s < 0.0) s = 0.0;
     if (s > 1.0) s = 1.0;
     double v = (double)kv + s;
     if (u + v < (double)N) { /* A */
-        int64_t c = (int64_t)floor(u);
+        int64_t c = ss_ifloor(u);
         if (c > N - kv - 1) c = N - kv - 1;
         return 2 * c + (u >= (double)c + 1.0 - s ? 1 : 0);
     }
     if (u - v > (double)N) { /* B, mirrored into A */
         double w = 2.0 * (double)N - u;
-        int64_t c = (int64_t)floor(w);
+        int64_t c = ss_ifloor(w);
         if (c > N - kv - 1) c = N - kv - 1;
         int64_t pm = 2 * c + (w >= (double)c + 1.0 - s ? 1 : 0);
         if (pm > na - 1) pm = na - 1;
         return na + 2 * kv + 1 + (na - 1 - pm);
     }
     double w = u - (double)(N - kv); /* C */
-    int64_t c = (int64_t)floor((w + s) / 2.0);
+    int64_t c = ss_ifloor((w + s) / 2.0);
     if (c < 0) c = 0;
     if (c > kv) c = kv;
     int64_t pc = 2 * c + (w >= 2.0 * (double)c + s ? 1 : 0);
@@ -54,16 +53,31 @@ static int64_t pos_in_band(int64_t band, double x, double s)
     return na + pc;
 }
 
+int ss_cap_batch_init(ss_cap_batch *cb, int level, double radius_deg, int inner)
+{
+    if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
+    if (!(radius_deg > 0.0 && radius_deg <= 90.0)) return SS_EDOMAIN;
+    double step = 90.0 / (double)((int64_t)1 << (level - 1)) * SS_DEG2RAD;
+    cb->level = level;
+    cb->sin_step = sin(step);
+    cb->cos_step = cos(step);
+    cb->radius_deg = radius_deg;
+    cb->r_out = radius_deg + SS_MARGIN_DEG;
+    cb->cos_out = cos(cb->r_out * SS_DEG2RAD);
+    cb->cos_in = cos((radius_deg - SS_MARGIN_DEG) * SS_DEG2RAD);
+    cb->inner = inner;
+    return SS_OK;
+}
+
 typedef struct {
-    double sd0, cd0, cos_r, dec0, r;
+    double sd0, cd0, cos_r;
     int pole_n, pole_s;
 } cap_t;
 
-/* Cap half-width in RA (deg) at a declination d (deg) given with its sine and cosine. */
-static double half_width_sc(const cap_t *c, double d, double sd, double cd)
+/* Cap half-width in RA (deg) at a declination given by its sine and cosine. */
+static double half_width(const cap_t *c, double sd, double cd)
 {
-    if (d >= 90.0 - 1e-12) return c->pole_n ? 180.0 : 0.0;
-    if (d <= -90.0 + 1e-12) return c->pole_s ? 180.0 : 0.0;
+    if (cd < 1e-13) return (sd > 0.0 ? c->pole_n : c->pole_s) ? 180.0 : 0.0; /* at a pole */
     if (c->cd0 < 1e-15) return 180.0; /* centred on a pole: whole circles */
     double arg = (c->cos_r - sd * c->sd0) / (cd * c->cd0);
     if (arg <= -1.0) return 180.0;
@@ -71,19 +85,15 @@ static double half_width_sc(const cap_t *c, double d, double sd, double cd)
     return acos(arg) * SS_RAD2DEG;
 }
 
-static double half_width(const cap_t *c, double d)
+/* Largest half-width over a Dec interval with sines (s1, s2), s1 < s2, given
+ * the values h1, h2 at the ends: the interior maximum, if any, is where
+ * sin d = sin d0 / cos r (seed 000's eq. 3). */
+static double half_width_max(const cap_t *c, double s1, double s2, double h1, double h2)
 {
-    return half_width_sc(c, d, sin(d * SS_DEG2RAD), cos(d * SS_DEG2RAD));
-}
-
-/* Largest half-width over [d1, d2], given the values h1, h2 at the ends. */
-static double half_width_max(const cap_t *c, double d1, double d2, double h1, double h2)
-{
-    double h = fmax(h1, h2);
-    double t = c->sd0 / c->cos_r;
-    if (c->cos_r > 0.0 && fabs(t) <= 1.0) {
-        double ds = asin(t) * SS_RAD2DEG;
-        if (ds > d1 && ds < d2) h = fmax(h, half_width(c, ds));
+    double h = ss_fmax(h1, h2);
+    if (c->cos_r > 0.0) {
+        double t = c->sd0 / c->cos_r;
+        if (t > s1 && t < s2) h = ss_fmax(h, half_width(c, t, sqrt(1.0 - t * t)));
     }
     return h;
 }
@@ -99,15 +109,15 @@ static int quadrant_window(double ra0, double hw, int o, double *lo, double *hi)
     }
     int any = 0;
     for (int k = -1; k <= 1; k++) {
-        double a = fmax(ra0 - hw + 360.0 * k, q0), b = fmin(ra0 + hw + 360.0 * k, q1);
+        double a = ss_fmax(ra0 - hw + 360.0 * k, q0), b = ss_fmin(ra0 + hw + 360.0 * k, q1);
         if (a <= b) {
-            double xa = (a - q0) / 90.0, xb = (b - q0) / 90.0;
+            double xa = (a - q0) * (1.0 / 90.0), xb = (b - q0) * (1.0 / 90.0);
             if (!any) {
                 *lo = xa;
                 *hi = xb;
             } else {
-                *lo = fmin(*lo, xa);
-                *hi = fmax(*hi, xb);
+                *lo = ss_fmin(*lo, xa);
+                *hi = ss_fmax(*hi, xb);
             }
             any = 1;
         }
@@ -127,7 +137,7 @@ static int inner_window(double ra0, double hw, int o, double *lo, double *hi)
         return 1;
     }
     for (int k = -1; k <= 1; k++) {
-        double a = fmax(ra0 - hw + 360.0 * k, q0), b = fmin(ra0 + hw + 360.0 * k, q1);
+        double a = ss_fmax(ra0 - hw + 360.0 * k, q0), b = ss_fmin(ra0 + hw + 360.0 * k, q1);
         if (a < b) {
             *lo = a;
             *hi = b;
@@ -137,75 +147,128 @@ static int inner_window(double ra0, double hw, int o, double *lo, double *hi)
     return pieces == 1;
 }
 
-int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_run_visitor visit, void *ctx)
+/* One band of one hemisphere, between fractions s1 and s2 of its height. */
+typedef struct {
+    int64_t j;
+    int lg, north;
+    double s1, s2;
+    ss_run_visitor visit;
+    void *ctx;
+} band_ctx;
+
+/* The run of band b in quadrant o over local x in [xa, xb]; inner window
+ * [ia, ib] in RA (empty if ia > ib). Returns the visitor's verdict. */
+static int emit_run(const band_ctx *b, int o, double xa, double xb, double ia, double ib)
 {
-    if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
-    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0) || !(radius_deg > 0.0 && radius_deg <= 90.0))
-        return SS_EDOMAIN;
-    double ra0 = fmod(ra_deg, 360.0);
-    if (ra0 < 0.0) ra0 += 360.0;
-    double r = radius_deg + SS_MARGIN_DEG;
-    cap_t c = {sin(dec_deg * SS_DEG2RAD), cos(dec_deg * SS_DEG2RAD), cos(r * SS_DEG2RAD), dec_deg, r,
-               dec_deg + r >= 90.0, dec_deg - r <= -90.0};
+    double ea = xa - 1e-12, eb = xb + 1e-12;
+    int64_t q1 = pos_in_band(b->j, b->lg, ea, b->s1), q2 = pos_in_band(b->j, b->lg, ea, b->s2);
+    int64_t r1 = pos_in_band(b->j, b->lg, eb, b->s1), r2 = pos_in_band(b->j, b->lg, eb, b->s2);
+    ss_run run = {b->north ? o : o + 4, b->j, q1 < q2 ? q1 : q2, r1 > r2 ? r1 : r2,
+                  90.0 * o + 90.0 * xa - 1e-10, 90.0 * o + 90.0 * xb + 1e-10, ia, ib};
+    return b->visit(b->ctx, &run);
+}
+
+int ss_cap_runs(const ss_cap_batch *cb, double ra_deg, double dec_deg, double sin_dec, double cos_dec,
+                ss_run_visitor visit, void *ctx)
+{
+    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    double ra0 = ra_deg;
+    if (!(ra0 >= 0.0 && ra0 < 360.0)) {
+        ra0 = fmod(ra0, 360.0);
+        if (ra0 < 0.0) ra0 += 360.0;
+    }
+    double r = cb->r_out, rd = cb->radius_deg;
+    int inner = cb->inner;
+    cap_t c = {sin_dec, cos_dec, cb->cos_out, dec_deg + r >= 90.0, dec_deg - r <= -90.0};
     /* the cap shrunk by the margin, for windows that need no distance test */
-    cap_t ci = c;
-    ci.cos_r = cos((radius_deg - SS_MARGIN_DEG) * SS_DEG2RAD);
-    ci.pole_n = dec_deg + radius_deg - SS_MARGIN_DEG > 90.0;
-    ci.pole_s = dec_deg - radius_deg + SS_MARGIN_DEG < -90.0;
+    cap_t ci = {sin_dec, cos_dec, cb->cos_in, dec_deg + rd - SS_MARGIN_DEG > 90.0,
+                dec_deg - rd + SS_MARGIN_DEG < -90.0};
     double dmin = dec_deg - r, dmax = dec_deg + r;
-    int64_t n = (int64_t)1 << (level - 1);
+    int64_t n = (int64_t)1 << (cb->level - 1);
+    double inv_n = 1.0 / (double)n; /* a power of two: products with it are exact */
     for (int north = 1; north >= 0; north--) {
         double alo, ahi; /* |Dec| range of the cap within this hemisphere */
         if (north) {
             if (dmax < 0.0) continue;
-            alo = fmax(dmin, 0.0);
-            ahi = fmin(dmax, 90.0);
+            alo = ss_fmax(dmin, 0.0);
+            ahi = ss_fmin(dmax, 90.0);
         } else {
             if (dmin > 0.0) continue;
-            alo = fmax(-dmax, 0.0);
-            ahi = fmin(-dmin, 90.0);
+            alo = ss_fmax(-dmax, 0.0);
+            ahi = ss_fmin(-dmin, 90.0);
         }
-        int64_t j1 = (int64_t)floor((1.0 - ahi / 90.0) * (double)n);
-        int64_t j2 = (int64_t)floor((1.0 - alo / 90.0) * (double)n);
+        double sgn = north ? 1.0 : -1.0;
+        int64_t j1 = ss_ifloor((1.0 - ahi * (1.0 / 90.0)) * (double)n);
+        int64_t j2 = ss_ifloor((1.0 - alo * (1.0 / 90.0)) * (double)n);
         if (j1 < 0) j1 = 0;
         if (j2 > n - 1) j2 = n - 1;
-        /* half-widths at the band's upper |Dec| end, carried from band to band */
-        double up = -1.0, up_out = 0.0, up_in = 0.0;
+        /* sine and cosine of the band edge |Dec| = 90 (1 - j / n), stepped
+         * down band by band with the angle-difference formulas */
+        double edge = 90.0 * (1.0 - (double)j1 * inv_n);
+        double se = sin(edge * SS_DEG2RAD), ce = cos(edge * SS_DEG2RAD);
+        /* the band's upper |Dec| end, its sine and half-widths, carried from
+         * band to band */
+        double up = -1.0, up_s = 0.0, up_out = 0.0, up_in = 0.0;
         for (int64_t j = j1; j <= j2; j++) {
-            double ylo = 1.0 - (double)(j + 1) / (double)n, yhi = 1.0 - (double)j / (double)n;
-            double a1 = fmax(90.0 * ylo, alo), a2 = fmin(90.0 * yhi, ahi); /* |Dec| interval */
+            double ylo = 1.0 - (double)(j + 1) * inv_n, yhi = 1.0 - (double)j * inv_n; /* exact */
+            double a1 = ss_fmax(90.0 * ylo, alo), a2 = ss_fmin(90.0 * yhi, ahi); /* |Dec| interval */
+            double se_hi = se, ce_hi = ce;
+            double t = se * cb->cos_step - ce * cb->sin_step;
+            ce = ce * cb->cos_step + se * cb->sin_step;
+            se = t;
             if (a1 > a2) continue;
-            double d2 = north ? a2 : -a2, d1 = north ? a1 : -a1; /* signed Dec of the ends */
             if (up != a2) {
-                double sd = sin(d2 * SS_DEG2RAD), cd = cos(d2 * SS_DEG2RAD);
-                up_out = half_width_sc(&c, d2, sd, cd);
-                up_in = half_width_sc(&ci, d2, sd, cd);
+                double sd = se_hi, cd = ce_hi;
+                if (a2 != 90.0 * yhi) {
+                    sd = sin(a2 * SS_DEG2RAD);
+                    cd = cos(a2 * SS_DEG2RAD);
+                }
+                up_s = sgn * sd;
+                up_out = half_width(&c, up_s, cd);
+                up_in = inner ? half_width(&ci, up_s, cd) : 0.0;
             }
-            double sd = sin(d1 * SS_DEG2RAD), cd = cos(d1 * SS_DEG2RAD);
-            double lo_out = half_width_sc(&c, d1, sd, cd), lo_in = half_width_sc(&ci, d1, sd, cd);
-            double hw = (north ? half_width_max(&c, a1, a2, lo_out, up_out)
-                               : half_width_max(&c, -a2, -a1, up_out, lo_out)) + SS_MARGIN_DEG;
+            double lo_s = se, cd = ce;
+            if (a1 != 90.0 * ylo) {
+                lo_s = sin(a1 * SS_DEG2RAD);
+                cd = cos(a1 * SS_DEG2RAD);
+            }
+            lo_s *= sgn;
+            double lo_out = half_width(&c, lo_s, cd), lo_in = inner ? half_width(&ci, lo_s, cd) : 0.0;
+            double hw = (north ? half_width_max(&c, lo_s, up_s, lo_out, up_out)
+                               : half_width_max(&c, up_s, lo_s, up_out, lo_out)) + SS_MARGIN_DEG;
             /* inside the shrunk cap over the whole band: the smaller end value
              * (the half-width has no interior minimum) */
             double hw_in = 0.0;
-            if (90.0 * ylo >= alo && 90.0 * yhi <= ahi) hw_in = fmin(lo_in, up_in) - SS_MARGIN_DEG;
+            if (inner && 90.0 * ylo >= alo && 90.0 * yhi <= ahi) hw_in = ss_fmin(lo_in, up_in) - SS_MARGIN_DEG;
             up = a1;
+            up_s = lo_s;
             up_out = lo_out;
             up_in = lo_in;
-            double s1 = (a1 / 90.0 - ylo) / (yhi - ylo), s2 = (a2 / 90.0 - ylo) / (yhi - ylo);
-            for (int o = 0; o < 4; o++) {
-                double xa, xb;
-                if (!quadrant_window(ra0, hw, o, &xa, &xb)) continue;
-                double ea = xa - 1e-12, eb = xb + 1e-12;
-                int64_t q1 = pos_in_band(j, ea, s1), q2 = pos_in_band(j, ea, s2);
-                int64_t r1 = pos_in_band(j, eb, s1), r2 = pos_in_band(j, eb, s2);
-                ss_run r = {north ? o : o + 4, j, q1 < q2 ? q1 : q2, r1 > r2 ? r1 : r2,
-                            90.0 * o + 90.0 * xa - 1e-10, 90.0 * o + 90.0 * xb + 1e-10, 1.0, 0.0};
-                if (!inner_window(ra0, hw_in, o, &r.in_lo, &r.in_hi)) {
-                    r.in_lo = 1.0;
-                    r.in_hi = 0.0;
+            double s1 = (a1 * (1.0 / 90.0) - ylo) * (double)n, s2 = (a2 * (1.0 / 90.0) - ylo) * (double)n;
+            band_ctx b = {j, j > 0 ? ss_ilog2(j) : 0, north, s1, s2, visit, ctx};
+            if (hw < 135.0) {
+                /* the window (ra0 - hw, ra0 + hw), unwrapped, meets each
+                 * quadrant in at most one piece */
+                double lo = ra0 - hw, hi = ra0 + hw, ilo = ra0 - hw_in, ihi = ra0 + hw_in;
+                for (int64_t qi = ss_ifloor(lo * (1.0 / 90.0)); qi <= ss_ifloor(hi * (1.0 / 90.0)); qi++) {
+                    double q0 = 90.0 * (double)qi, ia = ss_fmax(ilo, q0), ib = ss_fmin(ihi, q0 + 90.0);
+                    int o = (int)(((qi % 4) + 4) % 4);
+                    double shift = 90.0 * o - q0, xa = (ss_fmax(lo, q0) - q0) * (1.0 / 90.0),
+                           xb = (ss_fmin(hi, q0 + 90.0) - q0) * (1.0 / 90.0);
+                    if (xa > xb) continue;
+                    int has_in = hw_in > 0.0 && ia < ib;
+                    if (emit_run(&b, o, xa, xb, has_in ? ia + shift : 1.0, has_in ? ib + shift : 0.0)) return SS_OK;
                 }
-                if (visit(ctx, &r)) return SS_OK;
+                continue;
+            }
+            for (int o = 0; o < 4; o++) {
+                double xa = 0.0, xb = 0.0, ia = 1.0, ib = 0.0;
+                if (!quadrant_window(ra0, hw, o, &xa, &xb)) continue;
+                if (!(hw_in > 0.0 && inner_window(ra0, hw_in, o, &ia, &ib))) {
+                    ia = 1.0;
+                    ib = 0.0;
+                }
+                if (emit_run(&b, o, xa, xb, ia, ib)) return SS_OK;
             }
         }
     }
@@ -234,7 +297,12 @@ int ss_mesh_cap_cells(int level, double ra_deg, double dec_deg, double radius_de
     if (!count || (!cells && capacity > 0)) return SS_ENULL;
     *count = 0;
     cells_ctx x = {level, cells, capacity < 0 ? 0 : capacity, 0};
-    int st = ss_cap_runs(level, ra_deg, dec_deg, radius_deg, collect_cells, &x);
+    ss_cap_batch cb;
+    int st = ss_cap_batch_init(&cb, level, radius_deg, 0);
+    if (!st) {
+        double d = dec_deg * SS_DEG2RAD;
+        st = ss_cap_runs(&cb, ra_deg, dec_deg, sin(d), cos(d), collect_cells, &x);
+    }
     if (st) return st;
     *count = x.count;
     if (x.count > x.capacity) return SS_ETRUNC;

@@ -165,6 +165,8 @@ typedef struct {
     int mode;
     int64_t *out, capacity, count, n_best;
     ss_query_stats st;
+    ss_cap_batch cb;
+    int entries; /* MODE_LIST writes entry positions instead of the caller's indices */
 } query_ctx;
 
 static int64_t lower_bound(const double *a, int64_t s, int64_t e, double v)
@@ -222,7 +224,7 @@ static void test_range(query_ctx *q, int64_t a, int64_t b)
         q->st.hits++;
         if (q->mode == MODE_BRIGHTEST) keep_brightest(q, p);
         else {
-            if (q->mode == MODE_LIST && q->count < q->capacity) q->out[q->count] = ix->star_id[p];
+            if (q->mode == MODE_LIST && q->count < q->capacity) q->out[q->count] = q->entries ? p : ix->star_id[p];
             q->count++;
         }
     }
@@ -238,7 +240,7 @@ static void accept_range(query_ctx *q, int64_t a, int64_t b)
         q->count += b - a;
     } else if (q->mode == MODE_LIST) {
         for (int64_t p = a; p < b; p++) {
-            if (q->count < q->capacity) q->out[q->count] = ix->star_id[p];
+            if (q->count < q->capacity) q->out[q->count] = q->entries ? p : ix->star_id[p];
             q->count++;
         }
     } else {
@@ -246,23 +248,41 @@ static void accept_range(query_ctx *q, int64_t a, int64_t b)
     }
 }
 
+/* Runs holding at most this many stars are scanned straight through:
+ * the same stars as the searches, without their branches. */
+#define SS_SHORT_RUN (16)
+
 static int visit_run(void *vctx, const ss_run *r)
 {
     query_ctx *q = (query_ctx *)vctx;
     const ss_index *ix = q->ix;
     const double *ra = ix->ra_deg;
     int64_t base = (int64_t)r->octant * ss_cells_per_octant(ix->level) + r->band * r->band;
+    int64_t first = base + r->p1, last = base + r->p2;
+    int64_t rs = ix->cell_start[first], re = ix->cell_start[last + 1];
     int inner = r->in_lo <= r->in_hi;
-    for (int64_t cell = base + r->p1; cell <= base + r->p2; cell++) {
+    q->st.cells += last - first + 1;
+    if (rs == re) return 0;
+    if (re - rs <= SS_SHORT_RUN) {
+        for (int64_t p = rs; p < re; p++) {
+            if (ra[p] < r->ra_lo || ra[p] > r->ra_hi) continue;
+            if (inner && ra[p] >= r->in_lo && ra[p] <= r->in_hi) accept_range(q, p, p + 1);
+            else test_range(q, p, p + 1);
+        }
+        return 0;
+    }
+    for (int64_t cell = first; cell <= last; cell++) {
         int64_t s = ix->cell_start[cell], e = ix->cell_start[cell + 1];
-        q->st.cells++;
         if (s == e) continue;
-        int64_t a = lower_bound(ra, s, e, r->ra_lo), d = upper_bound(ra, a, e, r->ra_hi);
-        if (!inner) {
+        /* RA is sorted in the cell: whole cells need no search */
+        int64_t a = ra[s] >= r->ra_lo ? s : lower_bound(ra, s, e, r->ra_lo);
+        int64_t d = ra[e - 1] <= r->ra_hi ? e : upper_bound(ra, a, e, r->ra_hi);
+        if (!inner || a == d) {
             test_range(q, a, d);
             continue;
         }
-        int64_t b = lower_bound(ra, a, d, r->in_lo), c = upper_bound(ra, b, d, r->in_hi);
+        int64_t b = ra[a] >= r->in_lo ? a : lower_bound(ra, a, d, r->in_lo);
+        int64_t c = ra[d - 1] <= r->in_hi ? d : upper_bound(ra, b, d, r->in_hi);
         test_range(q, a, b);
         accept_range(q, b, c);
         test_range(q, c, d);
@@ -270,17 +290,26 @@ static int visit_run(void *vctx, const ss_run *r)
     return 0;
 }
 
-static int run_query(query_ctx *q, double ra_deg, double dec_deg, double radius_deg)
+/* Prepare a batch of queries at one radius. Inner windows (accepted without
+ * distance tests) pay off only when cells hold several stars. */
+static int start_batch(query_ctx *q, const ss_index *ix, double radius_deg)
 {
-    if (!(radius_deg > 0.0 && radius_deg <= 90.0) || !isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0))
-        return SS_EDOMAIN;
-    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD;
-    q->c[0] = cos(d) * cos(a);
-    q->c[1] = cos(d) * sin(a);
-    q->c[2] = sin(d);
+    int64_t nc = ss_mesh_n_cells(ix->level);
+    int inner = nc > 0 && ix->n_stars >= 4 * nc;
+    int st = ss_cap_batch_init(&q->cb, ix->level, radius_deg, inner);
     q->cos_r = cos(radius_deg * SS_DEG2RAD);
+    return st;
+}
+
+static int run_query(query_ctx *q, double ra_deg, double dec_deg)
+{
+    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, sd = sin(d), cd = cos(d);
+    q->c[0] = cd * cos(a);
+    q->c[1] = cd * sin(a);
+    q->c[2] = sd;
     q->count = 0;
-    return ss_cap_runs(q->ix->level, ra_deg, dec_deg, radius_deg, visit_run, q);
+    return ss_cap_runs(&q->cb, ra_deg, dec_deg, sd, cd, visit_run, q);
 }
 
 static void add_stats(ss_query_stats *to, const ss_query_stats *from)
@@ -291,25 +320,39 @@ static void add_stats(ss_query_stats *to, const ss_query_stats *from)
     to->hits += from->hits;
 }
 
-static int cone(const ss_index *ix, double ra_deg, double dec_deg, double radius_deg, int sorted, int64_t *out,
-                int64_t capacity, int64_t *count, ss_query_stats *stats)
+/* One cone of a prepared batch into out[0 .. capacity-1]. */
+static int cone(query_ctx *q, double ra_deg, double dec_deg, int sorted, int64_t *out, int64_t capacity,
+                int64_t *count)
 {
-    if (!ix || !count || (!out && capacity > 0)) return SS_ENULL;
-    *count = 0;
-    query_ctx q = {ix, {0, 0, 0}, 0, MODE_LIST, out, capacity < 0 ? 0 : capacity, 0, 0, {0, 0, 0}};
-    int st = run_query(&q, ra_deg, dec_deg, radius_deg);
+    q->out = out;
+    q->capacity = capacity < 0 ? 0 : capacity;
+    int st = run_query(q, ra_deg, dec_deg);
+    *count = st ? 0 : q->count;
     if (st) return st;
-    *count = q.count;
-    add_stats(stats, &q.st);
-    if (q.count > q.capacity) return SS_ETRUNC;
-    if (sorted) ss_sort_i64(out, q.count);
+    if (q->count > q->capacity) return SS_ETRUNC;
+    if (sorted) ss_sort_i64(out, q->count);
     return SS_OK;
+}
+
+static query_ctx new_query(const ss_index *ix, int mode)
+{
+    query_ctx q;
+    memset(&q, 0, sizeof q);
+    q.ix = ix;
+    q.mode = mode;
+    return q;
 }
 
 int ss_index_cone(const ss_index *ix, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
                   int64_t capacity, int64_t *count, ss_query_stats *stats)
 {
-    return cone(ix, ra_deg, dec_deg, radius_deg, 1, out, capacity, count, stats);
+    if (!ix || !count || (!out && capacity > 0)) return SS_ENULL;
+    *count = 0;
+    query_ctx q = new_query(ix, MODE_LIST);
+    int st = start_batch(&q, ix, radius_deg);
+    if (!st) st = cone(&q, ra_deg, dec_deg, 1, out, capacity, count);
+    add_stats(stats, &q.st);
+    return st;
 }
 
 int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
@@ -319,32 +362,33 @@ int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, con
     if (!ix || !offsets || !done || (m > 0 && (!ra_deg || !dec_deg)) || (!out && capacity > 0)) return SS_ENULL;
     *done = 0;
     offsets[0] = 0;
+    query_ctx q = new_query(ix, MODE_LIST);
+    int st = start_batch(&q, ix, radius_deg);
     int64_t used = 0;
-    for (int64_t k = 0; k < m; k++) {
+    for (int64_t k = 0; k < m && !st; k++) {
         int64_t cnt;
-        int st = cone(ix, ra_deg[k], dec_deg[k], radius_deg, sorted, out ? out + used : NULL, capacity - used,
-                      &cnt, stats);
-        if (st == SS_ETRUNC) return SS_ETRUNC;
-        if (st) return st;
+        st = cone(&q, ra_deg[k], dec_deg[k], sorted, out ? out + used : NULL, capacity - used, &cnt);
+        if (st) break;
         used += cnt;
         offsets[k + 1] = used;
         *done = k + 1;
     }
-    return SS_OK;
+    add_stats(stats, &q.st);
+    return st;
 }
 
 int ss_index_count_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
                          double radius_deg, int64_t *counts, ss_query_stats *stats)
 {
     if (!ix || !counts || (m > 0 && (!ra_deg || !dec_deg))) return SS_ENULL;
-    for (int64_t k = 0; k < m; k++) {
-        query_ctx q = {ix, {0, 0, 0}, 0, MODE_COUNT, NULL, 0, 0, 0, {0, 0, 0}};
-        int st = run_query(&q, ra_deg[k], dec_deg[k], radius_deg);
-        if (st) return st;
-        counts[k] = q.count;
-        add_stats(stats, &q.st);
+    query_ctx q = new_query(ix, MODE_COUNT);
+    int st = start_batch(&q, ix, radius_deg);
+    for (int64_t k = 0; k < m && !st; k++) {
+        st = run_query(&q, ra_deg[k], dec_deg[k]);
+        counts[k] = st ? 0 : q.count;
     }
-    return SS_OK;
+    add_stats(stats, &q.st);
+    return st;
 }
 
 int ss_index_brightest_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
@@ -352,14 +396,164 @@ int ss_index_brightest_batch(const ss_index *ix, int64_t m, const double *ra_deg
 {
     if (!ix || !counts || (m > 0 && (!ra_deg || !dec_deg || (n > 0 && !out)))) return SS_ENULL;
     if (n < 1) return SS_EDOMAIN;
-    for (int64_t k = 0; k < m; k++) {
-        query_ctx q = {ix, {0, 0, 0}, 0, MODE_BRIGHTEST, out + k * n, 0, 0, n, {0, 0, 0}};
-        int st = run_query(&q, ra_deg[k], dec_deg[k], radius_deg);
-        if (st) return st;
+    query_ctx q = new_query(ix, MODE_BRIGHTEST);
+    q.n_best = n;
+    int st = start_batch(&q, ix, radius_deg);
+    for (int64_t k = 0; k < m && !st; k++) {
+        q.out = out + k * n;
+        st = run_query(&q, ra_deg[k], dec_deg[k]);
+        if (st) break;
         int64_t c = q.count < n ? q.count : n;
         for (int64_t j = 0; j < c; j++) out[k * n + j] = ix->star_id[out[k * n + j]];
         counts[k] = c;
-        add_stats(stats, &q.st);
     }
-    return SS_OK;
+    add_stats(stats, &q.st);
+    return st;
+}
+
+int ss_index_brightest_union(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
+                             double radius_deg, int64_t n, int64_t *scratch, unsigned char *chosen, int64_t *counts,
+                             ss_query_stats *stats)
+{
+    if (!ix || !chosen || (n > 0 && !scratch) || (m > 0 && (!ra_deg || !dec_deg))) return SS_ENULL;
+    if (n < 1) return SS_EDOMAIN;
+    query_ctx q = new_query(ix, MODE_BRIGHTEST);
+    q.n_best = n;
+    q.out = scratch;
+    int st = start_batch(&q, ix, radius_deg);
+    for (int64_t k = 0; k < m && !st; k++) {
+        st = run_query(&q, ra_deg[k], dec_deg[k]);
+        if (st) break;
+        int64_t c = q.count < n ? q.count : n;
+        for (int64_t j = 0; j < c; j++) chosen[ix->star_id[scratch[j]]] = 1;
+        if (counts) counts[k] = c;
+    }
+    add_stats(stats, &q.st);
+    return st;
+}
+
+/* ---- grouped brightest-N union --------------------------------------------- */
+
+static int entry_less(const ss_index *ix, int64_t a, int64_t b)
+{
+    return pair_less(ix->mag[a], ix->star_id[a], ix->mag[b], ix->star_id[b]);
+}
+
+static void sift_entries(const ss_index *ix, int64_t *a, int64_t start, int64_t end)
+{
+    int64_t root = start;
+    while (2 * root + 1 <= end) {
+        int64_t child = 2 * root + 1, sw = root;
+        if (entry_less(ix, a[sw], a[child])) sw = child;
+        if (child + 1 <= end && entry_less(ix, a[sw], a[child + 1])) sw = child + 1;
+        if (sw == root) return;
+        int64_t t = a[root];
+        a[root] = a[sw];
+        a[sw] = t;
+        root = sw;
+    }
+}
+
+/* Entries in (magnitude, caller's index) order: heapsort, no allocation. */
+static void sort_entries_by_mag(const ss_index *ix, int64_t *a, int64_t n)
+{
+    if (n < 2) return;
+    for (int64_t start = (n - 2) / 2; start >= 0; start--) sift_entries(ix, a, start, n - 1);
+    for (int64_t end = n - 1; end > 0; end--) {
+        int64_t t = a[0];
+        a[0] = a[end];
+        a[end] = t;
+        sift_entries(ix, a, 0, end - 1);
+    }
+}
+
+static void unit(double ra_deg, double dec_deg, double v[3])
+{
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, cd = cos(d);
+    v[0] = cd * cos(a);
+    v[1] = cd * sin(a);
+    v[2] = sin(d);
+}
+
+/* Margin on a group's spread: acos near 1 loses about sqrt(2 eps) rad. */
+#define SS_GROUP_MARGIN_DEG (1e-6)
+
+int ss_index_brightest_union_grouped(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
+                                     const int64_t *order, int64_t n_groups, const int64_t *group_start,
+                                     double radius_deg, int64_t n, int64_t *work, int64_t work_capacity,
+                                     unsigned char *chosen, int64_t *counts, ss_query_stats *stats)
+{
+    if (!ix || !chosen || !group_start || !work || (m > 0 && (!ra_deg || !dec_deg || !order || !counts)))
+        return SS_ENULL;
+    if (n < 1 || work_capacity < n || n_groups < 0 || !(radius_deg > 0.0 && radius_deg <= 90.0)) return SS_EDOMAIN;
+    if (group_start[0] != 0 || group_start[n_groups] != m) return SS_EUNSORTED;
+    for (int64_t g = 0; g < n_groups; g++)
+        if (group_start[g + 1] < group_start[g]) return SS_EUNSORTED;
+    for (int64_t i = 0; i < m; i++)
+        if (order[i] < 0 || order[i] >= m) return SS_EUNSORTED;
+    for (int64_t i = 0; i < m; i++)
+        if (!isfinite(ra_deg[i]) || !(dec_deg[i] >= -90.0 && dec_deg[i] <= 90.0)) return SS_EDOMAIN;
+
+    query_ctx q = new_query(ix, MODE_LIST);
+    q.entries = 1;
+    query_ctx qb = new_query(ix, MODE_BRIGHTEST); /* one boresight at a time, when a group cannot share */
+    qb.n_best = n;
+    qb.out = work;
+    int st = start_batch(&qb, ix, radius_deg);
+    if (st) return st;
+    double cos_r = qb.cos_r;
+    const double *xyz = ix->xyz;
+    ss_query_stats extra = {0, 0, 0};
+    for (int64_t g = 0; g < n_groups && !st; g++) {
+        int64_t i0 = group_start[g], i1 = group_start[g + 1];
+        if (i0 == i1) continue;
+        /* the cap of radius r + (the group's spread about its first member)
+         * holds every star any member's field holds */
+        double c0[3], v[3], min_dot = 1.0;
+        unit(ra_deg[order[i0]], dec_deg[order[i0]], c0);
+        for (int64_t i = i0 + 1; i < i1; i++) {
+            unit(ra_deg[order[i]], dec_deg[order[i]], v);
+            double d = v[0] * c0[0] + v[1] * c0[1] + v[2] * c0[2];
+            if (d < min_dot) min_dot = d;
+        }
+        double spread = acos(min_dot < -1.0 ? -1.0 : min_dot) * SS_RAD2DEG;
+        double big = radius_deg + spread + SS_GROUP_MARGIN_DEG;
+        int64_t nc = -1;
+        if (big <= 90.0 && !start_batch(&q, ix, big)) {
+            q.out = work;
+            q.capacity = work_capacity;
+            if (!run_query(&q, ra_deg[order[i0]], dec_deg[order[i0]]) && q.count <= work_capacity) nc = q.count;
+        }
+        if (nc < 0) { /* too wide or too many stars to share: one query each */
+            for (int64_t i = i0; i < i1 && !st; i++) {
+                int64_t b = order[i];
+                st = run_query(&qb, ra_deg[b], dec_deg[b]);
+                int64_t c = qb.count < n ? qb.count : n;
+                for (int64_t j = 0; j < c; j++) chosen[ix->star_id[work[j]]] = 1;
+                counts[b] = c;
+            }
+            continue;
+        }
+        sort_entries_by_mag(ix, work, nc);
+        /* each member scans the shared list brightest first, stopping at n */
+        for (int64_t i = i0; i < i1; i++) {
+            int64_t b = order[i], hits = 0, j = 0;
+            unit(ra_deg[b], dec_deg[b], v);
+            for (; j < nc && hits < n; j++) {
+                int64_t p = work[j];
+                if (xyz[3 * p] * v[0] + xyz[3 * p + 1] * v[1] + xyz[3 * p + 2] * v[2] < cos_r) continue;
+                chosen[ix->star_id[p]] = 1;
+                hits++;
+            }
+            extra.candidates += j;
+            extra.hits += hits;
+            counts[b] = hits;
+        }
+    }
+    /* cells and candidates of the shared cones, plus the members' scans */
+    q.st.hits = 0;
+    add_stats(stats, &q.st);
+    add_stats(stats, &qb.st);
+    add_stats(stats, &extra);
+    return st;
 }

@@ -33,13 +33,6 @@ static const double TRI[3][3][2] = {
 
 static int64_t clamp64(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-/* floor for |v| < 2^62, without a libm call */
-static inline int64_t ifloor(double v)
-{
-    int64_t t = (int64_t)v;
-    return t - (v < (double)t);
-}
-
 /* q = halvings of the pole cell above a point at w = 1 - y in (0, 1]: the
  * point is in the lower half of pole cell q when w is in (2^-(q+1), 2^-q].
  * Read off the IEEE exponent: w = 1.f * 2^E gives q = -E - 1, or -E when
@@ -67,7 +60,7 @@ void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
     yp = 1.0 - w * (double)((int64_t)1 << q); /* y in the halved pole cell, [0, 1/2) */
     if (yp < 0.0) yp = 0.0;
     N = (int64_t)1 << (level - q - 2); /* rows of A, B, C */
-    kv = clamp64(ifloor(2.0 * yp * (double)N), 0, N - 1);
+    kv = clamp64(ss_ifloor(2.0 * yp * (double)N), 0, N - 1);
     if (x < 0.0) x = 0.0;
     if (x > 1.0) x = 1.0;
     if (x + yp < 0.5) region = 0;
@@ -87,8 +80,8 @@ void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
     l1 = lam1 * (double)N;
     l0 = (double)N - l1 - lam2 * (double)N;
     k = (region == 1) ? N - 1 - kv : kv; /* lattice row of the band */
-    jb = clamp64(ifloor(l1), 0, N - 1 - k);
-    fa = ifloor(l0);
+    jb = clamp64(ss_ifloor(l1), 0, N - 1 - k);
+    fa = ss_ifloor(l0);
     inv = (jb <= N - 2 - k) & (fa + jb <= N - 2 - k);
     row_cells_a = 2 * (N - kv) - 1;
     *band = 2 * N - 1 - kv;

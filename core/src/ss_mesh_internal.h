@@ -27,9 +27,43 @@ typedef struct {
     double ra_lo, ra_hi, in_lo, in_hi;
 } ss_run;
 
-/* Visit every run a cap may touch; stops early if visit returns non-zero. */
+/* What the runs of a batch of caps share, computed once: the level and its
+ * band height's sine and cosine, and the radius terms. inner = 0 skips the
+ * inner windows (worth it only when cells hold many stars). */
+typedef struct {
+    int level;
+    double sin_step, cos_step;
+    double radius_deg, r_out, cos_out, cos_in;
+    int inner;
+} ss_cap_batch;
+
+/* Status SS_ELEVEL, or SS_EDOMAIN for a radius outside (0, 90]. */
+int ss_cap_batch_init(ss_cap_batch *cb, int level, double radius_deg, int inner);
+
+/* Visit every run a cap may touch; stops early if visit returns non-zero.
+ * The centre is checked here; sin_dec and cos_dec are its Dec's sine and
+ * cosine (the caller has them for the centre's unit vector). */
 typedef int (*ss_run_visitor)(void *ctx, const ss_run *run);
-int ss_cap_runs(int level, double ra_deg, double dec_deg, double radius_deg, ss_run_visitor visit, void *ctx);
+int ss_cap_runs(const ss_cap_batch *cb, double ra_deg, double dec_deg, double sin_dec, double cos_dec,
+                ss_run_visitor visit, void *ctx);
+
+static inline double ss_fmin(double a, double b) { return a < b ? a : b; }
+static inline double ss_fmax(double a, double b) { return a > b ? a : b; }
+
+/* floor for |v| < 2^62, without a libm call */
+static inline int64_t ss_ifloor(double v)
+{
+    int64_t t = (int64_t)v;
+    return t - (v < (double)t);
+}
+
+/* floor(log2 v) for v >= 1 */
+static inline int ss_ilog2(int64_t v)
+{
+    int lg = 0;
+    while (((int64_t)2 << lg) <= v) lg++;
+    return lg;
+}
 
 /* Ascending sort in place (insertion for short arrays, else heapsort). */
 void ss_sort_i64(int64_t *a, int64_t n);

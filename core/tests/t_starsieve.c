@@ -309,6 +309,65 @@ static void t_locate_batch(void)
     viv(ss_mesh_locate_batch(5, 1, NULL, dec, cells, &done), SS_ENULL, "batch NULL input");
 }
 
+static void t_brightest_union(void)
+{
+    /* grouped union == one query per boresight, with shared lists, with
+     * groups too wide to share and with a work buffer too small to share */
+    enum { N = 3000, M = 400, NB = 7 };
+    static double ra[N], dec[N], mag[N], ras[N], xyz[3 * N], mags[N], bra[M], bde[M];
+    static int64_t star_id[N], start[8 * 1024 + 1], order[M], gstart[M + 1], work[N], cnt_a[M], cnt_b[M], best[NB];
+    static unsigned char want[N], got[N];
+    for (int i = 0; i < N; i++) {
+        random_dir(&ra[i], &dec[i]);
+        mag[i] = floor(60.0 * urand()) / 10.0;
+    }
+    for (int k = 0; k < M; k++) { /* clustered boresights, some at the poles */
+        double c = floor(k / 20.0);
+        bra[k] = fmod(37.0 * c + 3.0 * urand(), 360.0);
+        bde[k] = k % 50 == 0 ? 90.0 : fmax(-90.0, fmin(90.0, 80.0 - 9.0 * c + 3.0 * urand()));
+        order[k] = M - 1 - k;
+    }
+    ss_index ix;
+    ss_index_build(5, N, ra, dec, mag, start, star_id, ras, xyz, mags, &ix);
+    memset(want, 0, sizeof want);
+    for (int k = 0; k < M; k++) {
+        int64_t nb;
+        ss_index_brightest_batch(&ix, 1, &bra[k], &bde[k], 9.0, NB, best, &nb, NULL);
+        for (int64_t j = 0; j < nb; j++) want[best[j]] = 1;
+        cnt_a[k] = nb;
+    }
+    memset(got, 0, sizeof got);
+    viv(ss_index_brightest_union(&ix, M, bra, bde, 9.0, NB, work, got, cnt_b, NULL), SS_OK, "union status");
+    viv(memcmp(want, got, N) == 0, 1, "union == per-boresight brightest");
+    viv(memcmp(cnt_a, cnt_b, sizeof cnt_a) == 0, 1, "union counts");
+    /* groups of 20 in reverse order, then one group of all (too wide), then a small buffer */
+    int64_t sizes[3] = {20, M, 20}, caps[3] = {N, N, NB};
+    for (int v = 0; v < 3; v++) {
+        int64_t ng = M / sizes[v];
+        for (int64_t g = 0; g <= ng; g++) gstart[g] = g * sizes[v];
+        memset(got, 0, sizeof got);
+        ss_query_stats qs = {0, 0, 0};
+        viv(ss_index_brightest_union_grouped(&ix, M, bra, bde, order, ng, gstart, 9.0, NB, work, caps[v], got, cnt_b,
+                                             &qs),
+            SS_OK, "grouped status");
+        viv(memcmp(want, got, N) == 0, 1, "grouped union == per-boresight brightest");
+        viv(memcmp(cnt_a, cnt_b, sizeof cnt_a) == 0, 1, "grouped counts");
+        checks++;
+        if (!(qs.candidates >= qs.hits && qs.hits > 0)) viv(0, 1, "grouped stats");
+    }
+    gstart[0] = 0;
+    gstart[1] = M + 1;
+    viv(ss_index_brightest_union_grouped(&ix, M, bra, bde, order, 1, gstart, 9.0, NB, work, N, got, cnt_b, NULL),
+        SS_EUNSORTED, "group_start beyond m");
+    gstart[1] = M;
+    order[5] = M;
+    viv(ss_index_brightest_union_grouped(&ix, M, bra, bde, order, 1, gstart, 9.0, NB, work, N, got, cnt_b, NULL),
+        SS_EUNSORTED, "order entry beyond m");
+    order[5] = 5;
+    viv(ss_index_brightest_union_grouped(&ix, M, bra, bde, order, 1, gstart, 9.0, NB, work, NB - 1, got, cnt_b, NULL),
+        SS_EDOMAIN, "work smaller than n");
+}
+
 static void t_bad_input(void)
 {
     int64_t cell = 99, count = 99, buf[4];
@@ -337,6 +396,7 @@ int main(void)
     t_cap_cells_complete();
     t_index_matches_brute_force();
     t_locate_batch();
+    t_brightest_union();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

@@ -258,6 +258,53 @@ static PyObject *py_brightest_batch(PyObject *self, PyObject *args)
     return stats_tuple(&s);
 }
 
+static PyObject *py_brightest_union(PyObject *self, PyObject *args)
+{
+    /* brightest_union(index, ra, dec, r, n, chosen, counts, order, group_start) */
+    PyObject *ixargs;
+    PyArrayObject *ra, *dec, *chosen, *counts, *order, *group_start;
+    double r;
+    long long nb;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!dLO!O!O!O!", &PyTuple_Type, &ixargs, &PyArray_Type, &ra, &PyArray_Type, &dec,
+                          &r, &nb, &PyArray_Type, &chosen, &PyArray_Type, &counts, &PyArray_Type, &order,
+                          &PyArray_Type, &group_start))
+        return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    if (nb < 1 || nb > (long long)1 << 40) return raise_status(SS_EDOMAIN), NULL;
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(counts, NPY_INT64, m, 1, "counts") || check(order, NPY_INT64, m, 0, "order") ||
+        check(group_start, NPY_INT64, -1, 0, "group_start"))
+        return NULL;
+    if (PyArray_SIZE(group_start) < 1) {
+        PyErr_SetString(PyExc_ValueError, "group_start: expected at least one element");
+        return NULL;
+    }
+    if (PyArray_TYPE(chosen) != NPY_BOOL || !PyArray_IS_C_CONTIGUOUS(chosen) || !PyArray_ISWRITEABLE(chosen) ||
+        PyArray_SIZE(chosen) != (npy_intp)ix.n_stars) {
+        PyErr_SetString(PyExc_TypeError, "chosen: expected a writeable contiguous bool array, one per star");
+        return NULL;
+    }
+    /* a shared list never holds more than every star */
+    int64_t cap = (int64_t)nb > ix.n_stars ? (int64_t)nb : ix.n_stars;
+    int64_t *work = PyMem_Malloc((size_t)(cap > 0 ? cap : 1) * sizeof(int64_t));
+    if (!work) return PyErr_NoMemory();
+    ss_query_stats s = {0, 0, 0};
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_brightest_union_grouped(&ix, m, F64(ra), F64(dec), I64(order), PyArray_SIZE(group_start) - 1,
+                                          I64(group_start), r, (int64_t)nb, work, cap,
+                                          (unsigned char *)PyArray_DATA(chosen), I64(counts), &s);
+    Py_END_ALLOW_THREADS
+    PyMem_Free(work);
+    if (st) return raise_status(st), NULL;
+    return stats_tuple(&s);
+}
+
 static PyMethodDef methods[] = {
     {"locate", py_locate, METH_VARARGS, "locate(level, ra, dec, out): cell ids into out"},
     {"cell_info", py_cell_info, METH_VARARGS, "cell_info(level, cells, code, bounds, vertices, area)"},
@@ -267,6 +314,8 @@ static PyMethodDef methods[] = {
     {"count_batch", py_count_batch, METH_VARARGS, "count_batch(index, ra, dec, r, counts) -> stats"},
     {"brightest_batch", py_brightest_batch, METH_VARARGS,
      "brightest_batch(index, ra, dec, r, n, out, counts) -> stats"},
+    {"brightest_union", py_brightest_union, METH_VARARGS,
+     "brightest_union(index, ra, dec, r, n, chosen, counts, order, group_start) -> stats"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -39,3 +39,7 @@ class FieldIndex:
     def brightest_batch(self, ra_deg, dec_deg, radius_deg, n):
         """The ``n`` brightest stars of each cone, brightest first: (offsets, indices)."""
         return self._index.brightest_batch(ra_deg, dec_deg, radius_deg, n)
+
+    def brightest_union(self, ra_deg, dec_deg, radius_deg, n, chosen=None):
+        """Mark the ``n`` brightest stars of every cone: (chosen bool array, min(n, stars in cone))."""
+        return self._index.brightest_union(ra_deg, dec_deg, radius_deg, n, chosen)

@@ -136,15 +136,31 @@ class Mesh:
         return out[:count].copy()
 
 
+def _groups(ra, dec, per_group=64):
+    """Centres grouped by mesh cell, about ``per_group`` a cell: (order, group_start)."""
+    m = ra.size
+    level = int(min(max(1, 1 + math.floor(math.log(max(m, 1) / per_group, 4))), 10)) if m >= per_group else 0
+    if level == 0:
+        return np.arange(m, dtype=np.int64), np.array([0, m], dtype=np.int64)
+    cells = Mesh(level).locate(ra, dec)
+    order = np.argsort(cells, kind="stable").astype(np.int64)
+    sc = cells[order]
+    starts = np.flatnonzero(np.diff(sc)) + 1
+    return order, np.concatenate(([0], starts, [m])).astype(np.int64)
+
+
 def auto_level(n_stars, radius_deg):
     """Mesh level for an index of ``n_stars`` queried at ``radius_deg``.
 
-    Bands about a third of the radius high keep the scanned RA windows close
-    to the cap (few candidates per hit), while at least ~2 stars per cell keep
-    the cell visits from dominating; measured in benchmarks/bench_cone.py.
+    Bands about half the radius high keep the scanned RA windows close to
+    the cap (1.2-1.3 candidates per hit), one level finer when cells would
+    hold over 200 stars; at least one star per two cells keeps the visits
+    of empty cells from dominating. Measured in benchmarks/bench_cone.py.
     """
-    by_radius = 1 + round(math.log2(90.0 / (radius_deg / 3.0)))
-    by_density = 1 + math.floor(math.log(max(n_stars, 8) / 16.0, 4))  # 8 * 4**(L-1) <= n / 2
+    by_radius = 1 + round(math.log2(180.0 / radius_deg))
+    if n_stars > 200 * 8 * 4 ** (by_radius - 1):  # crowded cells: smaller ones prune better
+        by_radius += 1
+    by_density = 1 + math.floor(math.log(max(n_stars, 8) / 4.0, 4))  # 8 * 4**(L-1) <= 2 n
     return int(min(max(1, min(by_radius, max(by_density, 3))), MAX_LEVEL))
 
 
@@ -177,11 +193,14 @@ class MeshIndex:
     def __repr__(self):
         return f"MeshIndex(n_stars={self.n_stars}, level={self.level})"
 
-    def cone_batch(self, ra_deg, dec_deg, radius_deg, sort=True):
+    def cone_batch(self, ra_deg, dec_deg, radius_deg, sort=True, out=None):
         """Stars within ``radius_deg`` of each centre: (offsets, indices).
 
         Each cone's indices are ascending, or with ``sort=False`` in index
-        order (cheaper for cones of thousands of stars).
+        order (cheaper for cones of thousands of stars). ``out``, an int64
+        array, is used as the result buffer when it is big enough (callers
+        running many batches avoid fresh pages); the indices returned are
+        then a view of it.
 
         ``last_stats`` then holds (cells visited, candidates examined, hits).
         """
@@ -189,7 +208,12 @@ class MeshIndex:
         ra, dec = _radec(ra_deg, dec_deg)
         m = ra.size
         offsets = np.empty(m + 1, np.int64)
-        out = np.empty(max(1024, 2 * m * self._expected_hits(r)), np.int64)
+        own = out is None or out.dtype != np.int64 or out.ndim != 1 or not out.flags.c_contiguous \
+            or not out.flags.writeable
+        if own:
+            # a guess a little above the mean; fresh pages cost more than the
+            # queries for big cones, so neither over-allocate nor copy at the end
+            out = np.empty(1024 + m * self._expected_hits(r) * 5 // 4, np.int64)
         done, total = 0, [0, 0, 0]
         while True:
             base = int(offsets[done]) if done else 0
@@ -199,11 +223,15 @@ class MeshIndex:
             done += k
             if done == m:
                 break
-            grown = np.empty(2 * out.size, np.int64)
-            grown[:base] = out[:base]
-            out = grown
+            used = int(offsets[done]) if done else 0  # the cones done so far, this call's included
+            grown = np.empty(2 * out.size + 1024, np.int64)
+            grown[:used] = out[:used]
+            out, own = grown, True
         self.last_stats = tuple(total)
-        return offsets, out[:offsets[m]].copy()
+        if not own:
+            return offsets, out[:offsets[m]]
+        out.resize(int(offsets[m]), refcheck=False)  # shrinks in place; out is ours alone
+        return offsets, out
 
     def _expected_hits(self, radius_deg):
         return int(self.n_stars * (1.0 - math.cos(math.radians(radius_deg))) / 2.0) + 1
@@ -234,6 +262,27 @@ class MeshIndex:
         np.cumsum(counts, out=offsets[1:])
         keep = np.arange(int(n))[None, :] < counts[:, None]
         return offsets, out[keep]
+
+    def brightest_union(self, ra_deg, dec_deg, radius_deg, n, chosen=None):
+        """Mark the ``n`` brightest stars of every cone: (chosen, counts).
+
+        ``chosen`` (bool, one per star; a new all-False array if None) gets
+        True for each star among the ``n`` brightest of some cone; ``counts``
+        holds min(n, stars in cone k). Seed 000's step 3 without writing out
+        every cone's list: centres are grouped by mesh cell, each group
+        queries one slightly larger cap and its members scan that list
+        brightest first (the same stars as one query each).
+        """
+        r = _radius(radius_deg)
+        if not isinstance(n, (int, np.integer)) or n < 1:
+            raise ParameterError(f"n = {n!r} must be a positive integer")
+        ra, dec = _radec(ra_deg, dec_deg)
+        if chosen is None:
+            chosen = np.zeros(self.n_stars, dtype=bool)
+        counts = np.empty(ra.size, np.int64)
+        order, group_start = _groups(ra, dec)
+        self.last_stats = _core.brightest_union(self._ix, ra, dec, r, int(n), chosen, counts, order, group_start)
+        return chosen, counts
 
     def brightest(self, ra_deg, dec_deg, radius_deg, n):
         """Indices of the ``n`` brightest stars within ``radius_deg`` of one centre, brightest first."""

@@ -40,6 +40,21 @@ class ScreeningResult:
         return self.steps[-1].catalog
 
 
+def _check(step3, sensor, ra, dec):
+    """(fewest stars of the result in a sampled field, fields below ``min_stars``).
+
+    Step 3's record settles both when min_stars <= N and some field holds
+    fewer than N stars (see :func:`steps.brightest_per_fov`); otherwise the
+    result is counted field by field.
+    """
+    rec = step3.record
+    if sensor.min_stars <= sensor.stars_per_fov and rec["fewest_in_field_up_to_n"] < sensor.stars_per_fov:
+        return rec["fewest_in_field_up_to_n"], rec["fields_below_min_stars"]
+    nav, radius = step3.catalog, sensor.circumscribed_radius_deg
+    counts = FieldIndex(nav.ra_deg, nav.dec_deg, radius_deg=radius).count_batch(ra, dec, radius)
+    return int(counts.min()), int(np.count_nonzero(counts < sensor.min_stars))
+
+
 def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
            max_rounds=50, progress=None):
     """Run the screening with the check loop; returns a :class:`ScreeningResult`.
@@ -60,12 +75,9 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
         steps = [magnitude_limit(catalog, s.mag_limit)]
         steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
         steps.append(brightest_per_fov(steps[-1].catalog, s, ra, dec, progress=progress))
-        nav = steps[-1].catalog
-        radius = s.circumscribed_radius_deg
-        counts = FieldIndex(nav.ra_deg, nav.dec_deg, radius_deg=radius).count_batch(ra, dec, radius)
-        deficient = int(np.count_nonzero(counts < s.min_stars))
+        fewest, deficient = _check(steps[-1], s, ra, dec)
         rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
-                       "fewest_in_sampled_field": int(counts.min()), "fields_below_min_stars": deficient})
+                       "fewest_in_sampled_field": fewest, "fields_below_min_stars": deficient})
         if deficient == 0:
             return ScreeningResult(steps, rounds, s, (ra, dec))
         if s.mag_limit >= faintest:
