@@ -117,3 +117,19 @@ def test_build_on_bsc5_greedy(tmp_path):
     # greedy on BSC5 reproduces the paper's Table 2 at the first two steps exactly
     assert [s["around"]["circumscribed"] for s in rep["steps"]][:2] == [74, 54]
     assert rep["steps"][1]["stars"] == 2758
+
+
+def test_mesh_compare_writes_json_and_verdicts(tmp_path, capsys):
+    out = tmp_path / "cmp.json"
+    assert main(["mesh", "compare", "--levels", "3-4", "--boresights", "300", "--no-healpix", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| seed L4 | 512 |" in text and "does not hold: an 8x8 field touches at most 6 cells" in text
+    rep = json.loads(out.read_text())
+    assert rep["parameters"]["levels"] == [3, 4] and rep["parameters"]["boresights"] == 300
+    assert {r["partition"] for r in rep["rows"]} >= {"grid 40x20", "seed L3", "HTM d2", "cube 6x5x5"}
+
+
+@pytest.mark.parametrize("levels", ["0-3", "a-b", "11"])
+def test_mesh_compare_bad_levels(levels, capsys):
+    assert main(["mesh", "compare", "--levels", levels]) == 2
+    assert "levels" in capsys.readouterr().err

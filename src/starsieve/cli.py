@@ -1,4 +1,4 @@
-"""Command line: ``starsieve build|stats|info``.
+"""Command line: ``starsieve build|stats|mesh compare|info``.
 
 Errors a user can cause print one line to stderr and exit with status 2;
 no output file is written by a run that fails.
@@ -145,6 +145,45 @@ def cmd_info(args):
     return 0
 
 
+def _levels(text):
+    try:
+        if "-" in text:
+            lo, hi = (int(x) for x in text.split("-"))
+            levels = list(range(lo, hi + 1))
+        else:
+            levels = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise StarsieveError(f"levels = {text!r} is not a range like 1-8 or a list like 3,4,5") from None
+    if not levels or min(levels) < 1 or max(levels) > 10:
+        raise StarsieveError(f"levels = {text!r}: levels must lie in 1..10")
+    return levels
+
+
+def cmd_mesh_compare(args):
+    from .mesh_compare import compare_partitions, markdown_table
+    from .outputs import json_bytes, write_files
+    from .report import versions
+
+    if args.boresights < 1:
+        raise StarsieveError(f"--boresights = {args.boresights} must be positive")
+    result = compare_partitions(levels=_levels(args.levels), boresights=args.boresights, seed=args.seed,
+                                with_healpix=False if args.no_healpix else None)
+    result["versions"] = versions()
+    for field in ("8x8", "15x15"):
+        print(markdown_table(result, field))
+        print()
+    for c in result["claims"]:
+        print(f"{'holds' if c['holds'] else 'does not hold'}: {c['claim']} ({c['evidence']})")
+    if not result["parameters"]["healpix"]:
+        print("note: healpy is not installed; HEALPix left out (pip install healpy)", file=sys.stderr)
+    if args.json:
+        from pathlib import Path
+
+        p = Path(args.json)
+        write_files(p.parent if str(p.parent) else ".", {p.name: json_bytes(result)})
+    return 0
+
+
 def _add_catalog_args(p):
     p.add_argument("--catalog", default=None,
                    help="embedded (default: Hipparcos V<=8), hipparcos, bsc5, bigsky, or a path "
@@ -195,6 +234,16 @@ def parser():
     _add_sensor_args(s)
     s.add_argument("--json", default=None, metavar="PATH", help="also write the statistics as JSON")
     s.set_defaults(func=cmd_stats)
+
+    m = sub.add_parser("mesh", help="the seed-001 mesh")
+    msub = m.add_subparsers(dest="mesh_command", required=True)
+    mc = msub.add_parser("compare", help="the mesh against an RA/Dec grid, the cube, HTM and HEALPix")
+    mc.add_argument("--levels", default="1-8", help="seed mesh levels, e.g. 1-8 or 3,4,5 (default 1-8)")
+    mc.add_argument("--boresights", type=int, default=10_000, help="random fields per size (default 10000)")
+    mc.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    mc.add_argument("--no-healpix", action="store_true", help="leave HEALPix out even if healpy is installed")
+    mc.add_argument("--json", default=None, metavar="PATH", help="also write the comparison as JSON")
+    mc.set_defaults(func=cmd_mesh_compare)
 
     i = sub.add_parser("info", help="versions and the embedded catalog's provenance")
     i.set_defaults(func=cmd_info)
