@@ -1,6 +1,9 @@
-# starsieve core: a static library, its C tests and the example.
+# starsieve core: a static library, its C tests, the example and the fuzz target.
 #   make            library + tests, run the tests
 #   make SAN=1      the same under AddressSanitizer and UBSan
+#   make examples   build/query_image (loads an image, prints a field's stars)
+#   make replay     the fuzz target over the saved corpus (add SAN=1)
+#   make fuzz       libFuzzer run of FUZZ_SECONDS (needs clang)
 CC ?= cc
 CFLAGS ?= -O2
 WARN = -std=c99 -Wall -Wextra -Werror -pedantic
@@ -9,7 +12,7 @@ ifeq ($(SAN),1)
   LDFLAGS += -fsanitize=address,undefined
 endif
 BUILD ?= build
-SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_status.c
+SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_image.c src/ss_status.c
 OBJ = $(SRC:src/%.c=$(BUILD)/%.o)
 
 all: test
@@ -27,7 +30,31 @@ $(BUILD)/t_starsieve: tests/t_starsieve.c $(BUILD)/libstarsieve.a
 test: $(BUILD)/t_starsieve
 	./$(BUILD)/t_starsieve
 
-clean:
-	rm -rf $(BUILD)
+examples: $(BUILD)/query_image
 
-.PHONY: all test clean
+$(BUILD)/query_image: examples/query_image.c $(BUILD)/libstarsieve.a
+	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
+
+# the fuzz target and its replay read images with the CRC check off, so that
+# mutated inputs reach the layout checks and the queries behind it
+FUZZ_DEFS = -DSS_FUZZING_IGNORE_CRC
+$(BUILD)/replay: fuzz/replay.c fuzz/fuzz_image.c $(SRC) include/starsieve.h src/ss_mesh_internal.h
+	@mkdir -p $(BUILD)
+	$(CC) $(WARN) $(CFLAGS) $(FUZZ_DEFS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_image.c $(SRC) -lm $(LDFLAGS) -o $@
+
+replay: $(BUILD)/replay
+	./$(BUILD)/replay fuzz/corpus/*
+
+FUZZ_SECONDS ?= 60
+FUZZ_BUILD = build-fuzz
+fuzz:
+	@mkdir -p $(FUZZ_BUILD)/corpus
+	clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all $(FUZZ_DEFS) -Iinclude -Isrc \
+	    fuzz/fuzz_image.c $(SRC) -lm -o $(FUZZ_BUILD)/fuzz_image
+	./$(FUZZ_BUILD)/fuzz_image -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=1024 \
+	    $(FUZZ_BUILD)/corpus fuzz/corpus
+
+clean:
+	rm -rf $(BUILD) $(FUZZ_BUILD)
+
+.PHONY: all test examples replay fuzz clean

@@ -30,6 +30,16 @@ extern "C" {
 #define SS_ETRUNC (-4)     /* output buffer too small: results truncated */
 #define SS_ENULL (-5)      /* a required pointer is NULL */
 #define SS_EUNSORTED (-6)  /* index arrays are inconsistent */
+/* catalog images (ss_image_open) */
+#define SS_EIMG_TRUNC (-10)     /* buffer shorter than the header or the image it declares */
+#define SS_EIMG_MAGIC (-11)     /* not a starsieve image */
+#define SS_EIMG_VERSION (-12)   /* a format version this reader does not know */
+#define SS_EIMG_BYTEORDER (-13) /* byte-order mark is not little-endian */
+#define SS_EIMG_CRC (-14)       /* CRC-32 mismatch: the image is corrupt */
+#define SS_EIMG_LAYOUT (-15)    /* header or record size, level or cell count inconsistent */
+#define SS_EIMG_SIZE (-16)      /* a table extends beyond the image or into the next */
+#define SS_EIMG_ORDER (-17)     /* tables or cell offsets out of order */
+#define SS_EIMG_RECORD (-18)    /* a star record is not a unit vector in its cell */
 
 const char *ss_status_message(int status);
 
@@ -243,6 +253,65 @@ int ss_index_brightest_union_grouped(const ss_index *index, int64_t m, const dou
                                      const int64_t *order, int64_t n_groups, const int64_t *group_start,
                                      double radius_deg, int64_t n, int64_t *work, int64_t work_capacity,
                                      unsigned char *chosen, int64_t *counts, ss_query_stats *stats);
+
+/* ---- on-board catalog image (docs/image_format.md) ------------------------ */
+
+#define SS_IMAGE_MAGIC "SSNAVIMG"
+#define SS_IMAGE_VERSION (1)
+
+/*
+ * A validated image: pointers into the caller's buffer (never copied) and
+ * its header decoded. Valid while the buffer is.
+ */
+typedef struct {
+    const unsigned char *data, *cells, *stars, *ids;
+    uint32_t size, n_stars;
+    int level;
+    double epoch_yr;
+    float fov_x_deg, fov_y_deg, mag_limit, min_sep_deg, radius_deg;
+    unsigned stars_per_fov, min_stars;
+    unsigned char source_sha256[32];
+    char source_name[33];
+} ss_image;
+
+/*
+ * ss_crc32: CRC-32 (IEEE 802.3, as zlib's crc32) of n bytes.
+ */
+uint32_t ss_crc32(const void *data, size_t n);
+
+/*
+ * ss_image_open: validate an image in buffer[0 .. length-1].
+ *   Returned: *img (zeroed unless SS_OK)
+ *   Status:   SS_OK, SS_ENULL, SS_EIMG_TRUNC, SS_EIMG_MAGIC, SS_EIMG_VERSION,
+ *             SS_EIMG_BYTEORDER, SS_EIMG_CRC, SS_EIMG_LAYOUT, SS_EIMG_SIZE,
+ *             SS_EIMG_ORDER, SS_EIMG_RECORD
+ *   Notes:    Reads nothing outside the buffer whatever its content, and
+ *             nothing beyond the header before the sizes are checked; no
+ *             alignment needed. O(stars): every record is located once.
+ */
+int ss_image_open(const void *buffer, size_t length, ss_image *img);
+
+/*
+ * ss_image_star: record k (0 .. n_stars-1) of an image: catalog id, unit
+ *   vector, magnitude, flags (bit 0 variable, bit 1 multiple). Any output
+ *   pointer may be NULL.
+ *   Status:   SS_OK, SS_ENULL, SS_EDOMAIN (k out of range)
+ */
+int ss_image_star(const ss_image *img, int64_t k, uint64_t *id, double xyz[3], double *mag, unsigned *flags);
+
+/*
+ * ss_image_cone: records within radius_deg of (ra_deg, dec_deg), ascending.
+ *   Status:   as ss_index_cone
+ */
+int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                  int64_t capacity, int64_t *count);
+
+/*
+ * ss_image_brightest: the n brightest records of a cap, brightest first
+ *   (ties by record), out[n]; *count = min(n, records in the cap).
+ */
+int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t n,
+                       int64_t *out, int64_t *count);
 
 #ifdef __cplusplus
 }

@@ -10,6 +10,15 @@ const char *ss_status_message(int status)
     case SS_ETRUNC: return "output buffer too small";
     case SS_ENULL: return "a required pointer is NULL";
     case SS_EUNSORTED: return "index arrays are inconsistent";
+    case SS_EIMG_TRUNC: return "image truncated: the buffer is shorter than the image";
+    case SS_EIMG_MAGIC: return "not a starsieve catalog image (wrong magic)";
+    case SS_EIMG_VERSION: return "image format version not supported";
+    case SS_EIMG_BYTEORDER: return "image byte-order mark is not little-endian";
+    case SS_EIMG_CRC: return "image CRC-32 mismatch: the image is corrupt";
+    case SS_EIMG_LAYOUT: return "image header inconsistent (sizes, level or cell count)";
+    case SS_EIMG_SIZE: return "image table extends beyond the image or into the next table";
+    case SS_EIMG_ORDER: return "image tables or cell offsets out of order";
+    case SS_EIMG_RECORD: return "image star record is not a unit vector in its cell";
     default: return "unknown status";
     }
 }

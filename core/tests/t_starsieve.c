@@ -368,6 +368,112 @@ static void t_brightest_union(void)
         SS_EDOMAIN, "work smaller than n");
 }
 
+/* little-endian field writes for hand-made damage, then a fresh CRC */
+static void put32(unsigned char *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) p[i] = (unsigned char)(v >> (8 * i));
+}
+static uint32_t get32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+static void reseal(unsigned char *img, size_t size) { put32(img + size - 4, ss_crc32(img, size - 4)); }
+
+static void t_image(void)
+{
+    /* a small image written by the Python side (scripts/make_fuzz_corpus.py) */
+    static unsigned char img[1 << 16], bad[1 << 16];
+    FILE *f = fopen("fuzz/corpus/valid_l3_150.img", "rb");
+    if (!f) {
+        viv(0, 1, "fuzz/corpus/valid_l3_150.img readable (run from core/)");
+        return;
+    }
+    size_t n = fread(img, 1, sizeof img, f);
+    fclose(f);
+    ss_image im;
+    viv(ss_image_open(img, n, &im), SS_OK, "image opens");
+    viv(im.n_stars, 150, "image stars");
+    viv(im.level, 3, "image level");
+    viv(im.size, (long long)n, "image size");
+    vvd(im.radius_deg, 10.5468, 1e-4, "image radius");
+    viv(ss_crc32("123456789", 9), 0xcbf43926, "CRC-32 check value");
+    /* queries equal brute force over the stored vectors */
+    for (int t = 0; t < 300; t++) {
+        double ra, dec, r = 1.0 + 40.0 * urand(), c[3], v[3];
+        random_dir(&ra, &dec);
+        if (t == 0) dec = 90.0;
+        if (t == 1) ra = 359.999;
+        int64_t out[150], count, want = 0;
+        c[0] = cos(dec * SS_DEG2RAD) * cos(ra * SS_DEG2RAD);
+        c[1] = cos(dec * SS_DEG2RAD) * sin(ra * SS_DEG2RAD);
+        c[2] = sin(dec * SS_DEG2RAD);
+        viv(ss_image_cone(&im, ra, dec, r, out, 150, &count), SS_OK, "image cone");
+        for (int64_t k = 0; k < 150; k++) {
+            ss_image_star(&im, k, NULL, v, NULL, NULL);
+            if (v[0] * c[0] + v[1] * c[1] + v[2] * c[2] >= cos(r * SS_DEG2RAD)) {
+                if (want >= count || out[want] != k) viv(want < count ? out[want] : -1, k, "image cone == brute force");
+                want++;
+            }
+        }
+        viv(count, want, "image cone count");
+    }
+    /* truncation at every length */
+    int all = 1;
+    for (size_t len = 0; len < n; len++) all &= ss_image_open(img, len, &im) == SS_EIMG_TRUNC;
+    viv(all, 1, "every truncation -> SS_EIMG_TRUNC");
+    /* every flipped bit is caught */
+    all = 1;
+    for (size_t bit = 0; bit < 8 * n; bit++) {
+        memcpy(bad, img, n);
+        bad[bit / 8] ^= (unsigned char)(1u << (bit % 8));
+        all &= ss_image_open(bad, n, &im) != SS_OK;
+    }
+    viv(all, 1, "every flipped bit -> an error");
+    memcpy(bad, img, n);
+    bad[0] = 'X';
+    viv(ss_image_open(bad, n, &im), SS_EIMG_MAGIC, "wrong magic");
+    memcpy(bad, img, n);
+    bad[8] = 2;
+    viv(ss_image_open(bad, n, &im), SS_EIMG_VERSION, "wrong version");
+    memcpy(bad, img, n);
+    bad[10] = 0xfe;
+    bad[11] = 0xff;
+    viv(ss_image_open(bad, n, &im), SS_EIMG_BYTEORDER, "big-endian mark");
+    memcpy(bad, img, n);
+    bad[n / 2] ^= 1;
+    viv(ss_image_open(bad, n, &im), SS_EIMG_CRC, "corrupt body -> CRC");
+    /* consistent CRCs, inconsistent contents */
+    memcpy(bad, img, n);
+    put32(bad + 20, 0x7fffffffu); /* stars beyond the buffer */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_SIZE, "star count beyond the image");
+    memcpy(bad, img, n);
+    put32(bad + 40, get32(bad + 40) + 8u * 1000u); /* id table moved past the end */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_SIZE, "id table beyond the image");
+    memcpy(bad, img, n);
+    put32(bad + 36, get32(img + 40));
+    put32(bad + 40, get32(img + 36)); /* star and id tables swapped */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_ORDER, "tables out of order");
+    memcpy(bad, img, n);
+    {
+        unsigned char *cells = bad + get32(img + 32);
+        put32(cells + 4 * 10, get32(cells + 4 * 11) + 1); /* a cell ending before it starts */
+    }
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_ORDER, "cell offsets out of order");
+    memcpy(bad, img, n);
+    put32(bad + get32(img + 36), 0); /* first record's x := 0: not a unit vector */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_RECORD, "record not a unit vector");
+    memcpy(bad, img, n);
+    bad[28] = 4; /* level 4 with level 3's cell count */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_LAYOUT, "level and cell count disagree");
+    viv(ss_image_open(NULL, n, &im), SS_ENULL, "NULL buffer");
+}
+
 static void t_bad_input(void)
 {
     int64_t cell = 99, count = 99, buf[4];
@@ -397,6 +503,7 @@ int main(void)
     t_index_matches_brute_force();
     t_locate_batch();
     t_brightest_union();
+    t_image();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

@@ -305,7 +305,109 @@ static PyObject *py_brightest_union(PyObject *self, PyObject *args)
     return stats_tuple(&s);
 }
 
+static PyObject *py_locate_vec(PyObject *self, PyObject *args)
+{
+    int level;
+    PyArrayObject *xyz, *out;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iO!O!", &level, &PyArray_Type, &xyz, &PyArray_Type, &out)) return NULL;
+    npy_intp n = PyArray_SIZE(out);
+    if (check(xyz, NPY_FLOAT64, 3 * n, 0, "xyz") || check(out, NPY_INT64, n, 1, "out")) return NULL;
+    int st = SS_OK;
+    Py_BEGIN_ALLOW_THREADS
+    for (npy_intp i = 0; i < n && st == SS_OK; i++) st = ss_mesh_locate_vec(level, F64(xyz) + 3 * i, I64(out) + i);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
+/* image_open(buffer) -> (status, message, header dict or None) */
+static PyObject *py_image_open(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    ss_image img;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*", &view)) return NULL;
+    int st = ss_image_open(view.buf, (size_t)view.len, &img);
+    PyObject *hdr = Py_None;
+    Py_INCREF(Py_None);
+    if (st == SS_OK) {
+        Py_DECREF(Py_None);
+        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:s}", "size", img.size,
+                            "stars", img.n_stars, "level", img.level, "cells",
+                            (unsigned)ss_mesh_n_cells(img.level), "epoch_yr", img.epoch_yr, "fov_x_deg",
+                            (double)img.fov_x_deg, "fov_y_deg", (double)img.fov_y_deg, "mag_limit",
+                            (double)img.mag_limit, "min_sep_deg", (double)img.min_sep_deg, "radius_deg",
+                            (double)img.radius_deg, "stars_per_fov", img.stars_per_fov, "min_stars", img.min_stars,
+                            "source_sha256", (const char *)img.source_sha256, (Py_ssize_t)32, "source_name",
+                            img.source_name);
+    }
+    PyBuffer_Release(&view);
+    if (!hdr) return NULL;
+    return Py_BuildValue("isN", st, ss_status_message(st), hdr);
+}
+
+/* image_query(buffer, ra, dec, r, n, offsets, out): cones (n = 0) or the n
+ * brightest of each centre, record indices; returns records written */
+static PyObject *py_image_query(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    PyArrayObject *ra, *dec, *offsets, *out;
+    double r;
+    long long nb;
+    ss_image img;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*O!O!dLO!O!", &view, &PyArray_Type, &ra, &PyArray_Type, &dec, &r, &nb,
+                          &PyArray_Type, &offsets, &PyArray_Type, &out))
+        return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    int st = SS_OK;
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(offsets, NPY_INT64, m + 1, 1, "offsets") || check(out, NPY_INT64, -1, 1, "out"))
+        st = 1;
+    if (!st) {
+        st = ss_image_open(view.buf, (size_t)view.len, &img);
+        if (st) raise_status(st);
+    }
+    if (st) {
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    int64_t cap = PyArray_SIZE(out), used = 0;
+    Py_BEGIN_ALLOW_THREADS
+    I64(offsets)[0] = 0;
+    for (npy_intp k = 0; k < m && !st; k++) {
+        int64_t cnt = 0;
+        if (nb > 0) {
+            st = cap - used >= nb ? ss_image_brightest(&img, F64(ra)[k], F64(dec)[k], r, nb, I64(out) + used, &cnt)
+                                  : SS_ETRUNC;
+        } else {
+            st = ss_image_cone(&img, F64(ra)[k], F64(dec)[k], r, I64(out) + used, cap - used, &cnt);
+        }
+        used += cnt;
+        I64(offsets)[k + 1] = used;
+    }
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    if (st) return raise_status(st), NULL;
+    return PyLong_FromLongLong((long long)used);
+}
+
+static PyObject *py_crc32(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*", &view)) return NULL;
+    uint32_t c = ss_crc32(view.buf, (size_t)view.len);
+    PyBuffer_Release(&view);
+    return PyLong_FromUnsignedLong(c);
+}
+
 static PyMethodDef methods[] = {
+    {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},
+    {"image_open", py_image_open, METH_VARARGS, "image_open(buffer) -> (status, message, header or None)"},
+    {"image_query", py_image_query, METH_VARARGS, "image_query(buffer, ra, dec, r, n, offsets, out) -> used"},
+    {"crc32", py_crc32, METH_VARARGS, "crc32(buffer) -> CRC-32 of the core"},
     {"locate", py_locate, METH_VARARGS, "locate(level, ra, dec, out): cell ids into out"},
     {"cell_info", py_cell_info, METH_VARARGS, "cell_info(level, cells, code, bounds, vertices, area)"},
     {"cap_cells", py_cap_cells, METH_VARARGS, "cap_cells(level, ra, dec, r, out) -> total count"},

@@ -1,4 +1,4 @@
-"""Command line: ``starsieve build|stats|mesh compare|info``.
+"""Command line: ``starsieve build|stats|export|check-image|mesh compare|info``.
 
 Errors a user can cause print one line to stderr and exit with status 2;
 no output file is written by a run that fails.
@@ -184,6 +184,82 @@ def cmd_mesh_compare(args):
     return 0
 
 
+def _build_dir(path):
+    """(catalog, sensor, provenance) of a ``starsieve build --out`` directory."""
+    import json
+    from pathlib import Path
+
+    from .readers.csvfile import read_csv
+    from .sensor import Sensor
+
+    d = Path(path)
+    cat_path, rep_path = d / "catalog.csv", d / "report.json"
+    for p in (cat_path, rep_path):
+        if not p.is_file():
+            raise StarsieveError(f"{p}: not found (make it with: starsieve build --out {path})")
+    try:
+        rep = json.loads(rep_path.read_text())
+        sen, inp = rep["sensor"], rep["input"]
+        epoch = rep["outputs"]["catalog.csv"]["epoch_yr"]
+        sensor = Sensor(fov_x_deg=sen["fov_x_deg"], fov_y_deg=sen["fov_y_deg"], shape=sen["shape"],
+                        mag_limit=sen["mag_limit"], min_sep_deg=sen["min_sep_deg"],
+                        stars_per_fov=sen["stars_per_fov"], min_stars=sen["min_stars"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StarsieveError(f"{rep_path}: not a starsieve build report ({type(exc).__name__}: {exc})") from None
+    cat = read_csv(cat_path, epoch_yr=epoch)
+    name = str(rep.get("parameters", {}).get("catalog", ""))
+    return cat, sensor, {"source": inp.get("source", ""), "sha256": inp.get("sha256", ""), "name": name}
+
+
+def cmd_export(args):
+    from pathlib import Path
+
+    from .export.formats import export_files
+    from .export.image import HEADER_SIZE
+    from .mesh import MAX_LEVEL, auto_level
+    from .outputs import write_files
+
+    cat, sensor, prov = _build_dir(args.dir)
+    level = args.level or auto_level(len(cat), sensor.circumscribed_radius_deg)
+    if not 1 <= level <= min(MAX_LEVEL, 12):
+        raise StarsieveError(f"--level = {level} is out of range [1, 12]")
+    out = Path(args.out)
+    name = out.name if args.format != "c-header" else out.name.removesuffix(".c").removesuffix(".h")
+    files = export_files(args.format, cat, sensor, prov, name, level)
+    write_files(out.parent if str(out.parent) else ".", files)
+    for fname, data in files.items():
+        print(f"wrote {out.parent / fname} ({len(data)} bytes)")
+    if args.format in ("binary", "c-header"):
+        n = max(len(cat), 1)
+        size = len(files.get(name, b"")) or len(next(iter(files.values())))
+        print(f"image: {len(cat)} stars, mesh level {level} ({8 * 4 ** (level - 1)} cells), "
+              f"16-byte records + 8-byte ids; {(size - HEADER_SIZE - 4) / n:.2f} bytes per star with the cell "
+              f"table" if args.format == "binary" else f"image: {len(cat)} stars, mesh level {level}")
+    return 0
+
+
+def cmd_check_image(args):
+    from pathlib import Path
+
+    from .export.image import check_image
+
+    p = Path(args.file)
+    if not p.is_file():
+        raise StarsieveError(f"{p}: not found")
+    data = p.read_bytes()
+    status, message, h = check_image(data)
+    if status != 0:
+        print(f"{p}: bad image: {message} (status {status})")
+        return 1
+    print(f"{p}: good image, {h['size']} bytes, CRC-32 ok")
+    print(f"  stars {h['stars']}, mesh level {h['level']} ({h['cells']} cells), epoch {h['epoch_yr']:.2f}")
+    print(f"  sensor {h['fov_x_deg']:g}x{h['fov_y_deg']:g} deg (radius {h['radius_deg']:.4f}), "
+          f"V <= {h['mag_limit']:.2f}, min sep {h['min_sep_deg']:g} deg, N_B {h['stars_per_fov']}, "
+          f"min stars {h['min_stars']}")
+    print(f"  source {h['source_name'] or '-'}, sha256 {h['source_sha256'].hex()}")
+    return 0
+
+
 def _add_catalog_args(p):
     p.add_argument("--catalog", default=None,
                    help="embedded (default: Hipparcos V<=8), hipparcos, bsc5, bigsky, or a path "
@@ -244,6 +320,19 @@ def parser():
     mc.add_argument("--no-healpix", action="store_true", help="leave HEALPix out even if healpy is installed")
     mc.add_argument("--json", default=None, metavar="PATH", help="also write the comparison as JSON")
     mc.set_defaults(func=cmd_mesh_compare)
+
+    from .export.formats import FORMATS
+
+    e = sub.add_parser("export", help="write a built catalog for other tools or the spacecraft")
+    e.add_argument("dir", help="a starsieve build --out directory")
+    e.add_argument("--format", required=True, choices=FORMATS)
+    e.add_argument("--out", required=True, help="output file (c-header: PATH gives PATH.c and PATH.h)")
+    e.add_argument("--level", type=int, default=None, help="mesh level of the image (default: automatic)")
+    e.set_defaults(func=cmd_export)
+
+    ci = sub.add_parser("check-image", help="validate a binary catalog image with the C reader")
+    ci.add_argument("file")
+    ci.set_defaults(func=cmd_check_image)
 
     i = sub.add_parser("info", help="versions and the embedded catalog's provenance")
     i.set_defaults(func=cmd_info)

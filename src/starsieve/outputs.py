@@ -59,12 +59,15 @@ def write_files(directory, files):
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
+    umask = os.umask(0)
+    os.umask(umask)
     temps = []
     try:
         for name, data in files.items():
             fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
+            os.chmod(tmp, 0o666 & ~umask)  # as open() would have made it, not mkstemp's 0600
             temps.append((tmp, directory / name))
         for tmp, final in temps:
             os.replace(tmp, final)

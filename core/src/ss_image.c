@@ -1,0 +1,258 @@
+/*
+ * The on-board catalog image (docs/image_format.md): validation of a
+ * caller's buffer and mesh queries run on it in place.
+ *
+ * Every multi-byte field is little-endian and is read byte by byte, so the
+ * buffer needs no alignment and the code no knowledge of the host's byte
+ * order. ss_image_open checks every size, count and offset against the
+ * buffer and against each other before anything else reads there; the
+ * queries then trust only what it checked.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "ss_mesh_internal.h"
+#include "starsieve.h"
+
+#define HEADER_SIZE (160u)
+#define RECORD_SIZE (16u)
+#define VECTOR_SCALE (1073741824.0) /* 2^30 */
+#define UNIT_TOLERANCE (1e-6)       /* |v| of a stored vector, after rounding to 2^-30 */
+
+static uint16_t rd16(const unsigned char *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
+static uint32_t rd32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+static uint64_t rd64(const unsigned char *p) { return (uint64_t)rd32(p) | ((uint64_t)rd32(p + 4) << 32); }
+static int32_t rdi32(const unsigned char *p)
+{
+    uint32_t u = rd32(p);
+    return u <= 0x7fffffffu ? (int32_t)u : -(int32_t)(~u) - 1;
+}
+static double rdf64(const unsigned char *p)
+{
+    uint64_t u = rd64(p);
+    double d;
+    memcpy(&d, &u, sizeof d);
+    return d;
+}
+static float rdf32(const unsigned char *p)
+{
+    uint32_t u = rd32(p);
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+uint32_t ss_crc32(const void *data, size_t n)
+{
+    /* CRC-32 of IEEE 802.3 (zlib's crc32), four bits at a time */
+    static const uint32_t T[16] = {0x00000000u, 0x1db71064u, 0x3b6e20c8u, 0x26d930acu, 0x76dc4190u, 0x6b6b51f4u,
+                                   0x4db26158u, 0x5005713cu, 0xedb88320u, 0xf00f9344u, 0xd6d6a3e8u, 0xcb61b38cu,
+                                   0x9b64c2b0u, 0x86d3d2d4u, 0xa00ae278u, 0xbdbdf21cu};
+    const unsigned char *p = (const unsigned char *)data;
+    uint32_t c = 0xffffffffu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        c = (c >> 4) ^ T[c & 15u];
+        c = (c >> 4) ^ T[c & 15u];
+    }
+    return c ^ 0xffffffffu;
+}
+
+static void star_vector(const ss_image *img, uint32_t k, double v[3])
+{
+    const unsigned char *r = img->stars + (size_t)k * RECORD_SIZE;
+    v[0] = (double)rdi32(r) / VECTOR_SCALE;
+    v[1] = (double)rdi32(r + 4) / VECTOR_SCALE;
+    v[2] = (double)rdi32(r + 8) / VECTOR_SCALE;
+}
+
+static uint32_t cell_start(const ss_image *img, int64_t cell) { return rd32(img->cells + 4 * (size_t)cell); }
+
+/* a table of `count` entries of `size` bytes at `off` lies inside [lo, hi) */
+static int table_fits(uint32_t off, uint64_t count, uint32_t size, uint32_t lo, uint32_t hi)
+{
+    return off >= lo && off % 8 == 0 && off <= hi && count * size <= (uint64_t)(hi - off);
+}
+
+int ss_image_open(const void *buffer, size_t length, ss_image *img)
+{
+    if (!img) return SS_ENULL;
+    memset(img, 0, sizeof *img);
+    if (!buffer) return SS_ENULL;
+    const unsigned char *b = (const unsigned char *)buffer;
+    if (length < 12) return SS_EIMG_TRUNC;
+    if (memcmp(b, SS_IMAGE_MAGIC, 8) != 0) return SS_EIMG_MAGIC;
+    if (rd16(b + 8) != SS_IMAGE_VERSION) return SS_EIMG_VERSION;
+    if (b[10] != 0xff || b[11] != 0xfe) return SS_EIMG_BYTEORDER;
+    if (length < HEADER_SIZE) return SS_EIMG_TRUNC;
+    uint32_t header = rd32(b + 12), size = rd32(b + 16);
+    if (header != HEADER_SIZE || rd16(b + 30) != RECORD_SIZE) return SS_EIMG_LAYOUT;
+    if (size < HEADER_SIZE + 4) return SS_EIMG_LAYOUT;
+    if (length < size) return SS_EIMG_TRUNC;
+#ifndef SS_FUZZING_IGNORE_CRC /* fuzz builds only: let mutated images reach the checks below */
+    if (ss_crc32(b, size - 4) != rd32(b + size - 4)) return SS_EIMG_CRC;
+#endif
+
+    uint32_t n = rd32(b + 20), ncells = rd32(b + 24), level = rd16(b + 28);
+    uint32_t off_cells = rd32(b + 32), off_stars = rd32(b + 36), off_ids = rd32(b + 40);
+    if (level < 1 || level > SS_MAX_LEVEL || (int64_t)ncells != ss_mesh_n_cells((int)level)) return SS_EIMG_LAYOUT;
+    /* tables in order, aligned, inside the image before its CRC */
+    if (!(off_cells < off_stars && off_stars <= off_ids)) return SS_EIMG_ORDER;
+    uint32_t end = size - 4;
+    if (!table_fits(off_cells, (uint64_t)ncells + 1, 4, HEADER_SIZE, off_stars) ||
+        !table_fits(off_stars, n, RECORD_SIZE, off_stars, off_ids) || !table_fits(off_ids, n, 8, off_ids, end))
+        return SS_EIMG_SIZE;
+    img->data = b;
+    img->size = size;
+    img->level = (int)level;
+    img->n_stars = n;
+    img->cells = b + off_cells;
+    img->stars = b + off_stars;
+    img->ids = b + off_ids;
+    /* cell offsets from 0 to n, never decreasing */
+    if (cell_start(img, 0) != 0 || cell_start(img, ncells) != n) {
+        memset(img, 0, sizeof *img);
+        return SS_EIMG_ORDER;
+    }
+    for (uint32_t k = 0; k < ncells; k++)
+        if (cell_start(img, k + 1) < cell_start(img, k)) {
+            memset(img, 0, sizeof *img);
+            return SS_EIMG_ORDER;
+        }
+    /* every record a unit vector in the cell that lists it */
+    for (uint32_t k = 0; k < ncells; k++) {
+        for (uint32_t s = cell_start(img, k); s < cell_start(img, k + 1); s++) {
+            double v[3];
+            int64_t cell;
+            star_vector(img, s, v);
+            double norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            if (!(fabs(norm - 1.0) <= UNIT_TOLERANCE) || ss_mesh_locate_vec((int)level, v, &cell) || cell != k) {
+                memset(img, 0, sizeof *img);
+                return SS_EIMG_RECORD;
+            }
+        }
+    }
+    img->epoch_yr = rdf64(b + 48);
+    img->fov_x_deg = rdf32(b + 56);
+    img->fov_y_deg = rdf32(b + 60);
+    img->mag_limit = rdf32(b + 64);
+    img->min_sep_deg = rdf32(b + 68);
+    img->radius_deg = rdf32(b + 72);
+    img->stars_per_fov = rd16(b + 76);
+    img->min_stars = rd16(b + 78);
+    memcpy(img->source_sha256, b + 80, 32);
+    memcpy(img->source_name, b + 112, 32);
+    img->source_name[32] = '\0';
+    return SS_OK;
+}
+
+int ss_image_star(const ss_image *img, int64_t k, uint64_t *id, double xyz[3], double *mag, unsigned *flags)
+{
+    if (!img || !img->data) return SS_ENULL;
+    if (k < 0 || k >= (int64_t)img->n_stars) return SS_EDOMAIN;
+    const unsigned char *r = img->stars + (size_t)k * RECORD_SIZE;
+    if (xyz) star_vector(img, (uint32_t)k, xyz);
+    if (mag) *mag = (double)(int16_t)rd16(r + 12) / 1000.0;
+    if (flags) *flags = rd16(r + 14);
+    if (id) *id = rd64(img->ids + 8 * (size_t)k);
+    return SS_OK;
+}
+
+/* ---- queries on the image --------------------------------------------------- */
+
+typedef struct {
+    const ss_image *img;
+    double c[3], cos_r;
+    int64_t *out, capacity, count, n_best;
+} image_query;
+
+static double record_mag(const ss_image *img, int64_t k)
+{
+    return (double)(int16_t)rd16(img->stars + (size_t)k * RECORD_SIZE + 12);
+}
+
+static void keep(image_query *q, int64_t k)
+{
+    if (q->n_best <= 0) { /* all stars */
+        if (q->count < q->capacity) q->out[q->count] = k;
+        q->count++;
+        return;
+    }
+    /* out[] holds the n brightest so far, by (magnitude, record) */
+    double m = record_mag(q->img, k);
+    int64_t have = q->count < q->n_best ? q->count : q->n_best;
+    q->count++;
+    if (have == q->n_best) {
+        int64_t last = q->out[have - 1];
+        double ml = record_mag(q->img, last);
+        if (m > ml || (m == ml && k > last)) return;
+        have--;
+    }
+    int64_t j = have - 1;
+    while (j >= 0) {
+        double mj = record_mag(q->img, q->out[j]);
+        if (mj < m || (mj == m && q->out[j] < k)) break;
+        q->out[j + 1] = q->out[j];
+        j--;
+    }
+    q->out[j + 1] = k;
+}
+
+static int image_visit(void *vctx, const ss_run *r)
+{
+    image_query *q = (image_query *)vctx;
+    const ss_image *img = q->img;
+    int64_t base = (int64_t)r->octant * ss_cells_per_octant(img->level) + r->band * r->band;
+    uint32_t s = cell_start(img, base + r->p1), e = cell_start(img, base + r->p2 + 1);
+    for (uint32_t k = s; k < e; k++) {
+        double v[3];
+        star_vector(img, k, v);
+        if (v[0] * q->c[0] + v[1] * q->c[1] + v[2] * q->c[2] >= q->cos_r) keep(q, k);
+    }
+    return 0;
+}
+
+static int image_query_run(image_query *q, double ra_deg, double dec_deg, double radius_deg)
+{
+    if (!q->img || !q->img->data) return SS_ENULL;
+    ss_cap_batch cb;
+    int st = ss_cap_batch_init(&cb, q->img->level, radius_deg, 0);
+    if (st) return st;
+    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, sd = sin(d), cd = cos(d);
+    q->c[0] = cd * cos(a);
+    q->c[1] = cd * sin(a);
+    q->c[2] = sd;
+    q->cos_r = cos(radius_deg * SS_DEG2RAD);
+    return ss_cap_runs(&cb, ra_deg, dec_deg, sd, cd, image_visit, q);
+}
+
+int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                  int64_t capacity, int64_t *count)
+{
+    if (!img || !count || (!out && capacity > 0)) return SS_ENULL;
+    *count = 0;
+    image_query q = {img, {0, 0, 0}, 0, out, capacity < 0 ? 0 : capacity, 0, 0};
+    int st = image_query_run(&q, ra_deg, dec_deg, radius_deg);
+    if (st) return st;
+    *count = q.count;
+    if (q.count > q.capacity) return SS_ETRUNC;
+    ss_sort_i64(out, q.count);
+    return SS_OK;
+}
+
+int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t n,
+                       int64_t *out, int64_t *count)
+{
+    if (!img || !count || !out) return SS_ENULL;
+    *count = 0;
+    if (n < 1) return SS_EDOMAIN;
+    image_query q = {img, {0, 0, 0}, 0, out, n, 0, n};
+    int st = image_query_run(&q, ra_deg, dec_deg, radius_deg);
+    if (st) return st;
+    *count = q.count < n ? q.count : n;
+    return SS_OK;
+}

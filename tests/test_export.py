@@ -1,0 +1,161 @@
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import starsieve
+from starsieve import Sensor
+from starsieve.cli import main
+from starsieve.export.formats import export_files, read_export
+from starsieve.export.image import check_image, decode_image, image_bytes, image_queries
+from starsieve.geometry import radec_to_unit
+from starsieve.pipeline import screen
+
+CORE = Path(__file__).resolve().parents[1] / "core"
+SENSOR = Sensor()
+PROV = {"source": "embedded test", "sha256": "ab" * 32, "name": "embedded"}
+
+
+@pytest.fixture(scope="module")
+def nav():
+    cat = starsieve.propagate(starsieve.load_catalog("embedded"), 2000.0)
+    return screen(cat, SENSOR, samples=20000, seed=1).catalog
+
+
+@pytest.fixture(scope="module")
+def image(nav):
+    return image_bytes(nav, SENSOR, 5, PROV["sha256"], PROV["name"])
+
+
+def test_image_header_and_records_round_trip(nav, image):
+    header, a = decode_image(image)
+    assert header["stars"] == len(nav) and header["level"] == 5 and header["cells"] == 2048
+    assert header["epoch_yr"] == 2000.0 and header["stars_per_fov"] == 15 and header["min_stars"] == 4
+    assert header["source_sha256"] == PROV["sha256"] and header["source_name"] == "embedded"
+    assert header["radius_deg"] == pytest.approx(SENSOR.circumscribed_radius_deg, abs=1e-6)
+    # each record is a star of the catalog: id, position to 0.5 mas, V to 0.5 mmag
+    pos = {int(i): k for k, i in enumerate(nav.id)}
+    k = np.array([pos[int(i)] for i in a["id"]])
+    u = nav.unit_vectors()[k]
+    sep = np.degrees(np.arctan2(np.linalg.norm(np.cross(a["xyz"], u), axis=1), np.einsum("ij,ij->i", a["xyz"], u)))
+    assert sep.max() * 3.6e6 < 0.5
+    assert np.abs(a["vmag"] - nav.vmag[k]).max() <= 0.0005 + 1e-12
+    assert sorted(a["id"]) == sorted(nav.id)
+    assert header["bytes_per_star"] < 16 + 8 + 4
+    assert len(image) == 160 + 4 * 2049 + 16 * len(nav) + 8 * len(nav) + 4 + (-(4 * 2049) % 8)
+
+
+def test_image_is_byte_identical_for_the_same_input(nav, image):
+    assert image_bytes(nav, SENSOR, 5, PROV["sha256"], PROV["name"]) == image
+
+
+def test_c_queries_equal_python_brute_force(image):
+    # 1e4 random boresights: the C reader's cones and brightest-15 on the
+    # image equal a brute force over the decoded records
+    _, a = decode_image(image)
+    rng = np.random.default_rng(4)
+    m, r = 10_000, SENSOR.circumscribed_radius_deg
+    ra, dec = rng.random(m) * 360, np.degrees(np.arcsin(rng.random(m) * 2 - 1))
+    ra[:3], dec[:3] = [0.0, 0.0, 359.999], [90.0, -90.0, 0.0]
+    off, idx = image_queries(image, ra, dec, r)
+    boff, bidx = image_queries(image, ra, dec, r, n_brightest=15)
+    cos_r = np.cos(np.radians(r))
+    for lo in range(0, m, 2000):
+        dots = radec_to_unit(ra[lo:lo + 2000], dec[lo:lo + 2000]) @ a["xyz"].T
+        for j in range(dots.shape[0]):
+            k = lo + j
+            rim = np.abs(dots[j] - cos_r) < 1e-12
+            want = np.flatnonzero(dots[j] >= cos_r)
+            got = idx[off[k]:off[k + 1]]
+            if rim.any():
+                assert set(got) ^ set(want) <= set(np.flatnonzero(rim))
+                continue
+            assert got.tolist() == want.tolist()
+            order = want[np.lexsort((want, np.rint(a["vmag"][want] * 1000)))][:15]
+            assert bidx[boff[k]:boff[k + 1]].tolist() == order.tolist()
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json", "fits", "parquet"])
+def test_ground_formats_read_back_to_the_same_catalog(nav, fmt):
+    files = export_files(fmt, nav, SENSOR, PROV, f"nav.{fmt}", 5)
+    back = read_export(fmt, files[f"nav.{fmt}"])
+    for name, arr in nav.columns().items():
+        got = back.columns()[name]
+        if arr.dtype.kind == "f":
+            tol = {"csv": 5e-9 if "deg" in name else 5e-4}.get(fmt, 0)
+            assert np.allclose(got, arr, rtol=0, atol=tol, equal_nan=True), name
+        else:
+            assert np.array_equal(got, arr), name
+    assert export_files(fmt, nav, SENSOR, PROV, f"nav.{fmt}", 5) == files  # reproducible bytes
+
+
+def test_bad_images_are_refused_with_their_reason(image):
+    assert check_image(image)[0] == 0
+    assert check_image(image[:-1])[1].startswith("image truncated")
+    assert check_image(b"XX" + image[2:])[1].startswith("not a starsieve")
+    flipped = bytearray(image)
+    flipped[5000] ^= 0x10
+    assert "CRC" in check_image(bytes(flipped))[1]
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+def test_c_header_compiles_and_the_core_reads_it(nav, tmp_path):
+    files = export_files("c-header", nav, SENSOR, PROV, "navcat", 5)
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    (tmp_path / "main.c").write_text(
+        '#include <stdio.h>\n#include "navcat.h"\n#include "starsieve.h"\n'
+        "int main(void) { ss_image im; int st = ss_image_open(navcat, navcat_len, &im);\n"
+        '  printf("%d %u\\n", st, (unsigned)im.n_stars); return st != 0; }\n')
+    srcs = [str(p) for p in sorted((CORE / "src").glob("ss_*.c"))]
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{CORE / 'include'}", f"-I{tmp_path}"]
+    subprocess.run(["cc", *flags, "-c", str(tmp_path / "navcat.c"), "-o", str(tmp_path / "navcat.o")], check=True)
+    exe = tmp_path / "main"
+    subprocess.run(["cc", *flags, str(tmp_path / "main.c"), str(tmp_path / "navcat.c"), *srcs, "-lm", "-o", str(exe)],
+                   check=True)
+    assert subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split() == ["0", str(len(nav))]
+
+
+@pytest.fixture(scope="module")
+def build_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("build")
+    assert main(["build", "--out", str(d), "--samples", "5000", "--stats-samples", "500"]) == 0
+    return d
+
+
+def test_cli_export_and_check_image(build_dir, tmp_path, capsys):
+    out = tmp_path / "nav.img"
+    assert main(["export", str(build_dir), "--format", "binary", "--out", str(out)]) == 0
+    assert main(["check-image", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "good image" in text and "mesh level" in text and "bytes per star" in text
+    data = bytearray(out.read_bytes())
+    data[200] ^= 1
+    bad = tmp_path / "bad.img"
+    bad.write_bytes(bytes(data))
+    assert main(["check-image", str(bad)]) == 1
+    assert "CRC-32 mismatch" in capsys.readouterr().out
+    assert main(["check-image", str(tmp_path / "missing.img")]) == 2
+
+
+def test_cli_export_needs_a_build_directory(tmp_path, capsys):
+    assert main(["export", str(tmp_path), "--format", "csv", "--out", str(tmp_path / "x.csv")]) == 2
+    assert "catalog.csv: not found" in capsys.readouterr().err
+    assert not (tmp_path / "x.csv").exists()
+
+
+@pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None, reason="needs make and cc")
+def test_example_program_prints_the_fields_brightest_stars(build_dir, tmp_path):
+    out = tmp_path / "nav.img"
+    assert main(["export", str(build_dir), "--format", "binary", "--out", str(out)]) == 0
+    build = tmp_path / "core-build"
+    subprocess.run(["make", "-s", "-C", str(CORE), f"BUILD={build}", "examples"], check=True, capture_output=True)
+    res = subprocess.run([str(build / "query_image"), str(out), "123.4", "-41.9"], capture_output=True, text=True,
+                         check=True)
+    rows = [line.split() for line in res.stdout.splitlines() if line.strip()[:1].isdigit()]
+    data = out.read_bytes()
+    _, a = decode_image(data)
+    boff, bidx = image_queries(data, [123.4], [-41.9], SENSOR.circumscribed_radius_deg, n_brightest=15)
+    assert [int(r[1]) for r in rows] == a["id"][bidx].tolist()
