@@ -1,4 +1,4 @@
-"""Command line: ``starsieve build|stats|export|check-image|mesh compare|info``.
+"""Command line: ``starsieve build|report|stats|export|check-image|mesh compare|info``.
 
 Errors a user can cause print one line to stderr and exit with status 2;
 no output file is written by a run that fails.
@@ -55,19 +55,20 @@ def _boresight(text):
     return ra, dec
 
 
-def cmd_build(args):
-    from .outputs import catalog_csv_bytes, json_bytes, sha256_bytes, write_files
+def _run_build(args, quiet=False):
+    """Screen and report as ``args`` say: (result, source catalog, report dict, catalog CSV bytes)."""
+    from .outputs import catalog_csv_bytes, sha256_bytes
     from .pipeline import screen
     from .report import build_report
-    from .tables import table1, table2
 
     sensor = _sensor_from(args)
     boresight = _boresight(args.boresight)
     if args.samples < 1 or args.stats_samples < 1:
         raise StarsieveError("--samples and --stats-samples must be positive")
     source, cat = _load(args)
-    for note in cat.notes:
-        print(f"note: {note['message']}", file=sys.stderr)
+    if not quiet:
+        for note in cat.notes:
+            print(f"note: {note['message']}", file=sys.stderr)
     with _progress(args.samples, "boresights") as tick:
         result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
                         mag_step=args.mag_step, progress=tick)
@@ -75,11 +76,23 @@ def cmd_build(args):
               "min_sep_deg": args.min_sep, "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
               "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
               "mag_step": args.mag_step}
+    if args.columns or args.ra_unit != "deg":
+        params.update(columns=args.columns, ra_unit=args.ra_unit)
     with _progress(len(result.steps), "statistics") as tick:
         report = build_report(result, source, params, args.stats_samples, boresight, progress=tick)
     csv = catalog_csv_bytes(result.catalog)
     report["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),
                                          "epoch_yr": result.catalog.epoch_yr}}
+    return result, source, report, csv
+
+
+def cmd_build(args):
+    from .outputs import json_bytes, write_files
+    from .tables import table1, table2
+
+    result, source, report, csv = _run_build(args)
+    sensor = result.sensor
+    boresight = tuple(report["parameters"]["boresight_deg"])
     write_files(args.out, {"catalog.csv": csv, "report.json": json_bytes(report)})
     paper = sensor.fov_label() == "15x15" and sensor.stars_per_fov == 15 and abs(sensor.mag_limit - 5.6) < 1e-9 \
         and sensor.min_sep_deg == 1.0
@@ -94,6 +107,54 @@ def cmd_build(args):
     print(f"\ntrue {sensor.fov_label()} field at random roll: {rect['min']}-{rect['max']} stars, "
           f"P(>= {sensor.min_stars}) = {100 * rect['p_at_least_min_stars']:.3f}%")
     print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars) and {args.out}/report.json")
+    if args.report:
+        from .html_report import write_report
+
+        page = write_report(result, report, source, args.out)
+        print(f"wrote {page} and its figures")
+    return 0
+
+
+def _args_from_report(params):
+    """The build arguments a report.json records (for re-running it)."""
+    try:
+        return argparse.Namespace(
+            catalog=None if params["catalog"] == "embedded" else params["catalog"], fov=params["fov"],
+            mag_limit=params["mag_limit"], min_sep=params["min_sep_deg"], pair_policy=params["pair_policy"],
+            stars_per_fov=params["stars_per_fov"], min_stars=params["min_stars"], samples=params["samples"],
+            seed=params["seed"], epoch=params["epoch_yr"], mag_step=params["mag_step"],
+            stats_samples=params["stats_samples"], boresight="{},{}".format(*params["boresight_deg"]),
+            columns=params.get("columns"), ra_unit=params.get("ra_unit", "deg"))
+    except (KeyError, TypeError, IndexError) as exc:
+        raise StarsieveError(f"report.json: parameters incomplete ({type(exc).__name__}: {exc})") from None
+
+
+def cmd_report(args):
+    import json
+    from pathlib import Path
+
+    from .html_report import write_report
+
+    d = Path(args.dir)
+    rep_path = d / "report.json"
+    if not rep_path.is_file():
+        raise StarsieveError(f"{rep_path}: not found (make it with: starsieve build --out {args.dir})")
+    try:
+        recorded = json.loads(rep_path.read_text())
+        params = recorded["parameters"]
+        want = recorded["outputs"]["catalog.csv"]["sha256"]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StarsieveError(f"{rep_path}: not a starsieve build report ({type(exc).__name__}: {exc})") from None
+    # the run is reproducible: redo it from the recorded parameters and check it is the same
+    result, source, report, _ = _run_build(_args_from_report(params), quiet=True)
+    got = report["outputs"]["catalog.csv"]["sha256"]
+    if got != want:
+        raise StarsieveError(f"{rep_path}: re-running its parameters gives a different catalog (sha256 {got[:12]} "
+                             f"instead of {want[:12]}); the input catalog or starsieve changed")
+    page = write_report(result, report, source, d, mesh_level=args.mesh_level)
+    from .html_report import FIGURES
+
+    print(f"wrote {page} and {len(FIGURES)} figures in {d / 'figures'}")
     return 0
 
 
@@ -300,7 +361,14 @@ def parser():
     b.add_argument("--samples", type=int, default=100_000, help="random boresights M (default 100000)")
     b.add_argument("--mag-step", type=float, default=0.1, help="raise of the limit per check round (default 0.1)")
     b.add_argument("--out", required=True, help="output directory (catalog.csv, report.json)")
+    b.add_argument("--report", action="store_true", help="also write report.html and its figures (needs matplotlib)")
     b.set_defaults(func=cmd_build)
+
+    rp = sub.add_parser("report", help="the HTML design-review report of a build directory")
+    rp.add_argument("dir", help="a starsieve build --out directory")
+    rp.add_argument("--mesh-level", type=int, default=3, choices=range(1, 7), metavar="1-6",
+                    help="level of the mesh figures (default 3)")
+    rp.set_defaults(func=cmd_report)
 
     s = sub.add_parser("stats", help="stars-per-field statistics of any catalog file")
     s.add_argument("catalog", help="catalog name or path (see build --catalog)")

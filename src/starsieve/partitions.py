@@ -168,11 +168,9 @@ class HTM:
 
 
 def healpix_available():
-    try:
-        import healpy  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    import importlib.util
+
+    return importlib.util.find_spec("healpy") is not None
 
 
 class HEALPix:
