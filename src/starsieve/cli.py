@@ -1,4 +1,4 @@
-"""Command line: ``starsieve build|report|stats|export|check-image|mesh compare|info``.
+"""Command line: ``starsieve build|report|compare|stats|export|check-image|mesh compare|info``.
 
 Errors a user can cause print one line to stderr and exit with status 2;
 no output file is written by a run that fails.
@@ -71,8 +71,9 @@ def _run_build(args, quiet=False):
             print(f"note: {note['message']}", file=sys.stderr)
     with _progress(args.samples, "boresights") as tick:
         result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
-                        mag_step=args.mag_step, progress=tick)
-    params = {"catalog": args.catalog or "embedded", "fov": args.fov, "mag_limit": args.mag_limit,
+                        mag_step=args.mag_step, progress=tick, method=args.method)
+    params = {"catalog": args.catalog or "embedded", "method": args.method, "fov": args.fov,
+              "mag_limit": args.mag_limit,
               "min_sep_deg": args.min_sep, "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
               "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
               "mag_step": args.mag_step}
@@ -124,7 +125,7 @@ def _args_from_report(params):
             stars_per_fov=params["stars_per_fov"], min_stars=params["min_stars"], samples=params["samples"],
             seed=params["seed"], epoch=params["epoch_yr"], mag_step=params["mag_step"],
             stats_samples=params["stats_samples"], boresight="{},{}".format(*params["boresight_deg"]),
-            columns=params.get("columns"), ra_unit=params.get("ra_unit", "deg"))
+            columns=params.get("columns"), ra_unit=params.get("ra_unit", "deg"), method=params.get("method", "mc"))
     except (KeyError, TypeError, IndexError) as exc:
         raise StarsieveError(f"report.json: parameters incomplete ({type(exc).__name__}: {exc})") from None
 
@@ -155,6 +156,48 @@ def cmd_report(args):
     from .html_report import FIGURES
 
     print(f"wrote {page} and {len(FIGURES)} figures in {d / 'figures'}")
+    return 0
+
+
+def cmd_compare(args):
+    from pathlib import Path
+
+    from .compare import compare_methods, convergence_table, markdown_table, size_vs_coverage_figure
+    from .methods import METHODS
+    from .outputs import json_bytes, write_files
+    from .report import input_record, sensor_record, versions
+
+    methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        raise StarsieveError(f"--methods: {', '.join(bad)} not among {', '.join(METHODS)}")
+    if args.samples < 1 or args.stats_samples < 1:
+        raise StarsieveError("--samples and --stats-samples must be positive")
+    sensor = _sensor_from(args)
+    source, cat = _load(args)
+    conv = tuple(int(float(x)) for x in args.convergence.split(",")) if args.convergence else ()
+    with _progress(1, "methods"):
+        result = compare_methods(cat, sensor, methods, samples=args.samples, seed=args.seed,
+                                 stats_samples=args.stats_samples, convergence_samples=conv)
+    result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
+    table = markdown_table(result, sensor.min_stars)
+    print(table)
+    md = table
+    if "convergence" in result:
+        print()
+        print(convergence_table(result))
+        md += "\n\n" + convergence_table(result)
+    files = {"compare.json": json_bytes(result), "compare.md": (md + "\n").encode()}
+    try:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            png = size_vs_coverage_figure(result, sensor, Path(tmp) / "size_vs_coverage.png")
+            files["size_vs_coverage.png"] = Path(png).read_bytes()
+    except StarsieveError as exc:  # no matplotlib: tables only
+        print(f"note: {exc}", file=sys.stderr)
+    write_files(args.out, files)
+    print(f"wrote {', '.join(f'{args.out}/{n}' for n in files)}")
     return 0
 
 
@@ -347,6 +390,7 @@ def _add_sensor_args(p):
 
 
 def parser():
+    from .methods import METHODS
     from .steps import PAIR_POLICIES
 
     ap = argparse.ArgumentParser(prog="starsieve", description="Navigation star catalogs for star sensors.")
@@ -358,6 +402,8 @@ def parser():
     _add_sensor_args(b)
     b.add_argument("--pair-policy", default="fainter-of-pair", choices=PAIR_POLICIES,
                    help="how close pairs are resolved (default fainter-of-pair)")
+    b.add_argument("--method", default="mc", choices=METHODS,
+                   help="how step 3 chooses the stars (default mc, the paper's Monte Carlo)")
     b.add_argument("--samples", type=int, default=100_000, help="random boresights M (default 100000)")
     b.add_argument("--mag-step", type=float, default=0.1, help="raise of the limit per check round (default 0.1)")
     b.add_argument("--out", required=True, help="output directory (catalog.csv, report.json)")
@@ -378,6 +424,16 @@ def parser():
     _add_sensor_args(s)
     s.add_argument("--json", default=None, metavar="PATH", help="also write the statistics as JSON")
     s.set_defaults(func=cmd_stats)
+
+    c = sub.add_parser("compare", help="the selection methods side by side on one catalog and sensor")
+    _add_catalog_args(c)
+    _add_sensor_args(c)
+    c.add_argument("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} (default all)")
+    c.add_argument("--samples", type=int, default=100_000, help="random boresights of mc (default 100000)")
+    c.add_argument("--convergence", default="1e3,1e4,1e5,1e6,1e7",
+                   help="sample counts of the mc-against-exact table ('' for none)")
+    c.add_argument("--out", required=True, help="output directory (compare.json, compare.md, size_vs_coverage.png)")
+    c.set_defaults(func=cmd_compare)
 
     m = sub.add_parser("mesh", help="the seed-001 mesh")
     msub = m.add_subparsers(dest="mesh_command", required=True)

@@ -15,7 +15,8 @@ import numpy as np
 from .errors import StarsieveError
 from .fields import FieldIndex
 from .geometry import random_boresights
-from .steps import brightest_per_fov, close_pairs, magnitude_limit
+from .methods import select
+from .steps import close_pairs, magnitude_limit
 
 __all__ = ["ScreeningResult", "screen", "rngs_for"]
 
@@ -48,7 +49,8 @@ def _check(step3, sensor, ra, dec):
     result is counted field by field.
     """
     rec = step3.record
-    if sensor.min_stars <= sensor.stars_per_fov and rec["fewest_in_field_up_to_n"] < sensor.stars_per_fov:
+    if "fewest_in_field_up_to_n" in rec and sensor.min_stars <= sensor.stars_per_fov \
+            and rec["fewest_in_field_up_to_n"] < sensor.stars_per_fov:
         return rec["fewest_in_field_up_to_n"], rec["fields_below_min_stars"]
     nav, radius = step3.catalog, sensor.circumscribed_radius_deg
     counts = FieldIndex(nav.ra_deg, nav.dec_deg, radius_deg=radius).count_batch(ra, dec, radius)
@@ -56,11 +58,13 @@ def _check(step3, sensor, ra, dec):
 
 
 def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
-           max_rounds=50, progress=None):
+           max_rounds=50, progress=None, method="mc", method_options=None):
     """Run the screening with the check loop; returns a :class:`ScreeningResult`.
 
     ``catalog`` must already be at the wanted epoch. ``progress`` is an
-    optional callable (see :func:`steps.brightest_per_fov`). Raises
+    optional callable (see :func:`steps.brightest_per_fov`). ``method`` picks
+    step 3 (:data:`starsieve.methods.METHODS`; ``mc`` is the paper's); the check
+    always runs on the M sampled boresights. Raises
     :class:`StarsieveError` if no limit up to ``max_rounds`` steps above
     ``sensor.mag_limit`` (or the catalog's faintest star) satisfies the check.
     """
@@ -74,7 +78,7 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
         s = sensor.with_mag_limit(round(sensor.mag_limit + k * mag_step, 6))
         steps = [magnitude_limit(catalog, s.mag_limit)]
         steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
-        steps.append(brightest_per_fov(steps[-1].catalog, s, ra, dec, progress=progress))
+        steps.append(select(method, steps[-1].catalog, s, ra, dec, progress=progress, **(method_options or {})))
         fewest, deficient = _check(steps[-1], s, ra, dec)
         rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
                        "fewest_in_sampled_field": fewest, "fields_below_min_stars": deficient})
