@@ -65,3 +65,16 @@ def test_report_refuses_a_directory_whose_catalog_it_cannot_reproduce(built, tmp
     assert "different catalog" in capsys.readouterr().err
     assert not (tmp_path / "report.html").exists()
     assert main(["report", str(tmp_path / "nowhere")]) == 2
+
+
+def test_report_adds_the_methods_comparison_of_its_directory(built):
+    assert main(["compare", "--out", str(built), "--methods", "mc,lattice", "--samples", "5000",
+                 "--stats-samples", "3000", "--convergence", ""]) == 0
+    assert main(["report", str(built)]) == 0
+    page = (built / "report.html").read_text()
+    rep = json.loads((built / "compare.json").read_text())
+    assert "Selection methods side by side" in page and 'src="figures/size_vs_coverage.png"' in page
+    w, h = png_size((built / "figures" / "size_vs_coverage.png").read_bytes())
+    assert w > 500 and h > 300
+    for r in rep["rows"]:
+        assert f"<td>{r['method']}</td><td>{r['stars']}</td>" in page

@@ -125,20 +125,26 @@ def convergence_table(result):
 
 
 def size_vs_coverage_figure(result, sensor, path):
-    """Catalog size against the fewest stars the true field holds anywhere, one point per method."""
+    """Catalog size against coverage, one point per method: the fewest stars the true field
+    holds at any attitude (left) and the share of random attitudes holding min_stars (right)."""
     from .figures import _plt, _save
 
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7.5, 5.0))
-    for r in result["rows"]:
-        ax.scatter(r["stars"], r["true_field_fewest"], s=40)
-        ax.annotate(r["method"], (r["stars"], r["true_field_fewest"]), textcoords="offset points", xytext=(6, 4),
-                    fontsize=8)
-    ax.axhline(sensor.min_stars, color="#d62728", linestyle="--", linewidth=1.0,
-               label=f"matcher's minimum ({sensor.min_stars})")
-    ax.set_xlabel("navigation catalog size (stars)")
-    ax.set_ylabel("fewest stars in the true field, any attitude")
-    ax.set_title(f"Catalog size against worst-case coverage ({sensor.fov_label()} field, V ≤ {sensor.mag_limit})")
-    ax.legend(fontsize=8, loc="lower right")
-    ax.grid(True, color="0.9")
+    k = str(sensor.min_stars)
+    fig, axes = plt.subplots(1, 2, figsize=(12.0, 4.8))
+    for ax, key, label in ((axes[0], "fewest", "fewest stars in the true field, any attitude"),
+                           (axes[1], "p", f"P(true field holds ≥ {k}), random attitudes (%)")):
+        for i, r in enumerate(result["rows"]):
+            y = r["true_field_fewest"] if key == "fewest" else 100 * r["rectangle"]["p_at_least"][k]
+            ax.scatter(r["stars"], y, s=40, color=f"C{i % 10}", label=r["method"])
+        if key == "fewest":
+            ax.axhline(sensor.min_stars, color="#d62728", linestyle="--", linewidth=1.0,
+                       label=f"matcher's minimum ({sensor.min_stars})")
+            ax.set_ylim(0, max(sensor.min_stars + 1, max(r["true_field_fewest"] for r in result["rows"]) + 1))
+        ax.set_xlabel("navigation catalog size (stars)")
+        ax.set_ylabel(label)
+        ax.grid(True, color="0.9")
+    axes[1].legend(fontsize=7, loc="lower right")
+    fig.suptitle(f"Catalog size against true-field coverage ({sensor.fov_label()} field, V ≤ {sensor.mag_limit})")
+    fig.tight_layout()
     return _save(fig, path)

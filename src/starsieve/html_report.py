@@ -138,7 +138,36 @@ def _is_paper_case(report):
             and s["min_sep_deg"] == 1.0)
 
 
-def render_page(report, coverage, comparison, mesh_level=3):
+def _methods_section(methods, min_stars):
+    """Selection methods side by side (from ``starsieve compare`` output), with its figure."""
+    k = str(min_stars)
+    rows = []
+    for r in methods["rows"]:
+        c, t = r["circumscribed"], r["rectangle"]
+        lb = r["record"].get("lp_lower_bound")
+        rows.append([_e(r["method"]), _e(r["stars"]), f"{c['min']} / {c['mean']:.1f} / {c['cv']:.3f}",
+                     f"{t['min']} / {t['mean']:.1f} / {t['cv']:.3f}", f"{100 * t['p_at_least'][k]:.3f}%",
+                     f"{100 * r['true_field_shortfall']:.3f}%", _e(r["true_field_fewest"]),
+                     _e(r["pair_database"]["entries"]), _e(r["pair_database"]["bytes"]), f"{r['seconds']:.2f} s",
+                     "" if lb is None else f"{lb:.0f}"])
+    parts = ["<h2>Selection methods side by side</h2>",
+             f"<p>All choose from the same base catalog ({methods['parameters']['base_stars']} stars after the "
+             "magnitude limit and close pairs). Circle: circumscribed; true field: the rectangle at random roll; "
+             f"short of min({k}, base): fields holding fewer than the base could give them.</p>",
+             _table(["method", "stars", "circle min / mean / CV", "true field min / mean / CV", f"P(≥ {k}) true field",
+                     f"short of min({k}, base)", "fewest, any attitude", "pair db entries", "pair db bytes",
+                     "time", "LP lower bound"], rows)]
+    if "convergence" in methods:
+        parts.append("<p>Monte Carlo union against the exact set:</p>")
+        parts.append(_table(["M", "stars", "inside the exact set", "exact stars"],
+                            [[f"{c['samples']:.0e}", _e(c["stars"]), "yes" if c["subset_of_exact"] else "NO",
+                              _e(methods["exact_stars"])] for c in methods["convergence"]]))
+    parts.append(_figure("size_vs_coverage.png", "Catalog size against the fewest stars the true field holds at any "
+                         "attitude, one point per method."))
+    return "\n".join(parts)
+
+
+def render_page(report, coverage, comparison, mesh_level=3, methods=None):
     """The HTML page (a str) for a run's report dict."""
     p, s = report["parameters"], report["sensor"]
     paper = _is_paper_case(report)
@@ -199,6 +228,7 @@ def render_page(report, coverage, comparison, mesh_level=3):
         "<p>8 × 8 deg field:</p>", _comparison_table(comparison, "8x8"),
         "<p>15 × 15 deg field:</p>", _comparison_table(comparison, "15x15"),
         f"<ul>{verdicts}</ul>",
+        _methods_section(methods, s["min_stars"]) if methods else "",
         "</body></html>",
     ]
     return "\n".join(parts) + "\n"
@@ -210,7 +240,14 @@ def write_report(result, report, source, directory, mesh_level=3, compare_boresi
     with tempfile.TemporaryDirectory() as tmp:
         figs, coverage = draw_figures(result, report, source, tmp, mesh_level)
     comparison = compare_partitions(levels=[3, 4, 5], boresights=compare_boresights, seed=report["parameters"]["seed"])
-    page = render_page(report, coverage, comparison, mesh_level).encode("utf-8")
+    # a `starsieve compare --out` of the same directory adds the methods section
+    methods = None
+    if (directory / "compare.json").is_file() and (directory / "size_vs_coverage.png").is_file():
+        import json
+
+        methods = json.loads((directory / "compare.json").read_text())
+        figs["size_vs_coverage.png"] = (directory / "size_vs_coverage.png").read_bytes()
+    page = render_page(report, coverage, comparison, mesh_level, methods).encode("utf-8")
     write_files(directory / "figures", figs)
     write_files(directory, {"report.html": page})
     return directory / "report.html"
