@@ -91,7 +91,7 @@ def cmd_build(args):
     from .outputs import json_bytes, write_files
     from .tables import table1, table2
 
-    result, source, report, csv = _run_build(args)
+    result, _, report, csv = _run_build(args)
     sensor = result.sensor
     boresight = tuple(report["parameters"]["boresight_deg"])
     write_files(args.out, {"catalog.csv": csv, "report.json": json_bytes(report)})
@@ -111,7 +111,7 @@ def cmd_build(args):
     if args.report:
         from .html_report import write_report
 
-        page = write_report(result, report, source, args.out)
+        page = write_report(result, report, args.out)
         print(f"wrote {page} and its figures")
     return 0
 
@@ -147,12 +147,12 @@ def cmd_report(args):
     except (ValueError, KeyError, TypeError) as exc:
         raise StarsieveError(f"{rep_path}: not a starsieve build report ({type(exc).__name__}: {exc})") from None
     # the run is reproducible: redo it from the recorded parameters and check it is the same
-    result, source, report, _ = _run_build(_args_from_report(params), quiet=True)
+    result, _, report, _ = _run_build(_args_from_report(params), quiet=True)
     got = report["outputs"]["catalog.csv"]["sha256"]
     if got != want:
         raise StarsieveError(f"{rep_path}: re-running its parameters gives a different catalog (sha256 {got[:12]} "
                              f"instead of {want[:12]}); the input catalog or starsieve changed")
-    page = write_report(result, report, source, d, mesh_level=args.mesh_level)
+    page = write_report(result, report, d, mesh_level=args.mesh_level)
     from .html_report import FIGURES
 
     print(f"wrote {page} and {len(FIGURES)} figures in {d / 'figures'}")

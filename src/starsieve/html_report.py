@@ -98,7 +98,7 @@ def _figure(name, caption):
             f"<figcaption>{_e(caption)}</figcaption></figure>")
 
 
-def draw_figures(result, report, source, directory, mesh_level=3, coverage_step_deg=2.0):
+def draw_figures(result, report, directory, mesh_level=3, coverage_step_deg=2.0):
     """Draw every figure of a run into ``directory``; returns {file name: bytes} and the coverage numbers."""
     sensor = result.sensor
     seed = report["parameters"]["seed"]
@@ -234,11 +234,11 @@ def render_page(report, coverage, comparison, mesh_level=3, methods=None):
     return "\n".join(parts) + "\n"
 
 
-def write_report(result, report, source, directory, mesh_level=3, compare_boresights=2000):
+def write_report(result, report, directory, mesh_level=3, compare_boresights=2000):
     """Write report.html and figures/*.png into ``directory``; returns the page's path."""
     directory = Path(directory)
     with tempfile.TemporaryDirectory() as tmp:
-        figs, coverage = draw_figures(result, report, source, tmp, mesh_level)
+        figs, coverage = draw_figures(result, report, tmp, mesh_level)
     comparison = compare_partitions(levels=[3, 4, 5], boresights=compare_boresights, seed=report["parameters"]["seed"])
     # a `starsieve compare --out` of the same directory adds the methods section
     methods = None

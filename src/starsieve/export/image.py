@@ -115,7 +115,16 @@ def image_queries(data, ra_deg, dec_deg, radius_deg, n_brightest=0):
     dec = np.ascontiguousarray(dec_deg, dtype=np.float64)
     offsets = np.empty(ra.size + 1, np.int64)
     n = _HEADER.unpack_from(data, 0)[5]
-    cap = ra.size * (n_brightest if n_brightest else n) + 1
-    out = np.empty(cap, np.int64)
-    used = _core.image_query(bytes(data), ra, dec, float(radius_deg), int(n_brightest), offsets, out)
-    return offsets, out[:used]
+    if n_brightest:
+        cap = ra.size * int(n_brightest) + 1
+    else:  # twice the mean cone, grown if a batch does not fit
+        cap = int(ra.size * (n * (1 - np.cos(np.radians(radius_deg))) + 16)) + 1
+    while True:
+        out = np.empty(cap, np.int64)
+        try:
+            used = _core.image_query(bytes(data), ra, dec, float(radius_deg), int(n_brightest), offsets, out)
+            return offsets, out[:used]
+        except _core.CoreError as exc:
+            if "too small" not in str(exc) or n_brightest:
+                raise
+            cap *= 2
