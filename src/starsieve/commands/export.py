@@ -72,7 +72,8 @@ def cmd_check_image(args):
     if status != 0:
         print(f"{p}: bad image: {message} (status {status})")
         return 1
-    print(f"{p}: good image, {h['size']} bytes, CRC-32 ok")
+    per_star = (h["size"] - 164) / max(h["stars"], 1)  # all but the header and the CRC
+    print(f"{p}: good image, {h['size']} bytes ({per_star:.2f} bytes per star with cells and ids), CRC-32 ok")
     print(f"  stars {h['stars']}, mesh level {h['level']} ({h['cells']} cells), epoch {h['epoch_yr']:.2f}")
     print(f"  sensor {h['fov_x_deg']:g}x{h['fov_y_deg']:g} deg (radius {h['radius_deg']:.4f}), "
           f"V <= {h['mag_limit']:.2f}, min sep {h['min_sep_deg']:g} deg, N_B {h['stars_per_fov']}, "
