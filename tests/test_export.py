@@ -1,3 +1,4 @@
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -159,3 +160,27 @@ def test_example_program_prints_the_fields_brightest_stars(build_dir, tmp_path):
     _, a = decode_image(data)
     boff, bidx = image_queries(data, [123.4], [-41.9], SENSOR.circumscribed_radius_deg, n_brightest=15)
     assert [int(r[1]) for r in rows] == a["id"][bidx].tolist()
+
+
+@pytest.mark.parametrize("module, call, message", [
+    ("astropy", lambda nav: export_files("fits", nav, SENSOR, PROV, "x.fits", 5), "pip install 'starsieve[fits]'"),
+    ("pyarrow", lambda nav: export_files("parquet", nav, SENSOR, PROV, "x.parquet", 5),
+     "pip install 'starsieve[parquet]'"),
+    ("healpy", lambda nav: __import__("starsieve.methods", fromlist=["select"]).select("equal-area", nav, SENSOR),
+     "pip install 'starsieve[healpix]'"),
+    ("matplotlib", lambda nav: __import__("starsieve.figures", fromlist=["x"]).catalog_map(nav, "/nonexistent.png"),
+     "pip install 'starsieve[report]'"),
+])
+def test_a_missing_optional_library_gets_a_clear_message(nav, monkeypatch, module, call, message):
+    import builtins
+
+    real = builtins.__import__
+
+    def no_module(name, *args, **kwargs):
+        if name == module or name.startswith(module + "."):
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_module)
+    with pytest.raises(starsieve.StarsieveError, match=re.escape(message)):
+        call(nav)
