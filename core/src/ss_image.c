@@ -222,10 +222,8 @@ static int image_query_run(image_query *q, double ra_deg, double dec_deg, double
     int st = ss_cap_batch_init(&cb, q->img->level, radius_deg, 0);
     if (st) return st;
     if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
-    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, sd = sin(d), cd = cos(d);
-    q->c[0] = cd * cos(a);
-    q->c[1] = cd * sin(a);
-    q->c[2] = sd;
+    double sd, cd;
+    ss_radec_unit(ra_deg, dec_deg, q->c, &sd, &cd);
     q->cos_r = cos(radius_deg * SS_DEG2RAD);
     return ss_cap_runs(&cb, ra_deg, dec_deg, sd, cd, image_visit, q);
 }

@@ -304,10 +304,8 @@ static int start_batch(query_ctx *q, const ss_index *ix, double radius_deg)
 static int run_query(query_ctx *q, double ra_deg, double dec_deg)
 {
     if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
-    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, sd = sin(d), cd = cos(d);
-    q->c[0] = cd * cos(a);
-    q->c[1] = cd * sin(a);
-    q->c[2] = sd;
+    double sd, cd;
+    ss_radec_unit(ra_deg, dec_deg, q->c, &sd, &cd);
     q->count = 0;
     return ss_cap_runs(&q->cb, ra_deg, dec_deg, sd, cd, visit_run, q);
 }
@@ -467,14 +465,6 @@ static void sort_entries_by_mag(const ss_index *ix, int64_t *a, int64_t n)
     }
 }
 
-static void unit(double ra_deg, double dec_deg, double v[3])
-{
-    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, cd = cos(d);
-    v[0] = cd * cos(a);
-    v[1] = cd * sin(a);
-    v[2] = sin(d);
-}
-
 /* Margin on a group's spread: acos near 1 loses about sqrt(2 eps) rad. */
 #define SS_GROUP_MARGIN_DEG (1e-6)
 
@@ -510,9 +500,9 @@ int ss_index_brightest_union_grouped(const ss_index *ix, int64_t m, const double
         /* the cap of radius r + (the group's spread about its first member)
          * holds every star any member's field holds */
         double c0[3], v[3], min_dot = 1.0;
-        unit(ra_deg[order[i0]], dec_deg[order[i0]], c0);
+        ss_radec_unit(ra_deg[order[i0]], dec_deg[order[i0]], c0, NULL, NULL);
         for (int64_t i = i0 + 1; i < i1; i++) {
-            unit(ra_deg[order[i]], dec_deg[order[i]], v);
+            ss_radec_unit(ra_deg[order[i]], dec_deg[order[i]], v, NULL, NULL);
             double d = v[0] * c0[0] + v[1] * c0[1] + v[2] * c0[2];
             if (d < min_dot) min_dot = d;
         }
@@ -538,7 +528,7 @@ int ss_index_brightest_union_grouped(const ss_index *ix, int64_t m, const double
         /* each member scans the shared list brightest first, stopping at n */
         for (int64_t i = i0; i < i1; i++) {
             int64_t b = order[i], hits = 0, j = 0;
-            unit(ra_deg[b], dec_deg[b], v);
+            ss_radec_unit(ra_deg[b], dec_deg[b], v, NULL, NULL);
             for (; j < nc && hits < n; j++) {
                 int64_t p = work[j];
                 if (xyz[3 * p] * v[0] + xyz[3 * p + 1] * v[1] + xyz[3 * p + 2] * v[2] < cos_r) continue;

@@ -2,7 +2,10 @@
 #ifndef SS_MESH_INTERNAL_H
 #define SS_MESH_INTERNAL_H
 
+#include <math.h>
 #include <stdint.h>
+
+#include "starsieve.h"
 
 /* A cell in octant-local coordinates x = (RA - RA0)/90, y = |Dec|/90:
  * the band [ylo, yhi] and the cell's left/right edges at the bottom (xb)
@@ -49,6 +52,18 @@ int ss_cap_runs(const ss_cap_batch *cb, double ra_deg, double dec_deg, double si
 
 static inline double ss_fmin(double a, double b) { return a < b ? a : b; }
 static inline double ss_fmax(double a, double b) { return a > b ? a : b; }
+
+/* Unit vector of (ra, dec) in degrees; every query path uses this one, so
+ * their distance tests agree bit for bit. sin_dec/cos_dec returned too. */
+static inline void ss_radec_unit(double ra_deg, double dec_deg, double v[3], double *sin_dec, double *cos_dec)
+{
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, sd = sin(d), cd = cos(d);
+    v[0] = cd * cos(a);
+    v[1] = cd * sin(a);
+    v[2] = sd;
+    if (sin_dec) *sin_dec = sd;
+    if (cos_dec) *cos_dec = cd;
+}
 
 /* floor for |v| < 2^62, without a libm call */
 static inline int64_t ss_ifloor(double v)

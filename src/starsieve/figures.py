@@ -13,10 +13,10 @@ import math
 import numpy as np
 
 from .errors import StarsieveError
-from .geometry import in_rectangle, radec_to_unit, sensor_axes
+from .geometry import radec_to_unit, sensor_axes
 
 __all__ = ["boresights_map", "counts_histograms", "around_boresight", "catalog_map", "coverage_map",
-           "coverage_minimum", "coverage_grid", "mesh_radec", "mesh_sphere", "octant_codes"]
+           "coverage_grid", "mesh_radec", "mesh_sphere", "octant_codes"]
 
 DPI = 110
 _STEP_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
@@ -177,27 +177,6 @@ def catalog_map(catalog, path, title="Navigation catalog"):
         ax.scatter([], [], s=1.5 * (7.0 - mag) ** 1.8, color="k", label=f"V = {mag}")
     ax.legend(loc="lower right", fontsize=8, title="magnitude", title_fontsize=8)
     return _save(fig, path)
-
-
-def coverage_minimum(catalog, sensor, ra_deg, dec_deg, rolls=12):
-    """Fewest catalog stars the true field holds at each boresight over ``rolls`` rolls in [0, 90) or [0, 180)."""
-    from .fields import FieldIndex
-
-    r = sensor.circumscribed_radius_deg
-    index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=r)
-    offsets, idx = index.cone_batch(ra_deg, dec_deg, r)
-    counts = np.diff(offsets)
-    if sensor.shape == "circle":
-        return counts
-    owner = np.repeat(np.arange(counts.size), counts)
-    xyz = catalog.unit_vectors()[idx]
-    span = 90.0 if sensor.fov_x_deg == sensor.fov_y_deg else 180.0  # the field's symmetry
-    fewest = np.full(counts.size, np.iinfo(np.int64).max)
-    for roll in np.arange(rolls) * span / rolls:
-        b, u, v = sensor_axes(ra_deg, dec_deg, np.full(counts.size, roll))
-        inside = in_rectangle(xyz, b[owner], u[owner], v[owner], sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)
-        fewest = np.minimum(fewest, np.bincount(owner[inside], minlength=counts.size))
-    return fewest
 
 
 def coverage_grid(step_deg=2.0):

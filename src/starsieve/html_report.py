@@ -16,6 +16,7 @@ import numpy as np
 
 from . import figures
 from .mesh_compare import compare_partitions
+from .methods.true_field import fewest_over_rolls
 from .outputs import write_files
 from .statistics import field_counts, stars_around
 from .tables import PAPER, step_label
@@ -119,7 +120,7 @@ def draw_figures(result, report, directory, mesh_level=3, coverage_step_deg=2.0)
                              PAPER["around"] if paper and boresight == PAPER["boresight"] else None)
     figures.catalog_map(result.catalog, d / "catalog_sky.png")
     gra, gdec = figures.coverage_grid(coverage_step_deg)
-    fewest = figures.coverage_minimum(result.catalog, sensor, gra.ravel(), gdec.ravel()).reshape(gra.shape)
+    fewest = fewest_over_rolls(result.catalog, sensor, gra.ravel(), gdec.ravel()).reshape(gra.shape)
     figures.coverage_map(gra, gdec, fewest, sensor.min_stars, d / "coverage.png")
     cra, cdec, fewest = gra.ravel(), gdec.ravel(), fewest.ravel()
     figures.mesh_sphere(mesh_level, d / "mesh_sphere.png")

@@ -50,12 +50,12 @@ def cmd_export(args):
     write_files(out.parent if str(out.parent) else ".", files)
     for fname, data in files.items():
         print(f"wrote {out.parent / fname} ({len(data)} bytes)")
-    if args.format in ("binary", "c-header"):
-        n = max(len(cat), 1)
-        size = len(files.get(name, b"")) or len(next(iter(files.values())))
-        print(f"image: {len(cat)} stars, mesh level {level} ({8 * 4 ** (level - 1)} cells), "
-              f"16-byte records + 8-byte ids; {(size - HEADER_SIZE - 4) / n:.2f} bytes per star with the cell "
-              f"table" if args.format == "binary" else f"image: {len(cat)} stars, mesh level {level}")
+    if args.format == "binary":
+        per_star = (len(files[name]) - HEADER_SIZE - 4) / max(len(cat), 1)
+        print(f"image: {len(cat)} stars, mesh level {level} ({8 * 4 ** (level - 1)} cells), 16-byte records + "
+              f"8-byte ids; {per_star:.2f} bytes per star with the cell table")
+    elif args.format == "c-header":
+        print(f"image: {len(cat)} stars, mesh level {level}")
     return 0
 
 

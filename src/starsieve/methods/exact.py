@@ -29,7 +29,7 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def _test_points(centres, cos_r, sin_r):
+def _test_points(centres, cos_r):
     """One point in every face of the arrangement of equal circles (radius r) around ``centres`` (k, 3)."""
     k = len(centres)
     i, j = np.triu_indices(k, 1)
@@ -68,7 +68,7 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None):
     a star at exactly r is inside.
     """
     n = len(xyz)
-    cos_r, sin_r = math.cos(math.radians(radius_deg)), math.sin(math.radians(radius_deg))
+    cos_r = math.cos(math.radians(radius_deg))
     tree = cKDTree(xyz)
     near = tree.query_ball_point(xyz, chord_for_angle(min(2.0 * radius_deg, 180.0)) * (1 + 1e-12))
     chosen = np.zeros(n, dtype=bool)
@@ -83,7 +83,7 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None):
                 chosen[s] = True
             else:
                 centres = np.concatenate([xyz[s:s + 1], xyz[brighter]])
-                pts = _test_points(centres, cos_r, sin_r)
+                pts = _test_points(centres, cos_r)
                 pts = pts[pts @ xyz[s] >= cos_r]  # s inside the field
                 for lo in range(0, len(pts), 4096):
                     counts = np.count_nonzero(pts[lo:lo + 4096] @ xyz[brighter].T >= cos_r, axis=1)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..steps.result import StepResult
-from .true_field import lattice_for_spacing, rectangle_members
+from .true_field import lattice_for_spacing, rectangle_members, roll_span
 
 __all__ = ["covering_fields", "greedy_cover", "lp_lower_bound", "greedy_cover_selection"]
 
@@ -24,8 +24,7 @@ def covering_fields(catalog, sensor, tolerance_deg=2.0, roll_step_deg=15.0, shap
     """(field, star) incidence of the grid of fields: (owner, star, n_fields)."""
     ra, dec = lattice_for_spacing(tolerance_deg)
     if shape == "rectangle" and sensor.shape != "circle":
-        span = 90.0 if sensor.fov_x_deg == sensor.fov_y_deg else 180.0
-        rolls = np.arange(0.0, span, roll_step_deg)
+        rolls = np.arange(0.0, roll_span(sensor), roll_step_deg)
         ra, dec, roll = np.repeat(ra, rolls.size), np.repeat(dec, rolls.size), np.tile(rolls, ra.size)
     else:
         roll = np.zeros(ra.size)

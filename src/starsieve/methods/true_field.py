@@ -17,8 +17,8 @@ import numpy as np
 from ..fields import FieldIndex
 from ..geometry import in_rectangle, sensor_axes
 
-__all__ = ["fibonacci_lattice", "lattice_for_spacing", "rectangle_members", "rectangle_counts", "worst_true_field",
-           "true_field_probabilities"]
+__all__ = ["fibonacci_lattice", "lattice_for_spacing", "rectangle_members", "rectangle_counts", "fewest_over_rolls",
+           "roll_span", "worst_true_field", "true_field_probabilities"]
 
 
 def fibonacci_lattice(n):
@@ -54,27 +54,22 @@ def rectangle_members(catalog, sensor, ra_deg, dec_deg, roll_deg, index=None, sh
     return cat(owners), cat(stars)
 
 
-def rectangle_counts(catalog, sensor, ra_deg, dec_deg, roll_deg, index=None, chunk=50_000):
+def rectangle_counts(catalog, sensor, ra_deg, dec_deg, roll_deg, index=None):
     """Stars of ``catalog`` inside the true field at each attitude (arrays of equal length)."""
-    r = sensor.circumscribed_radius_deg
-    index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=r)
-    xyz = catalog.unit_vectors()
-    out = []
-    for lo in range(0, len(ra_deg), chunk):
-        sl = slice(lo, lo + chunk)
-        offsets, idx = index.cone_batch(ra_deg[sl], dec_deg[sl], r)
-        counts = np.diff(offsets)
-        if sensor.shape == "circle":
-            out.append(counts)
-            continue
-        owner = np.repeat(np.arange(counts.size), counts)
-        b, u, v = sensor_axes(ra_deg[sl], dec_deg[sl], roll_deg[sl])
-        inside = in_rectangle(xyz[idx], b[owner], u[owner], v[owner], sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)
-        out.append(np.bincount(owner[inside], minlength=counts.size))
-    return np.concatenate(out) if out else np.zeros(0, np.int64)
+    owner, _ = rectangle_members(catalog, sensor, ra_deg, dec_deg, roll_deg, index)
+    return np.bincount(owner, minlength=len(ra_deg))
 
 
-def _roll_span(sensor):
+def fewest_over_rolls(catalog, sensor, ra_deg, dec_deg, rolls=12):
+    """Fewest stars the true field holds at each boresight over ``rolls`` rolls spread over its symmetry."""
+    ra, dec = np.asarray(ra_deg, float), np.asarray(dec_deg, float)
+    roll = np.arange(rolls) * roll_span(sensor) / rolls
+    counts = rectangle_counts(catalog, sensor, np.repeat(ra, rolls), np.repeat(dec, rolls), np.tile(roll, ra.size))
+    return counts.reshape(ra.size, rolls).min(axis=1)
+
+
+def roll_span(sensor):
+    """Roll range that covers every attitude of the field: 90 deg for a square, else 180."""
     return 90.0 if sensor.fov_x_deg == sensor.fov_y_deg else 180.0
 
 
@@ -94,7 +89,7 @@ def worst_true_field(catalog, sensor, grid_deg=1.0, roll_step_deg=7.5, keep=30, 
     """
     index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
     ra, dec = lattice_for_spacing(grid_deg)
-    span = _roll_span(sensor)
+    span = roll_span(sensor)
     rolls = np.arange(0.0, span, roll_step_deg)
     A_ra, A_dec, A_roll = np.repeat(ra, rolls.size), np.repeat(dec, rolls.size), np.tile(rolls, ra.size)
     counts = rectangle_counts(catalog, sensor, A_ra, A_dec, A_roll, index)
