@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import starsieve  # noqa: E402
 from kdtree_baseline import screen_kdtree  # noqa: E402
-from starsieve.pipeline import screen  # noqa: E402
+from starsieve.screening.pipeline import screen  # noqa: E402
 
 
 def best_of(fn, repeat):

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from starsieve.geometry import chord_for_angle, radec_to_unit
-from starsieve.mesh import MeshIndex
+from starsieve.sky.geometry import chord_for_angle, radec_to_unit
+from starsieve.sky.mesh import MeshIndex
 
 
 def uniform(n, rng):
@@ -71,7 +71,7 @@ def main(argv=None):
     skies = [(f"uniform {int(float(s))}", *uniform(int(float(s)), rng)) for s in args.sizes.split(",")]
     bigsky = Path(__file__).resolve().parents[2] / "shared" / "data" / "bigsky.0.4.0.stars.mag11.parquet"
     if bigsky.exists() and not args.no_bigsky:
-        from starsieve.readers import read_parquet
+        from starsieve.io.readers import read_parquet
         cat = read_parquet(bigsky)
         skies.append((f"bigsky {len(cat)}", cat.ra_deg, cat.dec_deg))
     qra, qdec = uniform(args.queries, rng)

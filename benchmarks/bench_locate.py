@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from starsieve.mesh import Mesh
+from starsieve.sky.mesh import Mesh
 
 
 def best(fn, repeat=5):

@@ -1,6 +1,6 @@
 """The plain implementation a user would write instead: scipy's cKDTree.
 
-The same three seed-000 steps and check as starsieve.pipeline.screen, with
+The same three seed-000 steps and check as starsieve.screening.pipeline.screen, with
 every field query a ``cKDTree.query_ball_point``. Used by the benchmarks as
 the baseline and as an independent check that both give the same catalog.
 """
@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from starsieve.geometry import chord_for_angle, radec_to_unit, random_boresights
-from starsieve.pipeline import rngs_for
-from starsieve.steps import close_pairs, magnitude_limit
+from starsieve.sky.geometry import chord_for_angle, radec_to_unit, random_boresights
+from starsieve.screening.pipeline import rngs_for
+from starsieve.screening.steps import close_pairs, magnitude_limit
 
 
 def brightest_union_kdtree(catalog, sensor, ra, dec, chunk=65536):

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from starsieve.readers.hipparcos import read_hipparcos
+from starsieve.io.readers.hipparcos import read_hipparcos
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "src" / "starsieve" / "data"

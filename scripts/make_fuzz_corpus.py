@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 import starsieve
-from starsieve.export.image import image_bytes
+from starsieve.io.export.image import image_bytes
 
 OUT = Path(__file__).resolve().parents[1] / "core" / "fuzz" / "corpus"
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from starsieve import propagate
-from starsieve.geometry import angular_separation_deg
+from starsieve.sky.geometry import angular_separation_deg
 
 from conftest import sky
 

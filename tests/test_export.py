@@ -9,10 +9,10 @@ import pytest
 import starsieve
 from starsieve import Sensor
 from starsieve.cli import main
-from starsieve.export.formats import export_files, read_export
-from starsieve.export.image import check_image, decode_image, image_bytes, image_queries
-from starsieve.geometry import radec_to_unit
-from starsieve.pipeline import screen
+from starsieve.io.export.formats import export_files, read_export
+from starsieve.io.export.image import check_image, decode_image, image_bytes, image_queries
+from starsieve.sky.geometry import radec_to_unit
+from starsieve.screening.pipeline import screen
 
 CORE = Path(__file__).resolve().parents[1] / "core"
 SENSOR = Sensor()
@@ -166,9 +166,9 @@ def test_example_program_prints_the_fields_brightest_stars(build_dir, tmp_path):
     ("astropy", lambda nav: export_files("fits", nav, SENSOR, PROV, "x.fits", 5), "pip install 'starsieve[fits]'"),
     ("pyarrow", lambda nav: export_files("parquet", nav, SENSOR, PROV, "x.parquet", 5),
      "pip install 'starsieve[parquet]'"),
-    ("healpy", lambda nav: __import__("starsieve.methods", fromlist=["select"]).select("equal-area", nav, SENSOR),
+    ("healpy", lambda nav: __import__("starsieve.screening.methods", fromlist=["select"]).select("equal-area", nav, SENSOR),
      "pip install 'starsieve[healpix]'"),
-    ("matplotlib", lambda nav: __import__("starsieve.figures", fromlist=["x"]).catalog_map(nav, "/nonexistent.png"),
+    ("matplotlib", lambda nav: __import__("starsieve.report.figures", fromlist=["x"]).catalog_map(nav, "/nonexistent.png"),
      "pip install 'starsieve[report]'"),
 ])
 def test_a_missing_optional_library_gets_a_clear_message(nav, monkeypatch, module, call, message):

@@ -1,8 +1,8 @@
 import numpy as np
 from hypothesis import example, given, settings, strategies as st
 
-from starsieve.fields import FieldIndex
-from starsieve.geometry import angular_separation_deg
+from starsieve.evaluation.fields import FieldIndex
+from starsieve.sky.geometry import angular_separation_deg
 
 RNG = np.random.default_rng(11)
 N = 3000

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from starsieve.geometry import (angular_separation_deg, in_rectangle, radec_to_unit, random_boresights,
+from starsieve.sky.geometry import (angular_separation_deg, in_rectangle, radec_to_unit, random_boresights,
                                 sensor_axes, unit_to_radec)
 
 

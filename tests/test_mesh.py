@@ -3,8 +3,8 @@ import pytest
 from hypothesis import example, given, settings, strategies as st
 
 from starsieve import ParameterError
-from starsieve.geometry import angular_separation_deg
-from starsieve.mesh import Mesh, MeshIndex, auto_level
+from starsieve.sky.geometry import angular_separation_deg
+from starsieve.sky.mesh import Mesh, MeshIndex, auto_level
 
 
 def test_paper_example():
@@ -78,7 +78,7 @@ def test_cap_cells_complete(level, ra, dec, radius):
     k = 4000
     rho = np.degrees(np.arccos(1 - rng.random(k) * (1 - np.cos(np.radians(radius)))))
     phi = rng.random(k) * 2 * np.pi
-    from starsieve.geometry import sensor_axes, unit_to_radec
+    from starsieve.sky.geometry import sensor_axes, unit_to_radec
     b, u, v = sensor_axes(np.array([ra]), np.array([dec]), np.array([0.0]))
     pts = (np.cos(np.radians(rho))[:, None] * b + np.sin(np.radians(rho))[:, None] *
            (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
@@ -182,7 +182,7 @@ def test_cone_batch_into_a_callers_buffer():
 def test_no_star_missed_or_repeated_over_1e5_cones(radius):
     # 1e5 random cones plus pole, equator and RA-wrap centres, each against
     # brute force: the listed stars are inside, distinct, and all of them
-    from starsieve.geometry import radec_to_unit
+    from starsieve.sky.geometry import radec_to_unit
     n = 3000
     ix = MeshIndex(SRA[:n], SDEC[:n], radius_deg=radius)
     rng = np.random.default_rng(int(radius * 100))

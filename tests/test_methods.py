@@ -4,13 +4,13 @@ import pytest
 from starsieve import Sensor
 from starsieve.catalog import Catalog
 from starsieve.cli import main
-from starsieve.compare import base_catalog
-from starsieve.geometry import radec_to_unit, random_boresights
-from starsieve.methods import select
-from starsieve.methods.exact import exact_union
-from starsieve.methods.greedy_cover import covering_fields, greedy_cover_selection, lp_lower_bound
-from starsieve.methods.true_field import rectangle_counts, worst_true_field
-from starsieve.mesh import MeshIndex
+from starsieve.evaluation.compare import base_catalog
+from starsieve.sky.geometry import radec_to_unit, random_boresights
+from starsieve.screening.methods import select
+from starsieve.screening.methods.exact import exact_union
+from starsieve.screening.methods.greedy_cover import covering_fields, greedy_cover_selection, lp_lower_bound
+from starsieve.evaluation.true_field import rectangle_counts, worst_true_field
+from starsieve.sky.mesh import MeshIndex
 
 SENSOR = Sensor()
 

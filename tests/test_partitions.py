@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from starsieve.geometry import radec_to_unit
-from starsieve.mesh_compare import _field_stats, compare_partitions, field_solid_angle, markdown_table
-from starsieve.partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
+from starsieve.sky.geometry import radec_to_unit
+from starsieve.sky.mesh_compare import _field_stats, compare_partitions, field_solid_angle, markdown_table
+from starsieve.sky.partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
 
 RNG = np.random.default_rng(5)
 M = 400_000

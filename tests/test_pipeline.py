@@ -3,9 +3,9 @@ import pytest
 
 import starsieve
 from starsieve import Sensor, StarsieveError
-from starsieve.pipeline import screen
-from starsieve.report import build_report
-from starsieve.tables import PAPER
+from starsieve.screening.pipeline import screen
+from starsieve.evaluation.record import build_report
+from starsieve.report.tables import PAPER
 
 from conftest import BSC5, HIP, need, sky
 
@@ -71,10 +71,10 @@ def test_check_from_step3_equals_counting_each_field(embedded_j2000, min_stars, 
     # the check reads step 3's counts when it can; counting the result's
     # stars in every sampled field gives the same minimum and shortfall (at
     # V <= 8 every field holds N or more, so the check counts)
-    from starsieve.fields import FieldIndex
-    from starsieve.geometry import random_boresights
-    from starsieve.pipeline import _check
-    from starsieve.steps import brightest_per_fov, close_pairs, magnitude_limit
+    from starsieve.evaluation.fields import FieldIndex
+    from starsieve.sky.geometry import random_boresights
+    from starsieve.screening.pipeline import _check
+    from starsieve.screening.steps import brightest_per_fov, close_pairs, magnitude_limit
     s = Sensor(min_stars=min_stars, mag_limit=mag_limit)
     ra, dec = random_boresights(np.random.default_rng(3), 20000)
     cat = close_pairs(magnitude_limit(embedded_j2000, mag_limit).catalog, s.min_sep_deg, "fainter-of-pair").catalog

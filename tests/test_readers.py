@@ -5,7 +5,7 @@ import pytest
 
 import starsieve
 from starsieve import CatalogFormatError, load_catalog, read_bsc5, read_csv, read_hipparcos
-from starsieve.readers.csvfile import parse_column_mapping
+from starsieve.io.readers.csvfile import parse_column_mapping
 
 from conftest import BIGSKY, BSC5, HIP, need
 
@@ -127,7 +127,7 @@ def test_column_mapping_errors():
 
 
 def test_embedded_catalog_matches_provenance():
-    from starsieve.readers.embedded import embedded_provenance
+    from starsieve.io.readers.embedded import embedded_provenance
     cat = starsieve.read_embedded()
     prov = embedded_provenance()
     assert len(cat) == prov["stars"] == 41394

@@ -5,7 +5,7 @@ import struct
 import pytest
 
 from starsieve.cli import main
-from starsieve.html_report import FIGURES
+from starsieve.report.page import FIGURES
 
 pytest.importorskip("matplotlib")
 

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from starsieve import Sensor
-from starsieve.geometry import angular_separation_deg, in_rectangle, radec_to_unit, sensor_axes
-from starsieve.statistics import field_counts, pair_database, stars_around, summarize_counts
+from starsieve.sky.geometry import angular_separation_deg, in_rectangle, radec_to_unit, sensor_axes
+from starsieve.evaluation.statistics import field_counts, pair_database, stars_around, summarize_counts
 
 from conftest import sky
 
@@ -38,7 +38,7 @@ def test_field_counts_equal_brute_force():
 
 def tangent_sky(points):
     """Stars at tangent-plane coordinates (x east, y north) around boresight (0, 0)."""
-    from starsieve.geometry import unit_to_radec
+    from starsieve.sky.geometry import unit_to_radec
     xyz = np.array([[1.0, x, y] for x, y in points])
     ra, dec = unit_to_radec(xyz)
     return sky(ra, dec, np.arange(len(points)), ids=np.arange(1, len(points) + 1))

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from starsieve import ParameterError, Sensor
-from starsieve.steps import brightest_per_fov, close_pairs, magnitude_limit
+from starsieve.screening.steps import brightest_per_fov, close_pairs, magnitude_limit
 
 from conftest import sky
 
@@ -51,7 +51,7 @@ def test_close_pairs_matches_brute_force_on_random_sky():
     n = 400
     ra, dec = rng.random(n) * 360, np.degrees(np.arcsin(rng.random(n) * 2 - 1))
     c = sky(ra, dec, np.round(rng.random(n) * 6, 1))
-    from starsieve.geometry import angular_separation_deg
+    from starsieve.sky.geometry import angular_separation_deg
     sep = angular_separation_deg(ra[:, None], dec[:, None], ra[None], dec[None])
     order = np.lexsort((c.id, c.vmag))
     rank = np.empty(n, int)

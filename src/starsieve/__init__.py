@@ -11,7 +11,7 @@ except PackageNotFoundError:  # running from a source tree
 from .catalog import Catalog
 from .epoch import propagate
 from .errors import CatalogFormatError, ParameterError, StarsieveError
-from .readers import load_catalog, read_bsc5, read_csv, read_embedded, read_hipparcos, read_parquet
+from .io.readers import load_catalog, read_bsc5, read_csv, read_embedded, read_hipparcos, read_parquet
 from .sensor import Sensor, circumscribed_radius_deg
 
 __all__ = [

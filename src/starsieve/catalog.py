@@ -130,6 +130,6 @@ class Catalog:
 
     def unit_vectors(self):
         """(n, 3) float64 unit vectors of the positions."""
-        from .geometry import radec_to_unit
+        from .sky.geometry import radec_to_unit
 
         return radec_to_unit(self.ra_deg, self.dec_deg)

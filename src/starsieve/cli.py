@@ -44,8 +44,8 @@ def _add_sensor_args(p):
 
 
 def parser():
-    from .methods import METHODS
-    from .steps import PAIR_POLICIES
+    from .screening.methods import METHODS
+    from .screening.steps import PAIR_POLICIES
 
     ap = argparse.ArgumentParser(prog="starsieve", description="Navigation star catalogs for star sensors.")
     ap.add_argument("--version", action="version", version=f"starsieve {__version__}")
@@ -99,7 +99,7 @@ def parser():
     mc.add_argument("--json", default=None, metavar="PATH", help="also write the comparison as JSON")
     mc.set_defaults(func=cmd_mesh_compare)
 
-    from .export.formats import FORMATS
+    from .io.export.formats import FORMATS
 
     e = sub.add_parser("export", help="write a built catalog for other tools or the spacecraft")
     e.add_argument("dir", help="a starsieve build --out directory")

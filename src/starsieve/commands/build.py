@@ -11,9 +11,9 @@ from .common import parse_boresight, load_catalog_args, progress_bar, sensor_fro
 
 def _run_build(args, quiet=False):
     """Screen and report as ``args`` say: (result, source catalog, report dict, catalog CSV bytes)."""
-    from ..outputs import catalog_csv_bytes, sha256_bytes
-    from ..pipeline import screen
-    from ..report import build_report
+    from ..io.outputs import catalog_csv_bytes, sha256_bytes
+    from ..screening.pipeline import screen
+    from ..evaluation.record import build_report
 
     sensor = sensor_from(args)
     boresight = parse_boresight(args.boresight)
@@ -42,8 +42,8 @@ def _run_build(args, quiet=False):
 
 
 def cmd_build(args):
-    from ..outputs import json_bytes, write_files
-    from ..tables import table1, table2
+    from ..io.outputs import json_bytes, write_files
+    from ..report.tables import table1, table2
 
     result, _, report, csv = _run_build(args)
     sensor = result.sensor
@@ -63,7 +63,7 @@ def cmd_build(args):
           f"P(>= {sensor.min_stars}) = {100 * rect['p_at_least_min_stars']:.3f}%")
     print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars) and {args.out}/report.json")
     if args.report:
-        from ..html_report import write_report
+        from ..report.page import write_report
 
         page = write_report(result, report, args.out)
         print(f"wrote {page} and its figures")
@@ -88,7 +88,7 @@ def cmd_report(args):
     import json
     from pathlib import Path
 
-    from ..html_report import write_report
+    from ..report.page import write_report
 
     d = Path(args.dir)
     rep_path = d / "report.json"
@@ -107,16 +107,16 @@ def cmd_report(args):
         raise StarsieveError(f"{rep_path}: re-running its parameters gives a different catalog (sha256 {got[:12]} "
                              f"instead of {want[:12]}); the input catalog or starsieve changed")
     page = write_report(result, report, d, mesh_level=args.mesh_level)
-    from ..html_report import FIGURES
+    from ..report.page import FIGURES
 
     print(f"wrote {page} and {len(FIGURES)} figures in {d / 'figures'}")
     return 0
 
 
 def cmd_stats(args):
-    from ..outputs import json_bytes, write_files
-    from ..report import catalog_statistics, input_record, sensor_record, stats_boresights, versions
-    from ..tables import table1, table2
+    from ..io.outputs import json_bytes, write_files
+    from ..evaluation.record import catalog_statistics, input_record, sensor_record, stats_boresights, versions
+    from ..report.tables import table1, table2
 
     sensor = sensor_from(args)
     boresight = parse_boresight(args.boresight)
@@ -146,8 +146,8 @@ def cmd_stats(args):
 
 
 def cmd_info(args):
-    from ..readers.embedded import embedded_provenance
-    from ..report import versions
+    from ..io.readers.embedded import embedded_provenance
+    from ..evaluation.record import versions
 
     for k, v in versions().items():
         print(f"{k:<10} {v}")

@@ -31,8 +31,8 @@ def progress_bar(total, desc):
 
 def load_catalog_args(args):
     from ..epoch import propagate
-    from ..readers import load_catalog
-    from ..readers.csvfile import parse_column_mapping
+    from ..io.readers import load_catalog
+    from ..io.readers.csvfile import parse_column_mapping
 
     cat = load_catalog(args.catalog, columns=parse_column_mapping(args.columns), ra_unit=args.ra_unit)
     return cat, propagate(cat, args.epoch)

@@ -11,10 +11,10 @@ from .common import load_catalog_args, progress_bar, sensor_from
 def cmd_compare(args):
     from pathlib import Path
 
-    from ..compare import compare_methods, convergence_table, markdown_table, size_vs_coverage_figure
-    from ..methods import METHODS
-    from ..outputs import json_bytes, write_files
-    from ..report import input_record, sensor_record, versions
+    from ..evaluation.compare import compare_methods, convergence_table, markdown_table, size_vs_coverage_figure
+    from ..screening.methods import METHODS
+    from ..io.outputs import json_bytes, write_files
+    from ..evaluation.record import input_record, sensor_record, versions
 
     methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
     bad = [m for m in methods if m not in METHODS]
@@ -65,9 +65,9 @@ def _levels(text):
 
 
 def cmd_mesh_compare(args):
-    from ..mesh_compare import compare_partitions, markdown_table
-    from ..outputs import json_bytes, write_files
-    from ..report import versions
+    from ..sky.mesh_compare import compare_partitions, markdown_table
+    from ..io.outputs import json_bytes, write_files
+    from ..evaluation.record import versions
 
     if args.boresights < 1:
         raise StarsieveError(f"--boresights = {args.boresights} must be positive")

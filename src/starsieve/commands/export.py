@@ -10,7 +10,7 @@ def _build_dir(path):
     import json
     from pathlib import Path
 
-    from ..readers.csvfile import read_csv
+    from ..io.readers.csvfile import read_csv
     from ..sensor import Sensor
 
     d = Path(path)
@@ -35,10 +35,10 @@ def _build_dir(path):
 def cmd_export(args):
     from pathlib import Path
 
-    from ..export.formats import export_files
-    from ..export.image import HEADER_SIZE
-    from ..mesh import MAX_LEVEL, auto_level
-    from ..outputs import write_files
+    from ..io.export.formats import export_files
+    from ..io.export.image import HEADER_SIZE
+    from ..sky.mesh import MAX_LEVEL, auto_level
+    from ..io.outputs import write_files
 
     cat, sensor, prov = _build_dir(args.dir)
     level = args.level or auto_level(len(cat), sensor.circumscribed_radius_deg)
@@ -62,7 +62,7 @@ def cmd_export(args):
 def cmd_check_image(args):
     from pathlib import Path
 
-    from ..export.image import check_image
+    from ..io.export.image import check_image
 
     p = Path(args.file)
     if not p.is_file():

@@ -1,0 +1,1 @@
+"""Exports of a navigation catalog for other tools and for the spacecraft."""

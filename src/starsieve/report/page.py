@@ -1,0 +1,254 @@
+"""The design-review page: report.html with its figures beside it in figures/.
+
+:func:`write_report` draws every figure of a screening run (see
+:mod:`starsieve.report.figures`), lays out the step tables, the check rounds and a
+partition comparison, and writes the page and the PNG files atomically.
+The page uses no scripts or remote resources: it opens offline.
+"""
+
+from __future__ import annotations
+
+import html
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import figures
+from ..sky.mesh_compare import compare_partitions
+from ..evaluation.true_field import fewest_over_rolls
+from ..io.outputs import write_files
+from ..evaluation.statistics import field_counts, stars_around
+from .tables import PAPER, step_label
+
+__all__ = ["write_report", "FIGURES"]
+
+FIGURES = ("boresights.png", "fields_per_step.png", "around_boresight.png", "catalog_sky.png", "coverage.png",
+           "mesh_sphere.png", "mesh_radec.png", "octant_codes.png")
+
+_CSS = """
+body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 2em auto; max-width: 1200px;
+       color: #222; line-height: 1.45; padding: 0 1em; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { font-size: 1.25em; margin-top: 2em; border-bottom: 1px solid #ccc; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
+th { background: #f2f4f7; } td:first-child, th:first-child { text-align: left; }
+.paper { color: #777; } .bad { color: #b00020; font-weight: 600; } .good { color: #0a7d32; font-weight: 600; }
+figure { margin: 1em 0; } figcaption { font-size: 0.9em; color: #555; } img { max-width: 100%; border: 1px solid #eee; }
+.summary { display: flex; flex-wrap: wrap; gap: 1.5em; } .summary div { background: #f7f8fa; padding: 0.6em 1em; }
+.summary b { display: block; font-size: 1.4em; }
+code { background: #f2f4f7; padding: 0 0.2em; }
+"""
+
+
+def _e(x):
+    return html.escape(str(x))
+
+
+def _table(head, rows):
+    out = ["<table><tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>")
+    return "\n".join(out) + "</table>"
+
+
+def _paper(value, paper):
+    return f"{_e(value)}" + (f' <span class="paper">[{_e(paper)}]</span>' if paper is not None else "")
+
+
+def _step_table(report, shape, paper):
+    rows = []
+    for k, st in enumerate(report["steps"]):
+        s = st["fov"][shape]
+        p = paper and shape == "circumscribed" and k < 3
+        rows.append([
+            _e(step_label(st["name"])),
+            _paper(st["stars"], PAPER["stars"][k] if p else None),
+            _paper(f"{s['min']}-{s['max']}", "{}-{}".format(*PAPER["range"][k]) if p else None),
+            _paper(s["mode"], PAPER["mode"][k] if p else None),
+            f"{s['mean']:.1f}", f"{s['sd']:.1f}",
+            _paper(f"{100 * s['share_below_31']:.2f}%", f"{100 * PAPER['share_below_31'][k]:.2f}%" if p else None),
+            f"{100 * s['p_at_least_min_stars']:.3f}%",
+        ])
+    return _table(["step", "stars", "range", "mode", "mean", "sd", "W (< 31)",
+                   f"P(≥ {report['sensor']['min_stars']})"], rows)
+
+
+def _around_table(report, paper):
+    rows = []
+    for k, st in enumerate(report["steps"]):
+        a = st["around"]
+        rows.append([_e(step_label(st["name"])), _paper(a["circumscribed"], PAPER["around"][k] if paper and k < 3 else None),
+                     _e(a["rectangle"])])
+    return _table(["step", "circumscribed circle", "true field, roll 0"], rows)
+
+
+def _comparison_table(cmp, field):
+    rows = []
+    for r in cmp["rows"]:
+        f = r[field]
+        rows.append([_e(r["partition"]), _e(r["cells"]), f"{r['area']['ratio']:.2f}", f"{r['area']['sd_over_mean']:.3f}",
+                     f"{f['mean']:.2f}", f"{f['p95']:g}", _e(f["max"]), f"{100 * f['sky_share']:.2f}%",
+                     f"{f['area_over_field']:.2f}"])
+    return _table(["partition", "cells", "area max/min", "area sd/mean", "cells touched: mean", "p95", "max",
+                   "sky searched", "area / field"], rows)
+
+
+def _figure(name, caption):
+    return (f'<figure><img src="figures/{name}" alt="{_e(caption)}">'
+            f"<figcaption>{_e(caption)}</figcaption></figure>")
+
+
+def draw_figures(result, report, directory, mesh_level=3, coverage_step_deg=2.0):
+    """Draw every figure of a run into ``directory``; returns {file name: bytes} and the coverage numbers."""
+    sensor = result.sensor
+    seed = report["parameters"]["seed"]
+    from ..evaluation.record import stats_boresights
+
+    ra, dec, roll = stats_boresights(seed, report["parameters"]["stats_samples"])
+    counts = [field_counts(st.catalog, sensor, ra, dec, roll) for st in result.steps]
+    labels = [step_label(st.name) for st in result.steps]
+    boresight = tuple(report["parameters"]["boresight_deg"])
+    paper = _is_paper_case(report)
+    d = Path(directory)
+    figures.boresights_map(*result.boresights, d / "boresights.png")
+    figures.counts_histograms(counts, labels, d / "fields_per_step.png", PAPER["mode"] if paper else None,
+                              min_stars=sensor.min_stars)
+    around = [{k: int(v.size) for k, v in stars_around(st.catalog, sensor, *boresight).items()} for st in result.steps]
+    figures.around_boresight([st.catalog for st in result.steps], labels, sensor, boresight,
+                             d / "around_boresight.png", around,
+                             PAPER["around"] if paper and boresight == PAPER["boresight"] else None)
+    figures.catalog_map(result.catalog, d / "catalog_sky.png")
+    gra, gdec = figures.coverage_grid(coverage_step_deg)
+    fewest = fewest_over_rolls(result.catalog, sensor, gra.ravel(), gdec.ravel()).reshape(gra.shape)
+    figures.coverage_map(gra, gdec, fewest, sensor.min_stars, d / "coverage.png")
+    cra, cdec, fewest = gra.ravel(), gdec.ravel(), fewest.ravel()
+    figures.mesh_sphere(mesh_level, d / "mesh_sphere.png")
+    figures.mesh_radec(mesh_level, d / "mesh_radec.png")
+    figures.octant_codes(d / "octant_codes.png")
+    coverage = {"boresights": int(cra.size), "grid_deg": coverage_step_deg, "rolls": 12, "fewest": int(fewest.min()),
+                "holes": int(np.count_nonzero(fewest < sensor.min_stars)),
+                "worst": [[round(float(cra[i]), 3), round(float(cdec[i]), 3), int(fewest[i])]
+                          for i in np.argsort(fewest, kind="stable")[:5]]}
+    return {name: (d / name).read_bytes() for name in FIGURES}, coverage
+
+
+def _is_paper_case(report):
+    s = report["sensor"]
+    return (s["fov"] == "15x15" and s["stars_per_fov"] == 15 and abs(s["mag_limit"] - 5.6) < 1e-9
+            and s["min_sep_deg"] == 1.0)
+
+
+def _methods_section(methods, min_stars):
+    """Selection methods side by side (from ``starsieve compare`` output), with its figure."""
+    k = str(min_stars)
+    rows = []
+    for r in methods["rows"]:
+        c, t = r["circumscribed"], r["rectangle"]
+        lb = r["record"].get("lp_lower_bound")
+        rows.append([_e(r["method"]), _e(r["stars"]), f"{c['min']} / {c['mean']:.1f} / {c['cv']:.3f}",
+                     f"{t['min']} / {t['mean']:.1f} / {t['cv']:.3f}", f"{100 * t['p_at_least'][k]:.3f}%",
+                     f"{100 * r['true_field_shortfall']:.3f}%", _e(r["true_field_fewest"]),
+                     _e(r["pair_database"]["entries"]), _e(r["pair_database"]["bytes"]), f"{r['seconds']:.2f} s",
+                     "" if lb is None else f"{lb:.0f}"])
+    parts = ["<h2>Selection methods side by side</h2>",
+             f"<p>All choose from the same base catalog ({methods['parameters']['base_stars']} stars after the "
+             "magnitude limit and close pairs). Circle: circumscribed; true field: the rectangle at random roll; "
+             f"short of min({k}, base): fields holding fewer than the base could give them.</p>",
+             _table(["method", "stars", "circle min / mean / CV", "true field min / mean / CV", f"P(≥ {k}) true field",
+                     f"short of min({k}, base)", "fewest, any attitude", "pair db entries", "pair db bytes",
+                     "time", "LP lower bound"], rows)]
+    if "convergence" in methods:
+        parts.append("<p>Monte Carlo union against the exact set:</p>")
+        parts.append(_table(["M", "stars", "inside the exact set", "exact stars"],
+                            [[f"{c['samples']:.0e}", _e(c["stars"]), "yes" if c["subset_of_exact"] else "NO",
+                              _e(methods["exact_stars"])] for c in methods["convergence"]]))
+    parts.append(_figure("size_vs_coverage.png", "Catalog size against the fewest stars the true field holds at any "
+                         "attitude, one point per method."))
+    return "\n".join(parts)
+
+
+def render_page(report, coverage, comparison, mesh_level=3, methods=None):
+    """The HTML page (a str) for a run's report dict."""
+    p, s = report["parameters"], report["sensor"]
+    paper = _is_paper_case(report)
+    last = report["steps"][-1]
+    rect = last["fov"]["rectangle"]
+    rounds = _table(["round", "V limit", "stars per step", "fewest in a sampled field", "fields below min stars"],
+                    [[_e(r["round"]), f"{r['mag_limit']:.2f}", _e(" → ".join(map(str, r["stars"]))),
+                      _e(r["fewest_in_sampled_field"]), _e(r["fields_below_min_stars"])] for r in report["rounds"]])
+    verdicts = "".join(
+        f'<li><span class="{"good" if c["holds"] else "bad"}">{"holds" if c["holds"] else "does not hold"}</span>: '
+        f'{_e(c["claim"])} — {_e(c["evidence"])}</li>' for c in comparison["claims"])
+    hole_cls = "bad" if coverage["holes"] else "good"
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        f"<title>starsieve report: {_e(s['fov'])} field, V ≤ {s['mag_limit']}</title><style>{_CSS}</style></head><body>",
+        f"<h1>Navigation catalog: {_e(s['fov'])} deg field, V ≤ {s['mag_limit']}, N<sub>B</sub> = {s['stars_per_fov']}</h1>",
+        f"<p>Input: {_e(report['input']['source'])} ({report['input']['stars']} stars, sha256 "
+        f"<code>{_e(report['input']['sha256'][:16])}…</code>); {p['samples']} random boresights, seed {p['seed']}, "
+        f"epoch {p['epoch_yr']}; statistics over {p['stats_samples']} independent boresights. "
+        f"starsieve {_e(report['versions']['starsieve'])}.</p>",
+        "<div class='summary'>",
+        f"<div>stars<b>{last['stars']}</b></div>",
+        f"<div>stars per field (circle)<b>{last['fov']['circumscribed']['min']}–{last['fov']['circumscribed']['max']}</b></div>",
+        f"<div>true field at random roll<b>{rect['min']}–{rect['max']}</b></div>",
+        f"<div>P(≥ {s['min_stars']}) in the true field<b>{100 * rect['p_at_least_min_stars']:.3f}%</b></div>",
+        f"<div>fewest over {coverage['boresights']} × {coverage['rolls']} attitudes"
+        f"<b class='{hole_cls}'>{coverage['fewest']}</b></div>",
+        f"<div>pair database<b>{last['pair_database']['entries']} pairs</b></div>",
+        "</div>",
+        "<h2>Screening steps</h2>",
+        "<p>Stars per circumscribed field after each step (seed 000 Table 1" +
+        (", paper's figures in brackets" if paper else "") + "):</p>",
+        _step_table(report, "circumscribed", paper),
+        "<p>The same counted in the true rectangle at a uniformly random roll:</p>",
+        _step_table(report, "rectangle", False),
+        "<p>Check rounds:</p>", rounds,
+        _figure("fields_per_step.png", "Stars per field after each step, in the circumscribed circle, the inscribed "
+                "circle and the true rectangle at random roll (seed 000 fig. 7); dotted: the paper's modes."),
+        f"<h2>The field at RA {p['boresight_deg'][0]}, Dec {p['boresight_deg'][1]}</h2>",
+        _around_table(report, paper and tuple(p["boresight_deg"]) == PAPER["boresight"]),
+        _figure("around_boresight.png", "Stars around the chosen boresight after each step, with the circumscribed "
+                "circle and the true field at roll 0 (seed 000 fig. 8)."),
+        "<h2>On the sky</h2>",
+        _figure("boresights.png", "The random boresights of the build (seed 000 fig. 2), Mollweide equal-area."),
+        _figure("catalog_sky.png", "The navigation catalog, dots sized by brightness."),
+        _figure("coverage.png", f"Fewest stars the true field holds over 12 rolls at each direction of a "
+                f"{coverage['grid_deg']:g} deg RA/Dec grid ({coverage['boresights']} directions); crosses mark holes "
+                "below the matcher's minimum."),
+        "<p>Worst directions (RA, Dec, fewest stars): " +
+        "; ".join(f"({a:.2f}, {b:.2f}): {c}" for a, b, c in coverage["worst"]) + ".</p>",
+        f"<h2>The sky partition (seed 001), level {mesh_level}</h2>",
+        _figure("mesh_sphere.png", "The octahedral latitude/longitude mesh on the sphere (seed 001 fig. 2)."),
+        _figure("mesh_radec.png", "The same mesh in the RA/Dec plane (seed 001 figs. 3, 5)."),
+        _figure("octant_codes.png", "One octant at level 3 with each cell's 2-D code (seed 001 fig. 7)."),
+        f"<p>Partition comparison ({comparison['parameters']['boresights']} random fields at random roll, "
+        f"levels {', '.join(map(str, comparison['parameters']['levels']))}; "
+        "<code>starsieve mesh compare</code> gives the full one):</p>",
+        "<p>8 × 8 deg field:</p>", _comparison_table(comparison, "8x8"),
+        "<p>15 × 15 deg field:</p>", _comparison_table(comparison, "15x15"),
+        f"<ul>{verdicts}</ul>",
+        _methods_section(methods, s["min_stars"]) if methods else "",
+        "</body></html>",
+    ]
+    return "\n".join(parts) + "\n"
+
+
+def write_report(result, report, directory, mesh_level=3, compare_boresights=2000):
+    """Write report.html and figures/*.png into ``directory``; returns the page's path."""
+    directory = Path(directory)
+    with tempfile.TemporaryDirectory() as tmp:
+        figs, coverage = draw_figures(result, report, tmp, mesh_level)
+    comparison = compare_partitions(levels=[3, 4, 5], boresights=compare_boresights, seed=report["parameters"]["seed"])
+    # a `starsieve compare --out` of the same directory adds the methods section
+    methods = None
+    if (directory / "compare.json").is_file() and (directory / "size_vs_coverage.png").is_file():
+        import json
+
+        methods = json.loads((directory / "compare.json").read_text())
+        figs["size_vs_coverage.png"] = (directory / "size_vs_coverage.png").read_bytes()
+    page = render_page(report, coverage, comparison, mesh_level, methods).encode("utf-8")
+    write_files(directory / "figures", figs)
+    write_files(directory, {"report.html": page})
+    return directory / "report.html"

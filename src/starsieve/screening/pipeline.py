@@ -1,0 +1,92 @@
+"""The seed-000 screening pipeline and its check loop.
+
+Steps: magnitude limit -> close pairs -> brightest N_B per circumscribed
+field over M random boresights. Check: every sampled field must hold at least
+``min_stars`` stars of the result; while one does not, the limiting magnitude
+is raised by ``mag_step`` and the steps run again on the same boresights.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import StarsieveError
+from ..evaluation.fields import FieldIndex
+from ..sky.geometry import random_boresights
+from .methods import select
+from .steps import close_pairs, magnitude_limit
+
+__all__ = ["ScreeningResult", "screen", "rngs_for"]
+
+
+def rngs_for(seed):
+    """Independent generators for (build samples, statistics, rolls) from one seed."""
+    return [np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(3)]
+
+
+@dataclass
+class ScreeningResult:
+    """The steps of the final round, every round's record, and the boresights used."""
+
+    steps: list
+    rounds: list
+    sensor: object
+    boresights: tuple = field(repr=False)
+
+    @property
+    def catalog(self):
+        """The navigation catalog (the last step's stars)."""
+        return self.steps[-1].catalog
+
+
+def _check(step3, sensor, ra, dec):
+    """(fewest stars of the result in a sampled field, fields below ``min_stars``).
+
+    Step 3's record settles both when min_stars <= N and some field holds
+    fewer than N stars (see :func:`steps.brightest_per_fov`); otherwise the
+    result is counted field by field.
+    """
+    rec = step3.record
+    if "fewest_in_field_up_to_n" in rec and sensor.min_stars <= sensor.stars_per_fov \
+            and rec["fewest_in_field_up_to_n"] < sensor.stars_per_fov:
+        return rec["fewest_in_field_up_to_n"], rec["fields_below_min_stars"]
+    nav, radius = step3.catalog, sensor.circumscribed_radius_deg
+    counts = FieldIndex(nav.ra_deg, nav.dec_deg, radius_deg=radius).count_batch(ra, dec, radius)
+    return int(counts.min()), int(np.count_nonzero(counts < sensor.min_stars))
+
+
+def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
+           max_rounds=50, progress=None, method="mc", method_options=None):
+    """Run the screening with the check loop; returns a :class:`ScreeningResult`.
+
+    ``catalog`` must already be at the wanted epoch. ``progress`` is an
+    optional callable (see :func:`steps.brightest_per_fov`). ``method`` picks
+    step 3 (:data:`starsieve.screening.methods.METHODS`; ``mc`` is the paper's); the check
+    always runs on the M sampled boresights. Raises
+    :class:`StarsieveError` if no limit up to ``max_rounds`` steps above
+    ``sensor.mag_limit`` (or the catalog's faintest star) satisfies the check.
+    """
+    if not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise StarsieveError(f"samples = {samples!r} must be a positive integer")
+    rng_build, _, _ = rngs_for(seed)
+    ra, dec = random_boresights(rng_build, int(samples))
+    rounds = []
+    faintest = float(np.max(catalog.vmag)) if len(catalog) else -np.inf
+    for k in range(max_rounds):
+        s = sensor.with_mag_limit(round(sensor.mag_limit + k * mag_step, 6))
+        steps = [magnitude_limit(catalog, s.mag_limit)]
+        steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
+        steps.append(select(method, steps[-1].catalog, s, ra, dec, progress=progress, **(method_options or {})))
+        fewest, deficient = _check(steps[-1], s, ra, dec)
+        rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
+                       "fewest_in_sampled_field": fewest, "fields_below_min_stars": deficient})
+        if deficient == 0:
+            return ScreeningResult(steps, rounds, s, (ra, dec))
+        if s.mag_limit >= faintest:
+            break
+    raise StarsieveError(
+        f"no limiting magnitude from {sensor.mag_limit} to {rounds[-1]['mag_limit']} gives every sampled field "
+        f"{sensor.min_stars} stars (fewest: {rounds[-1]['fewest_in_sampled_field']}); use a deeper catalog, "
+        f"a larger field or a smaller --min-stars")

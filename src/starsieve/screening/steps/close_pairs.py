@@ -1,0 +1,65 @@
+"""Step 2: resolve pairs of stars closer than the detector can separate.
+
+Two named policies, which give different counts:
+
+``fainter-of-pair``
+    For every pair closer than the threshold, drop the fainter star. A star
+    is dropped if any star brighter than it lies within the threshold, even
+    one that is itself dropped (so a chain A-B-C keeps only A).
+``greedy``
+    Brightest first: keep a star unless a star already *kept* lies within
+    the threshold (so in a chain A-B-C, with A-C apart, A and C are kept).
+
+"Fainter" is by V, ties broken by id; separations equal to the threshold do
+not count as close.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ...errors import ParameterError
+from ...sky.geometry import chord_for_angle
+from .result import StepResult
+
+PAIR_POLICIES = ("fainter-of-pair", "greedy")
+
+
+def close_pairs_of(catalog, min_sep_deg):
+    """(i, j) rows of ``catalog`` with i ranked brighter than j, closer than ``min_sep_deg``."""
+    if len(catalog) < 2 or min_sep_deg <= 0.0:
+        return np.zeros((0, 2), dtype=np.int64)
+    rank = np.empty(len(catalog), dtype=np.int64)
+    rank[np.lexsort((catalog.id, catalog.vmag))] = np.arange(len(catalog))
+    tree = cKDTree(catalog.unit_vectors())
+    # strictly closer: shrink the chord by a relative hair below the threshold
+    pairs = tree.query_pairs(chord_for_angle(min_sep_deg) * (1.0 - 1e-12), output_type="ndarray")
+    swap = rank[pairs[:, 0]] > rank[pairs[:, 1]]
+    pairs[swap] = pairs[swap][:, ::-1]
+    return pairs
+
+
+def close_pairs(catalog, min_sep_deg, policy="fainter-of-pair"):
+    """Drop one star of each close pair according to ``policy`` (see module doc)."""
+    if policy not in PAIR_POLICIES:
+        raise ParameterError(f"pair_policy = {policy!r} is not one of {', '.join(PAIR_POLICIES)}")
+    pairs = close_pairs_of(catalog, min_sep_deg)
+    drop = np.zeros(len(catalog), dtype=bool)
+    if policy == "fainter-of-pair":
+        drop[pairs[:, 1]] = True
+    else:
+        rank = np.empty(len(catalog), dtype=np.int64)
+        order = np.lexsort((catalog.id, catalog.vmag))
+        rank[order] = np.arange(len(catalog))
+        # brighter neighbours of each star, then one pass brightest first
+        by_faint = pairs[np.argsort(rank[pairs[:, 1]], kind="stable")]
+        starts = np.searchsorted(rank[by_faint[:, 1]], np.arange(len(catalog)), side="left")
+        ends = np.searchsorted(rank[by_faint[:, 1]], np.arange(len(catalog)), side="right")
+        for r, star in enumerate(order):
+            if starts[r] != ends[r] and not drop[by_faint[starts[r]:ends[r], 0]].all():
+                drop[star] = True
+    kept = catalog.take(np.flatnonzero(~drop))
+    return StepResult("close_pairs", kept, {"min_sep_deg": float(min_sep_deg), "policy": policy,
+                                            "pairs_closer": int(pairs.shape[0]), "input": len(catalog),
+                                            "dropped": int(drop.sum()), "kept": len(kept)})

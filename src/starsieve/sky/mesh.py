@@ -1,0 +1,289 @@
+"""The octahedral latitude/longitude mesh of seed 001 and the catalog index on it.
+
+Python side of the C core (``core/``): arguments are validated and output
+arrays allocated here; ``starsieve._core`` fills them. Angles in degrees.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _core
+from ..errors import ParameterError
+
+__all__ = ["Mesh", "MeshIndex", "MAX_LEVEL", "auto_level"]
+
+MAX_LEVEL = _core.MAX_LEVEL
+
+
+def _level(level):
+    if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or not 1 <= level <= MAX_LEVEL:
+        raise ParameterError(f"level = {level!r} is out of range [1, {MAX_LEVEL}]")
+    return int(level)
+
+
+def _radius(radius_deg):
+    r = float(radius_deg)
+    if not 0.0 < r <= 90.0:
+        raise ParameterError(f"radius_deg = {radius_deg!r} is out of range (0, 90]")
+    return r
+
+
+def _as_radec(ra_deg, dec_deg):
+    ra = np.ascontiguousarray(np.atleast_1d(ra_deg), dtype=np.float64).ravel()
+    dec = np.ascontiguousarray(np.atleast_1d(dec_deg), dtype=np.float64).ravel()
+    if ra.shape != dec.shape:
+        raise ParameterError(f"ra_deg and dec_deg differ in length ({ra.size} and {dec.size})")
+    return ra, dec
+
+
+def _bad_position(ra, dec, i):
+    return ParameterError(f"position {i}: (ra_deg, dec_deg) = ({float(ra[i])!r}, {float(dec[i])!r}) is not a finite RA "
+                          "with Dec in [-90, 90]")
+
+
+def _radec(ra_deg, dec_deg):
+    ra, dec = _as_radec(ra_deg, dec_deg)
+    bad = ~np.isfinite(ra) | ~(np.abs(dec) <= 90.0)
+    if bad.any():
+        raise _bad_position(ra, dec, int(np.flatnonzero(bad)[0]))
+    return ra, dec
+
+
+class Mesh:
+    """The seed-001 mesh at one level: 8 * 4**(level-1) cells.
+
+    Octants 0-3 are north (RA quadrant 0-3), 4-7 south. Codes follow the
+    paper: latitude code counted from the equator starting at 1, longitude
+    code counted from the octant's RA start starting at 1.
+    """
+
+    def __init__(self, level):
+        self.level = _level(level)
+        self.n_cells = 8 * 4 ** (self.level - 1)
+
+    def __repr__(self):
+        return f"Mesh(level={self.level})"
+
+    def locate(self, ra_deg, dec_deg):
+        """Cell ids (int64) of directions."""
+        ra, dec = _as_radec(ra_deg, dec_deg)
+        out = np.empty(ra.size, dtype=np.int64)
+        bad = _core.locate(self.level, ra, dec, out)  # the core checks each direction
+        if bad >= 0:
+            raise _bad_position(ra, dec, bad)
+        return out
+
+    def _cells(self, ids):
+        ids = np.ascontiguousarray(np.atleast_1d(ids), dtype=np.int64).ravel()
+        bad = (ids < 0) | (ids >= self.n_cells)
+        if bad.any():
+            raise ParameterError(f"cell id {int(ids[bad][0])} is out of range [0, {self.n_cells - 1}] "
+                                 f"at level {self.level}")
+        return ids
+
+    def _info(self, ids):
+        ids = self._cells(ids)
+        n = ids.size
+        code, bounds = np.empty((n, 3), np.int64), np.empty((n, 4), np.float64)
+        verts, area = np.empty((n, 2, 3), np.float64), np.empty(n, np.float64)
+        _core.cell_info(self.level, ids, code, bounds, verts, area)
+        return code, bounds, verts, area
+
+    def code(self, ids):
+        """(octant, lat_code, lon_code), int64 arrays."""
+        code = self._info(ids)[0]
+        return code[:, 0], code[:, 1], code[:, 2]
+
+    def from_code(self, octant, lat_code, lon_code):
+        """Cell ids from the paper's codes (inverse of :meth:`code`)."""
+        o, la, lo = (np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in (octant, lat_code, lon_code))
+        n = 2 ** (self.level - 1)
+        band = n - la
+        bad = (o < 0) | (o > 7) | (la < 1) | (la > n) | (lo < 1) | (lo > 2 * band + 1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ParameterError(f"code ({o[i]}, {la[i]}, {lo[i]}) is not a cell at level {self.level}")
+        return o * 4 ** (self.level - 1) + band * band + lo - 1
+
+    def bounds(self, ids):
+        """(ra_min, ra_max, dec_min, dec_max) of each cell, degrees."""
+        b = self._info(ids)[1]
+        return b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+
+    def vertices(self, ids):
+        """(ra_deg, dec_deg), each (n, 3): corners in the RA/Dec plane, edges straight there."""
+        v = self._info(ids)[2]
+        return v[:, 0, :], v[:, 1, :]
+
+    def area(self, ids):
+        """Exact spherical area of each cell, steradians."""
+        return self._info(ids)[3]
+
+    def cap_cells(self, ra_deg, dec_deg, radius_deg):
+        """Ascending ids of every cell a cap may touch (complete; a few extra)."""
+        r = _radius(radius_deg)
+        ra, dec = _radec(ra_deg, dec_deg)
+        if ra.size != 1:
+            raise ParameterError("cap_cells takes one centre")
+        out = np.empty(64, dtype=np.int64)
+        count = _core.cap_cells(self.level, float(ra[0]), float(dec[0]), r, out)
+        if count > out.size:
+            out = np.empty(count, dtype=np.int64)
+            _core.cap_cells(self.level, float(ra[0]), float(dec[0]), r, out)
+        return out[:count].copy()
+
+
+def _groups(ra, dec, per_group=64):
+    """Centres grouped by mesh cell, about ``per_group`` a cell: (order, group_start)."""
+    m = ra.size
+    level = int(min(max(1, 1 + math.floor(math.log(max(m, 1) / per_group, 4))), 10)) if m >= per_group else 0
+    if level == 0:
+        return np.arange(m, dtype=np.int64), np.array([0, m], dtype=np.int64)
+    cells = Mesh(level).locate(ra, dec)
+    order = np.argsort(cells, kind="stable").astype(np.int64)
+    sc = cells[order]
+    starts = np.flatnonzero(np.diff(sc)) + 1
+    return order, np.concatenate(([0], starts, [m])).astype(np.int64)
+
+
+def auto_level(n_stars, radius_deg):
+    """Mesh level for an index of ``n_stars`` queried at ``radius_deg``.
+
+    Bands about half the radius high keep the scanned RA windows close to
+    the cap (1.2-1.3 candidates per hit), one level finer when cells would
+    hold over 200 stars; at least one star per two cells keeps the visits
+    of empty cells from dominating. Measured in benchmarks/bench_cone.py.
+    """
+    by_radius = 1 + round(math.log2(180.0 / radius_deg))
+    if n_stars > 200 * 8 * 4 ** (by_radius - 1):  # crowded cells: smaller ones prune better
+        by_radius += 1
+    by_density = 1 + math.floor(math.log(max(n_stars, 8) / 4.0, 4))  # 8 * 4**(L-1) <= 2 n
+    return int(min(max(1, min(by_radius, max(by_density, 3))), MAX_LEVEL))
+
+
+class MeshIndex:
+    """Stars indexed on the mesh for cone and brightest-N queries.
+
+    Indices returned refer to the input arrays. ``vmag`` orders
+    :meth:`brightest` (ties by input index). ``level='auto'`` picks the level
+    from the number of stars and ``radius_deg``, the radius queries will use.
+    """
+
+    def __init__(self, ra_deg, dec_deg, vmag=None, level="auto", radius_deg=10.5468):
+        ra, dec = _radec(ra_deg, dec_deg)
+        mag = np.zeros(ra.size) if vmag is None else np.ascontiguousarray(vmag, dtype=np.float64).ravel()
+        if mag.shape != ra.shape:
+            raise ParameterError(f"vmag has {mag.size} values for {ra.size} stars")
+        self.level = auto_level(ra.size, _radius(radius_deg)) if level == "auto" else _level(level)
+        self.mesh = Mesh(self.level)
+        self.n_stars = ra.size
+        n = ra.size
+        arrays = (np.empty(self.mesh.n_cells + 1, np.int64), np.empty(n, np.int64), np.empty(n, np.float64),
+                  np.empty((n, 3), np.float64), np.empty(n, np.float64))
+        self._ix = (self.level,) + arrays
+        _core.index_build(self._ix, ra, dec, mag)
+        for a in arrays:
+            a.flags.writeable = False
+        self.cell_start, self.star_id = arrays[0], arrays[1]
+        self.last_stats = (0, 0, 0)
+
+    def __repr__(self):
+        return f"MeshIndex(n_stars={self.n_stars}, level={self.level})"
+
+    def cone_batch(self, ra_deg, dec_deg, radius_deg, sort=True, out=None):
+        """Stars within ``radius_deg`` of each centre: (offsets, indices).
+
+        Each cone's indices are ascending, or with ``sort=False`` in index
+        order (cheaper for cones of thousands of stars). ``out``, an int64
+        array, is used as the result buffer when it is big enough (callers
+        running many batches avoid fresh pages); the indices returned are
+        then a view of it.
+
+        ``last_stats`` then holds (cells visited, candidates examined, hits).
+        """
+        r = _radius(radius_deg)
+        ra, dec = _radec(ra_deg, dec_deg)
+        m = ra.size
+        offsets = np.empty(m + 1, np.int64)
+        own = out is None or out.dtype != np.int64 or out.ndim != 1 or not out.flags.c_contiguous \
+            or not out.flags.writeable
+        if own:
+            # a guess a little above the mean; fresh pages cost more than the
+            # queries for big cones, so neither over-allocate nor copy at the end
+            out = np.empty(1024 + m * self._expected_hits(r) * 5 // 4, np.int64)
+        done, total = 0, [0, 0, 0]
+        while True:
+            base = int(offsets[done]) if done else 0
+            k, stats = _core.cone_batch(self._ix, ra[done:], dec[done:], r, bool(sort), offsets[done:], out[base:])
+            offsets[done:done + k + 1] += base
+            total = [a + b for a, b in zip(total, stats)]
+            done += k
+            if done == m:
+                break
+            used = int(offsets[done]) if done else 0  # the cones done so far, this call's included
+            grown = np.empty(2 * out.size + 1024, np.int64)
+            grown[:used] = out[:used]
+            out, own = grown, True
+        self.last_stats = tuple(total)
+        if not own:
+            return offsets, out[:offsets[m]]
+        out.resize(int(offsets[m]), refcheck=False)  # shrinks in place; out is ours alone
+        return offsets, out
+
+    def _expected_hits(self, radius_deg):
+        return int(self.n_stars * (1.0 - math.cos(math.radians(radius_deg))) / 2.0) + 1
+
+    def cone(self, ra_deg, dec_deg, radius_deg):
+        """Sorted int64 indices of the stars within ``radius_deg`` of one centre."""
+        return self.cone_batch(ra_deg, dec_deg, radius_deg)[1]
+
+    def count_batch(self, ra_deg, dec_deg, radius_deg):
+        """Number of stars within ``radius_deg`` of each centre."""
+        r = _radius(radius_deg)
+        ra, dec = _radec(ra_deg, dec_deg)
+        out = np.empty(ra.size, np.int64)
+        self.last_stats = _core.count_batch(self._ix, ra, dec, r, out)
+        return out
+
+    def brightest_batch(self, ra_deg, dec_deg, radius_deg, n):
+        """The ``n`` brightest stars of each cone, brightest first: (offsets, indices)."""
+        r = _radius(radius_deg)
+        if not isinstance(n, (int, np.integer)) or n < 1:
+            raise ParameterError(f"n = {n!r} must be a positive integer")
+        ra, dec = _radec(ra_deg, dec_deg)
+        m = ra.size
+        out = np.empty((m, int(n)), np.int64)
+        counts = np.empty(m, np.int64)
+        self.last_stats = _core.brightest_batch(self._ix, ra, dec, r, int(n), out, counts)
+        offsets = np.zeros(m + 1, np.int64)
+        np.cumsum(counts, out=offsets[1:])
+        keep = np.arange(int(n))[None, :] < counts[:, None]
+        return offsets, out[keep]
+
+    def brightest_union(self, ra_deg, dec_deg, radius_deg, n, chosen=None):
+        """Mark the ``n`` brightest stars of every cone: (chosen, counts).
+
+        ``chosen`` (bool, one per star; a new all-False array if None) gets
+        True for each star among the ``n`` brightest of some cone; ``counts``
+        holds min(n, stars in cone k). Seed 000's step 3 without writing out
+        every cone's list: centres are grouped by mesh cell, each group
+        queries one slightly larger cap and its members scan that list
+        brightest first (the same stars as one query each).
+        """
+        r = _radius(radius_deg)
+        if not isinstance(n, (int, np.integer)) or n < 1:
+            raise ParameterError(f"n = {n!r} must be a positive integer")
+        ra, dec = _radec(ra_deg, dec_deg)
+        if chosen is None:
+            chosen = np.zeros(self.n_stars, dtype=bool)
+        counts = np.empty(ra.size, np.int64)
+        order, group_start = _groups(ra, dec)
+        self.last_stats = _core.brightest_union(self._ix, ra, dec, r, int(n), chosen, counts, order, group_start)
+        return chosen, counts
+
+    def brightest(self, ra_deg, dec_deg, radius_deg, n):
+        """Indices of the ``n`` brightest stars within ``radius_deg`` of one centre, brightest first."""
+        return self.brightest_batch(ra_deg, dec_deg, radius_deg, n)[1]
