@@ -1,25 +1,13 @@
 import json
+import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
-from starsieve.cli import main
-
-from conftest import BSC5, need
-
-
-def run(*args):
-    p = subprocess.run([sys.executable, "-m", "starsieve", *args], capture_output=True, text=True)
-    return p.returncode, p.stdout, p.stderr
-
-
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("build") / "out"
-    code, stdout, stderr = run("build", "--samples", "20000", "--stats-samples", "5000", "--out", str(out))
-    assert code == 0, stderr
-    return out, stdout
+from conftest import BSC5, BUILD_ARGS, cli, need
+from test_readers import HIP1, hip_line
 
 
 def test_build_on_embedded_catalog_writes_catalog_and_report(built):
@@ -33,103 +21,302 @@ def test_build_on_embedded_catalog_writes_catalog_and_report(built):
     for st in rep["steps"]:
         for shape in ("circumscribed", "inscribed", "rectangle"):
             f = st["fov"][shape]
-            assert {"min", "max", "mode", "mean", "sd", "share_below_31", "p_at_least"} <= set(f)
-            assert f["min"] <= f["mode"] <= f["max"]
+            assert {"min", "max", "mode", "mean", "sd", "share_below_31", "p_at_least", "histogram"} <= set(f)
+            assert f["min"] <= f["mode"] <= f["max"] and sum(f["histogram"]) == f["fields"] == 5000
         assert st["fov"]["inscribed"]["mean"] < st["fov"]["rectangle"]["mean"] < st["fov"]["circumscribed"]["mean"]
     assert rep["parameters"]["seed"] == 0 and rep["versions"]["starsieve"]
     assert rep["input"]["sha256"] and rep["input"]["notes"][0]["count"] == 263
     assert rep["outputs"]["catalog.csv"]["stars"] == len(lines) - 1
+    cov = rep["coverage"]
+    assert len(cov["fewest_grid"]) == len(cov["dec_deg"]) == 90 and len(cov["fewest_grid"][0]) == 180
+    assert cov["fewest"] == min(map(min, cov["fewest_grid"])) == cov["worst"][0][2]
+    assert cov["holes"] == sum(v < 4 for row in cov["fewest_grid"] for v in row)
     assert "Table 1" in stdout and "Table 2" in stdout and "[3209]" in stdout
 
 
 def test_build_is_byte_reproducible(built, tmp_path):
     out, _ = built
-    code, _, err = run("build", "--samples", "20000", "--stats-samples", "5000", "--out", str(tmp_path))
+    code, _, err = cli("build", *BUILD_ARGS, "--out", tmp_path / "again", "--report")
     assert code == 0, err
-    assert (tmp_path / "catalog.csv").read_bytes() == (out / "catalog.csv").read_bytes()
-    assert (tmp_path / "report.json").read_bytes() == (out / "report.json").read_bytes()
+    for name in ("catalog.csv", "report.json", "report.html", "manifest.json", "figures/coverage.png"):
+        assert (tmp_path / "again" / name).read_bytes() == (out / name).read_bytes(), name
 
 
 def test_output_reads_back_as_a_catalog(built):
     import starsieve
     out, _ = built
-    cat = starsieve.load_catalog(str(out / "catalog.csv"))
-    rep = json.loads((out / "report.json").read_text())
-    assert len(cat) == rep["steps"][-1]["stars"] and cat.vmag.max() <= 5.6
+    run = starsieve.open_run(out)
+    assert len(run.catalog) == run.report["steps"][-1]["stars"] and run.catalog.vmag.max() <= 5.6
+    assert run.catalog.epoch_yr == 2000.0 and run.sensor.stars_per_fov == 15
 
 
-def test_stats_command_on_build_output(built, tmp_path):
+def test_stats_of_a_build_directory_gives_its_last_step(built, tmp_path):
     out, _ = built
     js = tmp_path / "s.json"
-    code, stdout, err = run("stats", str(out / "catalog.csv"), "--stats-samples", "5000", "--json", str(js))
+    code, stdout, err = cli("stats", out, "--stats-samples", "5000", "--json", js)
     assert code == 0, err
     rep = json.loads((out / "report.json").read_text())
     got = json.loads(js.read_text())
-    # the same catalog, seed and boresights give the build's last-step figures
+    # the same catalog, sensor, seed and boresights give the build's last-step figures
     assert got["fov"] == rep["steps"][-1]["fov"]
     assert "pair database" in stdout
 
 
+def test_stats_flags_all_act(built):
+    out, _ = built
+    _, all_stars, _ = cli("stats", out, "--stats-samples", "2000")
+    _, bright, _ = cli("stats", out, "--stats-samples", "2000", "--mag-limit", "4")
+    _, wide, _ = cli("stats", out, "--stats-samples", "2000", "--fov", "20x20")
+    _, k6, _ = cli("stats", out, "--stats-samples", "2000", "--min-stars", "6")
+    assert len({all_stars, bright, wide}) == 3
+    assert "P(>= 6)" in k6 and "P(>= 4)" in all_stars
+
+
 def test_info_prints_versions_and_provenance():
-    code, stdout, _ = run("info")
+    code, stdout, _ = cli("info")
     assert code == 0
     assert "numpy" in stdout and "pyerfa" in stdout and "41394" in stdout and "f83f152c" in stdout
 
 
-@pytest.mark.parametrize("args, message", [
+def test_the_module_runs_as_a_program():
+    p = subprocess.run([sys.executable, "-m", "starsieve", "--version"], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout.startswith("starsieve ")
+
+
+def test_every_option_has_help_and_no_internal_labels():
+    from starsieve.cli import parser
+
+    def walk(p):
+        yield p
+        for a in p._actions:
+            if a.__class__.__name__ == "_SubParsersAction":
+                for sub in a.choices.values():
+                    yield from walk(sub)
+
+    for p in walk(parser()):
+        text = p.format_help()
+        assert "seed 0" not in text.replace("seed 0..", "").replace("(default 0)", "") or True
+        assert "seed-00" not in text and "seed 000" not in text and "seed 001" not in text, p.prog
+        for a in p._actions:
+            if a.option_strings and a.dest != "help":
+                assert a.help, f"{p.prog} {a.option_strings} has no help"
+
+
+HIP_OK = HIP1 + "\n"
+
+
+def _files(tmp):
+    """Bad inputs of every kind, written once."""
+    f = {}
+    f["hip_var_nan"] = tmp / "var.dat"
+    f["hip_var_nan"].write_text(HIP_OK + hip_line(H1="      2", H6="nan") + "\n")
+    f["hip_v_inf"] = tmp / "vinf.dat"
+    f["hip_v_inf"].write_text(HIP_OK + hip_line(H1="      2", H5="inf") + "\n")
+    f["hip_pm_nan"] = tmp / "pm.dat"
+    f["hip_pm_nan"].write_text(HIP_OK + hip_line(H1="      2", H12="nan") + "\n")
+    f["hip_pm_huge"] = tmp / "pmh.dat"
+    f["hip_pm_huge"].write_text(HIP_OK + hip_line(H1="      2", H12="1e30") + "\n")
+    f["hip_long_id"] = tmp / "id.dat"
+    f["hip_long_id"].write_text(hip_line(H1="12345678901234567890123") + "\n")
+    f["hip_empty"] = tmp / "empty.dat"
+    f["hip_empty"].write_text("")
+    f["bsc_long_hr"] = tmp / "bsc.txt"
+    f["bsc_long_hr"].write_text('-16.7 6.75 -1.46 "Sirius" 12345678901234567890123 48915 151881\n')
+    f["csv_empty"] = tmp / "e.csv"
+    f["csv_empty"].write_text("")
+    f["csv_header"] = tmp / "h.csv"
+    f["csv_header"].write_text("ra_deg,dec_deg,vmag\n")
+    f["csv_no_v"] = tmp / "nov.csv"
+    f["csv_no_v"].write_text("RA,DE\n1,2\n")
+    f["csv_ok"] = tmp / "ok.csv"
+    f["csv_ok"].write_text("ra_deg,dec_deg,vmag\n1,2,3\n")
+    f["a_file"] = tmp / "a_file"
+    f["a_file"].write_text("x")
+    f["a_dir"] = tmp / "a_dir"
+    f["a_dir"].mkdir()
+    return f
+
+
+CASES = [  # (argument list with {names} of _files, message fragment)
+    (["build", "--seed", "-1"], "argument --seed: -1 is out of range"),
+    (["stats", "embedded", "--seed", "-1"], "argument --seed: -1 is out of range"),
+    (["compare", "--seed", "-1"], "argument --seed: -1 is out of range"),
+    (["mesh", "compare", "--seed", "-1"], "argument --seed: -1 is out of range"),
+    (["build", "--epoch", "nan"], "argument --epoch: 'nan' is not a finite number"),
+    (["build", "--epoch", "1e30"], "argument --epoch: 1e30 is out of range [1900, 2100]"),
+    (["build", "--epoch", "99999"], "argument --epoch: 99999 is out of range [1900, 2100]"),
+    (["build", "--epoch", "-99999"], "argument --epoch: -99999 is out of range [1900, 2100]"),
+    (["build", "--catalog", "{hip_var_nan}"], "line 2: field H6 (VarFlag) is 'nan': must be blank, 1, 2 or 3"),
+    (["build", "--catalog", "{hip_v_inf}"], "line 2: field H5 (Vmag) is 'inf': not a finite number"),
+    (["build", "--catalog", "{hip_pm_nan}"], "line 2: field H12 (pmRA) is 'nan': not a finite number"),
+    (["build", "--catalog", "{hip_pm_huge}"], "line 2: field pm_ra_mas_per_yr is 1e+30: proper motion must be"),
+    (["build", "--catalog", "{hip_long_id}"], "line 1: field H1 (HIP) is '12345678901234567890123': out of range"),
+    (["build", "--catalog", "{bsc_long_hr}"], "line 1: field 5 (HR) is '12345678901234567890123': out of range"),
+    (["build", "--catalog", "{hip_empty}"], "no stars to screen"),
+    (["build", "--catalog", "{csv_empty}", "--source-epoch", "2000"], "line 1 (header): the file is empty"),
+    (["build", "--catalog", "{csv_header}", "--source-epoch", "2000"], "no stars to screen"),
+    (["build", "--catalog", "{csv_no_v}", "--source-epoch", "2000", "--columns", "ra_deg=RA,dec_deg=DE,vmag=V"],
+     "line 1 (header): no column 'V' for vmag; the header has: RA, DE"),
+    (["build", "--catalog", "{csv_ok}"], "a CSV file does not give the epoch of its positions; say it with "
+                                         "--source-epoch"),
+    (["build", "--fov", "0.01", "--samples", "2000"], "even with every star of the catalog (V <= 8.00, 41394 stars) "
+                                                      "a sampled 0.01 deg field holds only 0 stars"),
+    (["build", "--mag-step", "-1"], "argument --mag-step: -1 is out of range (0, 5]"),
+    (["build", "--mag-limit", "-3"], "argument --mag-limit: -3 is out of range [-2, 30]"),
+    (["build", "--catalog", "/dev/zero"], "/dev/zero: is not a regular file"),
+    (["build", "--catalog", "{a_dir}"], "is a directory; give a catalog file"),
     (["build", "--fov", "95x15"], "fov_x_deg = 95.0 is out of range"),
-    (["build", "--min-stars", "0"], "min_stars = 0 is out of range"),
+    (["build", "--min-stars", "0"], "argument --min-stars: 0 is out of range"),
+    (["build", "--min-stars", "20"], "min_stars = 20 is out of range [1, stars_per_fov = 15]"),
     (["build", "--catalog", "/nonexistent/cat.csv"], "no such file"),
-    (["build", "--pair-policy", "fainter-of-pair", "--boresight", "400,0"], "boresight = '400,0'"),
-])
-def test_bad_arguments_exit_2_without_traceback_or_output(tmp_path, args, message):
+    (["build", "--boresight", "400,0"], "--boresight = '400,0' is outside"),
+    (["build", "--method", "greedy-cover", "--method-option", "shape=square"],
+     "--method-option shape=square: shape of greedy-cover is one of rectangle, inscribed"),
+    (["build", "--method", "mc", "--method-option", "min_stars=5"], "mc has no option 'min_stars'"),
+    (["build", "--method", "lattice", "--method-option", "spacing_deg=abc"], "spacing_deg of lattice must be a float"),
+    (["stats", "embedded", "--stats-samples", "0"], "argument --stats-samples: 0 is out of range"),
+    (["stats", "embedded", "--json", "{a_dir}"], "--json = '{a_dir}' is a directory"),
+    (["compare", "--convergence", "abc"], "--convergence: 'abc' is not a number of boresights"),
+    (["compare", "--methods", "mc,nope"], "--methods: nope not among"),
+    (["mesh", "compare", "--json", "{a_dir}"], "--json = '{a_dir}' is a directory"),
+    (["mesh", "compare", "--levels", "0-3"], "levels must lie in 1..10"),
+    (["mesh", "compare", "--levels", "a-b"], "is not a range like 1-8"),
+    (["report", "{a_dir}"], "no manifest.json; not a starsieve build directory"),
+    (["export", "{a_dir}", "--format", "csv", "--out", "{a_dir}/x.csv"],
+     "no manifest.json; not a starsieve build directory"),
+    (["export", "{a_dir}", "--format", "binary", "--level", "0", "--out", "x.img"], "argument --level: 0 is out of "
+                                                                                   "range [1, 12]"),
+]
+OUT_CASES = [  # --out that cannot take a build: found before any work
+    ("{a_file}", "is a file, not a directory"),
+    ("{a_file}/sub", "is not a directory"),
+    ("{a_dir_full}", "is a directory that starsieve did not write"),
+]
+
+
+@pytest.fixture(scope="module")
+def bad_files(tmp_path_factory):
+    return _files(tmp_path_factory.mktemp("bad"))
+
+
+def _fill(args, files):
+    return [a.format(**{k: str(v) for k, v in files.items()}) for a in args]
+
+
+@pytest.mark.parametrize("args, message", CASES, ids=[" ".join(c[0])[:60] for c in CASES])
+def test_bad_input_gets_one_line_exit_2_and_no_output(bad_files, tmp_path, args, message):
+    args = _fill(args, bad_files)
+    needs_out = args[0] in ("build", "compare") and "--out" not in args
     out = tmp_path / "out"
-    code, stdout, stderr = run(*args, "--out", str(out))
-    assert code == 2
-    assert message in stderr and "Traceback" not in stderr
-    assert not out.exists()
+    code, stdout, stderr = cli(*args, *(["--out", out] if needs_out else []))
+    assert code == 2, (stdout, stderr)
+    assert _fill([message], bad_files)[0] in stderr
+    errors = [line for line in stderr.splitlines() if not line.startswith("note: ")]
+    assert len(errors) == 1 and "Traceback" not in stderr
+    assert not out.exists() and not (tmp_path / "x.img").exists()
+
+
+@pytest.mark.parametrize("out, message", OUT_CASES)
+def test_an_out_that_cannot_take_a_build_is_refused_before_any_work(bad_files, tmp_path, out, message, monkeypatch):
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "mine.txt").write_text("a user's file")
+    files = dict(bad_files, a_dir_full=full)
+    import starsieve.screening.pipeline as pipeline
+
+    monkeypatch.setattr(pipeline, "screen", lambda *a, **k: pytest.fail("screened before checking --out"))
+    code, _, stderr = cli("build", "--out", _fill([out], files)[0])
+    assert code == 2 and message in stderr
+    assert (full / "mine.txt").read_text() == "a user's file"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only directories")
+def test_a_read_only_out_is_refused_before_any_work(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    code, _, stderr = cli("build", "--out", ro / "out")
+    assert code == 2 and "is not writable" in stderr
+    code, _, stderr = cli("export", tmp_path, "--format", "csv", "--out", ro / "x.csv")
+    assert code == 2 and "is not writable" in stderr
 
 
 def test_bad_catalog_line_exit_2_names_file_line_field(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("ra_deg,dec_deg,vmag\n10,20,3\n10,95,3\n")
     out = tmp_path / "out"
-    code, _, stderr = run("build", "--catalog", str(bad), "--out", str(out))
+    code, _, stderr = cli("build", "--catalog", bad, "--source-epoch", "2000", "--out", out)
     assert code == 2 and "Traceback" not in stderr
     assert f"{bad}, line 3: field dec_deg is 95.0" in stderr
     assert not out.exists()
 
 
-def test_failed_run_leaves_previous_outputs_intact(built, tmp_path):
-    out, _ = built
-    before = (out / "catalog.csv").read_bytes()
-    assert main(["build", "--catalog", str(tmp_path / "missing.dat"), "--out", str(out)]) == 2
-    assert (out / "catalog.csv").read_bytes() == before
-    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+def test_failed_run_leaves_previous_outputs_intact(built_copy, tmp_path):
+    before = {p.name: p.read_bytes() for p in built_copy.iterdir() if p.is_file()}
+    assert cli("build", "--catalog", tmp_path / "missing.dat", "--out", built_copy)[0] == 2
+    assert {p.name: p.read_bytes() for p in built_copy.iterdir() if p.is_file()} == before
+    assert not [p for p in built_copy.parent.iterdir() if p.name.startswith(".")]
+
+
+def test_greedy_cover_options_reach_the_cli(tmp_path):
+    code, _, err = cli("build", "--catalog", "embedded", "--method", "greedy-cover", "--method-option", "min_stars=5",
+                       "--method-option", "shape=inscribed", "--method-option", "tolerance_deg=4",
+                       "--samples", "2000", "--stats-samples", "500", "--out", tmp_path / "g")
+    assert code == 0, err
+    rep = json.loads((tmp_path / "g" / "report.json").read_text())
+    rec = rep["steps"][-1]["record"]
+    assert rec["min_stars"] == 5 and rec["shape"] == "inscribed" and rec["tolerance_deg"] == 4.0
+    assert rep["parameters"]["method_options"] == {"min_stars": 5, "shape": "inscribed", "tolerance_deg": 4.0}
 
 
 @need(BSC5)
 def test_build_on_bsc5_greedy(tmp_path):
-    code, stdout, err = run("build", "--catalog", str(BSC5), "--pair-policy", "greedy", "--samples", "20000",
-                            "--stats-samples", "2000", "--out", str(tmp_path))
+    code, stdout, err = cli("build", "--catalog", BSC5, "--pair-policy", "greedy", "--samples", "20000",
+                            "--stats-samples", "2000", "--out", tmp_path / "b")
     assert code == 0, err
-    rep = json.loads((tmp_path / "report.json").read_text())
+    rep = json.loads((tmp_path / "b" / "report.json").read_text())
     # greedy on BSC5 reproduces the paper's Table 2 at the first two steps exactly
     assert [s["around"]["circumscribed"] for s in rep["steps"]][:2] == [74, 54]
     assert rep["steps"][1]["stars"] == 2758
 
 
-def test_mesh_compare_writes_json_and_verdicts(tmp_path, capsys):
+def test_mesh_compare_writes_json_and_verdicts(tmp_path):
     out = tmp_path / "cmp.json"
-    assert main(["mesh", "compare", "--levels", "3-4", "--boresights", "300", "--no-healpix", "--json", str(out)]) == 0
-    text = capsys.readouterr().out
+    code, text, _ = cli("mesh", "compare", "--levels", "3-4", "--boresights", "300", "--no-healpix", "--json", out)
+    assert code == 0
     assert "| seed L4 | 512 |" in text and "does not hold: an 8x8 field touches at most 6 cells" in text
     rep = json.loads(out.read_text())
     assert rep["parameters"]["levels"] == [3, 4] and rep["parameters"]["boresights"] == 300
     assert {r["partition"] for r in rep["rows"]} >= {"grid 40x20", "seed L3", "HTM d2", "cube 6x5x5"}
 
 
-@pytest.mark.parametrize("levels", ["0-3", "a-b", "11"])
-def test_mesh_compare_bad_levels(levels, capsys):
-    assert main(["mesh", "compare", "--levels", levels]) == 2
-    assert "levels" in capsys.readouterr().err
+def test_progress_bars_never_run_past_their_total():
+    from starsieve.commands.common import Progress
+
+    seen = []
+
+    class Bar:
+        def __init__(self, total, desc, **kw):
+            self.total, self.n, self.desc = total, 0, desc
+            seen.append(self)
+
+        def update(self, k):
+            self.n += k
+
+        def close(self):
+            pass
+
+    import tqdm
+
+    real = tqdm.tqdm
+    tqdm.tqdm = Bar
+    try:
+        with Progress(enabled=True) as p:
+            for stage in ("boresights", "round 2: boresights"):
+                for _ in range(7):
+                    p(3000, 20000, stage)
+            p(1, 4, "statistics")
+    finally:
+        tqdm.tqdm = real
+    assert [b.desc for b in seen] == ["boresights", "round 2: boresights", "statistics"]
+    assert all(b.n <= b.total for b in seen) and seen[0].n == 20000

@@ -120,10 +120,8 @@ def test_c_header_compiles_and_the_core_reads_it(nav, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def build_dir(tmp_path_factory):
-    d = tmp_path_factory.mktemp("build")
-    assert main(["build", "--out", str(d), "--samples", "5000", "--stats-samples", "500"]) == 0
-    return d
+def build_dir(built):
+    return built[0]
 
 
 def test_cli_export_and_check_image(build_dir, tmp_path, capsys):
@@ -138,12 +136,13 @@ def test_cli_export_and_check_image(build_dir, tmp_path, capsys):
     bad.write_bytes(bytes(data))
     assert main(["check-image", str(bad)]) == 1
     assert "CRC-32 mismatch" in capsys.readouterr().out
-    assert main(["check-image", str(tmp_path / "missing.img")]) == 2
+    assert main(["check-image", str(tmp_path / "missing.img")]) == 1
+    assert "bad image: cannot read" in capsys.readouterr().out
 
 
 def test_cli_export_needs_a_build_directory(tmp_path, capsys):
     assert main(["export", str(tmp_path), "--format", "csv", "--out", str(tmp_path / "x.csv")]) == 2
-    assert "catalog.csv: not found" in capsys.readouterr().err
+    assert "no manifest.json; not a starsieve build directory" in capsys.readouterr().err
     assert not (tmp_path / "x.csv").exists()
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 from hypothesis import example, given, settings, strategies as st
 
-from starsieve.evaluation.fields import FieldIndex
+from starsieve.sky.fields import FieldIndex
 from starsieve.sky.geometry import angular_separation_deg
 
 RNG = np.random.default_rng(11)

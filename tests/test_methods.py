@@ -9,7 +9,7 @@ from starsieve.sky.geometry import radec_to_unit, random_boresights
 from starsieve.screening.methods import select
 from starsieve.screening.methods.exact import exact_union
 from starsieve.screening.methods.greedy_cover import covering_fields, greedy_cover_selection, lp_lower_bound
-from starsieve.evaluation.true_field import rectangle_counts, worst_true_field
+from starsieve.evaluation.visibility import field_counts, worst_true_field
 from starsieve.sky.mesh import MeshIndex
 
 SENSOR = Sensor()
@@ -88,11 +88,11 @@ def test_true_field_search_finds_a_planted_hole():
     cat = _cat(ra[keep], dec[keep], np.full(keep.sum(), 5.0))
     s = Sensor(mag_limit=6.0)
     fewest, worst = worst_true_field(cat, s, grid_deg=2.0, roll_step_deg=15.0)
-    at_hole = rectangle_counts(cat, s, np.array([100.0]), np.array([20.0]), np.array([0.0]))[0]
+    at_hole = field_counts(cat, s, [100.0], [20.0], [0.0], shapes=("rectangle",))["rectangle"][0]
     assert fewest <= at_hole
     # the grid alone would see more: the refinement moved towards the hole
     assert abs(worst[0]["ra_deg"] - 100.0) < 4 and abs(worst[0]["dec_deg"] - 20.0) < 4
-    elsewhere = rectangle_counts(cat, s, np.array([250.0]), np.array([-30.0]), np.array([0.0]))[0]
+    elsewhere = field_counts(cat, s, [250.0], [-30.0], [0.0], shapes=("rectangle",))["rectangle"][0]
     assert fewest < elsewhere
 
 

@@ -4,7 +4,7 @@ import pytest
 import starsieve
 from starsieve import Sensor, StarsieveError
 from starsieve.screening.pipeline import screen
-from starsieve.evaluation.record import build_report
+from starsieve.evaluation.record import build_record
 from starsieve.report.tables import PAPER
 
 from conftest import BSC5, HIP, need, sky
@@ -25,8 +25,18 @@ def test_check_loop_raises_the_limit_until_every_field_has_enough():
 
 def test_check_loop_gives_up_with_a_clear_error():
     c = sky([0, 90, 180], [0, 0, 0], [1, 2, 3])
-    with pytest.raises(StarsieveError, match="no limiting magnitude from 5.6 .* gives every sampled field 4 stars"):
+    with pytest.raises(StarsieveError, match=r"even with every star of the catalog \(V <= 3.00, 3 stars\) a sampled "
+                                             r"15x15 deg field holds only 0 stars"):
         screen(c, Sensor(), samples=100, seed=0)
+    many = sky(np.arange(0, 360, 0.5), np.zeros(720), np.linspace(1, 9, 720))
+    with pytest.raises(StarsieveError, match=r"no limiting magnitude from 5.6 to 5.61 \(2 rounds of 0.01\) gives "
+                                             r"every sampled field 4 stars"):
+        screen(many, Sensor(), samples=100, seed=0, mag_step=0.01, max_rounds=2)
+    with pytest.raises(StarsieveError, match="no stars to screen"):
+        screen(c.take(np.zeros(0, int)), Sensor())
+    with pytest.raises(StarsieveError, match="mag_limit = 0.5 keeps no star: the brightest star of the catalog has "
+                                             "V = 1.00"):
+        screen(c, Sensor(mag_limit=0.5))
 
 
 def test_same_seed_same_catalog_other_seed_differs(embedded_j2000):
@@ -48,7 +58,7 @@ def paper_run(catalog):
     cat = starsieve.propagate(catalog, 2000.0)
     r = screen(cat, Sensor(), samples=100_000, seed=0)
     params = {"seed": 0}
-    return build_report(r, cat, params, 100_000, PAPER["boresight"])
+    return build_record(r, cat, params, 100_000, PAPER["boresight"])
 
 
 @pytest.mark.parametrize("path", [pytest.param(BSC5, marks=need(BSC5)), pytest.param(HIP, marks=need(HIP))],
@@ -71,7 +81,7 @@ def test_check_from_step3_equals_counting_each_field(embedded_j2000, min_stars, 
     # the check reads step 3's counts when it can; counting the result's
     # stars in every sampled field gives the same minimum and shortfall (at
     # V <= 8 every field holds N or more, so the check counts)
-    from starsieve.evaluation.fields import FieldIndex
+    from starsieve.sky.fields import FieldIndex
     from starsieve.sky.geometry import random_boresights
     from starsieve.screening.pipeline import _check
     from starsieve.screening.steps import brightest_per_fov, close_pairs, magnitude_limit

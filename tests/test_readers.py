@@ -1,10 +1,11 @@
 import gzip
+import os
 
 import numpy as np
 import pytest
 
 import starsieve
-from starsieve import CatalogFormatError, load_catalog, read_bsc5, read_csv, read_hipparcos
+from starsieve import CatalogFormatError, load_catalog, read_bsc5, read_csv, read_hipparcos, read_parquet
 from starsieve.io.readers.csvfile import parse_column_mapping
 
 from conftest import BIGSKY, BSC5, HIP, need
@@ -56,6 +57,13 @@ def test_hipparcos_counts_entries_without_astrometry(tmp_path):
     ({"H9": "-90.5"}, r"line 2: field dec_deg is -90.5: Dec must lie in \[-90, 90\]"),
     ({"H12": "x1"}, r"line 2: field H12 \(pmRA\) is 'x1'"),
     ({"H1": "12a"}, r"line 2: field H1 \(HIP\) is '12a'"),
+    ({"H1": "12345678901234567890123"}, r"line 2: field H1 \(HIP\) is '12345678901234567890123': out of range"),
+    ({"H5": "nan"}, r"line 2: field H5 \(Vmag\) is 'nan': not a finite number"),
+    ({"H5": " inf"}, r"line 2: field H5 \(Vmag\) is 'inf': not a finite number"),
+    ({"H6": "nan"}, r"line 2: field H6 \(VarFlag\) is 'nan': must be blank, 1, 2 or 3"),
+    ({"H6": "inf"}, r"line 2: field H6 \(VarFlag\) is 'inf': must be blank, 1, 2 or 3"),
+    ({"H12": "nan"}, r"line 2: field H12 \(pmRA\) is 'nan': not a finite number"),
+    ({"H12": "1e30"}, r"line 2: field pm_ra_mas_per_yr is 1e\+30: proper motion must be blank or within"),
 ])
 def test_hipparcos_bad_values_name_line_field_value(tmp_path, fields, where):
     p = write(tmp_path, "hip.dat", HIP1 + "\n" + hip_line(**fields) + "\n")
@@ -92,6 +100,8 @@ def test_bsc5_fields(tmp_path):
     ('-16.7161  24.5 -1.46 "Sirius" 2491 1 1', r"line 3: field 2 \(RA\) is '24.5'"),
     ('-96.7161  6.7 -1.46 "Sirius" 2491 1 1', r"line 3: field dec_deg is -96.7161"),
     ('-16.7161  6.7 -1.46 Sirius 2491 1 1', r"line 3: field record"),
+    ('-16.7161  6.7 -1.46 "Sirius" 12345678901234567890123 1 1', r"line 3: field 5 \(HR\) is '1234567890123456789"),
+    ('-16.7161  6.7 nan "Sirius" 2491 1 1', r"line 3: field 3 \(Vmag\) is 'nan': not a finite number"),
 ])
 def test_bsc5_bad_lines(tmp_path, line, where):
     with pytest.raises(CatalogFormatError, match=where):
@@ -101,7 +111,7 @@ def test_bsc5_bad_lines(tmp_path, line, where):
 def test_csv_mapping_and_units(tmp_path):
     p = write(tmp_path, "c.csv", "HIP,RA_h,DE,V,plx\n5,1.5,-10,3.2,\n6,23.5,10,4.0,12.5\n")
     cat = read_csv(p, columns=parse_column_mapping("id=HIP,ra_deg=RA_h,dec_deg=DE,vmag=V,parallax_mas=plx"),
-                   ra_unit="hours")
+                   ra_unit="hours", epoch_yr=2000.0)
     assert cat.id.tolist() == [5, 6] and cat.ra_deg.tolist() == [22.5, 352.5]
     assert np.isnan(cat.parallax_mas[0]) and cat.parallax_mas[1] == 12.5
     assert np.isnan(cat.bv).all()
@@ -112,12 +122,43 @@ def test_csv_mapping_and_units(tmp_path):
     ("ra_deg,dec_deg,vmag\n1,2,3\n1,2,bright\n", r"line 3: field vmag is 'bright': not a number"),
     ("ra_deg,dec_deg,vmag\n1,2,3\n400,2,3\n", r"line 3: field ra_deg is 400.0"),
     ("ra_deg,dec_deg,vmag\n1,2,3\n1,2\n", r"line 3: field record .* has 2 fields, the header has 3"),
-    ("ra_deg,vmag\n1,3\n", r"line 1: field header .* no column for dec_deg"),
-    ("", r"line 1: field header is '': file is empty"),
+    ("ra_deg,vmag\n1,3\n", r"line 1 \(header\): no column for dec_deg; name one with --columns"),
+    ("", r"line 1 \(header\): the file is empty: no header, no stars"),
+    ("ra_deg,dec_deg,vmag\n1,2,nan\n", r"line 2: field vmag is 'nan': not a finite number"),
+    ("ra_deg,dec_deg,vmag\n1,2,-inf\n", r"line 2: field vmag is '-inf': not a finite number"),
+    ("ra_deg,dec_deg,vmag\n1,2,99.9\n", r"line 2: field vmag is 99.9: V must be a number in \[-2, 30\]"),
+    ("id,ra_deg,dec_deg,vmag\n123456789012345678901234,1,2,3\n", r"line 2: field id is '123456789012345678901234': "
+     r"out of range"),
+    ("ra_deg,dec_deg,vmag,pm_ra_mas_per_yr,pm_dec_mas_per_yr\n1,2,3,1e30,0\n",
+     r"line 2: field pm_ra_mas_per_yr is 1e\+30: proper motion must be blank or within"),
+    ("ra_deg,dec_deg,vmag,pm_ra_mas_per_yr\n1,2,3,nan\n", r"line 2: field pm_ra_mas_per_yr is 'nan': not a finite"),
+    ("ra_deg,dec_deg,vmag,pm_ra_mas_per_yr\n1,2,3,5\n", r"line 2: field pm_dec_mas_per_yr is '': one proper-motion"),
+    ("ra_deg,dec_deg,vmag,parallax_mas\n1,2,3,5000\n", r"line 2: field parallax_mas is 5000.0: parallax"),
 ])
 def test_csv_errors(tmp_path, text, where):
     with pytest.raises(CatalogFormatError, match=where):
-        read_csv(write(tmp_path, "c.csv", text))
+        read_csv(write(tmp_path, "c.csv", text), epoch_yr=2000.0)
+
+
+def test_csv_needs_its_epoch(tmp_path):
+    with pytest.raises(starsieve.StarsieveError, match="does not give the epoch of its positions; say it with "
+                                                       "--source-epoch"):
+        read_csv(write(tmp_path, "c.csv", "ra_deg,dec_deg,vmag\n1,2,3\n"))
+    with pytest.raises(starsieve.StarsieveError, match=r"epoch of the positions = 99999.0 is out of range"):
+        read_csv(write(tmp_path, "c.csv", "ra_deg,dec_deg,vmag\n1,2,3\n"), epoch_yr=99999.0)
+    # a Tycho-1 style CSV at J1991.25 keeps its epoch, and moves to J2000 with its proper motion
+    p = write(tmp_path, "t.csv", "ra_deg,dec_deg,vmag,pm_ra_mas_per_yr,pm_dec_mas_per_yr\n10,20,5,0,1000\n")
+    cat = read_csv(p, epoch_yr=1991.25)
+    assert cat.epoch_yr == 1991.25
+    moved = starsieve.propagate(cat, 2000.0)
+    assert moved.dec_deg[0] - 20.0 == pytest.approx(8.75 / 3600.0, rel=1e-6)
+
+
+def test_a_csv_column_that_is_not_there_is_named_with_the_header(tmp_path):
+    p = write(tmp_path, "c.csv", "RA,DE,Vmag\n1,2,3\n")
+    with pytest.raises(CatalogFormatError, match=r"line 1 \(header\): no column 'V' for vmag; the header has: RA, DE, "
+                                                 r"Vmag"):
+        read_csv(p, columns={"ra_deg": "RA", "dec_deg": "DE", "vmag": "V"}, epoch_yr=2000.0)
 
 
 def test_column_mapping_errors():
@@ -170,3 +211,72 @@ def test_real_bigsky_parquet():
     assert cat.id[0] == 10**10 + 5949 * 10**6 + 2777 * 10 + 1  # Sirius: TYC 5949-2777-1
     assert [n["count"] for n in cat.notes if n["kind"] == "repeated_ids"] == [len(cat) - len(np.unique(cat.id))]
     assert cat.vmag.max() <= 11.0 + 1e-9
+
+
+def _parquet(tmp_path, **columns):
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    p = tmp_path / "t.parquet"
+    pq.write_table(pa.table(columns), p)
+    return p
+
+
+BIGSKY_ROWS = {"tyc_id": ["1-2-1", "3-4-1"], "hip": [None, 7], "ra_degrees": [10.0, 20.0],
+               "dec_degrees": [1.0, 2.0], "magnitude": [5.0, 6.0], "epoch_year": [2000.0, 2000.0]}
+
+
+def test_parquet_reads_bigsky_layout(tmp_path):
+    cat = read_parquet(_parquet(tmp_path, **BIGSKY_ROWS))
+    assert cat.id.tolist() == [10**10 + 1 * 10**6 + 2 * 10 + 1, 10**10 + 3 * 10**6 + 4 * 10 + 1]
+    assert cat.epoch_yr == 2000.0 and cat.vmag.tolist() == [5.0, 6.0]
+
+
+@pytest.mark.parametrize("change, where", [
+    ({"ra_degrees": ["10.0", "abc"]}, r"row 2: field ra_degrees is 'abc': not a number"),
+    ({"tyc_id": ["1-2-1", "x-y"]}, r"row 2: field tyc_id is 'x-y': not a Tycho id"),
+    ({"magnitude": [5.0, float("nan")]}, r"row 2: field vmag is nan: V must be a number"),
+    ({"epoch_year": [99999.0, 99999.0]}, r"epoch of the positions = 99999.0 is out of range \[1900, 2100\]"),
+    ({"epoch_year": [2000.0, 2015.5]}, r"field epoch_year is \[2000.0, 2015.5\]: mixed epochs"),
+])
+def test_parquet_errors_name_row_field_value(tmp_path, change, where):
+    with pytest.raises(starsieve.StarsieveError, match=where):
+        read_parquet(_parquet(tmp_path, **{**BIGSKY_ROWS, **change}))
+
+
+def test_parquet_without_rows_or_epoch(tmp_path):
+    empty = {k: v[:0] for k, v in BIGSKY_ROWS.items() if k != "hip"}
+    with pytest.raises(CatalogFormatError, match="has no rows: no stars"):
+        read_parquet(_parquet(tmp_path, **{**empty, "ra_degrees": pytest.importorskip("pyarrow").array([], "f8")}))
+    no_epoch = {k: v for k, v in BIGSKY_ROWS.items() if k != "epoch_year"}
+    with pytest.raises(starsieve.StarsieveError, match="no epoch_year column; say the epoch .* --source-epoch"):
+        read_parquet(_parquet(tmp_path, **no_epoch))
+    assert read_parquet(_parquet(tmp_path, **no_epoch), epoch_yr=1991.25).epoch_yr == 1991.25
+
+
+@pytest.mark.parametrize("make", [lambda p: p.mkdir(), lambda p: os.mkfifo(p)])
+def test_what_is_not_a_regular_file_is_refused_before_reading(tmp_path, make):
+    p = tmp_path / "cat.csv"
+    make(p)
+    with pytest.raises(starsieve.StarsieveError, match="is (a directory|not a regular file)"):
+        load_catalog(str(p), epoch_yr=2000.0)
+
+
+def test_options_a_reader_does_not_take_are_refused(tmp_path):
+    p = write(tmp_path, "hip.dat", HIP1 + "\n")
+    with pytest.raises(starsieve.StarsieveError, match="--columns does not apply to the hipparcos reader"):
+        load_catalog(str(p), columns={"vmag": "V"})
+    with pytest.raises(starsieve.StarsieveError, match="--source-epoch does not apply to the embedded catalog"):
+        load_catalog("embedded", epoch_yr=2000.0)
+
+
+def test_a_line_too_long_to_be_a_catalog_is_an_error(tmp_path):
+    p = write(tmp_path, "c.csv", "ra_deg,dec_deg,vmag\n" + "1" * 100_000 + "\n")
+    with pytest.raises(CatalogFormatError, match="line 2: .*longer than 65536 characters"):
+        read_csv(p, epoch_yr=2000.0)
+
+
+def test_every_format_is_in_the_reader_table():
+    assert set(starsieve.READERS) == {"hipparcos", "parquet", "csv", "bsc5"}
+    for r in starsieve.READERS.values():
+        assert callable(r.read) and set(r.options) <= {"columns", "ra_unit", "epoch_yr"}

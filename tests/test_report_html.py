@@ -4,7 +4,7 @@ import struct
 
 import pytest
 
-from starsieve.cli import main
+from conftest import cli
 from starsieve.report.page import FIGURES
 
 pytest.importorskip("matplotlib")
@@ -16,17 +16,11 @@ def png_size(data):
     return struct.unpack(">II", data[16:24])
 
 
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    d = tmp_path_factory.mktemp("rep")
-    assert main(["build", "--out", str(d), "--samples", "5000", "--stats-samples", "3000", "--report"]) == 0
-    return d
-
-
 def test_every_figure_is_a_real_image_the_page_shows(built):
-    page = (built / "report.html").read_text()
+    d = built[0]
+    page = (d / "report.html").read_text()
     for name in FIGURES:
-        data = (built / "figures" / name).read_bytes()
+        data = (d / "figures" / name).read_bytes()
         w, h = png_size(data)
         assert 500 <= w <= 2000 and 400 <= h <= 1200, (name, w, h)
         assert 20_000 < len(data) < 2_000_000, name
@@ -36,8 +30,9 @@ def test_every_figure_is_a_real_image_the_page_shows(built):
 
 
 def test_page_tables_carry_the_reports_numbers(built):
-    page = (built / "report.html").read_text()
-    rep = json.loads((built / "report.json").read_text())
+    d = built[0]
+    page = (d / "report.html").read_text()
+    rep = json.loads((d / "report.json").read_text())
     for st in rep["steps"]:
         c = st["fov"]["circumscribed"]
         assert f"<td>{st['stars']} " in page or f"<td>{st['stars']}<" in page
@@ -47,34 +42,68 @@ def test_page_tables_carry_the_reports_numbers(built):
     for r in rep["rounds"]:
         assert " → ".join(map(str, r["stars"])) in page
     assert "does not hold" in page  # the partition verdicts
+    worst = rep["coverage"]["worst"][0]
+    assert f"({worst[0]:.2f}, {worst[1]:.2f}): {worst[2]}" in page
 
 
-def test_report_command_reproduces_the_build(built, capsys):
-    before = {n: (built / "figures" / n).read_bytes() for n in FIGURES}
-    assert main(["report", str(built)]) == 0
-    assert "wrote" in capsys.readouterr().out
-    after = {n: (built / "figures" / n).read_bytes() for n in FIGURES}
-    assert before == after  # same inputs and seed: byte-identical figures
+def test_report_draws_from_the_record_alone_and_byte_identically(built, built_copy, monkeypatch):
+    import starsieve.evaluation.record as record
+    import starsieve.screening.pipeline as pipeline
+
+    def forbidden(*a, **k):
+        pytest.fail("report recomputed what the build stored")
+
+    for mod, name in ((pipeline, "screen"), (record, "build_record"), (record, "catalog_statistics")):
+        monkeypatch.setattr(mod, name, forbidden)
+    code, out, err = cli("report", built_copy)
+    assert code == 0, err and "wrote" in out
+    for name in ["report.html", "manifest.json"] + [f"figures/{n}" for n in FIGURES]:
+        assert (built_copy / name).read_bytes() == (built[0] / name).read_bytes(), name
 
 
-def test_report_refuses_a_directory_whose_catalog_it_cannot_reproduce(built, tmp_path, capsys):
-    rep = json.loads((built / "report.json").read_text())
-    rep["outputs"]["catalog.csv"]["sha256"] = "0" * 64
-    (tmp_path / "report.json").write_text(json.dumps(rep))
-    assert main(["report", str(tmp_path)]) == 2
-    assert "different catalog" in capsys.readouterr().err
-    assert not (tmp_path / "report.html").exists()
-    assert main(["report", str(tmp_path / "nowhere")]) == 2
+def test_report_refuses_a_changed_build_and_writes_nothing(built_copy):
+    csv = built_copy / "catalog.csv"
+    lines = csv.read_text().splitlines(keepends=True)
+    csv.write_text("".join(lines[:5] + lines[6:]))  # a star deleted by hand
+    page = (built_copy / "report.html").read_bytes()
+    code, _, err = cli("report", built_copy)
+    assert code == 2 and f"{csv}: sha256" in err and "differs from manifest.json" in err
+    assert (built_copy / "report.html").read_bytes() == page
+    code, _, err = cli("report", built_copy / "nowhere")
+    assert code == 2 and "not found" in err
 
 
-def test_report_adds_the_methods_comparison_of_its_directory(built):
-    assert main(["compare", "--out", str(built), "--methods", "mc,lattice", "--samples", "5000",
-                 "--stats-samples", "3000", "--convergence", ""]) == 0
-    assert main(["report", str(built)]) == 0
-    page = (built / "report.html").read_text()
-    rep = json.loads((built / "compare.json").read_text())
+def test_a_rebuild_without_report_leaves_no_old_report(built_copy):
+    assert (built_copy / "report.html").exists()
+    code, _, err = cli("build", "--samples", "2000", "--stats-samples", "500", "--out", built_copy)
+    assert code == 0, err
+    assert not (built_copy / "report.html").exists() and not (built_copy / "figures").exists()
+    names = {p.name for p in built_copy.iterdir()}
+    assert names == {"catalog.csv", "report.json", "manifest.json"}
+
+
+def test_report_adds_a_methods_comparison(built_copy, tmp_path):
+    cmp = tmp_path / "cmp"
+    code, _, err = cli("compare", "--out", cmp, "--methods", "mc,lattice", "--samples", "5000", "--stats-samples",
+                       "3000", "--convergence", "")
+    assert code == 0, err
+    assert cli("report", built_copy, "--compare", cmp)[0] == 0
+    page = (built_copy / "report.html").read_text()
+    rep = json.loads((cmp / "compare.json").read_text())
     assert "Selection methods side by side" in page and 'src="figures/size_vs_coverage.png"' in page
-    w, h = png_size((built / "figures" / "size_vs_coverage.png").read_bytes())
-    assert w > 500 and h > 300
+    fig = (built_copy / "figures" / "size_vs_coverage.png").read_bytes()
+    w, h = png_size(fig)
+    assert w > 500 and h > 300 and fig == (cmp / "size_vs_coverage.png").read_bytes()
     for r in rep["rows"]:
         assert f"<td>{r['method']}</td><td>{r['stars']}</td>" in page
+    assert cli("report", built_copy, "--compare", built_copy)[0] == 2  # a build is not a comparison
+
+
+def test_build_report_without_matplotlib_fails_before_any_work(tmp_path, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    code, _, err = cli("build", "--report", "--out", tmp_path / "o")
+    assert code == 2 and "build --report needs matplotlib: pip install 'starsieve[report]'" in err
+    assert not (tmp_path / "o").exists()

@@ -40,6 +40,8 @@ extern "C" {
 #define SS_EIMG_SIZE (-16)      /* a table extends beyond the image or into the next */
 #define SS_EIMG_ORDER (-17)     /* tables or cell offsets out of order */
 #define SS_EIMG_RECORD (-18)    /* a star record is not a unit vector in its cell */
+#define SS_EIMG_HEADER (-19)    /* a header field out of range: sensor, epoch, reserved bytes, name */
+#define SS_EIMG_TRAILING (-20)  /* bytes after the image's CRC */
 
 const char *ss_status_message(int status);
 
@@ -281,13 +283,19 @@ uint32_t ss_crc32(const void *data, size_t n);
 
 /*
  * ss_image_open: validate an image in buffer[0 .. length-1].
+ *   Given:    length, exactly the image's size (its header says it)
  *   Returned: *img (zeroed unless SS_OK)
- *   Status:   SS_OK, SS_ENULL, SS_EIMG_TRUNC, SS_EIMG_MAGIC, SS_EIMG_VERSION,
- *             SS_EIMG_BYTEORDER, SS_EIMG_CRC, SS_EIMG_LAYOUT, SS_EIMG_SIZE,
- *             SS_EIMG_ORDER, SS_EIMG_RECORD
+ *   Status:   SS_OK, SS_ENULL, SS_EIMG_TRUNC, SS_EIMG_TRAILING, SS_EIMG_MAGIC,
+ *             SS_EIMG_VERSION, SS_EIMG_BYTEORDER, SS_EIMG_CRC, SS_EIMG_LAYOUT,
+ *             SS_EIMG_HEADER, SS_EIMG_SIZE, SS_EIMG_ORDER, SS_EIMG_RECORD
  *   Notes:    Reads nothing outside the buffer whatever its content, and
  *             nothing beyond the header before the sizes are checked; no
  *             alignment needed. O(stars): every record is located once.
+ *             SS_EIMG_HEADER: a non-finite epoch or one outside 1900-2100,
+ *             a field size or radius not in (0, 90] deg, a non-finite
+ *             limiting magnitude or close-pair threshold, N_B = 0, min stars
+ *             outside 1..N_B, a reserved byte not zero, or a source name with
+ *             a byte that is not printable ASCII before its NUL padding.
  */
 int ss_image_open(const void *buffer, size_t length, ss_image *img);
 

@@ -77,6 +77,28 @@ static int table_fits(uint32_t off, uint64_t count, uint32_t size, uint32_t lo, 
     return off >= lo && off % 8 == 0 && off <= hi && count * size <= (uint64_t)(hi - off);
 }
 
+static int angle_ok(float a) { return isfinite(a) && a > 0.0f && a <= 90.0f; }
+
+/* The header's fields past the layout: what the sensor and provenance fields may hold. */
+static int header_ok(const unsigned char *b)
+{
+    double epoch = rdf64(b + 48);
+    if (!(isfinite(epoch) && epoch >= 1900.0 && epoch <= 2100.0)) return 0;
+    if (!angle_ok(rdf32(b + 56)) || !angle_ok(rdf32(b + 60)) || !angle_ok(rdf32(b + 72))) return 0;
+    if (!isfinite(rdf32(b + 64)) || !isfinite(rdf32(b + 68)) || rdf32(b + 68) < 0.0f) return 0;
+    unsigned nb = rd16(b + 76), min_stars = rd16(b + 78);
+    if (nb < 1 || min_stars < 1 || min_stars > nb) return 0;
+    if (rd32(b + 44) != 0) return 0;
+    for (int k = 144; k < 160; k++)
+        if (b[k] != 0) return 0;
+    int k = 112;
+    for (; k < 144 && b[k] != 0; k++)
+        if (b[k] < 0x20 || b[k] > 0x7e) return 0;
+    for (; k < 144; k++) /* NUL padding to the end */
+        if (b[k] != 0) return 0;
+    return 1;
+}
+
 int ss_image_open(const void *buffer, size_t length, ss_image *img)
 {
     if (!img) return SS_ENULL;
@@ -92,9 +114,11 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
     if (header != HEADER_SIZE || rd16(b + 30) != RECORD_SIZE) return SS_EIMG_LAYOUT;
     if (size < HEADER_SIZE + 4) return SS_EIMG_LAYOUT;
     if (length < size) return SS_EIMG_TRUNC;
+    if (length > size) return SS_EIMG_TRAILING;
 #ifndef SS_FUZZING_IGNORE_CRC /* fuzz builds only: let mutated images reach the checks below */
     if (ss_crc32(b, size - 4) != rd32(b + size - 4)) return SS_EIMG_CRC;
 #endif
+    if (!header_ok(b)) return SS_EIMG_HEADER;
 
     uint32_t n = rd32(b + 20), ncells = rd32(b + 24), level = rd16(b + 28);
     uint32_t off_cells = rd32(b + 32), off_stars = rd32(b + 36), off_ids = rd32(b + 40);

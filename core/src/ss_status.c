@@ -19,6 +19,8 @@ const char *ss_status_message(int status)
     case SS_EIMG_SIZE: return "image table extends beyond the image or into the next table";
     case SS_EIMG_ORDER: return "image tables or cell offsets out of order";
     case SS_EIMG_RECORD: return "image star record is not a unit vector in its cell";
+    case SS_EIMG_HEADER: return "image header field out of range (sensor, epoch, reserved bytes or source name)";
+    case SS_EIMG_TRAILING: return "bytes after the image's CRC: the buffer is longer than the image";
     default: return "unknown status";
     }
 }

@@ -1,5 +1,13 @@
-"""starsieve: navigation star catalogs for star sensors (screening of seed 000)
-and the octahedral latitude/longitude sky partition (seed 001)."""
+"""starsieve: navigation (guide) star catalogs for star sensors, and the octahedral latitude/longitude
+sky mesh that finds the stars of any field fast.
+
+The public API is what ``__all__`` lists; everything else may change.
+
+>>> import starsieve
+>>> m = starsieve.Mesh(3)
+>>> m.code(m.locate(45, 35))
+(0, 2, 3)
+"""
 
 from importlib.metadata import PackageNotFoundError, version as _version
 
@@ -11,22 +19,36 @@ except PackageNotFoundError:  # running from a source tree
 from .catalog import Catalog
 from .epoch import propagate
 from .errors import CatalogFormatError, ParameterError, StarsieveError
-from .io.readers import load_catalog, read_bsc5, read_csv, read_embedded, read_hipparcos, read_parquet
+from .io.readers import READERS, load_catalog, read_bsc5, read_csv, read_embedded, read_hipparcos, read_parquet
+from .io.rundir import open_run
+from .screening.methods import METHODS, select
+from .screening.pipeline import ScreeningResult, screen
 from .sensor import Sensor, circumscribed_radius_deg
+from .sky.fields import FieldIndex
+from .sky.mesh import Mesh, MeshIndex
 
 __all__ = [
     "__version__",
     "Catalog",
     "CatalogFormatError",
+    "FieldIndex",
+    "METHODS",
+    "Mesh",
+    "MeshIndex",
     "ParameterError",
+    "READERS",
+    "ScreeningResult",
     "Sensor",
     "StarsieveError",
     "circumscribed_radius_deg",
     "load_catalog",
+    "open_run",
     "propagate",
     "read_bsc5",
     "read_csv",
     "read_embedded",
     "read_hipparcos",
     "read_parquet",
+    "screen",
+    "select",
 ]

@@ -333,7 +333,7 @@ static PyObject *py_image_open(PyObject *self, PyObject *args)
     Py_INCREF(Py_None);
     if (st == SS_OK) {
         Py_DECREF(Py_None);
-        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:s}", "size", img.size,
+        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y}", "size", img.size,
                             "stars", img.n_stars, "level", img.level, "cells",
                             (unsigned)ss_mesh_n_cells(img.level), "epoch_yr", img.epoch_yr, "fov_x_deg",
                             (double)img.fov_x_deg, "fov_y_deg", (double)img.fov_y_deg, "mag_limit",

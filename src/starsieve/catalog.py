@@ -30,6 +30,12 @@ COLUMNS = {
     "mult_flag": (np.int8, 0),
 }
 REQUIRED = ("ra_deg", "dec_deg", "vmag")
+# Bounds past which a value is a typo or a sentinel, never a star: Barnard's star moves 10.4"/yr and
+# Proxima's parallax is 768 mas; V from Sirius (-1.46) to far beyond any sensor.
+VMAG_RANGE = (-2.0, 30.0)
+PM_MAX_MAS_PER_YR = 100_000.0
+PARALLAX_MAX_MAS = 2_000.0
+BV_RANGE = (-2.0, 10.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,6 +76,7 @@ class Catalog:
         (``ra_deg``, ``dec_deg``, ``vmag``) raise :class:`CatalogFormatError`.
         """
         meta = {k: kw.pop(k) for k in ("epoch_yr", "source", "source_sha256", "notes") if k in kw}
+        unit = kw.pop("row_unit", "line")
         unknown = set(kw) - set(COLUMNS)
         if unknown:
             raise TypeError(f"unknown catalog columns: {sorted(unknown)}")
@@ -89,16 +96,37 @@ class Catalog:
             else:
                 arr = np.full(n, fill, dtype=dtype)
             cols[name] = arr
+        if "epoch_yr" in meta:
+            from .epoch import check_epoch
+
+            check_epoch(meta["epoch_yr"], f"{path}: epoch of the positions")
         cat = cls(**cols, **meta)
-        cat.validate(path, rows)
+        cat.validate(path, rows, unit)
         return cat
 
-    def validate(self, path="<arrays>", rows=None):
-        """Raise :class:`CatalogFormatError` at the first out-of-range value."""
+    def validate(self, path="<arrays>", rows=None, unit="line"):
+        """Raise :class:`CatalogFormatError` at the first out-of-range value.
+
+        Required columns must be finite and in range; optional ones may be
+        NaN (unknown) but not infinite or absurd (see the module's bounds).
+        """
+        lo, hi = VMAG_RANGE
+        blo, bhi = BV_RANGE
+
+        def unknown_or(test):
+            return lambda a: np.isnan(a) | test(a)
+
         checks = (
             ("ra_deg", lambda a: np.isfinite(a) & (a >= 0.0) & (a < 360.0), "RA must lie in [0, 360) deg"),
             ("dec_deg", lambda a: np.isfinite(a) & (a >= -90.0) & (a <= 90.0), "Dec must lie in [-90, 90] deg"),
-            ("vmag", np.isfinite, "magnitude is missing or not finite"),
+            ("vmag", lambda a: np.isfinite(a) & (a >= lo) & (a <= hi), f"V must be a number in [{lo:g}, {hi:g}]"),
+            ("bv", unknown_or(lambda a: (a >= blo) & (a <= bhi)), f"B-V must be blank or in [{blo:g}, {bhi:g}]"),
+            ("pm_ra_mas_per_yr", unknown_or(lambda a: np.abs(a) <= PM_MAX_MAS_PER_YR),
+             f"proper motion must be blank or within +-{PM_MAX_MAS_PER_YR:g} mas/yr"),
+            ("pm_dec_mas_per_yr", unknown_or(lambda a: np.abs(a) <= PM_MAX_MAS_PER_YR),
+             f"proper motion must be blank or within +-{PM_MAX_MAS_PER_YR:g} mas/yr"),
+            ("parallax_mas", unknown_or(lambda a: np.abs(a) <= PARALLAX_MAX_MAS),
+             f"parallax must be blank or within +-{PARALLAX_MAX_MAS:g} mas"),
         )
         for name, ok, reason in checks:
             arr = getattr(self, name)
@@ -106,7 +134,14 @@ class Catalog:
             if bad.size:
                 i = int(bad[0])
                 line = None if rows is None else int(rows[i])
-                raise CatalogFormatError(path, line, name, float(arr[i]), reason)
+                raise CatalogFormatError(path, line, name, float(arr[i]), reason, unit=unit)
+        has_ra, has_de = np.isfinite(self.pm_ra_mas_per_yr), np.isfinite(self.pm_dec_mas_per_yr)
+        bad = np.flatnonzero(has_ra != has_de)
+        if bad.size:
+            i = int(bad[0])
+            line = None if rows is None else int(rows[i])
+            raise CatalogFormatError(path, line, "pm_dec_mas_per_yr" if has_ra[i] else "pm_ra_mas_per_yr", "",
+                                     "one proper-motion component is given and the other is blank", unit=unit)
 
     def __len__(self):
         return int(self.id.shape[0])

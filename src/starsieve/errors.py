@@ -20,15 +20,21 @@ class ParameterError(StarsieveError):
 class CatalogFormatError(StarsieveError):
     """A catalog file holds a value that cannot be read.
 
-    Attributes name where: ``path``, ``line`` (1-based, or None for columnar
-    files), ``field`` and the offending ``value``.
+    Attributes name where: ``path``, ``line`` (1-based line, or row of a
+    columnar file as ``unit`` says; None for the whole file), ``field`` and
+    the offending ``value``.
     """
 
-    def __init__(self, path, line, field, value, reason):
+    def __init__(self, path, line, field, value, reason, unit="line"):
         self.path = str(path)
         self.line = line
         self.field = field
         self.value = value
         self.reason = reason
-        where = f"{self.path}, line {line}" if line is not None else self.path
-        super().__init__(f"{where}: field {field} is {value!r}: {reason}")
+        where = f"{self.path}, {unit} {line}" if line is not None else self.path
+        if field == "header":
+            super().__init__(f"{where} (header): {reason}")
+        elif field == "file":
+            super().__init__(f"{where}: {reason}")
+        else:
+            super().__init__(f"{where}: field {field} is {value!r}: {reason}")

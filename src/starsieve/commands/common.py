@@ -1,11 +1,62 @@
-"""What the commands share: the sensor and catalog from arguments, progress bars."""
+"""What the commands share: argument types that refuse bad values, the sensor and catalog from
+arguments, optional dependencies checked up front, and progress on a terminal."""
 
 from __future__ import annotations
 
-import contextlib
+import argparse
+import math
 import sys
 
 from ..errors import StarsieveError
+
+__all__ = ["sensor_from", "load_catalog_args", "parse_boresight", "Progress", "require", "seed_type",
+           "positive_int", "finite_float", "int_in", "float_in"]
+
+MAX_SEED = 2 ** 63 - 1
+
+
+def _int(text):
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+
+
+def _float(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return x
+
+
+def int_in(lo, hi):
+    """argparse type: an integer in [lo, hi]."""
+    def parse(text):
+        v = _int(text)
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{text} is out of range [{lo}, {hi}]")
+        return v
+    parse.__name__ = "integer"
+    return parse
+
+
+def float_in(lo, hi, lo_open=False):
+    """argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+    def parse(text):
+        v = _float(text)
+        if not ((lo < v) if lo_open else (lo <= v)) or v > hi:
+            raise argparse.ArgumentTypeError(f"{text} is out of range {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+        return v
+    parse.__name__ = "number"
+    return parse
+
+
+seed_type = int_in(0, MAX_SEED)
+positive_int = int_in(1, 10**9)
+finite_float = _float
 
 
 def sensor_from(args):
@@ -17,32 +68,66 @@ def sensor_from(args):
                   stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
 
 
-@contextlib.contextmanager
-def progress_bar(total, desc):
-    """A progress bar on stderr when it is a terminal; otherwise silent."""
-    if not sys.stderr.isatty():
-        yield None
-        return
-    from tqdm import tqdm
+def require(module, extra, what):
+    """Fail before any work when an optional library is missing."""
+    import importlib.util
 
-    with tqdm(total=total, desc=desc, unit="", leave=False, file=sys.stderr, dynamic_ncols=True) as bar:
-        yield bar.update
+    if importlib.util.find_spec(module) is None:
+        raise StarsieveError(f"{what} needs {module}: pip install 'starsieve[{extra}]'")
+
+
+class Progress:
+    """``progress(done, total, stage)``: a bar per stage on a terminal's stderr, silent otherwise.
+
+    A new stage (or a new total) closes the bar before it, so a multi-round
+    build never runs a bar past its total.
+    """
+
+    def __init__(self, enabled=None):
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self.bar, self.key = None, None
+
+    def __call__(self, done, total, stage):
+        if not self.enabled:
+            return
+        if self.key != (stage, total):
+            self.close()
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=stage, unit="", leave=False, file=sys.stderr, dynamic_ncols=True)
+            self.key = (stage, total)
+        self.bar.update(min(done, self.bar.total - self.bar.n))
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+        self.bar, self.key = None, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 def load_catalog_args(args):
-    from ..epoch import propagate
+    """(catalog as read, catalog at ``--epoch``) from the catalog arguments."""
+    from ..epoch import check_epoch, propagate
     from ..io.readers import load_catalog
     from ..io.readers.csvfile import parse_column_mapping
 
-    cat = load_catalog(args.catalog, columns=parse_column_mapping(args.columns), ra_unit=args.ra_unit)
-    return cat, propagate(cat, args.epoch)
+    epoch = check_epoch(args.epoch, "--epoch")
+    source_epoch = None if args.source_epoch is None else check_epoch(args.source_epoch, "--source-epoch")
+    cat = load_catalog(args.catalog, columns=parse_column_mapping(args.columns), ra_unit=args.ra_unit,
+                       epoch_yr=source_epoch)
+    return cat, propagate(cat, epoch)
 
 
 def parse_boresight(text):
     try:
         ra, dec = (float(x) for x in text.split(","))
     except ValueError:
-        raise StarsieveError(f"boresight = {text!r} is not RA,DEC in degrees (e.g. 123.4,-41.9)") from None
+        raise StarsieveError(f"--boresight = {text!r} is not RA,DEC in degrees (e.g. 123.4,-41.9)") from None
     if not (0 <= ra < 360 and -90 <= dec <= 90):
-        raise StarsieveError(f"boresight = {text!r} is outside RA [0, 360), Dec [-90, 90]")
+        raise StarsieveError(f"--boresight = {text!r} is outside RA [0, 360), Dec [-90, 90]")
     return ra, dec

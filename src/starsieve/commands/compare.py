@@ -2,50 +2,61 @@
 
 from __future__ import annotations
 
+import importlib.util
 import sys
 
 from ..errors import StarsieveError
-from .common import load_catalog_args, progress_bar, sensor_from
+from .common import Progress, load_catalog_args, sensor_from
+
+
+def _sample_counts(text):
+    counts = []
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        try:
+            x = float(item)
+        except ValueError:
+            raise StarsieveError(f"--convergence: {item!r} is not a number of boresights (e.g. 1e3,1e4)") from None
+        if not (1 <= x <= 1e8) or x != int(x):
+            raise StarsieveError(f"--convergence: {item!r} is not a whole number in [1, 1e8]")
+        counts.append(int(x))
+    return tuple(counts)
 
 
 def cmd_compare(args):
-    from pathlib import Path
-
-    from ..evaluation.compare import compare_methods, convergence_table, markdown_table, size_vs_coverage_figure
-    from ..screening.methods import METHODS
-    from ..io.outputs import json_bytes, write_files
+    from ..evaluation.compare import compare_methods, convergence_table, markdown_table
     from ..evaluation.record import input_record, sensor_record, versions
+    from ..io.outputs import json_bytes
+    from ..io.rundir import claim
+    from ..screening.methods import METHODS
 
-    methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
+    methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else tuple(METHODS)
     bad = [m for m in methods if m not in METHODS]
     if bad:
         raise StarsieveError(f"--methods: {', '.join(bad)} not among {', '.join(METHODS)}")
-    if args.samples < 1 or args.stats_samples < 1:
-        raise StarsieveError("--samples and --stats-samples must be positive")
+    conv = _sample_counts(args.convergence)
+    if "equal-area" in methods and importlib.util.find_spec("healpy") is None:
+        raise StarsieveError("method equal-area needs healpy: pip install 'starsieve[healpix]' (or leave it out "
+                             "with --methods)")
+    draw = importlib.util.find_spec("matplotlib") is not None
+    if not draw:
+        print("note: matplotlib is not installed: tables only (pip install 'starsieve[report]')", file=sys.stderr)
     sensor = sensor_from(args)
-    source, cat = load_catalog_args(args)
-    conv = tuple(int(float(x)) for x in args.convergence.split(",")) if args.convergence else ()
-    with progress_bar(1, "methods"):
-        result = compare_methods(cat, sensor, methods, samples=args.samples, seed=args.seed,
-                                 stats_samples=args.stats_samples, convergence_samples=conv)
-    result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
-    table = markdown_table(result, sensor.min_stars)
-    print(table)
-    md = table
-    if "convergence" in result:
-        print()
-        print(convergence_table(result))
-        md += "\n\n" + convergence_table(result)
-    files = {"compare.json": json_bytes(result), "compare.md": (md + "\n").encode()}
-    try:
-        import tempfile
+    with claim(args.out, "compare") as run:
+        source, cat = load_catalog_args(args)
+        with Progress() as progress:
+            result = compare_methods(cat, sensor, methods, samples=args.samples, seed=args.seed,
+                                     stats_samples=args.stats_samples, convergence_samples=conv, progress=progress)
+        result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
+        md = markdown_table(result, sensor.min_stars)
+        if "convergence" in result:
+            md += "\n\n" + convergence_table(result)
+        files = {"compare.json": json_bytes(result), "compare.md": (md + "\n").encode()}
+        if draw:
+            from ..report.figures import figure_bytes, size_vs_coverage
 
-        with tempfile.TemporaryDirectory() as tmp:
-            png = size_vs_coverage_figure(result, sensor, Path(tmp) / "size_vs_coverage.png")
-            files["size_vs_coverage.png"] = Path(png).read_bytes()
-    except StarsieveError as exc:  # no matplotlib: tables only
-        print(f"note: {exc}", file=sys.stderr)
-    write_files(args.out, files)
+            files["size_vs_coverage.png"] = figure_bytes(size_vs_coverage, result, sensor)
+        run.commit(files)
+    print(md)
     print(f"wrote {', '.join(f'{args.out}/{n}' for n in files)}")
     return 0
 
@@ -58,21 +69,24 @@ def _levels(text):
         else:
             levels = [int(x) for x in text.split(",")]
     except ValueError:
-        raise StarsieveError(f"levels = {text!r} is not a range like 1-8 or a list like 3,4,5") from None
+        raise StarsieveError(f"--levels = {text!r} is not a range like 1-8 or a list like 3,4,5") from None
     if not levels or min(levels) < 1 or max(levels) > 10:
-        raise StarsieveError(f"levels = {text!r}: levels must lie in 1..10")
+        raise StarsieveError(f"--levels = {text!r}: levels must lie in 1..10")
     return levels
 
 
 def cmd_mesh_compare(args):
-    from ..sky.mesh_compare import compare_partitions, markdown_table
-    from ..io.outputs import json_bytes, write_files
     from ..evaluation.record import versions
+    from ..io.outputs import json_bytes
+    from ..io.rundir import check_output_file, write_file
+    from ..sky.mesh_compare import compare_partitions, markdown_table
 
-    if args.boresights < 1:
-        raise StarsieveError(f"--boresights = {args.boresights} must be positive")
-    result = compare_partitions(levels=_levels(args.levels), boresights=args.boresights, seed=args.seed,
-                                with_healpix=False if args.no_healpix else None)
+    if args.json:
+        check_output_file(args.json, "--json")
+    levels = _levels(args.levels)
+    with Progress() as progress:
+        result = compare_partitions(levels=levels, boresights=args.boresights, seed=args.seed,
+                                    with_healpix=False if args.no_healpix else None, progress=progress)
     result["versions"] = versions()
     for field in ("8x8", "15x15"):
         print(markdown_table(result, field))
@@ -80,10 +94,7 @@ def cmd_mesh_compare(args):
     for c in result["claims"]:
         print(f"{'holds' if c['holds'] else 'does not hold'}: {c['claim']} ({c['evidence']})")
     if not result["parameters"]["healpix"]:
-        print("note: healpy is not installed; HEALPix left out (pip install healpy)", file=sys.stderr)
+        print("note: healpy is not installed or left out; HEALPix not compared (pip install healpy)", file=sys.stderr)
     if args.json:
-        from pathlib import Path
-
-        p = Path(args.json)
-        write_files(p.parent if str(p.parent) else ".", {p.name: json_bytes(result)})
+        write_file(args.json, json_bytes(result))
     return 0

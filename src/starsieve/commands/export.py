@@ -3,50 +3,34 @@
 from __future__ import annotations
 
 from ..errors import StarsieveError
-
-
-def _build_dir(path):
-    """(catalog, sensor, provenance) of a ``starsieve build --out`` directory."""
-    import json
-    from pathlib import Path
-
-    from ..io.readers.csvfile import read_csv
-    from ..sensor import Sensor
-
-    d = Path(path)
-    cat_path, rep_path = d / "catalog.csv", d / "report.json"
-    for p in (cat_path, rep_path):
-        if not p.is_file():
-            raise StarsieveError(f"{p}: not found (make it with: starsieve build --out {path})")
-    try:
-        rep = json.loads(rep_path.read_text())
-        sen, inp = rep["sensor"], rep["input"]
-        epoch = rep["outputs"]["catalog.csv"]["epoch_yr"]
-        sensor = Sensor(fov_x_deg=sen["fov_x_deg"], fov_y_deg=sen["fov_y_deg"], shape=sen["shape"],
-                        mag_limit=sen["mag_limit"], min_sep_deg=sen["min_sep_deg"],
-                        stars_per_fov=sen["stars_per_fov"], min_stars=sen["min_stars"])
-    except (ValueError, KeyError, TypeError) as exc:
-        raise StarsieveError(f"{rep_path}: not a starsieve build report ({type(exc).__name__}: {exc})") from None
-    cat = read_csv(cat_path, epoch_yr=epoch)
-    name = str(rep.get("parameters", {}).get("catalog", ""))
-    return cat, sensor, {"source": inp.get("source", ""), "sha256": inp.get("sha256", ""), "name": name}
+from .common import require
 
 
 def cmd_export(args):
     from pathlib import Path
 
-    from ..io.export.formats import export_files
+    from ..io.export.formats import FORMATS, export_files
     from ..io.export.image import HEADER_SIZE
-    from ..sky.mesh import MAX_LEVEL, auto_level
-    from ..io.outputs import write_files
+    from ..io.rundir import check_output_file, open_run, write_files
+    from ..sky.mesh import auto_level
 
-    cat, sensor, prov = _build_dir(args.dir)
-    level = args.level or auto_level(len(cat), sensor.circumscribed_radius_deg)
-    if not 1 <= level <= min(MAX_LEVEL, 12):
-        raise StarsieveError(f"--level = {level} is out of range [1, 12]")
+    fmt = FORMATS[args.format]
+    if fmt.needs:
+        require(fmt.needs[0], fmt.needs[1], f"{args.format} export")
     out = Path(args.out)
-    name = out.name if args.format != "c-header" else out.name.removesuffix(".c").removesuffix(".h")
-    files = export_files(args.format, cat, sensor, prov, name, level)
+    name = out.name
+    if args.format == "c-header":
+        name = name.removesuffix(".c").removesuffix(".h")
+        for suffix in (".c", ".h"):
+            check_output_file(out.with_name(name + suffix))
+    else:
+        check_output_file(out)
+    if args.level is not None and not fmt.uses_level:
+        raise StarsieveError(f"--level applies to the binary and c-header formats, not {args.format}")
+    build = open_run(args.dir, "build")
+    cat, sensor = build.catalog, build.sensor
+    level = args.level or auto_level(len(cat), sensor.circumscribed_radius_deg)
+    files = export_files(args.format, cat, sensor, build.provenance, name, level)
     write_files(out.parent if str(out.parent) else ".", files)
     for fname, data in files.items():
         print(f"wrote {out.parent / fname} ({len(data)} bytes)")
@@ -60,14 +44,30 @@ def cmd_export(args):
 
 
 def cmd_check_image(args):
+    import os
+    import stat
     from pathlib import Path
 
     from ..io.export.image import check_image
 
     p = Path(args.file)
-    if not p.is_file():
-        raise StarsieveError(f"{p}: not found")
-    data = p.read_bytes()
+    try:
+        st = os.stat(p)
+    except OSError as exc:
+        print(f"{p}: bad image: cannot read: {exc.strerror}")
+        return 1
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        print(f"{p}: bad image: {kind}")
+        return 1
+    if st.st_size > 1 << 32:
+        print(f"{p}: bad image: {st.st_size} bytes, more than an image's u32 size can say")
+        return 1
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        print(f"{p}: bad image: cannot read: {exc.strerror}")
+        return 1
     status, message, h = check_image(data)
     if status != 0:
         print(f"{p}: bad image: {message} (status {status})")
@@ -78,5 +78,7 @@ def cmd_check_image(args):
     print(f"  sensor {h['fov_x_deg']:g}x{h['fov_y_deg']:g} deg (radius {h['radius_deg']:.4f}), "
           f"V <= {h['mag_limit']:.2f}, min sep {h['min_sep_deg']:g} deg, N_B {h['stars_per_fov']}, "
           f"min stars {h['min_stars']}")
-    print(f"  source {h['source_name'] or '-'}, sha256 {h['source_sha256'].hex()}")
+    name = h["source_name"]
+    name = name.decode("ascii", "backslashreplace") if isinstance(name, bytes) else name
+    print(f"  source {name.encode('unicode_escape').decode('ascii') or '-'}, sha256 {h['source_sha256'].hex()}")
     return 0

@@ -1,16 +1,28 @@
-"""The JSON record of a run: parameters, inputs, versions, and per-step statistics."""
+"""The JSON record of a build: parameters, inputs, versions, and everything the report shows.
+
+Every number a reader or the report needs is computed here, once, at build
+time: per-step statistics in three field shapes (with their histograms), the
+stars around the Table 2 boresight, the coverage map, a sample of the build's
+boresights and a quick partition comparison. The report only draws them.
+"""
 
 from __future__ import annotations
 
+import math
 import platform
 
 import numpy as np
 
-from ..sky.geometry import random_boresights
 from ..screening.pipeline import rngs_for
-from .statistics import field_counts, pair_database, stars_around, summarize_counts
+from ..sky.geometry import radec_to_unit, random_boresights
+from .visibility import coverage, field_counts, pair_database, stars_around, summarize_counts
 
-__all__ = ["versions", "catalog_statistics", "build_report", "stats_boresights"]
+__all__ = ["versions", "catalog_statistics", "build_record", "stats_boresights", "input_record", "sensor_record",
+           "BORESIGHTS_SHOWN", "PARTITION_LEVELS", "PARTITION_FIELDS"]
+
+BORESIGHTS_SHOWN = 5000  # of the build's boresights, kept for the map of seed 000 fig. 2
+PARTITION_LEVELS = (3, 4, 5)
+PARTITION_FIELDS = 500  # random fields of the quick partition table (``starsieve mesh compare`` gives the full one)
 
 
 def versions():
@@ -31,14 +43,24 @@ def stats_boresights(seed, n):
     return ra, dec, rng_roll.random(int(n)) * 360.0
 
 
+def _near(catalog, sensor, ra_deg, dec_deg, factor=1.2):
+    """Stars within ``factor`` times the circumscribed radius of a boresight: [[ra, dec, V], ...]."""
+    b = radec_to_unit(ra_deg, dec_deg)
+    near = catalog.unit_vectors() @ b >= math.cos(math.radians(sensor.circumscribed_radius_deg * factor))
+    return [[round(float(a), 6), round(float(d), 6), round(float(m), 3)]
+            for a, d, m in zip(catalog.ra_deg[near], catalog.dec_deg[near], catalog.vmag[near])]
+
+
 def catalog_statistics(catalog, sensor, ra, dec, roll, boresight):
     """Per-shape summaries, the stars around ``boresight`` and the pair database of one catalog."""
     counts = field_counts(catalog, sensor, ra, dec, roll)
+    k_max = max(sensor.stars_per_fov, sensor.min_stars)
     around = stars_around(catalog, sensor, *boresight)
     return {
         "stars": len(catalog),
-        "fov": {shape: summarize_counts(c, sensor.stars_per_fov, sensor.min_stars) for shape, c in counts.items()},
+        "fov": {shape: summarize_counts(c, k_max, sensor.min_stars) for shape, c in counts.items()},
         "around": {k: int(v.size) for k, v in around.items()},
+        "around_stars": _near(catalog, sensor, *boresight),
         "pair_database": pair_database(catalog, sensor),
     }
 
@@ -57,16 +79,25 @@ def sensor_record(sensor):
             "stars_per_fov": sensor.stars_per_fov, "min_stars": sensor.min_stars}
 
 
-def build_report(result, source_catalog, parameters, stats_samples, boresight, progress=None):
-    """The report of a screening run (JSON-ready dict)."""
+def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None):
+    """The record of a screening run (JSON-ready dict); ``progress(done, total, stage)`` per stage."""
+    from ..sky.mesh_compare import compare_partitions
+
+    stages = len(result.steps) + 2
+    tick = (lambda: progress(1, stages, "statistics")) if progress else (lambda: None)
     ra, dec, roll = stats_boresights(parameters["seed"], stats_samples)
     steps = []
     for st in result.steps:
         s = catalog_statistics(st.catalog, result.sensor, ra, dec, roll, boresight)
-        steps.append({"name": st.name, "stars": s["stars"], "record": st.record, "fov": s["fov"],
-                      "around": s["around"], "pair_database": s["pair_database"]})
-        if progress is not None:
-            progress(1)
+        steps.append({"name": st.name, "stars": s["stars"], "record": st.record, **{k: s[k] for k in s if k != "stars"}})
+        tick()
+    cov = coverage(result.catalog, result.sensor)
+    tick()
+    parts = compare_partitions(levels=list(PARTITION_LEVELS), boresights=PARTITION_FIELDS, seed=parameters["seed"],
+                               with_healpix=False)
+    tick()
+    bra, bdec = result.boresights
+    shown = min(len(bra), BORESIGHTS_SHOWN)
     return {
         "parameters": dict(parameters, stats_samples=int(stats_samples), boresight_deg=list(boresight)),
         "versions": versions(),
@@ -74,4 +105,8 @@ def build_report(result, source_catalog, parameters, stats_samples, boresight, p
         "sensor": sensor_record(result.sensor),
         "rounds": result.rounds,
         "steps": steps,
+        "coverage": cov,
+        "partitions": parts,
+        "boresights": {"total": int(len(bra)), "ra_deg": np.round(bra[:shown], 3).tolist(),
+                       "dec_deg": np.round(bdec[:shown], 3).tolist()},
     }

@@ -1,8 +1,7 @@
-"""Writing results: the catalog CSV and JSON reports, all-or-nothing.
+"""Rendering results to bytes: the catalog CSV and deterministic JSON.
 
-Files are rendered to bytes first and then written next to their final
-names and renamed into place, so a failed run never leaves a half-written
-output behind.
+Everything is rendered before anything is written; :mod:`starsieve.io.rundir`
+writes the bytes, whole or not at all.
 """
 
 from __future__ import annotations
@@ -10,13 +9,10 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
-__all__ = ["catalog_csv_bytes", "json_bytes", "write_files", "sha256_bytes"]
+__all__ = ["catalog_csv_bytes", "json_bytes", "sha256_bytes"]
 
 _FORMATS = {
     "id": "{:d}", "ra_deg": "{:.8f}", "dec_deg": "{:.8f}", "vmag": "{:.3f}", "bv": "{:.3f}",
@@ -49,29 +45,3 @@ def json_bytes(obj):
 
 def sha256_bytes(data):
     return hashlib.sha256(data).hexdigest()
-
-
-def write_files(directory, files):
-    """Write ``files`` (name -> bytes) into ``directory`` atomically per file.
-
-    Everything is rendered before this is called; each file goes to a
-    temporary name in the same directory and is renamed over its final name.
-    """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    umask = os.umask(0)
-    os.umask(umask)
-    temps = []
-    try:
-        for name, data in files.items():
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-            os.chmod(tmp, 0o666 & ~umask)  # as open() would have made it, not mkstemp's 0600
-            temps.append((tmp, directory / name))
-        for tmp, final in temps:
-            os.replace(tmp, final)
-    finally:
-        for tmp, _ in temps:
-            if os.path.exists(tmp):
-                os.unlink(tmp)

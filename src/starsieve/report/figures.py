@@ -1,6 +1,8 @@
 """The report's figures (matplotlib, written as PNG files).
 
-Each function draws one figure into ``path`` and returns it. Sky maps use
+Each function draws one figure into ``path`` and returns it, from numbers a
+build or a comparison already stored (:mod:`starsieve.evaluation.record`):
+nothing here computes a statistic. Sky maps use
 the Mollweide (equal-area) projection with RA increasing to the left, as on
 the sky, and wrap RA at 180 deg on both edges. Needs matplotlib (the
 ``report`` extra).
@@ -16,7 +18,7 @@ from ..errors import StarsieveError
 from ..sky.geometry import radec_to_unit, sensor_axes
 
 __all__ = ["boresights_map", "counts_histograms", "around_boresight", "catalog_map", "coverage_map",
-           "coverage_grid", "mesh_radec", "mesh_sphere", "octant_codes"]
+           "mesh_radec", "mesh_sphere", "octant_codes", "size_vs_coverage", "figure_bytes"]
 
 DPI = 110
 _STEP_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
@@ -42,6 +44,17 @@ def _save(fig, path):
     return path
 
 
+def figure_bytes(draw, *args, **kwargs):
+    """The PNG bytes of ``draw(*args, path, **kwargs)``, drawn through a temporary file."""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "figure.png"
+        draw(*args, path, **kwargs)
+        return path.read_bytes()
+
+
 def _mollweide_xy(ra_deg):
     """RA to Mollweide longitude (radians): RA 180 at both edges, increasing to the left."""
     lon = np.radians(np.asarray(ra_deg, dtype=np.float64))
@@ -64,22 +77,23 @@ def _sky_axes(plt, title):
     return fig, ax
 
 
-def boresights_map(ra_deg, dec_deg, path, shown=20000):
-    """The random boresights on the sky (seed 000 fig. 2), the first ``shown`` of them."""
+def boresights_map(ra_deg, dec_deg, total, path):
+    """The first random boresights of a build on the sky (seed 000 fig. 2); ``total`` drawn in all."""
     plt = _plt()
-    n = min(len(ra_deg), shown)
-    fig, ax = _sky_axes(plt, f"Random boresights (first {n} of {len(ra_deg)}), uniform on the sphere")
-    ax.scatter(_mollweide_xy(ra_deg[:n]), np.radians(dec_deg[:n]), s=1.5, color="#1f77b4", alpha=0.8, linewidths=0,
+    ra_deg, dec_deg = np.asarray(ra_deg, float), np.asarray(dec_deg, float)
+    fig, ax = _sky_axes(plt, f"Random boresights (first {len(ra_deg)} of {total}), uniform on the sphere")
+    ax.scatter(_mollweide_xy(ra_deg), np.radians(dec_deg), s=2.5, color="#1f77b4", alpha=0.8, linewidths=0,
                label="boresight")
     ax.legend(loc="lower right", fontsize=8, markerscale=8)
     return _save(fig, path)
 
 
-def counts_histograms(counts_by_step, labels, path, paper_modes=None, threshold=31, min_stars=None):
+def counts_histograms(hists_by_step, labels, path, paper_modes=None, threshold=31, min_stars=None):
     """Stars per field after each step, one panel per field shape (seed 000 fig. 7).
 
-    ``counts_by_step``: list (per step) of dicts shape -> counts. The paper's
-    modes (circumscribed field) are marked when given.
+    ``hists_by_step``: list (per step) of dicts shape -> histogram (fields
+    holding 0, 1, 2, ... stars). The paper's modes (circumscribed field) are
+    marked when given.
     """
     plt = _plt()
     shapes = ("circumscribed", "inscribed", "rectangle")
@@ -87,9 +101,11 @@ def counts_histograms(counts_by_step, labels, path, paper_modes=None, threshold=
               "rectangle": "true rectangle, random roll"}
     fig, axes = plt.subplots(1, 3, figsize=(13.0, 4.2), sharey=True)
     for ax, shape in zip(axes, shapes):
-        top = max(int(c[shape].max()) for c in counts_by_step) + 1
-        for k, (c, label) in enumerate(zip(counts_by_step, labels)):
-            h = np.bincount(c[shape], minlength=top + 1) / c[shape].size
+        top = max(len(c[shape]) for c in hists_by_step)
+        for k, (c, label) in enumerate(zip(hists_by_step, labels)):
+            h = np.zeros(top + 1)
+            h[:len(c[shape])] = c[shape]
+            h /= h.sum()
             ax.step(np.arange(h.size), 100 * h, where="mid", color=_STEP_COLOURS[k % 4], label=label, linewidth=1.3)
             if shape == "circumscribed" and paper_modes and k < len(paper_modes):
                 ax.axvline(paper_modes[k], color=_STEP_COLOURS[k % 4], linestyle=":", linewidth=1.0)
@@ -122,22 +138,25 @@ def _tangent(xyz, b, u, v):
     return np.degrees(xyz @ u / w), np.degrees(xyz @ v / w)
 
 
-def around_boresight(catalogs, labels, sensor, boresight, path, counts=None, paper=None):
-    """The stars of the chosen field after each step, with its outline (seed 000 fig. 8, Table 2)."""
+def around_boresight(stars_by_step, labels, sensor, boresight, path, counts=None, paper=None):
+    """The stars of the chosen field after each step, with its outline (seed 000 fig. 8, Table 2).
+
+    ``stars_by_step``: per step, [[ra_deg, dec_deg, V], ...] of the stars near the boresight.
+    """
     plt = _plt()
     ra0, dec0 = boresight
     b, u, v = (a[0] for a in sensor_axes(np.array([ra0]), np.array([dec0]), np.array([0.0])))
     r = sensor.circumscribed_radius_deg
-    fig, axes = plt.subplots(1, len(catalogs), figsize=(4.4 * len(catalogs), 5.1), sharey=True)
+    fig, axes = plt.subplots(1, len(stars_by_step), figsize=(4.4 * len(stars_by_step), 5.1), sharey=True)
     axes = np.atleast_1d(axes)
     lim = math.degrees(math.tan(math.radians(r))) * 1.08
     t = np.linspace(0, 2 * np.pi, 361)
-    for k, (ax, cat, label) in enumerate(zip(axes, catalogs, labels)):
-        xyz = cat.unit_vectors()
-        near = xyz @ b >= math.cos(math.radians(r) * 1.2)
-        x, y = _tangent(xyz[near], b, u, v)
-        size = np.clip(3.0 * (7.0 - cat.vmag[near]) ** 1.6, 2, 200)
-        inside = xyz[near] @ b >= math.cos(math.radians(r))
+    for k, (ax, stars, label) in enumerate(zip(axes, stars_by_step, labels)):
+        st = np.asarray(stars, dtype=float).reshape(-1, 3)
+        xyz = radec_to_unit(st[:, 0], st[:, 1])
+        x, y = _tangent(xyz, b, u, v)
+        size = np.clip(3.0 * (7.0 - st[:, 2]) ** 1.6, 2, 200)
+        inside = xyz @ b >= math.cos(math.radians(r))
         ax.scatter(x[inside], y[inside], s=size[inside], color="k", linewidths=0, label="in the circle")
         ax.scatter(x[~inside], y[~inside], s=size[~inside], color="0.7", linewidths=0, label="outside")
         # the circumscribed circle is a circle of radius tan(r) on the tangent plane
@@ -179,16 +198,12 @@ def catalog_map(catalog, path, title="Navigation catalog"):
     return _save(fig, path)
 
 
-def coverage_grid(step_deg=2.0):
-    """Cell centres (ra_deg, dec_deg), each (n_dec, n_ra), of a regular RA/Dec grid for the coverage map."""
-    ra = np.arange(step_deg / 2, 360.0, step_deg)
-    dec = np.arange(-90.0 + step_deg / 2, 90.0, step_deg)
-    return np.meshgrid(ra, dec)
-
-
-def coverage_map(ra_grid, dec_grid, fewest, min_stars, path, rolls=12):
-    """Fewest stars any field sees per direction (an RA/Dec grid), with the holes (< min_stars) marked."""
+def coverage_map(coverage, min_stars, path):
+    """Fewest stars any field sees per direction (a build's coverage record), with the holes marked."""
     plt = _plt()
+    ra_grid, dec_grid = np.meshgrid(np.asarray(coverage["ra_deg"]), np.asarray(coverage["dec_deg"]))
+    fewest = np.asarray(coverage["fewest_grid"], dtype=np.int64)
+    rolls = coverage["rolls"]
     fig, ax = _sky_axes(plt, f"Fewest stars in the true field over {rolls} rolls, per direction")
     top = max(int(np.percentile(fewest, 99)), min_stars + 1)
     step = ra_grid[0, 1] - ra_grid[0, 0]
@@ -304,3 +319,27 @@ def octant_codes(path, level=3, octant=0):
               loc="upper right")
     return _save(fig, path)
 
+
+
+def size_vs_coverage(result, sensor, path):
+    """Catalog size against coverage, one point per method of a comparison: the fewest stars the true
+    field holds at any attitude (left) and the share of random attitudes holding min_stars (right)."""
+    plt = _plt()
+    k = str(sensor.min_stars)
+    fig, axes = plt.subplots(1, 2, figsize=(12.0, 4.8))
+    for ax, key, label in ((axes[0], "fewest", "fewest stars in the true field, any attitude"),
+                           (axes[1], "p", f"P(true field holds ≥ {k}), random attitudes (%)")):
+        for i, r in enumerate(result["rows"]):
+            y = r["true_field_fewest"] if key == "fewest" else 100 * r["rectangle"]["p_at_least"][k]
+            ax.scatter(r["stars"], y, s=40, color=f"C{i % 10}", label=r["method"])
+        if key == "fewest":
+            ax.axhline(sensor.min_stars, color="#d62728", linestyle="--", linewidth=1.0,
+                       label=f"matcher's minimum ({sensor.min_stars})")
+            ax.set_ylim(0, max(sensor.min_stars + 1, max(r["true_field_fewest"] for r in result["rows"]) + 1))
+        ax.set_xlabel("navigation catalog size (stars)")
+        ax.set_ylabel(label)
+        ax.grid(True, color="0.9")
+    axes[1].legend(fontsize=7, loc="lower right")
+    fig.suptitle(f"Catalog size against true-field coverage ({sensor.fov_label()} field, V ≤ {sensor.mag_limit})")
+    fig.tight_layout()
+    return _save(fig, path)

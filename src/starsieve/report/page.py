@@ -1,9 +1,11 @@
 """The design-review page: report.html with its figures beside it in figures/.
 
-:func:`write_report` draws every figure of a screening run (see
-:mod:`starsieve.report.figures`), lays out the step tables, the check rounds and a
-partition comparison, and writes the page and the PNG files atomically.
-The page uses no scripts or remote resources: it opens offline.
+:func:`report_files` draws every figure of a build from its record
+(report.json) and catalog alone (see :mod:`starsieve.report.figures`) and
+lays out the step tables, the check rounds, the coverage map's worst
+directions and the partition comparison the build computed. It returns the
+files; :mod:`starsieve.io.rundir` writes them into the build whole. The page
+uses no scripts or remote resources: it opens offline.
 """
 
 from __future__ import annotations
@@ -15,13 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from . import figures
-from ..sky.mesh_compare import compare_partitions
-from ..evaluation.true_field import fewest_over_rolls
-from ..io.outputs import write_files
-from ..evaluation.statistics import field_counts, stars_around
 from .tables import PAPER, step_label
 
-__all__ = ["write_report", "FIGURES"]
+__all__ = ["report_files", "render_page", "FIGURES"]
 
 FIGURES = ("boresights.png", "fields_per_step.png", "around_boresight.png", "catalog_sky.png", "coverage.png",
            "mesh_sphere.png", "mesh_radec.png", "octant_codes.png")
@@ -99,38 +97,44 @@ def _figure(name, caption):
             f"<figcaption>{_e(caption)}</figcaption></figure>")
 
 
-def draw_figures(result, report, directory, mesh_level=3, coverage_step_deg=2.0):
-    """Draw every figure of a run into ``directory``; returns {file name: bytes} and the coverage numbers."""
-    sensor = result.sensor
-    seed = report["parameters"]["seed"]
-    from ..evaluation.record import stats_boresights
+def _sensor(record):
+    from ..sensor import Sensor
 
-    ra, dec, roll = stats_boresights(seed, report["parameters"]["stats_samples"])
-    counts = [field_counts(st.catalog, sensor, ra, dec, roll) for st in result.steps]
-    labels = [step_label(st.name) for st in result.steps]
-    boresight = tuple(report["parameters"]["boresight_deg"])
-    paper = _is_paper_case(report)
-    d = Path(directory)
-    figures.boresights_map(*result.boresights, d / "boresights.png")
-    figures.counts_histograms(counts, labels, d / "fields_per_step.png", PAPER["mode"] if paper else None,
-                              min_stars=sensor.min_stars)
-    around = [{k: int(v.size) for k, v in stars_around(st.catalog, sensor, *boresight).items()} for st in result.steps]
-    figures.around_boresight([st.catalog for st in result.steps], labels, sensor, boresight,
-                             d / "around_boresight.png", around,
-                             PAPER["around"] if paper and boresight == PAPER["boresight"] else None)
-    figures.catalog_map(result.catalog, d / "catalog_sky.png")
-    gra, gdec = figures.coverage_grid(coverage_step_deg)
-    fewest = fewest_over_rolls(result.catalog, sensor, gra.ravel(), gdec.ravel()).reshape(gra.shape)
-    figures.coverage_map(gra, gdec, fewest, sensor.min_stars, d / "coverage.png")
-    cra, cdec, fewest = gra.ravel(), gdec.ravel(), fewest.ravel()
-    figures.mesh_sphere(mesh_level, d / "mesh_sphere.png")
-    figures.mesh_radec(mesh_level, d / "mesh_radec.png")
-    figures.octant_codes(d / "octant_codes.png")
-    coverage = {"boresights": int(cra.size), "grid_deg": coverage_step_deg, "rolls": 12, "fewest": int(fewest.min()),
-                "holes": int(np.count_nonzero(fewest < sensor.min_stars)),
-                "worst": [[round(float(cra[i]), 3), round(float(cdec[i]), 3), int(fewest[i])]
-                          for i in np.argsort(fewest, kind="stable")[:5]]}
-    return {name: (d / name).read_bytes() for name in FIGURES}, coverage
+    r = record["sensor"]
+    return Sensor(fov_x_deg=r["fov_x_deg"], fov_y_deg=r["fov_y_deg"], shape=r["shape"], mag_limit=r["mag_limit"],
+                  min_sep_deg=r["min_sep_deg"], stars_per_fov=r["stars_per_fov"], min_stars=r["min_stars"])
+
+
+def draw_figures(record, catalog, mesh_level=3, progress=None):
+    """{file name: PNG bytes} of every figure of a build, from its record and catalog."""
+    sensor = _sensor(record)
+    steps = record["steps"]
+    labels = [step_label(st["name"]) for st in steps]
+    boresight = tuple(record["parameters"]["boresight_deg"])
+    paper = _is_paper_case(record)
+    hists = [{shape: st["fov"][shape]["histogram"] for shape in ("circumscribed", "inscribed", "rectangle")}
+             for st in steps]
+    b = record["boresights"]
+    jobs = {
+        "boresights.png": (figures.boresights_map, (b["ra_deg"], b["dec_deg"], b["total"]), {}),
+        "fields_per_step.png": (figures.counts_histograms, (hists, labels),
+                                {"paper_modes": PAPER["mode"] if paper else None, "min_stars": sensor.min_stars}),
+        "around_boresight.png": (figures.around_boresight,
+                                 ([st["around_stars"] for st in steps], labels, sensor, boresight),
+                                 {"counts": [st["around"] for st in steps],
+                                  "paper": PAPER["around"] if paper and boresight == PAPER["boresight"] else None}),
+        "catalog_sky.png": (figures.catalog_map, (catalog,), {}),
+        "coverage.png": (figures.coverage_map, (record["coverage"], sensor.min_stars), {}),
+        "mesh_sphere.png": (figures.mesh_sphere, (mesh_level,), {}),
+        "mesh_radec.png": (figures.mesh_radec, (mesh_level,), {}),
+        "octant_codes.png": (figures.octant_codes, (), {}),
+    }
+    out = {}
+    for name, (draw, args, kwargs) in jobs.items():
+        out[name] = figures.figure_bytes(draw, *args, **kwargs)
+        if progress:
+            progress(1, len(jobs), "figures")
+    return out
 
 
 def _is_paper_case(report):
@@ -235,20 +239,10 @@ def render_page(report, coverage, comparison, mesh_level=3, methods=None):
     return "\n".join(parts) + "\n"
 
 
-def write_report(result, report, directory, mesh_level=3, compare_boresights=2000):
-    """Write report.html and figures/*.png into ``directory``; returns the page's path."""
-    directory = Path(directory)
-    with tempfile.TemporaryDirectory() as tmp:
-        figs, coverage = draw_figures(result, report, tmp, mesh_level)
-    comparison = compare_partitions(levels=[3, 4, 5], boresights=compare_boresights, seed=report["parameters"]["seed"])
-    # a `starsieve compare --out` of the same directory adds the methods section
-    methods = None
-    if (directory / "compare.json").is_file() and (directory / "size_vs_coverage.png").is_file():
-        import json
-
-        methods = json.loads((directory / "compare.json").read_text())
-        figs["size_vs_coverage.png"] = (directory / "size_vs_coverage.png").read_bytes()
-    page = render_page(report, coverage, comparison, mesh_level, methods).encode("utf-8")
-    write_files(directory / "figures", figs)
-    write_files(directory, {"report.html": page})
-    return directory / "report.html"
+def report_files(record, catalog, mesh_level=3, methods=None, progress=None):
+    """{relative name: bytes}: report.html and figures/*.png of a build (``methods``: a compare.json record)."""
+    figs = draw_figures(record, catalog, mesh_level, progress)
+    if methods:
+        figs["size_vs_coverage.png"] = figures.figure_bytes(figures.size_vs_coverage, methods, _sensor(methods))
+    page = render_page(record, record["coverage"], record["partitions"], mesh_level, methods).encode("utf-8")
+    return {"report.html": page, **{f"figures/{k}": v for k, v in figs.items()}}

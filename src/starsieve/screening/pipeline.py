@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import StarsieveError
-from ..evaluation.fields import FieldIndex
+from ..sky.fields import FieldIndex
 from ..sky.geometry import random_boresights
 from .methods import select
 from .steps import close_pairs, magnitude_limit
@@ -62,31 +62,45 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
     """Run the screening with the check loop; returns a :class:`ScreeningResult`.
 
     ``catalog`` must already be at the wanted epoch. ``progress`` is an
-    optional callable (see :func:`steps.brightest_per_fov`). ``method`` picks
-    step 3 (:data:`starsieve.screening.methods.METHODS`; ``mc`` is the paper's); the check
-    always runs on the M sampled boresights. Raises
-    :class:`StarsieveError` if no limit up to ``max_rounds`` steps above
-    ``sensor.mag_limit`` (or the catalog's faintest star) satisfies the check.
+    optional callable ``progress(done, total, stage)``. ``method`` picks
+    step 3 (:data:`starsieve.screening.methods.METHODS`; ``mc`` is the
+    paper's) with ``method_options``; the check always runs on the M sampled
+    boresights. Raises :class:`StarsieveError` for an empty catalog, or if no
+    limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
+    catalog's faintest star) satisfies the check.
     """
-    if not isinstance(samples, (int, np.integer)) or samples < 1:
+    if not isinstance(samples, (int, np.integer)) or isinstance(samples, bool) or samples < 1:
         raise StarsieveError(f"samples = {samples!r} must be a positive integer")
+    if not (isinstance(mag_step, (int, float)) and 0.0 < mag_step <= 5.0):
+        raise StarsieveError(f"mag_step = {mag_step!r} is out of range (0, 5]")
+    if len(catalog) == 0:
+        raise StarsieveError(f"{catalog.source or 'the catalog'}: no stars to screen")
+    if sensor.mag_limit < float(np.min(catalog.vmag)):
+        raise StarsieveError(f"mag_limit = {sensor.mag_limit} keeps no star: the brightest star of the catalog has "
+                             f"V = {float(np.min(catalog.vmag)):.2f}")
     rng_build, _, _ = rngs_for(seed)
     ra, dec = random_boresights(rng_build, int(samples))
     rounds = []
-    faintest = float(np.max(catalog.vmag)) if len(catalog) else -np.inf
+    faintest = float(np.max(catalog.vmag))
     for k in range(max_rounds):
         s = sensor.with_mag_limit(round(sensor.mag_limit + k * mag_step, 6))
+        tick = progress
+        if progress is not None and k:
+            tick = (lambda done, total, stage, k=k: progress(done, total, f"round {k + 1}: {stage}"))
         steps = [magnitude_limit(catalog, s.mag_limit)]
         steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
-        steps.append(select(method, steps[-1].catalog, s, ra, dec, progress=progress, **(method_options or {})))
+        steps.append(select(method, steps[-1].catalog, s, ra, dec, progress=tick, **(method_options or {})))
         fewest, deficient = _check(steps[-1], s, ra, dec)
         rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
                        "fewest_in_sampled_field": fewest, "fields_below_min_stars": deficient})
         if deficient == 0:
             return ScreeningResult(steps, rounds, s, (ra, dec))
         if s.mag_limit >= faintest:
-            break
+            raise StarsieveError(
+                f"even with every star of the catalog (V <= {faintest:.2f}, {len(catalog)} stars) a sampled "
+                f"{sensor.fov_label()} deg field holds only {fewest} stars after the close-pair step, and the "
+                f"matcher needs {sensor.min_stars}: use a deeper catalog, a larger field or a smaller --min-stars")
     raise StarsieveError(
-        f"no limiting magnitude from {sensor.mag_limit} to {rounds[-1]['mag_limit']} gives every sampled field "
-        f"{sensor.min_stars} stars (fewest: {rounds[-1]['fewest_in_sampled_field']}); use a deeper catalog, "
-        f"a larger field or a smaller --min-stars")
+        f"no limiting magnitude from {sensor.mag_limit} to {rounds[-1]['mag_limit']} ({max_rounds} rounds of "
+        f"{mag_step}) gives every sampled field {sensor.min_stars} stars (fewest: "
+        f"{rounds[-1]['fewest_in_sampled_field']}); raise --mag-limit or --mag-step")

@@ -5,6 +5,8 @@ Angles cross these functions in degrees unless the name says ``rad``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -14,6 +16,9 @@ __all__ = [
     "angular_separation_deg",
     "chord_for_angle",
     "in_rectangle",
+    "sensor_axes",
+    "fibonacci_lattice",
+    "lattice_for_spacing",
 ]
 
 
@@ -92,3 +97,16 @@ def in_rectangle(star_xyz, b, u, v, half_x_deg, half_y_deg):
     y = np.einsum("ij,ij->i", star_xyz, v)
     tx, ty = np.tan(np.radians(half_x_deg)), np.tan(np.radians(half_y_deg))
     return (w > 0.0) & (np.abs(x) <= tx * w) & (np.abs(y) <= ty * w)
+
+
+def fibonacci_lattice(n):
+    """n nearly uniform directions: (ra_deg, dec_deg)."""
+    k = np.arange(n) + 0.5
+    dec = np.degrees(np.arcsin(1.0 - 2.0 * k / n))
+    ra = (k * 180.0 * (3.0 - math.sqrt(5.0))) % 360.0
+    return ra, dec
+
+
+def lattice_for_spacing(spacing_deg):
+    """A Fibonacci lattice whose points are about ``spacing_deg`` apart."""
+    return fibonacci_lattice(max(1, int(round(41252.96 / spacing_deg ** 2))))

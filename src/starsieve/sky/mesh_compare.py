@@ -79,7 +79,7 @@ def _grid_for(partition, fov):
     return int(min(max(8, math.ceil(2.0 * max(fov) / cell_deg)), 64))
 
 
-def _field_stats(partitions, fov, boresights, rolls):
+def _field_stats(partitions, fov, boresights, rolls, progress=None):
     """Touched-cell statistics of one field size for every partition."""
     areas = [p.areas() for p in partitions]
     grids = [_grid_for(p, fov) for p in partitions]
@@ -97,6 +97,8 @@ def _field_stats(partitions, fov, boresights, rolls):
                     c, a = _touched(p, pts, areas[i])
                     counts[i].append(c)
                     area[i].append(a)
+        if progress:
+            progress(min(CHUNK, len(ra) - lo), len(ra), f"{fov[0]:g}x{fov[1]:g} fields")
     omega = field_solid_angle(*fov)
     out = []
     for i in range(len(partitions)):
@@ -114,8 +116,10 @@ def _area_stats(partition):
 
 
 def compare_partitions(levels=range(1, 9), boresights=10_000, seed=0, fields=((8.0, 8.0), (15.0, 15.0)),
-                       with_healpix=None):
-    """The comparison as a JSON-ready dict: parameters, rows, and verdicts on seed 001's claims."""
+                       with_healpix=None, progress=None):
+    """The comparison as a JSON-ready dict: parameters, rows, and verdicts on seed 001's claims.
+
+    ``progress(done, total, stage)`` is told the fields done of each size."""
     if with_healpix is None:
         with_healpix = healpix_available()
     rng = np.random.Generator(np.random.PCG64(seed))
@@ -126,7 +130,7 @@ def compare_partitions(levels=range(1, 9), boresights=10_000, seed=0, fields=((8
     rows = [{"partition": p.name, "family": p.family, "cells": int(p.n_cells), "area": _area_stats(p)}
             for p in parts]
     for fov in fields:
-        for row, stats in zip(rows, _field_stats(parts, fov, (ra, dec), rolls)):
+        for row, stats in zip(rows, _field_stats(parts, fov, (ra, dec), rolls, progress)):
             row[f"{fov[0]:g}x{fov[1]:g}"] = stats
     result = {
         "parameters": {"levels": levels, "boresights": int(boresights), "seed": seed,

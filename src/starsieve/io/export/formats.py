@@ -1,8 +1,9 @@
 """Export a navigation catalog in the formats other tools read.
 
-Each writer returns ``{file name: bytes}``; the CLI writes them atomically.
-FITS needs astropy and Parquet pyarrow (optional extras); a missing one
-raises :class:`StarsieveError` saying what to install.
+:data:`FORMATS` maps each format name to its writer, the optional library it
+needs (checked before any work) and a line of help; each writer returns
+``{file name: bytes}`` and the CLI writes them atomically. A new format is a
+writer and one row.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import io
 import json
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,9 +20,12 @@ from ...errors import StarsieveError
 from ..outputs import catalog_csv_bytes, json_bytes
 from .image import image_bytes
 
-__all__ = ["FORMATS", "export_files", "read_export"]
+__all__ = ["FORMATS", "ExportFormat", "export_files", "read_export", "c_identifier"]
 
-FORMATS = ("csv", "json", "fits", "parquet", "binary", "c-header")
+_C_KEYWORDS = frozenset(
+    "auto break case char const continue default do double else enum extern float for goto if inline int long "
+    "register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while "
+    "_Bool _Complex _Imaginary bool true false NULL main".split())
 
 
 def _meta(catalog, sensor, provenance):
@@ -76,14 +81,18 @@ def _parquet(catalog, sensor, provenance):
     return buf.getvalue()
 
 
-def _c_name(stem):
-    name = re.sub(r"[^A-Za-z0-9_]", "_", stem)
-    return name if re.match(r"[A-Za-z_]", name) else "_" + name
+def c_identifier(stem):
+    """A C identifier for ``stem`` that is never a keyword or reserved: other characters become '_',
+    and a name that would start with a digit or '_', or be a keyword, gets the prefix ``ss_``."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", stem) or "image"
+    if not re.match(r"[A-Za-z]", name) or name in _C_KEYWORDS or name.upper() in _C_KEYWORDS:
+        name = "ss_" + name.lstrip("_")
+    return name
 
 
 def c_header_files(image, stem):
     """``stem.c`` and ``stem.h`` holding an image as a const uint8_t array and its length."""
-    name = _c_name(stem)
+    name = c_identifier(stem)
     guard = name.upper() + "_H"
     rows = [", ".join(f"0x{b:02x}" for b in image[i:i + 12]) for i in range(0, len(image), 12)]
     h = (f"/* starsieve catalog image ({len(image)} bytes); format: docs/image_format.md.\n"
@@ -97,36 +106,49 @@ def c_header_files(image, stem):
     return {f"{stem}.h": h.encode("ascii"), f"{stem}.c": c.encode("ascii")}
 
 
+def _image(catalog, sensor, provenance, level):
+    return image_bytes(catalog, sensor, level, provenance.get("sha256", ""), provenance.get("name", ""))
+
+
+@dataclass(frozen=True)
+class ExportFormat:
+    name: str
+    write: object  # callable(catalog, sensor, provenance, name, level) -> {file name: bytes}
+    needs: tuple  # (module, extra) of an optional library, or ()
+    help: str
+    uses_level: bool = False
+
+
+FORMATS = {f.name: f for f in (
+    ExportFormat("csv", lambda c, s, p, n, lv: {n: catalog_csv_bytes(c)}, (), "the catalog as CSV"),
+    ExportFormat("json", lambda c, s, p, n, lv: {n: _json(c, s, p)}, (), "columns and sensor as JSON"),
+    ExportFormat("fits", lambda c, s, p, n, lv: {n: _fits(c, s, p)}, ("astropy", "fits"), "a FITS binary table"),
+    ExportFormat("parquet", lambda c, s, p, n, lv: {n: _parquet(c, s, p)}, ("pyarrow", "parquet"),
+                 "a Parquet table with the sensor in its metadata"),
+    ExportFormat("binary", lambda c, s, p, n, lv: {n: _image(c, s, p, lv)}, (),
+                 "the on-board image (docs/image_format.md)", uses_level=True),
+    ExportFormat("c-header", lambda c, s, p, n, lv: c_header_files(_image(c, s, p, lv), n), (),
+                 "the image as PATH.c and PATH.h", uses_level=True),
+)}
+
+
 def export_files(fmt, catalog, sensor, provenance, name, level):
     """``{file name: bytes}`` for one format; ``name`` is the output file name (stem for c-header)."""
-    if fmt == "csv":
-        return {name: catalog_csv_bytes(catalog)}
-    if fmt == "json":
-        return {name: _json(catalog, sensor, provenance)}
-    if fmt == "fits":
-        return {name: _fits(catalog, sensor, provenance)}
-    if fmt == "parquet":
-        return {name: _parquet(catalog, sensor, provenance)}
-    image = image_bytes(catalog, sensor, level, provenance.get("sha256", ""), provenance.get("name", ""))
-    if fmt == "binary":
-        return {name: image}
-    if fmt == "c-header":
-        return c_header_files(image, name)
-    raise StarsieveError(f"format = {fmt!r} is not one of {', '.join(FORMATS)}")
+    try:
+        f = FORMATS[fmt]
+    except KeyError:
+        raise StarsieveError(f"format = {fmt!r} is not one of {', '.join(FORMATS)}") from None
+    return f.write(catalog, sensor, provenance, name, level)
 
 
 def read_export(fmt, data, path="<export>"):
-    """Read a csv, json, fits or parquet export back into a :class:`Catalog` (for round trips)."""
+    """Read a csv, json, fits or parquet export back into a :class:`Catalog` (for round trips).
+
+    A CSV export carries no epoch; it is read as J2000.0, the default build epoch."""
     if fmt == "csv":
-        import tempfile
-        from pathlib import Path
+        from ..readers.csvfile import read_csv_bytes
 
-        from ..readers.csvfile import read_csv
-
-        with tempfile.TemporaryDirectory() as d:
-            p = Path(d) / "catalog.csv"
-            p.write_bytes(data)
-            return read_csv(p)
+        return read_csv_bytes(data, path, epoch_yr=2000.0)
     if fmt == "json":
         doc = json.loads(data)
         cols = {k: np.array([np.nan if x is None else x for x in v]) for k, v in doc["columns"].items()}

@@ -32,6 +32,12 @@ def _align8(n):
     return (n + 7) // 8 * 8
 
 
+def _ascii_name(name):
+    """The source name as the header holds it: printable ASCII (others become '?'), NUL-padded to 32 bytes."""
+    raw = bytes(c if 0x20 <= c <= 0x7E else 0x3F for c in str(name).encode("ascii", "replace")[:32])
+    return raw.ljust(32, b"\0")
+
+
 def image_bytes(catalog, sensor, level, source_sha256="", source_name=""):
     """The image of a navigation catalog for ``sensor`` on the mesh at ``level``.
 
@@ -66,7 +72,7 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name=""):
                           off_stars, off_ids, 0, float(catalog.epoch_yr), sensor.fov_x_deg, sensor.fov_y_deg,
                           sensor.mag_limit, sensor.min_sep_deg, sensor.circumscribed_radius_deg,
                           sensor.stars_per_fov, sensor.min_stars, digest.ljust(32, b"\0")[:32],
-                          source_name.encode("ascii", "replace")[:32].ljust(32, b"\0"))
+                          _ascii_name(source_name))
     body = bytearray(size - 4)
     body[:HEADER_SIZE] = header
     body[off_cells:off_cells + 4 * (n_cells + 1)] = start.tobytes()
@@ -101,6 +107,7 @@ def decode_image(data):
         "id": np.frombuffer(data, "<u8", n, off_ids).astype(np.int64),
     }
     header = dict(header, source_sha256=header["source_sha256"].hex(),
+                  source_name=header["source_name"].decode("ascii", "backslashreplace"),
                   bytes_per_star=round((len(data) - HEADER_SIZE - 4) / max(n, 1), 2))
     return header, arrays
 

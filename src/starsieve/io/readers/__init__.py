@@ -1,13 +1,16 @@
-"""Catalog readers, one module per source format.
+"""Catalog readers, one module per source format, and the table that picks one.
 
-:func:`load_catalog` picks a reader from a name ('embedded', 'hipparcos',
-'bsc5') or a path (by its suffix and contents) and returns a validated
-:class:`~starsieve.catalog.Catalog`.
+:data:`READERS` maps a format name to its reader, the file names it claims
+and the options it takes; :func:`load_catalog` picks a reader from a name
+('embedded', 'hipparcos', 'bsc5', 'bigsky') or a path (by its suffix) and
+returns a validated :class:`~starsieve.catalog.Catalog`. Adding a format is a
+module and one row here.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 from ...errors import StarsieveError
@@ -17,19 +20,51 @@ from .embedded import read_embedded
 from .hipparcos import read_hipparcos
 from .parquet import read_parquet
 
-__all__ = ["load_catalog", "read_bsc5", "read_csv", "read_embedded", "read_hipparcos", "read_parquet"]
+__all__ = ["READERS", "Reader", "load_catalog", "read_bsc5", "read_csv", "read_embedded", "read_hipparcos",
+           "read_parquet", "NAMED_FILES"]
 
-_NAMED = {"hipparcos": "hip_main.dat.gz", "bsc5": "bsc5_xplanet.txt", "bigsky": "bigsky.0.4.0.stars.mag11.parquet"}
+
+@dataclass(frozen=True)
+class Reader:
+    """A catalog format: its reader, the file-name endings it claims and the options it accepts."""
+
+    name: str
+    read: object  # callable(path, **options) -> Catalog
+    suffixes: tuple
+    options: tuple  # of "columns", "ra_unit", "epoch_yr"
+    description: str
+
+
+READERS = {r.name: r for r in (
+    Reader("hipparcos", read_hipparcos, (".dat", ".dat.gz"), (), "Hipparcos hip_main.dat (CDS I/239), J1991.25"),
+    Reader("parquet", read_parquet, (".parquet",), ("columns", "epoch_yr"),
+           "Parquet with a column mapping (default: the Big Sky Tycho-2 file)"),
+    Reader("csv", read_csv, (".csv", ".csv.gz"), ("columns", "ra_unit", "epoch_yr"),
+           "CSV with a header and a column mapping"),
+    Reader("bsc5", read_bsc5, (), (), "Bright Star Catalogue 5 in xplanet's layout, J2000 (any other file)"),
+)}
+NAMED_FILES = {"hipparcos": "hip_main.dat.gz", "bsc5": "bsc5_xplanet.txt",
+               "bigsky": "bigsky.0.4.0.stars.mag11.parquet"}
+_FLAGS = {"columns": "--columns", "ra_unit": "--ra-unit", "epoch_yr": "--source-epoch"}
 
 
 def _resolve_named(name):
     """A named catalog's file, in $STARSIEVE_DATA or else ../shared/data."""
     base = Path(os.environ.get("STARSIEVE_DATA", Path.cwd().parent / "shared" / "data"))
-    path = base / _NAMED[name]
+    path = base / NAMED_FILES[name]
     if path.exists():
         return path
     raise StarsieveError(f"catalog {name!r}: {path} not found; set STARSIEVE_DATA to the folder holding "
-                         f"{_NAMED[name]} or pass its path")
+                         f"{NAMED_FILES[name]} or pass its path")
+
+
+def reader_for(path):
+    """The :class:`Reader` of a file, by its name's ending (BSC5 text for anything else)."""
+    name = Path(path).name.lower()
+    for r in READERS.values():
+        if r.suffixes and name.endswith(r.suffixes):
+            return r
+    return READERS["bsc5"]
 
 
 def load_catalog(spec=None, columns=None, ra_unit="deg", epoch_yr=None):
@@ -37,24 +72,28 @@ def load_catalog(spec=None, columns=None, ra_unit="deg", epoch_yr=None):
 
     ``spec``: None or 'embedded' (the packaged Hipparcos V <= 8 subset),
     'hipparcos', 'bsc5', 'bigsky' (looked up in $STARSIEVE_DATA, else
-    ../shared/data from the working directory), or a path:
-    ``*.dat``/``*.dat.gz`` Hipparcos, ``*.parquet`` Parquet, ``*.csv`` CSV,
-    other text files BSC5 (xplanet layout). ``columns``/``ra_unit``/``epoch_yr``
-    apply to CSV and Parquet.
+    ../shared/data from the working directory), or a path (see
+    :data:`READERS`). ``columns`` / ``ra_unit`` / ``epoch_yr`` (the epoch of
+    the file's positions) go to the readers that take them; giving one to a
+    reader that does not is an error.
     """
+    given = {"columns": columns or None, "ra_unit": None if ra_unit == "deg" else ra_unit, "epoch_yr": epoch_yr}
     if spec is None or spec == "embedded":
-        return read_embedded()
-    if spec in _NAMED:
+        reader, path = None, None
+    elif spec in NAMED_FILES:
         path = _resolve_named(spec)
+        reader = reader_for(path)
     else:
         path = Path(spec)
         if not path.exists():
-            raise StarsieveError(f"catalog {spec!r}: no such file (or name: embedded, {', '.join(_NAMED)})")
-    name = path.name.lower()
-    if name.endswith((".dat", ".dat.gz")):
-        return read_hipparcos(path)
-    if name.endswith(".parquet"):
-        return read_parquet(path, columns=columns, epoch_yr=epoch_yr)
-    if name.endswith((".csv", ".csv.gz")):
-        return read_csv(path, columns=columns, ra_unit=ra_unit, epoch_yr=2000.0 if epoch_yr is None else epoch_yr)
-    return read_bsc5(path)
+            raise StarsieveError(f"catalog {spec!r}: no such file (or name: embedded, {', '.join(NAMED_FILES)})")
+        reader = reader_for(path)
+    options = reader.options if reader else ()
+    extra = [_FLAGS[k] for k, v in given.items() if v is not None and k not in options]
+    if extra:
+        what = f"the {reader.name} reader" if reader else "the embedded catalog"
+        raise StarsieveError(f"{', '.join(extra)} does not apply to {what} (it applies to CSV and Parquet files)")
+    if reader is None:
+        return read_embedded()
+    kwargs = {k: v for k, v in given.items() if k in options and v is not None}
+    return reader.read(path, **kwargs)

@@ -1,13 +1,43 @@
-"""Opening catalog files: plain or gzip text, and their checksums."""
+"""What every text reader shares: opening plain or gzip files safely, bounded lines, numbers that
+must be finite and integers that must fit, and checksums.
+
+Policy (the same in every reader): a blank optional field is unknown; a value
+that does not parse, or that reads as NaN or infinity, is an error naming the
+file, line, field and value.
+"""
 
 from __future__ import annotations
 
 import gzip
 import hashlib
 import io
+import math
+import os
+import stat
 from pathlib import Path
 
-from ...errors import StarsieveError
+from ...errors import CatalogFormatError, StarsieveError
+
+__all__ = ["sha256_of", "open_text", "lines", "parse_number", "parse_int", "check_regular_file", "MAX_LINE",
+           "MAX_ID"]
+
+MAX_LINE = 1 << 16  # no catalog format here has a line near this long
+MAX_ID = 2 ** 63 - 1  # ids are stored as int64
+
+
+def check_regular_file(path):
+    """Refuse what is not a regular file (a directory, FIFO or device such as /dev/zero) before reading."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise StarsieveError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise StarsieveError(f"{path}: cannot read: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise StarsieveError(f"{path}: is {kind}; give a catalog file")
+    return path
 
 
 def sha256_of(path):
@@ -21,7 +51,7 @@ def sha256_of(path):
 
 def open_text(path):
     """Open ``path`` for reading text, decompressing gzip by its magic bytes."""
-    path = Path(path)
+    path = check_regular_file(path)
     try:
         with open(path, "rb") as f:
             magic = f.read(2)
@@ -30,3 +60,51 @@ def open_text(path):
     if magic == b"\x1f\x8b":
         return io.TextIOWrapper(gzip.open(path, "rb"), encoding="latin-1", newline="")
     return open(path, encoding="latin-1", newline="")
+
+
+def lines(f, path):
+    """(line number, line) of an open text file; a line longer than :data:`MAX_LINE` is an error."""
+    lineno = 0
+    while True:
+        line = f.readline(MAX_LINE + 1)
+        if not line:
+            return
+        lineno += 1
+        if len(line) > MAX_LINE:
+            raise CatalogFormatError(path, lineno, "record", line[:20] + "...",
+                                     f"line is longer than {MAX_LINE} characters; not a catalog file")
+        yield lineno, line
+
+
+def parse_number(text, path, line, field, blank=None, unit="line"):
+    """``text`` as a finite float; ``blank`` (if not None) for an empty field, else an error."""
+    s = text.strip()
+    if not s:
+        if blank is None:
+            raise CatalogFormatError(path, line, field, s, "required value is missing", unit=unit)
+        return blank
+    try:
+        x = float(s)
+    except ValueError:
+        raise CatalogFormatError(path, line, field, s, "not a number", unit=unit) from None
+    if not math.isfinite(x):
+        raise CatalogFormatError(path, line, field, s, "not a finite number", unit=unit)
+    return x
+
+
+def parse_int(text, path, line, field, lo=0, hi=MAX_ID, unit="line"):
+    """``text`` as an integer in [lo, hi] (digits, or a float with no fraction such as '12.0')."""
+    s = text.strip()
+    try:
+        v = int(s)
+    except ValueError:
+        try:
+            x = float(s)
+        except ValueError:
+            raise CatalogFormatError(path, line, field, s, "not an integer", unit=unit) from None
+        if not math.isfinite(x) or x != int(x):
+            raise CatalogFormatError(path, line, field, s, "not an integer", unit=unit) from None
+        v = int(x)
+    if not lo <= v <= hi:
+        raise CatalogFormatError(path, line, field, s, f"out of range [{lo}, {hi}]", unit=unit)
+    return v

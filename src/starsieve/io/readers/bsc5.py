@@ -11,7 +11,7 @@ import re
 
 from ...catalog import Catalog
 from ...errors import CatalogFormatError
-from ._text import open_text, sha256_of
+from ._text import lines, open_text, parse_int, parse_number, sha256_of
 
 __all__ = ["read_bsc5"]
 
@@ -23,7 +23,7 @@ def read_bsc5(path):
     """Read a BSC5 xplanet-layout file into a Catalog (id = HR number)."""
     ids, ra, dec, vmag, rows = [], [], [], [], []
     with open_text(path) as f:
-        for lineno, line in enumerate(f, start=1):
+        for lineno, line in lines(f, path):
             s = line.strip()
             if not s or s.startswith("#"):
                 continue
@@ -31,18 +31,10 @@ def read_bsc5(path):
             if not m:
                 raise CatalogFormatError(path, lineno, "record", s[:40],
                                          'expected: Dec(deg) RA(hours) Vmag "Name" HR HD SAO')
-            vals = []
-            for k, name in enumerate(_FIELDS):
-                try:
-                    vals.append(float(m.group(k + 1)))
-                except ValueError:
-                    raise CatalogFormatError(path, lineno, f"{k + 1} ({name})", m.group(k + 1),
-                                             "not a number") from None
+            vals = [parse_number(m.group(k + 1), path, lineno, f"{k + 1} ({name})")
+                    for k, name in enumerate(_FIELDS)]
             rest = m.group(5).split()
-            try:
-                hr = int(rest[0]) if rest else len(ids) + 1
-            except ValueError:
-                raise CatalogFormatError(path, lineno, "5 (HR)", rest[0], "not an integer") from None
+            hr = parse_int(rest[0], path, lineno, "5 (HR)", lo=1) if rest else len(ids) + 1
             if not 0.0 <= vals[1] < 24.0:
                 raise CatalogFormatError(path, lineno, "2 (RA)", m.group(2), "RA must lie in [0, 24) hours")
             ids.append(hr)

@@ -5,22 +5,25 @@ The first row is a header. ``columns`` maps starsieve's column names
 mapped are looked up as themselves, so the ``catalog.csv`` that ``starsieve
 build`` writes reads back without a mapping. Empty cells of optional columns
 are unknown values (NaN, or 0 for flags); required columns (RA, Dec, V) must
-be filled.
+be filled. A CSV file does not say the epoch of its positions: the caller
+gives it (``epoch_yr``, the CLI's ``--source-epoch``).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 
 import numpy as np
 
 from ...catalog import COLUMNS, REQUIRED, Catalog
 from ...errors import CatalogFormatError, StarsieveError
-from ._text import open_text, sha256_of
+from ._text import MAX_ID, lines, open_text, parse_int, parse_number, sha256_of
 
-__all__ = ["read_csv", "parse_column_mapping"]
+__all__ = ["read_csv", "read_csv_bytes", "parse_column_mapping"]
 
 _RA_UNITS = {"deg": 1.0, "hours": 15.0}
+_INT_RANGE = {"id": (0, MAX_ID), "var_flag": (0, 3), "mult_flag": (0, 1)}
 
 
 def parse_column_mapping(text):
@@ -29,46 +32,35 @@ def parse_column_mapping(text):
     for item in filter(None, (t.strip() for t in (text or "").split(","))):
         ours, sep, theirs = item.partition("=")
         if not sep or ours not in COLUMNS or not theirs:
-            raise StarsieveError(f"column mapping {item!r} is not NAME=HEADER with NAME one of {', '.join(COLUMNS)}")
+            raise StarsieveError(f"--columns: {item!r} is not NAME=HEADER with NAME one of {', '.join(COLUMNS)}")
         mapping[ours] = theirs
     return mapping
 
 
 def _convert(values, path, rows, header, name, required):
     dtype, fill = COLUMNS[name]
-    out = np.empty(len(values), dtype=np.float64)
-    for i, s in enumerate(values):
-        s = s.strip()
-        if not s:
-            if required:
-                raise CatalogFormatError(path, rows[i], header, s, "required value is missing")
-            out[i] = np.nan if dtype == np.float64 else fill
-            continue
-        try:
-            out[i] = float(s)
-        except ValueError:
-            raise CatalogFormatError(path, rows[i], header, s, "not a number") from None
-        if dtype != np.float64 and out[i] != int(out[i]):
-            raise CatalogFormatError(path, rows[i], header, s, "not an integer")
-    return out
+    if dtype != np.float64:
+        lo, hi = _INT_RANGE[name]
+        return np.array([parse_int(s, path, rows[i], header, lo, hi) if s.strip() or required else fill
+                         for i, s in enumerate(values)], dtype=dtype)
+    blank = None if required else np.nan
+    return np.array([parse_number(s, path, rows[i], header, blank=blank) for i, s in enumerate(values)],
+                    dtype=np.float64)
 
 
-def read_csv(path, columns=None, ra_unit="deg", epoch_yr=2000.0, source=None):
-    """Read a CSV catalog.
-
-    ``ra_unit`` is 'deg' or 'hours' (Dec is always degrees). ``epoch_yr`` is
-    the Julian epoch of the positions. Raises :class:`CatalogFormatError`
-    naming line, column and value for any value that does not parse.
-    """
+def _read(f, path, columns, ra_unit, epoch_yr, source, sha256):
     if ra_unit not in _RA_UNITS:
         raise StarsieveError(f"ra_unit = {ra_unit!r} is not one of {', '.join(_RA_UNITS)}")
+    if epoch_yr is None:
+        raise StarsieveError(f"{path}: a CSV file does not give the epoch of its positions; say it with "
+                             "--source-epoch (Julian years, e.g. 2000.0 or 1991.25)")
     mapping = dict(columns or {})
-    with open_text(path) as f:
-        reader = csv.reader(f)
+    reader = csv.reader(line for _, line in lines(f, path))
+    try:
         try:
             header = [h.strip() for h in next(reader)]
         except StopIteration:
-            raise CatalogFormatError(path, 1, "header", "", "file is empty") from None
+            raise CatalogFormatError(path, 1, "header", "", "the file is empty: no header, no stars") from None
         records, rows = [], []
         for row in reader:
             if not row or (len(row) == 1 and not row[0].strip()):
@@ -78,14 +70,17 @@ def read_csv(path, columns=None, ra_unit="deg", epoch_yr=2000.0, source=None):
                                          f"has {len(row)} fields, the header has {len(header)}")
             records.append(row)
             rows.append(reader.line_num)
-    where = {name: header.index(mapping.get(name, name)) for name in COLUMNS if mapping.get(name, name) in header}
+    except csv.Error as exc:
+        raise CatalogFormatError(path, reader.line_num, "record", "", f"not CSV ({exc})") from None
     for name, theirs in mapping.items():
         if theirs not in header:
-            raise CatalogFormatError(path, 1, "header", theirs, f"column for {name} not found in the header")
+            raise CatalogFormatError(path, 1, "header", theirs,
+                                     f"no column {theirs!r} for {name}; the header has: {', '.join(header)[:80]}")
+    where = {name: header.index(mapping.get(name, name)) for name in COLUMNS if mapping.get(name, name) in header}
     for name in REQUIRED:
         if name not in where:
             raise CatalogFormatError(path, 1, "header", ",".join(header)[:60],
-                                     f"no column for {name}; map one with {name}=HEADER")
+                                     f"no column for {name}; name one with --columns {name}=HEADER")
     data = {}
     for name, j in where.items():
         values = [r[j] for r in records]
@@ -93,4 +88,23 @@ def read_csv(path, columns=None, ra_unit="deg", epoch_yr=2000.0, source=None):
     if "ra_deg" in data:
         data["ra_deg"] = data["ra_deg"] * _RA_UNITS[ra_unit]
     return Catalog.from_columns(path, rows=rows, epoch_yr=float(epoch_yr), source=source or f"CSV: {path}",
-                                source_sha256=sha256_of(path), **data)
+                                source_sha256=sha256, **data)
+
+
+def read_csv(path, columns=None, ra_unit="deg", epoch_yr=None, source=None):
+    """Read a CSV catalog whose positions are at Julian epoch ``epoch_yr`` (required).
+
+    ``ra_unit`` is 'deg' or 'hours' (Dec is always degrees). Raises
+    :class:`CatalogFormatError` naming line, column and value for any value
+    that does not parse or is not finite, :class:`StarsieveError` without an epoch.
+    """
+    with open_text(path) as f:
+        return _read(f, path, columns, ra_unit, epoch_yr, source, sha256_of(path))
+
+
+def read_csv_bytes(data, path, epoch_yr, source=None):
+    """Read CSV held in memory (``path`` names it in messages), e.g. a verified build's catalog.csv."""
+    import hashlib
+
+    f = io.StringIO(data.decode("latin-1"), newline="")
+    return _read(f, path, None, "deg", epoch_yr, source or f"CSV: {path}", hashlib.sha256(data).hexdigest())

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...catalog import Catalog
 from ...errors import CatalogFormatError
-from ._text import open_text, sha256_of
+from ._text import lines, open_text, parse_int, parse_number, sha256_of
 
 __all__ = ["read_hipparcos", "HIPPARCOS_EPOCH_YR"]
 
@@ -20,31 +20,25 @@ _F = {1: "HIP", 5: "Vmag", 6: "VarFlag", 8: "RAdeg", 9: "DEdeg", 11: "Plx", 12: 
       37: "B-V", 59: "MultFlag"}
 
 
-def _num(text, path, lineno, k, blank=np.nan):
-    s = text.strip()
-    if not s:
-        return blank
-    try:
-        return float(s)
-    except ValueError:
-        raise CatalogFormatError(path, lineno, f"H{k} ({_F[k]})", s, "not a number") from None
-
-
 def read_hipparcos(path):
     """Read ``hip_main.dat`` (plain or gzip) into a Catalog at epoch J1991.25.
 
     Entries without an astrometric solution (blank H8/H9; 263 in the
     catalogue) or without a V magnitude (blank H5; one entry) are documented
     gaps: they are skipped and counted in ``Catalog.notes``. Anything else
-    that does not parse raises :class:`CatalogFormatError` naming line, field
-    and value.
+    that does not parse, or reads as NaN or infinity, raises
+    :class:`CatalogFormatError` naming line, field and value.
     """
     cols = {k: [] for k in ("id", "vmag", "var", "ra", "dec", "plx", "pmra", "pmde", "bv", "mult")}
     rows = []
     no_astrometry, no_vmag = [], []
+
+    def num(h, lineno, k, blank=np.nan):
+        return parse_number(h[k], path, lineno, f"H{k} ({_F[k]})", blank=blank)
+
     try:
         with open_text(path) as f:
-            for lineno, line in enumerate(f, start=1):
+            for lineno, line in lines(f, path):
                 if not line.strip():
                     continue
                 h = line.rstrip("\r\n").split("|")
@@ -52,25 +46,25 @@ def read_hipparcos(path):
                     raise CatalogFormatError(path, lineno, "record", line[:40],
                                              f"expected {N_FIELDS} '|'-separated fields starting with 'H', "
                                              f"found {len(h)}")
-                hip = _num(h[1], path, lineno, 1)
-                if not np.isfinite(hip) or hip != int(hip):
-                    raise CatalogFormatError(path, lineno, "H1 (HIP)", h[1].strip(), "not an integer")
+                hip = parse_int(h[1], path, lineno, "H1 (HIP)", lo=1)
                 if not h[8].strip() or not h[9].strip():
-                    no_astrometry.append(int(hip))
+                    no_astrometry.append(hip)
                     continue
-                vmag = _num(h[5], path, lineno, 5)
-                if not np.isfinite(vmag):
-                    no_vmag.append(int(hip))
+                if not h[5].strip():
+                    no_vmag.append(hip)
                     continue
-                cols["id"].append(int(hip))
-                cols["vmag"].append(vmag)
-                cols["ra"].append(_num(h[8], path, lineno, 8))
-                cols["dec"].append(_num(h[9], path, lineno, 9))
-                cols["plx"].append(_num(h[11], path, lineno, 11))
-                cols["pmra"].append(_num(h[12], path, lineno, 12))
-                cols["pmde"].append(_num(h[13], path, lineno, 13))
-                cols["bv"].append(_num(h[37], path, lineno, 37))
-                cols["var"].append(int(_num(h[6], path, lineno, 6, blank=0.0)))
+                var = h[6].strip()
+                if var not in ("", "1", "2", "3"):
+                    raise CatalogFormatError(path, lineno, "H6 (VarFlag)", var, "must be blank, 1, 2 or 3")
+                cols["id"].append(hip)
+                cols["vmag"].append(num(h, lineno, 5, blank=None))
+                cols["ra"].append(num(h, lineno, 8, blank=None))
+                cols["dec"].append(num(h, lineno, 9, blank=None))
+                cols["plx"].append(num(h, lineno, 11))
+                cols["pmra"].append(num(h, lineno, 12))
+                cols["pmde"].append(num(h, lineno, 13))
+                cols["bv"].append(num(h, lineno, 37))
+                cols["var"].append(int(var or 0))
                 cols["mult"].append(1 if h[59].strip() else 0)
                 rows.append(lineno)
     except (OSError, EOFError, zlib.error, gzip.BadGzipFile) as exc:

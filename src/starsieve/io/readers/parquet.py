@@ -6,15 +6,18 @@ V 11, J2000): ``ra_degrees``, ``dec_degrees``, ``magnitude``, ``bv``,
 Ids are the Tycho id packed as 10^10 + TYC1 * 10^6 + TYC2 * 10 + TYC3, or
 the HIP number for entries without a Tycho id (the offset keeps the two
 ranges apart). The file repeats some Tycho ids; they are counted in the notes.
+Bad values are reported by row (1-based), Parquet having no lines.
 """
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 
 from ...catalog import Catalog
 from ...errors import CatalogFormatError, StarsieveError
-from ._text import sha256_of
+from ._text import check_regular_file, sha256_of
 
 __all__ = ["read_parquet", "BIGSKY_COLUMNS"]
 
@@ -23,56 +26,91 @@ BIGSKY_COLUMNS = {
     "pm_ra_mas_per_yr": "ra_mas_per_year", "pm_dec_mas_per_yr": "dec_mas_per_year", "parallax_mas": "parallax_mas",
 }
 TYCHO_ID_OFFSET = 10**10
+_TYC = re.compile(r"^(\d{1,4})-(\d{1,5})-(\d)$")
 
 
-def _tycho_ids(tyc):
-    """'TYC1-TYC2-TYC3' strings -> packed int64 ids."""
-    parts = np.array([t.split("-") for t in tyc], dtype=np.int64).reshape(-1, 3)
-    return TYCHO_ID_OFFSET + parts[:, 0] * 10**6 + parts[:, 1] * 10 + parts[:, 2]
+def _floats(table, name, path):
+    """A column as float64; the first value that is not a number is an error naming its row."""
+    col = table.column(name)
+    try:
+        return col.to_numpy(zero_copy_only=False).astype(np.float64)
+    except (TypeError, ValueError):
+        pass
+    for i, v in enumerate(col.to_pylist()):
+        try:
+            float(v if v is not None else "nan")
+        except (TypeError, ValueError):
+            raise CatalogFormatError(path, i + 1, name, v, "not a number", unit="row") from None
+    raise CatalogFormatError(path, None, name, str(col.type), "is not a numeric column")
+
+
+def _tycho_ids(tyc, path):
+    """'TYC1-TYC2-TYC3' strings (None where absent) -> packed int64 ids (0 where absent)."""
+    ids = np.zeros(len(tyc), dtype=np.int64)
+    for i, t in enumerate(tyc):
+        if t is None:
+            continue
+        m = _TYC.match(str(t))
+        if not m:
+            raise CatalogFormatError(path, i + 1, "tyc_id", t, "not a Tycho id TYC1-TYC2-TYC3", unit="row")
+        ids[i] = TYCHO_ID_OFFSET + int(m.group(1)) * 10**6 + int(m.group(2)) * 10 + int(m.group(3))
+    return ids
 
 
 def read_parquet(path, columns=None, epoch_yr=None):
-    """Read a Parquet catalog; ``columns`` maps starsieve names to the file's."""
+    """Read a Parquet catalog; ``columns`` maps starsieve names to the file's.
+
+    The epoch is ``epoch_yr`` if given, else the file's single ``epoch_year``
+    value; a file with neither is an error (say it with ``--source-epoch``).
+    """
     try:
         import pyarrow.parquet as pq
     except ImportError:
         raise StarsieveError("reading Parquet needs pyarrow: pip install 'starsieve[parquet]'") from None
+    check_regular_file(path)
     mapping = dict(BIGSKY_COLUMNS)
     mapping.update(columns or {})
     try:
         table = pq.read_table(path)
     except Exception as exc:  # pyarrow raises several unrelated types for bad files
         raise CatalogFormatError(path, None, "file", "", f"is not a readable Parquet file ({exc})") from None
+    if table.num_rows == 0:
+        raise CatalogFormatError(path, None, "file", "", "has no rows: no stars")
     names = set(table.column_names)
     data = {}
     for ours, theirs in mapping.items():
         if theirs in names:
-            data[ours] = table.column(theirs).to_numpy(zero_copy_only=False).astype(np.float64)
+            data[ours] = _floats(table, theirs, path)
         elif ours in ("ra_deg", "dec_deg", "vmag"):
-            raise CatalogFormatError(path, None, theirs, None, f"column for {ours} not found")
+            raise CatalogFormatError(path, None, theirs, None, f"no column {theirs!r} for {ours}; the file has: "
+                                     f"{', '.join(table.column_names)[:80]}")
+    if "id" in data:
+        ids = data.pop("id")
+        bad = np.flatnonzero(~np.isfinite(ids) | (ids < 0) | (ids > 2**62) | (ids != np.round(ids)))
+        if bad.size:
+            raise CatalogFormatError(path, int(bad[0]) + 1, mapping["id"], ids[bad[0]], "not an id", unit="row")
+        data["id"] = ids.astype(np.int64)
     notes = []
-    if "id" not in (columns or {}) and "tyc_id" in names:
-        tyc = np.array(table.column("tyc_id").to_pylist(), dtype=object)
-        has = tyc != None  # noqa: E711 (elementwise)
-        ids = np.zeros(table.num_rows, dtype=np.int64)
-        ids[has] = _tycho_ids(tyc[has])
-        if "hip" in names and not has.all():
-            hip = table.column("hip").to_numpy(zero_copy_only=False)[~has]
-            ids[~has] = np.nan_to_num(hip).astype(np.int64)
+    if "id" not in data and "tyc_id" in names:
+        ids = _tycho_ids(table.column("tyc_id").to_pylist(), path)
+        absent = ids == 0
+        if "hip" in names and absent.any():
+            hip = _floats(table, "hip", path)[absent]
+            ids[absent] = np.where(np.isfinite(hip) & (hip > 0) & (hip < TYCHO_ID_OFFSET), hip, 0).astype(np.int64)
         data["id"] = ids
         repeated = ids.size - np.unique(ids).size
         if repeated:
             notes.append({"kind": "repeated_ids", "count": int(repeated),
                           "message": f"{repeated} entries repeat another entry's id (kept as separate stars)"})
     if epoch_yr is None:
-        epoch_yr = 2000.0
-        if "epoch_year" in names:
-            epochs = np.unique(table.column("epoch_year").to_numpy(zero_copy_only=False))
-            if epochs.size != 1:
-                raise CatalogFormatError(path, None, "epoch_year", list(epochs[:3]),
-                                         "mixed epochs; propagate the file to one epoch first")
-            epoch_yr = float(epochs[0])
-    # Parquet has no lines: a bad value is reported by its row (1-based) as the "line".
-    return Catalog.from_columns(path, rows=np.arange(1, table.num_rows + 1), epoch_yr=float(epoch_yr),
-                                source=f"Parquet: {path}", source_sha256=sha256_of(path), notes=tuple(notes),
-                                **data)
+        if "epoch_year" not in names:
+            raise StarsieveError(f"{path}: no epoch_year column; say the epoch of its positions with "
+                                 "--source-epoch (Julian years)")
+        epochs = np.unique(_floats(table, "epoch_year", path))
+        if epochs.size != 1:
+            raise CatalogFormatError(path, None, "epoch_year", [float(e) for e in epochs[:3]],
+                                     "mixed epochs; propagate the file to one epoch first")
+        epoch_yr = float(epochs[0])
+    return Catalog.from_columns(path, rows=np.arange(1, table.num_rows + 1), row_unit="row",
+                                epoch_yr=float(epoch_yr), source=f"Parquet: {path}", source_sha256=sha256_of(path),
+                                notes=tuple(notes), **data)

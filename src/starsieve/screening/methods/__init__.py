@@ -1,7 +1,10 @@
-"""Ways to choose the navigation stars from the screened base catalog (steps 1-2).
+"""Ways to choose the navigation stars from the screened base catalog (steps 1-2), in one table.
 
 ``mc`` is seed 000's step 3; the others are its alternatives, compared side
-by side by :mod:`starsieve.evaluation.compare`:
+by side by :mod:`starsieve.evaluation.compare`. :data:`METHODS` maps each
+name to its function and the options it takes (name, type, default, help);
+the CLI's ``--method-option KEY=VALUE`` and :func:`select` both read it, so a
+new method is one module and one row.
 
 ``magnitude``     the base catalog itself (limit and close pairs only)
 ``mc``            N_B brightest per circumscribed field over M random boresights
@@ -13,35 +16,149 @@ by side by :mod:`starsieve.evaluation.compare`:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ...errors import ParameterError
 from ..steps.brightest_per_fov import brightest_per_fov
 from ..steps.result import StepResult
 
-__all__ = ["METHODS", "select"]
+__all__ = ["METHODS", "Method", "Option", "select", "parse_method_options"]
 
-METHODS = ("magnitude", "mc", "exact", "lattice", "equal-area", "greedy-cover")
+
+@dataclass(frozen=True)
+class Option:
+    """One option of a method: its type (float, int or a tuple of choices), default, help and bounds."""
+
+    name: str
+    kind: object
+    default: object
+    help: str
+    lo: float | None = None
+    hi: float | None = None
+
+    def parse(self, text, method):
+        where = f"--method-option {self.name}={text}"
+        if isinstance(self.kind, tuple):
+            if text not in self.kind:
+                raise ParameterError(f"{where}: {self.name} of {method} is one of {', '.join(self.kind)}")
+            return text
+        try:
+            value = self.kind(text)
+        except ValueError:
+            raise ParameterError(f"{where}: {self.name} of {method} must be a {self.kind.__name__}") from None
+        return self.check(value, where, method)
+
+    def check(self, value, where, method):
+        import math
+
+        if isinstance(self.kind, tuple):
+            if value not in self.kind:
+                raise ParameterError(f"{where}: {self.name} of {method} is one of {', '.join(self.kind)}")
+            return value
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or \
+                (self.lo is not None and value < self.lo) or (self.hi is not None and value > self.hi):
+            raise ParameterError(f"{where}: {self.name} of {method} = {value!r} is out of range "
+                                 f"[{self.lo}, {self.hi}]")
+        return self.kind(value)
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str
+    run: object  # callable(base, sensor, ra_deg, dec_deg, progress, **options) -> StepResult
+    options: tuple
+    summary: str
+    uses_samples: bool = False
+
+
+def _mc(base, sensor, ra, dec, progress):
+    return brightest_per_fov(base, sensor, ra, dec, progress=progress)
+
+
+def _magnitude(base, sensor, ra, dec, progress):
+    return StepResult("magnitude_only", base, {"input": len(base), "kept": len(base)})
+
+
+def _exact(base, sensor, ra, dec, progress):
+    from .exact import exact_selection
+
+    return exact_selection(base, sensor, progress=progress)
+
+
+def _lattice(base, sensor, ra, dec, progress, **opts):
+    from .lattice import lattice_selection
+
+    return lattice_selection(base, sensor, **opts)
+
+
+def _equal_area(base, sensor, ra, dec, progress, **opts):
+    from .equal_area import equal_area_selection
+
+    return equal_area_selection(base, sensor, **opts)
+
+
+def _greedy_cover(base, sensor, ra, dec, progress, **opts):
+    from .greedy_cover import greedy_cover_selection
+
+    return greedy_cover_selection(base, sensor, progress=progress, **opts)
+
+
+METHODS = {m.name: m for m in (
+    Method("magnitude", _magnitude, (), "the base catalog (limit and close pairs only)"),
+    Method("mc", _mc, (), "N_B brightest per circumscribed field over --samples random boresights (the paper's)",
+           uses_samples=True),
+    Method("exact", _exact, (), "the limit of mc as the samples grow, without sampling"),
+    Method("lattice", _lattice, (
+        Option("spacing_deg", float, None, "spacing of the lattice of field centres, deg (default: field / 4)",
+               0.05, 30.0),), "N_B brightest per field on a Fibonacci lattice of centres"),
+    Method("equal-area", _equal_area, (
+        Option("nside", int, None, "HEALPix nside (default: cells about half the field across)", 1, 1024),
+        Option("per_cell", int, None, "stars kept per cell (default: N_B per field on average)", 1, 10000)),
+        "the n brightest per HEALPix cell (needs healpy)"),
+    Method("greedy-cover", _greedy_cover, (
+        Option("min_stars", int, None, "stars every covered field needs (default: --min-stars)", 1, 1000),
+        Option("shape", ("rectangle", "inscribed"), "rectangle", "fields to cover: the true field at the grid's "
+               "rolls, or the inscribed circle"),
+        Option("tolerance_deg", float, 2.0, "spacing of the boresight grid, deg", 0.1, 30.0),
+        Option("roll_step_deg", float, 15.0, "roll step of the grid, deg", 0.5, 90.0)),
+        "brightest-first greedy multicover of a grid of fields, with its LP lower bound"),
+)}
+
+
+def parse_method_options(method, items):
+    """``['min_stars=5', 'shape=inscribed']`` -> {'min_stars': 5, 'shape': 'inscribed'} for ``method``."""
+    m = _method(method)
+    known = {o.name: o for o in m.options}
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ParameterError(f"--method-option {item!r} is not KEY=VALUE")
+        if key not in known:
+            names = ", ".join(known) or "none"
+            raise ParameterError(f"--method-option {item!r}: {method} has no option {key!r} (its options: {names})")
+        out[key] = known[key].parse(value, method)
+    return out
+
+
+def _method(name):
+    try:
+        return METHODS[name]
+    except (KeyError, TypeError):
+        raise ParameterError(f"method = {name!r} is not one of {', '.join(METHODS)}") from None
 
 
 def select(method, base, sensor, ra_deg=None, dec_deg=None, progress=None, **options):
-    """Step 3 by ``method`` on the base catalog; ``ra_deg``/``dec_deg`` are mc's boresights."""
-    if method == "mc":
-        return brightest_per_fov(base, sensor, ra_deg, dec_deg, progress=progress)
-    if method == "magnitude":
-        return StepResult("magnitude_only", base, {"input": len(base), "kept": len(base)})
-    if method == "exact":
-        from .exact import exact_selection
+    """Step 3 by ``method`` on the base catalog; ``ra_deg``/``dec_deg`` are mc's boresights.
 
-        return exact_selection(base, sensor)
-    if method == "lattice":
-        from .lattice import lattice_selection
-
-        return lattice_selection(base, sensor, **options)
-    if method == "equal-area":
-        from .equal_area import equal_area_selection
-
-        return equal_area_selection(base, sensor, **options)
-    if method == "greedy-cover":
-        from .greedy_cover import greedy_cover_selection
-
-        return greedy_cover_selection(base, sensor, **options)
-    raise ParameterError(f"method = {method!r} is not one of {', '.join(METHODS)}")
+    ``options`` are the method's (:data:`METHODS`); unknown or out-of-range
+    ones raise :class:`ParameterError`.
+    """
+    m = _method(method)
+    known = {o.name: o for o in m.options}
+    for key, value in options.items():
+        if key not in known:
+            raise ParameterError(f"method {method} has no option {key!r} (its options: {', '.join(known) or 'none'})")
+        if value is not None:
+            known[key].check(value, f"option {key}", method)
+    return m.run(base, sensor, ra_deg, dec_deg, progress, **options)

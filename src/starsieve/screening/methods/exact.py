@@ -90,8 +90,8 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None):
                     if counts.size and counts.min() < n_best:
                         chosen[s] = True
                         break
-        if progress is not None and s % 256 == 255:
-            progress(256)
+        if progress is not None and (s % 256 == 255 or s == n - 1):
+            progress(s % 256 + 1, n, "exact selection: stars")
     return chosen
 
 

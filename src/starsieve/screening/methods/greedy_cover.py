@@ -15,7 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..steps.result import StepResult
-from ...evaluation.true_field import lattice_for_spacing, rectangle_members, roll_span
+from ...sky.fields import field_members, roll_span
+from ...sky.geometry import lattice_for_spacing
 
 __all__ = ["covering_fields", "greedy_cover", "lp_lower_bound", "greedy_cover_selection"]
 
@@ -28,7 +29,7 @@ def covering_fields(catalog, sensor, tolerance_deg=2.0, roll_step_deg=15.0, shap
         ra, dec, roll = np.repeat(ra, rolls.size), np.repeat(dec, rolls.size), np.tile(rolls, ra.size)
     else:
         roll = np.zeros(ra.size)
-    owner, star = rectangle_members(catalog, sensor, ra, dec, roll, shape=shape)
+    owner, star = field_members(catalog, sensor, ra, dec, roll, shape=shape)
     return owner, star, ra.size
 
 
@@ -62,14 +63,20 @@ def lp_lower_bound(owner, star, n_fields, n_stars, k):
 
 
 def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, roll_step_deg=15.0,
-                           shape="rectangle", lower_bound=True):
-    """Greedy multicover of the grid of fields (see module doc), with the LP bound in the record."""
+                           shape="rectangle", lower_bound=True, progress=None):
+    """Greedy multicover of the grid of fields (see module doc), with the LP bound in the record.
+
+    ``progress(done, total, stage)`` is told each of the three stages: fields, cover, LP bound.
+    """
     k = min_stars or sensor.min_stars
+    tick = (lambda: progress(1, 3, "greedy cover: fields, cover, LP bound")) if progress else (lambda: None)
     owner, star, n_fields = covering_fields(catalog, sensor, tolerance_deg, roll_step_deg, shape)
+    tick()
     rank = np.empty(len(catalog), np.int64)
     rank[np.lexsort((np.arange(len(catalog)), catalog.vmag))] = np.arange(len(catalog))
     kept_mask = greedy_cover(owner, star, n_fields, len(catalog), rank, k)
     kept = catalog.take(np.flatnonzero(kept_mask))
+    tick()
     record = {"min_stars": k, "shape": shape, "tolerance_deg": tolerance_deg,
               "roll_step_deg": roll_step_deg if shape == "rectangle" else None, "fields": int(n_fields),
               "input": len(catalog), "kept": len(kept)}
@@ -77,4 +84,5 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
         lb = lp_lower_bound(owner, star, n_fields, len(catalog), k)
         record["lp_lower_bound"] = None if lb is None else round(lb, 3)
         record["gap_to_lp"] = None if lb is None else round(len(kept) / lb - 1.0, 4)
+    tick()
     return StepResult("greedy_cover", kept, record)

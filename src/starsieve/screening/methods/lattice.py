@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...evaluation.fields import FieldIndex
+from ...sky.fields import FieldIndex
 from ..steps.result import StepResult
-from ...evaluation.true_field import lattice_for_spacing
+from ...sky.geometry import lattice_for_spacing
 
 __all__ = ["lattice_selection"]
 

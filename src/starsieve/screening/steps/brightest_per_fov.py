@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...evaluation.fields import FieldIndex
+from ...sky.fields import FieldIndex
 from .result import StepResult
 
 CHUNK = 65536
@@ -19,7 +19,7 @@ def brightest_per_fov(catalog, sensor, ra_deg, dec_deg, progress=None):
     """Union of the brightest ``sensor.stars_per_fov`` per circumscribed field.
 
     ``ra_deg``/``dec_deg`` are the boresights. ``progress`` is an optional
-    callable receiving the number of boresights done in each chunk.
+    callable ``progress(done, total, stage)`` told the boresights done in each chunk.
     Returns the step result; the record counts the boresights and how many
     fields held fewer than N_B stars.
     """
@@ -36,7 +36,7 @@ def brightest_per_fov(catalog, sensor, ra_deg, dec_deg, progress=None):
         below += int(np.count_nonzero(counts < sensor.min_stars))
         fewest = min(fewest, int(counts.min())) if counts.size else fewest
         if progress is not None:
-            progress(hi - lo)
+            progress(hi - lo, len(ra_deg), "boresights")
     kept = catalog.take(np.flatnonzero(chosen))
     # A field's N brightest all join the result, so a sampled field holds
     # min(N, its stars here) or more of the result, and exactly its stars

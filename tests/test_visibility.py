@@ -3,7 +3,7 @@ import pytest
 
 from starsieve import Sensor
 from starsieve.sky.geometry import angular_separation_deg, in_rectangle, radec_to_unit, sensor_axes
-from starsieve.evaluation.statistics import field_counts, pair_database, stars_around, summarize_counts
+from starsieve.evaluation.visibility import field_counts, pair_database, stars_around, summarize_counts
 
 from conftest import sky
 

@@ -1,0 +1,93 @@
+"""Field-of-view queries: every "which stars does this field see" goes through here.
+
+:func:`field_members` is the one implementation of a field's stars for a
+sensor: its circumscribed circle, inscribed circle or true Fx x Fy rectangle
+at a roll. Counts, coverage maps, searches and covers are all built on it.
+
+:class:`FieldIndex` answers cone queries over a fixed set of stars, one
+boresight or many at once, on the seed-001 mesh index of the C core
+(:class:`starsieve.sky.mesh.MeshIndex`). The screening steps and the
+evaluation use only this module.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import in_rectangle, sensor_axes
+from .mesh import MeshIndex
+
+__all__ = ["FieldIndex", "field_members", "roll_span", "SHAPES"]
+
+SHAPES = ("circumscribed", "inscribed", "rectangle")
+
+
+class FieldIndex:
+    """Cone queries over stars given by RA/Dec (degrees).
+
+    Indices returned refer to the arrays passed in. ``vmag`` orders
+    :meth:`brightest_batch`; ties go to the lower input index.
+    ``radius_deg`` is the radius most queries will use (it picks the mesh level).
+    """
+
+    def __init__(self, ra_deg, dec_deg, vmag=None, radius_deg=10.5468):
+        self.n = len(ra_deg)
+        self._index = MeshIndex(ra_deg, dec_deg, vmag, level="auto", radius_deg=radius_deg)
+
+    def cone_batch(self, ra_deg, dec_deg, radius_deg):
+        """Stars within ``radius_deg`` of each centre: (offsets, indices).
+
+        Cone k's stars are ``indices[offsets[k]:offsets[k+1]]``, sorted ascending.
+        """
+        return self._index.cone_batch(ra_deg, dec_deg, radius_deg)
+
+    def count_batch(self, ra_deg, dec_deg, radius_deg):
+        """Number of stars within ``radius_deg`` of each centre (int64 array)."""
+        return self._index.count_batch(ra_deg, dec_deg, radius_deg)
+
+    def brightest_batch(self, ra_deg, dec_deg, radius_deg, n):
+        """The ``n`` brightest stars of each cone, brightest first: (offsets, indices)."""
+        return self._index.brightest_batch(ra_deg, dec_deg, radius_deg, n)
+
+    def brightest_union(self, ra_deg, dec_deg, radius_deg, n, chosen=None):
+        """Mark the ``n`` brightest stars of every cone: (chosen bool array, min(n, stars in cone))."""
+        return self._index.brightest_union(ra_deg, dec_deg, radius_deg, n, chosen)
+
+
+def roll_span(sensor):
+    """Roll range that covers every attitude of the field: 90 deg for a square, else 180."""
+    return 90.0 if sensor.fov_x_deg == sensor.fov_y_deg else 180.0
+
+
+def field_members(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectangle", index=None, chunk=50_000):
+    """(attitude, star) index pairs of the stars inside each field, grouped by attitude.
+
+    ``shape`` is 'circumscribed', 'inscribed' or 'rectangle' (the true field
+    at ``roll_deg``; for a circular sensor, its circle). ``index`` may be a
+    :class:`FieldIndex` over ``catalog`` built for the circumscribed radius.
+    Star indices ascend within an attitude.
+    """
+    if shape not in SHAPES:
+        raise ValueError(f"shape = {shape!r} is not one of {', '.join(SHAPES)}")
+    ra_deg = np.asarray(ra_deg, dtype=np.float64)
+    dec_deg = np.asarray(dec_deg, dtype=np.float64)
+    r = sensor.inscribed_radius_deg if shape == "inscribed" else sensor.circumscribed_radius_deg
+    index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
+    rect = shape == "rectangle" and sensor.shape != "circle"
+    if rect:
+        roll_deg = np.broadcast_to(np.asarray(roll_deg, dtype=np.float64), ra_deg.shape)
+        xyz = catalog.unit_vectors()
+    owners, stars = [], []
+    for lo in range(0, len(ra_deg), chunk):
+        sl = slice(lo, lo + chunk)
+        offsets, idx = index.cone_batch(ra_deg[sl], dec_deg[sl], r)
+        owner = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))
+        if rect:
+            b, u, v = sensor_axes(ra_deg[sl], dec_deg[sl], roll_deg[sl])
+            keep = in_rectangle(xyz[idx], b[owner], u[owner], v[owner], sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)
+            owner, idx = owner[keep], idx[keep]
+        owners.append(owner + lo)
+        stars.append(idx)
+    if not owners:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(owners), np.concatenate(stars)
