@@ -1,3 +1,4 @@
+import os
 import re
 import shutil
 import subprocess
@@ -99,6 +100,46 @@ def test_bad_images_are_refused_with_their_reason(image):
     flipped = bytearray(image)
     flipped[5000] ^= 0x10
     assert "CRC" in check_image(bytes(flipped))[1]
+    assert check_image(image + b"\0")[1].startswith("bytes after the image's CRC")
+
+
+def _with_header(image, offset, fmt, value):
+    """The image with one header field changed and its CRC made good again."""
+    import struct
+    import zlib
+
+    b = bytearray(image)
+    struct.pack_into(fmt, b, offset, value)
+    struct.pack_into("<I", b, len(b) - 4, zlib.crc32(bytes(b[:-4])))
+    return bytes(b)
+
+
+@pytest.mark.parametrize("offset, fmt, value", [
+    (48, "<d", float("nan")), (48, "<d", 99999.0),  # epoch
+    (56, "<f", float("inf")), (56, "<f", 0.0), (60, "<f", -15.0), (72, "<f", float("nan")),  # field, radius
+    (64, "<f", float("nan")), (68, "<f", -1.0),  # V limit, close-pair threshold
+    (76, "<H", 0), (78, "<H", 16), (78, "<H", 0),  # N_B, min stars > N_B
+    (44, "<I", 1), (150, "<B", 7),  # reserved
+    (112, "<8s", "Sternkatalog ä".encode("utf-8")[:8].replace(b"a", b"\xe4")),  # a name that is not ASCII
+    (112, "<3s", b"a\0b"),  # bytes after the NUL padding
+])
+def test_header_fields_the_reader_cannot_use_are_refused(image, offset, fmt, value):
+    bad = _with_header(image, offset, fmt, value)
+    status, message, header = check_image(bad)
+    assert status != 0 and header is None
+    assert message.startswith("image header field out of range"), message
+
+
+def test_check_image_prints_names_escaped_and_refuses_what_is_not_a_file(image, tmp_path, capsys):
+    good = tmp_path / "good.img"
+    good.write_bytes(_with_header(image, 112, "<9s", b"navcat v2"))
+    assert main(["check-image", str(good)]) == 0
+    assert "source navcat v2," in capsys.readouterr().out
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for p, reason in ((tmp_path, "a directory"), (fifo, "not a regular file"), ("/dev/zero", "not a regular file")):
+        assert main(["check-image", str(p)]) == 1
+        assert f"bad image: {reason}" in capsys.readouterr().out
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
@@ -117,6 +158,22 @@ def test_c_header_compiles_and_the_core_reads_it(nav, tmp_path):
     subprocess.run(["cc", *flags, str(tmp_path / "main.c"), str(tmp_path / "navcat.c"), *srcs, "-lm", "-o", str(exe)],
                    check=True)
     assert subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split() == ["0", str(len(nav))]
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+@pytest.mark.parametrize("stem, ident", [("int", "ss_int"), ("9lives", "ss_9lives"), ("_x", "ss_x"),
+                                         ("nav-cat.v1", "nav_cat_v1"), ("static", "ss_static")])
+def test_c_header_names_are_valid_identifiers(image, tmp_path, stem, ident):
+    from starsieve.io.export.formats import c_header_files, c_identifier
+
+    assert c_identifier(stem) == ident
+    files = c_header_files(image[:64], stem)
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    (tmp_path / "use.c").write_text(f'#include "{stem}.h"\nsize_t n(void) {{ return {ident}_len + {ident}[0]; }}\n')
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{tmp_path}", "-c"]
+    for src in (f"{stem}.c", "use.c"):
+        subprocess.run(["cc", *flags, str(tmp_path / src), "-o", str(tmp_path / (src + ".o"))], check=True)
 
 
 @pytest.fixture(scope="module")

@@ -369,6 +369,123 @@ static void t_brightest_union(void)
 }
 
 /* little-endian field writes for hand-made damage, then a fresh CRC */
+static void t_ss_mesh_locate_vec(void)
+{
+    /* a vector of any length lands in the cell of its direction; bad vectors are refused */
+    for (int L = 1; L <= SS_MAX_LEVEL; L += 5)
+        for (int t = 0; t < 2000; t++) {
+            double ra, dec, v[3], scale = t % 3 == 0 ? 1e-150 : (t % 3 == 1 ? 1.0 : 1e150);
+            int64_t a, b;
+            random_dir(&ra, &dec);
+            if (t == 0) dec = 90.0;
+            if (t == 1) dec = -90.0;
+            v[0] = scale * cos(dec * SS_DEG2RAD) * cos(ra * SS_DEG2RAD);
+            v[1] = scale * cos(dec * SS_DEG2RAD) * sin(ra * SS_DEG2RAD);
+            v[2] = scale * sin(dec * SS_DEG2RAD);
+            viv(ss_mesh_locate_vec(L, v, &a), SS_OK, "locate_vec status");
+            /* the vector's own RA/Dec, as locate_vec computes them, so band edges agree bit for bit */
+            double r = hypot(v[0], v[1]);
+            ss_mesh_locate(L, atan2(v[1], v[0]) * SS_RAD2DEG, atan2(v[2], r) * SS_RAD2DEG, &b);
+            if (a != b) {
+                viv(a, b, "locate_vec == locate");
+                return;
+            }
+        }
+    double zero[3] = {0, 0, 0}, nan3[3] = {NAN, 0, 1}, inf3[3] = {0, INFINITY, 0}, ok[3] = {1, 0, 0};
+    int64_t cell = 7;
+    viv(ss_mesh_locate_vec(4, zero, &cell), SS_EDOMAIN, "zero vector");
+    viv(cell, 0, "zeroed on error");
+    viv(ss_mesh_locate_vec(4, nan3, &cell), SS_EDOMAIN, "NaN component");
+    viv(ss_mesh_locate_vec(4, inf3, &cell), SS_EDOMAIN, "infinite component");
+    viv(ss_mesh_locate_vec(0, ok, &cell), SS_ELEVEL, "level 0");
+    viv(ss_mesh_locate_vec(4, NULL, &cell), SS_ENULL, "NULL vector");
+    viv(ss_mesh_locate_vec(4, ok, NULL), SS_ENULL, "NULL cell");
+}
+
+enum { BN = 2000, BM = 60 };
+static double b_ra[BN], b_dec[BN], b_mag[BN], b_ras[BN], b_xyz[3 * BN], b_mags[BN], c_ra[BM], c_dec[BM];
+static int64_t b_id[BN], b_start[8 * 256 + 1];
+
+static ss_index batch_index(void)
+{
+    ss_index ix;
+    for (int i = 0; i < BN; i++) {
+        random_dir(&b_ra[i], &b_dec[i]);
+        b_mag[i] = floor(60.0 * urand()) / 10.0;
+    }
+    for (int k = 0; k < BM; k++) random_dir(&c_ra[k], &c_dec[k]);
+    c_dec[0] = 90.0;
+    c_ra[1] = 359.9999;
+    viv(ss_index_build(5, BN, b_ra, b_dec, b_mag, b_start, b_id, b_ras, b_xyz, b_mags, &ix), SS_OK, "batch index");
+    return ix;
+}
+
+static void t_ss_index_cone_batch(void)
+{
+    /* each cone of a batch equals ss_index_cone; a buffer too small stops at the first cone that does not
+     * fit (SS_ETRUNC, *done), and calling again from *done with room gives the rest, unchanged */
+    static int64_t offsets[BM + 1], out[BM * BN], one[BN], off2[BM + 1], out2[BM * BN];
+    ss_index ix = batch_index();
+    double r = 12.0;
+    int64_t done = -1, count;
+    viv(ss_index_cone_batch(&ix, BM, c_ra, c_dec, r, 1, offsets, out, BM * BN, &done, NULL), SS_OK, "batch ok");
+    viv(done, BM, "batch done = m");
+    for (int k = 0; k < BM; k++) {
+        viv(ss_index_cone(&ix, c_ra[k], c_dec[k], r, one, BN, &count, NULL), SS_OK, "single cone");
+        viv(offsets[k + 1] - offsets[k], count, "batch cone size == single");
+        for (int64_t j = 0; j < count; j++)
+            if (out[offsets[k] + j] != one[j]) {
+                viv(out[offsets[k] + j], one[j], "batch cone == single, ascending");
+                return;
+            }
+    }
+    int64_t cap = offsets[BM / 2] + 1; /* room for half the cones and one star more */
+    viv(ss_index_cone_batch(&ix, BM, c_ra, c_dec, r, 1, off2, out2, cap, &done, NULL), SS_ETRUNC, "truncated");
+    viv(done, BM / 2, "*done = the first cone that did not fit");
+    for (int k = 0; k <= done; k++) viv(off2[k], offsets[k], "offsets of the completed cones");
+    int64_t first = done, done2;
+    viv(ss_index_cone_batch(&ix, BM - first, c_ra + first, c_dec + first, r, 1, off2, out2, BM * BN, &done2, NULL),
+        SS_OK, "resume from *done");
+    viv(done2, BM - first, "resume completes");
+    int same = 1;
+    for (int k = 0; k < BM - first; k++) same &= off2[k + 1] == offsets[first + k + 1] - offsets[first];
+    for (int64_t j = 0; j < off2[BM - first]; j++) same &= out2[j] == out[offsets[first] + j];
+    viv(same, 1, "resumed cones == the whole batch's");
+    /* unsorted: the same stars per cone */
+    viv(ss_index_cone_batch(&ix, BM, c_ra, c_dec, r, 0, off2, out2, BM * BN, &done, NULL), SS_OK, "unsorted");
+    for (int k = 0; k < BM; k++) {
+        qsort(out2 + off2[k], (size_t)(off2[k + 1] - off2[k]), sizeof(int64_t), cmp64);
+        for (int64_t j = off2[k]; j < off2[k + 1]; j++) same &= out2[j] == out[j];
+    }
+    viv(same, 1, "unsorted cones hold the same stars");
+    double bad_dec[3] = {0, 91.0, 0}, ra3[3] = {0, 0, 0};
+    viv(ss_index_cone_batch(&ix, 3, ra3, bad_dec, r, 1, off2, out2, BN, &done, NULL), SS_EDOMAIN, "bad centre");
+    viv(done, 1, "*done names the bad centre");
+    viv(ss_index_cone_batch(&ix, 3, ra3, ra3, 0.0, 1, off2, out2, BN, &done, NULL), SS_EDOMAIN, "radius 0");
+    viv(ss_index_cone_batch(&ix, 3, ra3, ra3, r, 1, NULL, out2, BN, &done, NULL), SS_ENULL, "NULL offsets");
+}
+
+static void t_ss_index_count_batch(void)
+{
+    /* counts equal the sizes of the cones, at several radii */
+    static int64_t counts[BM], offsets[BM + 1], out[BM * BN];
+    ss_index ix = batch_index();
+    int64_t done;
+    const double radii[3] = {0.5, 7.0, 40.0};
+    for (int t = 0; t < 3; t++) {
+        viv(ss_index_count_batch(&ix, BM, c_ra, c_dec, radii[t], counts, NULL), SS_OK, "count batch");
+        viv(ss_index_cone_batch(&ix, BM, c_ra, c_dec, radii[t], 0, offsets, out, BM * BN, &done, NULL), SS_OK,
+            "cone batch for counts");
+        int same = 1;
+        for (int k = 0; k < BM; k++) same &= counts[k] == offsets[k + 1] - offsets[k];
+        viv(same, 1, "count == cone size");
+    }
+    double ra1 = NAN, dec1 = 0;
+    viv(ss_index_count_batch(&ix, 1, &ra1, &dec1, 5.0, counts, NULL), SS_EDOMAIN, "NaN centre");
+    viv(counts[0], 0, "count of a bad centre is 0");
+    viv(ss_index_count_batch(&ix, 1, &ra1, &dec1, 5.0, NULL, NULL), SS_ENULL, "NULL counts");
+}
+
 static void put32(unsigned char *p, uint32_t v)
 {
     for (int i = 0; i < 4; i++) p[i] = (unsigned char)(v >> (8 * i));
@@ -472,6 +589,62 @@ static void t_image(void)
     reseal(bad, n);
     viv(ss_image_open(bad, n, &im), SS_EIMG_LAYOUT, "level and cell count disagree");
     viv(ss_image_open(NULL, n, &im), SS_ENULL, "NULL buffer");
+    viv(ss_image_open(img, n, &im), SS_OK, "image opens again");
+    /* ss_image_brightest: brute force over the records (ties by record index) */
+    for (int t = 0; t < 200; t++) {
+        double ra, dec, r = 2.0 + 30.0 * urand(), c[3], v[3], mk, mj;
+        int64_t best[20], count, nb = 1 + t % 20, inside[150], ni = 0;
+        random_dir(&ra, &dec);
+        c[0] = cos(dec * SS_DEG2RAD) * cos(ra * SS_DEG2RAD);
+        c[1] = cos(dec * SS_DEG2RAD) * sin(ra * SS_DEG2RAD);
+        c[2] = sin(dec * SS_DEG2RAD);
+        for (int64_t k = 0; k < 150; k++) {
+            ss_image_star(&im, k, NULL, v, NULL, NULL);
+            if (v[0] * c[0] + v[1] * c[1] + v[2] * c[2] >= cos(r * SS_DEG2RAD)) inside[ni++] = k;
+        }
+        viv(ss_image_brightest(&im, ra, dec, r, nb, best, &count), SS_OK, "image brightest");
+        viv(count, ni < nb ? ni : nb, "image brightest count");
+        for (int64_t j = 0; j < count; j++) {
+            int64_t brighter = 0, found = 0;
+            ss_image_star(&im, best[j], NULL, NULL, &mj, NULL);
+            for (int64_t q = 0; q < ni; q++) {
+                ss_image_star(&im, inside[q], NULL, NULL, &mk, NULL);
+                brighter += mk < mj || (mk == mj && inside[q] < best[j]);
+                found += inside[q] == best[j];
+            }
+            if (brighter != j || found != 1) {
+                viv(brighter * 10 + found, j * 10 + 1, "image brightest == brute force rank");
+                break;
+            }
+        }
+    }
+    {
+        int64_t best[4], count = 9;
+        viv(ss_image_brightest(&im, 10.0, 10.0, 5.0, 0, best, &count), SS_EDOMAIN, "brightest n = 0");
+        viv(ss_image_brightest(&im, 10.0, NAN, 5.0, 4, best, &count), SS_EDOMAIN, "brightest bad centre");
+        viv(ss_image_brightest(&im, 10.0, 10.0, 5.0, 4, NULL, &count), SS_ENULL, "brightest NULL out");
+    }
+    /* header fields the reader cannot use, under a good CRC */
+    {
+        static const struct { int off, len; unsigned char byte; const char *what; } cases[] = {
+            {55, 1, 0x7f, "epoch NaN"}, {59, 1, 0x7f, "field width infinite"}, {63, 1, 0xc3, "field height < 0"},
+            {76, 2, 0x00, "N_B = 0"}, {78, 1, 0x40, "min stars > N_B"}, {44, 1, 0x01, "reserved word"},
+            {150, 1, 0x01, "reserved bytes"}, {112, 1, 0xe4, "name not ASCII"}, {140, 1, 'x', "name after NUL"},
+        };
+        for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+            memcpy(bad, img, n);
+            for (int k = 0; k < cases[c].len; k++) bad[cases[c].off + k] = cases[c].byte;
+            if (cases[c].off == 55) bad[54] = 0xf8; /* 0x7ff8... : a NaN */
+            if (cases[c].off == 59) { bad[56] = bad[57] = 0; bad[58] = 0x80; } /* 0x7f800000: +inf */
+            reseal(bad, n);
+            if (ss_image_open(bad, n, &im) != SS_EIMG_HEADER) viv(ss_image_open(bad, n, &im), SS_EIMG_HEADER, cases[c].what);
+            else viv(1, 1, cases[c].what);
+        }
+        memcpy(bad, img, n);
+        bad[n] = 0;
+        viv(ss_image_open(bad, n + 1, &im), SS_EIMG_TRAILING, "a byte after the CRC");
+        viv(ss_image_open(img, n, &im), SS_OK, "the good image still opens");
+    }
 }
 
 static void t_bad_input(void)
@@ -503,6 +676,9 @@ int main(void)
     t_index_matches_brute_force();
     t_locate_batch();
     t_brightest_union();
+    t_ss_mesh_locate_vec();
+    t_ss_index_cone_batch();
+    t_ss_index_count_batch();
     t_image();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);

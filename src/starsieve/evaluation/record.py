@@ -8,6 +8,8 @@ boresights and a quick partition comparison. The report only draws them.
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 import platform
 
@@ -79,10 +81,17 @@ def sensor_record(sensor):
             "stars_per_fov": sensor.stars_per_fov, "min_stars": sensor.min_stars}
 
 
-def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None):
-    """The record of a screening run (JSON-ready dict); ``progress(done, total, stage)`` per stage."""
+@functools.lru_cache(maxsize=4)
+def _partitions(seed):
+    """The quick partition table: it depends on the seed alone, so one process computes it once a seed."""
     from ..sky.mesh_compare import compare_partitions
 
+    return json.dumps(compare_partitions(levels=list(PARTITION_LEVELS), boresights=PARTITION_FIELDS, seed=seed,
+                                         with_healpix=False))
+
+
+def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None):
+    """The record of a screening run (JSON-ready dict); ``progress(done, total, stage)`` per stage."""
     stages = len(result.steps) + 2
     tick = (lambda: progress(1, stages, "statistics")) if progress else (lambda: None)
     ra, dec, roll = stats_boresights(parameters["seed"], stats_samples)
@@ -93,8 +102,7 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
         tick()
     cov = coverage(result.catalog, result.sensor)
     tick()
-    parts = compare_partitions(levels=list(PARTITION_LEVELS), boresights=PARTITION_FIELDS, seed=parameters["seed"],
-                               with_healpix=False)
+    parts = json.loads(_partitions(parameters["seed"]))
     tick()
     bra, bdec = result.boresights
     shown = min(len(bra), BORESIGHTS_SHOWN)

@@ -14,6 +14,7 @@ import io
 import math
 import os
 import stat
+import zlib
 from pathlib import Path
 
 from ...errors import CatalogFormatError, StarsieveError
@@ -66,7 +67,10 @@ def lines(f, path):
     """(line number, line) of an open text file; a line longer than :data:`MAX_LINE` is an error."""
     lineno = 0
     while True:
-        line = f.readline(MAX_LINE + 1)
+        try:
+            line = f.readline(MAX_LINE + 1)
+        except (OSError, EOFError, zlib.error) as exc:  # a damaged or truncated gzip stream
+            raise CatalogFormatError(path, None, "file", "", f"cannot be read: {exc}") from None
         if not line:
             return
         lineno += 1

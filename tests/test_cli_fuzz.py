@@ -1,0 +1,83 @@
+"""No input ends in a traceback: random bytes, random CSV rows and random flag values fed to the CLI.
+
+Every run must exit 0 (it worked), 1 (check-image: a bad image) or 2 (one
+line naming what is wrong); an exception escaping ``main`` fails the test, and
+so does the internal-error exit (70).
+"""
+
+import string
+
+import pytest
+from hypothesis import HealthCheck, example, given, settings, strategies as st
+
+from conftest import cli
+
+FAST = ("--samples", "50", "--stats-samples", "20")
+SETTINGS = settings(max_examples=int(__import__("os").environ.get("STARSIEVE_FUZZ_EXAMPLES", 100)), deadline=None, derandomize=True,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+
+
+def check(code, stderr):
+    assert code in (0, 1, 2), (code, stderr)
+    assert "Traceback" not in stderr
+    if code == 2:
+        errors = [line for line in stderr.splitlines() if not line.startswith("note: ")]
+        assert len(errors) == 1 and errors[0].startswith("starsieve"), stderr
+
+
+@SETTINGS
+@given(data=st.binary(max_size=400), suffix=st.sampled_from([".csv", ".dat", ".dat.gz", ".parquet", ".txt"]))
+@example(data=b"\x1f\x8b\x08\x00garbage", suffix=".dat.gz")
+@example(data=b"PAR1\x00\x00PAR1", suffix=".parquet")
+@example(data=b"ra_deg,dec_deg,vmag\n1,2,3", suffix=".csv")
+def test_random_bytes_as_a_catalog(tmp_path, data, suffix):
+    p = tmp_path / f"cat{suffix}"
+    p.write_bytes(data)
+    code, _, err = cli("build", "--catalog", p, "--source-epoch", "2000", *FAST, "--out", tmp_path / "o")
+    if suffix in (".dat", ".dat.gz", ".txt"):  # these readers take no epoch: refused in one line
+        code, _, err = cli("build", "--catalog", p, *FAST, "--out", tmp_path / "o")
+    check(code, err)
+
+
+_cell = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers().map(str),
+                  st.text(string.printable, max_size=8), st.just(""))
+
+
+@SETTINGS
+@given(rows=st.lists(st.lists(_cell, min_size=2, max_size=5), max_size=6),
+       header=st.sampled_from(["ra_deg,dec_deg,vmag", "id,ra_deg,dec_deg,vmag,pm_ra_mas_per_yr", "RA,DE,V", ""]))
+@example(rows=[["1e30", "0", "3"]], header="ra_deg,dec_deg,vmag")
+@example(rows=[["10", "95", "3"]], header="ra_deg,dec_deg,vmag")
+def test_random_csv_rows(tmp_path, rows, header):
+    p = tmp_path / "c.csv"
+    p.write_text(header + "\n" + "\n".join(",".join(r) for r in rows) + "\n")
+    code, _, err = cli("stats", p, "--source-epoch", "2000", "--stats-samples", "20")
+    check(code, err)
+
+
+_value = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-10**30, 10**30).map(str),
+                   st.text(string.printable, max_size=10), st.sampled_from(["", "15x15", "20", "1,2", "nan,0",
+                                                                           "0x0", "1e400", "-0", "min_stars=5"]))
+_flags = ["--seed", "--epoch", "--fov", "--mag-limit", "--min-sep", "--stars-per-fov", "--min-stars", "--boresight",
+          "--mag-step", "--source-epoch", "--columns", "--ra-unit", "--method-option", "--pair-policy", "--method"]
+
+
+@SETTINGS
+@given(flags=st.lists(st.tuples(st.sampled_from(_flags), _value), min_size=1, max_size=3))
+@example(flags=[("--fov", "1e-300")])
+@example(flags=[("--boresight", "inf,0")])
+@example(flags=[("--method-option", "=")])
+def test_random_flag_values(tmp_path, flags):
+    args = [x for f, v in flags for x in (f, v)]
+    code, _, err = cli("build", *args, "--catalog", "embedded", "--mag-limit", "3", *FAST, "--out", tmp_path / "o") \
+        if "--mag-limit" not in args else cli("build", *args, *FAST, "--out", tmp_path / "o")
+    check(code, err)
+
+
+@SETTINGS
+@given(data=st.binary(min_size=0, max_size=300))
+def test_random_bytes_as_an_image(tmp_path, data):
+    p = tmp_path / "x.img"
+    p.write_bytes(b"SSNAVIMG" + data if data[:1] == b"\0" else data)
+    code, out, err = cli("check-image", p)
+    assert code == 1 and "bad image" in out and not err
