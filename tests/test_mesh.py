@@ -11,8 +11,9 @@ def test_paper_example():
     # seed 001: level 3, the point (45, 35) has code (0, 2, 3), RA 22.5-67.5, Dec 22.5-45
     m = Mesh(3)
     c = m.locate(45.0, 35.0)
-    assert [int(a[0]) for a in m.code(c)] == [0, 2, 3]
-    assert [float(b[0]) for b in m.bounds(c)] == [22.5, 67.5, 22.5, 45.0]
+    assert m.code(c) == (0, 2, 3)  # scalars in, scalars out
+    assert m.bounds(c) == (22.5, 67.5, 22.5, 45.0)
+    assert [int(a[0]) for a in m.code(m.locate([45.0], [35.0]))] == [0, 2, 3]
     # the band Dec 22.5-45 holds five cells with these RA ranges
     ids = m.from_code(np.zeros(5), np.full(5, 2), np.arange(1, 6))
     lo, hi, dlo, dhi = m.bounds(ids)
@@ -58,7 +59,7 @@ def test_area_by_monte_carlo():
 def test_every_direction_in_exactly_its_bounds(level, ra, dec):
     m = Mesh(level)
     c = m.locate(ra, dec)
-    ra_min, ra_max, dec_min, dec_max = (b[0] for b in m.bounds(c))
+    ra_min, ra_max, dec_min, dec_max = m.bounds(c) if np.ndim(c) == 0 else (b[0] for b in m.bounds(c))
     assert dec_min - 1e-9 <= dec <= dec_max + 1e-9
     assert ra_min - 1e-9 <= ra <= ra_max + 1e-9 or abs(dec) > 90 - 90 / 2 ** (level - 1)
 

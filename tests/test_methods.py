@@ -135,7 +135,7 @@ def test_build_with_a_method_and_compare_cli(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "round 1" in out
     assert main(["compare", "--out", str(tmp_path / "c"), "--methods", "mc,exact,lattice", "--samples", "3000",
-                 "--stats-samples", "2000", "--convergence", "1e3,1e4"]) == 0
+                 "--stats-samples", "2000", "--convergence", "1e3,1e4", "--search-grid", "3"]) == 0
     import json
     rep = json.loads((tmp_path / "c" / "compare.json").read_text())
     names = [r["method"] for r in rep["rows"]]

@@ -85,7 +85,7 @@ def test_a_rebuild_without_report_leaves_no_old_report(built_copy):
 def test_report_adds_a_methods_comparison(built_copy, tmp_path):
     cmp = tmp_path / "cmp"
     code, _, err = cli("compare", "--out", cmp, "--methods", "mc,lattice", "--samples", "5000", "--stats-samples",
-                       "3000", "--convergence", "")
+                       "3000", "--convergence", "", "--search-grid", "3")
     assert code == 0, err
     assert cli("report", built_copy, "--compare", cmp)[0] == 0
     page = (built_copy / "report.html").read_text()

@@ -87,7 +87,7 @@ def test_concurrent_builds_never_mix_files(tmp_path):
 def test_a_run_of_another_kind_is_refused(built, tmp_path):
     cmp = tmp_path / "cmp"
     assert cli("compare", "--out", cmp, "--methods", "magnitude", "--samples", "100", "--stats-samples", "100",
-               "--convergence", "")[0] == 0
+               "--convergence", "", "--search-grid", "5")[0] == 0
     code, _, err = cli("build", "--samples", "100", "--out", cmp)
     assert code == 2 and "holds a starsieve compare run" in err
     code, _, err = cli("export", cmp, "--format", "csv", "--out", tmp_path / "x.csv")

@@ -128,6 +128,10 @@ def parser():
     c.add_argument("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)")
     c.add_argument("--convergence", default="1e3,1e4,1e5,1e6,1e7",
                    help="sample counts of the mc-against-exact table ('' for none; default 1e3,...,1e7)")
+    c.add_argument("--search-grid", type=float_in(0.1, 10.0), default=1.0, metavar="DEG",
+                   help="boresight spacing of the worst-attitude search, deg (default 1.0)")
+    c.add_argument("--search-roll-step", type=float_in(0.5, 45.0), default=7.5, metavar="DEG",
+                   help="roll step of the worst-attitude search, deg (default 7.5)")
     c.add_argument("--out", required=True, help="output directory (compare.json, compare.md, size_vs_coverage.png)")
     c.set_defaults(func=cmd_compare)
 

@@ -63,10 +63,10 @@ def cmd_build(args):
     print(f"\ntrue {sensor.fov_label()} field at random roll: {rect['min']}-{rect['max']} stars, "
           f"P(>= {sensor.min_stars}) = {100 * rect['p_at_least_min_stars']:.3f}%")
     cov = record["coverage"]
-    print(f"coverage map: fewest {cov['fewest']} stars over {cov['boresights']} directions x {cov['rolls']} rolls, "
-          f"{cov['holes']} below {sensor.min_stars}")
-    extra = " and report.html" if args.report else ""
-    print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars), {args.out}/report.json{extra}")
+    print(f"coverage map ({cov['grid_deg']:g} deg grid x {cov['rolls']} rolls): fewest {cov['fewest']}; "
+          f"{cov['holes']} of {cov['boresights']} directions below {sensor.min_stars}")
+    extra = ", report.html" if args.report else ""
+    print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars), report.json{extra} and manifest.json")
     return 0
 
 

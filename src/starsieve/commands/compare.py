@@ -45,7 +45,8 @@ def cmd_compare(args):
         source, cat = load_catalog_args(args)
         with Progress() as progress:
             result = compare_methods(cat, sensor, methods, samples=args.samples, seed=args.seed,
-                                     stats_samples=args.stats_samples, convergence_samples=conv, progress=progress)
+                                     stats_samples=args.stats_samples, convergence_samples=conv, progress=progress,
+                                     search={"grid_deg": args.search_grid, "roll_step_deg": args.search_roll_step})
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
         md = markdown_table(result, sensor.min_stars)
         if "convergence" in result:

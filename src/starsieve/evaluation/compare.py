@@ -83,7 +83,8 @@ def compare_methods(catalog, sensor, methods=METHODS, samples=100_000, seed=0, s
     base_rect = field_counts(base, sensor, ra, dec, roll, shapes=("rectangle",))["rectangle"]
     rows, exact_ids = [], None
     runs = [(m, m, {}) for m in methods]
-    runs += [(f"{m} ({', '.join(f'{k}={v}' for k, v in opts.items())})", m, opts) for m, opts in extra]
+    runs += [(f"{m} ({', '.join(f'{k}={v}' for k, v in opts.items())})", m, opts) for m, opts in extra
+             if m in methods]
     for label, method, opts in runs:
         t = time.perf_counter()
         step = select(method, base, sensor, ra_b, dec_b, progress=progress, **opts)

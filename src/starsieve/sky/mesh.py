@@ -68,13 +68,13 @@ class Mesh:
         return f"Mesh(level={self.level})"
 
     def locate(self, ra_deg, dec_deg):
-        """Cell ids (int64) of directions."""
+        """Cell ids (int64 array) of directions; an int for one direction given as two scalars."""
         ra, dec = _as_radec(ra_deg, dec_deg)
         out = np.empty(ra.size, dtype=np.int64)
         bad = _core.locate(self.level, ra, dec, out)  # the core checks each direction
         if bad >= 0:
             raise _bad_position(ra, dec, bad)
-        return out
+        return int(out[0]) if np.ndim(ra_deg) == 0 and np.ndim(dec_deg) == 0 else out
 
     def _cells(self, ids):
         ids = np.ascontiguousarray(np.atleast_1d(ids), dtype=np.int64).ravel()
@@ -93,8 +93,10 @@ class Mesh:
         return code, bounds, verts, area
 
     def code(self, ids):
-        """(octant, lat_code, lon_code), int64 arrays."""
+        """(octant, lat_code, lon_code): int64 arrays, or ints for one cell id given as a scalar."""
         code = self._info(ids)[0]
+        if np.ndim(ids) == 0:
+            return tuple(int(c) for c in code[0])
         return code[:, 0], code[:, 1], code[:, 2]
 
     def from_code(self, octant, lat_code, lon_code):
@@ -109,8 +111,10 @@ class Mesh:
         return o * 4 ** (self.level - 1) + band * band + lo - 1
 
     def bounds(self, ids):
-        """(ra_min, ra_max, dec_min, dec_max) of each cell, degrees."""
+        """(ra_min, ra_max, dec_min, dec_max) of each cell, degrees (floats for a scalar id)."""
         b = self._info(ids)[1]
+        if np.ndim(ids) == 0:
+            return tuple(float(x) for x in b[0])
         return b[:, 0], b[:, 1], b[:, 2], b[:, 3]
 
     def vertices(self, ids):

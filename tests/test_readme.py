@@ -1,0 +1,72 @@
+"""What the README promises, run: its first screen, its code blocks, and the golden default build."""
+
+import doctest
+import hashlib
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from conftest import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+GOLDEN = json.loads((ROOT / "tests" / "golden" / "default_build.json").read_text())
+
+
+def blocks(lang):
+    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+
+
+@pytest.fixture(scope="module")
+def default_build(tmp_path_factory, monkeypatch_module):
+    """The README's first command, as a user runs it: ``starsieve build --out out`` in a fresh folder."""
+    d = tmp_path_factory.mktemp("readme")
+    monkeypatch_module.chdir(d)
+    code, out, err = cli("build", "--out", "out")
+    assert code == 0, err
+    return d / "out", out
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    mp = pytest.MonkeyPatch()
+    yield mp
+    mp.undo()
+
+
+def test_the_first_screen_has_two_setup_commands():
+    first = blocks("sh")[0].strip().splitlines()
+    assert first == ["pip install . && starsieve build --out out", "pip install '.[test]' && python -m pytest"]
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "pip install '.[test]' && python -m pytest" in ci
+
+
+def test_the_first_command_prints_what_the_readme_shows(default_build):
+    _, out = default_build
+    shown = re.search(r"prints, in about \d+ s:\n\n```\n(.*?)```", README, flags=re.S).group(1)
+    assert out == shown
+
+
+def test_the_default_build_is_the_golden_one(default_build):
+    d, _ = default_build
+    csv = (d / "catalog.csv").read_bytes()
+    ids = sorted(int(r.split(",")[0]) for r in csv.decode().splitlines()[1:])
+    assert len(ids) == GOLDEN["stars"]
+    assert ids == GOLDEN["ids"], "the default build's stars changed: if intended, run scripts/update_golden.py"
+    assert hashlib.sha256(csv).hexdigest() == GOLDEN["catalog_sha256"]
+
+
+@pytest.mark.parametrize("k", range(len(blocks("python"))))
+def test_every_python_block_runs_as_shown(k):
+    test = doctest.DocTestParser().get_doctest(blocks("python")[k], {}, f"README block {k}", "README.md", 0)
+    runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
+    runner.run(test)
+    assert runner.failures == 0 and runner.tries > 0
+
+
+def test_the_package_doctest_runs():
+    import starsieve
+
+    assert doctest.testmod(starsieve).failed == 0
