@@ -95,7 +95,6 @@ def test_every_option_has_help_and_no_internal_labels():
 
     for p in walk(parser()):
         text = p.format_help()
-        assert "seed 0" not in text.replace("seed 0..", "").replace("(default 0)", "") or True
         assert "seed-00" not in text and "seed 000" not in text and "seed 001" not in text, p.prog
         for a in p._actions:
             if a.option_strings and a.dest != "help":

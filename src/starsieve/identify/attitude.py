@@ -1,0 +1,35 @@
+"""Attitude from matched directions, and how far apart two attitudes are."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["wahba_svd", "rotation_angle_deg", "boresight_angle_deg"]
+
+
+def wahba_svd(body, reference, weights=None):
+    """The rotation R minimising sum w |b - R r|^2 (Wahba's problem, by SVD; Markley 1988).
+
+    ``body`` (n, 3) are camera-frame unit vectors, ``reference`` (n, 3) their
+    ICRS catalog directions; R takes ICRS into the camera frame. n >= 2.
+    """
+    w = np.ones(len(body)) if weights is None else np.asarray(weights, float)
+    B = (body * w[:, None]).T @ reference
+    U, _, Vt = np.linalg.svd(B)
+    d = np.linalg.det(U) * np.linalg.det(Vt)
+    return U @ np.diag([1.0, 1.0, d]) @ Vt
+
+
+def rotation_angle_deg(R1, R2):
+    """The angle (deg) of the rotation between two attitudes: the whole attitude error, roll included.
+
+    From |R1 - R2|_F = 2 sqrt(2) sin(angle / 2), which keeps its precision for small angles (the trace
+    form loses it, and reads a slightly non-orthogonal matrix as no rotation at all)."""
+    diff = np.linalg.norm(np.asarray(R1, float) - np.asarray(R2, float), axis=(-2, -1))
+    return np.degrees(2.0 * np.arcsin(np.clip(diff / (2.0 * np.sqrt(2.0)), 0.0, 1.0)))
+
+
+def boresight_angle_deg(R1, R2):
+    """The angle (deg) between the boresights (the camera z axes) of two attitudes."""
+    c = np.sum(np.asarray(R1)[..., 2, :] * np.asarray(R2)[..., 2, :], axis=-1)
+    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))

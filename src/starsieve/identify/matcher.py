@@ -1,0 +1,333 @@
+"""The built-in lost-in-space matcher: k-vector pair catalog, pyramid, verification, false-match bound.
+
+Database (:class:`PairCatalog`): every pair of navigation stars closer than
+the field's diagonal, sorted by angle, with a k-vector (Mortari & Neta 2000)
+that finds the pairs of an angle window in O(1) plus the window's size.
+
+Search (Mortari et al. 2004, "The Pyramid Star Identification Technique"):
+triads of the brightest centroids in the pyramid order; for each, the
+catalog triangles whose three sides fall within the tolerance, of the same
+handedness; each confirmed by a fourth centroid whose three angles to the
+triangle also match (the pyramid). A pyramid gives an attitude (SVD), the
+catalog stars of that field are projected, and every centroid takes the
+nearest unused one within the match radius; the attitude is refit to all
+matches and matched again.
+
+False-match bound: the expected number of catalog pyramids that a random
+pattern of the same shape would match by chance (a uniform sky of the
+catalog's density; annulus areas from the tolerance), times the pyramids
+tried so far, times the binomial probability that chance puts at least the
+extra matches found on the other centroids. A solution is accepted only when
+that bound is below ``max_false_probability``; the work is bounded by
+``max_triads``, so the outcome never depends on the machine.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.special import bdtrc
+
+from ..errors import ParameterError
+from ..sky.geometry import chord_for_angle
+from ..sky.mesh import MeshIndex
+from .attitude import wahba_svd
+
+__all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order"]
+
+
+class PairCatalog:
+    """Star pairs closer than ``max_angle_deg``, sorted by angle, with a k-vector over the angles."""
+
+    def __init__(self, xyz, max_angle_deg):
+        self.xyz = np.ascontiguousarray(xyz, dtype=np.float64)
+        self.n = len(self.xyz)
+        if self.n < 4:
+            raise ParameterError(f"a pair catalog needs at least 4 stars, not {self.n}")
+        pairs = cKDTree(self.xyz).query_pairs(chord_for_angle(max_angle_deg), output_type="ndarray")
+        if pairs.size == 0:
+            raise ParameterError(f"no two of the {self.n} stars lie within {max_angle_deg:g} deg of each other")
+        cosang = np.einsum("ij,ij->i", self.xyz[pairs[:, 0]], self.xyz[pairs[:, 1]])
+        ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+        order = np.argsort(ang, kind="stable")
+        self.a = pairs[order, 0].astype(np.int64)
+        self.b = pairs[order, 1].astype(np.int64)
+        self.angle = ang[order]
+        m = self.angle.size
+        # k-vector: a line z(i) = q + s i through the angle range, K[i] = pairs with angle <= z(i)
+        eps = 1e-12
+        lo, hi = self.angle[0] - eps, self.angle[-1] + eps
+        self.s = (hi - lo) / max(m - 1, 1)
+        self.q = lo
+        grid = self.q + self.s * np.arange(m + 1)
+        self.kvec = np.searchsorted(self.angle, grid, side="right")
+
+    @property
+    def entries(self):
+        return int(self.angle.size)
+
+    def nbytes(self):
+        """Bytes of the database as a flight table: two u16 (or u32) star indices and an f32 angle per pair,
+        and a u32 k-vector entry per pair."""
+        per = 2 * (2 if self.n <= 65535 else 4) + 4
+        return self.entries * per + 4 * (self.entries + 1)
+
+    def window(self, lo_rad, hi_rad):
+        """Index range [start, stop) of the pairs with angle in [lo_rad, hi_rad]."""
+        m = self.angle.size
+        jb = int(math.floor((lo_rad - self.q) / self.s))
+        jt = int(math.ceil((hi_rad - self.q) / self.s))
+        start = int(self.kvec[min(max(jb, 0), m)]) if jb >= 0 else 0
+        stop = int(self.kvec[min(max(jt, 0), m)]) if jt >= 0 else 0
+        # the k-vector bounds a superset; trim it to the exact window
+        while start < stop and self.angle[start] < lo_rad:
+            start += 1
+        while stop > start and self.angle[stop - 1] > hi_rad:
+            stop -= 1
+        return start, stop
+
+
+def pyramid_order(n):
+    """Triads (i, j, k) of n stars in the pyramid's order: the triads of the brightest stars early,
+    and no star kept long in triads that keep failing (Mortari et al. 2004)."""
+    out = []
+    for dj in range(1, n - 1):
+        for dk in range(1, n - dj):
+            for i in range(0, n - dj - dk):
+                out.append((i, i + dj, i + dj + dk))
+    return out
+
+
+@dataclass
+class MatchResult:
+    """The outcome of one frame: ``ids`` per centroid (0 where unmatched)."""
+
+    solved: bool
+    R: np.ndarray | None
+    ids: np.ndarray
+    matches: int = 0
+    false_probability: float = 1.0
+    triads: int = 0
+    seconds: float = 0.0
+    reason: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+class PyramidMatcher:
+    """Lost-in-space identification of centroids against a navigation catalog.
+
+    ``catalog`` is a :class:`~starsieve.catalog.Catalog` at the epoch of the
+    frames, ``camera`` the :class:`~starsieve.identify.camera.Camera`.
+    ``centroid_noise_px`` is the sensor's expected centroid error (per axis);
+    from it come, unless given, ``tolerance_px`` (how far a pair's angle may
+    differ from its catalog angle, in pixels at the focal length: max(2, 5
+    sigma); plus ``focal_tolerance`` times the angle), ``match_radius_px``
+    (how far a centroid may lie from its projected star: max(3, 8 sigma)) and
+    ``rms_limit_px`` (the largest RMS residual of an accepted solution: max(1,
+    2.5 sigma), which refuses an attitude pulled off by one wrong match).
+    """
+
+    def __init__(self, catalog, camera, centroid_noise_px=0.3, tolerance_px=None, focal_tolerance=0.002,
+                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, max_triads=200,
+                 max_false_probability=1e-7):
+        if len(catalog) < 4:
+            raise ParameterError(f"the navigation catalog has {len(catalog)} stars; a matcher needs at least 4")
+        self.catalog, self.camera = catalog, camera
+        self.ids = np.asarray(catalog.id, dtype=np.int64)
+        self.xyz = catalog.unit_vectors()
+        self.fov_radius = camera.radius_deg
+        self.pairs = PairCatalog(self.xyz, 2.0 * self.fov_radius)
+        self.index = MeshIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, level="auto",
+                               radius_deg=self.fov_radius)
+        sigma = float(centroid_noise_px)
+        self.tol = (tolerance_px or max(2.0, 5.0 * sigma)) / camera.focal_px
+        self.focal_tolerance = focal_tolerance
+        self.match_radius = match_radius_px or max(3.0, 8.0 * sigma)
+        self.rms_limit = rms_limit_px or max(1.0, 2.5 * sigma)
+        self.pattern_stars = pattern_stars
+        self.max_triads = max_triads
+        self.max_false = max_false_probability
+        self.density = len(catalog) / (4.0 * math.pi)  # stars per steradian
+        self.order = {n: pyramid_order(n) for n in range(3, pattern_stars + 1)}
+
+    # --- the search -------------------------------------------------------------------------------
+    def _window(self, cache, d, i, j):
+        key = (i, j) if i < j else (j, i)
+        hit = cache.get(key)
+        if hit is None:
+            ang = math.acos(min(1.0, max(-1.0, float(d[i] @ d[j]))))
+            eps = self.tol + self.focal_tolerance * ang
+            s, e = self.pairs.window(ang - eps, ang + eps)
+            hit = (self.pairs.a[s:e], self.pairs.b[s:e])
+            cache[key] = hit
+        return hit
+
+    def _triangles(self, cij, cik, cjk):
+        """Catalog (I, J, K) with I-J in cij, I-K in cik, J-K in cjk."""
+        n = self.pairs.n
+        I2 = np.concatenate([cik[0], cik[1]])
+        K2 = np.concatenate([cik[1], cik[0]])
+        J3 = np.concatenate([cjk[0], cjk[1]])
+        K3 = np.concatenate([cjk[1], cjk[0]])
+        if not I2.size or not J3.size or not cij[0].size:
+            return None
+        o = np.argsort(K3, kind="stable")
+        K3, J3 = K3[o], J3[o]
+        lo = np.searchsorted(K3, K2, "left")
+        cnt = np.searchsorted(K3, K2, "right") - lo
+        total = int(cnt.sum())
+        if total == 0:
+            return None
+        rows = np.repeat(np.arange(K2.size), cnt)
+        pos = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt) + np.repeat(lo, cnt)
+        I, K, J = I2[rows], K2[rows], J3[pos]
+        ok = I != J
+        I, J, K = I[ok], J[ok], K[ok]
+        if not I.size:
+            return None
+        keys = np.sort(np.minimum(cij[0], cij[1]) * n + np.maximum(cij[0], cij[1]))
+        want = np.minimum(I, J) * n + np.maximum(I, J)
+        p = np.minimum(np.searchsorted(keys, want), keys.size - 1)
+        ok = keys[p] == want
+        return I[ok], J[ok], K[ok]
+
+    @staticmethod
+    def _partners(c, star):
+        a, b = c
+        return np.concatenate([b[a == star], a[b == star]])
+
+    def _sin_crossing(self, d, apex, u, v):
+        """Sine of the angle at ``apex`` between the arcs to u and v (how sharply two annuli cross there)."""
+        p = d[apex]
+        tu = d[u] - (d[u] @ p) * p
+        tv = d[v] - (d[v] @ p) * p
+        nu, nv = np.linalg.norm(tu), np.linalg.norm(tv)
+        if nu == 0 or nv == 0:
+            return 0.0
+        return float(np.linalg.norm(np.cross(tu, tv)) / (nu * nv))
+
+    def _chance_pyramids(self, d, i, j, k, r):
+        """Expected catalog pyramids a random pattern of this shape matches by chance (see module doc)."""
+        eps = self.tol + self.focal_tolerance * math.acos(min(1.0, float(d[i] @ d[j])))
+        rho, n = self.density, self.pairs.n
+        sin_ij = math.sqrt(max(0.0, 1.0 - float(d[i] @ d[j]) ** 2))
+        s_k = max(self._sin_crossing(d, k, i, j), 0.1)
+        s_r = max(self._sin_crossing(d, r, i, j), 0.1)
+        return n * (rho * 4.0 * math.pi * sin_ij * eps) * (rho * 4.0 * eps * eps / s_k) * \
+            (rho * 4.0 * eps * eps / s_r)
+
+    # --- verification -----------------------------------------------------------------------------
+    def _match(self, R, x, y):
+        """One-to-one nearest matches of centroids to the catalog stars projected with R: (centroid, star)."""
+        b = R[2]
+        ra = math.degrees(math.atan2(b[1], b[0])) % 360.0
+        dec = math.degrees(math.asin(max(-1.0, min(1.0, b[2]))))
+        near = self.index.cone(ra, dec, min(self.fov_radius * 1.02 + 0.1, 90.0))
+        if near.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), 0
+        px, py, on = self.camera.project(self.xyz[near] @ R.T)
+        near, px, py = near[on], px[on], py[on]
+        if near.size == 0 or x.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), int(near.size)
+        d2 = (x[:, None] - px[None, :]) ** 2 + (y[:, None] - py[None, :]) ** 2
+        r2 = self.match_radius ** 2
+        ci, si = np.nonzero(d2 <= r2)
+        if ci.size == 0:
+            return ci, si, int(near.size)
+        o = np.argsort(d2[ci, si], kind="stable")
+        used_c, used_s, mc, ms = set(), set(), [], []
+        for c, s in zip(ci[o].tolist(), si[o].tolist()):
+            if c not in used_c and s not in used_s:
+                used_c.add(c)
+                used_s.add(s)
+                mc.append(c)
+                ms.append(s)
+        return np.array(mc, np.int64), near[np.array(ms, np.int64)], int(near.size)
+
+    def _verify(self, d, x, y, quad, stars, tried, chance):
+        R = wahba_svd(d[list(quad)], self.xyz[list(stars)])
+        for _ in range(2):  # match, refit to every match, match again
+            mc, ms, n_proj = self._match(R, x, y)
+            if mc.size < 4:
+                return None
+            R = wahba_svd(d[mc], self.xyz[ms])
+        mc, ms, n_proj = self._match(R, x, y)
+        # the pyramid's four stars must be among the matches, as the pyramid said
+        got = dict(zip(mc.tolist(), ms.tolist()))
+        if any(got.get(c) != s for c, s in zip(quad, stars)):
+            return None
+        px, py, _ = self.camera.project(self.xyz[ms] @ R.T)
+        if math.sqrt(float(np.mean((px - x[mc]) ** 2 + (py - y[mc]) ** 2))) > self.rms_limit:
+            return None
+        p_hit = min(1.0, n_proj * math.pi * self.match_radius ** 2 / (self.camera.width_px * self.camera.height_px))
+        others, extra = x.size - 4, mc.size - 4
+        p_extra = 1.0 if extra <= 0 else float(bdtrc(extra - 1, others, p_hit))
+        p_false = min(1.0, tried * chance) * p_extra
+        return R, mc, ms, p_false
+
+    def solve(self, x_px, y_px, mag=None):
+        """Identify one frame: centroids in pixels (camera convention), brightest first (or ordered by ``mag``)."""
+        t0 = time.perf_counter()
+        x = np.asarray(x_px, dtype=np.float64)
+        y = np.asarray(y_px, dtype=np.float64)
+        if mag is not None:
+            o = np.argsort(np.asarray(mag, float), kind="stable")
+            inv = np.empty_like(o)
+            inv[o] = np.arange(o.size)
+            res = self.solve(x[o], y[o])
+            res.ids = res.ids[inv]
+            res.seconds = time.perf_counter() - t0
+            return res
+        ids = np.zeros(x.size, np.int64)
+        if x.size < 4:
+            return MatchResult(False, None, ids, reason="fewer than 4 centroids", seconds=time.perf_counter() - t0)
+        d = self.camera.directions(x, y)
+        n = min(x.size, self.pattern_stars)
+        cache = {}
+        tried = 0
+        best = None
+        for t, (i, j, k) in enumerate(self.order[n]):
+            if t >= self.max_triads:
+                break
+            tri = self._triangles(self._window(cache, d, i, j), self._window(cache, d, i, k),
+                                  self._window(cache, d, j, k))
+            if tri is None:
+                continue
+            I, J, K = tri
+            hand = np.sign(d[i] @ np.cross(d[j], d[k]))
+            cat_hand = np.sign(np.einsum("ij,ij->i", self.xyz[I], np.cross(self.xyz[J], self.xyz[K])))
+            keep = cat_hand == hand
+            I, J, K = I[keep], J[keep], K[keep]
+            if I.size == 0:
+                continue
+            for r in range(n):
+                if r in (i, j, k):
+                    continue
+                cir, cjr, ckr = self._window(cache, d, i, r), self._window(cache, d, j, r), self._window(cache, d, k, r)
+                for a, b_, c in zip(I.tolist(), J.tolist(), K.tolist()):
+                    common = np.intersect1d(np.intersect1d(self._partners(cir, a), self._partners(cjr, b_)),
+                                            self._partners(ckr, c))
+                    for s in common.tolist():
+                        if s in (a, b_, c):
+                            continue
+                        tried += 1
+                        out = self._verify(d, x, y, (i, j, k, r), (a, b_, c, s), tried,
+                                           self._chance_pyramids(d, i, j, k, r))
+                        if out is None:
+                            continue
+                        R, mc, ms, p_false = out
+                        if best is None or p_false < best[3]:
+                            best = out
+                        if p_false <= self.max_false:
+                            ids[mc] = self.ids[ms]
+                            return MatchResult(True, R, ids, int(mc.size), p_false, t + 1,
+                                               time.perf_counter() - t0)
+        reason = "no pyramid matched" if best is None else \
+            f"best solution's false-match bound {best[3]:.1e} above {self.max_false:g}"
+        return MatchResult(False, None, ids, 0 if best is None else int(best[1].size),
+                           1.0 if best is None else best[3], min(len(self.order[n]), self.max_triads),
+                           time.perf_counter() - t0, reason)

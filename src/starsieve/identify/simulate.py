@@ -1,0 +1,193 @@
+"""Simulated star-sensor frames, from the full source catalog (never the navigation catalog).
+
+For each frame: a boresight uniform on the sphere and a roll uniform in
+[0, 360); the stars of the truth sky that land on the detector through the
+pinhole camera (its focal length off by ``focal_error`` if given); each
+detected with probability Phi((detect_mag - V) / detect_sigma); its measured
+magnitude V + N(0, mag_noise); stars closer than ``blend_px`` merged into one
+centroid at their flux-weighted mean (the brighter star's id, their summed
+flux); centroid noise N(0, centroid_noise_px) on each axis; and a Poisson
+number (mean ``false_stars``) of false stars, uniform on the detector, with
+magnitudes uniform between detect_mag - 2 and detect_mag. Centroids come
+brightest first. Every draw comes from one seed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.special import ndtr
+
+from ..errors import ParameterError
+from ..sky.fields import FieldIndex
+from ..sky.geometry import random_boresights
+from .camera import Camera, attitude_matrix
+
+__all__ = ["Detection", "Frames", "simulate_frames", "truth_sky"]
+
+
+@dataclass(frozen=True)
+class Detection:
+    """What the sensor detects; magnitudes in V, noise in pixels."""
+
+    detect_mag: float = 6.0
+    detect_sigma: float = 0.2
+    mag_noise: float = 0.1
+    centroid_noise_px: float = 0.3
+    false_stars: float = 2.0
+    blend_px: float = 2.0
+    focal_error: float = 0.0  # relative: the true focal length is f (1 + focal_error)
+
+    def __post_init__(self):
+        for name, lo, hi in (("detect_mag", -2.0, 25.0), ("detect_sigma", 0.0, 2.0), ("mag_noise", 0.0, 2.0),
+                             ("centroid_noise_px", 0.0, 50.0), ("false_stars", 0.0, 1000.0),
+                             ("blend_px", 0.0, 100.0), ("focal_error", -0.2, 0.2)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+                raise ParameterError(f"{name} = {v!r} is out of range [{lo:g}, {hi:g}]")
+
+    @property
+    def faintest_mag(self):
+        """The faintest truth star that can be detected at all (6 sigma past the cutoff)."""
+        return self.detect_mag + 6.0 * self.detect_sigma + 4.0 * self.mag_noise
+
+
+@dataclass
+class Frames:
+    """Centroids of many frames, grouped by frame, brightest first within a frame.
+
+    ``offsets`` (frames + 1): frame k is rows offsets[k]:offsets[k+1] of
+    ``x``, ``y`` (pixels) and ``mag``; ``truth_id`` is each centroid's catalog
+    id (0 for a false star; the brightest member of a blend); ``blends`` maps
+    the row of a blended centroid to the ids of all its members;
+    ``ra_deg``, ``dec_deg``, ``roll_deg`` the true attitude of each frame.
+    """
+
+    offsets: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    mag: np.ndarray
+    truth_id: np.ndarray
+    ra_deg: np.ndarray
+    dec_deg: np.ndarray
+    roll_deg: np.ndarray
+    camera: Camera
+    detection: Detection
+    provenance: dict
+    blends: dict = field(default_factory=dict)
+
+    def __len__(self):
+        return int(self.offsets.size - 1)
+
+    def frame(self, k):
+        sl = slice(int(self.offsets[k]), int(self.offsets[k + 1]))
+        return self.x[sl], self.y[sl], self.mag[sl]
+
+    def attitudes(self):
+        return attitude_matrix(self.ra_deg, self.dec_deg, self.roll_deg)
+
+    def record(self):
+        return {"frames": len(self), "camera": self.camera.record(), "detection": asdict(self.detection),
+                **self.provenance}
+
+
+def truth_sky(catalog, detection):
+    """The stars of the source catalog a sensor could ever detect (V up to :attr:`Detection.faintest_mag`)."""
+    return catalog.take(np.flatnonzero(catalog.vmag <= detection.faintest_mag))
+
+
+def _blend(x, y, flux, ids, blend_px):
+    """Merge centroids closer than ``blend_px`` (transitively) into their flux-weighted mean.
+
+    Returns x, y, flux, the id of each merged centroid's brightest member and
+    the ids of every member (a tuple per centroid; one id where nothing merged)."""
+    n = x.size
+    if n < 2 or blend_px <= 0:
+        return x, y, flux, ids, [(int(i),) for i in ids]
+    dx = x[:, None] - x[None, :]
+    dy = y[:, None] - y[None, :]
+    close = (dx * dx + dy * dy < blend_px * blend_px)
+    if np.count_nonzero(close) == n:
+        return x, y, flux, ids, [(int(i),) for i in ids]
+    group = np.arange(n)
+    for _ in range(n):  # connected components by repeated min-label propagation
+        new = np.min(np.where(close, group[None, :], n), axis=1)
+        if np.array_equal(new, group):
+            break
+        group = new
+    labels, inv = np.unique(group, return_inverse=True)
+    f = np.bincount(inv, flux)
+    bx, by = np.bincount(inv, flux * x) / f, np.bincount(inv, flux * y) / f
+    brightest = np.full(labels.size, -1)
+    order = np.argsort(-flux, kind="stable")
+    for i in order[::-1]:
+        brightest[inv[i]] = i
+    members = [tuple(int(v) for v in ids[order][inv[order] == g]) for g in range(labels.size)]
+    return bx, by, f, ids[brightest], members
+
+
+def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
+    """:class:`Frames` of ``n_frames`` random attitudes over the truth ``sky`` (a Catalog at the wanted epoch)."""
+    if not isinstance(n_frames, (int, np.integer)) or not 1 <= n_frames <= 10**7:
+        raise ParameterError(f"frames = {n_frames!r} is out of range [1, 10000000]")
+    sky = truth_sky(sky, detection)
+    ss = np.random.SeedSequence(seed).spawn(5)
+    rng_att, rng_det, rng_noise, rng_false, rng_fmag = (np.random.Generator(np.random.PCG64(s)) for s in ss)
+    ra, dec = random_boresights(rng_att, n_frames)
+    roll = rng_att.random(n_frames) * 360.0
+    R = attitude_matrix(ra, dec, roll)
+    f_true = camera.focal_px * (1.0 + detection.focal_error)
+    radius = math.degrees(math.atan(math.hypot(camera.width_px, camera.height_px) / 2.0 / f_true)) + 0.01
+    xyz = sky.unit_vectors()
+    index = FieldIndex(sky.ra_deg, sky.dec_deg, radius_deg=radius)
+    offsets, idx = index.cone_batch(ra, dec, radius)
+    owner = np.repeat(np.arange(n_frames), np.diff(offsets))
+    d = np.einsum("kij,kj->ki", R[owner], xyz[idx])
+    x, y, on = camera.project(d, f_true)
+    detected = rng_det.random(idx.size) < ndtr((detection.detect_mag - sky.vmag[idx]) / max(detection.detect_sigma,
+                                                                                            1e-9))
+    keep = on & detected
+    owner, idx, x, y = owner[keep], idx[keep], x[keep], y[keep]
+    mag = sky.vmag[idx] + rng_noise.normal(0.0, detection.mag_noise, idx.size) if detection.mag_noise else \
+        sky.vmag[idx].copy()
+    n_false = rng_false.poisson(detection.false_stars, n_frames) if detection.false_stars else np.zeros(n_frames, int)
+    fx = (rng_false.random(n_false.sum()) - 0.5) * camera.width_px
+    fy = (rng_false.random(n_false.sum()) - 0.5) * camera.height_px
+    fmag = detection.detect_mag - 2.0 * rng_fmag.random(n_false.sum())
+    f_owner = np.repeat(np.arange(n_frames), n_false)
+    # all centroids of all frames, frame by frame
+    own = np.concatenate([owner, f_owner])
+    cx, cy = np.concatenate([x, fx]), np.concatenate([y, fy])
+    cm = np.concatenate([mag, fmag])
+    cid = np.concatenate([sky.id[idx], np.zeros(f_owner.size, np.int64)])
+    order = np.lexsort((cm, own))
+    own, cx, cy, cm, cid = own[order], cx[order], cy[order], cm[order], cid[order]
+    starts = np.searchsorted(own, np.arange(n_frames + 1))
+    out_x, out_y, out_m, out_id, out_off, blends = [], [], [], [], [0], {}
+    flux = 10.0 ** (-0.4 * cm)
+    true_flux = np.concatenate([10.0 ** (-0.4 * sky.vmag[idx]), 10.0 ** (-0.4 * fmag)])[order]
+    for k in range(n_frames):
+        sl = slice(starts[k], starts[k + 1])
+        # merge with the measured fluxes; name a blend by its truly brightest member
+        bx, by, bf, _, members = _blend(cx[sl], cy[sl], flux[sl], cid[sl], detection.blend_px)
+        _, _, _, bid, _ = _blend(cx[sl], cy[sl], true_flux[sl], cid[sl], detection.blend_px)
+        o = np.argsort(-bf, kind="stable")
+        for row, mem in enumerate([members[i] for i in o]):
+            if len(mem) > 1:
+                blends[out_off[-1] + row] = [int(v) for v in mem]
+        out_x.append(bx[o])
+        out_y.append(by[o])
+        out_m.append(-2.5 * np.log10(bf[o]))
+        out_id.append(bid[o])
+        out_off.append(out_off[-1] + bx.size)
+    x = np.concatenate(out_x) if out_x else np.zeros(0)
+    y = np.concatenate(out_y) if out_y else np.zeros(0)
+    if detection.centroid_noise_px:
+        x = x + rng_noise.normal(0.0, detection.centroid_noise_px, x.size)
+        y = y + rng_noise.normal(0.0, detection.centroid_noise_px, y.size)
+    prov = dict(provenance or {}, seed=int(seed), truth_stars=len(sky))
+    return Frames(np.asarray(out_off, np.int64), x, y, np.concatenate(out_m) if out_m else np.zeros(0),
+                  np.concatenate(out_id).astype(np.int64) if out_id else np.zeros(0, np.int64), ra, dec, roll,
+                  camera, detection, prov, blends)

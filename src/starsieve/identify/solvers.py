@@ -1,0 +1,216 @@
+"""Solvers behind one API: the built-in pyramid matcher and the real solvers teams fly or test.
+
+:data:`SOLVERS` maps a name to a backend: ``builtin`` (:mod:`.matcher`),
+``tetra3rs`` (from PyPI: its database is generated from the catalog through
+the GDR3 file :func:`~starsieve.io.export.formats.gdr3_bytes` writes) and
+``cedar`` (cedar-solve's ``tetra3``, installed ``--no-deps``: its database is
+generated from the hip_main.dat layout). Each answers
+``Solver(catalog, camera, solver=...).solve(x, y, mag)`` with a dict: solved,
+R (ICRS to camera), ra_deg, dec_deg, roll_deg, ids (per centroid, 0 where
+unmatched), matches, seconds (wall time of the solve call), reason.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import math
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import StarsieveError
+from .attitude import wahba_svd
+from .camera import boresight_roll
+
+__all__ = ["SOLVERS", "Solver", "available_solvers"]
+
+
+def _result(solved, R, ids, seconds, matches=0, reason=""):
+    out = {"solved": bool(solved), "R": R, "ids": ids, "matches": int(matches), "seconds": float(seconds),
+           "reason": reason}
+    if solved:
+        ra, dec, roll = boresight_roll(R)
+        out.update(ra_deg=float(ra), dec_deg=float(dec), roll_deg=float(roll))
+    return out
+
+
+class _Builtin:
+    def __init__(self, catalog, camera, **options):
+        from .matcher import PyramidMatcher
+
+        self.m = PyramidMatcher(catalog, camera, **options)
+        self.database_bytes = self.m.pairs.nbytes()
+
+    def solve(self, x, y, mag):
+        r = self.m.solve(x, y, mag)
+        return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason)
+
+
+class _Tetra3rs:
+    """tetra3rs: a database generated from the catalog's GDR3 file, solved from centroids."""
+
+    def __init__(self, catalog, camera, max_patterns_checked=100_000, **options):
+        import tetra3rs
+
+        from ..io.export.formats import gdr3_bytes
+
+        self.camera = camera
+        self.max_patterns = max_patterns_checked
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "catalog.bin")
+            with open(path, "wb") as f:
+                f.write(gdr3_bytes(catalog))
+            self.db = tetra3rs.SolverDatabase.generate_from_gaia(
+                catalog_path=path, max_fov_deg=camera.fov_x_deg, epoch_proper_motion_year=None,
+                star_max_magnitude=float(np.max(catalog.vmag)) + 0.01, **options)
+            self.db.save_to_file(os.path.join(tmp, "db.bin"))
+            self.database_bytes = os.path.getsize(os.path.join(tmp, "db.bin"))
+
+    def solve(self, x, y, mag):
+        ids = np.zeros(len(x), np.int64)
+        cen = np.column_stack([x, y, 10.0 ** (-0.4 * np.asarray(mag, float))])
+        t = time.perf_counter()
+        r = self.db.solve_from_centroids(cen, fov_estimate_deg=self.camera.fov_x_deg,
+                                         image_width=self.camera.width_px, image_height=self.camera.height_px,
+                                         solve_timeout_ms=None, max_patterns_checked=self.max_patterns)
+        seconds = time.perf_counter() - t
+        if not r:
+            return _result(False, None, ids, seconds, reason=str(getattr(r, "status", "no match")))
+        ids[np.asarray(r.matched_centroids, np.int64)] = np.asarray(r.matched_catalog_ids, np.int64)
+        return _result(True, np.asarray(r.rotation_matrix_icrs_to_camera, float), ids, seconds, r.num_matches)
+
+
+@contextlib.contextmanager
+def _numpy_math():
+    """cedar-solve 0.5.1 calls ``np.math.factorial``; numpy 2 removed ``np.math``. Lend numpy the math
+    module for the duration of one call, and take it back."""
+    if hasattr(np, "math"):
+        yield
+        return
+    np.math = math
+    try:
+        yield
+    finally:
+        del np.math
+
+
+class _Cedar:
+    """cedar-solve (tetra3): a database generated from the catalog in hip_main.dat layout.
+
+    cedar-solve reports RA, Dec and its own roll; the attitude here is fitted
+    (SVD) to the matches it returns, in this package's camera model."""
+
+    def __init__(self, catalog, camera, **options):
+        import logging
+
+        import tetra3
+
+        from ..io.export.formats import hip_main_bytes
+
+        self.camera = camera
+        self.xyz = {int(i): v for i, v in zip(catalog.id, catalog.unit_vectors())}
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "hip_main.dat")
+            with open(path, "wb") as f:
+                f.write(hip_main_bytes(catalog))
+            self.t3 = tetra3.Tetra3(load_database=None)
+            for h in [self.t3._logger, *self.t3._logger.handlers]:  # its progress lines are not ours to print
+                h.setLevel(logging.ERROR)
+            self.t3.generate_database(max_fov=camera.fov_x_deg, star_catalog=path, epoch_proper_motion=None,
+                                      save_as=os.path.join(tmp, "db"), **options)
+            self.t3.load_database(os.path.join(tmp, "db.npz"))
+            self.database_bytes = os.path.getsize(os.path.join(tmp, "db.npz"))
+
+    def solve(self, x, y, mag):
+        ids = np.zeros(len(x), np.int64)
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        # cedar takes (y, x) from the top-left corner, brightest first
+        order = np.argsort(np.asarray(mag, float), kind="stable")
+        yx = np.column_stack([y[order] + self.camera.height_px / 2.0, x[order] + self.camera.width_px / 2.0])
+        with _numpy_math():
+            t = time.perf_counter()
+            r = self.t3.solve_from_centroids(yx, (self.camera.height_px, self.camera.width_px),
+                                             fov_estimate=self.camera.fov_x_deg, return_matches=True)
+            seconds = time.perf_counter() - t
+        if r.get("RA") is None:
+            return _result(False, None, ids, seconds, reason=str(r.get("status", "no match")))
+        got = np.asarray(r["matched_centroids"], float).reshape(-1, 2)
+        rows = []
+        for (yy, xx), cid in zip(got, r["matched_catID"]):
+            k = int(np.argmin((yx[:, 0] - yy) ** 2 + (yx[:, 1] - xx) ** 2))
+            rows.append(int(order[k]))
+            ids[order[k]] = int(cid)
+        body = self.camera.directions(x[rows], y[rows])
+        ref = np.array([self.xyz[int(i)] for i in ids[rows]])
+        return _result(True, wahba_svd(body, ref), ids, seconds, len(rows))
+
+
+@dataclass(frozen=True)
+class SolverKind:
+    name: str
+    backend: object
+    module: str | None  # the optional library it needs
+    install: str
+
+
+SOLVERS = {s.name: s for s in (
+    SolverKind("builtin", _Builtin, None, ""),
+    SolverKind("tetra3rs", _Tetra3rs, "tetra3rs", "pip install tetra3rs"),
+    SolverKind("cedar", _Cedar, "tetra3", "pip install --no-deps cedar-solve (it pins Pillow<9, which Python 3.11 "
+                                          "has no wheel for)"),
+)}
+
+
+def available_solvers():
+    return [name for name, s in SOLVERS.items() if s.module is None or importlib.util.find_spec(s.module)]
+
+
+class Solver:
+    """Lost-in-space identification of centroids against a navigation catalog.
+
+    ``catalog``: the navigation :class:`~starsieve.catalog.Catalog` at the
+    frames' epoch; ``camera``: a :class:`~starsieve.identify.camera.Camera`;
+    ``solver``: a name of :data:`SOLVERS`; ``options`` go to the backend.
+    Raises :class:`StarsieveError` for an unknown solver or one not installed.
+    """
+
+    def __init__(self, catalog, camera, solver="builtin", **options):
+        kind = SOLVERS.get(solver)
+        if kind is None:
+            raise StarsieveError(f"solver = {solver!r} is not one of {', '.join(SOLVERS)}")
+        if kind.module and importlib.util.find_spec(kind.module) is None:
+            raise StarsieveError(f"solver {solver} is not installed: {kind.install}")
+        self.name, self.camera = solver, camera
+        t = time.perf_counter()
+        self.backend = kind.backend(catalog, camera, **options)
+        self.build_seconds = time.perf_counter() - t
+        self.database_bytes = int(self.backend.database_bytes)
+
+    def solve(self, x_px, y_px, mag=None):
+        """One frame: pixel centroids (origin at the centre, x right, y down), ``mag`` (brightest first
+        if None)."""
+        x = np.asarray(x_px, dtype=np.float64)
+        y = np.asarray(y_px, dtype=np.float64)
+        m = np.arange(x.size, dtype=np.float64) if mag is None else np.asarray(mag, dtype=np.float64)
+        if not (x.shape == y.shape == m.shape) or x.ndim != 1:
+            raise StarsieveError("x, y and mag must be 1-D arrays of one length")
+        if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(m).all()):
+            raise StarsieveError("centroids must be finite numbers")
+        if x.size < 3:
+            return _result(False, None, np.zeros(x.size, np.int64), 0.0, reason="fewer than 3 centroids")
+        return self.backend.solve(x, y, m)
+
+    def solve_frames(self, frames, progress=None):
+        """Every frame of a :class:`~starsieve.identify.simulate.Frames` (or any object with offsets, x, y, mag)."""
+        out = []
+        n = len(frames.offsets) - 1
+        for k in range(n):
+            sl = slice(int(frames.offsets[k]), int(frames.offsets[k + 1]))
+            out.append(self.solve(frames.x[sl], frames.y[sl], frames.mag[sl]))
+            if progress and (k % 256 == 255 or k == n - 1):
+                progress(k % 256 + 1, n, f"{self.name}: frames")
+        return out
