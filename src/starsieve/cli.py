@@ -15,6 +15,7 @@ from .commands.build import cmd_build, cmd_info, cmd_report, cmd_stats
 from .commands.common import MAX_SEED, float_in, int_in, positive_int, seed_type
 from .commands.compare import cmd_compare, cmd_mesh_compare
 from .commands.export import cmd_check_image, cmd_export
+from .commands.identify import cmd_identify, cmd_simulate, cmd_solve
 from .epoch import EPOCH_RANGE_YR
 from .errors import StarsieveError
 
@@ -70,6 +71,30 @@ def _add_stats_args(p):
     p.add_argument("--stats-samples", type=int_in(1, 10**8), default=100_000,
                    help="independent boresights for the statistics (default 100000)")
     p.add_argument("--seed", type=seed_type, default=0, help=f"random seed, 0..{MAX_SEED} (default 0)")
+
+
+def _add_camera_args(p, fov=True):
+    if fov:
+        p.add_argument("--fov", default=None, help="camera field FXxFY, deg (default: the build's, else 15x15)")
+    p.add_argument("--width", type=int_in(16, 65536), default=1024, help="detector width, pixels (default 1024)")
+    p.add_argument("--height", type=int_in(16, 65536), default=None,
+                   help="detector height, pixels (default: from the field's aspect, square pixels)")
+
+
+def _add_detection_args(p):
+    p.add_argument("--detect-mag", type=float_in(-2.0, 25.0), default=None, metavar="V",
+                   help="detection limit: half the stars of this V are detected (default: mag limit + 0.4)")
+    p.add_argument("--detect-sigma", type=float_in(0.0, 2.0), default=0.2, metavar="MAG",
+                   help="width of the detection probability Phi((limit - V) / sigma) (default 0.2)")
+    p.add_argument("--mag-noise", type=float_in(0.0, 2.0), default=0.1, help="magnitude noise, mag (default 0.1)")
+    p.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
+                   help="centroid noise per axis, pixels (default 0.3)")
+    p.add_argument("--false-stars", type=float_in(0.0, 1000.0), default=2.0, metavar="N",
+                   help="mean false stars per frame, Poisson (default 2)")
+    p.add_argument("--blend", type=float_in(0.0, 100.0), default=2.0, metavar="PX",
+                   help="stars closer than this merge into one centroid, pixels (default 2)")
+    p.add_argument("--focal-error", type=float_in(-0.2, 0.2), default=0.0,
+                   help="relative error of the focal length the solver assumes (default 0)")
 
 
 def parser():
@@ -154,6 +179,47 @@ def parser():
     e.add_argument("--level", type=int_in(1, 12), default=None,
                    help="mesh level of the image, 1-12 (default: chosen from the stars and the field)")
     e.set_defaults(func=cmd_export)
+
+    sm = sub.add_parser("simulate", help="star-sensor frames from the full source catalog, with their truth")
+    sm.add_argument("source", help="a build directory (its source catalog, epoch and field) or a catalog")
+    _add_reader_args(sm, epoch_default=None)
+    sm.add_argument("--frames", type=int_in(1, 10**7), required=True, help="number of frames")
+    _add_camera_args(sm)
+    _add_detection_args(sm)
+    sm.add_argument("--seed", type=seed_type, default=0, help="random seed (default 0)")
+    sm.add_argument("--out", required=True, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it")
+    sm.set_defaults(func=cmd_simulate)
+
+    from .identify.solvers import SOLVERS
+
+    so = sub.add_parser("solve", help="identify the stars of centroid frames with a build's navigation catalog")
+    so.add_argument("dir", help="a starsieve build --out directory")
+    so.add_argument("--centroids", required=True, help="CSV with columns frame,x,y,mag (frame and mag optional)")
+    _add_camera_args(so)
+    so.add_argument("--solver", default="builtin", choices=tuple(SOLVERS), help="builtin (default), tetra3rs "
+                                                                               "or cedar")
+    so.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
+                    help="expected centroid noise, pixels: the built-in matcher's tolerances (default 0.3)")
+    so.add_argument("--show", type=int_in(0, 10**7), default=10, help="frames printed (default 10)")
+    so.add_argument("--json", default=None, metavar="PATH", help="every frame's result as JSON")
+    so.set_defaults(func=cmd_solve)
+
+    idf = sub.add_parser("identify", help="rank catalogs by what solvers identify on simulated frames")
+    _add_catalog_args(idf)
+    _add_sensor_args(idf)
+    _add_camera_args(idf, fov=False)
+    _add_detection_args(idf)
+    idf.add_argument("--frames", type=int_in(1, 10**7), default=10_000, help="frames (default 10000)")
+    idf.add_argument("--methods", default="magnitude,mc,lattice,greedy-cover",
+                     help=f"selection methods ranked, of {','.join(METHODS)} (default magnitude,mc,lattice,greedy-cover)")
+    idf.add_argument("--solvers", default="builtin,tetra3rs", help="solvers, of builtin,tetra3rs,cedar "
+                                                                  "(default builtin,tetra3rs)")
+    idf.add_argument("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)")
+    idf.add_argument("--sweep-frames", type=int_in(1, 10**7), default=1000,
+                     help="frames per point of each sweep (default 1000)")
+    idf.add_argument("--no-sweeps", action="store_true", help="rank at the given conditions only")
+    idf.add_argument("--out", required=True, help="output directory (identify.json, identify.md, figures)")
+    idf.set_defaults(func=cmd_identify)
 
     ci = sub.add_parser("check-image", help="validate a binary catalog image with the C reader (exit 1 if bad)")
     ci.add_argument("file", help="an image written by starsieve export --format binary")

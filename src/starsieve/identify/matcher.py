@@ -40,6 +40,50 @@ from .attitude import wahba_svd
 __all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order"]
 
 
+class _Window:
+    """The catalog pairs of one angle window, with the lookups the search makes of them."""
+
+    __slots__ = ("a", "b", "n", "_by_first", "_keys")
+
+    def __init__(self, a, b, n):
+        self.a, self.b, self.n = a, b, n
+        self._by_first = self._keys = None
+
+    @property
+    def empty(self):
+        return self.a.size == 0
+
+    def oriented(self):
+        """Both orientations of every pair: (first, second)."""
+        return np.concatenate([self.a, self.b]), np.concatenate([self.b, self.a])
+
+    def partners_of(self, stars):
+        """Every (row, partner): row indexes ``stars``, partner is paired with stars[row] in this window."""
+        if self._by_first is None:
+            first, second = self.oriented()
+            o = np.argsort(first, kind="stable")
+            self._by_first = (first[o], second[o])
+        first, second = self._by_first
+        lo = np.searchsorted(first, stars, "left")
+        cnt = np.searchsorted(first, stars, "right") - lo
+        total = int(cnt.sum())
+        if total == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        row = np.repeat(np.arange(stars.size), cnt)
+        pos = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt) + np.repeat(lo, cnt)
+        return row, second[pos]
+
+    def has(self, keys):
+        """Whether each key first * n + second is a pair of this window (either orientation)."""
+        if self._keys is None:
+            first, second = self.oriented()
+            self._keys = np.sort(first * self.n + second)
+        if self._keys.size == 0:
+            return np.zeros(keys.shape, bool)
+        p = np.minimum(np.searchsorted(self._keys, keys), self._keys.size - 1)
+        return self._keys[p] == keys
+
+
 class PairCatalog:
     """Star pairs closer than ``max_angle_deg``, sorted by angle, with a k-vector over the angles."""
 
@@ -122,17 +166,23 @@ class PyramidMatcher:
 
     ``catalog`` is a :class:`~starsieve.catalog.Catalog` at the epoch of the
     frames, ``camera`` the :class:`~starsieve.identify.camera.Camera`.
+    ``focal_tolerance`` is the relative focal-length error the search allows
+    (pair angles may differ by that share too, and verification fits the
+    focal length within it): a tuple of passes, the next tried only when the
+    one before finds nothing, so that a sensor at its nominal focal length
+    pays for the narrow windows only. The work is bounded by ``max_triads``
+    triads and ``max_pyramids`` pyramids verified, per pass.
     ``centroid_noise_px`` is the sensor's expected centroid error (per axis);
     from it come, unless given, ``tolerance_px`` (how far a pair's angle may
-    differ from its catalog angle, in pixels at the focal length: max(2, 5
-    sigma); plus ``focal_tolerance`` times the angle), ``match_radius_px``
+    differ from its catalog angle, in pixels at the focal length: max(1.5, 4
+    sigma), about 3 sigma of a pair's angle; plus ``focal_tolerance`` times the angle), ``match_radius_px``
     (how far a centroid may lie from its projected star: max(3, 8 sigma)) and
     ``rms_limit_px`` (the largest RMS residual of an accepted solution: max(1,
     2.5 sigma), which refuses an attitude pulled off by one wrong match).
     """
 
-    def __init__(self, catalog, camera, centroid_noise_px=0.3, tolerance_px=None, focal_tolerance=0.002,
-                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, max_triads=200,
+    def __init__(self, catalog, camera, centroid_noise_px=0.3, tolerance_px=None, focal_tolerance=(0.001, 0.01),
+                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, max_triads=200, max_pyramids=100,
                  max_false_probability=1e-7):
         if len(catalog) < 4:
             raise ParameterError(f"the navigation catalog has {len(catalog)} stars; a matcher needs at least 4")
@@ -144,61 +194,54 @@ class PyramidMatcher:
         self.index = MeshIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, level="auto",
                                radius_deg=self.fov_radius)
         sigma = float(centroid_noise_px)
-        self.tol = (tolerance_px or max(2.0, 5.0 * sigma)) / camera.focal_px
-        self.focal_tolerance = focal_tolerance
+        self.tol = (tolerance_px or max(1.5, 4.0 * sigma)) / camera.focal_px
+        self.passes = tuple(np.atleast_1d(focal_tolerance).astype(float).tolist())
+        self.focal_tolerance = self.passes[0]
         self.match_radius = match_radius_px or max(3.0, 8.0 * sigma)
         self.rms_limit = rms_limit_px or max(1.0, 2.5 * sigma)
         self.pattern_stars = pattern_stars
         self.max_triads = max_triads
+        self.max_pyramids = max_pyramids
         self.max_false = max_false_probability
         self.density = len(catalog) / (4.0 * math.pi)  # stars per steradian
         self.order = {n: pyramid_order(n) for n in range(3, pattern_stars + 1)}
 
     # --- the search -------------------------------------------------------------------------------
     def _window(self, cache, d, i, j):
+        """The catalog pairs whose angle matches that of centroids i and j (cached per frame)."""
         key = (i, j) if i < j else (j, i)
         hit = cache.get(key)
         if hit is None:
             ang = math.acos(min(1.0, max(-1.0, float(d[i] @ d[j]))))
             eps = self.tol + self.focal_tolerance * ang
             s, e = self.pairs.window(ang - eps, ang + eps)
-            hit = (self.pairs.a[s:e], self.pairs.b[s:e])
+            hit = _Window(self.pairs.a[s:e], self.pairs.b[s:e], self.pairs.n)
             cache[key] = hit
         return hit
 
     def _triangles(self, cij, cik, cjk):
         """Catalog (I, J, K) with I-J in cij, I-K in cik, J-K in cjk."""
-        n = self.pairs.n
-        I2 = np.concatenate([cik[0], cik[1]])
-        K2 = np.concatenate([cik[1], cik[0]])
-        J3 = np.concatenate([cjk[0], cjk[1]])
-        K3 = np.concatenate([cjk[1], cjk[0]])
-        if not I2.size or not J3.size or not cij[0].size:
+        if cij.empty or cik.empty or cjk.empty:
             return None
-        o = np.argsort(K3, kind="stable")
-        K3, J3 = K3[o], J3[o]
-        lo = np.searchsorted(K3, K2, "left")
-        cnt = np.searchsorted(K3, K2, "right") - lo
-        total = int(cnt.sum())
-        if total == 0:
+        # every I-K pair in both orientations, joined on K with every J-K pair, kept where I-J is in cij
+        I2, K2 = cik.oriented()
+        row, J = cjk.partners_of(K2)
+        if row.size == 0:
             return None
-        rows = np.repeat(np.arange(K2.size), cnt)
-        pos = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt) + np.repeat(lo, cnt)
-        I, K, J = I2[rows], K2[rows], J3[pos]
-        ok = I != J
-        I, J, K = I[ok], J[ok], K[ok]
-        if not I.size:
+        I, K = I2[row], K2[row]
+        ok = (I != J) & cij.has(I * self.pairs.n + J)
+        if not ok.any():
             return None
-        keys = np.sort(np.minimum(cij[0], cij[1]) * n + np.maximum(cij[0], cij[1]))
-        want = np.minimum(I, J) * n + np.maximum(I, J)
-        p = np.minimum(np.searchsorted(keys, want), keys.size - 1)
-        ok = keys[p] == want
         return I[ok], J[ok], K[ok]
 
-    @staticmethod
-    def _partners(c, star):
-        a, b = c
-        return np.concatenate([b[a == star], a[b == star]])
+    def _fourth(self, I, J, K, cir, cjr, ckr):
+        """(triangle, R): the fourth stars R with I-R in cir, J-R in cjr and K-R in ckr."""
+        t, R = cir.partners_of(I)
+        if t.size == 0:
+            return t, R
+        n = self.pairs.n
+        ok = cjr.has(J[t] * n + R) & ckr.has(K[t] * n + R) & (R != J[t]) & (R != K[t])
+        return t[ok], R[ok]
 
     def _sin_crossing(self, d, apex, u, v):
         """Sine of the angle at ``apex`` between the arcs to u and v (how sharply two annuli cross there)."""
@@ -221,7 +264,7 @@ class PyramidMatcher:
             (rho * 4.0 * eps * eps / s_r)
 
     # --- verification -----------------------------------------------------------------------------
-    def _match(self, R, x, y):
+    def _match(self, R, x, y, focal_px):
         """One-to-one nearest matches of centroids to the catalog stars projected with R: (centroid, star)."""
         b = R[2]
         ra = math.degrees(math.atan2(b[1], b[0])) % 360.0
@@ -229,7 +272,7 @@ class PyramidMatcher:
         near = self.index.cone(ra, dec, min(self.fov_radius * 1.02 + 0.1, 90.0))
         if near.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), 0
-        px, py, on = self.camera.project(self.xyz[near] @ R.T)
+        px, py, on = self.camera.project(self.xyz[near] @ R.T, focal_px)
         near, px, py = near[on], px[on], py[on]
         if near.size == 0 or x.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), int(near.size)
@@ -249,18 +292,27 @@ class PyramidMatcher:
         return np.array(mc, np.int64), near[np.array(ms, np.int64)], int(near.size)
 
     def _verify(self, d, x, y, quad, stars, tried, chance):
+        f0 = f = self.camera.focal_px
         R = wahba_svd(d[list(quad)], self.xyz[list(stars)])
-        for _ in range(2):  # match, refit to every match, match again
-            mc, ms, n_proj = self._match(R, x, y)
+        fit_focal = self.focal_tolerance > 0.002  # a pass that allows a real focal-length error fits it
+        for _ in range(3 if fit_focal else 1):  # match, refit to every match (and the focal length), again
+            mc, ms, n_proj = self._match(R, x, y, f)
             if mc.size < 4:
                 return None
+            if fit_focal and mc.size >= 5:
+                cam = self.xyz[ms] @ R.T
+                u = cam[:, :2] / cam[:, 2:3]
+                p = np.stack([x[mc], y[mc]], axis=1)
+                f = min(max(float(np.sum(p * u) / np.sum(u * u)), f0 * (1 - self.focal_tolerance)),
+                        f0 * (1 + self.focal_tolerance))
+                d = self.camera.directions(x, y, f)
             R = wahba_svd(d[mc], self.xyz[ms])
-        mc, ms, n_proj = self._match(R, x, y)
+        mc, ms, n_proj = self._match(R, x, y, f)
         # the pyramid's four stars must be among the matches, as the pyramid said
         got = dict(zip(mc.tolist(), ms.tolist()))
         if any(got.get(c) != s for c, s in zip(quad, stars)):
             return None
-        px, py, _ = self.camera.project(self.xyz[ms] @ R.T)
+        px, py, _ = self.camera.project(self.xyz[ms] @ R.T, f)
         if math.sqrt(float(np.mean((px - x[mc]) ** 2 + (py - y[mc]) ** 2))) > self.rms_limit:
             return None
         p_hit = min(1.0, n_proj * math.pi * self.match_radius ** 2 / (self.camera.width_px * self.camera.height_px))
@@ -286,12 +338,22 @@ class PyramidMatcher:
         if x.size < 4:
             return MatchResult(False, None, ids, reason="fewer than 4 centroids", seconds=time.perf_counter() - t0)
         d = self.camera.directions(x, y)
+        result = None
+        for tol in self.passes:
+            self.focal_tolerance = tol
+            result = self._search(d, x, y, ids, t0)
+            if result.solved:
+                break
+        self.focal_tolerance = self.passes[0]
+        return result
+
+    def _search(self, d, x, y, ids, t0):
         n = min(x.size, self.pattern_stars)
         cache = {}
         tried = 0
         best = None
         for t, (i, j, k) in enumerate(self.order[n]):
-            if t >= self.max_triads:
+            if t >= self.max_triads or tried >= self.max_pyramids:
                 break
             tri = self._triangles(self._window(cache, d, i, j), self._window(cache, d, i, k),
                                   self._window(cache, d, j, k))
@@ -307,25 +369,22 @@ class PyramidMatcher:
             for r in range(n):
                 if r in (i, j, k):
                     continue
-                cir, cjr, ckr = self._window(cache, d, i, r), self._window(cache, d, j, r), self._window(cache, d, k, r)
-                for a, b_, c in zip(I.tolist(), J.tolist(), K.tolist()):
-                    common = np.intersect1d(np.intersect1d(self._partners(cir, a), self._partners(cjr, b_)),
-                                            self._partners(ckr, c))
-                    for s in common.tolist():
-                        if s in (a, b_, c):
-                            continue
-                        tried += 1
-                        out = self._verify(d, x, y, (i, j, k, r), (a, b_, c, s), tried,
-                                           self._chance_pyramids(d, i, j, k, r))
-                        if out is None:
-                            continue
-                        R, mc, ms, p_false = out
-                        if best is None or p_false < best[3]:
-                            best = out
-                        if p_false <= self.max_false:
-                            ids[mc] = self.ids[ms]
-                            return MatchResult(True, R, ids, int(mc.size), p_false, t + 1,
-                                               time.perf_counter() - t0)
+                t_idx, R4 = self._fourth(I, J, K, self._window(cache, d, i, r), self._window(cache, d, j, r),
+                                         self._window(cache, d, k, r))
+                for tt, s in zip(t_idx.tolist(), R4.tolist()):
+                    if tried >= self.max_pyramids:
+                        break
+                    tried += 1
+                    out = self._verify(d, x, y, (i, j, k, r), (int(I[tt]), int(J[tt]), int(K[tt]), s), tried,
+                                       self._chance_pyramids(d, i, j, k, r))
+                    if out is None:
+                        continue
+                    R, mc, ms, p_false = out
+                    if best is None or p_false < best[3]:
+                        best = out
+                    if p_false <= self.max_false:
+                        ids[mc] = self.ids[ms]
+                        return MatchResult(True, R, ids, int(mc.size), p_false, t + 1, time.perf_counter() - t0)
         reason = "no pyramid matched" if best is None else \
             f"best solution's false-match bound {best[3]:.1e} above {self.max_false:g}"
         return MatchResult(False, None, ids, 0 if best is None else int(best[1].size),

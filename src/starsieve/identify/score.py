@@ -74,6 +74,7 @@ def score(frames, results, catalog_ids):
     def pct(a, q):
         return round(float(np.percentile(a, q)), 3) if a.size else None
 
+    unsolved_cat = [b["catalog_stars"] for b in bad if b["outcome"] == "unsolved"]
     return {
         "frames": n,
         "available": int(right.sum()),
@@ -87,5 +88,6 @@ def score(frames, results, catalog_ids):
                          "p95": pct(secs * 1e3, 95), "max": round(float(secs.max() * 1e3), 3) if n else None},
         "catalog_stars_per_frame": {"min": int(per_frame_cat.min()) if n else None,
                                     "mean": round(float(per_frame_cat.mean()), 2) if n else None},
+        "unsolved_catalog_stars": {str(k): unsolved_cat.count(k) for k in sorted(set(unsolved_cat))},
         "not_available": bad,
     }

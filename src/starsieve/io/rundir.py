@@ -35,8 +35,9 @@ __all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "writ
 MANIFEST = "manifest.json"
 FORMAT = "starsieve run"
 VERSION = 1
-KINDS = ("build", "compare")
-_HINT = {"build": "starsieve build --out DIR", "compare": "starsieve compare --out DIR"}
+KINDS = ("build", "compare", "identify")
+_HINT = {"build": "starsieve build --out DIR", "compare": "starsieve compare --out DIR",
+         "identify": "starsieve identify --out DIR"}
 
 
 def _sha256(data):
@@ -277,6 +278,25 @@ class RunDir:
             raise StarsieveError(f"{self.path / 'catalog.csv'}: {len(cat)} stars, its report says {stars}")
         self._catalog = cat
         return cat
+
+    def source_catalog(self):
+        """The build's source catalog, read again as the build read it and checked against its sha256, at
+        the build's epoch (the truth sky of simulated frames: never the navigation catalog)."""
+        from ..epoch import propagate
+        from .readers import load_catalog
+        from .readers.csvfile import parse_column_mapping
+
+        p, want = self.report.get("parameters", {}), self.report.get("input", {}).get("sha256")
+        try:
+            spec = None if p["catalog"] == "embedded" else p["catalog"]
+            cat = load_catalog(spec, columns=parse_column_mapping(p.get("columns")), ra_unit=p.get("ra_unit", "deg"),
+                               epoch_yr=p.get("source_epoch_yr"))
+        except KeyError as exc:
+            raise StarsieveError(f"{self.path / 'report.json'}: parameters incomplete ({exc})") from None
+        if cat.source_sha256 != want:
+            raise StarsieveError(f"the build's source catalog {p['catalog']!r} has changed since the build (sha256 "
+                                 f"{cat.source_sha256[:12]}… instead of {str(want)[:12]}…)")
+        return propagate(cat, self.catalog.epoch_yr)
 
     @property
     def provenance(self):

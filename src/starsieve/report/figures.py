@@ -343,3 +343,81 @@ def size_vs_coverage(result, sensor, path):
     fig.suptitle(f"Catalog size against true-field coverage ({sensor.fov_label()} field, V ≤ {sensor.mag_limit})")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _solver_style(name):
+    return {"builtin": ("o", "#1f77b4"), "tetra3rs": ("s", "#d62728"), "cedar": ("^", "#2ca02c")}.get(name, ("x", "k"))
+
+
+def identify_size(result, path):
+    """Availability against catalog size, one point per catalog and solver (from ``starsieve identify``)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8.5, 5.0))
+    for r in result["rows"]:
+        marker, colour = _solver_style(r["solver"])
+        ax.scatter(r["stars"], 100 * r["availability"], marker=marker, color=colour, s=45, zorder=3)
+        ax.annotate(r["catalog"], (r["stars"], 100 * r["availability"]), fontsize=7, xytext=(4, 3),
+                    textcoords="offset points")
+    for name in dict.fromkeys(r["solver"] for r in result["rows"]):
+        marker, colour = _solver_style(name)
+        ax.scatter([], [], marker=marker, color=colour, label=name)
+    ax.axhline(99.9, color="0.4", linestyle="--", linewidth=0.9, label="99.9%")
+    ax.set_xlabel("navigation catalog size (stars)")
+    ax.set_ylabel("frames identified, every id right (%)")
+    ax.set_title(f"Availability on {result['parameters']['frames']} simulated frames")
+    ax.grid(True, color="0.9")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+_SWEEP_LABELS = {"centroid_noise_px": "centroid noise (px)", "false_stars": "false stars per frame",
+                 "detect_offset_mag": "detection limit - mag limit (mag)", "focal_error": "focal-length error"}
+
+
+def identify_sweeps(result, path):
+    """Availability against each sweep of the sensor's conditions, per catalog and solver."""
+    plt = _plt()
+    sweeps = result.get("sweeps", {})
+    fig, axes = plt.subplots(1, max(len(sweeps), 1), figsize=(4.2 * max(len(sweeps), 1), 4.2), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, (name, sw) in zip(axes, sweeps.items()):
+        series = {}
+        for r in sw["rows"]:
+            series.setdefault((r["catalog"], r["solver"]), []).append((r["value"], 100 * r["availability"]))
+        for i, ((cat, solver), pts) in enumerate(series.items()):
+            marker, colour = _solver_style(solver)
+            xs, ys = zip(*pts)
+            ax.plot(xs, ys, marker=marker, color=colour, linestyle="-" if i % 2 == 0 else "--",
+                    label=f"{cat}, {solver}")
+        ax.set_xlabel(_SWEEP_LABELS.get(name, name))
+        ax.grid(True, color="0.9")
+    axes[0].set_ylabel("frames identified (%)")
+    if sweeps:
+        axes[-1].legend(fontsize=6, loc="lower left")
+        fig.suptitle(f"Availability across conditions ({next(iter(sweeps.values()))['frames']} frames a point)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def identify_failures(result, path):
+    """The attitudes that were not identified, on the sky, per catalog (first solver's rows)."""
+    plt = _plt()
+    fig, ax = _sky_axes(plt, "Frames not identified (unsolved: dot, false: cross)")
+    first = result["rows"][0]["solver"] if result["rows"] else None
+    for i, r in enumerate(x for x in result["rows"] if x["solver"] == first):
+        ra = np.array([b["ra_deg"] for b in r["not_available"]], float)
+        dec = np.array([b["dec_deg"] for b in r["not_available"]], float)
+        false = np.array([b["outcome"] == "false" for b in r["not_available"]], bool)
+        colour = f"C{i % 10}"
+        ax.scatter(_mollweide_xy(ra[~false]), np.radians(dec[~false]), s=12, color=colour,
+                   label=f"{r['catalog']} ({r['unsolved']} unsolved, {r['false']} false)")
+        ax.scatter(_mollweide_xy(ra[false]), np.radians(dec[false]), s=40, marker="x", color=colour)
+    ax.legend(loc="lower right", fontsize=7, title=first, title_fontsize=7)
+    return _save(fig, path)
+
+
+def identify_figures():
+    """{file name: drawing function(result, path)} of an identify run."""
+    return {"identify_size.png": identify_size, "identify_sweeps.png": identify_sweeps,
+            "identify_failures.png": identify_failures}

@@ -1,0 +1,167 @@
+"""``starsieve simulate``, ``solve`` and ``identify``."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+from ..errors import StarsieveError
+from .common import Progress, load_catalog_args
+
+
+def _detection(args, mag_limit):
+    from ..identify.simulate import Detection
+
+    return Detection(detect_mag=args.detect_mag if args.detect_mag is not None else round(mag_limit + 0.4, 6),
+                     detect_sigma=args.detect_sigma, mag_noise=args.mag_noise,
+                     centroid_noise_px=args.centroid_noise, false_stars=args.false_stars, blend_px=args.blend,
+                     focal_error=args.focal_error)
+
+
+def _camera(fov, width, height, base=None):
+    from ..identify.camera import Camera
+    from ..sensor import parse_fov
+
+    if fov:
+        fx, fy, _ = parse_fov(fov)
+    else:
+        fx, fy = (base.fov_x_deg, base.fov_y_deg) if base else (15.0, 15.0)
+    return Camera.for_field(fx, fy, width, height)
+
+
+def _source(args):
+    """(truth sky at the epoch, sensor the frames are for, provenance) of a build directory or a catalog."""
+    from ..io.rundir import open_run
+    from ..sensor import Sensor
+
+    given = args.columns or args.source_epoch is not None or args.ra_unit != "deg" or args.epoch is not None
+    if Path(args.source).is_dir():
+        if given:
+            raise StarsieveError("--columns, --ra-unit, --source-epoch and --epoch do not apply to a build "
+                                 "directory: its source and epoch are the build's")
+        build = open_run(args.source, "build")
+        sky = build.source_catalog()
+        return sky, build.sensor, {"source": build.report["input"]["source"],
+                                   "source_sha256": build.report["input"]["sha256"], "build": str(args.source)}
+    args.catalog = args.source
+    if args.epoch is None:
+        args.epoch = 2000.0
+    source, sky = load_catalog_args(args)
+    return sky, Sensor(), {"source": source.source, "source_sha256": source.source_sha256}
+
+
+def cmd_simulate(args):
+    from ..identify.simulate import simulate_frames
+    from ..io.frames import frames_csv_bytes, truth_json_bytes, truth_path
+    from ..io.rundir import check_output_file, write_files
+
+    out = check_output_file(args.out)
+    check_output_file(truth_path(out))
+    sky, sensor, prov = _source(args)
+    camera = _camera(args.fov, args.width, args.height, sensor)
+    det = _detection(args, sensor.mag_limit)
+    frames = simulate_frames(sky, camera, det, args.frames, seed=args.seed, provenance=prov)
+    data = frames_csv_bytes(frames)
+    write_files(out.parent if str(out.parent) else ".", {out.name: data,
+                                                         truth_path(out).name: truth_json_bytes(frames, data)})
+    n = frames.offsets[-1]
+    print(f"wrote {out} ({len(frames)} frames, {n} centroids, {n / len(frames):.1f} per frame) and "
+          f"{truth_path(out)}")
+    print(f"truth sky: {prov['source']} to V {det.faintest_mag:.2f} ({frames.provenance['truth_stars']} stars); "
+          f"detection limit V {det.detect_mag:g}; camera {camera.fov_x_deg:g} x {camera.fov_y_deg:.4g} deg on "
+          f"{camera.width_px} x {camera.height_px} px")
+    return 0
+
+
+def cmd_solve(args):
+    from ..io.frames import read_centroids, read_truth
+    from ..io.outputs import json_bytes
+    from ..io.rundir import check_output_file, open_run, write_file
+    from ..identify.score import score
+    from ..identify.solvers import Solver
+
+    if args.json:
+        check_output_file(args.json, "--json")
+    build = open_run(args.dir, "build")
+    cent = read_centroids(args.centroids)
+    truth = read_truth(args.centroids)
+    camera = _camera(args.fov, args.width, args.height, build.sensor)
+    if truth is not None and truth.camera.record() != camera.record():
+        print(f"note: the frames were simulated with camera {truth.camera.record()}; solving with "
+              f"{camera.record()}", file=sys.stderr)
+    opts = {"centroid_noise_px": args.centroid_noise} if args.solver == "builtin" else {}
+    solver = Solver(build.catalog, camera, args.solver, **opts)
+    with Progress() as progress:
+        results = solver.solve_frames(cent, progress)
+    frames = []
+    for k, r in zip(cent.numbers.tolist(), results):
+        f = {"frame": k, "solved": r["solved"], "ms": round(r["seconds"] * 1e3, 4), "matches": r["matches"]}
+        if r["solved"]:
+            f.update(ra_deg=round(r["ra_deg"], 6), dec_deg=round(r["dec_deg"], 6), roll_deg=round(r["roll_deg"], 6))
+        else:
+            f["reason"] = r["reason"]
+        f["ids"] = [int(i) for i in r["ids"]]
+        frames.append(f)
+    solved = sum(f["solved"] for f in frames)
+    for f in frames[:args.show]:
+        where = (f"RA {f['ra_deg']:.4f} Dec {f['dec_deg']:+.4f} roll {f['roll_deg']:.3f}, {f['matches']} stars"
+                 if f["solved"] else f"not solved: {f['reason']}")
+        print(f"frame {f['frame']}: {where} ({f['ms']:.3f} ms)")
+    if len(frames) > args.show:
+        print(f"... {len(frames) - args.show} more frames (all in --json)")
+    print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {len(build.catalog)} stars, "
+          f"database {solver.database_bytes} bytes")
+    doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": len(build.catalog),
+           "database_bytes": solver.database_bytes, "frames": frames}
+    if truth is not None:
+        sc = score(truth, results, build.catalog.id)
+        doc["score"] = sc
+        print(f"against {Path(args.centroids).name.removesuffix('.csv')}.truth.json: available "
+              f"{100 * sc['availability']:.2f}%, false identifications {sc['false']}, unsolved {sc['unsolved']}, "
+              f"median {sc['ms_per_frame']['median']} ms")
+    if args.json:
+        write_file(args.json, json_bytes(doc))
+    return 0
+
+
+def cmd_identify(args):
+    from ..evaluation.record import input_record, sensor_record, versions
+    from ..identify.rank import markdown_table, rank_catalogs
+    from ..identify.solvers import SOLVERS
+    from ..io.outputs import json_bytes
+    from ..io.rundir import claim
+    from ..screening.methods import METHODS
+    from .common import sensor_from
+
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        raise StarsieveError(f"--methods: {', '.join(bad)} not among {', '.join(METHODS)}")
+    solvers = tuple(s.strip() for s in args.solvers.split(",") if s.strip())
+    for s in solvers:
+        if s not in SOLVERS:
+            raise StarsieveError(f"--solvers: {s} is not one of {', '.join(SOLVERS)}")
+        if SOLVERS[s].module and importlib.util.find_spec(SOLVERS[s].module) is None:
+            raise StarsieveError(f"--solvers: {s} is not installed: {SOLVERS[s].install}")
+    draw = importlib.util.find_spec("matplotlib") is not None
+    sensor = sensor_from(args)
+    camera = _camera(args.fov, args.width, args.height, sensor)
+    det = _detection(args, sensor.mag_limit)
+    with claim(args.out, "identify") as run:
+        source, sky = load_catalog_args(args)
+        with Progress() as progress:
+            result = rank_catalogs(sky, sensor, camera, det, methods, solvers, args.frames, args.seed, args.samples,
+                                   sweeps=not args.no_sweeps, sweep_frames=args.sweep_frames, progress=progress)
+        result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
+        md = markdown_table(result)
+        files = {"identify.json": json_bytes(result), "identify.md": (md + "\n").encode()}
+        if draw:
+            from ..report.figures import figure_bytes, identify_figures
+
+            for name, draw_fn in identify_figures().items():
+                files[name] = figure_bytes(draw_fn, result)
+        run.commit(files)
+    print(md)
+    print(f"wrote {', '.join(f'{args.out}/{n}' for n in files)}")
+    return 0

@@ -1,0 +1,106 @@
+"""Catalogs ranked by what they identify: every selection method and the solver's own catalog, solved
+by every solver on the same simulated frames, then the same over sweeps of the sensor's conditions.
+
+The frames come from the full source catalog (:mod:`.simulate`); the
+"solver's own" catalog is the source cut at the detection limit, as a user of
+tetra3rs would build its database. Each row: availability, false
+identifications, attitude errors, solve time (mean, median, p95), database
+bytes, catalog size, and the frames that were not available with the
+catalog stars each held.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ..evaluation.compare import base_catalog
+from ..screening.methods import select
+from ..screening.pipeline import rngs_for
+from ..screening.steps import magnitude_limit
+from ..sky.geometry import random_boresights
+from .score import score
+from .simulate import simulate_frames
+from .solvers import Solver
+
+__all__ = ["rank_catalogs", "SWEEPS", "OWN", "markdown_table"]
+
+OWN = "solver's own"
+SWEEPS = {
+    "centroid_noise_px": (0.0, 0.3, 0.6, 1.0, 1.5),
+    "false_stars": (0.0, 2.0, 5.0, 10.0),
+    "detect_offset_mag": (-0.4, 0.0, 0.4, 0.8),  # detection limit = mag limit + this
+    "focal_error": (0.0, 0.002, 0.005, 0.01),
+}
+
+
+def _catalogs(source, sensor, methods, samples, seed, detection):
+    base = base_catalog(source, sensor)
+    ra, dec = random_boresights(rngs_for(seed)[0], int(samples))
+    out = [(m, m, select(m, base, sensor, ra, dec).catalog) for m in methods]
+    own = magnitude_limit(source, detection.detect_mag).catalog
+    out.append((f"{OWN} (V <= {detection.detect_mag:g})", None, own))
+    return out
+
+
+def _solve(catalog, camera, detection, solver, frames, progress):
+    opts = {"centroid_noise_px": max(detection.centroid_noise_px, 0.1)} if solver == "builtin" else {}
+    s = Solver(catalog, camera, solver, **opts)
+    res = s.solve_frames(frames, progress)
+    return s, score(frames, res, catalog.id)
+
+
+def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc", "lattice", "greedy-cover"),
+                  solvers=("builtin", "tetra3rs"), frames=10_000, seed=0, samples=100_000, sweeps=True,
+                  sweep_frames=1000, sweep_catalogs=("mc", OWN), progress=None, keep_failures=100):
+    """The ranking as a JSON-ready dict (see module doc)."""
+    cats = _catalogs(source, sensor, methods, samples, seed, detection)
+    fr = simulate_frames(source, camera, detection, frames, seed)
+    rows = []
+    for label, method, cat in cats:
+        for solver in solvers:
+            s, sc = _solve(cat, camera, detection, solver, fr, progress)
+            rows.append({"catalog": label, "method": method, "stars": len(cat), "solver": solver,
+                         "database_bytes": s.database_bytes, "database_seconds": round(s.build_seconds, 3),
+                         **{k: v for k, v in sc.items() if k != "not_available"},
+                         "not_available": sc["not_available"][:keep_failures]})
+    out = {"parameters": {"frames": int(frames), "seed": int(seed), "samples": int(samples),
+                          "methods": list(methods), "solvers": list(solvers), "camera": camera.record(),
+                          "detection": dataclasses.asdict(detection), "truth_stars": fr.provenance["truth_stars"]},
+           "rows": rows}
+    if sweeps:
+        out["sweeps"] = _sweeps(source, sensor, camera, detection, [c for c in cats if c[1] in sweep_catalogs or
+                                                                   (OWN in sweep_catalogs and c[1] is None)],
+                                solvers, sweep_frames, seed, progress)
+    return out
+
+
+def _sweeps(source, sensor, camera, detection, cats, solvers, n, seed, progress):
+    out = {}
+    for name, values in SWEEPS.items():
+        rows = []
+        for v in values:
+            if name == "detect_offset_mag":
+                det = dataclasses.replace(detection, detect_mag=round(sensor.mag_limit + v, 6))
+            else:
+                det = dataclasses.replace(detection, **{name: v})
+            fr = simulate_frames(source, camera, det, n, seed)
+            for label, _, cat in cats:
+                for solver in solvers:
+                    _, sc = _solve(cat, camera, det, solver, fr, progress)
+                    rows.append({"value": v, "catalog": label, "solver": solver, "availability": sc["availability"],
+                                 "false_rate": sc["false_rate"], "ms_median": sc["ms_per_frame"]["median"]})
+        out[name] = {"values": list(values), "frames": int(n), "rows": rows}
+    return out
+
+
+def markdown_table(result):
+    lines = ["| catalog | stars | solver | available | false IDs | unsolved (catalog stars held) | boresight error "
+             "median / p95 | ms median / p95 | database |",
+             "|---|---:|---|---:|---:|---|---:|---:|---:|"]
+    for r in result["rows"]:
+        held = ", ".join(f"{k}: {v}" for k, v in r["unsolved_catalog_stars"].items()) or "-"
+        b, t = r["boresight_error_arcsec"], r["ms_per_frame"]
+        lines.append(f"| {r['catalog']} | {r['stars']} | {r['solver']} | {100 * r['availability']:.2f}% | "
+                     f"{r['false']} | {r['unsolved']} ({held}) | {b['median']}\" / {b['p95']}\" | "
+                     f"{t['median']} / {t['p95']} | {r['database_bytes'] / 1024:.0f} KiB |")
+    return "\n".join(lines)
