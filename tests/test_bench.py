@@ -29,3 +29,8 @@ def test_bench_cone_smoke():
 def test_bench_locate_smoke():
     pytest.importorskip("healpy")
     assert "ratio" in run("bench_locate.py", "--n", "10000")
+
+
+def test_bench_identify_smoke():
+    out = run("bench_identify.py", "--frames", "60", "--cedar-frames", "5", "--samples", "5000")
+    assert "builtin" in out and "available" in out

@@ -81,3 +81,14 @@ def test_random_bytes_as_an_image(tmp_path, data):
     p.write_bytes(b"SSNAVIMG" + data if data[:1] == b"\0" else data)
     code, out, err = cli("check-image", p)
     assert code == 1 and "bad image" in out and not err
+
+
+@SETTINGS
+@given(data=st.binary(max_size=300))
+@example(data=b"frame,x,y,mag\n0,1,2,3\n0,1,2,3\n0,1,2,3\n")
+@example(data=b"x,y\n1e308,1e308\n")
+def test_random_bytes_as_centroids(built, tmp_path, data):
+    p = tmp_path / "c.csv"
+    p.write_bytes(data)
+    code, _, err = cli("solve", built[0], "--centroids", p, "--show", "0")
+    check(code, err)

@@ -1,3 +1,4 @@
+import html
 import json
 import re
 import struct
@@ -107,3 +108,19 @@ def test_build_report_without_matplotlib_fails_before_any_work(tmp_path, monkeyp
     code, _, err = cli("build", "--report", "--out", tmp_path / "o")
     assert code == 2 and "build --report needs matplotlib: pip install 'starsieve[report]'" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_report_adds_an_identification_ranking(built_copy, tmp_path):
+    ident = tmp_path / "id"
+    code, _, err = cli("identify", "--frames", "100", "--no-sweeps", "--methods", "mc", "--solvers", "builtin",
+                       "--samples", "5000", "--out", ident)
+    assert code == 0, err
+    assert cli("report", built_copy, "--identify", ident)[0] == 0
+    page = (built_copy / "report.html").read_text()
+    rep = json.loads((ident / "identify.json").read_text())
+    assert "Identification on simulated frames" in page
+    for r in rep["rows"]:
+        assert f"<td>{html.escape(r['catalog'])}</td><td>{r['stars']}</td><td>{r['solver']}</td>" in page
+    for name in ("identify_size.png", "identify_failures.png"):
+        w, h = png_size((built_copy / "figures" / name).read_bytes())
+        assert w > 500 and h > 300 and f'src="figures/{name}"' in page

@@ -131,6 +131,8 @@ def parser():
                     help="level of the mesh figures (default 3)")
     rp.add_argument("--compare", default=None, metavar="DIR",
                     help="a starsieve compare --out directory whose methods the report adds")
+    rp.add_argument("--identify", default=None, metavar="DIR",
+                    help="a starsieve identify --out directory whose ranking the report adds")
     rp.set_defaults(func=cmd_report)
 
     s = sub.add_parser("stats", help="stars-per-field statistics of a catalog file or a build directory")

@@ -75,15 +75,17 @@ def cmd_report(args):
     from ..report.page import report_files
 
     require("matplotlib", "report", "starsieve report")
-    methods = None
+    methods = ident = None
     if args.compare:
         methods = open_run(args.compare, "compare").json("compare.json")
+    if args.identify:
+        ident = open_run(args.identify, "identify").json("identify.json")
     with claim(args.dir, "build") as run:
         build = open_run(args.dir, "build")  # verified under the lock
         files = {k: v for k, v in build.files.items() if k != "report.html" and not k.startswith("figures/")}
         with Progress() as progress:
             files.update(report_files(build.report, build.catalog, mesh_level=args.mesh_level, methods=methods,
-                                      progress=progress))
+                                      progress=progress, identify=ident))
         run.commit(files)
     n_fig = sum(1 for k in files if k.startswith("figures/"))
     print(f"wrote {Path(args.dir) / 'report.html'} and {n_fig} figures in {Path(args.dir) / 'figures'}")

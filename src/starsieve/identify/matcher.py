@@ -171,7 +171,8 @@ class PyramidMatcher:
     focal length within it): a tuple of passes, the next tried only when the
     one before finds nothing, so that a sensor at its nominal focal length
     pays for the narrow windows only. The work is bounded by ``max_triads``
-    triads and ``max_pyramids`` pyramids verified, per pass.
+    triads and ``max_pyramids`` pyramids verified in the last pass, a fifth
+    of that in each pass before it.
     ``centroid_noise_px`` is the sensor's expected centroid error (per axis);
     from it come, unless given, ``tolerance_px`` (how far a pair's angle may
     differ from its catalog angle, in pixels at the focal length: max(1.5, 4
@@ -339,21 +340,24 @@ class PyramidMatcher:
             return MatchResult(False, None, ids, reason="fewer than 4 centroids", seconds=time.perf_counter() - t0)
         d = self.camera.directions(x, y)
         result = None
-        for tol in self.passes:
+        for k, tol in enumerate(self.passes):
             self.focal_tolerance = tol
-            result = self._search(d, x, y, ids, t0)
+            # every pass but the last is a quick look: a fifth of the work
+            last = k == len(self.passes) - 1
+            result = self._search(d, x, y, ids, t0, self.max_triads if last else max(1, self.max_triads // 5),
+                                  self.max_pyramids if last else max(1, self.max_pyramids // 5))
             if result.solved:
                 break
         self.focal_tolerance = self.passes[0]
         return result
 
-    def _search(self, d, x, y, ids, t0):
+    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids):
         n = min(x.size, self.pattern_stars)
         cache = {}
         tried = 0
         best = None
         for t, (i, j, k) in enumerate(self.order[n]):
-            if t >= self.max_triads or tried >= self.max_pyramids:
+            if t >= max_triads or tried >= max_pyramids:
                 break
             tri = self._triangles(self._window(cache, d, i, j), self._window(cache, d, i, k),
                                   self._window(cache, d, j, k))
@@ -372,7 +376,7 @@ class PyramidMatcher:
                 t_idx, R4 = self._fourth(I, J, K, self._window(cache, d, i, r), self._window(cache, d, j, r),
                                          self._window(cache, d, k, r))
                 for tt, s in zip(t_idx.tolist(), R4.tolist()):
-                    if tried >= self.max_pyramids:
+                    if tried >= max_pyramids:
                         break
                     tried += 1
                     out = self._verify(d, x, y, (i, j, k, r), (int(I[tt]), int(J[tt]), int(K[tt]), s), tried,
@@ -388,5 +392,5 @@ class PyramidMatcher:
         reason = "no pyramid matched" if best is None else \
             f"best solution's false-match bound {best[3]:.1e} above {self.max_false:g}"
         return MatchResult(False, None, ids, 0 if best is None else int(best[1].size),
-                           1.0 if best is None else best[3], min(len(self.order[n]), self.max_triads),
+                           1.0 if best is None else best[3], min(len(self.order[n]), max_triads),
                            time.perf_counter() - t0, reason)

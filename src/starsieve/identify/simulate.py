@@ -2,11 +2,11 @@
 
 For each frame: a boresight uniform on the sphere and a roll uniform in
 [0, 360); the stars of the truth sky that land on the detector through the
-pinhole camera (its focal length off by ``focal_error`` if given); each
-detected with probability Phi((detect_mag - V) / detect_sigma); its measured
-magnitude V + N(0, mag_noise); stars closer than ``blend_px`` merged into one
-centroid at their flux-weighted mean (the brighter star's id, their summed
-flux); centroid noise N(0, centroid_noise_px) on each axis; and a Poisson
+pinhole camera (its focal length off by ``focal_error`` if given); stars
+closer than ``blend_px`` merged into one image at their flux-weighted mean
+(named by its brightest member, all members recorded, their fluxes summed);
+each image detected with probability Phi((detect_mag - V) / detect_sigma) of
+its total V; its measured magnitude V + N(0, mag_noise); centroid noise N(0, centroid_noise_px) on each axis; and a Poisson
 number (mean ``false_stars``) of false stars, uniform on the detector, with
 magnitudes uniform between detect_mag - 2 and detect_mag. Centroids come
 brightest first. Every draw comes from one seed.
@@ -101,16 +101,17 @@ def truth_sky(catalog, detection):
 def _blend(x, y, flux, ids, blend_px):
     """Merge centroids closer than ``blend_px`` (transitively) into their flux-weighted mean.
 
-    Returns x, y, flux, the id of each merged centroid's brightest member and
-    the ids of every member (a tuple per centroid; one id where nothing merged)."""
+    Returns x, y, flux, the id of each merged centroid's brightest member, the
+    ids of every member (a tuple per centroid; one id where nothing merged) and
+    the merged centroid of each input."""
     n = x.size
     if n < 2 or blend_px <= 0:
-        return x, y, flux, ids, [(int(i),) for i in ids]
+        return x, y, flux, ids, [(int(i),) for i in ids], np.arange(n)
     dx = x[:, None] - x[None, :]
     dy = y[:, None] - y[None, :]
     close = (dx * dx + dy * dy < blend_px * blend_px)
     if np.count_nonzero(close) == n:
-        return x, y, flux, ids, [(int(i),) for i in ids]
+        return x, y, flux, ids, [(int(i),) for i in ids], np.arange(n)
     group = np.arange(n)
     for _ in range(n):  # connected components by repeated min-label propagation
         new = np.min(np.where(close, group[None, :], n), axis=1)
@@ -125,7 +126,7 @@ def _blend(x, y, flux, ids, blend_px):
     for i in order[::-1]:
         brightest[inv[i]] = i
     members = [tuple(int(v) for v in ids[order][inv[order] == g]) for g in range(labels.size)]
-    return bx, by, f, ids[brightest], members
+    return bx, by, f, ids[brightest], members, inv
 
 
 def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
@@ -146,48 +147,52 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
     owner = np.repeat(np.arange(n_frames), np.diff(offsets))
     d = np.einsum("kij,kj->ki", R[owner], xyz[idx])
     x, y, on = camera.project(d, f_true)
-    detected = rng_det.random(idx.size) < ndtr((detection.detect_mag - sky.vmag[idx]) / max(detection.detect_sigma,
-                                                                                            1e-9))
-    keep = on & detected
-    owner, idx, x, y = owner[keep], idx[keep], x[keep], y[keep]
-    mag = sky.vmag[idx] + rng_noise.normal(0.0, detection.mag_noise, idx.size) if detection.mag_noise else \
-        sky.vmag[idx].copy()
+    owner, idx, x, y = owner[on], idx[on], x[on], y[on]
+    # false detections (hot pixels, particle hits) on the detector, and the stars: what lies closer than the
+    # blend distance makes one image, merged first (true fluxes); a star image is then detected by its total
+    # brightness, as a sensor would; an image holding a false detection is always there
     n_false = rng_false.poisson(detection.false_stars, n_frames) if detection.false_stars else np.zeros(n_frames, int)
     fx = (rng_false.random(n_false.sum()) - 0.5) * camera.width_px
     fy = (rng_false.random(n_false.sum()) - 0.5) * camera.height_px
     fmag = detection.detect_mag - 2.0 * rng_fmag.random(n_false.sum())
     f_owner = np.repeat(np.arange(n_frames), n_false)
-    # all centroids of all frames, frame by frame
     own = np.concatenate([owner, f_owner])
-    cx, cy = np.concatenate([x, fx]), np.concatenate([y, fy])
-    cm = np.concatenate([mag, fmag])
-    cid = np.concatenate([sky.id[idx], np.zeros(f_owner.size, np.int64)])
-    order = np.lexsort((cm, own))
-    own, cx, cy, cm, cid = own[order], cx[order], cy[order], cm[order], cid[order]
+    order = np.argsort(own, kind="stable")
+    own = own[order]
+    ax, ay = np.concatenate([x, fx])[order], np.concatenate([y, fy])[order]
+    aflux = np.concatenate([10.0 ** (-0.4 * sky.vmag[idx]), 10.0 ** (-0.4 * fmag)])[order]
+    aid = np.concatenate([sky.id[idx], np.full(f_owner.size, -1, np.int64)])[order]  # -1: a false detection
     starts = np.searchsorted(own, np.arange(n_frames + 1))
-    out_x, out_y, out_m, out_id, out_off, blends = [], [], [], [], [0], {}
-    flux = 10.0 ** (-0.4 * cm)
-    true_flux = np.concatenate([10.0 ** (-0.4 * sky.vmag[idx]), 10.0 ** (-0.4 * fmag)])[order]
+    parts = {k: [] for k in ("x", "y", "mag", "id", "own", "false")}
+    members = []
     for k in range(n_frames):
         sl = slice(starts[k], starts[k + 1])
-        # merge with the measured fluxes; name a blend by its truly brightest member
-        bx, by, bf, _, members = _blend(cx[sl], cy[sl], flux[sl], cid[sl], detection.blend_px)
-        _, _, _, bid, _ = _blend(cx[sl], cy[sl], true_flux[sl], cid[sl], detection.blend_px)
-        o = np.argsort(-bf, kind="stable")
-        for row, mem in enumerate([members[i] for i in o]):
-            if len(mem) > 1:
-                blends[out_off[-1] + row] = [int(v) for v in mem]
-        out_x.append(bx[o])
-        out_y.append(by[o])
-        out_m.append(-2.5 * np.log10(bf[o]))
-        out_id.append(bid[o])
-        out_off.append(out_off[-1] + bx.size)
-    x = np.concatenate(out_x) if out_x else np.zeros(0)
-    y = np.concatenate(out_y) if out_y else np.zeros(0)
+        bx, by, bf, bid, mem, _ = _blend(ax[sl], ay[sl], aflux[sl], aid[sl], detection.blend_px)
+        parts["x"].append(bx)
+        parts["y"].append(by)
+        parts["mag"].append(-2.5 * np.log10(bf) if bf.size else bf)
+        parts["id"].append(np.maximum(bid, 0))  # an image whose brightest member is false is a false star
+        parts["own"].append(np.full(bx.size, k))
+        parts["false"].append(np.array([-1 in m for m in mem], bool))
+        members.extend(tuple(v for v in m if v >= 0) for m in mem)
+    cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
+    sx, sy, smag = cat["x"].astype(float), cat["y"].astype(float), cat["mag"].astype(float)
+    sid, sown, sfalse = cat["id"].astype(np.int64), cat["own"].astype(np.int64), cat["false"].astype(bool)
+    p_detect = ndtr((detection.detect_mag - smag) / max(detection.detect_sigma, 1e-9))
+    keep = np.flatnonzero(sfalse | (rng_det.random(sx.size) < p_detect))
+    sx, sy, smag, sid, sown, sfalse = sx[keep], sy[keep], smag[keep], sid[keep], sown[keep], sfalse[keep]
+    members = [members[i] for i in keep.tolist()]
+    if detection.mag_noise:
+        smag = smag + np.where(sfalse, 0.0, rng_noise.normal(0.0, detection.mag_noise, smag.size))
+    # every centroid of every frame, frame by frame, brightest (as measured) first
+    order = np.lexsort((smag, sown))
+    x, y, mag, truth = sx[order], sy[order], smag[order], sid[order]
+    # a centroid may take the id of any star merged into it
+    blends = {row: list(members[i]) for row, i in enumerate(order.tolist())
+              if len(members[i]) > 1 or (members[i] and truth[row] == 0)}
+    out_off = np.searchsorted(sown[order], np.arange(n_frames + 1)).astype(np.int64)
     if detection.centroid_noise_px:
         x = x + rng_noise.normal(0.0, detection.centroid_noise_px, x.size)
         y = y + rng_noise.normal(0.0, detection.centroid_noise_px, y.size)
     prov = dict(provenance or {}, seed=int(seed), truth_stars=len(sky))
-    return Frames(np.asarray(out_off, np.int64), x, y, np.concatenate(out_m) if out_m else np.zeros(0),
-                  np.concatenate(out_id).astype(np.int64) if out_id else np.zeros(0, np.int64), ra, dec, roll,
-                  camera, detection, prov, blends)
+    return Frames(out_off, x, y, mag, truth, ra, dec, roll, camera, detection, prov, blends)

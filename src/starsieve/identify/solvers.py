@@ -53,13 +53,14 @@ class _Builtin:
 class _Tetra3rs:
     """tetra3rs: a database generated from the catalog's GDR3 file, solved from centroids."""
 
-    def __init__(self, catalog, camera, max_patterns_checked=100_000, **options):
+    def __init__(self, catalog, camera, max_patterns_checked=100_000, match_radius=0.01, **options):
         import tetra3rs
 
         from ..io.export.formats import gdr3_bytes
 
         self.camera = camera
         self.max_patterns = max_patterns_checked
+        self.match_radius = match_radius
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "catalog.bin")
             with open(path, "wb") as f:
@@ -76,7 +77,8 @@ class _Tetra3rs:
         t = time.perf_counter()
         r = self.db.solve_from_centroids(cen, fov_estimate_deg=self.camera.fov_x_deg,
                                          image_width=self.camera.width_px, image_height=self.camera.height_px,
-                                         solve_timeout_ms=None, max_patterns_checked=self.max_patterns)
+                                         solve_timeout_ms=None, max_patterns_checked=self.max_patterns,
+                                         match_radius=self.match_radius)
         seconds = time.perf_counter() - t
         if not r:
             return _result(False, None, ids, seconds, reason=str(getattr(r, "status", "no match")))

@@ -239,10 +239,44 @@ def render_page(report, coverage, comparison, mesh_level=3, methods=None):
     return "\n".join(parts) + "\n"
 
 
-def report_files(record, catalog, mesh_level=3, methods=None, progress=None):
-    """{relative name: bytes}: report.html and figures/*.png of a build (``methods``: a compare.json record)."""
+def _identify_section(ident):
+    """Catalogs ranked by what the solvers identify (from ``starsieve identify`` output), with its figures."""
+    p = ident["parameters"]
+    rows = []
+    for r in ident["rows"]:
+        held = ", ".join(f"{k}: {v}" for k, v in r["unsolved_catalog_stars"].items()) or "-"
+        t, b = r["ms_per_frame"], r["boresight_error_arcsec"]
+        rows.append([_e(r["catalog"]), _e(r["stars"]), _e(r["solver"]), f"{100 * r['availability']:.2f}%",
+                     _e(r["false"]), f"{_e(r['unsolved'])} ({_e(held)})", f"{b['median']}″ / {b['p95']}″",
+                     f"{t['median']} / {t['p95']}", f"{r['database_bytes'] / 1024:.0f} KiB"])
+    parts = ["<h2>Identification on simulated frames</h2>",
+             f"<p>{p['frames']} frames from the full source catalog ({p['truth_stars']} stars to the detection "
+             f"reach), camera {p['camera']['fov_x_deg']:g}° on {p['camera']['width_px']} × "
+             f"{p['camera']['height_px']} px, detection limit V {p['detection']['detect_mag']:g}, centroid noise "
+             f"{p['detection']['centroid_noise_px']:g} px, {p['detection']['false_stars']:g} false stars a frame. "
+             "Available: solved with every id right and the boresight within 0.05°; unsolved frames with the "
+             "catalog stars they held.</p>",
+             _table(["catalog", "stars", "solver", "available", "false IDs", "unsolved (catalog stars held)",
+                     "boresight error median / p95", "ms median / p95", "database"], rows),
+             _figure("identify_size.png", "Availability against catalog size, per catalog and solver."),
+             _figure("identify_failures.png", "The attitudes not identified, on the sky.")]
+    if ident.get("sweeps"):
+        parts.append(_figure("identify_sweeps.png", "Availability across centroid noise, false stars, detection "
+                                                    "limit and focal-length error."))
+    return "\n".join(parts)
+
+
+def report_files(record, catalog, mesh_level=3, methods=None, progress=None, identify=None):
+    """{relative name: bytes}: report.html and figures/*.png of a build (``methods``: a compare.json record,
+    ``identify``: an identify.json record)."""
     figs = draw_figures(record, catalog, mesh_level, progress)
     if methods:
         figs["size_vs_coverage.png"] = figures.figure_bytes(figures.size_vs_coverage, methods, _sensor(methods))
+    if identify:
+        for name, draw in figures.identify_figures().items():
+            if name != "identify_sweeps.png" or identify.get("sweeps"):
+                figs[name] = figures.figure_bytes(draw, identify)
     page = render_page(record, record["coverage"], record["partitions"], mesh_level, methods).encode("utf-8")
+    if identify:
+        page = page.replace(b"</body></html>", _identify_section(identify).encode("utf-8") + b"\n</body></html>")
     return {"report.html": page, **{f"figures/{k}": v for k, v in figs.items()}}
