@@ -32,6 +32,7 @@ def main():
     ap.add_argument("--cedar-frames", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--samples", type=int, default=100_000, help="boresights of the paper's catalog")
+    ap.add_argument("--solvers", default="builtin,tetra3rs,cedar", help="solvers, where installed")
     args = ap.parse_args()
 
     sky = starsieve.propagate(starsieve.read_embedded(), 2000.0)
@@ -40,7 +41,9 @@ def main():
     catalogs = {"paper (mc, V <= 5.6)": starsieve.screen(sky, sensor, samples=args.samples, seed=0).catalog,
                 f"solver's own (V <= {det.detect_mag:g})": magnitude_limit(sky, det.detect_mag).catalog}
     frames = simulate_frames(sky, cam, det, args.frames, seed=args.seed)
-    solvers = ["builtin"] + [s for s, m in (("tetra3rs", "tetra3rs"), ("cedar", "tetra3")) if importlib.util.find_spec(m)]
+    wanted = args.solvers.split(",")
+    solvers = ["builtin"] + [s for s, m in (("tetra3rs", "tetra3rs"), ("cedar", "tetra3"))
+                             if s in wanted and importlib.util.find_spec(m)]
     print(f"{args.frames} frames, {frames.offsets[-1] / len(frames):.1f} centroids a frame; "
           f"solvers: {', '.join(solvers)}")
     print(f"{'catalog':<26} {'solver':<9} {'frames':>6} {'stars':>5} {'available':>9} {'false':>5} "

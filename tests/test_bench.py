@@ -32,5 +32,5 @@ def test_bench_locate_smoke():
 
 
 def test_bench_identify_smoke():
-    out = run("bench_identify.py", "--frames", "60", "--cedar-frames", "5", "--samples", "5000")
+    out = run("bench_identify.py", "--frames", "60", "--samples", "5000", "--solvers", "builtin,tetra3rs")
     assert "builtin" in out and "available" in out

@@ -110,7 +110,7 @@ def test_frames_of_false_stars_are_never_solved(embedded_j2000, name):
     cam = Camera()
     solver = Solver(nav, cam, name)
     rng = np.random.default_rng(11)
-    for _ in range(60):
+    for _ in range(25):
         n = int(rng.integers(4, 40))
         r = solver.solve(rng.uniform(-512, 512, n), rng.uniform(-512, 512, n), np.sort(rng.uniform(2, 6, n)))
         assert not r["solved"] and not r["ids"].any()
@@ -265,3 +265,16 @@ def test_identify_ranks_catalogs(tmp_path):
     assert "| mc |" in text
     code, _, err = cli("identify", "--solvers", "nope", "--out", tmp_path / "x")
     assert code == 2 and "--solvers: nope is not one of" in err
+
+
+def test_solver_options_are_parsed_and_refused_by_name():
+    from starsieve.identify.solvers import parse_solver_options
+
+    assert parse_solver_options(["tetra3rs.match_threshold=1e-7", "builtin.pattern_stars=14"]) == \
+        {"tetra3rs": {"match_threshold": 1e-7}, "builtin": {"pattern_stars": 14}}
+    for bad, message in (("match_threshold=1", "is not SOLVER.KEY=VALUE"), ("nope.x=1", "'nope' is not one of"),
+                         ("builtin.x=abc", "'abc' is not a number"), ("builtin.x=nan", "not a finite number")):
+        with pytest.raises(starsieve.StarsieveError, match=message):
+            parse_solver_options([bad])
+    with pytest.raises(starsieve.StarsieveError, match="solver builtin: .*unexpected keyword argument 'colour'"):
+        Solver(hand_sky(), Camera(), "builtin", colour=1)

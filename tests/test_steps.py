@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+import starsieve
 from starsieve import ParameterError, Sensor
 from starsieve.screening.steps import brightest_per_fov, close_pairs, magnitude_limit
 
@@ -96,3 +97,27 @@ def test_union_over_fields_and_short_fields():
     res = brightest_per_fov(c, Sensor(stars_per_fov=2, min_stars=1), np.array([0.0, 180.0]), np.array([0.0, 0.0]))
     assert sorted(res.catalog.id.tolist()) == [1, 2, 4]
     assert res.record["fields_with_fewer_than_n"] == 1
+
+
+def test_isolation_drops_stars_with_a_detectable_neighbour():
+    from starsieve.screening.steps import isolation
+
+    from conftest import sky
+
+    # 1: a neighbour 2' away at V 6.5 (detectable); 2: a neighbour 2' away at V 8 (too faint); 3: alone;
+    # 4: a neighbour 4' away (outside 3')
+    src = sky([10, 10, 50, 50, 90, 130, 130], [0, 2 / 60, 0, 2 / 60, 0, 0, 4 / 60],
+              [4.0, 6.5, 4.0, 8.0, 4.0, 4.0, 6.0], ids=[1, 11, 2, 12, 3, 4, 14])
+    nav = src.take([0, 2, 4, 5])
+    got = isolation(nav, src, 3.0, 7.0)
+    assert got.catalog.id.tolist() == [2, 3, 4] and got.record["kept"] == 3 and got.record["input"] == 4
+    assert isolation(nav, src, 5.0, 7.0).catalog.id.tolist() == [2, 3]
+
+
+def test_isolation_in_the_pipeline_comes_after_the_close_pairs(embedded_j2000):
+    r = starsieve.screen(embedded_j2000, Sensor(mag_limit=6.0), samples=5000, isolation_arcmin=3.0)
+    assert [s.name for s in r.steps] == ["magnitude_limit", "close_pairs", "isolation", "brightest_per_fov"]
+    assert r.steps[2].record["neighbour_mag"] == 7.0
+    assert len(r.steps[2].catalog) < len(r.steps[1].catalog)
+    with pytest.raises(starsieve.StarsieveError, match="isolation_arcmin = -1 is out of range"):
+        starsieve.screen(embedded_j2000, Sensor(), samples=100, isolation_arcmin=-1)

@@ -62,6 +62,11 @@ def _add_sensor_args(p):
                    help="N_B brightest kept per field (default 15)")
     p.add_argument("--min-stars", type=int_in(1, 10000), default=4,
                    help="fewest stars the matcher needs per field (default 4)")
+    p.add_argument("--isolation", type=float_in(0.0, 60.0, lo_open=True), default=None, metavar="ARCMIN",
+                   help="also drop stars with a neighbour of the source within ARCMIN that a sensor still "
+                        "detects (default: no such step)")
+    p.add_argument("--isolation-mag", type=float_in(-2.0, 30.0), default=None, metavar="V",
+                   help="faintest neighbour that counts for --isolation (default: mag limit + 1)")
     _add_stats_args(p)
 
 
@@ -202,6 +207,9 @@ def parser():
                                                                                "or cedar")
     so.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
                     help="expected centroid noise, pixels: the built-in matcher's tolerances (default 0.3)")
+    so.add_argument("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
+                    help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7, "
+                         "builtin.pattern_stars=14")
     so.add_argument("--show", type=int_in(0, 10**7), default=10, help="frames printed (default 10)")
     so.add_argument("--json", default=None, metavar="PATH", help="every frame's result as JSON")
     so.set_defaults(func=cmd_solve)
@@ -216,6 +224,8 @@ def parser():
                      help=f"selection methods ranked, of {','.join(METHODS)} (default magnitude,mc,lattice,greedy-cover)")
     idf.add_argument("--solvers", default="builtin,tetra3rs", help="solvers, of builtin,tetra3rs,cedar "
                                                                   "(default builtin,tetra3rs)")
+    idf.add_argument("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
+                     help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7")
     idf.add_argument("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)")
     idf.add_argument("--sweep-frames", type=int_in(1, 10**7), default=1000,
                      help="frames per point of each sweep (default 1000)")

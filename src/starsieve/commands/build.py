@@ -33,13 +33,15 @@ def cmd_build(args):
             print(f"note: {note['message']}", file=sys.stderr)
         with Progress() as progress:
             result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
-                            mag_step=args.mag_step, progress=progress, method=args.method, method_options=options)
+                            mag_step=args.mag_step, progress=progress, method=args.method, method_options=options,
+                            isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag)
             params = {"catalog": args.catalog or "embedded", "method": args.method, "method_options": options,
                       "fov": args.fov, "mag_limit": args.mag_limit, "min_sep_deg": args.min_sep,
                       "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
                       "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
                       "source_epoch_yr": args.source_epoch, "mag_step": args.mag_step, "columns": args.columns,
-                      "ra_unit": args.ra_unit}
+                      "ra_unit": args.ra_unit, "isolation_arcmin": args.isolation,
+                      "isolation_mag": args.isolation_mag}
             record = build_record(result, source, params, args.stats_samples, boresight, progress=progress)
         csv = catalog_csv_bytes(result.catalog)
         record["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),
@@ -51,7 +53,7 @@ def cmd_build(args):
             files.update(report_files(record, result.catalog))
         run.commit(files)
     sensor = result.sensor
-    paper = _is_paper_case(sensor)
+    paper = _is_paper_case(sensor) and not args.isolation
     for r in result.rounds:
         print(f"round {r['round']}: V <= {r['mag_limit']:.2f}: stars {' -> '.join(map(str, r['stars']))}; "
               f"fewest in a sampled field {r['fewest_in_sampled_field']} (need {sensor.min_stars})")

@@ -46,7 +46,8 @@ def cmd_compare(args):
         with Progress() as progress:
             result = compare_methods(cat, sensor, methods, samples=args.samples, seed=args.seed,
                                      stats_samples=args.stats_samples, convergence_samples=conv, progress=progress,
-                                     search={"grid_deg": args.search_grid, "roll_step_deg": args.search_roll_step})
+                                     search={"grid_deg": args.search_grid, "roll_step_deg": args.search_roll_step},
+                                     isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
         md = markdown_table(result, sensor.min_stars)
         if "convergence" in result:

@@ -90,7 +90,10 @@ def cmd_solve(args):
     if truth is not None and truth.camera.record() != camera.record():
         print(f"note: the frames were simulated with camera {truth.camera.record()}; solving with "
               f"{camera.record()}", file=sys.stderr)
+    from ..identify.solvers import parse_solver_options
+
     opts = {"centroid_noise_px": args.centroid_noise} if args.solver == "builtin" else {}
+    opts.update(parse_solver_options(args.solver_option).get(args.solver, {}))
     solver = Solver(build.catalog, camera, args.solver, **opts)
     with Progress() as progress:
         results = solver.solve_frames(cent, progress)
@@ -128,7 +131,7 @@ def cmd_solve(args):
 def cmd_identify(args):
     from ..evaluation.record import input_record, sensor_record, versions
     from ..identify.rank import markdown_table, rank_catalogs
-    from ..identify.solvers import SOLVERS
+    from ..identify.solvers import SOLVERS, parse_solver_options
     from ..io.outputs import json_bytes
     from ..io.rundir import claim
     from ..screening.methods import METHODS
@@ -144,6 +147,7 @@ def cmd_identify(args):
             raise StarsieveError(f"--solvers: {s} is not one of {', '.join(SOLVERS)}")
         if SOLVERS[s].module and importlib.util.find_spec(SOLVERS[s].module) is None:
             raise StarsieveError(f"--solvers: {s} is not installed: {SOLVERS[s].install}")
+    solver_options = parse_solver_options(args.solver_option)
     draw = importlib.util.find_spec("matplotlib") is not None
     sensor = sensor_from(args)
     camera = _camera(args.fov, args.width, args.height, sensor)
@@ -152,7 +156,9 @@ def cmd_identify(args):
         source, sky = load_catalog_args(args)
         with Progress() as progress:
             result = rank_catalogs(sky, sensor, camera, det, methods, solvers, args.frames, args.seed, args.samples,
-                                   sweeps=not args.no_sweeps, sweep_frames=args.sweep_frames, progress=progress)
+                                   sweeps=not args.no_sweeps, sweep_frames=args.sweep_frames, progress=progress,
+                                   isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag,
+                                   solver_options=solver_options)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
         md = markdown_table(result)
         files = {"identify.json": json_bytes(result), "identify.md": (md + "\n").encode()}

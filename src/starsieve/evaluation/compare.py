@@ -20,14 +20,18 @@ from ..screening.methods import METHODS, select
 from ..screening.pipeline import rngs_for
 from .record import stats_boresights
 from .visibility import field_counts, pair_database, summarize_counts, worst_true_field
-from ..screening.steps import close_pairs, magnitude_limit
+from ..screening.steps import close_pairs, isolation, magnitude_limit
 
 __all__ = ["compare_methods", "convergence", "markdown_table", "convergence_table", "base_catalog"]
 
 
-def base_catalog(catalog, sensor, pair_policy="fainter-of-pair"):
-    """Steps 1-2: the catalog every method chooses from."""
-    return close_pairs(magnitude_limit(catalog, sensor.mag_limit).catalog, sensor.min_sep_deg, pair_policy).catalog
+def base_catalog(catalog, sensor, pair_policy="fainter-of-pair", isolation_arcmin=None, isolation_mag=None):
+    """Steps 1-2 (and the isolation step if asked): the catalog every method chooses from."""
+    base = close_pairs(magnitude_limit(catalog, sensor.mag_limit).catalog, sensor.min_sep_deg, pair_policy).catalog
+    if isolation_arcmin:
+        mag = isolation_mag if isolation_mag is not None else sensor.mag_limit + 1.0
+        base = isolation(base, catalog, isolation_arcmin, mag).catalog
+    return base
 
 
 def _summary(counts, sensor):
@@ -74,10 +78,11 @@ def convergence(base, sensor, exact_ids, samples=(10**3, 10**4, 10**5, 10**6, 10
 def compare_methods(catalog, sensor, methods=METHODS, samples=100_000, seed=0, stats_samples=100_000,
                     pair_policy="fainter-of-pair", search=None, extra=(("greedy-cover", {"min_stars": 5,
                                                                                          "shape": "inscribed"}),),
-                    convergence_samples=(10**3, 10**4, 10**5, 10**6, 10**7), progress=None):
+                    convergence_samples=(10**3, 10**4, 10**5, 10**6, 10**7), progress=None, isolation_arcmin=None,
+                    isolation_mag=None):
     """The side-by-side comparison as a JSON-ready dict; ``progress(done, total, stage)`` per stage."""
     search = dict(search or {"grid_deg": 1.0, "roll_step_deg": 7.5})
-    base = base_catalog(catalog, sensor, pair_policy)
+    base = base_catalog(catalog, sensor, pair_policy, isolation_arcmin, isolation_mag)
     ra_b, dec_b = random_boresights(rngs_for(seed)[0], int(samples))
     ra, dec, roll = stats_boresights(seed, stats_samples)
     base_rect = field_counts(base, sensor, ra, dec, roll, shapes=("rectangle",))["rectangle"]

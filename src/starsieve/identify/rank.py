@@ -33,8 +33,8 @@ SWEEPS = {
 }
 
 
-def _catalogs(source, sensor, methods, samples, seed, detection):
-    base = base_catalog(source, sensor)
+def _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmin=None, isolation_mag=None):
+    base = base_catalog(source, sensor, isolation_arcmin=isolation_arcmin, isolation_mag=isolation_mag)
     ra, dec = random_boresights(rngs_for(seed)[0], int(samples))
     out = [(m, m, select(m, base, sensor, ra, dec).catalog) for m in methods]
     own = magnitude_limit(source, detection.detect_mag).catalog
@@ -42,8 +42,9 @@ def _catalogs(source, sensor, methods, samples, seed, detection):
     return out
 
 
-def _solve(catalog, camera, detection, solver, frames, progress):
+def _solve(catalog, camera, detection, solver, frames, progress, solver_options=None):
     opts = {"centroid_noise_px": max(detection.centroid_noise_px, 0.1)} if solver == "builtin" else {}
+    opts.update((solver_options or {}).get(solver, {}))
     s = Solver(catalog, camera, solver, **opts)
     res = s.solve_frames(frames, progress)
     return s, score(frames, res, catalog.id)
@@ -51,30 +52,33 @@ def _solve(catalog, camera, detection, solver, frames, progress):
 
 def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc", "lattice", "greedy-cover"),
                   solvers=("builtin", "tetra3rs"), frames=10_000, seed=0, samples=100_000, sweeps=True,
-                  sweep_frames=1000, sweep_catalogs=("mc", OWN), progress=None, keep_failures=100):
+                  sweep_frames=1000, sweep_catalogs=("mc", OWN), progress=None, keep_failures=100,
+                  isolation_arcmin=None, isolation_mag=None, solver_options=None):
     """The ranking as a JSON-ready dict (see module doc)."""
-    cats = _catalogs(source, sensor, methods, samples, seed, detection)
+    cats = _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmin, isolation_mag)
     fr = simulate_frames(source, camera, detection, frames, seed)
     rows = []
     for label, method, cat in cats:
         for solver in solvers:
-            s, sc = _solve(cat, camera, detection, solver, fr, progress)
+            s, sc = _solve(cat, camera, detection, solver, fr, progress, solver_options)
             rows.append({"catalog": label, "method": method, "stars": len(cat), "solver": solver,
                          "database_bytes": s.database_bytes, "database_seconds": round(s.build_seconds, 3),
                          **{k: v for k, v in sc.items() if k != "not_available"},
                          "not_available": sc["not_available"][:keep_failures]})
     out = {"parameters": {"frames": int(frames), "seed": int(seed), "samples": int(samples),
                           "methods": list(methods), "solvers": list(solvers), "camera": camera.record(),
+                          "isolation_arcmin": isolation_arcmin, "isolation_mag": isolation_mag,
+                          "solver_options": solver_options or {},
                           "detection": dataclasses.asdict(detection), "truth_stars": fr.provenance["truth_stars"]},
            "rows": rows}
     if sweeps:
         out["sweeps"] = _sweeps(source, sensor, camera, detection, [c for c in cats if c[1] in sweep_catalogs or
                                                                    (OWN in sweep_catalogs and c[1] is None)],
-                                solvers, sweep_frames, seed, progress)
+                                solvers, sweep_frames, seed, progress, solver_options)
     return out
 
 
-def _sweeps(source, sensor, camera, detection, cats, solvers, n, seed, progress):
+def _sweeps(source, sensor, camera, detection, cats, solvers, n, seed, progress, solver_options):
     out = {}
     for name, values in SWEEPS.items():
         rows = []
@@ -86,7 +90,7 @@ def _sweeps(source, sensor, camera, detection, cats, solvers, n, seed, progress)
             fr = simulate_frames(source, camera, det, n, seed)
             for label, _, cat in cats:
                 for solver in solvers:
-                    _, sc = _solve(cat, camera, det, solver, fr, progress)
+                    _, sc = _solve(cat, camera, det, solver, fr, progress, solver_options)
                     rows.append({"value": v, "catalog": label, "solver": solver, "availability": sc["availability"],
                                  "false_rate": sc["false_rate"], "ms_median": sc["ms_per_frame"]["median"]})
         out[name] = {"values": list(values), "frames": int(n), "rows": rows}

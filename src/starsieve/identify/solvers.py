@@ -26,7 +26,28 @@ from ..errors import StarsieveError
 from .attitude import wahba_svd
 from .camera import boresight_roll
 
-__all__ = ["SOLVERS", "Solver", "available_solvers"]
+__all__ = ["SOLVERS", "Solver", "available_solvers", "parse_solver_options"]
+
+
+def parse_solver_options(items):
+    """``['tetra3rs.match_threshold=1e-7', 'builtin.pattern_stars=14']`` -> {solver: {key: number}}."""
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        solver, dot, name = key.partition(".")
+        if not sep or not dot or not name:
+            raise StarsieveError(f"--solver-option {item!r} is not SOLVER.KEY=VALUE (e.g. tetra3rs.match_threshold=1e-7)")
+        if solver not in SOLVERS:
+            raise StarsieveError(f"--solver-option {item!r}: {solver!r} is not one of {', '.join(SOLVERS)}")
+        try:
+            number = float(value)
+        except ValueError:
+            raise StarsieveError(f"--solver-option {item!r}: {value!r} is not a number") from None
+        if not math.isfinite(number):
+            raise StarsieveError(f"--solver-option {item!r}: {value!r} is not a finite number")
+        out.setdefault(solver, {})[name] = int(number) if number == int(number) and "." not in value and \
+            "e" not in value.lower() else number
+    return out
 
 
 def _result(solved, R, ids, seconds, matches=0, reason=""):
@@ -53,7 +74,8 @@ class _Builtin:
 class _Tetra3rs:
     """tetra3rs: a database generated from the catalog's GDR3 file, solved from centroids."""
 
-    def __init__(self, catalog, camera, max_patterns_checked=100_000, match_radius=0.01, **options):
+    def __init__(self, catalog, camera, max_patterns_checked=100_000, match_radius=0.01, match_threshold=1e-5,
+                 **options):
         import tetra3rs
 
         from ..io.export.formats import gdr3_bytes
@@ -61,6 +83,7 @@ class _Tetra3rs:
         self.camera = camera
         self.max_patterns = max_patterns_checked
         self.match_radius = match_radius
+        self.match_threshold = match_threshold
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "catalog.bin")
             with open(path, "wb") as f:
@@ -78,7 +101,7 @@ class _Tetra3rs:
         r = self.db.solve_from_centroids(cen, fov_estimate_deg=self.camera.fov_x_deg,
                                          image_width=self.camera.width_px, image_height=self.camera.height_px,
                                          solve_timeout_ms=None, max_patterns_checked=self.max_patterns,
-                                         match_radius=self.match_radius)
+                                         match_radius=self.match_radius, match_threshold=self.match_threshold)
         seconds = time.perf_counter() - t
         if not r:
             return _result(False, None, ids, seconds, reason=str(getattr(r, "status", "no match")))
@@ -188,7 +211,10 @@ class Solver:
             raise StarsieveError(f"solver {solver} is not installed: {kind.install}")
         self.name, self.camera = solver, camera
         t = time.perf_counter()
-        self.backend = kind.backend(catalog, camera, **options)
+        try:
+            self.backend = kind.backend(catalog, camera, **options)
+        except TypeError as exc:  # an option the backend does not take
+            raise StarsieveError(f"solver {solver}: {exc}") from None
         self.build_seconds = time.perf_counter() - t
         self.database_bytes = int(self.backend.database_bytes)
 

@@ -13,7 +13,8 @@ PAPER = {
     "around": [74, 54, 31],
     "boresight": (123.4, -41.9),
 }
-_LABELS = {"magnitude_limit": "magnitude limit", "close_pairs": "close pairs", "brightest_per_fov": "brightest per FOV"}
+_LABELS = {"magnitude_limit": "magnitude limit", "close_pairs": "close pairs", "brightest_per_fov": "brightest per FOV",
+           "isolation": "isolation"}
 
 
 def step_label(name):

@@ -16,7 +16,7 @@ from ..errors import StarsieveError
 from ..sky.fields import FieldIndex
 from ..sky.geometry import random_boresights
 from .methods import select
-from .steps import close_pairs, magnitude_limit
+from .steps import close_pairs, isolation, magnitude_limit
 
 __all__ = ["ScreeningResult", "screen", "rngs_for"]
 
@@ -58,14 +58,17 @@ def _check(step3, sensor, ra, dec):
 
 
 def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
-           max_rounds=50, progress=None, method="mc", method_options=None):
+           max_rounds=50, progress=None, method="mc", method_options=None, isolation_arcmin=None,
+           isolation_mag=None):
     """Run the screening with the check loop; returns a :class:`ScreeningResult`.
 
     ``catalog`` must already be at the wanted epoch. ``progress`` is an
     optional callable ``progress(done, total, stage)``. ``method`` picks
     step 3 (:data:`starsieve.screening.methods.METHODS`; ``mc`` is the
     paper's) with ``method_options``; the check always runs on the M sampled
-    boresights. Raises :class:`StarsieveError` for an empty catalog, or if no
+    boresights. ``isolation_arcmin`` adds :func:`~starsieve.screening.steps.isolation`
+    after the close pairs (neighbours to ``isolation_mag``, default the limit + 1,
+    taken from ``catalog`` itself: pass the full source). Raises :class:`StarsieveError` for an empty catalog, or if no
     limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
     catalog's faintest star) satisfies the check.
     """
@@ -75,6 +78,9 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
         raise StarsieveError(f"mag_step = {mag_step!r} is out of range (0, 5]")
     if len(catalog) == 0:
         raise StarsieveError(f"{catalog.source or 'the catalog'}: no stars to screen")
+    if isolation_arcmin is not None and not (isinstance(isolation_arcmin, (int, float)) and
+                                             0.0 < isolation_arcmin <= 60.0):
+        raise StarsieveError(f"isolation_arcmin = {isolation_arcmin!r} is out of range (0, 60]")
     if sensor.mag_limit < float(np.min(catalog.vmag)):
         raise StarsieveError(f"mag_limit = {sensor.mag_limit} keeps no star: the brightest star of the catalog has "
                              f"V = {float(np.min(catalog.vmag)):.2f}")
@@ -89,6 +95,9 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
             tick = (lambda done, total, stage, k=k: progress(done, total, f"round {k + 1}: {stage}"))
         steps = [magnitude_limit(catalog, s.mag_limit)]
         steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
+        if isolation_arcmin:
+            mag = isolation_mag if isolation_mag is not None else s.mag_limit + 1.0
+            steps.append(isolation(steps[-1].catalog, catalog, isolation_arcmin, mag))
         steps.append(select(method, steps[-1].catalog, s, ra, dec, progress=tick, **(method_options or {})))
         fewest, deficient = _check(steps[-1], s, ra, dec)
         rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],

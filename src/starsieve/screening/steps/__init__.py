@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from .brightest_per_fov import brightest_per_fov
 from .close_pairs import PAIR_POLICIES, close_pairs
+from .isolation import isolation
 from .magnitude_limit import magnitude_limit
 from .result import StepResult
 
-__all__ = ["StepResult", "magnitude_limit", "close_pairs", "PAIR_POLICIES", "brightest_per_fov"]
+__all__ = ["StepResult", "magnitude_limit", "close_pairs", "PAIR_POLICIES", "isolation", "brightest_per_fov"]
