@@ -240,3 +240,16 @@ def test_a_missing_optional_library_gets_a_clear_message(nav, monkeypatch, modul
     monkeypatch.setattr(builtins, "__import__", no_module)
     with pytest.raises(starsieve.StarsieveError, match=re.escape(message)):
         call(nav)
+
+
+def test_cli_exports_gdr3_and_hip_main_that_read_back(build_dir, tmp_path):
+    from starsieve.io.export.formats import read_gdr3
+
+    run = starsieve.open_run(build_dir)
+    assert main(["export", str(build_dir), "--format", "gdr3", "--out", str(tmp_path / "nav.bin")]) == 0
+    back = read_gdr3((tmp_path / "nav.bin").read_bytes())
+    assert np.array_equal(back.id, run.catalog.id) and np.array_equal(back.ra_deg, run.catalog.ra_deg)
+    assert main(["export", str(build_dir), "--format", "hip-main", "--out", str(tmp_path / "hip_main.dat")]) == 0
+    hip = starsieve.read_hipparcos(tmp_path / "hip_main.dat")
+    assert np.array_equal(hip.id, run.catalog.id) and np.allclose(hip.dec_deg, run.catalog.dec_deg, atol=5e-9)
+    assert main(["export", str(build_dir), "--format", "gdr3", "--level", "3", "--out", str(tmp_path / "x")]) == 2

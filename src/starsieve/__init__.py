@@ -18,6 +18,9 @@ except PackageNotFoundError:  # running from a source tree
 
 from .catalog import Catalog
 from .epoch import propagate
+from .identify.camera import Camera
+from .identify.simulate import Detection, simulate_frames
+from .identify.solvers import SOLVERS, Solver
 from .errors import CatalogFormatError, ParameterError, StarsieveError
 from .io.readers import READERS, load_catalog, read_bsc5, read_csv, read_embedded, read_hipparcos, read_parquet
 from .io.rundir import open_run
@@ -29,16 +32,20 @@ from .sky.mesh import Mesh, MeshIndex
 
 __all__ = [
     "__version__",
+    "Camera",
     "Catalog",
     "CatalogFormatError",
+    "Detection",
     "FieldIndex",
     "METHODS",
     "Mesh",
     "MeshIndex",
     "ParameterError",
     "READERS",
+    "SOLVERS",
     "ScreeningResult",
     "Sensor",
+    "Solver",
     "StarsieveError",
     "circumscribed_radius_deg",
     "load_catalog",
@@ -51,4 +58,5 @@ __all__ = [
     "read_parquet",
     "screen",
     "select",
+    "simulate_frames",
 ]

@@ -130,7 +130,7 @@ def cmd_solve(args):
 
 def cmd_identify(args):
     from ..evaluation.record import input_record, sensor_record, versions
-    from ..identify.rank import markdown_table, rank_catalogs
+    from ..identify.rank import markdown_table, rank_catalogs, sweeps_table
     from ..identify.solvers import SOLVERS, parse_solver_options
     from ..io.outputs import json_bytes
     from ..io.rundir import claim
@@ -161,6 +161,9 @@ def cmd_identify(args):
                                    solver_options=solver_options)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
         md = markdown_table(result)
+        if result.get("sweeps"):
+            md += "\n\nAvailability across conditions (" + str(args.sweep_frames) + " frames a point):\n\n" + \
+                sweeps_table(result)
         files = {"identify.json": json_bytes(result), "identify.md": (md + "\n").encode()}
         if draw:
             from ..report.figures import figure_bytes, identify_figures

@@ -30,6 +30,12 @@ def rotation_angle_deg(R1, R2):
 
 
 def boresight_angle_deg(R1, R2):
-    """The angle (deg) between the boresights (the camera z axes) of two attitudes."""
-    c = np.sum(np.asarray(R1)[..., 2, :] * np.asarray(R2)[..., 2, :], axis=-1)
-    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    """The angle (deg) between the boresights (the camera z axes) of two attitudes.
+
+    atan2(|a x b|, a . b) of the normalised axes: exact for small angles, and a matrix given in single
+    precision (as tetra3rs's is) does not read as no error at all."""
+    a = np.asarray(R1, dtype=np.float64)[..., 2, :]
+    b = np.asarray(R2, dtype=np.float64)[..., 2, :]
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1)))

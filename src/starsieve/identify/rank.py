@@ -22,7 +22,7 @@ from .score import score
 from .simulate import simulate_frames
 from .solvers import Solver
 
-__all__ = ["rank_catalogs", "SWEEPS", "OWN", "markdown_table"]
+__all__ = ["rank_catalogs", "SWEEPS", "OWN", "markdown_table", "sweeps_table"]
 
 OWN = "solver's own"
 SWEEPS = {
@@ -108,3 +108,24 @@ def markdown_table(result):
                      f"{r['false']} | {r['unsolved']} ({held}) | {b['median']}\" / {b['p95']}\" | "
                      f"{t['median']} / {t['p95']} | {r['database_bytes'] / 1024:.0f} KiB |")
     return "\n".join(lines)
+
+
+def sweeps_table(result):
+    """Availability (false identifications) at each point of each sweep, one row per catalog and solver."""
+    out = []
+    for name, sw in result.get("sweeps", {}).items():
+        values = sw["values"]
+        out.append(f"| {name} | " + " | ".join(f"{v:g}" for v in values) + " |")
+        out.append("|---|" + "---:|" * len(values))
+        series = {}
+        for r in sw["rows"]:
+            series.setdefault(f"{r['catalog']}, {r['solver']}", {})[r["value"]] = r
+        for label, by in series.items():
+            cells = []
+            for v in values:
+                r = by.get(v)
+                false = round(r["false_rate"] * sw["frames"]) if r else 0
+                cells.append(f"{100 * r['availability']:.1f}%" + (f" ({false} false)" if false else "") if r else "-")
+            out.append(f"| {label} | " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out).rstrip()

@@ -385,10 +385,11 @@ def identify_sweeps(result, path):
         series = {}
         for r in sw["rows"]:
             series.setdefault((r["catalog"], r["solver"]), []).append((r["value"], 100 * r["availability"]))
-        for i, ((cat, solver), pts) in enumerate(series.items()):
+        cats = list(dict.fromkeys(c for c, _ in series))
+        for (cat, solver), pts in series.items():
             marker, colour = _solver_style(solver)
             xs, ys = zip(*pts)
-            ax.plot(xs, ys, marker=marker, color=colour, linestyle="-" if i % 2 == 0 else "--",
+            ax.plot(xs, ys, marker=marker, color=colour, linestyle=("-", "--", ":", "-.")[cats.index(cat) % 4],
                     label=f"{cat}, {solver}")
         ax.set_xlabel(_SWEEP_LABELS.get(name, name))
         ax.grid(True, color="0.9")
