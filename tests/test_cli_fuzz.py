@@ -5,15 +5,16 @@ line naming what is wrong); an exception escaping ``main`` fails the test, and
 so does the internal-error exit (70).
 """
 
+import os
 import string
 
-import pytest
 from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from conftest import cli
 
 FAST = ("--samples", "50", "--stats-samples", "20")
-SETTINGS = settings(max_examples=int(__import__("os").environ.get("STARSIEVE_FUZZ_EXAMPLES", 100)), deadline=None, derandomize=True,
+EXAMPLES = int(os.environ.get("STARSIEVE_FUZZ_EXAMPLES", 100))  # more for a longer hunt
+SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 

@@ -11,7 +11,7 @@ import starsieve
 from conftest import cli, sky
 from starsieve.identify.attitude import boresight_angle_deg, rotation_angle_deg, wahba_svd
 from starsieve.identify.camera import Camera, attitude_matrix, boresight_roll
-from starsieve.identify.matcher import PairCatalog, PyramidMatcher, pyramid_order
+from starsieve.identify.matcher import PairCatalog, pyramid_order
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver

@@ -176,8 +176,9 @@ class PyramidMatcher:
     ``centroid_noise_px`` is the sensor's expected centroid error (per axis);
     from it come, unless given, ``tolerance_px`` (how far a pair's angle may
     differ from its catalog angle, in pixels at the focal length: max(1.5, 4
-    sigma), about 3 sigma of a pair's angle; plus ``focal_tolerance`` times the angle), ``match_radius_px``
-    (how far a centroid may lie from its projected star: max(3, 8 sigma)) and
+    sigma), about 3 sigma of a pair's angle; plus ``focal_tolerance`` times
+    the angle), ``match_radius_px`` (how far a centroid may lie from its
+    projected star: max(3, 8 sigma)) and
     ``rms_limit_px`` (the largest RMS residual of an accepted solution: max(1,
     2.5 sigma), which refuses an attitude pulled off by one wrong match).
     """

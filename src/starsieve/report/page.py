@@ -11,10 +11,6 @@ uses no scripts or remote resources: it opens offline.
 from __future__ import annotations
 
 import html
-import tempfile
-from pathlib import Path
-
-import numpy as np
 
 from . import figures
 from .tables import PAPER, step_label

@@ -12,7 +12,6 @@ of the stars.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from scipy.spatial import cKDTree
