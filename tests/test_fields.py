@@ -42,3 +42,20 @@ def test_empty_index():
     idx = FieldIndex(np.zeros(0), np.zeros(0))
     off, ii = idx.cone_batch([1.0, 2.0], [0.0, 0.0], 5)
     assert off.tolist() == [0, 0, 0] and ii.size == 0
+
+
+def test_rectangle_counts_in_the_core_equal_the_members_test():
+    import starsieve
+    from starsieve.sky.fields import field_counts, field_members
+
+    rng = np.random.default_rng(8)
+    n = 20000
+    cat = starsieve.Catalog.from_columns(ra_deg=rng.uniform(0, 360, n), dec_deg=np.degrees(np.arcsin(rng.uniform(-1, 1, n))),
+                                         vmag=rng.uniform(0, 6, n), epoch_yr=2000.0)
+    m = 3000
+    ra, dec, roll = rng.uniform(0, 360, m), np.degrees(np.arcsin(rng.uniform(-1, 1, m))), rng.uniform(0, 360, m)
+    ra[:3], dec[:3] = [0.0, 359.999, 10.0], [90.0, -89.99, 0.0]
+    for fov in ((15.0, 15.0), (20.0, 8.0)):
+        sensor = starsieve.Sensor(fov_x_deg=fov[0], fov_y_deg=fov[1])
+        owner, _ = field_members(cat, sensor, ra, dec, roll)
+        assert np.array_equal(field_counts(cat, sensor, ra, dec, roll), np.bincount(owner, minlength=m))

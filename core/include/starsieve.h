@@ -212,6 +212,21 @@ int ss_index_count_batch(const ss_index *index, int64_t m, const double *ra_deg,
                          double radius_deg, int64_t *counts, ss_query_stats *stats);
 
 /*
+ * ss_index_rect_count_batch: stars in each of m true fields: the gnomonic
+ *   rectangle of half-sizes half_x_deg x half_y_deg (each in (0, 90)) about the
+ *   boresight (ra_deg[k], dec_deg[k]) at roll_deg[k] (axes u, v east and north
+ *   at roll 0, turned from east towards north).
+ *   Returned: counts[m]
+ *   Status:   SS_OK, SS_EDOMAIN (a bad centre, roll or size), SS_ENULL
+ *   Notes:    A star is inside when w > 0 and |x| <= tan(half_x) w,
+ *             |y| <= tan(half_y) w (w, x, y its components along the boresight,
+ *             u and v); stars of the inscribed cap count without the test.
+ */
+int ss_index_rect_count_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
+                              const double *roll_deg, double half_x_deg, double half_y_deg, int64_t *counts,
+                              ss_query_stats *stats);
+
+/*
  * ss_index_brightest_batch: the n brightest stars of each of m cones.
  *   Returned: out[m*n] row k holding cone k's stars brightest first (ties by
  *             the caller's index), counts[m] = min(n, stars in cone k)

@@ -157,11 +157,12 @@ int ss_index_check(const ss_index *ix)
 
 /* ---- queries ------------------------------------------------------------- */
 
-enum { MODE_LIST, MODE_COUNT, MODE_BRIGHTEST };
+enum { MODE_LIST, MODE_COUNT, MODE_BRIGHTEST, MODE_RECT };
 
 typedef struct {
     const ss_index *ix;
     double c[3], cos_r;
+    double u[3], v[3], tan_x, tan_y, cos_in; /* MODE_RECT: the field's axes, half-sizes and inscribed cap */
     int mode;
     int64_t *out, capacity, count, n_best;
     ss_query_stats st;
@@ -212,12 +213,37 @@ static int64_t upper_bound(const double *a, int64_t s, int64_t e, double v)
     return s;
 }
 
+/* MODE_RECT: count the stars p in [a, b) of the cap that lie in the gnomonic
+ * rectangle |x| <= tan_x w, |y| <= tan_y w (w, x, y: along b, u, v). Stars of the
+ * inscribed cap are inside without the test. */
+static void rect_range(query_ctx *q, int64_t a, int64_t b)
+{
+    const double *s = q->ix->xyz;
+    q->st.candidates += b - a;
+    for (int64_t p = a; p < b; p++) {
+        const double *x = s + 3 * p;
+        double w = x[0] * q->c[0] + x[1] * q->c[1] + x[2] * q->c[2];
+        if (w < q->cos_r) continue;
+        if (w < q->cos_in) {
+            double xu = x[0] * q->u[0] + x[1] * q->u[1] + x[2] * q->u[2];
+            double yv = x[0] * q->v[0] + x[1] * q->v[1] + x[2] * q->v[2];
+            if (!(w > 0.0 && fabs(xu) <= q->tan_x * w && fabs(yv) <= q->tan_y * w)) continue;
+        }
+        q->st.hits++;
+        q->count++;
+    }
+}
+
 /* Stars p in [a, b) need the distance test. */
 static void test_range(query_ctx *q, int64_t a, int64_t b)
 {
     const ss_index *ix = q->ix;
     const double *v = ix->xyz;
     double c0 = q->c[0], c1 = q->c[1], c2 = q->c[2], cr = q->cos_r;
+    if (q->mode == MODE_RECT) {
+        rect_range(q, a, b);
+        return;
+    }
     q->st.candidates += b - a;
     for (int64_t p = a; p < b; p++) {
         if (v[3 * p] * c0 + v[3 * p + 1] * c1 + v[3 * p + 2] * c2 < cr) continue;
@@ -234,6 +260,10 @@ static void test_range(query_ctx *q, int64_t a, int64_t b)
 static void accept_range(query_ctx *q, int64_t a, int64_t b)
 {
     const ss_index *ix = q->ix;
+    if (q->mode == MODE_RECT) { /* inside the cap is not inside the rectangle */
+        rect_range(q, a, b);
+        return;
+    }
     q->st.candidates += b - a;
     q->st.hits += b - a;
     if (q->mode == MODE_COUNT) {
@@ -382,6 +412,43 @@ int ss_index_count_batch(const ss_index *ix, int64_t m, const double *ra_deg, co
     query_ctx q = new_query(ix, MODE_COUNT);
     int st = start_batch(&q, ix, radius_deg);
     for (int64_t k = 0; k < m && !st; k++) {
+        st = run_query(&q, ra_deg[k], dec_deg[k]);
+        counts[k] = st ? 0 : q.count;
+    }
+    add_stats(stats, &q.st);
+    return st;
+}
+
+int ss_index_rect_count_batch(const ss_index *ix, int64_t m, const double *ra_deg, const double *dec_deg,
+                              const double *roll_deg, double half_x_deg, double half_y_deg, int64_t *counts,
+                              ss_query_stats *stats)
+{
+    if (!ix || !counts || (m > 0 && (!ra_deg || !dec_deg || !roll_deg))) return SS_ENULL;
+    if (!(half_x_deg > 0.0 && half_x_deg < 90.0 && half_y_deg > 0.0 && half_y_deg < 90.0)) return SS_EDOMAIN;
+    query_ctx q = new_query(ix, MODE_RECT);
+    q.tan_x = tan(half_x_deg * SS_DEG2RAD);
+    q.tan_y = tan(half_y_deg * SS_DEG2RAD);
+    double r = atan(sqrt(q.tan_x * q.tan_x + q.tan_y * q.tan_y)) * SS_RAD2DEG; /* the circumscribed radius */
+    double r_in = half_x_deg < half_y_deg ? half_x_deg : half_y_deg;
+    int st = start_batch(&q, ix, r);
+    /* a star this much inside the inscribed cap is in the rectangle whatever rounding does at its edge */
+    q.cos_in = cos(r_in * SS_DEG2RAD) + 1e-12;
+    for (int64_t k = 0; k < m && !st; k++) {
+        if (!isfinite(roll_deg[k])) {
+            st = SS_EDOMAIN;
+            break;
+        }
+        /* the axes as starsieve.sky.geometry.sensor_axes forms them: u east and v north at roll 0 */
+        double a = ra_deg[k] * SS_DEG2RAD, d = dec_deg[k] * SS_DEG2RAD, rl = roll_deg[k] * SS_DEG2RAD;
+        double b[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0}, n[3];
+        n[0] = b[1] * e[2] - b[2] * e[1];
+        n[1] = b[2] * e[0] - b[0] * e[2];
+        n[2] = b[0] * e[1] - b[1] * e[0];
+        double cr = cos(rl), sr = sin(rl);
+        for (int j = 0; j < 3; j++) {
+            q.u[j] = cr * e[j] + sr * n[j];
+            q.v[j] = -sr * e[j] + cr * n[j];
+        }
         st = run_query(&q, ra_deg[k], dec_deg[k]);
         counts[k] = st ? 0 : q.count;
     }

@@ -486,6 +486,48 @@ static void t_ss_index_count_batch(void)
     viv(ss_index_count_batch(&ix, 1, &ra1, &dec1, 5.0, NULL, NULL), SS_ENULL, "NULL counts");
 }
 
+static void t_ss_index_rect_count_batch(void)
+{
+    /* true-field counts equal a brute force over every star, at poles, wraps and both aspect ratios */
+    static int64_t counts[BM];
+    static double roll[BM];
+    ss_index ix = batch_index();
+    for (int k = 0; k < BM; k++) roll[k] = 360.0 * urand();
+    const double halves[2][2] = {{7.5, 7.5}, {10.0, 4.0}};
+    for (int h = 0; h < 2; h++) {
+        double hx = halves[h][0], hy = halves[h][1], tx = tan(hx * SS_DEG2RAD), ty = tan(hy * SS_DEG2RAD);
+        viv(ss_index_rect_count_batch(&ix, BM, c_ra, c_dec, roll, hx, hy, counts, NULL), SS_OK, "rect count");
+        for (int k = 0; k < BM; k++) {
+            double a = c_ra[k] * SS_DEG2RAD, d = c_dec[k] * SS_DEG2RAD, r = roll[k] * SS_DEG2RAD;
+            double b[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0}, n[3], u[3], v[3];
+            n[0] = b[1] * e[2] - b[2] * e[1];
+            n[1] = b[2] * e[0] - b[0] * e[2];
+            n[2] = b[0] * e[1] - b[1] * e[0];
+            for (int j = 0; j < 3; j++) {
+                u[j] = cos(r) * e[j] + sin(r) * n[j];
+                v[j] = -sin(r) * e[j] + cos(r) * n[j];
+            }
+            int64_t want = 0;
+            for (int i = 0; i < BN; i++) {
+                double s[3] = {cos(b_dec[i] * SS_DEG2RAD) * cos(b_ra[i] * SS_DEG2RAD),
+                               cos(b_dec[i] * SS_DEG2RAD) * sin(b_ra[i] * SS_DEG2RAD), sin(b_dec[i] * SS_DEG2RAD)};
+                double w = s[0] * b[0] + s[1] * b[1] + s[2] * b[2];
+                double x = s[0] * u[0] + s[1] * u[1] + s[2] * u[2], y = s[0] * v[0] + s[1] * v[1] + s[2] * v[2];
+                want += w > 0 && fabs(x) <= tx * w && fabs(y) <= ty * w;
+            }
+            if (counts[k] != want) {
+                viv(counts[k], want, "rect count == brute force");
+                return;
+            }
+        }
+        viv(1, 1, "rect counts == brute force");
+    }
+    double bad_roll = NAN;
+    viv(ss_index_rect_count_batch(&ix, 1, c_ra, c_dec, &bad_roll, 7.5, 7.5, counts, NULL), SS_EDOMAIN, "NaN roll");
+    viv(ss_index_rect_count_batch(&ix, 1, c_ra, c_dec, roll, 0.0, 7.5, counts, NULL), SS_EDOMAIN, "zero size");
+    viv(ss_index_rect_count_batch(&ix, 1, c_ra, c_dec, NULL, 7.5, 7.5, counts, NULL), SS_ENULL, "NULL roll");
+}
+
 static void put32(unsigned char *p, uint32_t v)
 {
     for (int i = 0; i < 4; i++) p[i] = (unsigned char)(v >> (8 * i));
@@ -679,6 +721,7 @@ int main(void)
     t_ss_mesh_locate_vec();
     t_ss_index_cone_batch();
     t_ss_index_count_batch();
+    t_ss_index_rect_count_batch();
     t_image();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);

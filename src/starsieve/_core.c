@@ -230,6 +230,32 @@ static PyObject *py_count_batch(PyObject *self, PyObject *args)
     return stats_tuple(&s);
 }
 
+static PyObject *py_rect_count_batch(PyObject *self, PyObject *args)
+{
+    PyObject *ixargs;
+    PyArrayObject *ra, *dec, *roll, *out;
+    double hx, hy;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!ddO!", &PyTuple_Type, &ixargs, &PyArray_Type, &ra, &PyArray_Type, &dec,
+                          &PyArray_Type, &roll, &hx, &hy, &PyArray_Type, &out))
+        return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(roll, NPY_FLOAT64, m, 0, "roll") || check(out, NPY_INT64, m, 1, "counts"))
+        return NULL;
+    ss_query_stats s = {0, 0, 0};
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_rect_count_batch(&ix, m, F64(ra), F64(dec), F64(roll), hx, hy, I64(out), &s);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return stats_tuple(&s);
+}
+
 static PyObject *py_brightest_batch(PyObject *self, PyObject *args)
 {
     PyObject *ixargs;
@@ -414,6 +440,8 @@ static PyMethodDef methods[] = {
     {"index_build", py_index_build, METH_VARARGS, "index_build(index_arrays, ra, dec, mag)"},
     {"cone_batch", py_cone_batch, METH_VARARGS, "cone_batch(index, ra, dec, r, offsets, out) -> (done, stats)"},
     {"count_batch", py_count_batch, METH_VARARGS, "count_batch(index, ra, dec, r, counts) -> stats"},
+    {"rect_count_batch", py_rect_count_batch, METH_VARARGS,
+     "rect_count_batch(index, ra, dec, roll, half_x, half_y, counts) -> stats"},
     {"brightest_batch", py_brightest_batch, METH_VARARGS,
      "brightest_batch(index, ra, dec, r, n, out, counts) -> stats"},
     {"brightest_union", py_brightest_union, METH_VARARGS,

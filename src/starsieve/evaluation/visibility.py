@@ -24,6 +24,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..sky.fields import FieldIndex, field_members, roll_span
+from ..sky.fields import field_counts as _count
 from ..sky.geometry import chord_for_angle, lattice_for_spacing, radec_to_unit
 
 __all__ = ["field_counts", "summarize_counts", "histogram", "stars_around", "pair_database", "coverage",
@@ -37,11 +38,7 @@ def field_counts(catalog, sensor, ra_deg, dec_deg, roll_deg, shapes=("circumscri
                  index=None):
     """Stars per field for each attitude: dict shape -> int64 counts (see :data:`~starsieve.sky.fields.SHAPES`)."""
     index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
-    out = {}
-    for shape in shapes:
-        owner, _ = field_members(catalog, sensor, ra_deg, dec_deg, roll_deg, shape=shape, index=index)
-        out[shape] = np.bincount(owner, minlength=len(ra_deg)).astype(np.int64)
-    return out
+    return {shape: _count(catalog, sensor, ra_deg, dec_deg, roll_deg, shape, index) for shape in shapes}
 
 
 def histogram(counts):
@@ -99,9 +96,8 @@ def fewest_over_rolls(catalog, sensor, ra_deg, dec_deg, rolls=12, index=None):
     """Fewest stars the true field holds at each boresight over ``rolls`` rolls spread over its symmetry."""
     ra, dec = np.asarray(ra_deg, float), np.asarray(dec_deg, float)
     roll = np.arange(rolls) * roll_span(sensor) / rolls
-    owner, _ = field_members(catalog, sensor, np.repeat(ra, rolls), np.repeat(dec, rolls), np.tile(roll, ra.size),
-                             index=index)
-    return np.bincount(owner, minlength=ra.size * rolls).reshape(ra.size, rolls).min(axis=1)
+    counts = _count(catalog, sensor, np.repeat(ra, rolls), np.repeat(dec, rolls), np.tile(roll, ra.size), index=index)
+    return counts.reshape(ra.size, rolls).min(axis=1)
 
 
 def coverage_grid(step_deg=2.0):
@@ -138,8 +134,7 @@ def _offsets(ra, dec, step_deg, n=2):
 
 
 def _true_counts(catalog, sensor, ra, dec, roll, index):
-    owner, _ = field_members(catalog, sensor, ra, dec, roll, index=index)
-    return np.bincount(owner, minlength=len(ra))
+    return _count(catalog, sensor, ra, dec, roll, index=index)
 
 
 def worst_true_field(catalog, sensor, grid_deg=1.0, roll_step_deg=7.5, keep=30, rounds=4, progress=None):

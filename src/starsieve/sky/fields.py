@@ -17,7 +17,7 @@ import numpy as np
 from .geometry import in_rectangle, sensor_axes
 from .mesh import MeshIndex
 
-__all__ = ["FieldIndex", "field_members", "roll_span", "SHAPES"]
+__all__ = ["FieldIndex", "field_members", "field_counts", "roll_span", "SHAPES"]
 
 SHAPES = ("circumscribed", "inscribed", "rectangle")
 
@@ -40,6 +40,10 @@ class FieldIndex:
         Cone k's stars are ``indices[offsets[k]:offsets[k+1]]``, sorted ascending.
         """
         return self._index.cone_batch(ra_deg, dec_deg, radius_deg)
+
+    def rect_count_batch(self, ra_deg, dec_deg, roll_deg, half_x_deg, half_y_deg):
+        """Stars in the true rectangle of each attitude (int64 array)."""
+        return self._index.rect_count_batch(ra_deg, dec_deg, roll_deg, half_x_deg, half_y_deg)
 
     def count_batch(self, ra_deg, dec_deg, radius_deg):
         """Number of stars within ``radius_deg`` of each centre (int64 array)."""
@@ -91,3 +95,17 @@ def field_members(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectan
     if not owners:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     return np.concatenate(owners), np.concatenate(stars)
+
+
+def field_counts(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectangle", index=None):
+    """Stars in each field (int64), as ``len`` of :func:`field_members` per attitude, counted in the core
+    without listing them (the same test; tests compare the two)."""
+    if shape not in SHAPES:
+        raise ValueError(f"shape = {shape!r} is not one of {', '.join(SHAPES)}")
+    ra_deg = np.asarray(ra_deg, dtype=np.float64)
+    dec_deg = np.asarray(dec_deg, dtype=np.float64)
+    index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
+    if shape != "rectangle" or sensor.shape == "circle":
+        r = sensor.inscribed_radius_deg if shape == "inscribed" else sensor.circumscribed_radius_deg
+        return index.count_batch(ra_deg, dec_deg, r).astype(np.int64)
+    return index.rect_count_batch(ra_deg, dec_deg, roll_deg, sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)

@@ -252,6 +252,20 @@ class MeshIndex:
         self.last_stats = _core.count_batch(self._ix, ra, dec, r, out)
         return out
 
+    def rect_count_batch(self, ra_deg, dec_deg, roll_deg, half_x_deg, half_y_deg):
+        """Stars in the gnomonic half_x_deg x half_y_deg rectangle about each boresight at its roll (see
+        :func:`starsieve.sky.geometry.sensor_axes` for the axes)."""
+        ra, dec = _radec(ra_deg, dec_deg)
+        roll = np.ascontiguousarray(np.broadcast_to(np.asarray(roll_deg, np.float64), ra.shape))
+        for name, h in (("half_x_deg", half_x_deg), ("half_y_deg", half_y_deg)):
+            if not (isinstance(h, (int, float)) and 0.0 < h < 90.0):
+                raise ParameterError(f"{name} = {h!r} is out of range (0, 90)")
+        if not np.isfinite(roll).all():
+            raise ParameterError("roll_deg must be finite")
+        out = np.empty(ra.size, np.int64)
+        self.last_stats = _core.rect_count_batch(self._ix, ra, dec, roll, float(half_x_deg), float(half_y_deg), out)
+        return out
+
     def brightest_batch(self, ra_deg, dec_deg, radius_deg, n):
         """The ``n`` brightest stars of each cone, brightest first: (offsets, indices)."""
         r = _radius(radius_deg)
