@@ -53,7 +53,7 @@ def _source(args):
 
 def cmd_simulate(args):
     from ..identify.simulate import simulate_frames
-    from ..io.frames import frames_csv_bytes, truth_json_bytes, truth_path
+    from ..identify.frames import frames_csv_bytes, truth_json_bytes, truth_path
     from ..io.rundir import check_output_file, write_files
 
     out = check_output_file(args.out)
@@ -75,7 +75,7 @@ def cmd_simulate(args):
 
 
 def cmd_solve(args):
-    from ..io.frames import read_centroids, read_truth
+    from ..identify.frames import read_centroids, read_truth
     from ..io.outputs import json_bytes
     from ..io.rundir import check_output_file, open_run, write_file
     from ..identify.score import score

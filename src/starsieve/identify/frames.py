@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CatalogFormatError, StarsieveError
-from .readers._text import check_regular_file, lines, parse_int, parse_number
+from ..io.readers._text import check_regular_file, lines, parse_int, parse_number
 
 __all__ = ["frames_csv_bytes", "truth_json_bytes", "read_centroids", "truth_path", "read_truth"]
 
@@ -115,8 +115,8 @@ def read_centroids(path, max_abs_px=1e6):
 def read_truth(csv_path, data=None):
     """The truth beside a simulated centroid file, as a :class:`~starsieve.identify.simulate.Frames`, or None
     when there is none. Refuses a truth file that belongs to another CSV."""
-    from ..identify.camera import Camera
-    from ..identify.simulate import Detection, Frames
+    from .camera import Camera
+    from .simulate import Detection, Frames
 
     tp = truth_path(csv_path)
     if not tp.is_file():
