@@ -171,8 +171,9 @@ class PyramidMatcher:
     focal length within it): a tuple of passes, the next tried only when the
     one before finds nothing, so that a sensor at its nominal focal length
     pays for the narrow windows only. The work is bounded by ``max_triads``
-    triads and ``max_pyramids`` pyramids verified in the last pass, a fifth
-    of that in each pass before it.
+    triads and ``max_pyramids`` pyramids verified in the last focal pass, a
+    fifth of that in each pass before it; a frame none of them solves gets a
+    last pass over its ``deep_pattern_stars`` brightest centroids.
     ``centroid_noise_px`` is the sensor's expected centroid error (per axis);
     from it come, unless given, ``tolerance_px`` (how far a pair's angle may
     differ from its catalog angle, in pixels at the focal length: max(1.5, 4
@@ -184,8 +185,8 @@ class PyramidMatcher:
     """
 
     def __init__(self, catalog, camera, centroid_noise_px=0.3, tolerance_px=None, focal_tolerance=(0.001, 0.01),
-                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, max_triads=200, max_pyramids=100,
-                 max_false_probability=1e-7):
+                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, deep_pattern_stars=16, max_triads=200,
+                 max_pyramids=100, max_false_probability=1e-7):
         if len(catalog) < 4:
             raise ParameterError(f"the navigation catalog has {len(catalog)} stars; a matcher needs at least 4")
         self.catalog, self.camera = catalog, camera
@@ -202,11 +203,12 @@ class PyramidMatcher:
         self.match_radius = match_radius_px or max(3.0, 8.0 * sigma)
         self.rms_limit = rms_limit_px or max(1.0, 2.5 * sigma)
         self.pattern_stars = pattern_stars
+        self.deep_pattern_stars = deep_pattern_stars
         self.max_triads = max_triads
         self.max_pyramids = max_pyramids
         self.max_false = max_false_probability
         self.density = len(catalog) / (4.0 * math.pi)  # stars per steradian
-        self.order = {n: pyramid_order(n) for n in range(3, pattern_stars + 1)}
+        self.order = {n: pyramid_order(n) for n in range(3, max(pattern_stars, deep_pattern_stars) + 1)}
 
     # --- the search -------------------------------------------------------------------------------
     def _window(self, cache, d, i, j):
@@ -341,19 +343,23 @@ class PyramidMatcher:
             return MatchResult(False, None, ids, reason="fewer than 4 centroids", seconds=time.perf_counter() - t0)
         d = self.camera.directions(x, y)
         result = None
-        for k, tol in enumerate(self.passes):
+        # the focal-tolerance passes over the brightest pattern_stars (every pass but the last focal one a
+        # quick look: a fifth of the work), then, where more centroids are there, a deeper pool at the
+        # narrow tolerance: a frame whose brightest detections are mostly not catalog stars
+        plan = [(tol, self.pattern_stars, k < len(self.passes) - 1) for k, tol in enumerate(self.passes)]
+        if self.deep_pattern_stars > self.pattern_stars and x.size > self.pattern_stars:
+            plan.append((self.passes[0], self.deep_pattern_stars, False))
+        for tol, n, quick in plan:
             self.focal_tolerance = tol
-            # every pass but the last is a quick look: a fifth of the work
-            last = k == len(self.passes) - 1
-            result = self._search(d, x, y, ids, t0, self.max_triads if last else max(1, self.max_triads // 5),
-                                  self.max_pyramids if last else max(1, self.max_pyramids // 5))
+            result = self._search(d, x, y, ids, t0, max(1, self.max_triads // 5) if quick else self.max_triads,
+                                  max(1, self.max_pyramids // 5) if quick else self.max_pyramids, n)
             if result.solved:
                 break
         self.focal_tolerance = self.passes[0]
         return result
 
-    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids):
-        n = min(x.size, self.pattern_stars)
+    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars):
+        n = min(x.size, pattern_stars)
         cache = {}
         tried = 0
         best = None
