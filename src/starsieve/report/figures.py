@@ -353,11 +353,15 @@ def identify_size(result, path):
     """Availability against catalog size, one point per catalog and solver (from ``starsieve identify``)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8.5, 5.0))
+    named = set()
     for r in result["rows"]:
         marker, colour = _solver_style(r["solver"])
         ax.scatter(r["stars"], 100 * r["availability"], marker=marker, color=colour, s=45, zorder=3)
-        ax.annotate(r["catalog"], (r["stars"], 100 * r["availability"]), fontsize=7, xytext=(4, 3),
-                    textcoords="offset points")
+        if r["catalog"] not in named:  # one label a catalog, beside its best point
+            named.add(r["catalog"])
+            best = max(100 * x["availability"] for x in result["rows"] if x["catalog"] == r["catalog"])
+            ax.annotate(r["catalog"], (r["stars"], best), fontsize=7, xytext=(4, 4), textcoords="offset points",
+                        rotation=30)
     for name in dict.fromkeys(r["solver"] for r in result["rows"]):
         marker, colour = _solver_style(name)
         ax.scatter([], [], marker=marker, color=colour, label=name)
