@@ -297,8 +297,16 @@ class PyramidMatcher:
 
     def _verify(self, d, x, y, quad, stars, tried, chance):
         f0 = f = self.camera.focal_px
-        R = wahba_svd(d[list(quad)], self.xyz[list(stars)])
         fit_focal = self.focal_tolerance > 0.002  # a pass that allows a real focal-length error fits it
+        if fit_focal:  # the pyramid's own six angles give the scale, before any projection
+            q, c = list(quad), list(stars)
+            pairs = [(a, b) for a in range(4) for b in range(a + 1, 4)]
+            meas = sum(math.acos(min(1.0, float(d[q[a]] @ d[q[b]]))) for a, b in pairs)
+            cat = sum(math.acos(min(1.0, float(self.xyz[c[a]] @ self.xyz[c[b]]))) for a, b in pairs)
+            if cat > 0:
+                f = min(max(f0 * meas / cat, f0 * (1 - self.focal_tolerance)), f0 * (1 + self.focal_tolerance))
+                d = self.camera.directions(x, y, f)
+        R = wahba_svd(d[list(quad)], self.xyz[list(stars)])
         for _ in range(3 if fit_focal else 1):  # match, refit to every match (and the focal length), again
             mc, ms, n_proj = self._match(R, x, y, f)
             if mc.size < 4:
