@@ -184,6 +184,18 @@ CASES = [  # (argument list with {names} of _files, message fragment)
      "no manifest.json; not a starsieve build directory"),
     (["export", "{a_dir}", "--format", "binary", "--level", "0", "--out", "x.img"], "argument --level: 0 is out of "
                                                                                    "range [1, 12]"),
+    (["build", "--isolation", "0"], "argument --isolation: 0 is out of range (0, 60]"),
+    (["build", "--isolation", "3", "--isolation-mag", "nan"], "argument --isolation-mag: 'nan' is not a finite"),
+    (["simulate", "embedded", "--frames", "0"], "argument --frames: 0 is out of range"),
+    (["simulate", "embedded", "--frames", "5", "--centroid-noise", "-1"], "argument --centroid-noise: -1 is out of"),
+    (["simulate", "embedded", "--frames", "5", "--focal-error", "0.5"], "argument --focal-error: 0.5 is out of"),
+    (["simulate", "embedded", "--frames", "5", "--fov", "abc"], "fov = 'abc' is not 'FXxFY'"),
+    (["simulate", "{a_dir}", "--frames", "5"], "no manifest.json; not a starsieve build directory"),
+    (["simulate", "{csv_ok}", "--frames", "5"], "a CSV file does not give the epoch of its positions"),
+    (["solve", "{a_dir}", "--centroids", "{csv_ok}"], "no manifest.json; not a starsieve build directory"),
+    (["identify", "--methods", "nope"], "--methods: nope not among"),
+    (["identify", "--solver-option", "tetra3rs=1"], "--solver-option 'tetra3rs=1' is not SOLVER.KEY=VALUE"),
+    (["identify", "--width", "8"], "argument --width: 8 is out of range [16, 65536]"),
 ]
 OUT_CASES = [  # --out that cannot take a build: found before any work
     ("{a_file}", "is a file, not a directory"),
@@ -204,7 +216,7 @@ def _fill(args, files):
 @pytest.mark.parametrize("args, message", CASES, ids=[" ".join(c[0])[:60] for c in CASES])
 def test_bad_input_gets_one_line_exit_2_and_no_output(bad_files, tmp_path, args, message):
     args = _fill(args, bad_files)
-    needs_out = args[0] in ("build", "compare") and "--out" not in args
+    needs_out = args[0] in ("build", "compare", "simulate", "identify") and "--out" not in args
     out = tmp_path / "out"
     code, stdout, stderr = cli(*args, *(["--out", out] if needs_out else []))
     assert code == 2, (stdout, stderr)

@@ -92,3 +92,18 @@ def test_check_from_step3_equals_counting_each_field(embedded_j2000, min_stars, 
     r = s.circumscribed_radius_deg
     counts = FieldIndex(step3.catalog.ra_deg, step3.catalog.dec_deg, radius_deg=r).count_batch(ra, dec, r)
     assert _check(step3, s, ra, dec) == (counts.min(), np.count_nonzero(counts < min_stars))
+
+
+@need(BSC5)
+@need(HIP)
+def test_the_tie_order_moves_step_2_by_what_the_readme_says():
+    from starsieve.screening.steps import close_pairs, magnitude_limit
+
+    got = {}
+    for name in ("bsc5", "hipparcos"):
+        cat = starsieve.propagate(starsieve.load_catalog(name), 2000.0)
+        for label, ids in (("given", cat.id), ("reversed", cat.id.max() + 1 - cat.id)):
+            base = magnitude_limit(cat.replace(id=ids), 5.6).catalog
+            got[name, label] = len(close_pairs(base, 1.0, "fainter-of-pair").catalog)
+    assert got == {("bsc5", "given"): 2737, ("bsc5", "reversed"): 2735, ("hipparcos", "given"): 2742,
+                   ("hipparcos", "reversed"): 2741}

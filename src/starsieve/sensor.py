@@ -95,6 +95,13 @@ class Sensor:
         """Largest angle between two stars seen at once (the pair-database radius)."""
         return 2.0 * self.circumscribed_radius_deg
 
+    @classmethod
+    def from_record(cls, record):
+        """The sensor a ``sensor`` record of report.json (or compare.json) describes; KeyError if incomplete."""
+        return cls(fov_x_deg=record["fov_x_deg"], fov_y_deg=record["fov_y_deg"], shape=record["shape"],
+                   mag_limit=record["mag_limit"], min_sep_deg=record["min_sep_deg"],
+                   stars_per_fov=record["stars_per_fov"], min_stars=record["min_stars"])
+
     def with_mag_limit(self, mag_limit):
         """The same sensor with another limiting magnitude."""
         return Sensor(self.fov_x_deg, self.fov_y_deg, self.shape, float(mag_limit),

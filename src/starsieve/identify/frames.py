@@ -17,7 +17,6 @@ import csv
 import hashlib
 import io
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -140,7 +139,7 @@ def read_truth(csv_path, data=None):
     cam = doc["camera"]
     det = Detection(**doc["detection"])
     cent = read_centroids(csv_path)
-    if not np.array_equal(cent.offsets, offsets) or not math.isclose(len(cent), len(ft)):
+    if not np.array_equal(cent.offsets, offsets):
         raise StarsieveError(f"{tp}: its frames do not match {csv_path}'s")
     return Frames(offsets, cent.x, cent.y, cent.mag, np.concatenate([f["ids"] for f in ft]).astype(np.int64),
                   np.array([f["ra_deg"] for f in ft]), np.array([f["dec_deg"] for f in ft]),

@@ -199,7 +199,6 @@ class PyramidMatcher:
         sigma = float(centroid_noise_px)
         self.tol = (tolerance_px or max(1.5, 4.0 * sigma)) / camera.focal_px
         self.passes = tuple(np.atleast_1d(focal_tolerance).astype(float).tolist())
-        self.focal_tolerance = self.passes[0]
         self.match_radius = match_radius_px or max(3.0, 8.0 * sigma)
         self.rms_limit = rms_limit_px or max(1.0, 2.5 * sigma)
         self.pattern_stars = pattern_stars
@@ -211,13 +210,13 @@ class PyramidMatcher:
         self.order = {n: pyramid_order(n) for n in range(3, max(pattern_stars, deep_pattern_stars) + 1)}
 
     # --- the search -------------------------------------------------------------------------------
-    def _window(self, cache, d, i, j):
+    def _window(self, cache, d, i, j, tol):
         """The catalog pairs whose angle matches that of centroids i and j (cached per frame)."""
         key = (i, j) if i < j else (j, i)
         hit = cache.get(key)
         if hit is None:
             ang = math.acos(min(1.0, max(-1.0, float(d[i] @ d[j]))))
-            eps = self.tol + self.focal_tolerance * ang
+            eps = self.tol + tol * ang
             s, e = self.pairs.window(ang - eps, ang + eps)
             hit = _Window(self.pairs.a[s:e], self.pairs.b[s:e], self.pairs.n)
             cache[key] = hit
@@ -257,9 +256,9 @@ class PyramidMatcher:
             return 0.0
         return float(np.linalg.norm(np.cross(tu, tv)) / (nu * nv))
 
-    def _chance_pyramids(self, d, i, j, k, r):
+    def _chance_pyramids(self, d, i, j, k, r, tol):
         """Expected catalog pyramids a random pattern of this shape matches by chance (see module doc)."""
-        eps = self.tol + self.focal_tolerance * math.acos(min(1.0, float(d[i] @ d[j])))
+        eps = self.tol + tol * math.acos(min(1.0, float(d[i] @ d[j])))
         rho, n = self.density, self.pairs.n
         sin_ij = math.sqrt(max(0.0, 1.0 - float(d[i] @ d[j]) ** 2))
         s_k = max(self._sin_crossing(d, k, i, j), 0.1)
@@ -295,16 +294,16 @@ class PyramidMatcher:
                 ms.append(s)
         return np.array(mc, np.int64), near[np.array(ms, np.int64)], int(near.size)
 
-    def _verify(self, d, x, y, quad, stars, tried, chance):
+    def _verify(self, d, x, y, quad, stars, tried, chance, tol):
         f0 = f = self.camera.focal_px
-        fit_focal = self.focal_tolerance > 0.002  # a pass that allows a real focal-length error fits it
+        fit_focal = tol > 0.002  # a pass that allows a real focal-length error fits it
         if fit_focal:  # the pyramid's own six angles give the scale, before any projection
             q, c = list(quad), list(stars)
             pairs = [(a, b) for a in range(4) for b in range(a + 1, 4)]
             meas = sum(math.acos(min(1.0, float(d[q[a]] @ d[q[b]]))) for a, b in pairs)
             cat = sum(math.acos(min(1.0, float(self.xyz[c[a]] @ self.xyz[c[b]]))) for a, b in pairs)
             if cat > 0:
-                f = min(max(f0 * meas / cat, f0 * (1 - self.focal_tolerance)), f0 * (1 + self.focal_tolerance))
+                f = min(max(f0 * meas / cat, f0 * (1 - tol)), f0 * (1 + tol))
                 d = self.camera.directions(x, y, f)
         R = wahba_svd(d[list(quad)], self.xyz[list(stars)])
         for _ in range(3 if fit_focal else 1):  # match, refit to every match (and the focal length), again
@@ -315,8 +314,7 @@ class PyramidMatcher:
                 cam = self.xyz[ms] @ R.T
                 u = cam[:, :2] / cam[:, 2:3]
                 p = np.stack([x[mc], y[mc]], axis=1)
-                f = min(max(float(np.sum(p * u) / np.sum(u * u)), f0 * (1 - self.focal_tolerance)),
-                        f0 * (1 + self.focal_tolerance))
+                f = min(max(float(np.sum(p * u) / np.sum(u * u)), f0 * (1 - tol)), f0 * (1 + tol))
                 d = self.camera.directions(x, y, f)
             R = wahba_svd(d[mc], self.xyz[ms])
         mc, ms, n_proj = self._match(R, x, y, f)
@@ -358,15 +356,14 @@ class PyramidMatcher:
         if self.deep_pattern_stars > self.pattern_stars and x.size > self.pattern_stars:
             plan.append((self.passes[0], self.deep_pattern_stars, False))
         for tol, n, quick in plan:
-            self.focal_tolerance = tol
             result = self._search(d, x, y, ids, t0, max(1, self.max_triads // 5) if quick else self.max_triads,
-                                  max(1, self.max_pyramids // 5) if quick else self.max_pyramids, n)
+                                  max(1, self.max_pyramids // 5) if quick else self.max_pyramids, n, tol)
             if result.solved:
                 break
-        self.focal_tolerance = self.passes[0]
         return result
 
-    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars):
+    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars, tol):
+        """One pass: the pyramid search over the brightest ``pattern_stars`` at focal tolerance ``tol``."""
         n = min(x.size, pattern_stars)
         cache = {}
         tried = 0
@@ -374,8 +371,8 @@ class PyramidMatcher:
         for t, (i, j, k) in enumerate(self.order[n]):
             if t >= max_triads or tried >= max_pyramids:
                 break
-            tri = self._triangles(self._window(cache, d, i, j), self._window(cache, d, i, k),
-                                  self._window(cache, d, j, k))
+            tri = self._triangles(self._window(cache, d, i, j, tol), self._window(cache, d, i, k, tol),
+                                  self._window(cache, d, j, k, tol))
             if tri is None:
                 continue
             I, J, K = tri
@@ -388,14 +385,14 @@ class PyramidMatcher:
             for r in range(n):
                 if r in (i, j, k):
                     continue
-                t_idx, R4 = self._fourth(I, J, K, self._window(cache, d, i, r), self._window(cache, d, j, r),
-                                         self._window(cache, d, k, r))
+                t_idx, R4 = self._fourth(I, J, K, self._window(cache, d, i, r, tol), self._window(cache, d, j, r, tol),
+                                         self._window(cache, d, k, r, tol))
                 for tt, s in zip(t_idx.tolist(), R4.tolist()):
                     if tried >= max_pyramids:
                         break
                     tried += 1
                     out = self._verify(d, x, y, (i, j, k, r), (int(I[tt]), int(J[tt]), int(K[tt]), s), tried,
-                                       self._chance_pyramids(d, i, j, k, r))
+                                       self._chance_pyramids(d, i, j, k, r, tol), tol)
                     if out is None:
                         continue
                     R, mc, ms, p_false = out

@@ -251,11 +251,8 @@ class RunDir:
     def sensor(self):
         from ..sensor import Sensor
 
-        s = self.report.get("sensor", {})
         try:
-            return Sensor(fov_x_deg=s["fov_x_deg"], fov_y_deg=s["fov_y_deg"], shape=s["shape"],
-                          mag_limit=s["mag_limit"], min_sep_deg=s["min_sep_deg"], stars_per_fov=s["stars_per_fov"],
-                          min_stars=s["min_stars"])
+            return Sensor.from_record(self.report.get("sensor", {}))
         except (KeyError, TypeError) as exc:
             raise StarsieveError(f"{self.path / 'report.json'}: sensor record incomplete ({exc})") from None
         except StarsieveError as exc:

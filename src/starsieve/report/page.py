@@ -96,9 +96,7 @@ def _figure(name, caption):
 def _sensor(record):
     from ..sensor import Sensor
 
-    r = record["sensor"]
-    return Sensor(fov_x_deg=r["fov_x_deg"], fov_y_deg=r["fov_y_deg"], shape=r["shape"], mag_limit=r["mag_limit"],
-                  min_sep_deg=r["min_sep_deg"], stars_per_fov=r["stars_per_fov"], min_stars=r["min_stars"])
+    return Sensor.from_record(record["sensor"])
 
 
 def draw_figures(record, catalog, mesh_level=3, progress=None):

@@ -5,9 +5,10 @@ whose neighbour within ``radius_arcmin`` is fainter than the limit but still
 detectable (V <= ``neighbour_mag``) images next to it, often inside the
 matcher's match radius: a solver can take the one for the other, and a wrong
 id is a false identification. This step keeps a star only if the full source
-catalog holds no such neighbour. Measured on simulated frames (README,
-identification) it removes the last false identifications at a cost of ~1%
-of the stars.
+catalog holds no such neighbour. At V <= 6.0 with 3' it keeps 3929 of the
+3987 stars after the close pairs (the embedded catalog, neighbours to V 7.0),
+and on simulated frames it removes the last false identifications (README,
+identification).
 """
 
 from __future__ import annotations
