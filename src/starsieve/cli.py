@@ -12,6 +12,7 @@ import sys
 
 from . import __version__
 from .commands.build import cmd_build, cmd_info, cmd_report, cmd_stats
+from .commands.certify import cmd_certify
 from .commands.common import MAX_SEED, float_in, int_in, positive_int, seed_type
 from .commands.compare import cmd_compare, cmd_mesh_compare
 from .commands.export import cmd_check_image, cmd_export
@@ -123,6 +124,11 @@ def parser():
                    help="how step 3 chooses the stars (default mc, the paper's Monte Carlo)")
     b.add_argument("--method-option", action="append", default=[], metavar="KEY=VALUE",
                    help=f"an option of --method, repeatable ({options})")
+    b.add_argument("--pool-mag", type=float_in(-2.0, 30.0), default=None, metavar="V",
+                   help="a deeper pool: stars from --mag-limit to V that mc, exact and greedy-cover take only where a "
+                        "field falls short (at most the sensor's detection limit)")
+    b.add_argument("--certify", action="store_true",
+                   help="also prove a lower bound on the true field's stars at every attitude (report.json)")
     b.add_argument("--samples", type=positive_int, default=100_000, help="random boresights M (default 100000)")
     b.add_argument("--mag-step", type=float_in(0.0, 5.0, lo_open=True), default=0.1,
                    help="raise of the limit per check round, in (0, 5] (default 0.1)")
@@ -232,6 +238,17 @@ def parser():
     idf.add_argument("--no-sweeps", action="store_true", help="rank at the given conditions only")
     idf.add_argument("--out", required=True, help="output directory (identify.json, identify.md, figures)")
     idf.set_defaults(func=cmd_identify)
+
+    ce = sub.add_parser("certify", help="prove the fewest stars the true field of a build holds at any attitude "
+                                        "(exit 1 if fewer than --min-stars)")
+    ce.add_argument("dir", help="a starsieve build --out directory")
+    ce.add_argument("--min-stars", type=int_in(1, 10000), default=None, help="stars to prove (default: the build's)")
+    ce.add_argument("--cell", type=float_in(0.05, 10.0), default=1.0, metavar="DEG",
+                    help="size of the first cells of boresights, deg (default 1)")
+    ce.add_argument("--finest", type=float_in(0.001, 10.0), default=None, metavar="DEG",
+                    help="cells short of --min-stars are cut down to this size (default cell / 16)")
+    ce.add_argument("--json", default=None, metavar="PATH", help="also write the certificate as JSON")
+    ce.set_defaults(func=cmd_certify)
 
     ci = sub.add_parser("check-image", help="validate a binary catalog image with the C reader (exit 1 if bad)")
     ci.add_argument("file", help="an image written by starsieve export --format binary")

@@ -18,14 +18,21 @@ def cmd_build(args):
     from ..evaluation.record import build_record
     from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
     from ..io.rundir import claim
-    from ..report.tables import table1, table2
-    from ..screening.methods import parse_method_options
+    from ..report.tables import certificate_text, table1, table2
+    from ..screening.methods import METHODS, parse_method_options
     from ..screening.pipeline import screen
 
     if args.report:
         require("matplotlib", "report", "build --report")
     options = parse_method_options(args.method, args.method_option)
     sensor = sensor_from(args)
+    if args.pool_mag is not None:
+        if not METHODS[args.method].takes_pool:
+            raise StarsieveError(f"--pool-mag: method {args.method} cannot draw on a deeper pool; use one of "
+                                 + ", ".join(k for k, m in METHODS.items() if m.takes_pool))
+        if args.pool_mag <= sensor.mag_limit:
+            raise StarsieveError(f"--pool-mag = {args.pool_mag:g} must be fainter than --mag-limit = "
+                                 f"{sensor.mag_limit:g}")
     boresight = parse_boresight(args.boresight)
     with claim(args.out, "build") as run:
         source, cat = load_catalog_args(args)
@@ -34,15 +41,17 @@ def cmd_build(args):
         with Progress() as progress:
             result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
                             mag_step=args.mag_step, progress=progress, method=args.method, method_options=options,
-                            isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag)
+                            isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag,
+                            pool_mag=args.pool_mag)
             params = {"catalog": args.catalog or "embedded", "method": args.method, "method_options": options,
                       "fov": args.fov, "mag_limit": args.mag_limit, "min_sep_deg": args.min_sep,
                       "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
                       "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
                       "source_epoch_yr": args.source_epoch, "mag_step": args.mag_step, "columns": args.columns,
                       "ra_unit": args.ra_unit, "isolation_arcmin": args.isolation,
-                      "isolation_mag": args.isolation_mag}
-            record = build_record(result, source, params, args.stats_samples, boresight, progress=progress)
+                      "isolation_mag": args.isolation_mag, "pool_mag": args.pool_mag, "certify": args.certify}
+            record = build_record(result, source, params, args.stats_samples, boresight, progress=progress,
+                                  certify=args.certify)
         csv = catalog_csv_bytes(result.catalog)
         record["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),
                                              "epoch_yr": result.catalog.epoch_yr}}
@@ -53,7 +62,7 @@ def cmd_build(args):
             files.update(report_files(record, result.catalog))
         run.commit(files)
     sensor = result.sensor
-    paper = _is_paper_case(sensor) and not args.isolation
+    paper = _is_paper_case(sensor) and not args.isolation and args.pool_mag is None
     for r in result.rounds:
         print(f"round {r['round']}: V <= {r['mag_limit']:.2f}: stars {' -> '.join(map(str, r['stars']))}; "
               f"fewest in a sampled field {r['fewest_in_sampled_field']} (need {sensor.min_stars})")
@@ -67,6 +76,8 @@ def cmd_build(args):
     cov = record["coverage"]
     print(f"coverage map ({cov['grid_deg']:g} deg grid x {cov['rolls']} rolls): fewest {cov['fewest']}; "
           f"{cov['holes']} of {cov['boresights']} directions below {sensor.min_stars}")
+    if args.certify:
+        print(certificate_text(record["certificate"], sensor))
     extra = ", report.html" if args.report else ""
     print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars), report.json{extra} and manifest.json")
     return 0

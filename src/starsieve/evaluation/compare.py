@@ -3,8 +3,9 @@
 Every method chooses from the same base (steps 1-2 of seed 000). For each:
 stars; stars per field in the circumscribed circle and in the true rectangle
 at random roll (min, mean, sd, coefficient of variation, P(count >= k));
-the fewest stars the true field holds anywhere (deterministic search, see
-:mod:`starsieve.evaluation.true_field`); pair-database entries and bytes; and
+the fewest stars the true field holds anywhere (deterministic search, an
+upper bound on the minimum) and the certified minimum (a proved lower bound,
+:mod:`starsieve.sky.certificate`); pair-database entries and bytes; and
 the time the method took. Also the convergence of the Monte Carlo union on
 the exact set.
 """
@@ -15,6 +16,7 @@ import time
 
 import numpy as np
 
+from ..sky.certificate import certify
 from ..sky.geometry import random_boresights
 from ..screening.methods import METHODS, select
 from ..screening.pipeline import rngs_for
@@ -50,12 +52,13 @@ def evaluate(name, step, seconds, sensor, ra, dec, roll, search, base_rect, prog
     tick = (lambda done, total=rounds + 1, stage=f"{name}: worst-attitude search": progress(done, total, stage)) \
         if progress else None
     fewest, worst = worst_true_field(cat, sensor, progress=tick, **search)
+    cert = certify(cat, sensor)
     pdb = pair_database(cat, sensor)
     return {"method": name, "stars": len(cat), "seconds": round(seconds, 3), "record": step.record,
             "circumscribed": _summary(counts["circumscribed"], sensor),
             "rectangle": _summary(counts["rectangle"], sensor),
             "true_field_shortfall": round(float(shortfall), 6),
-            "true_field_fewest": fewest, "true_field_worst": worst[:5],
+            "true_field_fewest": fewest, "true_field_worst": worst[:5], "certified_min": cert["certified_min"],
             "pair_database": {"entries": pdb["entries"], "bytes": pdb["bytes"]}}
 
 
@@ -111,15 +114,22 @@ def markdown_table(result, min_stars):
     """The comparison as a Markdown table."""
     k = str(min_stars)
     lines = [f"| method | stars | circle min / mean / CV | true field min / mean / CV | P(≥ {k}) true field | "
-             f"short of min({k}, base) | fewest, any attitude | pair db entries | time |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             f"short of min({k}, base) | fewest, any attitude (search) | certified minimum | LP bound | "
+             f"pair db entries | time |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result["rows"]:
         c, t = r["circumscribed"], r["rectangle"]
         lines.append(f"| {r['method']} | {r['stars']} | {c['min']} / {c['mean']:.1f} / {c['cv']:.3f} | "
                      f"{t['min']} / {t['mean']:.1f} / {t['cv']:.3f} | {100 * t['p_at_least'][k]:.3f}% | "
                      f"{100 * r['true_field_shortfall']:.3f}% | {r['true_field_fewest']} | "
-                     f"{r['pair_database']['entries']} | {r['seconds']:.2f} s |")
+                     f"{r.get('certified_min', '-')} | {_lp(r)} | {r['pair_database']['entries']} | "
+                     f"{r['seconds']:.2f} s |")
     return "\n".join(lines)
+
+
+def _lp(row):
+    lb = row["record"].get("lp_lower_bound")
+    return "-" if lb is None else f"{lb:.0f}"
 
 
 def convergence_table(result):

@@ -90,8 +90,10 @@ def _partitions(seed):
                                          with_healpix=False))
 
 
-def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None):
-    """The record of a screening run (JSON-ready dict); ``progress(done, total, stage)`` per stage."""
+def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None, certify=False):
+    """The record of a screening run (JSON-ready dict); ``progress(done, total, stage)`` per stage.
+
+    ``certify`` adds the certificate of the true field (:func:`starsieve.sky.certificate.certify`)."""
     stages = len(result.steps) + 2
     tick = (lambda: progress(1, stages, "statistics")) if progress else (lambda: None)
     ra, dec, roll = stats_boresights(parameters["seed"], stats_samples)
@@ -106,6 +108,11 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
     tick()
     bra, bdec = result.boresights
     shown = min(len(bra), BORESIGHTS_SHOWN)
+    extra = {}
+    if certify:
+        from ..sky.certificate import certify as prove
+
+        extra["certificate"] = prove(result.catalog, result.sensor)
     return {
         "parameters": dict(parameters, stats_samples=int(stats_samples), boresight_deg=list(boresight)),
         "versions": versions(),
@@ -117,4 +124,5 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
         "partitions": parts,
         "boresights": {"total": int(len(bra)), "ra_deg": np.round(bra[:shown], 3).tolist(),
                        "dec_deg": np.round(bdec[:shown], 3).tolist()},
+        **extra,
     }

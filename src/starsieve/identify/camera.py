@@ -61,14 +61,15 @@ class Camera:
         """Circumscribed radius: the largest angle from the boresight to a pixel."""
         return math.degrees(math.atan(math.hypot(self.width_px, self.height_px) / 2.0 / self.focal_px))
 
-    def project(self, d_cam, focal_px=None):
-        """Pixels (x, y) of camera-frame directions (n, 3), and whether each lands on the detector."""
+    def project(self, d_cam, focal_px=None, margin_px=0.0):
+        """Pixels (x, y) of camera-frame directions (n, 3), and whether each lands on the detector
+        (grown by ``margin_px`` on every side)."""
         f = self.focal_px if focal_px is None else focal_px
         z = d_cam[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             x = f * d_cam[:, 0] / z
             y = f * d_cam[:, 1] / z
-        on = (z > 0) & (np.abs(x) <= self.width_px / 2.0) & (np.abs(y) <= self.height_px / 2.0)
+        on = (z > 0) & (np.abs(x) <= self.width_px / 2.0 + margin_px) & (np.abs(y) <= self.height_px / 2.0 + margin_px)
         return x, y, on
 
     def directions(self, x_px, y_px, focal_px=None):

@@ -36,7 +36,7 @@ SWEEPS = {
 def _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmin=None, isolation_mag=None):
     base = base_catalog(source, sensor, isolation_arcmin=isolation_arcmin, isolation_mag=isolation_mag)
     ra, dec = random_boresights(rngs_for(seed)[0], int(samples))
-    out = [(m, m, select(m, base, sensor, ra, dec).catalog) for m in methods]
+    out = [(m, m, select(m, base, sensor, ra, dec, source=source).catalog) for m in methods]
     own = magnitude_limit(source, detection.detect_mag).catalog
     out.append((f"{OWN} (V <= {detection.detect_mag:g})", None, own))
     return out

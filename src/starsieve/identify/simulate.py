@@ -1,10 +1,12 @@
 """Simulated star-sensor frames, from the full source catalog (never the navigation catalog).
 
 For each frame: a boresight uniform on the sphere and a roll uniform in
-[0, 360); the stars of the truth sky that land on the detector through the
-pinhole camera (its focal length off by ``focal_error`` if given); stars
-closer than ``blend_px`` merged into one image at their flux-weighted mean
-(named by its brightest member, all members recorded, their fluxes summed);
+[0, 360); the stars of the truth sky that land on the detector, or within
+``blend_px`` of its edge, through the pinhole camera (its focal length off by
+``focal_error`` if given); stars closer than ``blend_px`` merged into one
+image at their flux-weighted mean (named by its brightest member, all members
+recorded, their fluxes summed), and the images whose centre is off the
+detector dropped (a star just off the edge still merges with its neighbour on it);
 each image detected with probability Phi((detect_mag - V) / detect_sigma) of
 its total V; its measured magnitude V + N(0, mag_noise); centroid noise N(0, centroid_noise_px) on each axis; and a Poisson
 number (mean ``false_stars``) of false stars, uniform on the detector, with
@@ -140,13 +142,15 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
     roll = rng_att.random(n_frames) * 360.0
     R = attitude_matrix(ra, dec, roll)
     f_true = camera.focal_px * (1.0 + detection.focal_error)
-    radius = math.degrees(math.atan(math.hypot(camera.width_px, camera.height_px) / 2.0 / f_true)) + 0.01
+    edge = detection.blend_px  # a star just off the detector still merges with one just on it
+    radius = math.degrees(math.atan(math.hypot(camera.width_px + 2 * edge, camera.height_px + 2 * edge) / 2.0
+                                    / f_true)) + 0.01
     xyz = sky.unit_vectors()
     index = FieldIndex(sky.ra_deg, sky.dec_deg, radius_deg=radius)
     offsets, idx = index.cone_batch(ra, dec, radius)
     owner = np.repeat(np.arange(n_frames), np.diff(offsets))
     d = np.einsum("kij,kj->ki", R[owner], xyz[idx])
-    x, y, on = camera.project(d, f_true)
+    x, y, on = camera.project(d, f_true, margin_px=edge)
     owner, idx, x, y = owner[on], idx[on], x[on], y[on]
     # false detections (hot pixels, particle hits) on the detector, and the stars: what lies closer than the
     # blend distance makes one image, merged first (true fluxes); a star image is then detected by its total
@@ -179,7 +183,8 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
     sx, sy, smag = cat["x"].astype(float), cat["y"].astype(float), cat["mag"].astype(float)
     sid, sown, sfalse = cat["id"].astype(np.int64), cat["own"].astype(np.int64), cat["false"].astype(bool)
     p_detect = ndtr((detection.detect_mag - smag) / max(detection.detect_sigma, 1e-9))
-    keep = np.flatnonzero(sfalse | (rng_det.random(sx.size) < p_detect))
+    on = (np.abs(sx) <= camera.width_px / 2.0) & (np.abs(sy) <= camera.height_px / 2.0)  # images off the edge go
+    keep = np.flatnonzero(on & (sfalse | (rng_det.random(sx.size) < p_detect)))
     sx, sy, smag, sid, sown, sfalse = sx[keep], sy[keep], smag[keep], sid[keep], sown[keep], sfalse[keep]
     members = [members[i] for i in keep.tolist()]
     if detection.mag_noise:

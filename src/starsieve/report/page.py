@@ -134,7 +134,7 @@ def draw_figures(record, catalog, mesh_level=3, progress=None):
 def _is_paper_case(report):
     s = report["sensor"]
     return (s["fov"] == "15x15" and s["stars_per_fov"] == 15 and abs(s["mag_limit"] - 5.6) < 1e-9
-            and s["min_sep_deg"] == 1.0)
+            and s["min_sep_deg"] == 1.0 and report["parameters"].get("pool_mag") is None)
 
 
 def _methods_section(methods, min_stars):
@@ -147,6 +147,7 @@ def _methods_section(methods, min_stars):
         rows.append([_e(r["method"]), _e(r["stars"]), f"{c['min']} / {c['mean']:.1f} / {c['cv']:.3f}",
                      f"{t['min']} / {t['mean']:.1f} / {t['cv']:.3f}", f"{100 * t['p_at_least'][k]:.3f}%",
                      f"{100 * r['true_field_shortfall']:.3f}%", _e(r["true_field_fewest"]),
+                     _e(r.get("certified_min", "")),
                      _e(r["pair_database"]["entries"]), _e(r["pair_database"]["bytes"]), f"{r['seconds']:.2f} s",
                      "" if lb is None else f"{lb:.0f}"])
     parts = ["<h2>Selection methods side by side</h2>",
@@ -154,7 +155,8 @@ def _methods_section(methods, min_stars):
              "magnitude limit and close pairs). Circle: circumscribed; true field: the rectangle at random roll; "
              f"short of min({k}, base): fields holding fewer than the base could give them.</p>",
              _table(["method", "stars", "circle min / mean / CV", "true field min / mean / CV", f"P(≥ {k}) true field",
-                     f"short of min({k}, base)", "fewest, any attitude", "pair db entries", "pair db bytes",
+                     f"short of min({k}, base)", "fewest, any attitude (search)", "certified minimum",
+                     "pair db entries", "pair db bytes",
                      "time", "LP lower bound"], rows)]
     if "convergence" in methods:
         parts.append("<p>Monte Carlo union against the exact set:</p>")
@@ -164,6 +166,35 @@ def _methods_section(methods, min_stars):
     parts.append(_figure("size_vs_coverage.png", "Catalog size against the fewest stars the true field holds at any "
                          "attitude, one point per method."))
     return "\n".join(parts)
+
+
+def _certificate_box(cert, min_stars):
+    if not cert:
+        return ""
+    cls = "good" if cert["passes"] else "bad"
+    return f"<div>certified minimum, every attitude<b class='{cls}'>{cert['certified_min']}</b></div>"
+
+
+def _certificate_section(cert):
+    """The certificate (``build --certify``): the bound, its cells and the attitudes that reach it."""
+    if not cert:
+        return ""
+    k = cert["min_stars"]
+    levels = _table(["cell", "cells", "largest radius rho", f"below {k}"],
+                    [[f"{lv['cell_deg']:g} deg", _e(lv["cells"]), f"{lv['rho_max_deg']:.4f} deg",
+                      _e(lv["below_min_stars"])] for lv in cert["levels"]])
+    worst = _table(["RA", "Dec", "roll", "bound", "cell radius"],
+                   [[f"{w['ra_deg']:.4f}", f"{w['dec_deg']:.4f}", f"{w['roll_deg']:.3f}", _e(w["bound"]),
+                     f"{w['rho_deg']:.4f} deg"] for w in cert["worst"]])
+    verdict = (f"<span class='good'>proves {k}</span>" if cert["passes"] else
+               f"<span class='bad'>cannot prove {k}</span>: {cert['holes']} final cells fall short")
+    return "\n".join([
+        "<h2>Certificate</h2>",
+        f"<p>Every attitude (any boresight, any roll) sees at least <b>{cert['certified_min']}</b> catalog stars in "
+        f"the true field; the certificate {verdict}. Boresights are cut into RA/Dec cells of "
+        f"{cert['cell_deg']:g} deg, and cells short of {k} into quarters down to {cert['finest_deg']:g} deg; each "
+        "cell's bound is the exact minimum over roll of the field at its centre shrunk by the cell's radius "
+        "(docs/certificate.md).</p>", levels, "<p>The smallest bounds (attitude at the cell's centre):</p>", worst])
 
 
 def render_page(report, coverage, comparison, mesh_level=3, methods=None):
@@ -195,6 +226,7 @@ def render_page(report, coverage, comparison, mesh_level=3, methods=None):
         f"<div>fewest over {coverage['boresights']} × {coverage['rolls']} attitudes"
         f"<b class='{hole_cls}'>{coverage['fewest']}</b></div>",
         f"<div>pair database<b>{last['pair_database']['entries']} pairs</b></div>",
+        _certificate_box(report.get("certificate"), s["min_stars"]),
         "</div>",
         "<h2>Screening steps</h2>",
         "<p>Stars per circumscribed field after each step (seed 000 Table 1" +
@@ -217,6 +249,7 @@ def render_page(report, coverage, comparison, mesh_level=3, methods=None):
                 "below the matcher's minimum."),
         "<p>Worst directions (RA, Dec, fewest stars): " +
         "; ".join(f"({a:.2f}, {b:.2f}): {c}" for a, b, c in coverage["worst"]) + ".</p>",
+        _certificate_section(report.get("certificate")),
         f"<h2>The sky partition (seed 001), level {mesh_level}</h2>",
         _figure("mesh_sphere.png", "The octahedral latitude/longitude mesh on the sphere (seed 001 fig. 2)."),
         _figure("mesh_radec.png", "The same mesh in the RA/Dec plane (seed 001 figs. 3, 5)."),

@@ -49,3 +49,22 @@ def table2(steps, boresight, paper=True):
         c = f"{a['circumscribed']}" + (f" [{PAPER['around'][k]}]" if paper and k < 3 else "")
         lines.append(f"{step_label(st['name']):<19}{c:>16}{a['rectangle']:>11}")
     return "\n".join(lines)
+
+
+def certificate_text(cert, sensor):
+    """A few lines on a certificate (:func:`starsieve.sky.certificate.certify`)."""
+    k, fov = cert["min_stars"], sensor.fov_label()
+    verdict = "proves" if cert["passes"] else "cannot prove"
+    lines = [f"certificate: at least {cert['certified_min']} stars in the true {fov} field at every attitude "
+             f"(it {verdict} {k})",
+             f"cells: {cert['cells']} final, from {cert['cell_deg']:g} deg cut down to {cert['finest_deg']:g} deg "
+             f"where short; " + ", ".join(f"{lv['cells']} of {lv['cell_deg']:g} deg (rho <= {lv['rho_max_deg']:.4f})"
+                                          for lv in cert["levels"])]
+    if cert["holes"]:
+        lines.append(f"{cert['holes']} final cells short of {k}; the fewest:")
+    else:
+        lines.append("the smallest bounds:")
+    for w in cert["worst"][:5]:
+        lines.append(f"  RA {w['ra_deg']:9.4f}  Dec {w['dec_deg']:8.4f}  roll {w['roll_deg']:7.3f}: "
+                     f"{w['bound']} stars (cell radius {w['rho_deg']:.4f} deg)")
+    return "\n".join(lines)

@@ -8,6 +8,7 @@ is raised by ``mag_step`` and the steps run again on the same boresights.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,7 +60,7 @@ def _check(step3, sensor, ra, dec):
 
 def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
            max_rounds=50, progress=None, method="mc", method_options=None, isolation_arcmin=None,
-           isolation_mag=None):
+           isolation_mag=None, pool_mag=None):
     """Run the screening with the check loop; returns a :class:`ScreeningResult`.
 
     ``catalog`` must already be at the wanted epoch. ``progress`` is an
@@ -68,7 +69,10 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
     paper's) with ``method_options``; the check always runs on the M sampled
     boresights. ``isolation_arcmin`` adds :func:`~starsieve.screening.steps.isolation`
     after the close pairs (neighbours to ``isolation_mag``, default the limit + 1,
-    taken from ``catalog`` itself: pass the full source). Raises :class:`StarsieveError` for an empty catalog, or if no
+    taken from ``catalog`` itself: pass the full source). ``pool_mag`` adds a
+    deeper pool: stars from the limit to ``pool_mag`` go through the close-pair
+    and isolation steps with the rest, and the method (mc, exact, greedy-cover)
+    takes them only where a field falls short. Raises :class:`StarsieveError` for an empty catalog, or if no
     limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
     catalog's faintest star) satisfies the check.
     """
@@ -81,6 +85,9 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
     if isolation_arcmin is not None and not (isinstance(isolation_arcmin, (int, float)) and
                                              0.0 < isolation_arcmin <= 60.0):
         raise StarsieveError(f"isolation_arcmin = {isolation_arcmin!r} is out of range (0, 60]")
+    if pool_mag is not None and not (isinstance(pool_mag, (int, float)) and math.isfinite(pool_mag) and
+                                     sensor.mag_limit < pool_mag <= 30.0):
+        raise StarsieveError(f"pool_mag = {pool_mag!r} must lie above mag_limit = {sensor.mag_limit} (and <= 30)")
     if sensor.mag_limit < float(np.min(catalog.vmag)):
         raise StarsieveError(f"mag_limit = {sensor.mag_limit} keeps no star: the brightest star of the catalog has "
                              f"V = {float(np.min(catalog.vmag)):.2f}")
@@ -93,12 +100,16 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
         tick = progress
         if progress is not None and k:
             tick = (lambda done, total, stage, k=k: progress(done, total, f"round {k + 1}: {stage}"))
-        steps = [magnitude_limit(catalog, s.mag_limit)]
+        deepest = max(s.mag_limit, pool_mag) if pool_mag is not None else s.mag_limit
+        steps = [magnitude_limit(catalog, deepest)]
         steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
         if isolation_arcmin:
-            mag = isolation_mag if isolation_mag is not None else s.mag_limit + 1.0
+            mag = isolation_mag if isolation_mag is not None else deepest + 1.0
             steps.append(isolation(steps[-1].catalog, catalog, isolation_arcmin, mag))
-        steps.append(select(method, steps[-1].catalog, s, ra, dec, progress=tick, **(method_options or {})))
+        base = steps[-1].catalog
+        pool = np.asarray(base.vmag) > s.mag_limit if pool_mag is not None else None
+        steps.append(select(method, base, s, ra, dec, progress=tick, pool=pool, source=catalog,
+                            **(method_options or {})))
         fewest, deficient = _check(steps[-1], s, ra, dec)
         rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
                        "fewest_in_sampled_field": fewest, "fields_below_min_stars": deficient})

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ...errors import ParameterError
 from ..steps.brightest_per_fov import brightest_per_fov
 from ..steps.result import StepResult
@@ -69,20 +71,22 @@ class Method:
     options: tuple
     summary: str
     uses_samples: bool = False
+    takes_pool: bool = False  # can draw on a deeper pool (--pool-mag) where a field falls short
+    takes_source: bool = False  # reads the full source catalog (the stars a sensor detects)
 
 
-def _mc(base, sensor, ra, dec, progress):
-    return brightest_per_fov(base, sensor, ra, dec, progress=progress)
+def _mc(base, sensor, ra, dec, progress, pool=None):
+    return brightest_per_fov(base, sensor, ra, dec, progress=progress, pool=pool)
 
 
 def _magnitude(base, sensor, ra, dec, progress):
     return StepResult("magnitude_only", base, {"input": len(base), "kept": len(base)})
 
 
-def _exact(base, sensor, ra, dec, progress):
+def _exact(base, sensor, ra, dec, progress, pool=None):
     from .exact import exact_selection
 
-    return exact_selection(base, sensor, progress=progress)
+    return exact_selection(base, sensor, progress=progress, pool=pool)
 
 
 def _lattice(base, sensor, ra, dec, progress, **opts):
@@ -97,17 +101,17 @@ def _equal_area(base, sensor, ra, dec, progress, **opts):
     return equal_area_selection(base, sensor, **opts)
 
 
-def _greedy_cover(base, sensor, ra, dec, progress, **opts):
+def _greedy_cover(base, sensor, ra, dec, progress, pool=None, source=None, **opts):
     from .greedy_cover import greedy_cover_selection
 
-    return greedy_cover_selection(base, sensor, progress=progress, **opts)
+    return greedy_cover_selection(base, sensor, progress=progress, pool=pool, source=source, **opts)
 
 
 METHODS = {m.name: m for m in (
     Method("magnitude", _magnitude, (), "the base catalog (limit and close pairs only)"),
     Method("mc", _mc, (), "N_B brightest per circumscribed field over --samples random boresights (the paper's)",
-           uses_samples=True),
-    Method("exact", _exact, (), "the limit of mc as the samples grow, without sampling"),
+           uses_samples=True, takes_pool=True),
+    Method("exact", _exact, (), "the limit of mc as the samples grow, without sampling", takes_pool=True),
     Method("lattice", _lattice, (
         Option("spacing_deg", float, None, "spacing of the lattice of field centres, deg (default: field / 4)",
                0.05, 30.0),), "N_B brightest per field on a Fibonacci lattice of centres"),
@@ -120,8 +124,16 @@ METHODS = {m.name: m for m in (
         Option("shape", ("rectangle", "inscribed"), "rectangle", "fields to cover: the true field at the grid's "
                "rolls, or the inscribed circle"),
         Option("tolerance_deg", float, 2.0, "spacing of the boresight grid, deg", 0.1, 30.0),
-        Option("roll_step_deg", float, 15.0, "roll step of the grid, deg", 0.5, 90.0)),
-        "brightest-first greedy multicover of a grid of fields, with its LP lower bound"),
+        Option("roll_step_deg", float, 15.0, "roll step of the grid, deg", 0.5, 90.0),
+        Option("objective", ("field", "detections"), "field", "what a field needs: min_stars catalog stars "
+               "anywhere in it, or among its `detections` brightest detectable stars of the source catalog"),
+        Option("detections", int, 10, "brightest detections a matcher looks at (objective=detections)", 1, 1000),
+        Option("detect_mag", float, None, "faintest V detected (objective=detections; default: mag limit + 0.4)",
+               -2.0, 30.0),
+        Option("certified_min", int, None, "then add stars until the certificate proves this many in the "
+               "true field at every attitude", 1, 1000)),
+        "brightest-first greedy multicover of a grid of fields, with its LP lower bound",
+        takes_pool=True, takes_source=True),
 )}
 
 
@@ -148,17 +160,28 @@ def _method(name):
         raise ParameterError(f"method = {name!r} is not one of {', '.join(METHODS)}") from None
 
 
-def select(method, base, sensor, ra_deg=None, dec_deg=None, progress=None, **options):
+def select(method, base, sensor, ra_deg=None, dec_deg=None, progress=None, pool=None, source=None, **options):
     """Step 3 by ``method`` on the base catalog; ``ra_deg``/``dec_deg`` are mc's boresights.
 
     ``options`` are the method's (:data:`METHODS`); unknown or out-of-range
-    ones raise :class:`ParameterError`.
+    ones raise :class:`ParameterError`. ``pool`` (bool per star of ``base``)
+    marks a deeper pool the method draws on only where a field falls short
+    (mc, exact and greedy-cover); ``source`` is the full catalog a sensor
+    sees, for greedy-cover's detections objective.
     """
     m = _method(method)
+    extra = {}
+    if pool is not None and np.any(pool):
+        if not m.takes_pool:
+            takers = ", ".join(k for k, v in METHODS.items() if v.takes_pool)
+            raise ParameterError(f"method {method} cannot draw on a deeper pool (--pool-mag): use one of {takers}")
+        extra["pool"] = np.asarray(pool, bool)
+    if m.takes_source:
+        extra["source"] = source
     known = {o.name: o for o in m.options}
     for key, value in options.items():
         if key not in known:
             raise ParameterError(f"method {method} has no option {key!r} (its options: {', '.join(known) or 'none'})")
         if value is not None:
             known[key].check(value, f"option {key}", method)
-    return m.run(base, sensor, ra_deg, dec_deg, progress, **options)
+    return m.run(base, sensor, ra_deg, dec_deg, progress, **extra, **options)

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ...sky.geometry import chord_for_angle
+from ..ranking import selection_rank
 from ..steps.result import StepResult
 
 __all__ = ["exact_union", "exact_selection", "NUDGE_RAD"]
@@ -60,12 +61,13 @@ def _test_points(centres, cos_r):
     return np.concatenate(pts)
 
 
-def exact_union(xyz, rank, radius_deg, n_best, progress=None):
+def exact_union(xyz, rank, radius_deg, n_best, progress=None, only=None):
     """Mask of stars among the ``n_best`` brightest within ``radius_deg`` of some direction.
 
     ``xyz`` (n, 3) unit vectors; ``rank`` gives the brightness order (0 the
     brightest; ties already broken). Same closed test as the cone queries:
-    a star at exactly r is inside.
+    a star at exactly r is inside. ``only`` (bool mask) limits the stars
+    decided; the others stay False.
     """
     n = len(xyz)
     cos_r = math.cos(math.radians(radius_deg))
@@ -73,6 +75,8 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None):
     near = tree.query_ball_point(xyz, chord_for_angle(min(2.0 * radius_deg, 180.0)) * (1 + 1e-12))
     chosen = np.zeros(n, dtype=bool)
     for s in range(n):
+        if only is not None and not only[s]:
+            continue
         nb = np.asarray(near[s], dtype=np.int64)
         brighter = nb[rank[nb] < rank[s]]
         if brighter.size < n_best:
@@ -95,13 +99,29 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None):
     return chosen
 
 
-def exact_selection(catalog, sensor, progress=None):
-    """Step 3 without sampling: the stars of every possible field's N brightest."""
-    rank = np.empty(len(catalog), dtype=np.int64)
-    rank[np.lexsort((np.arange(len(catalog)), catalog.vmag))] = np.arange(len(catalog))  # ties by index, as step 3
-    chosen = exact_union(catalog.unit_vectors(), rank, sensor.circumscribed_radius_deg, sensor.stars_per_fov,
-                         progress)
+def exact_selection(catalog, sensor, progress=None, pool=None):
+    """Step 3 without sampling: the stars of every possible field's N brightest.
+
+    Stars of the ``pool`` (bool per star, optional) are left out of that, then
+    join where some boresight's inscribed circle holds fewer than
+    ``min_stars`` of the chosen stars and brighter pool stars: the limit of
+    ``mc``'s pool rule (:func:`~starsieve.screening.steps.brightest_per_fov.pool_fill`).
+    """
+    pool = np.zeros(len(catalog), bool) if pool is None else np.asarray(pool, bool)
+    main = np.flatnonzero(~pool)
+    sub = catalog.take(main)
+    rank = selection_rank(sub)  # ties by index, as step 3
+    chosen = np.zeros(len(catalog), bool)
+    chosen[main[exact_union(sub.unit_vectors(), rank, sensor.circumscribed_radius_deg, sensor.stars_per_fov,
+                            progress)]] = True
+    record = {"stars_per_fov": sensor.stars_per_fov, "radius_deg": sensor.circumscribed_radius_deg,
+              "nudge_rad": NUDGE_RAD}
+    if pool.any():
+        cand = np.flatnonzero(chosen | pool)
+        both = catalog.take(cand)
+        fill = exact_union(both.unit_vectors(), selection_rank(both, pool[cand]), sensor.inscribed_radius_deg,
+                           min(sensor.min_stars, sensor.stars_per_fov), only=pool[cand])
+        chosen[cand[fill]] = True
+        record.update(pool_radius_deg=sensor.inscribed_radius_deg, pool_stars=int(np.count_nonzero(chosen & pool)))
     kept = catalog.take(np.flatnonzero(chosen))
-    return StepResult("exact_selection", kept, {
-        "stars_per_fov": sensor.stars_per_fov, "radius_deg": sensor.circumscribed_radius_deg,
-        "nudge_rad": NUDGE_RAD, "input": len(catalog), "kept": len(kept)})
+    return StepResult("exact_selection", kept, {**record, "input": len(catalog), "kept": len(kept)})

@@ -8,17 +8,27 @@ min(k, stars it holds) stars. Going brightest first, a star is kept when
 some field it lies in still needs one. The LP relaxation of the same covering
 problem (minimise the number of stars, 0 <= x <= 1, solved by scipy's HiGHS interior point)
 bounds the optimum from below, so the gap of the greedy result is known.
+
+Two objectives: ``field`` (a field's stars) and ``detections`` (the stars of
+the catalog among the field's brightest detections of the full source
+catalog; a matcher that starts from the brightest centroids misses a frame
+where detected stars outside the catalog crowd out the few inside it). Stars
+of a deeper pool rank after all others. With ``certified_min`` the grid's
+cover is then repaired until :mod:`starsieve.sky.certificate` proves that
+many stars in the true field at every attitude.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..ranking import selection_rank
 from ..steps.result import StepResult
 from ...sky.fields import field_members, roll_span
 from ...sky.geometry import lattice_for_spacing
 
-__all__ = ["covering_fields", "greedy_cover", "lp_lower_bound", "greedy_cover_selection"]
+__all__ = ["covering_fields", "detection_fields", "greedy_cover", "lp_lower_bound", "repair_to_certificate",
+           "greedy_cover_selection"]
 
 
 def covering_fields(catalog, sensor, tolerance_deg=2.0, roll_step_deg=15.0, shape="rectangle"):
@@ -62,27 +72,106 @@ def lp_lower_bound(owner, star, n_fields, n_stars, k):
     return float(res.fun)
 
 
+def detection_fields(source, catalog, sensor, detections, detect_mag, tolerance_deg=2.0, roll_step_deg=15.0):
+    """(owner, star, n_fields) of the identification objective: each grid field's ``detections`` brightest
+    stars of ``source`` to ``detect_mag`` (what a sensor detects first), kept where they are in ``catalog``."""
+    seen = source.take(np.flatnonzero(np.asarray(source.vmag) <= detect_mag))
+    owner, star, n_fields = covering_fields(seen, sensor, tolerance_deg, roll_step_deg, "rectangle")
+    order = np.lexsort((star, np.asarray(seen.vmag)[star], owner))  # brightest first in each field
+    owner, star = owner[order], star[order]
+    place = np.arange(owner.size) - np.searchsorted(owner, owner)
+    owner, star = owner[place < detections], star[place < detections]
+    ids = np.asarray(catalog.id)
+    by_id = np.argsort(ids, kind="stable")
+    at = np.searchsorted(ids[by_id], np.asarray(seen.id)[star])
+    at = np.minimum(at, ids.size - 1)
+    found = ids[by_id][at] == np.asarray(seen.id)[star]
+    keep = np.flatnonzero(found)
+    owner, star = owner[keep], by_id[at[keep]]
+    order = np.lexsort((star, owner))
+    return owner[order], star[order], n_fields
+
+
+def repair_to_certificate(catalog, kept, rank, sensor, k, max_rounds=30, progress=None):
+    """Add stars (first by ``rank``) until the certificate proves ``k`` in the true field at every attitude.
+
+    Each round certifies the kept stars and, for every cell that falls short,
+    adds the first-ranked stars of its shrunk field at its worst roll until
+    that field holds ``k``. Returns (kept mask, certificate, stars added per round).
+    """
+    from ...sky.certificate import certify, in_shrunk_field
+
+    xyz = catalog.unit_vectors()
+    kept = kept.copy()
+    added = []
+    for _ in range(max_rounds):
+        cert = certify(catalog.take(np.flatnonzero(kept)), sensor, min_stars=k)
+        if progress is not None:
+            progress(1, 1, f"certificate: {cert['holes']} cells short of {k}")
+        if cert["passes"] or (added and added[-1] == 0):
+            return kept, cert, added
+        n = 0
+        for ra, dec, roll, _, rho in cert["hole_cells"]:
+            inside = in_shrunk_field(xyz, sensor, ra, dec, roll, rho)
+            have = int(np.count_nonzero(inside & kept))
+            if have < k:
+                cand = np.flatnonzero(inside & ~kept)
+                cand = cand[np.argsort(rank[cand], kind="stable")][:k - have]
+                kept[cand] = True
+                n += cand.size
+        added.append(n)
+    return kept, certify(catalog.take(np.flatnonzero(kept)), sensor, min_stars=k), added
+
+
 def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, roll_step_deg=15.0,
-                           shape="rectangle", lower_bound=True, progress=None):
+                           shape="rectangle", objective="field", detections=10, detect_mag=None,
+                           certified_min=None, pool=None, source=None, lower_bound=True, progress=None):
     """Greedy multicover of the grid of fields (see module doc), with the LP bound in the record.
 
-    ``progress(done, total, stage)`` is told each of the three stages: fields, cover, LP bound.
+    ``objective='detections'`` covers, instead of each field's stars, those
+    among its ``detections`` brightest stars of ``source`` (to ``detect_mag``):
+    a matcher that looks at the brightest detections finds ``min_stars`` of
+    the catalog there. ``pool`` stars rank last (taken only where the rest
+    fall short). ``certified_min`` then adds stars until the certificate
+    (:mod:`starsieve.sky.certificate`) proves that many in the true field at
+    every attitude. ``progress(done, total, stage)`` is told each stage.
     """
+    from ...errors import ParameterError
+
     k = min_stars or sensor.min_stars
     tick = (lambda: progress(1, 3, "greedy cover: fields, cover, LP bound")) if progress else (lambda: None)
-    owner, star, n_fields = covering_fields(catalog, sensor, tolerance_deg, roll_step_deg, shape)
+    if objective == "detections":
+        if source is None:
+            raise ParameterError("greedy-cover objective=detections needs the source catalog (the stars detected)")
+        if shape != "rectangle":
+            raise ParameterError("greedy-cover objective=detections covers the true field: use shape=rectangle")
+        detect_mag = sensor.mag_limit + 0.4 if detect_mag is None else detect_mag
+        owner, star, n_fields = detection_fields(source, catalog, sensor, detections, detect_mag, tolerance_deg,
+                                                 roll_step_deg)
+    else:
+        owner, star, n_fields = covering_fields(catalog, sensor, tolerance_deg, roll_step_deg, shape)
     tick()
-    rank = np.empty(len(catalog), np.int64)
-    rank[np.lexsort((np.arange(len(catalog)), catalog.vmag))] = np.arange(len(catalog))
+    pool = np.zeros(len(catalog), bool) if pool is None else np.asarray(pool, bool)
+    rank = selection_rank(catalog, pool)
     kept_mask = greedy_cover(owner, star, n_fields, len(catalog), rank, k)
-    kept = catalog.take(np.flatnonzero(kept_mask))
     tick()
-    record = {"min_stars": k, "shape": shape, "tolerance_deg": tolerance_deg,
-              "roll_step_deg": roll_step_deg if shape == "rectangle" else None, "fields": int(n_fields),
-              "input": len(catalog), "kept": len(kept)}
+    record = {"min_stars": k, "shape": shape, "objective": objective, "tolerance_deg": tolerance_deg,
+              "roll_step_deg": roll_step_deg if shape == "rectangle" else None, "fields": int(n_fields)}
+    if objective == "detections":
+        record.update(detections=int(detections), detect_mag=float(detect_mag))
+    record["grid_cover"] = int(kept_mask.sum())
     if lower_bound:
         lb = lp_lower_bound(owner, star, n_fields, len(catalog), k)
         record["lp_lower_bound"] = None if lb is None else round(lb, 3)
-        record["gap_to_lp"] = None if lb is None else round(len(kept) / lb - 1.0, 4)
+        record["gap_to_lp"] = None if lb is None else round(int(kept_mask.sum()) / lb - 1.0, 4)
     tick()
+    if certified_min:
+        kept_mask, cert, added = repair_to_certificate(catalog, kept_mask, rank, sensor, certified_min,
+                                                       progress=progress)
+        record["certified_min"] = {"asked": int(certified_min), "proved": cert["certified_min"],
+                                   "passes": cert["passes"], "added_per_round": added}
+    if pool.any():
+        record["pool_stars"] = int(np.count_nonzero(kept_mask & pool))
+    kept = catalog.take(np.flatnonzero(kept_mask))
+    record.update(input=len(catalog), kept=len(kept))
     return StepResult("greedy_cover", kept, record)

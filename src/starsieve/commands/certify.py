@@ -1,0 +1,25 @@
+"""``starsieve certify``: a proof of the fewest stars a build's true field holds at any attitude."""
+
+from __future__ import annotations
+
+from ..errors import StarsieveError
+
+
+def cmd_certify(args):
+    from ..io.outputs import json_bytes
+    from ..io.rundir import check_output_file, open_run, write_file
+    from ..report.tables import certificate_text
+    from ..sky.certificate import certify
+
+    if args.json:
+        check_output_file(args.json, "--json")
+    if args.finest is not None and args.finest > args.cell:
+        raise StarsieveError(f"--finest = {args.finest:g} must not exceed --cell = {args.cell:g}")
+    build = open_run(args.dir, "build")
+    sensor = build.sensor
+    cert = certify(build.catalog, sensor, min_stars=args.min_stars, cell_deg=args.cell, finest_deg=args.finest)
+    print(certificate_text(cert, sensor))
+    if args.json:
+        write_file(args.json, json_bytes({"build": str(args.dir), "catalog_sha256": build.report["outputs"]
+                                          ["catalog.csv"]["sha256"], "stars": len(build.catalog), **cert}))
+    return 0 if cert["passes"] else 1

@@ -1,0 +1,131 @@
+"""The certificate of the true field against brute force (docs/certificate.md)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import starsieve
+from starsieve.screening.steps import magnitude_limit
+from starsieve.sky.certificate import (cell_radius_deg, certificate_grid, certify, fewest_over_roll,
+                                       in_shrunk_field)
+from starsieve.sky.fields import field_counts, field_members
+from starsieve.sky.geometry import fibonacci_lattice, radec_to_unit
+
+from conftest import sky
+
+SENSOR = starsieve.Sensor()
+
+
+@pytest.fixture(scope="module")
+def bright(embedded_j2000):
+    return magnitude_limit(embedded_j2000, 5.6).catalog
+
+
+def _uniform(rng, n):
+    return rng.uniform(0.0, 360.0, n), np.degrees(np.arcsin(rng.uniform(-1.0, 1.0, n)))
+
+
+def test_every_direction_lies_within_its_cells_radius():
+    rng = np.random.default_rng(3)
+    for cell in (3.0, 1.0):
+        ra_lo, ra_hi, dec_lo, dec_hi = certificate_grid(cell)
+        ra_c, dec_c, rho = cell_radius_deg(ra_lo, ra_hi, dec_lo, dec_hi)
+        assert rho.max() <= cell + 1e-9
+        ra, dec = _uniform(rng, 20_000)
+        # the cell of each direction: its row, then its place in the row
+        rows = np.unique(dec_lo)
+        row = np.searchsorted(rows, dec, side="right") - 1
+        first = np.searchsorted(dec_lo, rows[row])
+        n_in_row = np.bincount(np.searchsorted(rows, dec_lo), minlength=rows.size)[row]
+        k = first + np.minimum((ra / (360.0 / n_in_row)).astype(int), n_in_row - 1)
+        assert np.all((ra_lo[k] <= ra) & (ra <= ra_hi[k]) & (dec_lo[k] <= dec) & (dec <= dec_hi[k]))
+        cosd = np.clip(np.einsum("ij,ij->i", radec_to_unit(ra, dec), radec_to_unit(ra_c[k], dec_c[k])), -1, 1)
+        assert np.all(np.degrees(np.arccos(cosd)) <= rho[k] + 1e-9)
+
+
+def test_minimum_over_roll_matches_a_dense_roll_sweep(bright):
+    rng = np.random.default_rng(1)
+    ra, dec = _uniform(rng, 400)
+    ra, dec = np.r_[ra, 52.52], np.r_[dec, -50.75]  # the hole of the paper's sky
+    fewest, roll = fewest_over_roll(bright, SENSOR, ra, dec)
+    rolls = np.arange(0.0, 90.0, 0.05)
+    swept = field_counts(bright, SENSOR, np.repeat(ra, rolls.size), np.repeat(dec, rolls.size),
+                         np.tile(rolls, ra.size)).reshape(ra.size, -1).min(axis=1)
+    assert np.all(fewest <= swept)
+    assert np.mean(fewest == swept) > 0.99  # the sweep misses only the narrowest dips
+    assert np.array_equal(field_counts(bright, SENSOR, ra, dec, roll), fewest)  # reached at the roll returned
+    assert fewest[-1] == 1
+
+
+@pytest.mark.parametrize("fov", ["15x15", "20x12"])
+def test_the_bound_holds_at_random_attitudes_in_each_cell(bright, fov):
+    fx, fy, _ = starsieve.sensor.parse_fov(fov)
+    sensor = starsieve.Sensor(fov_x_deg=fx, fov_y_deg=fy)
+    rng = np.random.default_rng(7)
+    ra_lo, ra_hi, dec_lo, dec_hi = certificate_grid(2.0)
+    pick = rng.choice(ra_lo.size, 300, replace=False)
+    ra_c, dec_c, rho = cell_radius_deg(ra_lo[pick], ra_hi[pick], dec_lo[pick], dec_hi[pick])
+    bound, _ = fewest_over_roll(bright, sensor, ra_c, dec_c, 2.0 * np.sin(np.radians(rho) / 2.0))
+    per = 40
+    cell = np.repeat(np.arange(pick.size), per)
+    ra = rng.uniform(ra_lo[pick][cell], ra_hi[pick][cell])
+    dec = np.degrees(np.arcsin(rng.uniform(np.sin(np.radians(dec_lo[pick][cell])),
+                                           np.sin(np.radians(dec_hi[pick][cell])))))
+    roll = rng.uniform(0.0, 360.0, cell.size)
+    counts = field_counts(bright, sensor, ra, dec, roll)
+    assert np.all(counts >= bound[cell])
+    # not vacuous: cells 2 deg across shrink the field by about 2 deg a side, and the bound keeps
+    # about half of what the attitudes hold
+    assert np.median(bound / counts.reshape(-1, per).min(axis=1)) >= 0.4
+
+
+def test_shrunk_field_without_margin_is_the_true_field(bright):
+    xyz = bright.unit_vectors()
+    for ra, dec, roll in ((10.0, 20.0, 33.0), (250.0, -70.0, 101.0), (123.4, 89.5, 0.0)):
+        owner, star = field_members(bright, SENSOR, [ra], [dec], [roll])
+        assert np.array_equal(np.flatnonzero(in_shrunk_field(xyz, SENSOR, ra, dec, roll, 0.0)), star)
+        smaller = in_shrunk_field(xyz, SENSOR, ra, dec, roll, 0.5)
+        assert smaller.sum() < star.size and np.all(np.isin(np.flatnonzero(smaller), star))
+
+
+def _lattice_sky(n, hole=None, extra=()):
+    ra, dec = fibonacci_lattice(n)
+    if hole is not None:
+        v = radec_to_unit(ra, dec) @ radec_to_unit(*hole)
+        keep = v < math.cos(math.radians(14.0))
+        ra, dec = ra[keep], dec[keep]
+    ra = np.r_[ra, [e[0] for e in extra]]
+    dec = np.r_[dec, [e[1] for e in extra]]
+    return sky(ra, dec, np.full(ra.size, 4.0), ids=np.arange(1, ra.size + 1))
+
+
+def test_a_sky_with_an_attitude_holding_k_minus_one_stars_fails_for_k():
+    centre = (100.0, 20.0)
+    # three stars near the centre of an otherwise empty 14-degree cap: the field there holds exactly 3
+    three = [(100.0, 20.5), (101.0, 19.6), (99.2, 19.8)]
+    cat = _lattice_sky(20_000, hole=centre, extra=three)
+    assert field_counts(cat, SENSOR, [centre[0]], [centre[1]], [10.0])[0] == 3
+    cert = certify(cat, SENSOR, min_stars=4, cell_deg=2.0)
+    assert not cert["passes"] and cert["certified_min"] <= 3 and cert["holes"] > 0
+    w = cert["worst"][0]
+    assert math.degrees(math.acos(radec_to_unit(w["ra_deg"], w["dec_deg"]) @ radec_to_unit(*centre))) < 15.0
+
+
+def test_a_dense_sky_passes_and_the_bound_stays_below_the_sampled_minimum():
+    cat = _lattice_sky(20_000)
+    cert = certify(cat, SENSOR, min_stars=60, cell_deg=1.0)
+    assert cert["passes"] and cert["levels"][0]["below_min_stars"] == 0
+    rng = np.random.default_rng(5)
+    ra, dec = _uniform(rng, 20_000)
+    sampled = field_counts(cat, SENSOR, ra, dec, rng.uniform(0, 360, ra.size)).min()
+    assert 60 <= cert["certified_min"] <= sampled
+
+
+def test_refinement_tightens_the_bound_of_the_paper_catalog(bright):
+    coarse = certify(bright, SENSOR, min_stars=4, cell_deg=1.0, finest_deg=1.0)
+    fine = certify(bright, SENSOR, min_stars=4, cell_deg=1.0, finest_deg=0.125)
+    assert fine["holes"] and fine["certified_min"] >= coarse["certified_min"]
+    assert [lv["cell_deg"] for lv in fine["levels"]] == [1.0, 0.5, 0.25, 0.125]
+    # the paper's hole: the true field near (52.5, -50.8) holds one star at V <= 5.6
+    assert fine["certified_min"] <= 1

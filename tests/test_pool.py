@@ -1,0 +1,143 @@
+"""The deeper pool (--pool-mag) and greedy-cover's identification objective and certificate repair."""
+
+import numpy as np
+import pytest
+
+from starsieve import Sensor
+from starsieve.evaluation.compare import base_catalog
+from starsieve.screening.methods import select
+from starsieve.screening.methods.greedy_cover import covering_fields, detection_fields, greedy_cover_selection
+from starsieve.screening.pipeline import screen
+from starsieve.screening.steps.brightest_per_fov import pool_fill
+from starsieve.sky.certificate import certify
+from starsieve.sky.fields import FieldIndex
+from starsieve.sky.geometry import random_boresights
+from starsieve.errors import ParameterError, StarsieveError
+
+SENSOR = Sensor()
+
+
+@pytest.fixture(scope="module")
+def deep(embedded_j2000):
+    """Steps 1-2 down to V 6.0; the pool is what lies below the 5.6 limit."""
+    base = base_catalog(embedded_j2000, SENSOR.with_mag_limit(6.0))
+    return base, np.asarray(base.vmag) > SENSOR.mag_limit
+
+
+@pytest.fixture(scope="module")
+def boresights():
+    return random_boresights(np.random.default_rng(11), 50_000)
+
+
+def _counts(cat, ra, dec, r):
+    return FieldIndex(cat.ra_deg, cat.dec_deg, radius_deg=r).count_batch(ra, dec, r)
+
+
+def test_mc_takes_pool_stars_only_for_fields_short_of_min_stars(deep, boresights):
+    base, pool = deep
+    ra, dec = boresights
+    with_pool = select("mc", base, SENSOR, ra, dec, pool=pool)
+    without = select("mc", base.take(np.flatnonzero(~pool)), SENSOR, ra, dec)
+    ids = set(with_pool.catalog.id.tolist())
+    assert set(without.catalog.id.tolist()) <= ids  # the pool never displaces a star of the limit
+    added = ids - set(without.catalog.id.tolist())
+    assert added and added <= set(base.id[pool].tolist())
+    assert with_pool.record["pool_stars"] == len(added)
+    # short: a sampled field whose inscribed circle (inside the true field at every roll) holds
+    # fewer than min_stars of the catalog without the pool
+    r = SENSOR.inscribed_radius_deg
+    short = _counts(without.catalog, ra, dec, r) < SENSOR.min_stars
+    assert 0 < short.sum() < 0.1 * ra.size
+    # every pool star taken lies in a short field, and each short field is filled as far as the pool allows
+    added_cat = base.take(np.flatnonzero(np.isin(base.id, list(added))))
+    assert np.all(_counts(added_cat.__class__.from_columns(ra_deg=ra[short], dec_deg=dec[short],
+                                                          vmag=np.zeros(short.sum()), epoch_yr=2000.0),
+                          added_cat.ra_deg, added_cat.dec_deg, r) > 0)
+    have = _counts(with_pool.catalog, ra[short], dec[short], r)
+    could = np.minimum(SENSOR.min_stars, _counts(without.catalog, ra[short], dec[short], r) +
+                       _counts(base.take(np.flatnonzero(pool)), ra[short], dec[short], r))
+    assert np.all(have >= could)
+
+
+def test_exact_with_a_pool_is_the_limit_of_sampled_filling(deep):
+    base, pool = deep
+    exact = select("exact", base, SENSOR, pool=pool)
+    ids = np.isin(base.id, exact.catalog.id)
+    no_pool = np.isin(base.id, select("exact", base.take(np.flatnonzero(~pool)), SENSOR).catalog.id)
+    assert np.array_equal(ids & ~pool, no_pool)  # the stars of the limit are the exact set without a pool
+    exact_pool = ids & pool
+    assert exact.record["pool_stars"] == exact_pool.sum() > 0
+    # the same fill rule at sampled boresights, from the same chosen stars, approaches it from below
+    sizes = []
+    for m in (10_000, 1_000_000):
+        ra, dec = random_boresights(np.random.default_rng(m), m)
+        sampled = pool_fill(base, SENSOR, no_pool.copy(), pool, ra, dec) & pool
+        assert not np.any(sampled & ~exact_pool)
+        sizes.append(int(sampled.sum()))
+    assert sizes[0] <= sizes[1] and exact_pool.sum() - sizes[1] <= 0.1 * exact_pool.sum()  # 67 of 72 at 1e6
+
+
+def test_greedy_cover_takes_a_pool_star_only_where_the_limit_falls_short(deep):
+    base, pool = deep
+    res = greedy_cover_selection(base, SENSOR, tolerance_deg=3.0, roll_step_deg=30.0, pool=pool, lower_bound=False)
+    kept = np.isin(base.id, res.catalog.id)
+    owner, star, nf = covering_fields(base, SENSOR, 3.0, 30.0)
+    main_have = np.bincount(owner[~pool[star]], minlength=nf)
+    short = main_have < SENSOR.min_stars
+    for s in np.flatnonzero(kept & pool):
+        assert short[owner[star == s]].any()
+    assert res.record["pool_stars"] == int(np.count_nonzero(kept & pool)) > 0
+
+
+def test_methods_without_a_pool_refuse_one(deep):
+    base, pool = deep
+    with pytest.raises(ParameterError, match="cannot draw on a deeper pool"):
+        select("lattice", base, SENSOR, pool=pool)
+
+
+def test_pipeline_pool_closes_the_bright_sky_hole_without_raising_the_limit(embedded_j2000):
+    res = screen(embedded_j2000, SENSOR, samples=20_000, pool_mag=6.0)
+    assert len(res.rounds) == 1 and res.sensor.mag_limit == SENSOR.mag_limit
+    plain = screen(embedded_j2000, SENSOR, samples=20_000)
+    assert set(plain.catalog.id.tolist()) <= set(res.catalog.id.tolist())
+    assert 0 < len(res.catalog) - len(plain.catalog) < 300
+    with pytest.raises(StarsieveError, match="pool_mag"):
+        screen(embedded_j2000, SENSOR, samples=100, pool_mag=5.0)
+
+
+def test_detection_objective_puts_min_stars_among_each_fields_brightest(embedded_j2000, deep):
+    base, pool = deep
+    d, k = 8, 5
+    res = greedy_cover_selection(base, SENSOR, min_stars=k, tolerance_deg=3.0, roll_step_deg=30.0,
+                                 objective="detections", detections=d, source=embedded_j2000, pool=pool,
+                                 lower_bound=False)
+    owner, star, nf = detection_fields(embedded_j2000, base, SENSOR, d, 6.0, 3.0, 30.0)
+    assert np.bincount(owner, minlength=nf).max() <= d
+    kept = np.isin(base.id, res.catalog.id)
+    need = np.minimum(np.bincount(owner, minlength=nf), k)
+    have = np.bincount(owner[kept[star]], minlength=nf)
+    assert np.all(have >= need)
+    # the brightest detections of a field, found by brute force for one field
+    ra, dec, roll = 123.4, -41.9, 0.0
+    from starsieve.sky.fields import field_members
+    seen = embedded_j2000.take(np.flatnonzero(embedded_j2000.vmag <= 6.0))
+    _, members = field_members(seen, SENSOR, [ra], [dec], [roll])
+    top = members[np.lexsort((members, seen.vmag[members]))][:d]
+    assert len(top) == d and seen.vmag[top].max() <= np.sort(seen.vmag[members])[d - 1]
+
+
+def test_detection_objective_needs_the_source(deep):
+    base, _ = deep
+    with pytest.raises(ParameterError, match="source"):
+        greedy_cover_selection(base, SENSOR, objective="detections")
+
+
+def test_certified_repair_reaches_its_certificate(deep):
+    base, pool = deep
+    res = greedy_cover_selection(base, SENSOR, tolerance_deg=3.0, roll_step_deg=30.0, pool=pool,
+                                 certified_min=3, lower_bound=False)
+    rec = res.record["certified_min"]
+    assert rec["passes"] and rec["proved"] >= 3
+    again = certify(res.catalog, SENSOR, min_stars=3)
+    assert again["passes"] and again["certified_min"] == rec["proved"]
+    assert len(res.catalog) > res.record["grid_cover"]  # the 3-degree grid alone did not prove it
