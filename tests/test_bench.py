@@ -34,3 +34,11 @@ def test_bench_locate_smoke():
 def test_bench_identify_smoke():
     out = run("bench_identify.py", "--frames", "60", "--samples", "5000", "--solvers", "builtin,tetra3rs")
     assert "builtin" in out and "available" in out
+
+
+def test_bench_certify_smoke():
+    out = run("bench_certify.py", "--frames", "40", "--samples", "5000", "--only", "4")
+    row = next(line for line in out.splitlines() if line.startswith("| 6 of 10"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert int(cells[3]) >= 4  # its certified minimum
+    assert "--method-option objective=detections" in out and "--pool-mag 6" in out

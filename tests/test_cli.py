@@ -196,6 +196,14 @@ CASES = [  # (argument list with {names} of _files, message fragment)
     (["identify", "--methods", "nope"], "--methods: nope not among"),
     (["identify", "--solver-option", "tetra3rs=1"], "--solver-option 'tetra3rs=1' is not SOLVER.KEY=VALUE"),
     (["identify", "--width", "8"], "argument --width: 8 is out of range [16, 65536]"),
+    (["build", "--pool-mag", "nan"], "argument --pool-mag: 'nan' is not a finite number"),
+    (["build", "--pool-mag", "5.0"], "--pool-mag = 5 must be fainter than --mag-limit = 5.6"),
+    (["build", "--pool-mag", "6", "--method", "lattice"], "--pool-mag: method lattice cannot draw on a deeper pool"),
+    (["build", "--method", "greedy-cover", "--method-option", "objective=best"], "objective of greedy-cover is one of"),
+    (["build", "--method", "greedy-cover", "--method-option", "certified_min=0"], "certified_min of greedy-cover = 0"),
+    (["certify", "{a_dir}"], "no manifest.json; not a starsieve build directory"),
+    (["certify", "{a_dir}", "--cell", "0"], "argument --cell: 0 is out of range"),
+    (["certify", "{a_dir}", "--cell", "1", "--finest", "2"], "--finest = 2 must not exceed --cell = 1"),
 ]
 OUT_CASES = [  # --out that cannot take a build: found before any work
     ("{a_file}", "is a file, not a directory"),
@@ -266,6 +274,17 @@ def test_failed_run_leaves_previous_outputs_intact(built_copy, tmp_path):
     assert cli("build", "--catalog", tmp_path / "missing.dat", "--out", built_copy)[0] == 2
     assert {p.name: p.read_bytes() for p in built_copy.iterdir() if p.is_file()} == before
     assert not [p for p in built_copy.parent.iterdir() if p.name.startswith(".")]
+
+
+def test_certify_proves_the_bound_of_a_build_and_fails_above_it(built, tmp_path):
+    out, _ = built
+    code, stdout, _ = cli("certify", out, "--min-stars", "1", "--json", tmp_path / "c.json")
+    assert code == 0 and "certificate: at least 1 stars in the true 15x15 field at every attitude (it proves 1)" \
+        in stdout
+    cert = json.loads((tmp_path / "c.json").read_text())
+    assert cert["passes"] and cert["certified_min"] == 1 and cert["stars"] > 2000
+    code, stdout, _ = cli("certify", out, "--finest", "0.25")
+    assert code == 1 and "cannot prove 4" in stdout and "final cells short of 4" in stdout
 
 
 def test_greedy_cover_options_reach_the_cli(tmp_path):

@@ -60,7 +60,8 @@ _value = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.
                    st.text(string.printable, max_size=10), st.sampled_from(["", "15x15", "20", "1,2", "nan,0",
                                                                            "0x0", "1e400", "-0", "min_stars=5"]))
 _flags = ["--seed", "--epoch", "--fov", "--mag-limit", "--min-sep", "--stars-per-fov", "--min-stars", "--boresight",
-          "--mag-step", "--source-epoch", "--columns", "--ra-unit", "--method-option", "--pair-policy", "--method"]
+          "--mag-step", "--source-epoch", "--columns", "--ra-unit", "--method-option", "--pair-policy", "--method",
+          "--pool-mag"]
 
 
 @SETTINGS

@@ -278,3 +278,16 @@ def test_solver_options_are_parsed_and_refused_by_name():
             parse_solver_options([bad])
     with pytest.raises(starsieve.StarsieveError, match="solver builtin: .*unexpected keyword argument 'colour'"):
         Solver(hand_sky(), Camera(), "builtin", colour=1)
+
+
+def test_identify_ranks_a_build_directory_beside_the_methods(built, tmp_path):
+    out_dir, _ = built
+    out = tmp_path / "id"
+    code, text, err = cli("identify", "--frames", "60", "--no-sweeps", "--methods", "mc", "--solvers", "builtin",
+                          "--samples", "5000", "--build", out_dir, "--out", out)
+    assert code == 0, err
+    rows = json.loads((out / "identify.json").read_text())["rows"]
+    assert [r["catalog"] for r in rows][:2] == ["mc", f"{out_dir.name} (mc)"]
+    assert rows[1]["stars"] == len(starsieve.open_run(out_dir, "build").catalog)
+    code, _, err = cli("identify", "--frames", "5", "--build", out_dir, "--epoch", "2016", "--out", tmp_path / "y")
+    assert code == 2 and "its catalog is at epoch 2000, the frames at 2016" in err

@@ -27,6 +27,7 @@ from .io.rundir import open_run
 from .screening.methods import METHODS, select
 from .screening.pipeline import ScreeningResult, screen
 from .sensor import Sensor, circumscribed_radius_deg
+from .sky.certificate import certify
 from .sky.fields import FieldIndex
 from .sky.mesh import Mesh, MeshIndex
 
@@ -47,6 +48,7 @@ __all__ = [
     "Sensor",
     "Solver",
     "StarsieveError",
+    "certify",
     "circumscribed_radius_deg",
     "load_catalog",
     "open_run",

@@ -233,6 +233,8 @@ def parser():
     idf.add_argument("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
                      help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7")
     idf.add_argument("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)")
+    idf.add_argument("--build", action="append", default=[], metavar="DIR",
+                     help="also rank the catalog of this build directory (repeatable; same epoch)")
     idf.add_argument("--sweep-frames", type=int_in(1, 10**7), default=1000,
                      help="frames per point of each sweep (default 1000)")
     idf.add_argument("--no-sweeps", action="store_true", help="rank at the given conditions only")

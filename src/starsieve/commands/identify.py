@@ -152,13 +152,22 @@ def cmd_identify(args):
     sensor = sensor_from(args)
     camera = _camera(args.fov, args.width, args.height, sensor)
     det = _detection(args, sensor.mag_limit)
+    from ..io.rundir import open_run
+
+    builds = [(Path(d).name, open_run(d, "build")) for d in args.build]
     with claim(args.out, "identify") as run:
         source, sky = load_catalog_args(args)
+        extra = []
+        for name, b in builds:
+            if abs(b.catalog.epoch_yr - sky.epoch_yr) > 1e-9:
+                raise StarsieveError(f"--build {name}: its catalog is at epoch {b.catalog.epoch_yr:g}, the frames at "
+                                     f"{sky.epoch_yr:g}; give --epoch {b.catalog.epoch_yr:g}")
+            extra.append((f"{name} ({b.report['parameters']['method']})", b.catalog))
         with Progress() as progress:
             result = rank_catalogs(sky, sensor, camera, det, methods, solvers, args.frames, args.seed, args.samples,
                                    sweeps=not args.no_sweeps, sweep_frames=args.sweep_frames, progress=progress,
                                    isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag,
-                                   solver_options=solver_options)
+                                   solver_options=solver_options, extra_catalogs=extra)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
         md = markdown_table(result)
         if result.get("sweeps"):

@@ -53,9 +53,10 @@ def _solve(catalog, camera, detection, solver, frames, progress, solver_options=
 def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc", "lattice", "greedy-cover"),
                   solvers=("builtin", "tetra3rs"), frames=10_000, seed=0, samples=100_000, sweeps=True,
                   sweep_frames=1000, sweep_catalogs=("mc", OWN), progress=None, keep_failures=100,
-                  isolation_arcmin=None, isolation_mag=None, solver_options=None):
-    """The ranking as a JSON-ready dict (see module doc)."""
+                  isolation_arcmin=None, isolation_mag=None, solver_options=None, extra_catalogs=()):
+    """The ranking as a JSON-ready dict (see module doc); ``extra_catalogs`` are (label, catalog) ranked too."""
     cats = _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmin, isolation_mag)
+    cats[-1:-1] = [(label, "build", cat) for label, cat in extra_catalogs]
     fr = simulate_frames(source, camera, detection, frames, seed)
     rows = []
     for label, method, cat in cats:
@@ -68,13 +69,15 @@ def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc",
     out = {"parameters": {"frames": int(frames), "seed": int(seed), "samples": int(samples),
                           "methods": list(methods), "solvers": list(solvers), "camera": camera.record(),
                           "isolation_arcmin": isolation_arcmin, "isolation_mag": isolation_mag,
+                          "extra_catalogs": [label for label, _ in extra_catalogs],
                           "solver_options": solver_options or {},
                           "detection": dataclasses.asdict(detection), "truth_stars": fr.provenance["truth_stars"]},
            "rows": rows}
     if sweeps:
-        out["sweeps"] = _sweeps(source, sensor, camera, detection, [c for c in cats if c[1] in sweep_catalogs or
-                                                                   (OWN in sweep_catalogs and c[1] is None)],
-                                solvers, sweep_frames, seed, progress, solver_options)
+        swept = [c for c in cats if c[1] in sweep_catalogs or c[1] == "build" or
+                 (OWN in sweep_catalogs and c[1] is None)]
+        out["sweeps"] = _sweeps(source, sensor, camera, detection, swept, solvers, sweep_frames, seed, progress,
+                                solver_options)
     return out
 
 
