@@ -1,13 +1,16 @@
 #!/usr/bin/env python3
-"""Cap queries: starsieve's MeshIndex against scipy cKDTree.query_ball_point and
-healpy query_disc + per-pixel buckets + an exact filter, in the same run.
+"""Cap queries, counts and lists: starsieve's flight path (cell caps) and mesh index against a
+compiled Dec-zone index (benchmarks/zone_rival.py), scipy cKDTree and healpy, in the same run.
 
     python benchmarks/bench_cone.py [--queries 20000]
 
 Catalogs: uniform random skies of 5k, 1e5 and 1e6 stars and, when present,
-the Big Sky file (../shared/data). Radii 5.66 and 10.55 deg. Prints
-queries per second, ratios, candidates examined per hit, and checks that
-every method returns the same number of stars.
+the Big Sky file (../shared/data). Radii 5.66 and 10.55 deg. Counts: cell
+caps and the mesh index, the zone index, cKDTree ``query_ball_point(...,
+return_length=True)`` and healpy query_disc + per-pixel buckets + an exact
+filter. Lists: each method's cone lists into a reused buffer (cKDTree its
+Python lists). Prints queries per second and ratios, and checks that every
+method finds the same number of stars in every cone.
 """
 
 from __future__ import annotations
@@ -23,15 +26,20 @@ from scipy.spatial import cKDTree
 from starsieve.sky.geometry import chord_for_angle, radec_to_unit
 from starsieve.sky.mesh import MeshIndex
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import zone_rival  # noqa: E402  (the compiled Dec-zone index, beside this script)
+
 
 def uniform(n, rng):
     return rng.random(n) * 360.0, np.degrees(np.arcsin(rng.random(n) * 2 - 1))
 
 
 def timed(fn, min_time=0.5):
-    """Best time of repeated calls over at least ``min_time`` s (the machine is shared and noisy)."""
-    best, total, out = float("inf"), 0.0, None
-    while total < min_time:
+    """Best time of repeated calls (at least three: the first touches fresh pages) over at least
+    ``min_time`` s (the machine is shared and noisy)."""
+    best, total, out, runs = float("inf"), 0.0, None, 0
+    while total < min_time or runs < 3:
+        runs += 1
         t = time.perf_counter()
         out = fn()
         dt = time.perf_counter() - t
@@ -61,6 +69,10 @@ class HealpyBuckets:
         return out
 
 
+def _rate(n, seconds):
+    return f"{n / seconds / 1e6:.2f}M" if n / seconds >= 1e6 else f"{n / seconds / 1e3:.0f}k"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=20000)
@@ -75,32 +87,70 @@ def main(argv=None):
         cat = read_parquet(bigsky)
         skies.append((f"bigsky {len(cat)}", cat.ra_deg, cat.dec_deg))
     qra, qdec = uniform(args.queries, rng)
-    print(f"{'catalog':<17}{'r deg':>6}{'level':>6}{'mesh q/s':>11}{'kdtree q/s':>11}{'ratio':>7}"
-          f"{'healpy q/s':>11}{'ratio':>7}{'cand/hit':>9}")
+    if zone_rival.library() is None:
+        print("no C compiler: the zone-index rival is left out")
+    print("queries per second, single thread, the same centres for every method; counts checked equal.")
+    print("starsieve: the flight path (cell caps, where the lists fit) and the mesh index; zone: a compiled "
+          "Dec-zone index of tuned height; kd: scipy cKDTree (counts with return_length=True)")
+    head = (f"{'catalog':<17}{'r':>6} {'what':<6}{'caps':>8}{'mesh':>8}{'zone (h)':>15}{'kd':>8}"
+            f"{'caps/zone':>10}{'best/zone':>10}{'best/kd':>8}{'healpy':>8}")
+    print(head)
+    ok = True
     for name, ra, dec in skies:
         tree = cKDTree(radec_to_unit(ra, dec))
-        # the same centres for every method: fewer for the big skies, where
-        # cKDTree and the Python lists it returns are slow
+        # fewer centres for the big skies, where cKDTree and the Python lists it returns are slow
         nq = min(args.queries, 2000 if ra.size > 200_000 else args.queries)
-        cq = radec_to_unit(qra[:nq], qdec[:nq])
+        q_ra, q_dec = np.ascontiguousarray(qra[:nq]), np.ascontiguousarray(qdec[:nq])
+        cq = radec_to_unit(q_ra, q_dec)
         for r in (5.66, 10.55):
             ix = MeshIndex(ra, dec, radius_deg=r)
+            caps = MeshIndex(ra, dec, radius_deg=r)
+            has_caps = caps.prepare_caps(r) is not None
+            zone = zone_rival.ZoneIndex.tuned(ra, dec, r, q_ra[:2000], q_dec[:2000]) \
+                if zone_rival.library() else None
             buf = np.empty(1024 + nq * ix._expected_hits(r) * 3 // 2, np.int64)  # reused, as a caller would
-            t_mesh, c_mesh = timed(lambda: ix.cone_batch(qra[:nq], qdec[:nq], r, sort=False, out=buf)[0])
-            ix.count_batch(qra[:nq], qdec[:nq], r)
-            cells, cand, hits = ix.last_stats
-            t_kd, c_kd = timed(lambda: tree.query_ball_point(cq, chord_for_angle(r), return_length=False), 0.2)
+            counts = {}
+            t = {}
+            t["mesh"], counts["mesh"] = timed(lambda: ix.count_batch(q_ra, q_dec, r))
+            if has_caps:
+                t["caps"], counts["caps"] = timed(lambda: caps.count_batch(q_ra, q_dec, r))
+            if zone:
+                t["zone"], counts["zone"] = timed(lambda: zone.count_batch(q_ra, q_dec, r))
+            chord = chord_for_angle(r)
+            t["kd"], counts["kd"] = timed(lambda: tree.query_ball_point(cq, chord, return_length=True), 0.2)
             hb = HealpyBuckets(ra, dec, nside=64 if ra.size > 50_000 else 16)
             nh = min(nq, 1000)
-            t_hp, c_hp = timed(lambda: hb.counts(qra[:nh], qdec[:nh], r), 0.2)
-            same = np.array_equal(np.diff(c_mesh), [len(x) for x in c_kd]) and \
-                np.array_equal(np.diff(c_mesh)[:nh], c_hp)
-            mq, kq, hq = nq / t_mesh, nq / t_kd, nh / t_hp
-            print(f"{name:<17}{r:>6.2f}{ix.level:>6}{mq:>11.0f}{kq:>11.0f}{mq / kq:>6.1f}x{hq:>11.0f}"
-                  f"{mq / hq:>6.1f}x{cand / hits:>9.3f}{'' if same else '  COUNTS DIFFER'}", flush=True)
-            if not same:
-                return 1
-    return 0
+            t_hp, c_hp = timed(lambda: hb.counts(q_ra[:nh], q_dec[:nh], r), 0.2)
+            same = all(np.array_equal(c, counts["mesh"]) for c in counts.values()) and \
+                np.array_equal(counts["mesh"][:nh], c_hp)
+            ok &= same
+            _row(name, r, "count", t, nq, zone, f"{_rate(nh, t_hp):>8}", same)
+            lists = {}
+            tl = {}
+            tl["mesh"], lists["mesh"] = timed(lambda: ix.cone_batch(q_ra, q_dec, r, sort=False, out=buf))
+            if has_caps:
+                tl["caps"], lists["caps"] = timed(lambda: caps.cone_batch(q_ra, q_dec, r, sort=False, out=buf))
+                lists["caps"] = (lists["caps"][0].copy(), None)
+            if zone:
+                tl["zone"], lists["zone"] = timed(lambda: zone.cone_batch(q_ra, q_dec, r, buf))
+                lists["zone"] = (lists["zone"][0].copy(), None)
+            tl["kd"], kd_lists = timed(lambda: tree.query_ball_point(cq, chord, return_length=False), 0.2)
+            sizes = [np.diff(v[0]) for v in lists.values()] + [np.array([len(x) for x in kd_lists])]
+            same = all(np.array_equal(z, sizes[0]) for z in sizes)
+            ok &= same
+            _row(name, r, "list", tl, nq, zone, f"{'':>8}", same)
+            sys.stdout.flush()
+    return 0 if ok else 1
+
+
+def _row(name, r, what, t, nq, zone, extra, same):
+    best = min(t.get("caps", np.inf), t["mesh"])
+    zone_txt = f"{_rate(nq, t['zone'])} ({zone.h:.2f})" if "zone" in t else "-"
+    caps_txt = _rate(nq, t["caps"]) if "caps" in t else "-"
+    caps_zone = f"{t['zone'] / t['caps']:.1f}x" if "caps" in t and "zone" in t else "-"
+    best_zone = f"{t['zone'] / best:.1f}x" if "zone" in t else "-"
+    print(f"{name:<17}{r:>6.2f} {what:<6}{caps_txt:>8}{_rate(nq, t['mesh']):>8}{zone_txt:>15}{_rate(nq, t['kd']):>8}"
+          f"{caps_zone:>10}{best_zone:>10}{t['kd'] / best:>7.1f}x{extra}{'' if same else '  COUNTS DIFFER'}")
 
 
 if __name__ == "__main__":

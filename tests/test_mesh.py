@@ -206,3 +206,48 @@ def test_no_star_missed_or_repeated_over_1e5_cones(radius):
         assert ok.all(), "a star outside its cone"
         counts = np.diff(off[lo:hi + 1])
         assert np.array_equal(counts[~rim], inside.sum(axis=1)[~rim]), "a star missed"
+
+
+@pytest.mark.parametrize("radius", [5.66, 10.5468])
+def test_cell_caps_answer_exactly_what_the_mesh_index_does(radius):
+    # the flight path (cell caps) against the mesh path and brute force: 2e4 random centres plus every
+    # cell corner of the table's level (where a cell is farthest from its centre), the poles and RA 0/360
+    n = 5000
+    plain = MeshIndex(SRA[:n], SDEC[:n], radius_deg=radius)
+    caps = MeshIndex(SRA[:n], SDEC[:n], radius_deg=radius)
+    level = caps.prepare_caps(radius)
+    assert level is not None and caps.caps[0] == level
+    rng = np.random.default_rng(9)
+    ra, dec = rng.random(20_000) * 360, np.degrees(np.arcsin(rng.random(20_000) * 2 - 1))
+    mesh = Mesh(level)
+    c_ra, c_dec = mesh.vertices(np.arange(mesh.n_cells))
+    ra = np.concatenate([ra, c_ra.ravel() % 360.0, [0, 0, 359.9999]])
+    dec = np.concatenate([dec, c_dec.ravel(), [90, -90, 0]])
+    for r in (radius, radius * 0.6):  # at the table's radius (inner stars untested) and below it
+        assert np.array_equal(caps.count_batch(ra, dec, r), plain.count_batch(ra, dec, r))
+        a_off, a = caps.cone_batch(ra, dec, r)
+        b_off, b = plain.cone_batch(ra, dec, r)
+        assert np.array_equal(a_off, b_off) and np.array_equal(a, b)  # the same stars, ascending
+        u_off, u = caps.cone_batch(ra[:300], dec[:300], r, sort=False)
+        assert np.array_equal(u_off, a_off[:301])
+        for k in range(300):
+            assert sorted(u[u_off[k]:u_off[k + 1]]) == a[a_off[k]:a_off[k + 1]].tolist()
+    sep = angular_separation_deg(SRA[:n], SDEC[:n], 10.0, -20.0)
+    assert caps.count_batch([10.0], [-20.0], radius)[0] == np.count_nonzero(sep <= radius)
+
+
+def test_cell_caps_fall_back_when_too_big_and_grow_a_small_buffer():
+    ix = MeshIndex(SRA, SDEC, radius_deg=8.0)
+    assert ix.prepare_caps(8.0, max_entries=1000) is None and ix.caps is None
+    assert ix.prepare_caps(8.0, level=4) == 4
+    ra, dec = RNG.random(300) * 360, np.degrees(np.arcsin(RNG.random(300) * 2 - 1))
+    want_off, want = MeshIndex(SRA, SDEC, radius_deg=8.0).cone_batch(ra, dec, 8.0)
+    off, got = ix.cone_batch(ra, dec, 8.0, out=np.empty(10, np.int64))
+    assert np.array_equal(off, want_off) and np.array_equal(got, want)
+    # a larger radius than the table's goes the mesh path, with the same answer
+    assert np.array_equal(ix.count_batch(ra, dec, 9.0), MeshIndex(SRA, SDEC).count_batch(ra, dec, 9.0))
+    for bad in (0.0, 85.0, float("nan")):
+        with pytest.raises(ParameterError):
+            ix.prepare_caps(bad)
+    with pytest.raises(ParameterError):
+        ix.count_batch([float("nan")], [0.0], 8.0)

@@ -271,6 +271,65 @@ int ss_index_brightest_union_grouped(const ss_index *index, int64_t m, const dou
                                      double radius_deg, int64_t n, int64_t *work, int64_t work_capacity,
                                      unsigned char *chosen, int64_t *counts, ss_query_stats *stats);
 
+/* ---- cell caps: the flight query path --------------------------------- */
+
+/*
+ * A cell-cap table over an index: for every cell of a mesh level, the stars
+ * within radius_deg + rho of the cell's centre (rho: the cell's radius), its
+ * first n_inner[k] within radius_deg - rho. A cone of radius <= radius_deg
+ * centred in cell k holds only stars of list k, and every inner star when its
+ * radius is radius_deg: a query is one locate and one scan. Lists hold the
+ * caller's star indices, inner ones first, each part ascending. All arrays
+ * belong to the caller.
+ */
+typedef struct {
+    int level;
+    double radius_deg;      /* the largest cone radius the table answers */
+    int64_t n_stars;
+    const int64_t *start;   /* n_cells + 1: list k is star[start[k] .. start[k+1]-1] */
+    const int64_t *n_inner; /* n_cells */
+    const int32_t *star;    /* start[n_cells] entries: caller's index */
+    const double *xyz;      /* 3 n_stars: unit vectors by the caller's index */
+} ss_cellcap;
+
+/*
+ * ss_cellcap_build: fill a table for cones up to radius_deg from an index.
+ *   Given:    index, level (of the table's cells), radius_deg in (0, 80],
+ *             scratch[n_stars], capacity of star[]
+ *   Returned: start[n_cells+1], n_inner[n_cells], star[capacity],
+ *             xyz[3 n_stars], *n_entries (the entries the table needs), *table
+ *   Status:   SS_OK; SS_ETRUNC when capacity < *n_entries (call again with
+ *             star[*n_entries]); SS_ELEVEL, SS_EDOMAIN, SS_EUNSORTED, SS_ENULL
+ *   Notes:    One cone query per cell; no allocation.
+ */
+int ss_cellcap_build(const ss_index *index, int level, double radius_deg, int64_t *scratch, int64_t *start,
+                     int64_t *n_inner, int32_t *star, int64_t capacity, double *xyz, int64_t *n_entries,
+                     ss_cellcap *table);
+
+/*
+ * ss_cellcap_check: a table's offsets, counts and star indices stay inside its arrays.
+ *   Status:   SS_OK, SS_EUNSORTED, SS_ELEVEL, SS_EDOMAIN, SS_ENULL
+ */
+int ss_cellcap_check(const ss_cellcap *table);
+
+/*
+ * ss_cellcap_count_batch: stars within radius_deg (<= the table's) of each of m centres.
+ *   Status:   SS_OK, SS_EDOMAIN (a bad centre or radius: counts before it are set), SS_ENULL
+ */
+int ss_cellcap_count_batch(const ss_cellcap *table, int64_t m, const double *ra_deg, const double *dec_deg,
+                           double radius_deg, int64_t *counts);
+
+/*
+ * ss_cellcap_cone_batch: the stars of each of m cones, packed in out[] (cone k
+ *   is out[offsets[k] .. offsets[k+1]-1]), ascending when `sorted`, else the
+ *   stars near the cell's centre first.
+ *   Status:   SS_OK; SS_ETRUNC when cone *done does not fit (nothing of it is
+ *             written; call again from there); SS_EDOMAIN, SS_ENULL
+ */
+int ss_cellcap_cone_batch(const ss_cellcap *table, int64_t m, const double *ra_deg, const double *dec_deg,
+                          double radius_deg, int sorted, int64_t *offsets, int64_t *out, int64_t capacity,
+                          int64_t *done);
+
 /* ---- on-board catalog image (docs/image_format.md) ------------------------ */
 
 #define SS_IMAGE_MAGIC "SSNAVIMG"

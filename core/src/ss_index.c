@@ -245,6 +245,23 @@ static void test_range(query_ctx *q, int64_t a, int64_t b)
         return;
     }
     q->st.candidates += b - a;
+    if (q->mode == MODE_COUNT) { /* branch-free: stars near the edge make the test unpredictable */
+        int64_t n = 0;
+        for (int64_t p = a; p < b; p++) n += v[3 * p] * c0 + v[3 * p + 1] * c1 + v[3 * p + 2] * c2 >= cr;
+        q->st.hits += n;
+        q->count += n;
+        return;
+    }
+    if (q->mode == MODE_LIST && q->count + (b - a) <= q->capacity) { /* room for all: write, keep if inside */
+        int64_t n = q->count;
+        for (int64_t p = a; p < b; p++) {
+            q->out[n] = q->entries ? p : ix->star_id[p];
+            n += v[3 * p] * c0 + v[3 * p + 1] * c1 + v[3 * p + 2] * c2 >= cr;
+        }
+        q->st.hits += n - q->count;
+        q->count = n;
+        return;
+    }
     for (int64_t p = a; p < b; p++) {
         if (v[3 * p] * c0 + v[3 * p + 1] * c1 + v[3 * p + 2] * c2 < cr) continue;
         q->st.hits++;
@@ -282,6 +299,27 @@ static void accept_range(query_ctx *q, int64_t a, int64_t b)
  * the same stars as the searches, without their branches. */
 #define SS_SHORT_RUN (16)
 
+/* One cell of a run: its RA window, searched (RA is sorted in the cell), the inner part accepted. */
+static void visit_cell(query_ctx *q, const ss_run *r, int64_t cell, int inner)
+{
+    const ss_index *ix = q->ix;
+    const double *ra = ix->ra_deg;
+    int64_t s = ix->cell_start[cell], e = ix->cell_start[cell + 1];
+    if (s == e) return;
+    /* whole cells need no search */
+    int64_t a = ra[s] >= r->ra_lo ? s : lower_bound(ra, s, e, r->ra_lo);
+    int64_t d = ra[e - 1] <= r->ra_hi ? e : upper_bound(ra, a, e, r->ra_hi);
+    if (!inner || a == d) {
+        test_range(q, a, d);
+        return;
+    }
+    int64_t b = ra[a] >= r->in_lo ? a : lower_bound(ra, a, d, r->in_lo);
+    int64_t c = ra[d - 1] <= r->in_hi ? d : upper_bound(ra, b, d, r->in_hi);
+    test_range(q, a, b);
+    accept_range(q, b, c);
+    test_range(q, c, d);
+}
+
 static int visit_run(void *vctx, const ss_run *r)
 {
     query_ctx *q = (query_ctx *)vctx;
@@ -301,22 +339,7 @@ static int visit_run(void *vctx, const ss_run *r)
         }
         return 0;
     }
-    for (int64_t cell = first; cell <= last; cell++) {
-        int64_t s = ix->cell_start[cell], e = ix->cell_start[cell + 1];
-        if (s == e) continue;
-        /* RA is sorted in the cell: whole cells need no search */
-        int64_t a = ra[s] >= r->ra_lo ? s : lower_bound(ra, s, e, r->ra_lo);
-        int64_t d = ra[e - 1] <= r->ra_hi ? e : upper_bound(ra, a, e, r->ra_hi);
-        if (!inner || a == d) {
-            test_range(q, a, d);
-            continue;
-        }
-        int64_t b = ra[a] >= r->in_lo ? a : lower_bound(ra, a, d, r->in_lo);
-        int64_t c = ra[d - 1] <= r->in_hi ? d : upper_bound(ra, b, d, r->in_hi);
-        test_range(q, a, b);
-        accept_range(q, b, c);
-        test_range(q, c, d);
-    }
+    for (int64_t cell = first; cell <= last; cell++) visit_cell(q, r, cell, inner);
     return 0;
 }
 

@@ -709,6 +709,79 @@ static void t_bad_input(void)
     if (strcmp(ss_status_message(SS_ETRUNC), "output buffer too small") != 0) viv(0, 1, "status message");
 }
 
+static void t_ss_cellcap(void)
+{
+    /* cell caps give the index's cones exactly (as ss_index_cone: ascending, same stars), at the
+     * table's radius and below it, from random centres, the poles, RA 0/360 and every cell's corners;
+     * a small buffer stops at the first cone that does not fit; bad input gets its status */
+    enum { NC4 = 8 * 64, CAP = 400000, NQ = BM + 3 * NC4 };
+    static int64_t scratch[BN], start[NC4 + 1], inner[NC4], offsets[NQ + 1], out[NQ * 200], counts[NQ], one[BN];
+    static int32_t star[CAP];
+    static double xyz[3 * BN], q_ra[NQ], q_dec[NQ];
+    ss_index ix = batch_index();
+    ss_cellcap t;
+    int64_t need = -1, done, count;
+    double R = 9.0;
+    viv(ss_cellcap_build(&ix, 4, R, scratch, start, inner, star, 10, xyz, &need, &t), SS_ETRUNC, "capacity 10");
+    checks++;
+    if (need <= 10) viv(need, 11, "entries needed reported");
+    viv(ss_cellcap_build(&ix, 4, R, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "build");
+    viv(ss_cellcap_check(&t), SS_OK, "check");
+    viv(start[NC4], need, "entries");
+    int n = 0;
+    for (int k = 0; k < BM; k++, n++) q_ra[n] = c_ra[k], q_dec[n] = c_dec[k];
+    for (int64_t cell = 0; cell < NC4; cell++) { /* the corners, where a cell is farthest from its centre */
+        double vra[3], vdec[3];
+        ss_mesh_vertices(4, cell, vra, vdec);
+        for (int a = 0; a < 3; a++, n++) q_ra[n] = fmod(vra[a], 360.0), q_dec[n] = vdec[a];
+    }
+    const double radii[3] = {9.0, 6.5, 0.3};
+    for (int tr = 0; tr < 3; tr++) {
+        double r = radii[tr];
+        viv(ss_cellcap_count_batch(&t, n, q_ra, q_dec, r, counts), SS_OK, "cellcap counts");
+        viv(ss_cellcap_cone_batch(&t, n, q_ra, q_dec, r, 1, offsets, out, NQ * 200, &done), SS_OK, "cellcap cones");
+        int same = 1;
+        for (int k = 0; k < n && same; k++) {
+            viv(ss_index_cone(&ix, q_ra[k], q_dec[k], r, one, BN, &count, NULL), SS_OK, "index cone");
+            same &= counts[k] == count && offsets[k + 1] - offsets[k] == count;
+            for (int64_t j = 0; j < count && same; j++) same &= out[offsets[k] + j] == one[j];
+        }
+        viv(same, 1, "cellcap cones == index cones, ascending");
+    }
+    /* unsorted: the same stars */
+    static int64_t off2[NQ + 1], out2[NQ * 200];
+    viv(ss_cellcap_cone_batch(&t, n, q_ra, q_dec, R, 0, off2, out2, NQ * 200, &done), SS_OK, "unsorted");
+    viv(ss_cellcap_cone_batch(&t, n, q_ra, q_dec, R, 1, offsets, out, NQ * 200, &done), SS_OK, "sorted");
+    int same = 1;
+    for (int k = 0; k < n; k++) {
+        qsort(out2 + off2[k], (size_t)(off2[k + 1] - off2[k]), sizeof(int64_t), cmp64);
+        for (int64_t j = off2[k]; j < off2[k + 1]; j++) same &= out2[j] == out[j];
+    }
+    viv(same, 1, "unsorted cones hold the same stars");
+    int64_t cap = offsets[BM / 2] + 1;
+    viv(ss_cellcap_cone_batch(&t, n, q_ra, q_dec, R, 1, off2, out2, cap, &done), SS_ETRUNC, "truncated");
+    viv(done, BM / 2, "*done = the first cone that did not fit");
+    viv(off2[done], offsets[done], "offsets up to it");
+    double bad[2] = {0.0, 91.0}, zero[2] = {0.0, 0.0};
+    viv(ss_cellcap_count_batch(&t, 2, zero, bad, R, counts), SS_EDOMAIN, "Dec 91");
+    viv(ss_cellcap_count_batch(&t, 2, zero, zero, R + 0.1, counts), SS_EDOMAIN, "radius above the table's");
+    viv(ss_cellcap_count_batch(&t, 2, zero, zero, 0.0, counts), SS_EDOMAIN, "radius 0");
+    viv(ss_cellcap_cone_batch(&t, 2, zero, zero, R, 1, NULL, out2, 10, &done), SS_ENULL, "NULL offsets");
+    viv(ss_cellcap_build(&ix, 4, 81.0, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN, "radius 81");
+    viv(ss_cellcap_build(&ix, 0, R, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ELEVEL, "level 0");
+    viv(ss_cellcap_build(&ix, 4, R, NULL, start, inner, star, CAP, xyz, &need, &t), SS_ENULL, "NULL scratch");
+    ss_cellcap bad_t = t;
+    int32_t saved = star[0];
+    star[0] = BN; /* an entry outside the stars */
+    viv(ss_cellcap_check(&bad_t), SS_EUNSORTED, "entry out of range");
+    star[0] = saved;
+    int64_t saved_in = inner[3];
+    inner[3] = start[4] - start[3] + 1;
+    viv(ss_cellcap_check(&bad_t), SS_EUNSORTED, "inner count above the list");
+    inner[3] = saved_in;
+    viv(ss_cellcap_check(&bad_t), SS_OK, "restored");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -722,6 +795,7 @@ int main(void)
     t_ss_index_cone_batch();
     t_ss_index_count_batch();
     t_ss_index_rect_count_batch();
+    t_ss_cellcap();
     t_image();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);

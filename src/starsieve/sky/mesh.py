@@ -168,6 +168,9 @@ def auto_level(n_stars, radius_deg):
     return int(min(max(1, min(by_radius, max(by_density, 3))), MAX_LEVEL))
 
 
+CAPS_MAX_ENTRIES = 4_000_000  # 16 MB of cell-cap lists
+
+
 class MeshIndex:
     """Stars indexed on the mesh for cone and brightest-N queries.
 
@@ -193,9 +196,61 @@ class MeshIndex:
             a.flags.writeable = False
         self.cell_start, self.star_id = arrays[0], arrays[1]
         self.last_stats = (0, 0, 0)
+        self.caps = None
 
     def __repr__(self):
         return f"MeshIndex(n_stars={self.n_stars}, level={self.level})"
+
+    def prepare_caps(self, radius_deg, level="auto", max_entries=CAPS_MAX_ENTRIES):
+        """Store, for every cell of a mesh level, the stars of the cap around it (the flight query path).
+
+        Cones of radius <= ``radius_deg`` are then answered by one locate and
+        one scan of the cell's list (:meth:`count_batch`, :meth:`cone_batch`
+        use it from then on; the same stars as the mesh path, tested).
+        ``level='auto'`` takes the coarsest level whose cells' radius is within
+        a quarter of ``radius_deg`` (the stars to test, in the shell of the cell's
+        radius about the cap's edge, then about equal the hits; finer levels
+        cost more in cache than they save: benchmarks/bench_cone.py), or a
+        coarser one where the lists would exceed ``max_entries`` (4 bytes
+        each). Returns the level, or None (and no table) when even level 3
+        would not fit.
+        """
+        r = _radius(radius_deg)
+        if r > 80.0:
+            raise ParameterError(f"radius_deg = {radius_deg!r}: cell caps answer cones up to 80 deg")
+
+        def cell_rho(lv):  # a cell's radius, about (0.9 of its band's height), for the estimate
+            return 0.9 * 90.0 / 2 ** (lv - 1)
+
+        if level == "auto":
+            lv = next((k for k in range(3, min(9, MAX_LEVEL) + 1) if cell_rho(k) <= r / 4.0), min(9, MAX_LEVEL))
+        else:
+            lv = _level(level)
+        while True:
+            per = self.n_stars * (1.0 - math.cos(math.radians(min(r + cell_rho(lv), 180.0)))) / 2.0
+            if level != "auto" or 8 * 4 ** (lv - 1) * per <= max_entries:
+                break
+            if lv == 3:
+                self.caps = None
+                return None
+            lv -= 1
+        n_cells = 8 * 4 ** (lv - 1)
+        start, inner = np.empty(n_cells + 1, np.int64), np.empty(n_cells, np.int64)
+        scratch, xyz = np.empty(self.n_stars, np.int64), np.empty((self.n_stars, 3), np.float64)
+        star = np.empty(int(n_cells * per * 1.2) + 1024, np.int32)
+        need = _core.cellcap_build(self._ix, lv, r, scratch, start, inner, star, xyz)
+        if need > star.size:
+            star = np.empty(need, np.int32)
+            need = _core.cellcap_build(self._ix, lv, r, scratch, start, inner, star, xyz)
+        star = star[:need].copy()
+        for a in (start, inner, star, xyz):
+            a.flags.writeable = False
+        self.caps = (lv, r, start, inner, star, xyz)
+        return lv
+
+    def _caps_for(self, r):
+        caps = getattr(self, "caps", None)
+        return caps if caps is not None and r <= caps[1] else None
 
     def cone_batch(self, ra_deg, dec_deg, radius_deg, sort=True, out=None):
         """Stars within ``radius_deg`` of each centre: (offsets, indices).
@@ -212,6 +267,7 @@ class MeshIndex:
         ra, dec = _radec(ra_deg, dec_deg)
         m = ra.size
         offsets = np.empty(m + 1, np.int64)
+        caps = self._caps_for(r)
         own = out is None or out.dtype != np.int64 or out.ndim != 1 or not out.flags.c_contiguous \
             or not out.flags.writeable
         if own:
@@ -221,7 +277,12 @@ class MeshIndex:
         done, total = 0, [0, 0, 0]
         while True:
             base = int(offsets[done]) if done else 0
-            k, stats = _core.cone_batch(self._ix, ra[done:], dec[done:], r, bool(sort), offsets[done:], out[base:])
+            if caps is not None:
+                k = _core.cellcap_cone(caps, ra[done:], dec[done:], r, bool(sort), offsets[done:], out[base:])
+                stats = (0, 0, 0)
+            else:
+                k, stats = _core.cone_batch(self._ix, ra[done:], dec[done:], r, bool(sort), offsets[done:],
+                                            out[base:])
             offsets[done:done + k + 1] += base
             total = [a + b for a, b in zip(total, stats)]
             done += k
@@ -249,7 +310,12 @@ class MeshIndex:
         r = _radius(radius_deg)
         ra, dec = _radec(ra_deg, dec_deg)
         out = np.empty(ra.size, np.int64)
-        self.last_stats = _core.count_batch(self._ix, ra, dec, r, out)
+        caps = self._caps_for(r)
+        if caps is not None:
+            _core.cellcap_count(caps, ra, dec, r, out)
+            self.last_stats = (0, 0, 0)
+        else:
+            self.last_stats = _core.count_batch(self._ix, ra, dec, r, out)
         return out
 
     def rect_count_batch(self, ra_deg, dec_deg, roll_deg, half_x_deg, half_y_deg):
