@@ -251,3 +251,36 @@ def test_cell_caps_fall_back_when_too_big_and_grow_a_small_buffer():
             ix.prepare_caps(bad)
     with pytest.raises(ParameterError):
         ix.count_batch([float("nan")], [0.0], 8.0)
+
+
+def test_brightness_ordered_caps_give_the_same_brightest_union():
+    # step 3's union through a brightness-ordered cell-cap table equals the grouped mesh path, n below and
+    # above the stars of a cone, and the table's other queries still answer exactly (sorted ascending)
+    ra, dec = RNG.random(30_000) * 360, np.degrees(np.arcsin(RNG.random(30_000) * 2 - 1))
+    for n in (1, 15, 400):
+        plain = MeshIndex(SRA, SDEC, SMAG, radius_deg=10.5468)
+        caps = MeshIndex(SRA, SDEC, SMAG, radius_deg=10.5468)
+        assert caps.prepare_caps(10.5468, by="brightness") is not None
+        a, ca = plain.brightest_union(ra, dec, 10.5468, n)
+        b, cb = caps.brightest_union(ra, dec, 10.5468, n)
+        assert np.array_equal(a, b) and np.array_equal(ca, cb)
+    assert np.array_equal(caps.cone_batch(ra[:500], dec[:500], 9.0)[1], plain.cone_batch(ra[:500], dec[:500], 9.0)[1])
+    assert np.array_equal(caps.count_batch(ra, dec, 10.5468), plain.count_batch(ra, dec, 10.5468))
+    with pytest.raises(ParameterError, match="by = 'size'"):
+        caps.prepare_caps(5.0, by="size")
+
+
+def test_step_3_takes_the_same_stars_with_and_without_the_table(embedded_j2000, monkeypatch):
+    import importlib
+
+    from starsieve.evaluation.compare import base_catalog
+    from starsieve.sky.geometry import random_boresights
+    from starsieve import Sensor
+
+    step = importlib.import_module("starsieve.screening.steps.brightest_per_fov")
+    base = base_catalog(embedded_j2000, Sensor())
+    ra, dec = random_boresights(np.random.default_rng(3), 250_000)
+    with_table = step.brightest_per_fov(base, Sensor(), ra, dec)
+    monkeypatch.setattr(step, "CAPS_FROM", 10**9)
+    without = step.brightest_per_fov(base, Sensor(), ra, dec)
+    assert np.array_equal(with_table.catalog.id, without.catalog.id) and with_table.record == without.record

@@ -284,6 +284,7 @@ int ss_index_brightest_union_grouped(const ss_index *index, int64_t m, const dou
  */
 typedef struct {
     int level;
+    int by_rank;            /* lists in order of the caller's rank (for brightest), no inner part */
     double radius_deg;      /* the largest cone radius the table answers */
     int64_t n_stars;
     const int64_t *start;   /* n_cells + 1: list k is star[start[k] .. start[k+1]-1] */
@@ -295,16 +296,20 @@ typedef struct {
 /*
  * ss_cellcap_build: fill a table for cones up to radius_deg from an index.
  *   Given:    index, level (of the table's cells), radius_deg in (0, 80],
- *             scratch[n_stars], capacity of star[]
+ *             rank[n_stars] and order[n_stars] (inverse permutations: the
+ *             caller's order of preference, e.g. brightest first) or both
+ *             NULL, scratch[n_stars], capacity of star[]
  *   Returned: start[n_cells+1], n_inner[n_cells], star[capacity],
  *             xyz[3 n_stars], *n_entries (the entries the table needs), *table
  *   Status:   SS_OK; SS_ETRUNC when capacity < *n_entries (call again with
- *             star[*n_entries]); SS_ELEVEL, SS_EDOMAIN, SS_EUNSORTED, SS_ENULL
- *   Notes:    One cone query per cell; no allocation.
+ *             star[*n_entries]); SS_ELEVEL, SS_EDOMAIN (also: rank and order
+ *             not inverse permutations), SS_EUNSORTED, SS_ENULL
+ *   Notes:    One cone query per cell; no allocation. With rank, each list
+ *             is in rank order and has no inner part (n_inner = 0).
  */
-int ss_cellcap_build(const ss_index *index, int level, double radius_deg, int64_t *scratch, int64_t *start,
-                     int64_t *n_inner, int32_t *star, int64_t capacity, double *xyz, int64_t *n_entries,
-                     ss_cellcap *table);
+int ss_cellcap_build(const ss_index *index, int level, double radius_deg, const int64_t *rank, const int64_t *order,
+                     int64_t *scratch, int64_t *start, int64_t *n_inner, int32_t *star, int64_t capacity,
+                     double *xyz, int64_t *n_entries, ss_cellcap *table);
 
 /*
  * ss_cellcap_check: a table's offsets, counts and star indices stay inside its arrays.
@@ -329,6 +334,17 @@ int ss_cellcap_count_batch(const ss_cellcap *table, int64_t m, const double *ra_
 int ss_cellcap_cone_batch(const ss_cellcap *table, int64_t m, const double *ra_deg, const double *dec_deg,
                           double radius_deg, int sorted, int64_t *offsets, int64_t *out, int64_t capacity,
                           int64_t *done);
+
+/*
+ * ss_cellcap_brightest_union: mark the n first stars (by the table's rank) of
+ *   each of m cones in chosen[] (one byte per star, set to 1); counts[m] =
+ *   min(n, stars in cone k). Seed 000's step 3: each cone scans its cell's
+ *   list in rank order until it has n stars inside.
+ *   Status:   SS_OK, SS_EDOMAIN (a table without rank, n < 1, a bad centre
+ *             or radius), SS_ENULL
+ */
+int ss_cellcap_brightest_union(const ss_cellcap *table, int64_t m, const double *ra_deg, const double *dec_deg,
+                               double radius_deg, int64_t n, unsigned char *chosen, int64_t *counts);
 
 /* ---- on-board catalog image (docs/image_format.md) ------------------------ */
 

@@ -83,11 +83,12 @@ static int cell_centre(int level, int64_t cell, double *ra_c, double *dec_c, dou
     return SS_OK;
 }
 
-int ss_cellcap_build(const ss_index *ix, int level, double radius_deg, int64_t *scratch, int64_t *start,
-                     int64_t *n_inner, int32_t *star, int64_t capacity, double *xyz, int64_t *n_entries,
-                     ss_cellcap *table)
+int ss_cellcap_build(const ss_index *ix, int level, double radius_deg, const int64_t *rank, const int64_t *order,
+                     int64_t *scratch, int64_t *start, int64_t *n_inner, int32_t *star, int64_t capacity,
+                     double *xyz, int64_t *n_entries, ss_cellcap *table)
 {
-    if (!ix || !scratch || !start || !n_inner || !xyz || !n_entries || !table || (!star && capacity > 0))
+    if (!ix || !scratch || !start || !n_inner || !xyz || !n_entries || !table || (!star && capacity > 0) ||
+        (!rank != !order))
         return SS_ENULL;
     int64_t nc = ss_mesh_n_cells(level);
     if (!nc) return SS_ELEVEL;
@@ -95,6 +96,9 @@ int ss_cellcap_build(const ss_index *ix, int level, double radius_deg, int64_t *
     if (ix->n_stars > INT32_MAX) return SS_EDOMAIN;
     int st = ss_index_check(ix);
     if (st) return st;
+    if (rank) /* two inverse permutations of 0 .. n-1 */
+        for (int64_t i = 0; i < ix->n_stars; i++)
+            if (order[i] < 0 || order[i] >= ix->n_stars || rank[order[i]] != i) return SS_EDOMAIN;
     for (int64_t p = 0; p < ix->n_stars; p++) {
         int64_t s = ix->star_id[p];
         if (s < 0 || s >= ix->n_stars) return SS_EUNSORTED;
@@ -110,6 +114,15 @@ int ss_cellcap_build(const ss_index *ix, int level, double radius_deg, int64_t *
         double outer = radius_deg + rho + SS_CELLCAP_EPS_DEG;
         st = ss_index_cone(ix, ra_c, dec_c, outer > 90.0 ? 90.0 : outer, scratch, ix->n_stars, &cnt, NULL);
         if (st) return st;
+        if (rank) { /* the list in order of preference, no inner part */
+            for (int64_t j = 0; j < cnt; j++) scratch[j] = rank[scratch[j]];
+            ss_sort_i64(scratch, cnt);
+            for (int64_t j = 0; j < cnt; j++, used++)
+                if (used < capacity) star[used] = (int32_t)order[scratch[j]];
+            n_inner[k] = 0;
+            start[k + 1] = used;
+            continue;
+        }
         double inner = radius_deg - rho - SS_CELLCAP_EPS_DEG;
         double cos_in = inner > 0.0 ? cos(inner * SS_DEG2RAD) : 2.0; /* 2: no star is inner */
         /* the inner stars first, then the rest, each in ascending order of the caller's index */
@@ -128,6 +141,7 @@ int ss_cellcap_build(const ss_index *ix, int level, double radius_deg, int64_t *
     *n_entries = used;
     if (used > capacity) return SS_ETRUNC;
     table->level = level;
+    table->by_rank = rank != NULL;
     table->radius_deg = radius_deg;
     table->n_stars = ix->n_stars;
     table->start = start;
@@ -236,11 +250,33 @@ int ss_cellcap_cone_batch(const ss_cellcap *t, int64_t m, const double *ra_deg, 
             int64_t n_in = take(t, s, mid, c, cos_r, whole, o, 0);
             int64_t n = take(t, mid, e, c, cos_r, 0, o, n_in);
             /* two ascending runs, the inner stars and the rest: merge them when asked */
-            if (sorted && n_in > 0 && n > n_in && o[n_in - 1] > o[n_in]) ss_sort_i64(o, n);
+            if (sorted && (t->by_rank || (n_in > 0 && n > n_in && o[n_in - 1] > o[n_in]))) ss_sort_i64(o, n);
             used += n;
         }
         offsets[q + 1] = used;
         *done = q + 1;
+    }
+    return SS_OK;
+}
+
+int ss_cellcap_brightest_union(const ss_cellcap *t, int64_t m, const double *ra_deg, const double *dec_deg,
+                               double radius_deg, int64_t n, unsigned char *chosen, int64_t *counts)
+{
+    if (!t || !chosen || !counts || (m > 0 && (!ra_deg || !dec_deg))) return SS_ENULL;
+    if (!t->by_rank || n < 1) return SS_EDOMAIN;
+    double cos_r = cos(radius_deg * SS_DEG2RAD);
+    for (int64_t q = 0; q < m; q++) {
+        double c[3];
+        int64_t cell, found = 0;
+        int st = locate_query(t, ra_deg[q], dec_deg[q], radius_deg, c, &cell);
+        if (st) return st;
+        for (int64_t k = t->start[cell], e = t->start[cell + 1]; k < e && found < n; k++) {
+            int32_t id = t->star[k];
+            int inside = dot3(t->xyz + 3 * (int64_t)id, c) >= cos_r; /* branch-free: the test is unpredictable */
+            chosen[id] |= (unsigned char)inside;
+            found += inside;
+        }
+        counts[q] = found;
     }
     return SS_OK;
 }

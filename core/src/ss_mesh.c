@@ -60,7 +60,7 @@ void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
     yp = 1.0 - w * (double)((int64_t)1 << q); /* y in the halved pole cell, [0, 1/2) */
     if (yp < 0.0) yp = 0.0;
     N = (int64_t)1 << (level - q - 2); /* rows of A, B, C */
-    kv = clamp64(ss_ifloor(2.0 * yp * (double)N), 0, N - 1);
+    kv = clamp64((int64_t)(2.0 * yp * (double)N), 0, N - 1); /* truncation: floor once clamped at 0 */
     if (x < 0.0) x = 0.0;
     if (x > 1.0) x = 1.0;
     if (x + yp < 0.5) region = 0;
@@ -80,7 +80,7 @@ void ss_locate_xy(int level, double x, double y, int64_t *band, int64_t *pos)
     l1 = lam1 * (double)N;
     l0 = (double)N - l1 - lam2 * (double)N;
     k = (region == 1) ? N - 1 - kv : kv; /* lattice row of the band */
-    jb = clamp64(ss_ifloor(l1), 0, N - 1 - k);
+    jb = clamp64((int64_t)l1, 0, N - 1 - k);
     fa = ss_ifloor(l0);
     inv = (jb <= N - 2 - k) & (fa + jb <= N - 2 - k);
     row_cells_a = 2 * (N - kv) - 1;

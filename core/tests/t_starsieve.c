@@ -722,10 +722,10 @@ static void t_ss_cellcap(void)
     ss_cellcap t;
     int64_t need = -1, done, count;
     double R = 9.0;
-    viv(ss_cellcap_build(&ix, 4, R, scratch, start, inner, star, 10, xyz, &need, &t), SS_ETRUNC, "capacity 10");
+    viv(ss_cellcap_build(&ix, 4, R, NULL, NULL, scratch, start, inner, star, 10, xyz, &need, &t), SS_ETRUNC, "capacity 10");
     checks++;
     if (need <= 10) viv(need, 11, "entries needed reported");
-    viv(ss_cellcap_build(&ix, 4, R, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "build");
+    viv(ss_cellcap_build(&ix, 4, R, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "build");
     viv(ss_cellcap_check(&t), SS_OK, "check");
     viv(start[NC4], need, "entries");
     int n = 0;
@@ -767,9 +767,9 @@ static void t_ss_cellcap(void)
     viv(ss_cellcap_count_batch(&t, 2, zero, zero, R + 0.1, counts), SS_EDOMAIN, "radius above the table's");
     viv(ss_cellcap_count_batch(&t, 2, zero, zero, 0.0, counts), SS_EDOMAIN, "radius 0");
     viv(ss_cellcap_cone_batch(&t, 2, zero, zero, R, 1, NULL, out2, 10, &done), SS_ENULL, "NULL offsets");
-    viv(ss_cellcap_build(&ix, 4, 81.0, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN, "radius 81");
-    viv(ss_cellcap_build(&ix, 0, R, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ELEVEL, "level 0");
-    viv(ss_cellcap_build(&ix, 4, R, NULL, start, inner, star, CAP, xyz, &need, &t), SS_ENULL, "NULL scratch");
+    viv(ss_cellcap_build(&ix, 4, 81.0, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN, "radius 81");
+    viv(ss_cellcap_build(&ix, 0, R, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ELEVEL, "level 0");
+    viv(ss_cellcap_build(&ix, 4, R, NULL, NULL, NULL, start, inner, star, CAP, xyz, &need, &t), SS_ENULL, "NULL scratch");
     ss_cellcap bad_t = t;
     int32_t saved = star[0];
     star[0] = BN; /* an entry outside the stars */
@@ -780,6 +780,58 @@ static void t_ss_cellcap(void)
     viv(ss_cellcap_check(&bad_t), SS_EUNSORTED, "inner count above the list");
     inner[3] = saved_in;
     viv(ss_cellcap_check(&bad_t), SS_OK, "restored");
+}
+
+static const double *sort_mag;
+static int by_mag_then_index(const void *a, const void *b)
+{
+    int64_t i = *(const int64_t *)a, j = *(const int64_t *)b;
+    if (sort_mag[i] != sort_mag[j]) return sort_mag[i] < sort_mag[j] ? -1 : 1;
+    return i < j ? -1 : (i > j);
+}
+
+static void t_ss_cellcap_brightest(void)
+{
+    /* a table in brightness order marks the same stars, with the same counts, as the index's own
+     * brightest union, for n below and above the stars of a cone; bad rank and a table without rank
+     * are refused */
+    enum { NC5 = 8 * 256, CAP = 400000 };
+    static int64_t scratch[BN], start[NC5 + 1], inner[NC5], rank[BN], order[BN], counts[BM], want_counts[BM], work[64];
+    static int32_t star[CAP];
+    static double xyz[3 * BN];
+    static unsigned char chosen[BN], want[BN];
+    ss_index ix = batch_index();
+    ss_cellcap t;
+    int64_t need;
+    for (int64_t i = 0; i < BN; i++) order[i] = i;
+    sort_mag = b_mag;
+    qsort(order, BN, sizeof(int64_t), by_mag_then_index);
+    for (int64_t i = 0; i < BN; i++) rank[order[i]] = i;
+    double r = 10.5;
+    viv(ss_cellcap_build(&ix, 5, r, rank, order, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK,
+        "build by rank");
+    viv(t.by_rank, 1, "by_rank");
+    const int64_t ns[3] = {1, 15, 60};
+    for (int k = 0; k < 3; k++) {
+        memset(chosen, 0, sizeof chosen);
+        memset(want, 0, sizeof want);
+        viv(ss_cellcap_brightest_union(&t, BM, c_ra, c_dec, r, ns[k], chosen, counts), SS_OK, "caps union");
+        viv(ss_index_brightest_union(&ix, BM, c_ra, c_dec, r, ns[k], work, want, want_counts, NULL), SS_OK,
+            "index union");
+        int same = 1;
+        for (int i = 0; i < BN; i++) same &= chosen[i] == want[i];
+        for (int q = 0; q < BM; q++) same &= counts[q] == want_counts[q];
+        viv(same, 1, "caps union == index union");
+    }
+    viv(ss_cellcap_brightest_union(&t, BM, c_ra, c_dec, r, 0, chosen, counts), SS_EDOMAIN, "n = 0");
+    rank[order[0]] = 1; /* not a permutation's inverse */
+    viv(ss_cellcap_build(&ix, 5, r, rank, order, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN,
+        "bad rank");
+    rank[order[0]] = 0;
+    viv(ss_cellcap_build(&ix, 5, r, rank, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ENULL,
+        "rank without order");
+    viv(ss_cellcap_build(&ix, 5, r, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "plain");
+    viv(ss_cellcap_brightest_union(&t, BM, c_ra, c_dec, r, 15, chosen, counts), SS_EDOMAIN, "table without rank");
 }
 
 int main(void)
@@ -796,6 +848,7 @@ int main(void)
     t_ss_index_count_batch();
     t_ss_index_rect_count_batch();
     t_ss_cellcap();
+    t_ss_cellcap_brightest();
     t_image();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);

@@ -342,10 +342,10 @@ typedef struct {
  * from Python */
 static int parse_cellcap(PyObject *tuple, cellcap_arrays *a, ss_cellcap *t)
 {
-    int level;
+    int level, by_rank;
     double radius;
-    if (!PyArg_ParseTuple(tuple, "idO!O!O!O!", &level, &radius, &PyArray_Type, &a->start, &PyArray_Type, &a->inner,
-                          &PyArray_Type, &a->star, &PyArray_Type, &a->xyz))
+    if (!PyArg_ParseTuple(tuple, "idpO!O!O!O!", &level, &radius, &by_rank, &PyArray_Type, &a->start, &PyArray_Type,
+                          &a->inner, &PyArray_Type, &a->star, &PyArray_Type, &a->xyz))
         return -1;
     int64_t nc = ss_mesh_n_cells(level);
     if (!nc) return raise_status(SS_ELEVEL);
@@ -362,6 +362,7 @@ static int parse_cellcap(PyObject *tuple, cellcap_arrays *a, ss_cellcap *t)
         PyArray_ISWRITEABLE(a->xyz))
         return raise_status(SS_EUNSORTED);
     t->level = level;
+    t->by_rank = by_rank;
     t->radius_deg = radius;
     t->n_stars = (int64_t)PyArray_SIZE(a->xyz) / 3;
     t->start = s;
@@ -373,18 +374,34 @@ static int parse_cellcap(PyObject *tuple, cellcap_arrays *a, ss_cellcap *t)
 
 static PyObject *py_cellcap_build(PyObject *self, PyObject *args)
 {
-    /* (index, level, r, scratch, start, n_inner, star, xyz) -> entries needed (star too small: call again) */
-    PyObject *ixargs;
-    PyArrayObject *scratch, *start, *inner, *star, *xyz;
+    /* (index, level, r, rank or None, order or None, scratch, start, n_inner, star, xyz) -> entries needed
+     * (star too small: call again) */
+    PyObject *ixargs, *rank_o, *order_o;
+    PyArrayObject *scratch, *start, *inner, *star, *xyz, *rank = NULL, *order = NULL;
     int level, ixlevel;
     double r;
     index_arrays a;
     ss_index ix;
     (void)self;
-    if (!PyArg_ParseTuple(args, "O!idO!O!O!O!O!", &PyTuple_Type, &ixargs, &level, &r, &PyArray_Type, &scratch,
-                          &PyArray_Type, &start, &PyArray_Type, &inner, &PyArray_Type, &star, &PyArray_Type, &xyz))
+    if (!PyArg_ParseTuple(args, "O!idOOO!O!O!O!O!", &PyTuple_Type, &ixargs, &level, &r, &rank_o, &order_o,
+                          &PyArray_Type, &scratch, &PyArray_Type, &start, &PyArray_Type, &inner, &PyArray_Type, &star,
+                          &PyArray_Type, &xyz))
         return NULL;
     if (parse_index(ixargs, &ixlevel, &a, &ix)) return NULL;
+    if ((rank_o == Py_None) != (order_o == Py_None)) {
+        PyErr_SetString(PyExc_TypeError, "rank and order: both arrays or both None");
+        return NULL;
+    }
+    if (rank_o != Py_None) {
+        if (!PyArray_Check(rank_o) || !PyArray_Check(order_o)) {
+            PyErr_SetString(PyExc_TypeError, "rank and order: expected arrays");
+            return NULL;
+        }
+        rank = (PyArrayObject *)rank_o;
+        order = (PyArrayObject *)order_o;
+        if (check(rank, NPY_INT64, ix.n_stars, 0, "rank") || check(order, NPY_INT64, ix.n_stars, 0, "order"))
+            return NULL;
+    }
     int64_t nc = ss_mesh_n_cells(level);
     if (!nc) return raise_status(SS_ELEVEL), NULL;
     if (check(scratch, NPY_INT64, ix.n_stars, 1, "scratch") || check(start, NPY_INT64, nc + 1, 1, "start") ||
@@ -398,8 +415,9 @@ static PyObject *py_cellcap_build(PyObject *self, PyObject *args)
     int64_t need = 0;
     int st;
     Py_BEGIN_ALLOW_THREADS
-    st = ss_cellcap_build(&ix, level, r, I64(scratch), I64(start), I64(inner), (int32_t *)PyArray_DATA(star),
-                          (int64_t)PyArray_SIZE(star), F64(xyz), &need, &t);
+    st = ss_cellcap_build(&ix, level, r, rank ? I64(rank) : NULL, order ? I64(order) : NULL, I64(scratch),
+                          I64(start), I64(inner), (int32_t *)PyArray_DATA(star), (int64_t)PyArray_SIZE(star),
+                          F64(xyz), &need, &t);
     if (!st) st = ss_cellcap_check(&t);
     Py_END_ALLOW_THREADS
     if (st && st != SS_ETRUNC) return raise_status(st), NULL;
@@ -425,6 +443,38 @@ static PyObject *py_cellcap_count(PyObject *self, PyObject *args)
     int st;
     Py_BEGIN_ALLOW_THREADS
     st = ss_cellcap_count_batch(&t, m, F64(ra), F64(dec), r, I64(out));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_cellcap_brightest_union(PyObject *self, PyObject *args)
+{
+    /* (table, ra, dec, r, n, chosen, counts) */
+    PyObject *targs;
+    PyArrayObject *ra, *dec, *chosen, *counts;
+    double r;
+    long long nb;
+    cellcap_arrays a;
+    ss_cellcap t;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!dLO!O!", &PyTuple_Type, &targs, &PyArray_Type, &ra, &PyArray_Type, &dec, &r,
+                          &nb, &PyArray_Type, &chosen, &PyArray_Type, &counts))
+        return NULL;
+    if (parse_cellcap(targs, &a, &t)) return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(counts, NPY_INT64, m, 1, "counts"))
+        return NULL;
+    if (PyArray_TYPE(chosen) != NPY_BOOL || !PyArray_IS_C_CONTIGUOUS(chosen) || !PyArray_ISWRITEABLE(chosen) ||
+        PyArray_SIZE(chosen) != (npy_intp)t.n_stars) {
+        PyErr_SetString(PyExc_TypeError, "chosen: expected a writeable contiguous bool array, one per star");
+        return NULL;
+    }
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_cellcap_brightest_union(&t, m, F64(ra), F64(dec), r, (int64_t)nb, (unsigned char *)PyArray_DATA(chosen),
+                                    I64(counts));
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
     Py_RETURN_NONE;
@@ -558,7 +608,9 @@ static PyObject *py_crc32(PyObject *self, PyObject *args)
 
 static PyMethodDef methods[] = {
     {"cellcap_build", py_cellcap_build, METH_VARARGS,
-     "cellcap_build(index, level, r, scratch, start, n_inner, star, xyz) -> entries needed"},
+     "cellcap_build(index, level, r, rank, order, scratch, start, n_inner, star, xyz) -> entries needed"},
+    {"cellcap_brightest_union", py_cellcap_brightest_union, METH_VARARGS,
+     "cellcap_brightest_union(table, ra, dec, r, n, chosen, counts)"},
     {"cellcap_count", py_cellcap_count, METH_VARARGS, "cellcap_count(table, ra, dec, r, counts)"},
     {"cellcap_cone", py_cellcap_cone, METH_VARARGS, "cellcap_cone(table, ra, dec, r, sorted, offsets, out) -> done"},
     {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},

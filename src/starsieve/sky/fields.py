@@ -34,6 +34,12 @@ class FieldIndex:
         self.n = len(ra_deg)
         self._index = MeshIndex(ra_deg, dec_deg, vmag, level="auto", radius_deg=radius_deg)
 
+    def prepare_brightest(self, radius_deg):
+        """Keep, per mesh cell, the stars of the cap around it brightest first, so that
+        :meth:`brightest_union` at radii up to ``radius_deg`` scans one list per centre
+        (:meth:`starsieve.sky.mesh.MeshIndex.prepare_caps`); False if it would not fit."""
+        return self._index.prepare_caps(radius_deg, by="brightness") is not None
+
     def cone_batch(self, ra_deg, dec_deg, radius_deg):
         """Stars within ``radius_deg`` of each centre: (offsets, indices).
 

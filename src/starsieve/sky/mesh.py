@@ -197,16 +197,19 @@ class MeshIndex:
         self.cell_start, self.star_id = arrays[0], arrays[1]
         self.last_stats = (0, 0, 0)
         self.caps = None
+        self._vmag = mag
 
     def __repr__(self):
         return f"MeshIndex(n_stars={self.n_stars}, level={self.level})"
 
-    def prepare_caps(self, radius_deg, level="auto", max_entries=CAPS_MAX_ENTRIES):
+    def prepare_caps(self, radius_deg, level="auto", max_entries=CAPS_MAX_ENTRIES, by="index"):
         """Store, for every cell of a mesh level, the stars of the cap around it (the flight query path).
 
         Cones of radius <= ``radius_deg`` are then answered by one locate and
         one scan of the cell's list (:meth:`count_batch`, :meth:`cone_batch`
         use it from then on; the same stars as the mesh path, tested).
+        ``by='brightness'`` keeps each list brightest first (ties by index),
+        for :meth:`brightest_union`.
         ``level='auto'`` takes the coarsest level whose cells' radius is within
         a quarter of ``radius_deg`` (the stars to test, in the shell of the cell's
         radius about the cap's edge, then about equal the hits; finer levels
@@ -238,18 +241,25 @@ class MeshIndex:
         start, inner = np.empty(n_cells + 1, np.int64), np.empty(n_cells, np.int64)
         scratch, xyz = np.empty(self.n_stars, np.int64), np.empty((self.n_stars, 3), np.float64)
         star = np.empty(int(n_cells * per * 1.2) + 1024, np.int32)
-        need = _core.cellcap_build(self._ix, lv, r, scratch, start, inner, star, xyz)
+        if by not in ("index", "brightness"):
+            raise ParameterError(f"by = {by!r} is not 'index' or 'brightness'")
+        rank = order = None
+        if by == "brightness":
+            order = np.lexsort((np.arange(self.n_stars), self._vmag)).astype(np.int64)
+            rank = np.empty(self.n_stars, np.int64)
+            rank[order] = np.arange(self.n_stars)
+        need = _core.cellcap_build(self._ix, lv, r, rank, order, scratch, start, inner, star, xyz)
         if need > star.size:
             star = np.empty(need, np.int32)
-            need = _core.cellcap_build(self._ix, lv, r, scratch, start, inner, star, xyz)
+            need = _core.cellcap_build(self._ix, lv, r, rank, order, scratch, start, inner, star, xyz)
         star = star[:need].copy()
         for a in (start, inner, star, xyz):
             a.flags.writeable = False
-        self.caps = (lv, r, start, inner, star, xyz)
+        self.caps = (lv, r, by == "brightness", start, inner, star, xyz)
         return lv
 
     def _caps_for(self, r):
-        caps = getattr(self, "caps", None)
+        caps = self.caps
         return caps if caps is not None and r <= caps[1] else None
 
     def cone_batch(self, ra_deg, dec_deg, radius_deg, sort=True, out=None):
@@ -364,6 +374,11 @@ class MeshIndex:
         if chosen is None:
             chosen = np.zeros(self.n_stars, dtype=bool)
         counts = np.empty(ra.size, np.int64)
+        caps = self._caps_for(r)
+        if caps is not None and caps[2]:  # lists brightest first: each centre scans its cell's
+            _core.cellcap_brightest_union(caps, ra, dec, r, int(n), chosen, counts)
+            self.last_stats = (0, 0, 0)
+            return chosen, counts
         order, group_start = _groups(ra, dec)
         self.last_stats = _core.brightest_union(self._ix, ra, dec, r, int(n), chosen, counts, order, group_start)
         return chosen, counts

@@ -14,6 +14,7 @@ from ..ranking import selection_rank
 from .result import StepResult
 
 CHUNK = 65536
+CAPS_FROM = 200_000  # boresights from which a brightness-ordered cell-cap table pays (bench_build.py)
 
 
 def pool_fill(catalog, sensor, chosen, pool, ra_deg, dec_deg):
@@ -52,6 +53,8 @@ def brightest_per_fov(catalog, sensor, ra_deg, dec_deg, progress=None, pool=None
     pool = np.zeros(len(catalog), bool) if pool is None else np.asarray(pool, bool)
     main = np.flatnonzero(~pool)
     index = FieldIndex(catalog.ra_deg[main], catalog.dec_deg[main], catalog.vmag[main], radius_deg=radius)
+    if len(ra_deg) >= CAPS_FROM:  # enough boresights to repay the table (the same stars either way)
+        index.prepare_brightest(radius)
     chosen_main = np.zeros(main.size, dtype=bool)
     short = below = 0
     fewest = n
