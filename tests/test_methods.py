@@ -142,3 +142,25 @@ def test_build_with_a_method_and_compare_cli(tmp_path, capsys):
     assert names[:3] == ["mc", "exact", "lattice"]
     assert all(c["subset_of_exact"] for c in rep["convergence"])
     assert main(["compare", "--out", str(tmp_path / "d"), "--methods", "nonsense"]) == 2
+
+
+@pytest.mark.parametrize("sky_name", ["hipparcos 5.6", "random 3000", "ties"])
+def test_exact_in_c_equals_the_numpy_reference(base, sky_name):
+    from starsieve.screening.ranking import selection_rank
+
+    rng = np.random.default_rng(4)
+    if sky_name == "hipparcos 5.6":
+        cat = base
+    elif sky_name == "random 3000":
+        cat = _cat(rng.random(3000) * 360, np.degrees(np.arcsin(rng.random(3000) * 2 - 1)), rng.random(3000) * 6)
+    else:  # a coarse grid of equal magnitudes: many ties and exactly meeting circles
+        ra, dec = np.meshgrid(np.arange(0, 360, 6.0), np.arange(-84, 85, 6.0))
+        cat = _cat(ra.ravel(), dec.ravel(), np.full(ra.size, 4.0))
+    xyz, rank = cat.unit_vectors(), selection_rank(cat)
+    for radius, n_best in ((10.5468, 15), (7.5, 4)):
+        c = exact_union(xyz, rank, radius, n_best)
+        py = exact_union(xyz, rank, radius, n_best, engine="python")
+        assert np.array_equal(c, py) and 0 < c.sum() <= len(cat)
+    only = rng.random(len(cat)) < 0.3
+    assert np.array_equal(exact_union(xyz, rank, 7.5, 4, only=only),
+                          exact_union(xyz, rank, 7.5, 4, only=only, engine="python"))

@@ -346,6 +346,25 @@ int ss_cellcap_cone_batch(const ss_cellcap *table, int64_t m, const double *ra_d
 int ss_cellcap_brightest_union(const ss_cellcap *table, int64_t m, const double *ra_deg, const double *dec_deg,
                                double radius_deg, int64_t n, unsigned char *chosen, int64_t *counts);
 
+/* ---- exact selection (ground) ----------------------------------------------- */
+
+/*
+ * ss_exact_union: decide stars first .. first+count-1 of the exact union of
+ *   "the n_best first stars (by rank) within radius_deg" over every cone
+ *   centre (docs/exact_selection.md): chosen[s] = 1 when some centre within
+ *   radius_deg of s has fewer than n_best stars ranked before s within
+ *   radius_deg; other entries are left as given.
+ *   Given:    index over the stars, xyz[3 n] (unit vectors, caller's order),
+ *             rank[n] (0 = first; ties already broken), radius_deg in (0, 45],
+ *             n_best >= 1, only[n] (decide only where non-zero) or NULL,
+ *             work[work_size] with work_size >= 2 n
+ *   Status:   SS_OK, SS_EDOMAIN, SS_ETRUNC (work too small), SS_ENULL
+ *   Notes:    No allocation. Call it on slices of the stars to report progress.
+ */
+int ss_exact_union(const ss_index *index, const double *xyz, const int64_t *rank, double radius_deg, int64_t n_best,
+                   const unsigned char *only, int64_t first, int64_t count, int64_t *work, int64_t work_size,
+                   unsigned char *chosen);
+
 /* ---- on-board catalog image (docs/image_format.md) ------------------------ */
 
 #define SS_IMAGE_MAGIC "SSNAVIMG"

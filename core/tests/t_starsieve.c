@@ -834,6 +834,40 @@ static void t_ss_cellcap_brightest(void)
     viv(ss_cellcap_brightest_union(&t, BM, c_ra, c_dec, r, 15, chosen, counts), SS_EDOMAIN, "table without rank");
 }
 
+static void t_ss_exact_union(void)
+{
+    /* a star with fewer than n_best earlier-ranked stars around it is always in; on the batch sky the
+     * first n_best by rank are in, the union grows with n_best, and bad input gets its status */
+    static int64_t rank[BN], order[BN], work[2 * BN];
+    static double xyz[3 * BN];
+    static unsigned char chosen[BN], more[BN];
+    ss_index ix = batch_index();
+    for (int64_t i = 0; i < BN; i++) order[i] = i;
+    sort_mag = b_mag;
+    qsort(order, BN, sizeof(int64_t), by_mag_then_index);
+    for (int64_t i = 0; i < BN; i++) rank[order[i]] = i;
+    for (int64_t p = 0; p < BN; p++) memcpy(xyz + 3 * b_id[p], b_xyz + 3 * p, 3 * sizeof(double));
+    memset(chosen, 0, sizeof chosen);
+    memset(more, 0, sizeof more);
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_OK, "exact, n = 3");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 6, NULL, 0, BN, work, 2 * BN, more), SS_OK, "exact, n = 6");
+    int first_in = 1, grows = 1, some = 0, all = 1;
+    for (int i = 0; i < 3; i++) first_in &= chosen[order[i]];
+    for (int i = 0; i < BN; i++) {
+        grows &= !chosen[i] || more[i];
+        some += chosen[i];
+        all &= chosen[i];
+    }
+    viv(first_in, 1, "the 3 first by rank are in");
+    viv(grows, 1, "the union for 3 lies in the union for 6");
+    viv(some > 3 && !all, 1, "some stars in, not all");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN - 1, chosen), SS_ETRUNC, "work too small");
+    viv(ss_exact_union(&ix, xyz, rank, 46.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_EDOMAIN, "radius 46");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 0, NULL, 0, BN, work, 2 * BN, chosen), SS_EDOMAIN, "n_best 0");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, BN - 1, 2, work, 2 * BN, chosen), SS_EDOMAIN, "past the end");
+    viv(ss_exact_union(&ix, NULL, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_ENULL, "NULL xyz");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -849,6 +883,7 @@ int main(void)
     t_ss_index_rect_count_batch();
     t_ss_cellcap();
     t_ss_cellcap_brightest();
+    t_ss_exact_union();
     t_image();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);

@@ -508,6 +508,47 @@ static PyObject *py_cellcap_cone(PyObject *self, PyObject *args)
     return PyLong_FromLongLong((long long)done);
 }
 
+static PyObject *py_exact_union(PyObject *self, PyObject *args)
+{
+    /* (index, xyz, rank, r, n_best, only or None, first, count, work, chosen) */
+    PyObject *ixargs, *only_o;
+    PyArrayObject *xyz, *rank, *work, *chosen, *only = NULL;
+    double r;
+    long long nb, first, count;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!dLOLLO!O!", &PyTuple_Type, &ixargs, &PyArray_Type, &xyz, &PyArray_Type, &rank,
+                          &r, &nb, &only_o, &first, &count, &PyArray_Type, &work, &PyArray_Type, &chosen))
+        return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    if (check(xyz, NPY_FLOAT64, 3 * ix.n_stars, 0, "xyz") || check(rank, NPY_INT64, ix.n_stars, 0, "rank") ||
+        check(work, NPY_INT64, -1, 1, "work"))
+        return NULL;
+    if (only_o != Py_None) {
+        if (!PyArray_Check(only_o) || PyArray_TYPE((PyArrayObject *)only_o) != NPY_BOOL ||
+            !PyArray_IS_C_CONTIGUOUS((PyArrayObject *)only_o) || PyArray_SIZE((PyArrayObject *)only_o) != ix.n_stars) {
+            PyErr_SetString(PyExc_TypeError, "only: expected a contiguous bool array, one per star");
+            return NULL;
+        }
+        only = (PyArrayObject *)only_o;
+    }
+    if (PyArray_TYPE(chosen) != NPY_BOOL || !PyArray_IS_C_CONTIGUOUS(chosen) || !PyArray_ISWRITEABLE(chosen) ||
+        PyArray_SIZE(chosen) != (npy_intp)ix.n_stars) {
+        PyErr_SetString(PyExc_TypeError, "chosen: expected a writeable contiguous bool array, one per star");
+        return NULL;
+    }
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_exact_union(&ix, F64(xyz), I64(rank), r, (int64_t)nb, only ? (unsigned char *)PyArray_DATA(only) : NULL,
+                        (int64_t)first, (int64_t)count, I64(work), (int64_t)PyArray_SIZE(work),
+                        (unsigned char *)PyArray_DATA(chosen));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
 static PyObject *py_locate_vec(PyObject *self, PyObject *args)
 {
     int level;
@@ -613,6 +654,8 @@ static PyMethodDef methods[] = {
      "cellcap_brightest_union(table, ra, dec, r, n, chosen, counts)"},
     {"cellcap_count", py_cellcap_count, METH_VARARGS, "cellcap_count(table, ra, dec, r, counts)"},
     {"cellcap_cone", py_cellcap_cone, METH_VARARGS, "cellcap_cone(table, ra, dec, r, sorted, offsets, out) -> done"},
+    {"exact_union", py_exact_union, METH_VARARGS,
+     "exact_union(index, xyz, rank, r, n_best, only, first, count, work, chosen)"},
     {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},
     {"image_open", py_image_open, METH_VARARGS, "image_open(buffer) -> (status, message, header or None)"},
     {"image_query", py_image_query, METH_VARARGS, "image_query(buffer, ra, dec, r, n, offsets, out) -> used"},

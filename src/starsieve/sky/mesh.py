@@ -383,6 +383,19 @@ class MeshIndex:
         self.last_stats = _core.brightest_union(self._ix, ra, dec, r, int(n), chosen, counts, order, group_start)
         return chosen, counts
 
+    def exact_union_part(self, xyz, rank, radius_deg, n_best, first, count, chosen, only=None, work=None):
+        """Decide stars ``first`` .. ``first + count - 1`` of the exact union (C core ``ss_exact_union``;
+        :func:`starsieve.screening.methods.exact.exact_union` calls it slice by slice).
+
+        ``xyz`` (n, 3) and ``rank`` (int64) are by the index's stars; ``chosen`` (bool) gets True for
+        each star decided in; ``only`` (bool) limits the stars decided; ``work`` (int64, >= 2 n) may
+        be passed to reuse it.
+        """
+        work = np.empty(2 * self.n_stars, np.int64) if work is None else work
+        _core.exact_union(self._ix, np.ascontiguousarray(xyz, np.float64), np.ascontiguousarray(rank, np.int64),
+                          float(radius_deg), int(n_best), only, int(first), int(count), work, chosen)
+        return chosen
+
     def brightest(self, ra_deg, dec_deg, radius_deg, n):
         """Indices of the ``n`` brightest stars within ``radius_deg`` of one centre, brightest first."""
         return self.brightest_batch(ra_deg, dec_deg, radius_deg, n)[1]

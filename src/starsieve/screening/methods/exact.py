@@ -61,14 +61,19 @@ def _test_points(centres, cos_r):
     return np.concatenate(pts)
 
 
-def exact_union(xyz, rank, radius_deg, n_best, progress=None, only=None):
+def exact_union(xyz, rank, radius_deg, n_best, progress=None, only=None, engine="c"):
     """Mask of stars among the ``n_best`` brightest within ``radius_deg`` of some direction.
 
     ``xyz`` (n, 3) unit vectors; ``rank`` gives the brightness order (0 the
     brightest; ties already broken). Same closed test as the cone queries:
     a star at exactly r is inside. ``only`` (bool mask) limits the stars
-    decided; the others stay False.
+    decided; the others stay False. ``engine='c'`` runs the C core's
+    ``ss_exact_union`` (the same points in the same arithmetic) slice by
+    slice; ``'python'`` is the numpy reference it is tested against.
     """
+    if engine == "c" and len(xyz):
+        return _exact_union_c(np.asarray(xyz, np.float64), np.asarray(rank, np.int64), radius_deg, n_best, progress,
+                              only)
     n = len(xyz)
     cos_r = math.cos(math.radians(radius_deg))
     tree = cKDTree(xyz)
@@ -96,6 +101,23 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None, only=None):
                         break
         if progress is not None and (s % 256 == 255 or s == n - 1):
             progress(s % 256 + 1, n, "exact selection: stars")
+    return chosen
+
+
+def _exact_union_c(xyz, rank, radius_deg, n_best, progress, only, slice_size=64):
+    from ...sky.geometry import unit_to_radec
+    from ...sky.mesh import MeshIndex
+
+    ra, dec = unit_to_radec(xyz)
+    index = MeshIndex(ra, dec, radius_deg=min(2.0 * radius_deg, 90.0))
+    chosen = np.zeros(len(xyz), dtype=bool)
+    work = np.empty(2 * len(xyz), np.int64)
+    only = None if only is None else np.ascontiguousarray(only, bool)
+    for lo in range(0, len(xyz), slice_size):
+        count = min(slice_size, len(xyz) - lo)
+        index.exact_union_part(xyz, rank, radius_deg, n_best, lo, count, chosen, only, work)
+        if progress is not None:
+            progress(count, len(xyz), "exact selection: stars")
     return chosen
 
 
