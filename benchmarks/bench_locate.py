@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
-"""Locate: starsieve Mesh.locate against healpy ang2pix, same directions, same run.
+"""Locate: starsieve Mesh.locate against healpy ang2pix and cdshealpix lonlat_to_healpix (single
+thread), same directions, same run.
 
     python benchmarks/bench_locate.py [--n 1000000]
 
 Compares levels and nsides of about the same number of cells (8 * 4**(L-1)
-against 12 * nside**2).
+against 12 * nside**2). cdshealpix (``pip install '.[bench]'``) is left out
+when it is not installed; it takes astropy angles, made once outside the timing.
 """
 
 from __future__ import annotations
@@ -35,14 +37,27 @@ def main(argv=None):
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     ra, dec = rng.random(args.n) * 360, np.degrees(np.arcsin(rng.random(args.n) * 2 - 1))
+    try:
+        import astropy.units as u
+        import cdshealpix
+        from astropy.coordinates import Latitude, Longitude
+        lon, lat = Longitude(ra, u.deg), Latitude(dec, u.deg)
+    except ImportError:
+        cdshealpix = None
     print(f"{args.n} directions")
-    print(f"{'level':>5}{'cells':>10}{'Mpts/s':>9}{'nside':>7}{'pixels':>10}{'healpy Mpts/s':>14}{'ratio':>7}")
+    print(f"{'level':>5}{'cells':>10}{'Mpts/s':>9}{'nside':>7}{'pixels':>10}{'healpy':>8}{'ratio':>7}"
+          f"{'cdshealpix':>11}{'ratio':>7}")
     for level, nside in ((4, 4), (6, 16), (8, 64), (12, 1024)):
         m = Mesh(level)
         t_m = best(lambda: m.locate(ra, dec))
         t_h = best(lambda: hp.ang2pix(nside, ra, dec, lonlat=True, nest=True))
+        cds = ""
+        if cdshealpix is not None:
+            depth = int(np.log2(nside))
+            t_c = best(lambda: cdshealpix.lonlat_to_healpix(lon, lat, depth, num_threads=1))
+            cds = f"{args.n / t_c / 1e6:>11.1f}{t_c / t_m:>6.1f}x"
         print(f"{level:>5}{m.n_cells:>10}{args.n / t_m / 1e6:>9.1f}{nside:>7}{12 * nside**2:>10}"
-              f"{args.n / t_h / 1e6:>14.1f}{t_h / t_m:>6.1f}x")
+              f"{args.n / t_h / 1e6:>8.1f}{t_h / t_m:>6.1f}x{cds}")
     return 0
 
 
