@@ -34,10 +34,14 @@ def uniform(n, rng):
     return rng.random(n) * 360.0, np.degrees(np.arcsin(rng.random(n) * 2 - 1))
 
 
-def timed(fn, min_time=0.5):
+MIN_TIME = 0.5
+
+
+def timed(fn, min_time=None):
     """Best time of repeated calls (at least three: the first touches fresh pages) over at least
     ``min_time`` s (the machine is shared and noisy)."""
     best, total, out, runs = float("inf"), 0.0, None, 0
+    min_time = MIN_TIME if min_time is None else min(min_time, MIN_TIME)
     while total < min_time or runs < 3:
         runs += 1
         t = time.perf_counter()
@@ -78,7 +82,10 @@ def main(argv=None):
     ap.add_argument("--queries", type=int, default=20000)
     ap.add_argument("--sizes", default="5000,100000,1000000")
     ap.add_argument("--no-bigsky", action="store_true", help="skip the Big Sky file even if present")
+    ap.add_argument("--min-time", type=float, default=0.5, help="seconds each timing repeats for (best taken)")
     args = ap.parse_args(argv)
+    global MIN_TIME
+    MIN_TIME = args.min_time
     rng = np.random.default_rng(0)
     skies = [(f"uniform {int(float(s))}", *uniform(int(float(s)), rng)) for s in args.sizes.split(",")]
     bigsky = Path(__file__).resolve().parents[2] / "shared" / "data" / "bigsky.0.4.0.stars.mag11.parquet"

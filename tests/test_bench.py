@@ -22,7 +22,7 @@ def test_bench_build_smoke():
 
 def test_bench_cone_smoke():
     pytest.importorskip("healpy")
-    out = run("bench_cone.py", "--queries", "200", "--sizes", "3000", "--no-bigsky")
+    out = run("bench_cone.py", "--queries", "200", "--sizes", "3000", "--no-bigsky", "--min-time", "0.01")
     assert "uniform 3000" in out and "DIFFER" not in out
 
 

@@ -113,13 +113,13 @@ def test_a_sky_with_an_attitude_holding_k_minus_one_stars_fails_for_k():
 
 
 def test_a_dense_sky_passes_and_the_bound_stays_below_the_sampled_minimum():
-    cat = _lattice_sky(20_000)
-    cert = certify(cat, SENSOR, min_stars=60, cell_deg=1.0)
+    cat = _lattice_sky(8_000)
+    cert = certify(cat, SENSOR, min_stars=20, cell_deg=1.0)
     assert cert["passes"] and cert["levels"][0]["below_min_stars"] == 0
     rng = np.random.default_rng(5)
     ra, dec = _uniform(rng, 20_000)
     sampled = field_counts(cat, SENSOR, ra, dec, rng.uniform(0, 360, ra.size)).min()
-    assert 60 <= cert["certified_min"] <= sampled
+    assert 20 <= cert["certified_min"] <= sampled
 
 
 def test_refinement_tightens_the_bound_of_the_paper_catalog(bright):

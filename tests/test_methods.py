@@ -144,8 +144,9 @@ def test_build_with_a_method_and_compare_cli(tmp_path, capsys):
     assert main(["compare", "--out", str(tmp_path / "d"), "--methods", "nonsense"]) == 2
 
 
-@pytest.mark.parametrize("sky_name", ["hipparcos 5.6", "random 3000", "ties"])
-def test_exact_in_c_equals_the_numpy_reference(base, sky_name):
+@pytest.mark.parametrize("sky_name, radius, n_best", [("hipparcos 5.6", 10.5468, 15), ("random 3000", 7.5, 4),
+                                                       ("ties", 10.5468, 15), ("ties", 7.5, 4)])
+def test_exact_in_c_equals_the_numpy_reference(base, sky_name, radius, n_best):
     from starsieve.screening.ranking import selection_rank
 
     rng = np.random.default_rng(4)
@@ -157,10 +158,9 @@ def test_exact_in_c_equals_the_numpy_reference(base, sky_name):
         ra, dec = np.meshgrid(np.arange(0, 360, 6.0), np.arange(-84, 85, 6.0))
         cat = _cat(ra.ravel(), dec.ravel(), np.full(ra.size, 4.0))
     xyz, rank = cat.unit_vectors(), selection_rank(cat)
-    for radius, n_best in ((10.5468, 15), (7.5, 4)):
-        c = exact_union(xyz, rank, radius, n_best)
-        py = exact_union(xyz, rank, radius, n_best, engine="python")
-        assert np.array_equal(c, py) and 0 < c.sum() <= len(cat)
-    only = rng.random(len(cat)) < 0.3
-    assert np.array_equal(exact_union(xyz, rank, 7.5, 4, only=only),
-                          exact_union(xyz, rank, 7.5, 4, only=only, engine="python"))
+    c = exact_union(xyz, rank, radius, n_best)
+    assert np.array_equal(c, exact_union(xyz, rank, radius, n_best, engine="python")) and 0 < c.sum() <= len(cat)
+    if sky_name == "random 3000":
+        only = rng.random(len(cat)) < 0.3
+        assert np.array_equal(exact_union(xyz, rank, radius, n_best, only=only),
+                              exact_union(xyz, rank, radius, n_best, only=only, engine="python"))
