@@ -204,6 +204,12 @@ CASES = [  # (argument list with {names} of _files, message fragment)
     (["certify", "{a_dir}"], "no manifest.json; not a starsieve build directory"),
     (["certify", "{a_dir}", "--cell", "0"], "argument --cell: 0 is out of range"),
     (["certify", "{a_dir}", "--cell", "1", "--finest", "2"], "--finest = 2 must not exceed --cell = 1"),
+    (["export", "{a_dir}", "--format", "binary", "--pair-range", "1,2,3", "--out", "x.img"],
+     "--pair-range = '1,2,3' is not MIN,MAX in degrees"),
+    (["export", "{a_dir}", "--format", "binary", "--pair-range", "0,nan", "--out", "x.img"],
+     "--pair-range = '0,nan': need 0 <= MIN < MAX <= 180"),
+    (["export", "{a_dir}", "--format", "gdr3", "--pairs", "--out", "x.img"],
+     "--pairs applies to the binary and c-header formats, not gdr3"),
 ]
 OUT_CASES = [  # --out that cannot take a build: found before any work
     ("{a_file}", "is a file, not a directory"),

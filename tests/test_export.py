@@ -253,3 +253,94 @@ def test_cli_exports_gdr3_and_hip_main_that_read_back(build_dir, tmp_path):
     hip = starsieve.read_hipparcos(tmp_path / "hip_main.dat")
     assert np.array_equal(hip.id, run.catalog.id) and np.allclose(hip.dec_deg, run.catalog.dec_deg, atol=5e-9)
     assert main(["export", str(build_dir), "--format", "gdr3", "--level", "3", "--out", str(tmp_path / "x")]) == 2
+
+
+@pytest.fixture(scope="module")
+def paired(nav):
+    return image_bytes(nav, SENSOR, 5, PROV["sha256"], PROV["name"], pairs=(0.0, SENSOR.diagonal_deg))
+
+
+def _brute_pairs(nav_image):
+    """Every record pair, its exact integer key (dot product of the stored vectors) and angle."""
+    header, arrays = decode_image(nav_image)
+    q = np.rint(arrays["xyz"] * 2 ** 30).astype(np.int64)
+    i, j = np.triu_indices(len(q), 1)
+    key = (q[i] * q[j]).sum(axis=1)
+    return q, i, j, key
+
+
+def test_pair_section_holds_every_pair_in_range_sorted_by_angle(nav, paired):
+    status, message, h = check_image(paired)
+    assert status == 0, message
+    assert h["version"] == 2 and h["pair_max_deg"] == pytest.approx(SENSOR.diagonal_deg, abs=1e-4)
+    header, arrays = decode_image(paired)
+    q, i, j, key = _brute_pairs(paired)
+    key_min = int(np.floor(np.cos(np.radians(SENSOR.diagonal_deg)) * 2 ** 60))
+    want = np.flatnonzero(key >= key_min)
+    got = arrays["pairs"]
+    assert len(got) == h["pairs"] == want.size  # complete: every pair up to the diagonal
+    order = np.lexsort((j[want], i[want], -key[want]))
+    assert np.array_equal(got, np.stack([i[want][order], j[want][order]], axis=1))  # by angle, ties by (i, j)
+    # the build's own estimate of the pair database counts the same pairs
+    from starsieve.evaluation.visibility import pair_database
+    assert abs(pair_database(nav, SENSOR)["entries"] - len(got)) <= 2  # rounding of the stored vectors
+    # the same records and ids as version 1: only the section is new
+    _, v1 = decode_image(image_bytes(nav, SENSOR, 5, PROV["sha256"], PROV["name"]))
+    assert np.array_equal(v1["id"], arrays["id"]) and np.array_equal(v1["xyz"], arrays["xyz"])
+
+
+@pytest.mark.parametrize("lo, hi", [(0.0, 180.0), (3.0, 3.2), (10.0, 10.001), (20.9, 21.5), (25.0, 30.0),
+                                    (0.0, 1.0), (7.77, 7.77)])
+def test_k_vector_ranges_hold_every_pair_of_their_angles(paired, lo, hi):
+    from starsieve import _core
+
+    header, arrays = decode_image(paired)
+    q = np.rint(arrays["xyz"] * 2 ** 30).astype(np.int64)
+    p = arrays["pairs"]
+    key = (q[p[:, 0]] * q[p[:, 1]]).sum(axis=1)
+    ang = np.degrees(np.arccos(np.clip(key / 2 ** 60, -1, 1)))
+    first, last = _core.image_pairs(paired, lo, hi)
+    inside = np.flatnonzero((ang >= lo - 1e-9) & (ang <= hi + 1e-9))
+    assert 0 <= first <= last <= len(p)
+    if inside.size:
+        assert first <= inside.min() and inside.max() < last  # a superset, contiguous
+    # and not much more than the range: a bin holds PAIRS_PER_BIN pairs on average
+    assert last - first <= inside.size + 4 * 16 + 64
+
+
+def test_bad_pair_sections_are_refused(paired):
+    import struct
+    import zlib
+
+    def resealed(b):
+        struct.pack_into("<I", b, len(b) - 4, zlib.crc32(bytes(b[:-4])))
+        return bytes(b)
+
+    off_pairs = struct.unpack_from("<I", paired, 160)[0]
+    swapped = bytearray(paired)  # two pairs out of angle order
+    swapped[off_pairs:off_pairs + 4], swapped[off_pairs + 4:off_pairs + 8] = \
+        paired[off_pairs + 4:off_pairs + 8], paired[off_pairs:off_pairs + 4]
+    assert check_image(resealed(swapped))[0] == -21
+    flipped = bytearray(paired)  # i > j
+    flipped[off_pairs:off_pairs + 4] = paired[off_pairs + 2:off_pairs + 4] + paired[off_pairs:off_pairs + 2]
+    assert check_image(resealed(flipped))[0] == -21
+    outside = bytearray(paired)  # a star index past the records
+    struct.pack_into("<H", outside, off_pairs + 2, 65000)
+    assert check_image(resealed(outside))[0] == -21
+    for offset, fmt, value in ((170, "<H", 1), (180, "<f", float("nan")), (184, "<f", 200.0), (216, "<Q", 1)):
+        bad = _with_header(paired, offset, fmt, value)
+        assert check_image(bad)[1].startswith("image header field out of range")
+    assert check_image(_with_header(paired, 176, "<I", 7))[0] != 0  # bins that do not match the key range
+    assert check_image(paired[:200])[0] != 0
+
+
+def test_cli_exports_the_pair_section_under_512_kib(build_dir, tmp_path, capsys):
+    out = tmp_path / "nav.img"
+    assert main(["export", str(build_dir), "--format", "binary", "--pairs", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "pair section: " in text and out.stat().st_size < 512 * 1024
+    assert main(["check-image", str(out)]) == 0
+    assert "format version 2" in capsys.readouterr().out
+    assert main(["export", str(build_dir), "--format", "csv", "--pairs", "--out", str(tmp_path / "x.csv")]) == 2
+    assert main(["export", str(build_dir), "--format", "binary", "--pair-range", "5,1",
+                 "--out", str(tmp_path / "y.img")]) == 2

@@ -2,7 +2,8 @@
  * Fuzz target for the catalog image reader (libFuzzer entry point; also
  * linked with replay.c for a plain replay of the corpus under sanitizers).
  * Any input must give a status, never a crash or a read outside the input;
- * an accepted image must answer queries.
+ * an accepted image must answer queries (and, in format version 2, its
+ * pair section's k-vector ranges and pairs).
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -26,6 +27,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         double v[3], mag;
         unsigned flags;
         ss_image_star(&img, k, &id, v, &mag, &flags);
+    }
+    if (img.version >= 2) { /* the pair section: k-vector ranges and the pairs they give */
+        static const double ranges[4][2] = {{0.0, 180.0}, {3.0, 3.2}, {10.0, 10.0}, {25.0, 30.0}};
+        for (int k = 0; k < 4; k++) {
+            int64_t first, last;
+            if (ss_image_pair_range(&img, ranges[k][0], ranges[k][1], &first, &last) != SS_OK) continue;
+            for (int64_t p = first; p < last && p < first + 64; p++) {
+                uint32_t i, j;
+                double c;
+                ss_image_pair(&img, p, &i, &j, &c);
+                ss_image_star(&img, (int64_t)j, NULL, NULL, &c, NULL);
+            }
+        }
     }
     return 0;
 }

@@ -42,6 +42,7 @@ extern "C" {
 #define SS_EIMG_RECORD (-18)    /* a star record is not a unit vector in its cell */
 #define SS_EIMG_HEADER (-19)    /* a header field out of range: sensor, epoch, reserved bytes, name */
 #define SS_EIMG_TRAILING (-20)  /* bytes after the image's CRC */
+#define SS_EIMG_PAIRS (-21)     /* a pair outside the stars or the section's range, out of order, or in the wrong bin */
 
 const char *ss_status_message(int status);
 
@@ -368,7 +369,7 @@ int ss_exact_union(const ss_index *index, const double *xyz, const int64_t *rank
 /* ---- on-board catalog image (docs/image_format.md) ------------------------ */
 
 #define SS_IMAGE_MAGIC "SSNAVIMG"
-#define SS_IMAGE_VERSION (1)
+#define SS_IMAGE_VERSION (2) /* version 1 images (no pair section) still open */
 
 /*
  * A validated image: pointers into the caller's buffer (never copied) and
@@ -376,7 +377,12 @@ int ss_exact_union(const ss_index *index, const double *xyz, const int64_t *rank
  */
 typedef struct {
     const unsigned char *data, *cells, *stars, *ids;
+    const unsigned char *pairs, *kvector; /* version 2's pair section, NULL in version 1 */
     uint32_t size, n_stars;
+    uint32_t n_pairs, pair_record, n_bins;
+    int64_t key_min, key_max, key_width; /* pairs' keys (2^60 cos angle) and the k-vector's bins */
+    float pair_min_deg, pair_max_deg;
+    int version;
     int level;
     double epoch_yr;
     float fov_x_deg, fov_y_deg, mag_limit, min_sep_deg, radius_deg;
@@ -396,7 +402,8 @@ uint32_t ss_crc32(const void *data, size_t n);
  *   Returned: *img (zeroed unless SS_OK)
  *   Status:   SS_OK, SS_ENULL, SS_EIMG_TRUNC, SS_EIMG_TRAILING, SS_EIMG_MAGIC,
  *             SS_EIMG_VERSION, SS_EIMG_BYTEORDER, SS_EIMG_CRC, SS_EIMG_LAYOUT,
- *             SS_EIMG_HEADER, SS_EIMG_SIZE, SS_EIMG_ORDER, SS_EIMG_RECORD
+ *             SS_EIMG_HEADER, SS_EIMG_SIZE, SS_EIMG_ORDER, SS_EIMG_RECORD,
+ *             SS_EIMG_PAIRS (version 2)
  *   Notes:    Reads nothing outside the buffer whatever its content, and
  *             nothing beyond the header before the sizes are checked; no
  *             alignment needed. O(stars): every record is located once.
@@ -429,6 +436,21 @@ int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double rad
  */
 int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t n,
                        int64_t *out, int64_t *count);
+
+/*
+ * ss_image_pair_range: the pairs [*first, *last) of a version-2 image that the
+ *   k-vector gives for angles in [lo_deg, hi_deg]: every pair in that range
+ *   is among them (the caller tests each with ss_image_pair), sorted by
+ *   angle. O(1).
+ *   Status:   SS_OK, SS_EDOMAIN (no pair section, or a bad range), SS_ENULL
+ */
+int ss_image_pair_range(const ss_image *img, double lo_deg, double hi_deg, int64_t *first, int64_t *last);
+
+/*
+ * ss_image_pair: pair p's record indices (i < j) and the cosine of its angle.
+ *   Status:   SS_OK, SS_EDOMAIN (no pair section or p out of range), SS_ENULL
+ */
+int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, double *cos_angle);
 
 #ifdef __cplusplus
 }

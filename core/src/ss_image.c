@@ -14,7 +14,8 @@
 #include "ss_mesh_internal.h"
 #include "starsieve.h"
 
-#define HEADER_SIZE (160u)
+#define HEADER_SIZE (160u)    /* version 1 */
+#define HEADER_SIZE_V2 (224u) /* version 2: the pair section's fields after version 1's */
 #define RECORD_SIZE (16u)
 #define VECTOR_SCALE (1073741824.0) /* 2^30 */
 #define UNIT_TOLERANCE (1e-6)       /* |v| of a stored vector, after rounding to 2^-30 */
@@ -25,6 +26,13 @@ static uint32_t rd32(const unsigned char *p)
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
 static uint64_t rd64(const unsigned char *p) { return (uint64_t)rd32(p) | ((uint64_t)rd32(p + 4) << 32); }
+static int64_t rdi64(const unsigned char *p)
+{
+    uint64_t u = rd64(p);
+    int64_t v;
+    memcpy(&v, &u, sizeof v);
+    return v;
+}
 static int32_t rdi32(const unsigned char *p)
 {
     uint32_t u = rd32(p);
@@ -79,6 +87,80 @@ static int table_fits(uint32_t off, uint64_t count, uint32_t size, uint32_t lo, 
 
 static int angle_ok(float a) { return isfinite(a) && a > 0.0f && a <= 90.0f; }
 
+/* The integer dot product of two records' vectors (each component a 2^30-scaled int32): exact in int64,
+ * so the writer and every reader order pairs alike. */
+static int64_t record_dot(const ss_image *img, uint32_t i, uint32_t j)
+{
+    const unsigned char *a = img->stars + (size_t)i * RECORD_SIZE, *b = img->stars + (size_t)j * RECORD_SIZE;
+    return (int64_t)rdi32(a) * rdi32(b) + (int64_t)rdi32(a + 4) * rdi32(b + 4) + (int64_t)rdi32(a + 8) * rdi32(b + 8);
+}
+
+static void pair_at(const ss_image *img, uint32_t p, uint32_t *i, uint32_t *j)
+{
+    const unsigned char *r = img->pairs + (size_t)p * img->pair_record;
+    if (img->pair_record == 4) {
+        *i = rd16(r);
+        *j = rd16(r + 2);
+    } else {
+        *i = rd32(r);
+        *j = rd32(r + 4);
+    }
+}
+
+/* Version 2's pair section (docs/image_format.md): fields, table places, then every pair: record
+ * indices i < j, its key (dot product) inside [key_min, key_max], keys not increasing (ties by i, j),
+ * and in the k-vector bin its key falls in. Status SS_OK or an SS_EIMG_* code. */
+static int pairs_ok(const unsigned char *b, ss_image *img, uint32_t off_ids, uint32_t end)
+{
+    uint32_t off_pairs = rd32(b + 160), n_pairs = rd32(b + 164), rec = rd16(b + 168);
+    uint32_t off_k = rd32(b + 172), bins = rd32(b + 176);
+    float d_min = rdf32(b + 180), d_max = rdf32(b + 184);
+    int64_t key_min = rdi64(b + 192), key_max = rdi64(b + 200), width = rdi64(b + 208);
+    if (rd16(b + 170) != 0 || rd32(b + 188) != 0 || rd64(b + 216) != 0) return SS_EIMG_HEADER;
+    if (!(isfinite(d_min) && isfinite(d_max) && d_min >= 0.0f && d_min < d_max && d_max <= 180.0f))
+        return SS_EIMG_HEADER;
+    if (!(rec == 4 || rec == 8) || (rec == 4 && img->n_stars > 65536u)) return SS_EIMG_LAYOUT;
+    const int64_t one = (int64_t)1 << 60;
+    if (!(key_min <= key_max && key_min >= -one - 8 && key_max <= one + 8 && width >= 1) || bins < 1)
+        return SS_EIMG_HEADER;
+    if ((uint64_t)(key_max - key_min) / (uint64_t)width + 1 != bins) return SS_EIMG_LAYOUT;
+    uint32_t ids_end = off_ids + 8 * img->n_stars;
+    if (!(off_pairs >= ids_end && off_pairs <= off_k)) return SS_EIMG_ORDER;
+    if (!table_fits(off_pairs, n_pairs, rec, ids_end, off_k) || !table_fits(off_k, (uint64_t)bins + 1, 4, off_k, end))
+        return SS_EIMG_SIZE;
+    img->pairs = b + off_pairs;
+    img->kvector = b + off_k;
+    img->n_pairs = n_pairs;
+    img->pair_record = rec;
+    img->n_bins = bins;
+    img->key_min = key_min;
+    img->key_max = key_max;
+    img->key_width = width;
+    img->pair_min_deg = d_min;
+    img->pair_max_deg = d_max;
+    if (rd32(img->kvector) != 0 || rd32(img->kvector + 4 * (size_t)bins) != n_pairs) return SS_EIMG_ORDER;
+    for (uint32_t k = 0; k < bins; k++)
+        if (rd32(img->kvector + 4 * (size_t)(k + 1)) < rd32(img->kvector + 4 * (size_t)k)) return SS_EIMG_ORDER;
+    int64_t last_key = 0;
+    uint32_t last_i = 0, last_j = 0;
+    for (uint32_t p = 0; p < n_pairs; p++) {
+        uint32_t i, j;
+        pair_at(img, p, &i, &j);
+        if (!(i < j && j < img->n_stars)) return SS_EIMG_PAIRS;
+        int64_t key = record_dot(img, i, j);
+        if (key < key_min || key > key_max) return SS_EIMG_PAIRS;
+        if (p > 0 && (key > last_key || (key == last_key && (i < last_i || (i == last_i && j <= last_j)))))
+            return SS_EIMG_PAIRS;
+        uint32_t bin = (uint32_t)((uint64_t)(key_max - key) / (uint64_t)width);
+        if (!(rd32(img->kvector + 4 * (size_t)bin) <= p && p < rd32(img->kvector + 4 * (size_t)(bin + 1))))
+            return SS_EIMG_PAIRS;
+        last_key = key;
+        last_i = i;
+        last_j = j;
+    }
+    return SS_OK;
+}
+
 /* The header's fields past the layout: what the sensor and provenance fields may hold. */
 static int header_ok(const unsigned char *b)
 {
@@ -107,12 +189,14 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
     const unsigned char *b = (const unsigned char *)buffer;
     if (length < 12) return SS_EIMG_TRUNC;
     if (memcmp(b, SS_IMAGE_MAGIC, 8) != 0) return SS_EIMG_MAGIC;
-    if (rd16(b + 8) != SS_IMAGE_VERSION) return SS_EIMG_VERSION;
+    unsigned version = rd16(b + 8);
+    if (version != 1 && version != SS_IMAGE_VERSION) return SS_EIMG_VERSION;
     if (b[10] != 0xff || b[11] != 0xfe) return SS_EIMG_BYTEORDER;
-    if (length < HEADER_SIZE) return SS_EIMG_TRUNC;
+    uint32_t want = version == 1 ? HEADER_SIZE : HEADER_SIZE_V2;
+    if (length < want) return SS_EIMG_TRUNC;
     uint32_t header = rd32(b + 12), size = rd32(b + 16);
-    if (header != HEADER_SIZE || rd16(b + 30) != RECORD_SIZE) return SS_EIMG_LAYOUT;
-    if (size < HEADER_SIZE + 4) return SS_EIMG_LAYOUT;
+    if (header != want || rd16(b + 30) != RECORD_SIZE) return SS_EIMG_LAYOUT;
+    if (size < want + 4) return SS_EIMG_LAYOUT;
     if (length < size) return SS_EIMG_TRUNC;
     if (length > size) return SS_EIMG_TRAILING;
 #ifndef SS_FUZZING_IGNORE_CRC /* fuzz builds only: let mutated images reach the checks below */
@@ -125,9 +209,10 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
     if (level < 1 || level > SS_MAX_LEVEL || (int64_t)ncells != ss_mesh_n_cells((int)level)) return SS_EIMG_LAYOUT;
     /* tables in order, aligned, inside the image before its CRC */
     if (!(off_cells < off_stars && off_stars <= off_ids)) return SS_EIMG_ORDER;
-    uint32_t end = size - 4;
-    if (!table_fits(off_cells, (uint64_t)ncells + 1, 4, HEADER_SIZE, off_stars) ||
-        !table_fits(off_stars, n, RECORD_SIZE, off_stars, off_ids) || !table_fits(off_ids, n, 8, off_ids, end))
+    uint32_t end = size - 4, ids_end = version == 1 ? end : rd32(b + 160);
+    if (version != 1 && !(ids_end >= off_ids && ids_end <= end)) return SS_EIMG_ORDER;
+    if (!table_fits(off_cells, (uint64_t)ncells + 1, 4, want, off_stars) ||
+        !table_fits(off_stars, n, RECORD_SIZE, off_stars, off_ids) || !table_fits(off_ids, n, 8, off_ids, ids_end))
         return SS_EIMG_SIZE;
     img->data = b;
     img->size = size;
@@ -159,6 +244,14 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
             }
         }
     }
+    if (version != 1) {
+        int st = pairs_ok(b, img, off_ids, end);
+        if (st) {
+            memset(img, 0, sizeof *img);
+            return st;
+        }
+    }
+    img->version = (int)version;
     img->epoch_yr = rdf64(b + 48);
     img->fov_x_deg = rdf32(b + 56);
     img->fov_y_deg = rdf32(b + 60);
@@ -276,5 +369,42 @@ int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, doubl
     int st = image_query_run(&q, ra_deg, dec_deg, radius_deg);
     if (st) return st;
     *count = q.count < n ? q.count : n;
+    return SS_OK;
+}
+
+/* ---- the pair section (version 2) ------------------------------------------- */
+
+static int64_t angle_key(double deg, int up)
+{
+    double k = cos(deg * SS_DEG2RAD) * 1152921504606846976.0; /* 2^60 */
+    return (int64_t)(up ? ceil(k) : floor(k));
+}
+
+int ss_image_pair_range(const ss_image *img, double lo_deg, double hi_deg, int64_t *first, int64_t *last)
+{
+    if (!img || !first || !last) return SS_ENULL;
+    *first = *last = 0;
+    if (!img->data || !img->pairs) return SS_EDOMAIN;
+    if (!(lo_deg <= hi_deg) || !isfinite(lo_deg) || !isfinite(hi_deg)) return SS_EDOMAIN;
+    /* keys (cosines) of the range, widened by one: the keys between them are the pairs' in [lo, hi] */
+    int64_t k_hi = lo_deg <= 0.0 ? img->key_max : angle_key(lo_deg, 1) + 1;
+    int64_t k_lo = hi_deg >= 180.0 ? img->key_min : angle_key(hi_deg, 0) - 1;
+    if (k_hi > img->key_max) k_hi = img->key_max;
+    if (k_lo < img->key_min) k_lo = img->key_min;
+    if (k_lo > k_hi) return SS_OK; /* outside the section's range: no pair */
+    uint32_t b0 = (uint32_t)((uint64_t)(img->key_max - k_hi) / (uint64_t)img->key_width);
+    uint32_t b1 = (uint32_t)((uint64_t)(img->key_max - k_lo) / (uint64_t)img->key_width);
+    *first = rd32(img->kvector + 4 * (size_t)b0);
+    *last = rd32(img->kvector + 4 * (size_t)(b1 + 1));
+    return SS_OK;
+}
+
+int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, double *cos_angle)
+{
+    if (!img || !i || !j) return SS_ENULL;
+    *i = *j = 0;
+    if (!img->data || !img->pairs || p < 0 || p >= (int64_t)img->n_pairs) return SS_EDOMAIN;
+    pair_at(img, (uint32_t)p, i, j);
+    if (cos_angle) *cos_angle = (double)record_dot(img, *i, *j) / 1152921504606846976.0;
     return SS_OK;
 }

@@ -21,6 +21,7 @@ const char *ss_status_message(int status)
     case SS_EIMG_RECORD: return "image star record is not a unit vector in its cell";
     case SS_EIMG_HEADER: return "image header field out of range (sensor, epoch, reserved bytes or source name)";
     case SS_EIMG_TRAILING: return "bytes after the image's CRC: the buffer is longer than the image";
+    case SS_EIMG_PAIRS: return "a pair of the pair section outside the stars or its range, out of order, or in the wrong k-vector bin";
     default: return "unknown status";
     }
 }

@@ -592,7 +592,7 @@ static void t_image(void)
     bad[0] = 'X';
     viv(ss_image_open(bad, n, &im), SS_EIMG_MAGIC, "wrong magic");
     memcpy(bad, img, n);
-    bad[8] = 2;
+    bad[8] = 3;
     viv(ss_image_open(bad, n, &im), SS_EIMG_VERSION, "wrong version");
     memcpy(bad, img, n);
     bad[10] = 0xfe;
@@ -868,6 +868,68 @@ static void t_ss_exact_union(void)
     viv(ss_exact_union(&ix, NULL, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_ENULL, "NULL xyz");
 }
 
+static void t_image_pairs(void)
+{
+    /* a version-2 image (scripts/make_fuzz_corpus.py): every pair of records up to its range is listed
+     * once, by angle, and the k-vector's range for any angles holds every pair of those angles */
+    static unsigned char img[1 << 16];
+    FILE *f = fopen("fuzz/corpus/valid_l3_150_pairs.img", "rb");
+    if (!f) {
+        viv(0, 1, "fuzz/corpus/valid_l3_150_pairs.img readable (run from core/)");
+        return;
+    }
+    size_t n = fread(img, 1, sizeof img, f);
+    fclose(f);
+    ss_image im;
+    viv(ss_image_open(img, n, &im), SS_OK, "version 2 opens");
+    viv(im.version, 2, "version");
+    int64_t total = 0, first, last;
+    double cmax = cos(im.pair_max_deg * SS_DEG2RAD);
+    for (uint32_t a = 0; a < im.n_stars; a++)
+        for (uint32_t b = a + 1; b < im.n_stars; b++) {
+            double va[3], vb[3];
+            ss_image_star(&im, a, NULL, va, NULL, NULL);
+            ss_image_star(&im, b, NULL, vb, NULL, NULL);
+            total += va[0] * vb[0] + va[1] * vb[1] + va[2] * vb[2] >= cmax + 1e-9;
+        }
+    checks++;
+    if (!(im.n_pairs >= total && im.n_pairs <= total + 2)) viv(im.n_pairs, total, "every pair in range, once");
+    double prev = 2.0;
+    int sorted = 1;
+    for (int64_t p = 0; p < im.n_pairs; p++) {
+        uint32_t i, j;
+        double c;
+        viv(ss_image_pair(&im, p, &i, &j, &c), SS_OK, "pair");
+        sorted &= c <= prev && i < j;
+        prev = c;
+    }
+    viv(sorted, 1, "pairs by angle, i < j");
+    for (int t = 0; t < 200; t++) {
+        double lo = 21.0 * urand(), hi = lo + 2.0 * urand() * urand();
+        viv(ss_image_pair_range(&im, lo, hi, &first, &last), SS_OK, "pair range");
+        int ok = 1;
+        for (int64_t p = 0; p < im.n_pairs; p++) {
+            uint32_t i, j;
+            double c;
+            ss_image_pair(&im, p, &i, &j, &c);
+            double ang = acos(c > 1.0 ? 1.0 : c) * SS_RAD2DEG;
+            if (ang >= lo && ang <= hi) ok &= p >= first && p < last;
+        }
+        viv(ok, 1, "every pair of the angles in the k-vector's range");
+    }
+    viv(ss_image_pair(&im, im.n_pairs, (uint32_t *)&first, (uint32_t *)&last, NULL), SS_EDOMAIN, "pair past the end");
+    viv(ss_image_pair_range(&im, 5.0, 1.0, &first, &last), SS_EDOMAIN, "reversed range");
+    viv(ss_image_pair_range(&im, NAN, 1.0, &first, &last), SS_EDOMAIN, "NaN range");
+    ss_image v1;
+    static unsigned char img1[1 << 16];
+    f = fopen("fuzz/corpus/valid_l3_150.img", "rb");
+    size_t n1 = f ? fread(img1, 1, sizeof img1, f) : 0;
+    if (f) fclose(f);
+    viv(ss_image_open(img1, n1, &v1), SS_OK, "version 1 still opens");
+    viv(v1.version, 1, "its version");
+    viv(ss_image_pair_range(&v1, 1.0, 2.0, &first, &last), SS_EDOMAIN, "no pair section in version 1");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -885,6 +947,7 @@ int main(void)
     t_ss_cellcap_brightest();
     t_ss_exact_union();
     t_image();
+    t_image_pairs();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

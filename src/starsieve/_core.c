@@ -577,18 +577,35 @@ static PyObject *py_image_open(PyObject *self, PyObject *args)
     Py_INCREF(Py_None);
     if (st == SS_OK) {
         Py_DECREF(Py_None);
-        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y}", "size", img.size,
-                            "stars", img.n_stars, "level", img.level, "cells",
+        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y,s:i,s:I,s:I,s:d,s:d}",
+                            "size", img.size, "stars", img.n_stars, "level", img.level, "cells",
                             (unsigned)ss_mesh_n_cells(img.level), "epoch_yr", img.epoch_yr, "fov_x_deg",
                             (double)img.fov_x_deg, "fov_y_deg", (double)img.fov_y_deg, "mag_limit",
                             (double)img.mag_limit, "min_sep_deg", (double)img.min_sep_deg, "radius_deg",
                             (double)img.radius_deg, "stars_per_fov", img.stars_per_fov, "min_stars", img.min_stars,
                             "source_sha256", (const char *)img.source_sha256, (Py_ssize_t)32, "source_name",
-                            img.source_name);
+                            img.source_name, "version", img.version, "pairs", img.n_pairs, "pair_bins", img.n_bins,
+                            "pair_min_deg", (double)img.pair_min_deg, "pair_max_deg", (double)img.pair_max_deg);
     }
     PyBuffer_Release(&view);
     if (!hdr) return NULL;
     return Py_BuildValue("isN", st, ss_status_message(st), hdr);
+}
+
+/* image_pairs(buffer, lo_deg, hi_deg) -> (first, last): the k-vector's candidate pairs for the range */
+static PyObject *py_image_pairs(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    double lo, hi;
+    ss_image img;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*dd", &view, &lo, &hi)) return NULL;
+    int64_t first = 0, last = 0;
+    int st = ss_image_open(view.buf, (size_t)view.len, &img);
+    if (!st) st = ss_image_pair_range(&img, lo, hi, &first, &last);
+    PyBuffer_Release(&view);
+    if (st) return raise_status(st), NULL;
+    return Py_BuildValue("LL", (long long)first, (long long)last);
 }
 
 /* image_query(buffer, ra, dec, r, n, offsets, out): cones (n = 0) or the n
@@ -659,6 +676,7 @@ static PyMethodDef methods[] = {
     {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},
     {"image_open", py_image_open, METH_VARARGS, "image_open(buffer) -> (status, message, header or None)"},
     {"image_query", py_image_query, METH_VARARGS, "image_query(buffer, ra, dec, r, n, offsets, out) -> used"},
+    {"image_pairs", py_image_pairs, METH_VARARGS, "image_pairs(buffer, lo_deg, hi_deg) -> (first, last)"},
     {"crc32", py_crc32, METH_VARARGS, "crc32(buffer) -> CRC-32 of the core"},
     {"locate", py_locate, METH_VARARGS, "locate(level, ra, dec, out): cell ids into out"},
     {"cell_info", py_cell_info, METH_VARARGS, "cell_info(level, cells, code, bounds, vertices, area)"},

@@ -191,6 +191,11 @@ def parser():
     e.add_argument("--out", required=True, help="output file (c-header: PATH gives PATH.c and PATH.h)")
     e.add_argument("--level", type=int_in(1, 12), default=None,
                    help="mesh level of the image, 1-12 (default: chosen from the stars and the field)")
+    e.add_argument("--pairs", action="store_true",
+                   help="add the pair section (format version 2): every pair of stars up to the field's diagonal "
+                        "apart, by angle, with its k-vector, for a lost-in-space matcher")
+    e.add_argument("--pair-range", default=None, metavar="MIN,MAX",
+                   help="angles of the pair section, deg (default: 0 to the field's diagonal)")
     e.set_defaults(func=cmd_export)
 
     sm = sub.add_parser("simulate", help="star-sensor frames from the full source catalog, with their truth")

@@ -27,20 +27,46 @@ def cmd_export(args):
         check_output_file(out)
     if args.level is not None and not fmt.uses_level:
         raise StarsieveError(f"--level applies to the binary and c-header formats, not {args.format}")
+    if (args.pairs or args.pair_range) and not fmt.uses_level:
+        raise StarsieveError(f"--pairs applies to the binary and c-header formats, not {args.format}")
+    pair_range = _pair_range(args.pair_range) if args.pair_range else None
     build = open_run(args.dir, "build")
     cat, sensor = build.catalog, build.sensor
     level = args.level or auto_level(len(cat), sensor.circumscribed_radius_deg)
-    files = export_files(args.format, cat, sensor, build.provenance, name, level)
+    pairs = None
+    if args.pairs or pair_range:
+        pairs = pair_range or (0.0, sensor.diagonal_deg)
+    files = export_files(args.format, cat, sensor, build.provenance, name, level, pairs=pairs)
     write_files(out.parent if str(out.parent) else ".", files)
     for fname, data in files.items():
         print(f"wrote {out.parent / fname} ({len(data)} bytes)")
     if args.format == "binary":
-        per_star = (len(files[name]) - HEADER_SIZE - 4) / max(len(cat), 1)
+        data = files[name]
+        per_star = (len(data) - HEADER_SIZE - 4) / max(len(cat), 1)
         print(f"image: {len(cat)} stars, mesh level {level} ({8 * 4 ** (level - 1)} cells), 16-byte records + "
               f"8-byte ids; {per_star:.2f} bytes per star with the cell table")
+        if pairs is not None:
+            from ..io.export.image import decode_image
+
+            h, arrays = decode_image(data)
+            print(f"pair section: {len(arrays['pairs'])} pairs from {pairs[0]:g} to {pairs[1]:.4f} deg, "
+                  f"{len(arrays['kvector']) - 1} k-vector bins; image {len(data)} bytes ({len(data) / 1024:.0f} KiB)")
     elif args.format == "c-header":
         print(f"image: {len(cat)} stars, mesh level {level}")
     return 0
+
+
+def _pair_range(text):
+    import math
+
+    parts = text.split(",")
+    try:
+        lo, hi = (float(x) for x in parts)
+    except ValueError:
+        raise StarsieveError(f"--pair-range = {text!r} is not MIN,MAX in degrees (e.g. 0,21.1)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi <= 180.0):
+        raise StarsieveError(f"--pair-range = {text!r}: need 0 <= MIN < MAX <= 180")
+    return lo, hi
 
 
 def cmd_check_image(args):
@@ -72,12 +98,16 @@ def cmd_check_image(args):
     if status != 0:
         print(f"{p}: bad image: {message} (status {status})")
         return 1
-    per_star = (h["size"] - 164) / max(h["stars"], 1)  # all but the header and the CRC
-    print(f"{p}: good image, {h['size']} bytes ({per_star:.2f} bytes per star with cells and ids), CRC-32 ok")
+    per_star = (h["size"] - 164) / max(h["stars"], 1)  # all but the header and the CRC (of version 1)
+    print(f"{p}: good image, format version {h['version']}, {h['size']} bytes ({per_star:.2f} bytes per star with "
+          f"all its tables), CRC-32 ok")
     print(f"  stars {h['stars']}, mesh level {h['level']} ({h['cells']} cells), epoch {h['epoch_yr']:.2f}")
     print(f"  sensor {h['fov_x_deg']:g}x{h['fov_y_deg']:g} deg (radius {h['radius_deg']:.4f}), "
           f"V <= {h['mag_limit']:.2f}, min sep {h['min_sep_deg']:g} deg, N_B {h['stars_per_fov']}, "
           f"min stars {h['min_stars']}")
+    if h["version"] >= 2:
+        print(f"  pair section: {h['pairs']} pairs from {h['pair_min_deg']:g} to {h['pair_max_deg']:.4f} deg, "
+              f"{h['pair_bins']} k-vector bins")
     name = h["source_name"]
     name = name.decode("ascii", "backslashreplace") if isinstance(name, bytes) else name
     print(f"  source {name.encode('unicode_escape').decode('ascii') or '-'}, sha256 {h['source_sha256'].hex()}")

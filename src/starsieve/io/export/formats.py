@@ -170,8 +170,8 @@ def hip_main_bytes(catalog):
     return ("\n".join(lines) + ("\n" if lines else "")).encode("ascii")
 
 
-def _image(catalog, sensor, provenance, level):
-    return image_bytes(catalog, sensor, level, provenance.get("sha256", ""), provenance.get("name", ""))
+def _image(catalog, sensor, provenance, level, pairs=None):
+    return image_bytes(catalog, sensor, level, provenance.get("sha256", ""), provenance.get("name", ""), pairs=pairs)
 
 
 @dataclass(frozen=True)
@@ -189,9 +189,9 @@ FORMATS = {f.name: f for f in (
     ExportFormat("fits", lambda c, s, p, n, lv: {n: _fits(c, s, p)}, ("astropy", "fits"), "a FITS binary table"),
     ExportFormat("parquet", lambda c, s, p, n, lv: {n: _parquet(c, s, p)}, ("pyarrow", "parquet"),
                  "a Parquet table with the sensor in its metadata"),
-    ExportFormat("binary", lambda c, s, p, n, lv: {n: _image(c, s, p, lv)}, (),
+    ExportFormat("binary", lambda c, s, p, n, lv, pairs=None: {n: _image(c, s, p, lv, pairs)}, (),
                  "the on-board image (docs/image_format.md)", uses_level=True),
-    ExportFormat("c-header", lambda c, s, p, n, lv: c_header_files(_image(c, s, p, lv), n), (),
+    ExportFormat("c-header", lambda c, s, p, n, lv, pairs=None: c_header_files(_image(c, s, p, lv, pairs), n), (),
                  "the image as PATH.c and PATH.h", uses_level=True),
     ExportFormat("gdr3", lambda c, s, p, n, lv: {n: gdr3_bytes(c)}, (),
                  "the GDR3 star file tetra3rs's SolverDatabase.generate_from_gaia reads"),
@@ -200,12 +200,19 @@ FORMATS = {f.name: f for f in (
 )}
 
 
-def export_files(fmt, catalog, sensor, provenance, name, level):
-    """``{file name: bytes}`` for one format; ``name`` is the output file name (stem for c-header)."""
+def export_files(fmt, catalog, sensor, provenance, name, level, pairs=None):
+    """``{file name: bytes}`` for one format; ``name`` is the output file name (stem for c-header).
+
+    ``pairs`` = (d_min_deg, d_max_deg) adds the pair section to a binary or
+    c-header image (format version 2)."""
     try:
         f = FORMATS[fmt]
     except KeyError:
         raise StarsieveError(f"format = {fmt!r} is not one of {', '.join(FORMATS)}") from None
+    if pairs is not None:
+        if not f.uses_level:
+            raise StarsieveError(f"--pairs applies to the binary and c-header formats, not {fmt}")
+        return f.write(catalog, sensor, provenance, name, level, pairs=pairs)
     return f.write(catalog, sensor, provenance, name, level)
 
 

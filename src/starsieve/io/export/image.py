@@ -15,17 +15,23 @@ import numpy as np
 from ... import _core
 from ...errors import StarsieveError
 
-__all__ = ["MAGIC", "VERSION", "HEADER_SIZE", "RECORD_SIZE", "VECTOR_SCALE", "image_bytes", "decode_image",
-           "check_image", "image_queries"]
+__all__ = ["MAGIC", "VERSION", "HEADER_SIZE", "HEADER_SIZE_V2", "RECORD_SIZE", "VECTOR_SCALE", "KEY_SCALE",
+           "image_bytes", "decode_image", "check_image", "image_queries", "pair_section_bytes"]
 
 MAGIC = b"SSNAVIMG"
-VERSION = 1
+VERSION = 1  # without a pair section; VERSION_PAIRS with one
+VERSION_PAIRS = 2
 HEADER_SIZE = 160
+HEADER_SIZE_V2 = 224
+KEY_SCALE = 2 ** 60  # a pair's key: the exact integer dot product of its two records' 2^30-scaled vectors
+PAIRS_PER_BIN = 16  # the k-vector's bins hold this many pairs on average
 RECORD_SIZE = 16
 VECTOR_SCALE = 2 ** 30
 _HEADER = struct.Struct("<8sHHIIIIHHIIII d fffff HH 32s 32s 16x")
 _RECORD = np.dtype([("x", "<i4"), ("y", "<i4"), ("z", "<i4"), ("mag_milli", "<i2"), ("flags", "<u2")])
+_PAIR_HEADER = struct.Struct("<IIHHII ff I qqq 8x")
 assert _HEADER.size == HEADER_SIZE and _RECORD.itemsize == RECORD_SIZE
+assert HEADER_SIZE + _PAIR_HEADER.size == HEADER_SIZE_V2
 
 
 def _align8(n):
@@ -38,13 +44,57 @@ def _ascii_name(name):
     return raw.ljust(32, b"\0")
 
 
-def image_bytes(catalog, sensor, level, source_sha256="", source_name=""):
+def _pairs(q, d_min_deg, d_max_deg):
+    """(i, j, key, key_min, key_max) of every record pair with angle in [d_min, d_max], by key descending
+    (angle ascending), ties by (i, j); keys are the exact int64 dot products of the records."""
+    from scipy.spatial import cKDTree
+
+    from ...sky.geometry import chord_for_angle
+
+    key_min = int(np.floor(np.cos(np.radians(d_max_deg)) * KEY_SCALE))
+    key_max = int(np.ceil(np.cos(np.radians(d_min_deg)) * KEY_SCALE))
+    v = q / VECTOR_SCALE
+    pairs = cKDTree(v).query_pairs(chord_for_angle(min(d_max_deg * 1.001 + 1e-6, 180.0)), output_type="ndarray")
+    pairs = np.sort(pairs, axis=1).astype(np.int64) if len(pairs) else np.zeros((0, 2), np.int64)
+    key = (q[pairs[:, 0]] * q[pairs[:, 1]]).sum(axis=1)  # < 3 * 2^60: exact in int64
+    keep = (key >= key_min) & (key <= key_max)
+    i, j, key = pairs[keep, 0], pairs[keep, 1], key[keep]
+    order = np.lexsort((j, i, -key))
+    return i[order], j[order], key[order], key_min, key_max
+
+
+def pair_section_bytes(q, n, d_min_deg, d_max_deg, offset):
+    """(header fields, table bytes) of the pair section for records ``q`` (int, n x 3), its tables
+    starting at ``offset`` (8-aligned): pairs (u16 i, u16 j when n <= 65536, else u32) then the k-vector."""
+    i, j, key, key_min, key_max = _pairs(q, d_min_deg, d_max_deg)
+    n_pairs = int(i.size)
+    bins = max(1, n_pairs // PAIRS_PER_BIN)
+    width = max(1, -(-(key_max - key_min + 1) // bins))  # ceil: bins * width covers every key
+    bins = (key_max - key_min) // width + 1
+    rec = 4 if n <= 65536 else 8
+    table = np.empty((n_pairs, 2), "<u2" if rec == 4 else "<u4")
+    table[:, 0], table[:, 1] = i, j
+    bin_of = (key_max - key) // width
+    kvec = np.searchsorted(bin_of, np.arange(bins + 1), side="left").astype("<u4")
+    off_k = _align8(offset + rec * n_pairs)
+    body = bytearray(off_k - offset + 4 * (bins + 1))
+    body[:rec * n_pairs] = table.tobytes()
+    body[off_k - offset:] = kvec.tobytes()
+    fields = _PAIR_HEADER.pack(offset, n_pairs, rec, 0, off_k, bins, d_min_deg, d_max_deg, 0, key_min, key_max,
+                               width)
+    return fields, bytes(body)
+
+
+def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=None):
     """The image of a navigation catalog for ``sensor`` on the mesh at ``level``.
 
     Positions are those of ``catalog`` (already at its epoch); each unit
     vector is stored as int32 components scaled by 2^30 (0.2 mas), the
     magnitude in millimagnitudes, the catalog id in a table of its own.
     Records are grouped by cell and sorted by (V, id) inside a cell.
+    ``pairs`` = (d_min_deg, d_max_deg) writes format version 2 with the pair
+    section: every pair of records that far apart, by angle, with its
+    k-vector; None writes version 1.
     """
     n = len(catalog)
     xyz = catalog.unit_vectors()
@@ -63,18 +113,33 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name=""):
     n_cells = 8 * 4 ** (level - 1)
     start = np.zeros(n_cells + 1, "<u4")
     np.cumsum(np.bincount(cells, minlength=n_cells), out=start[1:])
-    off_cells = HEADER_SIZE
+    head = HEADER_SIZE if pairs is None else HEADER_SIZE_V2
+    off_cells = head
     off_stars = _align8(off_cells + 4 * (n_cells + 1))
     off_ids = _align8(off_stars + RECORD_SIZE * n)
     size = off_ids + 8 * n + 4
+    section = b""
+    if pairs is not None:
+        d_min, d_max = (float(x) for x in pairs)
+        if not (0.0 <= d_min < d_max <= 180.0):
+            raise StarsieveError(f"pairs = ({d_min}, {d_max}): need 0 <= d_min < d_max <= 180 deg")
+        pair_fields, section = pair_section_bytes(q[order], n, d_min, d_max, _align8(off_ids + 8 * n))
+        size = _align8(off_ids + 8 * n) + len(section) + 4
+    if size >= 1 << 32:
+        raise StarsieveError(f"the image would take {size} bytes, more than its u32 size field can say")
     digest = bytes.fromhex(source_sha256) if source_sha256 else b""
-    header = _HEADER.pack(MAGIC, VERSION, 0xFEFF, HEADER_SIZE, size, n, n_cells, level, RECORD_SIZE, off_cells,
+    version = VERSION if pairs is None else VERSION_PAIRS
+    header = _HEADER.pack(MAGIC, version, 0xFEFF, head, size, n, n_cells, level, RECORD_SIZE, off_cells,
                           off_stars, off_ids, 0, float(catalog.epoch_yr), sensor.fov_x_deg, sensor.fov_y_deg,
                           sensor.mag_limit, sensor.min_sep_deg, sensor.circumscribed_radius_deg,
                           sensor.stars_per_fov, sensor.min_stars, digest.ljust(32, b"\0")[:32],
                           _ascii_name(source_name))
     body = bytearray(size - 4)
     body[:HEADER_SIZE] = header
+    if pairs is not None:
+        body[HEADER_SIZE:HEADER_SIZE_V2] = pair_fields
+        at = _align8(off_ids + 8 * n)
+        body[at:at + len(section)] = section
     body[off_cells:off_cells + 4 * (n_cells + 1)] = start.tobytes()
     body[off_stars:off_stars + RECORD_SIZE * n] = rec.tobytes()
     body[off_ids:off_ids + 8 * n] = catalog.id[order].astype("<u8").tobytes()
@@ -106,6 +171,12 @@ def decode_image(data):
         "flags": rec["flags"].astype(np.int64),
         "id": np.frombuffer(data, "<u8", n, off_ids).astype(np.int64),
     }
+    if f[1] == VERSION_PAIRS:
+        p = _PAIR_HEADER.unpack_from(data, HEADER_SIZE)
+        off_pairs, n_pairs, rec_size, off_k, bins = p[0], p[1], p[2], p[4], p[5]
+        table = np.frombuffer(data, "<u2" if rec_size == 4 else "<u4", 2 * n_pairs, off_pairs).reshape(-1, 2)
+        arrays["pairs"] = table.astype(np.int64)
+        arrays["kvector"] = np.frombuffer(data, "<u4", bins + 1, off_k).astype(np.int64)
     header = dict(header, source_sha256=header["source_sha256"].hex(),
                   source_name=header["source_name"].decode("ascii", "backslashreplace"),
                   bytes_per_star=round((len(data) - HEADER_SIZE - 4) / max(n, 1), 2))
