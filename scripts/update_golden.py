@@ -1,4 +1,5 @@
-"""Regenerate tests/golden/default_build.json: the default build of the embedded catalog.
+"""Regenerate tests/golden/default_build.json (the default build of the embedded catalog) and the
+quick partition table of seed 0 that ships with the package (src/starsieve/data/partitions_seed0.json).
 
 Run only when a change of results is intended, and say why in the commit:
     python scripts/update_golden.py
@@ -11,8 +12,11 @@ import tempfile
 from pathlib import Path
 
 from starsieve.cli import main
+from starsieve.evaluation.record import SHIPPED_PARTITIONS, partition_table
 
-GOLDEN = Path(__file__).resolve().parents[1] / "tests" / "golden" / "default_build.json"
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "golden" / "default_build.json"
+(ROOT / "src" / "starsieve" / "data" / SHIPPED_PARTITIONS).write_text(partition_table(0))
 
 with tempfile.TemporaryDirectory() as tmp:
     out = Path(tmp) / "out"

@@ -70,3 +70,12 @@ def test_the_package_doctest_runs():
     import starsieve
 
     assert doctest.testmod(starsieve).failed == 0
+
+
+def test_the_shipped_partition_table_is_the_computed_one():
+    from importlib.resources import files
+
+    from starsieve.evaluation.record import SHIPPED_PARTITIONS, partition_table
+
+    shipped = files("starsieve.data").joinpath(SHIPPED_PARTITIONS).read_text()
+    assert json.loads(shipped) == json.loads(partition_table(0))  # regenerate with scripts/update_golden.py

@@ -25,6 +25,7 @@ __all__ = ["versions", "catalog_statistics", "build_record", "stats_boresights",
 BORESIGHTS_SHOWN = 5000  # of the build's boresights, kept for the map of seed 000 fig. 2
 PARTITION_LEVELS = (3, 4, 5)
 PARTITION_FIELDS = 500  # random fields of the quick partition table (``starsieve mesh compare`` gives the full one)
+SHIPPED_PARTITIONS = "partitions_seed0.json"
 
 
 def versions():
@@ -81,13 +82,26 @@ def sensor_record(sensor):
             "stars_per_fov": sensor.stars_per_fov, "min_stars": sensor.min_stars}
 
 
-@functools.lru_cache(maxsize=4)
-def _partitions(seed):
-    """The quick partition table: it depends on the seed alone, so one process computes it once a seed."""
+def partition_table(seed):
+    """The quick partition table of a build (JSON text), computed."""
     from ..sky.mesh_compare import compare_partitions
 
     return json.dumps(compare_partitions(levels=list(PARTITION_LEVELS), boresights=PARTITION_FIELDS, seed=seed,
                                          with_healpix=False))
+
+
+@functools.lru_cache(maxsize=4)
+def _partitions(seed):
+    """The quick partition table: it depends on the seed alone, so one process computes it once a seed, and
+    the default seed's ships with the package (``data/partitions_seed0.json``, written by
+    ``scripts/update_golden.py`` and checked against :func:`partition_table` by the tests)."""
+    if seed == 0:
+        from importlib.resources import files
+
+        shipped = files("starsieve.data").joinpath(SHIPPED_PARTITIONS)
+        if shipped.is_file():
+            return shipped.read_text()
+    return partition_table(seed)
 
 
 def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None, certify=False):
