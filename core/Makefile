@@ -12,7 +12,7 @@ ifeq ($(SAN),1)
   LDFLAGS += -fsanitize=address,undefined
 endif
 BUILD ?= build
-SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_image.c src/ss_status.c
+SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_identify.c src/ss_image.c src/ss_status.c
 OBJ = $(SRC:src/%.c=$(BUILD)/%.o)
 
 all: test
@@ -30,9 +30,12 @@ $(BUILD)/t_starsieve: tests/t_starsieve.c $(BUILD)/libstarsieve.a
 test: $(BUILD)/t_starsieve
 	./$(BUILD)/t_starsieve
 
-examples: $(BUILD)/query_image
+examples: $(BUILD)/query_image $(BUILD)/identify
 
 $(BUILD)/query_image: examples/query_image.c $(BUILD)/libstarsieve.a
+	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
+
+$(BUILD)/identify: examples/identify.c $(BUILD)/libstarsieve.a
 	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
 
 # the fuzz target and its replay read images with the CRC check off, so that
@@ -42,10 +45,16 @@ $(BUILD)/replay: fuzz/replay.c fuzz/fuzz_image.c $(SRC) include/starsieve.h src/
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) $(FUZZ_DEFS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_image.c $(SRC) -lm $(LDFLAGS) -o $@
 
-replay: $(BUILD)/replay
+$(BUILD)/replay_identify: fuzz/replay.c fuzz/fuzz_identify.c $(SRC) include/starsieve.h src/ss_mesh_internal.h
+	@mkdir -p $(BUILD)
+	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_identify.c $(SRC) -lm $(LDFLAGS) -o $@
+
+replay: $(BUILD)/replay $(BUILD)/replay_identify
 	./$(BUILD)/replay fuzz/corpus/*
+	./$(BUILD)/replay_identify fuzz/corpus_identify/*
 
 FUZZ_SECONDS ?= 60
+FUZZ_IDENTIFY_SECONDS ?= 30
 FUZZ_BUILD = build-fuzz
 fuzz:
 	@mkdir -p $(FUZZ_BUILD)/corpus
@@ -53,6 +62,11 @@ fuzz:
 	    fuzz/fuzz_image.c $(SRC) -lm -o $(FUZZ_BUILD)/fuzz_image
 	./$(FUZZ_BUILD)/fuzz_image -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=1024 \
 	    $(FUZZ_BUILD)/corpus fuzz/corpus
+	@mkdir -p $(FUZZ_BUILD)/corpus_identify
+	clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude -Isrc \
+	    fuzz/fuzz_identify.c $(SRC) -lm -o $(FUZZ_BUILD)/fuzz_identify
+	./$(FUZZ_BUILD)/fuzz_identify -max_total_time=$(FUZZ_IDENTIFY_SECONDS) -timeout=10 -rss_limit_mb=1024 \
+	    -max_len=16512 $(FUZZ_BUILD)/corpus_identify fuzz/corpus_identify
 
 clean:
 	rm -rf $(BUILD) $(FUZZ_BUILD)

@@ -3,6 +3,8 @@
 
     python scripts/make_fuzz_corpus.py
 
+And the matcher's (core/fuzz/corpus_identify): frames of those stars and awkward centroids.
+
 Small valid images from the embedded catalog's brightest stars at levels 1,
 2 and 3 (format version 1, and version 2 with its pair section), and a few
 broken ones (truncated, wrong magic, empty), so the fuzzer starts from inputs
@@ -18,6 +20,31 @@ import starsieve
 from starsieve.io.export.image import image_bytes
 
 OUT = Path(__file__).resolve().parents[1] / "core" / "fuzz" / "corpus"
+OUT_IDENTIFY = OUT.parent / "corpus_identify"
+
+
+def identify_corpus(bright, sensor):
+    """Centroid files for the matcher's fuzz target (16 bytes a centroid: x, y as little-endian doubles):
+    frames of the 150 brightest stars at a few attitudes (solvable), and the awkward cases."""
+    import numpy as np
+
+    from starsieve.identify.camera import Camera, attitude_matrix
+
+    cam = Camera()
+    xyz = bright.unit_vectors()
+    out = {}
+    for k, (ra, dec, roll) in enumerate(((83.8, -1.2, 30.0), (187.0, -60.0, 200.0), (247.0, -26.0, 95.0))):
+        d = xyz @ attitude_matrix(ra, dec, roll).T
+        x, y, on = cam.project(d)
+        order = np.argsort(bright.vmag[on], kind="stable")
+        out[f"frame_{k}.bin"] = np.stack([x[on][order], y[on][order]], axis=1).astype("<f8").tobytes()
+    rng = np.random.default_rng(0)
+    out["nan.bin"] = np.array([[np.nan, 0.0], [1.0, np.inf], [3.0, 4.0], [5.0, 6.0]], "<f8").tobytes()
+    out["duplicates.bin"] = np.tile([[10.0, 20.0]], (12, 1)).astype("<f8").tobytes()
+    out["collinear.bin"] = np.stack([np.linspace(-500, 500, 20), np.zeros(20)], axis=1).astype("<f8").tobytes()
+    out["thousand.bin"] = rng.uniform(-512, 512, (1000, 2)).astype("<f8").tobytes()
+    out["empty.bin"] = b""
+    return out
 
 
 def main():
@@ -39,6 +66,10 @@ def main():
     for name, data in files.items():
         (OUT / name).write_bytes(data)
         print(f"{OUT / name}: {len(data)} bytes")
+    OUT_IDENTIFY.mkdir(parents=True, exist_ok=True)
+    for name, data in identify_corpus(cat.take(slice(0, 150)), sensor).items():
+        (OUT_IDENTIFY / name).write_bytes(data)
+        print(f"{OUT_IDENTIFY / name}: {len(data)} bytes")
     return 0
 
 

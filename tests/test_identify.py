@@ -291,3 +291,57 @@ def test_identify_ranks_a_build_directory_beside_the_methods(built, tmp_path):
     assert rows[1]["stars"] == len(starsieve.open_run(out_dir, "build").catalog)
     code, _, err = cli("identify", "--frames", "5", "--build", out_dir, "--epoch", "2016", "--out", tmp_path / "y")
     assert code == 2 and "its catalog is at epoch 2000, the frames at 2016" in err
+
+
+@pytest.fixture(scope="module")
+def paper_and_frames(embedded_j2000):
+    nav = starsieve.screen(embedded_j2000, starsieve.Sensor(), samples=20_000).catalog
+    frames = simulate_frames(embedded_j2000, Camera(), Detection(), 400, seed=3)
+    return nav, frames
+
+
+def test_the_c_engine_identifies_as_the_python_matcher(paper_and_frames):
+    from starsieve.identify.attitude import rotation_angle_deg
+
+    nav, frames = paper_and_frames
+    py = Solver(nav, Camera(), "builtin").solve_frames(frames)
+    c = Solver(nav, Camera(), "builtin", engine="c").solve_frames(frames)
+    assert sum(r["solved"] for r in c) > 390
+    for a, b in zip(py, c):
+        assert a["solved"] == b["solved"]
+        assert np.array_equal(a["ids"], b["ids"])  # the same stars for the same centroids
+        if a["solved"]:
+            assert rotation_angle_deg(a["R"], b["R"]) * 3600.0 < 1.0  # the same attitude, within 1 arcsec
+
+
+def test_the_c_engine_takes_centroids_in_any_order_and_refuses_bad_ones(paper_and_frames):
+    nav, frames = paper_and_frames
+    s = Solver(nav, Camera(), "builtin", engine="c")
+    lo, hi = int(frames.offsets[0]), int(frames.offsets[1])
+    x, y, m = frames.x[lo:hi], frames.y[lo:hi], frames.mag[lo:hi]
+    want = s.solve(x, y, m)
+    perm = np.random.default_rng(1).permutation(x.size)
+    got = s.solve(x[perm], y[perm], m[perm])
+    assert got["solved"] == want["solved"] and np.array_equal(got["ids"], want["ids"][perm])
+    assert not s.solve(x[:3], y[:3], m[:3])["solved"]
+    line = np.linspace(-400, 400, 12)  # collinear and duplicated centroids: an answer, never a crash
+    assert not s.solve(line, line * 0.0, np.arange(12.0))["solved"]
+    assert not s.solve(np.zeros(8), np.zeros(8), np.arange(8.0))["solved"]
+    many = np.random.default_rng(2)
+    r = s.solve(many.uniform(-512, 512, 1000), many.uniform(-512, 512, 1000), np.arange(1000.0))
+    assert r["ids"].size == 1000
+    with pytest.raises(starsieve.StarsieveError, match="finite"):
+        s.solve(np.array([np.nan, 0, 1, 2.0]), np.zeros(4), np.arange(4.0))
+    with pytest.raises(starsieve.StarsieveError, match="only the built-in matcher has a C engine"):
+        Solver(nav, Camera(), "tetra3rs", engine="c")
+    with pytest.raises(starsieve.StarsieveError, match="engine = 'rust'"):
+        Solver(nav, Camera(), "builtin", engine="rust")
+
+
+def test_solve_cli_with_the_c_engine(built, tmp_path):
+    out_dir, _ = built
+    frames = tmp_path / "f.csv"
+    assert cli("simulate", out_dir, "--frames", "40", "--out", frames)[0] == 0
+    code, text, err = cli("solve", out_dir, "--centroids", frames, "--engine", "c", "--show", "0")
+    assert code == 0, err
+    assert "builtin: " in text and "available" in text

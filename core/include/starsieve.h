@@ -452,6 +452,57 @@ int ss_image_pair_range(const ss_image *img, double lo_deg, double hi_deg, int64
  */
 int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, double *cos_angle);
 
+/* ---- lost-in-space identification (on a version-2 image) ------------------- */
+
+#define SS_LIS_MAX_PATTERN (24)    /* centroids a pattern may draw on */
+#define SS_LIS_MAX_CENTROIDS (512) /* centroids a frame may hold */
+
+/* The sensor and the search: ss_lis_defaults fills the search's defaults (the Python matcher's). */
+typedef struct {
+    double focal_px;            /* pinhole focal length, pixels */
+    int width_px, height_px;    /* detector; pixel origin at its centre, x right, y down */
+    double centroid_noise_px;   /* per axis, sigma */
+    double tolerance_px;        /* a pair's angle error, pixels (0: max(1.5, 4 sigma)) */
+    double match_radius_px;     /* 0: max(3, 8 sigma) */
+    double rms_limit_px;        /* 0: max(1, 2.5 sigma) */
+    double focal_tolerance[2];  /* relative focal error of each pass */
+    int n_passes;               /* 1 or 2 */
+    int pattern_stars;          /* brightest centroids of the patterns, 3 .. SS_LIS_MAX_PATTERN */
+    int deep_pattern_stars;     /* a last pass over this many (if more than pattern_stars) */
+    int max_triads, max_pyramids; /* the work bound of a pass (a fifth in a quick pass) */
+    double max_false_probability;
+} ss_lis_params;
+
+typedef struct {
+    int solved;
+    double R[9];                /* ICRS to camera, row-major (its third row: the boresight) */
+    double focal_px;            /* as fitted */
+    int64_t matches;            /* centroids matched (of the best solution, if unsolved) */
+    double false_probability;   /* the accepted (or best) solution's false-match bound */
+    int64_t triads, pyramids;   /* work done */
+} ss_lis_result;
+
+void ss_lis_defaults(ss_lis_params *params);
+
+/*
+ * ss_lis_work_size: int64 entries of work a frame may need: C(N, 2) windows
+ *   of the widest angle window's pairs (4 entries a pair), N the larger
+ *   pattern size, plus the projections and match candidates (fixed).
+ */
+int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
+
+/*
+ * ss_identify_lis: identify one frame from its centroids (pixels, brightest first).
+ *   Returned: record[n] (the image record matched to each centroid, -1 if none), *result
+ *   Status:   SS_OK (solved or not: result->solved), SS_EDOMAIN (no pair section, n above
+ *             SS_LIS_MAX_CENTROIDS, a non-finite centroid, a bad parameter), SS_ETRUNC (work
+ *             too small: see ss_lis_work_size), SS_ENULL
+ *   Notes:    No allocation; bounded work (max_triads, max_pyramids), so the outcome is the
+ *             same on every machine. Not reentrant (one frame at a time).
+ */
+int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n, const double *x_px,
+                    const double *y_px, int64_t *record, ss_lis_result *result, int64_t *work, int64_t work_size);
+
 #ifdef __cplusplus
 }
 #endif

@@ -930,6 +930,81 @@ static void t_image_pairs(void)
     viv(ss_image_pair_range(&v1, 1.0, 2.0, &first, &last), SS_EDOMAIN, "no pair section in version 1");
 }
 
+static void t_identify_lis(void)
+{
+    /* a frame of the image's own stars (fuzz/corpus_identify/frame_0.bin: boresight RA 83.8, Dec -1.2,
+     * roll 30, f = 3889 px for 15 deg across 1024 px) is solved, every centroid matched; bad input gets
+     * its status, never a crash */
+    static unsigned char img[1 << 16], frame[1 << 14];
+    FILE *f = fopen("fuzz/corpus/valid_l3_150_pairs.img", "rb");
+    size_t n = f ? fread(img, 1, sizeof img, f) : 0;
+    if (f) fclose(f);
+    f = fopen("fuzz/corpus_identify/frame_0.bin", "rb");
+    size_t nf = f ? fread(frame, 1, sizeof frame, f) : 0;
+    if (f) fclose(f);
+    ss_image im;
+    viv(ss_image_open(img, n, &im), SS_OK, "the matcher's image");
+    int64_t nc = (int64_t)(nf / 16);
+    static double x[SS_LIS_MAX_CENTROIDS + 1], y[SS_LIS_MAX_CENTROIDS + 1];
+    for (int64_t k = 0; k < nc; k++) {
+        memcpy(&x[k], frame + 16 * k, 8);
+        memcpy(&y[k], frame + 16 * k + 8, 8);
+    }
+    viv(nc >= 6, 1, "the frame holds 6 or more centroids");
+    ss_lis_params p;
+    ss_lis_defaults(&p);
+    p.width_px = p.height_px = 1024;
+    p.focal_px = 512.0 / tan(7.5 * SS_DEG2RAD);
+    int64_t ws = ss_lis_work_size(&im, &p);
+    static int64_t work[4000000], record[SS_LIS_MAX_CENTROIDS + 1];
+    viv(ws > 0 && ws <= 4000000, 1, "work size");
+    ss_lis_result r;
+    viv(ss_identify_lis(&im, &p, nc, x, y, record, &r, work, ws), SS_OK, "identify");
+    viv(r.solved, 1, "solved");
+    viv(r.matches, nc, "every centroid matched");
+    double ra = atan2(r.R[7], r.R[6]) * SS_RAD2DEG, dec = asin(r.R[8]) * SS_RAD2DEG;
+    vvd(ra, 83.8, 1e-5, "boresight RA");
+    vvd(dec, -1.2, 1e-5, "boresight Dec");
+    int matched = 1;
+    for (int64_t k = 0; k < nc; k++) { /* each centroid's record projects onto it */
+        double v[3];
+        if (record[k] < 0) {
+            matched = 0;
+            continue;
+        }
+        ss_image_star(&im, record[k], NULL, v, NULL, NULL);
+        double cx = r.R[0] * v[0] + r.R[1] * v[1] + r.R[2] * v[2], cy = r.R[3] * v[0] + r.R[4] * v[1] + r.R[5] * v[2];
+        double cz = r.R[6] * v[0] + r.R[7] * v[1] + r.R[8] * v[2];
+        matched &= fabs(r.focal_px * cx / cz - x[k]) < 0.01 && fabs(r.focal_px * cy / cz - y[k]) < 0.01;
+    }
+    viv(matched, 1, "each centroid's record projects onto it");
+    /* the same frame with its brightest three only: not solvable, not an error */
+    viv(ss_identify_lis(&im, &p, 3, x, y, record, &r, work, ws), SS_OK, "3 centroids");
+    viv(r.solved, 0, "3 centroids: unsolved");
+    viv(record[0], -1, "no record for an unsolved frame");
+    double keep = x[1];
+    x[1] = NAN;
+    viv(ss_identify_lis(&im, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "NaN centroid");
+    x[1] = keep;
+    viv(ss_identify_lis(&im, &p, SS_LIS_MAX_CENTROIDS + 1, x, y, record, &r, work, ws), SS_EDOMAIN,
+        "more centroids than the bound");
+    viv(ss_identify_lis(&im, &p, nc, x, y, record, &r, work, 100), SS_ETRUNC, "work too small");
+    ss_lis_params bad = p;
+    bad.focal_px = -1.0;
+    viv(ss_identify_lis(&im, &bad, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "negative focal length");
+    bad = p;
+    bad.pattern_stars = SS_LIS_MAX_PATTERN + 1;
+    viv(ss_identify_lis(&im, &bad, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "pattern too large");
+    viv(ss_identify_lis(NULL, &p, nc, x, y, record, &r, work, ws), SS_ENULL, "NULL image");
+    static unsigned char img1[1 << 16];
+    f = fopen("fuzz/corpus/valid_l3_150.img", "rb");
+    size_t n1 = f ? fread(img1, 1, sizeof img1, f) : 0;
+    if (f) fclose(f);
+    ss_image v1;
+    viv(ss_image_open(img1, n1, &v1), SS_OK, "version 1");
+    viv(ss_identify_lis(&v1, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "no pair section");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -948,6 +1023,7 @@ int main(void)
     t_ss_exact_union();
     t_image();
     t_image_pairs();
+    t_identify_lis();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

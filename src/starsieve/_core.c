@@ -549,6 +549,102 @@ static PyObject *py_exact_union(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* ---- an opened image kept for many calls (the matcher's database) ---- */
+
+typedef struct {
+    ss_image img;
+    PyObject *owner; /* the bytes the image points into */
+} image_handle;
+
+static void handle_free(PyObject *cap)
+{
+    image_handle *h = (image_handle *)PyCapsule_GetPointer(cap, "starsieve.image");
+    if (!h) return;
+    Py_XDECREF(h->owner);
+    PyMem_Free(h);
+}
+
+/* image_handle(bytes) -> capsule: the image validated once */
+static PyObject *py_image_handle(PyObject *self, PyObject *args)
+{
+    PyObject *bytes;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!", &PyBytes_Type, &bytes)) return NULL;
+    image_handle *h = PyMem_Malloc(sizeof *h);
+    if (!h) return PyErr_NoMemory();
+    int st = ss_image_open(PyBytes_AS_STRING(bytes), (size_t)PyBytes_GET_SIZE(bytes), &h->img);
+    if (st) {
+        PyMem_Free(h);
+        return raise_status(st), NULL;
+    }
+    Py_INCREF(bytes);
+    h->owner = bytes;
+    PyObject *cap = PyCapsule_New(h, "starsieve.image", handle_free);
+    if (!cap) {
+        Py_DECREF(bytes);
+        PyMem_Free(h);
+    }
+    return cap;
+}
+
+static const ss_image *handle_image(PyObject *cap)
+{
+    image_handle *h = (image_handle *)PyCapsule_GetPointer(cap, "starsieve.image");
+    return h ? &h->img : NULL;
+}
+
+/* lis_params(...) is a tuple: (focal, width, height, sigma, tol_px, match_px, rms_px, ftol0, ftol1, n_passes,
+ * pattern, deep, max_triads, max_pyramids, max_false) */
+static int parse_lis(PyObject *t, ss_lis_params *p)
+{
+    ss_lis_defaults(p);
+    return PyArg_ParseTuple(t, "diiddddddiiiiid", &p->focal_px, &p->width_px, &p->height_px, &p->centroid_noise_px,
+                            &p->tolerance_px, &p->match_radius_px, &p->rms_limit_px, &p->focal_tolerance[0],
+                            &p->focal_tolerance[1], &p->n_passes, &p->pattern_stars, &p->deep_pattern_stars,
+                            &p->max_triads, &p->max_pyramids, &p->max_false_probability)
+               ? 0
+               : -1;
+}
+
+/* lis_work_size(handle, params) -> int */
+static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
+{
+    PyObject *cap, *pt;
+    ss_lis_params p;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO!", &cap, &PyTuple_Type, &pt)) return NULL;
+    const ss_image *img = handle_image(cap);
+    if (!img || parse_lis(pt, &p)) return NULL;
+    return PyLong_FromLongLong((long long)ss_lis_work_size(img, &p));
+}
+
+/* identify_lis(handle, params, x, y, record, work) -> (solved, R tuple, focal, matches, p_false, triads, pyramids) */
+static PyObject *py_identify_lis(PyObject *self, PyObject *args)
+{
+    PyObject *cap, *pt;
+    PyArrayObject *x, *y, *rec, *work;
+    ss_lis_params p;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO!O!O!O!O!", &cap, &PyTuple_Type, &pt, &PyArray_Type, &x, &PyArray_Type, &y,
+                          &PyArray_Type, &rec, &PyArray_Type, &work))
+        return NULL;
+    const ss_image *img = handle_image(cap);
+    if (!img || parse_lis(pt, &p)) return NULL;
+    npy_intp n = PyArray_SIZE(x);
+    if (check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") || check(rec, NPY_INT64, n, 1, "record") ||
+        check(work, NPY_INT64, -1, 1, "work"))
+        return NULL;
+    ss_lis_result r;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_identify_lis(img, &p, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return Py_BuildValue("i(ddddddddd)dLdLL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
+                         r.R[7], r.R[8], r.focal_px, (long long)r.matches, r.false_probability, (long long)r.triads,
+                         (long long)r.pyramids);
+}
+
 static PyObject *py_locate_vec(PyObject *self, PyObject *args)
 {
     int level;
@@ -673,6 +769,10 @@ static PyMethodDef methods[] = {
     {"cellcap_cone", py_cellcap_cone, METH_VARARGS, "cellcap_cone(table, ra, dec, r, sorted, offsets, out) -> done"},
     {"exact_union", py_exact_union, METH_VARARGS,
      "exact_union(index, xyz, rank, r, n_best, only, first, count, work, chosen)"},
+    {"image_handle", py_image_handle, METH_VARARGS, "image_handle(bytes) -> an opened image"},
+    {"lis_work_size", py_lis_work_size, METH_VARARGS, "lis_work_size(handle, params) -> int64 entries"},
+    {"identify_lis", py_identify_lis, METH_VARARGS,
+     "identify_lis(handle, params, x, y, record, work) -> (solved, R, focal, matches, p_false, triads, pyramids)"},
     {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},
     {"image_open", py_image_open, METH_VARARGS, "image_open(buffer) -> (status, message, header or None)"},
     {"image_query", py_image_query, METH_VARARGS, "image_query(buffer, ra, dec, r, n, offsets, out) -> used"},

@@ -218,6 +218,8 @@ def parser():
                                                                                "or cedar")
     so.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
                     help="expected centroid noise, pixels: the built-in matcher's tolerances (default 0.3)")
+    so.add_argument("--engine", default="python", choices=("python", "c"),
+                    help="the built-in matcher's engine: python (the reference, default) or c (the C core)")
     so.add_argument("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
                     help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7, "
                          "builtin.pattern_stars=14")

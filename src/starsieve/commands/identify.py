@@ -94,7 +94,7 @@ def cmd_solve(args):
 
     opts = {"centroid_noise_px": args.centroid_noise} if args.solver == "builtin" else {}
     opts.update(parse_solver_options(args.solver_option).get(args.solver, {}))
-    solver = Solver(build.catalog, camera, args.solver, **opts)
+    solver = Solver(build.catalog, camera, args.solver, engine=args.engine, **opts)
     with Progress() as progress:
         results = solver.solve_frames(cent, progress)
     frames = []

@@ -60,7 +60,13 @@ def _result(solved, R, ids, seconds, matches=0, reason=""):
 
 
 class _Builtin:
-    def __init__(self, catalog, camera, **options):
+    def __init__(self, catalog, camera, engine="python", **options):
+        if engine == "c":
+            self.m = _CMatcher(catalog, camera, **options)
+            self.database_bytes = self.m.database_bytes
+            return
+        if engine != "python":
+            raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
         from .matcher import PyramidMatcher
 
         self.m = PyramidMatcher(catalog, camera, **options)
@@ -69,6 +75,68 @@ class _Builtin:
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
         return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason)
+
+
+class _CMatcher:
+    """The C core's ss_identify_lis on a version-2 image of the catalog (its pair section up to the
+    camera's diagonal): the same search as :class:`~starsieve.identify.matcher.PyramidMatcher`."""
+
+    def __init__(self, catalog, camera, centroid_noise_px=0.3, tolerance_px=None, focal_tolerance=(0.001, 0.01),
+                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, deep_pattern_stars=16, max_triads=200,
+                 max_pyramids=100, max_false_probability=1e-7):
+        from .. import _core
+        from ..io.export.image import image_bytes
+        from ..sensor import Sensor
+        from ..sky.mesh import auto_level
+
+        passes = tuple(np.atleast_1d(focal_tolerance).astype(float).tolist())
+        if not 1 <= len(passes) <= 2:
+            raise StarsieveError("engine c: focal_tolerance takes one or two passes")
+        sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
+        level = auto_level(len(catalog), camera.radius_deg)
+        self.image = image_bytes(catalog, sensor, level, pairs=(0.0, 2.0 * camera.radius_deg))
+        self.handle = _core.image_handle(self.image)
+        self.database_bytes = len(self.image)
+        self.params = (float(camera.focal_px), int(camera.width_px), int(camera.height_px), float(centroid_noise_px),
+                       float(tolerance_px or 0.0), float(match_radius_px or 0.0), float(rms_limit_px or 0.0),
+                       passes[0], passes[-1], len(passes), int(pattern_stars), int(deep_pattern_stars),
+                       int(max_triads), int(max_pyramids), float(max_false_probability))
+        from ..io.export.image import decode_image
+
+        self.record_id = decode_image(self.image)[1]["id"]
+        self.work = np.empty(_core.lis_work_size(self.handle, self.params), np.int64)
+        self._core = _core
+
+    def solve(self, x, y, mag=None):
+        """One frame; ``seconds`` is the C call's time alone (as tetra3rs's is its own call's)."""
+        from .matcher import MatchResult
+
+        x = np.ascontiguousarray(x, np.float64)
+        y = np.ascontiguousarray(y, np.float64)
+        order = None
+        if mag is not None and x.size > 1:  # brightest first, as the search takes them
+            m = np.asarray(mag, float)
+            if not np.all(m[1:] >= m[:-1]):
+                order = np.argsort(m, kind="stable")
+                x, y = x[order], y[order]
+        n = min(x.size, 512)  # the core's bound on centroids: the brightest 512
+        rec = np.empty(n, np.int64)
+        t0 = time.perf_counter()
+        solved, R, focal, matches, p_false, triads, pyramids = self._core.identify_lis(
+            self.handle, self.params, x[:n], y[:n], rec, self.work)
+        seconds = time.perf_counter() - t0
+        ids = np.zeros(x.size, np.int64)
+        hit = np.flatnonzero(rec >= 0)
+        ids[hit] = self.record_id[rec[hit]]
+        if order is not None:
+            back = np.empty_like(ids)
+            back[order] = ids
+            ids = back
+        R = np.array(R).reshape(3, 3) if solved else None
+        reason = "" if solved else ("no pyramid matched" if matches == 0 else
+                                    f"best solution's false-match bound {p_false:.1e} above limit")
+        return MatchResult(bool(solved), R, ids, int(matches), p_false, int(triads), seconds, reason,
+                           {"focal_px": focal, "pyramids": pyramids})
 
 
 class _Tetra3rs:
@@ -199,14 +267,23 @@ class Solver:
 
     ``catalog``: the navigation :class:`~starsieve.catalog.Catalog` at the
     frames' epoch; ``camera``: a :class:`~starsieve.identify.camera.Camera`;
-    ``solver``: a name of :data:`SOLVERS`; ``options`` go to the backend.
-    Raises :class:`StarsieveError` for an unknown solver or one not installed.
+    ``solver``: a name of :data:`SOLVERS`; ``engine``: the built-in
+    matcher's ``'python'`` (the reference) or ``'c'`` (the C core's
+    ``ss_identify_lis`` on a version-2 image, the same search); ``options``
+    go to the backend. Raises :class:`StarsieveError` for an unknown solver
+    or one not installed.
     """
 
-    def __init__(self, catalog, camera, solver="builtin", **options):
+    def __init__(self, catalog, camera, solver="builtin", engine="python", **options):
         kind = SOLVERS.get(solver)
         if kind is None:
             raise StarsieveError(f"solver = {solver!r} is not one of {', '.join(SOLVERS)}")
+        if engine not in ("python", "c"):
+            raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
+        if engine != "python" and solver != "builtin":
+            raise StarsieveError(f"engine = {engine!r}: only the built-in matcher has a C engine, not {solver}")
+        if solver == "builtin":
+            options["engine"] = engine
         if kind.module and importlib.util.find_spec(kind.module) is None:
             raise StarsieveError(f"solver {solver} is not installed: {kind.install}")
         self.name, self.camera = solver, camera
