@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""The built-in lost-in-space matcher against tetra3rs (and cedar-solve, where installed) on the same
-simulated frames, in the same run: availability, false identifications, time per frame, database size.
+"""The built-in lost-in-space matcher (its Python reference and the C core's ss_identify_lis) against
+tetra3rs (and cedar-solve, where installed) on the same simulated frames, in the same run: availability,
+false identifications, time per frame, database size.
 
     python benchmarks/bench_identify.py [--frames 10000] [--cedar-frames 1000] [--seed 0]
 
@@ -8,8 +9,10 @@ Frames come from the embedded catalog (the full source, never the navigation
 catalog) at the default noise: 15x15 deg on 1024 x 1024 px, detection limit
 V 6.0, 0.3 px centroid noise, 2 false stars a frame. Catalogs: the paper's
 (mc, V <= 5.6) and the solver's own (every star to the detection limit).
-Times are wall time of each solve call, single thread; the ratio row compares
-the medians. cedar-solve is installed with ``pip install --no-deps cedar-solve``
+Times are wall time of each solver's own call, single thread (tetra3rs's
+solve_from_centroids, the C core's ss_identify_lis, the Python matcher's
+whole solve); the ratio rows compare the medians. The C engine's database is
+the version-2 image (catalog and pair section). cedar-solve is installed with ``pip install --no-deps cedar-solve``
 (its wheel pins Pillow<9, which Python 3.11 has no wheel for).
 """
 
@@ -32,7 +35,7 @@ def main():
     ap.add_argument("--cedar-frames", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--samples", type=int, default=100_000, help="boresights of the paper's catalog")
-    ap.add_argument("--solvers", default="builtin,tetra3rs,cedar", help="solvers, where installed")
+    ap.add_argument("--solvers", default="builtin,builtin-c,tetra3rs,cedar", help="solvers, where installed")
     args = ap.parse_args()
 
     sky = starsieve.propagate(starsieve.read_embedded(), 2000.0)
@@ -42,8 +45,8 @@ def main():
                 f"solver's own (V <= {det.detect_mag:g})": magnitude_limit(sky, det.detect_mag).catalog}
     frames = simulate_frames(sky, cam, det, args.frames, seed=args.seed)
     wanted = args.solvers.split(",")
-    solvers = ["builtin"] + [s for s, m in (("tetra3rs", "tetra3rs"), ("cedar", "tetra3"))
-                             if s in wanted and importlib.util.find_spec(m)]
+    solvers = ["builtin"] + [s for s, m in (("builtin-c", None), ("tetra3rs", "tetra3rs"), ("cedar", "tetra3"))
+                             if s in wanted and (m is None or importlib.util.find_spec(m))]
     print(f"{args.frames} frames, {frames.offsets[-1] / len(frames):.1f} centroids a frame; "
           f"solvers: {', '.join(solvers)}")
     print(f"{'catalog':<26} {'solver':<9} {'frames':>6} {'stars':>5} {'available':>9} {'false':>5} "
@@ -52,7 +55,7 @@ def main():
         medians = {}
         for name in solvers:
             fr = frames if name != "cedar" else simulate_frames(sky, cam, det, args.cedar_frames, seed=args.seed)
-            s = Solver(cat, cam, name)
+            s = Solver(cat, cam, "builtin", engine="c") if name == "builtin-c" else Solver(cat, cam, name)
             sc = score(fr, s.solve_frames(fr), cat.id)
             t = sc["ms_per_frame"]
             medians[name] = t["median"]
@@ -61,6 +64,8 @@ def main():
                   f"{s.database_bytes / 1024:>8.0f} KiB", flush=True)
         for name in solvers[1:]:
             print(f"{'':<26} median time builtin / {name}: {medians['builtin'] / medians[name]:.2f}x")
+        if "builtin-c" in medians and "tetra3rs" in medians:
+            print(f"{'':<26} median time builtin-c / tetra3rs: {medians['builtin-c'] / medians['tetra3rs']:.2f}x")
 
 
 if __name__ == "__main__":

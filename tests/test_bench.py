@@ -32,8 +32,8 @@ def test_bench_locate_smoke():
 
 
 def test_bench_identify_smoke():
-    out = run("bench_identify.py", "--frames", "60", "--samples", "5000", "--solvers", "builtin,tetra3rs")
-    assert "builtin" in out and "available" in out
+    out = run("bench_identify.py", "--frames", "60", "--samples", "5000", "--solvers", "builtin,builtin-c,tetra3rs")
+    assert "builtin-c" in out and "available" in out
 
 
 def test_bench_certify_smoke():

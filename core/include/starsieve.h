@@ -485,9 +485,12 @@ typedef struct {
 void ss_lis_defaults(ss_lis_params *params);
 
 /*
- * ss_lis_work_size: int64 entries of work a frame may need: C(N, 2) windows
- *   of the widest angle window's pairs (4 entries a pair), N the larger
- *   pattern size, plus the projections and match candidates (fixed).
+ * ss_lis_work_size: int64 entries of work a frame needs at most:
+ *   max over passes of C(N, 2) (24 (W + 2) + 48) + 2 W, plus 3 x 65536 (a
+ *   triad's triangles) + 3 x 4096 (projections) + 2 (64 x 512 + 64) (match
+ *   candidates), where N is the pass's pattern stars and W the most pairs of
+ *   the image in one angle window of that pass (2 eps wide, eps = tolerance
+ *   + focal tolerance x the largest pair angle). 0 for an image without pairs.
  */
 int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
 

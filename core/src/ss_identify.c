@@ -609,25 +609,36 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
     return SS_OK;
 }
 
-int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
+/* Pairs in the widest window of a pass at focal tolerance ftol: the most pairs within 2 eps of one angle. */
+static int64_t widest_window(const ss_image *img, double tol, double ftol)
 {
-    if (!img || !p || !img->pairs) return 0;
-    /* the largest window: the most pairs within 2 eps of one angle, eps at the widest pass */
-    double f = p->focal_px, sigma = p->centroid_noise_px;
-    double tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * sigma)) / f;
-    double ftol = 0.0;
-    for (int k = 0; k < p->n_passes; k++) ftol = fmax(ftol, p->focal_tolerance[k]);
-    double eps_deg = (tol + ftol * img->pair_max_deg * SS_DEG2RAD) * SS_RAD2DEG, widest = 0.0;
+    double eps_deg = (tol + ftol * img->pair_max_deg * SS_DEG2RAD) * SS_RAD2DEG;
+    int64_t widest = 0;
     for (double a = 0.0; a <= img->pair_max_deg; a += eps_deg) {
         int64_t first, last;
         if (ss_image_pair_range(img, a, a + 2.0 * eps_deg, &first, &last) == SS_OK && last - first > widest)
-            widest = (double)(last - first);
+            widest = last - first;
     }
-    int n = p->deep_pattern_stars > p->pattern_stars ? p->deep_pattern_stars : p->pattern_stars;
-    int64_t windows = (int64_t)n * (n - 1) / 2;
-    /* a window: 3 entries a pair, its pair set (2 to 4 a pair) and star table (4 to 8 a pair), scratch 2 */
-    return windows * (3 + 1 + 4 + 8) * ((int64_t)widest + 1) + 2 * (int64_t)widest + 64 * windows + 3 * 65536 +
-           3 * MAXPROJ + 2 * (64 * SS_LIS_MAX_CENTROIDS + 64);
+    return widest;
+}
+
+int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
+{
+    if (!img || !p || !img->pairs || !(p->focal_px > 0.0) || p->n_passes < 1 || p->n_passes > 2) return 0;
+    double tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * p->centroid_noise_px)) / p->focal_px;
+    /* per pass: C(N, 2) windows of at most W pairs, each at most 24 (W + 2) + 48 entries (its pairs, pair
+     * set and partner chains), N the pass's pattern stars; the largest pass wins */
+    int64_t need = 0;
+    for (int k = 0; k <= p->n_passes; k++) {
+        int stars = k < p->n_passes ? p->pattern_stars : p->deep_pattern_stars;
+        double ftol = k < p->n_passes ? p->focal_tolerance[k] : p->focal_tolerance[0];
+        if (k == p->n_passes && p->deep_pattern_stars <= p->pattern_stars) break;
+        int64_t w = widest_window(img, tol, ftol), windows = (int64_t)stars * (stars - 1) / 2;
+        int64_t pass = windows * (24 * (w + 2) + 48) + 2 * w;
+        if (pass > need) need = pass;
+    }
+    /* plus the triangles of a triad (3 each, up to 65536) and the fixed part: projections, match candidates */
+    return need + 3 * 65536 + 3 * MAXPROJ + 2 * (64 * SS_LIS_MAX_CENTROIDS + 64);
 }
 
 int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, const double *x_px, const double *y_px,
