@@ -42,3 +42,8 @@ def test_bench_certify_smoke():
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert int(cells[3]) >= 4  # its certified minimum
     assert "--method-option objective=detections" in out and "--pool-mag 6" in out
+
+
+def test_bench_track_smoke():
+    out = run("bench_track.py", "--frames", "40")
+    assert "tracking" in out and "lost-in-space" in out

@@ -345,3 +345,32 @@ def test_solve_cli_with_the_c_engine(built, tmp_path):
     code, text, err = cli("solve", out_dir, "--centroids", frames, "--engine", "c", "--show", "0")
     assert code == 0, err
     assert "builtin: " in text and "available" in text
+
+
+def test_tracking_from_a_prior_one_degree_off_finds_the_true_attitude(paper_and_frames):
+    from starsieve.identify.attitude import rotation_angle_deg
+    from starsieve.identify.score import score
+
+    nav, frames = paper_and_frames
+    s = Solver(nav, Camera(), "builtin", engine="c")
+    truth = frames.attitudes()
+    rng = np.random.default_rng(7)
+    out = []
+    for k in range(len(frames)):
+        sl = slice(int(frames.offsets[k]), int(frames.offsets[k + 1]))
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        a = np.radians(1.0)
+        prior = (np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K) @ truth[k]
+        assert abs(rotation_angle_deg(prior, truth[k]) - 1.0) < 1e-9
+        out.append(s.track(frames.x[sl], frames.y[sl], frames.mag[sl], prior, 1.0))
+    sc = score(frames, out, nav.id)
+    assert sc["availability"] >= 0.99 and sc["false"] == 0
+    assert sum(r["lost_in_space"] for r in out) < 10  # the fallback is rare
+    with pytest.raises(starsieve.StarsieveError, match="sigma_deg"):
+        s.track(frames.x[:5], frames.y[:5], None, truth[0], 20.0)
+    with pytest.raises(starsieve.StarsieveError, match="finite 3 x 3"):
+        s.track(frames.x[:5], frames.y[:5], None, np.full((3, 3), np.nan), 1.0)
+    with pytest.raises(starsieve.StarsieveError, match="C engine"):
+        Solver(nav, Camera(), "builtin").track(frames.x[:5], frames.y[:5], None, truth[0], 1.0)

@@ -506,6 +506,19 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
 int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n, const double *x_px,
                     const double *y_px, int64_t *record, ss_lis_result *result, int64_t *work, int64_t work_size);
 
+/*
+ * ss_identify_track: identify a frame from a prior attitude R_prior (ICRS to camera) known to within
+ *   sigma_deg (0 .. 10): the stars of the predicted field through the image's mesh cells, projected;
+ *   the image shift most of the 8 brightest centroids agree on (the prior's error moves every star
+ *   alike, up to a roll), nearest-neighbour matches, Wahba's attitude, matches at the match radius
+ *   and a refit, twice. Solved with 3 matches or more within the RMS limit; otherwise it falls back
+ *   to ss_identify_lis (result->triads < 0 then: -(triads + 1)), which needs the pair section.
+ *   Status:   as ss_identify_lis; work_size >= 4096 for tracking alone
+ */
+int ss_identify_track(const ss_image *img, const ss_lis_params *params, const double R_prior[9], double sigma_deg,
+                      int64_t n, const double *x_px, const double *y_px, int64_t *record, ss_lis_result *result,
+                      int64_t *work, int64_t work_size);
+
 #ifdef __cplusplus
 }
 #endif

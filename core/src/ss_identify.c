@@ -716,3 +716,233 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     for (int64_t t = 0; t < best.m.n; t++) record[best.m.c[t]] = best.m.s[t];
     return SS_OK;
 }
+
+/* ---- tracking: from a prior attitude ---------------------------------------- */
+
+#define TRACK_GRID (32) /* the projected stars' grid over the detector, for nearest-neighbour lookups */
+
+typedef struct {
+    int64_t np;
+    int64_t id[MAXPROJ], src[MAXPROJ]; /* record, and its place in the predicted field's list */
+    double px[MAXPROJ], py[MAXPROJ];
+    int32_t head[TRACK_GRID * TRACK_GRID], next[MAXPROJ];
+    double cell_w, cell_h, x0, y0;
+} track_grid;
+
+static double track_xyz[MAXPROJ][3]; /* the predicted field's stars, decoded once a frame */
+static int64_t track_best[MAXPROJ], track_near[SS_LIS_MAX_CENTROIDS];
+static double track_d2[MAXPROJ];
+
+static void project_all(const ss_image *img, const double R[9], double f, double margin_px, int w, int h,
+                        const int64_t *ids, int64_t cnt, track_grid *g)
+{
+    (void)img;
+    double hw = w / 2.0 + margin_px, hh = h / 2.0 + margin_px;
+    g->np = 0;
+    g->x0 = -hw;
+    g->y0 = -hh;
+    g->cell_w = 2.0 * hw / TRACK_GRID;
+    g->cell_h = 2.0 * hh / TRACK_GRID;
+    for (int k = 0; k < TRACK_GRID * TRACK_GRID; k++) g->head[k] = -1;
+    for (int64_t k = 0; k < cnt && g->np < MAXPROJ; k++) {
+        const double *v = track_xyz[k];
+        double cx = R[0] * v[0] + R[1] * v[1] + R[2] * v[2], cy = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
+        double cz = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
+        if (!(cz > 0.0)) continue;
+        double px = f * cx / cz, py = f * cy / cz;
+        if (!(fabs(px) <= hw && fabs(py) <= hh)) continue;
+        int64_t e = g->np++;
+        g->id[e] = ids[k];
+        g->src[e] = k;
+        g->px[e] = px;
+        g->py[e] = py;
+        int gx = (int)((px - g->x0) / g->cell_w), gy = (int)((py - g->y0) / g->cell_h);
+        gx = gx < 0 ? 0 : (gx >= TRACK_GRID ? TRACK_GRID - 1 : gx);
+        gy = gy < 0 ? 0 : (gy >= TRACK_GRID ? TRACK_GRID - 1 : gy);
+        g->next[e] = g->head[gy * TRACK_GRID + gx];
+        g->head[gy * TRACK_GRID + gx] = (int32_t)e;
+    }
+}
+
+/* The projected star nearest (x, y) within r, or -1 (ties: the lower entry). */
+static int64_t nearest(const track_grid *g, double x, double y, double r)
+{
+    int gx0 = (int)floor((x - r - g->x0) / g->cell_w), gx1 = (int)floor((x + r - g->x0) / g->cell_w);
+    int gy0 = (int)floor((y - r - g->y0) / g->cell_h), gy1 = (int)floor((y + r - g->y0) / g->cell_h);
+    gx0 = gx0 < 0 ? 0 : gx0;
+    gy0 = gy0 < 0 ? 0 : gy0;
+    gx1 = gx1 >= TRACK_GRID ? TRACK_GRID - 1 : gx1;
+    gy1 = gy1 >= TRACK_GRID ? TRACK_GRID - 1 : gy1;
+    int64_t best = -1;
+    double bd = r * r;
+    for (int gy = gy0; gy <= gy1; gy++)
+        for (int gx = gx0; gx <= gx1; gx++)
+            for (int32_t e = g->head[gy * TRACK_GRID + gx]; e >= 0; e = g->next[e]) {
+                double dx = g->px[e] - x, dy = g->py[e] - y, d2 = dx * dx + dy * dy;
+                if (d2 < bd || (d2 == bd && best >= 0 && e < best)) {
+                    bd = d2;
+                    best = e;
+                }
+            }
+    return best;
+}
+
+int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double R_prior[9], double sigma_deg,
+                      int64_t n, const double *x_px, const double *y_px, int64_t *record, ss_lis_result *res,
+                      int64_t *work, int64_t work_size)
+{
+    if (!img || !p || !R_prior || !res || !record || !work || (n > 0 && (!x_px || !y_px))) return SS_ENULL;
+    memset(res, 0, sizeof *res);
+    for (int64_t i = 0; i < n; i++) record[i] = -1;
+    if (!img->data) return SS_EDOMAIN;
+    if (n < 0 || n > SS_LIS_MAX_CENTROIDS || !(sigma_deg >= 0.0 && sigma_deg <= 10.0)) return SS_EDOMAIN;
+    if (!(p->focal_px > 0.0 && isfinite(p->focal_px)) || p->width_px < 1 || p->height_px < 1) return SS_EDOMAIN;
+    for (int k = 0; k < 9; k++)
+        if (!isfinite(R_prior[k])) return SS_EDOMAIN;
+    for (int64_t i = 0; i < n; i++)
+        if (!isfinite(x_px[i]) || !isfinite(y_px[i])) return SS_EDOMAIN;
+    static track_grid g;
+    double f = p->focal_px, sigma = p->centroid_noise_px;
+    double match_r = p->match_radius_px > 0.0 ? p->match_radius_px : fmax(3.0, 8.0 * sigma);
+    double rms_limit = p->rms_limit_px > 0.0 ? p->rms_limit_px : fmax(1.0, 2.5 * sigma);
+    double s_rad = sigma_deg * SS_DEG2RAD;
+    double shift_r = f * tan(s_rad) + match_r;                            /* how far a star may have moved */
+    double half_diag = hypot(p->width_px, p->height_px) / 2.0;
+    double vote_r = match_r + s_rad * half_diag * 1.2 + 2.0;             /* after a shift: the roll part */
+    double fov_radius = atan(half_diag / f) * SS_RAD2DEG;
+    int64_t cnt = 0;
+    int64_t *ids = work;
+    if (work_size < MAXPROJ) return SS_ETRUNC;
+    double ra = atan2(R_prior[7], R_prior[6]) * SS_RAD2DEG, dec = asin(clamp1(R_prior[8])) * SS_RAD2DEG;
+    if (ra < 0.0) ra += 360.0;
+    double radius = fov_radius + sigma_deg + 0.1;
+    int st = ss_image_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, ids, MAXPROJ, &cnt);
+    if (st && st != SS_ETRUNC) return st;
+    if (cnt > MAXPROJ) cnt = MAXPROJ;
+    for (int64_t k = 0; k < cnt; k++) star_xyz(img, ids[k], track_xyz[k]);
+    project_all(img, R_prior, f, shift_r, p->width_px, p->height_px, ids, cnt, &g);
+    /* the shift most of the predicted stars agree on: each star's centroids within the prior's error give a
+     * shift; the shift that brings most other stars onto a centroid wins (stars, not centroids, vote:
+     * detections that are not catalog stars cannot outvote them) */
+    static track_grid cg; /* the centroids, in a grid of their own */
+    {
+        static int64_t cids[SS_LIS_MAX_CENTROIDS];
+        int64_t nc = n;
+        double hw = p->width_px / 2.0 + shift_r, hh = p->height_px / 2.0 + shift_r;
+        cg.np = 0;
+        cg.x0 = -hw;
+        cg.y0 = -hh;
+        cg.cell_w = 2.0 * hw / TRACK_GRID;
+        cg.cell_h = 2.0 * hh / TRACK_GRID;
+        for (int k = 0; k < TRACK_GRID * TRACK_GRID; k++) cg.head[k] = -1;
+        for (int64_t k = 0; k < nc; k++) {
+            cids[k] = k;
+            int64_t e = cg.np++;
+            cg.id[e] = k;
+            cg.src[e] = k;
+            cg.px[e] = x_px[k];
+            cg.py[e] = y_px[k];
+            int gx = (int)((x_px[k] - cg.x0) / cg.cell_w), gy = (int)((y_px[k] - cg.y0) / cg.cell_h);
+            gx = gx < 0 ? 0 : (gx >= TRACK_GRID ? TRACK_GRID - 1 : gx);
+            gy = gy < 0 ? 0 : (gy >= TRACK_GRID ? TRACK_GRID - 1 : gy);
+            cg.next[e] = cg.head[gy * TRACK_GRID + gx];
+            cg.head[gy * TRACK_GRID + gx] = (int32_t)e;
+        }
+        (void)cids;
+    }
+    int64_t best_votes = 0;
+    double best_dx = 0.0, best_dy = 0.0;
+    int64_t ns = g.np < 64 ? g.np : 64;
+    for (int64_t a = 0; a < ns; a++) {
+        int gx0 = (int)floor((g.px[a] - shift_r - cg.x0) / cg.cell_w), gx1 = (int)floor((g.px[a] + shift_r - cg.x0) / cg.cell_w);
+        int gy0 = (int)floor((g.py[a] - shift_r - cg.y0) / cg.cell_h), gy1 = (int)floor((g.py[a] + shift_r - cg.y0) / cg.cell_h);
+        gx0 = gx0 < 0 ? 0 : gx0;
+        gy0 = gy0 < 0 ? 0 : gy0;
+        gx1 = gx1 >= TRACK_GRID ? TRACK_GRID - 1 : gx1;
+        gy1 = gy1 >= TRACK_GRID ? TRACK_GRID - 1 : gy1;
+        for (int gy = gy0; gy <= gy1; gy++)
+            for (int gx = gx0; gx <= gx1; gx++)
+                for (int32_t e = cg.head[gy * TRACK_GRID + gx]; e >= 0; e = cg.next[e]) {
+                    double dx = g.px[a] - cg.px[e], dy = g.py[a] - cg.py[e]; /* star - centroid */
+                    if (dx * dx + dy * dy > shift_r * shift_r) continue;
+                    int64_t votes = 1;
+                    for (int64_t b = 0; b < ns; b++)
+                        if (b != a && nearest(&cg, g.px[b] - dx, g.py[b] - dy, vote_r) >= 0) votes++;
+                    if (votes > best_votes || (votes == best_votes && dx * dx + dy * dy < best_dx * best_dx +
+                                                                                          best_dy * best_dy)) {
+                        best_votes = votes;
+                        best_dx = dx;
+                        best_dy = dy;
+                    }
+                }
+    }
+    /* correspondences under the winning shift, an attitude from them, then nearest matches at the match
+     * radius and a refit, twice */
+    static double body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3];
+    static int64_t mc[SS_LIS_MAX_CENTROIDS], ms[SS_LIS_MAX_CENTROIDS];
+    double R[9];
+    memcpy(R, R_prior, sizeof R);
+    int64_t m = 0;
+    if (best_votes >= 2) {
+        for (int64_t k = 0; k < n; k++) {
+            int64_t e = nearest(&g, x_px[k] + best_dx, y_px[k] + best_dy, vote_r);
+            if (e < 0) continue;
+            direction(x_px[k], y_px[k], f, body[m]);
+            memcpy(ref[m], track_xyz[g.src[e]], sizeof ref[m]);
+            mc[m] = k;
+            ms[m] = g.id[e];
+            m++;
+        }
+        if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
+        for (int it = 0; it < 2 && m >= 2; it++) {
+            project_all(img, R, f, match_r, p->width_px, p->height_px, ids, cnt, &g);
+            /* one to one: each centroid's nearest star, a star kept by its nearest centroid */
+            for (int64_t e = 0; e < g.np; e++) track_best[e] = -1;
+            for (int64_t k = 0; k < n; k++) {
+                int64_t e = nearest(&g, x_px[k], y_px[k], match_r);
+                track_near[k] = e;
+                if (e < 0) continue;
+                double dx = g.px[e] - x_px[k], dy = g.py[e] - y_px[k], d2 = dx * dx + dy * dy;
+                if (track_best[e] < 0 || d2 < track_d2[e]) {
+                    track_best[e] = k;
+                    track_d2[e] = d2;
+                }
+            }
+            m = 0;
+            for (int64_t k = 0; k < n; k++) {
+                int64_t e = track_near[k];
+                if (e < 0 || track_best[e] != k) continue;
+                direction(x_px[k], y_px[k], f, body[m]);
+                memcpy(ref[m], track_xyz[g.src[e]], sizeof ref[m]);
+                mc[m] = k;
+                ms[m] = g.id[e];
+                m++;
+            }
+            if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
+        }
+    }
+    double ss = 0.0;
+    for (int64_t t = 0; t < m; t++) {
+        double cx = R[0] * ref[t][0] + R[1] * ref[t][1] + R[2] * ref[t][2];
+        double cy = R[3] * ref[t][0] + R[4] * ref[t][1] + R[5] * ref[t][2];
+        double cz = R[6] * ref[t][0] + R[7] * ref[t][1] + R[8] * ref[t][2];
+        double dx = f * cx / cz - x_px[mc[t]], dy = f * cy / cz - y_px[mc[t]];
+        ss += dx * dx + dy * dy;
+    }
+    res->triads = 0;
+    res->pyramids = best_votes;
+    if (m >= 3 && sqrt(ss / (double)m) <= rms_limit) { /* with the prior, three stars agreeing are enough */
+        res->solved = 1;
+        res->matches = m;
+        res->false_probability = 0.0;
+        res->focal_px = f;
+        memcpy(res->R, R, sizeof R);
+        for (int64_t t = 0; t < m; t++) record[mc[t]] = ms[t];
+        return SS_OK;
+    }
+    /* too few matches: lost in space (needs the pair section) */
+    if (!img->pairs) return SS_OK;
+    st = ss_identify_lis(img, p, n, x_px, y_px, record, res, work, work_size);
+    if (!st) res->triads = -res->triads - 1; /* marks the fallback: -(triads + 1) */
+    return st;
+}

@@ -645,6 +645,35 @@ static PyObject *py_identify_lis(PyObject *self, PyObject *args)
                          (long long)r.pyramids);
 }
 
+/* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> as identify_lis */
+static PyObject *py_identify_track(PyObject *self, PyObject *args)
+{
+    PyObject *cap, *pt;
+    PyArrayObject *x, *y, *rec, *work;
+    double R0[9], sigma;
+    ss_lis_params p;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO!(ddddddddd)dO!O!O!O!", &cap, &PyTuple_Type, &pt, &R0[0], &R0[1], &R0[2], &R0[3],
+                          &R0[4], &R0[5], &R0[6], &R0[7], &R0[8], &sigma, &PyArray_Type, &x, &PyArray_Type, &y,
+                          &PyArray_Type, &rec, &PyArray_Type, &work))
+        return NULL;
+    const ss_image *img = handle_image(cap);
+    if (!img || parse_lis(pt, &p)) return NULL;
+    npy_intp n = PyArray_SIZE(x);
+    if (check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") || check(rec, NPY_INT64, n, 1, "record") ||
+        check(work, NPY_INT64, -1, 1, "work"))
+        return NULL;
+    ss_lis_result r;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_identify_track(img, &p, R0, sigma, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return Py_BuildValue("i(ddddddddd)dLdLL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
+                         r.R[7], r.R[8], r.focal_px, (long long)r.matches, r.false_probability, (long long)r.triads,
+                         (long long)r.pyramids);
+}
+
 static PyObject *py_locate_vec(PyObject *self, PyObject *args)
 {
     int level;
@@ -773,6 +802,8 @@ static PyMethodDef methods[] = {
     {"lis_work_size", py_lis_work_size, METH_VARARGS, "lis_work_size(handle, params) -> int64 entries"},
     {"identify_lis", py_identify_lis, METH_VARARGS,
      "identify_lis(handle, params, x, y, record, work) -> (solved, R, focal, matches, p_false, triads, pyramids)"},
+    {"identify_track", py_identify_track, METH_VARARGS,
+     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> as identify_lis"},
     {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},
     {"image_open", py_image_open, METH_VARARGS, "image_open(buffer) -> (status, message, header or None)"},
     {"image_query", py_image_query, METH_VARARGS, "image_query(buffer, ra, dec, r, n, offsets, out) -> used"},

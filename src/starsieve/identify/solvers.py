@@ -139,6 +139,39 @@ class _CMatcher:
                            {"focal_px": focal, "pyramids": pyramids})
 
 
+def _track(m, x, y, mag, R_prior, sigma_deg):
+    """Tracking with the C engine ``m`` (a :class:`_CMatcher`): see :meth:`Solver.track`."""
+    from .matcher import MatchResult
+
+    x = np.ascontiguousarray(x, np.float64)
+    y = np.ascontiguousarray(y, np.float64)
+    order = None
+    if mag is not None and x.size > 1:
+        mg = np.asarray(mag, float)
+        if not np.all(mg[1:] >= mg[:-1]):
+            order = np.argsort(mg, kind="stable")
+            x, y = x[order], y[order]
+    n = min(x.size, 512)
+    rec = np.empty(n, np.int64)
+    prior = tuple(float(v) for v in np.asarray(R_prior, float).ravel())
+    if len(prior) != 9 or not all(math.isfinite(v) for v in prior):
+        raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
+    t0 = time.perf_counter()
+    solved, R, focal, matches, p_false, triads, votes = m._core.identify_track(
+        m.handle, m.params, prior, float(sigma_deg), x[:n], y[:n], rec, m.work)
+    seconds = time.perf_counter() - t0
+    ids = np.zeros(x.size, np.int64)
+    hit = np.flatnonzero(rec >= 0)
+    ids[hit] = m.record_id[rec[hit]]
+    if order is not None:
+        back = np.empty_like(ids)
+        back[order] = ids
+        ids = back
+    return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None, ids, int(matches), p_false,
+                       int(triads), seconds, "" if solved else "tracking and lost-in-space found no solution",
+                       {"lost_in_space": triads < 0})
+
+
 class _Tetra3rs:
     """tetra3rs: a database generated from the catalog's GDR3 file, solved from centroids."""
 
@@ -308,6 +341,26 @@ class Solver:
         if x.size < 3:
             return _result(False, None, np.zeros(x.size, np.int64), 0.0, reason="fewer than 3 centroids")
         return self.backend.solve(x, y, m)
+
+    def track(self, x_px, y_px, mag, R_prior, sigma_deg=1.0):
+        """One frame from a prior attitude ``R_prior`` (ICRS to camera) good to ``sigma_deg``: the C engine's
+        ``ss_identify_track`` (the predicted field's stars, matched nearest first), falling back to
+        lost-in-space when it finds too few. Needs ``engine='c'``."""
+        if self.name != "builtin" or not isinstance(self.backend.m, _CMatcher):
+            raise StarsieveError("tracking needs the built-in matcher's C engine: Solver(..., engine='c')")
+        x = np.asarray(x_px, dtype=np.float64)
+        y = np.asarray(y_px, dtype=np.float64)
+        m = np.arange(x.size, dtype=np.float64) if mag is None else np.asarray(mag, dtype=np.float64)
+        if not (x.shape == y.shape == m.shape) or x.ndim != 1:
+            raise StarsieveError("x, y and mag must be 1-D arrays of one length")
+        if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(m).all()):
+            raise StarsieveError("centroids must be finite numbers")
+        if not (isinstance(sigma_deg, (int, float)) and 0.0 <= sigma_deg <= 10.0):
+            raise StarsieveError(f"sigma_deg = {sigma_deg!r} is out of range [0, 10]")
+        r = _track(self.backend.m, x, y, m, R_prior, sigma_deg)
+        out = _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason)
+        out["lost_in_space"] = r.extra["lost_in_space"]
+        return out
 
     def solve_frames(self, frames, progress=None):
         """Every frame of a :class:`~starsieve.identify.simulate.Frames` (or any object with offsets, x, y, mag)."""
