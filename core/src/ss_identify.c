@@ -269,11 +269,14 @@ static void wahba(int64_t k, const double (*body)[3], const double (*ref)[3], do
     K[3][3] = sigma;
     for (int a = 0; a < 4; a++)
         for (int b = 0; b < 4; b++) V[a][b] = a == b;
-    for (int sweep = 0; sweep < 60; sweep++) { /* cyclic Jacobi */
+    double scale = 0.0;
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++) scale += K[a][b] * K[a][b];
+    for (int sweep = 0; sweep < 30; sweep++) { /* cyclic Jacobi, to the last bits of the matrix's scale */
         double off = 0.0;
         for (int a = 0; a < 4; a++)
             for (int b = a + 1; b < 4; b++) off += K[a][b] * K[a][b];
-        if (off < 1e-30) break;
+        if (off <= 1e-30 * scale) break;
         for (int pp = 0; pp < 4; pp++)
             for (int q = pp + 1; q < 4; q++) {
                 if (fabs(K[pp][q]) < 1e-300) continue;
@@ -767,8 +770,11 @@ static void project_all(const ss_image *img, const double R[9], double f, double
 /* The projected star nearest (x, y) within r, or -1 (ties: the lower entry). */
 static int64_t nearest(const track_grid *g, double x, double y, double r)
 {
-    int gx0 = (int)floor((x - r - g->x0) / g->cell_w), gx1 = (int)floor((x + r - g->x0) / g->cell_w);
-    int gy0 = (int)floor((y - r - g->y0) / g->cell_h), gy1 = (int)floor((y + r - g->y0) / g->cell_h);
+    double ix = 1.0 / g->cell_w, iy = 1.0 / g->cell_h, ax = (x - r - g->x0) * ix, ay = (y - r - g->y0) * iy;
+    double bx = (x + r - g->x0) * ix, by = (y + r - g->y0) * iy;
+    if (bx < 0.0 || by < 0.0 || ax >= TRACK_GRID || ay >= TRACK_GRID) return -1; /* off the grid */
+    /* truncation is floor here: a negative start is clamped to 0 anyway */
+    int gx0 = (int)ax, gx1 = (int)bx, gy0 = (int)ay, gy1 = (int)by;
     gx0 = gx0 < 0 ? 0 : gx0;
     gy0 = gy0 < 0 ? 0 : gy0;
     gx1 = gx1 >= TRACK_GRID ? TRACK_GRID - 1 : gx1;
@@ -785,6 +791,35 @@ static int64_t nearest(const track_grid *g, double x, double y, double r)
                 }
             }
     return best;
+}
+
+/* While the largest residual of the m matches exceeds `limit` px and more than `keep` remain, the worst
+ * match goes and the attitude R is refit: a wrong correspondence (a detection that is not a catalog
+ * star, near one) pulls the fit, and the fit then shows it. Returns the matches kept. */
+static int64_t drop_outliers(int64_t m, double (*body)[3], double (*ref)[3], int64_t *mc, int64_t *ms, double R[9],
+                             double f, const double *x_px, const double *y_px, double limit, int64_t keep)
+{
+    while (m > keep) {
+        double worst = -1.0;
+        int64_t wi = 0;
+        for (int64_t t = 0; t < m; t++) {
+            double cx = R[0] * ref[t][0] + R[1] * ref[t][1] + R[2] * ref[t][2];
+            double cy = R[3] * ref[t][0] + R[4] * ref[t][1] + R[5] * ref[t][2];
+            double cz = R[6] * ref[t][0] + R[7] * ref[t][1] + R[8] * ref[t][2];
+            double dx = f * cx / cz - x_px[mc[t]], dy = f * cy / cz - y_px[mc[t]], d2 = dx * dx + dy * dy;
+            if (d2 > worst) worst = d2, wi = t;
+        }
+        if (worst <= limit * limit) break;
+        for (int64_t t = wi; t + 1 < m; t++) {
+            memcpy(body[t], body[t + 1], sizeof body[t]);
+            memcpy(ref[t], ref[t + 1], sizeof ref[t]);
+            mc[t] = mc[t + 1];
+            ms[t] = ms[t + 1];
+        }
+        m--;
+        wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
+    }
+    return m;
 }
 
 int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double R_prior[9], double sigma_deg,
@@ -852,7 +887,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     }
     int64_t best_votes = 0;
     double best_dx = 0.0, best_dy = 0.0;
-    int64_t ns = g.np < 64 ? g.np : 64;
+    int64_t ns = g.np < 24 ? g.np : 24;
     for (int64_t a = 0; a < ns; a++) {
         int gx0 = (int)floor((g.px[a] - shift_r - cg.x0) / cg.cell_w), gx1 = (int)floor((g.px[a] + shift_r - cg.x0) / cg.cell_w);
         int gy0 = (int)floor((g.py[a] - shift_r - cg.y0) / cg.cell_h), gy1 = (int)floor((g.py[a] + shift_r - cg.y0) / cg.cell_h);
@@ -866,7 +901,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
                     double dx = g.px[a] - cg.px[e], dy = g.py[a] - cg.py[e]; /* star - centroid */
                     if (dx * dx + dy * dy > shift_r * shift_r) continue;
                     int64_t votes = 1;
-                    for (int64_t b = 0; b < ns; b++)
+                    for (int64_t b = 0; b < ns && votes + (ns - b) >= best_votes; b++)
                         if (b != a && nearest(&cg, g.px[b] - dx, g.py[b] - dy, vote_r) >= 0) votes++;
                     if (votes > best_votes || (votes == best_votes && dx * dx + dy * dy < best_dx * best_dx +
                                                                                           best_dy * best_dy)) {
@@ -894,6 +929,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             m++;
         }
         if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
+        m = drop_outliers(m, body, ref, mc, ms, R, f, x_px, y_px, match_r, 3);
         for (int it = 0; it < 2 && m >= 2; it++) {
             project_all(img, R, f, match_r, p->width_px, p->height_px, ids, cnt, &g);
             /* one to one: each centroid's nearest star, a star kept by its nearest centroid */
@@ -921,13 +957,30 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
         }
     }
+    /* residuals; while the RMS is above its limit, the worst match goes and the attitude is refit (a
+     * detection that is not a catalog star, lying within the match radius of one) */
     double ss = 0.0;
-    for (int64_t t = 0; t < m; t++) {
-        double cx = R[0] * ref[t][0] + R[1] * ref[t][1] + R[2] * ref[t][2];
-        double cy = R[3] * ref[t][0] + R[4] * ref[t][1] + R[5] * ref[t][2];
-        double cz = R[6] * ref[t][0] + R[7] * ref[t][1] + R[8] * ref[t][2];
-        double dx = f * cx / cz - x_px[mc[t]], dy = f * cy / cz - y_px[mc[t]];
-        ss += dx * dx + dy * dy;
+    for (;;) {
+        double worst = -1.0;
+        int64_t wi = -1;
+        ss = 0.0;
+        for (int64_t t = 0; t < m; t++) {
+            double cx = R[0] * ref[t][0] + R[1] * ref[t][1] + R[2] * ref[t][2];
+            double cy = R[3] * ref[t][0] + R[4] * ref[t][1] + R[5] * ref[t][2];
+            double cz = R[6] * ref[t][0] + R[7] * ref[t][1] + R[8] * ref[t][2];
+            double dx = f * cx / cz - x_px[mc[t]], dy = f * cy / cz - y_px[mc[t]], d2 = dx * dx + dy * dy;
+            ss += d2;
+            if (d2 > worst) worst = d2, wi = t;
+        }
+        if (m <= 3 || sqrt(ss / (double)m) <= rms_limit) break;
+        for (int64_t t = wi; t + 1 < m; t++) {
+            memcpy(body[t], body[t + 1], sizeof body[t]);
+            memcpy(ref[t], ref[t + 1], sizeof ref[t]);
+            mc[t] = mc[t + 1];
+            ms[t] = ms[t + 1];
+        }
+        m--;
+        wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
     }
     res->triads = 0;
     res->pyramids = best_votes;

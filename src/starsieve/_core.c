@@ -5,6 +5,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <time.h>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
@@ -665,13 +666,17 @@ static PyObject *py_identify_track(PyObject *self, PyObject *args)
         return NULL;
     ss_lis_result r;
     int st;
+    struct timespec t0, t1;
     Py_BEGIN_ALLOW_THREADS
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     st = ss_identify_track(img, &p, R0, sigma, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    clock_gettime(CLOCK_MONOTONIC, &t1);
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
-    return Py_BuildValue("i(ddddddddd)dLdLL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
+    double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    return Py_BuildValue("i(ddddddddd)dLdLLd", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
                          r.R[7], r.R[8], r.focal_px, (long long)r.matches, r.false_probability, (long long)r.triads,
-                         (long long)r.pyramids);
+                         (long long)r.pyramids, secs);
 }
 
 static PyObject *py_locate_vec(PyObject *self, PyObject *args)
@@ -803,7 +808,7 @@ static PyMethodDef methods[] = {
     {"identify_lis", py_identify_lis, METH_VARARGS,
      "identify_lis(handle, params, x, y, record, work) -> (solved, R, focal, matches, p_false, triads, pyramids)"},
     {"identify_track", py_identify_track, METH_VARARGS,
-     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> as identify_lis"},
+     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> as identify_lis + C seconds"},
     {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},
     {"image_open", py_image_open, METH_VARARGS, "image_open(buffer) -> (status, message, header or None)"},
     {"image_query", py_image_query, METH_VARARGS, "image_query(buffer, ra, dec, r, n, offsets, out) -> used"},

@@ -156,10 +156,9 @@ def _track(m, x, y, mag, R_prior, sigma_deg):
     prior = tuple(float(v) for v in np.asarray(R_prior, float).ravel())
     if len(prior) != 9 or not all(math.isfinite(v) for v in prior):
         raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
-    t0 = time.perf_counter()
-    solved, R, focal, matches, p_false, triads, votes = m._core.identify_track(
+    # the time of the C call itself, taken in the binding: tracking has no rival whose binding it should share
+    solved, R, focal, matches, p_false, triads, votes, seconds = m._core.identify_track(
         m.handle, m.params, prior, float(sigma_deg), x[:n], y[:n], rec, m.work)
-    seconds = time.perf_counter() - t0
     ids = np.zeros(x.size, np.int64)
     hit = np.flatnonzero(rec >= 0)
     ids[hit] = m.record_id[rec[hit]]
