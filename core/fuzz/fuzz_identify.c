@@ -3,8 +3,8 @@
  * centroids (16 bytes each: x, y as doubles, any bit pattern: NaN, infinity,
  * duplicates, collinear lines, a thousand of them, none) identified against
  * a fixed version-2 image (fuzz/corpus/valid_l3_150_pairs.img, or
- * $SS_FUZZ_IMAGE). Any input must give a status, never a crash or a read
- * outside the buffers.
+ * $SS_FUZZ_IMAGE), lost in space and tracked from a fixed prior. Any input
+ * must give a status, never a crash or a read outside the buffers.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -54,5 +54,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     ss_lis_result r;
     ss_identify_lis(&img, &params, n, x, y, record, &r, work, work_size);
+    /* tracking from a fixed prior (boresight RA 83.8, Dec -1.2, as the seed frames), 1 deg */
+    static const double prior[9] = {-0.862090874, 0.083120222, -0.499890341, -0.495116733, 0.072030264,
+                                    0.865835470, 0.107975670, 0.993932930, -0.020942420};
+    ss_identify_track(&img, &params, prior, 1.0, n, x, y, record, &r, work, work_size);
     return 0;
 }

@@ -822,6 +822,23 @@ static int64_t drop_outliers(int64_t m, double (*body)[3], double (*ref)[3], int
     return m;
 }
 
+/* Whether some point of the grid lies within r of (x, y): the first found will do. */
+static int any_within(const track_grid *g, double x, double y, double r)
+{
+    double ix = 1.0 / g->cell_w, iy = 1.0 / g->cell_h, ax = (x - r - g->x0) * ix, ay = (y - r - g->y0) * iy;
+    double bx = (x + r - g->x0) * ix, by = (y + r - g->y0) * iy, r2 = r * r;
+    if (bx < 0.0 || by < 0.0 || ax >= TRACK_GRID || ay >= TRACK_GRID) return 0;
+    int gx0 = ax < 0.0 ? 0 : (int)ax, gy0 = ay < 0.0 ? 0 : (int)ay;
+    int gx1 = bx >= TRACK_GRID ? TRACK_GRID - 1 : (int)bx, gy1 = by >= TRACK_GRID ? TRACK_GRID - 1 : (int)by;
+    for (int gy = gy0; gy <= gy1; gy++)
+        for (int gx = gx0; gx <= gx1; gx++)
+            for (int32_t e = g->head[gy * TRACK_GRID + gx]; e >= 0; e = g->next[e]) {
+                double dx = g->px[e] - x, dy = g->py[e] - y;
+                if (dx * dx + dy * dy <= r2) return 1;
+            }
+    return 0;
+}
+
 int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double R_prior[9], double sigma_deg,
                       int64_t n, const double *x_px, const double *y_px, int64_t *record, ss_lis_result *res,
                       int64_t *work, int64_t work_size)
@@ -888,7 +905,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     int64_t best_votes = 0;
     double best_dx = 0.0, best_dy = 0.0;
     int64_t ns = g.np < 24 ? g.np : 24;
-    for (int64_t a = 0; a < ns; a++) {
+    for (int64_t a = 0; a < ns && best_votes < 6; a++) { /* six stars agreeing leave no doubt: stop there */
         int gx0 = (int)floor((g.px[a] - shift_r - cg.x0) / cg.cell_w), gx1 = (int)floor((g.px[a] + shift_r - cg.x0) / cg.cell_w);
         int gy0 = (int)floor((g.py[a] - shift_r - cg.y0) / cg.cell_h), gy1 = (int)floor((g.py[a] + shift_r - cg.y0) / cg.cell_h);
         gx0 = gx0 < 0 ? 0 : gx0;
@@ -902,7 +919,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
                     if (dx * dx + dy * dy > shift_r * shift_r) continue;
                     int64_t votes = 1;
                     for (int64_t b = 0; b < ns && votes + (ns - b) >= best_votes; b++)
-                        if (b != a && nearest(&cg, g.px[b] - dx, g.py[b] - dy, vote_r) >= 0) votes++;
+                        if (b != a) votes += any_within(&cg, g.px[b] - dx, g.py[b] - dy, vote_r);
                     if (votes > best_votes || (votes == best_votes && dx * dx + dy * dy < best_dx * best_dx +
                                                                                           best_dy * best_dy)) {
                         best_votes = votes;

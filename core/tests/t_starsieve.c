@@ -978,6 +978,38 @@ static void t_identify_lis(void)
         matched &= fabs(r.focal_px * cx / cz - x[k]) < 0.01 && fabs(r.focal_px * cy / cz - y[k]) < 0.01;
     }
     viv(matched, 1, "each centroid's record projects onto it");
+    /* tracking from that attitude turned by 1 deg about an axis: the same records, the same attitude */
+    {
+        double Rp[9], ax[3] = {0.3, -0.5, 0.81}, na = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+        double a = 1.0 * SS_DEG2RAD, c = cos(a), sn = sin(a), K[9], T[9];
+        for (int q = 0; q < 3; q++) ax[q] /= na;
+        double Kx[9] = {0, -ax[2], ax[1], ax[2], 0, -ax[0], -ax[1], ax[0], 0};
+        for (int q = 0; q < 9; q++) K[q] = Kx[q];
+        for (int i2 = 0; i2 < 3; i2++) /* T = I + sin K + (1 - cos) K K */
+            for (int j2 = 0; j2 < 3; j2++) {
+                double kk = 0.0;
+                for (int l = 0; l < 3; l++) kk += K[3 * i2 + l] * K[3 * l + j2];
+                T[3 * i2 + j2] = (i2 == j2) + sn * K[3 * i2 + j2] + (1.0 - c) * kk;
+            }
+        for (int i2 = 0; i2 < 3; i2++)
+            for (int j2 = 0; j2 < 3; j2++) {
+                Rp[3 * i2 + j2] = 0.0;
+                for (int l = 0; l < 3; l++) Rp[3 * i2 + j2] += T[3 * i2 + l] * r.R[3 * l + j2];
+            }
+        static int64_t trec[SS_LIS_MAX_CENTROIDS + 1];
+        ss_lis_result tr;
+        viv(ss_identify_track(&im, &p, Rp, 1.0, nc, x, y, trec, &tr, work, ws), SS_OK, "track");
+        viv(tr.solved && tr.triads >= 0, 1, "tracked, without lost-in-space");
+        int same = 1;
+        for (int64_t k = 0; k < nc; k++) same &= trec[k] == record[k];
+        viv(same, 1, "tracking matches the records lost-in-space found");
+        double dmax = 0.0;
+        for (int q = 0; q < 9; q++) dmax = fmax(dmax, fabs(tr.R[q] - r.R[q]));
+        vvd(dmax, 0.0, 1e-9, "tracking's attitude");
+        viv(ss_identify_track(&im, &p, Rp, 11.0, nc, x, y, trec, &tr, work, ws), SS_EDOMAIN, "sigma above 10 deg");
+        Rp[4] = NAN;
+        viv(ss_identify_track(&im, &p, Rp, 1.0, nc, x, y, trec, &tr, work, ws), SS_EDOMAIN, "a NaN prior");
+    }
     /* the same frame with its brightest three only: not solvable, not an error */
     viv(ss_identify_lis(&im, &p, 3, x, y, record, &r, work, ws), SS_OK, "3 centroids");
     viv(r.solved, 0, "3 centroids: unsolved");
