@@ -486,7 +486,7 @@ void ss_lis_defaults(ss_lis_params *params);
 
 /*
  * ss_lis_work_size: int64 entries of work a frame needs at most:
- *   max over passes of C(N, 2) (24 (W + 2) + 48) + 2 W, plus 3 x 65536 (a
+ *   max over passes of C(N, 2) (26 (W + 2) + 48) + 2 W, plus 3 x 65536 (a
  *   triad's triangles) + 3 x 4096 (projections) + 2 (64 x 512 + 64) (match
  *   candidates), where N is the pass's pattern stars and W the most pairs of
  *   the image in one angle window of that pass (2 eps wide, eps = tolerance

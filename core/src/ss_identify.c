@@ -64,7 +64,8 @@ typedef struct {
     uint32_t *partner; /* 2m: the other star of each oriented entry */
     int pbits, sbits;
     int has_set, has_partners; /* each lookup structure is built on first use */
-    uint64_t sfilter[64], pfilter[64]; /* 4096-bit filters of the stars and the pairs: most misses stop here */
+    uint64_t *sfilter, *pfilter; /* bit filters of the stars and the pairs, 16 bits an entry: most misses stop */
+    int sfbits, pfbits;
 } window;
 
 static uint64_t hash64(uint64_t k) { return k * 0x9e3779b97f4a7c15ULL; }
@@ -166,15 +167,20 @@ static int need_set(lis_ctx *c, window *w)
     int64_t m = w->m;
     int pbits = bits_for(m);
     int64_t psize = (int64_t)1 << pbits;
-    int64_t *mem = take(c, psize);
+    int fbits = bits_for(8 * m); /* 2^fbits >= 16 bits a pair, and one word at least */
+    if (fbits < 6) fbits = 6;
+    int64_t fwords = ((int64_t)1 << fbits) / 64;
+    int64_t *mem = take(c, psize + fwords);
     if (!mem) return 0;
     w->pset = mem;
     w->pbits = pbits;
+    w->pfilter = (uint64_t *)(mem + psize);
+    w->pfbits = fbits;
     memset(w->pset, 0xff, (size_t)psize * sizeof(int64_t)); /* -1: empty */
-    memset(w->pfilter, 0, sizeof w->pfilter);
+    memset(w->pfilter, 0, (size_t)fwords * sizeof(uint64_t));
     for (int64_t k = 0; k < m; k++) {
         int64_t key = ((int64_t)w->a[k] << 32) | w->b[k]; /* a < b in the image */
-        uint64_t f = hash64((uint64_t)key) >> 52;
+        uint64_t f = hash64((uint64_t)key) >> (64 - fbits);
         w->pfilter[f >> 6] |= (uint64_t)1 << (f & 63);
         uint64_t h = hash64((uint64_t)key) >> (64 - pbits);
         while (w->pset[h] != -1) h = (h + 1) & (uint64_t)(psize - 1);
@@ -192,21 +198,26 @@ static int need_partners(lis_ctx *c, window *w)
     int64_t m = w->m;
     int sbits = bits_for(2 * m);
     int64_t ssize = (int64_t)1 << sbits;
-    int64_t *mem = take(c, ssize + ssize + 2 * m + 1);
+    int fbits = bits_for(16 * m); /* 2^fbits >= 16 bits a star entry (2m of them), one word at least */
+    if (fbits < 6) fbits = 6;
+    int64_t fwords = ((int64_t)1 << fbits) / 64;
+    int64_t *mem = take(c, ssize + ssize + 2 * m + 1 + fwords);
     if (!mem) return 0;
     w->skey = mem;
     w->shead = (int32_t *)(mem + ssize);
     w->stail = w->shead + ssize;
     w->next = (int32_t *)(mem + 2 * ssize);
     w->partner = (uint32_t *)(w->next + 2 * m);
+    w->sfilter = (uint64_t *)(mem + 2 * ssize + 2 * m + 1);
+    w->sfbits = fbits;
     w->sbits = sbits;
     memset(w->skey, 0xff, (size_t)ssize * sizeof(int64_t));
-    memset(w->sfilter, 0, sizeof w->sfilter);
+    memset(w->sfilter, 0, (size_t)fwords * sizeof(uint64_t));
     for (int64_t e = 0; e < 2 * m; e++) {
         int64_t star = e < m ? w->a[e] : w->b[e - m];
         w->partner[e] = e < m ? w->b[e] : w->a[e - m];
         w->next[e] = -1;
-        uint64_t hs = hash64((uint64_t)star), f = hs >> 52, h = hs >> (64 - sbits);
+        uint64_t hs = hash64((uint64_t)star), f = hs >> (64 - fbits), h = hs >> (64 - sbits);
         w->sfilter[f >> 6] |= (uint64_t)1 << (f & 63);
         while (w->skey[h] != -1 && w->skey[h] != star) h = (h + 1) & (uint64_t)(ssize - 1);
         if (w->skey[h] == -1) {
@@ -225,7 +236,7 @@ static int has_pair(const window *w, int64_t s, int64_t t, int64_t n)
 {
     (void)n;
     int64_t key = s < t ? (s << 32) | t : (t << 32) | s, mask = ((int64_t)1 << w->pbits) - 1;
-    uint64_t hk = hash64((uint64_t)key), f = hk >> 52;
+    uint64_t hk = hash64((uint64_t)key), f = hk >> (64 - w->pfbits);
     if (!(w->pfilter[f >> 6] >> (f & 63) & 1)) return 0;
     uint64_t h = hk >> (64 - w->pbits);
     while (w->pset[h] != -1) {
@@ -239,7 +250,7 @@ static int has_pair(const window *w, int64_t s, int64_t t, int64_t n)
 static int32_t first_entry(const window *w, int64_t s)
 {
     int64_t mask = ((int64_t)1 << w->sbits) - 1;
-    uint64_t hs = hash64((uint64_t)s), f = hs >> 52;
+    uint64_t hs = hash64((uint64_t)s), f = hs >> (64 - w->sfbits);
     if (!(w->sfilter[f >> 6] >> (f & 63) & 1)) return -1;
     uint64_t h = hs >> (64 - w->sbits);
     while (w->skey[h] != -1) {
@@ -629,15 +640,15 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
 {
     if (!img || !p || !img->pairs || !(p->focal_px > 0.0) || p->n_passes < 1 || p->n_passes > 2) return 0;
     double tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * p->centroid_noise_px)) / p->focal_px;
-    /* per pass: C(N, 2) windows of at most W pairs, each at most 24 (W + 2) + 48 entries (its pairs, pair
-     * set and partner chains), N the pass's pattern stars; the largest pass wins */
+    /* per pass: C(N, 2) windows of at most W pairs, each at most 26 (W + 2) + 48 entries (its pairs, pair
+     * set, partner chains and their filters), N the pass's pattern stars; the largest pass wins */
     int64_t need = 0;
     for (int k = 0; k <= p->n_passes; k++) {
         int stars = k < p->n_passes ? p->pattern_stars : p->deep_pattern_stars;
         double ftol = k < p->n_passes ? p->focal_tolerance[k] : p->focal_tolerance[0];
         if (k == p->n_passes && p->deep_pattern_stars <= p->pattern_stars) break;
         int64_t w = widest_window(img, tol, ftol), windows = (int64_t)stars * (stars - 1) / 2;
-        int64_t pass = windows * (24 * (w + 2) + 48) + 2 * w;
+        int64_t pass = windows * (26 * (w + 2) + 48) + 2 * w;
         if (pass > need) need = pass;
     }
     /* plus the triangles of a triad (3 each, up to 65536) and the fixed part: projections, match candidates */
@@ -732,6 +743,15 @@ typedef struct {
     double cell_w, cell_h, x0, y0;
 } track_grid;
 
+/* A grid coordinate (cells from the grid's edge) as a cell index, clamped into the grid; NaN and any
+ * magnitude are safe (never converted out of int's range). */
+static int grid_cell(double v)
+{
+    if (!(v >= 0.0)) return 0;
+    if (v >= TRACK_GRID) return TRACK_GRID - 1;
+    return (int)v;
+}
+
 static double track_xyz[MAXPROJ][3]; /* the predicted field's stars, decoded once a frame */
 static int64_t track_best[MAXPROJ], track_near[SS_LIS_MAX_CENTROIDS];
 static double track_d2[MAXPROJ];
@@ -759,7 +779,7 @@ static void project_all(const ss_image *img, const double R[9], double f, double
         g->src[e] = k;
         g->px[e] = px;
         g->py[e] = py;
-        int gx = (int)((px - g->x0) / g->cell_w), gy = (int)((py - g->y0) / g->cell_h);
+        int gx = grid_cell((px - g->x0) / g->cell_w), gy = grid_cell((py - g->y0) / g->cell_h);
         gx = gx < 0 ? 0 : (gx >= TRACK_GRID ? TRACK_GRID - 1 : gx);
         gy = gy < 0 ? 0 : (gy >= TRACK_GRID ? TRACK_GRID - 1 : gy);
         g->next[e] = g->head[gy * TRACK_GRID + gx];
@@ -774,7 +794,7 @@ static int64_t nearest(const track_grid *g, double x, double y, double r)
     double bx = (x + r - g->x0) * ix, by = (y + r - g->y0) * iy;
     if (bx < 0.0 || by < 0.0 || ax >= TRACK_GRID || ay >= TRACK_GRID) return -1; /* off the grid */
     /* truncation is floor here: a negative start is clamped to 0 anyway */
-    int gx0 = (int)ax, gx1 = (int)bx, gy0 = (int)ay, gy1 = (int)by;
+    int gx0 = grid_cell(ax), gx1 = grid_cell(bx), gy0 = grid_cell(ay), gy1 = grid_cell(by);
     gx0 = gx0 < 0 ? 0 : gx0;
     gy0 = gy0 < 0 ? 0 : gy0;
     gx1 = gx1 >= TRACK_GRID ? TRACK_GRID - 1 : gx1;
@@ -828,8 +848,7 @@ static int any_within(const track_grid *g, double x, double y, double r)
     double ix = 1.0 / g->cell_w, iy = 1.0 / g->cell_h, ax = (x - r - g->x0) * ix, ay = (y - r - g->y0) * iy;
     double bx = (x + r - g->x0) * ix, by = (y + r - g->y0) * iy, r2 = r * r;
     if (bx < 0.0 || by < 0.0 || ax >= TRACK_GRID || ay >= TRACK_GRID) return 0;
-    int gx0 = ax < 0.0 ? 0 : (int)ax, gy0 = ay < 0.0 ? 0 : (int)ay;
-    int gx1 = bx >= TRACK_GRID ? TRACK_GRID - 1 : (int)bx, gy1 = by >= TRACK_GRID ? TRACK_GRID - 1 : (int)by;
+    int gx0 = grid_cell(ax), gy0 = grid_cell(ay), gx1 = grid_cell(bx), gy1 = grid_cell(by);
     for (int gy = gy0; gy <= gy1; gy++)
         for (int gx = gx0; gx <= gx1; gx++)
             for (int32_t e = g->head[gy * TRACK_GRID + gx]; e >= 0; e = g->next[e]) {
@@ -894,7 +913,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             cg.src[e] = k;
             cg.px[e] = x_px[k];
             cg.py[e] = y_px[k];
-            int gx = (int)((x_px[k] - cg.x0) / cg.cell_w), gy = (int)((y_px[k] - cg.y0) / cg.cell_h);
+            int gx = grid_cell((x_px[k] - cg.x0) / cg.cell_w), gy = grid_cell((y_px[k] - cg.y0) / cg.cell_h);
             gx = gx < 0 ? 0 : (gx >= TRACK_GRID ? TRACK_GRID - 1 : gx);
             gy = gy < 0 ? 0 : (gy >= TRACK_GRID ? TRACK_GRID - 1 : gy);
             cg.next[e] = cg.head[gy * TRACK_GRID + gx];
@@ -906,8 +925,8 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     double best_dx = 0.0, best_dy = 0.0;
     int64_t ns = g.np < 24 ? g.np : 24;
     for (int64_t a = 0; a < ns && best_votes < 6; a++) { /* six stars agreeing leave no doubt: stop there */
-        int gx0 = (int)floor((g.px[a] - shift_r - cg.x0) / cg.cell_w), gx1 = (int)floor((g.px[a] + shift_r - cg.x0) / cg.cell_w);
-        int gy0 = (int)floor((g.py[a] - shift_r - cg.y0) / cg.cell_h), gy1 = (int)floor((g.py[a] + shift_r - cg.y0) / cg.cell_h);
+        int gx0 = grid_cell((g.px[a] - shift_r - cg.x0) / cg.cell_w), gx1 = grid_cell((g.px[a] + shift_r - cg.x0) / cg.cell_w);
+        int gy0 = grid_cell((g.py[a] - shift_r - cg.y0) / cg.cell_h), gy1 = grid_cell((g.py[a] + shift_r - cg.y0) / cg.cell_h);
         gx0 = gx0 < 0 ? 0 : gx0;
         gy0 = gy0 < 0 ? 0 : gy0;
         gx1 = gx1 >= TRACK_GRID ? TRACK_GRID - 1 : gx1;
