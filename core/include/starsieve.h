@@ -486,11 +486,12 @@ void ss_lis_defaults(ss_lis_params *params);
 
 /*
  * ss_lis_work_size: int64 entries of work a frame needs at most:
- *   max over passes of C(N, 2) (26 (W + 2) + 48) + 2 W, plus 3 x 65536 (a
+ *   max over passes of C(N, 2) (26 (W + 2) + 48 + D) + 2 W, plus 3 x 65536 (a
  *   triad's triangles) + 3 x 4096 (projections) + 2 (64 x 512 + 64) (match
  *   candidates), where N is the pass's pattern stars and W the most pairs of
  *   the image in one angle window of that pass (2 eps wide, eps = tolerance
- *   + focal tolerance x the largest pair angle). 0 for an image without pairs.
+ *   + focal tolerance x the largest pair angle), D = stars / 2 + 2 up to 16384
+ *   stars (a window's star table), else 0. 0 for an image without pairs.
  */
 int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
 

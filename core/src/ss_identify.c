@@ -25,6 +25,7 @@
 #define NWIN (MAXC * (MAXC - 1) / 2)
 #define MAXPROJ (4096) /* catalog stars projected into one field */
 #define SS_PI (3.14159265358979323846)
+#define DIRECT_STARS (16384) /* up to this many stars, a window's partners are found by direct address */
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -61,6 +62,7 @@ typedef struct {
     int64_t *skey;   /* 2^sbits: stars, open addressing, -1 empty */
     int32_t *shead, *stail; /* 2^sbits: each star's first and last oriented entry */
     int32_t *next;   /* 2m: the star's next oriented entry, -1 at its end (the oriented list's order) */
+    int32_t *direct; /* n_stars (small catalogs): each star's first oriented entry, -1 if none */
     uint32_t *partner; /* 2m: the other star of each oriented entry */
     int pbits, sbits;
     int has_set, has_partners; /* each lookup structure is built on first use */
@@ -196,6 +198,25 @@ static int need_partners(lis_ctx *c, window *w)
 {
     if (w->has_partners) return 1;
     int64_t m = w->m;
+    int64_t ns = (int64_t)c->img->n_stars;
+    if (ns <= DIRECT_STARS) { /* a table of the catalog's stars: no hashing, and pair tests walk a chain */
+        int64_t *mem = take(c, (ns + 1) / 2 + 1 + 2 * m + (2 * m + 1) / 2 + 1);
+        if (!mem) return 0;
+        w->direct = (int32_t *)mem;
+        w->next = (int32_t *)(mem + (ns + 1) / 2 + 1);
+        w->partner = (uint32_t *)(w->next + 2 * m);
+        memset(w->direct, 0xff, (size_t)ns * sizeof(int32_t));
+        /* entries appended in the oriented order: walk from the end so each chain comes out in order */
+        for (int64_t e = 2 * m - 1; e >= 0; e--) {
+            int64_t star = e < m ? w->a[e] : w->b[e - m];
+            w->partner[e] = e < m ? w->b[e] : w->a[e - m];
+            w->next[e] = w->direct[star];
+            w->direct[star] = (int32_t)e;
+        }
+        w->has_partners = 1;
+        return 1;
+    }
+    w->direct = NULL;
     int sbits = bits_for(2 * m);
     int64_t ssize = (int64_t)1 << sbits;
     int fbits = bits_for(16 * m); /* 2^fbits >= 16 bits a star entry (2m of them), one word at least */
@@ -235,6 +256,11 @@ static int need_partners(lis_ctx *c, window *w)
 static int has_pair(const window *w, int64_t s, int64_t t, int64_t n)
 {
     (void)n;
+    if (w->has_partners && w->direct) { /* the chain of s holds t if the pair is there */
+        for (int32_t e = w->direct[s]; e >= 0; e = w->next[e])
+            if (w->partner[e] == (uint32_t)t) return 1;
+        return 0;
+    }
     int64_t key = s < t ? (s << 32) | t : (t << 32) | s, mask = ((int64_t)1 << w->pbits) - 1;
     uint64_t hk = hash64((uint64_t)key), f = hk >> (64 - w->pfbits);
     if (!(w->pfilter[f >> 6] >> (f & 63) & 1)) return 0;
@@ -246,9 +272,16 @@ static int has_pair(const window *w, int64_t s, int64_t t, int64_t n)
     return 0;
 }
 
+/* Whatever pair tests need: the partner chains for a small catalog, else the pair set. */
+static int need_member(lis_ctx *c, window *w)
+{
+    return c->img->n_stars <= DIRECT_STARS ? need_partners(c, w) : need_set(c, w);
+}
+
 /* The first oriented entry of star s in window w (then w->next), or -1. */
 static int32_t first_entry(const window *w, int64_t s)
 {
+    if (w->direct) return w->direct[s];
     int64_t mask = ((int64_t)1 << w->sbits) - 1;
     uint64_t hs = hash64((uint64_t)s), f = hs >> (64 - w->sfbits);
     if (!(w->sfilter[f >> 6] >> (f & 63) & 1)) return -1;
@@ -558,7 +591,7 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                        *wjk = get_window(c, j, k, ftol);
                 if (!wij || !wik || !wjk) return SS_ETRUNC;
                 if (!wij->m || !wik->m || !wjk->m) continue;
-                if (!need_set(c, wij) || !need_partners(c, wjk)) return SS_ETRUNC;
+                if (!need_member(c, wij) || !need_partners(c, wjk)) return SS_ETRUNC;
                 double cr[3];
                 cross3(c->d[j], c->d[k], cr);
                 double hd = dot3(c->d[i], cr), hand = hd > 0.0 ? 1.0 : (hd < 0.0 ? -1.0 : 0.0);
@@ -589,7 +622,7 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                            *wkr = get_window(c, k, r, ftol);
                     if (!wir || !wjr || !wkr) return SS_ETRUNC;
                     if (!wir->m || !wjr->m || !wkr->m) continue;
-                    if (!need_partners(c, wir) || !need_set(c, wjr) || !need_set(c, wkr)) return SS_ETRUNC;
+                    if (!need_partners(c, wir) || !need_member(c, wjr) || !need_member(c, wkr)) return SS_ETRUNC;
                     for (int64_t tt = 0; tt < n_tri; tt++) {
                         int64_t I = tri[3 * tt], J = tri[3 * tt + 1], K = tri[3 * tt + 2];
                         for (int32_t z = first_entry(wir, I); z >= 0; z = wir->next[z]) {
@@ -648,7 +681,8 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
         double ftol = k < p->n_passes ? p->focal_tolerance[k] : p->focal_tolerance[0];
         if (k == p->n_passes && p->deep_pattern_stars <= p->pattern_stars) break;
         int64_t w = widest_window(img, tol, ftol), windows = (int64_t)stars * (stars - 1) / 2;
-        int64_t pass = windows * (26 * (w + 2) + 48) + 2 * w;
+        int64_t direct = img->n_stars <= DIRECT_STARS ? ((int64_t)img->n_stars + 1) / 2 + 2 : 0;
+        int64_t pass = windows * (26 * (w + 2) + 48 + direct) + 2 * w;
         if (pass > need) need = pass;
     }
     /* plus the triangles of a triad (3 each, up to 65536) and the fixed part: projections, match candidates */
