@@ -931,7 +931,6 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
      * detections that are not catalog stars cannot outvote them) */
     static track_grid cg; /* the centroids, in a grid of their own */
     {
-        static int64_t cids[SS_LIS_MAX_CENTROIDS];
         int64_t nc = n;
         double hw = p->width_px / 2.0 + shift_r, hh = p->height_px / 2.0 + shift_r;
         cg.np = 0;
@@ -941,7 +940,6 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
         cg.cell_h = 2.0 * hh / TRACK_GRID;
         for (int k = 0; k < TRACK_GRID * TRACK_GRID; k++) cg.head[k] = -1;
         for (int64_t k = 0; k < nc; k++) {
-            cids[k] = k;
             int64_t e = cg.np++;
             cg.id[e] = k;
             cg.src[e] = k;
@@ -953,7 +951,6 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             cg.next[e] = cg.head[gy * TRACK_GRID + gx];
             cg.head[gy * TRACK_GRID + gx] = (int32_t)e;
         }
-        (void)cids;
     }
     int64_t best_votes = 0;
     double best_dx = 0.0, best_dy = 0.0;
