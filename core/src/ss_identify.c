@@ -25,6 +25,9 @@
 #define NWIN (MAXC * (MAXC - 1) / 2)
 #define MAXPROJ (4096) /* catalog stars projected into one field */
 #define SS_PI (3.14159265358979323846)
+/* The fixed part of the work buffer (int64 entries): projections (id, x, y) and match candidates (code, d2). */
+#define CAND_CAP(n) (64 * (int64_t)(n) + 64)
+#define FIXED_WORK(n) (3 * (int64_t)MAXPROJ + 2 * CAND_CAP(n))
 #define DIRECT_STARS (16384) /* up to this many stars, a window's partners are found by direct address */
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -86,6 +89,7 @@ typedef struct {
     int64_t n;        /* centroids */
     const double *x, *y;
     double d[MAXC][3]; /* directions of the pattern centroids at the pass's focal length */
+    double (*d0)[3];   /* directions of every centroid at the nominal focal length */
     window win[NWIN];
     int64_t *work, work_size, used;
     int64_t *proj_id;  /* MAXPROJ */
@@ -253,9 +257,8 @@ static int need_partners(lis_ctx *c, window *w)
     return 1;
 }
 
-static int has_pair(const window *w, int64_t s, int64_t t, int64_t n)
+static int has_pair(const window *w, int64_t s, int64_t t)
 {
-    (void)n;
     if (w->has_partners && w->direct) { /* the chain of s holds t if the pair is there */
         for (int32_t e = w->direct[s]; e >= 0; e = w->next[e])
             if (w->partner[e] == (uint32_t)t) return 1;
@@ -362,6 +365,14 @@ static void wahba(int64_t k, const double (*body)[3], const double (*ref)[3], do
     R[8] = -q1 * q1 - q2 * q2 + q3 * q3 + q4 * q4;
 }
 
+/* The camera-frame vector R v. */
+static void to_camera(const double R[9], const double v[3], double c[3])
+{
+    c[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
+    c[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
+    c[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
+}
+
 static void direction(double x, double y, double f, double d[3])
 {
     double v[3] = {x / f, y / f, 1.0}, n = sqrt(dot3(v, v));
@@ -394,11 +405,11 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     double hw = c->p->width_px / 2.0, hh = c->p->height_px / 2.0;
     for (int64_t k = 0; k < cnt; k++) {
         double v[3];
+        double cv[3];
         star_xyz(img, c->proj_id[k], v);
-        double cx = R[0] * v[0] + R[1] * v[1] + R[2] * v[2], cy = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
-        double cz = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
-        if (!(cz > 0.0)) continue;
-        double px = f * cx / cz, py = f * cy / cz;
+        to_camera(R, v, cv);
+        if (!(cv[2] > 0.0)) continue;
+        double px = f * cv[0] / cv[2], py = f * cv[1] / cv[2];
         if (fabs(px) <= hw && fabs(py) <= hh) {
             c->proj_id[np] = c->proj_id[k];
             c->proj_xy[2 * np] = px;
@@ -488,11 +499,11 @@ typedef struct {
 static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t tried, double chance, double ftol,
                   solution *out, int *ok)
 {
-    static double d_all[SS_LIS_MAX_CENTROIDS][3];
+    static double d_fit[SS_LIS_MAX_CENTROIDS][3]; /* the directions at a fitted focal length */
+    double(*d_all)[3] = c->d0;                     /* at the nominal one, made once a frame */
     double f0 = c->f0, f = f0, body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3];
     int fit_focal = ftol > 0.002;
     *ok = 0;
-    for (int64_t i = 0; i < c->n; i++) direction(c->x[i], c->y[i], f, d_all[i]);
     if (fit_focal) { /* the pyramid's own six angles give the scale */
         double meas = 0.0, cat = 0.0;
         for (int a = 0; a < 4; a++)
@@ -505,7 +516,8 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
             }
         if (cat > 0.0) {
             f = fmin(fmax(f0 * meas / cat, f0 * (1.0 - ftol)), f0 * (1.0 + ftol));
-            for (int64_t i = 0; i < c->n; i++) direction(c->x[i], c->y[i], f, d_all[i]);
+            for (int64_t i = 0; i < c->n; i++) direction(c->x[i], c->y[i], f, d_fit[i]);
+            d_all = d_fit;
         }
     }
     for (int a = 0; a < 4; a++) {
@@ -523,16 +535,16 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
         if (fit_focal && m.n >= 5) {
             double num = 0.0, den = 0.0;
             for (int64_t t = 0; t < m.n; t++) {
-                double v[3];
+                double v[3], cv[3];
                 star_xyz(c->img, m.s[t], v);
-                double cx = R[0] * v[0] + R[1] * v[1] + R[2] * v[2], cy = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
-                double cz = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
-                double ux = cx / cz, uy = cy / cz;
+                to_camera(R, v, cv);
+                double ux = cv[0] / cv[2], uy = cv[1] / cv[2];
                 num += c->x[m.c[t]] * ux + c->y[m.c[t]] * uy;
                 den += ux * ux + uy * uy;
             }
             f = fmin(fmax(num / den, f0 * (1.0 - ftol)), f0 * (1.0 + ftol));
-            for (int64_t i = 0; i < c->n; i++) direction(c->x[i], c->y[i], f, d_all[i]);
+            for (int64_t i = 0; i < c->n; i++) direction(c->x[i], c->y[i], f, d_fit[i]);
+            d_all = d_fit;
         }
         for (int64_t t = 0; t < m.n; t++) {
             memcpy(body[t], d_all[m.c[t]], sizeof body[t]);
@@ -551,11 +563,10 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     }
     double ss = 0.0;
     for (int64_t t = 0; t < m.n; t++) {
-        double v[3];
+        double v[3], cv[3];
         star_xyz(c->img, m.s[t], v);
-        double cx = R[0] * v[0] + R[1] * v[1] + R[2] * v[2], cy = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
-        double cz = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
-        double dx = f * cx / cz - c->x[m.c[t]], dy = f * cy / cz - c->y[m.c[t]];
+        to_camera(R, v, cv);
+        double dx = f * cv[0] / cv[2] - c->x[m.c[t]], dy = f * cv[1] / cv[2] - c->y[m.c[t]];
         ss += dx * dx + dy * dy;
     }
     if (sqrt(ss / (double)m.n) > c->rms_limit) return SS_OK;
@@ -579,7 +590,7 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
     c->used = 0;
     for (int w = 0; w < NWIN; w++) c->win[w].ready = 0;
     for (int i = 0; i < n; i++) direction(c->x[i], c->y[i], c->f0, c->d[i]);
-    int64_t tried = 0, t = 0, nstar = c->img->n_stars;
+    int64_t tried = 0, t = 0;
     *solved = 0;
     for (int dj = 1; dj < n - 1; dj++)
         for (int dk = 1; dk < n - dj; dk++)
@@ -603,7 +614,7 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                     int64_t K = o < wik->m ? wik->b[o] : wik->a[o - wik->m];
                     for (int32_t q = first_entry(wjk, K); q >= 0; q = wjk->next[q]) {
                         int64_t J = wjk->partner[q];
-                        if (J == I || !has_pair(wij, I, J, nstar)) continue;
+                        if (J == I || !has_pair(wij, I, J)) continue;
                         double vi[3], vj[3], vk[3], cc[3];
                         star_xyz(c->img, I, vi);
                         star_xyz(c->img, J, vj);
@@ -627,7 +638,7 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                         int64_t I = tri[3 * tt], J = tri[3 * tt + 1], K = tri[3 * tt + 2];
                         for (int32_t z = first_entry(wir, I); z >= 0; z = wir->next[z]) {
                             int64_t Rs = wir->partner[z];
-                            if (Rs == J || Rs == K || !has_pair(wjr, J, Rs, nstar) || !has_pair(wkr, K, Rs, nstar))
+                            if (Rs == J || Rs == K || !has_pair(wjr, J, Rs) || !has_pair(wkr, K, Rs))
                                 continue;
                             if (tried >= max_pyramids) return SS_OK;
                             tried++;
@@ -686,7 +697,7 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
         if (pass > need) need = pass;
     }
     /* plus the triangles of a triad (3 each, up to 65536) and the fixed part: projections, match candidates */
-    return need + 3 * 65536 + 3 * MAXPROJ + 2 * (64 * SS_LIS_MAX_CENTROIDS + 64);
+    return need + 3 * 65536 + FIXED_WORK(SS_LIS_MAX_CENTROIDS);
 }
 
 int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, const double *x_px, const double *y_px,
@@ -721,12 +732,15 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     c.n = n;
     c.x = x_px;
     c.y = y_px;
+    static double d0[SS_LIS_MAX_CENTROIDS][3];
+    for (int64_t i = 0; i < n; i++) direction(x_px[i], y_px[i], c.f0, d0[i]);
+    c.d0 = d0;
     /* fixed parts of the work buffer first: projections and match candidates */
-    int64_t fixed = MAXPROJ + MAXPROJ * 2 + 2 * (n * 64 + 64);
+    int64_t fixed = FIXED_WORK(n);
     if (work_size < fixed + 1024) return SS_ETRUNC;
     c.proj_id = work;
     c.proj_xy = (double *)(work + MAXPROJ);
-    c.cand_cap = n * 64 + 64;
+    c.cand_cap = CAND_CAP(n);
     c.cand = work + 3 * MAXPROJ;
     c.cand_d2 = (double *)(work + 3 * MAXPROJ + c.cand_cap);
     c.work = work + fixed;
@@ -790,10 +804,9 @@ static double track_xyz[MAXPROJ][3]; /* the predicted field's stars, decoded onc
 static int64_t track_best[MAXPROJ], track_near[SS_LIS_MAX_CENTROIDS];
 static double track_d2[MAXPROJ];
 
-static void project_all(const ss_image *img, const double R[9], double f, double margin_px, int w, int h,
-                        const int64_t *ids, int64_t cnt, track_grid *g)
+static void project_all(const double R[9], double f, double margin_px, int w, int h, const int64_t *ids,
+                        int64_t cnt, track_grid *g)
 {
-    (void)img;
     double hw = w / 2.0 + margin_px, hh = h / 2.0 + margin_px;
     g->np = 0;
     g->x0 = -hw;
@@ -802,11 +815,10 @@ static void project_all(const ss_image *img, const double R[9], double f, double
     g->cell_h = 2.0 * hh / TRACK_GRID;
     for (int k = 0; k < TRACK_GRID * TRACK_GRID; k++) g->head[k] = -1;
     for (int64_t k = 0; k < cnt && g->np < MAXPROJ; k++) {
-        const double *v = track_xyz[k];
-        double cx = R[0] * v[0] + R[1] * v[1] + R[2] * v[2], cy = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
-        double cz = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
-        if (!(cz > 0.0)) continue;
-        double px = f * cx / cz, py = f * cy / cz;
+        double cv[3];
+        to_camera(R, track_xyz[k], cv);
+        if (!(cv[2] > 0.0)) continue;
+        double px = f * cv[0] / cv[2], py = f * cv[1] / cv[2];
         if (!(fabs(px) <= hw && fabs(py) <= hh)) continue;
         int64_t e = g->np++;
         g->id[e] = ids[k];
@@ -847,23 +859,38 @@ static int64_t nearest(const track_grid *g, double x, double y, double r)
     return best;
 }
 
-/* While the largest residual of the m matches exceeds `limit` px and more than `keep` remain, the worst
- * match goes and the attitude R is refit: a wrong correspondence (a detection that is not a catalog
- * star, near one) pulls the fit, and the fit then shows it. Returns the matches kept. */
-static int64_t drop_outliers(int64_t m, double (*body)[3], double (*ref)[3], int64_t *mc, int64_t *ms, double R[9],
-                             double f, const double *x_px, const double *y_px, double limit, int64_t keep)
+/* The m matches' squared residuals in pixels: (sum, largest) and the largest's place in *worst. */
+static double residuals(int64_t m, const double (*ref)[3], const int64_t *mc, const double R[9], double f,
+                        const double *x_px, const double *y_px, double *largest, int64_t *worst)
 {
-    while (m > keep) {
-        double worst = -1.0;
-        int64_t wi = 0;
-        for (int64_t t = 0; t < m; t++) {
-            double cx = R[0] * ref[t][0] + R[1] * ref[t][1] + R[2] * ref[t][2];
-            double cy = R[3] * ref[t][0] + R[4] * ref[t][1] + R[5] * ref[t][2];
-            double cz = R[6] * ref[t][0] + R[7] * ref[t][1] + R[8] * ref[t][2];
-            double dx = f * cx / cz - x_px[mc[t]], dy = f * cy / cz - y_px[mc[t]], d2 = dx * dx + dy * dy;
-            if (d2 > worst) worst = d2, wi = t;
-        }
-        if (worst <= limit * limit) break;
+    double sum = 0.0;
+    *largest = -1.0;
+    *worst = 0;
+    for (int64_t t = 0; t < m; t++) {
+        double cv[3];
+        to_camera(R, ref[t], cv);
+        double dx = f * cv[0] / cv[2] - x_px[mc[t]], dy = f * cv[1] / cv[2] - y_px[mc[t]], d2 = dx * dx + dy * dy;
+        sum += d2;
+        if (d2 > *largest) *largest = d2, *worst = t;
+    }
+    return sum;
+}
+
+/* While more than `keep` matches remain and they do not fit (the largest residual above `max_px`, or the RMS
+ * above `rms_px`; either may be 0: not asked), the worst match goes and the attitude R is refit: a wrong
+ * correspondence (a detection that is not a catalog star, near one) pulls the fit, and the fit then shows
+ * it. Returns the matches kept; *rms their RMS residual. */
+static int64_t drop_outliers(int64_t m, double (*body)[3], double (*ref)[3], int64_t *mc, int64_t *ms, double R[9],
+                             double f, const double *x_px, const double *y_px, double max_px, double rms_px,
+                             int64_t keep, double *rms)
+{
+    for (;;) {
+        double largest;
+        int64_t wi;
+        double sum = residuals(m, (const double(*)[3])ref, mc, R, f, x_px, y_px, &largest, &wi);
+        *rms = m > 0 ? sqrt(sum / (double)m) : 0.0;
+        int bad = (max_px > 0.0 && largest > max_px * max_px) || (rms_px > 0.0 && *rms > rms_px);
+        if (m <= keep || !bad) return m;
         for (int64_t t = wi; t + 1 < m; t++) {
             memcpy(body[t], body[t + 1], sizeof body[t]);
             memcpy(ref[t], ref[t + 1], sizeof ref[t]);
@@ -873,7 +900,6 @@ static int64_t drop_outliers(int64_t m, double (*body)[3], double (*ref)[3], int
         m--;
         wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
     }
-    return m;
 }
 
 /* Whether some point of the grid lies within r of (x, y): the first found will do. */
@@ -925,7 +951,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     if (st && st != SS_ETRUNC) return st;
     if (cnt > MAXPROJ) cnt = MAXPROJ;
     for (int64_t k = 0; k < cnt; k++) star_xyz(img, ids[k], track_xyz[k]);
-    project_all(img, R_prior, f, shift_r, p->width_px, p->height_px, ids, cnt, &g);
+    project_all(R_prior, f, shift_r, p->width_px, p->height_px, ids, cnt, &g);
     /* the shift most of the predicted stars agree on: each star's centroids within the prior's error give a
      * shift; the shift that brings most other stars onto a centroid wins (stars, not centroids, vote:
      * detections that are not catalog stars cannot outvote them) */
@@ -996,9 +1022,10 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             m++;
         }
         if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
-        m = drop_outliers(m, body, ref, mc, ms, R, f, x_px, y_px, match_r, 3);
+        double rms0;
+        m = drop_outliers(m, body, ref, mc, ms, R, f, x_px, y_px, match_r, 0.0, 3, &rms0);
         for (int it = 0; it < 2 && m >= 2; it++) {
-            project_all(img, R, f, match_r, p->width_px, p->height_px, ids, cnt, &g);
+            project_all(R, f, match_r, p->width_px, p->height_px, ids, cnt, &g);
             /* one to one: each centroid's nearest star, a star kept by its nearest centroid */
             for (int64_t e = 0; e < g.np; e++) track_best[e] = -1;
             for (int64_t k = 0; k < n; k++) {
@@ -1024,34 +1051,12 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
         }
     }
-    /* residuals; while the RMS is above its limit, the worst match goes and the attitude is refit (a
-     * detection that is not a catalog star, lying within the match radius of one) */
-    double ss = 0.0;
-    for (;;) {
-        double worst = -1.0;
-        int64_t wi = -1;
-        ss = 0.0;
-        for (int64_t t = 0; t < m; t++) {
-            double cx = R[0] * ref[t][0] + R[1] * ref[t][1] + R[2] * ref[t][2];
-            double cy = R[3] * ref[t][0] + R[4] * ref[t][1] + R[5] * ref[t][2];
-            double cz = R[6] * ref[t][0] + R[7] * ref[t][1] + R[8] * ref[t][2];
-            double dx = f * cx / cz - x_px[mc[t]], dy = f * cy / cz - y_px[mc[t]], d2 = dx * dx + dy * dy;
-            ss += d2;
-            if (d2 > worst) worst = d2, wi = t;
-        }
-        if (m <= 3 || sqrt(ss / (double)m) <= rms_limit) break;
-        for (int64_t t = wi; t + 1 < m; t++) {
-            memcpy(body[t], body[t + 1], sizeof body[t]);
-            memcpy(ref[t], ref[t + 1], sizeof ref[t]);
-            mc[t] = mc[t + 1];
-            ms[t] = ms[t + 1];
-        }
-        m--;
-        wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
-    }
+    /* while the RMS is above its limit, the worst match goes and the attitude is refit */
+    double rms = 0.0;
+    m = drop_outliers(m, body, ref, mc, ms, R, f, x_px, y_px, 0.0, rms_limit, 3, &rms);
     res->triads = 0;
     res->pyramids = best_votes;
-    if (m >= 3 && sqrt(ss / (double)m) <= rms_limit) { /* with the prior, three stars agreeing are enough */
+    if (m >= 3 && rms <= rms_limit) { /* with the prior, three stars agreeing are enough */
         res->solved = 1;
         res->matches = m;
         res->false_probability = 0.0;

@@ -868,18 +868,26 @@ static void t_ss_exact_union(void)
     viv(ss_exact_union(&ix, NULL, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_ENULL, "NULL xyz");
 }
 
+/* A corpus file (run from core/) into buf: its length, 0 if it cannot be read. */
+static size_t read_corpus(const char *path, unsigned char *buf, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return 0;
+    size_t n = fread(buf, 1, cap, f);
+    fclose(f);
+    return n;
+}
+
 static void t_image_pairs(void)
 {
     /* a version-2 image (scripts/make_fuzz_corpus.py): every pair of records up to its range is listed
      * once, by angle, and the k-vector's range for any angles holds every pair of those angles */
     static unsigned char img[1 << 16];
-    FILE *f = fopen("fuzz/corpus/valid_l3_150_pairs.img", "rb");
-    if (!f) {
+    size_t n = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", img, sizeof img);
+    if (!n) {
         viv(0, 1, "fuzz/corpus/valid_l3_150_pairs.img readable (run from core/)");
         return;
     }
-    size_t n = fread(img, 1, sizeof img, f);
-    fclose(f);
     ss_image im;
     viv(ss_image_open(img, n, &im), SS_OK, "version 2 opens");
     viv(im.version, 2, "version");
@@ -922,9 +930,7 @@ static void t_image_pairs(void)
     viv(ss_image_pair_range(&im, NAN, 1.0, &first, &last), SS_EDOMAIN, "NaN range");
     ss_image v1;
     static unsigned char img1[1 << 16];
-    f = fopen("fuzz/corpus/valid_l3_150.img", "rb");
-    size_t n1 = f ? fread(img1, 1, sizeof img1, f) : 0;
-    if (f) fclose(f);
+    size_t n1 = read_corpus("fuzz/corpus/valid_l3_150.img", img1, sizeof img1);
     viv(ss_image_open(img1, n1, &v1), SS_OK, "version 1 still opens");
     viv(v1.version, 1, "its version");
     viv(ss_image_pair_range(&v1, 1.0, 2.0, &first, &last), SS_EDOMAIN, "no pair section in version 1");
@@ -936,12 +942,8 @@ static void t_identify_lis(void)
      * roll 30, f = 3889 px for 15 deg across 1024 px) is solved, every centroid matched; bad input gets
      * its status, never a crash */
     static unsigned char img[1 << 16], frame[1 << 14];
-    FILE *f = fopen("fuzz/corpus/valid_l3_150_pairs.img", "rb");
-    size_t n = f ? fread(img, 1, sizeof img, f) : 0;
-    if (f) fclose(f);
-    f = fopen("fuzz/corpus_identify/frame_0.bin", "rb");
-    size_t nf = f ? fread(frame, 1, sizeof frame, f) : 0;
-    if (f) fclose(f);
+    size_t n = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", img, sizeof img);
+    size_t nf = read_corpus("fuzz/corpus_identify/frame_0.bin", frame, sizeof frame);
     ss_image im;
     viv(ss_image_open(img, n, &im), SS_OK, "the matcher's image");
     int64_t nc = (int64_t)(nf / 16);
@@ -1029,9 +1031,7 @@ static void t_identify_lis(void)
     viv(ss_identify_lis(&im, &bad, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "pattern too large");
     viv(ss_identify_lis(NULL, &p, nc, x, y, record, &r, work, ws), SS_ENULL, "NULL image");
     static unsigned char img1[1 << 16];
-    f = fopen("fuzz/corpus/valid_l3_150.img", "rb");
-    size_t n1 = f ? fread(img1, 1, sizeof img1, f) : 0;
-    if (f) fclose(f);
+    size_t n1 = read_corpus("fuzz/corpus/valid_l3_150.img", img1, sizeof img1);
     ss_image v1;
     viv(ss_image_open(img1, n1, &v1), SS_OK, "version 1");
     viv(ss_identify_lis(&v1, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "no pair section");

@@ -24,8 +24,8 @@ static int check(PyArrayObject *a, int type, npy_intp size, int writeable, const
 {
     if (PyArray_TYPE(a) != type || !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) ||
         (writeable && !PyArray_ISWRITEABLE(a))) {
-        PyErr_Format(PyExc_TypeError, "%s: expected a contiguous %s array", name,
-                     type == NPY_FLOAT64 ? "float64" : "int64");
+        PyErr_Format(PyExc_TypeError, "%s: expected a contiguous%s %s array", name, writeable ? " writeable" : "",
+                     type == NPY_FLOAT64 ? "float64" : type == NPY_INT64 ? "int64" : type == NPY_INT32 ? "int32" : "bool");
         return -1;
     }
     if (size >= 0 && PyArray_SIZE(a) != size) {
@@ -311,11 +311,7 @@ static PyObject *py_brightest_union(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "group_start: expected at least one element");
         return NULL;
     }
-    if (PyArray_TYPE(chosen) != NPY_BOOL || !PyArray_IS_C_CONTIGUOUS(chosen) || !PyArray_ISWRITEABLE(chosen) ||
-        PyArray_SIZE(chosen) != (npy_intp)ix.n_stars) {
-        PyErr_SetString(PyExc_TypeError, "chosen: expected a writeable contiguous bool array, one per star");
-        return NULL;
-    }
+    if (check(chosen, NPY_BOOL, (npy_intp)ix.n_stars, 1, "chosen")) return NULL;
     /* a shared list never holds more than every star */
     int64_t cap = (int64_t)nb > ix.n_stars ? (int64_t)nb : ix.n_stars;
     int64_t *work = PyMem_Malloc((size_t)(cap > 0 ? cap : 1) * sizeof(int64_t));
@@ -353,10 +349,7 @@ static int parse_cellcap(PyObject *tuple, cellcap_arrays *a, ss_cellcap *t)
     if (check(a->start, NPY_INT64, nc + 1, 0, "start") || check(a->inner, NPY_INT64, nc, 0, "n_inner") ||
         check(a->xyz, NPY_FLOAT64, -1, 0, "xyz"))
         return -1;
-    if (PyArray_TYPE(a->star) != NPY_INT32 || !PyArray_IS_C_CONTIGUOUS(a->star) || !PyArray_ISALIGNED(a->star)) {
-        PyErr_SetString(PyExc_TypeError, "star: expected a contiguous int32 array");
-        return -1;
-    }
+    if (check(a->star, NPY_INT32, -1, 0, "star")) return -1;
     const int64_t *s = I64(a->start), *in = I64(a->inner);
     if (s[0] != 0 || s[nc] != (int64_t)PyArray_SIZE(a->star) || PyArray_SIZE(a->xyz) % 3 ||
         PyArray_ISWRITEABLE(a->start) || PyArray_ISWRITEABLE(a->inner) || PyArray_ISWRITEABLE(a->star) ||
@@ -408,10 +401,7 @@ static PyObject *py_cellcap_build(PyObject *self, PyObject *args)
     if (check(scratch, NPY_INT64, ix.n_stars, 1, "scratch") || check(start, NPY_INT64, nc + 1, 1, "start") ||
         check(inner, NPY_INT64, nc, 1, "n_inner") || check(xyz, NPY_FLOAT64, 3 * ix.n_stars, 1, "xyz"))
         return NULL;
-    if (PyArray_TYPE(star) != NPY_INT32 || !PyArray_IS_C_CONTIGUOUS(star) || !PyArray_ISWRITEABLE(star)) {
-        PyErr_SetString(PyExc_TypeError, "star: expected a writeable contiguous int32 array");
-        return NULL;
-    }
+    if (check(star, NPY_INT32, -1, 1, "star")) return NULL;
     ss_cellcap t;
     int64_t need = 0;
     int st;
@@ -467,11 +457,7 @@ static PyObject *py_cellcap_brightest_union(PyObject *self, PyObject *args)
     if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
         check(counts, NPY_INT64, m, 1, "counts"))
         return NULL;
-    if (PyArray_TYPE(chosen) != NPY_BOOL || !PyArray_IS_C_CONTIGUOUS(chosen) || !PyArray_ISWRITEABLE(chosen) ||
-        PyArray_SIZE(chosen) != (npy_intp)t.n_stars) {
-        PyErr_SetString(PyExc_TypeError, "chosen: expected a writeable contiguous bool array, one per star");
-        return NULL;
-    }
+    if (check(chosen, NPY_BOOL, (npy_intp)t.n_stars, 1, "chosen")) return NULL;
     int st;
     Py_BEGIN_ALLOW_THREADS
     st = ss_cellcap_brightest_union(&t, m, F64(ra), F64(dec), r, (int64_t)nb, (unsigned char *)PyArray_DATA(chosen),
@@ -528,18 +514,14 @@ static PyObject *py_exact_union(PyObject *self, PyObject *args)
         check(work, NPY_INT64, -1, 1, "work"))
         return NULL;
     if (only_o != Py_None) {
-        if (!PyArray_Check(only_o) || PyArray_TYPE((PyArrayObject *)only_o) != NPY_BOOL ||
-            !PyArray_IS_C_CONTIGUOUS((PyArrayObject *)only_o) || PyArray_SIZE((PyArrayObject *)only_o) != ix.n_stars) {
-            PyErr_SetString(PyExc_TypeError, "only: expected a contiguous bool array, one per star");
+        if (!PyArray_Check(only_o)) {
+            PyErr_SetString(PyExc_TypeError, "only: expected an array or None");
             return NULL;
         }
         only = (PyArrayObject *)only_o;
+        if (check(only, NPY_BOOL, ix.n_stars, 0, "only")) return NULL;
     }
-    if (PyArray_TYPE(chosen) != NPY_BOOL || !PyArray_IS_C_CONTIGUOUS(chosen) || !PyArray_ISWRITEABLE(chosen) ||
-        PyArray_SIZE(chosen) != (npy_intp)ix.n_stars) {
-        PyErr_SetString(PyExc_TypeError, "chosen: expected a writeable contiguous bool array, one per star");
-        return NULL;
-    }
+    if (check(chosen, NPY_BOOL, (npy_intp)ix.n_stars, 1, "chosen")) return NULL;
     int st;
     Py_BEGIN_ALLOW_THREADS
     st = ss_exact_union(&ix, F64(xyz), I64(rank), r, (int64_t)nb, only ? (unsigned char *)PyArray_DATA(only) : NULL,

@@ -107,68 +107,63 @@ class _CMatcher:
         self.work = np.empty(_core.lis_work_size(self.handle, self.params), np.int64)
         self._core = _core
 
-    def solve(self, x, y, mag=None):
-        """One frame; ``seconds`` is the C call's time alone (as tetra3rs's is its own call's)."""
-        from .matcher import MatchResult
-
+    def _frame(self, x, y, mag):
+        """(x, y, order, n): the centroids brightest first as the core takes them (``order`` None if they
+        were already), and how many the core takes (the brightest 512)."""
         x = np.ascontiguousarray(x, np.float64)
         y = np.ascontiguousarray(y, np.float64)
         order = None
-        if mag is not None and x.size > 1:  # brightest first, as the search takes them
+        if mag is not None and x.size > 1:
             m = np.asarray(mag, float)
             if not np.all(m[1:] >= m[:-1]):
                 order = np.argsort(m, kind="stable")
                 x, y = x[order], y[order]
         n = min(x.size, 512)  # the core's bound on centroids: the brightest 512
+        return x, y, order, n
+
+    def _ids(self, rec, size, order):
+        """Catalog ids by centroid in the caller's order, 0 where the core matched nothing."""
+        ids = np.zeros(size, np.int64)
+        hit = np.flatnonzero(rec >= 0)
+        ids[hit] = self.record_id[rec[hit]]
+        if order is None:
+            return ids
+        back = np.empty_like(ids)
+        back[order] = ids
+        return back
+
+    def solve(self, x, y, mag=None):
+        """One frame; ``seconds`` is the C call's time alone (as tetra3rs's is its own call's)."""
+        from .matcher import MatchResult
+
+        x, y, order, n = self._frame(x, y, mag)
         rec = np.empty(n, np.int64)
         t0 = time.perf_counter()
         solved, R, focal, matches, p_false, triads, pyramids = self._core.identify_lis(
             self.handle, self.params, x[:n], y[:n], rec, self.work)
         seconds = time.perf_counter() - t0
-        ids = np.zeros(x.size, np.int64)
-        hit = np.flatnonzero(rec >= 0)
-        ids[hit] = self.record_id[rec[hit]]
-        if order is not None:
-            back = np.empty_like(ids)
-            back[order] = ids
-            ids = back
         R = np.array(R).reshape(3, 3) if solved else None
         reason = "" if solved else ("no pyramid matched" if matches == 0 else
                                     f"best solution's false-match bound {p_false:.1e} above limit")
-        return MatchResult(bool(solved), R, ids, int(matches), p_false, int(triads), seconds, reason,
-                           {"focal_px": focal, "pyramids": pyramids})
+        return MatchResult(bool(solved), R, self._ids(rec, x.size, order), int(matches), p_false, int(triads),
+                           seconds, reason, {"focal_px": focal, "pyramids": pyramids})
 
+    def track(self, x, y, mag, R_prior, sigma_deg):
+        """Tracking (see :meth:`Solver.track`); ``seconds`` is taken in the binding around the C call:
+        tracking has no rival whose binding it should share."""
+        from .matcher import MatchResult
 
-def _track(m, x, y, mag, R_prior, sigma_deg):
-    """Tracking with the C engine ``m`` (a :class:`_CMatcher`): see :meth:`Solver.track`."""
-    from .matcher import MatchResult
-
-    x = np.ascontiguousarray(x, np.float64)
-    y = np.ascontiguousarray(y, np.float64)
-    order = None
-    if mag is not None and x.size > 1:
-        mg = np.asarray(mag, float)
-        if not np.all(mg[1:] >= mg[:-1]):
-            order = np.argsort(mg, kind="stable")
-            x, y = x[order], y[order]
-    n = min(x.size, 512)
-    rec = np.empty(n, np.int64)
-    prior = tuple(float(v) for v in np.asarray(R_prior, float).ravel())
-    if len(prior) != 9 or not all(math.isfinite(v) for v in prior):
-        raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
-    # the time of the C call itself, taken in the binding: tracking has no rival whose binding it should share
-    solved, R, focal, matches, p_false, triads, votes, seconds = m._core.identify_track(
-        m.handle, m.params, prior, float(sigma_deg), x[:n], y[:n], rec, m.work)
-    ids = np.zeros(x.size, np.int64)
-    hit = np.flatnonzero(rec >= 0)
-    ids[hit] = m.record_id[rec[hit]]
-    if order is not None:
-        back = np.empty_like(ids)
-        back[order] = ids
-        ids = back
-    return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None, ids, int(matches), p_false,
-                       int(triads), seconds, "" if solved else "tracking and lost-in-space found no solution",
-                       {"lost_in_space": triads < 0})
+        prior = tuple(float(v) for v in np.asarray(R_prior, float).ravel())
+        if len(prior) != 9 or not all(math.isfinite(v) for v in prior):
+            raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
+        x, y, order, n = self._frame(x, y, mag)
+        rec = np.empty(n, np.int64)
+        solved, R, focal, matches, p_false, triads, votes, seconds = self._core.identify_track(
+            self.handle, self.params, prior, float(sigma_deg), x[:n], y[:n], rec, self.work)
+        return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None,
+                           self._ids(rec, x.size, order), int(matches), p_false, int(triads), seconds,
+                           "" if solved else "tracking and lost-in-space found no solution",
+                           {"lost_in_space": triads < 0})
 
 
 class _Tetra3rs:
@@ -356,7 +351,7 @@ class Solver:
             raise StarsieveError("centroids must be finite numbers")
         if not (isinstance(sigma_deg, (int, float)) and 0.0 <= sigma_deg <= 10.0):
             raise StarsieveError(f"sigma_deg = {sigma_deg!r} is out of range [0, 10]")
-        r = _track(self.backend.m, x, y, m, R_prior, sigma_deg)
+        r = self.backend.m.track(x, y, m, R_prior, sigma_deg)
         out = _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason)
         out["lost_in_space"] = r.extra["lost_in_space"]
         return out

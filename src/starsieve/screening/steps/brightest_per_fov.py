@@ -68,16 +68,14 @@ def brightest_per_fov(catalog, sensor, ra_deg, dec_deg, progress=None, pool=None
             progress(hi - lo, len(ra_deg), "boresights")
     chosen = np.zeros(len(catalog), dtype=bool)
     chosen[main[chosen_main]] = True
-    record = {"stars_per_fov": n, "radius_deg": radius, "boresights": int(len(ra_deg)),
-              "fields_with_fewer_than_n": short, "fewest_in_field_up_to_n": fewest,
-              "fields_below_min_stars": below}
+    record = {"stars_per_fov": n, "radius_deg": radius, "boresights": int(len(ra_deg))}
     if pool.any():
         # every roll's true field holds the inscribed circle: where that circle has fewer than
         # min_stars chosen stars, its brightest pool stars fill it up to min_stars
         pool_fill(catalog, sensor, chosen, pool, ra_deg, dec_deg)
-        record = {"stars_per_fov": n, "radius_deg": radius, "boresights": int(len(ra_deg)),
-                  "pool_radius_deg": sensor.inscribed_radius_deg,
-                  "pool_stars": int(np.count_nonzero(chosen & pool))}
+        record.update(pool_radius_deg=sensor.inscribed_radius_deg, pool_stars=int(np.count_nonzero(chosen & pool)))
+    else:
+        record.update(fields_with_fewer_than_n=short, fewest_in_field_up_to_n=fewest, fields_below_min_stars=below)
     kept = catalog.take(np.flatnonzero(chosen))
     # A field's N brightest all join the result, so a sampled field holds
     # min(N, its stars here) or more of the result, and exactly its stars
