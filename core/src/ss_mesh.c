@@ -173,14 +173,20 @@ static int shape_of(int level, int64_t cell, int *octant, int64_t *band, ss_shap
     return st;
 }
 
-static inline int64_t locate_valid(int level, double ra_deg, double dec_deg)
+/* RA into [0, 360); the common case needs no fmod */
+static inline double wrap_ra(double ra)
 {
-    double ra = ra_deg;
-    if (!(ra >= 0.0 && ra < 360.0)) { /* the common case needs no fmod */
+    if (!(ra >= 0.0 && ra < 360.0)) {
         ra = fmod(ra, 360.0);
         if (ra < 0.0) ra += 360.0;
         if (ra >= 360.0) ra = 0.0;
     }
+    return ra;
+}
+
+static inline int64_t locate_valid(int level, double ra_deg, double dec_deg)
+{
+    double ra = wrap_ra(ra_deg);
     double t = ra * (1.0 / 90.0);
     int quad = (int)t;
     if (quad > 3) quad = 3;
@@ -201,6 +207,88 @@ int ss_mesh_locate(int level, double ra_deg, double dec_deg, int64_t *cell)
     return SS_OK;
 }
 
+/* The batch kernel: locate_valid's arithmetic with every branch made a
+ * select, so that a compiler can run it on vector lanes. The same operations
+ * on the same values, so the same cells bit for bit (the C tests compare it
+ * with locate_valid on band, quadrant and pole edges). RA must be in
+ * [0, 360) and Dec in [-90, 90]; quantities are kept as doubles (exact
+ * integers below 2^31 here) and the selects as bit masks, since a C
+ * conditional lets the compiler move work into branches it then cannot
+ * vectorize. */
+static inline uint64_t bits_of(double v)
+{
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+static inline double of_bits(uint64_t u)
+{
+    double v;
+    memcpy(&v, &u, sizeof v);
+    return v;
+}
+static inline uint64_t mask_of(int c) { return (uint64_t)0 - (uint64_t)c; }
+static inline double pick(uint64_t m, double a, double b) { return of_bits((bits_of(a) & m) | (bits_of(b) & ~m)); }
+
+static inline int64_t locate_lane(int level, double P, double ra, double dec)
+{
+    double qd = (double)(int32_t)(ra * (1.0 / 90.0));
+    qd = pick(mask_of(qd > 3.0), 3.0, qd);
+    double x = (ra - 90.0 * qd) * (1.0 / 90.0), w = 1.0 - fabs(dec) * (1.0 / 90.0);
+    x = pick(mask_of(x < 0.0), 0.0, x);
+    x = pick(mask_of(x > 1.0), 1.0, x);
+    /* halvings(w), unsigned: a negative q wraps to a huge value */
+    uint64_t b = bits_of(w);
+    uint64_t q = (uint64_t)1023 - (b >> 52) - ((b & 0xfffffffffffffULL) != 0);
+    uint64_t pole = mask_of((q >= (uint64_t)(level - 1)) | (q > 2046) | (w < 1e-300));
+    q &= ~pole;
+    double scale = of_bits((1023 + q) << 52); /* 2^q */
+    double N = P / scale;                      /* rows of A, B, C: a power of two */
+    double yp = 1.0 - w * scale;
+    yp = pick(mask_of(yp < 0.0), 0.0, yp);
+    double nm1 = N - 1.0, kv = (double)(int32_t)(2.0 * yp * N);
+    kv = pick(mask_of(kv > nm1), nm1, kv);
+    uint64_t r0 = mask_of(x + yp < 0.5), r2 = ~r0 & mask_of(x - yp > 0.5), r1 = ~r0 & ~r2;
+    double lam2c = 1.0 - 2.0 * yp, lam2 = pick(r1, lam2c, 2.0 * yp);
+    double lam1 = pick(r0, 2.0 * x, pick(r2, 2.0 * x - 1.0 - lam2, x - 0.5 * lam2c));
+    double l1 = lam1 * N, l0 = N - l1 - lam2 * N;
+    double jmax = nm1 - pick(r1, nm1 - kv, kv), jb = (double)(int32_t)l1;
+    jb = pick(mask_of(jb > jmax), jmax, jb);
+    jb = pick(mask_of(jb < 0.0), 0.0, jb);
+    double fa = (double)(int32_t)l0;
+    fa = pick(mask_of(l0 < fa), fa - 1.0, fa);
+    double lim = jmax - 1.0;
+    double inv = pick(mask_of(jb <= lim) & mask_of(fa + jb <= lim), 1.0, 0.0);
+    double rca = 2.0 * (N - kv) - 1.0, band = 2.0 * N - 1.0 - kv;
+    double off = pick(r1, rca, pick(r2, rca + 2.0 * kv + 1.0, 0.0));
+    double local = pick(pole, 0.0, band * band + 2.0 * jb + inv + off); /* < 2^31 */
+    uint64_t octant = (uint64_t)(uint32_t)((int32_t)qd + (dec < 0.0 ? 4 : 0));
+    return (int64_t)((octant << (2 * (level - 1))) + (uint64_t)(uint32_t)(int32_t)local);
+}
+
+#define LANE_BLOCK 256
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+/* Hosts with AVX2 run the kernel four lanes at a time (3x the scalar
+ * locate); elsewhere, and in flight builds, the batch is scalar. */
+#define SS_LANES 1
+#ifdef __clang__
+#define LANES_TARGET __attribute__((target("avx2")))
+#else /* GCC vectorizes loops from -O3 only, unless told */
+#define LANES_TARGET __attribute__((target("avx2"), optimize("tree-loop-vectorize")))
+#endif
+LANES_TARGET static void locate_lanes(int level, int n, const double *ra, const double *dec, int64_t *cells)
+{
+    double P = (double)((int64_t)1 << (level >= 2 ? level - 2 : 0));
+    for (int i = 0; i < n; i++) cells[i] = locate_lane(level, P, ra[i], dec[i]);
+}
+static int have_lanes(void)
+{
+    static int known = -1;
+    if (known < 0) known = __builtin_cpu_supports("avx2") ? 1 : 0;
+    return known;
+}
+#endif
+
 int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const double *dec_deg, int64_t *cells,
                          int64_t *done)
 {
@@ -208,6 +296,29 @@ int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const doubl
     *done = 0;
     if (n > 0 && (!ra_deg || !dec_deg || !cells)) return SS_ENULL;
     if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
+#ifdef SS_LANES
+    if (have_lanes()) {
+        double ra[LANE_BLOCK];
+        for (int64_t i0 = 0; i0 < n; i0 += LANE_BLOCK) {
+            int m = (int)(n - i0 < LANE_BLOCK ? n - i0 : LANE_BLOCK), bad = m;
+            for (int i = 0; i < m; i++) {
+                double a = ra_deg[i0 + i], d = dec_deg[i0 + i];
+                if (!isfinite(a) || !(d >= -90.0 && d <= 90.0)) {
+                    bad = i;
+                    break;
+                }
+                ra[i] = wrap_ra(a);
+            }
+            locate_lanes(level, bad, ra, dec_deg + i0, cells + i0);
+            if (bad < m) {
+                *done = i0 + bad;
+                return SS_EDOMAIN;
+            }
+        }
+        *done = n;
+        return SS_OK;
+    }
+#endif
     for (int64_t i = 0; i < n; i++) {
         double ra = ra_deg[i], dec = dec_deg[i];
         if (!isfinite(ra) || !(dec >= -90.0 && dec <= 90.0)) {

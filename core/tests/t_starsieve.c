@@ -309,6 +309,52 @@ static void t_locate_batch(void)
     viv(ss_mesh_locate_batch(5, 1, NULL, dec, cells, &done), SS_ENULL, "batch NULL input");
 }
 
+static void t_locate_batch_edges(void)
+{
+    /* the batch (vector lanes on AVX2 hosts) equals one-by-one locate at
+     * every level, on random directions and on a grid of RA and Dec steps
+     * 90 / 2^k that puts points on band, quadrant and pole edges, with
+     * neighbours one ulp off, -0, +-90 and RA outside [0, 360) */
+    enum { M = 3000 };
+    static double ra[M], dec[M];
+    static int64_t cells[M];
+    int64_t done, one;
+    for (int L = 1; L <= SS_MAX_LEVEL; L++) {
+        for (int i = 0; i < M; i++) {
+            if (i % 3 == 0) {
+                random_dir(&ra[i], &dec[i]);
+                continue;
+            }
+            double s = 90.0 / (double)((int64_t)1 << (int)(urand() * 18.0));
+            ra[i] = s * floor(urand() * (360.0 / s + 1.0)) + (i % 5 == 0 ? -360.0 : 0.0);
+            dec[i] = (urand() < 0.5 ? -1.0 : 1.0) * (90.0 - s * floor(urand() * (90.0 / s + 1.0)));
+            if (i % 7 == 0) dec[i] = nextafter(dec[i], 0.0);
+            if (i % 11 == 0) ra[i] = nextafter(ra[i], -1.0);
+        }
+        dec[1] = -0.0;
+        dec[2] = 90.0;
+        dec[4] = -90.0;
+        viv(ss_mesh_locate_batch(L, M, ra, dec, cells, &done), SS_OK, "edge batch status");
+        for (int i = 0; i < M; i++) {
+            ss_mesh_locate(L, ra[i], dec[i], &one);
+            checks++;
+            if (cells[i] != one) {
+                failures++;
+                printf("FAIL batch != single: level %d (%.17g, %.17g) %lld %lld\n", L, ra[i], dec[i],
+                       (long long)cells[i], (long long)one);
+            }
+        }
+    }
+    /* a bad direction past the first block: the cells before it are filled */
+    for (int i = 0; i < M; i++) random_dir(&ra[i], &dec[i]);
+    dec[700] = INFINITY;
+    cells[699] = -1;
+    viv(ss_mesh_locate_batch(6, M, ra, dec, cells, &done), SS_EDOMAIN, "bad direction in a later block");
+    viv(done, 700, "done names it");
+    ss_mesh_locate(6, ra[699], dec[699], &one);
+    viv(cells[699], one, "the cell before it is filled");
+}
+
 static void t_brightest_union(void)
 {
     /* grouped union == one query per boresight, with shared lists, with
@@ -1045,6 +1091,7 @@ int main(void)
     t_cap_cells_complete();
     t_index_matches_brute_force();
     t_locate_batch();
+    t_locate_batch_edges();
     t_brightest_union();
     t_ss_mesh_locate_vec();
     t_ss_index_cone_batch();
