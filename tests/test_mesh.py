@@ -1,9 +1,11 @@
+import math
+
 import numpy as np
 import pytest
 from hypothesis import example, given, settings, strategies as st
 
 from starsieve import ParameterError
-from starsieve.sky.geometry import angular_separation_deg
+from starsieve.sky.geometry import angular_separation_deg, in_rectangle, radec_to_unit, sensor_axes
 from starsieve.sky.mesh import Mesh, MeshIndex, auto_level
 
 
@@ -251,6 +253,37 @@ def test_cell_caps_fall_back_when_too_big_and_grow_a_small_buffer():
             ix.prepare_caps(bad)
     with pytest.raises(ParameterError):
         ix.count_batch([float("nan")], [0.0], 8.0)
+
+
+def _lattice_sky():
+    # stars on a 2-deg RA/Dec lattice: many of them exactly on cell edges and quadrant lines
+    ra, dec = np.meshgrid(np.arange(0.0, 360.0, 2.0), np.arange(-88.0, 89.0, 2.0))
+    return ra.ravel(), dec.ravel()
+
+
+@pytest.mark.parametrize("sky", ["random", "lattice"])
+@pytest.mark.parametrize("half", [(7.5, 7.5), (10.0, 4.0)])
+def test_cell_caps_count_true_fields_exactly_as_the_mesh_index_and_brute_force(sky, half):
+    sra, sdec = (SRA[:5000], SDEC[:5000]) if sky == "random" else _lattice_sky()
+    hx, hy = half
+    r = math.degrees(math.atan(math.hypot(math.tan(math.radians(hx)), math.tan(math.radians(hy)))))
+    plain, caps = MeshIndex(sra, sdec, radius_deg=r), MeshIndex(sra, sdec, radius_deg=r)
+    assert caps.prepare_caps(r, level="coarse") is not None
+    rng = np.random.default_rng(4)
+    m = 3000
+    ra, dec = rng.random(m) * 360, np.degrees(np.arcsin(rng.random(m) * 2 - 1))
+    ra[:4], dec[:4] = [0.0, 90.0, 180.0, 359.9999], [90.0, -90.0, 0.0, 45.0]
+    roll = rng.random(m) * 360
+    got = caps.rect_count_batch(ra, dec, roll, hx, hy)
+    assert np.array_equal(got, plain.rect_count_batch(ra, dec, roll, hx, hy))
+    xyz = radec_to_unit(sra, sdec)
+    b, u, v = sensor_axes(ra[:300], dec[:300], roll[:300])
+    for k in range(300):  # brute force over every star
+        inside = in_rectangle(xyz, np.broadcast_to(b[k], xyz.shape), np.broadcast_to(u[k], xyz.shape),
+                              np.broadcast_to(v[k], xyz.shape), hx, hy)
+        assert got[k] == np.count_nonzero(inside)
+    # a field wider than the table goes the mesh path, with the same answer
+    assert np.array_equal(caps.rect_count_batch(ra, dec, roll, hx + 1, hy), plain.rect_count_batch(ra, dec, roll, hx + 1, hy))
 
 
 def test_brightness_ordered_caps_give_the_same_brightest_union():

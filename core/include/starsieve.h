@@ -326,6 +326,16 @@ int ss_cellcap_count_batch(const ss_cellcap *table, int64_t m, const double *ra_
                            double radius_deg, int64_t *counts);
 
 /*
+ * ss_cellcap_rect_count_batch: ss_index_rect_count_batch through the cell caps: the same
+ *   counts, from one locate and one scan of a list a field. The field's circumscribed
+ *   radius must be at most the table's.
+ *   Status:   SS_OK, SS_EDOMAIN (a bad centre, roll or size, or a field wider than the
+ *             table: counts before it are set), SS_ENULL
+ */
+int ss_cellcap_rect_count_batch(const ss_cellcap *table, int64_t m, const double *ra_deg, const double *dec_deg,
+                                const double *roll_deg, double half_x_deg, double half_y_deg, int64_t *counts);
+
+/*
  * ss_cellcap_cone_batch: the stars of each of m cones, packed in out[] (cone k
  *   is out[offsets[k] .. offsets[k+1]-1]), ascending when `sorted`, else the
  *   stars near the cell's centre first.

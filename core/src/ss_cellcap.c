@@ -201,6 +201,29 @@ int ss_cellcap_count_batch(const ss_cellcap *t, int64_t m, const double *ra_deg,
     return SS_OK;
 }
 
+int ss_cellcap_rect_count_batch(const ss_cellcap *t, int64_t m, const double *ra_deg, const double *dec_deg,
+                                const double *roll_deg, double half_x_deg, double half_y_deg, int64_t *counts)
+{
+    if (!t || !counts || (m > 0 && (!ra_deg || !dec_deg || !roll_deg))) return SS_ENULL;
+    ss_rect f;
+    int st = ss_rect_init(&f, half_x_deg, half_y_deg);
+    if (st) return st;
+    for (int64_t q = 0; q < m; q++) {
+        double c[3], u[3], v[3];
+        int64_t cell, n = 0;
+        if (!isfinite(roll_deg[q])) return SS_EDOMAIN;
+        /* the lists hold the circumscribed cap; its radius may pass the table's by rounding */
+        if (!(f.r_deg <= t->radius_deg + 0.5 * SS_CELLCAP_EPS_DEG)) return SS_EDOMAIN;
+        st = locate_query(t, ra_deg[q], dec_deg[q], f.r_deg < t->radius_deg ? f.r_deg : t->radius_deg, c, &cell);
+        if (st) return st;
+        ss_rect_axes(ra_deg[q], dec_deg[q], roll_deg[q], u, v);
+        for (int64_t k = t->start[cell], e = t->start[cell + 1]; k < e; k++)
+            n += ss_rect_inside(&f, t->xyz + 3 * (int64_t)t->star[k], c, u, v);
+        counts[q] = n;
+    }
+    return SS_OK;
+}
+
 /* Stars of list [a, b) inside the cone, appended to o[n..]; every entry when `all`. Branch-free: each
  * entry is written, then kept if inside, so o[] needs room for b - a. */
 static int64_t take(const ss_cellcap *t, int64_t a, int64_t b, const double *c, double cos_r, int all, int64_t *o,

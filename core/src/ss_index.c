@@ -136,6 +136,20 @@ int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec
     return SS_OK;
 }
 
+/* Whether a star at (ra, dec) lies in cell k up to rounding: the index located it from the caller's Dec,
+ * the check has only asin(z), which may put a star on a cell's edge across it. */
+static int located_near(int level, double ra, double dec, int64_t k)
+{
+    static const double step[3] = {0.0, -1e-9, 1e-9};
+    for (int i = 0; i < 9; i++) {
+        int64_t cell;
+        double d = dec + step[i / 3];
+        d = d > 90.0 ? 90.0 : (d < -90.0 ? -90.0 : d);
+        if (!ss_mesh_locate(level, ra + step[i % 3], d, &cell) && cell == k) return 1;
+    }
+    return 0;
+}
+
 int ss_index_check(const ss_index *ix)
 {
     if (!ix || !ix->cell_start) return SS_ENULL;
@@ -148,7 +162,8 @@ int ss_index_check(const ss_index *ix)
         for (int64_t p = s; p < e; p++) {
             int64_t cell;
             double dec = asin(fmax(-1.0, fmin(1.0, ix->xyz[3 * p + 2]))) * SS_RAD2DEG;
-            if (ss_mesh_locate(ix->level, ix->ra_deg[p], dec, &cell) || cell != k) return SS_EUNSORTED;
+            if (ss_mesh_locate(ix->level, ix->ra_deg[p], dec, &cell) || cell != k)
+                if (!located_near(ix->level, ix->ra_deg[p], dec, k)) return SS_EUNSORTED;
             if (p > s && ix->ra_deg[p] < ix->ra_deg[p - 1]) return SS_EUNSORTED;
         }
     }
@@ -162,7 +177,8 @@ enum { MODE_LIST, MODE_COUNT, MODE_BRIGHTEST, MODE_RECT };
 typedef struct {
     const ss_index *ix;
     double c[3], cos_r;
-    double u[3], v[3], tan_x, tan_y, cos_in; /* MODE_RECT: the field's axes, half-sizes and inscribed cap */
+    double u[3], v[3]; /* MODE_RECT: the field's axes */
+    ss_rect rect;      /* MODE_RECT: its shape */
     int mode;
     int64_t *out, capacity, count, n_best;
     ss_query_stats st;
@@ -213,25 +229,15 @@ static int64_t upper_bound(const double *a, int64_t s, int64_t e, double v)
     return s;
 }
 
-/* MODE_RECT: count the stars p in [a, b) of the cap that lie in the gnomonic
- * rectangle |x| <= tan_x w, |y| <= tan_y w (w, x, y: along b, u, v). Stars of the
- * inscribed cap are inside without the test. */
+/* MODE_RECT: count the stars p in [a, b) of the cap that lie in the true field (ss_rect_inside). */
 static void rect_range(query_ctx *q, int64_t a, int64_t b)
 {
     const double *s = q->ix->xyz;
+    int64_t n = 0;
     q->st.candidates += b - a;
-    for (int64_t p = a; p < b; p++) {
-        const double *x = s + 3 * p;
-        double w = x[0] * q->c[0] + x[1] * q->c[1] + x[2] * q->c[2];
-        if (w < q->cos_r) continue;
-        if (w < q->cos_in) {
-            double xu = x[0] * q->u[0] + x[1] * q->u[1] + x[2] * q->u[2];
-            double yv = x[0] * q->v[0] + x[1] * q->v[1] + x[2] * q->v[2];
-            if (!(w > 0.0 && fabs(xu) <= q->tan_x * w && fabs(yv) <= q->tan_y * w)) continue;
-        }
-        q->st.hits++;
-        q->count++;
-    }
+    for (int64_t p = a; p < b; p++) n += ss_rect_inside(&q->rect, s + 3 * p, q->c, q->u, q->v);
+    q->st.hits += n;
+    q->count += n;
 }
 
 /* Stars p in [a, b) need the distance test. */
@@ -447,31 +453,16 @@ int ss_index_rect_count_batch(const ss_index *ix, int64_t m, const double *ra_de
                               ss_query_stats *stats)
 {
     if (!ix || !counts || (m > 0 && (!ra_deg || !dec_deg || !roll_deg))) return SS_ENULL;
-    if (!(half_x_deg > 0.0 && half_x_deg < 90.0 && half_y_deg > 0.0 && half_y_deg < 90.0)) return SS_EDOMAIN;
     query_ctx q = new_query(ix, MODE_RECT);
-    q.tan_x = tan(half_x_deg * SS_DEG2RAD);
-    q.tan_y = tan(half_y_deg * SS_DEG2RAD);
-    double r = atan(sqrt(q.tan_x * q.tan_x + q.tan_y * q.tan_y)) * SS_RAD2DEG; /* the circumscribed radius */
-    double r_in = half_x_deg < half_y_deg ? half_x_deg : half_y_deg;
-    int st = start_batch(&q, ix, r);
-    /* a star this much inside the inscribed cap is in the rectangle whatever rounding does at its edge */
-    q.cos_in = cos(r_in * SS_DEG2RAD) + 1e-12;
+    int st = ss_rect_init(&q.rect, half_x_deg, half_y_deg);
+    if (st) return st;
+    st = start_batch(&q, ix, q.rect.r_deg);
     for (int64_t k = 0; k < m && !st; k++) {
         if (!isfinite(roll_deg[k])) {
             st = SS_EDOMAIN;
             break;
         }
-        /* the axes as starsieve.sky.geometry.sensor_axes forms them: u east and v north at roll 0 */
-        double a = ra_deg[k] * SS_DEG2RAD, d = dec_deg[k] * SS_DEG2RAD, rl = roll_deg[k] * SS_DEG2RAD;
-        double b[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0}, n[3];
-        n[0] = b[1] * e[2] - b[2] * e[1];
-        n[1] = b[2] * e[0] - b[0] * e[2];
-        n[2] = b[0] * e[1] - b[1] * e[0];
-        double cr = cos(rl), sr = sin(rl);
-        for (int j = 0; j < 3; j++) {
-            q.u[j] = cr * e[j] + sr * n[j];
-            q.v[j] = -sr * e[j] + cr * n[j];
-        }
+        ss_rect_axes(ra_deg[k], dec_deg[k], roll_deg[k], q.u, q.v);
         st = run_query(&q, ra_deg[k], dec_deg[k]);
         counts[k] = st ? 0 : q.count;
     }

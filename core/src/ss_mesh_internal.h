@@ -65,6 +65,52 @@ static inline void ss_radec_unit(double ra_deg, double dec_deg, double v[3], dou
     if (cos_dec) *cos_dec = cd;
 }
 
+/* A true field: the gnomonic rectangle |x| <= tan_x w, |y| <= tan_y w about
+ * the boresight b (w, x, y: a star's components along b, u, v). r_deg is its
+ * circumscribed radius, cos_r its cosine; stars with w >= cos_in (a hair
+ * inside the inscribed cap) are inside whatever rounding does at an edge. */
+typedef struct {
+    double tan_x, tan_y, r_deg, cos_r, cos_in;
+} ss_rect;
+
+/* Status SS_EDOMAIN for a half-size outside (0, 90). */
+static inline int ss_rect_init(ss_rect *f, double half_x_deg, double half_y_deg)
+{
+    if (!(half_x_deg > 0.0 && half_x_deg < 90.0 && half_y_deg > 0.0 && half_y_deg < 90.0)) return SS_EDOMAIN;
+    f->tan_x = tan(half_x_deg * SS_DEG2RAD);
+    f->tan_y = tan(half_y_deg * SS_DEG2RAD);
+    f->r_deg = atan(sqrt(f->tan_x * f->tan_x + f->tan_y * f->tan_y)) * SS_RAD2DEG;
+    f->cos_r = cos(f->r_deg * SS_DEG2RAD);
+    f->cos_in = cos((half_x_deg < half_y_deg ? half_x_deg : half_y_deg) * SS_DEG2RAD) + 1e-12;
+    return SS_OK;
+}
+
+/* The field's axes at a roll, as starsieve.sky.geometry.sensor_axes forms them: u east and v north at
+ * roll 0, turned from east towards north. */
+static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, double u[3], double v[3])
+{
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, rl = roll_deg * SS_DEG2RAD;
+    double b[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0}, n[3];
+    n[0] = b[1] * e[2] - b[2] * e[1];
+    n[1] = b[2] * e[0] - b[0] * e[2];
+    n[2] = b[0] * e[1] - b[1] * e[0];
+    double cr = cos(rl), sr = sin(rl);
+    for (int j = 0; j < 3; j++) {
+        u[j] = cr * e[j] + sr * n[j];
+        v[j] = -sr * e[j] + cr * n[j];
+    }
+}
+
+/* 1 if star x (unit vector) is in the field with boresight c and axes u, v; no branch. */
+static inline int ss_rect_inside(const ss_rect *f, const double *x, const double c[3], const double u[3],
+                                 const double v[3])
+{
+    double w = x[0] * c[0] + x[1] * c[1] + x[2] * c[2];
+    double xu = x[0] * u[0] + x[1] * u[1] + x[2] * u[2];
+    double yv = x[0] * v[0] + x[1] * v[1] + x[2] * v[2];
+    return (w >= f->cos_r) & ((w >= f->cos_in) | ((w > 0.0) & (fabs(xu) <= f->tan_x * w) & (fabs(yv) <= f->tan_y * w)));
+}
+
 /* floor for |v| < 2^62, without a libm call */
 static inline int64_t ss_ifloor(double v)
 {

@@ -439,6 +439,30 @@ static PyObject *py_cellcap_count(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+static PyObject *py_cellcap_rect_count(PyObject *self, PyObject *args)
+{
+    PyObject *targs;
+    PyArrayObject *ra, *dec, *roll, *out;
+    double hx, hy;
+    cellcap_arrays a;
+    ss_cellcap t;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!ddO!", &PyTuple_Type, &targs, &PyArray_Type, &ra, &PyArray_Type, &dec,
+                          &PyArray_Type, &roll, &hx, &hy, &PyArray_Type, &out))
+        return NULL;
+    if (parse_cellcap(targs, &a, &t)) return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(roll, NPY_FLOAT64, m, 0, "roll") || check(out, NPY_INT64, m, 1, "counts"))
+        return NULL;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_cellcap_rect_count_batch(&t, m, F64(ra), F64(dec), F64(roll), hx, hy, I64(out));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
 static PyObject *py_cellcap_brightest_union(PyObject *self, PyObject *args)
 {
     /* (table, ra, dec, r, n, chosen, counts) */
@@ -802,6 +826,8 @@ static PyMethodDef methods[] = {
     {"index_build", py_index_build, METH_VARARGS, "index_build(index_arrays, ra, dec, mag)"},
     {"cone_batch", py_cone_batch, METH_VARARGS, "cone_batch(index, ra, dec, r, offsets, out) -> (done, stats)"},
     {"count_batch", py_count_batch, METH_VARARGS, "count_batch(index, ra, dec, r, counts) -> stats"},
+    {"cellcap_rect_count", py_cellcap_rect_count, METH_VARARGS,
+     "cellcap_rect_count(table, ra, dec, roll, half_x, half_y, counts): rectangle counts from the cell caps"},
     {"rect_count_batch", py_rect_count_batch, METH_VARARGS,
      "rect_count_batch(index, ra, dec, roll, half_x, half_y, counts) -> stats"},
     {"brightest_batch", py_brightest_batch, METH_VARARGS,

@@ -20,7 +20,6 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy.special import ndtr
 
 from ..errors import ParameterError
 from ..sky.fields import FieldIndex
@@ -182,6 +181,8 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
     cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
     sx, sy, smag = cat["x"].astype(float), cat["y"].astype(float), cat["mag"].astype(float)
     sid, sown, sfalse = cat["id"].astype(np.int64), cat["own"].astype(np.int64), cat["false"].astype(bool)
+    from scipy.special import ndtr  # here, not at import: scipy.special takes 0.2 s to load
+
     p_detect = ndtr((detection.detect_mag - smag) / max(detection.detect_sigma, 1e-9))
     on = (np.abs(sx) <= camera.width_px / 2.0) & (np.abs(sy) <= camera.height_px / 2.0)  # images off the edge go
     keep = np.flatnonzero(on & (sfalse | (rng_det.random(sx.size) < p_detect)))

@@ -20,6 +20,7 @@ from .mesh import MeshIndex
 __all__ = ["FieldIndex", "field_members", "field_counts", "roll_span", "SHAPES"]
 
 SHAPES = ("circumscribed", "inscribed", "rectangle")
+COUNT_CAPS_FROM = 20_000  # fields per batch from which counting repays a cell-cap table (bench_build.py)
 
 
 class FieldIndex:
@@ -39,6 +40,15 @@ class FieldIndex:
         :meth:`brightest_union` at radii up to ``radius_deg`` scans one list per centre
         (:meth:`starsieve.sky.mesh.MeshIndex.prepare_caps`); False if it would not fit."""
         return self._index.prepare_caps(radius_deg, by="brightness") is not None
+
+    def prepare_counts(self, radius_deg):
+        """Keep, per mesh cell, the stars of the cap around it, so that counts in circles and true fields
+        up to ``radius_deg`` scan one list per field (the same counts; False if it would not fit).
+        A table already there that reaches ``radius_deg`` is kept."""
+        caps = self._index.caps
+        if caps is not None and caps[1] >= radius_deg:
+            return True
+        return self._index.prepare_caps(radius_deg, level="coarse") is not None
 
     def cone_batch(self, ra_deg, dec_deg, radius_deg):
         """Stars within ``radius_deg`` of each centre: (offsets, indices).
@@ -111,6 +121,8 @@ def field_counts(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectang
     ra_deg = np.asarray(ra_deg, dtype=np.float64)
     dec_deg = np.asarray(dec_deg, dtype=np.float64)
     index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
+    if ra_deg.size >= COUNT_CAPS_FROM:
+        index.prepare_counts(sensor.circumscribed_radius_deg)
     if shape != "rectangle" or sensor.shape == "circle":
         r = sensor.inscribed_radius_deg if shape == "inscribed" else sensor.circumscribed_radius_deg
         return index.count_batch(ra_deg, dec_deg, r).astype(np.int64)

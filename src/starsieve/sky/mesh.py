@@ -215,7 +215,9 @@ class MeshIndex:
         radius about the cap's edge, then about equal the hits; finer levels
         cost more in cache than they save: benchmarks/bench_cone.py), or a
         coarser one where the lists would exceed ``max_entries`` (4 bytes
-        each). Returns the level, or None (and no table) when even level 3
+        each). ``level='coarse'`` allows half ``radius_deg``: a table a quarter
+        the size, built in a third of the time, for batches of about 1e5
+        queries. Returns the level, or None (and no table) when even level 3
         would not fit.
         """
         r = _radius(radius_deg)
@@ -225,13 +227,14 @@ class MeshIndex:
         def cell_rho(lv):  # a cell's radius, about (0.9 of its band's height), for the estimate
             return 0.9 * 90.0 / 2 ** (lv - 1)
 
-        if level == "auto":
-            lv = next((k for k in range(3, min(9, MAX_LEVEL) + 1) if cell_rho(k) <= r / 4.0), min(9, MAX_LEVEL))
+        if level in ("auto", "coarse"):
+            share = 4.0 if level == "auto" else 2.0
+            lv = next((k for k in range(3, min(9, MAX_LEVEL) + 1) if cell_rho(k) <= r / share), min(9, MAX_LEVEL))
         else:
             lv = _level(level)
         while True:
             per = self.n_stars * (1.0 - math.cos(math.radians(min(r + cell_rho(lv), 180.0)))) / 2.0
-            if level != "auto" or 8 * 4 ** (lv - 1) * per <= max_entries:
+            if level not in ("auto", "coarse") or 8 * 4 ** (lv - 1) * per <= max_entries:
                 break
             if lv == 3:
                 self.caps = None
@@ -339,7 +342,15 @@ class MeshIndex:
         if not np.isfinite(roll).all():
             raise ParameterError("roll_deg must be finite")
         out = np.empty(ra.size, np.int64)
-        self.last_stats = _core.rect_count_batch(self._ix, ra, dec, roll, float(half_x_deg), float(half_y_deg), out)
+        hx, hy = float(half_x_deg), float(half_y_deg)
+        # the circumscribed radius as the core forms it; the lists hold a hair more than the table's radius
+        r = math.degrees(math.atan(math.hypot(math.tan(math.radians(hx)), math.tan(math.radians(hy)))))
+        caps = self.caps
+        if caps is not None and r <= caps[1] + 2e-10:
+            _core.cellcap_rect_count(caps, ra, dec, roll, hx, hy, out)
+            self.last_stats = (0, 0, 0)
+        else:
+            self.last_stats = _core.rect_count_batch(self._ix, ra, dec, roll, hx, hy, out)
         return out
 
     def brightest_batch(self, ra_deg, dec_deg, radius_deg, n):
