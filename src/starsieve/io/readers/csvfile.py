@@ -37,8 +37,32 @@ def parse_column_mapping(text):
     return mapping
 
 
+def _fast(values, dtype, fill, required, lo=None, hi=None):
+    """The column converted by numpy, which accepts what ``float``/``int`` do; None if any value is
+    blank where it must not be, does not parse, is not finite or is out of range: the per-value path
+    then finds it and names it."""
+    blank = np.fromiter((not s or s.isspace() for s in values), bool, len(values))
+    if blank.any() and required:
+        return None
+    out = np.full(len(values), fill, dtype=dtype)
+    given = values if not blank.any() else [s for s, b in zip(values, blank) if not b]
+    try:
+        got = np.array(given, dtype=np.float64 if dtype == np.float64 else np.int64)
+    except (ValueError, OverflowError):
+        return None
+    if dtype == np.float64 and not np.isfinite(got).all():
+        return None
+    if lo is not None and got.size and (got.min() < lo or got.max() > hi):
+        return None
+    out[~blank] = got
+    return out
+
+
 def _convert(values, path, rows, header, name, required):
     dtype, fill = COLUMNS[name]
+    fast = _fast(values, dtype, fill if dtype != np.float64 else np.nan, required, *_INT_RANGE.get(name, (None, None)))
+    if fast is not None:
+        return fast
     if dtype != np.float64:
         lo, hi = _INT_RANGE[name]
         return np.array([parse_int(s, path, rows[i], header, lo, hi) if s.strip() or required else fill
@@ -82,9 +106,9 @@ def _read(f, path, columns, ra_unit, epoch_yr, source, sha256):
             raise CatalogFormatError(path, 1, "header", ",".join(header)[:60],
                                      f"no column for {name}; name one with --columns {name}=HEADER")
     data = {}
+    fields = list(zip(*records)) if records else [()] * len(header)
     for name, j in where.items():
-        values = [r[j] for r in records]
-        data[name] = _convert(values, path, rows, header[j], name, name in REQUIRED or name == "id")
+        data[name] = _convert(list(fields[j]), path, rows, header[j], name, name in REQUIRED or name == "id")
     if "ra_deg" in data:
         data["ra_deg"] = data["ra_deg"] * _RA_UNITS[ra_unit]
     return Catalog.from_columns(path, rows=rows, epoch_yr=float(epoch_yr), source=source or f"CSV: {path}",
