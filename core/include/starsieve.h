@@ -368,7 +368,7 @@ int ss_cellcap_brightest_union(const ss_cellcap *table, int64_t m, const double 
  *   Given:    index over the stars, xyz[3 n] (unit vectors, caller's order),
  *             rank[n] (0 = first; ties already broken), radius_deg in (0, 45],
  *             n_best >= 1, only[n] (decide only where non-zero) or NULL,
- *             work[work_size] with work_size >= 2 n
+ *             work[work_size] with work_size >= 3 n
  *   Status:   SS_OK, SS_EDOMAIN, SS_ETRUNC (work too small), SS_ENULL
  *   Notes:    No allocation. Call it on slices of the stars to report progress.
  */

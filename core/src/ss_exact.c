@@ -56,8 +56,49 @@ static int sparse_at(const face_ctx *f, const double *p)
 
 static const double *centre(const face_ctx *f, int64_t i) { return i == 0 ? f->s : f->xyz + 3 * f->brighter[i - 1]; }
 
+/* A nudged point moves at most 2 SS_EXACT_NUDGE_RAD (plus rounding) from its vertex, so a star whose
+ * dot with the vertex clears cos r by more than this is inside (or outside) at all four nudged points. */
+#define SS_EXACT_SURE (4.0 * SS_EXACT_NUDGE_RAD)
+
+/* The four points nudged off vertex p of circles a and b into its quadrants: whether one of them has
+ * fewer than n_best earlier-ranked stars. One pass over the stars at p settles every star but a, b and
+ * those whose circle passes within SS_EXACT_SURE of p; only those are tested at each point, so each
+ * point's count is the one sparse_at would find, with a quarter of the work. */
+static int sparse_near_vertex(const face_ctx *f, const double *p, const double *a, const double *b, int64_t *edge)
+{
+    if (!(dot3(p, f->s) >= f->cos_r - SS_EXACT_SURE)) return 0; /* every nudged point is outside s's circle */
+    double pa = dot3(p, a), pb = dot3(p, b), ta[3], tb[3];
+    int64_t sure = 0, n_edge = 0;
+    for (int64_t k = 0; k < f->nb; k++) {
+        const double *c = f->xyz + 3 * f->brighter[k];
+        if (c == a || c == b) continue;
+        double d = dot3(p, c) - f->cos_r;
+        sure += d > SS_EXACT_SURE;
+        if (sure >= f->n_best) return 0; /* as many inside at all four points */
+        if (fabs(d) <= SS_EXACT_SURE) edge[n_edge++] = f->brighter[k];
+    }
+    for (int d = 0; d < 3; d++) {
+        ta[d] = p[d] * pa - a[d]; /* outward normals of both circles at p */
+        tb[d] = p[d] * pb - b[d];
+    }
+    unit3(ta);
+    unit3(tb);
+    int a_counts = a != f->s, b_counts = b != f->s; /* s itself is not ranked before s */
+    for (int sa = 1; sa >= -1; sa -= 2)
+        for (int sb = 1; sb >= -1; sb -= 2) {
+            double q[3];
+            for (int d = 0; d < 3; d++) q[d] = p[d] + SS_EXACT_NUDGE_RAD * (sa * ta[d] + sb * tb[d]);
+            unit3(q);
+            if (!(dot3(q, f->s) >= f->cos_r)) continue;
+            int64_t count = sure + (a_counts && dot3(q, a) >= f->cos_r) + (b_counts && dot3(q, b) >= f->cos_r);
+            for (int64_t k = 0; k < n_edge && count < f->n_best; k++) count += dot3(q, f->xyz + 3 * edge[k]) >= f->cos_r;
+            if (count < f->n_best) return 1;
+        }
+    return 0;
+}
+
 /* Whether some face of the arrangement around s has fewer than n_best earlier-ranked stars. */
-static int some_sparse_face(const face_ctx *f)
+static int some_sparse_face(const face_ctx *f, int64_t *edge)
 {
     int64_t k = f->nb + 1; /* centres: s, then the earlier-ranked */
     double r = acos(f->cos_r), meet = cos(2.0 * r) - 1e-15;
@@ -73,22 +114,9 @@ static int some_sparse_face(const face_ctx *f)
             double beta = sqrt((num > 0.0 ? num : 0.0) / (den > 1e-300 ? den : 1e-300));
             cross3(a, b, ab);
             for (int sign = 1; sign >= -1; sign -= 2) {
-                double p[3], ta[3], tb[3];
+                double p[3];
                 for (int d = 0; d < 3; d++) p[d] = alpha * (a[d] + b[d]) + sign * beta * ab[d];
-                double pa = dot3(p, a), pb = dot3(p, b);
-                for (int d = 0; d < 3; d++) {
-                    ta[d] = p[d] * pa - a[d]; /* outward normals of both circles at p */
-                    tb[d] = p[d] * pb - b[d];
-                }
-                unit3(ta);
-                unit3(tb);
-                for (int sa = 1; sa >= -1; sa -= 2)
-                    for (int sb = 1; sb >= -1; sb -= 2) {
-                        double q[3];
-                        for (int d = 0; d < 3; d++) q[d] = p[d] + SS_EXACT_NUDGE_RAD * (sa * ta[d] + sb * tb[d]);
-                        unit3(q);
-                        if (sparse_at(f, q)) return 1;
-                    }
+                if (sparse_near_vertex(f, p, a, b, edge)) return 1;
             }
         }
     }
@@ -109,6 +137,30 @@ static int some_sparse_face(const face_ctx *f)
     return sparse_at(f, f->s);
 }
 
+/* Order the earlier-ranked stars nearest s first (a shell sort on their dots with s): the stars nearest
+ * a point of s's circle come first, and a vertex's count reaches n_best sooner. The keys are the dots'
+ * bits, which order as integers for dots >= 0 (all are, within 2r <= 90 deg, but for rounding). */
+static void nearest_first(const double *xyz, const double *s, int64_t *idx, int64_t nb, int64_t *key)
+{
+    static const int64_t gaps[] = {701, 301, 132, 57, 23, 10, 4, 1};
+    for (int64_t k = 0; k < nb; k++) {
+        double d = dot3(xyz + 3 * idx[k], s);
+        memcpy(&key[k], &d, sizeof d);
+    }
+    for (int g = 0; g < 8; g++) {
+        int64_t h = gaps[g];
+        for (int64_t i = h; i < nb; i++) {
+            int64_t kv = key[i], iv = idx[i], j = i;
+            for (; j >= h && key[j - h] < kv; j -= h) {
+                key[j] = key[j - h];
+                idx[j] = idx[j - h];
+            }
+            key[j] = kv;
+            idx[j] = iv;
+        }
+    }
+}
+
 int ss_exact_union(const ss_index *ix, const double *xyz, const int64_t *rank, double radius_deg, int64_t n_best,
                    const unsigned char *only, int64_t first, int64_t count, int64_t *work, int64_t work_size,
                    unsigned char *chosen)
@@ -117,8 +169,8 @@ int ss_exact_union(const ss_index *ix, const double *xyz, const int64_t *rank, d
     int64_t n = ix->n_stars;
     if (!(radius_deg > 0.0 && radius_deg <= 45.0) || n_best < 1 || first < 0 || count < 0 || first + count > n)
         return SS_EDOMAIN;
-    if (work_size < 2 * n) return SS_ETRUNC;
-    int64_t *near = work, *brighter = work + n;
+    if (work_size < 3 * n) return SS_ETRUNC;
+    int64_t *near = work, *brighter = work + n, *edge = work + 2 * n;
     double cos_r = cos(radius_deg * SS_DEG2RAD);
     for (int64_t s = first; s < first + count; s++) {
         if (only && !only[s]) continue;
@@ -138,8 +190,9 @@ int ss_exact_union(const ss_index *ix, const double *xyz, const int64_t *rank, d
             chosen[s] = 1;
             continue;
         }
+        nearest_first(xyz, v, brighter, nb, edge);
         face_ctx f = {xyz, v, brighter, nb, n_best, cos_r};
-        if (some_sparse_face(&f)) chosen[s] = 1;
+        if (some_sparse_face(&f, edge)) chosen[s] = 1;
     }
     return SS_OK;
 }

@@ -884,7 +884,7 @@ static void t_ss_exact_union(void)
 {
     /* a star with fewer than n_best earlier-ranked stars around it is always in; on the batch sky the
      * first n_best by rank are in, the union grows with n_best, and bad input gets its status */
-    static int64_t rank[BN], order[BN], work[2 * BN];
+    static int64_t rank[BN], order[BN], work[3 * BN];
     static double xyz[3 * BN];
     static unsigned char chosen[BN], more[BN];
     ss_index ix = batch_index();
@@ -895,8 +895,8 @@ static void t_ss_exact_union(void)
     for (int64_t p = 0; p < BN; p++) memcpy(xyz + 3 * b_id[p], b_xyz + 3 * p, 3 * sizeof(double));
     memset(chosen, 0, sizeof chosen);
     memset(more, 0, sizeof more);
-    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_OK, "exact, n = 3");
-    viv(ss_exact_union(&ix, xyz, rank, 10.0, 6, NULL, 0, BN, work, 2 * BN, more), SS_OK, "exact, n = 6");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, 0, BN, work, 3 * BN, chosen), SS_OK, "exact, n = 3");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 6, NULL, 0, BN, work, 3 * BN, more), SS_OK, "exact, n = 6");
     int first_in = 1, grows = 1, some = 0, all = 1;
     for (int i = 0; i < 3; i++) first_in &= chosen[order[i]];
     for (int i = 0; i < BN; i++) {
@@ -907,11 +907,11 @@ static void t_ss_exact_union(void)
     viv(first_in, 1, "the 3 first by rank are in");
     viv(grows, 1, "the union for 3 lies in the union for 6");
     viv(some > 3 && !all, 1, "some stars in, not all");
-    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN - 1, chosen), SS_ETRUNC, "work too small");
-    viv(ss_exact_union(&ix, xyz, rank, 46.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_EDOMAIN, "radius 46");
-    viv(ss_exact_union(&ix, xyz, rank, 10.0, 0, NULL, 0, BN, work, 2 * BN, chosen), SS_EDOMAIN, "n_best 0");
-    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, BN - 1, 2, work, 2 * BN, chosen), SS_EDOMAIN, "past the end");
-    viv(ss_exact_union(&ix, NULL, rank, 10.0, 3, NULL, 0, BN, work, 2 * BN, chosen), SS_ENULL, "NULL xyz");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, 0, BN, work, 3 * BN - 1, chosen), SS_ETRUNC, "work too small");
+    viv(ss_exact_union(&ix, xyz, rank, 46.0, 3, NULL, 0, BN, work, 3 * BN, chosen), SS_EDOMAIN, "radius 46");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 0, NULL, 0, BN, work, 3 * BN, chosen), SS_EDOMAIN, "n_best 0");
+    viv(ss_exact_union(&ix, xyz, rank, 10.0, 3, NULL, BN - 1, 2, work, 3 * BN, chosen), SS_EDOMAIN, "past the end");
+    viv(ss_exact_union(&ix, NULL, rank, 10.0, 3, NULL, 0, BN, work, 3 * BN, chosen), SS_ENULL, "NULL xyz");
 }
 
 /* A corpus file (run from core/) into buf: its length, 0 if it cannot be read. */

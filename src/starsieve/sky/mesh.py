@@ -399,10 +399,10 @@ class MeshIndex:
         :func:`starsieve.screening.methods.exact.exact_union` calls it slice by slice).
 
         ``xyz`` (n, 3) and ``rank`` (int64) are by the index's stars; ``chosen`` (bool) gets True for
-        each star decided in; ``only`` (bool) limits the stars decided; ``work`` (int64, >= 2 n) may
+        each star decided in; ``only`` (bool) limits the stars decided; ``work`` (int64, >= 3 n) may
         be passed to reuse it.
         """
-        work = np.empty(2 * self.n_stars, np.int64) if work is None else work
+        work = np.empty(3 * self.n_stars, np.int64) if work is None else work
         _core.exact_union(self._ix, np.ascontiguousarray(xyz, np.float64), np.ascontiguousarray(rank, np.int64),
                           float(radius_deg), int(n_best), only, int(first), int(count), work, chosen)
         return chosen

@@ -111,7 +111,7 @@ def _exact_union_c(xyz, rank, radius_deg, n_best, progress, only, slice_size=64)
     ra, dec = unit_to_radec(xyz)
     index = MeshIndex(ra, dec, radius_deg=min(2.0 * radius_deg, 90.0))
     chosen = np.zeros(len(xyz), dtype=bool)
-    work = np.empty(2 * len(xyz), np.int64)
+    work = np.empty(3 * len(xyz), np.int64)
     only = None if only is None else np.ascontiguousarray(only, bool)
     for lo in range(0, len(xyz), slice_size):
         count = min(slice_size, len(xyz) - lo)
