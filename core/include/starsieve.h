@@ -295,22 +295,35 @@ typedef struct {
 } ss_cellcap;
 
 /*
+ * ss_cellcap_geometry: every cell's centre and radius at a level, what a
+ *   table's build spends most of its time on at a few thousand stars.
+ *   Returned: geometry[SS_CELLCAP_GEOMETRY * n_cells]: per cell its centre's
+ *             RA, Dec (degrees) and unit vector, then rho (degrees)
+ *   Status:   SS_OK, SS_ELEVEL, SS_ENULL
+ */
+#define SS_CELLCAP_GEOMETRY (6)
+int ss_cellcap_geometry(int level, double *geometry);
+
+/*
  * ss_cellcap_build: fill a table for cones up to radius_deg from an index.
- *   Given:    index, level (of the table's cells), radius_deg in (0, 80],
- *             rank[n_stars] and order[n_stars] (inverse permutations: the
- *             caller's order of preference, e.g. brightest first) or both
- *             NULL, scratch[n_stars], capacity of star[]
+ *   Given:    index, level (of the table's cells), geometry (that level's,
+ *             from ss_cellcap_geometry, or NULL to compute it here),
+ *             radius_deg in (0, 80], rank[n_stars] and order[n_stars]
+ *             (inverse permutations: the caller's order of preference, e.g.
+ *             brightest first) or both NULL, scratch[n_stars], capacity of
+ *             star[]
  *   Returned: start[n_cells+1], n_inner[n_cells], star[capacity],
  *             xyz[3 n_stars], *n_entries (the entries the table needs), *table
  *   Status:   SS_OK; SS_ETRUNC when capacity < *n_entries (call again with
  *             star[*n_entries]); SS_ELEVEL, SS_EDOMAIN (also: rank and order
- *             not inverse permutations), SS_EUNSORTED, SS_ENULL
+ *             not inverse permutations, or a geometry entry out of range),
+ *             SS_EUNSORTED, SS_ENULL
  *   Notes:    One cone query per cell; no allocation. With rank, each list
  *             is in rank order and has no inner part (n_inner = 0).
  */
-int ss_cellcap_build(const ss_index *index, int level, double radius_deg, const int64_t *rank, const int64_t *order,
-                     int64_t *scratch, int64_t *start, int64_t *n_inner, int32_t *star, int64_t capacity,
-                     double *xyz, int64_t *n_entries, ss_cellcap *table);
+int ss_cellcap_build(const ss_index *index, int level, const double *geometry, double radius_deg,
+                     const int64_t *rank, const int64_t *order, int64_t *scratch, int64_t *start, int64_t *n_inner,
+                     int32_t *star, int64_t capacity, double *xyz, int64_t *n_entries, ss_cellcap *table);
 
 /*
  * ss_cellcap_check: a table's offsets, counts and star indices stay inside its arrays.

@@ -83,9 +83,22 @@ static int cell_centre(int level, int64_t cell, double *ra_c, double *dec_c, dou
     return SS_OK;
 }
 
-int ss_cellcap_build(const ss_index *ix, int level, double radius_deg, const int64_t *rank, const int64_t *order,
-                     int64_t *scratch, int64_t *start, int64_t *n_inner, int32_t *star, int64_t capacity,
-                     double *xyz, int64_t *n_entries, ss_cellcap *table)
+int ss_cellcap_geometry(int level, double *geometry)
+{
+    if (!geometry) return SS_ENULL;
+    int64_t nc = ss_mesh_n_cells(level);
+    if (!nc) return SS_ELEVEL;
+    for (int64_t k = 0; k < nc; k++) {
+        double *g = geometry + SS_CELLCAP_GEOMETRY * k;
+        int st = cell_centre(level, k, &g[0], &g[1], g + 2, &g[5]);
+        if (st) return st;
+    }
+    return SS_OK;
+}
+
+int ss_cellcap_build(const ss_index *ix, int level, const double *geometry, double radius_deg,
+                     const int64_t *rank, const int64_t *order, int64_t *scratch, int64_t *start, int64_t *n_inner,
+                     int32_t *star, int64_t capacity, double *xyz, int64_t *n_entries, ss_cellcap *table)
 {
     if (!ix || !scratch || !start || !n_inner || !xyz || !n_entries || !table || (!star && capacity > 0) ||
         (!rank != !order))
@@ -109,8 +122,16 @@ int ss_cellcap_build(const ss_index *ix, int level, double radius_deg, const int
     for (int64_t k = 0; k < nc; k++) {
         double ra_c, dec_c, c[3], rho;
         int64_t cnt = 0, n_in = 0;
-        st = cell_centre(level, k, &ra_c, &dec_c, c, &rho);
-        if (st) return st;
+        if (geometry) {
+            const double *g = geometry + SS_CELLCAP_GEOMETRY * k;
+            ra_c = g[0], dec_c = g[1], c[0] = g[2], c[1] = g[3], c[2] = g[4], rho = g[5];
+            if (!(rho >= 0.0 && rho <= 90.0 && dec_c >= -90.0 && dec_c <= 90.0 && isfinite(ra_c) &&
+                  fabs(c[0] * c[0] + c[1] * c[1] + c[2] * c[2] - 1.0) < 1e-9))
+                return SS_EDOMAIN;
+        } else {
+            st = cell_centre(level, k, &ra_c, &dec_c, c, &rho);
+            if (st) return st;
+        }
         double outer = radius_deg + rho + SS_CELLCAP_EPS_DEG;
         st = ss_index_cone(ix, ra_c, dec_c, outer > 90.0 ? 90.0 : outer, scratch, ix->n_stars, &cnt, NULL);
         if (st) return st;
@@ -201,6 +222,8 @@ int ss_cellcap_count_batch(const ss_cellcap *t, int64_t m, const double *ra_deg,
     return SS_OK;
 }
 
+#define RING_BLOCK 256
+
 int ss_cellcap_rect_count_batch(const ss_cellcap *t, int64_t m, const double *ra_deg, const double *dec_deg,
                                 const double *roll_deg, double half_x_deg, double half_y_deg, int64_t *counts)
 {
@@ -211,14 +234,27 @@ int ss_cellcap_rect_count_batch(const ss_cellcap *t, int64_t m, const double *ra
     for (int64_t q = 0; q < m; q++) {
         double c[3], u[3], v[3];
         int64_t cell, n = 0;
-        if (!isfinite(roll_deg[q])) return SS_EDOMAIN;
+        if (!isfinite(roll_deg[q]) || !isfinite(ra_deg[q]) || !(dec_deg[q] >= -90.0 && dec_deg[q] <= 90.0))
+            return SS_EDOMAIN;
         /* the lists hold the circumscribed cap; its radius may pass the table's by rounding */
         if (!(f.r_deg <= t->radius_deg + 0.5 * SS_CELLCAP_EPS_DEG)) return SS_EDOMAIN;
-        st = locate_query(t, ra_deg[q], dec_deg[q], f.r_deg < t->radius_deg ? f.r_deg : t->radius_deg, c, &cell);
+        st = ss_mesh_locate(t->level, ra_deg[q], dec_deg[q], &cell);
         if (st) return st;
-        ss_rect_axes(ra_deg[q], dec_deg[q], roll_deg[q], u, v);
-        for (int64_t k = t->start[cell], e = t->start[cell + 1]; k < e; k++)
-            n += ss_rect_inside(&f, t->xyz + 3 * (int64_t)t->star[k], c, u, v);
+        ss_rect_axes(ra_deg[q], dec_deg[q], roll_deg[q], c, u, v); /* c: ss_radec_unit's boresight */
+        /* the inscribed cap counts on one dot; the ring out to the circumscribed one takes the
+         * field test (ss_rect_inside's, on the same dots), a block of the list at a time */
+        for (int64_t k0 = t->start[cell], e = t->start[cell + 1]; k0 < e; k0 += RING_BLOCK) {
+            int32_t ring[RING_BLOCK];
+            int64_t k1 = k0 + RING_BLOCK < e ? k0 + RING_BLOCK : e, m = 0;
+            for (int64_t k = k0; k < k1; k++) {
+                const double *x = t->xyz + 3 * (int64_t)t->star[k];
+                double w = dot3(x, c);
+                n += w >= f.cos_in;
+                ring[m] = t->star[k];
+                m += (w >= f.cos_r) & (w < f.cos_in);
+            }
+            for (int64_t j = 0; j < m; j++) n += ss_rect_inside(&f, t->xyz + 3 * (int64_t)ring[j], c, u, v);
+        }
         counts[q] = n;
     }
     return SS_OK;

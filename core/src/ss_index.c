@@ -462,7 +462,8 @@ int ss_index_rect_count_batch(const ss_index *ix, int64_t m, const double *ra_de
             st = SS_EDOMAIN;
             break;
         }
-        ss_rect_axes(ra_deg[k], dec_deg[k], roll_deg[k], q.u, q.v);
+        double b[3];
+        ss_rect_axes(ra_deg[k], dec_deg[k], roll_deg[k], b, q.u, q.v); /* run_query forms b again */
         st = run_query(&q, ra_deg[k], dec_deg[k]);
         counts[k] = st ? 0 : q.count;
     }

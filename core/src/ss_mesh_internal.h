@@ -85,12 +85,17 @@ static inline int ss_rect_init(ss_rect *f, double half_x_deg, double half_y_deg)
     return SS_OK;
 }
 
-/* The field's axes at a roll, as starsieve.sky.geometry.sensor_axes forms them: u east and v north at
- * roll 0, turned from east towards north. */
-static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, double u[3], double v[3])
+/* The field's boresight b (as ss_radec_unit forms it, bit for bit) and axes at a roll, as
+ * starsieve.sky.geometry.sensor_axes forms them: u east and v north at roll 0, turned from east
+ * towards north. One sine and cosine each of RA, Dec and roll. */
+static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, double b[3], double u[3], double v[3])
 {
     double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, rl = roll_deg * SS_DEG2RAD;
-    double b[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0}, n[3];
+    double sd = sin(d), cd = cos(d), sa = sin(a), ca = cos(a);
+    double e[3] = {-sa, ca, 0.0}, n[3];
+    b[0] = cd * ca;
+    b[1] = cd * sa;
+    b[2] = sd;
     n[0] = b[1] * e[2] - b[2] * e[1];
     n[1] = b[2] * e[0] - b[0] * e[2];
     n[2] = b[0] * e[1] - b[1] * e[0];

@@ -768,12 +768,31 @@ static void t_ss_cellcap(void)
     ss_cellcap t;
     int64_t need = -1, done, count;
     double R = 9.0;
-    viv(ss_cellcap_build(&ix, 4, R, NULL, NULL, scratch, start, inner, star, 10, xyz, &need, &t), SS_ETRUNC, "capacity 10");
+    viv(ss_cellcap_build(&ix, 4, NULL, R, NULL, NULL, scratch, start, inner, star, 10, xyz, &need, &t), SS_ETRUNC, "capacity 10");
     checks++;
     if (need <= 10) viv(need, 11, "entries needed reported");
-    viv(ss_cellcap_build(&ix, 4, R, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "build");
+    viv(ss_cellcap_build(&ix, 4, NULL, R, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "build");
     viv(ss_cellcap_check(&t), SS_OK, "check");
     viv(start[NC4], need, "entries");
+    { /* from a precomputed geometry: the same table; a bad entry is refused */
+        static double geom[SS_CELLCAP_GEOMETRY * NC4];
+        static int64_t start2[NC4 + 1], inner2[NC4];
+        static int32_t star2[CAP];
+        static double xyz2[3 * BN];
+        int64_t need2 = -1;
+        ss_cellcap t2;
+        viv(ss_cellcap_geometry(4, geom), SS_OK, "geometry");
+        viv(ss_cellcap_geometry(0, geom), SS_ELEVEL, "geometry level 0");
+        viv(ss_cellcap_build(&ix, 4, geom, R, NULL, NULL, scratch, start2, inner2, star2, CAP, xyz2, &need2, &t2), SS_OK,
+            "build from geometry");
+        viv(need2, need, "same entries");
+        int same = memcmp(start, start2, sizeof start) == 0 && memcmp(inner, inner2, sizeof inner) == 0 &&
+                   memcmp(star, star2, (size_t)need * sizeof star[0]) == 0;
+        viv(same, 1, "same table from a precomputed geometry");
+        geom[SS_CELLCAP_GEOMETRY * 7 + 5] = NAN;
+        viv(ss_cellcap_build(&ix, 4, geom, R, NULL, NULL, scratch, start2, inner2, star2, CAP, xyz2, &need2, &t2),
+            SS_EDOMAIN, "a NaN radius in the geometry");
+    }
     int n = 0;
     for (int k = 0; k < BM; k++, n++) q_ra[n] = c_ra[k], q_dec[n] = c_dec[k];
     for (int64_t cell = 0; cell < NC4; cell++) { /* the corners, where a cell is farthest from its centre */
@@ -813,9 +832,9 @@ static void t_ss_cellcap(void)
     viv(ss_cellcap_count_batch(&t, 2, zero, zero, R + 0.1, counts), SS_EDOMAIN, "radius above the table's");
     viv(ss_cellcap_count_batch(&t, 2, zero, zero, 0.0, counts), SS_EDOMAIN, "radius 0");
     viv(ss_cellcap_cone_batch(&t, 2, zero, zero, R, 1, NULL, out2, 10, &done), SS_ENULL, "NULL offsets");
-    viv(ss_cellcap_build(&ix, 4, 81.0, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN, "radius 81");
-    viv(ss_cellcap_build(&ix, 0, R, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ELEVEL, "level 0");
-    viv(ss_cellcap_build(&ix, 4, R, NULL, NULL, NULL, start, inner, star, CAP, xyz, &need, &t), SS_ENULL, "NULL scratch");
+    viv(ss_cellcap_build(&ix, 4, NULL, 81.0, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN, "radius 81");
+    viv(ss_cellcap_build(&ix, 0, NULL, R, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ELEVEL, "level 0");
+    viv(ss_cellcap_build(&ix, 4, NULL, R, NULL, NULL, NULL, start, inner, star, CAP, xyz, &need, &t), SS_ENULL, "NULL scratch");
     ss_cellcap bad_t = t;
     int32_t saved = star[0];
     star[0] = BN; /* an entry outside the stars */
@@ -854,7 +873,7 @@ static void t_ss_cellcap_brightest(void)
     qsort(order, BN, sizeof(int64_t), by_mag_then_index);
     for (int64_t i = 0; i < BN; i++) rank[order[i]] = i;
     double r = 10.5;
-    viv(ss_cellcap_build(&ix, 5, r, rank, order, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK,
+    viv(ss_cellcap_build(&ix, 5, NULL, r, rank, order, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK,
         "build by rank");
     viv(t.by_rank, 1, "by_rank");
     const int64_t ns[3] = {1, 15, 60};
@@ -871,12 +890,12 @@ static void t_ss_cellcap_brightest(void)
     }
     viv(ss_cellcap_brightest_union(&t, BM, c_ra, c_dec, r, 0, chosen, counts), SS_EDOMAIN, "n = 0");
     rank[order[0]] = 1; /* not a permutation's inverse */
-    viv(ss_cellcap_build(&ix, 5, r, rank, order, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN,
+    viv(ss_cellcap_build(&ix, 5, NULL, r, rank, order, scratch, start, inner, star, CAP, xyz, &need, &t), SS_EDOMAIN,
         "bad rank");
     rank[order[0]] = 0;
-    viv(ss_cellcap_build(&ix, 5, r, rank, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ENULL,
+    viv(ss_cellcap_build(&ix, 5, NULL, r, rank, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_ENULL,
         "rank without order");
-    viv(ss_cellcap_build(&ix, 5, r, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "plain");
+    viv(ss_cellcap_build(&ix, 5, NULL, r, NULL, NULL, scratch, start, inner, star, CAP, xyz, &need, &t), SS_OK, "plain");
     viv(ss_cellcap_brightest_union(&t, BM, c_ra, c_dec, r, 15, chosen, counts), SS_EDOMAIN, "table without rank");
 }
 

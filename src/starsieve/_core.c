@@ -366,18 +366,36 @@ static int parse_cellcap(PyObject *tuple, cellcap_arrays *a, ss_cellcap *t)
     return 0;
 }
 
+static PyObject *py_cellcap_geometry(PyObject *self, PyObject *args)
+{
+    PyArrayObject *out;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iO!", &level, &PyArray_Type, &out)) return NULL;
+    int64_t nc = ss_mesh_n_cells(level);
+    if (!nc) return raise_status(SS_ELEVEL), NULL;
+    if (check(out, NPY_FLOAT64, SS_CELLCAP_GEOMETRY * nc, 1, "geometry")) return NULL;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_cellcap_geometry(level, F64(out));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
 static PyObject *py_cellcap_build(PyObject *self, PyObject *args)
 {
-    /* (index, level, r, rank or None, order or None, scratch, start, n_inner, star, xyz) -> entries needed
-     * (star too small: call again) */
+    /* (index, level, geometry, r, rank or None, order or None, scratch, start, n_inner, star, xyz) -> entries
+     * needed (star too small: call again) */
     PyObject *ixargs, *rank_o, *order_o;
-    PyArrayObject *scratch, *start, *inner, *star, *xyz, *rank = NULL, *order = NULL;
+    PyArrayObject *geom, *scratch, *start, *inner, *star, *xyz, *rank = NULL, *order = NULL;
     int level, ixlevel;
     double r;
     index_arrays a;
     ss_index ix;
     (void)self;
-    if (!PyArg_ParseTuple(args, "O!idOOO!O!O!O!O!", &PyTuple_Type, &ixargs, &level, &r, &rank_o, &order_o,
+    if (!PyArg_ParseTuple(args, "O!iO!dOOO!O!O!O!O!", &PyTuple_Type, &ixargs, &level, &PyArray_Type, &geom, &r,
+                          &rank_o, &order_o,
                           &PyArray_Type, &scratch, &PyArray_Type, &start, &PyArray_Type, &inner, &PyArray_Type, &star,
                           &PyArray_Type, &xyz))
         return NULL;
@@ -399,14 +417,15 @@ static PyObject *py_cellcap_build(PyObject *self, PyObject *args)
     int64_t nc = ss_mesh_n_cells(level);
     if (!nc) return raise_status(SS_ELEVEL), NULL;
     if (check(scratch, NPY_INT64, ix.n_stars, 1, "scratch") || check(start, NPY_INT64, nc + 1, 1, "start") ||
-        check(inner, NPY_INT64, nc, 1, "n_inner") || check(xyz, NPY_FLOAT64, 3 * ix.n_stars, 1, "xyz"))
+        check(inner, NPY_INT64, nc, 1, "n_inner") || check(xyz, NPY_FLOAT64, 3 * ix.n_stars, 1, "xyz") ||
+        check(geom, NPY_FLOAT64, SS_CELLCAP_GEOMETRY * nc, 0, "geometry"))
         return NULL;
     if (check(star, NPY_INT32, -1, 1, "star")) return NULL;
     ss_cellcap t;
     int64_t need = 0;
     int st;
     Py_BEGIN_ALLOW_THREADS
-    st = ss_cellcap_build(&ix, level, r, rank ? I64(rank) : NULL, order ? I64(order) : NULL, I64(scratch),
+    st = ss_cellcap_build(&ix, level, F64(geom), r, rank ? I64(rank) : NULL, order ? I64(order) : NULL, I64(scratch),
                           I64(start), I64(inner), (int32_t *)PyArray_DATA(star), (int64_t)PyArray_SIZE(star),
                           F64(xyz), &need, &t);
     if (!st) st = ss_cellcap_check(&t);
@@ -826,6 +845,7 @@ static PyMethodDef methods[] = {
     {"index_build", py_index_build, METH_VARARGS, "index_build(index_arrays, ra, dec, mag)"},
     {"cone_batch", py_cone_batch, METH_VARARGS, "cone_batch(index, ra, dec, r, offsets, out) -> (done, stats)"},
     {"count_batch", py_count_batch, METH_VARARGS, "count_batch(index, ra, dec, r, counts) -> stats"},
+    {"cellcap_geometry", py_cellcap_geometry, METH_VARARGS, "cellcap_geometry(level, out): cell centres and radii"},
     {"cellcap_rect_count", py_cellcap_rect_count, METH_VARARGS,
      "cellcap_rect_count(table, ra, dec, roll, half_x, half_y, counts): rectangle counts from the cell caps"},
     {"rect_count_batch", py_rect_count_batch, METH_VARARGS,
@@ -853,5 +873,6 @@ PyMODINIT_FUNC PyInit__core(void)
         return NULL;
     }
     PyModule_AddIntConstant(m, "MAX_LEVEL", SS_MAX_LEVEL);
+    PyModule_AddIntConstant(m, "CELLCAP_GEOMETRY", SS_CELLCAP_GEOMETRY);
     return m;
 }

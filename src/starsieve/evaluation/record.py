@@ -16,6 +16,7 @@ import platform
 import numpy as np
 
 from ..screening.pipeline import rngs_for
+from ..sky.fields import FieldIndex
 from ..sky.geometry import radec_to_unit, random_boresights
 from .visibility import coverage, field_counts, pair_database, stars_around, summarize_counts
 
@@ -54,9 +55,10 @@ def _near(catalog, sensor, ra_deg, dec_deg, factor=1.2):
             for a, d, m in zip(catalog.ra_deg[near], catalog.dec_deg[near], catalog.vmag[near])]
 
 
-def catalog_statistics(catalog, sensor, ra, dec, roll, boresight):
-    """Per-shape summaries, the stars around ``boresight`` and the pair database of one catalog."""
-    counts = field_counts(catalog, sensor, ra, dec, roll)
+def catalog_statistics(catalog, sensor, ra, dec, roll, boresight, index=None):
+    """Per-shape summaries, the stars around ``boresight`` and the pair database of one catalog
+    (``index``: a :class:`~starsieve.sky.fields.FieldIndex` over it, or None)."""
+    counts = field_counts(catalog, sensor, ra, dec, roll, index=index)
     k_max = max(sensor.stars_per_fov, sensor.min_stars)
     around = stars_around(catalog, sensor, *boresight)
     return {
@@ -113,10 +115,11 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
     ra, dec, roll = stats_boresights(parameters["seed"], stats_samples)
     steps = []
     for st in result.steps:
-        s = catalog_statistics(st.catalog, result.sensor, ra, dec, roll, boresight)
+        index = FieldIndex(st.catalog.ra_deg, st.catalog.dec_deg, radius_deg=result.sensor.circumscribed_radius_deg)
+        s = catalog_statistics(st.catalog, result.sensor, ra, dec, roll, boresight, index)
         steps.append({"name": st.name, "stars": s["stars"], "record": st.record, **{k: s[k] for k in s if k != "stars"}})
         tick()
-    cov = coverage(result.catalog, result.sensor)
+    cov = coverage(result.catalog, result.sensor, index=index)  # the last step's stars: the catalog's
     tick()
     parts = json.loads(_partitions(parameters["seed"]))
     tick()

@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..sky.fields import FieldIndex, field_members, roll_span
 from ..sky.fields import field_counts as _count
@@ -32,6 +31,7 @@ __all__ = ["field_counts", "summarize_counts", "histogram", "stars_around", "pai
 
 PERCENTILES = (1, 5, 25, 50, 75, 95, 99)
 W_THRESHOLD = 31  # seed 000's W: share of fields with fewer than 31 stars
+PAIRS_BY_INDEX = 50_000  # stars up to which pair_database counts cones (above: scipy's dual tree)
 
 
 def field_counts(catalog, sensor, ra_deg, dec_deg, roll_deg, shapes=("circumscribed", "inscribed", "rectangle"),
@@ -60,7 +60,7 @@ def summarize_counts(counts, k_max, min_stars=None):
         "mean": round(mean, 4),
         "sd": round(sd, 4),
         "cv": round(sd / mean, 4) if mean else None,
-        "percentiles": {str(p): float(np.percentile(counts, p)) for p in PERCENTILES},
+        "percentiles": {str(p): float(v) for p, v in zip(PERCENTILES, np.percentile(counts, PERCENTILES))},
         "share_below_31": round(float(np.count_nonzero(counts < W_THRESHOLD) / n), 6),
         "p_at_least": {str(k): round(float(np.count_nonzero(counts >= k) / n), 6) for k in range(1, k_max + 1)},
         "histogram": hist.tolist(),
@@ -85,7 +85,13 @@ def pair_database(catalog, sensor, bytes_per_angle=4):
     n = len(catalog)
     if n < 2:
         entries = 0
-    else:
+    elif n <= PAIRS_BY_INDEX:  # each star's cone at the diagonal, through cell caps: no scipy to load
+        index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
+        index.prepare_counts(sensor.diagonal_deg)
+        entries = int((index.count_batch(catalog.ra_deg, catalog.dec_deg, sensor.diagonal_deg).sum() - n) // 2)
+    else:  # a dual-tree count beats a cone per star on big catalogs
+        from scipy.spatial import cKDTree
+
         tree = cKDTree(catalog.unit_vectors())
         entries = int((tree.count_neighbors(tree, chord_for_angle(sensor.diagonal_deg)) - n) // 2)
     per = 2 * (2 if n <= 65535 else 4) + bytes_per_angle
@@ -107,15 +113,16 @@ def coverage_grid(step_deg=2.0):
     return np.meshgrid(ra, dec)
 
 
-def coverage(catalog, sensor, step_deg=2.0, rolls=12, worst=5):
+def coverage(catalog, sensor, step_deg=2.0, rolls=12, worst=5, index=None):
     """The coverage map: fewest stars of the true field over ``rolls`` rolls at each direction of a grid.
 
     Returns a JSON-ready dict: the grid (``step_deg``, RA and Dec of the
     centres), ``fewest`` as rows of Dec, the overall minimum, the number of
-    holes (directions below ``sensor.min_stars``) and the ``worst`` directions.
+    holes (directions below ``sensor.min_stars``) and the ``worst`` directions. ``index`` may be a
+    :class:`~starsieve.sky.fields.FieldIndex` over ``catalog`` built for the circumscribed radius.
     """
     gra, gdec = coverage_grid(step_deg)
-    fewest = fewest_over_rolls(catalog, sensor, gra.ravel(), gdec.ravel(), rolls).reshape(gra.shape)
+    fewest = fewest_over_rolls(catalog, sensor, gra.ravel(), gdec.ravel(), rolls, index=index).reshape(gra.shape)
     flat = fewest.ravel()
     order = np.argsort(flat, kind="stable")[:worst]
     return {"grid_deg": step_deg, "rolls": rolls, "boresights": int(flat.size),

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import StarsieveError
-from ..sky.fields import FieldIndex
+from ..sky.fields import field_counts
 from ..sky.geometry import random_boresights
 from .methods import select
 from .steps import close_pairs, isolation, magnitude_limit
@@ -53,8 +53,7 @@ def _check(step3, sensor, ra, dec):
     if "fewest_in_field_up_to_n" in rec and sensor.min_stars <= sensor.stars_per_fov \
             and rec["fewest_in_field_up_to_n"] < sensor.stars_per_fov:
         return rec["fewest_in_field_up_to_n"], rec["fields_below_min_stars"]
-    nav, radius = step3.catalog, sensor.circumscribed_radius_deg
-    counts = FieldIndex(nav.ra_deg, nav.dec_deg, radius_deg=radius).count_batch(ra, dec, radius)
+    counts = field_counts(step3.catalog, sensor, ra, dec, shape="circumscribed")
     return int(counts.min()), int(np.count_nonzero(counts < sensor.min_stars))
 
 

@@ -6,6 +6,7 @@ arrays allocated here; ``starsieve._core`` fills them. Angles in degrees.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -171,6 +172,16 @@ def auto_level(n_stars, radius_deg):
 CAPS_MAX_ENTRIES = 4_000_000  # 16 MB of cell-cap lists
 
 
+@functools.lru_cache(maxsize=4)
+def _cell_geometry(level):
+    """Every cell's centre and radius at ``level`` (``ss_cellcap_geometry``), once a process: most of a
+    cell-cap table's build at a few thousand stars."""
+    out = np.empty(_core.CELLCAP_GEOMETRY * 8 * 4 ** (level - 1), np.float64)
+    _core.cellcap_geometry(level, out)
+    out.flags.writeable = False
+    return out
+
+
 class MeshIndex:
     """Stars indexed on the mesh for cone and brightest-N queries.
 
@@ -251,10 +262,11 @@ class MeshIndex:
             order = np.lexsort((np.arange(self.n_stars), self._vmag)).astype(np.int64)
             rank = np.empty(self.n_stars, np.int64)
             rank[order] = np.arange(self.n_stars)
-        need = _core.cellcap_build(self._ix, lv, r, rank, order, scratch, start, inner, star, xyz)
+        geometry = _cell_geometry(lv)
+        need = _core.cellcap_build(self._ix, lv, geometry, r, rank, order, scratch, start, inner, star, xyz)
         if need > star.size:
             star = np.empty(need, np.int32)
-            need = _core.cellcap_build(self._ix, lv, r, rank, order, scratch, start, inner, star, xyz)
+            need = _core.cellcap_build(self._ix, lv, geometry, r, rank, order, scratch, start, inner, star, xyz)
         star = star[:need].copy()
         for a in (start, inner, star, xyz):
             a.flags.writeable = False

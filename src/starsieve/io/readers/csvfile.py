@@ -41,19 +41,24 @@ def _fast(values, dtype, fill, required, lo=None, hi=None):
     """The column converted by numpy, which accepts what ``float``/``int`` do; None if any value is
     blank where it must not be, does not parse, is not finite or is out of range: the per-value path
     then finds it and names it."""
-    blank = np.fromiter((not s or s.isspace() for s in values), bool, len(values))
-    if blank.any() and required:
-        return None
-    out = np.full(len(values), fill, dtype=dtype)
-    given = values if not blank.any() else [s for s, b in zip(values, blank) if not b]
-    try:
-        got = np.array(given, dtype=np.float64 if dtype == np.float64 else np.int64)
+    kind = np.float64 if dtype == np.float64 else np.int64
+    try:  # a blank does not parse: look for blanks only then
+        got, blank = np.array(values, dtype=kind), None
     except (ValueError, OverflowError):
-        return None
+        blank = np.fromiter((not s or s.isspace() for s in values), bool, len(values))
+        if required or not blank.any():
+            return None
+        try:
+            got = np.array([s for s, b in zip(values, blank) if not b], dtype=kind)
+        except (ValueError, OverflowError):
+            return None
     if dtype == np.float64 and not np.isfinite(got).all():
         return None
     if lo is not None and got.size and (got.min() < lo or got.max() > hi):
         return None
+    if blank is None:
+        return got.astype(dtype, copy=False)
+    out = np.full(len(values), fill, dtype=dtype)
     out[~blank] = got
     return out
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ...sky.geometry import chord_for_angle
 from ..ranking import selection_rank
@@ -76,6 +75,8 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None, only=None, engine=
                               only)
     n = len(xyz)
     cos_r = math.cos(math.radians(radius_deg))
+    from scipy.spatial import cKDTree  # the reference only
+
     tree = cKDTree(xyz)
     near = tree.query_ball_point(xyz, chord_for_angle(min(2.0 * radius_deg, 180.0)) * (1 + 1e-12))
     chosen = np.zeros(n, dtype=bool)

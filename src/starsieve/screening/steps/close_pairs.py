@@ -17,10 +17,9 @@ not count as close.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ...errors import ParameterError
-from ...sky.geometry import chord_for_angle
+from ...sky.mesh import MeshIndex
 from .result import StepResult
 
 PAIR_POLICIES = ("fainter-of-pair", "greedy")
@@ -32,9 +31,14 @@ def close_pairs_of(catalog, min_sep_deg):
         return np.zeros((0, 2), dtype=np.int64)
     rank = np.empty(len(catalog), dtype=np.int64)
     rank[np.lexsort((catalog.id, catalog.vmag))] = np.arange(len(catalog))
-    tree = cKDTree(catalog.unit_vectors())
-    # strictly closer: shrink the chord by a relative hair below the threshold
-    pairs = tree.query_pairs(chord_for_angle(min_sep_deg) * (1.0 - 1e-12), output_type="ndarray")
+    # strictly closer: shrink the radius by a relative hair below the threshold; each pair once, from
+    # its lower row (the cone test is symmetric bit for bit)
+    r = min_sep_deg * (1.0 - 1e-12)
+    index = MeshIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=r)
+    offsets, near = index.cone_batch(catalog.ra_deg, catalog.dec_deg, r)
+    owner = np.repeat(np.arange(len(catalog), dtype=np.int64), np.diff(offsets))
+    keep = near > owner
+    pairs = np.stack([owner[keep], near[keep]], axis=1)
     swap = rank[pairs[:, 0]] > rank[pairs[:, 1]]
     pairs[swap] = pairs[swap][:, ::-1]
     return pairs

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ...sky.geometry import chord_for_angle
 from .result import StepResult
@@ -28,6 +27,8 @@ def isolation(catalog, source, radius_arcmin, neighbour_mag):
     near = source.take(np.flatnonzero(source.vmag <= neighbour_mag))
     keep = np.ones(len(catalog), bool)
     if len(catalog) and len(near):
+        from scipy.spatial import cKDTree  # loaded when the step runs: it is optional
+
         tree = cKDTree(near.unit_vectors())
         r = chord_for_angle(radius_arcmin / 60.0)
         counts = tree.query_ball_point(catalog.unit_vectors(), r, return_length=True)
