@@ -65,3 +65,14 @@ def test_pair_database_equals_brute_force():
     expect = (np.count_nonzero(sep <= s.diagonal_deg) - n) // 2
     got = pair_database(c, s)
     assert got["entries"] == expect and got["bytes"] == expect * 8
+
+
+def test_pair_database_counts_the_same_by_cones_and_by_scipys_dual_tree(monkeypatch):
+    import starsieve.evaluation.visibility as vis
+
+    rng = np.random.default_rng(5)
+    n = 3000
+    c = sky(rng.random(n) * 360, np.degrees(np.arcsin(rng.random(n) * 2 - 1)), np.zeros(n))
+    by_cones = vis.pair_database(c, Sensor())["entries"]
+    monkeypatch.setattr(vis, "PAIRS_BY_INDEX", 0)
+    assert vis.pair_database(c, Sensor())["entries"] == by_cones > 0
