@@ -17,10 +17,12 @@ import stat
 import zlib
 from pathlib import Path
 
+import numpy as np
+
 from ...errors import CatalogFormatError, StarsieveError
 
-__all__ = ["sha256_of", "open_text", "lines", "parse_number", "parse_int", "check_regular_file", "MAX_LINE",
-           "MAX_ID"]
+__all__ = ["sha256_of", "open_text", "lines", "parse_number", "parse_int", "parse_column", "check_regular_file",
+           "MAX_LINE", "MAX_ID"]
 
 MAX_LINE = 1 << 16  # no catalog format here has a line near this long
 MAX_ID = 2 ** 63 - 1  # ids are stored as int64
@@ -112,3 +114,51 @@ def parse_int(text, path, line, field, lo=0, hi=MAX_ID, unit="line"):
     if not lo <= v <= hi:
         raise CatalogFormatError(path, line, field, s, f"out of range [{lo}, {hi}]", unit=unit)
     return v
+
+
+def _column_fast(values, dtype, fill, required, lo, hi):
+    """The column converted by numpy, which accepts what ``float``/``int`` do; None if any value is
+    blank where it must not be, does not parse, is not finite or is out of range."""
+    kind = np.float64 if dtype == np.float64 else np.int64
+    try:  # a blank does not parse: look for blanks only then
+        got, blank = np.array(values, dtype=kind), None
+    except (ValueError, OverflowError):
+        blank = np.fromiter((not s or s.isspace() for s in values), bool, len(values))
+        if required or not blank.any():
+            return None
+        try:
+            got = np.array([s for s, b in zip(values, blank) if not b], dtype=kind)
+        except (ValueError, OverflowError):
+            return None
+    if kind == np.float64 and not np.isfinite(got).all():
+        return None
+    if lo is not None and got.size and (got.min() < lo or got.max() > hi):
+        return None
+    if blank is None:
+        return got.astype(dtype, copy=False)
+    out = np.full(len(values), fill, dtype=dtype)
+    out[~blank] = got
+    return out
+
+
+def parse_column(values, path, lines_of, field, dtype=np.float64, required=True, fill=None, lo=None, hi=None):
+    """A column of text values (``lines_of[i]`` the line of ``values[i]``) as an array of ``dtype``.
+
+    Floats must be finite, integers in [lo, hi]; a blank is ``fill`` where not
+    ``required`` (NaN for floats). The whole column goes through numpy; only
+    when some value does not pass does each go through :func:`parse_number` or
+    :func:`parse_int`, which name the first bad one's line, field and value.
+    """
+    floats = np.dtype(dtype) == np.float64
+    fill = (np.nan if floats else 0) if fill is None else fill
+    if not floats:
+        lo, hi = (0 if lo is None else lo), (MAX_ID if hi is None else hi)
+    fast = _column_fast(values, dtype, fill, required, lo if not floats else None, hi)
+    if fast is not None:
+        return fast
+    if floats:
+        blank = None if required else fill
+        return np.array([parse_number(s, path, lines_of[i], field, blank=blank) for i, s in enumerate(values)],
+                        dtype=np.float64)
+    return np.array([parse_int(s, path, lines_of[i], field, lo, hi) if s.strip() or required else fill
+                     for i, s in enumerate(values)], dtype=dtype)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ...catalog import COLUMNS, REQUIRED, Catalog
 from ...errors import CatalogFormatError, StarsieveError
-from ._text import MAX_ID, lines, open_text, parse_int, parse_number, sha256_of
+from ._text import MAX_ID, lines, open_text, parse_column, sha256_of
 
 __all__ = ["read_csv", "read_csv_bytes", "parse_column_mapping"]
 
@@ -37,44 +37,10 @@ def parse_column_mapping(text):
     return mapping
 
 
-def _fast(values, dtype, fill, required, lo=None, hi=None):
-    """The column converted by numpy, which accepts what ``float``/``int`` do; None if any value is
-    blank where it must not be, does not parse, is not finite or is out of range: the per-value path
-    then finds it and names it."""
-    kind = np.float64 if dtype == np.float64 else np.int64
-    try:  # a blank does not parse: look for blanks only then
-        got, blank = np.array(values, dtype=kind), None
-    except (ValueError, OverflowError):
-        blank = np.fromiter((not s or s.isspace() for s in values), bool, len(values))
-        if required or not blank.any():
-            return None
-        try:
-            got = np.array([s for s, b in zip(values, blank) if not b], dtype=kind)
-        except (ValueError, OverflowError):
-            return None
-    if dtype == np.float64 and not np.isfinite(got).all():
-        return None
-    if lo is not None and got.size and (got.min() < lo or got.max() > hi):
-        return None
-    if blank is None:
-        return got.astype(dtype, copy=False)
-    out = np.full(len(values), fill, dtype=dtype)
-    out[~blank] = got
-    return out
-
-
 def _convert(values, path, rows, header, name, required):
     dtype, fill = COLUMNS[name]
-    fast = _fast(values, dtype, fill if dtype != np.float64 else np.nan, required, *_INT_RANGE.get(name, (None, None)))
-    if fast is not None:
-        return fast
-    if dtype != np.float64:
-        lo, hi = _INT_RANGE[name]
-        return np.array([parse_int(s, path, rows[i], header, lo, hi) if s.strip() or required else fill
-                         for i, s in enumerate(values)], dtype=dtype)
-    blank = None if required else np.nan
-    return np.array([parse_number(s, path, rows[i], header, blank=blank) for i, s in enumerate(values)],
-                    dtype=np.float64)
+    lo, hi = _INT_RANGE.get(name, (None, None))
+    return parse_column(values, path, rows, header, dtype, required, None if dtype == np.float64 else fill, lo, hi)
 
 
 def _read(f, path, columns, ra_unit, epoch_yr, source, sha256):

@@ -9,15 +9,14 @@ import numpy as np
 
 from ...catalog import Catalog
 from ...errors import CatalogFormatError
-from ._text import lines, open_text, parse_int, parse_number, sha256_of
+from ._text import lines, open_text, parse_column, parse_int, sha256_of
 
 __all__ = ["read_hipparcos", "HIPPARCOS_EPOCH_YR"]
 
 HIPPARCOS_EPOCH_YR = 1991.25
 N_FIELDS = 78  # H0 (the letter H) .. H77
-# field index -> name used in messages (the catalogue's labels)
-_F = {1: "HIP", 5: "Vmag", 6: "VarFlag", 8: "RAdeg", 9: "DEdeg", 11: "Plx", 12: "pmRA", 13: "pmDE",
-      37: "B-V", 59: "MultFlag"}
+# field index -> name used in messages (the catalogue's labels) of the fields read as numbers
+_F = {1: "HIP", 5: "Vmag", 8: "RAdeg", 9: "DEdeg", 11: "Plx", 12: "pmRA", 13: "pmDE", 37: "B-V"}
 
 
 def read_hipparcos(path):
@@ -29,13 +28,9 @@ def read_hipparcos(path):
     that does not parse, or reads as NaN or infinity, raises
     :class:`CatalogFormatError` naming line, field and value.
     """
-    cols = {k: [] for k in ("id", "vmag", "var", "ra", "dec", "plx", "pmra", "pmde", "bv", "mult")}
-    rows = []
+    raw = {k: [] for k in _F}  # kept entries' text by field index; converted a column at a time
+    var, mult, rows = [], [], []
     no_astrometry, no_vmag = [], []
-
-    def num(h, lineno, k, blank=np.nan):
-        return parse_number(h[k], path, lineno, f"H{k} ({_F[k]})", blank=blank)
-
     try:
         with open_text(path) as f:
             for lineno, line in lines(f, path):
@@ -46,29 +41,26 @@ def read_hipparcos(path):
                     raise CatalogFormatError(path, lineno, "record", line[:40],
                                              f"expected {N_FIELDS} '|'-separated fields starting with 'H', "
                                              f"found {len(h)}")
-                hip = parse_int(h[1], path, lineno, "H1 (HIP)", lo=1)
                 if not h[8].strip() or not h[9].strip():
-                    no_astrometry.append(hip)
+                    no_astrometry.append(parse_int(h[1], path, lineno, "H1 (HIP)", lo=1))
                     continue
                 if not h[5].strip():
-                    no_vmag.append(hip)
+                    no_vmag.append(parse_int(h[1], path, lineno, "H1 (HIP)", lo=1))
                     continue
-                var = h[6].strip()
-                if var not in ("", "1", "2", "3"):
-                    raise CatalogFormatError(path, lineno, "H6 (VarFlag)", var, "must be blank, 1, 2 or 3")
-                cols["id"].append(hip)
-                cols["vmag"].append(num(h, lineno, 5, blank=None))
-                cols["ra"].append(num(h, lineno, 8, blank=None))
-                cols["dec"].append(num(h, lineno, 9, blank=None))
-                cols["plx"].append(num(h, lineno, 11))
-                cols["pmra"].append(num(h, lineno, 12))
-                cols["pmde"].append(num(h, lineno, 13))
-                cols["bv"].append(num(h, lineno, 37))
-                cols["var"].append(int(var or 0))
-                cols["mult"].append(1 if h[59].strip() else 0)
+                v = h[6].strip()
+                if v not in ("", "1", "2", "3"):
+                    raise CatalogFormatError(path, lineno, "H6 (VarFlag)", v, "must be blank, 1, 2 or 3")
+                for k, col in raw.items():
+                    col.append(h[k])
+                var.append(int(v or 0))
+                mult.append(1 if h[59].strip() else 0)
                 rows.append(lineno)
     except (OSError, EOFError, zlib.error, gzip.BadGzipFile) as exc:
         raise CatalogFormatError(path, None, "file", "", f"cannot be read: {exc}") from None
+
+    def col(k, **kw):
+        return parse_column(raw[k], path, rows, f"H{k} ({_F[k]})", **kw)
+
     notes = []
     if no_astrometry:
         notes.append({"kind": "no_astrometry", "count": len(no_astrometry),
@@ -78,9 +70,9 @@ def read_hipparcos(path):
         notes.append({"kind": "no_vmag", "count": len(no_vmag),
                       "message": f"{len(no_vmag)} entries without a V magnitude were skipped", "ids": no_vmag})
     return Catalog.from_columns(
-        path, rows=rows, id=cols["id"], ra_deg=cols["ra"], dec_deg=cols["dec"], vmag=cols["vmag"], bv=cols["bv"],
-        pm_ra_mas_per_yr=cols["pmra"], pm_dec_mas_per_yr=cols["pmde"], parallax_mas=cols["plx"],
-        var_flag=cols["var"], mult_flag=cols["mult"], epoch_yr=HIPPARCOS_EPOCH_YR,
+        path, rows=rows, id=col(1, dtype=np.int64, lo=1), ra_deg=col(8), dec_deg=col(9), vmag=col(5),
+        bv=col(37, required=False), pm_ra_mas_per_yr=col(12, required=False), pm_dec_mas_per_yr=col(13, required=False),
+        parallax_mas=col(11, required=False), var_flag=var, mult_flag=mult, epoch_yr=HIPPARCOS_EPOCH_YR,
         source=f"Hipparcos main catalogue (ESA 1997, CDS I/239): {path}", source_sha256=sha256_of(path),
         notes=tuple(notes),
     )
