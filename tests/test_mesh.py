@@ -116,6 +116,36 @@ def test_index_queries_equal_brute_force(level, ra, dec, radius):
     assert bright.tolist() == got[np.lexsort((got, SMAG[got]))][:15].tolist()
 
 
+@pytest.mark.parametrize("radius", [3.0, 10.55, 30.0])
+def test_dense_cells_whole_runs_and_windows_equal_brute_force(radius):
+    # ~100 stars a cell: the inner RA windows and the runs of cells wholly inside them (taken without
+    # reading their stars) are in play; counts, lists and true-field counts against every star
+    rng = np.random.default_rng(12)
+    n = 200_000
+    ra, dec = rng.random(n) * 360, np.degrees(np.arcsin(rng.random(n) * 2 - 1))
+    ix = MeshIndex(ra, dec, level=5)
+    m = 150
+    qra, qdec = rng.random(m) * 360, np.degrees(np.arcsin(rng.random(m) * 2 - 1))
+    qra[:3], qdec[:3] = [0.0, 45.0, 359.99], [89.0, -60.0, 0.0]
+    xyz = radec_to_unit(ra, dec)
+    dots = radec_to_unit(qra, qdec) @ xyz.T
+    cos_r = math.cos(math.radians(radius))
+    inside = dots >= cos_r
+    rim = (np.abs(dots - cos_r) < 1e-12).any(axis=1)
+    counts = ix.count_batch(qra, qdec, radius)
+    off, idx = ix.cone_batch(qra, qdec, radius)
+    assert np.array_equal(counts[~rim], inside.sum(axis=1)[~rim])
+    for k in np.flatnonzero(~rim):
+        assert np.array_equal(idx[off[k]:off[k + 1]], np.flatnonzero(inside[k]))
+    if radius < 20:
+        roll = rng.random(m) * 360
+        got = ix.rect_count_batch(qra, qdec, roll, radius * 0.6, radius * 0.5)
+        b, u, v = sensor_axes(qra, qdec, roll)
+        for k in range(40):
+            one = lambda a: np.broadcast_to(a[k], xyz.shape)  # noqa: E731
+            assert got[k] == np.count_nonzero(in_rectangle(xyz, one(b), one(u), one(v), radius * 0.6, radius * 0.5))
+
+
 def test_batch_unsorted_is_the_same_set():
     ix = INDEXES[4]
     ra, dec = RNG.random(200) * 360, RNG.random(200) * 180 - 90

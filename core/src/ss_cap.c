@@ -164,7 +164,20 @@ static int emit_run(const band_ctx *b, int o, double xa, double xb, double ia, d
     int64_t q1 = pos_in_band(b->j, b->lg, ea, b->s1), q2 = pos_in_band(b->j, b->lg, ea, b->s2);
     int64_t r1 = pos_in_band(b->j, b->lg, eb, b->s1), r2 = pos_in_band(b->j, b->lg, eb, b->s2);
     ss_run run = {b->north ? o : o + 4, b->j, q1 < q2 ? q1 : q2, r1 > r2 ? r1 : r2,
-                  90.0 * o + 90.0 * xa - 1e-10, 90.0 * o + 90.0 * xb + 1e-10, ia, ib};
+                  90.0 * o + 90.0 * xa - 1e-10, 90.0 * o + 90.0 * xb + 1e-10, ia, ib, 1, 0};
+    if (ia <= ib) {
+        /* the cells meeting the vertical line at either end of the inner window, from the band's
+         * bottom to its top (monotone in s); the cells between lie wholly inside it */
+        double la = (ia - 90.0 * o) * (1.0 / 90.0) + 1e-12, lb = (ib - 90.0 * o) * (1.0 / 90.0) - 1e-12;
+        if (la < lb) {
+            int64_t a1 = pos_in_band(b->j, b->lg, la, 0.0), a2 = pos_in_band(b->j, b->lg, la, 1.0);
+            int64_t b1 = pos_in_band(b->j, b->lg, lb, 0.0), b2 = pos_in_band(b->j, b->lg, lb, 1.0);
+            run.f1 = (a1 > a2 ? a1 : a2) + 1;
+            run.f2 = (b1 < b2 ? b1 : b2) - 1;
+            if (run.f1 < run.p1) run.f1 = run.p1;
+            if (run.f2 > run.p2) run.f2 = run.p2;
+        }
+    }
     return b->visit(b->ctx, &run);
 }
 

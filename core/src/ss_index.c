@@ -186,14 +186,19 @@ typedef struct {
     int entries; /* MODE_LIST writes entry positions instead of the caller's indices */
 } query_ctx;
 
+/* First p in [s, e) with a[p] >= v (e if none). Branch-free: the halving step is a select, so an
+ * unpredictable comparison costs no misprediction. */
 static int64_t lower_bound(const double *a, int64_t s, int64_t e, double v)
 {
-    while (s < e) {
-        int64_t m = s + (e - s) / 2;
-        if (a[m] < v) s = m + 1;
-        else e = m;
+    int64_t n = e - s;
+    if (n <= 0) return s;
+    const double *b = a + s;
+    while (n > 1) {
+        int64_t half = n / 2;
+        b = b[half - 1] < v ? b + half : b;
+        n -= half;
     }
-    return s;
+    return (b - a) + (*b < v);
 }
 
 static void keep_brightest(query_ctx *q, int64_t p)
@@ -219,14 +224,18 @@ static void keep_brightest(query_ctx *q, int64_t p)
     q->count++;
 }
 
+/* First p in [s, e) with a[p] > v (e if none); branch-free as lower_bound. */
 static int64_t upper_bound(const double *a, int64_t s, int64_t e, double v)
 {
-    while (s < e) {
-        int64_t m = s + (e - s) / 2;
-        if (a[m] <= v) s = m + 1;
-        else e = m;
+    int64_t n = e - s;
+    if (n <= 0) return s;
+    const double *b = a + s;
+    while (n > 1) {
+        int64_t half = n / 2;
+        b = b[half - 1] <= v ? b + half : b;
+        n -= half;
     }
-    return s;
+    return (b - a) + (*b <= v);
 }
 
 /* MODE_RECT: count the stars p in [a, b) of the cap that lie in the true field (ss_rect_inside). */
@@ -291,6 +300,13 @@ static void accept_range(query_ctx *q, int64_t a, int64_t b)
     q->st.hits += b - a;
     if (q->mode == MODE_COUNT) {
         q->count += b - a;
+    } else if (q->mode == MODE_LIST && q->count + (b - a) <= q->capacity) { /* room: a straight copy */
+        int64_t *o = q->out + q->count;
+        if (q->entries)
+            for (int64_t p = a; p < b; p++) *o++ = p;
+        else
+            memcpy(o, ix->star_id + a, (size_t)(b - a) * sizeof *o);
+        q->count += b - a;
     } else if (q->mode == MODE_LIST) {
         for (int64_t p = a; p < b; p++) {
             if (q->count < q->capacity) q->out[q->count] = q->entries ? p : ix->star_id[p];
@@ -345,7 +361,16 @@ static int visit_run(void *vctx, const ss_run *r)
         }
         return 0;
     }
-    for (int64_t cell = first; cell <= last; cell++) visit_cell(q, r, cell, inner);
+    if (r->f1 > r->f2) {
+        for (int64_t cell = first; cell <= last; cell++) visit_cell(q, r, cell, inner);
+        return 0;
+    }
+    /* the cells wholly inside the inner window in one range, without reading their stars' RA */
+    for (int64_t cell = first; cell < base + r->f1; cell++) visit_cell(q, r, cell, inner);
+    q->st.cells -= r->f2 - r->f1 + 1; /* counted once above */
+    q->st.cells += 1;
+    accept_range(q, ix->cell_start[base + r->f1], ix->cell_start[base + r->f2 + 1]);
+    for (int64_t cell = base + r->f2 + 1; cell <= last; cell++) visit_cell(q, r, cell, inner);
     return 0;
 }
 
