@@ -47,3 +47,8 @@ def test_bench_certify_smoke():
 def test_bench_track_smoke():
     out = run("bench_track.py", "--frames", "40")
     assert "tracking" in out and "lost-in-space" in out
+
+
+def test_bench_waits_smoke():
+    out = run("bench_waits.py", "--only", "build-exact", "--repeat", "1")
+    assert "build-exact" in out and "target" in out

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""What a user waits for: wall time of whole CLI commands, each in a fresh process (imports,
+reading the catalog, the work, writing the build), best and median of several runs, against
+the targets of the speed issue; and the exact selection's C engine against its numpy
+reference on the same stars, in the same run.
+
+    python benchmarks/bench_waits.py [--repeat 5] [--only build-exact,stats,...]
+
+Commands: ``build --method exact`` and ``build`` on the embedded catalog, the same exact build
+from ``hip_main.dat.gz`` when ../shared/data holds it, ``stats embedded`` and ``report DIR``
+at the default mesh level. A fresh Python's own start (``python -c pass``) is printed too:
+every command pays it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HIP = Path(__file__).resolve().parents[2] / "shared" / "data" / "hip_main.dat.gz"
+
+
+def wall(cmd, repeat):
+    """(best, median) seconds of ``cmd`` run ``repeat`` times; raises if it fails."""
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        times.append(time.perf_counter() - t)
+        if p.returncode != 0:
+            raise SystemExit(f"{' '.join(cmd)} failed:\n{p.stdout}{p.stderr}")
+    return min(times), statistics.median(times)
+
+
+def exact_engines():
+    """Seconds of exact selection's C engine and numpy reference on Hipparcos V <= 5.6, and whether
+    they chose the same stars."""
+    import numpy as np
+
+    from starsieve import Sensor, load_catalog
+    from starsieve.screening.methods.exact import exact_union
+    from starsieve.screening.steps import close_pairs, magnitude_limit
+
+    sensor = Sensor()
+    base = close_pairs(magnitude_limit(load_catalog("embedded"), sensor.mag_limit).catalog, sensor.min_sep_deg).catalog
+    xyz = base.unit_vectors()
+    rank = np.empty(len(base), np.int64)
+    rank[np.lexsort((base.id, base.vmag))] = np.arange(len(base))
+    out = {}
+    for engine in ("c", "python"):
+        t = time.perf_counter()
+        out[engine] = (exact_union(xyz, rank, sensor.circumscribed_radius_deg, sensor.stars_per_fov, engine=engine),
+                       time.perf_counter() - t)
+    same = bool(np.array_equal(out["c"][0], out["python"][0]))
+    return len(base), int(out["c"][0].sum()), out["c"][1], out["python"][1], same
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--only", default="", help="comma-separated names of the rows to run")
+    args = ap.parse_args(argv)
+    cli = [sys.executable, "-m", "starsieve"]
+    with tempfile.TemporaryDirectory(prefix="starsieve-waits-") as tmp:
+        build_dir = str(Path(tmp) / "build")
+        rows = [
+            ("python", [sys.executable, "-c", "pass"], None),
+            ("build-exact", cli + ["build", "--method", "exact", "--out", str(Path(tmp) / "exact")], 1.0),
+            ("build", cli + ["build", "--out", build_dir], None),
+            ("stats", cli + ["stats", "embedded"], 3.0),
+            ("report", cli + ["report", build_dir], 5.0),
+        ]
+        if HIP.is_file():
+            rows.insert(2, ("build-exact-hip", cli + ["build", "--method", "exact", "--catalog", str(HIP),
+                                                      "--out", str(Path(tmp) / "hip")], None))
+        only = set(filter(None, args.only.split(",")))
+        if "report" in only:
+            only.add("build")  # the report draws a build
+        print(f"{'command':<18}{'best s':>8}{'median s':>10}{'target s':>10}  ")
+        for name, cmd, target in rows:
+            if only and name not in only:
+                continue
+            best, med = wall(cmd, args.repeat)
+            verdict = "" if target is None else ("met" if med < target else "NOT met")
+            print(f"{name:<18}{best:>8.2f}{med:>10.2f}{'' if target is None else f'{target:.1f}':>10}  {verdict}")
+    if not only or "exact-engines" in only:
+        n, chosen, t_c, t_py, same = exact_engines()
+        print(f"exact selection of {n} stars: C {t_c:.3f} s, numpy reference {t_py:.3f} s ({t_py / t_c:.1f}x), "
+              f"{chosen} stars, {'identical' if same else 'DIFFERENT'} sets")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
