@@ -72,6 +72,56 @@ def test_hipparcos_bad_values_name_line_field_value(tmp_path, fields, where):
     assert e.value.line == 2 and str(p) in str(e.value)
 
 
+def hip_fixed(**fields):
+    """A record with fields replaced at their CDS width (right-aligned), as the distributed file has them."""
+    h = HIP1.split("|")
+    for k, v in fields.items():
+        i = int(k[1:])
+        h[i] = v.rjust(len(h[i]))[-len(h[i]):] if v.strip() else " " * len(h[i])
+    return "|".join(h)
+
+
+def _same_catalog(a, b):
+    for name in ("id", "ra_deg", "dec_deg", "vmag", "bv", "pm_ra_mas_per_yr", "pm_dec_mas_per_yr", "parallax_mas",
+                 "var_flag", "mult_flag"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and np.array_equal(x, y, equal_nan=True), name
+    assert a.notes == b.notes and len(a) == len(b)
+
+
+def test_hipparcos_fixed_width_path_equals_the_line_reader(tmp_path):
+    from starsieve.io.readers import hipparcos
+
+    recs = [HIP1, hip_fixed(H1="2", H6="2", H59="C"), hip_fixed(H1="3", H8="", H9=""), hip_fixed(H1="4", H5=""),
+            hip_fixed(H1="5", H37="", H11=""), hip_fixed(H1="6", H6="1", H8="359.99999999", H9="-89.99000000")]
+    for compress in (False, True):
+        p = write(tmp_path, f"hip{compress}.dat", "\n".join(recs) + "\n", compress=compress)
+        fast = hipparcos._read_fixed_width(p)
+        assert fast is not None
+        _same_catalog(fast, hipparcos._read_lines(p))
+        assert fast.id.tolist() == [1, 2, 5, 6] and fast.var_flag.tolist() == [0, 2, 0, 1]
+        assert fast.mult_flag.tolist() == [0, 1, 0, 0] and np.isnan(fast.bv[2]) and np.isnan(fast.parallax_mas[2])
+        assert fast.notes[0]["ids"] == [3] and fast.notes[1]["ids"] == [4]
+
+
+@pytest.mark.parametrize("fields, where", [
+    ({"H5": "nan"}, r"line 2: field H5 \(Vmag\) is 'nan': not a finite number"),
+    ({"H8": "abc"}, r"line 2: field H8 \(RAdeg\) is 'abc': not a number"),
+    ({"H6": "x"}, r"line 2: field H6 \(VarFlag\) is 'x': must be blank, 1, 2 or 3"),
+    ({"H1": "0"}, r"line 2: field H1 \(HIP\) is '0': out of range"),
+    ({"H12": "1e30"}, r"line 2: field pm_ra_mas_per_yr is 1e\+30: proper motion must be blank or within"),
+])
+def test_hipparcos_fixed_width_bad_values_go_to_the_line_reader(tmp_path, fields, where):
+    from starsieve.io.readers import hipparcos
+
+    p = write(tmp_path, "hip.dat", HIP1 + "\n" + hip_fixed(**fields) + "\n")
+    if "H12" not in fields:  # a value the column path cannot take: the line reader names it
+        assert hipparcos._read_fixed_width(p) is None
+    with pytest.raises(CatalogFormatError, match=where) as e:
+        read_hipparcos(p)
+    assert e.value.line == 2
+
+
 def test_hipparcos_malformed_line(tmp_path):
     p = write(tmp_path, "hip.dat", HIP1 + "\nH|1|2|3\n")
     with pytest.raises(CatalogFormatError, match="line 2: field record .*found 4"):
@@ -185,6 +235,15 @@ def test_real_hipparcos():
     assert cat.notes[0]["count"] == 263
     assert int((cat.vmag <= 5.6).sum()) == 3229  # 3232 with the 3 bright entries lacking astrometry
     assert cat.source_sha256 == "c03a54bdc8eb165f09ed0374b7f5c00c0aedfe2437fcacb6ae8b37fea50f8857"
+
+
+@need(HIP)
+def test_real_hipparcos_by_columns_equals_line_by_line():
+    from starsieve.io.readers import hipparcos
+
+    fast = hipparcos._read_fixed_width(HIP)
+    assert fast is not None
+    _same_catalog(fast, hipparcos._read_lines(HIP))
 
 
 @need(HIP)
