@@ -58,6 +58,11 @@ def main():
                                                   pairs=(0.0, sensor.diagonal_deg))
     files["valid_l2_40_pairs.img"] = image_bytes(cat.take(slice(0, 40)), sensor, 2, "00" * 32, "embedded",
                                                  pairs=(1.0, 40.0))
+    # format version 3: with the cell-cap section (levels 3 and 4)
+    files["valid_l3_150_caps.img"] = image_bytes(cat.take(slice(0, 150)), sensor, 3, "00" * 32, "embedded",
+                                                 pairs=(0.0, sensor.diagonal_deg), caps=4)
+    files["valid_l2_40_caps.img"] = image_bytes(cat.take(slice(0, 40)), sensor, 2, "00" * 32, "embedded",
+                                                pairs=(1.0, 40.0), caps=3)
     good = files["valid_l2_40.img"]
     files["truncated.img"] = good[:200]
     files["bad_magic.img"] = b"XXNAVIMG" + good[8:]

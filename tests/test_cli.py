@@ -209,7 +209,7 @@ CASES = [  # (argument list with {names} of _files, message fragment)
     (["export", "{a_dir}", "--format", "binary", "--pair-range", "0,nan", "--out", "x.img"],
      "--pair-range = '0,nan': need 0 <= MIN < MAX <= 180"),
     (["export", "{a_dir}", "--format", "gdr3", "--pairs", "--out", "x.img"],
-     "--pairs applies to the binary and c-header formats, not gdr3"),
+     "--pairs and --caps apply to the binary and c-header formats, not gdr3"),
     (["solve", "{a_dir}", "--centroids", "{csv_ok}", "--engine", "rust"], "argument --engine: invalid choice: 'rust'"),
     (["identify", "--build", "{a_dir}"], "no manifest.json; not a starsieve build directory"),
 ]

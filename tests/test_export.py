@@ -344,3 +344,67 @@ def test_cli_exports_the_pair_section_under_512_kib(build_dir, tmp_path, capsys)
     assert main(["export", str(build_dir), "--format", "csv", "--pairs", "--out", str(tmp_path / "x.csv")]) == 2
     assert main(["export", str(build_dir), "--format", "binary", "--pair-range", "5,1",
                  "--out", str(tmp_path / "y.img")]) == 2
+
+
+@pytest.fixture(scope="module")
+def capped(nav):
+    return image_bytes(nav, SENSOR, 5, PROV["sha256"], PROV["name"], pairs=(0.0, SENSOR.diagonal_deg), caps=5)
+
+
+def test_cell_caps_of_the_image_answer_as_its_mesh_and_brute_force(nav, capped):
+    # version 3: the cell-cap lists give the mesh query's records at the image's query radius and
+    # below, from 3000 random centres and every cap cell's corners; each list holds only records
+    # (ascending) and every record is in the lists of the cells whose cones can see it
+    header, a = decode_image(capped)
+    assert header["version"] == 3 and header["cap_level"] == 5 and header["cap_cells"] == 2048
+    assert header["cap_radius_deg"] == pytest.approx(SENSOR.circumscribed_radius_deg, abs=1e-6)
+    start, entries = a["cap_start"], a["cap_entries"]
+    assert start[0] == 0 and start[-1] == entries.size == header["cap_entries"]
+    assert entries.max() < header["stars"]
+    owner = np.repeat(np.arange(2048), np.diff(start))
+    assert (np.diff(entries)[owner[1:] == owner[:-1]] > 0).all()
+    rng = np.random.default_rng(3)
+    ra, dec = rng.random(3000) * 360, np.degrees(np.arcsin(rng.random(3000) * 2 - 1))
+    c_ra, c_dec = starsieve.Mesh(5).vertices(np.arange(2048))
+    ra, dec = np.concatenate([ra, c_ra.ravel() % 360.0]), np.concatenate([dec, c_dec.ravel()])
+    for r in (header["radius_deg"], 6.0):
+        mesh_off, mesh = image_queries(capped, ra, dec, r)
+        caps_off, caps = image_queries(capped, ra, dec, r, caps=True)
+        assert np.array_equal(mesh_off, caps_off) and np.array_equal(mesh, caps)
+        dots = radec_to_unit(ra[:400], dec[:400]) @ a["xyz"].T
+        want = dots >= np.cos(np.radians(r))
+        rim = (np.abs(dots - np.cos(np.radians(r))) < 1e-12).any(axis=1)
+        assert np.array_equal(np.diff(caps_off)[:400][~rim], want.sum(axis=1)[~rim])
+    with pytest.raises(starsieve.StarsieveError):
+        image_queries(capped, [10.0], [10.0], header["radius_deg"] + 0.5, caps=True)
+
+
+def test_image_versions_nest_and_caps_need_pairs(nav, capped):
+    v2 = image_bytes(nav, SENSOR, 5, PROV["sha256"], PROV["name"], pairs=(0.0, SENSOR.diagonal_deg))
+    h2, a2 = decode_image(v2)
+    h3, a3 = decode_image(capped)
+    # the same records and pairs; version 2's header and tables, then the cap section
+    assert np.array_equal(a2["xyz"], a3["xyz"]) and np.array_equal(a2["pairs"], a3["pairs"])
+    assert h2["version"] == 2 and h2["cap_entries"] == 0 and len(capped) > len(v2)
+    with pytest.raises(starsieve.StarsieveError, match="comes with the pair section"):
+        image_bytes(nav, SENSOR, 5, caps=5)
+    with pytest.raises(starsieve.StarsieveError):
+        image_queries(v2, [10.0], [10.0], 5.0, caps=True)  # no cap section
+    assert image_bytes(nav, SENSOR, 5, PROV["sha256"], PROV["name"], pairs=(0.0, SENSOR.diagonal_deg),
+                       caps=5) == capped  # byte-identical for the same input
+
+
+def test_cli_exports_the_cell_caps(build_dir, tmp_path, capsys):
+    out = tmp_path / "nav3.img"
+    assert main(["export", str(build_dir), "--format", "binary", "--caps", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "cell-cap section: mesh level 5" in text and "pair section: " in text
+    assert main(["check-image", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "format version 3" in text and "cell-cap section" in text
+    assert main(["export", str(build_dir), "--format", "binary", "--caps", "4", "--out", str(tmp_path / "l4.img")]) == 0
+    assert "mesh level 4 (512 cells)" in capsys.readouterr().out
+    for bad in (["--format", "csv", "--caps"], ["--format", "binary", "--caps", "2"],
+                ["--format", "binary", "--caps", "x"]):
+        assert main(["export", str(build_dir), *bad, "--out", str(tmp_path / "bad.out")]) == 2
+        assert not (tmp_path / "bad.out").exists()

@@ -11,6 +11,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "starsieve.h"
 
@@ -78,6 +79,19 @@ int main(int argc, char **argv)
         d = asin(v[2] > 1.0 ? 1.0 : (v[2] < -1.0 ? -1.0 : v[2])) * SS_RAD2DEG;
         printf("%5lld %12llu %10.5f %10.5f %7.3f\n", (long long)j + 1, (unsigned long long)id, r < 0 ? r + 360.0 : r,
                d, mag);
+    }
+    if (img.version >= 3) { /* the flight path: one locate, one scan of the cell's list */
+        static int64_t mesh[4096], caps[4096];
+        int64_t n_mesh = 0, n_caps = 0;
+        int sm = ss_image_cone(&img, ra, dec, img.radius_deg, mesh, 4096, &n_mesh);
+        int sc = ss_image_caps_cone(&img, ra, dec, img.radius_deg, caps, 4096, &n_caps);
+        int same = !sm && !sc && n_mesh == n_caps && memcmp(mesh, caps, (size_t)n_caps * sizeof caps[0]) == 0;
+        printf("cell caps (level %d): %lld stars in the field's circle, %s the mesh query\n", img.cap_level,
+               (long long)n_caps, same ? "the same as" : "DIFFERENT from");
+        if (!same) {
+            free(buf);
+            return 1;
+        }
     }
     free(buf);
     return 0;

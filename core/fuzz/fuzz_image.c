@@ -3,7 +3,7 @@
  * linked with replay.c for a plain replay of the corpus under sanitizers).
  * Any input must give a status, never a crash or a read outside the input;
  * an accepted image must answer queries (and, in format version 2, its
- * pair section's k-vector ranges and pairs).
+ * pair section's k-vector ranges and pairs; in version 3, its cell caps).
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -41,5 +41,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
         }
     }
+    if (img.version >= 3) /* the cell caps: cones up to the section's radius, and past it */
+        for (int k = 0; k < 4; k++) {
+            ss_image_caps_cone(&img, centres[k][0], centres[k][1], (double)img.cap_radius_deg, out, 256, &count);
+            ss_image_caps_cone(&img, centres[k][0], centres[k][1], 2.0 * (double)img.cap_radius_deg, out, 256, &count);
+        }
     return 0;
 }

@@ -43,6 +43,7 @@ extern "C" {
 #define SS_EIMG_HEADER (-19)    /* a header field out of range: sensor, epoch, reserved bytes, name */
 #define SS_EIMG_TRAILING (-20)  /* bytes after the image's CRC */
 #define SS_EIMG_PAIRS (-21)     /* a pair outside the stars or the section's range, out of order, or in the wrong bin */
+#define SS_EIMG_CAPS (-22)      /* a cell-cap list past the stars, not ascending, or its offsets out of order */
 
 const char *ss_status_message(int status);
 
@@ -392,7 +393,7 @@ int ss_exact_union(const ss_index *index, const double *xyz, const int64_t *rank
 /* ---- on-board catalog image (docs/image_format.md) ------------------------ */
 
 #define SS_IMAGE_MAGIC "SSNAVIMG"
-#define SS_IMAGE_VERSION (2) /* version 1 images (no pair section) still open */
+#define SS_IMAGE_VERSION (3) /* version 1 (no pair section) and 2 (no cell caps) still open */
 
 /*
  * A validated image: pointers into the caller's buffer (never copied) and
@@ -401,6 +402,10 @@ int ss_exact_union(const ss_index *index, const double *xyz, const int64_t *rank
 typedef struct {
     const unsigned char *data, *cells, *stars, *ids;
     const unsigned char *pairs, *kvector; /* version 2's pair section, NULL in version 1 */
+    const unsigned char *caps, *cap_entries; /* version 3's cell caps, NULL before */
+    uint32_t n_cap_cells, n_cap_entries, cap_entry;
+    int cap_level;
+    float cap_radius_deg;
     uint32_t size, n_stars;
     uint32_t n_pairs, pair_record, n_bins;
     int64_t key_min, key_max, key_width; /* pairs' keys (2^60 cos angle) and the k-vector's bins */
@@ -426,7 +431,7 @@ uint32_t ss_crc32(const void *data, size_t n);
  *   Status:   SS_OK, SS_ENULL, SS_EIMG_TRUNC, SS_EIMG_TRAILING, SS_EIMG_MAGIC,
  *             SS_EIMG_VERSION, SS_EIMG_BYTEORDER, SS_EIMG_CRC, SS_EIMG_LAYOUT,
  *             SS_EIMG_HEADER, SS_EIMG_SIZE, SS_EIMG_ORDER, SS_EIMG_RECORD,
- *             SS_EIMG_PAIRS (version 2)
+ *             SS_EIMG_PAIRS (versions 2, 3), SS_EIMG_CAPS (version 3)
  *   Notes:    Reads nothing outside the buffer whatever its content, and
  *             nothing beyond the header before the sizes are checked; no
  *             alignment needed. O(stars): every record is located once.
@@ -459,6 +464,17 @@ int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double rad
  */
 int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t n,
                        int64_t *out, int64_t *count);
+
+/*
+ * ss_image_caps_cone: ss_image_cone through a version-3 image's cell caps: the
+ *   same records, ascending, from one locate and one scan of the list of the
+ *   cell holding the centre.
+ *   Status:   SS_OK, SS_ETRUNC (as ss_image_cone), SS_EDOMAIN (no cell-cap
+ *             section, radius not in (0, the section's radius], or a bad
+ *             centre), SS_ENULL
+ */
+int ss_image_caps_cone(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                       int64_t capacity, int64_t *count);
 
 /*
  * ss_image_pair_range: the pairs [*first, *last) of a version-2 image that the

@@ -16,6 +16,7 @@
 
 #define HEADER_SIZE (160u)    /* version 1 */
 #define HEADER_SIZE_V2 (224u) /* version 2: the pair section's fields after version 1's */
+#define HEADER_SIZE_V3 (288u) /* version 3: the cell-cap section's fields after version 2's */
 #define RECORD_SIZE (16u)
 #define VECTOR_SCALE (1073741824.0) /* 2^30 */
 #define UNIT_TOLERANCE (1e-6)       /* |v| of a stored vector, after rounding to 2^-30 */
@@ -161,6 +162,50 @@ static int pairs_ok(const unsigned char *b, ss_image *img, uint32_t off_ids, uin
     return SS_OK;
 }
 
+static uint32_t cap_start(const ss_image *img, int64_t cell) { return rd32(img->caps + 4 * (size_t)cell); }
+static uint32_t cap_entry(const ss_image *img, uint32_t e)
+{
+    const unsigned char *p = img->cap_entries + (size_t)e * img->cap_entry;
+    return img->cap_entry == 2 ? rd16(p) : rd32(p);
+}
+
+/* Version 3's cell-cap section (docs/image_format.md): fields, table places after the pair section's,
+ * offsets from 0 to the entries never decreasing, and each list's records below n and ascending.
+ * Completeness (every record within the radius plus the cell's of its centre listed) is the writer's
+ * promise. Status SS_OK or an SS_EIMG_* code. */
+static int caps_ok(const unsigned char *b, ss_image *img, uint32_t after_pairs, uint32_t end)
+{
+    uint32_t off_start = rd32(b + 224), off_entries = rd32(b + 228), ncells = rd32(b + 232);
+    uint32_t entries = rd32(b + 236), level = rd16(b + 240), rec = rd16(b + 242);
+    float radius = rdf32(b + 244);
+    for (int k = 248; k < 288; k++)
+        if (b[k] != 0) return SS_EIMG_HEADER;
+    if (!(isfinite(radius) && radius > 0.0f && radius <= 80.0f)) return SS_EIMG_HEADER;
+    if (level < 1 || level > SS_MAX_LEVEL || (int64_t)ncells != ss_mesh_n_cells((int)level)) return SS_EIMG_LAYOUT;
+    if (!(rec == 2 || rec == 4) || (rec == 2 && img->n_stars > 65536u)) return SS_EIMG_LAYOUT;
+    if (!(off_start >= after_pairs && off_start < off_entries)) return SS_EIMG_ORDER;
+    if (!table_fits(off_start, (uint64_t)ncells + 1, 4, after_pairs, off_entries) ||
+        !table_fits(off_entries, entries, rec, off_entries, end))
+        return SS_EIMG_SIZE;
+    img->caps = b + off_start;
+    img->cap_entries = b + off_entries;
+    img->n_cap_cells = ncells;
+    img->n_cap_entries = entries;
+    img->cap_entry = rec;
+    img->cap_level = (int)level;
+    img->cap_radius_deg = radius;
+    if (cap_start(img, 0) != 0 || cap_start(img, ncells) != entries) return SS_EIMG_CAPS;
+    for (uint32_t k = 0; k < ncells; k++) {
+        uint32_t s = cap_start(img, k), e = cap_start(img, k + 1);
+        if (e < s) return SS_EIMG_CAPS;
+        for (uint32_t i = s; i < e; i++) {
+            uint32_t r = cap_entry(img, i);
+            if (r >= img->n_stars || (i > s && r <= cap_entry(img, i - 1))) return SS_EIMG_CAPS;
+        }
+    }
+    return SS_OK;
+}
+
 /* The header's fields past the layout: what the sensor and provenance fields may hold. */
 static int header_ok(const unsigned char *b)
 {
@@ -190,9 +235,9 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
     if (length < 12) return SS_EIMG_TRUNC;
     if (memcmp(b, SS_IMAGE_MAGIC, 8) != 0) return SS_EIMG_MAGIC;
     unsigned version = rd16(b + 8);
-    if (version != 1 && version != SS_IMAGE_VERSION) return SS_EIMG_VERSION;
+    if (version < 1 || version > SS_IMAGE_VERSION) return SS_EIMG_VERSION;
     if (b[10] != 0xff || b[11] != 0xfe) return SS_EIMG_BYTEORDER;
-    uint32_t want = version == 1 ? HEADER_SIZE : HEADER_SIZE_V2;
+    uint32_t want = version == 1 ? HEADER_SIZE : (version == 2 ? HEADER_SIZE_V2 : HEADER_SIZE_V3);
     if (length < want) return SS_EIMG_TRUNC;
     uint32_t header = rd32(b + 12), size = rd32(b + 16);
     if (header != want || rd16(b + 30) != RECORD_SIZE) return SS_EIMG_LAYOUT;
@@ -245,7 +290,10 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
         }
     }
     if (version != 1) {
-        int st = pairs_ok(b, img, off_ids, end);
+        /* version 3: the pair section ends where the cell caps begin */
+        uint32_t pairs_end = version == 3 ? rd32(b + 224) : end;
+        int st = pairs_end <= end ? pairs_ok(b, img, off_ids, pairs_end) : SS_EIMG_ORDER;
+        if (!st && version == 3) st = caps_ok(b, img, rd32(b + 172) + 4 * (img->n_bins + 1), end);
         if (st) {
             memset(img, 0, sizeof *img);
             return st;
@@ -370,6 +418,32 @@ int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, doubl
     if (st) return st;
     *count = q.count < n ? q.count : n;
     return SS_OK;
+}
+
+int ss_image_caps_cone(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                       int64_t capacity, int64_t *count)
+{
+    if (!img || !count || (!out && capacity > 0)) return SS_ENULL;
+    *count = 0;
+    if (!img->data || !img->caps) return SS_EDOMAIN;
+    if (!(radius_deg > 0.0 && radius_deg <= (double)img->cap_radius_deg)) return SS_EDOMAIN;
+    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    double c[3], sd, cd, cos_r = cos(radius_deg * SS_DEG2RAD);
+    int64_t cell, n = 0;
+    ss_radec_unit(ra_deg, dec_deg, c, &sd, &cd); /* as ss_image_cone: the same records */
+    int st = ss_mesh_locate(img->cap_level, ra_deg, dec_deg, &cell);
+    if (st) return st;
+    for (uint32_t i = cap_start(img, cell), e = cap_start(img, cell + 1); i < e; i++) {
+        uint32_t k = cap_entry(img, i);
+        double v[3];
+        star_vector(img, k, v);
+        if (v[0] * c[0] + v[1] * c[1] + v[2] * c[2] >= cos_r) {
+            if (n < capacity) out[n] = k;
+            n++;
+        }
+    }
+    *count = n;
+    return n > capacity ? SS_ETRUNC : SS_OK;
 }
 
 /* ---- the pair section (version 2) ------------------------------------------- */

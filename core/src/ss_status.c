@@ -22,6 +22,7 @@ const char *ss_status_message(int status)
     case SS_EIMG_HEADER: return "image header field out of range (sensor, epoch, reserved bytes or source name)";
     case SS_EIMG_TRAILING: return "bytes after the image's CRC: the buffer is longer than the image";
     case SS_EIMG_PAIRS: return "a pair of the pair section outside the stars or its range, out of order, or in the wrong k-vector bin";
+    case SS_EIMG_CAPS: return "a cell-cap list of the image past its stars or not ascending, or its offsets out of order";
     default: return "unknown status";
     }
 }

@@ -638,7 +638,7 @@ static void t_image(void)
     bad[0] = 'X';
     viv(ss_image_open(bad, n, &im), SS_EIMG_MAGIC, "wrong magic");
     memcpy(bad, img, n);
-    bad[8] = 3;
+    bad[8] = 4;
     viv(ss_image_open(bad, n, &im), SS_EIMG_VERSION, "wrong version");
     memcpy(bad, img, n);
     bad[10] = 0xfe;
@@ -1001,6 +1001,102 @@ static void t_image_pairs(void)
     viv(ss_image_pair_range(&v1, 1.0, 2.0, &first, &last), SS_EDOMAIN, "no pair section in version 1");
 }
 
+static void t_image_caps(void)
+{
+    /* a version-3 image (scripts/make_fuzz_corpus.py): its cell caps give ss_image_cone's records at
+     * every radius up to the section's, from random centres, the poles, RA 0/360 and every cap cell's
+     * corners; past the radius, or on an image without caps, EDOMAIN; a list that is not ascending or
+     * points past the stars, and offsets out of order, are refused (resealed with a good CRC) */
+    static unsigned char img[1 << 16], bad[1 << 16];
+    size_t n = read_corpus("fuzz/corpus/valid_l3_150_caps.img", img, sizeof img);
+    if (!n) {
+        viv(0, 1, "fuzz/corpus/valid_l3_150_caps.img readable (run from core/)");
+        return;
+    }
+    ss_image im;
+    viv(ss_image_open(img, n, &im), SS_OK, "version 3 opens");
+    viv(im.version, 3, "version");
+    viv(im.cap_level, 4, "cap level");
+    checks++;
+    if (!(im.n_pairs > 0 && im.n_cap_entries > im.n_stars)) viv(0, 1, "pairs and caps present");
+    enum { M = 600 };
+    static double q_ra[M + 3 * 512 + 3], q_dec[M + 3 * 512 + 3];
+    int nq = 0;
+    for (int k = 0; k < M; k++, nq++) random_dir(&q_ra[nq], &q_dec[nq]);
+    for (int64_t cell = 0; cell < (int64_t)im.n_cap_cells; cell++) {
+        double vra[3], vdec[3];
+        ss_mesh_vertices(im.cap_level, cell, vra, vdec);
+        for (int a = 0; a < 3; a++, nq++) q_ra[nq] = fmod(vra[a], 360.0), q_dec[nq] = vdec[a];
+    }
+    q_ra[nq] = 0.0, q_dec[nq++] = 90.0;
+    q_ra[nq] = 0.0, q_dec[nq++] = -90.0;
+    q_ra[nq] = 359.9999, q_dec[nq++] = 0.0;
+    int64_t a[200], b[200], na, nb;
+    int same = 1;
+    for (int k = 0; k < nq; k++) {
+        double r = k % 2 ? (double)im.cap_radius_deg : (double)im.cap_radius_deg * urand();
+        if (r <= 0.0) r = 1.0;
+        int sa = ss_image_cone(&im, q_ra[k], q_dec[k], r, a, 200, &na);
+        int sb = ss_image_caps_cone(&im, q_ra[k], q_dec[k], r, b, 200, &nb);
+        same &= sa == SS_OK && sb == SS_OK && na == nb && memcmp(a, b, (size_t)na * sizeof a[0]) == 0;
+    }
+    viv(same, 1, "cell caps give ss_image_cone's records");
+    viv(ss_image_caps_cone(&im, 10.0, 10.0, (double)im.cap_radius_deg * 1.01, b, 200, &nb), SS_EDOMAIN,
+        "past the section's radius");
+    viv(ss_image_caps_cone(&im, NAN, 10.0, 5.0, b, 200, &nb), SS_EDOMAIN, "NaN centre");
+    int full = 0; /* a cone with at least two records, answered into a buffer one short */
+    for (int k = 0; k < nq && !full; k++) {
+        ss_image_caps_cone(&im, q_ra[k], q_dec[k], (double)im.cap_radius_deg, b, 200, &nb);
+        if (nb < 2) continue;
+        int64_t want = nb;
+        viv(ss_image_caps_cone(&im, q_ra[k], q_dec[k], (double)im.cap_radius_deg, b, want - 1, &nb), SS_ETRUNC,
+            "a buffer one short");
+        viv(nb, want, "the count past a full buffer");
+        full = 1;
+    }
+    viv(full, 1, "a cone with two records");
+    ss_image v2;
+    static unsigned char img2[1 << 16];
+    size_t n2 = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", img2, sizeof img2);
+    viv(ss_image_open(img2, n2, &v2), SS_OK, "version 2 still opens");
+    viv(ss_image_caps_cone(&v2, 10.0, 10.0, 5.0, b, 200, &nb), SS_EDOMAIN, "no caps in version 2");
+    /* corrupted lists, resealed */
+    const unsigned char *h = img + 224;
+    uint32_t off_start = h[0] | h[1] << 8 | (uint32_t)h[2] << 16 | (uint32_t)h[3] << 24;
+    uint32_t off_entries = h[4] | h[5] << 8 | (uint32_t)h[6] << 16 | (uint32_t)h[7] << 24;
+    memcpy(bad, img, n);
+    bad[off_entries] = 0xff, bad[off_entries + 1] = 0xff; /* the first entry past the stars */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_CAPS, "an entry past the stars");
+    uint32_t k2 = 0, s2 = 0; /* a list of two records or more: its second made a repeat of its first */
+    for (uint32_t k = 0; k < 8u * 64u; k++) {
+        const unsigned char *c = img + off_start + 4 * k;
+        uint32_t s0 = c[0] | c[1] << 8 | (uint32_t)c[2] << 16, s1 = c[4] | c[5] << 8 | (uint32_t)c[6] << 16;
+        if (s1 >= s0 + 2) {
+            k2 = k + 1, s2 = s0;
+            break;
+        }
+    }
+    viv(k2 > 0, 1, "a list of two");
+    memcpy(bad, img, n);
+    bad[off_entries + 2 * s2 + 2] = bad[off_entries + 2 * s2], bad[off_entries + 2 * s2 + 3] = bad[off_entries + 2 * s2 + 1];
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_CAPS, "a list not ascending");
+    memcpy(bad, img, n);
+    bad[off_start + 8] = 0xff; /* offsets out of order */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_CAPS, "offsets out of order");
+    memcpy(bad, img, n);
+    bad[250] = 1; /* a reserved byte */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_HEADER, "reserved byte of the cap header");
+    memcpy(bad, img, n);
+    bad[224] ^= 8; /* the cap table moved */
+    reseal(bad, n);
+    checks++;
+    if (ss_image_open(bad, n, &im) == SS_OK) viv(1, 0, "a moved cap table is refused");
+}
+
 static void t_identify_lis(void)
 {
     /* a frame of the image's own stars (fuzz/corpus_identify/frame_0.bin: boresight RA 83.8, Dec -1.2,
@@ -1121,6 +1217,7 @@ int main(void)
     t_ss_exact_union();
     t_image();
     t_image_pairs();
+    t_image_caps();
     t_identify_lis();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);

@@ -732,7 +732,8 @@ static PyObject *py_image_open(PyObject *self, PyObject *args)
     Py_INCREF(Py_None);
     if (st == SS_OK) {
         Py_DECREF(Py_None);
-        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y,s:i,s:I,s:I,s:d,s:d}",
+        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y,s:i,s:I,s:I,s:d,s:d,"
+                            "s:i,s:I,s:I,s:d}",
                             "size", img.size, "stars", img.n_stars, "level", img.level, "cells",
                             (unsigned)ss_mesh_n_cells(img.level), "epoch_yr", img.epoch_yr, "fov_x_deg",
                             (double)img.fov_x_deg, "fov_y_deg", (double)img.fov_y_deg, "mag_limit",
@@ -740,7 +741,9 @@ static PyObject *py_image_open(PyObject *self, PyObject *args)
                             (double)img.radius_deg, "stars_per_fov", img.stars_per_fov, "min_stars", img.min_stars,
                             "source_sha256", (const char *)img.source_sha256, (Py_ssize_t)32, "source_name",
                             img.source_name, "version", img.version, "pairs", img.n_pairs, "pair_bins", img.n_bins,
-                            "pair_min_deg", (double)img.pair_min_deg, "pair_max_deg", (double)img.pair_max_deg);
+                            "pair_min_deg", (double)img.pair_min_deg, "pair_max_deg", (double)img.pair_max_deg,
+                            "cap_level", img.cap_level, "cap_cells", img.n_cap_cells, "cap_entries",
+                            img.n_cap_entries, "cap_radius_deg", (double)img.cap_radius_deg);
     }
     PyBuffer_Release(&view);
     if (!hdr) return NULL;
@@ -763,7 +766,7 @@ static PyObject *py_image_pairs(PyObject *self, PyObject *args)
     return Py_BuildValue("LL", (long long)first, (long long)last);
 }
 
-/* image_query(buffer, ra, dec, r, n, offsets, out): cones (n = 0) or the n
+/* image_query(buffer, ra, dec, r, n, offsets, out): cones (n = 0; n = -1 through the cell caps) or the n
  * brightest of each centre, record indices; returns records written */
 static PyObject *py_image_query(PyObject *self, PyObject *args)
 {
@@ -797,6 +800,8 @@ static PyObject *py_image_query(PyObject *self, PyObject *args)
         if (nb > 0) {
             st = cap - used >= nb ? ss_image_brightest(&img, F64(ra)[k], F64(dec)[k], r, nb, I64(out) + used, &cnt)
                                   : SS_ETRUNC;
+        } else if (nb < 0) { /* through the cell caps */
+            st = ss_image_caps_cone(&img, F64(ra)[k], F64(dec)[k], r, I64(out) + used, cap - used, &cnt);
         } else {
             st = ss_image_cone(&img, F64(ra)[k], F64(dec)[k], r, I64(out) + used, cap - used, &cnt);
         }

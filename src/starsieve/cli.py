@@ -196,6 +196,10 @@ def parser():
                         "apart, by angle, with its k-vector, for a lost-in-space matcher")
     e.add_argument("--pair-range", default=None, metavar="MIN,MAX",
                    help="angles of the pair section, deg (default: 0 to the field's diagonal)")
+    e.add_argument("--caps", nargs="?", const="auto", default=None, type=_caps_level, metavar="LEVEL",
+                   help="add the cell-cap section (format version 3, with the pair section): per cell of a mesh "
+                        "level (3-9; default: cells about half the field's radius) the stars a field centred in "
+                        "it can see, so a query is one locate and one scan")
     e.set_defaults(func=cmd_export)
 
     sm = sub.add_parser("simulate", help="star-sensor frames from the full source catalog, with their truth")
@@ -266,6 +270,14 @@ def parser():
     i = sub.add_parser("info", help="versions and the embedded catalog's provenance")
     i.set_defaults(func=cmd_info)
     return ap
+
+
+def _caps_level(text, _level=int_in(3, 9)):
+    """argparse type of --caps: a mesh level 3-9, or 'auto'."""
+    return "auto" if text == "auto" else _level(text)
+
+
+_caps_level.__name__ = "mesh level"
 
 
 def main(argv=None):

@@ -12,7 +12,7 @@ def cmd_export(args):
     from ..io.export.formats import FORMATS, export_files
     from ..io.export.image import HEADER_SIZE
     from ..io.rundir import check_output_file, open_run, write_files
-    from ..sky.mesh import auto_level
+    from ..sky.mesh import auto_level, caps_level
 
     fmt = FORMATS[args.format]
     if fmt.needs:
@@ -27,16 +27,18 @@ def cmd_export(args):
         check_output_file(out)
     if args.level is not None and not fmt.uses_level:
         raise StarsieveError(f"--level applies to the binary and c-header formats, not {args.format}")
-    if (args.pairs or args.pair_range) and not fmt.uses_level:
-        raise StarsieveError(f"--pairs applies to the binary and c-header formats, not {args.format}")
+    if (args.pairs or args.pair_range or args.caps) and not fmt.uses_level:
+        raise StarsieveError(f"--pairs and --caps apply to the binary and c-header formats, not {args.format}")
     pair_range = _pair_range(args.pair_range) if args.pair_range else None
     build = open_run(args.dir, "build")
     cat, sensor = build.catalog, build.sensor
     level = args.level or auto_level(len(cat), sensor.circumscribed_radius_deg)
-    pairs = None
-    if args.pairs or pair_range:
+    pairs = caps = None
+    if args.pairs or pair_range or args.caps:  # the cell caps come with the pair section (version 3)
         pairs = pair_range or (0.0, sensor.diagonal_deg)
-    files = export_files(args.format, cat, sensor, build.provenance, name, level, pairs=pairs)
+    if args.caps:
+        caps = caps_level(sensor.circumscribed_radius_deg, coarse=True) if args.caps == "auto" else args.caps
+    files = export_files(args.format, cat, sensor, build.provenance, name, level, pairs=pairs, caps=caps)
     write_files(out.parent if str(out.parent) else ".", files)
     for fname, data in files.items():
         print(f"wrote {out.parent / fname} ({len(data)} bytes)")
@@ -44,13 +46,16 @@ def cmd_export(args):
         data = files[name]
         per_star = (len(data) - HEADER_SIZE - 4) / max(len(cat), 1)
         print(f"image: {len(cat)} stars, mesh level {level} ({8 * 4 ** (level - 1)} cells), 16-byte records + "
-              f"8-byte ids; {per_star:.2f} bytes per star with the cell table")
+              f"8-byte ids; {per_star:.2f} bytes per star with all its tables")
         if pairs is not None:
             from ..io.export.image import decode_image
 
             h, arrays = decode_image(data)
             print(f"pair section: {len(arrays['pairs'])} pairs from {pairs[0]:g} to {pairs[1]:.4f} deg, "
                   f"{len(arrays['kvector']) - 1} k-vector bins; image {len(data)} bytes ({len(data) / 1024:.0f} KiB)")
+            if caps is not None:
+                print(f"cell-cap section: mesh level {caps} ({len(arrays['cap_start']) - 1} cells), "
+                      f"{len(arrays['cap_entries'])} entries, cones up to {h['cap_radius_deg']:.4f} deg")
     elif args.format == "c-header":
         print(f"image: {len(cat)} stars, mesh level {level}")
     return 0
@@ -108,6 +113,9 @@ def cmd_check_image(args):
     if h["version"] >= 2:
         print(f"  pair section: {h['pairs']} pairs from {h['pair_min_deg']:g} to {h['pair_max_deg']:.4f} deg, "
               f"{h['pair_bins']} k-vector bins")
+    if h["version"] >= 3:
+        print(f"  cell-cap section: mesh level {h['cap_level']} ({h['cap_cells']} cells), {h['cap_entries']} entries, "
+              f"cones up to {h['cap_radius_deg']:.4f} deg")
     name = h["source_name"]
     name = name.decode("ascii", "backslashreplace") if isinstance(name, bytes) else name
     print(f"  source {name.encode('unicode_escape').decode('ascii') or '-'}, sha256 {h['source_sha256'].hex()}")

@@ -14,7 +14,7 @@ import numpy as np
 from .. import _core
 from ..errors import ParameterError
 
-__all__ = ["Mesh", "MeshIndex", "MAX_LEVEL", "auto_level"]
+__all__ = ["caps_level", "Mesh", "MeshIndex", "MAX_LEVEL", "auto_level"]
 
 MAX_LEVEL = _core.MAX_LEVEL
 
@@ -172,6 +172,19 @@ def auto_level(n_stars, radius_deg):
 CAPS_MAX_ENTRIES = 4_000_000  # 16 MB of cell-cap lists
 
 
+def _cell_rho(level):
+    """A cell's radius at ``level``, about (0.9 of its band's height), for estimates."""
+    return 0.9 * 90.0 / 2 ** (level - 1)
+
+
+def caps_level(radius_deg, coarse=False):
+    """The mesh level of a cell-cap table for cones up to ``radius_deg``: the coarsest whose cells'
+    radius is within a quarter of it (``coarse``: half; see :meth:`MeshIndex.prepare_caps`)."""
+    share = 2.0 if coarse else 4.0
+    top = min(9, MAX_LEVEL)
+    return next((k for k in range(3, top + 1) if _cell_rho(k) <= radius_deg / share), top)
+
+
 @functools.lru_cache(maxsize=4)
 def _cell_geometry(level):
     """Every cell's centre and radius at ``level`` (``ss_cellcap_geometry``), once a process: most of a
@@ -235,12 +248,9 @@ class MeshIndex:
         if r > 80.0:
             raise ParameterError(f"radius_deg = {radius_deg!r}: cell caps answer cones up to 80 deg")
 
-        def cell_rho(lv):  # a cell's radius, about (0.9 of its band's height), for the estimate
-            return 0.9 * 90.0 / 2 ** (lv - 1)
-
+        cell_rho = _cell_rho
         if level in ("auto", "coarse"):
-            share = 4.0 if level == "auto" else 2.0
-            lv = next((k for k in range(3, min(9, MAX_LEVEL) + 1) if cell_rho(k) <= r / share), min(9, MAX_LEVEL))
+            lv = caps_level(r, coarse=level == "coarse")
         else:
             lv = _level(level)
         while True:

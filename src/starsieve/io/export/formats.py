@@ -170,8 +170,9 @@ def hip_main_bytes(catalog):
     return ("\n".join(lines) + ("\n" if lines else "")).encode("ascii")
 
 
-def _image(catalog, sensor, provenance, level, pairs=None):
-    return image_bytes(catalog, sensor, level, provenance.get("sha256", ""), provenance.get("name", ""), pairs=pairs)
+def _image(catalog, sensor, provenance, level, pairs=None, caps=None):
+    return image_bytes(catalog, sensor, level, provenance.get("sha256", ""), provenance.get("name", ""), pairs=pairs,
+                       caps=caps)
 
 
 @dataclass(frozen=True)
@@ -189,9 +190,10 @@ FORMATS = {f.name: f for f in (
     ExportFormat("fits", lambda c, s, p, n, lv: {n: _fits(c, s, p)}, ("astropy", "fits"), "a FITS binary table"),
     ExportFormat("parquet", lambda c, s, p, n, lv: {n: _parquet(c, s, p)}, ("pyarrow", "parquet"),
                  "a Parquet table with the sensor in its metadata"),
-    ExportFormat("binary", lambda c, s, p, n, lv, pairs=None: {n: _image(c, s, p, lv, pairs)}, (),
+    ExportFormat("binary", lambda c, s, p, n, lv, **sections: {n: _image(c, s, p, lv, **sections)}, (),
                  "the on-board image (docs/image_format.md)", uses_level=True),
-    ExportFormat("c-header", lambda c, s, p, n, lv, pairs=None: c_header_files(_image(c, s, p, lv, pairs), n), (),
+    ExportFormat("c-header", lambda c, s, p, n, lv, **sections: c_header_files(_image(c, s, p, lv, **sections), n),
+                 (),
                  "the image as PATH.c and PATH.h", uses_level=True),
     ExportFormat("gdr3", lambda c, s, p, n, lv: {n: gdr3_bytes(c)}, (),
                  "the GDR3 star file tetra3rs's SolverDatabase.generate_from_gaia reads"),
@@ -200,19 +202,20 @@ FORMATS = {f.name: f for f in (
 )}
 
 
-def export_files(fmt, catalog, sensor, provenance, name, level, pairs=None):
+def export_files(fmt, catalog, sensor, provenance, name, level, pairs=None, caps=None):
     """``{file name: bytes}`` for one format; ``name`` is the output file name (stem for c-header).
 
     ``pairs`` = (d_min_deg, d_max_deg) adds the pair section to a binary or
-    c-header image (format version 2)."""
+    c-header image (format version 2); ``caps`` = a mesh level adds the
+    cell-cap section too (version 3)."""
     try:
         f = FORMATS[fmt]
     except KeyError:
         raise StarsieveError(f"format = {fmt!r} is not one of {', '.join(FORMATS)}") from None
-    if pairs is not None:
+    if pairs is not None or caps is not None:
         if not f.uses_level:
-            raise StarsieveError(f"--pairs applies to the binary and c-header formats, not {fmt}")
-        return f.write(catalog, sensor, provenance, name, level, pairs=pairs)
+            raise StarsieveError(f"--pairs and --caps apply to the binary and c-header formats, not {fmt}")
+        return f.write(catalog, sensor, provenance, name, level, pairs=pairs, caps=caps)
     return f.write(catalog, sensor, provenance, name, level)
 
 

@@ -15,14 +15,17 @@ import numpy as np
 from ... import _core
 from ...errors import StarsieveError
 
-__all__ = ["MAGIC", "VERSION", "HEADER_SIZE", "HEADER_SIZE_V2", "RECORD_SIZE", "VECTOR_SCALE", "KEY_SCALE",
-           "image_bytes", "decode_image", "check_image", "image_queries", "pair_section_bytes"]
+__all__ = ["MAGIC", "VERSION", "HEADER_SIZE", "HEADER_SIZE_V2", "HEADER_SIZE_V3", "RECORD_SIZE", "VECTOR_SCALE",
+           "KEY_SCALE", "image_bytes", "decode_image", "check_image", "image_queries", "pair_section_bytes",
+           "cap_section_bytes"]
 
 MAGIC = b"SSNAVIMG"
 VERSION = 1  # without a pair section; VERSION_PAIRS with one
 VERSION_PAIRS = 2
+VERSION_CAPS = 3  # version 2 with a cell-cap section
 HEADER_SIZE = 160
 HEADER_SIZE_V2 = 224
+HEADER_SIZE_V3 = 288
 KEY_SCALE = 2 ** 60  # a pair's key: the exact integer dot product of its two records' 2^30-scaled vectors
 PAIRS_PER_BIN = 16  # the k-vector's bins hold this many pairs on average
 RECORD_SIZE = 16
@@ -30,8 +33,9 @@ VECTOR_SCALE = 2 ** 30
 _HEADER = struct.Struct("<8sHHIIIIHHIIII d fffff HH 32s 32s 16x")
 _RECORD = np.dtype([("x", "<i4"), ("y", "<i4"), ("z", "<i4"), ("mag_milli", "<i2"), ("flags", "<u2")])
 _PAIR_HEADER = struct.Struct("<IIHHII ff I qqq 8x")
+_CAP_HEADER = struct.Struct("<IIII HH f 40x")
 assert _HEADER.size == HEADER_SIZE and _RECORD.itemsize == RECORD_SIZE
-assert HEADER_SIZE + _PAIR_HEADER.size == HEADER_SIZE_V2
+assert HEADER_SIZE + _PAIR_HEADER.size == HEADER_SIZE_V2 and HEADER_SIZE_V2 + _CAP_HEADER.size == HEADER_SIZE_V3
 
 
 def _align8(n):
@@ -85,7 +89,36 @@ def pair_section_bytes(q, n, d_min_deg, d_max_deg, offset):
     return fields, bytes(body)
 
 
-def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=None):
+def cap_section_bytes(decoded, radius_deg, level, offset):
+    """(header fields, table bytes) of the cell-cap section for records ``decoded`` (unit vectors, record
+    order), its tables starting at ``offset`` (8-aligned): for every cell of ``level`` the records
+    within ``radius_deg`` plus the cell's radius of its centre, ascending (u16 when there are at most
+    65,536 records, else u32), after the offsets of the lists."""
+    from ...sky.geometry import unit_to_radec
+    from ...sky.mesh import MeshIndex
+
+    n = len(decoded)
+    n_cells = 8 * 4 ** (level - 1)
+    start = np.zeros(n_cells + 1, np.int64)
+    entries = np.zeros(0, np.int64)
+    if n:
+        ra, dec = unit_to_radec(decoded)
+        index = MeshIndex(ra, dec, radius_deg=radius_deg)
+        if index.prepare_caps(radius_deg, level=level) is None:
+            raise StarsieveError(f"cell caps at level {level} for {radius_deg} deg do not fit")
+        _, _, _, start, _, star, _ = index.caps
+        owner = np.repeat(np.arange(n_cells), np.diff(start))
+        entries = star[np.lexsort((star, owner))].astype(np.int64)  # each list ascending
+    rec = 2 if n <= 65536 else 4
+    off_entries = _align8(offset + 4 * (n_cells + 1))
+    body = bytearray(off_entries - offset + rec * entries.size)
+    body[:4 * (n_cells + 1)] = start.astype("<u4").tobytes()
+    body[off_entries - offset:] = entries.astype("<u2" if rec == 2 else "<u4").tobytes()
+    fields = _CAP_HEADER.pack(offset, off_entries, n_cells, int(entries.size), level, rec, radius_deg)
+    return fields, bytes(body)
+
+
+def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=None, caps=None):
     """The image of a navigation catalog for ``sensor`` on the mesh at ``level``.
 
     Positions are those of ``catalog`` (already at its epoch); each unit
@@ -94,8 +127,13 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     Records are grouped by cell and sorted by (V, id) inside a cell.
     ``pairs`` = (d_min_deg, d_max_deg) writes format version 2 with the pair
     section: every pair of records that far apart, by angle, with its
-    k-vector; None writes version 1.
+    k-vector; None writes version 1. ``caps`` = a mesh level adds the cell-cap
+    section (version 3, with ``pairs``): per cell of that level the records a
+    cone of the field's circumscribed radius (as the header stores it) centred
+    in it can hold.
     """
+    if caps is not None and pairs is None:
+        raise StarsieveError("the cell-cap section comes with the pair section (format version 3): give pairs too")
     n = len(catalog)
     xyz = catalog.unit_vectors()
     q = np.rint(xyz * VECTOR_SCALE).astype(np.int64)
@@ -113,7 +151,7 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     n_cells = 8 * 4 ** (level - 1)
     start = np.zeros(n_cells + 1, "<u4")
     np.cumsum(np.bincount(cells, minlength=n_cells), out=start[1:])
-    head = HEADER_SIZE if pairs is None else HEADER_SIZE_V2
+    head = HEADER_SIZE if pairs is None else (HEADER_SIZE_V2 if caps is None else HEADER_SIZE_V3)
     off_cells = head
     off_stars = _align8(off_cells + 4 * (n_cells + 1))
     off_ids = _align8(off_stars + RECORD_SIZE * n)
@@ -125,10 +163,15 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
             raise StarsieveError(f"pairs = ({d_min}, {d_max}): need 0 <= d_min < d_max <= 180 deg")
         pair_fields, section = pair_section_bytes(q[order], n, d_min, d_max, _align8(off_ids + 8 * n))
         size = _align8(off_ids + 8 * n) + len(section) + 4
+    if caps is not None:
+        at_caps = _align8(size - 4)
+        radius = float(np.float32(sensor.circumscribed_radius_deg))  # the query radius the header holds
+        cap_fields, cap_section = cap_section_bytes(decoded[order], radius, int(caps), at_caps)
+        size = at_caps + len(cap_section) + 4
     if size >= 1 << 32:
         raise StarsieveError(f"the image would take {size} bytes, more than its u32 size field can say")
     digest = bytes.fromhex(source_sha256) if source_sha256 else b""
-    version = VERSION if pairs is None else VERSION_PAIRS
+    version = VERSION if pairs is None else (VERSION_PAIRS if caps is None else VERSION_CAPS)
     header = _HEADER.pack(MAGIC, version, 0xFEFF, head, size, n, n_cells, level, RECORD_SIZE, off_cells,
                           off_stars, off_ids, 0, float(catalog.epoch_yr), sensor.fov_x_deg, sensor.fov_y_deg,
                           sensor.mag_limit, sensor.min_sep_deg, sensor.circumscribed_radius_deg,
@@ -140,6 +183,9 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
         body[HEADER_SIZE:HEADER_SIZE_V2] = pair_fields
         at = _align8(off_ids + 8 * n)
         body[at:at + len(section)] = section
+    if caps is not None:
+        body[HEADER_SIZE_V2:HEADER_SIZE_V3] = cap_fields
+        body[at_caps:at_caps + len(cap_section)] = cap_section
     body[off_cells:off_cells + 4 * (n_cells + 1)] = start.tobytes()
     body[off_stars:off_stars + RECORD_SIZE * n] = rec.tobytes()
     body[off_ids:off_ids + 8 * n] = catalog.id[order].astype("<u8").tobytes()
@@ -171,24 +217,32 @@ def decode_image(data):
         "flags": rec["flags"].astype(np.int64),
         "id": np.frombuffer(data, "<u8", n, off_ids).astype(np.int64),
     }
-    if f[1] == VERSION_PAIRS:
+    if f[1] >= VERSION_PAIRS:
         p = _PAIR_HEADER.unpack_from(data, HEADER_SIZE)
         off_pairs, n_pairs, rec_size, off_k, bins = p[0], p[1], p[2], p[4], p[5]
         table = np.frombuffer(data, "<u2" if rec_size == 4 else "<u4", 2 * n_pairs, off_pairs).reshape(-1, 2)
         arrays["pairs"] = table.astype(np.int64)
         arrays["kvector"] = np.frombuffer(data, "<u4", bins + 1, off_k).astype(np.int64)
+    if f[1] >= VERSION_CAPS:
+        off_start, off_entries, n_cap_cells, entries, _, rec_size, _ = _CAP_HEADER.unpack_from(data, HEADER_SIZE_V2)
+        arrays["cap_start"] = np.frombuffer(data, "<u4", n_cap_cells + 1, off_start).astype(np.int64)
+        arrays["cap_entries"] = np.frombuffer(data, "<u2" if rec_size == 2 else "<u4", entries,
+                                              off_entries).astype(np.int64)
     header = dict(header, source_sha256=header["source_sha256"].hex(),
                   source_name=header["source_name"].decode("ascii", "backslashreplace"),
                   bytes_per_star=round((len(data) - HEADER_SIZE - 4) / max(n, 1), 2))
     return header, arrays
 
 
-def image_queries(data, ra_deg, dec_deg, radius_deg, n_brightest=0):
+def image_queries(data, ra_deg, dec_deg, radius_deg, n_brightest=0, caps=False):
     """The C core's queries on an image: (offsets, record indices) per centre.
 
     ``n_brightest`` = 0 lists every record in each cap (ascending); n > 0
-    gives the n brightest, brightest first.
+    gives the n brightest, brightest first. ``caps`` lists through a version-3
+    image's cell caps (``ss_image_caps_cone``) instead of the mesh.
     """
+    if caps and n_brightest:
+        raise StarsieveError("the cell caps list cones; ask the mesh for the brightest")
     ra = np.ascontiguousarray(ra_deg, dtype=np.float64)
     dec = np.ascontiguousarray(dec_deg, dtype=np.float64)
     offsets = np.empty(ra.size + 1, np.int64)
@@ -200,9 +254,11 @@ def image_queries(data, ra_deg, dec_deg, radius_deg, n_brightest=0):
     while True:
         out = np.empty(cap, np.int64)
         try:
-            used = _core.image_query(bytes(data), ra, dec, float(radius_deg), int(n_brightest), offsets, out)
+            used = _core.image_query(bytes(data), ra, dec, float(radius_deg), -1 if caps else int(n_brightest),
+                                     offsets, out)
             return offsets, out[:used]
         except _core.CoreError as exc:
             if "too small" not in str(exc) or n_brightest:
-                raise
+                what = "an image without a cell-cap section, or a radius past its" if caps else "the query"
+                raise StarsieveError(f"image query at radius {radius_deg!r}: {exc} ({what})") from None
             cap *= 2
