@@ -281,12 +281,8 @@ LANES_TARGET static void locate_lanes(int level, int n, const double *ra, const 
     double P = (double)((int64_t)1 << (level >= 2 ? level - 2 : 0));
     for (int i = 0; i < n; i++) cells[i] = locate_lane(level, P, ra[i], dec[i]);
 }
-static int have_lanes(void)
-{
-    static int known = -1;
-    if (known < 0) known = __builtin_cpu_supports("avx2") ? 1 : 0;
-    return known;
-}
+/* a read of the CPU model the runtime filled at start: no state of ours, so safe from any thread */
+static int have_lanes(void) { return __builtin_cpu_supports("avx2") != 0; }
 #endif
 
 int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const double *dec_deg, int64_t *cells,
