@@ -477,7 +477,7 @@ int ss_image_caps_cone(const ss_image *img, double ra_deg, double dec_deg, doubl
                        int64_t capacity, int64_t *count);
 
 /*
- * ss_image_pair_range: the pairs [*first, *last) of a version-2 image that the
+ * ss_image_pair_range: the pairs [*first, *last) of a version-2 or 3 image that the
  *   k-vector gives for angles in [lo_deg, hi_deg]: every pair in that range
  *   is among them (the caller tests each with ss_image_pair), sorted by
  *   angle. O(1).
@@ -491,7 +491,7 @@ int ss_image_pair_range(const ss_image *img, double lo_deg, double hi_deg, int64
  */
 int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, double *cos_angle);
 
-/* ---- lost-in-space identification (on a version-2 image) ------------------- */
+/* ---- lost-in-space identification (on an image with pairs: version 2 or 3) - */
 
 #define SS_LIS_MAX_PATTERN (24)    /* centroids a pattern may draw on */
 #define SS_LIS_MAX_CENTROIDS (512) /* centroids a frame may hold */
