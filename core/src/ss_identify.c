@@ -1,5 +1,5 @@
 /*
- * Lost-in-space identification on a version-2 image (its pair section): the
+ * Lost-in-space identification on an image with its pair section (version 2 or 3): the
  * pyramid of Mortari et al. (2004), as starsieve.identify.matcher does it
  * (the reference; the tests compare the two frame by frame).
  *
