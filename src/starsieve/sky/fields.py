@@ -20,7 +20,10 @@ from .mesh import MeshIndex
 __all__ = ["FieldIndex", "field_members", "field_counts", "roll_span", "SHAPES"]
 
 SHAPES = ("circumscribed", "inscribed", "rectangle")
-COUNT_CAPS_FROM = 20_000  # fields per batch from which counting repays a cell-cap table (bench_build.py)
+# Counting 1e5 fields of 10.55 deg through a cell-cap table (its build included) against the mesh index:
+# 0.035 s / 0.11 s at 5k stars, 0.10 / 0.17 s at 2e4, 0.26 / 0.23 s at 5e4; a table takes 10-50 ms.
+COUNT_CAPS_FROM = 20_000  # fields per batch from which counting repays the table
+COUNT_CAPS_STARS = 30_000  # stars up to which it does
 
 
 class FieldIndex:
@@ -121,7 +124,7 @@ def field_counts(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectang
     ra_deg = np.asarray(ra_deg, dtype=np.float64)
     dec_deg = np.asarray(dec_deg, dtype=np.float64)
     index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
-    if ra_deg.size >= COUNT_CAPS_FROM:
+    if ra_deg.size >= COUNT_CAPS_FROM and index.n <= COUNT_CAPS_STARS:
         index.prepare_counts(sensor.circumscribed_radius_deg)
     if shape != "rectangle" or sensor.shape == "circle":
         r = sensor.inscribed_radius_deg if shape == "inscribed" else sensor.circumscribed_radius_deg
