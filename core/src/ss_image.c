@@ -195,9 +195,10 @@ static int caps_ok(const unsigned char *b, ss_image *img, uint32_t after_pairs, 
     img->cap_level = (int)level;
     img->cap_radius_deg = radius;
     if (cap_start(img, 0) != 0 || cap_start(img, ncells) != entries) return SS_EIMG_CAPS;
+    for (uint32_t k = 0; k < ncells; k++) /* every offset checked before any list is read */
+        if (cap_start(img, k + 1) < cap_start(img, k)) return SS_EIMG_CAPS;
     for (uint32_t k = 0; k < ncells; k++) {
         uint32_t s = cap_start(img, k), e = cap_start(img, k + 1);
-        if (e < s) return SS_EIMG_CAPS;
         for (uint32_t i = s; i < e; i++) {
             uint32_t r = cap_entry(img, i);
             if (r >= img->n_stars || (i > s && r <= cap_entry(img, i - 1))) return SS_EIMG_CAPS;

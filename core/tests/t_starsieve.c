@@ -1087,6 +1087,10 @@ static void t_image_caps(void)
     reseal(bad, n);
     viv(ss_image_open(bad, n, &im), SS_EIMG_CAPS, "offsets out of order");
     memcpy(bad, img, n);
+    bad[off_start + 6] = 0x7f; /* the second offset far past the entries, the third back below it */
+    reseal(bad, n);
+    viv(ss_image_open(bad, n, &im), SS_EIMG_CAPS, "an offset past the entries before a smaller one");
+    memcpy(bad, img, n);
     bad[250] = 1; /* a reserved byte */
     reseal(bad, n);
     viv(ss_image_open(bad, n, &im), SS_EIMG_HEADER, "reserved byte of the cap header");
