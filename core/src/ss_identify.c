@@ -859,6 +859,17 @@ static int64_t nearest(const track_grid *g, double x, double y, double r)
     return best;
 }
 
+/* Match m: centroid k (at x, y) and predicted star e of the grid; returns m + 1. */
+static int64_t add_match(int64_t m, int64_t k, double x, double y, double f, const track_grid *g, int64_t e,
+                         double (*body)[3], double (*ref)[3], int64_t *mc, int64_t *ms)
+{
+    direction(x, y, f, body[m]);
+    memcpy(ref[m], track_xyz[g->src[e]], sizeof ref[m]);
+    mc[m] = k;
+    ms[m] = g->id[e];
+    return m + 1;
+}
+
 /* The m matches' squared residuals in pixels: (sum, largest) and the largest's place in *worst. */
 static double residuals(int64_t m, const double (*ref)[3], const int64_t *mc, const double R[9], double f,
                         const double *x_px, const double *y_px, double *largest, int64_t *worst)
@@ -1015,11 +1026,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
         for (int64_t k = 0; k < n; k++) {
             int64_t e = nearest(&g, x_px[k] + best_dx, y_px[k] + best_dy, vote_r);
             if (e < 0) continue;
-            direction(x_px[k], y_px[k], f, body[m]);
-            memcpy(ref[m], track_xyz[g.src[e]], sizeof ref[m]);
-            mc[m] = k;
-            ms[m] = g.id[e];
-            m++;
+            m = add_match(m, k, x_px[k], y_px[k], f, &g, e, body, ref, mc, ms);
         }
         if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
         double rms0;
@@ -1042,11 +1049,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             for (int64_t k = 0; k < n; k++) {
                 int64_t e = track_near[k];
                 if (e < 0 || track_best[e] != k) continue;
-                direction(x_px[k], y_px[k], f, body[m]);
-                memcpy(ref[m], track_xyz[g.src[e]], sizeof ref[m]);
-                mc[m] = k;
-                ms[m] = g.id[e];
-                m++;
+                m = add_match(m, k, x_px[k], y_px[k], f, &g, e, body, ref, mc, ms);
             }
             if (m >= 2) wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
         }

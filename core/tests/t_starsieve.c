@@ -933,13 +933,20 @@ static void t_ss_exact_union(void)
     viv(ss_exact_union(&ix, NULL, rank, 10.0, 3, NULL, 0, BN, work, 3 * BN, chosen), SS_ENULL, "NULL xyz");
 }
 
-/* A corpus file (run from core/) into buf: its length, 0 if it cannot be read. */
+/* A corpus file (run from core/) into buf: its length; 0, and a failed check, if it cannot be read. */
 static size_t read_corpus(const char *path, unsigned char *buf, size_t cap)
 {
     FILE *f = fopen(path, "rb");
-    if (!f) return 0;
-    size_t n = fread(buf, 1, cap, f);
-    fclose(f);
+    size_t n = 0;
+    if (f) {
+        n = fread(buf, 1, cap, f);
+        fclose(f);
+    }
+    checks++;
+    if (!n) {
+        failures++;
+        printf("FAIL %s is not readable (run the tests from core/)\n", path);
+    }
     return n;
 }
 
@@ -949,10 +956,7 @@ static void t_image_pairs(void)
      * once, by angle, and the k-vector's range for any angles holds every pair of those angles */
     static unsigned char img[1 << 16];
     size_t n = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", img, sizeof img);
-    if (!n) {
-        viv(0, 1, "fuzz/corpus/valid_l3_150_pairs.img readable (run from core/)");
-        return;
-    }
+    if (!n) return;
     ss_image im;
     viv(ss_image_open(img, n, &im), SS_OK, "version 2 opens");
     viv(im.version, 2, "version");
@@ -1009,10 +1013,7 @@ static void t_image_caps(void)
      * points past the stars, and offsets out of order, are refused (resealed with a good CRC) */
     static unsigned char img[1 << 16], bad[1 << 16];
     size_t n = read_corpus("fuzz/corpus/valid_l3_150_caps.img", img, sizeof img);
-    if (!n) {
-        viv(0, 1, "fuzz/corpus/valid_l3_150_caps.img readable (run from core/)");
-        return;
-    }
+    if (!n) return;
     ss_image im;
     viv(ss_image_open(img, n, &im), SS_OK, "version 3 opens");
     viv(im.version, 3, "version");

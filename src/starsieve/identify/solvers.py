@@ -269,6 +269,18 @@ class _Cedar:
         return _result(True, wahba_svd(body, ref), ids, seconds, len(rows))
 
 
+def _centroids(x_px, y_px, mag):
+    """A frame's centroids as float arrays (``mag`` None: brightest first, in the given order), checked."""
+    x = np.asarray(x_px, dtype=np.float64)
+    y = np.asarray(y_px, dtype=np.float64)
+    m = np.arange(x.size, dtype=np.float64) if mag is None else np.asarray(mag, dtype=np.float64)
+    if not (x.shape == y.shape == m.shape) or x.ndim != 1:
+        raise StarsieveError("x, y and mag must be 1-D arrays of one length")
+    if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(m).all()):
+        raise StarsieveError("centroids must be finite numbers")
+    return x, y, m
+
+
 @dataclass(frozen=True)
 class SolverKind:
     name: str
@@ -325,13 +337,7 @@ class Solver:
     def solve(self, x_px, y_px, mag=None):
         """One frame: pixel centroids (origin at the centre, x right, y down), ``mag`` (brightest first
         if None)."""
-        x = np.asarray(x_px, dtype=np.float64)
-        y = np.asarray(y_px, dtype=np.float64)
-        m = np.arange(x.size, dtype=np.float64) if mag is None else np.asarray(mag, dtype=np.float64)
-        if not (x.shape == y.shape == m.shape) or x.ndim != 1:
-            raise StarsieveError("x, y and mag must be 1-D arrays of one length")
-        if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(m).all()):
-            raise StarsieveError("centroids must be finite numbers")
+        x, y, m = _centroids(x_px, y_px, mag)
         if x.size < 3:
             return _result(False, None, np.zeros(x.size, np.int64), 0.0, reason="fewer than 3 centroids")
         return self.backend.solve(x, y, m)
@@ -342,13 +348,7 @@ class Solver:
         lost-in-space when it finds too few. Needs ``engine='c'``."""
         if self.name != "builtin" or not isinstance(self.backend.m, _CMatcher):
             raise StarsieveError("tracking needs the built-in matcher's C engine: Solver(..., engine='c')")
-        x = np.asarray(x_px, dtype=np.float64)
-        y = np.asarray(y_px, dtype=np.float64)
-        m = np.arange(x.size, dtype=np.float64) if mag is None else np.asarray(mag, dtype=np.float64)
-        if not (x.shape == y.shape == m.shape) or x.ndim != 1:
-            raise StarsieveError("x, y and mag must be 1-D arrays of one length")
-        if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(m).all()):
-            raise StarsieveError("centroids must be finite numbers")
+        x, y, m = _centroids(x_px, y_px, mag)
         if not (isinstance(sigma_deg, (int, float)) and 0.0 <= sigma_deg <= 10.0):
             raise StarsieveError(f"sigma_deg = {sigma_deg!r} is out of range [0, 10]")
         r = self.backend.m.track(x, y, m, R_prior, sigma_deg)
