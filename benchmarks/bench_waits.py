@@ -8,8 +8,9 @@ reference on the same stars, in the same run.
 
 Commands: ``build --method exact`` and ``build`` on the embedded catalog, the same exact build
 from ``hip_main.dat.gz`` when ../shared/data holds it, ``stats embedded`` and ``report DIR``
-at the default mesh level. A fresh Python's own start (``python -c pass``) is printed too:
-every command pays it.
+at the default mesh level. A fresh Python's own start (``python -c pass``) and the CLI's imports
+are printed too: every command pays them. Then, in this process, the readers (the embedded
+catalog; ``hip_main.dat.gz`` and its gunzip alone) and the exact selection's two engines.
 """
 
 from __future__ import annotations
@@ -60,6 +61,33 @@ def exact_engines():
     return len(base), int(out["c"][0].sum()), out["c"][1], out["python"][1], same
 
 
+def best_of(fn, repeat):
+    """Best seconds of ``repeat`` calls of ``fn``."""
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def readers(repeat):
+    """Rows (what, best seconds) of reading the catalogs a build starts from."""
+    import gzip
+
+    from starsieve import load_catalog, read_hipparcos
+
+    rows = [("read embedded", best_of(lambda: load_catalog("embedded"), repeat))]
+    if HIP.is_file():
+        raw = HIP.read_bytes()
+        rows += [("read hip_main.dat.gz", best_of(lambda: read_hipparcos(HIP), repeat)),
+                 ("  of which gunzip", best_of(lambda: gzip.decompress(raw), repeat))]
+    return rows
+
+
+ROWS = ("python", "imports", "build-exact", "build-exact-hip", "build", "stats", "report", "readers", "exact-engines")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -70,6 +98,7 @@ def main(argv=None):
         build_dir = str(Path(tmp) / "build")
         rows = [
             ("python", [sys.executable, "-c", "pass"], None),
+            ("imports", [sys.executable, "-c", "import starsieve.cli"], None),
             ("build-exact", cli + ["build", "--method", "exact", "--out", str(Path(tmp) / "exact")], 1.0),
             ("build", cli + ["build", "--out", build_dir], None),
             ("stats", cli + ["stats", "embedded"], 3.0),
@@ -79,6 +108,9 @@ def main(argv=None):
             rows.insert(2, ("build-exact-hip", cli + ["build", "--method", "exact", "--catalog", str(HIP),
                                                       "--out", str(Path(tmp) / "hip")], None))
         only = set(filter(None, args.only.split(",")))
+        unknown = only - set(ROWS)
+        if unknown:
+            ap.error(f"--only: {', '.join(sorted(unknown))} not among {', '.join(ROWS)}")
         if "report" in only:
             only.add("build")  # the report draws a build
         print(f"{'command':<18}{'best s':>8}{'median s':>10}{'target s':>10}  ")
@@ -88,6 +120,9 @@ def main(argv=None):
             best, med = wall(cmd, args.repeat)
             verdict = "" if target is None else ("met" if med < target else "NOT met")
             print(f"{name:<18}{best:>8.2f}{med:>10.2f}{'' if target is None else f'{target:.1f}':>10}  {verdict}")
+    if not only or "readers" in only:
+        for what, seconds in readers(args.repeat):
+            print(f"{what:<22}{seconds:>8.2f}")
     if not only or "exact-engines" in only:
         n, chosen, t_c, t_py, same = exact_engines()
         print(f"exact selection of {n} stars: C {t_c:.3f} s, numpy reference {t_py:.3f} s ({t_py / t_c:.1f}x), "

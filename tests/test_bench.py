@@ -52,3 +52,8 @@ def test_bench_track_smoke():
 def test_bench_waits_smoke():
     out = run("bench_waits.py", "--only", "build-exact", "--repeat", "1")
     assert "build-exact" in out and "target" in out
+
+
+def test_bench_waits_refuses_an_unknown_row():
+    p = subprocess.run([sys.executable, str(BENCH / "bench_waits.py"), "--only", "nope"], capture_output=True, text=True)
+    assert p.returncode == 2 and "--only: nope not among" in p.stderr and "Traceback" not in p.stderr

@@ -240,7 +240,7 @@ int ss_cellcap_rect_count_batch(const ss_cellcap *t, int64_t m, const double *ra
         if (!(f.r_deg <= t->radius_deg + 0.5 * SS_CELLCAP_EPS_DEG)) return SS_EDOMAIN;
         st = ss_mesh_locate(t->level, ra_deg[q], dec_deg[q], &cell);
         if (st) return st;
-        ss_rect_axes(ra_deg[q], dec_deg[q], roll_deg[q], c, u, v); /* c: ss_radec_unit's boresight */
+        ss_rect_axes(ra_deg[q], dec_deg[q], roll_deg[q], c, u, v, NULL); /* c: ss_radec_unit's boresight */
         /* the inscribed cap counts on one dot; the ring out to the circumscribed one takes the
          * field test (ss_rect_inside's, on the same dots), a block of the list at a time */
         for (int64_t k0 = t->start[cell], e = t->start[cell + 1]; k0 < e; k0 += RING_BLOCK) {

@@ -385,13 +385,19 @@ static int start_batch(query_ctx *q, const ss_index *ix, double radius_deg)
     return st;
 }
 
+/* The query about q->c, already formed from (ra_deg, dec_deg) with its Dec's sine and cosine. */
+static int run_query_at(query_ctx *q, double ra_deg, double dec_deg, double sin_dec, double cos_dec)
+{
+    q->count = 0;
+    return ss_cap_runs(&q->cb, ra_deg, dec_deg, sin_dec, cos_dec, visit_run, q);
+}
+
 static int run_query(query_ctx *q, double ra_deg, double dec_deg)
 {
     if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
     double sd, cd;
     ss_radec_unit(ra_deg, dec_deg, q->c, &sd, &cd);
-    q->count = 0;
-    return ss_cap_runs(&q->cb, ra_deg, dec_deg, sd, cd, visit_run, q);
+    return run_query_at(q, ra_deg, dec_deg, sd, cd);
 }
 
 static void add_stats(ss_query_stats *to, const ss_query_stats *from)
@@ -483,13 +489,13 @@ int ss_index_rect_count_batch(const ss_index *ix, int64_t m, const double *ra_de
     if (st) return st;
     st = start_batch(&q, ix, q.rect.r_deg);
     for (int64_t k = 0; k < m && !st; k++) {
-        if (!isfinite(roll_deg[k])) {
+        if (!isfinite(roll_deg[k]) || !isfinite(ra_deg[k]) || !(dec_deg[k] >= -90.0 && dec_deg[k] <= 90.0)) {
             st = SS_EDOMAIN;
             break;
         }
-        double b[3];
-        ss_rect_axes(ra_deg[k], dec_deg[k], roll_deg[k], b, q.u, q.v); /* run_query forms b again */
-        st = run_query(&q, ra_deg[k], dec_deg[k]);
+        double cd; /* the boresight as ss_radec_unit forms it, with the axes */
+        ss_rect_axes(ra_deg[k], dec_deg[k], roll_deg[k], q.c, q.u, q.v, &cd);
+        st = run_query_at(&q, ra_deg[k], dec_deg[k], q.c[2], cd);
         counts[k] = st ? 0 : q.count;
     }
     add_stats(stats, &q.st);

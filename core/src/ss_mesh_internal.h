@@ -88,8 +88,9 @@ static inline int ss_rect_init(ss_rect *f, double half_x_deg, double half_y_deg)
 
 /* The field's boresight b (as ss_radec_unit forms it, bit for bit) and axes at a roll, as
  * starsieve.sky.geometry.sensor_axes forms them: u east and v north at roll 0, turned from east
- * towards north. One sine and cosine each of RA, Dec and roll. */
-static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, double b[3], double u[3], double v[3])
+ * towards north. One sine and cosine each of RA, Dec and roll; cos Dec too when asked (b[2] is sin Dec). */
+static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, double b[3], double u[3], double v[3],
+                                double *cos_dec)
 {
     double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, rl = roll_deg * SS_DEG2RAD;
     double sd = sin(d), cd = cos(d), sa = sin(a), ca = cos(a);
@@ -97,6 +98,7 @@ static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, 
     b[0] = cd * ca;
     b[1] = cd * sa;
     b[2] = sd;
+    if (cos_dec) *cos_dec = cd;
     n[0] = b[1] * e[2] - b[2] * e[1];
     n[1] = b[2] * e[0] - b[0] * e[2];
     n[2] = b[0] * e[1] - b[1] * e[0];

@@ -248,13 +248,12 @@ class MeshIndex:
         if r > 80.0:
             raise ParameterError(f"radius_deg = {radius_deg!r}: cell caps answer cones up to 80 deg")
 
-        cell_rho = _cell_rho
         if level in ("auto", "coarse"):
             lv = caps_level(r, coarse=level == "coarse")
         else:
             lv = _level(level)
         while True:
-            per = self.n_stars * (1.0 - math.cos(math.radians(min(r + cell_rho(lv), 180.0)))) / 2.0
+            per = self.n_stars * (1.0 - math.cos(math.radians(min(r + _cell_rho(lv), 180.0)))) / 2.0
             if level not in ("auto", "coarse") or 8 * 4 ** (lv - 1) * per <= max_entries:
                 break
             if lv == 3:
