@@ -105,7 +105,7 @@ def main(argv=None):
             ("report", cli + ["report", build_dir], 5.0),
         ]
         if HIP.is_file():
-            rows.insert(2, ("build-exact-hip", cli + ["build", "--method", "exact", "--catalog", str(HIP),
+            rows.insert([r[0] for r in rows].index("build-exact") + 1, ("build-exact-hip", cli + ["build", "--method", "exact", "--catalog", str(HIP),
                                                       "--out", str(Path(tmp) / "hip")], None))
         only = set(filter(None, args.only.split(",")))
         unknown = only - set(ROWS)
