@@ -105,8 +105,9 @@ def main(argv=None):
             ("report", cli + ["report", build_dir], 5.0),
         ]
         if HIP.is_file():
-            rows.insert([r[0] for r in rows].index("build-exact") + 1, ("build-exact-hip", cli + ["build", "--method", "exact", "--catalog", str(HIP),
-                                                      "--out", str(Path(tmp) / "hip")], None))
+            hip = ("build-exact-hip", cli + ["build", "--method", "exact", "--catalog", str(HIP),
+                                             "--out", str(Path(tmp) / "hip")], None)
+            rows.insert([r[0] for r in rows].index("build-exact") + 1, hip)
         only = set(filter(None, args.only.split(",")))
         unknown = only - set(ROWS)
         if unknown:
