@@ -6,6 +6,7 @@ from hypothesis import example, given, settings, strategies as st
 
 from starsieve import ParameterError
 from starsieve.sky.geometry import angular_separation_deg, in_rectangle, radec_to_unit, sensor_axes
+from starsieve.sky import mesh
 from starsieve.sky.mesh import Mesh, MeshIndex, auto_level
 
 
@@ -161,7 +162,9 @@ def test_candidates_per_hit_at_auto_level():
     ra, dec = RNG.random(2000) * 360, np.degrees(np.arcsin(RNG.random(2000) * 2 - 1))
     ix.count_batch(ra, dec, 10.5468)
     cells, candidates, hits = ix.last_stats
-    assert hits > 0 and candidates / hits <= 1.5
+    # every star of the cells on the cap's edge is tested (whole cells read in one stream beat a
+    # search of each for the part in the cap's RA window): 1.9 here, 2.9 one level coarser
+    assert hits > 0 and candidates / hits <= 2.0
 
 
 def test_bad_arguments():
@@ -347,3 +350,36 @@ def test_step_3_takes_the_same_stars_with_and_without_the_table(embedded_j2000, 
     monkeypatch.setattr(step, "CAPS_FROM", 10**9)
     without = step.brightest_per_fov(base, Sensor(), ra, dec)
     assert np.array_equal(with_table.catalog.id, without.catalog.id) and with_table.record == without.record
+
+
+def _toward(ra0, dec0, rho, pa):
+    """Directions at distance ``rho`` (deg) from (ra0, dec0) at position angles ``pa`` (deg)."""
+    d0, r, p = np.radians(dec0), np.radians(rho), np.radians(pa)
+    sd = np.sin(d0) * np.cos(r) + np.cos(d0) * np.sin(r) * np.cos(p)
+    a = np.arctan2(np.sin(p) * np.sin(r) * np.cos(d0), np.cos(r) - np.sin(d0) * sd)
+    return (ra0 + np.degrees(a)) % 360.0, np.degrees(np.arcsin(np.clip(sd, -1, 1)))
+
+
+def test_single_precision_counts_are_the_double_tests(monkeypatch):
+    """count_batch on an index's single-precision copies (F32_FROM stars and up) gives the double
+    test's counts, with stars 1e-9 to 1e-6 deg either side of the rim, where single precision alone
+    decides wrongly."""
+    rng = np.random.default_rng(7)
+    r = 5.66
+    ra, dec = rng.random(30000) * 360, np.degrees(np.arcsin(rng.random(30000) * 2 - 1))
+    cra, cdec = rng.random(60) * 360, np.degrees(np.arcsin(rng.random(60) * 2 - 1))
+    rim = [_toward(cra[k], cdec[k], r + s * off, rng.random(40) * 360)
+           for k in range(6) for off in (1e-9, 1e-7, 1e-6) for s in (-1, 1)]
+    ra = np.concatenate([ra] + [a for a, _ in rim])
+    dec = np.concatenate([dec] + [d for _, d in rim])
+    monkeypatch.setattr(mesh, "F32_FROM", 0)
+    single = MeshIndex(ra, dec, level=4)
+    monkeypatch.setattr(mesh, "F32_FROM", 10**12)
+    double = MeshIndex(ra, dec, level=4)
+    assert len(single._ix) == 7 and len(double._ix) == 6  # the copies are there, or not
+    counts = single.count_batch(cra, cdec, r)
+    assert np.array_equal(counts, double.count_batch(cra, cdec, r))
+    xyz, c = radec_to_unit(ra, dec), radec_to_unit(cra, cdec)
+    assert np.array_equal(counts, (c @ xyz.T >= np.cos(np.radians(r))).sum(axis=1))
+    wrong = (c.astype(np.float32) @ xyz.T.astype(np.float32) >= np.float32(np.cos(np.radians(r)))).sum(axis=1)
+    assert (wrong[:6] != counts[:6]).any()  # the rim stars need the double test

@@ -154,6 +154,8 @@ typedef struct {
     const double *ra_deg;      /* n: RA of each entry, [0, 360) */
     const double *xyz;         /* 3n: unit vector of each entry */
     const double *mag;         /* n: magnitude of each entry */
+    const float *xyz32;        /* NULL, or 3n: x, y then z of each entry in single precision
+                                * (ss_index_attach_f32), which counts test first */
 } ss_index;
 
 /*
@@ -168,6 +170,16 @@ typedef struct {
 int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec_deg, const double *mag,
                    int64_t *cell_start, int64_t *star_id, double *ra_sorted, double *xyz, double *mag_sorted,
                    ss_index *index);
+
+/*
+ * ss_index_attach_f32: fill buf[3 n_stars] with single-precision copies of
+ * the index's unit vectors (all x, then all y, then all z) and point
+ * index->xyz32 at it. ss_index_count_batch then tests stars on these (half
+ * the bytes, eight at a time on AVX2 hosts) and settles in double precision
+ * the few within 1e-6 of cos r, where single precision cannot decide: the
+ * counts are those of the double test, star for star.
+ */
+int ss_index_attach_f32(ss_index *index, float *buf);
 
 /*
  * ss_index_check: verify that an index's arrays are consistent (offsets

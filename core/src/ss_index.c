@@ -1,10 +1,17 @@
 /*
  * Catalog index on the mesh: stars grouped by cell (CSR offsets), ordered by
- * RA inside a cell so that a query scans only the RA window of the cap over
- * each band it touches (binary search), as Dec-zone indexes do.
+ * RA inside a cell. A query takes, band by band, the run of cells meeting
+ * the cap (ss_cap_runs): the stars of the cells wholly inside it are
+ * accepted as one range, those of the cells on its edge are tested, read as
+ * one stream each (a search of each edge cell's RA costs more in waits on
+ * memory than the tests it saves). Counts on large catalogs test on
+ * single-precision copies of the unit vectors (ss_index_attach_f32).
  */
 #include <math.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "ss_mesh_internal.h"
 #include "starsieve.h"
@@ -136,6 +143,19 @@ int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec
     return SS_OK;
 }
 
+int ss_index_attach_f32(ss_index *ix, float *buf)
+{
+    if (!ix || (!buf && ix->n_stars > 0) || (ix->n_stars > 0 && !ix->xyz)) return SS_ENULL;
+    int64_t n = ix->n_stars;
+    for (int64_t p = 0; p < n; p++) {
+        buf[p] = (float)ix->xyz[3 * p];
+        buf[n + p] = (float)ix->xyz[3 * p + 1];
+        buf[2 * n + p] = (float)ix->xyz[3 * p + 2];
+    }
+    ix->xyz32 = buf;
+    return SS_OK;
+}
+
 /* Whether a star at (ra, dec) lies in cell k up to rounding: the index located it from the caller's Dec,
  * the check has only asin(z), which may put a star on a cell's edge across it. */
 static int located_near(int level, double ra, double dec, int64_t k)
@@ -184,22 +204,26 @@ typedef struct {
     ss_query_stats st;
     ss_cap_batch cb;
     int entries; /* MODE_LIST writes entry positions instead of the caller's indices */
+    struct span_list *spans; /* the query's spans waiting to be played */
+    int avx2;                /* the host runs AVX2 (count_f32_avx2) */
+    int stream;              /* MODE_LIST into a large buffer: copy_ids streams */
+    float c32[3], lo32, hi32; /* with ix->xyz32: the centre; dot products <= lo32 are outside, >= hi32 inside */
 } query_ctx;
 
-/* First p in [s, e) with a[p] >= v (e if none). Branch-free: the halving step is a select, so an
- * unpredictable comparison costs no misprediction. */
-static int64_t lower_bound(const double *a, int64_t s, int64_t e, double v)
-{
-    int64_t n = e - s;
-    if (n <= 0) return s;
-    const double *b = a + s;
-    while (n > 1) {
-        int64_t half = n / 2;
-        b = b[half - 1] < v ? b + half : b;
-        n -= half;
-    }
-    return (b - a) + (*b < v);
-}
+/* Entries [a, b) of one query: tested (accept = 0) or inside the cap (accept = 1). */
+typedef struct {
+    int64_t a, b;
+    int accept;
+} span;
+
+/* Spans gathered before they are played (about 4 KB of stack); a cap with more plays them as they
+ * fill. */
+#define SS_SPANS (160)
+
+typedef struct span_list {
+    span s[SS_SPANS];
+    int n;
+} span_list;
 
 static void keep_brightest(query_ctx *q, int64_t p)
 {
@@ -224,20 +248,6 @@ static void keep_brightest(query_ctx *q, int64_t p)
     q->count++;
 }
 
-/* First p in [s, e) with a[p] > v (e if none); branch-free as lower_bound. */
-static int64_t upper_bound(const double *a, int64_t s, int64_t e, double v)
-{
-    int64_t n = e - s;
-    if (n <= 0) return s;
-    const double *b = a + s;
-    while (n > 1) {
-        int64_t half = n / 2;
-        b = b[half - 1] <= v ? b + half : b;
-        n -= half;
-    }
-    return (b - a) + (*b <= v);
-}
-
 /* MODE_RECT: count the stars p in [a, b) of the cap that lie in the true field (ss_rect_inside). */
 static void rect_range(query_ctx *q, int64_t a, int64_t b)
 {
@@ -249,6 +259,70 @@ static void rect_range(query_ctx *q, int64_t a, int64_t b)
     q->count += n;
 }
 
+/* Single-precision dot products are within 3e-7 of the true one (5 roundings of 2^-24 on terms
+ * whose magnitudes sum to at most 1); stars farther than SS_F32_EDGE from cos r are decided by them. */
+#define SS_F32_EDGE (1e-6)
+
+static void set_centre32(query_ctx *q)
+{
+    for (int j = 0; j < 3; j++) q->c32[j] = (float)q->c[j];
+    q->lo32 = nextafterf((float)(q->cos_r - SS_F32_EDGE), -2.0f);
+    q->hi32 = nextafterf((float)(q->cos_r + SS_F32_EDGE), 2.0f);
+}
+
+/* sure: stars p in [a, b) with dot >= hi, surely inside; beyond: those with dot > lo (the
+ * difference lies near the edge); no branch, so the loop vectorises. */
+static inline void count_f32_loop(const float *x, const float *y, const float *z, int64_t a, int64_t b,
+                                  const float c[3], float lo, float hi, int32_t *sure, int32_t *beyond)
+{
+    int32_t s = 0, n = 0;
+    for (int64_t p = a; p < b; p++) {
+        float d = x[p] * c[0] + y[p] * c[1] + z[p] * c[2];
+        s += d >= hi;
+        n += d > lo;
+    }
+    *sure = s;
+    *beyond = n;
+}
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+/* Hosts with AVX2 test eight stars at a time (the loop inlined here), elsewhere four or one. */
+#define SS_F32_LANES 1
+#ifdef __clang__
+__attribute__((target("avx2")))
+#else
+__attribute__((target("avx2"), optimize("tree-loop-vectorize")))
+#endif
+static void count_f32_avx2(const float *x, const float *y, const float *z, int64_t a, int64_t b, const float c[3],
+                           float lo, float hi, int32_t *sure, int32_t *beyond)
+{
+    count_f32_loop(x, y, z, a, b, c, lo, hi, sure, beyond);
+}
+#endif
+
+/* MODE_COUNT on the single-precision copies: those surely inside counted, the few near the edge
+ * tested in double precision. */
+static int64_t count_f32(const query_ctx *q, int64_t a, int64_t b)
+{
+    const ss_index *ix = q->ix;
+    const float *x = ix->xyz32, *y = x + ix->n_stars, *z = y + ix->n_stars;
+    const float *c = q->c32;
+    float lo = q->lo32, hi = q->hi32;
+    int32_t sure, beyond;
+#ifdef SS_F32_LANES
+    if (q->avx2) count_f32_avx2(x, y, z, a, b, c, lo, hi, &sure, &beyond);
+    else
+#endif
+        count_f32_loop(x, y, z, a, b, c, lo, hi, &sure, &beyond);
+    if (beyond == sure) return sure;
+    const double *v = ix->xyz;
+    for (int64_t p = a; p < b; p++) {
+        float d = x[p] * c[0] + y[p] * c[1] + z[p] * c[2];
+        if (d > lo && d < hi)
+            sure += v[3 * p] * q->c[0] + v[3 * p + 1] * q->c[1] + v[3 * p + 2] * q->c[2] >= q->cos_r;
+    }
+    return sure;
+}
+
 /* Stars p in [a, b) need the distance test. */
 static void test_range(query_ctx *q, int64_t a, int64_t b)
 {
@@ -257,6 +331,13 @@ static void test_range(query_ctx *q, int64_t a, int64_t b)
     double c0 = q->c[0], c1 = q->c[1], c2 = q->c[2], cr = q->cos_r;
     if (q->mode == MODE_RECT) {
         rect_range(q, a, b);
+        return;
+    }
+    if (q->mode == MODE_COUNT && ix->xyz32) {
+        int64_t n = count_f32(q, a, b);
+        q->st.candidates += b - a;
+        q->st.hits += n;
+        q->count += n;
         return;
     }
     q->st.candidates += b - a;
@@ -288,6 +369,28 @@ static void test_range(query_ctx *q, int64_t a, int64_t b)
     }
 }
 
+/* n ids from src to dst; with stream, the whole cache lines of dst by non-temporal stores, which
+ * skip reading them in first. */
+static void copy_ids(int64_t *dst, const int64_t *src, int64_t n, int stream)
+{
+#if defined(__SSE2__)
+    if (stream && n >= 16) {
+        int64_t i = 0;
+        while (i < n && ((uintptr_t)(dst + i) & 63)) {
+            dst[i] = src[i];
+            i++;
+        }
+        for (; i + 8 <= n; i += 8)
+            for (int j = 0; j < 8; j += 2)
+                _mm_stream_si128((__m128i *)(dst + i + j), _mm_loadu_si128((const __m128i *)(src + i + j)));
+        for (; i < n; i++) dst[i] = src[i];
+        return;
+    }
+#endif
+    (void)stream;
+    memcpy(dst, src, (size_t)n * sizeof *dst);
+}
+
 /* Stars p in [a, b) are inside the cap. */
 static void accept_range(query_ctx *q, int64_t a, int64_t b)
 {
@@ -305,7 +408,7 @@ static void accept_range(query_ctx *q, int64_t a, int64_t b)
         if (q->entries)
             for (int64_t p = a; p < b; p++) *o++ = p;
         else
-            memcpy(o, ix->star_id + a, (size_t)(b - a) * sizeof *o);
+            copy_ids(o, ix->star_id + a, b - a, q->stream);
         q->count += b - a;
     } else if (q->mode == MODE_LIST) {
         for (int64_t p = a; p < b; p++) {
@@ -317,60 +420,49 @@ static void accept_range(query_ctx *q, int64_t a, int64_t b)
     }
 }
 
-/* Runs holding at most this many stars are scanned straight through:
- * the same stars as the searches, without their branches. */
-#define SS_SHORT_RUN (16)
-
-/* One cell of a run: its RA window, searched (RA is sorted in the cell), the inner part accepted. */
-static void visit_cell(query_ctx *q, const ss_run *r, int64_t cell, int inner)
+/* The spans gathered so far, tested or accepted in entry order. */
+static void play_spans(query_ctx *q)
 {
-    const ss_index *ix = q->ix;
-    const double *ra = ix->ra_deg;
-    int64_t s = ix->cell_start[cell], e = ix->cell_start[cell + 1];
-    if (s == e) return;
-    /* whole cells need no search */
-    int64_t a = ra[s] >= r->ra_lo ? s : lower_bound(ra, s, e, r->ra_lo);
-    int64_t d = ra[e - 1] <= r->ra_hi ? e : upper_bound(ra, a, e, r->ra_hi);
-    if (!inner || a == d) {
-        test_range(q, a, d);
-        return;
+    span_list *l = q->spans;
+    for (int i = 0; i < l->n; i++) {
+        if (l->s[i].accept) accept_range(q, l->s[i].a, l->s[i].b);
+        else test_range(q, l->s[i].a, l->s[i].b);
     }
-    int64_t b = ra[a] >= r->in_lo ? a : lower_bound(ra, a, d, r->in_lo);
-    int64_t c = ra[d - 1] <= r->in_hi ? d : upper_bound(ra, b, d, r->in_hi);
-    test_range(q, a, b);
-    accept_range(q, b, c);
-    test_range(q, c, d);
+    l->n = 0;
 }
 
+/* Entries [a, b) after those gathered, joined to the last span when they follow it. */
+static void add_span(query_ctx *q, int64_t a, int64_t b, int accept)
+{
+    span_list *l = q->spans;
+    if (a >= b) return;
+    if (l->n > 0 && l->s[l->n - 1].b == a && l->s[l->n - 1].accept == accept) { /* cells run on */
+        l->s[l->n - 1].b = b;
+        return;
+    }
+    if (l->n == SS_SPANS) play_spans(q);
+    l->s[l->n++] = (span){a, b, accept};
+}
+
+/* A run as spans: the stars of its cells wholly inside the inner window accepted, those of the
+ * others all tested. The cells of a run are contiguous, so each span is read as one stream; that
+ * costs fewer waits than a search of each edge cell's RA for the part of it in the window. */
 static int visit_run(void *vctx, const ss_run *r)
 {
     query_ctx *q = (query_ctx *)vctx;
     const ss_index *ix = q->ix;
-    const double *ra = ix->ra_deg;
     int64_t base = (int64_t)r->octant * ss_cells_per_octant(ix->level) + r->band * r->band;
     int64_t first = base + r->p1, last = base + r->p2;
-    int64_t rs = ix->cell_start[first], re = ix->cell_start[last + 1];
-    int inner = r->in_lo <= r->in_hi;
     q->st.cells += last - first + 1;
-    if (rs == re) return 0;
-    if (re - rs <= SS_SHORT_RUN) {
-        for (int64_t p = rs; p < re; p++) {
-            if (ra[p] < r->ra_lo || ra[p] > r->ra_hi) continue;
-            if (inner && ra[p] >= r->in_lo && ra[p] <= r->in_hi) accept_range(q, p, p + 1);
-            else test_range(q, p, p + 1);
-        }
-        return 0;
-    }
     if (r->f1 > r->f2) {
-        for (int64_t cell = first; cell <= last; cell++) visit_cell(q, r, cell, inner);
+        add_span(q, ix->cell_start[first], ix->cell_start[last + 1], 0);
         return 0;
     }
-    /* the cells wholly inside the inner window in one range, without reading their stars' RA */
-    for (int64_t cell = first; cell < base + r->f1; cell++) visit_cell(q, r, cell, inner);
-    q->st.cells -= r->f2 - r->f1 + 1; /* counted once above */
-    q->st.cells += 1;
-    accept_range(q, ix->cell_start[base + r->f1], ix->cell_start[base + r->f2 + 1]);
-    for (int64_t cell = base + r->f2 + 1; cell <= last; cell++) visit_cell(q, r, cell, inner);
+    q->st.cells -= r->f2 - r->f1; /* the cells wholly inside count as one visit */
+    int64_t b = ix->cell_start[base + r->f1], c = ix->cell_start[base + r->f2 + 1];
+    add_span(q, ix->cell_start[first], b, 0);
+    add_span(q, b, c, 1);
+    add_span(q, c, ix->cell_start[last + 1], 0);
     return 0;
 }
 
@@ -388,8 +480,15 @@ static int start_batch(query_ctx *q, const ss_index *ix, double radius_deg)
 /* The query about q->c, already formed from (ra_deg, dec_deg) with its Dec's sine and cosine. */
 static int run_query_at(query_ctx *q, double ra_deg, double dec_deg, double sin_dec, double cos_dec)
 {
+    span_list l;
+    l.n = 0;
+    q->spans = &l;
     q->count = 0;
-    return ss_cap_runs(&q->cb, ra_deg, dec_deg, sin_dec, cos_dec, visit_run, q);
+    if (q->ix->xyz32) set_centre32(q);
+    int st = ss_cap_runs(&q->cb, ra_deg, dec_deg, sin_dec, cos_dec, visit_run, q);
+    if (!st) play_spans(q);
+    q->spans = NULL;
+    return st;
 }
 
 static int run_query(query_ctx *q, double ra_deg, double dec_deg)
@@ -422,12 +521,19 @@ static int cone(query_ctx *q, double ra_deg, double dec_deg, int sorted, int64_t
     return SS_OK;
 }
 
+/* Lists into buffers of this many ids or more (16 MiB) stream their copies past the caches: a
+ * tenth off cones of 8,000 stars at 1e6 stars (benchmarks/bench_cone.py), nothing off small ones. */
+#define SS_STREAM_IDS (2 << 20)
+
 static query_ctx new_query(const ss_index *ix, int mode)
 {
     query_ctx q;
     memset(&q, 0, sizeof q);
     q.ix = ix;
     q.mode = mode;
+#ifdef SS_F32_LANES
+    q.avx2 = __builtin_cpu_supports("avx2") != 0;
+#endif
     return q;
 }
 
@@ -453,6 +559,7 @@ int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, con
     query_ctx q = new_query(ix, MODE_LIST);
     int st = start_batch(&q, ix, radius_deg);
     int64_t used = 0;
+    q.stream = capacity >= SS_STREAM_IDS;
     for (int64_t k = 0; k < m && !st; k++) {
         int64_t cnt;
         st = cone(&q, ra_deg[k], dec_deg[k], sorted, out ? out + used : NULL, capacity - used, &cnt);
@@ -461,6 +568,9 @@ int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, con
         offsets[k + 1] = used;
         *done = k + 1;
     }
+#if defined(__SSE2__)
+    if (q.stream) _mm_sfence();
+#endif
     add_stats(stats, &q.st);
     return st;
 }

@@ -270,6 +270,94 @@ static void t_index_matches_brute_force(void)
     }
 }
 
+/* A star at distance rho (deg) from (ra0, dec0) towards position angle pa (deg). */
+static void offset_dir(double ra0, double dec0, double rho, double pa, double *ra, double *dec)
+{
+    double d0 = dec0 * SS_DEG2RAD, r = rho * SS_DEG2RAD, p = pa * SS_DEG2RAD;
+    double sd = sin(d0) * cos(r) + cos(d0) * sin(r) * cos(p);
+    *dec = asin(sd > 1.0 ? 1.0 : (sd < -1.0 ? -1.0 : sd)) * SS_RAD2DEG;
+    double a = atan2(sin(p) * sin(r) * cos(d0), cos(r) - sin(d0) * sd);
+    *ra = fmod(ra0 + a * SS_RAD2DEG + 360.0, 360.0);
+}
+
+static void t_index_f32(void)
+{
+    /* Single-precision copies give the double test's answer star for star: a dense random sky plus,
+     * about a few centres, stars within 1e-5 deg of the rim, where the two precisions disagree. */
+    enum { NR = 30000, NE = 3000, N = NR + NE, M = 40 };
+    static double ra[N], dec[N], mag[N], ras[N], xyz[3 * N], mags[N], cra[M], cde[M];
+    static int64_t id[N], start[8 * 4096 + 1], counts[M], counts32[M], off[M + 1], off32[M + 1];
+    static int64_t out[M * N / 4], out32[M * N / 4];
+    static float x32[3 * N];
+    const double r = 5.66, offs[6] = {0.0, 1e-12, 1e-9, 1e-7, 1e-6, 1e-5};
+    for (int i = 0; i < NR; i++) {
+        random_dir(&ra[i], &dec[i]);
+        mag[i] = 0.0;
+    }
+    for (int k = 0; k < M; k++) random_dir(&cra[k], &cde[k]);
+    cde[0] = 88.0; /* a cap over the pole */
+    cra[1] = 359.5; /* across RA 0 */
+    for (int i = NR; i < N; i++) { /* rim stars about the first ten centres */
+        int k = (i - NR) % 10, j = (i - NR) / 10 % 12;
+        offset_dir(cra[k], cde[k], r + (j % 2 ? 1.0 : -1.0) * offs[j / 2], 360.0 * urand(), &ra[i], &dec[i]);
+        mag[i] = 0.0;
+    }
+    int disagree = 0; /* rim stars the single-precision test alone would get wrong */
+    for (int L = 4; L <= 6; L++) {
+        ss_index ix;
+        viv(ss_index_build(L, N, ra, dec, mag, start, id, ras, xyz, mags, &ix), SS_OK, "f32 index build");
+        ss_index ix32 = ix;
+        viv(ss_index_attach_f32(&ix32, x32), SS_OK, "attach f32");
+        viv(ix32.xyz32 == x32 && ix.xyz32 == NULL, 1, "attach sets xyz32");
+        const double radii[3] = {r, 1.5, 60.0}; /* 60: more spans than a query gathers at once */
+        for (int t = 0; t < 3; t++) {
+            int64_t done, done32;
+            viv(ss_index_count_batch(&ix, M, cra, cde, radii[t], counts, NULL), SS_OK, "count");
+            viv(ss_index_count_batch(&ix32, M, cra, cde, radii[t], counts32, NULL), SS_OK, "count f32");
+            int64_t cap = radii[t] > 10.0 ? 0 : M * N / 4;
+            int lists = cap > 0;
+            if (lists) {
+                viv(ss_index_cone_batch(&ix, M, cra, cde, radii[t], 0, off, out, cap, &done, NULL), SS_OK, "cone");
+                viv(ss_index_cone_batch(&ix32, M, cra, cde, radii[t], 0, off32, out32, cap, &done32, NULL), SS_OK,
+                    "cone f32");
+            }
+            for (int k = 0; k < M; k++) {
+                double c[3];
+                ss_radec_unit(cra[k], cde[k], c, NULL, NULL);
+                double cr = cos(radii[t] * SS_DEG2RAD);
+                int64_t want = 0;
+                for (int64_t p = 0; p < N; p++) { /* the index's own test, over every entry */
+                    int in = xyz[3 * p] * c[0] + xyz[3 * p + 1] * c[1] + xyz[3 * p + 2] * c[2] >= cr;
+                    want += in;
+                    float d = x32[p] * (float)c[0] + x32[N + p] * (float)c[1] + x32[2 * N + p] * (float)c[2];
+                    if (L == 4 && t == 0 && (d >= (float)cr) != in) disagree++;
+                }
+                if (counts[k] != want || counts32[k] != want) {
+                    viv(counts32[k], want, "f32 count == double brute force");
+                    viv(counts[k], want, "double count == brute force");
+                    return;
+                }
+                if (!lists) continue;
+                int same = off32[k + 1] == off[k + 1];
+                for (int64_t j = off[k]; same && j < off[k + 1]; j++) same = out32[j] == out[j];
+                if (!same) {
+                    viv(same, 1, "f32 cone == double cone, in order");
+                    return;
+                }
+            }
+            checks++;
+        }
+        int64_t small[4], o2[2], d2; /* a list too long for the buffer still reports its size */
+        viv(ss_index_cone_batch(&ix32, 1, cra, cde, r, 0, o2, small, 4, &d2, NULL), SS_ETRUNC, "f32 truncated");
+    }
+    viv(disagree > 0, 1, "rim stars where single precision alone is wrong");
+    ss_index none;
+    memset(&none, 0, sizeof none);
+    none.n_stars = 5;
+    viv(ss_index_attach_f32(NULL, x32), SS_ENULL, "attach NULL index");
+    viv(ss_index_attach_f32(&none, NULL), SS_ENULL, "attach NULL buffer");
+}
+
 static void t_locate_batch(void)
 {
     /* the batch equals one-by-one locate, on band edges, quadrant edges and
@@ -1210,6 +1298,7 @@ int main(void)
     t_locate_agrees_with_shapes();
     t_cap_cells_complete();
     t_index_matches_brute_force();
+    t_index_f32();
     t_locate_batch();
     t_locate_batch_edges();
     t_brightest_union();

@@ -110,20 +110,23 @@ static PyObject *py_cap_cells(PyObject *self, PyObject *args)
 /* ---- index ---- */
 
 typedef struct {
-    PyArrayObject *start, *id, *ra, *xyz, *mag;
+    PyArrayObject *start, *id, *ra, *xyz, *mag, *xyz32;
 } index_arrays;
 
 static int parse_index(PyObject *tuple, int *level, index_arrays *a, ss_index *ix)
 {
-    if (!PyArg_ParseTuple(tuple, "iO!O!O!O!O!", level, &PyArray_Type, &a->start, &PyArray_Type, &a->id,
-                          &PyArray_Type, &a->ra, &PyArray_Type, &a->xyz, &PyArray_Type, &a->mag))
+    a->xyz32 = NULL;
+    if (!PyArg_ParseTuple(tuple, "iO!O!O!O!O!|O!", level, &PyArray_Type, &a->start, &PyArray_Type, &a->id,
+                          &PyArray_Type, &a->ra, &PyArray_Type, &a->xyz, &PyArray_Type, &a->mag, &PyArray_Type,
+                          &a->xyz32))
         return -1;
     int64_t nc = ss_mesh_n_cells(*level);
     if (!nc) return raise_status(SS_ELEVEL);
     npy_intp n = PyArray_SIZE(a->id);
     if (check(a->start, NPY_INT64, nc + 1, 0, "cell_start") || check(a->id, NPY_INT64, -1, 0, "star_id") ||
         check(a->ra, NPY_FLOAT64, n, 0, "ra_sorted") || check(a->xyz, NPY_FLOAT64, 3 * n, 0, "xyz") ||
-        check(a->mag, NPY_FLOAT64, n, 0, "mag_sorted"))
+        check(a->mag, NPY_FLOAT64, n, 0, "mag_sorted") ||
+        (a->xyz32 && check(a->xyz32, NPY_FLOAT32, 3 * n, 0, "xyz32")))
         return -1;
     ix->level = *level;
     ix->n_stars = n;
@@ -132,6 +135,7 @@ static int parse_index(PyObject *tuple, int *level, index_arrays *a, ss_index *i
     ix->ra_deg = F64(a->ra);
     ix->xyz = F64(a->xyz);
     ix->mag = F64(a->mag);
+    ix->xyz32 = a->xyz32 ? (const float *)PyArray_DATA(a->xyz32) : NULL;
     /* offsets must stay inside the arrays: checked once per call, O(cells) */
     const int64_t *s = ix->cell_start;
     if (s[0] != 0 || s[nc] != n) return raise_status(SS_EUNSORTED);
@@ -166,6 +170,26 @@ static PyObject *py_index_build(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     st = ss_index_build(level, n, F64(ra), F64(dec), F64(mag), I64(a.start), I64(a.id), F64(a.ra), F64(a.xyz),
                         F64(a.mag), &ix);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_index_attach_f32(PyObject *self, PyObject *args)
+{
+    /* (index, out): the index's unit vectors into out[3 n] in single precision, x, y then z */
+    PyObject *ixargs;
+    PyArrayObject *out;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!", &PyTuple_Type, &ixargs, &PyArray_Type, &out)) return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    if (check(out, NPY_FLOAT32, 3 * ix.n_stars, 1, "out")) return NULL;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_attach_f32(&ix, (float *)PyArray_DATA(out));
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
     Py_RETURN_NONE;
@@ -848,6 +872,7 @@ static PyMethodDef methods[] = {
     {"cell_info", py_cell_info, METH_VARARGS, "cell_info(level, cells, code, bounds, vertices, area)"},
     {"cap_cells", py_cap_cells, METH_VARARGS, "cap_cells(level, ra, dec, r, out) -> total count"},
     {"index_build", py_index_build, METH_VARARGS, "index_build(index_arrays, ra, dec, mag)"},
+    {"index_attach_f32", py_index_attach_f32, METH_VARARGS, "index_attach_f32(index_arrays, out)"},
     {"cone_batch", py_cone_batch, METH_VARARGS, "cone_batch(index, ra, dec, r, offsets, out) -> (done, stats)"},
     {"count_batch", py_count_batch, METH_VARARGS, "count_batch(index, ra, dec, r, counts) -> stats"},
     {"cellcap_geometry", py_cellcap_geometry, METH_VARARGS, "cellcap_geometry(level, out): cell centres and radii"},

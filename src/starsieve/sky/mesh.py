@@ -157,17 +157,24 @@ def _groups(ra, dec, per_group=64):
 def auto_level(n_stars, radius_deg):
     """Mesh level for an index of ``n_stars`` queried at ``radius_deg``.
 
-    Bands about half the radius high keep the scanned RA windows close to
-    the cap (1.2-1.3 candidates per hit), one level finer when cells would
-    hold over 200 stars; at least one star per two cells keeps the visits
+    Bands about half the radius high, one level finer when cells would hold
+    over 100 stars: a query tests every star of the cells on the cap's edge
+    (about 1.9 candidates per hit), so crowded cells cost tests, small ones
+    visits (at 1e6 stars and 5.66 deg, 3.1 us a count at level 7 against
+    3.8 at 6 and 4.3 at 8). At least one star per two cells keeps the visits
     of empty cells from dominating. Measured in benchmarks/bench_cone.py.
     """
     by_radius = 1 + round(math.log2(180.0 / radius_deg))
-    if n_stars > 200 * 8 * 4 ** (by_radius - 1):  # crowded cells: smaller ones prune better
+    if n_stars > 100 * 8 * 4 ** (by_radius - 1):  # crowded cells: smaller ones prune better
         by_radius += 1
     by_density = 1 + math.floor(math.log(max(n_stars, 8) / 4.0, 4))  # 8 * 4**(L-1) <= 2 n
     return int(min(max(1, min(by_radius, max(by_density, 3))), MAX_LEVEL))
 
+
+# From this many stars an index keeps single-precision copies of its unit vectors (12 bytes a star)
+# for count_batch: 1.2-1.6x faster counts from 1e5 stars on, mixed at 4e4, none at 5e3
+# (benchmarks/bench_cone.py; the answers are the double test's, ss_index_attach_f32).
+F32_FROM = 50_000
 
 CAPS_MAX_ENTRIES = 4_000_000  # 16 MB of cell-cap lists
 
@@ -216,6 +223,11 @@ class MeshIndex:
                   np.empty((n, 3), np.float64), np.empty(n, np.float64))
         self._ix = (self.level,) + arrays
         _core.index_build(self._ix, ra, dec, mag)
+        if n >= F32_FROM:  # half the bytes for count_batch to read
+            xyz32 = np.empty(3 * n, np.float32)
+            _core.index_attach_f32(self._ix, xyz32)
+            arrays = arrays + (xyz32,)
+            self._ix = self._ix + (xyz32,)
         for a in arrays:
             a.flags.writeable = False
         self.cell_start, self.star_id = arrays[0], arrays[1]
