@@ -9,8 +9,9 @@ the Big Sky file (../shared/data). Radii 5.66 and 10.55 deg. Counts: cell
 caps and the mesh index, the zone index, cKDTree ``query_ball_point(...,
 return_length=True)`` and healpy query_disc + per-pixel buckets + an exact
 filter. Lists: each method's cone lists into a reused buffer (cKDTree its
-Python lists). Prints queries per second and ratios, and checks that every
-method finds the same number of stars in every cone.
+Python lists), and the time to write that many ids with no search at all.
+Prints queries per second and ratios, and checks that every method finds
+the same number of stars in every cone.
 """
 
 from __future__ import annotations
@@ -98,9 +99,10 @@ def main(argv=None):
         print("no C compiler: the zone-index rival is left out")
     print("queries per second, single thread, the same centres for every method; counts checked equal.")
     print("starsieve: the flight path (cell caps, where the lists fit) and the mesh index; zone: a compiled "
-          "Dec-zone index of tuned height; kd: scipy cKDTree (counts with return_length=True)")
+          "Dec-zone index of tuned height; kd: scipy cKDTree (counts with return_length=True); write: the "
+          "lists' ids written into the same buffer with nothing else done, the floor under every list")
     head = (f"{'catalog':<17}{'r':>6} {'what':<6}{'caps':>8}{'mesh':>8}{'zone (h)':>15}{'kd':>8}"
-            f"{'caps/zone':>10}{'best/zone':>10}{'best/kd':>8}{'healpy':>8}")
+            f"{'caps/zone':>10}{'best/zone':>10}{'best/kd':>8}{'healpy':>8}{'write':>8}")
     print(head)
     ok = True
     for name, ra, dec in skies:
@@ -145,7 +147,11 @@ def main(argv=None):
             sizes = [np.diff(v[0]) for v in lists.values()] + [np.array([len(x) for x in kd_lists])]
             same = all(np.array_equal(z, sizes[0]) for z in sizes)
             ok &= same
-            _row(name, r, "list", tl, nq, zone, f"{'':>8}", same)
+            floor = ""
+            if zone:
+                t_w, _ = timed(lambda: zone_rival.write_floor(sizes[0], buf))
+                floor = f"{'':>8}{_rate(nq, t_w):>8}"
+            _row(name, r, "list", tl, nq, zone, floor, same)
             sys.stdout.flush()
     return 0 if ok else 1
 

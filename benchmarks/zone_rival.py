@@ -68,6 +68,14 @@ static void scan(const double *xyz, const int64_t *id, int64_t a, int64_t b, con
     *n = k;
 }
 
+/* The floor under every list: counts[k] ids written for each cone k, no search and no test. */
+void write_floor(int64_t m, const int64_t *counts, int64_t *out)
+{
+    int64_t used = 0;
+    for (int64_t q = 0; q < m; q++)
+        for (int64_t j = 0; j < counts[q]; j++, used++) out[used] = used;
+}
+
 /* counts[m]; with out, the stars of cone k into out[offsets[k] ..]; returns the stars found */
 int64_t zone_query(int64_t nz, double h, const int64_t *start, const double *ra, const double *xyz,
                    const int64_t *id, int64_t m, const double *qra, const double *qdec, double r,
@@ -129,6 +137,8 @@ def library():
         lib.zone_query.argtypes = [ctypes.c_int64, ctypes.c_double, p, p, p, p, ctypes.c_int64, p, p,
                                    ctypes.c_double, p, p, p, ctypes.c_int64]
         lib.zone_query.restype = ctypes.c_int64
+        lib.write_floor.argtypes = [ctypes.c_int64, p, p]
+        lib.write_floor.restype = None
         _lib = lib
     return _lib
 
@@ -181,6 +191,11 @@ class ZoneIndex:
             if best is None or t < best[0]:
                 best = (t, z)
         return best[1]
+
+
+def write_floor(counts, out):
+    """Write counts[k] ids for each cone k into ``out``, as a list must, with nothing else to do."""
+    library().write_floor(counts.size, _ptr(np.ascontiguousarray(counts, np.int64)), _ptr(out))
 
 
 def _time(fn):

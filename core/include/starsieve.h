@@ -176,7 +176,7 @@ int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec
  * the index's unit vectors (all x, then all y, then all z) and point
  * index->xyz32 at it. ss_index_count_batch then tests stars on these (half
  * the bytes, eight at a time on AVX2 hosts) and settles in double precision
- * the few within 1e-6 of cos r, where single precision cannot decide: the
+ * the few within 5e-7 of cos r, where single precision cannot decide: the
  * counts are those of the double test, star for star.
  */
 int ss_index_attach_f32(ss_index *index, float *buf);

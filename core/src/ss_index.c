@@ -261,7 +261,7 @@ static void rect_range(query_ctx *q, int64_t a, int64_t b)
 
 /* Single-precision dot products are within 3e-7 of the true one (5 roundings of 2^-24 on terms
  * whose magnitudes sum to at most 1); stars farther than SS_F32_EDGE from cos r are decided by them. */
-#define SS_F32_EDGE (1e-6)
+#define SS_F32_EDGE (5e-7)
 
 static void set_centre32(query_ctx *q)
 {
