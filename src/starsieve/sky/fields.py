@@ -20,10 +20,11 @@ from .mesh import MeshIndex
 __all__ = ["FieldIndex", "field_members", "field_counts", "roll_span", "SHAPES"]
 
 SHAPES = ("circumscribed", "inscribed", "rectangle")
-# Counting 1e5 fields of 10.55 deg through a cell-cap table (its build included) against the mesh index:
-# 0.035 s / 0.11 s at 5k stars, 0.10 / 0.17 s at 2e4, 0.26 / 0.23 s at 5e4; a table takes 10-50 ms.
+# Counting 1e5 fields of 10.55 deg through a cell-cap table (its build included) against the mesh index,
+# circles / true 15x15 deg fields: 0.026 / 0.043 s against 0.064 / 0.086 s at 5k stars, 0.092 / 0.16
+# against 0.094 / 0.17 at 2e4, 0.15 / 0.25 against 0.10 / 0.22 at 3e4; a table takes 10-50 ms.
 COUNT_CAPS_FROM = 20_000  # fields per batch from which counting repays the table
-COUNT_CAPS_STARS = 30_000  # stars up to which it does
+COUNT_CAPS_STARS = 20_000  # stars up to which it does
 
 
 class FieldIndex:
