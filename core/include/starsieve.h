@@ -144,7 +144,8 @@ int ss_mesh_cap_cells(int level, double ra_deg, double dec_deg, double radius_de
 /*
  * An index over n stars: stars are grouped by cell (cell k holds entries
  * cell_start[k] .. cell_start[k+1]-1) and ordered by RA within a cell.
- * All arrays belong to the caller; ss_index_build fills them.
+ * All arrays belong to the caller; ss_index_build fills them. Queries never
+ * allocate and take about 4 KB of stack.
  */
 typedef struct {
     int level;
@@ -172,12 +173,14 @@ int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec
                    ss_index *index);
 
 /*
- * ss_index_attach_f32: fill buf[3 n_stars] with single-precision copies of
- * the index's unit vectors (all x, then all y, then all z) and point
- * index->xyz32 at it. ss_index_count_batch then tests stars on these (half
- * the bytes, eight at a time on AVX2 hosts) and settles in double precision
- * the few within 5e-7 of cos r, where single precision cannot decide: the
- * counts are those of the double test, star for star.
+ * ss_index_attach_f32: single-precision copies of an index's unit vectors.
+ *   Given:    index (built), buf[3 n_stars] (caller-allocated)
+ *   Returned: buf (all x, then all y, then all z); index->xyz32 = buf
+ *   Status:   SS_OK, SS_ENULL
+ *   Notes:    ss_index_count_batch then tests stars on these (half the
+ *             bytes, eight at a time on AVX2 hosts) and settles in double
+ *             precision the few within 5e-7 of cos r, where single precision
+ *             cannot decide: the counts are the double test's, star for star.
  */
 int ss_index_attach_f32(ss_index *index, float *buf);
 
@@ -214,13 +217,16 @@ int ss_index_cone(const ss_index *index, double ra_deg, double dec_deg, double r
  *   Status:   SS_OK, or SS_ETRUNC when cone *done did not fit: call again
  *             from there with a larger buffer. SS_EDOMAIN names no cone:
  *             *done is the first bad centre.
+ *   Notes:    Into a buffer of 2^21 ids or more, runs of ids are written
+ *             with non-temporal stores (x86-64), past the caches.
  */
 int ss_index_cone_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
                         double radius_deg, int sorted, int64_t *offsets, int64_t *out, int64_t capacity,
                         int64_t *done, ss_query_stats *stats);
 
 /*
- * ss_index_count_batch: number of stars in each of m cones, counts[m].
+ * ss_index_count_batch: number of stars in each of m cones, counts[m]
+ *   (on index->xyz32 when attached: ss_index_attach_f32).
  */
 int ss_index_count_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
                          double radius_deg, int64_t *counts, ss_query_stats *stats);
