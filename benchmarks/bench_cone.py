@@ -2,7 +2,7 @@
 """Cap queries, counts and lists: starsieve's flight path (cell caps) and mesh index against a
 compiled Dec-zone index (benchmarks/zone_rival.py), scipy cKDTree and healpy, in the same run.
 
-    python benchmarks/bench_cone.py [--queries 20000]
+    python benchmarks/bench_cone.py [--queries 20000] [--sizes 5000,1e5] [--level L] [--double]
 
 Catalogs: uniform random skies of 5k, 1e5 and 1e6 stars and, when present,
 the Big Sky file (../shared/data). Radii 5.66 and 10.55 deg. Counts: cell
@@ -25,6 +25,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from starsieve.sky.geometry import chord_for_angle, radec_to_unit
+from starsieve.sky import mesh
 from starsieve.sky.mesh import MeshIndex
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -84,7 +85,12 @@ def main(argv=None):
     ap.add_argument("--sizes", default="5000,100000,1000000")
     ap.add_argument("--no-bigsky", action="store_true", help="skip the Big Sky file even if present")
     ap.add_argument("--min-time", type=float, default=0.5, help="seconds each timing repeats for (best taken)")
+    ap.add_argument("--level", type=int, help="the mesh index at this level instead of its automatic one")
+    ap.add_argument("--double", action="store_true",
+                    help="the mesh index without its single-precision copies (mesh.F32_FROM), to compare counts")
     args = ap.parse_args(argv)
+    if args.double:
+        mesh.F32_FROM = 1 << 62
     global MIN_TIME
     MIN_TIME = args.min_time
     rng = np.random.default_rng(0)
@@ -112,7 +118,7 @@ def main(argv=None):
         q_ra, q_dec = np.ascontiguousarray(qra[:nq]), np.ascontiguousarray(qdec[:nq])
         cq = radec_to_unit(q_ra, q_dec)
         for r in (5.66, 10.55):
-            ix = MeshIndex(ra, dec, radius_deg=r)
+            ix = MeshIndex(ra, dec, radius_deg=r) if args.level is None else MeshIndex(ra, dec, level=args.level)
             caps = MeshIndex(ra, dec, radius_deg=r)
             has_caps = caps.prepare_caps(r) is not None
             zone = zone_rival.ZoneIndex.tuned(ra, dec, r, q_ra[:2000], q_dec[:2000]) \

@@ -24,6 +24,10 @@ def test_bench_cone_smoke():
     pytest.importorskip("healpy")
     out = run("bench_cone.py", "--queries", "200", "--sizes", "3000", "--no-bigsky", "--min-time", "0.01")
     assert "uniform 3000" in out and "DIFFER" not in out
+    # a forced level, and 6e4 stars (above mesh.F32_FROM) indexed without their single-precision copies
+    out = run("bench_cone.py", "--queries", "200", "--sizes", "60000", "--no-bigsky", "--min-time", "0.01",
+              "--level", "4", "--double")
+    assert "uniform 60000" in out and "DIFFER" not in out
 
 
 def test_bench_locate_smoke():

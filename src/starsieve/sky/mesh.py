@@ -160,9 +160,10 @@ def auto_level(n_stars, radius_deg):
     Bands about half the radius high, one level finer when cells would hold
     over 100 stars: a query tests every star of the cells on the cap's edge
     (about 1.9 candidates per hit), so crowded cells cost tests, small ones
-    visits (at 1e6 stars and 5.66 deg, 3.1 us a count at level 7 against
-    3.8 at 6 and 4.3 at 8). At least one star per two cells keeps the visits
-    of empty cells from dominating. Measured in benchmarks/bench_cone.py.
+    visits (at 1e6 stars and 5.66 deg, 354k counts a second at level 7
+    against 314k at 6 and 266k at 8: benchmarks/bench_cone.py --level). At
+    least one star per two cells keeps the visits of empty cells from
+    dominating.
     """
     by_radius = 1 + round(math.log2(180.0 / radius_deg))
     if n_stars > 100 * 8 * 4 ** (by_radius - 1):  # crowded cells: smaller ones prune better
@@ -172,8 +173,9 @@ def auto_level(n_stars, radius_deg):
 
 
 # From this many stars an index keeps single-precision copies of its unit vectors (12 bytes a star)
-# for count_batch: 1.2-1.6x faster counts from 1e5 stars on, mixed at 4e4, none at 5e3
-# (benchmarks/bench_cone.py; the answers are the double test's, ss_index_attach_f32).
+# for count_batch, whose answers stay the double test's (ss_index_attach_f32): 1.2-1.8x faster counts
+# at 1e5 and 1e6 stars (benchmarks/bench_cone.py against --double); mixed at 4e4 and none at 5e3,
+# measured with this lowered.
 F32_FROM = 50_000
 
 CAPS_MAX_ENTRIES = 4_000_000  # 16 MB of cell-cap lists
