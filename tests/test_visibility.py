@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from starsieve import Sensor
-from starsieve.sky.geometry import angular_separation_deg, in_rectangle, radec_to_unit, sensor_axes
+from starsieve.sky.geometry import angular_separation_deg, chord_for_angle, in_rectangle, radec_to_unit, sensor_axes
 from starsieve.evaluation.visibility import field_counts, pair_database, stars_around, summarize_counts
 
 from conftest import sky
@@ -67,12 +67,12 @@ def test_pair_database_equals_brute_force():
     assert got["entries"] == expect and got["bytes"] == expect * 8
 
 
-def test_pair_database_counts_the_same_by_cones_and_by_scipys_dual_tree(monkeypatch):
-    import starsieve.evaluation.visibility as vis
+def test_pair_database_counts_the_same_as_scipys_dual_tree():
+    from scipy.spatial import cKDTree
 
     rng = np.random.default_rng(5)
     n = 3000
     c = sky(rng.random(n) * 360, np.degrees(np.arcsin(rng.random(n) * 2 - 1)), np.zeros(n))
-    by_cones = vis.pair_database(c, Sensor())["entries"]
-    monkeypatch.setattr(vis, "PAIRS_BY_INDEX", 0)
-    assert vis.pair_database(c, Sensor())["entries"] == by_cones > 0
+    tree = cKDTree(c.unit_vectors())
+    pairs = (tree.count_neighbors(tree, chord_for_angle(Sensor().diagonal_deg)) - n) // 2
+    assert pair_database(c, Sensor())["entries"] == pairs > 0

@@ -24,14 +24,13 @@ import numpy as np
 
 from ..sky.fields import FieldIndex, field_members, roll_span
 from ..sky.fields import field_counts as _count
-from ..sky.geometry import chord_for_angle, lattice_for_spacing, radec_to_unit
+from ..sky.geometry import lattice_for_spacing, radec_to_unit
 
 __all__ = ["field_counts", "summarize_counts", "histogram", "stars_around", "pair_database", "coverage",
            "coverage_grid", "fewest_over_rolls", "worst_true_field", "PERCENTILES", "W_THRESHOLD"]
 
 PERCENTILES = (1, 5, 25, 50, 75, 95, 99)
 W_THRESHOLD = 31  # seed 000's W: share of fields with fewer than 31 stars
-PAIRS_BY_INDEX = 50_000  # stars up to which pair_database counts cones (above: scipy's dual tree)
 
 
 def field_counts(catalog, sensor, ra_deg, dec_deg, roll_deg, shapes=("circumscribed", "inscribed", "rectangle"),
@@ -83,17 +82,12 @@ def pair_database(catalog, sensor, bytes_per_angle=4):
     and the angle (``bytes_per_angle``). Returns entries, bytes per entry, bytes.
     """
     n = len(catalog)
-    if n < 2:
-        entries = 0
-    elif n <= PAIRS_BY_INDEX:  # each star's cone at the diagonal, through cell caps: no scipy to load
+    entries = 0
+    if n >= 2:  # each star's cone at the diagonal through the mesh index: from 5e4 stars 10x scipy's dual
+        # tree (0.08 against 0.89 s; 1e6 stars 15-22 s against 288 s), and a cell-cap table never repays
+        # its build for one cone a star (3.6 against 7.9 ms at 2.5e3 stars)
         index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
-        index.prepare_counts(sensor.diagonal_deg)
         entries = int((index.count_batch(catalog.ra_deg, catalog.dec_deg, sensor.diagonal_deg).sum() - n) // 2)
-    else:  # a dual-tree count beats a cone per star on big catalogs
-        from scipy.spatial import cKDTree
-
-        tree = cKDTree(catalog.unit_vectors())
-        entries = int((tree.count_neighbors(tree, chord_for_angle(sensor.diagonal_deg)) - n) // 2)
     per = 2 * (2 if n <= 65535 else 4) + bytes_per_angle
     return {"radius_deg": sensor.diagonal_deg, "entries": entries, "bytes_per_entry": per, "bytes": entries * per}
 
