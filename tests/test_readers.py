@@ -291,6 +291,17 @@ def test_parquet_reads_bigsky_layout(tmp_path):
     assert cat.epoch_yr == 2000.0 and cat.vmag.tolist() == [5.0, 6.0]
 
 
+def test_parquet_tycho_ids_in_one_pass_are_the_row_by_row_ones():
+    pa = pytest.importorskip("pyarrow")
+    from starsieve.io.readers.parquet import _tycho_ids, _tycho_ids_fast
+
+    tyc = ["1-2-1", None, "9999-99999-9", "0012-00345-3", "5949-2777-1", None]
+    assert _tycho_ids_fast(pa.chunked_array([tyc[:2], tyc[2:]])).tolist() == _tycho_ids(tyc, "t").tolist()
+    for odd in (["1-2-1", "12345-1-1"], ["1-2-1", "1-2-12"], ["\u0661-2-3"], [" 1-2-3"]):  # judged row by row
+        assert _tycho_ids_fast(pa.chunked_array([odd])) is None
+    assert _tycho_ids_fast(pa.chunked_array([[1, 2]])) is None  # not strings
+
+
 @pytest.mark.parametrize("change, where", [
     ({"ra_degrees": ["10.0", "abc"]}, r"row 2: field ra_degrees is 'abc': not a number"),
     ({"tyc_id": ["1-2-1", "x-y"]}, r"row 2: field tyc_id is 'x-y': not a Tycho id"),
