@@ -158,15 +158,17 @@ def auto_level(n_stars, radius_deg):
     """Mesh level for an index of ``n_stars`` queried at ``radius_deg``.
 
     Bands about half the radius high, one level finer when cells would hold
-    over 100 stars: a query tests every star of the cells on the cap's edge
-    (about 1.9 candidates per hit), so crowded cells cost tests, small ones
-    visits (at 1e6 stars and 5.66 deg, 354k counts a second at level 7
-    against 314k at 6 and 266k at 8: benchmarks/bench_cone.py --level). At
-    least one star per two cells keeps the visits of empty cells from
-    dominating.
+    over 100 stars, two when they would still hold over 200: a query tests
+    every star of the cells on the cap's edge (about 1.9 candidates per
+    hit), so crowded cells cost tests, small ones visits (at 1e6 stars and
+    5.66 deg, 354k counts a second at level 7 against 314k at 6 and 266k at
+    8: benchmarks/bench_cone.py --level). At least one star per two cells
+    keeps the visits of empty cells from dominating.
     """
     by_radius = 1 + round(math.log2(180.0 / radius_deg))
     if n_stars > 100 * 8 * 4 ** (by_radius - 1):  # crowded cells: smaller ones prune better
+        by_radius += 1
+    if n_stars > 200 * 8 * 4 ** (by_radius - 1):  # still: 1e6 stars at 21 deg, 11.4 us a count at 6, 16.5 at 5
         by_radius += 1
     by_density = 1 + math.floor(math.log(max(n_stars, 8) / 4.0, 4))  # 8 * 4**(L-1) <= 2 n
     return int(min(max(1, min(by_radius, max(by_density, 3))), MAX_LEVEL))
