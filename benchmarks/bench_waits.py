@@ -8,7 +8,8 @@ reference on the same stars, in the same run.
 
 Commands: ``build --method exact`` and ``build`` on the embedded catalog, the same exact build
 from ``hip_main.dat.gz`` when ../shared/data holds it, ``stats embedded`` and ``report DIR``
-at the default mesh level. A fresh Python's own start (``python -c pass``) and the CLI's imports
+at the default mesh level; ``stats`` of the Big Sky file (1e6 stars) only when named in --only
+(about 25 s a run). A fresh Python's own start (``python -c pass``) and the CLI's imports
 are printed too: every command pays them. Then, in this process, the readers (the embedded
 catalog; ``hip_main.dat.gz`` and its gunzip alone) and the exact selection's two engines.
 """
@@ -24,6 +25,7 @@ import time
 from pathlib import Path
 
 HIP = Path(__file__).resolve().parents[2] / "shared" / "data" / "hip_main.dat.gz"
+BIGSKY = HIP.parent / "bigsky.0.4.0.stars.mag11.parquet"
 
 
 def wall(cmd, repeat):
@@ -85,7 +87,9 @@ def readers(repeat):
     return rows
 
 
-ROWS = ("python", "imports", "build-exact", "build-exact-hip", "build", "stats", "report", "readers", "exact-engines")
+ROWS = ("python", "imports", "build-exact", "build-exact-hip", "build", "stats", "report", "stats-bigsky", "readers",
+        "exact-engines")
+NAMED_ONLY = {"stats-bigsky"}  # rows run only when --only names them
 
 
 def main(argv=None):
@@ -108,6 +112,8 @@ def main(argv=None):
             hip = ("build-exact-hip", cli + ["build", "--method", "exact", "--catalog", str(HIP),
                                              "--out", str(Path(tmp) / "hip")], None)
             rows.insert([r[0] for r in rows].index("build-exact") + 1, hip)
+        if BIGSKY.is_file():
+            rows.append(("stats-bigsky", cli + ["stats", str(BIGSKY)], None))
         only = set(filter(None, args.only.split(",")))
         unknown = only - set(ROWS)
         if unknown:
@@ -116,7 +122,7 @@ def main(argv=None):
             only.add("build")  # the report draws a build
         print(f"{'command':<18}{'best s':>8}{'median s':>10}{'target s':>10}  ")
         for name, cmd, target in rows:
-            if only and name not in only:
+            if (only and name not in only) or (not only and name in NAMED_ONLY):
                 continue
             best, med = wall(cmd, args.repeat)
             verdict = "" if target is None else ("met" if med < target else "NOT met")
