@@ -314,13 +314,16 @@ static int64_t count_f32(const query_ctx *q, int64_t a, int64_t b)
 #endif
         count_f32_loop(x, y, z, a, b, c, lo, hi, &sure, &beyond);
     if (beyond == sure) return sure;
+    /* some star near the edge: the span counted again, each star on its own (so this pass need not
+     * round as the vector one did), those near the edge in double precision */
     const double *v = ix->xyz;
+    int64_t n = 0;
     for (int64_t p = a; p < b; p++) {
         float d = x[p] * c[0] + y[p] * c[1] + z[p] * c[2];
-        if (d > lo && d < hi)
-            sure += v[3 * p] * q->c[0] + v[3 * p + 1] * q->c[1] + v[3 * p + 2] * q->c[2] >= q->cos_r;
+        if (d >= hi) n++;
+        else if (d > lo) n += v[3 * p] * q->c[0] + v[3 * p + 1] * q->c[1] + v[3 * p + 2] * q->c[2] >= q->cos_r;
     }
-    return sure;
+    return n;
 }
 
 /* Stars p in [a, b) need the distance test. */
