@@ -194,6 +194,15 @@ int ss_index_check(const ss_index *ix)
 
 enum { MODE_LIST, MODE_COUNT, MODE_BRIGHTEST, MODE_RECT };
 
+/* A true field for tests on single-precision copies: axes, and the bounds (with the margins of
+ * set_rect32) beyond which a star is surely inside or surely outside. */
+typedef struct {
+    float u[3], v[3];
+    float out_lo, out_hi; /* w <= out_lo: outside the cap; w >= out_hi: inside it */
+    float in_lo, in_hi;   /* w <= in_lo: outside the inscribed cap; w >= in_hi: inside it */
+    float tx, ty, mx, my; /* |x| <= tx w - mx surely inside the side, |x| >= tx w + mx surely outside */
+} rect32;
+
 typedef struct {
     const ss_index *ix;
     double c[3], cos_r;
@@ -208,6 +217,7 @@ typedef struct {
     int avx2;                /* the host runs AVX2 (count_f32_avx2) */
     int stream;              /* MODE_LIST into a large buffer: copy_ids streams */
     float c32[3], lo32, hi32; /* with ix->xyz32: the centre; dot products <= lo32 are outside, >= hi32 inside */
+    rect32 r32;               /* MODE_RECT with ix->xyz32: the field in single precision */
 } query_ctx;
 
 /* Entries [a, b) of one query: tested (accept = 0) or inside the cap (accept = 1). */
@@ -249,12 +259,16 @@ static void keep_brightest(query_ctx *q, int64_t p)
 }
 
 /* MODE_RECT: count the stars p in [a, b) of the cap that lie in the true field (ss_rect_inside). */
+static int64_t rect_f32(const query_ctx *q, int64_t a, int64_t b);
+
 static void rect_range(query_ctx *q, int64_t a, int64_t b)
 {
     const double *s = q->ix->xyz;
     int64_t n = 0;
     q->st.candidates += b - a;
-    for (int64_t p = a; p < b; p++) n += ss_rect_inside(&q->rect, s + 3 * p, q->c, q->u, q->v);
+    if (q->ix->xyz32) n = rect_f32(q, a, b);
+    else
+        for (int64_t p = a; p < b; p++) n += ss_rect_inside(&q->rect, s + 3 * p, q->c, q->u, q->v);
     q->st.hits += n;
     q->count += n;
 }
@@ -322,6 +336,93 @@ static int64_t count_f32(const query_ctx *q, int64_t a, int64_t b)
         float d = x[p] * c[0] + y[p] * c[1] + z[p] * c[2];
         if (d >= hi) n++;
         else if (d > lo) n += v[3 * p] * q->c[0] + v[3 * p + 1] * q->c[1] + v[3 * p + 2] * q->c[2] >= q->cos_r;
+    }
+    return n;
+}
+
+/* The field of q (q->c, q->u, q->v, q->rect) for rect_f32. Each single-precision dot product of unit
+ * vectors is within 3e-7 of the true one, tan w - m within tan (3e-7 + 1.8e-7) of tan w - m: a side
+ * test is settled when |x| clears tan w by 5e-7 (1 + 2 tan). */
+static void set_rect32(query_ctx *q)
+{
+    rect32 *f = &q->r32;
+    const ss_rect *r = &q->rect;
+    for (int j = 0; j < 3; j++) {
+        f->u[j] = (float)q->u[j];
+        f->v[j] = (float)q->v[j];
+    }
+    f->out_lo = nextafterf((float)(r->cos_r - SS_F32_EDGE), -2.0f);
+    f->out_hi = nextafterf((float)(r->cos_r + SS_F32_EDGE), 2.0f);
+    f->in_lo = nextafterf((float)(r->cos_in - SS_F32_EDGE), -2.0f);
+    f->in_hi = nextafterf((float)(r->cos_in + SS_F32_EDGE), 2.0f);
+    f->tx = (float)r->tan_x;
+    f->ty = (float)r->tan_y;
+    f->mx = (float)(SS_F32_EDGE * (1.0 + 2.0 * r->tan_x));
+    f->my = (float)(SS_F32_EDGE * (1.0 + 2.0 * r->tan_y));
+}
+
+/* 1 surely inside the field, 0 surely outside, 2 for the double test. */
+static inline int rect_f32_verdict(const rect32 *f, const float c[3], float x0, float x1, float x2)
+{
+    float w = x0 * c[0] + x1 * c[1] + x2 * c[2];
+    float xu = fabsf(x0 * f->u[0] + x1 * f->u[1] + x2 * f->u[2]);
+    float yv = fabsf(x0 * f->v[0] + x1 * f->v[1] + x2 * f->v[2]);
+    int sides_in = (xu <= f->tx * w - f->mx) & (yv <= f->ty * w - f->my);
+    int sides_out = (xu >= f->tx * w + f->mx) | (yv >= f->ty * w + f->my);
+    int in = (w >= f->out_hi) & ((w >= f->in_hi) | sides_in);
+    int out = (w <= f->out_lo) | ((w <= f->in_lo) & sides_out);
+    return in ? 1 : (out ? 0 : 2);
+}
+
+/* inside, settled: the stars p in [a, b) surely inside and those surely outside; no branch. */
+static inline void rect_f32_loop(const float *x, const float *y, const float *z, int64_t a, int64_t b,
+                                 const rect32 *f, const float c[3], int32_t *inside, int32_t *settled)
+{
+    int32_t in = 0, known = 0;
+    for (int64_t p = a; p < b; p++) {
+        float w = x[p] * c[0] + y[p] * c[1] + z[p] * c[2];
+        float xu = fabsf(x[p] * f->u[0] + y[p] * f->u[1] + z[p] * f->u[2]);
+        float yv = fabsf(x[p] * f->v[0] + y[p] * f->v[1] + z[p] * f->v[2]);
+        int sides_in = (xu <= f->tx * w - f->mx) & (yv <= f->ty * w - f->my);
+        int sides_out = (xu >= f->tx * w + f->mx) | (yv >= f->ty * w + f->my);
+        int yes = (w >= f->out_hi) & ((w >= f->in_hi) | sides_in);
+        int no = (w <= f->out_lo) | ((w <= f->in_lo) & sides_out);
+        in += yes;
+        known += yes | no;
+    }
+    *inside = in;
+    *settled = known;
+}
+#ifdef SS_F32_LANES
+#ifdef __clang__
+__attribute__((target("avx2")))
+#else
+__attribute__((target("avx2"), optimize("tree-loop-vectorize")))
+#endif
+static void rect_f32_avx2(const float *x, const float *y, const float *z, int64_t a, int64_t b, const rect32 *f,
+                          const float c[3], int32_t *inside, int32_t *settled)
+{
+    rect_f32_loop(x, y, z, a, b, f, c, inside, settled);
+}
+#endif
+
+/* MODE_RECT on the single-precision copies: the stars p in [a, b) in the true field, those the
+ * single-precision test cannot settle tested as ss_rect_inside does. */
+static int64_t rect_f32(const query_ctx *q, int64_t a, int64_t b)
+{
+    const ss_index *ix = q->ix;
+    const float *x = ix->xyz32, *y = x + ix->n_stars, *z = y + ix->n_stars;
+    int32_t inside, settled;
+#ifdef SS_F32_LANES
+    if (q->avx2) rect_f32_avx2(x, y, z, a, b, &q->r32, q->c32, &inside, &settled);
+    else
+#endif
+        rect_f32_loop(x, y, z, a, b, &q->r32, q->c32, &inside, &settled);
+    if (settled == b - a) return inside;
+    int64_t n = 0; /* as count_f32: the span again, star by star */
+    for (int64_t p = a; p < b; p++) {
+        int k = rect_f32_verdict(&q->r32, q->c32, x[p], y[p], z[p]);
+        n += k == 2 ? ss_rect_inside(&q->rect, ix->xyz + 3 * p, q->c, q->u, q->v) : k;
     }
     return n;
 }
@@ -488,6 +589,7 @@ static int run_query_at(query_ctx *q, double ra_deg, double dec_deg, double sin_
     q->spans = &l;
     q->count = 0;
     if (q->ix->xyz32) set_centre32(q);
+    if (q->ix->xyz32 && q->mode == MODE_RECT) set_rect32(q);
     int st = ss_cap_runs(&q->cb, ra_deg, dec_deg, sin_dec, cos_dec, visit_run, q);
     if (!st) play_spans(q);
     q->spans = NULL;

@@ -358,6 +358,73 @@ static void t_index_f32(void)
     viv(ss_index_attach_f32(&none, NULL), SS_ENULL, "attach NULL buffer");
 }
 
+static void t_index_f32_rect(void)
+{
+    /* True-field counts on the single-precision copies equal the double test's (ss_rect_inside) star
+     * for star: a random sky plus stars within 1e-5 deg of a side of ten fields at several rolls. */
+    enum { NR = 30000, NS = 2400, N = NR + NS, M = 30 };
+    static double ra[N], dec[N], mag[N], ras[N], xyz[3 * N], mags[N], cra[M], cde[M], roll[M];
+    static int64_t id[N], start[8 * 4096 + 1], rc[M], rc32[M];
+    static float x32[3 * N];
+    const double hx = 7.5, hy = 5.0, offs[6] = {0.0, 1e-12, 1e-9, 1e-7, 1e-6, 1e-5};
+    for (int i = 0; i < NR; i++) random_dir(&ra[i], &dec[i]);
+    for (int k = 0; k < M; k++) {
+        random_dir(&cra[k], &cde[k]);
+        roll[k] = 37.0 * k;
+    }
+    cde[0] = 88.0;
+    for (int i = NR; i < N; i++) { /* on a side: centre + a u + b v, one of |a|, |b| at the side */
+        int k = (i - NR) % 10, j = (i - NR) / 10 % 24;
+        double b[3], u[3], v[3], cd, t = 2.0 * urand() - 1.0, d = (j % 2 ? 1.0 : -1.0) * offs[j / 2 % 6];
+        double sgn = j / 12 ? -1.0 : 1.0, ax = t * tan(hx * SS_DEG2RAD), ay = t * tan(hy * SS_DEG2RAD);
+        ss_rect_axes(cra[k], cde[k], roll[k], b, u, v, &cd);
+        if (j % 4 < 2) ax = sgn * tan((hx + d) * SS_DEG2RAD);
+        else ay = sgn * tan((hy + d) * SS_DEG2RAD);
+        double s3[3];
+        for (int q = 0; q < 3; q++) s3[q] = b[q] + ax * u[q] + ay * v[q];
+        ra[i] = fmod(atan2(s3[1], s3[0]) * SS_RAD2DEG + 360.0, 360.0);
+        dec[i] = atan2(s3[2], hypot(s3[0], s3[1])) * SS_RAD2DEG;
+    }
+    for (int i = 0; i < N; i++) mag[i] = 0.0;
+    ss_rect f;
+    viv(ss_rect_init(&f, hx, hy), SS_OK, "rect init");
+    int disagree = 0;
+    for (int L = 4; L <= 6; L++) {
+        ss_index ix, ix32;
+        viv(ss_index_build(L, N, ra, dec, mag, start, id, ras, xyz, mags, &ix), SS_OK, "rect f32 index");
+        ix32 = ix;
+        viv(ss_index_attach_f32(&ix32, x32), SS_OK, "rect attach f32");
+        viv(ss_index_rect_count_batch(&ix, M, cra, cde, roll, hx, hy, rc, NULL), SS_OK, "rect count");
+        viv(ss_index_rect_count_batch(&ix32, M, cra, cde, roll, hx, hy, rc32, NULL), SS_OK, "rect count f32");
+        for (int k = 0; k < M; k++) {
+            double b[3], u[3], v[3], cd;
+            ss_rect_axes(cra[k], cde[k], roll[k], b, u, v, &cd);
+            int64_t want = 0;
+            for (int64_t p = 0; p < N; p++) {
+                int in = ss_rect_inside(&f, xyz + 3 * p, b, u, v);
+                want += in;
+                if (L == 4 && k < 10) { /* would single precision alone decide otherwise? */
+                    float w = 0.0f, xu = 0.0f, yv = 0.0f;
+                    for (int q = 0; q < 3; q++) {
+                        w += x32[q * N + p] * (float)b[q];
+                        xu += x32[q * N + p] * (float)u[q];
+                        yv += x32[q * N + p] * (float)v[q];
+                    }
+                    int in32 = w >= (float)f.cos_r && fabsf(xu) <= (float)f.tan_x * w && fabsf(yv) <= (float)f.tan_y * w;
+                    disagree += in32 != in;
+                }
+            }
+            if (rc[k] != want || rc32[k] != want) {
+                viv(rc32[k], want, "f32 rect count == double brute force");
+                viv(rc[k], want, "double rect count == brute force");
+                return;
+            }
+        }
+        checks++;
+    }
+    viv(disagree > 0, 1, "side stars where single precision alone is wrong");
+}
+
 static void t_locate_batch(void)
 {
     /* the batch equals one-by-one locate, on band edges, quadrant edges and
@@ -1299,6 +1366,7 @@ int main(void)
     t_cap_cells_complete();
     t_index_matches_brute_force();
     t_index_f32();
+    t_index_f32_rect();
     t_locate_batch();
     t_locate_batch_edges();
     t_brightest_union();

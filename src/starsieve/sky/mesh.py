@@ -175,9 +175,9 @@ def auto_level(n_stars, radius_deg):
 
 
 # From this many stars an index keeps single-precision copies of its unit vectors (12 bytes a star)
-# for count_batch, whose answers stay the double test's (ss_index_attach_f32): 1.2-1.8x faster counts
-# at 1e5 and 1e6 stars (benchmarks/bench_cone.py against --double); mixed at 4e4 and none at 5e3,
-# measured with this lowered.
+# for count_batch and rect_count_batch, whose answers stay the double test's (ss_index_attach_f32):
+# 1.2-1.8x faster counts at 1e5 and 1e6 stars (benchmarks/bench_cone.py against --double), true
+# fields 1.7x and 2.4x (a one-off run); mixed at 4e4 and none at 5e3, measured with this lowered.
 F32_FROM = 50_000
 
 CAPS_MAX_ENTRIES = 4_000_000  # 16 MB of cell-cap lists
@@ -227,7 +227,7 @@ class MeshIndex:
                   np.empty((n, 3), np.float64), np.empty(n, np.float64))
         self._ix = (self.level,) + arrays
         _core.index_build(self._ix, ra, dec, mag)
-        if n >= F32_FROM:  # half the bytes for count_batch to read
+        if n >= F32_FROM:  # half the bytes for the counts to read
             xyz32 = np.empty(3 * n, np.float32)
             _core.index_attach_f32(self._ix, xyz32)
             arrays = arrays + (xyz32,)
