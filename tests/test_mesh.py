@@ -383,3 +383,6 @@ def test_single_precision_counts_are_the_double_tests(monkeypatch):
     assert np.array_equal(counts, (c @ xyz.T >= np.cos(np.radians(r))).sum(axis=1))
     wrong = (c.astype(np.float32) @ xyz.T.astype(np.float32) >= np.float32(np.cos(np.radians(r)))).sum(axis=1)
     assert (wrong[:6] != counts[:6]).any()  # the rim stars need the double test
+    roll = rng.random(60) * 360  # true fields too (their sides' rim stars: core/tests, t_index_f32_rect)
+    fields = single.rect_count_batch(cra, cdec, roll, 7.5, 5.0)
+    assert np.array_equal(fields, double.rect_count_batch(cra, cdec, roll, 7.5, 5.0)) and fields.min() > 0
