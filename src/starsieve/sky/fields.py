@@ -20,11 +20,12 @@ from .mesh import MeshIndex
 __all__ = ["FieldIndex", "field_members", "field_counts", "roll_span", "SHAPES"]
 
 SHAPES = ("circumscribed", "inscribed", "rectangle")
-# Counting 1e5 fields of 10.55 deg through a cell-cap table (its build included) against the mesh index,
-# circles / true 15x15 deg fields: 0.026 / 0.043 s against 0.064 / 0.086 s at 5k stars, 0.092 / 0.16
-# against 0.094 / 0.17 at 2e4, 0.15 / 0.25 against 0.10 / 0.22 at 3e4; a table takes 10-50 ms.
+# Counting 1e5 fields of 10.55 deg through a cell-cap table (its build included) against the mesh index
+# (single-precision from 1e4 stars), circles / true 15x15 deg fields: 0.027 / 0.045 s against 0.065 /
+# 0.088 s at 5e3 stars, 0.050 / 0.084 against 0.089 / 0.110 at 1e4, 0.071 / 0.126 against 0.090 /
+# 0.115 at 1.5e4, 0.100 / 0.171 against 0.093 / 0.120 at 2e4; a table takes 10-50 ms.
 COUNT_CAPS_FROM = 20_000  # fields per batch from which counting repays the table
-COUNT_CAPS_STARS = 20_000  # stars up to which it does
+COUNT_CAPS_STARS = 15_000  # stars up to which it does
 
 
 class FieldIndex:
