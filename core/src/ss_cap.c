@@ -163,8 +163,7 @@ static int emit_run(const band_ctx *b, int o, double xa, double xb, double ia, d
     double ea = xa - 1e-12, eb = xb + 1e-12;
     int64_t q1 = pos_in_band(b->j, b->lg, ea, b->s1), q2 = pos_in_band(b->j, b->lg, ea, b->s2);
     int64_t r1 = pos_in_band(b->j, b->lg, eb, b->s1), r2 = pos_in_band(b->j, b->lg, eb, b->s2);
-    ss_run run = {b->north ? o : o + 4, b->j, q1 < q2 ? q1 : q2, r1 > r2 ? r1 : r2,
-                  90.0 * o + 90.0 * xa - 1e-10, 90.0 * o + 90.0 * xb + 1e-10, ia, ib, 1, 0};
+    ss_run run = {b->north ? o : o + 4, b->j, q1 < q2 ? q1 : q2, r1 > r2 ? r1 : r2, 1, 0};
     if (ia <= ib) {
         /* the cells meeting the vertical line at either end of the inner window, from the band's
          * bottom to its top (monotone in s); the cells between lie wholly inside it */

@@ -361,32 +361,28 @@ static void set_rect32(query_ctx *q)
     f->my = (float)(SS_F32_EDGE * (1.0 + 2.0 * r->tan_y));
 }
 
-/* 1 surely inside the field, 0 surely outside, 2 for the double test. */
-static inline int rect_f32_verdict(const rect32 *f, const float c[3], float x0, float x1, float x2)
+/* The single-precision verdict on star (x0, x1, x2): *yes if surely inside the field, *no if surely
+ * outside (neither: the double test decides); no branch. */
+static inline void rect_f32_verdict(const rect32 *f, const float c[3], float x0, float x1, float x2, int *yes,
+                                    int *no)
 {
     float w = x0 * c[0] + x1 * c[1] + x2 * c[2];
     float xu = fabsf(x0 * f->u[0] + x1 * f->u[1] + x2 * f->u[2]);
     float yv = fabsf(x0 * f->v[0] + x1 * f->v[1] + x2 * f->v[2]);
     int sides_in = (xu <= f->tx * w - f->mx) & (yv <= f->ty * w - f->my);
     int sides_out = (xu >= f->tx * w + f->mx) | (yv >= f->ty * w + f->my);
-    int in = (w >= f->out_hi) & ((w >= f->in_hi) | sides_in);
-    int out = (w <= f->out_lo) | ((w <= f->in_lo) & sides_out);
-    return in ? 1 : (out ? 0 : 2);
+    *yes = (w >= f->out_hi) & ((w >= f->in_hi) | sides_in);
+    *no = (w <= f->out_lo) | ((w <= f->in_lo) & sides_out);
 }
 
-/* inside, settled: the stars p in [a, b) surely inside and those surely outside; no branch. */
+/* inside, settled: the stars p in [a, b) surely inside and those surely inside or outside. */
 static inline void rect_f32_loop(const float *x, const float *y, const float *z, int64_t a, int64_t b,
                                  const rect32 *f, const float c[3], int32_t *inside, int32_t *settled)
 {
     int32_t in = 0, known = 0;
     for (int64_t p = a; p < b; p++) {
-        float w = x[p] * c[0] + y[p] * c[1] + z[p] * c[2];
-        float xu = fabsf(x[p] * f->u[0] + y[p] * f->u[1] + z[p] * f->u[2]);
-        float yv = fabsf(x[p] * f->v[0] + y[p] * f->v[1] + z[p] * f->v[2]);
-        int sides_in = (xu <= f->tx * w - f->mx) & (yv <= f->ty * w - f->my);
-        int sides_out = (xu >= f->tx * w + f->mx) | (yv >= f->ty * w + f->my);
-        int yes = (w >= f->out_hi) & ((w >= f->in_hi) | sides_in);
-        int no = (w <= f->out_lo) | ((w <= f->in_lo) & sides_out);
+        int yes, no;
+        rect_f32_verdict(f, c, x[p], y[p], z[p], &yes, &no);
         in += yes;
         known += yes | no;
     }
@@ -421,8 +417,9 @@ static int64_t rect_f32(const query_ctx *q, int64_t a, int64_t b)
     if (settled == b - a) return inside;
     int64_t n = 0; /* as count_f32: the span again, star by star */
     for (int64_t p = a; p < b; p++) {
-        int k = rect_f32_verdict(&q->r32, q->c32, x[p], y[p], z[p]);
-        n += k == 2 ? ss_rect_inside(&q->rect, ix->xyz + 3 * p, q->c, q->u, q->v) : k;
+        int yes, no;
+        rect_f32_verdict(&q->r32, q->c32, x[p], y[p], z[p], &yes, &no);
+        n += (yes | no) ? yes : ss_rect_inside(&q->rect, ix->xyz + 3 * p, q->c, q->u, q->v);
     }
     return n;
 }
@@ -588,8 +585,11 @@ static int run_query_at(query_ctx *q, double ra_deg, double dec_deg, double sin_
     l.n = 0;
     q->spans = &l;
     q->count = 0;
-    if (q->ix->xyz32) set_centre32(q);
-    if (q->ix->xyz32 && q->mode == MODE_RECT) set_rect32(q);
+    if (q->ix->xyz32 && q->mode == MODE_COUNT) set_centre32(q); /* the modes that read the copies */
+    if (q->ix->xyz32 && q->mode == MODE_RECT) {
+        set_centre32(q);
+        set_rect32(q);
+    }
     int st = ss_cap_runs(&q->cb, ra_deg, dec_deg, sin_dec, cos_dec, visit_run, q);
     if (!st) play_spans(q);
     q->spans = NULL;

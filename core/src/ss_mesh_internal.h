@@ -20,14 +20,12 @@ void ss_cell_shape(int level, int64_t band, int64_t pos, ss_shape *s);
 int ss_split_cell(int level, int64_t cell, int *octant, int64_t *band, int64_t *pos);
 
 /* A run of cells a cap may touch: cells p1..p2 of one band of one octant
- * (contiguous ids). Stars of the band outside RA [ra_lo, ra_hi] are outside
- * the cap; stars inside [in_lo, in_hi] (empty if in_lo > in_hi) are inside
- * it, with no distance test needed; so is every star of cells f1..f2, which lie
- * wholly inside that window. RA in degrees within the octant's quadrant. */
+ * (contiguous ids). Every star of cells f1..f2 lies inside the cap, with no
+ * distance test needed: those cells lie wholly inside the band's inner RA
+ * window (the cap shrunk by a margin). */
 typedef struct {
     int octant;
     int64_t band, p1, p2;
-    double ra_lo, ra_hi, in_lo, in_hi;
     int64_t f1, f2; /* cells f1..f2 lie wholly inside the inner window (none if f1 > f2) */
 } ss_run;
 
