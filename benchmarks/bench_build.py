@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -21,16 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import starsieve  # noqa: E402
 from kdtree_baseline import screen_kdtree  # noqa: E402
+from timing import best_of  # noqa: E402
 from starsieve.screening.pipeline import screen  # noqa: E402
-
-
-def best_of(fn, repeat):
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
 
 
 def main(argv=None):

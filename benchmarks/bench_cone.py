@@ -26,7 +26,7 @@ from scipy.spatial import cKDTree
 
 from starsieve.sky.geometry import chord_for_angle, radec_to_unit
 from starsieve.sky import mesh
-from starsieve.sky.mesh import MeshIndex
+from starsieve.sky.mesh import MAX_LEVEL, MeshIndex
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import zone_rival  # noqa: E402  (the compiled Dec-zone index, beside this script)
@@ -89,6 +89,8 @@ def main(argv=None):
     ap.add_argument("--double", action="store_true",
                     help="the mesh index without its single-precision copies (mesh.F32_FROM), to compare counts")
     args = ap.parse_args(argv)
+    if args.level is not None and not 1 <= args.level <= MAX_LEVEL:
+        ap.error(f"--level {args.level}: not a mesh level (1 to {MAX_LEVEL})")
     if args.double:
         mesh.F32_FROM = 1 << 62
     global MIN_TIME

@@ -13,20 +13,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 import numpy as np
 
 from starsieve.sky.mesh import Mesh
-
-
-def best(fn, repeat=5):
-    t_best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        t_best = min(t_best, time.perf_counter() - t)
-    return t_best
+from timing import best_of
 
 
 def main(argv=None):
@@ -49,12 +40,12 @@ def main(argv=None):
           f"{'cdshealpix':>11}{'ratio':>7}")
     for level, nside in ((4, 4), (6, 16), (8, 64), (12, 1024)):
         m = Mesh(level)
-        t_m = best(lambda: m.locate(ra, dec))
-        t_h = best(lambda: hp.ang2pix(nside, ra, dec, lonlat=True, nest=True))
+        t_m = best_of(lambda: m.locate(ra, dec), 5)[0]
+        t_h = best_of(lambda: hp.ang2pix(nside, ra, dec, lonlat=True, nest=True), 5)[0]
         cds = ""
         if cdshealpix is not None:
             depth = int(np.log2(nside))
-            t_c = best(lambda: cdshealpix.lonlat_to_healpix(lon, lat, depth, num_threads=1))
+            t_c = best_of(lambda: cdshealpix.lonlat_to_healpix(lon, lat, depth, num_threads=1), 5)[0]
             cds = f"{args.n / t_c / 1e6:>11.1f}{t_c / t_m:>6.1f}x"
         print(f"{level:>5}{m.n_cells:>10}{args.n / t_m / 1e6:>9.1f}{nside:>7}{12 * nside**2:>10}"
               f"{args.n / t_h / 1e6:>8.1f}{t_h / t_m:>6.1f}x{cds}")

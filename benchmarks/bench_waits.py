@@ -24,6 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from timing import best_of
+
 HIP = Path(__file__).resolve().parents[2] / "shared" / "data" / "hip_main.dat.gz"
 BIGSKY = HIP.parent / "bigsky.0.4.0.stars.mag11.parquet"
 
@@ -63,27 +65,17 @@ def exact_engines():
     return len(base), int(out["c"][0].sum()), out["c"][1], out["python"][1], same
 
 
-def best_of(fn, repeat):
-    """Best seconds of ``repeat`` calls of ``fn``."""
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
 def readers(repeat):
     """Rows (what, best seconds) of reading the catalogs a build starts from."""
     import gzip
 
     from starsieve import load_catalog, read_hipparcos
 
-    rows = [("read embedded", best_of(lambda: load_catalog("embedded"), repeat))]
+    rows = [("read embedded", best_of(lambda: load_catalog("embedded"), repeat)[0])]
     if HIP.is_file():
         raw = HIP.read_bytes()
-        rows += [("read hip_main.dat.gz", best_of(lambda: read_hipparcos(HIP), repeat)),
-                 ("  of which gunzip", best_of(lambda: gzip.decompress(raw), repeat))]
+        rows += [("read hip_main.dat.gz", best_of(lambda: read_hipparcos(HIP), repeat)[0]),
+                 ("  of which gunzip", best_of(lambda: gzip.decompress(raw), repeat)[0])]
     return rows
 
 
@@ -120,6 +112,8 @@ def main(argv=None):
             ap.error(f"--only: {', '.join(sorted(unknown))} not among {', '.join(ROWS)}")
         if "report" in only:
             only.add("build")  # the report draws a build
+        for name in sorted(only & {"build-exact-hip", "stats-bigsky"} - {r[0] for r in rows}):
+            print(f"{name}: its catalog is not in {HIP.parent}; left out")
         print(f"{'command':<18}{'best s':>8}{'median s':>10}{'target s':>10}  ")
         for name, cmd, target in rows:
             if (only and name not in only) or (not only and name in NAMED_ONLY):

@@ -13,12 +13,12 @@ from __future__ import annotations
 import ctypes
 import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 from starsieve.sky.geometry import radec_to_unit
+from timing import best_of
 
 SOURCE = r"""
 #include <math.h>
@@ -187,7 +187,7 @@ class ZoneIndex:
         for h in heights or [r * f for f in (1 / 16, 1 / 8, 1 / 4, 1 / 2, 1.0, 2.0)]:
             z = cls(ra_deg, dec_deg, h)
             counts = np.empty(qra.size, np.int64)
-            t = min(_time(lambda: z.count_batch(qra, qdec, r, counts)) for _ in range(3))
+            t, _ = best_of(lambda: z.count_batch(qra, qdec, r, counts), 3)
             if best is None or t < best[0]:
                 best = (t, z)
         return best[1]
@@ -197,8 +197,3 @@ def write_floor(counts, out):
     """Write counts[k] ids for each cone k into ``out``, as a list must, with nothing else to do."""
     library().write_floor(counts.size, _ptr(np.ascontiguousarray(counts, np.int64)), _ptr(out))
 
-
-def _time(fn):
-    t = time.perf_counter()
-    fn()
-    return time.perf_counter() - t

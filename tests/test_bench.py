@@ -58,6 +58,11 @@ def test_bench_waits_smoke():
     assert "build-exact" in out and "target" in out
 
 
+def test_bench_cone_refuses_a_level_outside_the_mesh():
+    p = subprocess.run([sys.executable, str(BENCH / "bench_cone.py"), "--level", "17"], capture_output=True, text=True)
+    assert p.returncode == 2 and "--level 17: not a mesh level (1 to 16)" in p.stderr and "Traceback" not in p.stderr
+
+
 def test_bench_waits_refuses_an_unknown_row():
     p = subprocess.run([sys.executable, str(BENCH / "bench_waits.py"), "--only", "nope"], capture_output=True, text=True)
     assert p.returncode == 2 and "--only: nope not among" in p.stderr and "Traceback" not in p.stderr
