@@ -410,6 +410,41 @@ int ss_exact_union(const ss_index *index, const double *xyz, const int64_t *rank
                    const unsigned char *only, int64_t first, int64_t count, int64_t *work, int64_t work_size,
                    unsigned char *chosen);
 
+/* ---- the certificate's minimum over roll (ground) --------------------------- */
+
+/* One end of a star's roll interval, for ss_fewest_over_roll's work buffer. */
+typedef struct {
+    double pos;    /* roll, radians */
+    int64_t order; /* sort key after pos: ends before starts, then the order made */
+    int64_t delta; /* +1 a start, -1 an end, 0 the probe at roll 0 */
+} ss_roll_event;
+
+/*
+ * ss_fewest_over_roll: at each of m boresights, the fewest stars of the true
+ *   field shrunk by a margin over every roll, and a roll reaching it (the
+ *   certificate's step 3, docs/certificate.md). A star counts when it lies
+ *   at least margin (a chord) inside each of the field's four edge planes.
+ *   Given:    m boresights g[3 m] (unit vectors), margin[m] in [0, 2)
+ *             offsets[m + 1], stars[]: boresight q's candidate stars are
+ *             stars[offsets[q] .. offsets[q + 1] - 1], indices into
+ *             xyz[3 n] (unit vectors); they must include every star of the
+ *             field (e.g. the circumscribed cone's)
+ *             half_x_rad, half_y_rad in (0, pi/2): the field's half-angles
+ *             (equal: a square field, whose count repeats every pi/2)
+ *             work[work_size]: work_size >= 8 k + 1 for the largest k
+ *   Returned: fewest[m]; roll_rad[m] in [0, pi) ([0, pi/2) when square);
+ *             *done = boresights finished
+ *   Status:   SS_OK, SS_EDOMAIN (a half-angle, margin, offset or star index
+ *             out of range, a non-finite boresight), SS_ETRUNC (work too
+ *             small), SS_ENULL
+ *   Notes:    Roll intervals are taken open (an end is passed before a start
+ *             at the same roll), so fewest never exceeds the count at the
+ *             roll returned. No allocation.
+ */
+int ss_fewest_over_roll(int64_t m, const double *g, const double *margin, const int64_t *offsets,
+                        const int64_t *stars, int64_t n, const double *xyz, double half_x_rad, double half_y_rad,
+                        ss_roll_event *work, int64_t work_size, int64_t *fewest, double *roll_rad, int64_t *done);
+
 /* ---- on-board catalog image (docs/image_format.md) ------------------------ */
 
 #define SS_IMAGE_MAGIC "SSNAVIMG"

@@ -1088,6 +1088,142 @@ static void t_ss_exact_union(void)
     viv(ss_exact_union(&ix, NULL, rank, 10.0, 3, NULL, 0, BN, work, 3 * BN, chosen), SS_ENULL, "NULL xyz");
 }
 
+/* Stars of the field at boresight g and roll psi (camera x = cos psi east + sin psi north), shrunk by the
+ * chord c: the half-space definition, star by star. */
+static int64_t shrunk_count(const double *xyz, int64_t n, const double g[3], double psi, double hx, double hy, double c)
+{
+    double e[3] = {-g[1], g[0], 0.0}, en = sqrt(e[0] * e[0] + e[1] * e[1]), nn[3];
+    if (en < 1e-12) {
+        e[0] = 0.0;
+        e[1] = 1.0;
+    } else {
+        e[0] /= en;
+        e[1] /= en;
+    }
+    nn[0] = g[1] * e[2] - g[2] * e[1];
+    nn[1] = g[2] * e[0] - g[0] * e[2];
+    nn[2] = g[0] * e[1] - g[1] * e[0];
+    int64_t k = 0;
+    for (int64_t i = 0; i < n; i++) {
+        const double *p = xyz + 3 * i;
+        double w = p[0] * g[0] + p[1] * g[1] + p[2] * g[2];
+        double pe = p[0] * e[0] + p[1] * e[1] + p[2] * e[2], pn = p[0] * nn[0] + p[1] * nn[1] + p[2] * nn[2];
+        double x = cos(psi) * pe + sin(psi) * pn, y = -sin(psi) * pe + cos(psi) * pn;
+        k += fabs(x) * cos(hx) - w * sin(hx) <= -c && fabs(y) * cos(hy) - w * sin(hy) <= -c;
+    }
+    return k;
+}
+
+static void t_ss_fewest_over_roll(void)
+{
+    /* a hand-computed sky about the pole, 10 x 10 deg: a star on the axis and one 4 deg off it are in at
+     * every roll, one 6 deg off only near the diagonals, one 8 deg off (past the corner) never */
+    static ss_roll_event work[8 * 4000 + 1];
+    const double pi = 3.14159265358979323846;
+    double sky[12], g[3] = {0.0, 0.0, 1.0}, zero = 0.0, roll;
+    const double off[4] = {0.0, 4.0, 6.0, 8.0};
+    for (int i = 0; i < 4; i++) {
+        double t = off[i] * SS_DEG2RAD, a = (30.0 + 50.0 * i) * SS_DEG2RAD;
+        sky[3 * i] = sin(t) * cos(a);
+        sky[3 * i + 1] = sin(t) * sin(a);
+        sky[3 * i + 2] = cos(t);
+    }
+    int64_t offsets[2] = {0, 4}, stars[4] = {0, 1, 2, 3}, fewest = -1, done = -1;
+    double h = 5.0 * SS_DEG2RAD;
+    viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_OK,
+        "pole sky");
+    viv(fewest, 2, "pole sky: two stars at every roll");
+    viv(done, 1, "pole sky: done");
+    viv(shrunk_count(sky, 4, g, roll, h, h, 0.0), 2, "pole sky: two at the roll returned");
+    viv(roll >= 0.0 && roll < pi / 2.0, 1, "pole sky: a square field's roll in [0, pi/2)");
+    double wide = 7.0 * SS_DEG2RAD; /* 14 x 14: the 6 deg star is in at every roll, the 8 deg one not */
+    viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, wide, wide, work, 33, &fewest, &roll, &done), SS_OK,
+        "pole sky, 14 deg");
+    viv(fewest, 3, "pole sky, 14 deg: three");
+    /* shrunk by 1.5 deg: the axis star stays in at every roll, the 4 deg one only away from the axes */
+    double shrink = 2.0 * sin(1.5 * SS_DEG2RAD / 2.0);
+    viv(ss_fewest_over_roll(1, g, &shrink, offsets, stars, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_OK,
+        "pole sky, margin");
+    viv(fewest, 1, "pole sky, margin 1.5 deg: the axis star alone at the worst roll");
+
+    /* random skies: the minimum over a dense roll sweep is never below it and almost always equal,
+     * and the roll returned holds exactly that many */
+    enum { NS = 4000, NQ = 40, NR = 3600 };
+    static double xyz[3 * NS];
+    static int64_t cand[NQ * NS], offs[NQ + 1];
+    double gq[3 * NQ], margin[NQ], rolls[NQ];
+    int64_t few[NQ];
+    for (int i = 0; i < NS; i++) {
+        double ra, dec;
+        random_dir(&ra, &dec);
+        double sd, cd;
+        ss_radec_unit(ra, dec, xyz + 3 * i, &sd, &cd);
+    }
+    const double fovs[2][2] = {{7.5, 7.5}, {10.0, 6.0}};
+    for (int f = 0; f < 2; f++) {
+        double hx = fovs[f][0] * SS_DEG2RAD, hy = fovs[f][1] * SS_DEG2RAD, period = f == 0 ? pi / 2.0 : pi;
+        int64_t used = 0;
+        offs[0] = 0;
+        for (int q = 0; q < NQ; q++) {
+            double ra, dec, sd, cd;
+            random_dir(&ra, &dec);
+            if (q == 0) dec = 90.0; /* the pole's frame */
+            ss_radec_unit(ra, dec, gq + 3 * q, &sd, &cd);
+            margin[q] = q % 3 == 0 ? 0.0 : 0.01 * urand();
+            for (int i = 0; i < NS; i++) /* a cone of 15 deg: more than the field's corners */
+                if (xyz[3 * i] * gq[3 * q] + xyz[3 * i + 1] * gq[3 * q + 1] + xyz[3 * i + 2] * gq[3 * q + 2] >=
+                    cos(15.0 * SS_DEG2RAD))
+                    cand[used++] = i;
+            offs[q + 1] = used;
+        }
+        viv(ss_fewest_over_roll(NQ, gq, margin, offs, cand, NS, xyz, hx, hy, work, 8 * 4000 + 1, few, rolls, &done),
+            SS_OK, "random skies");
+        int below = 0, equal = 0, at_roll = 0, in_period = 1;
+        for (int q = 0; q < NQ; q++) {
+            int64_t lo = INT64_MAX;
+            for (int r = 0; r < NR; r++) {
+                int64_t k = shrunk_count(xyz, NS, gq + 3 * q, period * r / NR, hx, hy, margin[q]);
+                if (k < lo) lo = k;
+            }
+            below += lo < few[q];
+            equal += lo == few[q];
+            at_roll += shrunk_count(xyz, NS, gq + 3 * q, rolls[q], hx, hy, margin[q]) == few[q];
+            in_period &= rolls[q] >= 0.0 && rolls[q] < period;
+        }
+        viv(below, 0, "random skies: no sampled roll below the minimum");
+        viv(equal >= NQ - 2, 1, "random skies: the sweep finds the minimum (all but the narrowest dips)");
+        viv(at_roll, NQ, "random skies: the roll returned holds the minimum");
+        viv(in_period, 1, "random skies: rolls in [0, period)");
+    }
+
+    /* bad input: its status, nothing read past the buffers */
+    int64_t bad[4] = {0, 1, 2, 4};
+    viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, h, h, work, 4, &fewest, &roll, &done), SS_ETRUNC,
+        "work too small");
+    viv(ss_fewest_over_roll(1, g, &zero, offsets, bad, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_EDOMAIN,
+        "star index past the catalog");
+    double neg = -1e-3, nan = NAN;
+    viv(ss_fewest_over_roll(1, g, &neg, offsets, stars, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_EDOMAIN,
+        "negative margin");
+    viv(ss_fewest_over_roll(1, g, &nan, offsets, stars, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_EDOMAIN,
+        "NaN margin");
+    viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, 0.0, h, work, 33, &fewest, &roll, &done), SS_EDOMAIN,
+        "half-angle 0");
+    viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, h, pi / 2.0, work, 33, &fewest, &roll, &done),
+        SS_EDOMAIN, "half-angle 90 deg");
+    int64_t back[2] = {0, -1};
+    viv(ss_fewest_over_roll(1, g, &zero, back, stars, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_EDOMAIN,
+        "offsets going back");
+    double gnan[3] = {NAN, 0.0, 1.0};
+    viv(ss_fewest_over_roll(1, gnan, &zero, offsets, stars, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_EDOMAIN,
+        "NaN boresight");
+    viv(done, 0, "NaN boresight: none done");
+    viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, h, h, NULL, 33, &fewest, &roll, &done), SS_ENULL,
+        "NULL work");
+    viv(ss_fewest_over_roll(0, NULL, NULL, NULL, NULL, 0, NULL, h, h, NULL, 0, NULL, NULL, &done), SS_OK,
+        "no boresights");
+}
+
 /* A corpus file (run from core/) into buf: its length; 0, and a failed check, if it cannot be read. */
 static size_t read_corpus(const char *path, unsigned char *buf, size_t cap)
 {
@@ -1377,6 +1513,7 @@ int main(void)
     t_ss_cellcap();
     t_ss_cellcap_brightest();
     t_ss_exact_union();
+    t_ss_fewest_over_roll();
     t_image();
     t_image_pairs();
     t_image_caps();

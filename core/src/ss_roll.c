@@ -1,0 +1,211 @@
+/*
+ * The fewest stars of a shrunk field over every roll at a fixed boresight
+ * (the certificate's step 3, docs/certificate.md).
+ *
+ * In the tangent frame of the boresight g a star has w = p . g, its distance
+ * rho from the axis and its position angle phi. At roll psi, with
+ * theta = phi - psi, it lies in the field shrunk by the margin c iff
+ * |cos theta| <= C_a = (w sin a - c) / (rho cos a) and
+ * |sin theta| <= C_b = (w sin b - c) / (rho cos b). So each star is inside at
+ * every roll, at none, or on one or two intervals of roll (mod pi; mod pi/2
+ * for a square field, whose second interval is its first turned by 90 deg).
+ * The count as a function of roll is a sum of those intervals' indicators:
+ * a sweep of their ends, sorted, finds its minimum. Intervals are taken as
+ * open (an end is passed before a start at the same roll), so the minimum
+ * is never above the true count at the roll returned.
+ */
+#include <math.h>
+
+#include "ss_mesh_internal.h"
+#include "starsieve.h"
+
+#define SS_PI (3.14159265358979323846)
+
+/* Whether event a sorts before b: by roll, then ends (and the probe) before starts, then the order made. */
+static int event_less(const ss_roll_event *a, const ss_roll_event *b)
+{
+    return a->pos < b->pos || (a->pos == b->pos && a->order < b->order);
+}
+
+static void sift_events(ss_roll_event *e, int64_t start, int64_t end)
+{
+    int64_t root = start;
+    while (2 * root + 1 < end) {
+        int64_t child = 2 * root + 1;
+        if (child + 1 < end && event_less(e + child, e + child + 1)) child++;
+        if (!event_less(e + root, e + child)) return;
+        ss_roll_event t = e[root];
+        e[root] = e[child];
+        e[child] = t;
+        root = child;
+    }
+}
+
+/* Heapsort: in place, no allocation; every key is distinct (order), so the result is unique. */
+static void sort_events(ss_roll_event *e, int64_t n)
+{
+    for (int64_t s = n / 2 - 1; s >= 0; s--) sift_events(e, s, n);
+    for (int64_t end = n - 1; end > 0; end--) {
+        ss_roll_event t = e[0];
+        e[0] = e[end];
+        e[end] = t;
+        sift_events(e, 0, end);
+    }
+}
+
+/* x mod period in [0, period), as numpy's remainder (the sign of the divisor). */
+static double mod_period(double x, double period)
+{
+    double m = fmod(x, period);
+    if (m != 0.0) {
+        if ((m < 0.0) != (period < 0.0)) m += period;
+    } else {
+        m = copysign(0.0, period);
+    }
+    return m;
+}
+
+typedef struct {
+    double sa, ca, sb, cb, period;
+    int square;
+} field_t;
+
+/* A star's theta ranges inside the shrunk field, [lo[j], hi[j]]: returns -1 when it is inside at
+ * every roll, else how many (0, 1 or 2). */
+static int star_pieces(const field_t *f, double w, double radial, double margin, double lo[2], double hi[2])
+{
+    if (!(w * f->sa > margin && w * f->sb > margin)) return 0;
+    double c_a = radial > 0.0 ? (w * f->sa - margin) / (radial * f->ca) : INFINITY;
+    double c_b = radial > 0.0 ? (w * f->sb - margin) / (radial * f->cb) : INFINITY;
+    int ok_a = c_a >= 1.0, ok_b = c_b >= 1.0;
+    if (ok_a && ok_b) return -1;
+    if (!(c_a >= 0.0 && c_b >= 0.0)) return 0;
+    double t1 = ok_a ? 0.0 : acos(c_a > 1.0 ? 1.0 : c_a);
+    double t2 = ok_b ? SS_PI / 2.0 : asin(c_b > 1.0 ? 1.0 : c_b);
+    if (!(t1 < t2)) return 0;
+    if (ok_b) { /* |sin theta| always within: theta in [t1, pi - t1] */
+        lo[0] = t1;
+        hi[0] = SS_PI - t1;
+        return 1;
+    }
+    if (ok_a) { /* |cos theta| always within: theta in [pi - t2, pi + t2] */
+        lo[0] = SS_PI - t2;
+        hi[0] = SS_PI + t2;
+        return 1;
+    }
+    lo[0] = t1;
+    hi[0] = t2;
+    lo[1] = SS_PI - t2;
+    hi[1] = SS_PI - t1;
+    return f->square ? 1 : 2;
+}
+
+/* The boresight's east and north (the tangent frame of g; east (0, 1, 0) at a pole). */
+static void tangent_frame(const double g[3], double east[3], double north[3])
+{
+    east[0] = -g[1];
+    east[1] = g[0];
+    east[2] = 0.0;
+    double norm = sqrt(east[0] * east[0] + east[1] * east[1]);
+    if (norm < 1e-12) {
+        east[0] = 0.0;
+        east[1] = 1.0;
+    } else {
+        east[0] /= norm;
+        east[1] /= norm;
+    }
+    north[0] = g[1] * east[2] - g[2] * east[1];
+    north[1] = g[2] * east[0] - g[0] * east[2];
+    north[2] = g[0] * east[1] - g[1] * east[0];
+}
+
+/* Event n: roll pos, the count's step, and its place in the sort (ends and the probe, kind 0, before
+ * starts at the same roll; then the order made, so that every key is distinct). */
+static void add_event(ss_roll_event *e, int64_t *n, double pos, int delta, int kind)
+{
+    e[*n].pos = pos;
+    e[*n].order = (int64_t)kind << 40 | *n;
+    e[*n].delta = delta;
+    (*n)++;
+}
+
+/* One boresight: each interval of each star gives a start and an end, and both again turned back by
+ * one period when it runs past the period (so that every roll in [0, period) is covered once; the
+ * pieces overhang both ends, so the cut makes no false dip); a probe at roll 0; then the sweep. */
+static int one_boresight(const field_t *f, const double g[3], double margin, const int64_t *stars, int64_t k,
+                         const double *xyz, ss_roll_event *e, int64_t cap, int64_t *fewest, double *roll)
+{
+    double east[3], north[3];
+    tangent_frame(g, east, north);
+    int64_t always = 0, n = 0;
+    for (int64_t i = 0; i < k; i++) {
+        const double *p = xyz + 3 * stars[i];
+        double w = p[0] * g[0] + p[1] * g[1] + p[2] * g[2];
+        double x = p[0] * east[0] + p[1] * east[1] + p[2] * east[2];
+        double y = p[0] * north[0] + p[1] * north[1] + p[2] * north[2];
+        double lo[2], hi[2];
+        int pieces = star_pieces(f, w, hypot(x, y), margin, lo, hi);
+        if (pieces < 0) {
+            always++;
+            continue;
+        }
+        double phi = atan2(y, x);
+        for (int j = 0; j < pieces; j++) {
+            if (n + 4 > cap - 1) return SS_ETRUNC; /* the probe's place kept */
+            /* psi = phi - theta: theta in [lo, hi] is psi in [phi - hi, phi - lo] */
+            double s = mod_period(phi - hi[j], f->period), len = ss_fmin(hi[j] - lo[j], f->period);
+            double end = s + len;
+            add_event(e, &n, s, 1, 1);
+            add_event(e, &n, end, -1, 0);
+            if (end > f->period) {
+                add_event(e, &n, s - f->period, 1, 1);
+                add_event(e, &n, end - f->period, -1, 0);
+            }
+        }
+    }
+    if (n + 1 > cap) return SS_ETRUNC;
+    add_event(e, &n, 0.0, 0, 0);
+    sort_events(e, n);
+    /* the count after each event; its minimum over the ends and the probe inside [0, period) */
+    int64_t run = 0, best = INT64_MAX, at = 0;
+    for (int64_t i = 0; i < n; i++) {
+        run += e[i].delta;
+        if ((e[i].order >> 40) == 0 && e[i].pos >= 0.0 && e[i].pos < f->period && run < best) {
+            best = run;
+            at = i;
+        }
+    }
+    /* the roll: midway from the first event holding the minimum to the next */
+    double next = at + 1 < n ? ss_fmin(e[at + 1].pos, f->period) : f->period;
+    *fewest = always + best;
+    *roll = 0.5 * (e[at].pos + next);
+    return SS_OK;
+}
+
+int ss_fewest_over_roll(int64_t m, const double *g, const double *margin, const int64_t *offsets,
+                        const int64_t *stars, int64_t n, const double *xyz, double half_x_rad, double half_y_rad,
+                        ss_roll_event *work, int64_t work_size, int64_t *fewest, double *roll_rad, int64_t *done)
+{
+    if (!done || (m > 0 && (!g || !margin || !offsets || !fewest || !roll_rad)) || (n > 0 && !xyz)) return SS_ENULL;
+    *done = 0;
+    if (m < 0 || n < 0 || !(half_x_rad > 0.0 && half_x_rad < SS_PI / 2.0) ||
+        !(half_y_rad > 0.0 && half_y_rad < SS_PI / 2.0))
+        return SS_EDOMAIN;
+    if (m == 0) return SS_OK;
+    if (!work || offsets[0] != 0) return !work ? SS_ENULL : SS_EDOMAIN;
+    if (offsets[m] > 0 && !stars) return SS_ENULL;
+    field_t f = {sin(half_x_rad), cos(half_x_rad), sin(half_y_rad), cos(half_y_rad), 0.0, half_x_rad == half_y_rad};
+    f.period = f.square ? SS_PI / 2.0 : SS_PI;
+    for (int64_t q = 0; q < m; q++) {
+        int64_t a = offsets[q], b = offsets[q + 1];
+        if (b < a || !(margin[q] >= 0.0 && margin[q] < 2.0)) return SS_EDOMAIN;
+        for (int64_t i = a; i < b; i++)
+            if (stars[i] < 0 || stars[i] >= n) return SS_EDOMAIN;
+        const double *gq = g + 3 * q;
+        if (!(isfinite(gq[0]) && isfinite(gq[1]) && isfinite(gq[2]))) return SS_EDOMAIN;
+        int st = one_boresight(&f, gq, margin[q], stars + a, b - a, xyz, work, work_size, fewest + q, roll_rad + q);
+        if (st) return st;
+        *done = q + 1;
+    }
+    return SS_OK;
+}
