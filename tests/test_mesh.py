@@ -7,7 +7,7 @@ from hypothesis import example, given, settings, strategies as st
 from starsieve import ParameterError
 from starsieve.sky.geometry import angular_separation_deg, in_rectangle, radec_to_unit, sensor_axes
 from starsieve.sky import mesh
-from starsieve.sky.mesh import Mesh, MeshIndex, auto_level
+from starsieve.sky.mesh import CELL_STARS, MAX_LEVEL, Mesh, MeshIndex, auto_level
 
 
 def test_paper_example():
@@ -157,14 +157,18 @@ def test_batch_unsorted_is_the_same_set():
         assert sorted(b[b_off[k]:b_off[k + 1]]) == a[a_off[k]:a_off[k + 1]].tolist()
 
 
-def test_candidates_per_hit_at_auto_level():
-    ix = MeshIndex(SRA, SDEC, SMAG, radius_deg=10.5468)
+def test_candidates_per_hit_fall_with_the_cells():
     ra, dec = RNG.random(2000) * 360, np.degrees(np.arcsin(RNG.random(2000) * 2 - 1))
-    ix.count_batch(ra, dec, 10.5468)
-    cells, candidates, hits = ix.last_stats
+    ratio = {}
+    for level in (4, 5, 6):
+        ix = MeshIndex(SRA, SDEC, SMAG, level=level)
+        ix.count_batch(ra, dec, 10.5468)
+        cells, candidates, hits = ix.last_stats
+        ratio[level] = candidates / hits
     # every star of the cells on the cap's edge is tested (whole cells read in one stream beat a
-    # search of each for the part in the cap's RA window): 1.9 here, 2.9 one level coarser
-    assert hits > 0 and candidates / hits <= 2.0
+    # search of each for the part in the cap's RA window), the cells wholly inside it are not:
+    # smaller cells prune closer to the cap
+    assert ratio[4] > ratio[5] > ratio[6] and ratio[6] <= 2.0 and ratio[4] <= 5.0
 
 
 def test_bad_arguments():
@@ -182,9 +186,16 @@ def test_bad_arguments():
         Mesh(3).from_code(0, 5, 1)
 
 
-def test_auto_level_follows_radius_and_density():
-    assert auto_level(10**6, 10.5) > auto_level(10**6, 40)
-    assert auto_level(100, 1.0) <= auto_level(10**6, 1.0)
+def test_auto_level_is_the_coarsest_with_at_most_cell_stars_a_cell():
+    for n in (0, 100, 5_000, 20_000, 50_000, 10**5, 3 * 10**5, 10**6, 10**8):
+        level = auto_level(n, 10.0)
+        cells = Mesh(level).n_cells
+        assert n <= CELL_STARS * cells or level == MAX_LEVEL
+        assert level == 3 or n > CELL_STARS * cells // 4  # one level coarser would hold more
+        assert all(auto_level(n, r) == level for r in (1.0, 5.66, 21.0, 90.0))
+    assert [auto_level(n, 5.66) for n in (5_000, 20_000, 10**5, 3 * 10**5, 10**6)] == [3, 4, 5, 6, 7]
+    with pytest.raises(ParameterError, match="radius_deg = 0"):
+        auto_level(1000, 0.0)
 
 
 @pytest.mark.parametrize("m", [1, 50, 3000, 20000])

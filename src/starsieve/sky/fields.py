@@ -33,7 +33,7 @@ class FieldIndex:
 
     Indices returned refer to the arrays passed in. ``vmag`` orders
     :meth:`brightest_batch`; ties go to the lower input index.
-    ``radius_deg`` is the radius most queries will use (it picks the mesh level).
+    ``radius_deg`` is the radius most queries will use (checked; the mesh level follows the number of stars).
     """
 
     def __init__(self, ra_deg, dec_deg, vmag=None, radius_deg=10.5468):

@@ -154,24 +154,29 @@ def _groups(ra, dec, per_group=64):
     return order, np.concatenate(([0], starts, [m])).astype(np.int64)
 
 
-def auto_level(n_stars, radius_deg):
-    """Mesh level for an index of ``n_stars`` queried at ``radius_deg``.
+# The most stars a cell of an automatic index holds on average (auto_level).
+CELL_STARS = 64
 
-    Bands about half the radius high, one level finer when cells would hold
-    over 100 stars, two when they would still hold over 200: a query tests
-    every star of the cells on the cap's edge (about 1.9 candidates per
-    hit), so crowded cells cost tests, small ones visits (at 1e6 stars and
-    5.66 deg, 354k counts a second at level 7 against 314k at 6 and 266k at
-    8: benchmarks/bench_cone.py --level). At least one star per two cells
-    keeps the visits of empty cells from dominating.
+
+def auto_level(n_stars, radius_deg):
+    """Mesh level for an index of ``n_stars`` queried at ``radius_deg``: the coarsest whose cells hold
+    at most CELL_STARS stars on average, and at least level 3.
+
+    A query pays for each band it crosses (the cap's RA windows, the run of cells) and for each
+    star of the cells on the cap's edge (tested). Taller bands mean fewer of the first and more of
+    the second, and both grow with the radius alike, so the best band height is set by the
+    density, not the radius. Measured on uniform skies of 5e3 to 1e6 stars at radii 2.5 to 21 deg
+    (every level, counts and lists): the fastest lists are at 25-50 stars a cell (5e3: level 3
+    or 4, 2e4: 4, 5e4 to 1e5: 5, 3e5: 6, 1e6: 7), counts at the same level or one coarser, within
+    10% of their best at 3e5 and 1e6 stars and 35% at 5e4. ``radius_deg`` is checked; over 2.5
+    to 21 deg it does not move the best level.
     """
-    by_radius = 1 + round(math.log2(180.0 / radius_deg))
-    if n_stars > 100 * 8 * 4 ** (by_radius - 1):  # crowded cells: smaller ones prune better
-        by_radius += 1
-    if n_stars > 200 * 8 * 4 ** (by_radius - 1):  # still: 1e6 stars at 21 deg, 11.4 us a count at 6, 16.5 at 5
-        by_radius += 1
-    by_density = 1 + math.floor(math.log(max(n_stars, 8) / 4.0, 4))  # 8 * 4**(L-1) <= 2 n
-    return int(min(max(1, min(by_radius, max(by_density, 3))), MAX_LEVEL))
+    _radius(radius_deg)
+    n = max(int(n_stars), 0)
+    level = 1
+    while level < MAX_LEVEL and n > CELL_STARS * 8 * 4 ** (level - 1):
+        level += 1
+    return max(level, 3)
 
 
 # From this many stars an index keeps single-precision copies of its unit vectors (12 bytes a star)
@@ -212,7 +217,8 @@ class MeshIndex:
 
     Indices returned refer to the input arrays. ``vmag`` orders
     :meth:`brightest` (ties by input index). ``level='auto'`` picks the level
-    from the number of stars and ``radius_deg``, the radius queries will use.
+    from the number of stars (:func:`auto_level`); ``radius_deg``, the radius
+    queries will use, is checked.
     """
 
     def __init__(self, ra_deg, dec_deg, vmag=None, level="auto", radius_deg=10.5468):
