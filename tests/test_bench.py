@@ -54,8 +54,9 @@ def test_bench_track_smoke():
 
 
 def test_bench_waits_smoke():
-    out = run("bench_waits.py", "--only", "build-exact", "--repeat", "1")
-    assert "build-exact" in out and "target" in out
+    out = run("bench_waits.py", "--only", "build-exact,certify,roll-sweeps", "--repeat", "1")
+    assert "build-exact" in out and "target" in out and "certify" in out
+    assert "identical answers" in out  # the C sweep over roll and its numpy form agree
 
 
 def test_bench_cone_refuses_a_level_outside_the_mesh():
@@ -66,3 +67,14 @@ def test_bench_cone_refuses_a_level_outside_the_mesh():
 def test_bench_waits_refuses_an_unknown_row():
     p = subprocess.run([sys.executable, str(BENCH / "bench_waits.py"), "--only", "nope"], capture_output=True, text=True)
     assert p.returncode == 2 and "--only: nope not among" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_bench_levels_smoke():
+    out = run("bench_levels.py", "--sizes", "3000", "--radii", "5.66")
+    row = next(line for line in out.splitlines() if line.strip().startswith("3000 stars"))
+    assert "auto L3" in row and row.count("/") >= 3  # a count / list pair at each level around it
+
+
+def test_bench_levels_refuses_bad_sizes():
+    p = subprocess.run([sys.executable, str(BENCH / "bench_levels.py"), "--radii", "0"], capture_output=True, text=True)
+    assert p.returncode == 2 and "--radii in (0, 45]" in p.stderr and "Traceback" not in p.stderr

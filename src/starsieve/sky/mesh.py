@@ -165,11 +165,11 @@ def auto_level(n_stars, radius_deg):
     A query pays for each band it crosses (the cap's RA windows, the run of cells) and for each
     star of the cells on the cap's edge (tested). Taller bands mean fewer of the first and more of
     the second, and both grow with the radius alike, so the best band height is set by the
-    density, not the radius. Measured on uniform skies of 5e3 to 1e6 stars at radii 2.5 to 21 deg
-    (every level, counts and lists): the fastest lists are at 25-50 stars a cell (5e3: level 3
-    or 4, 2e4: 4, 5e4 to 1e5: 5, 3e5: 6, 1e6: 7), counts at the same level or one coarser, within
-    10% of their best at 3e5 and 1e6 stars and 35% at 5e4. ``radius_deg`` is checked; over 2.5
-    to 21 deg it does not move the best level.
+    density, not the radius. Measured on uniform skies of 5e3 to 1e6 stars at radii 2.5 to 21 deg,
+    every level, counts and lists (benchmarks/bench_levels.py): the fastest lists are at 25-50
+    stars a cell (5e3: level 3 or 4, 2e4: 4, 5e4 to 1e5: 5, 3e5: 6, 1e6: 7), counts at the same
+    level or one coarser, within 10% of their best at 3e5 and 1e6 stars and 35% at 5e4.
+    ``radius_deg`` is checked; over 2.5 to 21 deg it does not move the best level.
     """
     _radius(radius_deg)
     n = max(int(n_stars), 0)
