@@ -53,16 +53,12 @@ static void sort_events(ss_roll_event *e, int64_t n)
     }
 }
 
-/* x mod period in [0, period), as numpy's remainder (the sign of the divisor). */
+/* x mod period (> 0), in [0, period] (period itself only when x lies a rounding below a multiple of
+ * it; such a start is entered turned back to 0 as well, as any start past the period is). */
 static double mod_period(double x, double period)
 {
     double m = fmod(x, period);
-    if (m != 0.0) {
-        if ((m < 0.0) != (period < 0.0)) m += period;
-    } else {
-        m = copysign(0.0, period);
-    }
-    return m;
+    return m < 0.0 ? m + period : m;
 }
 
 typedef struct {
