@@ -1089,8 +1089,9 @@ static void t_ss_exact_union(void)
 }
 
 /* Stars of the field at boresight g and roll psi (camera x = cos psi east + sin psi north), shrunk by the
- * chord c: the half-space definition, star by star. */
-static int64_t shrunk_count(const double *xyz, int64_t n, const double g[3], double psi, double hx, double hy, double c)
+ * chord c, among stars[0 .. n-1] (all of xyz when NULL): the half-space definition, star by star. */
+static int64_t shrunk_count(const double *xyz, const int64_t *stars, int64_t n, const double g[3], double psi,
+                            double hx, double hy, double c)
 {
     double e[3] = {-g[1], g[0], 0.0}, en = sqrt(e[0] * e[0] + e[1] * e[1]), nn[3];
     if (en < 1e-12) {
@@ -1103,13 +1104,14 @@ static int64_t shrunk_count(const double *xyz, int64_t n, const double g[3], dou
     nn[0] = g[1] * e[2] - g[2] * e[1];
     nn[1] = g[2] * e[0] - g[0] * e[2];
     nn[2] = g[0] * e[1] - g[1] * e[0];
+    double cp = cos(psi), sp = sin(psi), cx = cos(hx), sx = sin(hx), cy = cos(hy), sy = sin(hy);
     int64_t k = 0;
     for (int64_t i = 0; i < n; i++) {
-        const double *p = xyz + 3 * i;
+        const double *p = xyz + 3 * (stars ? stars[i] : i);
         double w = p[0] * g[0] + p[1] * g[1] + p[2] * g[2];
         double pe = p[0] * e[0] + p[1] * e[1] + p[2] * e[2], pn = p[0] * nn[0] + p[1] * nn[1] + p[2] * nn[2];
-        double x = cos(psi) * pe + sin(psi) * pn, y = -sin(psi) * pe + cos(psi) * pn;
-        k += fabs(x) * cos(hx) - w * sin(hx) <= -c && fabs(y) * cos(hy) - w * sin(hy) <= -c;
+        double x = cp * pe + sp * pn, y = -sp * pe + cp * pn;
+        k += fabs(x) * cx - w * sx <= -c && fabs(y) * cy - w * sy <= -c;
     }
     return k;
 }
@@ -1134,7 +1136,7 @@ static void t_ss_fewest_over_roll(void)
         "pole sky");
     viv(fewest, 2, "pole sky: two stars at every roll");
     viv(done, 1, "pole sky: done");
-    viv(shrunk_count(sky, 4, g, roll, h, h, 0.0), 2, "pole sky: two at the roll returned");
+    viv(shrunk_count(sky, NULL, 4, g, roll, h, h, 0.0), 2, "pole sky: two at the roll returned");
     viv(roll >= 0.0 && roll < pi / 2.0, 1, "pole sky: a square field's roll in [0, pi/2)");
     double wide = 7.0 * SS_DEG2RAD; /* 14 x 14: the 6 deg star is in at every roll, the 8 deg one not */
     viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, wide, wide, work, 33, &fewest, &roll, &done), SS_OK,
@@ -1181,13 +1183,16 @@ static void t_ss_fewest_over_roll(void)
         int below = 0, equal = 0, at_roll = 0, in_period = 1;
         for (int q = 0; q < NQ; q++) {
             int64_t lo = INT64_MAX;
+            /* the cone of 15 deg holds every star of these fields (their corners are within 12 deg) */
+            const int64_t *in = cand + offs[q];
+            int64_t nin = offs[q + 1] - offs[q];
             for (int r = 0; r < NR; r++) {
-                int64_t k = shrunk_count(xyz, NS, gq + 3 * q, period * r / NR, hx, hy, margin[q]);
+                int64_t k = shrunk_count(xyz, in, nin, gq + 3 * q, period * r / NR, hx, hy, margin[q]);
                 if (k < lo) lo = k;
             }
             below += lo < few[q];
             equal += lo == few[q];
-            at_roll += shrunk_count(xyz, NS, gq + 3 * q, rolls[q], hx, hy, margin[q]) == few[q];
+            at_roll += shrunk_count(xyz, NULL, NS, gq + 3 * q, rolls[q], hx, hy, margin[q]) == few[q];
             in_period &= rolls[q] >= 0.0 && rolls[q] < period;
         }
         viv(below, 0, "random skies: no sampled roll below the minimum");
