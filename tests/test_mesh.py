@@ -372,9 +372,9 @@ def _toward(ra0, dec0, rho, pa):
 
 
 def test_single_precision_counts_are_the_double_tests(monkeypatch):
-    """count_batch on an index's single-precision copies (F32_FROM stars and up) gives the double
-    test's counts, with stars 1e-9 to 1e-6 deg either side of the rim, where single precision alone
-    decides wrongly."""
+    """count_batch and cone_batch on an index's single-precision copies (F32_FROM stars and up; lists
+    on AVX-512 hosts) give the double test's counts and lists, with stars 1e-9 to 1e-6 deg either side
+    of the rim, where single precision alone decides wrongly."""
     rng = np.random.default_rng(7)
     r = 5.66
     ra, dec = rng.random(30000) * 360, np.degrees(np.arcsin(rng.random(30000) * 2 - 1))
@@ -394,6 +394,9 @@ def test_single_precision_counts_are_the_double_tests(monkeypatch):
     assert np.array_equal(counts, (c @ xyz.T >= np.cos(np.radians(r))).sum(axis=1))
     wrong = (c.astype(np.float32) @ xyz.T.astype(np.float32) >= np.float32(np.cos(np.radians(r)))).sum(axis=1)
     assert (wrong[:6] != counts[:6]).any()  # the rim stars need the double test
+    for sort in (False, True):  # lists, in the index's order too
+        a, b = single.cone_batch(cra, cdec, r, sort=sort), double.cone_batch(cra, cdec, r, sort=sort)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and np.array_equal(np.diff(a[0]), counts)
     roll = rng.random(60) * 360  # true fields too (their sides' rim stars: core/tests, t_index_f32_rect)
     fields = single.rect_count_batch(cra, cdec, roll, 7.5, 5.0)
     assert np.array_equal(fields, double.rect_count_batch(cra, cdec, roll, 7.5, 5.0)) and fields.min() > 0

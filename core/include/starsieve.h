@@ -178,11 +178,13 @@ int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec
  *   Returned: buf (all x, then all y, then all z); index->xyz32 = buf
  *   Status:   SS_OK, SS_ENULL
  *   Notes:    ss_index_count_batch and ss_index_rect_count_batch then test
- *             stars on these (half the bytes, eight at a time on AVX2 hosts)
- *             and settle in double precision the few within 5e-7 of an edge
- *             (scaled by the field's tangents for its sides), where single
- *             precision cannot decide: the counts are the double test's,
- *             star for star.
+ *             stars on these (half the bytes, eight at a time on AVX2 hosts),
+ *             and so do ss_index_cone and ss_index_cone_batch on AVX-512
+ *             hosts (sixteen at a time, the ids packed by compress stores);
+ *             each settles in double precision the few stars within 5e-7 of
+ *             an edge (scaled by the field's tangents for its sides), where
+ *             single precision cannot decide: the counts and lists are the
+ *             double test's, star for star and in the same order.
  */
 int ss_index_attach_f32(ss_index *index, float *buf);
 

@@ -4,13 +4,17 @@
  * the cap (ss_cap_runs): the stars of the cells wholly inside it are
  * accepted as one range, those of the cells on its edge are tested, read as
  * one stream each (a search of each edge cell's RA costs more in waits on
- * memory than the tests it saves). Counts on large catalogs test on
- * single-precision copies of the unit vectors (ss_index_attach_f32).
+ * memory than the tests it saves). Counts on large catalogs, and lists on
+ * AVX-512 hosts, test on single-precision copies of the unit vectors
+ * (ss_index_attach_f32).
  */
 #include <math.h>
 #include <string.h>
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#include <immintrin.h> /* AVX-512 intrinsics, used only in functions compiled for it (target attribute) */
 #endif
 
 #include "ss_mesh_internal.h"
@@ -215,6 +219,7 @@ typedef struct {
     int entries; /* MODE_LIST writes entry positions instead of the caller's indices */
     struct span_list *spans; /* the query's spans waiting to be played */
     int avx2;                /* the host runs AVX2 (count_f32_avx2) */
+    int avx512;              /* and AVX-512F (list_f32_avx512) */
     int stream;              /* MODE_LIST into a large buffer: copy_ids streams */
     float c32[3], lo32, hi32; /* with ix->xyz32: the centre; dot products <= lo32 are outside, >= hi32 inside */
     rect32 r32;               /* MODE_RECT with ix->xyz32: the field in single precision */
@@ -310,6 +315,42 @@ static void count_f32_avx2(const float *x, const float *y, const float *z, int64
                            float lo, float hi, int32_t *sure, int32_t *beyond)
 {
     count_f32_loop(x, y, z, a, b, c, lo, hi, sure, beyond);
+}
+#endif
+
+#ifdef SS_F32_LANES
+/* MODE_LIST on the single-precision copies, sixteen stars at a time on AVX-512 hosts: the ids of
+ * the stars surely inside (dot >= hi) packed into out[] in entry order, two compress stores of eight;
+ * masked loads and stores never touch memory past the span or past its b - a places in out.
+ * Returns how many; *near = 1 when some star lay within the margin of the edge (then the caller
+ * redoes the span in double precision). */
+__attribute__((target("avx512f")))
+static int64_t list_f32_avx512(const float *x, const float *y, const float *z, const int64_t *id, int64_t a,
+                               int64_t b, const float c[3], float lo, float hi, int64_t *out, int *near)
+{
+    __m512 c0 = _mm512_set1_ps(c[0]), c1 = _mm512_set1_ps(c[1]), c2 = _mm512_set1_ps(c[2]);
+    __m512 vlo = _mm512_set1_ps(lo), vhi = _mm512_set1_ps(hi);
+    int64_t n = 0;
+    unsigned edge = 0;
+    for (int64_t p = a; p < b; p += 16) {
+        int64_t left = b - p;
+        __mmask16 m = left >= 16 ? (__mmask16)0xFFFF : (__mmask16)((1u << left) - 1u);
+        /* the products and sums of count_f32_loop, in the same order */
+        __m512 d = _mm512_mul_ps(_mm512_maskz_loadu_ps(m, x + p), c0);
+        d = _mm512_add_ps(d, _mm512_mul_ps(_mm512_maskz_loadu_ps(m, y + p), c1));
+        d = _mm512_add_ps(d, _mm512_mul_ps(_mm512_maskz_loadu_ps(m, z + p), c2));
+        __mmask16 sure = _mm512_mask_cmp_ps_mask(m, d, vhi, _CMP_GE_OQ);
+        edge |= (unsigned)(_mm512_mask_cmp_ps_mask(m, d, vlo, _CMP_GT_OQ) ^ sure);
+        for (int half = 0; half < 2 && half * 8 < left; half++) {
+            __mmask8 s = (__mmask8)(sure >> (8 * half)), in = (__mmask8)(m >> (8 * half));
+            __m512i ids = _mm512_maskz_compress_epi64(s, _mm512_maskz_loadu_epi64(in, id + p + 8 * half));
+            int k = __builtin_popcount(s);
+            _mm512_mask_storeu_epi64(out + n, (__mmask8)((1u << k) - 1u), ids);
+            n += k;
+        }
+    }
+    *near = edge != 0;
+    return n;
 }
 #endif
 
@@ -449,6 +490,18 @@ static void test_range(query_ctx *q, int64_t a, int64_t b)
         q->count += n;
         return;
     }
+#ifdef SS_F32_LANES
+    if (q->mode == MODE_LIST && q->avx512 && ix->xyz32 && !q->entries && q->count + (b - a) <= q->capacity) {
+        const float *x = ix->xyz32, *y = x + ix->n_stars, *z = y + ix->n_stars;
+        int near;
+        int64_t n = list_f32_avx512(x, y, z, ix->star_id, a, b, q->c32, q->lo32, q->hi32, q->out + q->count, &near);
+        if (!near) {
+            q->st.hits += n;
+            q->count += n;
+            return;
+        } /* a star near the edge: the span again below, in double precision, over what was written */
+    }
+#endif
     if (q->mode == MODE_LIST && q->count + (b - a) <= q->capacity) { /* room for all: write, keep if inside */
         int64_t n = q->count;
         for (int64_t p = a; p < b; p++) {
@@ -585,7 +638,7 @@ static int run_query_at(query_ctx *q, double ra_deg, double dec_deg, double sin_
     l.n = 0;
     q->spans = &l;
     q->count = 0;
-    if (q->ix->xyz32 && q->mode == MODE_COUNT) set_centre32(q); /* the modes that read the copies */
+    if (q->ix->xyz32 && (q->mode == MODE_COUNT || q->mode == MODE_LIST)) set_centre32(q); /* modes reading the copies */
     if (q->ix->xyz32 && q->mode == MODE_RECT) {
         set_centre32(q);
         set_rect32(q);
@@ -638,6 +691,7 @@ static query_ctx new_query(const ss_index *ix, int mode)
     q.mode = mode;
 #ifdef SS_F32_LANES
     q.avx2 = __builtin_cpu_supports("avx2") != 0;
+    q.avx512 = q.avx2 && __builtin_cpu_supports("avx512f") != 0;
 #endif
     return q;
 }
