@@ -427,10 +427,11 @@ typedef struct {
  *   certificate's step 3, docs/certificate.md). A star counts when it lies
  *   at least margin (a chord) inside each of the field's four edge planes.
  *   Given:    m boresights g[3 m] (unit vectors), margin[m] in [0, 2)
- *             offsets[m + 1], stars[]: boresight q's candidate stars are
- *             stars[offsets[q] .. offsets[q + 1] - 1], indices into
- *             xyz[3 n] (unit vectors); they must include every star of the
- *             field (e.g. the circumscribed cone's)
+ *             offsets[m + 1] (0 first, non-decreasing), stars[offsets[m]]:
+ *             boresight q's candidate stars are stars[offsets[q] ..
+ *             offsets[q + 1] - 1], indices into xyz[3 n] (unit vectors);
+ *             they must include every star of the field (e.g. the
+ *             circumscribed cone's)
  *             half_x_rad, half_y_rad in (0, pi/2): the field's half-angles
  *             (equal: a square field, whose count repeats every pi/2)
  *             work[work_size]: work_size >= 8 k + 1 for the largest k

@@ -188,13 +188,13 @@ int ss_fewest_over_roll(int64_t m, const double *g, const double *margin, const 
         !(half_y_rad > 0.0 && half_y_rad < SS_PI / 2.0))
         return SS_EDOMAIN;
     if (m == 0) return SS_OK;
-    if (!work || offsets[0] != 0) return !work ? SS_ENULL : SS_EDOMAIN;
-    if (offsets[m] > 0 && !stars) return SS_ENULL;
+    if (!work || (offsets[m] > 0 && !stars)) return SS_ENULL;
+    if (offsets[0] != 0) return SS_EDOMAIN;
     field_t f = {sin(half_x_rad), cos(half_x_rad), sin(half_y_rad), cos(half_y_rad), 0.0, half_x_rad == half_y_rad};
     f.period = f.square ? SS_PI / 2.0 : SS_PI;
     for (int64_t q = 0; q < m; q++) {
         int64_t a = offsets[q], b = offsets[q + 1];
-        if (b < a || !(margin[q] >= 0.0 && margin[q] < 2.0)) return SS_EDOMAIN;
+        if (b < a || b > offsets[m] || !(margin[q] >= 0.0 && margin[q] < 2.0)) return SS_EDOMAIN; /* stars[] ends at offsets[m] */
         for (int64_t i = a; i < b; i++)
             if (stars[i] < 0 || stars[i] >= n) return SS_EDOMAIN;
         const double *gq = g + 3 * q;

@@ -1216,6 +1216,11 @@ static void t_ss_fewest_over_roll(void)
         "half-angle 0");
     viv(ss_fewest_over_roll(1, g, &zero, offsets, stars, 4, sky, h, pi / 2.0, work, 33, &fewest, &roll, &done),
         SS_EDOMAIN, "half-angle 90 deg");
+    int64_t past[3] = {0, 5, 4}; /* a cone running past the stars the last offset counts */
+    double g2[6] = {0.0, 0.0, 1.0, 0.0, 0.0, 1.0}, zeros[2] = {0.0, 0.0}, rolls2[2];
+    int64_t few2[2];
+    viv(ss_fewest_over_roll(2, g2, zeros, past, stars, 4, sky, h, h, work, 33, few2, rolls2, &done), SS_EDOMAIN,
+        "an offset past the last");
     int64_t back[2] = {0, -1};
     viv(ss_fewest_over_roll(1, g, &zero, back, stars, 4, sky, h, h, work, 33, &fewest, &roll, &done), SS_EDOMAIN,
         "offsets going back");
