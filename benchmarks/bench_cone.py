@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ from starsieve.sky.mesh import MAX_LEVEL, MeshIndex
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import zone_rival  # noqa: E402  (the compiled Dec-zone index, beside this script)
+from timing import best_over  # noqa: E402
 
 
 def uniform(n, rng):
@@ -40,17 +40,8 @@ MIN_TIME = 0.5
 
 
 def timed(fn, min_time=None):
-    """Best time of repeated calls (at least three: the first touches fresh pages) over at least
-    ``min_time`` s (the machine is shared and noisy)."""
-    best, total, out, runs = float("inf"), 0.0, None, 0
-    min_time = MIN_TIME if min_time is None else min(min_time, MIN_TIME)
-    while total < min_time or runs < 3:
-        runs += 1
-        t = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t
-        best, total = min(best, dt), total + dt
-    return best, out
+    """(best seconds, last result) of repeated calls over ``min_time`` s, at most --min-time."""
+    return best_over(fn, MIN_TIME if min_time is None else min(min_time, MIN_TIME))
 
 
 class HealpyBuckets:

@@ -18,19 +18,7 @@ import sys
 import numpy as np
 
 from starsieve.sky.mesh import MAX_LEVEL, MeshIndex, auto_level
-
-
-def timed(fn, min_time=0.4):
-    """Best seconds of repeated calls of ``fn`` (at least three, over at least ``min_time`` s)."""
-    import time
-
-    best, total, runs = float("inf"), 0.0, 0
-    while total < min_time or runs < 3:
-        t = time.perf_counter()
-        fn()
-        dt = time.perf_counter() - t
-        best, total, runs = min(best, dt), total + dt, runs + 1
-    return best
+from timing import best_over
 
 
 def main(argv=None):
@@ -57,8 +45,8 @@ def main(argv=None):
             for level in range(max(2, auto - 3), min(MAX_LEVEL, auto + 2) + 1):
                 ix = MeshIndex(ra, dec, level=level)
                 buf = np.empty(1024 + nq * ix._expected_hits(r) * 3 // 2, np.int64)
-                t_count = timed(lambda: ix.count_batch(qra, qdec, r)) / nq * 1e6
-                t_list = timed(lambda: ix.cone_batch(qra, qdec, r, sort=False, out=buf)) / nq * 1e6
+                t_count = best_over(lambda: ix.count_batch(qra, qdec, r), 0.4)[0] / nq * 1e6
+                t_list = best_over(lambda: ix.cone_batch(qra, qdec, r, sort=False, out=buf), 0.4)[0] / nq * 1e6
                 rows.append((level, t_count, t_list))
             fast_count = min(rows, key=lambda x: x[1])[0]
             fast_list = min(rows, key=lambda x: x[2])[0]

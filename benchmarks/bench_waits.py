@@ -9,8 +9,8 @@ reference on the same stars, in the same run.
 Commands: ``build --method exact`` and ``build`` on the embedded catalog, the same exact build
 from ``hip_main.dat.gz`` when ../shared/data holds it, ``stats embedded`` and ``report DIR``
 at the default mesh level, ``certify DIR``; ``stats`` of the Big Sky file (1e6 stars) and
-``compare`` only when named in --only (about 20 s a run each). A fresh Python's own start (``python -c pass``) and the CLI's imports
-are printed too: every command pays them. Then, in this process, the readers (the embedded
+``compare`` only when named in --only (about 20 s a run each). A fresh Python's own start
+(``python -c pass``) and the CLI's imports are printed too: every command pays them. Then, in this process, the readers (the embedded
 catalog; ``hip_main.dat.gz`` and its gunzip alone), the exact selection's two engines, and the
 certificate's minimum over roll in C against the same sweep in numpy (benchmarks/roll_numpy.py)
 on the boresights of a certificate's first level.
@@ -106,6 +106,7 @@ def readers(repeat):
 ROWS = ("python", "imports", "build-exact", "build-exact-hip", "build", "stats", "report", "certify", "compare",
         "stats-bigsky", "readers", "exact-engines", "roll-sweeps")
 NAMED_ONLY = {"stats-bigsky", "compare"}  # rows run only when --only names them
+EXIT_OK = {"certify": (0, 1)}  # exit codes of a finished run: certify exits 1 when the proof falls short
 
 
 def main(argv=None):
@@ -123,7 +124,7 @@ def main(argv=None):
             ("build", cli + ["build", "--out", build_dir], None),
             ("stats", cli + ["stats", "embedded"], 3.0),
             ("report", cli + ["report", build_dir], 5.0),
-            ("certify", cli + ["certify", build_dir], None),  # exit 1: the paper's catalog proves 1 star, not 4
+            ("certify", cli + ["certify", build_dir], None),  # the paper's catalog proves 1 star, not 4
             ("compare", cli + ["compare", "--out", str(Path(tmp) / "compare")], None),
         ]
         if HIP.is_file():
@@ -144,7 +145,7 @@ def main(argv=None):
         for name, cmd, target in rows:
             if (only and name not in only) or (not only and name in NAMED_ONLY):
                 continue
-            best, med = wall(cmd, args.repeat, (0, 1) if name == "certify" else (0,))
+            best, med = wall(cmd, args.repeat, EXIT_OK.get(name, (0,)))
             verdict = "" if target is None else ("met" if med < target else "NOT met")
             print(f"{name:<18}{best:>8.2f}{med:>10.2f}{'' if target is None else f'{target:.1f}':>10}  {verdict}")
     if not only or "readers" in only:

@@ -75,14 +75,7 @@ def _roll_intervals(w, radial, phi, half_x, half_y, margin, square):
 
 
 def fewest_over_roll(catalog, sensor, ra_deg, dec_deg, margin_rad=0.0, index=None):
-    """(fewest, roll_deg): the fewest stars of the field shrunk by ``margin_rad`` at each boresight over every roll.
-
-    ``margin_rad`` is one number or one per boresight.
-
-    The count is over open roll intervals, so it never exceeds the true count
-    at the roll returned. ``margin_rad`` is the chord 2 sin(rho / 2) of step 3
-    of the module doc; 0 gives the true field's own minimum over roll.
-    """
+    """starsieve.sky.certificate.fewest_over_roll, in numpy: the same arguments and answers."""
     ra_deg, dec_deg = np.asarray(ra_deg, float), np.asarray(dec_deg, float)
     margin_rad = np.broadcast_to(np.asarray(margin_rad, float), ra_deg.shape)
     index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)

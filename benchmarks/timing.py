@@ -1,4 +1,4 @@
-"""The timer the benchmark scripts share: best wall time of repeated calls."""
+"""The timers the benchmark scripts share: best wall time of repeated calls."""
 
 from __future__ import annotations
 
@@ -12,4 +12,17 @@ def best_of(fn, repeat):
         t = time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def best_over(fn, min_time):
+    """(best seconds of repeated calls of ``fn``, what the last returned): at least three calls (the
+    first touches fresh pages), over at least ``min_time`` s (the machine is shared and noisy)."""
+    best, total, out, runs = float("inf"), 0.0, None, 0
+    while total < min_time or runs < 3:
+        runs += 1
+        t = time.perf_counter()
+        out = fn()
+        dt = time.perf_counter() - t
+        best, total = min(best, dt), total + dt
     return best, out

@@ -75,6 +75,7 @@ def test_bench_levels_smoke():
     assert "auto L3" in row and row.count("/") >= 3  # a count / list pair at each level around it
 
 
-def test_bench_levels_refuses_bad_sizes():
-    p = subprocess.run([sys.executable, str(BENCH / "bench_levels.py"), "--radii", "0"], capture_output=True, text=True)
-    assert p.returncode == 2 and "--radii in (0, 45]" in p.stderr and "Traceback" not in p.stderr
+def test_bench_levels_refuses_bad_sizes_and_radii():
+    for args, said in ((["--radii", "0"], "--radii in (0, 45]"), (["--sizes", "5e3,x"], "--sizes/--radii: could not")):
+        p = subprocess.run([sys.executable, str(BENCH / "bench_levels.py"), *args], capture_output=True, text=True)
+        assert p.returncode == 2 and said in p.stderr and "Traceback" not in p.stderr and p.stdout == ""

@@ -282,11 +282,18 @@ static void rect_range(query_ctx *q, int64_t a, int64_t b)
  * whose magnitudes sum to at most 1); stars farther than SS_F32_EDGE from cos r are decided by them. */
 #define SS_F32_EDGE (5e-7)
 
+/* The single-precision bounds about v beyond which a dot product is surely below (<= lo) or above
+ * (>= hi) it, rounded outwards. */
+static void edge_bounds(double v, float *lo, float *hi)
+{
+    *lo = nextafterf((float)(v - SS_F32_EDGE), -2.0f);
+    *hi = nextafterf((float)(v + SS_F32_EDGE), 2.0f);
+}
+
 static void set_centre32(query_ctx *q)
 {
     for (int j = 0; j < 3; j++) q->c32[j] = (float)q->c[j];
-    q->lo32 = nextafterf((float)(q->cos_r - SS_F32_EDGE), -2.0f);
-    q->hi32 = nextafterf((float)(q->cos_r + SS_F32_EDGE), 2.0f);
+    edge_bounds(q->cos_r, &q->lo32, &q->hi32);
 }
 
 /* sure: stars p in [a, b) with dot >= hi, surely inside; beyond: those with dot > lo (the
@@ -392,10 +399,8 @@ static void set_rect32(query_ctx *q)
         f->u[j] = (float)q->u[j];
         f->v[j] = (float)q->v[j];
     }
-    f->out_lo = nextafterf((float)(r->cos_r - SS_F32_EDGE), -2.0f);
-    f->out_hi = nextafterf((float)(r->cos_r + SS_F32_EDGE), 2.0f);
-    f->in_lo = nextafterf((float)(r->cos_in - SS_F32_EDGE), -2.0f);
-    f->in_hi = nextafterf((float)(r->cos_in + SS_F32_EDGE), 2.0f);
+    edge_bounds(r->cos_r, &f->out_lo, &f->out_hi);
+    edge_bounds(r->cos_in, &f->in_lo, &f->in_hi);
     f->tx = (float)r->tan_x;
     f->ty = (float)r->tan_y;
     f->mx = (float)(SS_F32_EDGE * (1.0 + 2.0 * r->tan_x));
@@ -475,17 +480,12 @@ static void test_range(query_ctx *q, int64_t a, int64_t b)
         rect_range(q, a, b);
         return;
     }
-    if (q->mode == MODE_COUNT && ix->xyz32) {
-        int64_t n = count_f32(q, a, b);
-        q->st.candidates += b - a;
-        q->st.hits += n;
-        q->count += n;
-        return;
-    }
     q->st.candidates += b - a;
     if (q->mode == MODE_COUNT) { /* branch-free: stars near the edge make the test unpredictable */
         int64_t n = 0;
-        for (int64_t p = a; p < b; p++) n += v[3 * p] * c0 + v[3 * p + 1] * c1 + v[3 * p + 2] * c2 >= cr;
+        if (ix->xyz32) n = count_f32(q, a, b);
+        else
+            for (int64_t p = a; p < b; p++) n += v[3 * p] * c0 + v[3 * p + 1] * c1 + v[3 * p + 2] * c2 >= cr;
         q->st.hits += n;
         q->count += n;
         return;
@@ -638,11 +638,8 @@ static int run_query_at(query_ctx *q, double ra_deg, double dec_deg, double sin_
     l.n = 0;
     q->spans = &l;
     q->count = 0;
-    if (q->ix->xyz32 && (q->mode == MODE_COUNT || q->mode == MODE_LIST)) set_centre32(q); /* modes reading the copies */
-    if (q->ix->xyz32 && q->mode == MODE_RECT) {
-        set_centre32(q);
-        set_rect32(q);
-    }
+    if (q->ix->xyz32 && q->mode != MODE_BRIGHTEST) set_centre32(q); /* the modes that read the copies */
+    if (q->ix->xyz32 && q->mode == MODE_RECT) set_rect32(q);
     int st = ss_cap_runs(&q->cb, ra_deg, dec_deg, sin_dec, cos_dec, visit_run, q);
     if (!st) play_spans(q);
     q->spans = NULL;

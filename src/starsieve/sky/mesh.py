@@ -182,7 +182,7 @@ def auto_level(n_stars, radius_deg):
 # From this many stars an index keeps single-precision copies of its unit vectors (12 bytes a star)
 # for count_batch and rect_count_batch, and for cone_batch on AVX-512 hosts, whose answers stay the
 # double test's (ss_index_attach_f32): 1.2-1.8x faster counts at 1e5 and 1e6 stars (benchmarks/
-# bench_cone.py against --double); lists 1.2x at 2e4, 1.3x at 1e5, 1.1x at 1e6 stars. One-off
+# bench_cone.py against --double); lists 1.2x at 2e4, 1.2-1.3x at 1e5, 1.0-1.1x at 1e6 stars. One-off
 # runs of 1e5 fields of 10.55 deg: true fields 1.1x at 5e3 and 1e4 stars, 1.5x at 2e4, 2.0x on the
 # embedded catalog, 1.7x and 2.4x at 1e5 and 1e6; circles 1.2x on the embedded catalog, even below.
 F32_FROM = 10_000
@@ -227,7 +227,7 @@ class MeshIndex:
         mag = np.zeros(ra.size) if vmag is None else np.ascontiguousarray(vmag, dtype=np.float64).ravel()
         if mag.shape != ra.shape:
             raise ParameterError(f"vmag has {mag.size} values for {ra.size} stars")
-        self.level = auto_level(ra.size, _radius(radius_deg)) if level == "auto" else _level(level)
+        self.level = auto_level(ra.size, radius_deg) if level == "auto" else _level(level)
         self.mesh = Mesh(self.level)
         self.n_stars = ra.size
         n = ra.size
