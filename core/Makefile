@@ -12,7 +12,7 @@ ifeq ($(SAN),1)
   LDFLAGS += -fsanitize=address,undefined
 endif
 BUILD ?= build
-SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_roll.c src/ss_identify.c src/ss_image.c src/ss_status.c
+SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_roll.c src/ss_identify.c src/ss_image.c src/ss_sort.c src/ss_status.c
 OBJ = $(SRC:src/%.c=$(BUILD)/%.o)
 
 all: test

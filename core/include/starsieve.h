@@ -134,7 +134,8 @@ int ss_mesh_area(int level, int64_t cell, double *area_sr);
  *             SS_EDOMAIN, SS_ENULL
  *   Notes:    Complete: never misses a cell holding a point of the cap
  *             (a margin of 1e-9 deg absorbs rounding). Cells are tested
- *             against the cap band by band in RA/Dec terms.
+ *             against the cap band by band in RA/Dec terms. cells[count ..
+ *             capacity-1] is working space for the sort (left unspecified).
  */
 int ss_mesh_cap_cells(int level, double ra_deg, double dec_deg, double radius_deg, int64_t *cells,
                       int64_t capacity, int64_t *count);
@@ -208,6 +209,9 @@ typedef struct {
  *   Returned: out[] the caller's indices, ascending; *count (full number even
  *             when it exceeds capacity); stats if not NULL (accumulated)
  *   Status:   SS_OK, SS_ETRUNC, SS_EDOMAIN, SS_ENULL
+ *   Notes:    out[*count .. capacity-1] is working space for the sort, left
+ *             unspecified: with room for *count more ids the sort is a radix
+ *             sort, else a heapsort in place (the same result, slower).
  */
 int ss_index_cone(const ss_index *index, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
                   int64_t capacity, int64_t *count, ss_query_stats *stats);
@@ -222,7 +226,9 @@ int ss_index_cone(const ss_index *index, double ra_deg, double dec_deg, double r
  *             from there with a larger buffer. SS_EDOMAIN names no cone:
  *             *done is the first bad centre.
  *   Notes:    Into a buffer of 2^21 ids or more, runs of ids are written
- *             with non-temporal stores (x86-64), past the caches.
+ *             with non-temporal stores (x86-64), past the caches. Sorted, each
+ *             cone's list is sorted with the rest of out[] as working space,
+ *             as in ss_index_cone; out[] past the lists is left unspecified.
  */
 int ss_index_cone_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
                         double radius_deg, int sorted, int64_t *offsets, int64_t *out, int64_t capacity,
@@ -374,7 +380,8 @@ int ss_cellcap_rect_count_batch(const ss_cellcap *table, int64_t m, const double
 /*
  * ss_cellcap_cone_batch: the stars of each of m cones, packed in out[] (cone k
  *   is out[offsets[k] .. offsets[k+1]-1]), ascending when `sorted`, else the
- *   stars near the cell's centre first.
+ *   stars near the cell's centre first. Sorted, the rest of out[] serves as
+ *   working space (left unspecified), as in ss_index_cone.
  *   Status:   SS_OK; SS_ETRUNC when cone *done does not fit (nothing of it is
  *             written; call again from there); SS_EDOMAIN, SS_ENULL
  */
@@ -511,7 +518,7 @@ int ss_image_star(const ss_image *img, int64_t k, uint64_t *id, double xyz[3], d
 
 /*
  * ss_image_cone: records within radius_deg of (ra_deg, dec_deg), ascending.
- *   Status:   as ss_index_cone
+ *   Status:   as ss_index_cone (out[] past the records: working space, as there)
  */
 int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
                   int64_t capacity, int64_t *count);

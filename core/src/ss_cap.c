@@ -319,6 +319,6 @@ int ss_mesh_cap_cells(int level, double ra_deg, double dec_deg, double radius_de
     *count = x.count;
     if (x.count > x.capacity) return SS_ETRUNC;
     /* runs come hemisphere by hemisphere, band by band: put ids in order */
-    ss_sort_i64(cells, x.count);
+    ss_sort_ids(cells, x.count, x.capacity);
     return SS_OK;
 }

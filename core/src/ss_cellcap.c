@@ -137,7 +137,7 @@ int ss_cellcap_build(const ss_index *ix, int level, const double *geometry, doub
         if (st) return st;
         if (rank) { /* the list in order of preference, no inner part */
             for (int64_t j = 0; j < cnt; j++) scratch[j] = rank[scratch[j]];
-            ss_sort_i64(scratch, cnt);
+            ss_sort_ids(scratch, cnt, ix->n_stars);
             for (int64_t j = 0; j < cnt; j++, used++)
                 if (used < capacity) star[used] = (int32_t)order[scratch[j]];
             n_inner[k] = 0;
@@ -302,14 +302,16 @@ int ss_cellcap_cone_batch(const ss_cellcap *t, int64_t m, const double *ra_deg, 
             int64_t *o = out + used, n = 0;
             for (int64_t k = s; k < e; k++)
                 if ((whole && k < mid) || dot3(t->xyz + 3 * (int64_t)t->star[k], c) >= cos_r) o[n++] = t->star[k];
-            if (sorted) ss_sort_i64(o, n);
+            if (sorted) ss_sort_ids(o, n, capacity - used);
             used += n;
         } else {
             int64_t *o = out + used;
             int64_t n_in = take(t, s, mid, c, cos_r, whole, o, 0);
             int64_t n = take(t, mid, e, c, cos_r, 0, o, n_in);
-            /* two ascending runs, the inner stars and the rest: merge them when asked */
-            if (sorted && (t->by_rank || (n_in > 0 && n > n_in && o[n_in - 1] > o[n_in]))) ss_sort_i64(o, n);
+            /* two ascending runs, the inner stars and the rest: merged when asked (rank tables: sorted),
+             * through the unused end of out */
+            if (sorted && t->by_rank) ss_sort_ids(o, n, capacity - used);
+            else if (sorted) ss_merge_ids(o, n_in, n, capacity - used);
             used += n;
         }
         offsets[q + 1] = used;

@@ -404,7 +404,7 @@ int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double rad
     if (st) return st;
     *count = q.count;
     if (q.count > q.capacity) return SS_ETRUNC;
-    ss_sort_i64(out, q.count);
+    ss_sort_ids(out, q.count, q.capacity);
     return SS_OK;
 }
 

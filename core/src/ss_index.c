@@ -56,43 +56,6 @@ static void sort_pairs(double *key, int64_t *id, int64_t n)
     }
 }
 
-static void sift_ids(int64_t *a, int64_t start, int64_t end)
-{
-    int64_t root = start;
-    while (2 * root + 1 <= end) {
-        int64_t child = 2 * root + 1, sw = root;
-        if (a[sw] < a[child]) sw = child;
-        if (child + 1 <= end && a[sw] < a[child + 1]) sw = child + 1;
-        if (sw == root) return;
-        int64_t t = a[root];
-        a[root] = a[sw];
-        a[sw] = t;
-        root = sw;
-    }
-}
-
-void ss_sort_i64(int64_t *a, int64_t n)
-{
-    if (n < 32) { /* short cone results: insertion sort */
-        for (int64_t i = 1; i < n; i++) {
-            int64_t v = a[i], j = i - 1;
-            while (j >= 0 && a[j] > v) {
-                a[j + 1] = a[j];
-                j--;
-            }
-            a[j + 1] = v;
-        }
-        return;
-    }
-    for (int64_t start = (n - 2) / 2; start >= 0; start--) sift_ids(a, start, n - 1);
-    for (int64_t end = n - 1; end > 0; end--) {
-        int64_t t = a[0];
-        a[0] = a[end];
-        a[end] = t;
-        sift_ids(a, 0, end - 1);
-    }
-}
-
 int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec_deg, const double *mag,
                    int64_t *cell_start, int64_t *star_id, double *ra_sorted, double *xyz, double *mag_sorted,
                    ss_index *index)
@@ -672,7 +635,7 @@ static int cone(query_ctx *q, double ra_deg, double dec_deg, int sorted, int64_t
     *count = st ? 0 : q->count;
     if (st) return st;
     if (q->count > q->capacity) return SS_ETRUNC;
-    if (sorted) ss_sort_i64(out, q->count);
+    if (sorted) ss_sort_ids(out, q->count, q->capacity);
     return SS_OK;
 }
 
@@ -715,7 +678,7 @@ int ss_index_cone_batch(const ss_index *ix, int64_t m, const double *ra_deg, con
     query_ctx q = new_query(ix, MODE_LIST);
     int st = start_batch(&q, ix, radius_deg);
     int64_t used = 0;
-    q.stream = capacity >= SS_STREAM_IDS;
+    q.stream = capacity >= SS_STREAM_IDS && !sorted; /* a sort reads the list back */
     for (int64_t k = 0; k < m && !st; k++) {
         int64_t cnt;
         st = cone(&q, ra_deg[k], dec_deg[k], sorted, out ? out + used : NULL, capacity - used, &cnt);

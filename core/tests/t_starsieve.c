@@ -1504,6 +1504,64 @@ static void t_identify_lis(void)
     viv(ss_identify_lis(&v1, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "no pair section");
 }
 
+static int cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* A random id: a few values (many equal), a catalog's range, or any int64 (the extremes included). */
+static int64_t random_id(int kind)
+{
+    if (kind == 0) return (int64_t)(urand() * 7.0);
+    if (kind == 1) return (int64_t)(urand() * 1e6);
+    double u = urand();
+    if (u < 0.05) return INT64_MIN;
+    if (u < 0.1) return INT64_MAX;
+    return (int64_t)(((uint64_t)(urand() * 4294967296.0) << 32) ^ (uint64_t)(urand() * 4294967296.0));
+}
+
+static void t_ss_sort_ids(void)
+{
+    /* the radix sort (room for n more), the sort in place (less) and the merge of two runs each equal
+     * qsort's order, and nothing past room is written */
+    enum { MAXN = 5000, PAD = 8 };
+    static int64_t a[2 * MAXN + PAD], want[MAXN];
+    const int64_t sizes[] = {0, 1, 2, 39, 40, 41, 100, 1000, MAXN};
+    const int64_t sentinel = 0x5a5a5a5a5a5a5a5aLL;
+    for (int kind = 0; kind < 3; kind++)
+        for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++)
+            for (int r = 0; r < 3; r++) {
+                int64_t n = sizes[si], room = r == 0 ? n : r == 1 ? 2 * n - 1 : 2 * n;
+                if (room < n) room = n;
+                for (int64_t i = 0; i < n; i++) want[i] = a[i] = random_id(kind);
+                for (int64_t i = n; i < room + PAD; i++) a[i] = sentinel;
+                for (int64_t i = n; i < room; i++) a[i] = -1; /* the work area: anything */
+                qsort(want, (size_t)n, sizeof want[0], cmp_i64);
+                ss_sort_ids(a, n, room);
+                int same = 1, kept = 1;
+                for (int64_t i = 0; i < n; i++) same &= a[i] == want[i];
+                for (int64_t i = room; i < room + PAD; i++) kept &= a[i] == sentinel;
+                viv(same, 1, "ss_sort_ids: qsort's order");
+                viv(kept, 1, "ss_sort_ids: nothing past room");
+                /* two ascending runs, split at random, merged */
+                int64_t first = n ? (int64_t)(urand() * (double)(n + 1)) : 0;
+                if (first > n) first = n;
+                for (int64_t i = 0; i < n; i++) a[i] = random_id(kind);
+                qsort(a, (size_t)first, sizeof a[0], cmp_i64);
+                qsort(a + first, (size_t)(n - first), sizeof a[0], cmp_i64);
+                memcpy(want, a, (size_t)n * sizeof a[0]);
+                qsort(want, (size_t)n, sizeof want[0], cmp_i64);
+                ss_merge_ids(a, first, n, r == 1 ? n + first - 1 : room);
+                same = 1;
+                kept = 1;
+                for (int64_t i = 0; i < n; i++) same &= a[i] == want[i];
+                for (int64_t i = room; i < room + PAD; i++) kept &= a[i] == sentinel;
+                viv(same, 1, "ss_merge_ids: qsort's order");
+                viv(kept, 1, "ss_merge_ids: nothing past room");
+            }
+}
+
 int main(void)
 {
     t_paper_example();
@@ -1517,6 +1575,7 @@ int main(void)
     t_locate_batch_edges();
     t_brightest_union();
     t_ss_mesh_locate_vec();
+    t_ss_sort_ids();
     t_ss_index_cone_batch();
     t_ss_index_count_batch();
     t_ss_index_rect_count_batch();
