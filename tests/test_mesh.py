@@ -157,6 +157,31 @@ def test_batch_unsorted_is_the_same_set():
         assert sorted(b[b_off[k]:b_off[k + 1]]) == a[a_off[k]:a_off[k + 1]].tolist()
 
 
+def test_sorted_lists_are_the_brute_force_sets_in_order_whatever_room_the_buffer_leaves():
+    # lists of ~40-600 stars, so the core's radix sort (room for the list past it), its heapsort
+    # (no room) and the cell caps' merge of two runs all sort; each must give the exact ascending set
+    n = 30_000
+    ra, dec = RNG.random(n) * 360, np.degrees(np.arcsin(RNG.random(n) * 2 - 1))
+    ix = MeshIndex(ra, dec)
+    xyz = radec_to_unit(ra, dec)
+    qra, qdec = RNG.random(60) * 360, np.degrees(np.arcsin(RNG.random(60) * 2 - 1))
+    r = 8.0
+    want = [np.flatnonzero(xyz @ c >= math.cos(math.radians(r))) for c in radec_to_unit(qra, qdec)]
+    assert min(map(len, want)) >= 40 and max(map(len, want)) <= 1000
+    total = sum(map(len, want))
+    for out in (None, np.empty(total, np.int64), np.empty(total + 1000, np.int64)):
+        off, idx = ix.cone_batch(qra, qdec, r, out=out)
+        assert off[-1] == total
+        for k in range(qra.size):
+            assert np.array_equal(idx[off[k]:off[k + 1]], want[k])
+    for k in range(5):  # a single cone: its own buffer, with room to sort
+        assert np.array_equal(ix.cone(qra[k], qdec[k], r), want[k])
+    caps = MeshIndex(ra, dec)
+    assert caps.prepare_caps(r) is not None
+    off, idx = caps.cone_batch(qra, qdec, r, out=np.empty(total, np.int64))
+    assert all(np.array_equal(idx[off[k]:off[k + 1]], want[k]) for k in range(qra.size))
+
+
 def test_candidates_per_hit_fall_with_the_cells():
     ra, dec = RNG.random(2000) * 360, np.degrees(np.arcsin(RNG.random(2000) * 2 - 1))
     ratio = {}

@@ -317,7 +317,9 @@ class MeshIndex:
         order (cheaper for cones of thousands of stars). ``out``, an int64
         array, is used as the result buffer when it is big enough (callers
         running many batches avoid fresh pages); the indices returned are
-        then a view of it.
+        then a view of it, and the rest of it is overwritten (the sort's
+        working space: room for the last cone's list again makes it a radix
+        sort).
 
         ``last_stats`` then holds (cells visited, candidates examined, hits).
         """
@@ -330,8 +332,11 @@ class MeshIndex:
             or not out.flags.writeable
         if own:
             # a guess a little above the mean; fresh pages cost more than the
-            # queries for big cones, so neither over-allocate nor copy at the end
-            out = np.empty(1024 + m * self._expected_hits(r) * 5 // 4, np.int64)
+            # queries for big cones, so neither over-allocate nor copy at the end.
+            # Sorted, one cone more: the core sorts each list through the buffer's
+            # unused end (a radix sort when it holds the list, else a heapsort)
+            hits = self._expected_hits(r)
+            out = np.empty(1024 + m * hits * 5 // 4 + (hits * 5 // 4 if sort else 0), np.int64)
         done, total = 0, [0, 0, 0]
         while True:
             base = int(offsets[done]) if done else 0
