@@ -10,8 +10,10 @@ caps and the mesh index, the zone index, cKDTree ``query_ball_point(...,
 return_length=True)`` and healpy query_disc + per-pixel buckets + an exact
 filter. Lists: each method's cone lists into a reused buffer (cKDTree its
 Python lists), and the time to write that many ids with no search at all.
-Prints queries per second and ratios, and checks that every method finds
-the same number of stars in every cone.
+Sorted lists: each cone's ids ascending (the mesh index's default; the zone
+index with qsort; cKDTree's lists of a batch are sorted already), checked id
+for id. Prints queries per second and ratios, and checks that every method
+finds the same number of stars in every cone.
 """
 
 from __future__ import annotations
@@ -151,6 +153,21 @@ def main(argv=None):
                 t_w, _ = timed(lambda: zone_rival.write_floor(sizes[0], buf))
                 floor = f"{'':>8}{_rate(nq, t_w):>8}"
             _row(name, r, "list", tl, nq, zone, floor, same)
+            # each cone's ids ascending: cKDTree's lists already are (multi-point queries sort)
+            ts = {"kd": tl["kd"]}
+            ts["mesh"], sorted_ids = timed(lambda: ix.cone_batch(q_ra, q_dec, r, sort=True, out=buf))
+            sorted_ids = (sorted_ids[0].copy(), sorted_ids[1].copy())
+            if has_caps:
+                ts["caps"], got = timed(lambda: caps.cone_batch(q_ra, q_dec, r, sort=True, out=buf))
+                same &= np.array_equal(got[1], sorted_ids[1])
+            if zone:
+                ts["zone"], got = timed(lambda: zone.cone_batch(q_ra, q_dec, r, buf, sort=True))
+                same &= np.array_equal(got[1], sorted_ids[1])
+            k0 = np.array([len(x) for x in kd_lists])
+            same &= np.array_equal(np.diff(sorted_ids[0]), k0) and all(
+                np.array_equal(kd_lists[k], sorted_ids[1][sorted_ids[0][k]:sorted_ids[0][k + 1]]) for k in range(0, nq, 97))
+            ok &= same
+            _row(name, r, "sorted", ts, nq, zone, "", same)
             sys.stdout.flush()
     return 0 if ok else 1
 

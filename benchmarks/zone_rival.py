@@ -23,6 +23,7 @@ from timing import best_of
 SOURCE = r"""
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #define D2R (M_PI / 180.0)
 #define R2D (180.0 / M_PI)
 
@@ -68,6 +69,9 @@ static void scan(const double *xyz, const int64_t *id, int64_t a, int64_t b, con
     *n = k;
 }
 
+static int cmp_id(const void *a, const void *b)
+{ int64_t x = *(const int64_t *)a, y = *(const int64_t *)b; return (x > y) - (x < y); }
+
 /* The floor under every list: counts[k] ids written for each cone k, no search and no test. */
 void write_floor(int64_t m, const int64_t *counts, int64_t *out)
 {
@@ -76,10 +80,11 @@ void write_floor(int64_t m, const int64_t *counts, int64_t *out)
         for (int64_t j = 0; j < counts[q]; j++, used++) out[used] = used;
 }
 
-/* counts[m]; with out, the stars of cone k into out[offsets[k] ..]; returns the stars found */
+/* counts[m]; with out, the stars of cone k into out[offsets[k] ..], ascending when sorted (qsort);
+ * returns the stars found */
 int64_t zone_query(int64_t nz, double h, const int64_t *start, const double *ra, const double *xyz,
                    const int64_t *id, int64_t m, const double *qra, const double *qdec, double r,
-                   int64_t *counts, int64_t *offsets, int64_t *out, int64_t cap)
+                   int64_t *counts, int64_t *offsets, int64_t *out, int64_t cap, int sorted)
 {
     double cr = cos(r * D2R);
     int64_t used = 0;
@@ -110,6 +115,7 @@ int64_t zone_query(int64_t nz, double h, const int64_t *start, const double *ra,
                 scan(xyz, id, lower(ra, s, e, l), upper(ra, s, e, u), c, cr, &n, o, cap - used);
             }
         }
+        if (sorted && o && used + n <= cap) qsort(o, (size_t)n, sizeof *o, cmp_id);
         counts[q] = n;
         used += n;
         if (offsets) offsets[q + 1] = used;
@@ -135,7 +141,7 @@ def library():
         lib = ctypes.CDLL(str(d / "zone.so"))
         p = ctypes.c_void_p
         lib.zone_query.argtypes = [ctypes.c_int64, ctypes.c_double, p, p, p, p, ctypes.c_int64, p, p,
-                                   ctypes.c_double, p, p, p, ctypes.c_int64]
+                                   ctypes.c_double, p, p, p, ctypes.c_int64, ctypes.c_int]
         lib.zone_query.restype = ctypes.c_int64
         lib.write_floor.argtypes = [ctypes.c_int64, p, p]
         lib.write_floor.restype = None
@@ -161,21 +167,22 @@ class ZoneIndex:
         self.id = np.ascontiguousarray(order.astype(np.int64))
         self.start = np.searchsorted(zone[order], np.arange(self.nz + 1)).astype(np.int64)
 
-    def _run(self, ra, dec, r, counts, offsets=None, out=None):
+    def _run(self, ra, dec, r, counts, offsets=None, out=None, sort=False):
         return self.lib.zone_query(self.nz, self.h, _ptr(self.start), _ptr(self.ra), _ptr(self.xyz), _ptr(self.id),
                                    ra.size, _ptr(ra), _ptr(dec), r, _ptr(counts), _ptr(offsets), _ptr(out),
-                                   0 if out is None else out.size)
+                                   0 if out is None else out.size, int(sort))
 
     def count_batch(self, ra, dec, r, counts=None):
         counts = np.empty(ra.size, np.int64) if counts is None else counts
         self._run(ra, dec, r, counts)
         return counts
 
-    def cone_batch(self, ra, dec, r, out, counts=None, offsets=None):
-        """(offsets, out[:total]) into the caller's buffer ``out`` (must be large enough)."""
+    def cone_batch(self, ra, dec, r, out, counts=None, offsets=None, sort=False):
+        """(offsets, out[:total]) into the caller's buffer ``out`` (must be large enough); each cone's
+        ids ascending with ``sort`` (the C library's qsort)."""
         counts = np.empty(ra.size, np.int64) if counts is None else counts
         offsets = np.empty(ra.size + 1, np.int64) if offsets is None else offsets
-        used = self._run(ra, dec, r, counts, offsets, out)
+        used = self._run(ra, dec, r, counts, offsets, out, sort)
         if used > out.size:
             raise ValueError("zone index: output buffer too small")
         return offsets, out[:used]
