@@ -86,8 +86,11 @@ def pair_database(catalog, sensor, bytes_per_angle=4):
     if n >= 2:  # each star's cone at the diagonal through the mesh index: from 5e4 stars 10x scipy's dual
         # tree (0.08 against 0.89 s; 1e6 stars 15-22 s against 288 s), and a cell-cap table never repays
         # its build for one cone a star (3.6 against 7.9 ms at 2.5e3 stars)
+        # its cones taken in the index's order, so that each reads nearly the stars the last one read
+        # (Big Sky: 8.9 s against 15.4 in the catalog's order); the sum does not depend on the order
         index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
-        entries = int((index.count_batch(catalog.ra_deg, catalog.dec_deg, sensor.diagonal_deg).sum() - n) // 2)
+        ra, dec = np.asarray(catalog.ra_deg)[index.order], np.asarray(catalog.dec_deg)[index.order]
+        entries = int((index.count_batch(ra, dec, sensor.diagonal_deg).sum() - n) // 2)
     per = 2 * (2 if n <= 65535 else 4) + bytes_per_angle
     return {"radius_deg": sensor.diagonal_deg, "entries": entries, "bytes_per_entry": per, "bytes": entries * per}
 
