@@ -79,3 +79,14 @@ def test_bench_levels_refuses_bad_sizes_and_radii():
     for args, said in ((["--radii", "0"], "--radii in (0, 45]"), (["--sizes", "5e3,x"], "--sizes/--radii: could not")):
         p = subprocess.run([sys.executable, str(BENCH / "bench_levels.py"), *args], capture_output=True, text=True)
         assert p.returncode == 2 and said in p.stderr and "Traceback" not in p.stderr and p.stdout == ""
+
+
+def test_bench_pairs_smoke():
+    out = run("bench_pairs.py", "--sizes", "3000,12000", "--radii", "5,21.2132", "--no-bigsky")
+    assert "uniform 12000" in out and "DIFFER" not in out
+
+
+def test_bench_pairs_refuses_bad_sizes_and_radii():
+    for args in (["--sizes", "1"], ["--radii", "0"], ["--radii", "95"], ["--sizes", "x"]):
+        p = subprocess.run([sys.executable, str(BENCH / "bench_pairs.py"), *args], capture_output=True, text=True)
+        assert p.returncode == 2 and "Traceback" not in p.stderr and p.stdout == ""

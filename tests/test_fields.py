@@ -38,15 +38,6 @@ def test_batch_equals_single_queries():
         assert idx[off[k]:off[k + 1]].tolist() == INDEX.cone_batch([ra[k]], [dec[k]], 8.0)[1].tolist()
 
 
-def test_order_is_a_permutation_cell_by_cell():
-    from starsieve.sky.mesh import Mesh
-
-    order = INDEX.order
-    assert np.array_equal(np.sort(order), np.arange(N))
-    cells = Mesh(INDEX._index.level).locate(RA[order], DEC[order])
-    assert np.all(np.diff(cells) >= 0) and np.unique(cells).size > 100
-
-
 def test_empty_index():
     idx = FieldIndex(np.zeros(0), np.zeros(0))
     off, ii = idx.cone_batch([1.0, 2.0], [0.0, 0.0], 5)

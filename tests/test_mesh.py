@@ -182,6 +182,26 @@ def test_sorted_lists_are_the_brute_force_sets_in_order_whatever_room_the_buffer
     assert all(np.array_equal(idx[off[k]:off[k + 1]], want[k]) for k in range(qra.size))
 
 
+def test_pair_count_equals_scipys_dual_tree_and_refuses_bad_radii():
+    from scipy.spatial import cKDTree
+
+    from starsieve.sky.geometry import chord_for_angle
+
+    n = 20_000  # the single-precision copies are attached from mesh.F32_FROM stars
+    ra, dec = RNG.random(n) * 360, np.degrees(np.arcsin(RNG.random(n) * 2 - 1))
+    ix = MeshIndex(ra, dec)
+    tree = cKDTree(radec_to_unit(ra, dec))
+    for r in (0.5, 5.0, 21.2132):
+        want = (tree.count_neighbors(tree, chord_for_angle(r)) - n) // 2
+        assert ix.pair_count(r) == want > 0
+    small = MeshIndex(ra[:3], dec[:3])  # three stars: the pairs by hand
+    sep = [angular_separation_deg(ra[i], dec[i], ra[j], dec[j]) for i, j in ((0, 1), (0, 2), (1, 2))]
+    assert small.pair_count(89.5) == sum(s <= 89.5 for s in sep)
+    for bad in (0.0, -1.0, 91.0, float("nan")):
+        with pytest.raises(ParameterError):
+            ix.pair_count(bad)
+
+
 def test_candidates_per_hit_fall_with_the_cells():
     ra, dec = RNG.random(2000) * 360, np.degrees(np.arcsin(RNG.random(2000) * 2 - 1))
     ratio = {}

@@ -242,6 +242,19 @@ int ss_index_count_batch(const ss_index *index, int64_t m, const double *ra_deg,
                          double radius_deg, int64_t *counts, ss_query_stats *stats);
 
 /*
+ * ss_index_pair_count: pairs of the index's stars at most radius_deg apart
+ *   (each pair once; a star is not its own pair), the cone test of
+ *   ss_index_count_batch about each star's unit vector, so the count is the
+ *   same whichever star of a pair is the centre.
+ *   Status:   SS_OK, SS_EDOMAIN (radius not in (0, 90], or an entry's RA not
+ *             finite), SS_ENULL
+ *   Notes:    Each star counts only the entries after its own, in entry
+ *             order: half the stars of its cone, mostly in memory the cone
+ *             before it read.
+ */
+int ss_index_pair_count(const ss_index *index, double radius_deg, int64_t *pairs, ss_query_stats *stats);
+
+/*
  * ss_index_rect_count_batch: stars in each of m true fields: the gnomonic
  *   rectangle of half-sizes half_x_deg x half_y_deg (each in (0, 90)) about the
  *   boresight (ra_deg[k], dec_deg[k]) at roll_deg[k] (axes u, v east and north

@@ -180,6 +180,7 @@ typedef struct {
     ss_query_stats st;
     ss_cap_batch cb;
     int entries; /* MODE_LIST writes entry positions instead of the caller's indices */
+    int64_t from; /* entries before this one are left out (ss_index_pair_count) */
     struct span_list *spans; /* the query's spans waiting to be played */
     int avx2;                /* the host runs AVX2 (count_f32_avx2) */
     int avx512;              /* and AVX-512F (list_f32_avx512) */
@@ -552,6 +553,7 @@ static void play_spans(query_ctx *q)
 static void add_span(query_ctx *q, int64_t a, int64_t b, int accept)
 {
     span_list *l = q->spans;
+    if (a < q->from) a = q->from;
     if (a >= b) return;
     if (l->n > 0 && l->s[l->n - 1].b == a && l->s[l->n - 1].accept == accept) { /* cells run on */
         l->s[l->n - 1].b = b;
@@ -704,6 +706,31 @@ int ss_index_count_batch(const ss_index *ix, int64_t m, const double *ra_deg, co
         st = run_query(&q, ra_deg[k], dec_deg[k]);
         counts[k] = st ? 0 : q.count;
     }
+    add_stats(stats, &q.st);
+    return st;
+}
+
+int ss_index_pair_count(const ss_index *ix, double radius_deg, int64_t *pairs, ss_query_stats *stats)
+{
+    if (!ix || !pairs) return SS_ENULL;
+    *pairs = 0;
+    if (ix->n_stars > 0 && (!ix->cell_start || !ix->ra_deg || !ix->xyz)) return SS_ENULL;
+    query_ctx q = new_query(ix, MODE_COUNT);
+    int st = start_batch(&q, ix, radius_deg);
+    int64_t total = 0;
+    /* entry p's cone about its own unit vector, counting the entries after p: each pair once, and
+     * the cones in entry order read nearly the stars the last one read */
+    for (int64_t p = 0; p < ix->n_stars && !st; p++) {
+        const double *v = ix->xyz + 3 * p;
+        double cos_dec = sqrt(v[0] * v[0] + v[1] * v[1]);
+        q.c[0] = v[0];
+        q.c[1] = v[1];
+        q.c[2] = v[2];
+        q.from = p + 1;
+        st = run_query_at(&q, ix->ra_deg[p], atan2(v[2], cos_dec) * SS_RAD2DEG, v[2], cos_dec);
+        total += q.count;
+    }
+    if (!st) *pairs = total;
     add_stats(stats, &q.st);
     return st;
 }

@@ -1562,6 +1562,60 @@ static void t_ss_sort_ids(void)
             }
 }
 
+static void t_ss_index_pair_count(void)
+{
+    /* pairs at most r apart, against every pair tested by brute force on the same unit vectors, and
+     * against the cones of ss_index_count_batch (sum - n = 2 pairs); with the single-precision
+     * copies attached too, on a sky with repeated positions (pairs at 0 deg) */
+    enum { PN = 1500 };
+    static double ra[PN], dec[PN], ras[PN], xyz[3 * PN], mags[PN];
+    static float x32[3 * PN];
+    static int64_t id[PN], start[8 * 4096 + 1], counts[PN];
+    for (int i = 0; i < PN; i++) {
+        if (i % 10 == 9) {
+            ra[i] = ra[i - 1];
+            dec[i] = dec[i - 1];
+        } else random_dir(&ra[i], &dec[i]);
+    }
+    const double radii[] = {0.3, 5.0, 21.2132, 60.0, 90.0};
+    for (int level = 3; level <= 6; level += 3) {
+        ss_index ix;
+        viv(ss_index_build(level, PN, ra, dec, NULL, start, id, ras, xyz, mags, &ix), SS_OK, "pair index");
+        for (int f32 = 0; f32 < 2; f32++) {
+            if (f32) viv(ss_index_attach_f32(&ix, x32), SS_OK, "pair index f32");
+            for (size_t t = 0; t < sizeof radii / sizeof radii[0]; t++) {
+                double cr = cos(radii[t] * SS_DEG2RAD);
+                int64_t want = 0, got = -1, sum = 0;
+                for (int p = 0; p < PN; p++)
+                    for (int q = p + 1; q < PN; q++) {
+                        const double *a = xyz + 3 * p, *b = xyz + 3 * q;
+                        want += b[0] * a[0] + b[1] * a[1] + b[2] * a[2] >= cr;
+                    }
+                viv(ss_index_pair_count(&ix, radii[t], &got, NULL), SS_OK, "pair count");
+                viv(got, want, "pair count == brute force");
+                viv(ss_index_count_batch(&ix, PN, ra, dec, radii[t], counts, NULL), SS_OK, "pair cones");
+                for (int p = 0; p < PN; p++) sum += counts[p];
+                viv(sum - PN, 2 * got, "pair count == (cones - n) / 2");
+            }
+        }
+    }
+    ss_index ix;
+    int64_t got = 5;
+    viv(ss_index_build(3, PN, ra, dec, NULL, start, id, ras, xyz, mags, &ix), SS_OK, "pair index");
+    viv(ss_index_pair_count(&ix, 0.0, &got, NULL), SS_EDOMAIN, "pair radius 0");
+    viv(got, 0, "pairs zeroed on error");
+    viv(ss_index_pair_count(&ix, 91.0, &got, NULL), SS_EDOMAIN, "pair radius 91");
+    viv(ss_index_pair_count(&ix, NAN, &got, NULL), SS_EDOMAIN, "pair radius NaN");
+    viv(ss_index_pair_count(NULL, 1.0, &got, NULL), SS_ENULL, "pair NULL index");
+    viv(ss_index_pair_count(&ix, 1.0, NULL, NULL), SS_ENULL, "pair NULL result");
+    ras[7] = NAN;
+    viv(ss_index_pair_count(&ix, 1.0, &got, NULL), SS_EDOMAIN, "pair entry RA NaN");
+    ss_index empty;
+    viv(ss_index_build(3, 0, ra, dec, NULL, start, id, ras, xyz, mags, &empty), SS_OK, "empty index");
+    viv(ss_index_pair_count(&empty, 10.0, &got, NULL), SS_OK, "pairs of no stars");
+    viv(got, 0, "no pairs");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -1578,6 +1632,7 @@ int main(void)
     t_ss_sort_ids();
     t_ss_index_cone_batch();
     t_ss_index_count_batch();
+    t_ss_index_pair_count();
     t_ss_index_rect_count_batch();
     t_ss_cellcap();
     t_ss_cellcap_brightest();

@@ -255,6 +255,26 @@ static PyObject *py_count_batch(PyObject *self, PyObject *args)
     return stats_tuple(&s);
 }
 
+static PyObject *py_index_pair_count(PyObject *self, PyObject *args)
+{
+    PyObject *ixargs;
+    double r;
+    index_arrays a;
+    ss_index ix;
+    int level;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!d", &PyTuple_Type, &ixargs, &r)) return NULL;
+    if (parse_index(ixargs, &level, &a, &ix)) return NULL;
+    ss_query_stats s = {0, 0, 0};
+    int64_t pairs = 0;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_index_pair_count(&ix, r, &pairs, &s);
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return Py_BuildValue("LN", (long long)pairs, stats_tuple(&s));
+}
+
 static PyObject *py_rect_count_batch(PyObject *self, PyObject *args)
 {
     PyObject *ixargs;
@@ -920,6 +940,7 @@ static PyMethodDef methods[] = {
      "fewest_over_roll(g, margin, offsets, stars, xyz, half_x_rad, half_y_rad, fewest, roll)"},
     {"cone_batch", py_cone_batch, METH_VARARGS, "cone_batch(index, ra, dec, r, offsets, out) -> (done, stats)"},
     {"count_batch", py_count_batch, METH_VARARGS, "count_batch(index, ra, dec, r, counts) -> stats"},
+    {"index_pair_count", py_index_pair_count, METH_VARARGS, "index_pair_count(index, r) -> (pairs, stats)"},
     {"cellcap_geometry", py_cellcap_geometry, METH_VARARGS, "cellcap_geometry(level, out): cell centres and radii"},
     {"cellcap_rect_count", py_cellcap_rect_count, METH_VARARGS,
      "cellcap_rect_count(table, ra, dec, roll, half_x, half_y, counts): rectangle counts from the cell caps"},

@@ -83,14 +83,12 @@ def pair_database(catalog, sensor, bytes_per_angle=4):
     """
     n = len(catalog)
     entries = 0
-    if n >= 2:  # each star's cone at the diagonal through the mesh index: from 5e4 stars 10x scipy's dual
-        # tree (0.08 against 0.89 s; 1e6 stars 15-22 s against 288 s), and a cell-cap table never repays
-        # its build for one cone a star (3.6 against 7.9 ms at 2.5e3 stars)
-        # its cones taken in the index's order, so that each reads nearly the stars the last one read
-        # (Big Sky: 8.9 s against 15.4 in the catalog's order); the sum does not depend on the order
+    if n >= 2:  # each star's cone at the diagonal through the mesh index, counting the stars after it in
+        # the index's order (MeshIndex.pair_count: Big Sky in 6.3 s, where every star's whole cone in the
+        # catalog's order took 15.4); a cell-cap table never repays its build for one cone a star (3.6
+        # against 7.9 ms at 2.5e3 stars)
         index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
-        ra, dec = np.asarray(catalog.ra_deg)[index.order], np.asarray(catalog.dec_deg)[index.order]
-        entries = int((index.count_batch(ra, dec, sensor.diagonal_deg).sum() - n) // 2)
+        entries = index.pair_count(sensor.diagonal_deg)
     per = 2 * (2 if n <= 65535 else 4) + bytes_per_angle
     return {"radius_deg": sensor.diagonal_deg, "entries": entries, "bytes_per_entry": per, "bytes": entries * per}
 

@@ -43,12 +43,6 @@ class FieldIndex:
         self.n = len(ra_deg)
         self._index = MeshIndex(ra_deg, dec_deg, vmag, level="auto", radius_deg=radius_deg)
 
-    @property
-    def order(self):
-        """The input indices in the index's order, cell by cell: centres taken in this order make
-        each cone read nearly the stars the last one read (1.7x faster counts on 1e6 stars)."""
-        return self._index.star_id
-
     def prepare_brightest(self, radius_deg):
         """Keep, per mesh cell, the stars of the cap around it brightest first, so that
         :meth:`brightest_union` at radii up to ``radius_deg`` scans one list per centre
@@ -70,6 +64,10 @@ class FieldIndex:
         Cone k's stars are ``indices[offsets[k]:offsets[k+1]]``, sorted ascending.
         """
         return self._index.cone_batch(ra_deg, dec_deg, radius_deg)
+
+    def pair_count(self, radius_deg):
+        """Pairs of stars at most ``radius_deg`` apart, each pair once."""
+        return self._index.pair_count(radius_deg)
 
     def rect_count_batch(self, ra_deg, dec_deg, roll_deg, half_x_deg, half_y_deg):
         """Stars in the true rectangle of each attitude (int64 array)."""

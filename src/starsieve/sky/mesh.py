@@ -381,6 +381,13 @@ class MeshIndex:
             self.last_stats = _core.count_batch(self._ix, ra, dec, r, out)
         return out
 
+    def pair_count(self, radius_deg):
+        """Pairs of the index's stars at most ``radius_deg`` apart, each pair once (a star is not its own
+        pair): the cone test of :meth:`count_batch` about each star, counting the stars after it in the
+        index's order (half the cone, mostly in memory the cone before it read)."""
+        pairs, self.last_stats = _core.index_pair_count(self._ix, _radius(radius_deg))
+        return int(pairs)
+
     def rect_count_batch(self, ra_deg, dec_deg, roll_deg, half_x_deg, half_y_deg):
         """Stars in the gnomonic half_x_deg x half_y_deg rectangle about each boresight at its roll (see
         :func:`starsieve.sky.geometry.sensor_axes` for the axes)."""
