@@ -31,11 +31,8 @@ from starsieve.sky.mesh import MAX_LEVEL, MeshIndex
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import zone_rival  # noqa: E402  (the compiled Dec-zone index, beside this script)
+from skies import uniform  # noqa: E402
 from timing import best_over  # noqa: E402
-
-
-def uniform(n, rng):
-    return rng.random(n) * 360.0, np.degrees(np.arcsin(rng.random(n) * 2 - 1))
 
 
 MIN_TIME = 0.5

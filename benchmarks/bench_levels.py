@@ -18,6 +18,7 @@ import sys
 import numpy as np
 
 from starsieve.sky.mesh import MAX_LEVEL, MeshIndex, auto_level
+from skies import sizes_and_radii, uniform
 from timing import best_over
 
 
@@ -26,19 +27,13 @@ def main(argv=None):
     ap.add_argument("--sizes", default="5e3,2e4,5e4,1e5,3e5,1e6")
     ap.add_argument("--radii", default="2.5,5.66,10.55,21")
     args = ap.parse_args(argv)
-    try:
-        sizes = [int(float(s)) for s in args.sizes.split(",")]
-        radii = [float(r) for r in args.radii.split(",")]
-    except ValueError as e:
-        ap.error(f"--sizes/--radii: {e}")
-    if any(n < 1 for n in sizes) or any(not 0.0 < r <= 45.0 for r in radii):
-        ap.error("--sizes must be positive and --radii in (0, 45] deg")
+    sizes, radii = sizes_and_radii(ap, args.sizes, args.radii, 1, 45.0)
     rng = np.random.default_rng(0)
     print("us per count / per list at each level; auto: starsieve's choice")
     for n in sizes:
-        ra, dec = rng.random(n) * 360.0, np.degrees(np.arcsin(rng.random(n) * 2.0 - 1.0))
+        ra, dec = uniform(n, rng)
         nq = 2000 if n >= 300_000 else 20_000
-        qra, qdec = rng.random(nq) * 360.0, np.degrees(np.arcsin(rng.random(nq) * 2.0 - 1.0))
+        qra, qdec = uniform(nq, rng)
         for r in radii:
             auto = auto_level(n, r)
             rows = []

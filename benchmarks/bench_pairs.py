@@ -24,6 +24,7 @@ from starsieve.sky.geometry import chord_for_angle, radec_to_unit
 from starsieve.sky.mesh import MeshIndex
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from skies import sizes_and_radii, uniform  # noqa: E402
 from timing import best_over  # noqa: E402
 
 
@@ -42,17 +43,11 @@ def main(argv=None):
     ap.add_argument("--kd-max", type=float, default=1e5, help="largest catalog given to cKDTree (it is slow)")
     ap.add_argument("--no-bigsky", action="store_true", help="skip the Big Sky file even if present")
     args = ap.parse_args(argv)
-    try:
-        sizes = [int(float(s)) for s in args.sizes.split(",")]
-        radii = [float(r) for r in args.radii.split(",")]
-    except ValueError as e:
-        ap.error(f"--sizes/--radii: {e}")
-    if any(n < 2 for n in sizes) or not all(0.0 < r <= 90.0 for r in radii):
-        ap.error("--sizes must be >= 2 stars and --radii in (0, 90] deg")
+    sizes, radii = sizes_and_radii(ap, args.sizes, args.radii, 2, 90.0)
     rng = np.random.default_rng(0)
     skies = []
     for n in sizes:
-        skies.append((f"uniform {n}", rng.random(n) * 360.0, np.degrees(np.arcsin(rng.random(n) * 2 - 1))))
+        skies.append((f"uniform {n}", *uniform(n, rng)))
     bigsky = Path(__file__).resolve().parents[2] / "shared" / "data" / "bigsky.0.4.0.stars.mag11.parquet"
     if bigsky.exists() and not args.no_bigsky:
         from starsieve.io.readers import read_parquet

@@ -87,6 +87,6 @@ def test_bench_pairs_smoke():
 
 
 def test_bench_pairs_refuses_bad_sizes_and_radii():
-    for args in (["--sizes", "1"], ["--radii", "0"], ["--radii", "95"], ["--sizes", "x"]):
+    for args in (["--sizes", "1"], ["--radii", "0"], ["--radii", "95"], ["--sizes", "x"], ["--sizes", "inf"]):
         p = subprocess.run([sys.executable, str(BENCH / "bench_pairs.py"), *args], capture_output=True, text=True)
         assert p.returncode == 2 and "Traceback" not in p.stderr and p.stdout == ""
