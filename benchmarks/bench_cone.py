@@ -2,7 +2,7 @@
 """Cap queries, counts and lists: starsieve's flight path (cell caps) and mesh index against a
 compiled Dec-zone index (benchmarks/zone_rival.py), scipy cKDTree and healpy, in the same run.
 
-    python benchmarks/bench_cone.py [--queries 20000] [--sizes 5000,1e5] [--level L] [--double]
+    python benchmarks/bench_cone.py [--queries 20000] [--sizes 5000,1e5] [--level L] [--double] [--rounds 3]
 
 Catalogs: uniform random skies of 5k, 1e5 and 1e6 stars and, when present,
 the Big Sky file (../shared/data). Radii 5.66 and 10.55 deg. Counts: cell
@@ -43,6 +43,22 @@ def timed(fn, min_time=None):
     return best_over(fn, MIN_TIME if min_time is None else min(min_time, MIN_TIME))
 
 
+ROUNDS = 1
+
+
+def timed_rounds(fns, keep=lambda out: out):
+    """{name: (best seconds, kept result)} of the methods ``fns`` timed in turn, --rounds times, so that
+    a slow spell of the shared machine falls on every method alike; ``keep`` copies what a method
+    returns before the next one overwrites the buffer they share."""
+    best = {}
+    for _ in range(ROUNDS):
+        for name, fn in fns.items():
+            t, out = timed(fn)
+            if name not in best or t < best[name][0]:
+                best[name] = (t, keep(out))
+    return best
+
+
 class HealpyBuckets:
     """healpy query_disc (inclusive) over per-pixel star buckets, then an exact distance filter."""
 
@@ -75,6 +91,8 @@ def main(argv=None):
     ap.add_argument("--sizes", default="5000,100000,1000000")
     ap.add_argument("--no-bigsky", action="store_true", help="skip the Big Sky file even if present")
     ap.add_argument("--min-time", type=float, default=0.5, help="seconds each timing repeats for (best taken)")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="times starsieve and the zone index are each timed, in turn (best taken)")
     ap.add_argument("--level", type=int, help="the mesh index at this level instead of its automatic one")
     ap.add_argument("--double", action="store_true",
                     help="the mesh index without its single-precision copies (mesh.F32_FROM), to compare counts")
@@ -83,8 +101,10 @@ def main(argv=None):
         ap.error(f"--level {args.level}: not a mesh level (1 to {MAX_LEVEL})")
     if args.double:
         mesh.F32_FROM = 1 << 62
-    global MIN_TIME
-    MIN_TIME = args.min_time
+    if args.rounds < 1:
+        ap.error(f"--rounds {args.rounds}: at least 1")
+    global MIN_TIME, ROUNDS
+    MIN_TIME, ROUNDS = args.min_time, args.rounds
     rng = np.random.default_rng(0)
     skies = [(f"uniform {int(float(s))}", *uniform(int(float(s)), rng)) for s in args.sizes.split(",")]
     bigsky = Path(__file__).resolve().parents[2] / "shared" / "data" / "bigsky.0.4.0.stars.mag11.parquet"
@@ -116,13 +136,14 @@ def main(argv=None):
             zone = zone_rival.ZoneIndex.tuned(ra, dec, r, q_ra[:2000], q_dec[:2000]) \
                 if zone_rival.library() else None
             buf = np.empty(1024 + nq * ix._expected_hits(r) * 3 // 2, np.int64)  # reused, as a caller would
-            counts = {}
-            t = {}
-            t["mesh"], counts["mesh"] = timed(lambda: ix.count_batch(q_ra, q_dec, r))
+            fns = {"mesh": lambda: ix.count_batch(q_ra, q_dec, r)}
             if has_caps:
-                t["caps"], counts["caps"] = timed(lambda: caps.count_batch(q_ra, q_dec, r))
+                fns["caps"] = lambda: caps.count_batch(q_ra, q_dec, r)
             if zone:
-                t["zone"], counts["zone"] = timed(lambda: zone.count_batch(q_ra, q_dec, r))
+                fns["zone"] = lambda: zone.count_batch(q_ra, q_dec, r)
+            got = timed_rounds(fns)
+            t = {k: v[0] for k, v in got.items()}
+            counts = {k: v[1] for k, v in got.items()}
             chord = chord_for_angle(r)
             t["kd"], counts["kd"] = timed(lambda: tree.query_ball_point(cq, chord, return_length=True), 0.2)
             hb = HealpyBuckets(ra, dec, nside=64 if ra.size > 50_000 else 16)
@@ -132,15 +153,14 @@ def main(argv=None):
                 np.array_equal(counts["mesh"][:nh], c_hp)
             ok &= same
             _row(name, r, "count", t, nq, zone, f"{_rate(nh, t_hp):>8}", same)
-            lists = {}
-            tl = {}
-            tl["mesh"], lists["mesh"] = timed(lambda: ix.cone_batch(q_ra, q_dec, r, sort=False, out=buf))
+            fns = {"mesh": lambda: ix.cone_batch(q_ra, q_dec, r, sort=False, out=buf)}
             if has_caps:
-                tl["caps"], lists["caps"] = timed(lambda: caps.cone_batch(q_ra, q_dec, r, sort=False, out=buf))
-                lists["caps"] = (lists["caps"][0].copy(), None)
+                fns["caps"] = lambda: caps.cone_batch(q_ra, q_dec, r, sort=False, out=buf)
             if zone:
-                tl["zone"], lists["zone"] = timed(lambda: zone.cone_batch(q_ra, q_dec, r, buf))
-                lists["zone"] = (lists["zone"][0].copy(), None)
+                fns["zone"] = lambda: zone.cone_batch(q_ra, q_dec, r, buf)
+            got = timed_rounds(fns, keep=lambda out: (out[0].copy(), None))  # the offsets: the sizes
+            tl = {k: v[0] for k, v in got.items()}
+            lists = {k: v[1] for k, v in got.items()}
             tl["kd"], kd_lists = timed(lambda: tree.query_ball_point(cq, chord, return_length=False), 0.2)
             sizes = [np.diff(v[0]) for v in lists.values()] + [np.array([len(x) for x in kd_lists])]
             same = all(np.array_equal(z, sizes[0]) for z in sizes)
@@ -151,15 +171,16 @@ def main(argv=None):
                 floor = f"{'':>8}{_rate(nq, t_w):>8}"
             _row(name, r, "list", tl, nq, zone, floor, same)
             # each cone's ids ascending: cKDTree's lists already are (multi-point queries sort)
-            ts = {"kd": tl["kd"]}
-            ts["mesh"], sorted_ids = timed(lambda: ix.cone_batch(q_ra, q_dec, r, sort=True, out=buf))
-            sorted_ids = (sorted_ids[0].copy(), sorted_ids[1].copy())
+            fns = {"mesh": lambda: ix.cone_batch(q_ra, q_dec, r, sort=True, out=buf)}
             if has_caps:
-                ts["caps"], got = timed(lambda: caps.cone_batch(q_ra, q_dec, r, sort=True, out=buf))
-                same &= np.array_equal(got[1], sorted_ids[1])
+                fns["caps"] = lambda: caps.cone_batch(q_ra, q_dec, r, sort=True, out=buf)
             if zone:
-                ts["zone"], got = timed(lambda: zone.cone_batch(q_ra, q_dec, r, buf, sort=True))
-                same &= np.array_equal(got[1], sorted_ids[1])
+                fns["zone"] = lambda: zone.cone_batch(q_ra, q_dec, r, buf, sort=True)
+            got = timed_rounds(fns, keep=lambda out: (out[0].copy(), out[1].copy()))
+            ts = {k: v[0] for k, v in got.items()}
+            ts["kd"] = tl["kd"]
+            sorted_ids = got["mesh"][1]
+            same &= all(np.array_equal(v[1][1], sorted_ids[1]) for v in got.values())
             k0 = np.array([len(x) for x in kd_lists])
             same &= np.array_equal(np.diff(sorted_ids[0]), k0) and all(
                 np.array_equal(kd_lists[k], sorted_ids[1][sorted_ids[0][k]:sorted_ids[0][k + 1]]) for k in range(0, nq, 97))

@@ -22,7 +22,8 @@ def test_bench_build_smoke():
 
 def test_bench_cone_smoke():
     pytest.importorskip("healpy")
-    out = run("bench_cone.py", "--queries", "200", "--sizes", "3000", "--no-bigsky", "--min-time", "0.01")
+    out = run("bench_cone.py", "--queries", "200", "--sizes", "3000", "--no-bigsky", "--min-time", "0.01",
+              "--rounds", "2")
     assert "uniform 3000" in out and "DIFFER" not in out
     # a forced level, and 6e4 stars (above mesh.F32_FROM) indexed without their single-precision copies
     out = run("bench_cone.py", "--queries", "200", "--sizes", "60000", "--no-bigsky", "--min-time", "0.01",
@@ -62,6 +63,11 @@ def test_bench_waits_smoke():
 def test_bench_cone_refuses_a_level_outside_the_mesh():
     p = subprocess.run([sys.executable, str(BENCH / "bench_cone.py"), "--level", "17"], capture_output=True, text=True)
     assert p.returncode == 2 and "--level 17: not a mesh level (1 to 16)" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_bench_cone_refuses_no_rounds():
+    p = subprocess.run([sys.executable, str(BENCH / "bench_cone.py"), "--rounds", "0"], capture_output=True, text=True)
+    assert p.returncode == 2 and "--rounds 0: at least 1" in p.stderr and "Traceback" not in p.stderr
 
 
 def test_bench_waits_refuses_an_unknown_row():
