@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from starsieve.sky.geometry import radec_to_unit
-from timing import best_of
+from timing import best_over
 
 SOURCE = r"""
 #include <math.h>
@@ -194,7 +194,8 @@ class ZoneIndex:
         for h in heights or [r * f for f in (1 / 16, 1 / 8, 1 / 4, 1 / 2, 1.0, 2.0)]:
             z = cls(ra_deg, dec_deg, h)
             counts = np.empty(qra.size, np.int64)
-            t, _ = best_of(lambda: z.count_batch(qra, qdec, r, counts), 3)
+            # timed over 0.2 s each: three calls alone let a slow spell of the machine pick a poor height
+            t, _ = best_over(lambda: z.count_batch(qra, qdec, r, counts), 0.2)
             if best is None or t < best[0]:
                 best = (t, z)
         return best[1]
