@@ -17,6 +17,7 @@ import sys
 import numpy as np
 
 from starsieve.sky.mesh import Mesh
+from skies import uniform
 from timing import best_of
 
 
@@ -27,7 +28,7 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=1_000_000)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
-    ra, dec = rng.random(args.n) * 360, np.degrees(np.arcsin(rng.random(args.n) * 2 - 1))
+    ra, dec = uniform(args.n, rng)
     try:
         import astropy.units as u
         import cdshealpix

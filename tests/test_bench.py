@@ -93,6 +93,10 @@ def test_bench_pairs_smoke():
 
 
 def test_bench_pairs_refuses_bad_sizes_and_radii():
-    for args in (["--sizes", "1"], ["--radii", "0"], ["--radii", "95"], ["--sizes", "x"], ["--sizes", "inf"]):
+    for args, said in ((["--sizes", "1"], "at least 2 stars"), (["--radii", "0"], "--radii in (0, 90] deg"),
+                       (["--radii", "95"], "--radii in (0, 90] deg"), (["--sizes", "x"], "--sizes/--radii: could not"),
+                       (["--sizes", "inf"], "--sizes/--radii: cannot convert float infinity")):
         p = subprocess.run([sys.executable, str(BENCH / "bench_pairs.py"), *args], capture_output=True, text=True)
-        assert p.returncode == 2 and "Traceback" not in p.stderr and p.stdout == ""
+        error = [line for line in p.stderr.splitlines() if not line.startswith(("usage:", " "))]  # past usage
+        assert p.returncode == 2 and len(error) == 1 and said in error[0]
+        assert "Traceback" not in p.stderr and p.stdout == ""

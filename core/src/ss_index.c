@@ -181,6 +181,7 @@ typedef struct {
     ss_cap_batch cb;
     int entries; /* MODE_LIST writes entry positions instead of the caller's indices */
     int64_t from; /* entries before this one are left out (ss_index_pair_count) */
+    int prefetch; /* a count on a large catalog: add_span prefetches the spans it will test */
     struct span_list *spans; /* the query's spans waiting to be played */
     int avx2;                /* the host runs AVX2 (count_f32_avx2) */
     int avx512;              /* and AVX-512F (list_f32_avx512) */
@@ -571,9 +572,7 @@ static void add_span(query_ctx *q, int64_t a, int64_t b, int accept)
      * which also copy ids, gain nothing). Written here, not in a function of its own, which GCC finds
      * free of effects and drops with its prefetches. */
     const ss_index *ix = q->ix;
-    if ((accept && q->mode != MODE_RECT) || (q->mode != MODE_COUNT && q->mode != MODE_RECT) ||
-        ix->n_stars < SS_PREFETCH_FROM)
-        return;
+    if (!q->prefetch || (accept && q->mode != MODE_RECT)) return; /* true fields test accepted spans too */
     if (ix->xyz32) {
         __builtin_prefetch(ix->xyz32 + a);
         __builtin_prefetch(ix->xyz32 + ix->n_stars + a);
@@ -670,6 +669,7 @@ static query_ctx new_query(const ss_index *ix, int mode)
     memset(&q, 0, sizeof q);
     q.ix = ix;
     q.mode = mode;
+    q.prefetch = (mode == MODE_COUNT || mode == MODE_RECT) && ix->n_stars >= SS_PREFETCH_FROM;
 #ifdef SS_F32_LANES
     q.avx2 = __builtin_cpu_supports("avx2") != 0;
     q.avx512 = q.avx2 && __builtin_cpu_supports("avx512f") != 0;

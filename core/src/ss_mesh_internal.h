@@ -132,14 +132,12 @@ static inline int ss_ilog2(int64_t v)
     return lg;
 }
 
-/* Ascending sort in place (insertion for short arrays, else heapsort); ss_sort.c. */
-void ss_sort_i64(int64_t *a, int64_t n);
-/* a[0 .. n) ascending, a[n .. room) serving as working space: a radix sort when it holds n ids,
- * else ss_sort_i64. The sort of every list the core returns ascending, with the unused end of the
- * caller's buffer (whose contents it leaves unspecified). */
+/* a[0 .. n) ascending, a[n .. room) serving as working space (ss_sort.c): a radix sort when it holds
+ * n ids, else a heapsort in place. The sort of every list the core returns ascending, with the unused
+ * end of the caller's buffer (whose contents it leaves unspecified). */
 void ss_sort_ids(int64_t *a, int64_t n, int64_t room);
 /* a[0 .. n_first) and a[n_first .. n), each ascending, merged through a[n .. room) when it holds
- * n_first ids (else ss_sort_i64). */
+ * n_first ids (else sorted in place). */
 void ss_merge_ids(int64_t *a, int64_t n_first, int64_t n, int64_t room);
 
 static inline int64_t ss_cells_per_octant(int level) { return (int64_t)1 << (2 * (level - 1)); }

@@ -43,7 +43,8 @@ static void sift_ids(int64_t *a, int64_t start, int64_t end)
     }
 }
 
-void ss_sort_i64(int64_t *a, int64_t n)
+/* In place: insertion for short arrays, else heapsort. */
+static void sort_in_place(int64_t *a, int64_t n)
 {
     if (n < SS_SORT_SHORT) {
         insertion(a, n);
@@ -116,7 +117,7 @@ static void radix(int64_t *a, int64_t n, int64_t *work)
 void ss_sort_ids(int64_t *a, int64_t n, int64_t room)
 {
     /* the counts are 32-bit: longer arrays (never a cone's) take the sort in place */
-    if (n < SS_SORT_SHORT || room - n < n || n > (int64_t)UINT32_MAX) ss_sort_i64(a, n);
+    if (n < SS_SORT_SHORT || room - n < n || n > (int64_t)UINT32_MAX) sort_in_place(a, n);
     else radix(a, n, a + n);
 }
 
@@ -124,7 +125,7 @@ void ss_merge_ids(int64_t *a, int64_t n_first, int64_t n, int64_t room)
 {
     if (n_first <= 0 || n_first >= n || a[n_first - 1] <= a[n_first]) return; /* one run, or in order */
     if (room - n < n_first) {
-        ss_sort_i64(a, n);
+        sort_in_place(a, n);
         return;
     }
     int64_t *work = a + n;
