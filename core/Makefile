@@ -4,6 +4,8 @@
 #   make examples   build/query_image (loads an image, prints a field's stars)
 #   make replay     the fuzz target over the saved corpus (add SAN=1)
 #   make fuzz       libFuzzer run of FUZZ_SECONDS (needs clang)
+#   make tsan       the thread test under ThreadSanitizer
+#   make check      no writable static anywhere, and the stack bound of starsieve.h (tools/check_core.py)
 CC ?= cc
 CFLAGS ?= -O2
 WARN = -std=c99 -Wall -Wextra -Werror -pedantic
@@ -12,12 +14,12 @@ ifeq ($(SAN),1)
   LDFLAGS += -fsanitize=address,undefined
 endif
 BUILD ?= build
-SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_roll.c src/ss_identify.c src/ss_image.c src/ss_sort.c src/ss_status.c
+SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_roll.c src/ss_lis.c src/ss_track.c src/ss_attitude.c src/ss_image.c src/ss_sort.c src/ss_status.c
 OBJ = $(SRC:src/%.c=$(BUILD)/%.o)
 
 all: test
 
-$(BUILD)/%.o: src/%.c include/starsieve.h src/ss_mesh_internal.h
+$(BUILD)/%.o: src/%.c include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -c $< -o $@
 
@@ -27,8 +29,26 @@ $(BUILD)/libstarsieve.a: $(OBJ)
 $(BUILD)/t_starsieve: tests/t_starsieve.c $(BUILD)/libstarsieve.a
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
 
-test: $(BUILD)/t_starsieve
+$(BUILD)/t_threads: tests/t_threads.c $(BUILD)/libstarsieve.a
+	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm -lpthread $(LDFLAGS) -o $@
+
+test: $(BUILD)/t_starsieve $(BUILD)/t_threads
 	./$(BUILD)/t_starsieve
+	./$(BUILD)/t_threads
+
+TSAN_BUILD = build-tsan
+tsan:
+	@mkdir -p $(TSAN_BUILD)
+	$(CC) $(WARN) -O1 -g -fsanitize=thread -Iinclude tests/t_threads.c $(SRC) -lm -lpthread -o $(TSAN_BUILD)/t_threads
+	TSAN_OPTIONS=halt_on_error=1 ./$(TSAN_BUILD)/t_threads tests/data/nav_v45_pairs.img 8 2
+
+# the stack bound stated in starsieve.h (SS_STACK_BYTES), checked over gcc's call graph
+STACK_LIMIT = $(shell sed -n 's/^\#define SS_STACK_BYTES (\([0-9]*\)).*/\1/p' include/starsieve.h)
+CHECK_BUILD = build-check
+check:
+	@mkdir -p $(CHECK_BUILD)
+	cd $(CHECK_BUILD) && for f in $(SRC); do $(CC) $(WARN) -O2 -I../include -fcallgraph-info=su -c ../$$f || exit 1; done
+	python3 tools/check_core.py $(CHECK_BUILD) --stack-limit $(STACK_LIMIT)
 
 examples: $(BUILD)/query_image $(BUILD)/identify
 
@@ -41,11 +61,11 @@ $(BUILD)/identify: examples/identify.c $(BUILD)/libstarsieve.a
 # the fuzz target and its replay read images with the CRC check off, so that
 # mutated inputs reach the layout checks and the queries behind it
 FUZZ_DEFS = -DSS_FUZZING_IGNORE_CRC
-$(BUILD)/replay: fuzz/replay.c fuzz/fuzz_image.c $(SRC) include/starsieve.h src/ss_mesh_internal.h
+$(BUILD)/replay: fuzz/replay.c fuzz/fuzz_image.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) $(FUZZ_DEFS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_image.c $(SRC) -lm $(LDFLAGS) -o $@
 
-$(BUILD)/replay_identify: fuzz/replay.c fuzz/fuzz_identify.c $(SRC) include/starsieve.h src/ss_mesh_internal.h
+$(BUILD)/replay_identify: fuzz/replay.c fuzz/fuzz_identify.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_identify.c $(SRC) -lm $(LDFLAGS) -o $@
 
@@ -69,6 +89,6 @@ fuzz:
 	    -max_len=16512 $(FUZZ_BUILD)/corpus_identify fuzz/corpus_identify
 
 clean:
-	rm -rf $(BUILD) $(FUZZ_BUILD)
+	rm -rf $(BUILD) $(FUZZ_BUILD) $(TSAN_BUILD) $(CHECK_BUILD)
 
-.PHONY: all test examples replay fuzz clean
+.PHONY: all test examples replay fuzz tsan check clean

@@ -6,6 +6,14 @@
  * buffers with their capacities. Every function returns an int status
  * (SS_OK = 0, negative on error); ss_status_message() gives its text.
  * Angles are degrees unless a name says otherwise.
+ *
+ * Reentrant: the core keeps no mutable static or global state. Every call's
+ * state lives in its arguments and the caller's work buffers, so tasks may
+ * call any function at once on one shared, read-only index or image, each
+ * with buffers of its own (tests/t_threads.c; make check fails on any
+ * writable static). No call recurses, and none takes more than
+ * SS_STACK_BYTES of stack (make check: gcc's call graph with each
+ * function's frame, at -O2 on x86-64).
  */
 #ifndef STARSIEVE_H
 #define STARSIEVE_H
@@ -18,6 +26,7 @@ extern "C" {
 #endif
 
 #define SS_MAX_LEVEL (16)
+#define SS_STACK_BYTES (8192) /* the most stack any call takes, its callees included */
 #define SS_PI (3.14159265358979323846)
 #define SS_DEG2RAD (SS_PI / 180.0)
 #define SS_RAD2DEG (180.0 / SS_PI)
@@ -167,7 +176,8 @@ typedef struct {
  *   Returned: cell_start[n_cells+1], star_id[n], ra_sorted[n], xyz[3n],
  *             mag_sorted[n] (caller-allocated), and *index pointing at them
  *   Status:   SS_OK, SS_ELEVEL, SS_EDOMAIN (a bad coordinate), SS_ENULL
- *   Notes:    Uses qsort; no allocation.
+ *   Notes:    A counting sort by cell (stable: a cell keeps the input order); no
+ *             allocation. O(n + cells).
  */
 int ss_index_build(int level, int64_t n, const double *ra_deg, const double *dec_deg, const double *mag,
                    int64_t *cell_start, int64_t *star_id, double *ra_sorted, double *xyz, double *mag_sorted,
@@ -602,15 +612,24 @@ typedef struct {
 void ss_lis_defaults(ss_lis_params *params);
 
 /*
- * ss_lis_work_size: int64 entries of work a frame needs at most:
+ * ss_lis_work_size: int64 entries of work a frame needs at most, for
+ *   ss_identify_lis and ss_identify_track alike: the search's context (its
+ *   windows' headers, directions and matches, about 17,000 entries) plus
  *   max over passes of C(N, 2) (26 (W + 2) + 48 + D) + 2 W, plus 3 x 65536 (a
  *   triad's triangles) + 3 x 4096 (projections) + 2 (64 x 512 + 64) (match
  *   candidates), where N is the pass's pattern stars and W the most pairs of
  *   the image in one angle window of that pass (2 eps wide, eps = tolerance
  *   + focal tolerance x the largest pair angle), D = stars / 2 + 2 up to 16384
- *   stars (a window's star table), else 0. 0 for an image without pairs.
+ *   stars (a window's star table), else 0; at least ss_track_work_size().
+ *   Returned: the entries, or 0 for an image without pairs or bad parameters.
  */
 int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
+
+/*
+ * ss_track_work_size: int64 entries of work ss_identify_track needs when it does not fall back to
+ *   lost-in-space (an image without pairs): its context, about 70,000 entries.
+ */
+int64_t ss_track_work_size(void);
 
 /*
  * ss_identify_lis: identify one frame from its centroids (pixels, brightest first).
@@ -619,7 +638,8 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
  *             SS_LIS_MAX_CENTROIDS, a non-finite centroid, a bad parameter), SS_ETRUNC (work
  *             too small: see ss_lis_work_size), SS_ENULL
  *   Notes:    No allocation; bounded work (max_triads, max_pyramids), so the outcome is the
- *             same on every machine. Not reentrant (one frame at a time).
+ *             same on every machine. All state in work[]: calls with work
+ *             buffers of their own may run at once.
  */
 int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n, const double *x_px,
                     const double *y_px, int64_t *record, ss_lis_result *result, int64_t *work, int64_t work_size);
@@ -631,7 +651,8 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n,
  *   alike, up to a roll), nearest-neighbour matches, Wahba's attitude, matches at the match radius
  *   and a refit, twice. Solved with 3 matches or more within the RMS limit; otherwise it falls back
  *   to ss_identify_lis (result->triads < 0 then: -(triads + 1)), which needs the pair section.
- *   Status:   as ss_identify_lis; work_size >= 4096 for tracking alone
+ *   Status:   as ss_identify_lis; work_size >= ss_track_work_size() for tracking alone, and
+ *             ss_lis_work_size() for the fallback (SS_ETRUNC below either)
  */
 int ss_identify_track(const ss_image *img, const ss_lis_params *params, const double R_prior[9], double sigma_deg,
                       int64_t n, const double *x_px, const double *y_px, int64_t *record, ss_lis_result *result,

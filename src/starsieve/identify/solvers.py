@@ -17,6 +17,7 @@ import importlib.util
 import math
 import os
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 
@@ -106,6 +107,9 @@ class _CMatcher:
         self.record_id = decode_image(self.image)[1]["id"]
         self.work = np.empty(_core.lis_work_size(self.handle, self.params), np.int64)
         self._core = _core
+        # the core keeps its state in self.work and releases the GIL: one frame at a time per matcher
+        # (a matcher for each thread runs them at once)
+        self._busy = threading.Lock()
 
     def _frame(self, x, y, mag):
         """(x, y, order, n): the centroids brightest first as the core takes them (``order`` None if they
@@ -139,8 +143,9 @@ class _CMatcher:
         x, y, order, n = self._frame(x, y, mag)
         rec = np.empty(n, np.int64)
         t0 = time.perf_counter()
-        solved, R, focal, matches, p_false, triads, pyramids = self._core.identify_lis(
-            self.handle, self.params, x[:n], y[:n], rec, self.work)
+        with self._busy:
+            solved, R, focal, matches, p_false, triads, pyramids = self._core.identify_lis(
+                self.handle, self.params, x[:n], y[:n], rec, self.work)
         seconds = time.perf_counter() - t0
         R = np.array(R).reshape(3, 3) if solved else None
         reason = "" if solved else ("no pyramid matched" if matches == 0 else
@@ -158,8 +163,9 @@ class _CMatcher:
             raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
         x, y, order, n = self._frame(x, y, mag)
         rec = np.empty(n, np.int64)
-        solved, R, focal, matches, p_false, triads, votes, seconds = self._core.identify_track(
-            self.handle, self.params, prior, float(sigma_deg), x[:n], y[:n], rec, self.work)
+        with self._busy:
+            solved, R, focal, matches, p_false, triads, votes, seconds = self._core.identify_track(
+                self.handle, self.params, prior, float(sigma_deg), x[:n], y[:n], rec, self.work)
         return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None,
                            self._ids(rec, x.size, order), int(matches), p_false, int(triads), seconds,
                            "" if solved else "tracking and lost-in-space found no solution",

@@ -1,0 +1,702 @@
+/*
+ * Lost-in-space identification on an image with its pair section (version 2 or 3): the
+ * pyramid of Mortari et al. (2004), as starsieve.identify.matcher does it
+ * (the reference; the tests compare the two frame by frame).
+ *
+ * For each triad of the brightest centroids, in the pyramid's order, the
+ * catalog triangles whose sides fall in the angle windows of the triad's
+ * sides and whose handedness agrees; each confirmed by a fourth centroid
+ * whose three angles match too. A pyramid gives an attitude (Wahba's
+ * problem, Davenport's q-method); the catalog stars of that field are
+ * projected and each centroid takes the nearest free one within the match
+ * radius; the attitude is refit to all matches and matched again. A
+ * solution is accepted when its false-match bound (chance pyramids of this
+ * shape times pyramids tried times the binomial chance of its extra
+ * matches) is below the limit. The work is bounded by triads and pyramids,
+ * the memory by the caller's work buffer: no allocation, and no state kept
+ * between calls: the search's context (its windows, directions and matches)
+ * sits at the start of the caller's work buffer, so calls on separate
+ * buffers may run at once.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "ss_identify_internal.h"
+#include "ss_mesh_internal.h"
+
+#define MAXC SS_LIS_MAX_PATTERN /* centroids a pattern may use */
+#define NWIN (MAXC * (MAXC - 1) / 2)
+/* The fixed part of the work buffer (int64 entries): projections (id, x, y) and match candidates (code, d2). */
+#define CAND_CAP(n) (64 * (int64_t)(n) + 64)
+#define FIXED_WORK(n) (3 * (int64_t)SS_MAXPROJ + 2 * CAND_CAP(n))
+#define DIRECT_STARS (16384) /* up to this many stars, a window's partners are found by direct address */
+
+void ss_lis_defaults(ss_lis_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->centroid_noise_px = 0.3;
+    p->focal_tolerance[0] = 0.001;
+    p->focal_tolerance[1] = 0.01;
+    p->n_passes = 2;
+    p->pattern_stars = 10;
+    p->deep_pattern_stars = 16;
+    p->max_triads = 200;
+    p->max_pyramids = 100;
+    p->max_false_probability = 1e-7;
+}
+
+/* ---- a pair window: the catalog pairs of one centroid pair's angle, with its lookups ---- */
+
+typedef struct {
+    int ready;
+    int64_t m;       /* pairs */
+    uint32_t *a, *b; /* m: the pairs, in angle order */
+    int64_t *pset;   /* 2^pbits: the pairs' keys lo << 32 | hi, open addressing, -1 empty (membership) */
+    int64_t *skey;   /* 2^sbits: stars, open addressing, -1 empty */
+    int32_t *shead, *stail; /* 2^sbits: each star's first and last oriented entry */
+    int32_t *next;   /* 2m: the star's next oriented entry, -1 at its end (the oriented list's order) */
+    int32_t *direct; /* n_stars (small catalogs): each star's first oriented entry, -1 if none */
+    uint32_t *partner; /* 2m: the other star of each oriented entry */
+    int pbits, sbits;
+    int has_set, has_partners; /* each lookup structure is built on first use */
+    uint64_t *sfilter, *pfilter; /* bit filters of the stars and the pairs, 16 bits an entry: most misses stop */
+    int sfbits, pfbits;
+} window;
+
+typedef struct {
+    int64_t n;           /* matches */
+    int64_t c[SS_LIS_MAX_CENTROIDS];
+    int64_t s[SS_LIS_MAX_CENTROIDS];
+    int64_t n_proj;
+} matches;
+
+typedef struct {
+    double R[9], f, p_false;
+    matches m;
+} solution;
+
+static uint64_t hash64(uint64_t k) { return k * 0x9e3779b97f4a7c15ULL; }
+
+static int bits_for(int64_t n)
+{
+    int b = 4;
+    while (((int64_t)1 << b) < 2 * n) b++;
+    return b;
+}
+
+typedef struct {
+    const ss_image *img;
+    const ss_lis_params *p;
+    double f0, tol, match_r, rms_limit, density, fov_radius;
+    int64_t n;        /* centroids */
+    const double *x, *y;
+    double d[MAXC][3]; /* directions of the pattern centroids at the pass's focal length */
+    double d0[SS_LIS_MAX_CENTROIDS][3];    /* every centroid's direction at the nominal focal length */
+    double d_fit[SS_LIS_MAX_CENTROIDS][3]; /* ... and at a fitted one */
+    double body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3]; /* a fit's matched directions */
+    window win[NWIN];
+    int64_t *work, work_size, used;
+    int64_t *proj_id;  /* SS_MAXPROJ */
+    double *proj_xy;   /* 2 SS_MAXPROJ */
+    int64_t *cand;     /* candidate (centroid, star) codes for matching */
+    double *cand_d2;
+    int64_t cand_cap;
+    int overflow;
+    matches m;               /* a verification's matches */
+    solution sol, best;      /* the search's latest and best solutions */
+} lis_ctx;
+
+/* The work buffer's first entries hold the context; the fixed part and the windows follow. */
+#define CTX_WORDS SS_WORDS(sizeof(lis_ctx))
+
+static int64_t *take(lis_ctx *c, int64_t n)
+{
+    if (c->used + n > c->work_size) {
+        c->overflow = 1;
+        return NULL;
+    }
+    int64_t *p = c->work + c->used;
+    c->used += n;
+    return p;
+}
+
+static int widx(int i, int j)
+{
+    if (i > j) {
+        int t = i;
+        i = j;
+        j = t;
+    }
+    return j * (j - 1) / 2 + i;
+}
+
+/* The window of centroids i, j at focal tolerance ftol (built on first use, then cached for the pass). */
+static window *get_window(lis_ctx *c, int i, int j, double ftol)
+{
+    window *w = &c->win[widx(i, j)];
+    if (w->ready) return w;
+    double ang = acos(ss_clamp1(ss_dot3(c->d[i], c->d[j])));
+    double eps = c->tol + ftol * ang;
+    double lo = ang - eps, hi = ang + eps;
+    int64_t first, last;
+    if (ss_image_pair_range(c->img, lo * SS_RAD2DEG, hi * SS_RAD2DEG, &first, &last)) first = last = 0;
+    /* trim the k-vector's superset to the exact window (pairs sorted by angle), in cosines: angle >= lo
+     * is cos <= cos(lo) */
+    double c_lo = lo > 0.0 ? cos(lo) : 2.0, c_hi = cos(hi), cs;
+    uint32_t pi, pj;
+    while (first < last) {
+        ss_image_pair(c->img, first, &pi, &pj, &cs);
+        if (cs <= c_lo) break;
+        first++;
+    }
+    while (last > first) {
+        ss_image_pair(c->img, last - 1, &pi, &pj, &cs);
+        if (cs >= c_hi) break;
+        last--;
+    }
+    int64_t m = last - first;
+    int64_t *mem = take(c, m + 1);
+    if (!mem) return NULL;
+    w->m = m;
+    w->a = (uint32_t *)mem;
+    w->b = w->a + m;
+    w->has_set = w->has_partners = 0;
+    const unsigned char *pr = c->img->pairs;
+    if (c->img->pair_record == 4) {
+        for (int64_t k = 0; k < m; k++) {
+            const unsigned char *r = pr + 4 * (size_t)(first + k);
+            w->a[k] = (uint32_t)(r[0] | (r[1] << 8));
+            w->b[k] = (uint32_t)(r[2] | (r[3] << 8));
+        }
+    } else {
+        for (int64_t k = 0; k < m; k++) ss_image_pair(c->img, first + k, &w->a[k], &w->b[k], NULL);
+    }
+    w->ready = 1;
+    return w;
+}
+
+/* The window's pair set (membership), built on first use. */
+static int need_set(lis_ctx *c, window *w)
+{
+    if (w->has_set) return 1;
+    int64_t m = w->m;
+    int pbits = bits_for(m);
+    int64_t psize = (int64_t)1 << pbits;
+    int fbits = bits_for(8 * m); /* 2^fbits >= 16 bits a pair, and one word at least */
+    if (fbits < 6) fbits = 6;
+    int64_t fwords = ((int64_t)1 << fbits) / 64;
+    int64_t *mem = take(c, psize + fwords);
+    if (!mem) return 0;
+    w->pset = mem;
+    w->pbits = pbits;
+    w->pfilter = (uint64_t *)(mem + psize);
+    w->pfbits = fbits;
+    memset(w->pset, 0xff, (size_t)psize * sizeof(int64_t)); /* -1: empty */
+    memset(w->pfilter, 0, (size_t)fwords * sizeof(uint64_t));
+    for (int64_t k = 0; k < m; k++) {
+        int64_t key = ((int64_t)w->a[k] << 32) | w->b[k]; /* a < b in the image */
+        uint64_t f = hash64((uint64_t)key) >> (64 - fbits);
+        w->pfilter[f >> 6] |= (uint64_t)1 << (f & 63);
+        uint64_t h = hash64((uint64_t)key) >> (64 - pbits);
+        while (w->pset[h] != -1) h = (h + 1) & (uint64_t)(psize - 1);
+        w->pset[h] = key;
+    }
+    w->has_set = 1;
+    return 1;
+}
+
+/* The window's partners by star (both orientations, in the oriented list's order: (a, b) of every pair,
+ * then (b, a)), built on first use: per star a chain of its entries. */
+static int need_partners(lis_ctx *c, window *w)
+{
+    if (w->has_partners) return 1;
+    int64_t m = w->m;
+    int64_t ns = (int64_t)c->img->n_stars;
+    if (ns <= DIRECT_STARS) { /* a table of the catalog's stars: no hashing, and pair tests walk a chain */
+        int64_t *mem = take(c, (ns + 1) / 2 + 1 + 2 * m + (2 * m + 1) / 2 + 1);
+        if (!mem) return 0;
+        w->direct = (int32_t *)mem;
+        w->next = (int32_t *)(mem + (ns + 1) / 2 + 1);
+        w->partner = (uint32_t *)(w->next + 2 * m);
+        memset(w->direct, 0xff, (size_t)ns * sizeof(int32_t));
+        /* entries appended in the oriented order: walk from the end so each chain comes out in order */
+        for (int64_t e = 2 * m - 1; e >= 0; e--) {
+            int64_t star = e < m ? w->a[e] : w->b[e - m];
+            w->partner[e] = e < m ? w->b[e] : w->a[e - m];
+            w->next[e] = w->direct[star];
+            w->direct[star] = (int32_t)e;
+        }
+        w->has_partners = 1;
+        return 1;
+    }
+    w->direct = NULL;
+    int sbits = bits_for(2 * m);
+    int64_t ssize = (int64_t)1 << sbits;
+    int fbits = bits_for(16 * m); /* 2^fbits >= 16 bits a star entry (2m of them), one word at least */
+    if (fbits < 6) fbits = 6;
+    int64_t fwords = ((int64_t)1 << fbits) / 64;
+    int64_t *mem = take(c, ssize + ssize + 2 * m + 1 + fwords);
+    if (!mem) return 0;
+    w->skey = mem;
+    w->shead = (int32_t *)(mem + ssize);
+    w->stail = w->shead + ssize;
+    w->next = (int32_t *)(mem + 2 * ssize);
+    w->partner = (uint32_t *)(w->next + 2 * m);
+    w->sfilter = (uint64_t *)(mem + 2 * ssize + 2 * m + 1);
+    w->sfbits = fbits;
+    w->sbits = sbits;
+    memset(w->skey, 0xff, (size_t)ssize * sizeof(int64_t));
+    memset(w->sfilter, 0, (size_t)fwords * sizeof(uint64_t));
+    for (int64_t e = 0; e < 2 * m; e++) {
+        int64_t star = e < m ? w->a[e] : w->b[e - m];
+        w->partner[e] = e < m ? w->b[e] : w->a[e - m];
+        w->next[e] = -1;
+        uint64_t hs = hash64((uint64_t)star), f = hs >> (64 - fbits), h = hs >> (64 - sbits);
+        w->sfilter[f >> 6] |= (uint64_t)1 << (f & 63);
+        while (w->skey[h] != -1 && w->skey[h] != star) h = (h + 1) & (uint64_t)(ssize - 1);
+        if (w->skey[h] == -1) {
+            w->skey[h] = star;
+            w->shead[h] = (int32_t)e;
+        } else {
+            w->next[w->stail[h]] = (int32_t)e;
+        }
+        w->stail[h] = (int32_t)e;
+    }
+    w->has_partners = 1;
+    return 1;
+}
+
+static int has_pair(const window *w, int64_t s, int64_t t)
+{
+    if (w->has_partners && w->direct) { /* the chain of s holds t if the pair is there */
+        for (int32_t e = w->direct[s]; e >= 0; e = w->next[e])
+            if (w->partner[e] == (uint32_t)t) return 1;
+        return 0;
+    }
+    int64_t key = s < t ? (s << 32) | t : (t << 32) | s, mask = ((int64_t)1 << w->pbits) - 1;
+    uint64_t hk = hash64((uint64_t)key), f = hk >> (64 - w->pfbits);
+    if (!(w->pfilter[f >> 6] >> (f & 63) & 1)) return 0;
+    uint64_t h = hk >> (64 - w->pbits);
+    while (w->pset[h] != -1) {
+        if (w->pset[h] == key) return 1;
+        h = (h + 1) & (uint64_t)mask;
+    }
+    return 0;
+}
+
+/* Whatever pair tests need: the partner chains for a small catalog, else the pair set. */
+static int need_member(lis_ctx *c, window *w)
+{
+    return c->img->n_stars <= DIRECT_STARS ? need_partners(c, w) : need_set(c, w);
+}
+
+/* The first oriented entry of star s in window w (then w->next), or -1. */
+static int32_t first_entry(const window *w, int64_t s)
+{
+    if (w->direct) return w->direct[s];
+    int64_t mask = ((int64_t)1 << w->sbits) - 1;
+    uint64_t hs = hash64((uint64_t)s), f = hs >> (64 - w->sfbits);
+    if (!(w->sfilter[f >> 6] >> (f & 63) & 1)) return -1;
+    uint64_t h = hs >> (64 - w->sbits);
+    while (w->skey[h] != -1) {
+        if (w->skey[h] == s) return w->shead[h];
+        h = (h + 1) & (uint64_t)mask;
+    }
+    return -1;
+}
+
+/* ---- attitude: Wahba's problem by Davenport's q-method (largest eigenvector, Jacobi) ---- */
+
+/* ---- verification ---- */
+
+
+/* One-to-one nearest matches of centroids to the catalog stars projected with R at focal f. */
+static int match(lis_ctx *c, const double R[9], double f, matches *out)
+{
+    const ss_image *img = c->img;
+    double ra, dec;
+    ss_boresight(R, &ra, &dec);
+    double radius = c->fov_radius * 1.02 + 0.1;
+    int64_t cnt = 0;
+    int st = ss_image_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
+    if (st == SS_ETRUNC) cnt = SS_MAXPROJ;
+    else if (st) return st;
+    int64_t np = 0;
+    double hw = c->p->width_px / 2.0, hh = c->p->height_px / 2.0;
+    for (int64_t k = 0; k < cnt; k++) {
+        double v[3];
+        double cv[3];
+        ss_star_xyz(img, c->proj_id[k], v);
+        ss_to_camera(R, v, cv);
+        if (!(cv[2] > 0.0)) continue;
+        double px = f * cv[0] / cv[2], py = f * cv[1] / cv[2];
+        if (fabs(px) <= hw && fabs(py) <= hh) {
+            c->proj_id[np] = c->proj_id[k];
+            c->proj_xy[2 * np] = px;
+            c->proj_xy[2 * np + 1] = py;
+            np++;
+        }
+    }
+    out->n = 0;
+    out->n_proj = np;
+    if (np == 0) return SS_OK;
+    double r2 = c->match_r * c->match_r;
+    int64_t nc = 0;
+    for (int64_t i = 0; i < c->n; i++)
+        for (int64_t k = 0; k < np; k++) {
+            double dx = c->x[i] - c->proj_xy[2 * k], dy = c->y[i] - c->proj_xy[2 * k + 1], d2 = dx * dx + dy * dy;
+            if (d2 <= r2) {
+                if (nc >= c->cand_cap) return SS_ETRUNC;
+                c->cand[nc] = i * np + k;
+                c->cand_d2[nc] = d2;
+                nc++;
+            }
+        }
+    /* by distance, ties in (centroid, star) order: insertion sort of a short list */
+    for (int64_t a = 1; a < nc; a++) {
+        int64_t ck = c->cand[a];
+        double dk = c->cand_d2[a];
+        int64_t b = a - 1;
+        while (b >= 0 && (c->cand_d2[b] > dk || (c->cand_d2[b] == dk && c->cand[b] > ck))) {
+            c->cand[b + 1] = c->cand[b];
+            c->cand_d2[b + 1] = c->cand_d2[b];
+            b--;
+        }
+        c->cand[b + 1] = ck;
+        c->cand_d2[b + 1] = dk;
+    }
+    for (int64_t a = 0; a < nc; a++) {
+        int64_t i = c->cand[a] / np, k = c->cand[a] % np, dup = 0;
+        for (int64_t t = 0; t < out->n && !dup; t++) dup = out->c[t] == i || out->s[t] == c->proj_id[k];
+        if (dup) continue;
+        out->c[out->n] = i;
+        out->s[out->n] = c->proj_id[k];
+        out->n++;
+    }
+    return SS_OK;
+}
+
+static double binomial_tail(int64_t k, int64_t n, double p)
+{
+    /* P(X >= k), X ~ Binomial(n, p): the first term from log C(n, k), then each from the last (lgamma
+     * would do, but it writes the global signgam: not safe in several tasks at once) */
+    if (k <= 0) return 1.0;
+    if (k > n) return 0.0;
+    if (p <= 0.0) return 0.0;
+    if (p >= 1.0) return 1.0;
+    double log_c = 0.0, ratio = p / (1.0 - p);
+    for (int64_t j = 1; j <= k; j++) log_c += log((double)(n - k + j) / (double)j);
+    double term = exp(log_c + (double)k * log(p) + (double)(n - k) * log1p(-p)), sum = 0.0;
+    for (int64_t i = k; i <= n && term > 0.0; i++) {
+        sum += term;
+        term *= (double)(n - i) / (double)(i + 1) * ratio;
+    }
+    return sum > 1.0 ? 1.0 : sum;
+}
+
+static double sin_crossing(const double (*d)[3], int apex, int u, int v)
+{
+    const double *p = d[apex];
+    double tu[3], tv[3], cr[3], du = ss_dot3(d[u], p), dv = ss_dot3(d[v], p);
+    for (int a = 0; a < 3; a++) tu[a] = d[u][a] - du * p[a], tv[a] = d[v][a] - dv * p[a];
+    double nu = sqrt(ss_dot3(tu, tu)), nv = sqrt(ss_dot3(tv, tv));
+    if (nu == 0.0 || nv == 0.0) return 0.0;
+    ss_cross3(tu, tv, cr);
+    return sqrt(ss_dot3(cr, cr)) / (nu * nv);
+}
+
+static double chance_pyramids(const lis_ctx *c, int i, int j, int k, int r, double ftol)
+{
+    double cij = ss_dot3(c->d[i], c->d[j]);
+    double eps = c->tol + ftol * acos(cij > 1.0 ? 1.0 : cij);
+    double rho = c->density, n = (double)c->img->n_stars;
+    double sin_ij = sqrt(fmax(0.0, 1.0 - cij * cij));
+    double s_k = fmax(sin_crossing((const double(*)[3])c->d, k, i, j), 0.1);
+    double s_r = fmax(sin_crossing((const double(*)[3])c->d, r, i, j), 0.1);
+    return n * (rho * 4.0 * SS_PI * sin_ij * eps) * (rho * 4.0 * eps * eps / s_k) * (rho * 4.0 * eps * eps / s_r);
+}
+
+
+static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t tried, double chance, double ftol,
+                  solution *out, int *ok)
+{
+    double(*d_fit)[3] = c->d_fit;            /* the directions at a fitted focal length */
+    double(*d_all)[3] = c->d0;               /* at the nominal one, made once a frame */
+    double(*body)[3] = c->body, (*ref)[3] = c->ref;
+    matches *m = &c->m;
+    double f0 = c->f0, f = f0;
+    int fit_focal = ftol > 0.002;
+    *ok = 0;
+    if (fit_focal) { /* the pyramid's own six angles give the scale */
+        double meas = 0.0, cat = 0.0;
+        for (int a = 0; a < 4; a++)
+            for (int b = a + 1; b < 4; b++) {
+                double va[3], vb[3];
+                meas += acos(ss_clamp1(ss_dot3(d_all[quad[a]], d_all[quad[b]])));
+                ss_star_xyz(c->img, stars[a], va);
+                ss_star_xyz(c->img, stars[b], vb);
+                cat += acos(ss_clamp1(ss_dot3(va, vb)));
+            }
+        if (cat > 0.0) {
+            f = fmin(fmax(f0 * meas / cat, f0 * (1.0 - ftol)), f0 * (1.0 + ftol));
+            for (int64_t i = 0; i < c->n; i++) ss_direction(c->x[i], c->y[i], f, d_fit[i]);
+            d_all = d_fit;
+        }
+    }
+    for (int a = 0; a < 4; a++) {
+        memcpy(body[a], d_all[quad[a]], sizeof body[a]);
+        ss_star_xyz(c->img, stars[a], ref[a]);
+    }
+    double R[9];
+    ss_wahba(4, (const double(*)[3])body, (const double(*)[3])ref, R);
+    int st;
+    for (int it = 0; it < (fit_focal ? 3 : 1); it++) {
+        st = match(c, R, f, m);
+        if (st) return st;
+        if (m->n < 4) return SS_OK;
+        if (fit_focal && m->n >= 5) {
+            double num = 0.0, den = 0.0;
+            for (int64_t t = 0; t < m->n; t++) {
+                double v[3], cv[3];
+                ss_star_xyz(c->img, m->s[t], v);
+                ss_to_camera(R, v, cv);
+                double ux = cv[0] / cv[2], uy = cv[1] / cv[2];
+                num += c->x[m->c[t]] * ux + c->y[m->c[t]] * uy;
+                den += ux * ux + uy * uy;
+            }
+            f = fmin(fmax(num / den, f0 * (1.0 - ftol)), f0 * (1.0 + ftol));
+            for (int64_t i = 0; i < c->n; i++) ss_direction(c->x[i], c->y[i], f, d_fit[i]);
+            d_all = d_fit;
+        }
+        for (int64_t t = 0; t < m->n; t++) {
+            memcpy(body[t], d_all[m->c[t]], sizeof body[t]);
+            ss_star_xyz(c->img, m->s[t], ref[t]);
+        }
+        ss_wahba(m->n, (const double(*)[3])body, (const double(*)[3])ref, R);
+    }
+    st = match(c, R, f, m);
+    if (st) return st;
+    /* the pyramid's four stars must be among the matches, as the pyramid said */
+    for (int a = 0; a < 4; a++) {
+        int found = 0;
+        for (int64_t t = 0; t < m->n; t++)
+            if (m->c[t] == quad[a]) found = m->s[t] == stars[a] ? 1 : -1;
+        if (found != 1) return SS_OK;
+    }
+    double ss = 0.0;
+    for (int64_t t = 0; t < m->n; t++) {
+        double v[3], cv[3];
+        ss_star_xyz(c->img, m->s[t], v);
+        ss_to_camera(R, v, cv);
+        double dx = f * cv[0] / cv[2] - c->x[m->c[t]], dy = f * cv[1] / cv[2] - c->y[m->c[t]];
+        ss += dx * dx + dy * dy;
+    }
+    if (sqrt(ss / (double)m->n) > c->rms_limit) return SS_OK;
+    double p_hit = fmin(1.0, (double)m->n_proj * SS_PI * c->match_r * c->match_r /
+                                 ((double)c->p->width_px * (double)c->p->height_px));
+    int64_t others = c->n - 4, extra = m->n - 4;
+    double p_extra = extra <= 0 ? 1.0 : binomial_tail(extra, others, p_hit);
+    memcpy(out->R, R, sizeof R);
+    out->f = f;
+    out->p_false = fmin(1.0, (double)tried * chance) * p_extra;
+    out->m = *m;
+    *ok = 1;
+    return SS_OK;
+}
+
+/* ---- the search ---- */
+
+static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t max_pyramids, solution *best,
+                  int *have_best, ss_lis_result *res, int *solved)
+{
+    c->used = 0;
+    for (int w = 0; w < NWIN; w++) c->win[w].ready = 0;
+    for (int i = 0; i < n; i++) ss_direction(c->x[i], c->y[i], c->f0, c->d[i]);
+    int64_t tried = 0, t = 0;
+    *solved = 0;
+    for (int dj = 1; dj < n - 1; dj++)
+        for (int dk = 1; dk < n - dj; dk++)
+            for (int i = 0; i < n - dj - dk; i++, t++) {
+                if (t >= max_triads || tried >= max_pyramids) return SS_OK;
+                res->triads = t + 1;
+                int j = i + dj, k = j + dk;
+                window *wij = get_window(c, i, j, ftol), *wik = get_window(c, i, k, ftol),
+                       *wjk = get_window(c, j, k, ftol);
+                if (!wij || !wik || !wjk) return SS_ETRUNC;
+                if (!wij->m || !wik->m || !wjk->m) continue;
+                if (!need_member(c, wij) || !need_partners(c, wjk)) return SS_ETRUNC;
+                double cr[3];
+                ss_cross3(c->d[j], c->d[k], cr);
+                double hd = ss_dot3(c->d[i], cr), hand = hd > 0.0 ? 1.0 : (hd < 0.0 ? -1.0 : 0.0);
+                /* the triangles: every I-K pair in both orientations, joined on K with every J-K pair, kept
+                 * where I-J is a pair, of the triad's handedness; in that order */
+                int64_t mark = c->used, n_tri = 0, *tri = c->work + c->used;
+                for (int64_t o = 0; o < 2 * wik->m; o++) {
+                    int64_t I = o < wik->m ? wik->a[o] : wik->b[o - wik->m];
+                    int64_t K = o < wik->m ? wik->b[o] : wik->a[o - wik->m];
+                    for (int32_t q = first_entry(wjk, K); q >= 0; q = wjk->next[q]) {
+                        int64_t J = wjk->partner[q];
+                        if (J == I || !has_pair(wij, I, J)) continue;
+                        double vi[3], vj[3], vk[3], cc[3];
+                        ss_star_xyz(c->img, I, vi);
+                        ss_star_xyz(c->img, J, vj);
+                        ss_star_xyz(c->img, K, vk);
+                        ss_cross3(vj, vk, cc);
+                        double h = ss_dot3(vi, cc);
+                        if ((h > 0.0 ? 1.0 : (h < 0.0 ? -1.0 : 0.0)) != hand) continue;
+                        if (!take(c, 3)) return SS_ETRUNC;
+                        tri[3 * n_tri] = I, tri[3 * n_tri + 1] = J, tri[3 * n_tri + 2] = K;
+                        n_tri++;
+                    }
+                }
+                for (int r = 0; r < n && n_tri; r++) { /* each confirmed by a fourth centroid */
+                    if (r == i || r == j || r == k) continue;
+                    window *wir = get_window(c, i, r, ftol), *wjr = get_window(c, j, r, ftol),
+                           *wkr = get_window(c, k, r, ftol);
+                    if (!wir || !wjr || !wkr) return SS_ETRUNC;
+                    if (!wir->m || !wjr->m || !wkr->m) continue;
+                    if (!need_partners(c, wir) || !need_member(c, wjr) || !need_member(c, wkr)) return SS_ETRUNC;
+                    for (int64_t tt = 0; tt < n_tri; tt++) {
+                        int64_t I = tri[3 * tt], J = tri[3 * tt + 1], K = tri[3 * tt + 2];
+                        for (int32_t z = first_entry(wir, I); z >= 0; z = wir->next[z]) {
+                            int64_t Rs = wir->partner[z];
+                            if (Rs == J || Rs == K || !has_pair(wjr, J, Rs) || !has_pair(wkr, K, Rs))
+                                continue;
+                            if (tried >= max_pyramids) return SS_OK;
+                            tried++;
+                            res->pyramids++;
+                            int quad[4] = {i, j, k, r}, ok;
+                            int64_t stars[4] = {I, J, K, Rs};
+                            solution *sol = &c->sol;
+                            int st = verify(c, quad, stars, tried, chance_pyramids(c, i, j, k, r, ftol), ftol, sol,
+                                            &ok);
+                            if (st) return st;
+                            if (!ok) continue;
+                            if (!*have_best || sol->p_false < best->p_false) {
+                                *best = *sol;
+                                *have_best = 1;
+                            }
+                            if (sol->p_false <= c->p->max_false_probability) {
+                                *solved = 1;
+                                return SS_OK;
+                            }
+                        }
+                    }
+                }
+                /* the triangles' room is free again; windows built meanwhile stay (they sit above it) */
+                if (c->used == mark + 3 * n_tri) c->used = mark;
+            }
+    return SS_OK;
+}
+
+/* Pairs in the widest window of a pass at focal tolerance ftol: the most pairs within 2 eps of one angle. */
+static int64_t widest_window(const ss_image *img, double tol, double ftol)
+{
+    double eps_deg = (tol + ftol * img->pair_max_deg * SS_DEG2RAD) * SS_RAD2DEG;
+    int64_t widest = 0;
+    for (double a = 0.0; a <= img->pair_max_deg; a += eps_deg) {
+        int64_t first, last;
+        if (ss_image_pair_range(img, a, a + 2.0 * eps_deg, &first, &last) == SS_OK && last - first > widest)
+            widest = last - first;
+    }
+    return widest;
+}
+
+int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
+{
+    if (!img || !p || !img->pairs || !(p->focal_px > 0.0) || p->n_passes < 1 || p->n_passes > 2) return 0;
+    double tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * p->centroid_noise_px)) / p->focal_px;
+    /* per pass: C(N, 2) windows of at most W pairs, each at most 26 (W + 2) + 48 entries (its pairs, pair
+     * set, partner chains and their filters), N the pass's pattern stars; the largest pass wins */
+    int64_t need = 0;
+    for (int k = 0; k <= p->n_passes; k++) {
+        int stars = k < p->n_passes ? p->pattern_stars : p->deep_pattern_stars;
+        double ftol = k < p->n_passes ? p->focal_tolerance[k] : p->focal_tolerance[0];
+        if (k == p->n_passes && p->deep_pattern_stars <= p->pattern_stars) break;
+        int64_t w = widest_window(img, tol, ftol), windows = (int64_t)stars * (stars - 1) / 2;
+        int64_t direct = img->n_stars <= DIRECT_STARS ? ((int64_t)img->n_stars + 1) / 2 + 2 : 0;
+        int64_t pass = windows * (26 * (w + 2) + 48 + direct) + 2 * w;
+        if (pass > need) need = pass;
+    }
+    /* plus the triangles of a triad (3 each, up to 65536) and the fixed part: projections, match candidates */
+    int64_t lis = CTX_WORDS + need + 3 * 65536 + FIXED_WORK(SS_LIS_MAX_CENTROIDS), track = ss_track_work_size();
+    return lis > track ? lis : track; /* tracking falls back to this search in the same buffer */
+}
+
+int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, const double *x_px, const double *y_px,
+                    int64_t *record, ss_lis_result *res, int64_t *work, int64_t work_size)
+{
+    if (!img || !p || !res || !record || !work || (n > 0 && (!x_px || !y_px))) return SS_ENULL;
+    memset(res, 0, sizeof *res);
+    for (int64_t i = 0; i < n; i++) record[i] = -1;
+    if (!img->data || !img->pairs) return SS_EDOMAIN;
+    if (n < 0 || n > SS_LIS_MAX_CENTROIDS) return SS_EDOMAIN;
+    if (!(p->focal_px > 0.0 && isfinite(p->focal_px)) || p->width_px < 1 || p->height_px < 1 ||
+        !(p->centroid_noise_px >= 0.0) || p->n_passes < 1 || p->n_passes > 2 || p->pattern_stars < 3 ||
+        p->pattern_stars > MAXC || p->deep_pattern_stars > MAXC || p->max_triads < 1 || p->max_pyramids < 1 ||
+        !(p->max_false_probability > 0.0))
+        return SS_EDOMAIN;
+    for (int k = 0; k < p->n_passes; k++)
+        if (!(p->focal_tolerance[k] >= 0.0 && p->focal_tolerance[k] < 0.5)) return SS_EDOMAIN;
+    for (int64_t i = 0; i < n; i++)
+        if (!isfinite(x_px[i]) || !isfinite(y_px[i])) return SS_EDOMAIN;
+    if (n < 4) return SS_OK; /* unsolved: fewer than 4 centroids */
+    /* the context first, then the fixed parts of the work buffer (projections and match candidates) */
+    int64_t fixed = FIXED_WORK(n);
+    if (work_size < CTX_WORDS + fixed + 1024) return SS_ETRUNC;
+    lis_ctx *c = (lis_ctx *)work;
+    memset(c, 0, sizeof *c);
+    c->img = img;
+    c->p = p;
+    c->f0 = p->focal_px;
+    double sigma = p->centroid_noise_px;
+    c->tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * sigma)) / c->f0;
+    c->match_r = p->match_radius_px > 0.0 ? p->match_radius_px : fmax(3.0, 8.0 * sigma);
+    c->rms_limit = p->rms_limit_px > 0.0 ? p->rms_limit_px : fmax(1.0, 2.5 * sigma);
+    c->density = (double)img->n_stars / (4.0 * SS_PI);
+    c->fov_radius = atan(hypot(p->width_px, p->height_px) / 2.0 / c->f0) * SS_RAD2DEG;
+    c->n = n;
+    c->x = x_px;
+    c->y = y_px;
+    for (int64_t i = 0; i < n; i++) ss_direction(x_px[i], y_px[i], c->f0, c->d0[i]);
+    int64_t *rest = work + CTX_WORDS;
+    c->proj_id = rest;
+    c->proj_xy = (double *)(rest + SS_MAXPROJ);
+    c->cand_cap = CAND_CAP(n);
+    c->cand = rest + 3 * SS_MAXPROJ;
+    c->cand_d2 = (double *)(rest + 3 * SS_MAXPROJ + c->cand_cap);
+    c->work = rest + fixed;
+    c->work_size = work_size - CTX_WORDS - fixed;
+    /* the passes: the focal tolerances over the brightest pattern_stars (all but the last a quick look,
+     * a fifth of the work), then the deeper pool at the narrow tolerance */
+    struct { double ftol; int stars; int quick; } plan[3];
+    int n_plan = 0;
+    for (int k = 0; k < p->n_passes; k++) {
+        plan[n_plan].ftol = p->focal_tolerance[k];
+        plan[n_plan].stars = p->pattern_stars;
+        plan[n_plan++].quick = k < p->n_passes - 1;
+    }
+    if (p->deep_pattern_stars > p->pattern_stars && n > p->pattern_stars) {
+        plan[n_plan].ftol = p->focal_tolerance[0];
+        plan[n_plan].stars = p->deep_pattern_stars;
+        plan[n_plan++].quick = 0;
+    }
+    solution *best = &c->best;
+    int have_best = 0, solved = 0;
+    for (int k = 0; k < n_plan && !solved; k++) {
+        int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
+        int64_t triads = plan[k].quick ? (p->max_triads / 5 > 1 ? p->max_triads / 5 : 1) : p->max_triads;
+        int64_t pyramids = plan[k].quick ? (p->max_pyramids / 5 > 1 ? p->max_pyramids / 5 : 1) : p->max_pyramids;
+        have_best = 0;
+        int st = search(c, stars, plan[k].ftol, triads, pyramids, best, &have_best, res, &solved);
+        if (st) return st;
+    }
+    res->false_probability = have_best ? best->p_false : 1.0;
+    res->matches = have_best ? best->m.n : 0;
+    if (!solved) return SS_OK;
+    res->solved = 1;
+    memcpy(res->R, best->R, sizeof res->R);
+    res->focal_px = best->f;
+    for (int64_t t = 0; t < best->m.n; t++) record[best->m.c[t]] = best->m.s[t];
+    return SS_OK;
+}

@@ -1,0 +1,200 @@
+/*
+ * The core called from several tasks at once: threads that each solve
+ * (lost in space), track and query cones on one shared, read-only image,
+ * each with its own work buffer, must get exactly what one thread gets.
+ *
+ *   t_threads [IMAGE [THREADS [RUNS]]]
+ *
+ * IMAGE is a catalog image with its pair section (default: tests/data/nav_v45_pairs.img,
+ * the embedded catalog to V 4.5, 1058 stars); THREADS 8 and RUNS 20 by default. Frames are the
+ * image's own stars seen by a 1024 x 1024 px, 15 deg camera pointed at each
+ * record in turn, at a roll of its own. Build with ThreadSanitizer
+ * (make tsan) to have data races reported too.
+ */
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "starsieve.h"
+
+#define MAX_FRAMES (64)
+#define CONE_CAP (4096)
+
+typedef struct {
+    int64_t n;
+    double x[SS_LIS_MAX_CENTROIDS], y[SS_LIS_MAX_CENTROIDS];
+    double prior[9]; /* the true attitude turned by 0.5 deg: tracking's prior */
+    double ra, dec;
+} frame;
+
+typedef struct { /* one frame's outcome: every number a caller sees */
+    ss_lis_result lis, track;
+    int64_t lis_rec[SS_LIS_MAX_CENTROIDS], track_rec[SS_LIS_MAX_CENTROIDS];
+    int64_t cone_n;
+    int64_t cone[CONE_CAP];
+    int st_lis, st_track, st_cone;
+} outcome;
+
+static ss_image img;
+static ss_lis_params params;
+static frame frames[MAX_FRAMES];
+static int n_frames;
+static int64_t work_size;
+
+static void attitude(double ra_deg, double dec_deg, double roll_deg, double R[9])
+{
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, r = roll_deg * SS_DEG2RAD;
+    double z[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0};
+    double n[3] = {z[1] * e[2] - z[2] * e[1], z[2] * e[0] - z[0] * e[2], z[0] * e[1] - z[1] * e[0]};
+    double x[3], y[3];
+    for (int k = 0; k < 3; k++) x[k] = cos(r) * e[k] + sin(r) * n[k];
+    y[0] = z[1] * x[2] - z[2] * x[1], y[1] = z[2] * x[0] - z[0] * x[2], y[2] = z[0] * x[1] - z[1] * x[0];
+    for (int k = 0; k < 3; k++) R[k] = x[k], R[3 + k] = y[k], R[6 + k] = z[k];
+}
+
+/* The frame seen at boresight (ra, dec) and roll: the image's stars inside, brightest first. */
+static int make_frame(double ra, double dec, double roll, frame *fr)
+{
+    static int64_t ids[CONE_CAP];
+    double R[9], mag[SS_LIS_MAX_CENTROIDS];
+    int64_t cnt = 0;
+    attitude(ra, dec, roll, R);
+    if (ss_image_cone(&img, ra, dec, 11.0, ids, CONE_CAP, &cnt)) return 0;
+    fr->n = 0;
+    for (int64_t k = 0; k < cnt && fr->n < SS_LIS_MAX_CENTROIDS; k++) {
+        double v[3], m, c[3];
+        ss_image_star(&img, ids[k], NULL, v, &m, NULL);
+        for (int q = 0; q < 3; q++) c[q] = R[3 * q] * v[0] + R[3 * q + 1] * v[1] + R[3 * q + 2] * v[2];
+        double px = params.focal_px * c[0] / c[2], py = params.focal_px * c[1] / c[2];
+        if (c[2] <= 0.0 || fabs(px) > 512.0 || fabs(py) > 512.0) continue;
+        int64_t at = fr->n++; /* insertion by magnitude */
+        while (at > 0 && mag[at - 1] > m) {
+            fr->x[at] = fr->x[at - 1], fr->y[at] = fr->y[at - 1], mag[at] = mag[at - 1];
+            at--;
+        }
+        fr->x[at] = px, fr->y[at] = py, mag[at] = m;
+    }
+    attitude(ra + 0.3, dec - 0.4, roll + 0.5, fr->prior);
+    fr->ra = ra, fr->dec = dec;
+    return fr->n >= 5;
+}
+
+static void run_frame(const frame *fr, int64_t *work, outcome *o)
+{
+    memset(o, 0, sizeof *o);
+    o->st_lis = ss_identify_lis(&img, &params, fr->n, fr->x, fr->y, o->lis_rec, &o->lis, work, work_size);
+    o->st_track = ss_identify_track(&img, &params, fr->prior, 1.0, fr->n, fr->x, fr->y, o->track_rec, &o->track,
+                                    work, work_size);
+    o->st_cone = ss_image_cone(&img, fr->ra, fr->dec, 10.0, o->cone, CONE_CAP, &o->cone_n);
+}
+
+static outcome reference[MAX_FRAMES];
+
+typedef struct {
+    int first;
+    int mismatches;
+    int64_t *work;
+    outcome out;
+} task;
+
+static int same(const outcome *a, const outcome *b, int64_t n)
+{
+    return a->st_lis == b->st_lis && a->st_track == b->st_track && a->st_cone == b->st_cone &&
+           !memcmp(&a->lis, &b->lis, sizeof a->lis) && !memcmp(&a->track, &b->track, sizeof a->track) &&
+           !memcmp(a->lis_rec, b->lis_rec, (size_t)n * sizeof(int64_t)) &&
+           !memcmp(a->track_rec, b->track_rec, (size_t)n * sizeof(int64_t)) && a->cone_n == b->cone_n &&
+           !memcmp(a->cone, b->cone, (size_t)(a->cone_n < CONE_CAP ? a->cone_n : CONE_CAP) * sizeof(int64_t));
+}
+
+static void *worker(void *arg)
+{
+    task *t = arg;
+    for (int k = 0; k < n_frames; k++) { /* each thread starts at a frame of its own */
+        int f = (t->first + k) % n_frames;
+        run_frame(&frames[f], t->work, &t->out);
+        if (!same(&t->out, &reference[f], frames[f].n)) t->mismatches++;
+    }
+    return NULL;
+}
+
+static unsigned char *read_file(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    unsigned char *buf = NULL;
+    size_t cap = 0, len = 0, got;
+    do {
+        if (len == cap) {
+            unsigned char *b = realloc(buf, cap = cap ? 2 * cap : 1 << 16);
+            if (!b) break;
+            buf = b;
+        }
+        got = fread(buf + len, 1, cap - len, f);
+        len += got;
+    } while (got > 0);
+    fclose(f);
+    *n = len;
+    return buf;
+}
+
+int main(int argc, char **argv)
+{
+    const char *path = argc > 1 ? argv[1] : "tests/data/nav_v45_pairs.img";
+    int threads = argc > 2 ? atoi(argv[2]) : 8, runs = argc > 3 ? atoi(argv[3]) : 20;
+    size_t n = 0;
+    unsigned char *buf = read_file(path, &n);
+    int st = buf ? ss_image_open(buf, n, &img) : SS_ENULL;
+    if (st || threads < 1 || threads > 64 || runs < 1) {
+        fprintf(stderr, "t_threads: %s: %s\n", path, buf ? ss_status_message(st) : "cannot read");
+        return 2;
+    }
+    ss_lis_defaults(&params);
+    params.width_px = params.height_px = 1024;
+    params.focal_px = 512.0 / tan(7.5 * SS_DEG2RAD);
+    work_size = ss_lis_work_size(&img, &params);
+    for (int64_t s = 0; s < img.n_stars && n_frames < MAX_FRAMES; s += 1 + img.n_stars / MAX_FRAMES) {
+        double v[3];
+        ss_image_star(&img, s, NULL, v, NULL, NULL);
+        double ra = atan2(v[1], v[0]) * SS_RAD2DEG, dec = asin(v[2]) * SS_RAD2DEG;
+        n_frames += make_frame(ra < 0 ? ra + 360.0 : ra, dec, 37.0 * (double)s, &frames[n_frames]);
+    }
+    int64_t *work = malloc((size_t)work_size * sizeof *work);
+    int solved = 0, tracked = 0;
+    for (int f = 0; f < n_frames && work; f++) {
+        run_frame(&frames[f], work, &reference[f]);
+        solved += reference[f].lis.solved;
+        tracked += reference[f].track.solved;
+    }
+    free(work);
+    if (n_frames < 8 || solved < n_frames / 2) {
+        fprintf(stderr, "t_threads: %s: %d frames, %d solved alone: too few to test with\n", path, n_frames, solved);
+        return 1;
+    }
+    static task tasks[64];
+    pthread_t tid[64];
+    int mismatches = 0, failures = 0;
+    for (int r = 0; r < runs; r++) {
+        for (int k = 0; k < threads; k++) {
+            tasks[k].first = (k * n_frames) / threads + r;
+            tasks[k].mismatches = 0;
+            tasks[k].work = malloc((size_t)work_size * sizeof(int64_t));
+            if (!tasks[k].work || pthread_create(&tid[k], NULL, worker, &tasks[k])) {
+                fprintf(stderr, "t_threads: cannot start thread %d\n", k);
+                return 2;
+            }
+        }
+        for (int k = 0; k < threads; k++) {
+            pthread_join(tid[k], NULL);
+            mismatches += tasks[k].mismatches;
+            free(tasks[k].work);
+        }
+        failures += mismatches > 0;
+    }
+    free(buf);
+    printf("%d threads x %d runs x %d frames (%d solved, %d tracked alone): %d results differ from one "
+           "thread's\n", threads, runs, n_frames, solved, tracked, mismatches);
+    printf("%d passed, %d failed\n", runs - failures, failures);
+    return mismatches ? 1 : 0;
+}
