@@ -1,13 +1,25 @@
 """The run directory: the one owner of what ``build``, ``compare`` and ``report`` write and read.
 
 A run directory is one artifact. Every file of it is listed with its size and
-sha256 in ``manifest.json``, written last; a run is composed in a fresh
-directory beside its destination and renamed into place whole, so files of
-an older run never survive beside a newer one and a failed run leaves
-nothing behind. While a command writes to ``DIR`` it holds ``DIR.lock``
-(created exclusively, holding its pid): a second writer is refused at once,
-before it computes anything. Every reader verifies the manifest first and
-refuses a directory whose files differ from it, naming the file.
+sha256 in ``manifest.json``, written last. A run is composed in a fresh
+directory beside its destination and moved into place whole, so files of an
+older run never survive beside a newer one, and a failed run leaves nothing
+behind. What the run did not write is never removed: a path in ``DIR`` that
+the old manifest does not list (a nested build, a user's notes, a symlink) is
+moved into the new run unchanged, and a run that would write over such a path
+is refused, naming it.
+
+A commit is journalled (``.DIR.commit`` beside ``DIR``): a run killed at any
+point of it is completed by the next run into ``DIR``, which says so, and a
+reader of a ``DIR`` caught between two renames is told to run again.
+
+While a command writes to ``DIR`` it holds ``DIR.lock``, written whole (a
+temporary file hard-linked into place) with its pid, host and the process's
+start time. A second writer is refused at once, before it computes anything; a
+lock whose process has gone (or whose pid now names another process) is broken,
+and the run says so. Every reader verifies the manifest first: each listed file
+must be a regular file inside the directory (no symlink, FIFO or device), of the
+size the manifest gives, with its sha256; otherwise it refuses, naming the file.
 
     with claim(out, kind="build") as run:     # checks the place, takes the lock
         ...compute...
@@ -19,11 +31,14 @@ refuses a directory whose files differ from it, naming the file.
 from __future__ import annotations
 
 import contextlib
-import errno
 import hashlib
 import json
 import os
-import shutil
+import re
+import secrets
+import socket
+import stat
+import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,20 +53,12 @@ VERSION = 1
 KINDS = ("build", "compare", "identify")
 _HINT = {"build": "starsieve build --out DIR", "compare": "starsieve compare --out DIR",
          "identify": "starsieve identify --out DIR"}
+MAX_MANIFEST_BYTES = 1 << 24
+_SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
 def _sha256(data):
     return hashlib.sha256(data).hexdigest()
-
-
-def _pid_alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _check_parent_writable(path, what):
@@ -109,17 +116,287 @@ def write_file(path, data):
     write_files(path.parent if str(path.parent) else ".", {path.name: data})
 
 
-def _read_manifest(d):
-    mpath = d / MANIFEST
-    if not mpath.is_file():
-        return None
+def _note(message):
+    """A line for the user about what a run found and mended (a broken lock, a completed commit)."""
+    print(f"starsieve: note: {message}", file=sys.stderr)
+
+
+def _bad_manifest(mpath, why):
+    return StarsieveError(f"{mpath}: not a valid starsieve manifest: {why}")
+
+
+def _check_manifest(man, mpath):
+    """The manifest's shape, entry by entry: a dict with the format, a known kind and a files table of
+    relative names to {bytes, sha256}."""
+    if not isinstance(man, dict) or man.get("format") != FORMAT:
+        raise _bad_manifest(mpath, f"its format is not {FORMAT!r}")
+    if man.get("kind") not in KINDS:
+        raise _bad_manifest(mpath, f"kind = {str(man.get('kind'))[:40]!r} is not one of {', '.join(KINDS)}")
+    files = man.get("files")
+    if not isinstance(files, dict):
+        raise _bad_manifest(mpath, "'files' is not a table of file names")
+    for name, meta in files.items():
+        rel = Path(name)
+        if not name or "\0" in name or "\\" in name or rel.is_absolute() or ".." in rel.parts or \
+                rel.as_posix() != name or name == MANIFEST:
+            raise _bad_manifest(mpath, f"bad file name {name[:80]!r}")
+        if not isinstance(meta, dict) or not isinstance(meta.get("bytes"), int) or isinstance(meta["bytes"], bool) \
+                or meta["bytes"] < 0 or not isinstance(meta.get("sha256"), str) or not _SHA256.fullmatch(meta["sha256"]):
+            raise _bad_manifest(mpath, f"entry {name[:80]!r} is not {{bytes: a size, sha256: 64 hex digits}}")
+    return man
+
+
+def _read_regular(path, limit, what):
+    """The bytes of ``path``, which must be a regular file (not a symlink, FIFO or device) of at most
+    ``limit`` bytes, or of exactly ``limit`` bytes when ``what`` says so; opened without following links."""
     try:
-        man = json.loads(mpath.read_bytes())
-        if man.get("format") != FORMAT or not isinstance(man.get("files"), dict):
-            raise ValueError("not a starsieve manifest")
-        return man
+        st = os.lstat(path)
+    except FileNotFoundError:
+        raise StarsieveError(f"{path}: {what} but missing; the directory was changed after the run (run it again)") \
+            from None
+    if stat.S_ISLNK(st.st_mode):
+        raise StarsieveError(f"{path}: is a symlink; a run directory holds only regular files")
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, socket or device)"
+        raise StarsieveError(f"{path}: is {kind}; {what}")
+    if st.st_size > limit:
+        raise StarsieveError(f"{path}: {st.st_size} bytes, more than the {limit} its {MANIFEST} allows")
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            data = f.read(limit + 1)
+    except OSError as exc:
+        raise StarsieveError(f"{path}: cannot read: {exc.strerror}") from None
+    if len(data) > limit:
+        raise StarsieveError(f"{path}: grew past {limit} bytes while read")
+    return data
+
+
+def _read_manifest(d):
+    """The verified manifest of directory ``d``, or None if it has none."""
+    mpath = d / MANIFEST
+    if not os.path.lexists(mpath):
+        return None
+    data = _read_regular(mpath, MAX_MANIFEST_BYTES, "the run's manifest")
+    try:
+        man = json.loads(data)
+    except RecursionError:
+        raise _bad_manifest(mpath, "nested too deeply") from None
     except (ValueError, UnicodeDecodeError) as exc:
-        raise StarsieveError(f"{mpath}: not a starsieve manifest ({exc})") from None
+        raise _bad_manifest(mpath, f"not JSON ({exc})") from None
+    return _check_manifest(man, mpath)
+
+
+def _real_dir(base, rel):
+    """Whether every directory from ``base`` down to ``rel``'s parent is a real directory, no symlink."""
+    p = base
+    for part in Path(rel).parts[:-1]:
+        p = p / part
+        if p.is_symlink() or not p.is_dir():
+            return False
+    return True
+
+
+def _foreign(out, man):
+    """The paths of ``out`` (relative, posix) that its manifest does not list: files, symlinks and directories
+    the run did not write, each taken whole (a directory holding no listed file is one entry)."""
+    listed = set(man["files"]) | {MANIFEST}
+    parents = {p.as_posix() for name in listed for p in Path(name).parents if p.as_posix() != "."}
+    found = []
+
+    def walk(rel):
+        base = out / rel if rel else out
+        for entry in sorted(os.listdir(base)):
+            r = f"{rel}/{entry}" if rel else entry
+            path = out / r
+            if r in listed and not path.is_symlink():
+                continue
+            if r in parents and path.is_dir() and not path.is_symlink():
+                walk(r)
+            else:
+                found.append(r)
+
+    walk("")
+    return found
+
+
+def _clash(name, paths):
+    """The first path of ``paths`` that ``name`` would write over: itself, one of its parents, or under it."""
+    for p in paths:
+        if p == name or name.startswith(p + "/") or p.startswith(name + "/"):
+            return p
+    return None
+
+
+def _remove_run(d, man):
+    """Remove from ``d`` the files its manifest lists and the manifest, then its directories left empty;
+    never anything else. True if ``d`` itself is gone."""
+    for name in list(man["files"]) + [MANIFEST]:
+        path = d / name
+        if _real_dir(d, name) and (path.is_symlink() or path.is_file()):
+            path.unlink()
+    dirs = sorted({p for name in man["files"] for p in Path(name).parents if p.as_posix() != "."},
+                  key=lambda p: -len(p.parts))
+    for rel in dirs:
+        with contextlib.suppress(OSError):  # not empty, or not there: kept
+            (d / rel).rmdir()
+    with contextlib.suppress(OSError):
+        d.rmdir()
+    return not d.exists()
+
+
+def _settle_old(old, out):
+    """After a commit: the old run's own files go; whatever else is left in it moves into ``out``."""
+    man = _read_manifest(old) if (old / MANIFEST).exists() else {"files": {}}
+    leftovers = [r for r in _foreign(old, man)] if old.is_dir() else []
+    for r in leftovers:
+        if not os.path.lexists(out / r):
+            (out / r).parent.mkdir(parents=True, exist_ok=True)
+            os.rename(old / r, out / r)
+    if not _remove_run(old, man):
+        _note(f"{old} holds paths that {out} already has; left there for you to sort out")
+
+
+def _journal(out):
+    return out.with_name(f".{out.name}.commit")
+
+
+def _recover(out):
+    """Complete a commit into ``out`` that a killed run left, or clear what it left before its journal;
+    says what it did. Called with the lock held."""
+    parent, jpath = out.parent, _journal(out)
+    if jpath.exists():
+        try:
+            j = json.loads(jpath.read_bytes())
+            new, old, moved = parent / j["new"], parent / j["old"], list(j["moved"])
+        except (OSError, ValueError, KeyError, TypeError):
+            raise StarsieveError(f"{jpath}: an interrupted commit's journal that cannot be read; look at "
+                                 f"{out} and the .{out.name}.* directories beside it, then remove it") from None
+        if new.is_dir() and out.is_dir() and not old.exists():  # killed while moving the user's paths
+            for r in moved:
+                if os.path.lexists(out / r) and not os.path.lexists(new / r):
+                    (new / r).parent.mkdir(parents=True, exist_ok=True)
+                    os.rename(out / r, new / r)
+            os.rename(out, old)
+        if new.is_dir() and not out.exists():
+            os.rename(new, out)
+        if old.is_dir():
+            _settle_old(old, out)
+        jpath.unlink()
+        _note(f"completed the commit into {out} that an interrupted run left")
+    for stray in sorted(parent.glob(f".{out.name}.new-*")):  # written before any journal: only run files
+        man = _read_manifest(stray) if (stray / MANIFEST).exists() else None
+        files = {str(p.relative_to(stray)): {} for p in stray.rglob("*") if p.is_file() or p.is_symlink()}
+        if man is None:
+            man = {"files": {k: v for k, v in files.items() if k != MANIFEST}}
+        _remove_run(stray, man)
+        _note(f"removed {stray.name}, the unfinished output of an interrupted run")
+    for stray in sorted(parent.glob(f".{out.name}.old-*")):
+        if not out.exists():
+            os.rename(stray, out)
+            _note(f"restored {out} from {stray.name}, left by an interrupted run")
+        else:
+            _settle_old(stray, out)
+            _note(f"cleared {stray.name}, the previous run an interrupted commit left")
+
+
+def _proc_start(pid):
+    """The start time of process ``pid`` (clock ticks since boot, /proc), or None where unknown."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return int(fields[19])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
+class _Lock:
+    """``DIR.lock``: written whole, naming its process (pid, host, start time); a stale one is broken."""
+
+    def __init__(self, path):
+        self.path = path
+        me = os.getpid()
+        self.payload = json.dumps({"pid": me, "host": socket.gethostname(), "start": _proc_start(me),
+                                   "token": secrets.token_hex(8)}).encode() + b"\n"
+
+    def _holder(self, data):
+        """(live, description) of the lock's content ``data``."""
+        try:
+            info = json.loads(data)
+        except (ValueError, UnicodeDecodeError):
+            info = None
+        if isinstance(info, int):  # an older starsieve's lock: its pid alone
+            info = {"pid": info, "host": socket.gethostname(), "start": None}
+        if not isinstance(info, dict) or not isinstance(info.get("pid"), int) or info["pid"] <= 0:
+            return False, "an unreadable lock"
+        pid, host = info["pid"], str(info.get("host"))
+        what = f"pid {pid} on {host}"
+        if host != socket.gethostname():
+            return True, what + " (another host: remove the lock if that run is gone)"
+        if not _pid_alive(pid):
+            return False, what + ", which has ended"
+        start = info.get("start")
+        if start is not None and _proc_start(pid) is not None and _proc_start(pid) != start:
+            return False, what + ", a pid now used by another process"
+        return True, what
+
+    def acquire(self, out):
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        for _ in range(3):
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
+            try:
+                with os.fdopen(fd, "wb") as f:
+                    f.write(self.payload)
+                    f.flush()
+                    os.fsync(f.fileno())
+                os.link(tmp, self.path)
+                return
+            except FileExistsError:
+                pass
+            except OSError as exc:
+                raise StarsieveError(f"--out = {str(out)!r}: cannot create {self.path}: {exc.strerror}") from None
+            finally:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+            try:
+                data = self.path.read_bytes()
+            except FileNotFoundError:
+                continue
+            except OSError as exc:
+                raise StarsieveError(f"--out = {str(out)!r}: cannot read the lock {self.path}: {exc.strerror}") \
+                    from None
+            live, who = self._holder(data)
+            if live:
+                raise StarsieveError(f"--out = {str(out)!r} is being written by another starsieve run ({who}, lock "
+                                     f"{self.path}); wait for it or remove the lock if that run is gone")
+            # break the stale lock: move it aside, and put it back if what moved is no longer what was judged
+            aside = self.path.with_name(f".{self.path.name}.stale-{secrets.token_hex(4)}")
+            try:
+                os.rename(self.path, aside)
+            except FileNotFoundError:
+                continue
+            if aside.read_bytes() != data:
+                with contextlib.suppress(OSError):
+                    os.link(aside, self.path)
+            else:
+                _note(f"broke the lock {self.path} of {who}")
+            aside.unlink()
+        raise StarsieveError(f"--out = {str(out)!r}: cannot take the lock {self.path}")
+
+    def release(self):
+        """Remove the lock if it is still this run's own."""
+        with contextlib.suppress(OSError):
+            if self.path.read_bytes() == self.payload:
+                self.path.unlink()
 
 
 class _Claim:
@@ -127,11 +404,12 @@ class _Claim:
 
     def __init__(self, out, kind):
         self.out, self.kind = out, kind
-        self.lock = out.with_name(out.name + ".lock")
-        self.committed = False
+        self.lock = _Lock(out.with_name(out.name + ".lock"))
 
     def _check_place(self):
         out = self.out
+        if out.is_symlink():
+            raise StarsieveError(f"--out = {str(out)!r} is a symlink; give the directory itself")
         if out.exists() and not out.is_dir():
             raise StarsieveError(f"--out = {str(out)!r} is a file, not a directory")
         if out.is_dir():
@@ -146,68 +424,80 @@ class _Claim:
 
     def acquire(self):
         self._check_place()
-        self.lock.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(2):
-            try:
-                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                try:
-                    pid = int(self.lock.read_text().strip() or 0)
-                except (OSError, ValueError):
-                    pid = 0
-                if pid and not _pid_alive(pid):  # left by a run that was killed
-                    with contextlib.suppress(FileNotFoundError):
-                        self.lock.unlink()
-                    continue
-                raise StarsieveError(f"--out = {str(self.out)!r} is being written by another starsieve run "
-                                     f"(pid {pid or '?'}, lock {self.lock}); wait for it or remove the lock "
-                                     "if that run is gone") from None
-            except OSError as exc:
-                raise StarsieveError(f"--out = {str(self.out)!r}: cannot create {self.lock}: "
-                                     f"{exc.strerror}") from None
-            with os.fdopen(fd, "w") as f:
-                f.write(f"{os.getpid()}\n")
-            return self
-        raise StarsieveError(f"--out = {str(self.out)!r}: cannot take the lock {self.lock}")
+        self.lock.acquire(self.out)
+        try:
+            _recover(self.out)
+            self._check_place()  # again: the recovery may have restored a run
+        except BaseException:
+            self.lock.release()
+            raise
+        return self
 
     def release(self):
-        with contextlib.suppress(FileNotFoundError):
-            self.lock.unlink()
+        self.lock.release()
 
     def commit(self, files, meta=None):
-        """Write ``files`` (relative name -> bytes) and the manifest as the whole directory ``out``."""
+        """Write ``files`` (relative name -> bytes) and the manifest as the whole directory ``out``; every path
+        of ``out`` that its manifest does not list moves into the new run unchanged."""
         out = self.out
+        for name in files:
+            rel = Path(name)
+            if rel.is_absolute() or ".." in rel.parts or name == MANIFEST or rel.as_posix() != name:
+                raise ValueError(f"bad run file name {name!r}")
+        old_man = _read_manifest(out) if out.is_dir() else None
+        keep = _foreign(out, old_man) if old_man is not None else []
+        for name in files:
+            hit = _clash(name, keep)
+            if hit is not None:
+                raise StarsieveError(f"--out = {str(out)!r}: {hit} is not a file of the earlier run, and this run "
+                                     f"would write {name}; move it away and run again")
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+        old = out.with_name(f".{out.name}.old-{tmp.name.rsplit('-', 1)[1]}")
+        jpath = _journal(out)
         try:
             listing = {}
             for name in sorted(files):
-                rel = Path(name)
-                if rel.is_absolute() or ".." in rel.parts or name == MANIFEST:
-                    raise ValueError(f"bad run file name {name!r}")
                 data = files[name]
-                (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
-                (tmp / rel).write_bytes(data)
-                listing[rel.as_posix()] = {"bytes": len(data), "sha256": _sha256(data)}
+                (tmp / name).parent.mkdir(parents=True, exist_ok=True)
+                (tmp / name).write_bytes(data)
+                listing[name] = {"bytes": len(data), "sha256": _sha256(data)}
             manifest = {"format": FORMAT, "version": VERSION, "kind": self.kind, **(meta or {}), "files": listing}
             (tmp / MANIFEST).write_bytes((json.dumps(manifest, indent=2) + "\n").encode())
             umask = os.umask(0)
             os.umask(umask)
             os.chmod(tmp, 0o777 & ~umask)
-            old = None
-            if out.exists():
-                old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-                os.rmdir(old)
-                os.replace(out, old)
-            os.replace(tmp, out)
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
         except OSError as exc:
-            shutil.rmtree(tmp, ignore_errors=True)
+            _remove_run(tmp, {"files": {k: {} for k in files}})
             raise StarsieveError(f"--out = {str(out)!r}: cannot write: {exc.strerror or exc}") from None
         except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
+            _remove_run(tmp, {"files": {k: {} for k in files}})
             raise
-        self.committed = True
+        if old_man is None:  # nothing there yet (or an empty directory): one rename
+            try:
+                if out.is_dir():
+                    out.rmdir()
+                os.rename(tmp, out)
+            except OSError as exc:
+                _remove_run(tmp, manifest)
+                raise StarsieveError(f"--out = {str(out)!r}: cannot write: {exc.strerror or exc}") from None
+            return out
+        try:
+            write_file(jpath, json.dumps({"new": tmp.name, "old": old.name, "moved": keep}).encode())
+        except StarsieveError:
+            _remove_run(tmp, manifest)
+            raise
+        # from here on the journal lets the next run finish what a kill interrupts
+        try:
+            for r in keep:
+                (tmp / r).parent.mkdir(parents=True, exist_ok=True)
+                os.rename(out / r, tmp / r)
+            os.rename(out, old)
+            os.rename(tmp, out)
+            _settle_old(old, out)
+            jpath.unlink()
+        except OSError as exc:
+            raise StarsieveError(f"--out = {str(out)!r}: the commit stopped ({exc.strerror or exc}); run again to "
+                                 "complete it") from None
         return out
 
 
@@ -216,7 +506,11 @@ def claim(out, kind="build"):
     """Check that ``out`` can take a run of ``kind`` and lock it for this process (see module doc)."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}")
-    c = _Claim(Path(out), kind).acquire()
+    path = Path(out)
+    if not str(out) or not path.name or path.name == "..":
+        raise StarsieveError(f"--out = {str(out)!r} is not a directory a run can be written to; give a new "
+                             "directory's name")
+    c = _Claim(path, kind).acquire()
     try:
         yield c
     finally:
@@ -306,6 +600,9 @@ def open_run(path, kind="build"):
     """Read and verify the run directory ``path``; raises :class:`StarsieveError` naming what differs."""
     d = Path(path)
     if not d.is_dir():
+        if _journal(d).exists():
+            raise StarsieveError(f"{d}: a commit into it was interrupted; run the command that writes it again "
+                                 "to complete it")
         what = "is a file" if d.exists() else "not found"
         raise StarsieveError(f"{d}: {what}; a {kind} directory is made by: {_HINT[kind]}")
     man = _read_manifest(d)
@@ -314,24 +611,18 @@ def open_run(path, kind="build"):
                              f"{_HINT[kind]})")
     if man.get("kind") != kind:
         raise StarsieveError(f"{d}: a starsieve {man.get('kind')} run, not a {kind} run")
+    need = {"build": ("catalog.csv", "report.json")}.get(kind, ())
+    for name in need:
+        if name not in man["files"]:
+            raise _bad_manifest(d / MANIFEST, f"a {kind} run lists {name}, and this one does not")
     files = {}
     for name, meta in man["files"].items():
         p = d / name
-        rel = Path(name)
-        if rel.is_absolute() or ".." in rel.parts:
-            raise StarsieveError(f"{d / MANIFEST}: bad file name {name!r}")
-        try:
-            data = p.read_bytes()
-        except FileNotFoundError:
-            raise StarsieveError(f"{p}: listed in {MANIFEST} but missing; the directory was changed after the "
-                                 "run (run it again)") from None
-        except OSError as exc:
-            if exc.errno == errno.EISDIR:
-                raise StarsieveError(f"{p}: is a directory, {MANIFEST} lists a file") from None
-            raise StarsieveError(f"{p}: cannot read: {exc.strerror}") from None
-        if not isinstance(meta, dict) or _sha256(data) != meta.get("sha256"):
+        if not _real_dir(d, name):
+            raise StarsieveError(f"{p}: under a symlink or a file; a run directory holds only its own directories")
+        data = _read_regular(p, meta["bytes"], f"listed in {MANIFEST}")
+        if len(data) != meta["bytes"] or _sha256(data) != meta["sha256"]:
             raise StarsieveError(f"{p}: sha256 {_sha256(data)[:12]}… differs from {MANIFEST} "
-                                 f"({str(meta.get('sha256', '?'))[:12]}…); the file was changed after the run "
-                                 "(run it again)")
+                                 f"({meta['sha256'][:12]}…); the file was changed after the run (run it again)")
         files[name] = data
     return RunDir(d, kind, man, files)
