@@ -5,6 +5,8 @@ import sys
 
 import pytest
 
+import starsieve.report.tables
+
 from conftest import BSC5, BUILD_ARGS, cli, need
 from test_readers import HIP1, hip_line
 
@@ -24,7 +26,7 @@ def test_build_on_embedded_catalog_writes_catalog_and_report(built):
             assert f["min"] <= f["mode"] <= f["max"] and sum(f["histogram"]) == f["fields"] == 5000
         assert st["fov"]["inscribed"]["mean"] < st["fov"]["rectangle"]["mean"] < st["fov"]["circumscribed"]["mean"]
     assert rep["parameters"]["seed"] == 0 and rep["versions"]["starsieve"]
-    assert rep["input"]["sha256"] and rep["input"]["notes"][0]["count"] == 263
+    assert rep["input"]["sha256"] and rep["input"]["notes"] == [] and "astrometry" in rep["input"]["source"]
     assert rep["outputs"]["catalog.csv"]["stars"] == len(lines) - 1
     cov = rep["coverage"]
     assert len(cov["fewest_grid"]) == len(cov["dec_deg"]) == 90 and len(cov["fewest_grid"][0]) == 180
@@ -287,7 +289,7 @@ def test_failed_run_leaves_previous_outputs_intact(built_copy, tmp_path):
 def test_certify_proves_the_bound_of_a_build_and_fails_above_it(built, tmp_path):
     out, _ = built
     code, stdout, _ = cli("certify", out, "--min-stars", "1", "--json", tmp_path / "c.json")
-    assert code == 0 and "certificate: at least 1 stars in the true 15x15 field at every attitude (it proves 1)" \
+    assert code == 0 and "certificate: at least 1 star in the true 15x15 field at every attitude (it proves 1)" \
         in stdout
     cert = json.loads((tmp_path / "c.json").read_text())
     assert cert["passes"] and cert["certified_min"] == 1 and cert["stars"] > 2000
@@ -357,3 +359,22 @@ def test_progress_bars_never_run_past_their_total():
         tqdm.tqdm = real
     assert [b.desc for b in seen] == ["boresights", "round 2: boresights", "statistics"]
     assert all(b.n <= b.total for b in seen) and seen[0].n == 20000
+
+
+def test_build_certify_that_falls_short_exits_1_and_still_writes_the_build(tmp_path):
+    """The paper's catalog holds 1 star at its worst attitude: a build asking for a proof of 4 is written, records
+    the shortfall, and exits 1 with one line naming the minimum proved, the worst attitude and the sky's count."""
+    out = tmp_path / "out"
+    code, stdout, err = cli("build", "--samples", "2000", "--stats-samples", "200", "--certify", "--out", out)
+    assert code == 1 and len(err.strip().splitlines()) == 1, err
+    assert err.startswith("starsieve: proof failed: the certificate proves at least 1 star in the true field, not "
+                          "the 4 asked; worst attitude RA ")
+    rec = json.loads((out / "report.json").read_text())["certificate"]
+    short = rec["shortfall"]
+    assert not rec["passes"] and short["proved"] == rec["certified_min"] == 1 and short["asked"] == 4
+    assert short["catalog_stars"] >= short["proved"] and short["sky_stars"] >= short["catalog_stars"]
+    assert f"the catalog holds {starsieve.report.tables.stars(short['catalog_stars'])} there" in err
+    code, _, err = cli("build", "--samples", "2000", "--stats-samples", "200", "--certify", "--min-stars", "1",
+                       "--out", tmp_path / "one")
+    assert code == 0 and err == "", err
+    assert json.loads((tmp_path / "one" / "report.json").read_text())["certificate"]["shortfall"] is None

@@ -1,7 +1,6 @@
 """What the README promises, run: its first screen, its code blocks, and the golden default build."""
 
 import doctest
-import hashlib
 import json
 import re
 from pathlib import Path
@@ -55,7 +54,8 @@ def test_the_default_build_is_the_golden_one(default_build):
     ids = sorted(int(r.split(",")[0]) for r in csv.decode().splitlines()[1:])
     assert len(ids) == GOLDEN["stars"]
     assert ids == GOLDEN["ids"], "the default build's stars changed: if intended, run scripts/update_golden.py"
-    assert hashlib.sha256(csv).hexdigest() == GOLDEN["catalog_sha256"]
+    # the bytes themselves (positions to their last printed digit) are compared on this machine only:
+    # test_cli.py::test_build_is_byte_reproducible
 
 
 @pytest.mark.parametrize("k", range(len(blocks("python"))))
@@ -77,5 +77,34 @@ def test_the_shipped_partition_table_is_the_computed_one():
 
     from starsieve.evaluation.record import SHIPPED_PARTITIONS, partition_table
 
-    shipped = files("starsieve.data").joinpath(SHIPPED_PARTITIONS).read_text()
-    assert json.loads(shipped) == json.loads(partition_table(0))  # regenerate with scripts/update_golden.py
+    shipped = json.loads(files("starsieve.data").joinpath(SHIPPED_PARTITIONS).read_text())
+    computed = json.loads(partition_table(0))
+    # made on another machine: counts and keys exactly, floats to a few ulps (libm's last digit differs between
+    # hosts); regenerate with scripts/update_golden.py
+    assert_same_numbers(shipped, computed, rel=1e-9)
+
+
+def assert_same_numbers(a, b, rel, where="table"):
+    """``a`` equals ``b`` key for key and item for item, floats within ``rel``, everything else exactly."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), where
+        for k in a:
+            assert_same_numbers(a[k], b[k], rel, f"{where}.{k}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), where
+        for k, (x, y) in enumerate(zip(a, b)):
+            assert_same_numbers(x, y, rel, f"{where}[{k}]")
+    elif isinstance(a, float) or isinstance(b, float):
+        assert isinstance(a, (int, float)) and isinstance(b, (int, float)), where
+        assert b == pytest.approx(a, rel=rel, abs=1e-12), where
+    else:
+        assert a == b, where
+
+
+def test_the_shipped_table_check_tells_a_last_digit_from_a_real_change():
+    table = {"rows": [{"cells": 8, "sd_over_mean": 0.3774462224855814}]}
+    assert_same_numbers(table, {"rows": [{"cells": 8, "sd_over_mean": 0.3774462224855813}]}, rel=1e-9)
+    for changed in ({"rows": [{"cells": 9, "sd_over_mean": 0.3774462224855814}]},
+                    {"rows": [{"cells": 8, "sd_over_mean": 0.3775}]}, {"rows": []}):
+        with pytest.raises(AssertionError):
+            assert_same_numbers(table, changed, rel=1e-9)

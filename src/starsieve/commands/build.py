@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import StarsieveError
+from ..report.tables import shortfall_line, step_label
 from .common import Progress, load_catalog_args, parse_boresight, require, sensor_from
 
 
@@ -34,7 +35,7 @@ def cmd_build(args):
             raise StarsieveError(f"--pool-mag = {args.pool_mag:g} must be fainter than --mag-limit = "
                                  f"{sensor.mag_limit:g}")
     boresight = parse_boresight(args.boresight)
-    with claim(args.out, "build") as run:
+    with claim(args.out, "build", inputs=[args.catalog]) as run:
         source, cat = load_catalog_args(args)
         for note in cat.notes:
             print(f"note: {note['message']}", file=sys.stderr)
@@ -51,7 +52,7 @@ def cmd_build(args):
                       "ra_unit": args.ra_unit, "isolation_arcmin": args.isolation,
                       "isolation_mag": args.isolation_mag, "pool_mag": args.pool_mag, "certify": args.certify}
             record = build_record(result, source, params, args.stats_samples, boresight, progress=progress,
-                                  certify=args.certify)
+                                  certify=args.certify, sky=cat)
         csv = catalog_csv_bytes(result.catalog)
         record["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),
                                              "epoch_yr": result.catalog.epoch_yr}}
@@ -80,7 +81,18 @@ def cmd_build(args):
         print(certificate_text(record["certificate"], sensor))
     extra = ", report.html" if args.report else ""
     print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars), report.json{extra} and manifest.json")
-    return 0
+    return _proof_outcome(record)
+
+
+def _proof_outcome(record):
+    """Exit 1 with one line when a proof the build asked for fell short (the build is written all the same and
+    records it), else 0."""
+    short = [(c["shortfall"], "the certificate") for c in [record.get("certificate")] if c and c.get("shortfall")]
+    short += [(st["record"]["certified_min"]["shortfall"], f"certified_min of {step_label(st['name'])}")
+              for st in record["steps"] if (st["record"].get("certified_min") or {}).get("shortfall")]
+    for s, what in short[:1]:
+        print(f"starsieve: proof failed: {shortfall_line(s, what)}", file=sys.stderr)
+    return 1 if short else 0
 
 
 def cmd_report(args):
@@ -114,7 +126,7 @@ def cmd_stats(args):
     from ..sensor import Sensor, parse_fov
 
     if args.json:
-        check_output_file(args.json, "--json")
+        check_output_file(args.json, "--json", inputs=[args.catalog])
     boresight = parse_boresight(args.boresight)
     if Path(args.catalog).is_dir():
         build = open_run(args.catalog, "build")

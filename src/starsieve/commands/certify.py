@@ -12,7 +12,7 @@ def cmd_certify(args):
     from ..sky.certificate import certify
 
     if args.json:
-        check_output_file(args.json, "--json")
+        check_output_file(args.json, "--json", inputs=[args.dir])
     if args.finest is not None and args.finest > args.cell:
         raise StarsieveError(f"--finest = {args.finest:g} must not exceed --cell = {args.cell:g}")
     build = open_run(args.dir, "build")

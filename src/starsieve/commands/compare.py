@@ -41,7 +41,7 @@ def cmd_compare(args):
     if not draw:
         print("note: matplotlib is not installed: tables only (pip install 'starsieve[report]')", file=sys.stderr)
     sensor = sensor_from(args)
-    with claim(args.out, "compare") as run:
+    with claim(args.out, "compare", inputs=[args.catalog]) as run:
         source, cat = load_catalog_args(args)
         with Progress() as progress:
             result = compare_methods(cat, sensor, methods, samples=args.samples, seed=args.seed,

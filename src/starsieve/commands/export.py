@@ -22,9 +22,9 @@ def cmd_export(args):
     if args.format == "c-header":
         name = name.removesuffix(".c").removesuffix(".h")
         for suffix in (".c", ".h"):
-            check_output_file(out.with_name(name + suffix))
+            check_output_file(out.with_name(name + suffix), inputs=[args.dir])
     else:
-        check_output_file(out)
+        check_output_file(out, inputs=[args.dir])
     if args.level is not None and not fmt.uses_level:
         raise StarsieveError(f"--level applies to the binary and c-header formats, not {args.format}")
     if (args.pairs or args.pair_range or args.caps) and not fmt.uses_level:

@@ -56,8 +56,8 @@ def cmd_simulate(args):
     from ..identify.frames import frames_csv_bytes, truth_json_bytes, truth_path
     from ..io.rundir import check_output_file, write_files
 
-    out = check_output_file(args.out)
-    check_output_file(truth_path(out))
+    out = check_output_file(args.out, inputs=[args.source])
+    check_output_file(truth_path(out), inputs=[args.source])
     sky, sensor, prov = _source(args)
     camera = _camera(args.fov, args.width, args.height, sensor)
     det = _detection(args, sensor.mag_limit)
@@ -75,14 +75,14 @@ def cmd_simulate(args):
 
 
 def cmd_solve(args):
-    from ..identify.frames import read_centroids, read_truth
+    from ..identify.frames import read_centroids, read_truth, truth_path
     from ..io.outputs import json_bytes
     from ..io.rundir import check_output_file, open_run, write_file
     from ..identify.score import score
     from ..identify.solvers import Solver
 
     if args.json:
-        check_output_file(args.json, "--json")
+        check_output_file(args.json, "--json", inputs=[args.dir, args.centroids, truth_path(Path(args.centroids))])
     build = open_run(args.dir, "build")
     cent = read_centroids(args.centroids)
     truth = read_truth(args.centroids)
@@ -138,10 +138,13 @@ def cmd_identify(args):
     from .common import sensor_from
 
     methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    solvers = tuple(s.strip() for s in args.solvers.split(",") if s.strip())
+    for flag, given, names in (("--methods", methods, METHODS), ("--solvers", solvers, SOLVERS)):
+        if not given:
+            raise StarsieveError(f"{flag} = {getattr(args, flag[2:])!r} names none of {', '.join(names)}")
     bad = [m for m in methods if m not in METHODS]
     if bad:
         raise StarsieveError(f"--methods: {', '.join(bad)} not among {', '.join(METHODS)}")
-    solvers = tuple(s.strip() for s in args.solvers.split(",") if s.strip())
     for s in solvers:
         if s not in SOLVERS:
             raise StarsieveError(f"--solvers: {s} is not one of {', '.join(SOLVERS)}")
@@ -155,7 +158,7 @@ def cmd_identify(args):
     from ..io.rundir import open_run
 
     builds = [(Path(d).name, open_run(d, "build")) for d in args.build]
-    with claim(args.out, "identify") as run:
+    with claim(args.out, "identify", inputs=[args.catalog, *args.build]) as run:
         source, sky = load_catalog_args(args)
         extra = []
         for name, b in builds:

@@ -16,6 +16,7 @@ import platform
 import numpy as np
 
 from ..screening.pipeline import rngs_for
+from ..sky.certificate import shortfall
 from ..sky.fields import FieldIndex
 from ..sky.geometry import radec_to_unit, random_boresights
 from .visibility import coverage, field_counts, pair_database, stars_around, summarize_counts
@@ -106,10 +107,13 @@ def _partitions(seed):
     return partition_table(seed)
 
 
-def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None, certify=False):
+def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None, certify=False, sky=None):
     """The record of a screening run (JSON-ready dict); ``progress(done, total, stage)`` per stage.
 
-    ``certify`` adds the certificate of the true field (:func:`starsieve.sky.certificate.certify`)."""
+    ``certify`` adds the certificate of the true field (:func:`starsieve.sky.certificate.certify`). A proof
+    that falls short (the certificate's, or a method's ``certified_min``) gets its ``shortfall``: the worst
+    attitude and what the catalog and ``sky`` (the source at the build's epoch, to the deepest magnitude
+    the build drew on) hold there."""
     stages = len(result.steps) + 2
     tick = (lambda: progress(1, stages, "statistics")) if progress else (lambda: None)
     ra, dec, roll = stats_boresights(parameters["seed"], stats_samples)
@@ -130,6 +134,19 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
         from ..sky.certificate import certify as prove
 
         extra["certificate"] = prove(result.catalog, result.sensor)
+    if sky is not None:
+        deepest = max(result.sensor.mag_limit, parameters.get("pool_mag") or -math.inf)
+        proofs = [extra["certificate"]] if certify else []
+        for st in steps:
+            cm = st["record"].get("certified_min")
+            if cm:
+                proofs.append(cm)
+                cert = {"passes": cm["passes"], "worst": cm["worst"], "certified_min": cm["proved"],
+                        "min_stars": cm["asked"]}
+                cm["shortfall"] = shortfall(cert, result.catalog, sky, result.sensor, deepest)
+        if certify:
+            extra["certificate"]["shortfall"] = shortfall(extra["certificate"], result.catalog, sky, result.sensor,
+                                                          deepest)
     return {
         "parameters": dict(parameters, stats_samples=int(stats_samples), boresight_deg=list(boresight)),
         "versions": versions(),

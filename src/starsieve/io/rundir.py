@@ -45,7 +45,8 @@ from pathlib import Path
 
 from ..errors import StarsieveError
 
-__all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "write_file", "write_files"]
+__all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "refuse_over_inputs", "write_file",
+           "write_files"]
 
 MANIFEST = "manifest.json"
 FORMAT = "starsieve run"
@@ -74,9 +75,48 @@ def _check_parent_writable(path, what):
         raise StarsieveError(f"{what} {path}: {p} is not writable")
 
 
-def check_output_file(path, flag="--out"):
-    """Refuse, before any work, an output file that cannot be written: a directory, or under a file."""
+def _same_place(a, b):
+    """Whether paths ``a`` and ``b`` name one file: the same resolved path, or the same inode."""
+    try:
+        if os.path.realpath(a) == os.path.realpath(b):
+            return True
+        return os.path.exists(a) and os.path.exists(b) and os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return False
+
+
+def _enclosing_run(path):
+    """The starsieve run directory that holds ``path`` (it or an ancestor has a run's manifest), or None."""
+    p = Path(os.path.realpath(path))
+    for d in [p] + list(p.parents):
+        m = d / MANIFEST
+        try:
+            if m.is_file() and not m.is_symlink() and m.stat().st_size <= MAX_MANIFEST_BYTES and \
+                    f'"{FORMAT}"'.encode() in m.read_bytes():
+                return d
+        except OSError:
+            continue
+    return None
+
+
+def refuse_over_inputs(path, flag, inputs=()):
+    """Refuse an output ``path`` that is one of the command's ``inputs`` (compared by resolved path and inode),
+    or that lies inside a starsieve run directory (whose manifest would no longer hold)."""
+    for given in inputs:
+        if given is not None and str(given) and _same_place(path, given):
+            raise StarsieveError(f"{flag} = {str(path)!r} is an input of this command; give another file")
+    run = _enclosing_run(Path(path).parent if not Path(path).is_dir() else path)
+    if run is not None:
+        raise StarsieveError(f"{flag} = {str(path)!r} lies inside the starsieve run {run}; give a file outside it")
+
+
+def check_output_file(path, flag="--out", inputs=()):
+    """Refuse, before any work, an output file that cannot be written (a directory, or under a file), that is
+    one of the command's ``inputs``, or that lies inside a run directory."""
     path = Path(path)
+    if not str(path) or not path.name:
+        raise StarsieveError(f"{flag} = {str(path)!r} is not a file name")
+    refuse_over_inputs(path, flag, inputs)
     if path.is_dir():
         raise StarsieveError(f"{flag} = {str(path)!r} is a directory; give a file name")
     if path.exists() and not os.access(path, os.W_OK):
@@ -502,14 +542,23 @@ class _Claim:
 
 
 @contextlib.contextmanager
-def claim(out, kind="build"):
-    """Check that ``out`` can take a run of ``kind`` and lock it for this process (see module doc)."""
+def claim(out, kind="build", inputs=()):
+    """Check that ``out`` can take a run of ``kind`` and lock it for this process (see module doc). No input
+    of the command (``inputs``: paths) may lie inside ``out``: the run replaces what is there."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}")
     path = Path(out)
     if not str(out) or not path.name or path.name == "..":
         raise StarsieveError(f"--out = {str(out)!r} is not a directory a run can be written to; give a new "
                              "directory's name")
+    where = os.path.realpath(path)
+    for given in inputs:
+        if given is None or not str(given) or not os.path.exists(given):
+            continue
+        inp = os.path.realpath(given)
+        if inp == where or inp.startswith(where.rstrip(os.sep) + os.sep):
+            raise StarsieveError(f"--out = {str(out)!r} holds {given}, an input of this command; give another "
+                                 "directory")
     c = _Claim(path, kind).acquire()
     try:
         yield c

@@ -51,11 +51,24 @@ def table2(steps, boresight, paper=True):
     return "\n".join(lines)
 
 
+def stars(n):
+    """``n`` stars, in words: "1 star", "4 stars"."""
+    return f"{n} star" if n == 1 else f"{n} stars"
+
+
+def shortfall_line(short, what="the certificate"):
+    """One line on a proof that fell short (:func:`starsieve.sky.certificate.shortfall`)."""
+    return (f"{what} proves at least {stars(short['proved'])} in the true field, not the {short['asked']} asked; "
+            f"worst attitude RA {short['ra_deg']:.4f} Dec {short['dec_deg']:.4f} roll {short['roll_deg']:.3f}: the "
+            f"catalog holds {stars(short['catalog_stars'])} there, the sky to V {short['sky_mag_limit']:g} holds "
+            f"{stars(short['sky_stars'])}")
+
+
 def certificate_text(cert, sensor):
     """A few lines on a certificate (:func:`starsieve.sky.certificate.certify`)."""
     k, fov = cert["min_stars"], sensor.fov_label()
     verdict = "proves" if cert["passes"] else "cannot prove"
-    lines = [f"certificate: at least {cert['certified_min']} stars in the true {fov} field at every attitude "
+    lines = [f"certificate: at least {stars(cert['certified_min'])} in the true {fov} field at every attitude "
              f"(it {verdict} {k})",
              f"cells: {cert['cells']} final, from {cert['cell_deg']:g} deg cut down to {cert['finest_deg']:g} deg "
              f"where short; " + ", ".join(f"{lv['cells']} of {lv['cell_deg']:g} deg (rho <= {lv['rho_max_deg']:.4f})"
@@ -66,5 +79,5 @@ def certificate_text(cert, sensor):
         lines.append("the smallest bounds:")
     for w in cert["worst"][:5]:
         lines.append(f"  RA {w['ra_deg']:9.4f}  Dec {w['dec_deg']:8.4f}  roll {w['roll_deg']:7.3f}: "
-                     f"{w['bound']} stars (cell radius {w['rho_deg']:.4f} deg)")
+                     f"{stars(w['bound'])} (cell radius {w['rho_deg']:.4f} deg)")
     return "\n".join(lines)

@@ -159,3 +159,22 @@ def in_shrunk_field(xyz, sensor, ra_deg, dec_deg, roll_deg, rho_deg):
     hx, hy = math.radians(sensor.fov_x_deg / 2), math.radians(sensor.fov_y_deg / 2)
     return (np.abs(x) * math.cos(hx) - w * math.sin(hx) <= -margin) & \
         (np.abs(y) * math.cos(hy) - w * math.sin(hy) <= -margin)
+
+
+def shortfall(cert, catalog, sky, sensor, sky_mag_limit):
+    """Where a certificate falls short of its ``min_stars``: its worst attitude with the stars the catalog and
+    the source ``sky`` (to ``sky_mag_limit``, at the catalog's epoch) hold there, counted in the true field.
+    None when it proves ``min_stars``. JSON-ready."""
+    if cert["passes"] or not cert["worst"]:
+        return None
+    w = cert["worst"][0]
+    deep = sky.take(np.flatnonzero(np.asarray(sky.vmag) <= sky_mag_limit))
+
+    def count(cat):
+        xyz = radec_to_unit(cat.ra_deg, cat.dec_deg)
+        return int(np.count_nonzero(in_shrunk_field(xyz, sensor, w["ra_deg"], w["dec_deg"], w["roll_deg"], 0.0)))
+
+    return {"proved": int(cert["certified_min"]), "asked": int(cert["min_stars"]), "ra_deg": w["ra_deg"],
+            "dec_deg": w["dec_deg"], "roll_deg": w["roll_deg"], "catalog_stars": count(catalog),
+            "sky_stars": count(deep), "sky_mag_limit": float(sky_mag_limit)}
+

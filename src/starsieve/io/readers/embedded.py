@@ -34,4 +34,4 @@ def read_embedded():
     if cat.source_sha256 != prov["sha256"]:
         raise StarsieveError(f"embedded catalog checksum {cat.source_sha256} does not match its provenance "
                              f"{prov['sha256']}: the installation is damaged; reinstall starsieve")
-    return cat.replace(notes=tuple(prov.get("notes", ())))
+    return cat  # the generator's notes (entries of the source it skipped) describe its selection, not this read

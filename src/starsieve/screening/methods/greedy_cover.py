@@ -169,7 +169,7 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
         kept_mask, cert, added = repair_to_certificate(catalog, kept_mask, rank, sensor, certified_min,
                                                        progress=progress)
         record["certified_min"] = {"asked": int(certified_min), "proved": cert["certified_min"],
-                                   "passes": cert["passes"], "added_per_round": added}
+                                   "passes": cert["passes"], "added_per_round": added, "worst": cert["worst"][:1]}
     if pool.any():
         record["pool_stars"] = int(np.count_nonzero(kept_mask & pool))
     kept = catalog.take(np.flatnonzero(kept_mask))
