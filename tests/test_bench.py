@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # each benchmark script run once, small: python -m pytest -m slow
+
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 

@@ -204,6 +204,7 @@ def test_cli_export_needs_a_build_directory(tmp_path, capsys):
 
 
 @pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None, reason="needs make and cc")
+@pytest.mark.slow
 def test_example_program_prints_the_fields_brightest_stars(build_dir, tmp_path):
     out = tmp_path / "nav.img"
     assert main(["export", str(build_dir), "--format", "binary", "--out", str(out)]) == 0

@@ -270,6 +270,7 @@ def test_cone_batch_into_a_callers_buffer():
         assert np.shares_memory(got, buf) == (size >= want.size)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("radius", [5.66, 10.5468])
 def test_no_star_missed_or_repeated_over_1e5_cones(radius):
     # 1e5 random cones plus pole, equator and RA-wrap centres, each against

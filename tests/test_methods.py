@@ -144,6 +144,7 @@ def test_build_with_a_method_and_compare_cli(tmp_path, capsys):
     assert main(["compare", "--out", str(tmp_path / "d"), "--methods", "nonsense"]) == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sky_name, radius, n_best", [("hipparcos 5.6", 10.5468, 15), ("random 3000", 7.5, 4),
                                                        ("ties", 10.5468, 15), ("ties", 7.5, 4)])
 def test_exact_in_c_equals_the_numpy_reference(base, sky_name, radius, n_best):

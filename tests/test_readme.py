@@ -11,11 +11,16 @@ from conftest import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
+DOCS = {p.name: p.read_text() for p in sorted((ROOT / "docs").glob("*.md"))}
 GOLDEN = json.loads((ROOT / "tests" / "golden" / "default_build.json").read_text())
 
 
-def blocks(lang):
-    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+def blocks(lang, text=README):
+    return re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)
+
+
+PYTHON_BLOCKS = [(f"README.md block {k}", b) for k, b in enumerate(blocks("python"))] + \
+    [(f"docs/{name} block {k}", b) for name, text in DOCS.items() for k, b in enumerate(blocks("python", text))]
 
 
 @pytest.fixture(scope="module")
@@ -58,9 +63,10 @@ def test_the_default_build_is_the_golden_one(default_build):
     # test_cli.py::test_build_is_byte_reproducible
 
 
-@pytest.mark.parametrize("k", range(len(blocks("python"))))
-def test_every_python_block_runs_as_shown(k):
-    test = doctest.DocTestParser().get_doctest(blocks("python")[k], {}, f"README block {k}", "README.md", 0)
+@pytest.mark.parametrize("where,block", PYTHON_BLOCKS, ids=[w for w, _ in PYTHON_BLOCKS])
+def test_every_python_block_runs_as_shown(where, block):
+    """The README's and the docs' python blocks, run as doctests."""
+    test = doctest.DocTestParser().get_doctest(block, {}, where, where.split()[0], 0)
     runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
     runner.run(test)
     assert runner.failures == 0 and runner.tries > 0
@@ -108,3 +114,11 @@ def test_the_shipped_table_check_tells_a_last_digit_from_a_real_change():
                     {"rows": [{"cells": 8, "sd_over_mean": 0.3775}]}, {"rows": []}):
         with pytest.raises(AssertionError):
             assert_same_numbers(table, changed, rel=1e-9)
+
+
+def test_the_readme_is_short_and_links_only_pages_that_exist():
+    lines = README.splitlines()
+    assert len(lines) < 200
+    for target in re.findall(r"\]\((docs/[^)#]+)", README):
+        assert (ROOT / target).is_file(), target
+    assert len(PYTHON_BLOCKS) >= 2

@@ -83,6 +83,7 @@ def test_a_rebuild_without_report_leaves_no_old_report(built_copy):
     assert names == {"catalog.csv", "report.json", "manifest.json"}
 
 
+@pytest.mark.slow
 def test_report_adds_a_methods_comparison(built_copy, tmp_path):
     cmp = tmp_path / "cmp"
     code, _, err = cli("compare", "--out", cmp, "--methods", "mc,lattice", "--samples", "5000", "--stats-samples",
@@ -110,6 +111,7 @@ def test_build_report_without_matplotlib_fails_before_any_work(tmp_path, monkeyp
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_report_adds_an_identification_ranking(built_copy, tmp_path):
     ident = tmp_path / "id"
     code, _, err = cli("identify", "--frames", "100", "--no-sweeps", "--methods", "mc", "--solvers", "builtin",

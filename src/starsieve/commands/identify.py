@@ -93,7 +93,7 @@ def cmd_solve(args):
     from ..identify.solvers import parse_solver_options
 
     opts = {"centroid_noise_px": args.centroid_noise} if args.solver == "builtin" else {}
-    opts.update(parse_solver_options(args.solver_option).get(args.solver, {}))
+    opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
     solver = Solver(build.catalog, camera, args.solver, engine=args.engine, **opts)
     with Progress() as progress:
         results = solver.solve_frames(cent, progress)
@@ -112,7 +112,8 @@ def cmd_solve(args):
                  if f["solved"] else f"not solved: {f['reason']}")
         print(f"frame {f['frame']}: {where} ({f['ms']:.3f} ms)")
     if len(frames) > args.show:
-        print(f"... {len(frames) - args.show} more frames (all in --json)")
+        print(f"... {len(frames) - args.show} more frames" + (f" (all in {args.json})" if args.json else
+                                                               " (--json PATH writes them all)"))
     print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {len(build.catalog)} stars, "
           f"database {solver.database_bytes} bytes")
     doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": len(build.catalog),
@@ -150,7 +151,7 @@ def cmd_identify(args):
             raise StarsieveError(f"--solvers: {s} is not one of {', '.join(SOLVERS)}")
         if SOLVERS[s].module and importlib.util.find_spec(SOLVERS[s].module) is None:
             raise StarsieveError(f"--solvers: {s} is not installed: {SOLVERS[s].install}")
-    solver_options = parse_solver_options(args.solver_option)
+    solver_options = parse_solver_options(args.solver_option, running=solvers)
     draw = importlib.util.find_spec("matplotlib") is not None
     sensor = sensor_from(args)
     camera = _camera(args.fov, args.width, args.height, sensor)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import inspect
 import math
 import os
 import tempfile
@@ -30,8 +31,9 @@ from .camera import boresight_roll
 __all__ = ["SOLVERS", "Solver", "available_solvers", "parse_solver_options"]
 
 
-def parse_solver_options(items):
-    """``['tetra3rs.match_threshold=1e-7', 'builtin.pattern_stars=14']`` -> {solver: {key: number}}."""
+def parse_solver_options(items, running=None):
+    """``['tetra3rs.match_threshold=1e-7', 'builtin.pattern_stars=14']`` -> {solver: {key: number}}; an option
+    for a solver the command does not run (``running``: names) is refused, not ignored."""
     out = {}
     for item in items or ():
         key, sep, value = item.partition("=")
@@ -40,6 +42,8 @@ def parse_solver_options(items):
             raise StarsieveError(f"--solver-option {item!r} is not SOLVER.KEY=VALUE (e.g. tetra3rs.match_threshold=1e-7)")
         if solver not in SOLVERS:
             raise StarsieveError(f"--solver-option {item!r}: {solver!r} is not one of {', '.join(SOLVERS)}")
+        if running is not None and solver not in running:
+            raise StarsieveError(f"--solver-option {item!r}: this command runs {', '.join(running)}, not {solver}")
         try:
             number = float(value)
         except ValueError:
@@ -49,6 +53,14 @@ def parse_solver_options(items):
         out.setdefault(solver, {})[name] = int(number) if number == int(number) and "." not in value and \
             "e" not in value.lower() else number
     return out
+
+
+def _option_names(backend):
+    """The keyword options a solver backend takes (its matcher's, for the built-in one)."""
+    target = _CMatcher if backend is _Builtin else backend
+    skip = {"self", "catalog", "camera", "engine", "options"}
+    return [p.name for p in inspect.signature(target.__init__).parameters.values()
+            if p.name not in skip and p.kind is not p.VAR_KEYWORD]
 
 
 def _result(solved, R, ids, seconds, matches=0, reason=""):
@@ -335,8 +347,11 @@ class Solver:
         t = time.perf_counter()
         try:
             self.backend = kind.backend(catalog, camera, **options)
-        except TypeError as exc:  # an option the backend does not take
-            raise StarsieveError(f"solver {solver}: {exc}") from None
+        except TypeError:  # an option the backend does not take
+            known = _option_names(kind.backend)
+            bad = sorted(set(options) - set(known) - {"engine"})
+            raise StarsieveError(f"solver {solver}: no option {', '.join(bad) or '?'}; its options are "
+                                 f"{', '.join(known)}") from None
         self.build_seconds = time.perf_counter() - t
         self.database_bytes = int(self.backend.database_bytes)
 

@@ -33,7 +33,7 @@ def table1(steps, shape="circumscribed", paper=True):
         rng = f"{s['min']}-{s['max']}" + (f" [{PAPER['range'][k][0]}-{PAPER['range'][k][1]}]" if p else "")
         mode = f"{s['mode']}" + (f" [{PAPER['mode'][k]}]" if p else "")
         w = f"{100 * s['share_below_31']:.2f}%" + (f" [{100 * PAPER['share_below_31'][k]:.2f}%]" if p else "")
-        lines.append(f"{step_label(st['name']):<19}{stars:>13}{rng:>15}{mode:>10}{s['mean']:>7.1f}{s['sd']:>6.1f}"
+        lines.append(f"{step_label(st['name']):<19}{stars:>13}{rng:>15}{mode:>10} {s['mean']:>6.1f} {s['sd']:>5.1f}"
                      f"{w:>17}")
     return "\n".join(lines)
 
