@@ -165,7 +165,7 @@ CASES = [  # (argument list with {names} of _files, message fragment)
     (["build", "--mag-limit", "-3"], "argument --mag-limit: -3 is out of range [-2, 30]"),
     (["build", "--catalog", "/dev/zero"], "/dev/zero: is not a regular file"),
     (["build", "--catalog", "{a_dir}"], "is a directory; give a catalog file"),
-    (["build", "--fov", "95x15"], "fov_x_deg = 95.0 is out of range"),
+    (["build", "--fov", "95x15"], "fov = '95x15': 95 deg is out of range (0, 90]"),
     (["build", "--min-stars", "0"], "argument --min-stars: 0 is out of range"),
     (["build", "--min-stars", "20"], "min_stars = 20 is out of range [1, stars_per_fov = 15]"),
     (["build", "--catalog", "/nonexistent/cat.csv"], "no such file"),

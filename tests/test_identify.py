@@ -276,8 +276,11 @@ def test_solver_options_are_parsed_and_refused_by_name():
                          ("builtin.x=abc", "'abc' is not a number"), ("builtin.x=nan", "not a finite number")):
         with pytest.raises(starsieve.StarsieveError, match=message):
             parse_solver_options([bad])
-    with pytest.raises(starsieve.StarsieveError, match="solver builtin: .*unexpected keyword argument 'colour'"):
+    with pytest.raises(starsieve.StarsieveError, match="solver builtin: no option colour; its options are "
+                                                        "centroid_noise_px, .*max_false_probability$"):
         Solver(hand_sky(), Camera(), "builtin", colour=1)
+    with pytest.raises(starsieve.StarsieveError, match="this command runs builtin, not tetra3rs"):
+        parse_solver_options(["tetra3rs.match_threshold=1e-7"], running=["builtin"])
 
 
 def test_identify_ranks_a_build_directory_beside_the_methods(built, tmp_path):

@@ -77,6 +77,7 @@ class Catalog:
         """
         meta = {k: kw.pop(k) for k in ("epoch_yr", "source", "source_sha256", "notes") if k in kw}
         unit = kw.pop("row_unit", "line")
+        unique_ids = kw.pop("unique_ids", True)
         unknown = set(kw) - set(COLUMNS)
         if unknown:
             raise TypeError(f"unknown catalog columns: {sorted(unknown)}")
@@ -101,15 +102,25 @@ class Catalog:
 
             check_epoch(meta["epoch_yr"], f"{path}: epoch of the positions")
         cat = cls(**cols, **meta)
-        cat.validate(path, rows, unit)
+        cat.validate(path, rows, unit, unique_ids=unique_ids)
         return cat
 
-    def validate(self, path="<arrays>", rows=None, unit="line"):
+    def validate(self, path="<arrays>", rows=None, unit="line", unique_ids=True):
         """Raise :class:`CatalogFormatError` at the first out-of-range value.
 
         Required columns must be finite and in range; optional ones may be
         NaN (unknown) but not infinite or absurd (see the module's bounds).
+        Ids are positive (0 marks a false star in a frame's truth) and, unless
+        ``unique_ids`` is False, name one entry each.
         """
+        def where(i):
+            return None if rows is None else int(rows[i])
+
+        bad = np.flatnonzero(self.id < 1)
+        if bad.size:
+            raise CatalogFormatError(path, where(int(bad[0])), "id", int(self.id[bad[0]]), "an id must be 1 or more",
+                                     unit=unit)
+
         lo, hi = VMAG_RANGE
         blo, bhi = BV_RANGE
 
@@ -142,6 +153,14 @@ class Catalog:
             line = None if rows is None else int(rows[i])
             raise CatalogFormatError(path, line, "pm_dec_mas_per_yr" if has_ra[i] else "pm_ra_mas_per_yr", "",
                                      "one proper-motion component is given and the other is blank", unit=unit)
+        if unique_ids and self.id.size > 1:
+            order = np.argsort(self.id, kind="stable")
+            dup = np.flatnonzero(self.id[order][1:] == self.id[order][:-1])
+            if dup.size:
+                first, again = int(order[dup[0]]), int(order[dup[0] + 1])
+                seen = f" (as at {unit} {where(first)})" if rows is not None else ""
+                raise CatalogFormatError(path, where(again), "id", int(self.id[again]),
+                                         f"repeats another entry's id{seen}", unit=unit)
 
     def __len__(self):
         return int(self.id.shape[0])

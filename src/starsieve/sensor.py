@@ -24,14 +24,19 @@ def parse_fov(text):
     """'15x15' -> (15.0, 15.0, 'rectangle'); '20' -> (20.0, 20.0, 'circle')."""
     parts = str(text).lower().split("x")
     try:
+        if "_" in str(text):
+            raise ValueError(text)
         vals = [float(p) for p in parts]
     except ValueError:
         raise ParameterError(f"fov = {text!r} is not 'FXxFY' (e.g. 15x15) or a circle's diameter (e.g. 20)") from None
+    if len(vals) not in (1, 2):
+        raise ParameterError(f"fov = {text!r} is not 'FXxFY' (e.g. 15x15) or a circle's diameter (e.g. 20)")
+    for v in vals:
+        if not (math.isfinite(v) and 0.0 < v <= 90.0):
+            raise ParameterError(f"fov = {text!r}: {v:g} deg is out of range (0, 90]")
     if len(vals) == 1:
         return vals[0], vals[0], "circle"
-    if len(vals) == 2:
-        return vals[0], vals[1], "rectangle"
-    raise ParameterError(f"fov = {text!r} is not 'FXxFY' (e.g. 15x15) or a circle's diameter (e.g. 20)")
+    return vals[0], vals[1], "rectangle"
 
 
 def _check(name, value, lo, hi, lo_open=True, hi_open=False):

@@ -10,13 +10,15 @@ import sys
 from ..errors import StarsieveError
 
 __all__ = ["sensor_from", "load_catalog_args", "parse_boresight", "Progress", "require", "seed_type",
-           "positive_int", "finite_float", "int_in", "float_in"]
+           "positive_int", "int_in", "float_in"]
 
 MAX_SEED = 2 ** 63 - 1
 
 
 def _int(text):
     try:
+        if "_" in text:  # Python's digit separators: 1_0 is no way to write 10 on a command line
+            raise ValueError(text)
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
@@ -24,6 +26,8 @@ def _int(text):
 
 def _float(text):
     try:
+        if "_" in text:
+            raise ValueError(text)
         x = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
@@ -56,7 +60,6 @@ def float_in(lo, hi, lo_open=False):
 
 seed_type = int_in(0, MAX_SEED)
 positive_int = int_in(1, 10**9)
-finite_float = _float
 
 
 def sensor_from(args):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from ..errors import StarsieveError
 from .common import require
 
@@ -21,6 +23,9 @@ def cmd_export(args):
     name = out.name
     if args.format == "c-header":
         name = name.removesuffix(".c").removesuffix(".h")
+        if not name or not re.fullmatch(r"[A-Za-z0-9_.+-]+", name):
+            raise StarsieveError(f"--out = {str(out)!r}: a C header's file name is written into its .c file's "
+                                 "#include: give one of ASCII letters, digits and _ . + -")
         for suffix in (".c", ".h"):
             check_output_file(out.with_name(name + suffix), inputs=[args.dir])
     else:

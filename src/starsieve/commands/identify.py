@@ -85,7 +85,9 @@ def cmd_solve(args):
         check_output_file(args.json, "--json", inputs=[args.dir, args.centroids, truth_path(Path(args.centroids))])
     build = open_run(args.dir, "build")
     cent = read_centroids(args.centroids)
-    truth = read_truth(args.centroids)
+    truth = read_truth(args.centroids, cent)
+    if truth is not None:  # every frame of the truth, those the CSV has no row of too
+        cent = truth
     camera = _camera(args.fov, args.width, args.height, build.sensor)
     if truth is not None and truth.camera.record() != camera.record():
         print(f"note: the frames were simulated with camera {truth.camera.record()}; solving with "

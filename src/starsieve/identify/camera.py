@@ -43,6 +43,9 @@ class Camera:
     @classmethod
     def for_field(cls, fov_x_deg, fov_y_deg, width_px=1024, height_px=None):
         """The camera of an FX x FY field on ``width_px`` pixels (height from the aspect, unless given)."""
+        for name, v in (("fov_x_deg", fov_x_deg), ("fov_y_deg", fov_y_deg)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.1 <= v <= 90.0):
+                raise ParameterError(f"{name} = {v!r} is out of range [0.1, 90]")
         if height_px is None:
             ratio = math.tan(math.radians(fov_y_deg) / 2) / math.tan(math.radians(fov_x_deg) / 2)
             height_px = int(round(width_px * ratio))

@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CatalogFormatError, StarsieveError
-from ..io.readers._text import check_regular_file, lines, parse_int, parse_number
+from ..io.readers._text import check_regular_file, lines, open_text, parse_int, parse_number, sha256_of
+from ..io.schema import TRUTH, load_json
 
 __all__ = ["frames_csv_bytes", "truth_json_bytes", "read_centroids", "truth_path", "read_truth"]
 
@@ -56,19 +57,35 @@ def truth_json_bytes(frames, csv_bytes):
 
 
 class Centroids:
-    """Centroids read from a file: offsets (frames + 1), x, y, mag, and each frame's number in the file."""
+    """Centroids read from a file: offsets (frames + 1), x, y, mag, each frame's number in the file, and the
+    file's sha256."""
 
-    def __init__(self, offsets, x, y, mag, numbers):
-        self.offsets, self.x, self.y, self.mag, self.numbers = offsets, x, y, mag, numbers
+    def __init__(self, offsets, x, y, mag, numbers, sha256=""):
+        self.offsets, self.x, self.y, self.mag, self.numbers, self.sha256 = offsets, x, y, mag, numbers, sha256
 
     def __len__(self):
         return int(self.offsets.size - 1)
 
+    def with_frames(self, numbers, source):
+        """The same centroids over the frames ``numbers`` in that order, a frame the file has no row of empty;
+        a frame of the file that ``numbers`` lacks is an error naming ``source``."""
+        extra = np.setdiff1d(self.numbers, numbers)
+        if extra.size:
+            raise StarsieveError(f"{source}: has no frame {int(extra[0])}, which the centroids hold")
+        at = {int(k): i for i, k in enumerate(self.numbers.tolist())}
+        counts = np.array([self.offsets[at[k] + 1] - self.offsets[at[k]] if k in at else 0 for k in numbers.tolist()],
+                          np.int64)
+        rows = np.concatenate([np.arange(self.offsets[at[k]], self.offsets[at[k] + 1]) for k in numbers.tolist()
+                               if k in at] or [np.zeros(0, np.int64)]).astype(np.int64)
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        return Centroids(offsets, self.x[rows], self.y[rows], self.mag[rows], np.asarray(numbers, np.int64),
+                         self.sha256)
 
-def read_centroids(path, max_abs_px=1e6):
+
+def read_centroids(path, max_abs_px=1e6, max_abs_mag=50.0):
     """Read a centroid CSV (see module doc); errors name the line, field and value."""
     path = check_regular_file(path)
-    with open(path, encoding="latin-1", newline="") as f:
+    with open_text(path) as f:
         reader = csv.reader(line for _, line in lines(f, path))
         try:
             header = [h.strip() for h in next(reader, [])]
@@ -93,7 +110,10 @@ def read_centroids(path, max_abs_px=1e6):
                     if abs(v) > max_abs_px:
                         raise CatalogFormatError(path, ln, name, row[col[name]], f"beyond +-{max_abs_px:g} pixels")
                     out.append(v)
-                mags.append(parse_number(row[col["mag"]], path, ln, "mag") if "mag" in col else float(len(mags)))
+                m = parse_number(row[col["mag"]], path, ln, "mag") if "mag" in col else float(len(mags))
+                if abs(m) > max_abs_mag:
+                    raise CatalogFormatError(path, ln, "mag", row[col["mag"]], f"beyond +-{max_abs_mag:g} magnitudes")
+                mags.append(m)
         except csv.Error as exc:
             raise CatalogFormatError(path, reader.line_num, "record", "", f"not CSV ({exc})") from None
     if not xs:
@@ -108,40 +128,44 @@ def read_centroids(path, max_abs_px=1e6):
         sl = slice(offsets[k], offsets[k + 1])
         o = np.argsort(mag[sl], kind="stable")
         x[sl], y[sl], mag[sl] = x[sl][o], y[sl][o], mag[sl][o]
-    return Centroids(offsets, x, y, mag, numbers)
+    return Centroids(offsets, x, y, mag, numbers, sha256_of(path))
 
 
-def read_truth(csv_path, data=None):
+def read_truth(csv_path, centroids):
     """The truth beside a simulated centroid file, as a :class:`~starsieve.identify.simulate.Frames`, or None
-    when there is none. Refuses a truth file that belongs to another CSV."""
+    when there is none. ``centroids``: the file as :func:`read_centroids` read it. Refuses a truth file that
+    belongs to another CSV, or whose frames the CSV's do not match (a frame without centroids has no rows)."""
     from .camera import Camera
     from .simulate import Detection, Frames
 
     tp = truth_path(csv_path)
     if not tp.is_file():
         return None
-    data = Path(csv_path).read_bytes() if data is None else data
-    try:
-        doc = json.loads(tp.read_bytes())
-        if doc.get("format") != "starsieve frames truth":
-            raise ValueError("not a starsieve truth file")
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise StarsieveError(f"{tp}: {exc}") from None
-    if doc.get("centroids_sha256") != hashlib.sha256(data).hexdigest():
+    doc = load_json(check_regular_file(tp).read_bytes(), tp, TRUTH)
+    if doc["centroids_sha256"] != centroids.sha256:
         raise StarsieveError(f"{tp}: belongs to another centroid file (its sha256 differs from {csv_path}'s)")
     ft = doc["frame_truth"]
+    numbers = [f["frame"] for f in ft]
+    if len(set(numbers)) != len(numbers):
+        raise StarsieveError(f"{tp}: frame numbers repeat")
+    cent = centroids.with_frames(np.asarray(numbers, np.int64), tp)
     counts = [len(f["ids"]) for f in ft]
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    blends = {}
-    for f, lo in zip(ft, offsets[:-1]):
-        for r, mem in f.get("blends", {}).items():
-            blends[int(lo) + int(r)] = mem
-    cam = doc["camera"]
-    det = Detection(**doc["detection"])
-    cent = read_centroids(csv_path)
     if not np.array_equal(cent.offsets, offsets):
         raise StarsieveError(f"{tp}: its frames do not match {csv_path}'s")
-    return Frames(offsets, cent.x, cent.y, cent.mag, np.concatenate([f["ids"] for f in ft]).astype(np.int64),
-                  np.array([f["ra_deg"] for f in ft]), np.array([f["dec_deg"] for f in ft]),
-                  np.array([f["roll_deg"] for f in ft]), Camera(cam["fov_x_deg"], cam["width_px"], cam["height_px"]),
-                  det, {k: doc[k] for k in ("seed", "truth_stars") if k in doc}, blends)
+    blends = {}
+    for f, lo, n in zip(ft, offsets[:-1], counts):
+        for r, mem in f.get("blends", {}).items():
+            if not r.isdigit() or int(r) >= n:
+                raise StarsieveError(f"{tp}: frame {f['frame']}: blend row {r!r} is not one of its {n} centroids")
+            blends[int(lo) + int(r)] = mem
+    cam = doc["camera"]
+    try:
+        camera = Camera(cam["fov_x_deg"], cam["width_px"], cam["height_px"])
+        det = Detection(**doc["detection"])
+    except StarsieveError as exc:
+        raise StarsieveError(f"{tp}: {exc}") from None
+    return Frames(offsets, cent.x, cent.y, cent.mag, np.concatenate([[0]] + [f["ids"] for f in ft])[1:].astype(np.int64),
+                  np.array([f["ra_deg"] for f in ft], float), np.array([f["dec_deg"] for f in ft], float),
+                  np.array([f["roll_deg"] for f in ft], float), camera, det,
+                  {k: doc[k] for k in ("seed", "truth_stars") if k in doc}, blends, numbers=cent.numbers)

@@ -54,9 +54,8 @@ def score(frames, results, catalog_ids):
     right = outcome == "right"
     secs = np.array([r["seconds"] for r in results], float)
     in_cat = np.isin(frames.truth_id, np.asarray(catalog_ids, np.int64))
-    per_frame_cat = np.add.reduceat(in_cat.astype(np.int64), frames.offsets[:-1]) if n and in_cat.size else \
-        np.zeros(n, np.int64)
-    per_frame_cat = np.where(np.diff(frames.offsets) > 0, per_frame_cat, 0)
+    owner = np.repeat(np.arange(n), np.diff(frames.offsets))  # each centroid's frame (a frame may have none)
+    per_frame_cat = np.bincount(owner, weights=in_cat, minlength=n).astype(np.int64)
     bad = []
     for k in np.flatnonzero(~right).tolist():
         bad.append({"frame": k, "outcome": str(outcome[k]), "ra_deg": round(float(frames.ra_deg[k]), 4),

@@ -78,13 +78,10 @@ class Frames:
     detection: Detection
     provenance: dict
     blends: dict = field(default_factory=dict)
+    numbers: np.ndarray = None  # each frame's number in its file (None: 0, 1, ...)
 
     def __len__(self):
         return int(self.offsets.size - 1)
-
-    def frame(self, k):
-        sl = slice(int(self.offsets[k]), int(self.offsets[k + 1]))
-        return self.x[sl], self.y[sl], self.mag[sl]
 
     def attitudes(self):
         return attitude_matrix(self.ra_deg, self.dec_deg, self.roll_deg)

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import StarsieveError
+from .schema import RECORD, REPORT, load_json
 
 __all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "refuse_over_inputs", "write_file",
            "write_files"]
@@ -576,12 +577,10 @@ class RunDir:
     files: dict = field(repr=False)  # name -> bytes
 
     def json(self, name):
-        try:
-            return json.loads(self.files[name])
-        except KeyError:
-            raise StarsieveError(f"{self.path / name}: not in this {self.kind} run") from None
-        except (ValueError, UnicodeDecodeError) as exc:
-            raise StarsieveError(f"{self.path / name}: not valid JSON ({exc})") from None
+        """A JSON file of the run, checked against its schema (:mod:`starsieve.io.schema`)."""
+        if name not in self.files:
+            raise StarsieveError(f"{self.path / name}: not in this {self.kind} run")
+        return load_json(self.files[name], self.path / name, REPORT if name == "report.json" else RECORD)
 
     # A build run: the navigation catalog, its sensor and its record.
     @property

@@ -3,7 +3,9 @@ must be finite and integers that must fit, and checksums.
 
 Policy (the same in every reader): a blank optional field is unknown; a value
 that does not parse, or that reads as NaN or infinity, is an error naming the
-file, line, field and value.
+file, line, field and value. Numbers are written as numbers are in catalogs:
+Python's digit separators (``1_000``) are not accepted. A UTF-8 byte-order mark
+at the start of a file is skipped, not read as part of the first field.
 """
 
 from __future__ import annotations
@@ -52,17 +54,27 @@ def sha256_of(path):
     return h.hexdigest()
 
 
+BOM = b"\xef\xbb\xbf"
+
+
 def open_text(path):
-    """Open ``path`` for reading text, decompressing gzip by its magic bytes."""
+    """Open ``path`` for reading text, decompressing gzip by its magic bytes; a UTF-8 byte-order mark is
+    skipped."""
     path = check_regular_file(path)
     try:
         with open(path, "rb") as f:
             magic = f.read(2)
+        raw = gzip.open(path, "rb") if magic == b"\x1f\x8b" else open(path, "rb")
+        try:
+            head = raw.read(len(BOM))
+        except (OSError, EOFError, zlib.error) as exc:
+            raw.close()
+            raise CatalogFormatError(path, None, "file", "", f"cannot be read: {exc}") from None
+        if head != BOM:
+            raw.seek(0)
     except OSError as exc:
         raise StarsieveError(f"{path}: cannot read: {exc.strerror}") from None
-    if magic == b"\x1f\x8b":
-        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="latin-1", newline="")
-    return open(path, encoding="latin-1", newline="")
+    return io.TextIOWrapper(raw, encoding="latin-1", newline="")
 
 
 def lines(f, path):
@@ -90,6 +102,8 @@ def parse_number(text, path, line, field, blank=None, unit="line"):
             raise CatalogFormatError(path, line, field, s, "required value is missing", unit=unit)
         return blank
     try:
+        if "_" in s:
+            raise ValueError(s)
         x = float(s)
     except ValueError:
         raise CatalogFormatError(path, line, field, s, "not a number", unit=unit) from None
@@ -101,6 +115,8 @@ def parse_number(text, path, line, field, blank=None, unit="line"):
 def parse_int(text, path, line, field, lo=0, hi=MAX_ID, unit="line"):
     """``text`` as an integer in [lo, hi] (digits, or a float with no fraction such as '12.0')."""
     s = text.strip()
+    if "_" in s:
+        raise CatalogFormatError(path, line, field, s, "not an integer", unit=unit)
     try:
         v = int(s)
     except ValueError:
@@ -120,6 +136,8 @@ def _column_fast(values, dtype, fill, required, lo, hi):
     """The column converted by numpy, which accepts what ``float``/``int`` do; None if any value is
     blank where it must not be, does not parse, is not finite or is out of range."""
     kind = np.float64 if dtype == np.float64 else np.int64
+    if any("_" in s for s in values):  # numpy reads 1_0 as 10: the slow path names it
+        return None
     try:  # a blank does not parse: look for blanks only then
         got, blank = np.array(values, dtype=kind), None
     except (ValueError, OverflowError):

@@ -134,4 +134,5 @@ def read_parquet(path, columns=None, epoch_yr=None):
         epoch_yr = float(epochs[0])
     return Catalog.from_columns(path, rows=np.arange(1, table.num_rows + 1), row_unit="row",
                                 epoch_yr=float(epoch_yr), source=f"Parquet: {path}", source_sha256=sha256_of(path),
-                                notes=tuple(notes), **data)
+                                notes=tuple(notes), unique_ids=not notes or notes[-1]["kind"] != "repeated_ids",
+                                **data)

@@ -1,0 +1,163 @@
+"""The shapes of the JSON files starsieve reads back (a build's ``report.json``, a frames truth file, the
+comparison and identification records), checked with jsonschema before any value is used.
+
+A file that passes its manifest's sha256 may still have been re-manifested by hand; what is read from it
+must then be refused with one line, never reach the code as a wrong type. JSON's NaN and Infinity are
+refused as they are parsed (jsonschema's bounds would let NaN through).
+
+    doc = load_json(data, path, REPORT)      # StarsieveError: "path: at steps[2].stars: 'x' is not ..."
+"""
+
+from __future__ import annotations
+
+import json
+
+import jsonschema
+
+from ..errors import StarsieveError
+
+__all__ = ["load_json", "REPORT", "TRUTH", "RECORD"]
+
+
+def _num(lo=None, hi=None, null=False):
+    s = {"type": ["number", "null"] if null else "number"}
+    if lo is not None:
+        s["minimum"] = lo
+    if hi is not None:
+        s["maximum"] = hi
+    return s
+
+
+def _int(lo=None, hi=None, null=False):
+    s = _num(lo, hi, null)
+    s["type"] = ["integer", "null"] if null else "integer"
+    return s
+
+
+def _str(null=False, pattern=None):
+    s = {"type": ["string", "null"] if null else "string"}
+    if pattern:
+        s["pattern"] = pattern
+    return s
+
+
+def _obj(required=(), **props):
+    return {"type": "object", "required": list(required or props), "properties": props}
+
+
+def _arr(items, min_items=0, max_items=None):
+    s = {"type": "array", "items": items, "minItems": min_items}
+    if max_items is not None:
+        s["maxItems"] = max_items
+    return s
+
+
+SHA256 = _str(pattern="^[0-9a-f]{64}$")
+RA = _num(0.0, 360.0)
+DEC = _num(-90.0, 90.0)
+COUNT = _int(0)
+FIELD_SUMMARY = _obj(("min", "max", "mode", "mean", "sd"), min=COUNT, max=COUNT, mode=COUNT, mean=_num(0),
+                     sd=_num(0), histogram=_arr(COUNT), share_below_31=_num(0, 1),
+                     p_at_least_min_stars=_num(0, 1), fields=COUNT)
+SENSOR = _obj(("fov_x_deg", "fov_y_deg", "mag_limit", "min_sep_deg", "stars_per_fov", "min_stars"),
+              fov=_str(), shape={"enum": ["rectangle", "circle"]}, fov_x_deg=_num(1e-6, 180.0),
+              fov_y_deg=_num(1e-6, 180.0), circumscribed_radius_deg=_num(0, 90), inscribed_radius_deg=_num(0, 90),
+              diagonal_deg=_num(0, 180), mag_limit=_num(-2, 30), min_sep_deg=_num(0, 90),
+              stars_per_fov=_int(1, 10 ** 6), min_stars=_int(1, 10 ** 6))
+STEP = _obj(("name", "stars", "record", "fov"), name=_str(), stars=COUNT, record={"type": "object"},
+            fov=_obj(("circumscribed", "inscribed", "rectangle"), circumscribed=FIELD_SUMMARY,
+                     inscribed=FIELD_SUMMARY, rectangle=FIELD_SUMMARY),
+            around=_obj((), circumscribed=COUNT, rectangle=COUNT), around_stars=_arr(_arr({"type": "number"})),
+            pair_database=_obj((), radius_deg=_num(0, 180), entries=COUNT, bytes_per_entry=COUNT, bytes=COUNT))
+COVERAGE = _obj(("grid_deg", "rolls", "ra_deg", "dec_deg", "fewest_grid", "fewest", "holes"),
+                grid_deg=_num(1e-6, 90), rolls=_int(1), boresights=COUNT, ra_deg=_arr(RA, 1), dec_deg=_arr(DEC, 1),
+                fewest_grid=_arr(_arr(COUNT, 1), 1), fewest=COUNT, holes=COUNT,
+                worst=_arr(_arr({"type": "number"})))
+ROUND = _obj(("round", "mag_limit", "stars", "fewest_in_sampled_field"), round=_int(1), mag_limit=_num(-2, 30),
+             stars=_arr(COUNT, 1), fewest_in_sampled_field=COUNT, fields_below_min_stars=COUNT)
+WORST = _obj(("ra_deg", "dec_deg", "roll_deg", "bound"), ra_deg=RA, dec_deg=DEC, roll_deg=_num(-720, 720),
+             bound=COUNT, rho_deg=_num(0, 90))
+CERTIFICATE = _obj(("min_stars", "cell_deg", "finest_deg", "levels", "cells", "certified_min", "passes", "holes",
+                    "worst"), min_stars=_int(1), cell_deg=_num(1e-9, 90), finest_deg=_num(1e-9, 90),
+                   levels=_arr(_obj(("cell_deg", "cells", "rho_max_deg"), cell_deg=_num(0), cells=COUNT,
+                                    rho_max_deg=_num(0))),
+                   cells=COUNT, certified_min=COUNT, passes={"type": "boolean"}, holes=COUNT, worst=_arr(WORST),
+                   hole_cells=_arr(_arr({"type": "number"}, 5, 5)))
+
+#: A build's ``report.json``: what ``report``, ``export``, ``stats``, ``certify``, ``simulate`` and ``solve`` read.
+REPORT = _obj(
+    ("parameters", "input", "sensor", "rounds", "steps", "coverage", "outputs"),
+    parameters=_obj(("catalog", "seed"), catalog=_str(), seed=_int(0), method=_str(), fov=_str(),
+                    columns=_str(null=True), ra_unit={"enum": ["deg", "hours"]},
+                    source_epoch_yr=_num(1900, 2100, null=True), epoch_yr=_num(1900, 2100),
+                    stats_samples=_int(1), boresight_deg=_arr(_num(-90, 360), 2, 2),
+                    pool_mag=_num(-2, 30, null=True), mag_limit=_num(-2, 30, null=True)),
+    versions={"type": "object", "additionalProperties": _str()},
+    input=_obj(("source", "sha256", "stars"), source=_str(), sha256=SHA256, stars=COUNT,
+               epoch_yr=_num(1900, 2100), notes=_arr({"type": "object"})),
+    sensor=SENSOR,
+    rounds=_arr(ROUND, 1),
+    steps=_arr(STEP, 1),
+    coverage=COVERAGE,
+    partitions=_obj(("rows",), parameters={"type": "object"}, rows=_arr(_obj(("partition", "cells"),
+                                                                             partition=_str(), cells=COUNT)),
+                    claims=_arr(_obj(("claim", "holds"), claim=_str(), holds={"type": "boolean"}))),
+    boresights=_obj(("total", "ra_deg", "dec_deg"), total=COUNT, ra_deg=_arr(RA), dec_deg=_arr(DEC)),
+    outputs=_obj(("catalog.csv",), **{"catalog.csv": _obj(("stars", "sha256", "epoch_yr"), stars=COUNT,
+                                                           sha256=SHA256, epoch_yr=_num(1900, 2100))}),
+    certificate=CERTIFICATE,
+)
+REPORT["required"] = ["parameters", "input", "sensor", "rounds", "steps", "coverage", "outputs"]
+
+#: ``FRAMES.truth.json``, beside a simulated frames CSV.
+TRUTH = _obj(
+    ("format", "camera", "detection", "centroids_sha256", "frame_truth"),
+    format={"const": "starsieve frames truth"},
+    camera=_obj(("fov_x_deg", "width_px", "height_px"), fov_x_deg=_num(1e-6, 179.0), width_px=_int(1, 10 ** 6),
+                height_px=_int(1, 10 ** 6)),
+    detection=_obj((), detect_mag=_num(-2, 25), detect_sigma=_num(0, 2), mag_noise=_num(0, 2),
+                   centroid_noise_px=_num(0, 50), false_stars=_num(0, 1000), blend_px=_num(0, 100),
+                   focal_error=_num(-0.2, 0.2)),
+    centroids_sha256=SHA256,
+    seed=_int(0, null=True),
+    truth_stars=COUNT,
+    frame_truth=_arr(_obj(("frame", "ra_deg", "dec_deg", "roll_deg", "ids"), frame=_int(0, 10 ** 9), ra_deg=RA,
+                          dec_deg=DEC, roll_deg=_num(-720, 720), ids=_arr(COUNT),
+                          blends={"type": "object", "additionalProperties": _arr(COUNT)}), 1),
+)
+TRUTH["properties"]["detection"]["additionalProperties"] = False
+
+#: ``compare.json`` and ``identify.json``: records a report draws; their tables are checked where drawn.
+RECORD = _obj(("parameters",), parameters={"type": "object"})
+
+
+def _refuse_constant(name):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _where(path_parts):
+    out = ""
+    for p in path_parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out or "the top level"
+
+
+def load_json(data, path, schema):
+    """``data`` (bytes) parsed as JSON and checked against ``schema``; a :class:`StarsieveError` naming the file,
+    the place in it and the bad value otherwise."""
+    try:
+        doc = json.loads(data, parse_constant=_refuse_constant)
+    except RecursionError:
+        raise StarsieveError(f"{path}: nested too deeply to be a starsieve file") from None
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise StarsieveError(f"{path}: not valid JSON ({exc})") from None
+    try:
+        error = jsonschema.exceptions.best_match(jsonschema.Draft202012Validator(schema).iter_errors(doc))
+    except RecursionError:
+        raise StarsieveError(f"{path}: nested too deeply to be a starsieve file") from None
+    if error is not None:
+        value = repr(error.instance)
+        value = value if len(value) <= 60 else value[:57] + "..."
+        raise StarsieveError(f"{path}: at {_where(error.absolute_path)}: {value} is not what it should be "
+                             f"({error.validator}: {str(error.validator_value)[:60]})")
+    return doc
