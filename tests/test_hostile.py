@@ -232,3 +232,26 @@ def test_a_remanifested_report_of_the_wrong_shape_is_one_line(built_copy, tmp_pa
         one_error_line(code, err)
         assert "report.json" in err
     assert not (tmp_path / "x.csv").exists() and not (tmp_path / "f.csv").exists()
+
+
+@pytest.mark.parametrize("solver", ["builtin", "tetra3rs"])
+def test_a_catalog_too_small_to_match_is_refused_by_every_solver(solver):
+    pytest.importorskip("tetra3rs") if solver == "tetra3rs" else None
+    empty = starsieve.Catalog.from_columns(ra_deg=np.zeros(0), dec_deg=np.zeros(0), vmag=np.zeros(0), epoch_yr=2000.0)
+    with pytest.raises(starsieve.StarsieveError, match="has 0 stars; solver .* needs at least 4"):
+        starsieve.Solver(empty, starsieve.Camera(), solver)
+
+
+def test_a_path_that_is_not_text_prints_escaped_and_the_run_succeeds(base, tmp_path):
+    """A file name of bytes that are not UTF-8, on a terminal that only takes ASCII: exit 0, not 70 after the
+    image is written."""
+    import os
+    import subprocess
+    import sys
+
+    name = os.fsencode(tmp_path) + b"/out\xff.img"
+    env = {**os.environ, "LC_ALL": "C", "PYTHONIOENCODING": "ascii"}
+    r = subprocess.run([sys.executable.encode(), b"-m", b"starsieve", b"export", os.fsencode(base / "base"),
+                        b"--format", b"binary", b"--out", name], capture_output=True, env=env)
+    assert r.returncode == 0 and b"out\\udcff.img" in r.stdout, r.stderr
+    assert os.path.exists(name)

@@ -281,6 +281,9 @@ _caps_level.__name__ = "mesh level"
 
 
 def main(argv=None):
+    for stream in (sys.stdout, sys.stderr):  # a path that is not valid text prints escaped, never fails a run
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     try:
         args = parser().parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error already printed

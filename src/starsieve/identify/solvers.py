@@ -343,6 +343,8 @@ class Solver:
             options["engine"] = engine
         if kind.module and importlib.util.find_spec(kind.module) is None:
             raise StarsieveError(f"solver {solver} is not installed: {kind.install}")
+        if len(catalog) < 4:
+            raise StarsieveError(f"the navigation catalog has {len(catalog)} stars; solver {solver} needs at least 4")
         self.name, self.camera = solver, camera
         t = time.perf_counter()
         try:
