@@ -255,3 +255,30 @@ def test_a_path_that_is_not_text_prints_escaped_and_the_run_succeeds(base, tmp_p
                         b"--format", b"binary", b"--out", name], capture_output=True, env=env)
     assert r.returncode == 0 and b"out\\udcff.img" in r.stdout, r.stderr
     assert os.path.exists(name)
+
+
+# ---- the exporter refuses what the C reader would refuse, and writes nothing ----
+
+def small(n, ids=None):
+    rng = np.random.default_rng(n)
+    return starsieve.Catalog.from_columns(ra_deg=rng.uniform(0, 360, n), dec_deg=rng.uniform(-60, 60, n),
+                                          vmag=rng.uniform(1, 5, n), id=ids, epoch_yr=2000.0, unique_ids=False)
+
+
+@pytest.mark.parametrize("catalog, why", [(lambda: small(0), "needs 4 stars"), (lambda: small(1), "needs 4 stars"),
+                                          (lambda: small(3), "needs 4 stars"),
+                                          (lambda: small(6, [1, 2, 3, 3, 4, 5]), "id 3 is 2 entries")],
+                         ids=["0 stars", "1 star", "3 stars", "a repeated id"])
+def test_the_image_writer_refuses_what_the_reader_would(catalog, why):
+    from starsieve.io.export.image import image_bytes
+
+    with pytest.raises(starsieve.StarsieveError, match=why):
+        image_bytes(catalog(), starsieve.Sensor(), 2)
+
+
+@pytest.mark.parametrize("fmt, made", [("binary", ["prh.img"]), ("c-header", ["prh.c", "prh.h"])])
+def test_a_pair_range_single_precision_cannot_hold_writes_nothing(base, tmp_path, fmt, made):
+    out = tmp_path / ("prh.img" if fmt == "binary" else "prh")
+    code, _, err = cli("export", base / "base", "--format", fmt, "--pair-range", "1e-300,1e-299", "--out", out)
+    one_error_line(code, err)
+    assert "single precision" in err and not any((tmp_path / m).exists() for m in made)

@@ -45,14 +45,17 @@ extern "C" {
 #define SS_EIMG_VERSION (-12)   /* a format version this reader does not know */
 #define SS_EIMG_BYTEORDER (-13) /* byte-order mark is not little-endian */
 #define SS_EIMG_CRC (-14)       /* CRC-32 mismatch: the image is corrupt */
-#define SS_EIMG_LAYOUT (-15)    /* header or record size, level or cell count inconsistent */
+#define SS_EIMG_LAYOUT (-15)    /* header or record size, level or cell count inconsistent, or a table not
+                                 * exactly where the layout puts it (or its padding not zero) */
 #define SS_EIMG_SIZE (-16)      /* a table extends beyond the image or into the next */
 #define SS_EIMG_ORDER (-17)     /* tables or cell offsets out of order */
 #define SS_EIMG_RECORD (-18)    /* a star record is not a unit vector in its cell */
 #define SS_EIMG_HEADER (-19)    /* a header field out of range: sensor, epoch, reserved bytes, name */
 #define SS_EIMG_TRAILING (-20)  /* bytes after the image's CRC */
 #define SS_EIMG_PAIRS (-21)     /* a pair outside the stars or the section's range, out of order, or in the wrong bin */
-#define SS_EIMG_CAPS (-22)      /* a cell-cap list past the stars, not ascending, or its offsets out of order */
+#define SS_EIMG_CAPS (-22)      /* a cell-cap list past the stars, not ascending or incomplete, or its offsets out of order */
+#define SS_EIMG_STARS (-23)     /* fewer than 4 stars, an id of 0 or past 2^63-1, a magnitude outside [-2, 30],
+                                 * or a cell's records out of (magnitude, id) order */
 
 const char *ss_status_message(int status);
 
@@ -569,7 +572,7 @@ int ss_image_caps_cone(const ss_image *img, double ra_deg, double dec_deg, doubl
  *   k-vector gives for angles in [lo_deg, hi_deg]: every pair in that range
  *   is among them (the caller tests each with ss_image_pair), sorted by
  *   angle. O(1).
- *   Status:   SS_OK, SS_EDOMAIN (no pair section, or a bad range), SS_ENULL
+ *   Status:   SS_OK, SS_EDOMAIN (no pair section, or not 0 <= lo_deg <= hi_deg <= 180), SS_ENULL
  */
 int ss_image_pair_range(const ss_image *img, double lo_deg, double hi_deg, int64_t *first, int64_t *last);
 

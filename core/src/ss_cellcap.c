@@ -2,7 +2,7 @@
  * Cell caps: for every mesh cell, the stars of the cap around it, stored once,
  * so that a cone query is one locate and one scan of a short list.
  *
- * Every direction of a cell lies within rho of its centre c (cell_centre). A cone of radius r <= R
+ * Every direction of a cell lies within rho of its centre c (ss_cell_centre). A cone of radius r <= R
  * centred in the cell therefore holds only stars within R + rho of c (the
  * cell's list), and every star within R - rho of c (the list's first n_inner
  * entries) is inside a cone of radius R from anywhere in the cell.
@@ -14,7 +14,6 @@
 #include "starsieve.h"
 
 /* Rounding allowance on the two radii (degrees): far below any star spacing, far above float error. */
-#define SS_CELLCAP_EPS_DEG (1e-9)
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -43,7 +42,7 @@ static double edge_reach(const double c[3], double a0, double d0, double a1, dou
  * of the cell lies within. The farthest point of a small region from a point inside it lies on its
  * boundary, whose edges are straight lines in (RA, Dec); a cell touching a pole is the whole
  * RA/Dec rectangle of its bounds. */
-static int cell_centre(int level, int64_t cell, double *ra_c, double *dec_c, double c[3], double *rho_deg)
+int ss_cell_centre(int level, int64_t cell, double *ra_c, double *dec_c, double c[3], double *rho_deg)
 {
     double ra[3], dec[3], sd, cd;
     int st = ss_mesh_vertices(level, cell, ra, dec);
@@ -90,7 +89,7 @@ int ss_cellcap_geometry(int level, double *geometry)
     if (!nc) return SS_ELEVEL;
     for (int64_t k = 0; k < nc; k++) {
         double *g = geometry + SS_CELLCAP_GEOMETRY * k;
-        int st = cell_centre(level, k, &g[0], &g[1], g + 2, &g[5]);
+        int st = ss_cell_centre(level, k, &g[0], &g[1], g + 2, &g[5]);
         if (st) return st;
     }
     return SS_OK;
@@ -129,7 +128,7 @@ int ss_cellcap_build(const ss_index *ix, int level, const double *geometry, doub
                   fabs(c[0] * c[0] + c[1] * c[1] + c[2] * c[2] - 1.0) < 1e-9))
                 return SS_EDOMAIN;
         } else {
-            st = cell_centre(level, k, &ra_c, &dec_c, c, &rho);
+            st = ss_cell_centre(level, k, &ra_c, &dec_c, c, &rho);
             if (st) return st;
         }
         double outer = radius_deg + rho + SS_CELLCAP_EPS_DEG;

@@ -20,6 +20,22 @@
 #define RECORD_SIZE (16u)
 #define VECTOR_SCALE (1073741824.0) /* 2^30 */
 #define UNIT_TOLERANCE (1e-6)       /* |v| of a stored vector, after rounding to 2^-30 */
+#define MIN_STARS (4u)              /* fewer cannot make a pattern: no navigation catalog */
+#define MAG_MIN (-2000)             /* millimagnitudes: V in [-2, 30], the catalogs' bound */
+#define MAG_MAX (30000)
+#define ID_MAX (9223372036854775807ull) /* ids are int64 catalog numbers, 1 or more */
+#define KEY_TOLERANCE (1e-6)        /* |key / 2^60 - cos(angle)| of the pair range's keys: float32 angles */
+#define CAP_SLACK_DEG (1e-8)        /* a record this near a cap list's rim may be in the list or not */
+
+static uint32_t align8(uint32_t v) { return (v + 7u) & ~7u; }
+
+/* Whether bytes [from, to) of b are zero: the padding between two tables. */
+static int zero_gap(const unsigned char *b, uint32_t from, uint32_t to)
+{
+    for (uint32_t k = from; k < to; k++)
+        if (b[k] != 0) return 0;
+    return 1;
+}
 
 static uint16_t rd16(const unsigned char *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
 static uint32_t rd32(const unsigned char *p)
@@ -125,10 +141,19 @@ static int pairs_ok(const unsigned char *b, ss_image *img, uint32_t off_ids, uin
     if (!(key_min <= key_max && key_min >= -one - 8 && key_max <= one + 8 && width >= 1) || bins < 1)
         return SS_EIMG_HEADER;
     if ((uint64_t)(key_max - key_min) / (uint64_t)width + 1 != bins) return SS_EIMG_LAYOUT;
+    const double two60 = 1152921504606846976.0;
+    if (!(fabs((double)key_min / two60 - cos((double)d_max * SS_DEG2RAD)) <= KEY_TOLERANCE &&
+          fabs((double)key_max / two60 - cos((double)d_min * SS_DEG2RAD)) <= KEY_TOLERANCE))
+        return SS_EIMG_HEADER; /* the keys are not the stated angles' */
     uint32_t ids_end = off_ids + 8 * img->n_stars;
     if (!(off_pairs >= ids_end && off_pairs <= off_k)) return SS_EIMG_ORDER;
     if (!table_fits(off_pairs, n_pairs, rec, ids_end, off_k) || !table_fits(off_k, (uint64_t)bins + 1, 4, off_k, end))
         return SS_EIMG_SIZE;
+    /* exactly where the layout puts them, padding zero, the section ending at `end` */
+    uint32_t pairs_end = off_pairs + rec * n_pairs, k_end = off_k + 4 * (bins + 1);
+    if (off_pairs != ids_end || off_k != align8(pairs_end) || align8(k_end) != align8(end) ||
+        !zero_gap(b, pairs_end, off_k) || !zero_gap(b, k_end, end))
+        return SS_EIMG_LAYOUT;
     img->pairs = b + off_pairs;
     img->kvector = b + off_k;
     img->n_pairs = n_pairs;
@@ -169,6 +194,62 @@ static uint32_t cap_entry(const ss_image *img, uint32_t e)
     return img->cap_entry == 2 ? rd16(p) : rd32(p);
 }
 
+/* A cap cell's list under test: the records a visit finds within the inner radius must all be in it. */
+typedef struct {
+    const ss_image *img;
+    double c[3], cos_lo;
+    uint32_t s, e; /* the list: entries s .. e-1, ascending */
+    int missing;
+} cap_probe;
+
+static int cap_visit(void *vctx, const ss_run *r)
+{
+    cap_probe *q = (cap_probe *)vctx;
+    const ss_image *img = q->img;
+    int64_t base = (int64_t)r->octant * ss_cells_per_octant(img->level) + r->band * r->band;
+    uint32_t s = rd32(img->cells + 4 * (size_t)(base + r->p1)), e = rd32(img->cells + 4 * (size_t)(base + r->p2 + 1));
+    for (uint32_t k = s; k < e && !q->missing; k++) {
+        double v[3];
+        star_vector(img, k, v);
+        if (v[0] * q->c[0] + v[1] * q->c[1] + v[2] * q->c[2] < q->cos_lo) continue;
+        uint32_t lo = q->s, hi = q->e; /* k in the ascending list? */
+        while (lo < hi) {
+            uint32_t mid = lo + (hi - lo) / 2;
+            if (cap_entry(img, mid) < k) lo = mid + 1;
+            else hi = mid;
+        }
+        q->missing = !(lo < q->e && cap_entry(img, lo) == k);
+    }
+    return 0;
+}
+
+/* Each cap cell's list is what the writer promises: every record within R + rho of the cell's centre
+ * (rho: the cell's radius, as ss_cellcap_geometry bounds it) and none farther, to CAP_SLACK_DEG. One
+ * cone per cell through the image's own mesh: O(cells x a cone). */
+static int caps_complete(const ss_image *img)
+{
+    for (int64_t k = 0; k < (int64_t)img->n_cap_cells; k++) {
+        double ra_c, dec_c, rho, sd, cd;
+        cap_probe q = {img, {0, 0, 0}, 0.0, cap_start(img, k), cap_start(img, k + 1), 0};
+        if (ss_cell_centre(img->cap_level, k, &ra_c, &dec_c, q.c, &rho)) return SS_EIMG_CAPS;
+        double outer = (double)img->cap_radius_deg + rho + SS_CELLCAP_EPS_DEG;
+        double hi = outer + CAP_SLACK_DEG, lo = outer - CAP_SLACK_DEG;
+        double cos_hi = cos((hi > 180.0 ? 180.0 : hi) * SS_DEG2RAD);
+        for (uint32_t i = q.s; i < q.e; i++) { /* none farther than the cap */
+            double v[3];
+            star_vector(img, cap_entry(img, i), v);
+            if (v[0] * q.c[0] + v[1] * q.c[1] + v[2] * q.c[2] < cos_hi) return SS_EIMG_CAPS;
+        }
+        if (lo > 90.0) lo = 90.0;
+        q.cos_lo = cos(lo * SS_DEG2RAD);
+        ss_cap_batch cb;
+        if (ss_cap_batch_init(&cb, img->level, lo, 0)) return SS_EIMG_CAPS;
+        ss_radec_unit(ra_c, dec_c, q.c, &sd, &cd);
+        if (ss_cap_runs(&cb, ra_c, dec_c, sd, cd, cap_visit, &q) || q.missing) return SS_EIMG_CAPS;
+    }
+    return SS_OK;
+}
+
 /* Version 3's cell-cap section (docs/image_format.md): fields, table places after the pair section's,
  * offsets from 0 to the entries never decreasing, and each list's records below n and ascending.
  * Completeness (every record within the radius plus the cell's of its centre listed) is the writer's
@@ -187,6 +268,10 @@ static int caps_ok(const unsigned char *b, ss_image *img, uint32_t after_pairs, 
     if (!table_fits(off_start, (uint64_t)ncells + 1, 4, after_pairs, off_entries) ||
         !table_fits(off_entries, entries, rec, off_entries, end))
         return SS_EIMG_SIZE;
+    uint32_t starts_end = off_start + 4 * (ncells + 1);
+    if (off_start != align8(after_pairs) || off_entries != align8(starts_end) || off_entries + rec * entries != end ||
+        !zero_gap(b, after_pairs, off_start) || !zero_gap(b, starts_end, off_entries))
+        return SS_EIMG_LAYOUT;
     img->caps = b + off_start;
     img->cap_entries = b + off_entries;
     img->n_cap_cells = ncells;
@@ -204,7 +289,7 @@ static int caps_ok(const unsigned char *b, ss_image *img, uint32_t after_pairs, 
             if (r >= img->n_stars || (i > s && r <= cap_entry(img, i - 1))) return SS_EIMG_CAPS;
         }
     }
-    return SS_OK;
+    return caps_complete(img);
 }
 
 /* The header's fields past the layout: what the sensor and provenance fields may hold. */
@@ -260,6 +345,12 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
     if (!table_fits(off_cells, (uint64_t)ncells + 1, 4, want, off_stars) ||
         !table_fits(off_stars, n, RECORD_SIZE, off_stars, off_ids) || !table_fits(off_ids, n, 8, off_ids, ids_end))
         return SS_EIMG_SIZE;
+    /* the tables exactly where the layout puts them (nothing unchecked between or after them), padding zero */
+    uint32_t cells_end = off_cells + 4 * (ncells + 1);
+    if (off_cells != want || off_stars != align8(cells_end) || off_ids != off_stars + RECORD_SIZE * n ||
+        off_ids + 8 * n != ids_end || !zero_gap(b, cells_end, off_stars))
+        return SS_EIMG_LAYOUT;
+    if (n < MIN_STARS) return SS_EIMG_STARS;
     img->data = b;
     img->size = size;
     img->level = (int)level;
@@ -277,6 +368,23 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
             memset(img, 0, sizeof *img);
             return SS_EIMG_ORDER;
         }
+    /* ids 1 .. 2^63 - 1, magnitudes in range, each cell's records by (magnitude, id) strictly */
+    for (uint32_t k = 0; k < ncells; k++) {
+        for (uint32_t s = cell_start(img, k); s < cell_start(img, k + 1); s++) {
+            uint64_t id = rd64(img->ids + 8 * (size_t)s);
+            int mag = (int16_t)rd16(img->stars + (size_t)s * RECORD_SIZE + 12);
+            int ordered = 1;
+            if (s > cell_start(img, k)) {
+                int prev = (int16_t)rd16(img->stars + (size_t)(s - 1) * RECORD_SIZE + 12);
+                uint64_t prev_id = rd64(img->ids + 8 * (size_t)(s - 1));
+                ordered = prev < mag || (prev == mag && prev_id < id);
+            }
+            if (id < 1 || id > ID_MAX || mag < MAG_MIN || mag > MAG_MAX || !ordered) {
+                memset(img, 0, sizeof *img);
+                return SS_EIMG_STARS;
+            }
+        }
+    }
     /* every record a unit vector in the cell that lists it */
     for (uint32_t k = 0; k < ncells; k++) {
         for (uint32_t s = cell_start(img, k); s < cell_start(img, k + 1); s++) {
@@ -460,7 +568,7 @@ int ss_image_pair_range(const ss_image *img, double lo_deg, double hi_deg, int64
     if (!img || !first || !last) return SS_ENULL;
     *first = *last = 0;
     if (!img->data || !img->pairs) return SS_EDOMAIN;
-    if (!(lo_deg <= hi_deg) || !isfinite(lo_deg) || !isfinite(hi_deg)) return SS_EDOMAIN;
+    if (!(lo_deg >= 0.0 && lo_deg <= hi_deg && hi_deg <= 180.0)) return SS_EDOMAIN; /* NaN fails too */
     /* keys (cosines) of the range, widened by one: the keys between them are the pairs' in [lo, hi] */
     int64_t k_hi = lo_deg <= 0.0 ? img->key_max : angle_key(lo_deg, 1) + 1;
     int64_t k_lo = hi_deg >= 180.0 ? img->key_min : angle_key(hi_deg, 0) - 1;

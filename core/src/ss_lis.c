@@ -139,7 +139,8 @@ static window *get_window(lis_ctx *c, int i, int j, double ftol)
     double eps = c->tol + ftol * ang;
     double lo = ang - eps, hi = ang + eps;
     int64_t first, last;
-    if (ss_image_pair_range(c->img, lo * SS_RAD2DEG, hi * SS_RAD2DEG, &first, &last)) first = last = 0;
+    double lo_deg = lo > 0.0 ? lo * SS_RAD2DEG : 0.0, hi_deg = hi * SS_RAD2DEG < 180.0 ? hi * SS_RAD2DEG : 180.0;
+    if (ss_image_pair_range(c->img, lo_deg, hi_deg, &first, &last)) first = last = 0;
     /* trim the k-vector's superset to the exact window (pairs sorted by angle), in cosines: angle >= lo
      * is cos <= cos(lo) */
     double c_lo = lo > 0.0 ? cos(lo) : 2.0, c_hi = cos(hi), cs;
@@ -596,7 +597,8 @@ static int64_t widest_window(const ss_image *img, double tol, double ftol)
     int64_t widest = 0;
     for (double a = 0.0; a <= img->pair_max_deg; a += eps_deg) {
         int64_t first, last;
-        if (ss_image_pair_range(img, a, a + 2.0 * eps_deg, &first, &last) == SS_OK && last - first > widest)
+        double hi = a + 2.0 * eps_deg < 180.0 ? a + 2.0 * eps_deg : 180.0;
+        if (ss_image_pair_range(img, a, hi, &first, &last) == SS_OK && last - first > widest)
             widest = last - first;
     }
     return widest;

@@ -140,6 +140,13 @@ void ss_sort_ids(int64_t *a, int64_t n, int64_t room);
  * n_first ids (else sorted in place). */
 void ss_merge_ids(int64_t *a, int64_t n_first, int64_t n, int64_t room);
 
+/* A cell-cap list holds every record within its radius plus the cell's, plus this much (degrees). */
+#define SS_CELLCAP_EPS_DEG (1e-9)
+
+/* Cell `cell`'s centre (RA, Dec in degrees and unit vector) and a radius rho_deg that every direction of the
+ * cell lies within, bounded from its edges (ss_cellcap.c). */
+int ss_cell_centre(int level, int64_t cell, double *ra_c, double *dec_c, double c[3], double *rho_deg);
+
 static inline int64_t ss_cells_per_octant(int level) { return (int64_t)1 << (2 * (level - 1)); }
 
 #endif

@@ -15,14 +15,15 @@ const char *ss_status_message(int status)
     case SS_EIMG_VERSION: return "image format version not supported";
     case SS_EIMG_BYTEORDER: return "image byte-order mark is not little-endian";
     case SS_EIMG_CRC: return "image CRC-32 mismatch: the image is corrupt";
-    case SS_EIMG_LAYOUT: return "image header inconsistent (sizes, level or cell count)";
+    case SS_EIMG_LAYOUT: return "image layout inconsistent (sizes, level, cell count, or a table not where the layout puts it)";
     case SS_EIMG_SIZE: return "image table extends beyond the image or into the next table";
     case SS_EIMG_ORDER: return "image tables or cell offsets out of order";
     case SS_EIMG_RECORD: return "image star record is not a unit vector in its cell";
     case SS_EIMG_HEADER: return "image header field out of range (sensor, epoch, reserved bytes or source name)";
     case SS_EIMG_TRAILING: return "bytes after the image's CRC: the buffer is longer than the image";
     case SS_EIMG_PAIRS: return "a pair of the pair section outside the stars or its range, out of order, or in the wrong k-vector bin";
-    case SS_EIMG_CAPS: return "a cell-cap list of the image past its stars or not ascending, or its offsets out of order";
+    case SS_EIMG_CAPS: return "a cell-cap list of the image past its stars, not ascending, or not every record its cell's cones can see; or its offsets out of order";
+    case SS_EIMG_STARS: return "image stars the writer would not write: fewer than 4, an id of 0 or past 2^63 - 1, a magnitude outside [-2, 30], or a cell out of (magnitude, id) order";
     default: return "unknown status";
     }
 }

@@ -1616,6 +1616,123 @@ static void t_ss_index_pair_count(void)
     viv(got, 0, "no pairs");
 }
 
+
+static void put_f32(unsigned char *p, float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, 4);
+    put32(p, u);
+}
+
+static void put16(unsigned char *p, uint16_t v) { p[0] = (unsigned char)v, p[1] = (unsigned char)(v >> 8); }
+
+static void t_image_invariants(void)
+{
+    /* what the writer guarantees across sections, refused when broken (each mutation resealed with a good
+     * CRC): cap lists that do not hold what their cell's cones see, a relabelled version, keys that are
+     * not the stated angles, ids of 0 or 2^64 - 1, a magnitude of -32.768, a cell out of (mag, id) order,
+     * padding that is not zero, a pair range outside [0, 180] */
+    static unsigned char v1[1 << 16], v2[1 << 16], v3[1 << 16], bad[1 << 16];
+    size_t n1 = read_corpus("fuzz/corpus/valid_l3_150.img", v1, sizeof v1);
+    size_t n2 = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", v2, sizeof v2);
+    size_t n3 = read_corpus("fuzz/corpus/valid_l3_150_caps.img", v3, sizeof v3);
+    if (!n1 || !n2 || !n3) return;
+    ss_image im;
+    viv(ss_image_open(v3, n3, &im), SS_OK, "version 3 opens");
+    uint32_t off_start = get32(v3 + 224), off_entries = get32(v3 + 228), ncells = get32(v3 + 232);
+    for (int k = 0; k < 3; k++) { /* the cap radius changed: the lists no longer hold what it sees */
+        float radius[3] = {30.0f, 80.0f, 5.0f};
+        memcpy(bad, v3, n3);
+        put_f32(bad + 244, radius[k]);
+        reseal(bad, n3);
+        viv(ss_image_open(bad, n3, &im), SS_EIMG_CAPS, "a cap radius the lists were not made for");
+    }
+    { /* one list a record short: the record moves to the next list's front (or breaks its order) */
+        uint32_t k = ncells / 3;
+        while (k + 1 < ncells && get32(v3 + off_start + 4 * (k + 1)) == get32(v3 + off_start + 4 * k)) k++;
+        memcpy(bad, v3, n3);
+        put32(bad + off_start + 4 * (k + 1), get32(v3 + off_start + 4 * (k + 1)) - 1);
+        reseal(bad, n3);
+        viv(ss_image_open(bad, n3, &im), SS_EIMG_CAPS, "a cap list a record short");
+    }
+    { /* every list emptied into the last cell's: offsets all 0 but the end */
+        memcpy(bad, v3, n3);
+        for (uint32_t k = 1; k < ncells; k++) put32(bad + off_start + 4 * k, 0);
+        reseal(bad, n3);
+        int st = ss_image_open(bad, n3, &im);
+        viv(st == SS_EIMG_CAPS, 1, "emptied cap lists");
+    }
+    (void)off_entries;
+    /* relabelled versions: 3 as 2, 2 as 1, with header sizes to match */
+    memcpy(bad, v3, n3);
+    put16(bad + 8, 2);
+    put32(bad + 12, 224);
+    reseal(bad, n3);
+    viv(ss_image_open(bad, n3, &im), SS_EIMG_LAYOUT, "version 3 relabelled 2");
+    memcpy(bad, v2, n2);
+    put16(bad + 8, 1);
+    put32(bad + 12, 160);
+    reseal(bad, n2);
+    viv(ss_image_open(bad, n2, &im), SS_EIMG_LAYOUT, "version 2 relabelled 1");
+    /* d_min, d_max not those of the keys */
+    memcpy(bad, v2, n2);
+    put_f32(bad + 184, 30.0f);
+    reseal(bad, n2);
+    viv(ss_image_open(bad, n2, &im), SS_EIMG_HEADER, "d_max not the keys' angle");
+    memcpy(bad, v2, n2);
+    put_f32(bad + 180, 1.0f);
+    reseal(bad, n2);
+    viv(ss_image_open(bad, n2, &im), SS_EIMG_HEADER, "d_min not the keys' angle");
+    /* ids and magnitudes */
+    uint32_t off_stars = get32(v1 + 36), off_ids = get32(v1 + 40);
+    const unsigned char zero8[8] = {0}, ones8[8] = {255, 255, 255, 255, 255, 255, 255, 255};
+    memcpy(bad, v1, n1);
+    memcpy(bad + off_ids + 8 * 5, zero8, 8);
+    reseal(bad, n1);
+    viv(ss_image_open(bad, n1, &im), SS_EIMG_STARS, "an id of 0");
+    memcpy(bad, v1, n1);
+    memcpy(bad + off_ids + 8 * 5, ones8, 8);
+    reseal(bad, n1);
+    viv(ss_image_open(bad, n1, &im), SS_EIMG_STARS, "an id of 2^64 - 1");
+    memcpy(bad, v1, n1);
+    put16(bad + off_stars + 16 * 7 + 12, 0x8000);
+    reseal(bad, n1);
+    viv(ss_image_open(bad, n1, &im), SS_EIMG_STARS, "a magnitude of -32.768");
+    { /* two records of one cell swapped: the cell out of (magnitude, id) order */
+        uint32_t off_cells = get32(v1 + 32), k = 0;
+        while (get32(v1 + off_cells + 4 * (k + 1)) - get32(v1 + off_cells + 4 * k) < 2) k++;
+        uint32_t s = get32(v1 + off_cells + 4 * k);
+        memcpy(bad, v1, n1);
+        memcpy(bad + off_stars + 16 * s, v1 + off_stars + 16 * (s + 1), 16);
+        memcpy(bad + off_stars + 16 * (s + 1), v1 + off_stars + 16 * s, 16);
+        memcpy(bad + off_ids + 8 * s, v1 + off_ids + 8 * (s + 1), 8);
+        memcpy(bad + off_ids + 8 * (s + 1), v1 + off_ids + 8 * s, 8);
+        reseal(bad, n1);
+        viv(ss_image_open(bad, n1, &im), SS_EIMG_STARS, "a cell out of (magnitude, id) order");
+        memcpy(bad, v1, n1); /* one star twice: a record and its id repeated in its cell */
+        memcpy(bad + off_stars + 16 * (s + 1), v1 + off_stars + 16 * s, 16);
+        memcpy(bad + off_ids + 8 * (s + 1), v1 + off_ids + 8 * s, 8);
+        reseal(bad, n1);
+        int st = ss_image_open(bad, n1, &im);
+        viv(st == SS_EIMG_STARS, 1, "a cell's id repeated");
+    }
+    { /* padding between the cell table and the stars not zero */
+        uint32_t off_cells = get32(v1 + 32), cells_end = off_cells + 4 * (get32(v1 + 24) + 1);
+        if (cells_end < off_stars) {
+            memcpy(bad, v1, n1);
+            bad[cells_end] = 1;
+            reseal(bad, n1);
+            viv(ss_image_open(bad, n1, &im), SS_EIMG_LAYOUT, "padding not zero");
+        }
+    }
+    int64_t first, last;
+    viv(ss_image_open(v2, n2, &im), SS_OK, "version 2 opens");
+    viv(ss_image_pair_range(&im, -1.0, 5.0, &first, &last), SS_EDOMAIN, "a pair range below 0 deg");
+    viv(ss_image_pair_range(&im, 5.0, 181.0, &first, &last), SS_EDOMAIN, "a pair range past 180 deg");
+    viv(ss_image_pair_range(&im, 0.0, 180.0, &first, &last), SS_OK, "the whole pair range");
+    viv(last - first, im.n_pairs, "the whole range holds every pair");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -1641,6 +1758,7 @@ int main(void)
     t_image();
     t_image_pairs();
     t_image_caps();
+    t_image_invariants();
     t_identify_lis();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);

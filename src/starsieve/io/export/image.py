@@ -29,6 +29,7 @@ HEADER_SIZE_V3 = 288
 KEY_SCALE = 2 ** 60  # a pair's key: the exact integer dot product of its two records' 2^30-scaled vectors
 PAIRS_PER_BIN = 16  # the k-vector's bins hold this many pairs on average
 RECORD_SIZE = 16
+MIN_STARS = 4  # the reader refuses fewer: no pattern can be made
 VECTOR_SCALE = 2 ** 30
 _HEADER = struct.Struct("<8sHHIIIIHHIIII d fffff HH 32s 32s 16x")
 _RECORD = np.dtype([("x", "<i4"), ("y", "<i4"), ("z", "<i4"), ("mag_milli", "<i2"), ("flags", "<u2")])
@@ -135,6 +136,12 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     if caps is not None and pairs is None:
         raise StarsieveError("the cell-cap section comes with the pair section (format version 3): give pairs too")
     n = len(catalog)
+    if n < MIN_STARS:
+        raise StarsieveError(f"an image needs {MIN_STARS} stars at least (a pattern's worth); this catalog has {n}")
+    ids, counts = np.unique(catalog.id, return_counts=True)
+    if (counts > 1).any():
+        raise StarsieveError(f"an image names each star once; id {int(ids[counts > 1][0])} is "
+                             f"{int(counts.max())} entries of this catalog")
     xyz = catalog.unit_vectors()
     q = np.rint(xyz * VECTOR_SCALE).astype(np.int64)
     decoded = np.ascontiguousarray(q / VECTOR_SCALE)
@@ -159,8 +166,9 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     section = b""
     if pairs is not None:
         d_min, d_max = (float(x) for x in pairs)
-        if not (0.0 <= d_min < d_max <= 180.0):
-            raise StarsieveError(f"pairs = ({d_min}, {d_max}): need 0 <= d_min < d_max <= 180 deg")
+        if not (0.0 <= d_min < d_max <= 180.0) or not np.float32(d_min) < np.float32(d_max) or d_max < 1e-6:
+            raise StarsieveError(f"pairs = ({d_min:g}, {d_max:g}): need 0 <= d_min < d_max <= 180 deg, d_max at "
+                                 "least 1e-6 deg and the two apart in single precision (the header's)")
         pair_fields, section = pair_section_bytes(q[order], n, d_min, d_max, _align8(off_ids + 8 * n))
         size = _align8(off_ids + 8 * n) + len(section) + 4
     if caps is not None:
@@ -189,7 +197,11 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     body[off_cells:off_cells + 4 * (n_cells + 1)] = start.tobytes()
     body[off_stars:off_stars + RECORD_SIZE * n] = rec.tobytes()
     body[off_ids:off_ids + 8 * n] = catalog.id[order].astype("<u8").tobytes()
-    return bytes(body) + struct.pack("<I", zlib.crc32(body))
+    data = bytes(body) + struct.pack("<I", zlib.crc32(body))
+    status, message, _ = check_image(data)  # what the reader would refuse is never written
+    if status != 0:
+        raise StarsieveError(f"this catalog makes an image the C reader refuses: {message}")
+    return data
 
 
 def check_image(data):
