@@ -282,3 +282,24 @@ def test_a_pair_range_single_precision_cannot_hold_writes_nothing(base, tmp_path
     code, _, err = cli("export", base / "base", "--format", fmt, "--pair-range", "1e-300,1e-299", "--out", out)
     one_error_line(code, err)
     assert "single precision" in err and not any((tmp_path / m).exists() for m in made)
+
+
+# ---- bounded work: a camera past the search's range is refused before any work ----
+
+@pytest.mark.parametrize("engine", ["python", "c"])
+def test_a_camera_past_the_search_range_is_one_line(base, engine):
+    code, _, err = cli("solve", base / "base", "--centroids", base / "fr.csv", "--width", "16", "--fov", "90",
+                       "--engine", engine)
+    assert code == 2 and err.strip().splitlines()[-1] == ("starsieve: error: camera 90 deg across 16 x 16 px: a pixel "
+                                                          "spans 7.13 deg, more than the 0.5 a search runs on")
+
+
+def test_the_search_range_is_the_c_cores():
+    import re
+    from pathlib import Path
+
+    from starsieve.identify import camera
+
+    header = (Path(__file__).resolve().parents[1] / "core" / "include" / "starsieve.h").read_text()
+    for name, value in (("PIXEL_DEG", camera.MAX_PIXEL_DEG), ("FIELD_DEG", camera.MAX_FIELD_DEG)):
+        assert float(re.search(rf"#define SS_LIS_MAX_{name} \(([0-9.]+)\)", header).group(1)) == value

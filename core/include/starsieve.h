@@ -586,6 +586,9 @@ int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, doub
 
 #define SS_LIS_MAX_PATTERN (24)    /* centroids a pattern may draw on */
 #define SS_LIS_MAX_CENTROIDS (512) /* centroids a frame may hold */
+#define SS_LIS_MAX_STEPS (1 << 24) /* the work of one frame, in steps (pairs read, candidates tested) */
+#define SS_LIS_MAX_PIXEL_DEG (0.5) /* the coarsest pixel a search runs on, degrees */
+#define SS_LIS_MAX_FIELD_DEG (120.0) /* the widest field (its diagonal), degrees */
 
 /* The sensor and the search: ss_lis_defaults fills the search's defaults (the Python matcher's). */
 typedef struct {
@@ -610,6 +613,7 @@ typedef struct {
     int64_t matches;            /* centroids matched (of the best solution, if unsolved) */
     double false_probability;   /* the accepted (or best) solution's false-match bound */
     int64_t triads, pyramids;   /* work done */
+    int64_t steps;              /* ... in steps: at most SS_LIS_MAX_STEPS, where the search stops unsolved */
 } ss_lis_result;
 
 void ss_lis_defaults(ss_lis_params *params);
@@ -637,12 +641,18 @@ int64_t ss_track_work_size(void);
 /*
  * ss_identify_lis: identify one frame from its centroids (pixels, brightest first).
  *   Returned: record[n] (the image record matched to each centroid, -1 if none), *result
+ *   Given:    img (with pairs), params (ss_lis_defaults, then the camera), n centroids x_px[n],
+ *             y_px[n] (origin at the detector's centre, x right, y down), work[work_size]
  *   Status:   SS_OK (solved or not: result->solved), SS_EDOMAIN (no pair section, n above
- *             SS_LIS_MAX_CENTROIDS, a non-finite centroid, a bad parameter), SS_ETRUNC (work
- *             too small: see ss_lis_work_size), SS_ENULL
- *   Notes:    No allocation; bounded work (max_triads, max_pyramids), so the outcome is the
- *             same on every machine. All state in work[]: calls with work
- *             buffers of their own may run at once.
+ *             SS_LIS_MAX_CENTROIDS, a non-finite centroid, a bad parameter, or a camera past
+ *             the search's range: a pixel coarser than SS_LIS_MAX_PIXEL_DEG, a diagonal wider
+ *             than SS_LIS_MAX_FIELD_DEG, an angle tolerance above 1 deg), SS_ETRUNC (work too
+ *             small: see ss_lis_work_size), SS_ENULL
+ *   Notes:    No allocation. Bounded work for every input: max_triads and max_pyramids bound
+ *             the search, and every pair read and candidate tested counts a step; at
+ *             SS_LIS_MAX_STEPS the search stops, unsolved unless solved already
+ *             (result->steps), so the outcome is the same on every machine. All state in
+ *             work[]: calls with work buffers of their own may run at once.
  */
 int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n, const double *x_px,
                     const double *y_px, int64_t *record, ss_lis_result *result, int64_t *work, int64_t work_size);

@@ -104,7 +104,23 @@ typedef struct {
     int overflow;
     matches m;               /* a verification's matches */
     solution sol, best;      /* the search's latest and best solutions */
+    int64_t steps;           /* work done: pairs read, candidates tested (the frame's bound: SS_LIS_MAX_STEPS) */
+    int stopped;             /* the bound was reached */
 } lis_ctx;
+
+#define STOP (1) /* an internal status: the step bound is spent, the search ends unsolved */
+
+/* Count k steps of work before doing it; 1 (and c->stopped), with the work not done, when it would pass the
+ * frame's bound: c->steps never exceeds SS_LIS_MAX_STEPS. */
+static int spend(lis_ctx *c, int64_t k)
+{
+    if (c->stopped || c->steps + k > SS_LIS_MAX_STEPS) {
+        c->stopped = 1;
+        return 1;
+    }
+    c->steps += k;
+    return 0;
+}
 
 /* The work buffer's first entries hold the context; the fixed part and the windows follow. */
 #define CTX_WORDS SS_WORDS(sizeof(lis_ctx))
@@ -156,6 +172,7 @@ static window *get_window(lis_ctx *c, int i, int j, double ftol)
         last--;
     }
     int64_t m = last - first;
+    if (spend(c, m + 1)) return NULL;
     int64_t *mem = take(c, m + 1);
     if (!mem) return NULL;
     w->m = m;
@@ -181,6 +198,7 @@ static int need_set(lis_ctx *c, window *w)
 {
     if (w->has_set) return 1;
     int64_t m = w->m;
+    if (spend(c, m + 1)) return 0;
     int pbits = bits_for(m);
     int64_t psize = (int64_t)1 << pbits;
     int fbits = bits_for(8 * m); /* 2^fbits >= 16 bits a pair, and one word at least */
@@ -212,6 +230,7 @@ static int need_partners(lis_ctx *c, window *w)
 {
     if (w->has_partners) return 1;
     int64_t m = w->m;
+    if (spend(c, 2 * m + 1)) return 0;
     int64_t ns = (int64_t)c->img->n_stars;
     if (ns <= DIRECT_STARS) { /* a table of the catalog's stars: no hashing, and pair tests walk a chain */
         int64_t *mem = take(c, (ns + 1) / 2 + 1 + 2 * m + (2 * m + 1) / 2 + 1);
@@ -322,6 +341,7 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     int st = ss_image_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
     if (st == SS_ETRUNC) cnt = SS_MAXPROJ;
     else if (st) return st;
+    if (spend(c, cnt + 1)) return STOP;
     int64_t np = 0;
     double hw = c->p->width_px / 2.0, hh = c->p->height_px / 2.0;
     for (int64_t k = 0; k < cnt; k++) {
@@ -341,6 +361,7 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     out->n = 0;
     out->n_proj = np;
     if (np == 0) return SS_OK;
+    if (spend(c, c->n * np)) return STOP;
     double r2 = c->match_r * c->match_r;
     int64_t nc = 0;
     for (int64_t i = 0; i < c->n; i++)
@@ -523,9 +544,9 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                 int j = i + dj, k = j + dk;
                 window *wij = get_window(c, i, j, ftol), *wik = get_window(c, i, k, ftol),
                        *wjk = get_window(c, j, k, ftol);
-                if (!wij || !wik || !wjk) return SS_ETRUNC;
+                if (!wij || !wik || !wjk) return c->stopped ? STOP : SS_ETRUNC;
                 if (!wij->m || !wik->m || !wjk->m) continue;
-                if (!need_member(c, wij) || !need_partners(c, wjk)) return SS_ETRUNC;
+                if (!need_member(c, wij) || !need_partners(c, wjk)) return c->stopped ? STOP : SS_ETRUNC;
                 double cr[3];
                 ss_cross3(c->d[j], c->d[k], cr);
                 double hd = ss_dot3(c->d[i], cr), hand = hd > 0.0 ? 1.0 : (hd < 0.0 ? -1.0 : 0.0);
@@ -536,6 +557,7 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                     int64_t I = o < wik->m ? wik->a[o] : wik->b[o - wik->m];
                     int64_t K = o < wik->m ? wik->b[o] : wik->a[o - wik->m];
                     for (int32_t q = first_entry(wjk, K); q >= 0; q = wjk->next[q]) {
+                        if (spend(c, 1)) return STOP;
                         int64_t J = wjk->partner[q];
                         if (J == I || !has_pair(wij, I, J)) continue;
                         double vi[3], vj[3], vk[3], cc[3];
@@ -554,12 +576,14 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                     if (r == i || r == j || r == k) continue;
                     window *wir = get_window(c, i, r, ftol), *wjr = get_window(c, j, r, ftol),
                            *wkr = get_window(c, k, r, ftol);
-                    if (!wir || !wjr || !wkr) return SS_ETRUNC;
+                    if (!wir || !wjr || !wkr) return c->stopped ? STOP : SS_ETRUNC;
                     if (!wir->m || !wjr->m || !wkr->m) continue;
-                    if (!need_partners(c, wir) || !need_member(c, wjr) || !need_member(c, wkr)) return SS_ETRUNC;
+                    if (!need_partners(c, wir) || !need_member(c, wjr) || !need_member(c, wkr))
+                        return c->stopped ? STOP : SS_ETRUNC;
                     for (int64_t tt = 0; tt < n_tri; tt++) {
                         int64_t I = tri[3 * tt], J = tri[3 * tt + 1], K = tri[3 * tt + 2];
                         for (int32_t z = first_entry(wir, I); z >= 0; z = wir->next[z]) {
+                            if (spend(c, 1)) return STOP;
                             int64_t Rs = wir->partner[z];
                             if (Rs == J || Rs == K || !has_pair(wjr, J, Rs) || !has_pair(wkr, K, Rs))
                                 continue;
@@ -604,9 +628,24 @@ static int64_t widest_window(const ss_image *img, double tol, double ftol)
     return widest;
 }
 
+/* The camera a search can run on: a pixel of at most SS_LIS_MAX_PIXEL_DEG and a field of at most
+ * SS_LIS_MAX_FIELD_DEG across its diagonal, each pass's angle tolerance at most 1 deg at the pairs' largest
+ * angle. Anything wider makes every window hold most pairs: work without a use. */
+static int lis_geometry_ok(const ss_lis_params *p)
+{
+    if (!(p->focal_px > 0.0 && isfinite(p->focal_px)) || p->width_px < 1 || p->height_px < 1 ||
+        p->width_px > 65536 || p->height_px > 65536)
+        return 0;
+    double pixel_deg = atan(1.0 / p->focal_px) * SS_RAD2DEG;
+    double field_deg = 2.0 * atan(hypot(p->width_px, p->height_px) / 2.0 / p->focal_px) * SS_RAD2DEG;
+    double tol_px = p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * p->centroid_noise_px);
+    return pixel_deg <= SS_LIS_MAX_PIXEL_DEG && field_deg <= SS_LIS_MAX_FIELD_DEG && isfinite(tol_px) &&
+           tol_px / p->focal_px * SS_RAD2DEG <= 1.0;
+}
+
 int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
 {
-    if (!img || !p || !img->pairs || !(p->focal_px > 0.0) || p->n_passes < 1 || p->n_passes > 2) return 0;
+    if (!img || !p || !img->pairs || !lis_geometry_ok(p) || p->n_passes < 1 || p->n_passes > 2) return 0;
     double tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * p->centroid_noise_px)) / p->focal_px;
     /* per pass: C(N, 2) windows of at most W pairs, each at most 26 (W + 2) + 48 entries (its pairs, pair
      * set, partner chains and their filters), N the pass's pattern stars; the largest pass wins */
@@ -642,6 +681,7 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
         if (!(p->focal_tolerance[k] >= 0.0 && p->focal_tolerance[k] < 0.5)) return SS_EDOMAIN;
     for (int64_t i = 0; i < n; i++)
         if (!isfinite(x_px[i]) || !isfinite(y_px[i])) return SS_EDOMAIN;
+    if (!lis_geometry_ok(p)) return SS_EDOMAIN;
     if (n < 4) return SS_OK; /* unsolved: fewer than 4 centroids */
     /* the context first, then the fixed parts of the work buffer (projections and match candidates) */
     int64_t fixed = FIXED_WORK(n);
@@ -691,6 +731,8 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
         int64_t pyramids = plan[k].quick ? (p->max_pyramids / 5 > 1 ? p->max_pyramids / 5 : 1) : p->max_pyramids;
         have_best = 0;
         int st = search(c, stars, plan[k].ftol, triads, pyramids, best, &have_best, res, &solved);
+        res->steps = c->steps;
+        if (st == STOP) break; /* the frame's work bound: unsolved unless a pass already solved it */
         if (st) return st;
     }
     res->false_probability = have_best ? best->p_false : 1.0;

@@ -1733,6 +1733,52 @@ static void t_image_invariants(void)
     viv(last - first, im.n_pairs, "the whole range holds every pair");
 }
 
+
+static void t_identify_bounded(void)
+{
+    /* the work bound holds for every input: a camera past the search's range is refused, and the most
+     * costly search the parameters allow (every pattern star, a million triads and pyramids, centroids of
+     * random places) stops at SS_LIS_MAX_STEPS: counted, not timed */
+    static unsigned char img[1 << 18];
+    size_t n = read_corpus("tests/data/nav_v45_pairs.img", img, sizeof img);
+    ss_image im;
+    viv(ss_image_open(img, n, &im), SS_OK, "the matcher's image");
+    ss_lis_params p;
+    ss_lis_defaults(&p);
+    p.width_px = p.height_px = 1024;
+    p.focal_px = 512.0 / tan(7.5 * SS_DEG2RAD);
+    static double x[SS_LIS_MAX_CENTROIDS], y[SS_LIS_MAX_CENTROIDS];
+    static int64_t record[SS_LIS_MAX_CENTROIDS], work[10000000];
+    for (int k = 0; k < SS_LIS_MAX_CENTROIDS; k++) x[k] = 1024.0 * urand() - 512.0, y[k] = 1024.0 * urand() - 512.0;
+    ss_lis_result r;
+    ss_lis_params bad = p;
+    bad.focal_px = 1e-300;
+    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "a focal length of 1e-300 px");
+    viv(ss_lis_work_size(&im, &bad) == 0, 1, "no work size for it");
+    bad = p;
+    bad.width_px = bad.height_px = 16;
+    bad.focal_px = 8.0; /* 16 px across 90 deg: 7 deg pixels */
+    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "16 px across 90 deg");
+    bad = p;
+    bad.width_px = bad.height_px = 1;
+    bad.focal_px = 0.5 / tan(7.5 * SS_DEG2RAD);
+    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "1 px across 15 deg");
+    bad = p;
+    bad.tolerance_px = 1e6;
+    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "an angle tolerance of 1e6 px");
+    p.pattern_stars = p.deep_pattern_stars = SS_LIS_MAX_PATTERN;
+    p.max_triads = p.max_pyramids = 1000000;
+    p.focal_tolerance[0] = 0.001;
+    p.focal_tolerance[1] = 0.01;
+    p.centroid_noise_px = 1.0; /* windows of 4 px */
+    int64_t ws = ss_lis_work_size(&im, &p);
+    viv(ws > 0 && ws <= 10000000, 1, "its work size");
+    int st = ss_identify_lis(&im, &p, SS_LIS_MAX_CENTROIDS, x, y, record, &r, work, ws);
+    viv(st == SS_OK || st == SS_ETRUNC, 1, "the costliest search ends");
+    viv(r.steps > SS_LIS_MAX_STEPS / 2 && r.steps <= SS_LIS_MAX_STEPS, 1, "its steps: up to the bound, not past it");
+    viv(r.solved, 0, "random centroids: not solved");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -1760,6 +1806,7 @@ int main(void)
     t_image_caps();
     t_image_invariants();
     t_identify_lis();
+    t_identify_bounded();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

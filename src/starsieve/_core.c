@@ -731,7 +731,8 @@ static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
     return PyLong_FromLongLong((long long)ss_lis_work_size(img, &p));
 }
 
-/* identify_lis(handle, params, x, y, record, work) -> (solved, R tuple, focal, matches, p_false, triads, pyramids) */
+/* identify_lis(handle, params, x, y, record, work) -> (solved, R tuple, focal, matches, p_false, triads, pyramids,
+ * steps) */
 static PyObject *py_identify_lis(PyObject *self, PyObject *args)
 {
     PyObject *cap, *pt;
@@ -753,9 +754,9 @@ static PyObject *py_identify_lis(PyObject *self, PyObject *args)
     st = ss_identify_lis(img, &p, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
-    return Py_BuildValue("i(ddddddddd)dLdLL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
+    return Py_BuildValue("i(ddddddddd)dLdLLL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
                          r.R[7], r.R[8], r.focal_px, (long long)r.matches, r.false_probability, (long long)r.triads,
-                         (long long)r.pyramids);
+                         (long long)r.pyramids, (long long)r.steps);
 }
 
 /* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> as identify_lis */
@@ -923,7 +924,8 @@ static PyMethodDef methods[] = {
     {"image_handle", py_image_handle, METH_VARARGS, "image_handle(bytes) -> an opened image"},
     {"lis_work_size", py_lis_work_size, METH_VARARGS, "lis_work_size(handle, params) -> int64 entries"},
     {"identify_lis", py_identify_lis, METH_VARARGS,
-     "identify_lis(handle, params, x, y, record, work) -> (solved, R, focal, matches, p_false, triads, pyramids)"},
+     "identify_lis(handle, params, x, y, record, work) -> (solved, R, focal, matches, p_false, triads, pyramids, "
+     "steps)"},
     {"identify_track", py_identify_track, METH_VARARGS,
      "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> as identify_lis + C seconds"},
     {"locate_vec", py_locate_vec, METH_VARARGS, "locate_vec(level, xyz, out): cell ids of vectors into out"},

@@ -23,6 +23,10 @@ from ..errors import ParameterError
 __all__ = ["Camera", "attitude_matrix", "boresight_roll"]
 
 
+MAX_PIXEL_DEG = 0.5  # SS_LIS_MAX_PIXEL_DEG of the C core: the coarsest pixel a search runs on
+MAX_FIELD_DEG = 120.0  # SS_LIS_MAX_FIELD_DEG: the widest diagonal
+
+
 @dataclass(frozen=True)
 class Camera:
     """A pinhole camera: field ``fov_x_deg`` across ``width_px`` pixels, ``height_px`` pixels high."""
@@ -50,6 +54,19 @@ class Camera:
             ratio = math.tan(math.radians(fov_y_deg) / 2) / math.tan(math.radians(fov_x_deg) / 2)
             height_px = int(round(width_px * ratio))
         return cls(float(fov_x_deg), int(width_px), int(height_px))
+
+    def check_search_range(self, tolerance_px):
+        """Refuse a camera the lost-in-space search cannot run on (the C core's bound, ss_identify_lis): a pixel
+        coarser than MAX_PIXEL_DEG, a diagonal wider than MAX_FIELD_DEG, or an angle tolerance of more than
+        1 deg; past them every pair window holds most pairs, work without a use."""
+        pixel = math.degrees(math.atan(1.0 / self.focal_px))
+        field = 2.0 * math.degrees(math.atan(math.hypot(self.width_px, self.height_px) / 2.0 / self.focal_px))
+        tol = math.degrees(tolerance_px / self.focal_px)
+        for what, value, most in (("a pixel", pixel, MAX_PIXEL_DEG), ("the diagonal", field, MAX_FIELD_DEG),
+                                  ("the angle tolerance", tol, 1.0)):
+            if not value <= most:
+                raise ParameterError(f"camera {self.fov_x_deg:g} deg across {self.width_px} x {self.height_px} px: "
+                                     f"{what} spans {value:.3g} deg, more than the {most:g} a search runs on")
 
     @property
     def focal_px(self):

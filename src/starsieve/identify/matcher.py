@@ -189,6 +189,7 @@ class PyramidMatcher:
                  max_pyramids=100, max_false_probability=1e-7):
         if len(catalog) < 4:
             raise ParameterError(f"the navigation catalog has {len(catalog)} stars; a matcher needs at least 4")
+        camera.check_search_range(tolerance_px or max(1.5, 4.0 * float(centroid_noise_px)))
         self.catalog, self.camera = catalog, camera
         self.ids = np.asarray(catalog.id, dtype=np.int64)
         self.xyz = catalog.unit_vectors()

@@ -102,6 +102,7 @@ class _CMatcher:
         from ..sensor import Sensor
         from ..sky.mesh import auto_level
 
+        camera.check_search_range(tolerance_px or max(1.5, 4.0 * float(centroid_noise_px)))
         passes = tuple(np.atleast_1d(focal_tolerance).astype(float).tolist())
         if not 1 <= len(passes) <= 2:
             raise StarsieveError("engine c: focal_tolerance takes one or two passes")
@@ -156,14 +157,14 @@ class _CMatcher:
         rec = np.empty(n, np.int64)
         t0 = time.perf_counter()
         with self._busy:
-            solved, R, focal, matches, p_false, triads, pyramids = self._core.identify_lis(
+            solved, R, focal, matches, p_false, triads, pyramids, steps = self._core.identify_lis(
                 self.handle, self.params, x[:n], y[:n], rec, self.work)
         seconds = time.perf_counter() - t0
         R = np.array(R).reshape(3, 3) if solved else None
         reason = "" if solved else ("no pyramid matched" if matches == 0 else
                                     f"best solution's false-match bound {p_false:.1e} above limit")
         return MatchResult(bool(solved), R, self._ids(rec, x.size, order), int(matches), p_false, int(triads),
-                           seconds, reason, {"focal_px": focal, "pyramids": pyramids})
+                           seconds, reason, {"focal_px": focal, "pyramids": pyramids, "steps": steps})
 
     def track(self, x, y, mag, R_prior, sigma_deg):
         """Tracking (see :meth:`Solver.track`); ``seconds`` is taken in the binding around the C call:
