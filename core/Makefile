@@ -52,10 +52,10 @@ check:
 
 examples: $(BUILD)/query_image $(BUILD)/identify
 
-$(BUILD)/query_image: examples/query_image.c $(BUILD)/libstarsieve.a
+$(BUILD)/query_image: examples/query_image.c examples/example_input.h $(BUILD)/libstarsieve.a
 	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
 
-$(BUILD)/identify: examples/identify.c $(BUILD)/libstarsieve.a
+$(BUILD)/identify: examples/identify.c examples/example_input.h $(BUILD)/libstarsieve.a
 	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
 
 # the fuzz target and its replay read images with the CRC check off, so that

@@ -8,30 +8,14 @@
  * radius of the boresight, brightest first. Exit status 0, or 1 with the
  * reader's reason for a bad image, or 2 for bad arguments.
  */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "example_input.h"
 #include "starsieve.h"
-
-static unsigned char *read_file(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    unsigned char *buf = NULL;
-    long len;
-    if (!f) return NULL;
-    if (fseek(f, 0, SEEK_END) == 0 && (len = ftell(f)) >= 0 && fseek(f, 0, SEEK_SET) == 0) {
-        buf = malloc(len > 0 ? (size_t)len : 1);
-        if (buf && fread(buf, 1, (size_t)len, f) != (size_t)len) {
-            free(buf);
-            buf = NULL;
-        }
-        *n = (size_t)len;
-    }
-    fclose(f);
-    return buf;
-}
 
 int main(int argc, char **argv)
 {
@@ -41,14 +25,15 @@ int main(int argc, char **argv)
     }
     char *end1, *end2;
     double ra = strtod(argv[2], &end1), dec = strtod(argv[3], &end2);
-    if (*end1 || *end2 || !(dec >= -90.0 && dec <= 90.0)) {
+    if (end1 == argv[2] || end2 == argv[3] || *end1 || *end2 || !isfinite(ra) || !(dec >= -90.0 && dec <= 90.0)) {
         fprintf(stderr, "%s: RA_DEG and DEC_DEG must be numbers, Dec in [-90, 90]\n", argv[0]);
         return 2;
     }
     size_t n = 0;
-    unsigned char *buf = read_file(argv[1], &n);
+    char why[160];
+    unsigned char *buf = read_regular_file(argv[1], &n, why, sizeof why);
     if (!buf) {
-        fprintf(stderr, "%s: cannot read %s\n", argv[0], argv[1]);
+        fprintf(stderr, "%s: %s: %s\n", argv[0], argv[1], why);
         return 2;
     }
     ss_image img;
@@ -69,7 +54,7 @@ int main(int argc, char **argv)
         free(buf);
         return 1;
     }
-    printf("boresight (%.4f, %.4f): the %lld brightest of the field\n", ra, dec, (long long)count);
+    printf("boresight (%.4f, %.4f): the %lld brightest of the field\n", shown(ra, 4), shown(dec, 4), (long long)count);
     printf("%5s %12s %10s %10s %7s\n", "rank", "id", "ra_deg", "dec_deg", "vmag");
     for (int64_t j = 0; j < count; j++) {
         uint64_t id;
@@ -77,8 +62,8 @@ int main(int argc, char **argv)
         ss_image_star(&img, best[j], &id, v, &mag, NULL);
         r = atan2(v[1], v[0]) * SS_RAD2DEG;
         d = asin(v[2] > 1.0 ? 1.0 : (v[2] < -1.0 ? -1.0 : v[2])) * SS_RAD2DEG;
-        printf("%5lld %12llu %10.5f %10.5f %7.3f\n", (long long)j + 1, (unsigned long long)id, r < 0 ? r + 360.0 : r,
-               d, mag);
+        printf("%5lld %12llu %10.5f %10.5f %7.3f\n", (long long)j + 1, (unsigned long long)id,
+               shown(r < 0 ? r + 360.0 : r, 5), shown(d, 5), shown(mag, 3));
     }
     if (img.version >= 3) { /* the flight path: one locate, one scan of the cell's list */
         static int64_t mesh[4096], caps[4096];
