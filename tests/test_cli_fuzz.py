@@ -94,3 +94,68 @@ def test_random_bytes_as_centroids(built, tmp_path, data):
     p.write_bytes(data)
     code, _, err = cli("solve", built[0], "--centroids", p, "--show", "0")
     check(code, err)
+
+
+_json_leaf = st.one_of(st.none(), st.booleans(), st.integers(-2**70, 2**70), st.floats(allow_nan=False),
+                       st.text(max_size=8), st.just([]), st.just({}), st.just([[[]]]))
+
+
+def _mutate(doc, choices):
+    """``doc`` with one place changed: a value replaced, a key deleted, or a list emptied, chosen by ``choices``."""
+    import json
+
+    doc = json.loads(json.dumps(doc))
+    node, parent, key = doc, None, None
+    for c in choices["path"]:
+        items = list(node.items()) if isinstance(node, dict) else list(enumerate(node)) if isinstance(node, list) \
+            else []
+        if not items:
+            break
+        parent, (key, node) = node, items[c % len(items)]
+    if parent is None:
+        return choices["value"]
+    if choices["delete"] and isinstance(parent, dict):
+        del parent[key]
+    else:
+        parent[key] = choices["value"]
+    return doc
+
+
+_mutation = st.fixed_dictionaries({"path": st.lists(st.integers(0, 1000), max_size=5), "value": _json_leaf,
+                                   "delete": st.booleans()})
+FEWER = settings(SETTINGS, max_examples=max(10, EXAMPLES // 4))  # each example runs a reader of a whole build
+
+
+@FEWER
+@given(choices=_mutation)
+def test_mutated_manifests_are_refused_in_one_line(built_copy, choices):
+    """A manifest with one place changed (any depth, any value): every reader exits 0 or 2, one line."""
+    import json
+
+    path = built_copy / "manifest.json"
+    original = json.loads(path.read_text())
+    path.write_text(json.dumps(_mutate(original, choices)))
+    code, _, err = cli("export", built_copy, "--format", "csv", "--out", built_copy.parent / "x.csv")
+    check(code, err)
+    path.write_text(json.dumps(original))
+
+
+@FEWER
+@given(choices=_mutation)
+def test_mutated_truth_files_are_refused_in_one_line(built, tmp_path, choices):
+    """A truth file with one place changed, its CSV's sha256 still matching: solve exits 0 or 2, one line."""
+    import json
+    import shutil
+
+    out, _ = built
+    frames = tmp_path / "fr.csv"
+    if not frames.exists():
+        assert cli("simulate", out, "--frames", "3", "--out", frames)[0] == 0
+        shutil.copy(tmp_path / "fr.truth.json", tmp_path / "orig.truth.json")
+    original = json.loads((tmp_path / "orig.truth.json").read_text())
+    doc = _mutate(original, choices)
+    if isinstance(doc, dict) and isinstance(original.get("centroids_sha256"), str):
+        doc.setdefault("centroids_sha256", original["centroids_sha256"])
+    (tmp_path / "fr.truth.json").write_text(json.dumps(doc))
+    code, _, err = cli("solve", out, "--centroids", frames, "--show", "0")
+    check(code, err)

@@ -4,9 +4,13 @@
  * Any input must give a status, never a crash or a read outside the input;
  * an accepted image must answer queries (and, in format version 2, its
  * pair section's k-vector ranges and pairs; in version 3, its cell caps).
+ * The oracle: an accepted image's cell caps give ss_image_cone's records at
+ * every probe, record for record (the reader checks the lists are complete).
  */
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "starsieve.h"
 
@@ -41,10 +45,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
         }
     }
-    if (img.version >= 3) /* the cell caps: cones up to the section's radius, and past it */
-        for (int k = 0; k < 4; k++) {
-            ss_image_caps_cone(&img, centres[k][0], centres[k][1], (double)img.cap_radius_deg, out, 256, &count);
-            ss_image_caps_cone(&img, centres[k][0], centres[k][1], 2.0 * (double)img.cap_radius_deg, out, 256, &count);
+    if (img.version >= 3) { /* the cell caps: cones up to the section's radius, equal to the mesh's; past it */
+        static int64_t mesh[4096], caps[4096];
+        static const double probes[8][2] = {{0.0, 90.0}, {123.4, -41.9}, {359.99, 0.0}, {45.0, 35.0},
+                                            {0.0, -90.0}, {180.0, 0.001}, {271.3, 66.7}, {90.0, -12.5}};
+        for (int k = 0; k < 8; k++) {
+            for (int f = 1; f <= 2; f++) {
+                double r = (double)img.cap_radius_deg * f / 2.0;
+                int64_t n_mesh = 0, n_caps = 0;
+                int sm = ss_image_cone(&img, probes[k][0], probes[k][1], r, mesh, 4096, &n_mesh);
+                int sc = ss_image_caps_cone(&img, probes[k][0], probes[k][1], r, caps, 4096, &n_caps);
+                if (sm == SS_OK && (sc != SS_OK || n_caps != n_mesh ||
+                                    memcmp(mesh, caps, (size_t)n_mesh * sizeof mesh[0]) != 0))
+                    abort(); /* an accepted image whose caps disagree with its mesh */
+            }
+            ss_image_caps_cone(&img, probes[k][0], probes[k][1], 2.0 * (double)img.cap_radius_deg, out, 256, &count);
         }
+    }
     return 0;
 }
