@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from starsieve.sky.geometry import chord_for_angle, radec_to_unit, random_boresights
-from starsieve.screening.pipeline import rngs_for
+from starsieve.seeding import rngs_for
 from starsieve.screening.steps import close_pairs, magnitude_limit
 
 

@@ -303,3 +303,12 @@ def test_the_search_range_is_the_c_cores():
     header = (Path(__file__).resolve().parents[1] / "core" / "include" / "starsieve.h").read_text()
     for name, value in (("PIXEL_DEG", camera.MAX_PIXEL_DEG), ("FIELD_DEG", camera.MAX_FIELD_DEG)):
         assert float(re.search(rf"#define SS_LIS_MAX_{name} \(([0-9.]+)\)", header).group(1)) == value
+
+
+def test_identify_refuses_a_tampered_build_before_any_work(built_copy, tmp_path):
+    lines = (built_copy / "catalog.csv").read_text().splitlines(keepends=True)
+    (built_copy / "catalog.csv").write_text("".join(lines[:3] + lines[4:]))
+    code, _, err = cli("identify", "--build", built_copy, "--frames", "5", "--methods", "mc", "--solvers", "builtin",
+                       "--no-sweeps", "--samples", "1000", "--out", tmp_path / "id")
+    one_error_line(code, err)
+    assert "catalog.csv: sha256" in err and not (tmp_path / "id").exists()

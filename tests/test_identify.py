@@ -377,3 +377,13 @@ def test_tracking_from_a_prior_one_degree_off_finds_the_true_attitude(paper_and_
         s.track(frames.x[:5], frames.y[:5], None, np.full((3, 3), np.nan), 1.0)
     with pytest.raises(starsieve.StarsieveError, match="C engine"):
         Solver(nav, Camera(), "builtin").track(frames.x[:5], frames.y[:5], None, truth[0], 1.0)
+
+
+def test_the_matchers_defaults_are_the_c_cores():
+    """One table of defaults (MATCHER_DEFAULTS) for both engines, equal to the core's ss_lis_defaults."""
+    from starsieve import _core
+    from starsieve.identify.matcher import MATCHER_DEFAULTS as d
+
+    assert _core.lis_defaults() == (d["centroid_noise_px"], *d["focal_tolerance"], len(d["focal_tolerance"]),
+                                    d["pattern_stars"], d["deep_pattern_stars"], d["max_triads"], d["max_pyramids"],
+                                    d["max_false_probability"])

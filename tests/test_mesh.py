@@ -308,7 +308,7 @@ def test_cell_caps_answer_exactly_what_the_mesh_index_does(radius):
     plain = MeshIndex(SRA[:n], SDEC[:n], radius_deg=radius)
     caps = MeshIndex(SRA[:n], SDEC[:n], radius_deg=radius)
     level = caps.prepare_caps(radius)
-    assert level is not None and caps.caps[0] == level
+    assert level is not None and caps.caps.level == level
     rng = np.random.default_rng(9)
     ra, dec = rng.random(20_000) * 360, np.degrees(np.arcsin(rng.random(20_000) * 2 - 1))
     mesh = Mesh(level)

@@ -9,7 +9,8 @@ The public API is what ``__all__`` lists; everything else may change.
 (0, 2, 3)
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 try:
     __version__ = _version("starsieve")
@@ -18,10 +19,10 @@ except PackageNotFoundError:  # running from a source tree
 
 from .catalog import Catalog
 from .epoch import propagate
+from .errors import CatalogFormatError, ParameterError, StarsieveError
 from .identify.camera import Camera
 from .identify.simulate import Detection, simulate_frames
 from .identify.solvers import SOLVERS, Solver
-from .errors import CatalogFormatError, ParameterError, StarsieveError
 from .io.readers import READERS, load_catalog, read_bsc5, read_csv, read_embedded, read_hipparcos, read_parquet
 from .io.rundir import open_run
 from .screening.methods import METHODS, select

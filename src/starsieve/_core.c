@@ -719,6 +719,18 @@ static int parse_lis(PyObject *t, ss_lis_params *p)
                : -1;
 }
 
+/* lis_defaults() -> (centroid_noise_px, focal_tolerance0, focal_tolerance1, n_passes, pattern_stars,
+ * deep_pattern_stars, max_triads, max_pyramids, max_false_probability): the core's own defaults */
+static PyObject *py_lis_defaults(PyObject *self, PyObject *args)
+{
+    ss_lis_params p;
+    (void)self;
+    (void)args;
+    ss_lis_defaults(&p);
+    return Py_BuildValue("dddiiiiid", p.centroid_noise_px, p.focal_tolerance[0], p.focal_tolerance[1], p.n_passes,
+                         p.pattern_stars, p.deep_pattern_stars, p.max_triads, p.max_pyramids, p.max_false_probability);
+}
+
 /* lis_work_size(handle, params) -> int */
 static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
 {
@@ -922,6 +934,7 @@ static PyMethodDef methods[] = {
     {"exact_union", py_exact_union, METH_VARARGS,
      "exact_union(index, xyz, rank, r, n_best, only, first, count, work, chosen)"},
     {"image_handle", py_image_handle, METH_VARARGS, "image_handle(bytes) -> an opened image"},
+    {"lis_defaults", py_lis_defaults, METH_NOARGS, "lis_defaults() -> the core's ss_lis_defaults as a tuple"},
     {"lis_work_size", py_lis_work_size, METH_VARARGS, "lis_work_size(handle, params) -> int64 entries"},
     {"identify_lis", py_identify_lis, METH_VARARGS,
      "identify_lis(handle, params, x, y, record, work) -> (solved, R, focal, matches, p_false, triads, pyramids, "

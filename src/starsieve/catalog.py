@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .epoch import check_epoch
 from .errors import CatalogFormatError
+from .sky.geometry import radec_to_unit
 
 __all__ = ["Catalog", "COLUMNS"]
 
@@ -98,8 +100,6 @@ class Catalog:
                 arr = np.full(n, fill, dtype=dtype)
             cols[name] = arr
         if "epoch_yr" in meta:
-            from .epoch import check_epoch
-
             check_epoch(meta["epoch_yr"], f"{path}: epoch of the positions")
         cat = cls(**cols, **meta)
         cat.validate(path, rows, unit, unique_ids=unique_ids)
@@ -184,6 +184,5 @@ class Catalog:
 
     def unit_vectors(self):
         """(n, 3) float64 unit vectors of the positions."""
-        from .sky.geometry import radec_to_unit
 
         return radec_to_unit(self.ra_deg, self.dec_deg)

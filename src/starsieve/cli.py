@@ -19,6 +19,11 @@ from .commands.export import cmd_check_image, cmd_export
 from .commands.identify import cmd_identify, cmd_simulate, cmd_solve
 from .epoch import EPOCH_RANGE_YR
 from .errors import StarsieveError
+from .identify.solvers import SOLVERS
+from .io.export.formats import FORMATS
+from .screening.methods import METHODS
+from .screening.steps import PAIR_POLICIES
+from .sensor import DETECTION_MARGIN_MAG
 
 __all__ = ["main", "parser"]
 
@@ -89,7 +94,8 @@ def _add_camera_args(p, fov=True):
 
 def _add_detection_args(p):
     p.add_argument("--detect-mag", type=float_in(-2.0, 25.0), default=None, metavar="V",
-                   help="detection limit: half the stars of this V are detected (default: mag limit + 0.4)")
+                   help="detection limit: half the stars of this V are detected (default: mag limit + "
+                        f"{DETECTION_MARGIN_MAG:g})")
     p.add_argument("--detect-sigma", type=float_in(0.0, 2.0), default=0.2, metavar="MAG",
                    help="width of the detection probability Phi((limit - V) / sigma) (default 0.2)")
     p.add_argument("--mag-noise", type=float_in(0.0, 2.0), default=0.1, help="magnitude noise, mag (default 0.1)")
@@ -104,10 +110,6 @@ def _add_detection_args(p):
 
 
 def parser():
-    from .io.export.formats import FORMATS
-    from .screening.methods import METHODS
-    from .screening.steps import PAIR_POLICIES
-
     ap = _Parser(prog="starsieve", description="Navigation star catalogs for star sensors, and the octahedral "
                                                "sky mesh that finds their stars fast.")
     ap.add_argument("--version", action="version", version=f"starsieve {__version__}")
@@ -211,8 +213,6 @@ def parser():
     sm.add_argument("--seed", type=seed_type, default=0, help="random seed (default 0)")
     sm.add_argument("--out", required=True, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it")
     sm.set_defaults(func=cmd_simulate)
-
-    from .identify.solvers import SOLVERS
 
     so = sub.add_parser("solve", help="identify the stars of centroid frames with a build's navigation catalog")
     so.add_argument("dir", help="a starsieve build --out directory")

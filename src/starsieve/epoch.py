@@ -12,6 +12,8 @@ import warnings
 import erfa
 import numpy as np
 
+from .errors import ParameterError
+
 __all__ = ["propagate", "julian_epoch_to_jd", "check_epoch", "EPOCH_RANGE_YR"]
 
 # Linear space motion from a catalog epoch holds to well under a milliarcsecond per decade for
@@ -28,8 +30,6 @@ def julian_epoch_to_jd(epoch_yr):
 
 def check_epoch(epoch_yr, what="epoch"):
     """``epoch_yr`` as a float in :data:`EPOCH_RANGE_YR`, else :class:`ParameterError` naming ``what``."""
-    from .errors import ParameterError
-
     lo, hi = EPOCH_RANGE_YR
     try:
         e = float(epoch_yr)

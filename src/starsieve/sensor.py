@@ -20,6 +20,9 @@ def circumscribed_radius_deg(fov_x_deg, fov_y_deg):
     return math.degrees(math.atan(math.hypot(tx, ty)))
 
 
+DETECTION_MARGIN_MAG = 0.4  # the detection limit's default, past the catalog's limit
+
+
 def parse_fov(text):
     """'15x15' -> (15.0, 15.0, 'rectangle'); '20' -> (20.0, 20.0, 'circle')."""
     parts = str(text).lower().split("x")
@@ -58,7 +61,6 @@ class Sensor:
     ``stars_per_fov`` the N_B brightest kept per field, ``min_stars`` the fewest
     stars the matcher needs in a field.
     """
-
     fov_x_deg: float = 15.0
     fov_y_deg: float = 15.0
     shape: str = "rectangle"
@@ -94,6 +96,12 @@ class Sensor:
     def inscribed_radius_deg(self):
         """Radius of the largest circle inside the field."""
         return min(self.fov_x_deg, self.fov_y_deg) / 2.0
+
+    @property
+    def detect_mag(self):
+        """The V at which half the stars are detected, unless a camera says otherwise: the limit plus
+        DETECTION_MARGIN_MAG (a sensor sees a little deeper than the catalog it carries)."""
+        return round(self.mag_limit + DETECTION_MARGIN_MAG, 6)
 
     @property
     def diagonal_deg(self):

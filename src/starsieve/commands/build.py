@@ -6,23 +6,28 @@ import sys
 from pathlib import Path
 
 from ..errors import StarsieveError
-from ..report.tables import shortfall_line, step_label
+from ..evaluation.record import (
+    build_record,
+    catalog_statistics,
+    is_paper_case,
+    input_record,
+    sensor_record,
+    stats_boresights,
+    versions,
+)
+from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
+from ..io.readers.embedded import embedded_provenance
+from ..io.rundir import check_output_file, claim, open_run, write_file
+from ..report.page import report_files
+from ..report.tables import certificate_text, shortfall_line, step_label, table1, table2
+from ..screening.methods import METHODS, parse_method_options
+from ..screening.pipeline import screen
+from ..screening.steps import magnitude_limit
+from ..sensor import Sensor, parse_fov
 from .common import Progress, load_catalog_args, parse_boresight, require, sensor_from
 
 
-def _is_paper_case(sensor):
-    return sensor.fov_label() == "15x15" and sensor.stars_per_fov == 15 and abs(sensor.mag_limit - 5.6) < 1e-9 \
-        and sensor.min_sep_deg == 1.0
-
-
 def cmd_build(args):
-    from ..evaluation.record import build_record
-    from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
-    from ..io.rundir import claim
-    from ..report.tables import certificate_text, table1, table2
-    from ..screening.methods import METHODS, parse_method_options
-    from ..screening.pipeline import screen
-
     if args.report:
         require("matplotlib", "report", "build --report")
     options = parse_method_options(args.method, args.method_option)
@@ -58,12 +63,10 @@ def cmd_build(args):
                                              "epoch_yr": result.catalog.epoch_yr}}
         files = {"catalog.csv": csv, "report.json": json_bytes(record)}
         if args.report:
-            from ..report.page import report_files
-
             files.update(report_files(record, result.catalog))
         run.commit(files)
     sensor = result.sensor
-    paper = _is_paper_case(sensor) and not args.isolation and args.pool_mag is None
+    paper = is_paper_case(record)
     for r in result.rounds:
         print(f"round {r['round']}: V <= {r['mag_limit']:.2f}: stars {' -> '.join(map(str, r['stars']))}; "
               f"fewest in a sampled field {r['fewest_in_sampled_field']} (need {sensor.min_stars})")
@@ -96,9 +99,6 @@ def _proof_outcome(record):
 
 
 def cmd_report(args):
-    from ..io.rundir import claim, open_run
-    from ..report.page import report_files
-
     require("matplotlib", "report", "starsieve report")
     methods = ident = None
     if args.compare:
@@ -118,13 +118,6 @@ def cmd_report(args):
 
 
 def cmd_stats(args):
-    from ..evaluation.record import catalog_statistics, input_record, sensor_record, stats_boresights, versions
-    from ..io.outputs import json_bytes
-    from ..io.rundir import check_output_file, open_run, write_file
-    from ..report.tables import table1, table2
-    from ..screening.steps import magnitude_limit
-    from ..sensor import Sensor, parse_fov
-
     if args.json:
         check_output_file(args.json, "--json", inputs=[args.catalog])
     boresight = parse_boresight(args.boresight)
@@ -173,9 +166,6 @@ def cmd_stats(args):
 
 
 def cmd_info(args):
-    from ..evaluation.record import versions
-    from ..io.readers.embedded import embedded_provenance
-
     for k, v in versions().items():
         print(f"{k:<10} {v}")
     prov = embedded_provenance()

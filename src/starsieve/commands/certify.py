@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 from ..errors import StarsieveError
+from ..io.outputs import json_bytes
+from ..io.rundir import check_output_file, open_run, write_file
+from ..report.tables import certificate_text
+from ..sky.certificate import certify
 
 
 def cmd_certify(args):
-    from ..io.outputs import json_bytes
-    from ..io.rundir import check_output_file, open_run, write_file
-    from ..report.tables import certificate_text
-    from ..sky.certificate import certify
-
     if args.json:
         check_output_file(args.json, "--json", inputs=[args.dir])
     if args.finest is not None and args.finest > args.cell:

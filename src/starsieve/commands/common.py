@@ -4,10 +4,15 @@ arguments, optional dependencies checked up front, and progress on a terminal.""
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
 import sys
 
+from ..epoch import check_epoch, propagate
 from ..errors import StarsieveError
+from ..io.readers import load_catalog
+from ..io.readers.csvfile import parse_column_mapping
+from ..sensor import Sensor, parse_fov
 
 __all__ = ["sensor_from", "load_catalog_args", "parse_boresight", "Progress", "require", "seed_type",
            "positive_int", "int_in", "float_in"]
@@ -38,6 +43,7 @@ def _float(text):
 
 def int_in(lo, hi):
     """argparse type: an integer in [lo, hi]."""
+
     def parse(text):
         v = _int(text)
         if not lo <= v <= hi:
@@ -49,6 +55,7 @@ def int_in(lo, hi):
 
 def float_in(lo, hi, lo_open=False):
     """argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+
     def parse(text):
         v = _float(text)
         if not ((lo < v) if lo_open else (lo <= v)) or v > hi:
@@ -64,8 +71,6 @@ positive_int = int_in(1, 10**9)
 
 def sensor_from(args):
     """The :class:`Sensor` the arguments describe."""
-    from ..sensor import Sensor, parse_fov
-
     fx, fy, shape = parse_fov(args.fov)
     return Sensor(fov_x_deg=fx, fov_y_deg=fy, shape=shape, mag_limit=args.mag_limit, min_sep_deg=args.min_sep,
                   stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
@@ -73,8 +78,6 @@ def sensor_from(args):
 
 def require(module, extra, what):
     """Fail before any work when an optional library is missing."""
-    import importlib.util
-
     if importlib.util.find_spec(module) is None:
         raise StarsieveError(f"{what} needs {module}: pip install 'starsieve[{extra}]'")
 
@@ -115,10 +118,6 @@ class Progress:
 
 def load_catalog_args(args):
     """(catalog as read, catalog at ``--epoch``) from the catalog arguments."""
-    from ..epoch import check_epoch, propagate
-    from ..io.readers import load_catalog
-    from ..io.readers.csvfile import parse_column_mapping
-
     epoch = check_epoch(args.epoch, "--epoch")
     source_epoch = None if args.source_epoch is None else check_epoch(args.source_epoch, "--source-epoch")
     cat = load_catalog(args.catalog, columns=parse_column_mapping(args.columns), ra_unit=args.ra_unit,

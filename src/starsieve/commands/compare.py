@@ -6,6 +6,15 @@ import importlib.util
 import sys
 
 from ..errors import StarsieveError
+from ..evaluation.compare import compare_methods, convergence_table
+from ..evaluation.compare import markdown_table as methods_markdown
+from ..evaluation.record import input_record, sensor_record, versions
+from ..io.outputs import json_bytes
+from ..io.rundir import check_output_file, claim, write_file
+from ..report.figures import figure_bytes, size_vs_coverage
+from ..screening.methods import METHODS
+from ..sky.mesh_compare import compare_partitions
+from ..sky.mesh_compare import markdown_table as partitions_markdown
 from .common import Progress, load_catalog_args, sensor_from
 
 
@@ -23,12 +32,6 @@ def _sample_counts(text):
 
 
 def cmd_compare(args):
-    from ..evaluation.compare import compare_methods, convergence_table, markdown_table
-    from ..evaluation.record import input_record, sensor_record, versions
-    from ..io.outputs import json_bytes
-    from ..io.rundir import claim
-    from ..screening.methods import METHODS
-
     methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else tuple(METHODS)
     bad = [m for m in methods if m not in METHODS]
     if bad:
@@ -49,13 +52,11 @@ def cmd_compare(args):
                                      search={"grid_deg": args.search_grid, "roll_step_deg": args.search_roll_step},
                                      isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
-        md = markdown_table(result, sensor.min_stars)
+        md = methods_markdown(result, sensor.min_stars)
         if "convergence" in result:
             md += "\n\n" + convergence_table(result)
         files = {"compare.json": json_bytes(result), "compare.md": (md + "\n").encode()}
         if draw:
-            from ..report.figures import figure_bytes, size_vs_coverage
-
             files["size_vs_coverage.png"] = figure_bytes(size_vs_coverage, result, sensor)
         run.commit(files)
     print(md)
@@ -78,11 +79,6 @@ def _levels(text):
 
 
 def cmd_mesh_compare(args):
-    from ..evaluation.record import versions
-    from ..io.outputs import json_bytes
-    from ..io.rundir import check_output_file, write_file
-    from ..sky.mesh_compare import compare_partitions, markdown_table
-
     if args.json:
         check_output_file(args.json, "--json")
     levels = _levels(args.levels)
@@ -91,7 +87,7 @@ def cmd_mesh_compare(args):
                                     with_healpix=False if args.no_healpix else None, progress=progress)
     result["versions"] = versions()
     for field in ("8x8", "15x15"):
-        print(markdown_table(result, field))
+        print(partitions_markdown(result, field))
         print()
     for c in result["claims"]:
         print(f"{'holds' if c['holds'] else 'does not hold'}: {c['claim']} ({c['evidence']})")

@@ -2,20 +2,21 @@
 
 from __future__ import annotations
 
+import math
+import os
 import re
+import stat
+from pathlib import Path
 
 from ..errors import StarsieveError
+from ..io.export.formats import FORMATS, export_files
+from ..io.export.image import HEADER_SIZE, check_image, decode_image
+from ..io.rundir import check_output_file, open_run, write_files
+from ..sky.mesh import auto_level, caps_level, n_cells
 from .common import require
 
 
 def cmd_export(args):
-    from pathlib import Path
-
-    from ..io.export.formats import FORMATS, export_files
-    from ..io.export.image import HEADER_SIZE
-    from ..io.rundir import check_output_file, open_run, write_files
-    from ..sky.mesh import auto_level, caps_level
-
     fmt = FORMATS[args.format]
     if fmt.needs:
         require(fmt.needs[0], fmt.needs[1], f"{args.format} export")
@@ -50,11 +51,9 @@ def cmd_export(args):
     if args.format == "binary":
         data = files[name]
         per_star = (len(data) - HEADER_SIZE - 4) / max(len(cat), 1)
-        print(f"image: {len(cat)} stars, mesh level {level} ({8 * 4 ** (level - 1)} cells), 16-byte records + "
+        print(f"image: {len(cat)} stars, mesh level {level} ({n_cells(level)} cells), 16-byte records + "
               f"8-byte ids; {per_star:.2f} bytes per star with all its tables")
         if pairs is not None:
-            from ..io.export.image import decode_image
-
             h, arrays = decode_image(data)
             print(f"pair section: {len(arrays['pairs'])} pairs from {pairs[0]:g} to {pairs[1]:.4f} deg, "
                   f"{len(arrays['kvector']) - 1} k-vector bins; image {len(data)} bytes ({len(data) / 1024:.0f} KiB)")
@@ -67,8 +66,6 @@ def cmd_export(args):
 
 
 def _pair_range(text):
-    import math
-
     parts = text.split(",")
     try:
         lo, hi = (float(x) for x in parts)
@@ -80,12 +77,6 @@ def _pair_range(text):
 
 
 def cmd_check_image(args):
-    import os
-    import stat
-    from pathlib import Path
-
-    from ..io.export.image import check_image
-
     p = Path(args.file)
     try:
         st = os.stat(p)

@@ -7,22 +7,29 @@ import sys
 from pathlib import Path
 
 from ..errors import StarsieveError
-from .common import Progress, load_catalog_args
+from ..evaluation.record import input_record, sensor_record, versions
+from ..identify.camera import Camera
+from ..identify.frames import frames_csv_bytes, read_centroids, read_truth, truth_json_bytes, truth_path
+from ..identify.rank import markdown_table, rank_catalogs, sweeps_table
+from ..identify.score import score
+from ..identify.simulate import Detection, simulate_frames
+from ..identify.solvers import SOLVERS, Solver, parse_solver_options
+from ..io.outputs import json_bytes
+from ..io.rundir import check_output_file, claim, open_run, write_file, write_files
+from ..report.figures import figure_bytes, identify_figures
+from ..screening.methods import METHODS
+from ..sensor import Sensor, parse_fov
+from .common import Progress, load_catalog_args, sensor_from
 
 
-def _detection(args, mag_limit):
-    from ..identify.simulate import Detection
-
-    return Detection(detect_mag=args.detect_mag if args.detect_mag is not None else round(mag_limit + 0.4, 6),
+def _detection(args, sensor):
+    return Detection(detect_mag=args.detect_mag if args.detect_mag is not None else sensor.detect_mag,
                      detect_sigma=args.detect_sigma, mag_noise=args.mag_noise,
                      centroid_noise_px=args.centroid_noise, false_stars=args.false_stars, blend_px=args.blend,
                      focal_error=args.focal_error)
 
 
 def _camera(fov, width, height, base=None):
-    from ..identify.camera import Camera
-    from ..sensor import parse_fov
-
     if fov:
         fx, fy, _ = parse_fov(fov)
     else:
@@ -32,9 +39,6 @@ def _camera(fov, width, height, base=None):
 
 def _source(args):
     """(truth sky at the epoch, sensor the frames are for, provenance) of a build directory or a catalog."""
-    from ..io.rundir import open_run
-    from ..sensor import Sensor
-
     given = args.columns or args.source_epoch is not None or args.ra_unit != "deg" or args.epoch is not None
     if Path(args.source).is_dir():
         if given:
@@ -52,15 +56,11 @@ def _source(args):
 
 
 def cmd_simulate(args):
-    from ..identify.simulate import simulate_frames
-    from ..identify.frames import frames_csv_bytes, truth_json_bytes, truth_path
-    from ..io.rundir import check_output_file, write_files
-
     out = check_output_file(args.out, inputs=[args.source])
     check_output_file(truth_path(out), inputs=[args.source])
     sky, sensor, prov = _source(args)
     camera = _camera(args.fov, args.width, args.height, sensor)
-    det = _detection(args, sensor.mag_limit)
+    det = _detection(args, sensor)
     frames = simulate_frames(sky, camera, det, args.frames, seed=args.seed, provenance=prov)
     data = frames_csv_bytes(frames)
     write_files(out.parent if str(out.parent) else ".", {out.name: data,
@@ -75,12 +75,6 @@ def cmd_simulate(args):
 
 
 def cmd_solve(args):
-    from ..identify.frames import read_centroids, read_truth, truth_path
-    from ..io.outputs import json_bytes
-    from ..io.rundir import check_output_file, open_run, write_file
-    from ..identify.score import score
-    from ..identify.solvers import Solver
-
     if args.json:
         check_output_file(args.json, "--json", inputs=[args.dir, args.centroids, truth_path(Path(args.centroids))])
     build = open_run(args.dir, "build")
@@ -92,7 +86,6 @@ def cmd_solve(args):
     if truth is not None and truth.camera.record() != camera.record():
         print(f"note: the frames were simulated with camera {truth.camera.record()}; solving with "
               f"{camera.record()}", file=sys.stderr)
-    from ..identify.solvers import parse_solver_options
 
     opts = {"centroid_noise_px": args.centroid_noise} if args.solver == "builtin" else {}
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
@@ -132,14 +125,6 @@ def cmd_solve(args):
 
 
 def cmd_identify(args):
-    from ..evaluation.record import input_record, sensor_record, versions
-    from ..identify.rank import markdown_table, rank_catalogs, sweeps_table
-    from ..identify.solvers import SOLVERS, parse_solver_options
-    from ..io.outputs import json_bytes
-    from ..io.rundir import claim
-    from ..screening.methods import METHODS
-    from .common import sensor_from
-
     methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
     solvers = tuple(s.strip() for s in args.solvers.split(",") if s.strip())
     for flag, given, names in (("--methods", methods, METHODS), ("--solvers", solvers, SOLVERS)):
@@ -157,8 +142,7 @@ def cmd_identify(args):
     draw = importlib.util.find_spec("matplotlib") is not None
     sensor = sensor_from(args)
     camera = _camera(args.fov, args.width, args.height, sensor)
-    det = _detection(args, sensor.mag_limit)
-    from ..io.rundir import open_run
+    det = _detection(args, sensor)
 
     builds = [(Path(d).name, open_run(d, "build")) for d in args.build]
     with claim(args.out, "identify", inputs=[args.catalog, *args.build]) as run:
@@ -181,8 +165,6 @@ def cmd_identify(args):
                 sweeps_table(result)
         files = {"identify.json": json_bytes(result), "identify.md": (md + "\n").encode()}
         if draw:
-            from ..report.figures import figure_bytes, identify_figures
-
             for name, draw_fn in identify_figures().items():
                 files[name] = figure_bytes(draw_fn, result)
         run.commit(files)

@@ -16,13 +16,13 @@ import time
 
 import numpy as np
 
+from ..screening.methods import METHODS, select
+from ..seeding import rngs_for
+from ..screening.steps import close_pairs, isolation, magnitude_limit
 from ..sky.certificate import certify
 from ..sky.geometry import random_boresights
-from ..screening.methods import METHODS, select
-from ..screening.pipeline import rngs_for
 from .record import stats_boresights
 from .visibility import field_counts, pair_database, summarize_counts, worst_true_field
-from ..screening.steps import close_pairs, isolation, magnitude_limit
 
 __all__ = ["compare_methods", "convergence", "markdown_table", "convergence_table", "base_catalog"]
 

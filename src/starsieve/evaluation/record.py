@@ -12,13 +12,17 @@ import functools
 import json
 import math
 import platform
+from importlib.resources import files
 
 import numpy as np
 
-from ..screening.pipeline import rngs_for
+from .. import __version__
+from ..seeding import rngs_for
+from ..sky.certificate import certify as prove
 from ..sky.certificate import shortfall
 from ..sky.fields import FieldIndex
 from ..sky.geometry import radec_to_unit, random_boresights
+from ..sky.mesh_compare import compare_partitions
 from .visibility import coverage, field_counts, pair_database, stars_around, summarize_counts
 
 __all__ = ["versions", "catalog_statistics", "build_record", "stats_boresights", "input_record", "sensor_record",
@@ -34,8 +38,6 @@ def versions():
     """Versions of starsieve and the libraries whose results it depends on."""
     import erfa
     import scipy
-
-    from .. import __version__
 
     return {"starsieve": __version__, "python": platform.python_version(), "numpy": np.__version__,
             "scipy": scipy.__version__, "pyerfa": erfa.__version__}
@@ -87,8 +89,6 @@ def sensor_record(sensor):
 
 def partition_table(seed):
     """The quick partition table of a build (JSON text), computed."""
-    from ..sky.mesh_compare import compare_partitions
-
     return json.dumps(compare_partitions(levels=list(PARTITION_LEVELS), boresights=PARTITION_FIELDS, seed=seed,
                                          with_healpix=False))
 
@@ -99,12 +99,18 @@ def _partitions(seed):
     the default seed's ships with the package (``data/partitions_seed0.json``, written by
     ``scripts/update_golden.py`` and checked against :func:`partition_table` by the tests)."""
     if seed == 0:
-        from importlib.resources import files
-
         shipped = files("starsieve.data").joinpath(SHIPPED_PARTITIONS)
         if shipped.is_file():
             return shipped.read_text()
     return partition_table(seed)
+
+
+def is_paper_case(record):
+    """Whether a build's record is the screening paper's case (15x15 deg, N_B 15, V <= 5.6, 1 deg pairs, no
+    isolation step and no deeper pool): then its tables carry the paper's figures beside its own."""
+    s, p = record["sensor"], record["parameters"]
+    return (s["fov"] == "15x15" and s["stars_per_fov"] == 15 and abs(s["mag_limit"] - 5.6) < 1e-9
+            and s["min_sep_deg"] == 1.0 and p.get("pool_mag") is None and not p.get("isolation_arcmin"))
 
 
 def build_record(result, source_catalog, parameters, stats_samples, boresight, progress=None, certify=False, sky=None):
@@ -131,8 +137,6 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
     shown = min(len(bra), BORESIGHTS_SHOWN)
     extra = {}
     if certify:
-        from ..sky.certificate import certify as prove
-
         extra["certificate"] = prove(result.catalog, result.sensor)
     if sky is not None:
         deepest = max(result.sensor.mag_limit, parameters.get("pool_mag") or -math.inf)

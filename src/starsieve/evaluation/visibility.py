@@ -3,7 +3,6 @@
 All of it rests on :func:`starsieve.sky.fields.field_members` (the stars of a
 field in the circumscribed circle, the inscribed circle or the true Fx x Fy
 rectangle at a roll):
-
 - :func:`field_counts` and :func:`summarize_counts`: stars per field over
   boresights independent of those used to build (seed 000 Table 1 and more);
 - :func:`stars_around`: the stars of one field (seed 000 Table 2);
@@ -22,8 +21,9 @@ import math
 
 import numpy as np
 
-from ..sky.fields import FieldIndex, field_members, roll_span
+from ..sky.fields import FieldIndex
 from ..sky.fields import field_counts as _count
+from ..sky.fields import field_members, roll_span
 from ..sky.geometry import lattice_for_spacing, radec_to_unit
 
 __all__ = ["field_counts", "summarize_counts", "histogram", "stars_around", "pair_database", "coverage",

@@ -13,7 +13,6 @@ centroid's catalog id (0 for a false star), with the members of blends.
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import io
 import json
@@ -22,8 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CatalogFormatError, StarsieveError
-from ..io.readers._text import check_regular_file, lines, open_text, parse_int, parse_number, sha256_of
+from ..io.readers._text import check_regular_file, csv_table, open_text, parse_int, parse_number, sha256_of
 from ..io.schema import TRUTH, load_json
+from .camera import Camera
+from .simulate import Detection, Frames
 
 __all__ = ["frames_csv_bytes", "truth_json_bytes", "read_centroids", "truth_path", "read_truth"]
 
@@ -86,36 +87,24 @@ def read_centroids(path, max_abs_px=1e6, max_abs_mag=50.0):
     """Read a centroid CSV (see module doc); errors name the line, field and value."""
     path = check_regular_file(path)
     with open_text(path) as f:
-        reader = csv.reader(line for _, line in lines(f, path))
-        try:
-            header = [h.strip() for h in next(reader, [])]
-            if not header or header == [""]:
-                raise CatalogFormatError(path, 1, "header", "", "the file is empty: give a header frame,x,y,mag")
-            for need in ("x", "y"):
-                if need not in header:
-                    raise CatalogFormatError(path, 1, "header", ",".join(header)[:60],
-                                             f"no column {need!r}; the columns are frame,x,y,mag")
-            col = {name: header.index(name) for name in ("frame", "x", "y", "mag") if name in header}
-            frame, xs, ys, mags = [], [], [], []
-            for row in reader:
-                ln = reader.line_num
-                if not row or (len(row) == 1 and not row[0].strip()):
-                    continue
-                if len(row) != len(header):
-                    raise CatalogFormatError(path, ln, "record", ",".join(row)[:40],
-                                             f"has {len(row)} fields, the header has {len(header)}")
-                frame.append(parse_int(row[col["frame"]], path, ln, "frame", 0, 10**9) if "frame" in col else 0)
-                for name, out in (("x", xs), ("y", ys)):
-                    v = parse_number(row[col[name]], path, ln, name)
-                    if abs(v) > max_abs_px:
-                        raise CatalogFormatError(path, ln, name, row[col[name]], f"beyond +-{max_abs_px:g} pixels")
-                    out.append(v)
-                m = parse_number(row[col["mag"]], path, ln, "mag") if "mag" in col else float(len(mags))
-                if abs(m) > max_abs_mag:
-                    raise CatalogFormatError(path, ln, "mag", row[col["mag"]], f"beyond +-{max_abs_mag:g} magnitudes")
-                mags.append(m)
-        except csv.Error as exc:
-            raise CatalogFormatError(path, reader.line_num, "record", "", f"not CSV ({exc})") from None
+        header, records, rows = csv_table(f, path, "give a header frame,x,y,mag")
+    for need in ("x", "y"):
+        if need not in header:
+            raise CatalogFormatError(path, 1, "header", ",".join(header)[:60],
+                                     f"no column {need!r}; the columns are frame,x,y,mag")
+    col = {name: header.index(name) for name in ("frame", "x", "y", "mag") if name in header}
+    frame, xs, ys, mags = [], [], [], []
+    for row, ln in zip(records, rows):
+        frame.append(parse_int(row[col["frame"]], path, ln, "frame", 0, 10**9) if "frame" in col else 0)
+        for name, out in (("x", xs), ("y", ys)):
+            v = parse_number(row[col[name]], path, ln, name)
+            if abs(v) > max_abs_px:
+                raise CatalogFormatError(path, ln, name, row[col[name]], f"beyond +-{max_abs_px:g} pixels")
+            out.append(v)
+        m = parse_number(row[col["mag"]], path, ln, "mag") if "mag" in col else float(len(mags))
+        if abs(m) > max_abs_mag:
+            raise CatalogFormatError(path, ln, "mag", row[col["mag"]], f"beyond +-{max_abs_mag:g} magnitudes")
+        mags.append(m)
     if not xs:
         raise CatalogFormatError(path, None, "file", "", "holds no centroids")
     frame = np.asarray(frame, np.int64)
@@ -135,9 +124,6 @@ def read_truth(csv_path, centroids):
     """The truth beside a simulated centroid file, as a :class:`~starsieve.identify.simulate.Frames`, or None
     when there is none. ``centroids``: the file as :func:`read_centroids` read it. Refuses a truth file that
     belongs to another CSV, or whose frames the CSV's do not match (a frame without centroids has no rows)."""
-    from .camera import Camera
-    from .simulate import Detection, Frames
-
     tp = truth_path(csv_path)
     if not tp.is_file():
         return None

@@ -149,7 +149,6 @@ def pyramid_order(n):
 @dataclass
 class MatchResult:
     """The outcome of one frame: ``ids`` per centroid (0 where unmatched)."""
-
     solved: bool
     R: np.ndarray | None
     ids: np.ndarray
@@ -159,6 +158,21 @@ class MatchResult:
     seconds: float = 0.0
     reason: str = ""
     extra: dict = field(default_factory=dict)
+
+
+#: The built-in matcher's options and their defaults, for both engines (the C core's ss_lis_defaults gives
+#: the same numbers: tests/test_identify.py checks it).
+MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "tolerance_px": None, "focal_tolerance": (0.001, 0.01),
+                    "match_radius_px": None, "rms_limit_px": None, "pattern_stars": 10, "deep_pattern_stars": 16,
+                    "max_triads": 200, "max_pyramids": 100, "max_false_probability": 1e-7}
+
+
+def matcher_options(options):
+    """``options`` over :data:`MATCHER_DEFAULTS`; a key it does not know raises TypeError (as a keyword would)."""
+    unknown = sorted(set(options) - set(MATCHER_DEFAULTS))
+    if unknown:
+        raise TypeError(f"unexpected option {unknown[0]!r}")
+    return {**MATCHER_DEFAULTS, **options}
 
 
 class PyramidMatcher:
@@ -184,9 +198,12 @@ class PyramidMatcher:
     2.5 sigma), which refuses an attitude pulled off by one wrong match).
     """
 
-    def __init__(self, catalog, camera, centroid_noise_px=0.3, tolerance_px=None, focal_tolerance=(0.001, 0.01),
-                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, deep_pattern_stars=16, max_triads=200,
-                 max_pyramids=100, max_false_probability=1e-7):
+    def __init__(self, catalog, camera, **options):
+        o = matcher_options(options)
+        centroid_noise_px, tolerance_px, focal_tolerance = o["centroid_noise_px"], o["tolerance_px"], o["focal_tolerance"]
+        match_radius_px, rms_limit_px = o["match_radius_px"], o["rms_limit_px"]
+        pattern_stars, deep_pattern_stars = o["pattern_stars"], o["deep_pattern_stars"]
+        max_triads, max_pyramids, max_false_probability = o["max_triads"], o["max_pyramids"], o["max_false_probability"]
         if len(catalog) < 4:
             raise ParameterError(f"the navigation catalog has {len(catalog)} stars; a matcher needs at least 4")
         camera.check_search_range(tolerance_px or max(1.5, 4.0 * float(centroid_noise_px)))

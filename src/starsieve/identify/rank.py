@@ -15,7 +15,7 @@ import dataclasses
 
 from ..evaluation.compare import base_catalog
 from ..screening.methods import select
-from ..screening.pipeline import rngs_for
+from ..seeding import rngs_for
 from ..screening.steps import magnitude_limit
 from ..sky.geometry import random_boresights
 from .score import score

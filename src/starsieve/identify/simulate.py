@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
+from ..seeding import generators
 from ..sky.fields import FieldIndex
 from ..sky.geometry import random_boresights
 from .camera import Camera, attitude_matrix
@@ -132,8 +133,7 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
     if not isinstance(n_frames, (int, np.integer)) or not 1 <= n_frames <= 10**7:
         raise ParameterError(f"frames = {n_frames!r} is out of range [1, 10000000]")
     sky = truth_sky(sky, detection)
-    ss = np.random.SeedSequence(seed).spawn(5)
-    rng_att, rng_det, rng_noise, rng_false, rng_fmag = (np.random.Generator(np.random.PCG64(s)) for s in ss)
+    rng_att, rng_det, rng_noise, rng_false, rng_fmag = generators(seed, 5)
     ra, dec = random_boresights(rng_att, n_frames)
     roll = rng_att.random(n_frames) * 360.0
     R = attitude_matrix(ra, dec, roll)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import inspect
+import logging
 import math
 import os
 import tempfile
@@ -24,9 +25,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _core
 from ..errors import StarsieveError
+from ..io.export.formats import gdr3_bytes, hip_main_bytes
+from ..io.export.image import decode_image, image_bytes
+from ..sensor import Sensor
+from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .camera import boresight_roll
+from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, matcher_options
 
 __all__ = ["SOLVERS", "Solver", "available_solvers", "parse_solver_options"]
 
@@ -56,10 +63,11 @@ def parse_solver_options(items, running=None):
 
 
 def _option_names(backend):
-    """The keyword options a solver backend takes (its matcher's, for the built-in one)."""
-    target = _CMatcher if backend is _Builtin else backend
+    """The keyword options a solver backend takes (the matcher's, for the built-in one)."""
+    if backend is _Builtin:
+        return list(MATCHER_DEFAULTS)
     skip = {"self", "catalog", "camera", "engine", "options"}
-    return [p.name for p in inspect.signature(target.__init__).parameters.values()
+    return [p.name for p in inspect.signature(backend.__init__).parameters.values()
             if p.name not in skip and p.kind is not p.VAR_KEYWORD]
 
 
@@ -80,7 +88,6 @@ class _Builtin:
             return
         if engine != "python":
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
-        from .matcher import PyramidMatcher
 
         self.m = PyramidMatcher(catalog, camera, **options)
         self.database_bytes = self.m.pairs.nbytes()
@@ -94,16 +101,11 @@ class _CMatcher:
     """The C core's ss_identify_lis on a version-2 image of the catalog (its pair section up to the
     camera's diagonal): the same search as :class:`~starsieve.identify.matcher.PyramidMatcher`."""
 
-    def __init__(self, catalog, camera, centroid_noise_px=0.3, tolerance_px=None, focal_tolerance=(0.001, 0.01),
-                 match_radius_px=None, rms_limit_px=None, pattern_stars=10, deep_pattern_stars=16, max_triads=200,
-                 max_pyramids=100, max_false_probability=1e-7):
-        from .. import _core
-        from ..io.export.image import image_bytes
-        from ..sensor import Sensor
-        from ..sky.mesh import auto_level
-
+    def __init__(self, catalog, camera, **options):
+        o = matcher_options(options)
+        centroid_noise_px, tolerance_px = o["centroid_noise_px"], o["tolerance_px"]
         camera.check_search_range(tolerance_px or max(1.5, 4.0 * float(centroid_noise_px)))
-        passes = tuple(np.atleast_1d(focal_tolerance).astype(float).tolist())
+        passes = tuple(np.atleast_1d(o["focal_tolerance"]).astype(float).tolist())
         if not 1 <= len(passes) <= 2:
             raise StarsieveError("engine c: focal_tolerance takes one or two passes")
         sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
@@ -112,10 +114,9 @@ class _CMatcher:
         self.handle = _core.image_handle(self.image)
         self.database_bytes = len(self.image)
         self.params = (float(camera.focal_px), int(camera.width_px), int(camera.height_px), float(centroid_noise_px),
-                       float(tolerance_px or 0.0), float(match_radius_px or 0.0), float(rms_limit_px or 0.0),
-                       passes[0], passes[-1], len(passes), int(pattern_stars), int(deep_pattern_stars),
-                       int(max_triads), int(max_pyramids), float(max_false_probability))
-        from ..io.export.image import decode_image
+                       float(tolerance_px or 0.0), float(o["match_radius_px"] or 0.0), float(o["rms_limit_px"] or 0.0),
+                       passes[0], passes[-1], len(passes), int(o["pattern_stars"]), int(o["deep_pattern_stars"]),
+                       int(o["max_triads"]), int(o["max_pyramids"]), float(o["max_false_probability"]))
 
         self.record_id = decode_image(self.image)[1]["id"]
         self.work = np.empty(_core.lis_work_size(self.handle, self.params), np.int64)
@@ -151,8 +152,6 @@ class _CMatcher:
 
     def solve(self, x, y, mag=None):
         """One frame; ``seconds`` is the C call's time alone (as tetra3rs's is its own call's)."""
-        from .matcher import MatchResult
-
         x, y, order, n = self._frame(x, y, mag)
         rec = np.empty(n, np.int64)
         t0 = time.perf_counter()
@@ -169,8 +168,6 @@ class _CMatcher:
     def track(self, x, y, mag, R_prior, sigma_deg):
         """Tracking (see :meth:`Solver.track`); ``seconds`` is taken in the binding around the C call:
         tracking has no rival whose binding it should share."""
-        from .matcher import MatchResult
-
         prior = tuple(float(v) for v in np.asarray(R_prior, float).ravel())
         if len(prior) != 9 or not all(math.isfinite(v) for v in prior):
             raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
@@ -191,8 +188,6 @@ class _Tetra3rs:
     def __init__(self, catalog, camera, max_patterns_checked=100_000, match_radius=0.01, match_threshold=1e-5,
                  **options):
         import tetra3rs
-
-        from ..io.export.formats import gdr3_bytes
 
         self.camera = camera
         self.max_patterns = max_patterns_checked
@@ -244,11 +239,7 @@ class _Cedar:
     (SVD) to the matches it returns, in this package's camera model."""
 
     def __init__(self, catalog, camera, **options):
-        import logging
-
         import tetra3
-
-        from ..io.export.formats import hip_main_bytes
 
         self.camera = camera
         self.xyz = {int(i): v for i, v in zip(catalog.id, catalog.unit_vectors())}

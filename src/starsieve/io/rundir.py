@@ -43,7 +43,11 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..epoch import propagate
 from ..errors import StarsieveError
+from ..sensor import Sensor
+from .readers import load_catalog
+from .readers.csvfile import parse_column_mapping, read_csv_bytes
 from .schema import RECORD, REPORT, load_json
 
 __all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "refuse_over_inputs", "write_file",
@@ -570,7 +574,6 @@ def claim(out, kind="build", inputs=()):
 @dataclass
 class RunDir:
     """A verified run directory: its manifest and the bytes of its files."""
-
     path: Path
     kind: str
     manifest: dict
@@ -591,8 +594,6 @@ class RunDir:
 
     @property
     def sensor(self):
-        from ..sensor import Sensor
-
         try:
             return Sensor.from_record(self.report.get("sensor", {}))
         except (KeyError, TypeError) as exc:
@@ -605,7 +606,6 @@ class RunDir:
         """The navigation catalog, read back from catalog.csv and checked against the report."""
         if hasattr(self, "_catalog"):
             return self._catalog
-        from .readers.csvfile import read_csv_bytes
 
         try:
             out = self.report["outputs"]["catalog.csv"]
@@ -621,9 +621,6 @@ class RunDir:
     def source_catalog(self):
         """The build's source catalog, read again as the build read it and checked against its sha256, at
         the build's epoch (the truth sky of simulated frames: never the navigation catalog)."""
-        from ..epoch import propagate
-        from .readers import load_catalog
-        from .readers.csvfile import parse_column_mapping
 
         p, want = self.report.get("parameters", {}), self.report.get("input", {}).get("sha256")
         try:

@@ -11,11 +11,14 @@ the sky, and wrap RA at 180 deg on both edges. Needs matplotlib (the
 from __future__ import annotations
 
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import StarsieveError
 from ..sky.geometry import radec_to_unit, sensor_axes
+from ..sky.mesh import Mesh
 
 __all__ = ["boresights_map", "counts_histograms", "around_boresight", "catalog_map", "coverage_map",
            "mesh_radec", "mesh_sphere", "octant_codes", "size_vs_coverage", "figure_bytes"]
@@ -46,9 +49,6 @@ def _save(fig, path):
 
 def figure_bytes(draw, *args, **kwargs):
     """The PNG bytes of ``draw(*args, path, **kwargs)``, drawn through a temporary file."""
-    import tempfile
-    from pathlib import Path
-
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "figure.png"
         draw(*args, path, **kwargs)
@@ -247,8 +247,6 @@ def _cell_outlines(mesh, ids, steps=24):
 
 def mesh_radec(level, path):
     """The mesh in the RA/Dec plane (seed 001 figs. 3 and 5)."""
-    from ..sky.mesh import Mesh
-
     plt = _plt()
     m = Mesh(level)
     fig, ax = plt.subplots(figsize=(10.0, 5.2))
@@ -268,8 +266,6 @@ def mesh_radec(level, path):
 
 def mesh_sphere(level, path, view=(30.0, 25.0)):
     """The mesh on the sphere, orthographic view from (RA, Dec) = ``view`` (seed 001 fig. 2)."""
-    from ..sky.mesh import Mesh
-
     plt = _plt()
     m = Mesh(level)
     b, u, v = (a[0] for a in sensor_axes(np.array([view[0]]), np.array([view[1]]), np.array([0.0])))
@@ -294,8 +290,6 @@ def mesh_sphere(level, path, view=(30.0, 25.0)):
 
 def octant_codes(path, level=3, octant=0):
     """One octant with each cell's 2-D code (octant, latitude, longitude) written in it (seed 001 fig. 7)."""
-    from ..sky.mesh import Mesh
-
     plt = _plt()
     m = Mesh(level)
     per = 4 ** (level - 1)

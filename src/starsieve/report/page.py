@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import html
 
+from ..evaluation.record import is_paper_case
+from ..sensor import Sensor
 from . import figures
 from .tables import PAPER, step_label
 
@@ -94,8 +96,6 @@ def _figure(name, caption):
 
 
 def _sensor(record):
-    from ..sensor import Sensor
-
     return Sensor.from_record(record["sensor"])
 
 
@@ -105,7 +105,7 @@ def draw_figures(record, catalog, mesh_level=3, progress=None):
     steps = record["steps"]
     labels = [step_label(st["name"]) for st in steps]
     boresight = tuple(record["parameters"]["boresight_deg"])
-    paper = _is_paper_case(record)
+    paper = is_paper_case(record)
     hists = [{shape: st["fov"][shape]["histogram"] for shape in ("circumscribed", "inscribed", "rectangle")}
              for st in steps]
     b = record["boresights"]
@@ -129,12 +129,6 @@ def draw_figures(record, catalog, mesh_level=3, progress=None):
         if progress:
             progress(1, len(jobs), "figures")
     return out
-
-
-def _is_paper_case(report):
-    s = report["sensor"]
-    return (s["fov"] == "15x15" and s["stars_per_fov"] == 15 and abs(s["mag_limit"] - 5.6) < 1e-9
-            and s["min_sep_deg"] == 1.0 and report["parameters"].get("pool_mag") is None)
 
 
 def _methods_section(methods, min_stars):
@@ -200,7 +194,7 @@ def _certificate_section(cert):
 def render_page(report, coverage, comparison, mesh_level=3, methods=None):
     """The HTML page (a str) for a run's report dict."""
     p, s = report["parameters"], report["sensor"]
-    paper = _is_paper_case(report)
+    paper = is_paper_case(report)
     last = report["steps"][-1]
     rect = last["fov"]["rectangle"]
     rounds = _table(["round", "V limit", "stars per step", "fewest in a sampled field", "fields below min stars"],

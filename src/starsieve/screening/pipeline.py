@@ -14,23 +14,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import StarsieveError
+from ..seeding import rngs_for
 from ..sky.fields import field_counts
 from ..sky.geometry import random_boresights
 from .methods import select
 from .steps import close_pairs, isolation, magnitude_limit
 
-__all__ = ["ScreeningResult", "screen", "rngs_for"]
-
-
-def rngs_for(seed):
-    """Independent generators for (build samples, statistics, rolls) from one seed."""
-    return [np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(3)]
+__all__ = ["ScreeningResult", "screen"]
 
 
 @dataclass
 class ScreeningResult:
     """The steps of the final round, every round's record, and the boresights used."""
-
     steps: list
     rounds: list
     sensor: object

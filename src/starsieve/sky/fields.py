@@ -54,7 +54,7 @@ class FieldIndex:
         up to ``radius_deg`` scan one list per field (the same counts; False if it would not fit).
         A table already there that reaches ``radius_deg`` is kept."""
         caps = self._index.caps
-        if caps is not None and caps[1] >= radius_deg:
+        if caps is not None and caps.radius_deg >= radius_deg:
             return True
         return self._index.prepare_caps(radius_deg, level="coarse") is not None
 

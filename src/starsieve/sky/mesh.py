@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,6 +18,25 @@ from ..errors import ParameterError
 __all__ = ["caps_level", "Mesh", "MeshIndex", "MAX_LEVEL", "auto_level"]
 
 MAX_LEVEL = _core.MAX_LEVEL
+
+
+class CellCaps(NamedTuple):
+    """A cell-cap table (:meth:`MeshIndex.prepare_caps`): for every cell of ``level`` the stars a cone of up to
+    ``radius_deg`` centred in it can hold, ``star[start[k]:start[k+1]]`` (the first ``inner[k]`` inside every
+    such cone; in brightness order, with no inner part, when ``by_brightness``), and the stars' vectors."""
+
+    level: int
+    radius_deg: float
+    by_brightness: bool
+    start: np.ndarray
+    inner: np.ndarray
+    star: np.ndarray
+    xyz: np.ndarray
+
+
+def n_cells(level):
+    """Cells of the seed-001 mesh at ``level``: 8 octants of 4^(level-1) (the core's ss_mesh_n_cells)."""
+    return 8 * 4 ** (level - 1)
 
 
 def _level(level):
@@ -63,7 +83,7 @@ class Mesh:
 
     def __init__(self, level):
         self.level = _level(level)
-        self.n_cells = 8 * 4 ** (self.level - 1)
+        self.n_cells = n_cells(self.level)
 
     def __repr__(self):
         return f"Mesh(level={self.level})"
@@ -174,7 +194,7 @@ def auto_level(n_stars, radius_deg):
     _radius(radius_deg)
     n = max(int(n_stars), 0)
     level = 1
-    while level < MAX_LEVEL and n > CELL_STARS * 8 * 4 ** (level - 1):
+    while level < MAX_LEVEL and n > CELL_STARS * n_cells(level):
         level += 1
     return max(level, 3)
 
@@ -207,7 +227,7 @@ def caps_level(radius_deg, coarse=False):
 def _cell_geometry(level):
     """Every cell's centre and radius at ``level`` (``ss_cellcap_geometry``), once a process: most of a
     cell-cap table's build at a few thousand stars."""
-    out = np.empty(_core.CELLCAP_GEOMETRY * 8 * 4 ** (level - 1), np.float64)
+    out = np.empty(_core.CELLCAP_GEOMETRY * n_cells(level), np.float64)
     _core.cellcap_geometry(level, out)
     out.flags.writeable = False
     return out
@@ -278,16 +298,16 @@ class MeshIndex:
             lv = _level(level)
         while True:
             per = self.n_stars * (1.0 - math.cos(math.radians(min(r + _cell_rho(lv), 180.0)))) / 2.0
-            if level not in ("auto", "coarse") or 8 * 4 ** (lv - 1) * per <= max_entries:
+            if level not in ("auto", "coarse") or n_cells(lv) * per <= max_entries:
                 break
             if lv == 3:
                 self.caps = None
                 return None
             lv -= 1
-        n_cells = 8 * 4 ** (lv - 1)
-        start, inner = np.empty(n_cells + 1, np.int64), np.empty(n_cells, np.int64)
+        cells = n_cells(lv)
+        start, inner = np.empty(cells + 1, np.int64), np.empty(cells, np.int64)
         scratch, xyz = np.empty(self.n_stars, np.int64), np.empty((self.n_stars, 3), np.float64)
-        star = np.empty(int(n_cells * per * 1.2) + 1024, np.int32)
+        star = np.empty(int(cells * per * 1.2) + 1024, np.int32)
         if by not in ("index", "brightness"):
             raise ParameterError(f"by = {by!r} is not 'index' or 'brightness'")
         rank = order = None
@@ -303,12 +323,12 @@ class MeshIndex:
         star = star[:need].copy()
         for a in (start, inner, star, xyz):
             a.flags.writeable = False
-        self.caps = (lv, r, by == "brightness", start, inner, star, xyz)
+        self.caps = CellCaps(lv, r, by == "brightness", start, inner, star, xyz)
         return lv
 
     def _caps_for(self, r):
         caps = self.caps
-        return caps if caps is not None and r <= caps[1] else None
+        return caps if caps is not None and r <= caps.radius_deg else None
 
     def cone_batch(self, ra_deg, dec_deg, radius_deg, sort=True, out=None):
         """Stars within ``radius_deg`` of each centre: (offsets, indices).
@@ -403,7 +423,7 @@ class MeshIndex:
         # the circumscribed radius as the core forms it; the lists hold a hair more than the table's radius
         r = math.degrees(math.atan(math.hypot(math.tan(math.radians(hx)), math.tan(math.radians(hy)))))
         caps = self.caps
-        if caps is not None and r <= caps[1] + 2e-10:
+        if caps is not None and r <= caps.radius_deg + 2e-10:
             _core.cellcap_rect_count(caps, ra, dec, roll, hx, hy, out)
             self.last_stats = (0, 0, 0)
         else:
@@ -443,7 +463,7 @@ class MeshIndex:
             chosen = np.zeros(self.n_stars, dtype=bool)
         counts = np.empty(ra.size, np.int64)
         caps = self._caps_for(r)
-        if caps is not None and caps[2]:  # lists brightest first: each centre scans its cell's
+        if caps is not None and caps.by_brightness:  # lists brightest first: each centre scans its cell's
             _core.cellcap_brightest_union(caps, ra, dec, r, int(n), chosen, counts)
             self.last_stats = (0, 0, 0)
             return chosen, counts

@@ -18,7 +18,9 @@ import math
 
 import numpy as np
 
+from ..seeding import generators
 from .geometry import random_boresights, sensor_axes
+from .mesh import n_cells
 from .partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
 
 __all__ = ["compare_partitions", "partitions_for_levels", "field_points", "field_solid_angle", "markdown_table"]
@@ -56,7 +58,7 @@ def partitions_for_levels(levels, with_healpix=True):
     """
     out = []
     for level in levels:
-        n = 8 * 4 ** (level - 1)
+        n = n_cells(level)
         row = [SeedMesh(level), HTM(level - 1), InscribedCube(max(1, round(math.sqrt(n / 6))))]
         if with_healpix:
             row.append(HEALPix(2 ** (level - 1)))
@@ -122,7 +124,7 @@ def compare_partitions(levels=range(1, 9), boresights=10_000, seed=0, fields=((8
     ``progress(done, total, stage)`` is told the fields done of each size."""
     if with_healpix is None:
         with_healpix = healpix_available()
-    rng = np.random.Generator(np.random.PCG64(seed))
+    (rng,) = generators(seed, 1)
     ra, dec = random_boresights(rng, boresights)
     rolls = rng.random(boresights) * 360.0
     levels = list(levels)

@@ -15,6 +15,8 @@ spherical area of every cell (:meth:`areas`, steradians, summing to 4 pi).
 
 from __future__ import annotations
 
+import importlib.util
+
 import numpy as np
 
 from .geometry import unit_to_radec
@@ -119,7 +121,6 @@ def _children(tri):
 
 class HTM:
     """The octahedron refined ``depth`` times by great-circle edge midpoints: 8 * 4**depth trixels."""
-
     family = "HTM"
 
     def __init__(self, depth):
@@ -168,14 +169,11 @@ class HTM:
 
 
 def healpix_available():
-    import importlib.util
-
     return importlib.util.find_spec("healpy") is not None
 
 
 class HEALPix:
     """HEALPix at ``nside`` (nested), through healpy: 12 * nside**2 equal-area pixels."""
-
     family = "HEALPix"
 
     def __init__(self, nside):

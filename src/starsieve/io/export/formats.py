@@ -19,6 +19,7 @@ import numpy as np
 from ...catalog import COLUMNS, Catalog
 from ...errors import StarsieveError
 from ..outputs import catalog_csv_bytes, json_bytes
+from ..readers.csvfile import read_csv_bytes
 from .image import image_bytes
 
 __all__ = ["FORMATS", "ExportFormat", "export_files", "read_export", "c_identifier", "gdr3_bytes", "read_gdr3",
@@ -224,8 +225,6 @@ def read_export(fmt, data, path="<export>"):
 
     A CSV export carries no epoch; it is read as J2000.0, the default build epoch."""
     if fmt == "csv":
-        from ..readers.csvfile import read_csv_bytes
-
         return read_csv_bytes(data, path, epoch_yr=2000.0)
     if fmt == "json":
         doc = json.loads(data)

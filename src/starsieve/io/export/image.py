@@ -14,6 +14,9 @@ import numpy as np
 
 from ... import _core
 from ...errors import StarsieveError
+from ...sky.geometry import chord_for_angle, unit_to_radec
+from ...sky.mesh import MeshIndex
+from ...sky.mesh import n_cells as mesh_n_cells
 
 __all__ = ["MAGIC", "VERSION", "HEADER_SIZE", "HEADER_SIZE_V2", "HEADER_SIZE_V3", "RECORD_SIZE", "VECTOR_SCALE",
            "KEY_SCALE", "image_bytes", "decode_image", "check_image", "image_queries", "pair_section_bytes",
@@ -54,8 +57,6 @@ def _pairs(q, d_min_deg, d_max_deg):
     (angle ascending), ties by (i, j); keys are the exact int64 dot products of the records."""
     from scipy.spatial import cKDTree
 
-    from ...sky.geometry import chord_for_angle
-
     key_min = int(np.floor(np.cos(np.radians(d_max_deg)) * KEY_SCALE))
     key_max = int(np.ceil(np.cos(np.radians(d_min_deg)) * KEY_SCALE))
     v = q / VECTOR_SCALE
@@ -95,11 +96,8 @@ def cap_section_bytes(decoded, radius_deg, level, offset):
     order), its tables starting at ``offset`` (8-aligned): for every cell of ``level`` the records
     within ``radius_deg`` plus the cell's radius of its centre, ascending (u16 when there are at most
     65,536 records, else u32), after the offsets of the lists."""
-    from ...sky.geometry import unit_to_radec
-    from ...sky.mesh import MeshIndex
-
     n = len(decoded)
-    n_cells = 8 * 4 ** (level - 1)
+    n_cells = mesh_n_cells(level)
     start = np.zeros(n_cells + 1, np.int64)
     entries = np.zeros(0, np.int64)
     if n:
@@ -107,7 +105,7 @@ def cap_section_bytes(decoded, radius_deg, level, offset):
         index = MeshIndex(ra, dec, radius_deg=radius_deg)
         if index.prepare_caps(radius_deg, level=level) is None:
             raise StarsieveError(f"cell caps at level {level} for {radius_deg} deg do not fit")
-        _, _, _, start, _, star, _ = index.caps
+        start, star = index.caps.start, index.caps.star
         owner = np.repeat(np.arange(n_cells), np.diff(start))
         entries = star[np.lexsort((star, owner))].astype(np.int64)  # each list ascending
     rec = 2 if n <= 65536 else 4
@@ -155,7 +153,7 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     rec["x"], rec["y"], rec["z"] = q[order, 0], q[order, 1], q[order, 2]
     rec["mag_milli"] = mag[order]
     rec["flags"] = (catalog.var_flag[order] != 0) * 1 + (catalog.mult_flag[order] != 0) * 2
-    n_cells = 8 * 4 ** (level - 1)
+    n_cells = mesh_n_cells(level)
     start = np.zeros(n_cells + 1, "<u4")
     np.cumsum(np.bincount(cells, minlength=n_cells), out=start[1:])
     head = HEADER_SIZE if pairs is None else (HEADER_SIZE_V2 if caps is None else HEADER_SIZE_V3)

@@ -10,6 +10,7 @@ at the start of a file is skipped, not read as part of the first field.
 
 from __future__ import annotations
 
+import csv
 import gzip
 import hashlib
 import io
@@ -23,8 +24,8 @@ import numpy as np
 
 from ...errors import CatalogFormatError, StarsieveError
 
-__all__ = ["sha256_of", "open_text", "lines", "parse_number", "parse_int", "parse_column", "check_regular_file",
-           "MAX_LINE", "MAX_ID"]
+__all__ = ["sha256_of", "open_text", "lines", "csv_table", "parse_number", "parse_int", "parse_column",
+           "check_regular_file", "MAX_LINE", "MAX_ID"]
 
 MAX_LINE = 1 << 16  # no catalog format here has a line near this long
 MAX_ID = 2 ** 63 - 1  # ids are stored as int64
@@ -92,6 +93,28 @@ def lines(f, path):
             raise CatalogFormatError(path, lineno, "record", line[:20] + "...",
                                      f"line is longer than {MAX_LINE} characters; not a catalog file")
         yield lineno, line
+
+
+def csv_table(f, path, empty):
+    """(header, records, line numbers) of CSV text: a header line, then rows of as many fields each (blank lines
+    skipped); ``empty`` says what an empty file lacks. The one CSV reader of catalogs and frame files."""
+    reader = csv.reader(line for _, line in lines(f, path))
+    try:
+        header = [h.strip() for h in next(reader, [])]
+        if not header or header == [""]:
+            raise CatalogFormatError(path, 1, "header", "", f"the file is empty: {empty}")
+        records, rows = [], []
+        for row in reader:
+            if not row or (len(row) == 1 and not row[0].strip()):
+                continue
+            if len(row) != len(header):
+                raise CatalogFormatError(path, reader.line_num, "record", ",".join(row)[:40],
+                                         f"has {len(row)} fields, the header has {len(header)}")
+            records.append(row)
+            rows.append(reader.line_num)
+    except csv.Error as exc:
+        raise CatalogFormatError(path, reader.line_num, "record", "", f"not CSV ({exc})") from None
+    return header, records, rows
 
 
 def parse_number(text, path, line, field, blank=None, unit="line"):

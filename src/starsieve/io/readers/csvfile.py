@@ -11,14 +11,14 @@ gives it (``epoch_yr``, the CLI's ``--source-epoch``).
 
 from __future__ import annotations
 
-import csv
+import hashlib
 import io
 
 import numpy as np
 
 from ...catalog import COLUMNS, REQUIRED, Catalog
 from ...errors import CatalogFormatError, StarsieveError
-from ._text import MAX_ID, lines, open_text, parse_column, sha256_of
+from ._text import MAX_ID, csv_table, open_text, parse_column, sha256_of
 
 __all__ = ["read_csv", "read_csv_bytes", "parse_column_mapping"]
 
@@ -50,23 +50,7 @@ def _read(f, path, columns, ra_unit, epoch_yr, source, sha256):
         raise StarsieveError(f"{path}: a CSV file does not give the epoch of its positions; say it with "
                              "--source-epoch (Julian years, e.g. 2000.0 or 1991.25)")
     mapping = dict(columns or {})
-    reader = csv.reader(line for _, line in lines(f, path))
-    try:
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise CatalogFormatError(path, 1, "header", "", "the file is empty: no header, no stars") from None
-        records, rows = [], []
-        for row in reader:
-            if not row or (len(row) == 1 and not row[0].strip()):
-                continue
-            if len(row) != len(header):
-                raise CatalogFormatError(path, reader.line_num, "record", ",".join(row)[:40],
-                                         f"has {len(row)} fields, the header has {len(header)}")
-            records.append(row)
-            rows.append(reader.line_num)
-    except csv.Error as exc:
-        raise CatalogFormatError(path, reader.line_num, "record", "", f"not CSV ({exc})") from None
+    header, records, rows = csv_table(f, path, "no header, no stars")
     for name, theirs in mapping.items():
         if theirs not in header:
             raise CatalogFormatError(path, 1, "header", theirs,
@@ -99,7 +83,5 @@ def read_csv(path, columns=None, ra_unit="deg", epoch_yr=None, source=None):
 
 def read_csv_bytes(data, path, epoch_yr, source=None):
     """Read CSV held in memory (``path`` names it in messages), e.g. a verified build's catalog.csv."""
-    import hashlib
-
     f = io.StringIO(data.decode("latin-1"), newline="")
     return _read(f, path, None, "deg", epoch_yr, source or f"CSV: {path}", hashlib.sha256(data).hexdigest())

@@ -16,13 +16,19 @@ new method is one module and one row.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ...errors import ParameterError
+from ...sensor import DETECTION_MARGIN_MAG
 from ..steps.brightest_per_fov import brightest_per_fov
 from ..steps.result import StepResult
+from .equal_area import equal_area_selection
+from .exact import exact_selection
+from .greedy_cover import greedy_cover_selection
+from .lattice import lattice_selection
 
 __all__ = ["METHODS", "Method", "Option", "select", "parse_method_options"]
 
@@ -51,8 +57,6 @@ class Option:
         return self.check(value, where, method)
 
     def check(self, value, where, method):
-        import math
-
         if isinstance(self.kind, tuple):
             if value not in self.kind:
                 raise ParameterError(f"{where}: {self.name} of {method} is one of {', '.join(self.kind)}")
@@ -84,26 +88,18 @@ def _magnitude(base, sensor, ra, dec, progress):
 
 
 def _exact(base, sensor, ra, dec, progress, pool=None):
-    from .exact import exact_selection
-
     return exact_selection(base, sensor, progress=progress, pool=pool)
 
 
 def _lattice(base, sensor, ra, dec, progress, **opts):
-    from .lattice import lattice_selection
-
     return lattice_selection(base, sensor, **opts)
 
 
 def _equal_area(base, sensor, ra, dec, progress, **opts):
-    from .equal_area import equal_area_selection
-
     return equal_area_selection(base, sensor, **opts)
 
 
 def _greedy_cover(base, sensor, ra, dec, progress, pool=None, source=None, **opts):
-    from .greedy_cover import greedy_cover_selection
-
     return greedy_cover_selection(base, sensor, progress=progress, pool=pool, source=source, **opts)
 
 
@@ -128,7 +124,7 @@ METHODS = {m.name: m for m in (
         Option("objective", ("field", "detections"), "field", "what a field needs: min_stars catalog stars "
                "anywhere in it, or among its `detections` brightest detectable stars of the source catalog"),
         Option("detections", int, 10, "brightest detections a matcher looks at (objective=detections)", 1, 1000),
-        Option("detect_mag", float, None, "faintest V detected (objective=detections; default: mag limit + 0.4)",
+        Option("detect_mag", float, None, f"faintest V detected (objective=detections; default: mag limit + {DETECTION_MARGIN_MAG:g})",
                -2.0, 30.0),
         Option("certified_min", int, None, "then add stars until the certificate proves this many in the "
                "true field at every attitude", 1, 1000)),

@@ -16,7 +16,8 @@ import math
 
 import numpy as np
 
-from ...sky.geometry import chord_for_angle
+from ...sky.geometry import chord_for_angle, unit_to_radec
+from ...sky.mesh import MeshIndex
 from ..ranking import selection_rank
 from ..steps.result import StepResult
 
@@ -106,9 +107,6 @@ def exact_union(xyz, rank, radius_deg, n_best, progress=None, only=None, engine=
 
 
 def _exact_union_c(xyz, rank, radius_deg, n_best, progress, only, slice_size=64):
-    from ...sky.geometry import unit_to_radec
-    from ...sky.mesh import MeshIndex
-
     ra, dec = unit_to_radec(xyz)
     index = MeshIndex(ra, dec, radius_deg=min(2.0 * radius_deg, 90.0))
     chosen = np.zeros(len(xyz), dtype=bool)

@@ -22,10 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..ranking import selection_rank
-from ..steps.result import StepResult
+from ...errors import ParameterError
+from ...sky.certificate import certify, in_shrunk_field
 from ...sky.fields import field_members, roll_span
 from ...sky.geometry import lattice_for_spacing
+from ..ranking import selection_rank
+from ..steps.result import StepResult
 
 __all__ = ["covering_fields", "detection_fields", "greedy_cover", "lp_lower_bound", "repair_to_certificate",
            "greedy_cover_selection"]
@@ -99,8 +101,6 @@ def repair_to_certificate(catalog, kept, rank, sensor, k, max_rounds=30, progres
     adds the first-ranked stars of its shrunk field at its worst roll until
     that field holds ``k``. Returns (kept mask, certificate, stars added per round).
     """
-    from ...sky.certificate import certify, in_shrunk_field
-
     xyz = catalog.unit_vectors()
     kept = kept.copy()
     added = []
@@ -136,7 +136,6 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
     (:mod:`starsieve.sky.certificate`) proves that many in the true field at
     every attitude. ``progress(done, total, stage)`` is told each stage.
     """
-    from ...errors import ParameterError
 
     k = min_stars or sensor.min_stars
     tick = (lambda: progress(1, 3, "greedy cover: fields, cover, LP bound")) if progress else (lambda: None)
@@ -145,7 +144,7 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
             raise ParameterError("greedy-cover objective=detections needs the source catalog (the stars detected)")
         if shape != "rectangle":
             raise ParameterError("greedy-cover objective=detections covers the true field: use shape=rectangle")
-        detect_mag = sensor.mag_limit + 0.4 if detect_mag is None else detect_mag
+        detect_mag = sensor.detect_mag if detect_mag is None else detect_mag
         owner, star, n_fields = detection_fields(source, catalog, sensor, detections, detect_mag, tolerance_deg,
                                                  roll_step_deg)
     else:

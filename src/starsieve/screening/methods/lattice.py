@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from ...sky.fields import FieldIndex
-from ..steps.result import StepResult
 from ...sky.geometry import lattice_for_spacing
+from ..steps.result import StepResult
 
 __all__ = ["lattice_selection"]
 

@@ -13,7 +13,6 @@ identification).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from ...sky.geometry import chord_for_angle
