@@ -387,3 +387,11 @@ def test_the_matchers_defaults_are_the_c_cores():
     assert _core.lis_defaults() == (d["centroid_noise_px"], *d["focal_tolerance"], len(d["focal_tolerance"]),
                                     d["pattern_stars"], d["deep_pattern_stars"], d["max_triads"], d["max_pyramids"],
                                     d["max_false_probability"])
+
+
+def test_simulate_tells_its_progress_frame_by_frame(embedded_j2000):
+    from starsieve.identify.simulate import Detection, simulate_frames
+
+    done = []
+    simulate_frames(embedded_j2000, Camera(), Detection(), 600, seed=2, progress=lambda d, t, s: done.append((d, t, s)))
+    assert sum(d for d, _, _ in done) == 600 and {t for _, t, _ in done} == {600} and {s for *_, s in done} == {"frames"}

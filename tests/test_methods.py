@@ -165,3 +165,13 @@ def test_exact_in_c_equals_the_numpy_reference(base, sky_name, radius, n_best):
         only = rng.random(len(cat)) < 0.3
         assert np.array_equal(exact_union(xyz, rank, radius, n_best, only=only),
                               exact_union(xyz, rank, radius, n_best, only=only, engine="python"))
+
+
+def test_greedy_cover_names_each_stage_while_it_runs(base):
+    """A stage shows as its own bar, at 0 of 1 while it runs (the LP bound can take half a minute), then done."""
+    calls = []
+    select("greedy-cover", base, SENSOR, progress=lambda done, total, stage: calls.append((done, total, stage)))
+    stages = [s for _, _, s in calls]
+    for name in ("the grid's fields", "the cover", "the LP lower bound"):
+        i = stages.index(f"greedy cover: {name}")
+        assert calls[i][:2] == (0, 1) and (1, 1, f"greedy cover: {name}") in calls[i:]

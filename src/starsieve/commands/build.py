@@ -68,7 +68,8 @@ def cmd_build(args):
     sensor = result.sensor
     paper = is_paper_case(record)
     for r in result.rounds:
-        print(f"round {r['round']}: V <= {r['mag_limit']:.2f}: stars {' -> '.join(map(str, r['stars']))}; "
+        pool = f" (pool to V {args.pool_mag:.2f})" if args.pool_mag is not None else ""
+        print(f"round {r['round']}: V <= {r['mag_limit']:.2f}{pool}: stars {' -> '.join(map(str, r['stars']))}; "
               f"fewest in a sampled field {r['fewest_in_sampled_field']} (need {sensor.min_stars})")
     print()
     print(table1(record["steps"], paper=paper))

@@ -61,7 +61,8 @@ def cmd_simulate(args):
     sky, sensor, prov = _source(args)
     camera = _camera(args.fov, args.width, args.height, sensor)
     det = _detection(args, sensor)
-    frames = simulate_frames(sky, camera, det, args.frames, seed=args.seed, provenance=prov)
+    with Progress() as progress:
+        frames = simulate_frames(sky, camera, det, args.frames, seed=args.seed, provenance=prov, progress=progress)
     data = frames_csv_bytes(frames)
     write_files(out.parent if str(out.parent) else ".", {out.name: data,
                                                          truth_path(out).name: truth_json_bytes(frames, data)})

@@ -50,12 +50,14 @@ def stats_boresights(seed, n):
     return ra, dec, rng_roll.random(int(n)) * 360.0
 
 
-def _near(catalog, sensor, ra_deg, dec_deg, factor=1.2):
-    """Stars within ``factor`` times the circumscribed radius of a boresight: [[ra, dec, V], ...]."""
+def _near(catalog, sensor, ra_deg, dec_deg, in_circle, factor=1.2):
+    """Stars within ``factor`` times the circumscribed radius of a boresight, each with whether it is one of
+    the circle's (``in_circle``: their indices, from :func:`stars_around`): [[ra, dec, V, 1 or 0], ...]."""
     b = radec_to_unit(ra_deg, dec_deg)
-    near = catalog.unit_vectors() @ b >= math.cos(math.radians(sensor.circumscribed_radius_deg * factor))
-    return [[round(float(a), 6), round(float(d), 6), round(float(m), 3)]
-            for a, d, m in zip(catalog.ra_deg[near], catalog.dec_deg[near], catalog.vmag[near])]
+    near = np.flatnonzero(catalog.unit_vectors() @ b >= math.cos(math.radians(sensor.circumscribed_radius_deg * factor)))
+    inside = np.isin(near, in_circle)
+    return [[round(float(catalog.ra_deg[k]), 6), round(float(catalog.dec_deg[k]), 6), round(float(catalog.vmag[k]), 3),
+             int(i)] for k, i in zip(near, inside)]
 
 
 def catalog_statistics(catalog, sensor, ra, dec, roll, boresight, index=None):
@@ -68,7 +70,7 @@ def catalog_statistics(catalog, sensor, ra, dec, roll, boresight, index=None):
         "stars": len(catalog),
         "fov": {shape: summarize_counts(c, k_max, sensor.min_stars) for shape, c in counts.items()},
         "around": {k: int(v.size) for k, v in around.items()},
-        "around_stars": _near(catalog, sensor, *boresight),
+        "around_stars": _near(catalog, sensor, *boresight, around["circumscribed"]),
         "pair_database": pair_database(catalog, sensor),
     }
 

@@ -128,8 +128,9 @@ def _blend(x, y, flux, ids, blend_px):
     return bx, by, f, ids[brightest], members, inv
 
 
-def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
-    """:class:`Frames` of ``n_frames`` random attitudes over the truth ``sky`` (a Catalog at the wanted epoch)."""
+def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None, progress=None):
+    """:class:`Frames` of ``n_frames`` random attitudes over the truth ``sky`` (a Catalog at the wanted epoch);
+    ``progress(done, total, stage)`` is told the frames done."""
     if not isinstance(n_frames, (int, np.integer)) or not 1 <= n_frames <= 10**7:
         raise ParameterError(f"frames = {n_frames!r} is out of range [1, 10000000]")
     sky = truth_sky(sky, detection)
@@ -175,6 +176,8 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None):
         parts["own"].append(np.full(bx.size, k))
         parts["false"].append(np.array([-1 in m for m in mem], bool))
         members.extend(tuple(v for v in m if v >= 0) for m in mem)
+        if progress and (k % 256 == 255 or k == n_frames - 1):
+            progress(k % 256 + 1, n_frames, "frames")
     cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
     sx, sy, smag = cat["x"].astype(float), cat["y"].astype(float), cat["mag"].astype(float)
     sid, sown, sfalse = cat["id"].astype(np.int64), cat["own"].astype(np.int64), cat["false"].astype(bool)

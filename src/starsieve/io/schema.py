@@ -67,7 +67,7 @@ SENSOR = _obj(("fov_x_deg", "fov_y_deg", "mag_limit", "min_sep_deg", "stars_per_
 STEP = _obj(("name", "stars", "record", "fov"), name=_str(), stars=COUNT, record={"type": "object"},
             fov=_obj(("circumscribed", "inscribed", "rectangle"), circumscribed=FIELD_SUMMARY,
                      inscribed=FIELD_SUMMARY, rectangle=FIELD_SUMMARY),
-            around=_obj((), circumscribed=COUNT, rectangle=COUNT), around_stars=_arr(_arr({"type": "number"})),
+            around=_obj((), circumscribed=COUNT, rectangle=COUNT), around_stars=_arr(_arr({"type": "number"}, 4, 4)),
             pair_database=_obj((), radius_deg=_num(0, 180), entries=COUNT, bytes_per_entry=COUNT, bytes=COUNT))
 COVERAGE = _obj(("grid_deg", "rolls", "ra_deg", "dec_deg", "fewest_grid", "fewest", "holes"),
                 grid_deg=_num(1e-6, 90), rolls=_int(1), boresights=COUNT, ra_deg=_arr(RA, 1), dec_deg=_arr(DEC, 1),

@@ -141,7 +141,8 @@ def _tangent(xyz, b, u, v):
 def around_boresight(stars_by_step, labels, sensor, boresight, path, counts=None, paper=None):
     """The stars of the chosen field after each step, with its outline (seed 000 fig. 8, Table 2).
 
-    ``stars_by_step``: per step, [[ra_deg, dec_deg, V], ...] of the stars near the boresight.
+    ``stars_by_step``: per step, [[ra_deg, dec_deg, V, in the circle], ...] of the stars near the boresight, as
+    the build decided them.
     """
     plt = _plt()
     ra0, dec0 = boresight
@@ -152,11 +153,11 @@ def around_boresight(stars_by_step, labels, sensor, boresight, path, counts=None
     lim = math.degrees(math.tan(math.radians(r))) * 1.08
     t = np.linspace(0, 2 * np.pi, 361)
     for k, (ax, stars, label) in enumerate(zip(axes, stars_by_step, labels)):
-        st = np.asarray(stars, dtype=float).reshape(-1, 3)
+        st = np.asarray(stars, dtype=float).reshape(-1, 4)
         xyz = radec_to_unit(st[:, 0], st[:, 1])
         x, y = _tangent(xyz, b, u, v)
         size = np.clip(3.0 * (7.0 - st[:, 2]) ** 1.6, 2, 200)
-        inside = xyz @ b >= math.cos(math.radians(r))
+        inside = st[:, 3] > 0.5
         ax.scatter(x[inside], y[inside], s=size[inside], color="k", linewidths=0, label="in the circle")
         ax.scatter(x[~inside], y[~inside], s=size[~inside], color="0.7", linewidths=0, label="outside")
         # the circumscribed circle is a circle of radius tan(r) on the tangent plane

@@ -35,7 +35,7 @@ import numpy as np
 
 from .. import _core
 from .fields import FieldIndex
-from .geometry import radec_to_unit, sensor_axes
+from .geometry import in_rectangle, radec_to_unit, sensor_axes
 
 __all__ = ["certificate_grid", "cell_radius_deg", "fewest_over_roll", "certify", "in_shrunk_field", "DEFAULT_CELL_DEG"]
 
@@ -155,10 +155,7 @@ def in_shrunk_field(xyz, sensor, ra_deg, dec_deg, roll_deg, rho_deg):
     (every edge's half-space n . p <= -2 sin(rho / 2); rho = 0 is the true field)."""
     b, u, v = (a[0] for a in sensor_axes(np.array([ra_deg]), np.array([dec_deg]), np.array([roll_deg])))
     margin = 2.0 * math.sin(math.radians(rho_deg) / 2.0)
-    w, x, y = xyz @ b, xyz @ u, xyz @ v
-    hx, hy = math.radians(sensor.fov_x_deg / 2), math.radians(sensor.fov_y_deg / 2)
-    return (np.abs(x) * math.cos(hx) - w * math.sin(hx) <= -margin) & \
-        (np.abs(y) * math.cos(hy) - w * math.sin(hy) <= -margin)
+    return in_rectangle(xyz, b, u, v, sensor.fov_x_deg / 2, sensor.fov_y_deg / 2, margin)
 
 
 def shortfall(cert, catalog, sky, sensor, sky_mag_limit):

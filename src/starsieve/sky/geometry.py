@@ -85,16 +85,23 @@ def sensor_axes(ra_deg, dec_deg, roll_deg):
     return b, u, v
 
 
-def in_rectangle(star_xyz, b, u, v, half_x_deg, half_y_deg):
-    """Whether stars fall inside a gnomonic Fx x Fy field.
+def in_rectangle(star_xyz, b, u, v, half_x_deg, half_y_deg, margin=0.0):
+    """Whether stars fall inside a gnomonic Fx x Fy field: the one test of the true field (the C core's
+    ss_rect_inside is the same test).
 
-    ``star_xyz`` (k, 3) and attitude vectors (k, 3) are paired row by row (one
-    star, one attitude). A star is inside when it lies in front of the sensor
-    and its tangent-plane coordinates satisfy |x| <= tan(Fx/2), |y| <= tan(Fy/2).
+    ``star_xyz`` (k, 3) and attitude vectors (k, 3, or (3,) for one attitude) are paired row by row (one star,
+    one attitude). A star is inside when it lies in front of the sensor and its tangent-plane coordinates
+    satisfy |x| <= tan(Fx/2), |y| <= tan(Fy/2). With a ``margin`` (a chord, > 0) the field is shrunk: every
+    edge's half-space n . p <= -margin, the certificate's field inside every attitude of a cell.
     """
-    w = np.einsum("ij,ij->i", star_xyz, b)
-    x = np.einsum("ij,ij->i", star_xyz, u)
-    y = np.einsum("ij,ij->i", star_xyz, v)
+    def dots(a):
+        return star_xyz @ a if np.ndim(a) == 1 else np.einsum("ij,ij->i", star_xyz, a)
+
+    w, x, y = dots(b), dots(u), dots(v)
+    if margin > 0.0:
+        hx, hy = np.radians(half_x_deg), np.radians(half_y_deg)
+        return (np.abs(x) * np.cos(hx) - w * np.sin(hx) <= -margin) & \
+            (np.abs(y) * np.cos(hy) - w * np.sin(hy) <= -margin)
     tx, ty = np.tan(np.radians(half_x_deg)), np.tan(np.radians(half_y_deg))
     return (w > 0.0) & (np.abs(x) <= tx * w) & (np.abs(y) <= ty * w)
 

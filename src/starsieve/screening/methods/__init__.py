@@ -84,7 +84,7 @@ def _mc(base, sensor, ra, dec, progress, pool=None):
 
 
 def _magnitude(base, sensor, ra, dec, progress):
-    return StepResult("magnitude_only", base, {"input": len(base), "kept": len(base)})
+    return StepResult("magnitude", base, {"input": len(base), "kept": len(base)})
 
 
 def _exact(base, sensor, ra, dec, progress, pool=None):

@@ -40,5 +40,5 @@ def equal_area_selection(catalog, sensor, nside=None, per_cell=None):
     first = np.searchsorted(sp, sp, side="left")
     keep = order[np.arange(sp.size) - first < per_cell]
     kept = catalog.take(np.sort(keep))
-    return StepResult("equal_area", kept, {"nside": nside, "cells": 12 * nside * nside, "per_cell": per_cell,
+    return StepResult("equal-area", kept, {"nside": nside, "cells": 12 * nside * nside, "per_cell": per_cell,
                                            "input": len(catalog), "kept": len(kept)})

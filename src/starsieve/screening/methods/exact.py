@@ -145,4 +145,4 @@ def exact_selection(catalog, sensor, progress=None, pool=None):
         chosen[cand[fill]] = True
         record.update(pool_radius_deg=sensor.inscribed_radius_deg, pool_stars=int(np.count_nonzero(chosen & pool)))
     kept = catalog.take(np.flatnonzero(chosen))
-    return StepResult("exact_selection", kept, {**record, "input": len(catalog), "kept": len(kept)})
+    return StepResult("exact", kept, {**record, "input": len(catalog), "kept": len(kept)})

@@ -138,7 +138,11 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
     """
 
     k = min_stars or sensor.min_stars
-    tick = (lambda: progress(1, 3, "greedy cover: fields, cover, LP bound")) if progress else (lambda: None)
+
+    def stage(name, done):  # each stage shows as its own bar while it runs: 0 of 1, then 1 of 1
+        if progress:
+            progress(int(done), 1, f"greedy cover: {name}")
+    stage("the grid's fields", False)
     if objective == "detections":
         if source is None:
             raise ParameterError("greedy-cover objective=detections needs the source catalog (the stars detected)")
@@ -149,21 +153,23 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
                                                  roll_step_deg)
     else:
         owner, star, n_fields = covering_fields(catalog, sensor, tolerance_deg, roll_step_deg, shape)
-    tick()
+    stage("the grid's fields", True)
+    stage("the cover", False)
     pool = np.zeros(len(catalog), bool) if pool is None else np.asarray(pool, bool)
     rank = selection_rank(catalog, pool)
     kept_mask = greedy_cover(owner, star, n_fields, len(catalog), rank, k)
-    tick()
+    stage("the cover", True)
     record = {"min_stars": k, "shape": shape, "objective": objective, "tolerance_deg": tolerance_deg,
               "roll_step_deg": roll_step_deg if shape == "rectangle" else None, "fields": int(n_fields)}
     if objective == "detections":
         record.update(detections=int(detections), detect_mag=float(detect_mag))
     record["grid_cover"] = int(kept_mask.sum())
     if lower_bound:
+        stage("the LP lower bound", False)
         lb = lp_lower_bound(owner, star, n_fields, len(catalog), k)
         record["lp_lower_bound"] = None if lb is None else round(lb, 3)
         record["gap_to_lp"] = None if lb is None else round(int(kept_mask.sum()) / lb - 1.0, 4)
-    tick()
+        stage("the LP lower bound", True)
     if certified_min:
         kept_mask, cert, added = repair_to_certificate(catalog, kept_mask, rank, sensor, certified_min,
                                                        progress=progress)
@@ -173,4 +179,4 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
         record["pool_stars"] = int(np.count_nonzero(kept_mask & pool))
     kept = catalog.take(np.flatnonzero(kept_mask))
     record.update(input=len(catalog), kept=len(kept))
-    return StepResult("greedy_cover", kept, record)
+    return StepResult("greedy-cover", kept, record)
