@@ -8,7 +8,8 @@
 #   make check      no writable static anywhere, and the stack bound of starsieve.h (tools/check_core.py)
 CC ?= cc
 CFLAGS ?= -O2
-WARN = -std=c99 -Wall -Wextra -Werror -pedantic
+WARN = -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -Wdouble-promotion -Wcast-qual -Wstrict-prototypes \
+       -Wmissing-prototypes
 ifeq ($(SAN),1)
   CFLAGS = -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
   LDFLAGS += -fsanitize=address,undefined

@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+import starsieve
 import starsieve.report.tables
 
 from conftest import BSC5, BUILD_ARGS, cli, need
@@ -77,6 +78,8 @@ def test_info_prints_versions_and_provenance():
     code, stdout, _ = cli("info")
     assert code == 0
     assert "numpy" in stdout and "pyerfa" in stdout and "41394" in stdout and "f83f152c" in stdout
+    readers = stdout.split("catalog readers")[1].splitlines()[1:]
+    assert [line.split()[0] for line in readers] == list(starsieve.READERS)
 
 
 def test_the_module_runs_as_a_program():

@@ -244,15 +244,15 @@ int ss_cellcap_rect_count_batch(const ss_cellcap *t, int64_t m, const double *ra
          * field test (ss_rect_inside's, on the same dots), a block of the list at a time */
         for (int64_t k0 = t->start[cell], e = t->start[cell + 1]; k0 < e; k0 += RING_BLOCK) {
             int32_t ring[RING_BLOCK];
-            int64_t k1 = k0 + RING_BLOCK < e ? k0 + RING_BLOCK : e, m = 0;
+            int64_t k1 = k0 + RING_BLOCK < e ? k0 + RING_BLOCK : e, n_ring = 0;
             for (int64_t k = k0; k < k1; k++) {
                 const double *x = t->xyz + 3 * (int64_t)t->star[k];
                 double w = dot3(x, c);
                 n += w >= f.cos_in;
-                ring[m] = t->star[k];
-                m += (w >= f.cos_r) & (w < f.cos_in);
+                ring[n_ring] = t->star[k];
+                n_ring += (w >= f.cos_r) & (w < f.cos_in);
             }
-            for (int64_t j = 0; j < m; j++) n += ss_rect_inside(&f, t->xyz + 3 * (int64_t)ring[j], c, u, v);
+            for (int64_t j = 0; j < n_ring; j++) n += ss_rect_inside(&f, t->xyz + 3 * (int64_t)ring[j], c, u, v);
         }
         counts[q] = n;
     }

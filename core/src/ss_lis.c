@@ -617,9 +617,9 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
 /* Pairs in the widest window of a pass at focal tolerance ftol: the most pairs within 2 eps of one angle. */
 static int64_t widest_window(const ss_image *img, double tol, double ftol)
 {
-    double eps_deg = (tol + ftol * img->pair_max_deg * SS_DEG2RAD) * SS_RAD2DEG;
+    double max_deg = (double)img->pair_max_deg, eps_deg = (tol + ftol * max_deg * SS_DEG2RAD) * SS_RAD2DEG;
     int64_t widest = 0;
-    for (double a = 0.0; a <= img->pair_max_deg; a += eps_deg) {
+    for (double a = 0.0; a <= max_deg; a += eps_deg) {
         int64_t first, last;
         double hi = a + 2.0 * eps_deg < 180.0 ? a + 2.0 * eps_deg : 180.0;
         if (ss_image_pair_range(img, a, hi, &first, &last) == SS_OK && last - first > widest)

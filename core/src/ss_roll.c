@@ -71,8 +71,8 @@ typedef struct {
 static int star_pieces(const field_t *f, double w, double radial, double margin, double lo[2], double hi[2])
 {
     if (!(w * f->sa > margin && w * f->sb > margin)) return 0;
-    double c_a = radial > 0.0 ? (w * f->sa - margin) / (radial * f->ca) : INFINITY;
-    double c_b = radial > 0.0 ? (w * f->sb - margin) / (radial * f->cb) : INFINITY;
+    double c_a = radial > 0.0 ? (w * f->sa - margin) / (radial * f->ca) : (double)INFINITY;
+    double c_b = radial > 0.0 ? (w * f->sb - margin) / (radial * f->cb) : (double)INFINITY;
     int ok_a = c_a >= 1.0, ok_b = c_b >= 1.0;
     if (ok_a && ok_b) return -1;
     if (!(c_a >= 0.0 && c_b >= 0.0)) return 0;

@@ -1262,7 +1262,7 @@ static void t_image_pairs(void)
     viv(ss_image_open(img, n, &im), SS_OK, "version 2 opens");
     viv(im.version, 2, "version");
     int64_t total = 0, first, last;
-    double cmax = cos(im.pair_max_deg * SS_DEG2RAD);
+    double cmax = cos((double)im.pair_max_deg * SS_DEG2RAD);
     for (uint32_t a = 0; a < im.n_stars; a++)
         for (uint32_t b = a + 1; b < im.n_stars; b++) {
             double va[3], vb[3];

@@ -16,6 +16,7 @@ from ..evaluation.record import (
     versions,
 )
 from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
+from ..io.readers import READERS
 from ..io.readers.embedded import embedded_provenance
 from ..io.rundir import check_output_file, claim, open_run, write_file
 from ..report.page import report_files
@@ -176,4 +177,7 @@ def cmd_info(args):
         print(f"  {k:<24} {prov[k]}")
     for note in prov.get("notes", ()):
         print(f"  note: {note['message']}")
+    print("\ncatalog readers (--catalog PATH; by its ending, else BSC5):")
+    for r in READERS.values():
+        print(f"  {r.name:<10} {', '.join(r.suffixes) or 'any other file':<16} {r.description}")
     return 0

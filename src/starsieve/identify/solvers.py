@@ -35,7 +35,7 @@ from .attitude import wahba_svd
 from .camera import boresight_roll
 from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, matcher_options
 
-__all__ = ["SOLVERS", "Solver", "available_solvers", "parse_solver_options"]
+__all__ = ["SOLVERS", "Solver", "parse_solver_options"]
 
 
 def parse_solver_options(items, running=None):
@@ -305,10 +305,6 @@ SOLVERS = {s.name: s for s in (
     SolverKind("cedar", _Cedar, "tetra3", "pip install --no-deps cedar-solve (it pins Pillow<9, which Python 3.11 "
                                           "has no wheel for)"),
 )}
-
-
-def available_solvers():
-    return [name for name, s in SOLVERS.items() if s.module is None or importlib.util.find_spec(s.module)]
 
 
 class Solver:

@@ -74,7 +74,6 @@ class Method:
     run: object  # callable(base, sensor, ra_deg, dec_deg, progress, **options) -> StepResult
     options: tuple
     summary: str
-    uses_samples: bool = False
     takes_pool: bool = False  # can draw on a deeper pool (--pool-mag) where a field falls short
     takes_source: bool = False  # reads the full source catalog (the stars a sensor detects)
 
@@ -106,7 +105,7 @@ def _greedy_cover(base, sensor, ra, dec, progress, pool=None, source=None, **opt
 METHODS = {m.name: m for m in (
     Method("magnitude", _magnitude, (), "the base catalog (limit and close pairs only)"),
     Method("mc", _mc, (), "N_B brightest per circumscribed field over --samples random boresights (the paper's)",
-           uses_samples=True, takes_pool=True),
+           takes_pool=True),
     Method("exact", _exact, (), "the limit of mc as the samples grow, without sampling", takes_pool=True),
     Method("lattice", _lattice, (
         Option("spacing_deg", float, None, "spacing of the lattice of field centres, deg (default: field / 4)",
