@@ -46,7 +46,19 @@ def test_sensor_axes_orthonormal_and_roll():
     assert abs(np.dot(b[0], u[0])) < 1e-12 and abs(np.dot(u[0], v[0])) < 1e-12
     assert u[0][2] == pytest.approx(0)  # east has no z at roll 0
     _, u90, v90 = sensor_axes(np.array([30.0]), np.array([45.0]), np.array([90.0]))
-    assert np.allclose(u90, v)  # roll 90: the x axis points north
+    assert np.allclose(v90, u) and np.allclose(u90, -v)  # roll 90 (the PA of y, north through east): y points east
+
+
+def test_one_roll_convention_for_the_sensor_and_the_camera():
+    """sensor_axes and attitude_matrix are one convention: R's rows are (u, v, b) at the same roll."""
+    from starsieve.identify.camera import attitude_matrix, boresight_roll
+
+    rng = np.random.default_rng(3)
+    ra, dec, roll = rng.uniform(0, 360, 50), rng.uniform(-89, 89, 50), rng.uniform(0, 360, 50)
+    b, u, v = sensor_axes(ra, dec, roll)
+    R = attitude_matrix(ra, dec, roll)
+    assert np.allclose(R[:, 0], u) and np.allclose(R[:, 1], v) and np.allclose(R[:, 2], b)
+    assert np.allclose(boresight_roll(R)[2], roll)
 
 
 def test_in_rectangle_edges():

@@ -9,6 +9,7 @@ import sys
 
 import pytest
 
+import starsieve
 from conftest import cli
 from starsieve.io.rundir import MANIFEST, claim, open_run
 
@@ -62,10 +63,18 @@ def test_a_run_that_would_write_over_a_users_path_is_refused_naming_it(tmp_path)
     x = tmp_path / "X"
     build(x)
     (x / "report.html").write_text("my own page\n")
-    code, _, err = cli("report", x)
-    assert code == 2 and "report.html is not a file of the earlier run" in err and len(err.splitlines()) == 1
-    assert (x / "report.html").read_text() == "my own page\n"
+    (x / "figures").mkdir()
+    (x / "figures" / "mine.png").write_bytes(b"mine")
+    before = listing(x)
+    # a file of the user's, and a file inside a directory of theirs (named by the directory)
+    for name, hit in (("report.html", "report.html"), ("figures/mine.png", "figures")):
+        with claim(x, "build") as run:
+            with pytest.raises(starsieve.StarsieveError, match=f": {hit} is not a file of the earlier run, and this "
+                                                               f"run would write {name}"):
+                run.commit({"catalog.csv": b"x", name: b"the run's own"})
+    assert listing(x) == before and (x / "report.html").read_text() == "my own page\n"
     open_run(x)  # the build itself untouched
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # nothing left of the refused commits
 
 
 def commit_states(tmp_path):
@@ -77,7 +86,9 @@ def commit_states(tmp_path):
     return x
 
 
-@pytest.mark.parametrize("stop_after", ["journal", "one move", "moves", "first rename", "settle"])
+@pytest.mark.parametrize("stop_after", ["journal", pytest.param("one move", marks=pytest.mark.slow),
+                                        pytest.param("moves", marks=pytest.mark.slow), "first rename",
+                                        pytest.param("settle", marks=pytest.mark.slow)])
 def test_a_commit_killed_at_any_step_is_completed_by_the_next_run(tmp_path, monkeypatch, stop_after):
     x = commit_states(tmp_path)
     old_catalog = (x / "catalog.csv").read_bytes()

@@ -85,8 +85,9 @@ static inline int ss_rect_init(ss_rect *f, double half_x_deg, double half_y_deg)
 }
 
 /* The field's boresight b (as ss_radec_unit forms it, bit for bit) and axes at a roll, as
- * starsieve.sky.geometry.sensor_axes forms them: u east and v north at roll 0, turned from east
- * towards north. One sine and cosine each of RA, Dec and roll; cos Dec too when asked (b[2] is sin Dec). */
+ * starsieve.sky.geometry.sensor_axes forms them: the camera's convention (docs/conventions.md), u (x)
+ * east and v (y) north at roll 0, the roll the position angle of v, from north through east. One sine and
+ * cosine each of RA, Dec and roll; cos Dec too when asked (b[2] is sin Dec). */
 static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, double b[3], double u[3], double v[3],
                                 double *cos_dec)
 {
@@ -102,8 +103,8 @@ static inline void ss_rect_axes(double ra_deg, double dec_deg, double roll_deg, 
     n[2] = b[0] * e[1] - b[1] * e[0];
     double cr = cos(rl), sr = sin(rl);
     for (int j = 0; j < 3; j++) {
-        u[j] = cr * e[j] + sr * n[j];
-        v[j] = -sr * e[j] + cr * n[j];
+        u[j] = cr * e[j] - sr * n[j];
+        v[j] = sr * e[j] + cr * n[j];
     }
 }
 

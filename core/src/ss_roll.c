@@ -171,10 +171,12 @@ static int one_boresight(const field_t *f, const double g[3], double margin, con
             at = i;
         }
     }
-    /* the roll: midway from the first event holding the minimum to the next */
-    double next = at + 1 < n ? ss_fmin(e[at + 1].pos, f->period) : f->period;
+    /* the roll: midway from the first event holding the minimum to the next. The sweep's angle psi turns u
+     * from east towards north; the camera's roll (docs/conventions.md) turns v from north through east, the
+     * other way: roll = -psi, modulo the field's period */
+    double next = at + 1 < n ? ss_fmin(e[at + 1].pos, f->period) : f->period, psi = 0.5 * (e[at].pos + next);
     *fewest = always + best;
-    *roll = 0.5 * (e[at].pos + next);
+    *roll = psi > 0.0 ? f->period - psi : 0.0;
     return SS_OK;
 }
 

@@ -704,9 +704,9 @@ static void t_ss_index_rect_count_batch(void)
             n[0] = b[1] * e[2] - b[2] * e[1];
             n[1] = b[2] * e[0] - b[0] * e[2];
             n[2] = b[0] * e[1] - b[1] * e[0];
-            for (int j = 0; j < 3; j++) {
-                u[j] = cos(r) * e[j] + sin(r) * n[j];
-                v[j] = -sin(r) * e[j] + cos(r) * n[j];
+            for (int j = 0; j < 3; j++) { /* the camera's roll: the position angle of v, north through east */
+                u[j] = cos(r) * e[j] - sin(r) * n[j];
+                v[j] = sin(r) * e[j] + cos(r) * n[j];
             }
             int64_t want = 0;
             for (int i = 0; i < BN; i++) {
@@ -1110,7 +1110,7 @@ static int64_t shrunk_count(const double *xyz, const int64_t *stars, int64_t n, 
         const double *p = xyz + 3 * (stars ? stars[i] : i);
         double w = p[0] * g[0] + p[1] * g[1] + p[2] * g[2];
         double pe = p[0] * e[0] + p[1] * e[1] + p[2] * e[2], pn = p[0] * nn[0] + p[1] * nn[1] + p[2] * nn[2];
-        double x = cp * pe + sp * pn, y = -sp * pe + cp * pn;
+        double x = cp * pe - sp * pn, y = sp * pe + cp * pn; /* the camera's axes at roll psi */
         k += fabs(x) * cx - w * sx <= -c && fabs(y) * cy - w * sy <= -c;
     }
     return k;

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from ..sky.geometry import sensor_axes
 
 __all__ = ["Camera", "attitude_matrix", "boresight_roll"]
 
@@ -105,13 +106,7 @@ class Camera:
 
 def attitude_matrix(ra_deg, dec_deg, roll_deg):
     """R (…, 3, 3), ICRS to camera, of boresights and rolls (roll: PA of +y, north through east)."""
-    a, d, r = (np.radians(np.asarray(v, dtype=np.float64)) for v in (ra_deg, dec_deg, roll_deg))
-    b = np.stack([np.cos(d) * np.cos(a), np.cos(d) * np.sin(a), np.sin(d)], axis=-1)
-    east = np.stack([-np.sin(a), np.cos(a), np.zeros_like(a)], axis=-1)
-    north = np.cross(b, east)
-    cr, sr = np.cos(r)[..., None], np.sin(r)[..., None]
-    y = cr * north + sr * east
-    x = cr * east - sr * north  # x = y cross z
+    b, x, y = sensor_axes(ra_deg, dec_deg, roll_deg)  # x = u, y = v: the one roll convention
     return np.stack([x, y, b], axis=-2)
 
 

@@ -68,10 +68,11 @@ def chord_for_angle(angle_deg):
 
 
 def sensor_axes(ra_deg, dec_deg, roll_deg):
-    """Boresight b and detector axes (u, v) for each attitude, each (m, 3).
+    """Boresight b and detector axes (u, v) = the camera's (x, y) for each attitude, each (m, 3).
 
-    At roll 0, u points east and v north; roll turns (u, v) about b from east
-    towards north. At a pole, where east is undefined, +y (RA 90) stands in.
+    The one roll convention of starsieve (docs/conventions.md), the camera's and tetra3rs's: at roll 0, u
+    points east and v north; the roll is the position angle of v, from north through east. At a pole,
+    where east is undefined, +y (RA 90) stands in.
     """
     a = np.radians(np.asarray(ra_deg, dtype=np.float64))
     d = np.radians(np.asarray(dec_deg, dtype=np.float64))
@@ -80,8 +81,8 @@ def sensor_axes(ra_deg, dec_deg, roll_deg):
     east = np.stack([-np.sin(a), np.cos(a), np.zeros_like(a)], axis=-1)
     north = np.cross(b, east)
     cr, sr = np.cos(r)[..., None], np.sin(r)[..., None]
-    u = cr * east + sr * north
-    v = -sr * east + cr * north
+    u = cr * east - sr * north
+    v = sr * east + cr * north
     return b, u, v
 
 
