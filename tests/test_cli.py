@@ -242,7 +242,7 @@ def test_bad_input_gets_one_line_exit_2_and_no_output(bad_files, tmp_path, args,
     code, stdout, stderr = cli(*args, *(["--out", out] if needs_out else []))
     assert code == 2, (stdout, stderr)
     assert _fill([message], bad_files)[0] in stderr
-    errors = [line for line in stderr.splitlines() if not line.startswith("note: ")]
+    errors = [line for line in stderr.splitlines() if not line.startswith("starsieve: note: ")]
     assert len(errors) == 1 and "Traceback" not in stderr
     assert not out.exists() and not (tmp_path / "x.img").exists()
 
@@ -381,3 +381,15 @@ def test_build_certify_that_falls_short_exits_1_and_still_writes_the_build(tmp_p
                        "--out", tmp_path / "one")
     assert code == 0 and err == "", err
     assert json.loads((tmp_path / "one" / "report.json").read_text())["certificate"]["shortfall"] is None
+
+
+def test_every_message_of_the_cli_has_one_prefix(tmp_path):
+    """Errors, notes and usage all begin "starsieve: ", whichever command speaks."""
+    bad = tmp_path / "bad.csv"
+    bad.write_text("ra_deg,dec_deg,vmag\n1,2,3\n")
+    cases = [("build", "--catalog", bad, "--out", tmp_path / "o"), ("build", "--no-such-flag"),
+             ("export", tmp_path, "--format", "csv", "--out", tmp_path / "x.csv"), ("solve", tmp_path),
+             ("certify", tmp_path / "missing")]
+    for args in cases:
+        _, _, err = cli(*args)
+        assert err and all(line.startswith("starsieve: ") for line in err.splitlines()), (args, err)

@@ -22,7 +22,7 @@ def check(code, stderr):
     assert code in (0, 1, 2), (code, stderr)
     assert "Traceback" not in stderr
     if code == 2:
-        errors = [line for line in stderr.splitlines() if not line.startswith("note: ")]
+        errors = [line for line in stderr.splitlines() if not line.startswith("starsieve: note: ")]
         assert len(errors) == 1 and errors[0].startswith("starsieve"), stderr
 
 

@@ -12,7 +12,8 @@ import pytest
 from conftest import cli
 
 CORE = Path(__file__).resolve().parents[1] / "core"
-pytestmark = pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None, reason="needs make and cc")
+pytestmark = [pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None, reason="needs make and cc"),
+              pytest.mark.slow]  # each run builds the examples: python -m pytest -m slow
 
 
 @pytest.fixture(scope="module")

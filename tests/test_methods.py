@@ -170,7 +170,8 @@ def test_exact_in_c_equals_the_numpy_reference(base, sky_name, radius, n_best):
 def test_greedy_cover_names_each_stage_while_it_runs(base):
     """A stage shows as its own bar, at 0 of 1 while it runs (the LP bound can take half a minute), then done."""
     calls = []
-    select("greedy-cover", base, SENSOR, progress=lambda done, total, stage: calls.append((done, total, stage)))
+    bright = base.take(np.flatnonzero(base.vmag <= 4.5))  # a small sky: the stages, not the cover, are tested
+    select("greedy-cover", bright, SENSOR, progress=lambda done, total, stage: calls.append((done, total, stage)))
     stages = [s for _, _, s in calls]
     for name in ("the grid's fields", "the cover", "the LP lower bound"):
         i = stages.index(f"greedy cover: {name}")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from starsieve.sky.geometry import radec_to_unit
-from starsieve.sky.mesh_compare import _field_stats, compare_partitions, field_solid_angle, markdown_table
+from starsieve.evaluation.mesh_compare import _field_stats, compare_partitions, field_solid_angle, markdown_table
 from starsieve.sky.partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
 
 RNG = np.random.default_rng(5)

@@ -35,7 +35,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse with its errors in one line, as every other error of starsieve."""
 
     def error(self, message):
-        print(f"{self.prog}: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        print(f"starsieve: error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
 
 

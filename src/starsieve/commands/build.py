@@ -44,7 +44,7 @@ def cmd_build(args):
     with claim(args.out, "build", inputs=[args.catalog]) as run:
         source, cat = load_catalog_args(args)
         for note in cat.notes:
-            print(f"note: {note['message']}", file=sys.stderr)
+            print(f"starsieve: note: {note['message']}", file=sys.stderr)
         with Progress() as progress:
             result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
                             mag_step=args.mag_step, progress=progress, method=args.method, method_options=options,

@@ -13,8 +13,8 @@ from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, claim, write_file
 from ..report.figures import figure_bytes, size_vs_coverage
 from ..screening.methods import METHODS
-from ..sky.mesh_compare import compare_partitions
-from ..sky.mesh_compare import markdown_table as partitions_markdown
+from ..evaluation.mesh_compare import compare_partitions
+from ..evaluation.mesh_compare import markdown_table as partitions_markdown
 from .common import Progress, load_catalog_args, sensor_from
 
 
@@ -42,7 +42,7 @@ def cmd_compare(args):
                              "with --methods)")
     draw = importlib.util.find_spec("matplotlib") is not None
     if not draw:
-        print("note: matplotlib is not installed: tables only (pip install 'starsieve[report]')", file=sys.stderr)
+        print("starsieve: note: matplotlib is not installed: tables only (pip install 'starsieve[report]')", file=sys.stderr)
     sensor = sensor_from(args)
     with claim(args.out, "compare", inputs=[args.catalog]) as run:
         source, cat = load_catalog_args(args)
@@ -92,7 +92,7 @@ def cmd_mesh_compare(args):
     for c in result["claims"]:
         print(f"{'holds' if c['holds'] else 'does not hold'}: {c['claim']} ({c['evidence']})")
     if not result["parameters"]["healpix"]:
-        print("note: healpy is not installed or left out; HEALPix not compared (pip install healpy)", file=sys.stderr)
+        print("starsieve: note: healpy is not installed or left out; HEALPix not compared (pip install healpy)", file=sys.stderr)
     if args.json:
         write_file(args.json, json_bytes(result))
     return 0

@@ -10,7 +10,7 @@ from ..errors import StarsieveError
 from ..evaluation.record import input_record, sensor_record, versions
 from ..identify.camera import Camera
 from ..identify.frames import frames_csv_bytes, read_centroids, read_truth, truth_json_bytes, truth_path
-from ..identify.rank import markdown_table, rank_catalogs, sweeps_table
+from ..evaluation.rank import markdown_table, rank_catalogs, sweeps_table
 from ..identify.score import score
 from ..identify.simulate import Detection, simulate_frames
 from ..identify.solvers import SOLVERS, Solver, parse_solver_options
@@ -85,7 +85,7 @@ def cmd_solve(args):
         cent = truth
     camera = _camera(args.fov, args.width, args.height, build.sensor)
     if truth is not None and truth.camera.record() != camera.record():
-        print(f"note: the frames were simulated with camera {truth.camera.record()}; solving with "
+        print(f"starsieve: note: the frames were simulated with camera {truth.camera.record()}; solving with "
               f"{camera.record()}", file=sys.stderr)
 
     opts = {"centroid_noise_px": args.centroid_noise} if args.solver == "builtin" else {}

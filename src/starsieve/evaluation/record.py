@@ -22,7 +22,7 @@ from ..sky.certificate import certify as prove
 from ..sky.certificate import shortfall
 from ..sky.fields import FieldIndex
 from ..sky.geometry import radec_to_unit, random_boresights
-from ..sky.mesh_compare import compare_partitions
+from .mesh_compare import compare_partitions
 from .visibility import coverage, field_counts, pair_database, stars_around, summarize_counts
 
 __all__ = ["versions", "catalog_statistics", "build_record", "stats_boresights", "input_record", "sensor_record",

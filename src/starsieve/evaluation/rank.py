@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import dataclasses
 
-from ..evaluation.compare import base_catalog
+from ..identify.score import score
+from ..identify.simulate import simulate_frames
+from ..identify.solvers import Solver
 from ..screening.methods import select
-from ..seeding import rngs_for
 from ..screening.steps import magnitude_limit
+from ..seeding import rngs_for
 from ..sky.geometry import random_boresights
-from .score import score
-from .simulate import simulate_frames
-from .solvers import Solver
+from .compare import base_catalog
 
 __all__ = ["rank_catalogs", "SWEEPS", "OWN", "markdown_table", "sweeps_table"]
 

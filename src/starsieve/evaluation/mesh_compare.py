@@ -19,9 +19,9 @@ import math
 import numpy as np
 
 from ..seeding import generators
-from .geometry import random_boresights, sensor_axes
-from .mesh import n_cells
-from .partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
+from ..sky.geometry import random_boresights, sensor_axes
+from ..sky.mesh import n_cells
+from ..sky.partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
 
 __all__ = ["compare_partitions", "partitions_for_levels", "field_points", "field_solid_angle", "markdown_table"]
 
