@@ -10,7 +10,7 @@ from starsieve.screening.steps import magnitude_limit
 from starsieve.sky.certificate import (cell_radius_deg, certificate_grid, certify, fewest_over_roll,
                                        in_shrunk_field)
 from starsieve.sky.fields import field_counts, field_members
-from starsieve.sky.geometry import fibonacci_lattice, radec_to_unit
+from starsieve.sky.geometry import fibonacci_lattice, in_rectangle, radec_to_unit, sensor_axes
 
 from conftest import sky
 
@@ -107,9 +107,51 @@ def test_a_sky_with_an_attitude_holding_k_minus_one_stars_fails_for_k():
     cat = _lattice_sky(20_000, hole=centre, extra=three)
     assert field_counts(cat, SENSOR, [centre[0]], [centre[1]], [10.0])[0] == 3
     cert = certify(cat, SENSOR, min_stars=4, cell_deg=2.0)
-    assert not cert["passes"] and cert["certified_min"] <= 3 and cert["holes"] > 0
-    w = cert["worst"][0]
-    assert math.degrees(math.acos(radec_to_unit(w["ra_deg"], w["dec_deg"]) @ radec_to_unit(*centre))) < 15.0
+    assert cert["outcome"] == "refuted" and not cert["passes"] and cert["certified_min"] <= 3 and cert["holes"] > 0
+    # a witness: a real attitude, counted directly in the true field, holding fewer than 4, within one cell
+    w = cert["witnesses"][0]
+    assert w["stars"] <= 3 and len(w["ids"]) == w["stars"]
+    b, u, v = sensor_axes(np.array([w["ra_deg"]]), np.array([w["dec_deg"]]), np.array([w["roll_deg"]]))
+    inside = in_rectangle(cat.unit_vectors(), b[0], u[0], v[0], 7.5, 7.5)
+    assert sorted(cat.id[inside].tolist()) == w["ids"]
+    away = math.degrees(math.acos(radec_to_unit(w["ra_deg"], w["dec_deg"]) @ radec_to_unit(*centre)))
+    assert away <= cert["levels"][0]["rho_max_deg"] + 7.0  # the hole's attitudes lie within the empty cap
+
+
+def test_a_catalog_that_holds_k_everywhere_is_proved_past_the_finest_cells():
+    """Where a short cell's centre holds K, the cell is cut past --finest until it proves K: a dense sky with a
+    thin spot is proved, not failed."""
+    cat = _lattice_sky(6_000)
+    sampled = field_counts(cat, SENSOR, *_uniform(np.random.default_rng(2), 5_000),
+                           np.random.default_rng(3).uniform(0, 360, 5_000)).min()
+    k = int(sampled) - 1  # the sky holds well above K - 1 everywhere; coarse cells do not prove it
+    coarse = certify(cat, SENSOR, min_stars=k, cell_deg=8.0, finest_deg=8.0)
+    assert coarse["outcome"] == "proved" and len(coarse["levels"]) > 1  # cut past the finest size to prove it
+    assert coarse["levels"][0]["below_min_stars"] > 0
+
+
+def test_the_paper_catalog_is_refuted_by_a_one_star_attitude(bright):
+    from starsieve.screening.pipeline import screen
+
+    paper = screen(bright, SENSOR, samples=20_000, seed=0).catalog
+    cert = certify(paper, SENSOR, min_stars=4)
+    assert cert["outcome"] == "refuted" and cert["witnesses"][0]["stars"] == 1
+    w = cert["witnesses"][0]
+    assert abs(w["ra_deg"] - 52.5) < 1.5 and abs(w["dec_deg"] + 50.8) < 1.5  # the hole of the bright sky
+
+
+def test_a_cell_left_without_a_decision_is_undecided_never_proved():
+    """A sky that holds K everywhere, but a refinement not allowed to go far enough (a budget of 10 cells a
+    cut): the short cells are undecided, never counted as proved, and certify exits 3."""
+    cat = _lattice_sky(6_000)
+    sampled = field_counts(cat, SENSOR, *_uniform(np.random.default_rng(2), 5_000),
+                           np.random.default_rng(3).uniform(0, 360, 5_000)).min()
+    cert = certify(cat, SENSOR, min_stars=int(sampled) - 1, cell_deg=8.0, finest_deg=8.0, max_cells=10)
+    assert cert["outcome"] == "undecided" and not cert["passes"] and cert["n_undecided"] > 0
+    assert all(u["bound"] < int(sampled) - 1 for u in cert["undecided"])
+    from starsieve.commands.certify import EXIT_OUTCOME
+
+    assert EXIT_OUTCOME == {"proved": 0, "refuted": 1, "undecided": 3}
 
 
 def test_a_dense_sky_passes_and_the_bound_stays_below_the_sampled_minimum():
@@ -129,3 +171,4 @@ def test_refinement_tightens_the_bound_of_the_paper_catalog(bright):
     assert [lv["cell_deg"] for lv in fine["levels"]] == [1.0, 0.5, 0.25, 0.125]
     # the paper's hole: the true field near (52.5, -50.8) holds one star at V <= 5.6
     assert fine["certified_min"] <= 1
+

@@ -292,12 +292,13 @@ def test_failed_run_leaves_previous_outputs_intact(built_copy, tmp_path):
 def test_certify_proves_the_bound_of_a_build_and_fails_above_it(built, tmp_path):
     out, _ = built
     code, stdout, _ = cli("certify", out, "--min-stars", "1", "--json", tmp_path / "c.json")
-    assert code == 0 and "certificate: at least 1 star in the true 15x15 field at every attitude (it proves 1)" \
+    assert code == 0 and "proved: at least 1 star in the true 15x15 field at every attitude (it proves 1)" \
         in stdout
     cert = json.loads((tmp_path / "c.json").read_text())
     assert cert["passes"] and cert["certified_min"] == 1 and cert["stars"] > 2000
     code, stdout, _ = cli("certify", out, "--finest", "0.25")
-    assert code == 1 and "cannot prove 4" in stdout and "final cells short of 4" in stdout
+    assert code == 1 and stdout.startswith("refuted: ") and "fewer than 4 stars" in stdout
+    assert "witnesses, the fewest first" in stdout and ": 1 star (id " in stdout
 
 
 def test_greedy_cover_options_reach_the_cli(tmp_path):

@@ -97,7 +97,7 @@ def _proof_outcome(record):
               for st in record["steps"] if (st["record"].get("certified_min") or {}).get("shortfall")]
     for s, what in short[:1]:
         print(f"starsieve: proof failed: {shortfall_line(s, what)}", file=sys.stderr)
-    return 1 if short else 0
+    return max((3 if s.get("outcome") == "undecided" else 1 for s, _ in short), default=0)
 
 
 def cmd_report(args):

@@ -9,6 +9,9 @@ from ..report.tables import certificate_text
 from ..sky.certificate import certify
 
 
+EXIT_OUTCOME = {"proved": 0, "refuted": 1, "undecided": 3}
+
+
 def cmd_certify(args):
     if args.json:
         check_output_file(args.json, "--json", inputs=[args.dir])
@@ -21,4 +24,4 @@ def cmd_certify(args):
     if args.json:
         write_file(args.json, json_bytes({"build": str(args.dir), "catalog_sha256": build.report["outputs"]
                                           ["catalog.csv"]["sha256"], "stars": len(build.catalog), **cert}))
-    return 0 if cert["passes"] else 1
+    return EXIT_OUTCOME[cert["outcome"]]

@@ -147,8 +147,8 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
             cm = st["record"].get("certified_min")
             if cm:
                 proofs.append(cm)
-                cert = {"passes": cm["passes"], "worst": cm["worst"], "certified_min": cm["proved"],
-                        "min_stars": cm["asked"]}
+                cert = {"passes": cm["passes"], "outcome": cm.get("outcome"), "worst": cm["worst"],
+                        "certified_min": cm["proved"], "min_stars": cm["asked"]}
                 cm["shortfall"] = shortfall(cert, result.catalog, sky, result.sensor, deepest)
         if certify:
             extra["certificate"]["shortfall"] = shortfall(extra["certificate"], result.catalog, sky, result.sensor,

@@ -594,8 +594,9 @@ class RunDir:
 
     @property
     def sensor(self):
+        record = self.report.get("sensor", {})  # the report checked first: its own errors name their place
         try:
-            return Sensor.from_record(self.report.get("sensor", {}))
+            return Sensor.from_record(record)
         except (KeyError, TypeError) as exc:
             raise StarsieveError(f"{self.path / 'report.json'}: sensor record incomplete ({exc})") from None
         except StarsieveError as exc:

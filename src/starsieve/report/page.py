@@ -180,15 +180,24 @@ def _certificate_section(cert):
     worst = _table(["RA", "Dec", "roll", "bound", "cell radius"],
                    [[f"{w['ra_deg']:.4f}", f"{w['dec_deg']:.4f}", f"{w['roll_deg']:.3f}", _e(w["bound"]),
                      f"{w['rho_deg']:.4f} deg"] for w in cert["worst"]])
-    verdict = (f"<span class='good'>proves {k}</span>" if cert["passes"] else
-               f"<span class='bad'>cannot prove {k}</span>: {cert['holes']} final cells fall short")
+    outcome = cert.get("outcome", "proved" if cert["passes"] else "refuted")
+    verdict = {"proved": f"<span class='good'>proves {k}</span>",
+               "refuted": f"<span class='bad'>is refuted for {k}</span>: {cert['holes']} cells hold an attitude whose "
+                          f"true field has fewer",
+               "undecided": f"<span class='bad'>is undecided for {k}</span>: {cert.get('n_undecided', 0)} cells "
+                            "reached the floor of refinement"}[outcome]
+    witnesses = _table(["RA", "Dec", "roll", "stars in the true field", "ids"],
+                       [[f"{w['ra_deg']:.4f}", f"{w['dec_deg']:.4f}", f"{w['roll_deg']:.3f}", _e(w["stars"]),
+                         _e(", ".join(map(str, w["ids"])))] for w in cert.get("witnesses", [])[:10]])
     return "\n".join([
         "<h2>Certificate</h2>",
         f"<p>Every attitude (any boresight, any roll) sees at least <b>{cert['certified_min']}</b> catalog stars in "
         f"the true field; the certificate {verdict}. Boresights are cut into RA/Dec cells of "
         f"{cert['cell_deg']:g} deg, and cells short of {k} into quarters down to {cert['finest_deg']:g} deg; each "
         "cell's bound is the exact minimum over roll of the field at its centre shrunk by the cell's radius "
-        "(docs/certificate.md).</p>", levels, "<p>The smallest bounds (attitude at the cell's centre):</p>", worst])
+        "(docs/certificate.md).</p>", levels, "<p>The smallest bounds (attitude at the cell's centre):</p>", worst,
+        *(["<p>Witnesses: real attitudes whose true field holds fewer than "
+           f"{k} stars, the fewest first:</p>", witnesses] if cert.get("witnesses") else [])])
 
 
 def render_page(report, coverage, comparison, mesh_level=3, methods=None):

@@ -58,6 +58,10 @@ def stars(n):
 
 def shortfall_line(short, what="the certificate"):
     """One line on a proof that fell short (:func:`starsieve.sky.certificate.shortfall`)."""
+    if short.get("outcome") == "undecided":
+        return (f"{what} is undecided: it proves at least {stars(short['proved'])} in the true field, and finds no "
+                f"attitude below the {short['asked']} asked; the least cell near RA {short['ra_deg']:.4f} Dec "
+                f"{short['dec_deg']:.4f}")
     return (f"{what} proves at least {stars(short['proved'])} in the true field, not the {short['asked']} asked; "
             f"worst attitude RA {short['ra_deg']:.4f} Dec {short['dec_deg']:.4f} roll {short['roll_deg']:.3f}: the "
             f"catalog holds {stars(short['catalog_stars'])} there, the sky to V {short['sky_mag_limit']:g} holds "
@@ -65,19 +69,32 @@ def shortfall_line(short, what="the certificate"):
 
 
 def certificate_text(cert, sensor):
-    """A few lines on a certificate (:func:`starsieve.sky.certificate.certify`)."""
+    """A few lines on a certificate (:func:`starsieve.sky.certificate.certify`): its decision first."""
     k, fov = cert["min_stars"], sensor.fov_label()
-    verdict = "proves" if cert["passes"] else "cannot prove"
-    lines = [f"certificate: at least {stars(cert['certified_min'])} in the true {fov} field at every attitude "
-             f"(it {verdict} {k})",
-             f"cells: {cert['cells']} final, from {cert['cell_deg']:g} deg cut down to {cert['finest_deg']:g} deg "
-             f"where short; " + ", ".join(f"{lv['cells']} of {lv['cell_deg']:g} deg (rho <= {lv['rho_max_deg']:.4f})"
-                                          for lv in cert["levels"])]
-    if cert["holes"]:
-        lines.append(f"{cert['holes']} final cells short of {k}; the fewest:")
+    outcome = cert.get("outcome", "proved" if cert["passes"] else "refuted")
+    head = {"proved": f"proved: at least {stars(cert['certified_min'])} in the true {fov} field at every attitude "
+                      f"(it proves {k})",
+            "refuted": f"refuted: {cert['holes']} cells hold an attitude whose true {fov} field has fewer than {k} "
+                       f"stars (certified minimum {cert['certified_min']})",
+            "undecided": f"undecided: {cert.get('n_undecided', 0)} cells reached the floor ({cert.get('floor_deg', 0):g} "
+                         f"deg) neither proving {k} nor showing an attitude below it (certified minimum "
+                         f"{cert['certified_min']})"}[outcome]
+    lines = [head,
+             f"cells: {cert['cells']} final, from {cert['cell_deg']:g} deg cut where short; "
+             + ", ".join(f"{lv['cells']} of {lv['cell_deg']:g} deg (rho <= {lv['rho_max_deg']:.4f})"
+                         for lv in cert["levels"])]
+    if outcome == "refuted":
+        lines.append("witnesses, the fewest first (attitude, the stars inside):")
+        for w in cert["witnesses"][:5]:
+            lines.append(f"  RA {w['ra_deg']:9.4f}  Dec {w['dec_deg']:8.4f}  roll {w['roll_deg']:7.3f}: "
+                         f"{stars(w['stars'])}" + (f" (id {', '.join(map(str, w['ids']))})" if w["ids"] else ""))
+    elif outcome == "undecided":
+        for u in cert["undecided"][:5]:
+            lines.append(f"  RA {u['ra_deg']:.6f}  Dec {u['dec_deg']:.6f}: bound {u['bound']}, cell radius "
+                         f"{u['rho_deg']:.2e} deg")
     else:
         lines.append("the smallest bounds:")
-    for w in cert["worst"][:5]:
-        lines.append(f"  RA {w['ra_deg']:9.4f}  Dec {w['dec_deg']:8.4f}  roll {w['roll_deg']:7.3f}: "
-                     f"{stars(w['bound'])} (cell radius {w['rho_deg']:.4f} deg)")
+        for w in cert["worst"][:5]:
+            lines.append(f"  RA {w['ra_deg']:9.4f}  Dec {w['dec_deg']:8.4f}  roll {w['roll_deg']:7.3f}: "
+                         f"{stars(w['bound'])} (cell radius {w['rho_deg']:.4f} deg)")
     return "\n".join(lines)

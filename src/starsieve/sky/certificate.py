@@ -37,9 +37,12 @@ from .. import _core
 from .fields import FieldIndex
 from .geometry import in_rectangle, radec_to_unit, sensor_axes
 
-__all__ = ["certificate_grid", "cell_radius_deg", "fewest_over_roll", "certify", "in_shrunk_field", "DEFAULT_CELL_DEG"]
+__all__ = ["certificate_grid", "cell_radius_deg", "fewest_over_roll", "certify", "in_shrunk_field", "shortfall",
+           "DEFAULT_CELL_DEG"]
 
 DEFAULT_CELL_DEG = 1.0
+FLOOR_DEG = 1e-7  # a cell's radius below which refinement stops, undecided: its margin 1.7e-9, 1e6 times rounding
+MAX_REFINED_CELLS = 400_000  # the most cells one cut may make; past that the short cells are undecided
 _CHUNK = 20_000
 
 
@@ -104,50 +107,100 @@ def fewest_over_roll(catalog, sensor, ra_deg, dec_deg, margin_rad=0.0, index=Non
     return fewest, np.degrees(roll)
 
 
-def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_deg=None, worst=10, progress=None):
-    """The certificate as a JSON-ready dict: certified minimum, its cells and margins, and where it falls short.
+def _witnesses(catalog, sensor, ra, dec, k, index):
+    """At each cell centre, the true field's own fewest stars over roll and a roll reaching it, then counted
+    directly in the true field at that attitude: (true count, roll, stars inside: a function of the cell)."""
+    fewest, roll = fewest_over_roll(catalog, sensor, ra, dec, 0.0, index)
+    xyz = catalog.unit_vectors()
+    offsets, stars = index.cone_batch(ra, dec, sensor.circumscribed_radius_deg)
+    owner = np.repeat(np.arange(ra.size), np.diff(offsets))
+    b, u, v = sensor_axes(ra, dec, roll)
+    inside = in_rectangle(xyz[stars], b[owner], u[owner], v[owner], sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)
+    count = np.bincount(owner[inside], minlength=ra.size)
+    return count, roll, lambda q: stars[offsets[q]:offsets[q + 1]][inside[offsets[q]:offsets[q + 1]]]
 
-    Cells of ``cell_deg`` whose bound is below ``min_stars`` (default the
-    sensor's) are cut in four, again and again down to ``finest_deg``
-    (default ``cell_deg`` / 16): a smaller cell has a smaller margin and a
-    tighter bound. ``certified_min`` is the smallest bound over the final
-    cells, a lower bound on the stars of the true field at every attitude;
-    ``passes`` says whether it reaches ``min_stars``. ``worst`` lists the
-    attitudes (cell centre and roll) of the smallest bounds, ``holes`` the
-    final cells below ``min_stars`` (centre, roll, bound, rho).
+
+def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_deg=None, worst=10, progress=None,
+            floor_deg=FLOOR_DEG, max_cells=MAX_REFINED_CELLS):
+    """The certificate as a JSON-ready dict: a decision on ``min_stars`` (default the sensor's), with its cells.
+
+    Cells of ``cell_deg`` are bounded (module doc); a cell short of ``min_stars`` is first tested at its
+    centre: the true field's own minimum over roll there, counted directly, below ``min_stars`` is a
+    *witness* (a real attitude holding that few: the cell is refuted and cut no further). Otherwise the cell
+    is cut in four (a smaller margin, a tighter bound), past ``finest_deg`` (default ``cell_deg`` / 16) if it
+    must, until it proves ``min_stars`` or yields a witness; one that reaches ``floor_deg`` (its radius,
+    far above rounding) without either, or past ``max_cells`` cells in one cut, is *undecided*.
+
+    ``outcome`` is 'proved' (every cell proves ``min_stars``), 'refuted' (a witness: ``witnesses``, the
+    fewest first, each with its attitude and the stars inside) or 'undecided' (``undecided``, the cells, with
+    no witness found); ``passes`` is outcome == 'proved'. ``certified_min`` is the smallest bound over the
+    final cells, a lower bound on the stars of the true field at every attitude. ``worst`` lists the
+    attitudes (cell centre and roll) of the smallest bounds, ``hole_cells`` the refuted cells (centre, the
+    witness's roll, its count, rho).
     """
     k = min_stars or sensor.min_stars
     finest = finest_deg or cell_deg / 16.0
     index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
     cells = certificate_grid(cell_deg)
-    levels, leaves = [], []
+    levels, leaves, witnesses, undecided = [], [], [], []
     size = cell_deg
-    while True:
+    while cells[0].size:
         ra, dec, rho = cell_radius_deg(*cells)
         margin = 2.0 * np.sin(np.radians(rho) / 2.0)
         bound, roll = fewest_over_roll(catalog, sensor, ra, dec, margin, index)
         short = bound < k
-        final = ~short if size / 2.0 >= finest else np.ones(ra.size, bool)
-        leaves.append((ra[final], dec[final], roll[final], bound[final], rho[final]))
-        levels.append({"cell_deg": round(size, 6), "cells": int(ra.size), "rho_max_deg": round(float(rho.max()), 6),
-                       "below_min_stars": int(np.count_nonzero(short))})
+        # a short cell is tested at its centre before it is cut past the finest size, at the floor, when the
+        # cut would pass its budget, and once any witness is known
+        last = (size / 2.0 < finest) | (rho < floor_deg) | (4 * np.count_nonzero(short) > max_cells) | bool(witnesses)
+        tested = np.flatnonzero(short & last)
+        refuted = np.zeros(ra.size, bool)
+        if tested.size:
+            count, w_roll, inside = _witnesses(catalog, sensor, ra[tested], dec[tested], k, index)
+            hit = np.flatnonzero(count < k)
+            refuted[tested[hit]] = True
+            roll[tested[hit]] = w_roll[hit]
+            witnesses.extend((int(count[j]), float(ra[tested[j]]), float(dec[tested[j]]), float(w_roll[j]),
+                              float(rho[tested[j]]), inside, int(j)) for j in hit)
+        cut = short & ~refuted
+        if witnesses:  # decided: refuted. The short cells left are not cut further (repairs act on witnesses)
+            unresolved = cut
+            cut = np.zeros(ra.size, bool)
+        else:
+            unresolved = np.zeros(ra.size, bool)
+        floor = cut & (rho < floor_deg)
+        if 4 * np.count_nonzero(cut & ~floor) > max_cells:
+            floor = cut
+        for q in np.flatnonzero(floor):
+            undecided.append({"ra_deg": round(float(ra[q]), 9), "dec_deg": round(float(dec[q]), 9),
+                              "roll_deg": round(float(roll[q]), 4), "bound": int(bound[q]),
+                              "rho_deg": float(rho[q])})
+        final = ~cut | floor | unresolved
+        leaves.append((ra[final], dec[final], roll[final], bound[final], rho[final], refuted[final]))
+        levels.append({"cell_deg": round(size, 9), "cells": int(ra.size), "rho_max_deg": round(float(rho.max()), 9),
+                       "below_min_stars": int(np.count_nonzero(short)), "refuted": int(np.count_nonzero(refuted))})
         if progress is not None:
             progress(1, 1, f"certificate: {ra.size} cells of {size:g} deg")
-        if final.all():
-            break
-        cells = _split(*(c[short] for c in cells))
+        cells = _split(*(c[cut & ~floor] for c in cells))
         size /= 2.0
-    ra, dec, roll, bound, rho = (np.concatenate(x) for x in zip(*leaves))
+    ra, dec, roll, bound, rho, refuted = (np.concatenate(x) for x in zip(*leaves))
     order = np.lexsort((np.arange(ra.size), bound))
-    holes = order[bound[order] < k]
-    return {"min_stars": int(k), "cell_deg": float(cell_deg), "finest_deg": float(finest), "levels": levels,
-            "cells": int(ra.size), "certified_min": int(bound.min()), "passes": bool(bound.min() >= k),
-            "holes": int(holes.size),
+    holes = np.flatnonzero(refuted)
+    holes = holes[np.lexsort((holes, bound[holes]))]
+    witnesses.sort(key=lambda w: w[:3])  # the fewest stars first; each kept with the stars inside
+    outcome = "refuted" if witnesses else ("undecided" if undecided else "proved")
+    n_witnesses = len(witnesses)
+    witnesses = [{"ra_deg": round(w_ra, 6), "dec_deg": round(w_dec, 6), "roll_deg": round(w_roll, 4), "stars": n,
+                  "ids": sorted(int(i) for i in catalog.id[inside(j)]), "rho_deg": round(w_rho, 9)}
+                 for n, w_ra, w_dec, w_roll, w_rho, inside, j in witnesses[:max(worst, 20)]]
+    return {"min_stars": int(k), "cell_deg": float(cell_deg), "finest_deg": float(finest), "floor_deg": float(floor_deg),
+            "levels": levels, "cells": int(ra.size), "certified_min": int(bound.min()), "outcome": outcome,
+            "passes": outcome == "proved", "holes": n_witnesses,
+            "witnesses": witnesses, "undecided": undecided[:1000], "n_undecided": len(undecided),
             "worst": [{"ra_deg": round(float(ra[i]), 5), "dec_deg": round(float(dec[i]), 5),
                        "roll_deg": round(float(roll[i]), 4), "bound": int(bound[i]), "rho_deg": round(float(rho[i]), 6)}
                       for i in order[:worst]],
-            "hole_cells": [[round(float(ra[i]), 5), round(float(dec[i]), 5), round(float(roll[i]), 4), int(bound[i]),
-                            round(float(rho[i]), 6)] for i in holes[:5000]]}
+            "hole_cells": [[round(float(ra[i]), 6), round(float(dec[i]), 6), round(float(roll[i]), 4), int(bound[i]),
+                            round(float(rho[i]), 9)] for i in holes[:5000]]}
 
 
 def in_shrunk_field(xyz, sensor, ra_deg, dec_deg, roll_deg, rho_deg):
@@ -164,14 +217,15 @@ def shortfall(cert, catalog, sky, sensor, sky_mag_limit):
     None when it proves ``min_stars``. JSON-ready."""
     if cert["passes"] or not cert["worst"]:
         return None
-    w = cert["worst"][0]
+    w = (cert.get("witnesses") or cert["worst"])[0]  # a witness is a real attitude holding fewer than asked
     deep = sky.take(np.flatnonzero(np.asarray(sky.vmag) <= sky_mag_limit))
 
     def count(cat):
         xyz = radec_to_unit(cat.ra_deg, cat.dec_deg)
         return int(np.count_nonzero(in_shrunk_field(xyz, sensor, w["ra_deg"], w["dec_deg"], w["roll_deg"], 0.0)))
 
-    return {"proved": int(cert["certified_min"]), "asked": int(cert["min_stars"]), "ra_deg": w["ra_deg"],
+    return {"outcome": cert.get("outcome", "refuted"), "proved": int(cert["certified_min"]),
+            "asked": int(cert["min_stars"]), "ra_deg": w["ra_deg"],
             "dec_deg": w["dec_deg"], "roll_deg": w["roll_deg"], "catalog_stars": count(catalog),
             "sky_stars": count(deep), "sky_mag_limit": float(sky_mag_limit)}
 

@@ -97,9 +97,9 @@ def detection_fields(source, catalog, sensor, detections, detect_mag, tolerance_
 def repair_to_certificate(catalog, kept, rank, sensor, k, max_rounds=30, progress=None):
     """Add stars (first by ``rank``) until the certificate proves ``k`` in the true field at every attitude.
 
-    Each round certifies the kept stars and, for every cell that falls short,
-    adds the first-ranked stars of its shrunk field at its worst roll until
-    that field holds ``k``. Returns (kept mask, certificate, stars added per round).
+    Each round certifies the kept stars and, at every witness it finds (a real attitude whose true field
+    holds fewer than ``k``), adds the first-ranked stars of that field until it holds ``k``: stars go only
+    where an attitude shows the need. Returns (kept mask, certificate, stars added per round).
     """
     xyz = catalog.unit_vectors()
     kept = kept.copy()
@@ -108,11 +108,11 @@ def repair_to_certificate(catalog, kept, rank, sensor, k, max_rounds=30, progres
         cert = certify(catalog.take(np.flatnonzero(kept)), sensor, min_stars=k)
         if progress is not None:
             progress(1, 1, f"certificate: {cert['holes']} cells short of {k}")
-        if cert["passes"] or (added and added[-1] == 0):
+        if cert["outcome"] != "refuted" or (added and added[-1] == 0):
             return kept, cert, added
         n = 0
-        for ra, dec, roll, _, rho in cert["hole_cells"]:
-            inside = in_shrunk_field(xyz, sensor, ra, dec, roll, rho)
+        for ra, dec, roll, _, _ in cert["hole_cells"]:  # each a witness: its cell's centre at the roll found
+            inside = in_shrunk_field(xyz, sensor, ra, dec, roll, 0.0)
             have = int(np.count_nonzero(inside & kept))
             if have < k:
                 cand = np.flatnonzero(inside & ~kept)
@@ -174,7 +174,8 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
         kept_mask, cert, added = repair_to_certificate(catalog, kept_mask, rank, sensor, certified_min,
                                                        progress=progress)
         record["certified_min"] = {"asked": int(certified_min), "proved": cert["certified_min"],
-                                   "passes": cert["passes"], "added_per_round": added, "worst": cert["worst"][:1]}
+                                   "passes": cert["passes"], "outcome": cert["outcome"], "added_per_round": added,
+                                   "worst": (cert["witnesses"] or cert["worst"])[:1]}
     if pool.any():
         record["pool_stars"] = int(np.count_nonzero(kept_mask & pool))
     kept = catalog.take(np.flatnonzero(kept_mask))
