@@ -120,5 +120,6 @@ def fewest_over_roll(catalog, sensor, ra_deg, dec_deg, margin_rad=0.0, index=Non
         at = np.zeros(n)
         at[so[hit]] = 0.5 * (sp[hit] + nxt[hit])
         fewest[sl] = base + mins
-        worst_roll[sl] = np.degrees(at)
+        # the sweep's psi turns u from east towards north; the camera's roll (docs/conventions.md) the other way
+        worst_roll[sl] = np.degrees(np.where(at > 0.0, period - at, 0.0))
     return fewest, worst_roll

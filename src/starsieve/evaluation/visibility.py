@@ -84,9 +84,8 @@ def pair_database(catalog, sensor, bytes_per_angle=4):
     n = len(catalog)
     entries = 0
     if n >= 2:  # each star's cone at the diagonal through the mesh index, counting the stars after it in
-        # the index's order (MeshIndex.pair_count: Big Sky at the diagonal in 5.9 s, every star's whole cone
-        # in the catalog's order 12.9 s, benchmarks/bench_pairs.py); a cell-cap table never repays its
-        # build for one cone a star (3.6 against 7.9 ms at 2.5e3 stars)
+        # the index's order (MeshIndex.pair_count; a cell-cap table never repays its build for one cone a
+        # star: benchmarks/bench_pairs.py measures both)
         index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
         entries = index.pair_count(sensor.diagonal_deg)
     per = 2 * (2 if n <= 65535 else 4) + bytes_per_angle

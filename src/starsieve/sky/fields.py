@@ -20,13 +20,9 @@ from .mesh import MeshIndex
 __all__ = ["FieldIndex", "field_members", "field_counts", "roll_span", "SHAPES"]
 
 SHAPES = ("circumscribed", "inscribed", "rectangle")
-# Counting 1e5 fields of 10.55 deg on uniform skies through a cell-cap table (its build included)
-# against the mesh index at its automatic level (single-precision from 1e4 stars), circles / true
-# 15x15 deg fields, two runs: 0.027-0.038 / 0.107-0.115 s against 0.044-0.046 / 0.096-0.099 at 5e3
-# stars, 0.049-0.050 / 0.093-0.097 against 0.053 / 0.071-0.135 at 1e4, 0.072-0.131 / 0.112-0.114
-# against 0.054-0.081 / 0.077-0.080 at 1.5e4, 0.096-0.103 / 0.133 against 0.057 / 0.085 at 2e4; a
-# table takes 10-50 ms. On the real catalogs of `stats embedded` the tables still pay up to 1.5e4
-# stars: 0.77-0.86 s against 0.85-1.03 with them only up to 5e3 (benchmarks/bench_waits.py).
+# Counting many fields through a cell-cap table (its build included) repays the table from a batch of
+# about this many fields, on catalogs up to about this many stars; past them the mesh index at its
+# automatic level counts faster (benchmarks/bench_cone.py and bench_waits.py measure both sides).
 COUNT_CAPS_FROM = 20_000  # fields per batch from which counting repays the table
 COUNT_CAPS_STARS = 15_000  # stars up to which it does
 

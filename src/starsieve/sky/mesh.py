@@ -201,10 +201,8 @@ def auto_level(n_stars, radius_deg):
 
 # From this many stars an index keeps single-precision copies of its unit vectors (12 bytes a star)
 # for count_batch and rect_count_batch, and for cone_batch on AVX-512 hosts, whose answers stay the
-# double test's (ss_index_attach_f32): 1.2-1.8x faster counts at 1e5 and 1e6 stars (benchmarks/
-# bench_cone.py against --double); lists 1.2x at 2e4, 1.2-1.3x at 1e5, 1.0-1.1x at 1e6 stars. One-off
-# runs of 1e5 fields of 10.55 deg: true fields 1.1x at 5e3 and 1e4 stars, 1.5x at 2e4, 2.0x on the
-# embedded catalog, 1.7x and 2.4x at 1e5 and 1e6; circles 1.2x on the embedded catalog, even below.
+# double test's (ss_index_attach_f32): faster from about this size on, counts and lists alike
+# (benchmarks/bench_cone.py against --double measures it).
 F32_FROM = 10_000
 
 CAPS_MAX_ENTRIES = 4_000_000  # 16 MB of cell-cap lists
