@@ -409,3 +409,21 @@ def test_cli_exports_the_cell_caps(build_dir, tmp_path, capsys):
                 ["--format", "binary", "--caps", "x"]):
         assert main(["export", str(build_dir), *bad, "--out", str(tmp_path / "bad.out")]) == 2
         assert not (tmp_path / "bad.out").exists()
+
+
+def test_one_figure_for_a_pair_databases_size(nav):
+    """The pair section the exporter writes, the stats' pair database and both engines' database: one size."""
+    from starsieve.evaluation.visibility import pair_database
+    from starsieve.io.export.image import pair_section_size
+    from starsieve.identify.camera import Camera
+    from starsieve.identify.solvers import Solver
+
+    data = image_bytes(nav, SENSOR, 3, pairs=(0.0, SENSOR.diagonal_deg))
+    h, a = decode_image(data)
+    plain = image_bytes(nav, SENSOR, 3)
+    section = len(data) - (len(plain) - 4) - 4 - (224 - 160)  # the image less version 1's tables and header
+    assert pair_section_size(len(nav), len(a["pairs"]), 0.0, SENSOR.diagonal_deg) == section
+    pdb = pair_database(nav, SENSOR)
+    assert abs(pdb["bytes"] - section) <= 8 and pdb["bytes_per_entry"] == 4
+    cam = Camera()
+    assert Solver(nav, cam, engine="python").database_bytes == Solver(nav, cam, engine="c").database_bytes

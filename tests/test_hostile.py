@@ -312,3 +312,14 @@ def test_identify_refuses_a_tampered_build_before_any_work(built_copy, tmp_path)
                        "--no-sweeps", "--samples", "1000", "--out", tmp_path / "id")
     one_error_line(code, err)
     assert "catalog.csv: sha256" in err and not (tmp_path / "id").exists()
+
+
+def test_magnitudes_that_round_alike_still_make_an_image():
+    """Records are ordered by the magnitude the image stores (millimagnitudes), so two stars whose V differ
+    below a millimagnitude never break the reader's (magnitude, id) order."""
+    from starsieve.io.export.image import check_image, image_bytes
+
+    cat = starsieve.Catalog.from_columns(ra_deg=[10.0, 10.01, 10.02, 10.03, 200.0], dec_deg=[5.0, 5.0, 5.01, 5.02, 0.0],
+                                         vmag=[3.0004, 3.0001, 3.0002, 4.0, 2.0], id=[5, 900, 7, 8, 9],
+                                         epoch_yr=2000.0)
+    assert check_image(image_bytes(cat, starsieve.Sensor(), 2))[0] == 0

@@ -4,6 +4,7 @@ import pytest
 from starsieve import Sensor
 from starsieve.sky.geometry import angular_separation_deg, chord_for_angle, in_rectangle, radec_to_unit, sensor_axes
 from starsieve.evaluation.visibility import field_counts, pair_database, stars_around, summarize_counts
+from starsieve.io.export.image import pair_section_size
 
 from conftest import sky
 
@@ -64,7 +65,8 @@ def test_pair_database_equals_brute_force():
     sep = angular_separation_deg(ra[:, None], dec[:, None], ra[None], dec[None])
     expect = (np.count_nonzero(sep <= s.diagonal_deg) - n) // 2
     got = pair_database(c, s)
-    assert got["entries"] == expect and got["bytes"] == expect * 8
+    assert got["entries"] == expect and got["bytes_per_entry"] == 4
+    assert got["bytes"] == pair_section_size(n, expect, 0.0, s.diagonal_deg) > 4 * expect
 
 
 def test_pair_database_counts_the_same_as_scipys_dual_tree():

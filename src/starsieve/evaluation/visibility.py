@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from ..io.export.image import pair_section_size
 from ..sky.fields import FieldIndex
 from ..sky.fields import field_counts as _count
 from ..sky.fields import field_members, roll_span
@@ -75,11 +76,10 @@ def stars_around(catalog, sensor, ra_deg, dec_deg, roll_deg=0.0):
     return {shape: field_members(catalog, sensor, *one, shape=shape)[1] for shape in ("circumscribed", "rectangle")}
 
 
-def pair_database(catalog, sensor, bytes_per_angle=4):
-    """Entries of a pair (k-vector) database: star pairs closer than the field's diagonal.
-
-    Each entry holds two star indices (2 bytes each up to 65535 stars, else 4)
-    and the angle (``bytes_per_angle``). Returns entries, bytes per entry, bytes.
+def pair_database(catalog, sensor):
+    """A pair (k-vector) database: star pairs closer than the field's diagonal, and its size as the flight
+    image's pair section holds it (``io.export.image.pair_section_size``: two u16 record indices a pair up to
+    65,536 stars, else two u32, the k-vector after them). Returns entries, bytes per entry, bytes.
     """
     n = len(catalog)
     entries = 0
@@ -88,8 +88,9 @@ def pair_database(catalog, sensor, bytes_per_angle=4):
         # star: benchmarks/bench_pairs.py measures both)
         index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
         entries = index.pair_count(sensor.diagonal_deg)
-    per = 2 * (2 if n <= 65535 else 4) + bytes_per_angle
-    return {"radius_deg": sensor.diagonal_deg, "entries": entries, "bytes_per_entry": per, "bytes": entries * per}
+    per = 4 if n <= 65536 else 8
+    return {"radius_deg": sensor.diagonal_deg, "entries": entries, "bytes_per_entry": per,
+            "bytes": pair_section_size(n, entries, 0.0, sensor.diagonal_deg)}
 
 
 def fewest_over_rolls(catalog, sensor, ra_deg, dec_deg, rolls=12, index=None):

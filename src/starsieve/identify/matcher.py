@@ -114,12 +114,6 @@ class PairCatalog:
     def entries(self):
         return int(self.angle.size)
 
-    def nbytes(self):
-        """Bytes of the database as a flight table: two u16 (or u32) star indices and an f32 angle per pair,
-        and a u32 k-vector entry per pair."""
-        per = 2 * (2 if self.n <= 65535 else 4) + 4
-        return self.entries * per + 4 * (self.entries + 1)
-
     def window(self, lo_rad, hi_rad):
         """Index range [start, stop) of the pairs with angle in [lo_rad, hi_rad]."""
         m = self.angle.size

@@ -90,11 +90,19 @@ class _Builtin:
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
 
         self.m = PyramidMatcher(catalog, camera, **options)
-        self.database_bytes = self.m.pairs.nbytes()
+        self.database_bytes = len(matcher_image(catalog, camera))  # the flight database, as the C engine's
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
         return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason)
+
+
+def matcher_image(catalog, camera):
+    """The built-in matcher's database: the version-2 image of the catalog for the camera (its pair section to
+    the camera's diagonal). The C engine searches it; its size is the database size of both engines."""
+    sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
+    return image_bytes(catalog, sensor, auto_level(len(catalog), camera.radius_deg),
+                       pairs=(0.0, 2.0 * camera.radius_deg))
 
 
 class _CMatcher:
@@ -108,9 +116,7 @@ class _CMatcher:
         passes = tuple(np.atleast_1d(o["focal_tolerance"]).astype(float).tolist())
         if not 1 <= len(passes) <= 2:
             raise StarsieveError("engine c: focal_tolerance takes one or two passes")
-        sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
-        level = auto_level(len(catalog), camera.radius_deg)
-        self.image = image_bytes(catalog, sensor, level, pairs=(0.0, 2.0 * camera.radius_deg))
+        self.image = matcher_image(catalog, camera)
         self.handle = _core.image_handle(self.image)
         self.database_bytes = len(self.image)
         self.params = (float(camera.focal_px), int(camera.width_px), int(camera.height_px), float(centroid_noise_px),

@@ -69,6 +69,19 @@ def _pairs(q, d_min_deg, d_max_deg):
     return i[order], j[order], key[order], key_min, key_max
 
 
+def pair_section_size(n_stars, n_pairs, d_min_deg, d_max_deg):
+    """Bytes of the pair section (its pair table, the padding, its k-vector) that ``pair_section_bytes`` writes
+    for ``n_pairs`` pairs of ``n_stars`` records between those angles: the flight size of a pair database, the
+    one figure every report gives (``evaluation.visibility.pair_database``)."""
+    key_min = int(np.floor(np.cos(np.radians(d_max_deg)) * KEY_SCALE))
+    key_max = int(np.ceil(np.cos(np.radians(d_min_deg)) * KEY_SCALE))
+    bins = max(1, n_pairs // PAIRS_PER_BIN)
+    width = max(1, -(-(key_max - key_min + 1) // bins))
+    bins = (key_max - key_min) // width + 1
+    rec = 4 if n_stars <= 65536 else 8
+    return _align8(rec * n_pairs) + 4 * (bins + 1)
+
+
 def pair_section_bytes(q, n, d_min_deg, d_max_deg, offset):
     """(header fields, table bytes) of the pair section for records ``q`` (int, n x 3), its tables
     starting at ``offset`` (8-aligned): pairs (u16 i, u16 j when n <= 65536, else u32) then the k-vector."""
@@ -148,7 +161,7 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     mag = np.rint(catalog.vmag * 1000.0)
     if n and (not np.all(np.isfinite(mag)) or mag.min() < -32768 or mag.max() > 32767):
         raise StarsieveError("a magnitude outside [-32.768, 32.767] cannot be stored in the image")
-    order = np.lexsort((catalog.id, catalog.vmag, cells))
+    order = np.lexsort((catalog.id, mag, cells))  # by the magnitude as stored (the reader checks this order)
     rec = np.zeros(n, _RECORD)
     rec["x"], rec["y"], rec["z"] = q[order, 0], q[order, 1], q[order, 2]
     rec["mag_milli"] = mag[order]
