@@ -64,14 +64,21 @@ def test_k_vector_windows_equal_brute_force():
     v = rng.normal(size=(400, 3))
     v /= np.linalg.norm(v, axis=1, keepdims=True)
     pc = PairCatalog(v, 20.0)
-    ang = np.arccos(np.clip(v @ v.T, -1, 1))
+    # the database holds the stored (2^30-scaled) vectors' exact integer dot products, as the image does
+    q = np.rint(v * 2.0 ** 30).astype(np.int64)
+    cos = (q @ q.T).astype(np.float64) / 2.0 ** 60
     iu = np.triu_indices(400, 1)
+    in_db = cos[iu] >= math.cos(math.radians(20))
+    nonempty = 0
     for lo in rng.uniform(0, math.radians(20), 200):
         hi = lo + rng.uniform(0, 0.01)
         s, e = pc.window(lo, hi)
         got = sorted(zip(pc.a[s:e].tolist(), pc.b[s:e].tolist()))
-        want = sorted((int(i), int(j)) for i, j, a in zip(*iu, ang[iu]) if lo <= a <= hi and a <= math.radians(20))
+        c = cos[iu]
+        want = sorted((int(i), int(j)) for i, j, ci, ok in zip(*iu, c, in_db) if ok and math.cos(hi) <= ci <= math.cos(lo))
         assert got == want
+        nonempty += bool(got)
+    assert nonempty > 100  # the windows hold pairs: the comparison means something
 
 
 def test_pyramid_order_holds_every_triad_once():

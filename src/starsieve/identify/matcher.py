@@ -29,11 +29,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
 from scipy.special import bdtrc
 
 from ..errors import ParameterError
-from ..sky.geometry import chord_for_angle
+from ..io.export.image import KEY_SCALE, VECTOR_SCALE, PairTable
 from ..sky.mesh import MeshIndex
 from .attitude import wahba_svd
 
@@ -85,46 +84,37 @@ class _Window:
 
 
 class PairCatalog:
-    """Star pairs closer than ``max_angle_deg``, sorted by angle, with a k-vector over the angles."""
+    """Star pairs closer than ``max_angle_deg``, sorted by angle, with the k-vector over them: the image's own
+    pair table (:class:`~starsieve.io.export.image.PairTable`, on the stars' stored 2^30-scaled vectors), so
+    that this reference searches the very database the C engine does."""
 
     def __init__(self, xyz, max_angle_deg):
         self.xyz = np.ascontiguousarray(xyz, dtype=np.float64)
         self.n = len(self.xyz)
         if self.n < 4:
             raise ParameterError(f"a pair catalog needs at least 4 stars, not {self.n}")
-        pairs = cKDTree(self.xyz).query_pairs(chord_for_angle(max_angle_deg), output_type="ndarray")
-        if pairs.size == 0:
+        self.table = PairTable.of(np.rint(self.xyz * VECTOR_SCALE).astype(np.int64), 0.0, min(max_angle_deg, 180.0))
+        if self.table.i.size == 0:
             raise ParameterError(f"no two of the {self.n} stars lie within {max_angle_deg:g} deg of each other")
-        cosang = np.einsum("ij,ij->i", self.xyz[pairs[:, 0]], self.xyz[pairs[:, 1]])
-        ang = np.arccos(np.clip(cosang, -1.0, 1.0))
-        order = np.argsort(ang, kind="stable")
-        self.a = pairs[order, 0].astype(np.int64)
-        self.b = pairs[order, 1].astype(np.int64)
-        self.angle = ang[order]
-        m = self.angle.size
-        # k-vector: a line z(i) = q + s i through the angle range, K[i] = pairs with angle <= z(i)
-        eps = 1e-12
-        lo, hi = self.angle[0] - eps, self.angle[-1] + eps
-        self.s = (hi - lo) / max(m - 1, 1)
-        self.q = lo
-        grid = self.q + self.s * np.arange(m + 1)
-        self.kvec = np.searchsorted(self.angle, grid, side="right")
+        self.a, self.b = self.table.i.astype(np.int64), self.table.j.astype(np.int64)
+        self.cos = self.table.key / float(KEY_SCALE)  # descending: the angles ascend
+        self.angle = np.arccos(np.clip(self.cos, -1.0, 1.0))
 
     @property
     def entries(self):
         return int(self.angle.size)
 
     def window(self, lo_rad, hi_rad):
-        """Index range [start, stop) of the pairs with angle in [lo_rad, hi_rad]."""
-        m = self.angle.size
-        jb = int(math.floor((lo_rad - self.q) / self.s))
-        jt = int(math.ceil((hi_rad - self.q) / self.s))
-        start = int(self.kvec[min(max(jb, 0), m)]) if jb >= 0 else 0
-        stop = int(self.kvec[min(max(jt, 0), m)]) if jt >= 0 else 0
-        # the k-vector bounds a superset; trim it to the exact window
-        while start < stop and self.angle[start] < lo_rad:
+        """Index range [start, stop) of the pairs with angle in [lo_rad, hi_rad]: the k-vector's superset,
+        trimmed in cosines as the C core trims it."""
+        lo, hi = max(lo_rad, 0.0), min(hi_rad, math.pi)
+        if lo > hi:
+            return 0, 0
+        start, stop = self.table.window(math.degrees(lo), math.degrees(hi))
+        c_lo, c_hi = (math.cos(lo) if lo > 0.0 else 2.0), math.cos(hi)
+        while start < stop and self.cos[start] > c_lo:
             start += 1
-        while stop > start and self.angle[stop - 1] > hi_rad:
+        while stop > start and self.cos[stop - 1] < c_hi:
             stop -= 1
         return start, stop
 

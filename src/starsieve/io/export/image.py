@@ -7,7 +7,9 @@ decodes it again for tests and ground tools. Little-endian throughout.
 
 from __future__ import annotations
 
+import math
 import struct
+from dataclasses import dataclass
 import zlib
 
 import numpy as np
@@ -69,6 +71,48 @@ def _pairs(q, d_min_deg, d_max_deg):
     return i[order], j[order], key[order], key_min, key_max
 
 
+@dataclass(frozen=True)
+class PairTable:
+    """Every pair of records between two angles, by key (the exact integer dot product of the records' stored
+    vectors) descending, and its integer k-vector: the one pair database of the image's pair section and of
+    the Python matcher (``identify.matcher.PairCatalog``). Bin b holds the keys with (key_max - key) // width
+    = b; ``kvec[b]`` is the first pair of bin b or after it."""
+
+    i: np.ndarray
+    j: np.ndarray
+    key: np.ndarray
+    key_min: int
+    key_max: int
+    width: int
+    bins: int
+    kvec: np.ndarray
+
+    @classmethod
+    def of(cls, q, d_min_deg, d_max_deg):
+        """The table of records ``q`` (int, n x 3, the stored 2^30-scaled vectors)."""
+        i, j, key, key_min, key_max = _pairs(q, d_min_deg, d_max_deg)
+        bins = max(1, int(i.size) // PAIRS_PER_BIN)
+        width = max(1, -(-(key_max - key_min + 1) // bins))  # ceil: bins * width covers every key
+        bins = (key_max - key_min) // width + 1
+        kvec = np.searchsorted((key_max - key) // width, np.arange(bins + 1), side="left")
+        return cls(i, j, key, key_min, key_max, width, bins, kvec)
+
+    def window(self, lo_deg, hi_deg):
+        """The pairs [first, last) the k-vector gives for angles in [lo, hi] (0 <= lo <= hi <= 180): a superset
+        of them in angle order, as the C core's ss_image_pair_range gives it."""
+        k_hi = self.key_max if lo_deg <= 0.0 else min(self.key_max, angle_key(lo_deg, up=True) + 1)
+        k_lo = self.key_min if hi_deg >= 180.0 else max(self.key_min, angle_key(hi_deg, up=False) - 1)
+        if k_lo > k_hi:
+            return 0, 0
+        return int(self.kvec[(self.key_max - k_hi) // self.width]), int(self.kvec[(self.key_max - k_lo) // self.width + 1])
+
+
+def angle_key(deg, up):
+    """The key 2^60 cos(angle), rounded up or down (as ss_image_pair_range's angle_key)."""
+    k = math.cos(math.radians(deg)) * KEY_SCALE
+    return int(math.ceil(k) if up else math.floor(k))
+
+
 def pair_section_size(n_stars, n_pairs, d_min_deg, d_max_deg):
     """Bytes of the pair section (its pair table, the padding, its k-vector) that ``pair_section_bytes`` writes
     for ``n_pairs`` pairs of ``n_stars`` records between those angles: the flight size of a pair database, the
@@ -85,16 +129,13 @@ def pair_section_size(n_stars, n_pairs, d_min_deg, d_max_deg):
 def pair_section_bytes(q, n, d_min_deg, d_max_deg, offset):
     """(header fields, table bytes) of the pair section for records ``q`` (int, n x 3), its tables
     starting at ``offset`` (8-aligned): pairs (u16 i, u16 j when n <= 65536, else u32) then the k-vector."""
-    i, j, key, key_min, key_max = _pairs(q, d_min_deg, d_max_deg)
+    t = PairTable.of(q, d_min_deg, d_max_deg)
+    i, j, key_min, key_max, width, bins = t.i, t.j, t.key_min, t.key_max, t.width, t.bins
     n_pairs = int(i.size)
-    bins = max(1, n_pairs // PAIRS_PER_BIN)
-    width = max(1, -(-(key_max - key_min + 1) // bins))  # ceil: bins * width covers every key
-    bins = (key_max - key_min) // width + 1
     rec = 4 if n <= 65536 else 8
     table = np.empty((n_pairs, 2), "<u2" if rec == 4 else "<u4")
     table[:, 0], table[:, 1] = i, j
-    bin_of = (key_max - key) // width
-    kvec = np.searchsorted(bin_of, np.arange(bins + 1), side="left").astype("<u4")
+    kvec = t.kvec.astype("<u4")
     off_k = _align8(offset + rec * n_pairs)
     body = bytearray(off_k - offset + 4 * (bins + 1))
     body[:rec * n_pairs] = table.tobytes()
