@@ -228,3 +228,16 @@ def test_a_malformed_manifest_is_a_clear_error(built_copy, tmp_path, manifest):
         code, _, err = cli(*args)
         assert code == 2 and err.startswith("starsieve: error: ") and "manifest" in err, (args, err)
         assert len(err.strip().splitlines()) == 1
+
+
+def test_a_journal_that_points_outside_the_directory_is_refused(tmp_path):
+    """A hand-written journal cannot make the next run move or remove anything outside DIR's own names."""
+    x = tmp_path / "X"
+    build(x)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep\n")
+    (tmp_path / ".X.commit").write_text(json.dumps({"new": ".X.new-1", "old": "../elsewhere",
+                                                    "moved": ["../victim.txt"]}))
+    code, _, err = cli("build", *FAST, "--out", x)
+    assert code == 2 and "journal that cannot be read" in err
+    assert victim.read_text() == "keep\n" and open_run(x)

@@ -314,7 +314,13 @@ def _recover(out):
         try:
             j = json.loads(jpath.read_bytes())
             new, old, moved = parent / j["new"], parent / j["old"], list(j["moved"])
-        except (OSError, ValueError, KeyError, TypeError):
+            names_ok = j["new"].startswith(f".{out.name}.new-") and j["old"].startswith(f".{out.name}.old-") and \
+                "/" not in j["new"] + j["old"]
+            paths_ok = all(isinstance(r, str) and r and not Path(r).is_absolute() and ".." not in Path(r).parts
+                           for r in moved)
+            if not (names_ok and paths_ok):
+                raise ValueError("not this directory's journal")
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
             raise StarsieveError(f"{jpath}: an interrupted commit's journal that cannot be read; look at "
                                  f"{out} and the .{out.name}.* directories beside it, then remove it") from None
         if new.is_dir() and out.is_dir() and not old.exists():  # killed while moving the user's paths
