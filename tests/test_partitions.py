@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from starsieve.sky.geometry import radec_to_unit
-from starsieve.evaluation.mesh_compare import _field_stats, compare_partitions, field_solid_angle, markdown_table
+from starsieve.evaluation.mesh_compare import _field_stats, compare_partitions, field_solid_angle
+from starsieve.report.tables import partitions_table
 from starsieve.sky.partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
 
 RNG = np.random.default_rng(5)
@@ -77,4 +78,4 @@ def test_comparison_reproduces_the_independent_check():
     # finer levels touch more cells but search less sky
     shares = [seed[f"seed L{k}"]["15x15"]["sky_share"] for k in (3, 4, 5)]
     assert shares == sorted(shares, reverse=True)
-    assert "| seed L4 | 512 |" in markdown_table(r, "8x8")
+    assert "| seed L4 | 512 |" in partitions_table(r, "8x8").markdown()

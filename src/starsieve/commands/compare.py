@@ -6,15 +6,14 @@ import importlib.util
 import sys
 
 from ..errors import StarsieveError
-from ..evaluation.compare import compare_methods, convergence_table
-from ..evaluation.compare import markdown_table as methods_markdown
+from ..evaluation.compare import compare_methods
+from ..evaluation.mesh_compare import compare_partitions
 from ..evaluation.record import input_record, sensor_record, versions
 from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, claim, write_file
 from ..report.figures import figure_bytes, size_vs_coverage
+from ..report.tables import convergence_table, methods_table, partitions_table
 from ..screening.methods import METHODS
-from ..evaluation.mesh_compare import compare_partitions
-from ..evaluation.mesh_compare import markdown_table as partitions_markdown
 from .common import Progress, load_catalog_args, sensor_from
 
 
@@ -52,9 +51,9 @@ def cmd_compare(args):
                                      search={"grid_deg": args.search_grid, "roll_step_deg": args.search_roll_step},
                                      isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
-        md = methods_markdown(result, sensor.min_stars)
+        md = methods_table(result, sensor.min_stars).markdown()
         if "convergence" in result:
-            md += "\n\n" + convergence_table(result)
+            md += "\n\n" + convergence_table(result).markdown()
         files = {"compare.json": json_bytes(result), "compare.md": (md + "\n").encode()}
         if draw:
             files["size_vs_coverage.png"] = figure_bytes(size_vs_coverage, result, sensor)
@@ -87,7 +86,7 @@ def cmd_mesh_compare(args):
                                     with_healpix=False if args.no_healpix else None, progress=progress)
     result["versions"] = versions()
     for field in ("8x8", "15x15"):
-        print(partitions_markdown(result, field))
+        print(partitions_table(result, field).markdown())
         print()
     for c in result["claims"]:
         print(f"{'holds' if c['holds'] else 'does not hold'}: {c['claim']} ({c['evidence']})")

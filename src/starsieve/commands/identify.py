@@ -7,16 +7,17 @@ import sys
 from pathlib import Path
 
 from ..errors import StarsieveError
+from ..evaluation.rank import rank_catalogs
 from ..evaluation.record import input_record, sensor_record, versions
 from ..identify.camera import Camera
 from ..identify.frames import frames_csv_bytes, read_centroids, read_truth, truth_json_bytes, truth_path
-from ..evaluation.rank import markdown_table, rank_catalogs, sweeps_table
 from ..identify.score import score
 from ..identify.simulate import Detection, simulate_frames
 from ..identify.solvers import SOLVERS, Solver, parse_solver_options
 from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, claim, open_run, write_file, write_files
 from ..report.figures import figure_bytes, identify_figures
+from ..report.tables import ranking_table, sweeps_table
 from ..screening.methods import METHODS
 from ..sensor import Sensor, parse_fov
 from .common import Progress, load_catalog_args, sensor_from
@@ -160,7 +161,7 @@ def cmd_identify(args):
                                    isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag,
                                    solver_options=solver_options, extra_catalogs=extra)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
-        md = markdown_table(result)
+        md = ranking_table(result).markdown()
         if result.get("sweeps"):
             md += "\n\nAvailability across conditions (" + str(args.sweep_frames) + " frames a point):\n\n" + \
                 sweeps_table(result)

@@ -24,7 +24,7 @@ from ..sky.geometry import random_boresights
 from .record import stats_boresights
 from .visibility import field_counts, pair_database, summarize_counts, worst_true_field
 
-__all__ = ["compare_methods", "convergence", "markdown_table", "convergence_table", "base_catalog"]
+__all__ = ["compare_methods", "convergence", "base_catalog"]
 
 
 def base_catalog(catalog, sensor, pair_policy="fainter-of-pair", isolation_arcmin=None, isolation_mag=None):
@@ -110,31 +110,4 @@ def compare_methods(catalog, sensor, methods=METHODS, samples=100_000, seed=0, s
     return out
 
 
-def markdown_table(result, min_stars):
-    """The comparison as a Markdown table."""
-    k = str(min_stars)
-    lines = [f"| method | stars | circle min / mean / CV | true field min / mean / CV | P(≥ {k}) true field | "
-             f"short of min({k}, base) | fewest, any attitude (search) | certified minimum | LP bound | "
-             f"pair db entries | time |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in result["rows"]:
-        c, t = r["circumscribed"], r["rectangle"]
-        lines.append(f"| {r['method']} | {r['stars']} | {c['min']} / {c['mean']:.1f} / {c['cv']:.3f} | "
-                     f"{t['min']} / {t['mean']:.1f} / {t['cv']:.3f} | {100 * t['p_at_least'][k]:.3f}% | "
-                     f"{100 * r['true_field_shortfall']:.3f}% | {r['true_field_fewest']} | "
-                     f"{r.get('certified_min', '-')} | {_lp(r)} | {r['pair_database']['entries']} | "
-                     f"{r['seconds']:.2f} s |")
-    return "\n".join(lines)
 
-
-def _lp(row):
-    lb = row["record"].get("lp_lower_bound")
-    return "-" if lb is None else f"{lb:.0f}"
-
-
-def convergence_table(result):
-    rows = ["| M | Monte Carlo stars | inside the exact set | exact stars |", "|---:|---:|---|---:|"]
-    for c in result.get("convergence", []):
-        rows.append(f"| {c['samples']:.0e} | {c['stars']} | {'yes' if c['subset_of_exact'] else 'NO'} | "
-                    f"{result['exact_stars']} |")
-    return "\n".join(rows)

@@ -23,7 +23,7 @@ from ..sky.geometry import random_boresights, sensor_axes
 from ..sky.mesh import n_cells
 from ..sky.partitions import HTM, HEALPix, InscribedCube, RaDecGrid, SeedMesh, healpix_available
 
-__all__ = ["compare_partitions", "partitions_for_levels", "field_points", "field_solid_angle", "markdown_table"]
+__all__ = ["compare_partitions", "partitions_for_levels", "field_points", "field_solid_angle"]
 
 EDGE_SAMPLES = 128  # points per field edge
 CHUNK = 500  # boresights per locate call
@@ -179,15 +179,3 @@ def _verdicts(rows):
                                        f"max/min area by level: {text}; the steps do not shrink"})
     return claims
 
-
-def markdown_table(result, field="8x8"):
-    """The comparison as a Markdown table (one field size)."""
-    head = (f"| partition | cells | area max/min | area sd/mean | {field} cells mean | p95 | max | "
-            "sky searched | area / field |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    lines = [head]
-    for r in result["rows"]:
-        f = r[field]
-        lines.append(f"| {r['partition']} | {r['cells']} | {r['area']['ratio']:.2f} | {r['area']['sd_over_mean']:.3f} | "
-                     f"{f['mean']:.2f} | {f['p95']:g} | {f['max']} | {100 * f['sky_share']:.2f}% | "
-                     f"{f['area_over_field']:.2f} |")
-    return "\n".join(lines)

@@ -22,7 +22,7 @@ from ..seeding import rngs_for
 from ..sky.geometry import random_boresights
 from .compare import base_catalog
 
-__all__ = ["rank_catalogs", "SWEEPS", "OWN", "markdown_table", "sweeps_table"]
+__all__ = ["rank_catalogs", "SWEEPS", "OWN"]
 
 OWN = "solver's own"
 SWEEPS = {
@@ -98,37 +98,3 @@ def _sweeps(source, sensor, camera, detection, cats, solvers, n, seed, progress,
                                  "false_rate": sc["false_rate"], "ms_median": sc["ms_per_frame"]["median"]})
         out[name] = {"values": list(values), "frames": int(n), "rows": rows}
     return out
-
-
-def markdown_table(result):
-    lines = ["| catalog | stars | solver | available | false IDs | unsolved (catalog stars held) | boresight error "
-             "median / p95 | ms median / p95 | database |",
-             "|---|---:|---|---:|---:|---|---:|---:|---:|"]
-    for r in result["rows"]:
-        held = ", ".join(f"{k}: {v}" for k, v in r["unsolved_catalog_stars"].items()) or "-"
-        b, t = r["boresight_error_arcsec"], r["ms_per_frame"]
-        lines.append(f"| {r['catalog']} | {r['stars']} | {r['solver']} | {100 * r['availability']:.2f}% | "
-                     f"{r['false']} | {r['unsolved']} ({held}) | {b['median']}\" / {b['p95']}\" | "
-                     f"{t['median']} / {t['p95']} | {r['database_bytes'] / 1024:.0f} KiB |")
-    return "\n".join(lines)
-
-
-def sweeps_table(result):
-    """Availability (false identifications) at each point of each sweep, one row per catalog and solver."""
-    out = []
-    for name, sw in result.get("sweeps", {}).items():
-        values = sw["values"]
-        out.append(f"| {name} | " + " | ".join(f"{v:g}" for v in values) + " |")
-        out.append("|---|" + "---:|" * len(values))
-        series = {}
-        for r in sw["rows"]:
-            series.setdefault(f"{r['catalog']}, {r['solver']}", {})[r["value"]] = r
-        for label, by in series.items():
-            cells = []
-            for v in values:
-                r = by.get(v)
-                false = round(r["false_rate"] * sw["frames"]) if r else 0
-                cells.append(f"{100 * r['availability']:.1f}%" + (f" ({false} false)" if false else "") if r else "-")
-            out.append(f"| {label} | " + " | ".join(cells) + " |")
-        out.append("")
-    return "\n".join(out).rstrip()

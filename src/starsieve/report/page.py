@@ -15,7 +15,7 @@ import html
 from ..evaluation.record import is_paper_case
 from ..sensor import Sensor
 from . import figures
-from .tables import PAPER, step_label
+from .tables import PAPER, convergence_table, methods_table, partitions_table, ranking_table, step_label
 
 __all__ = ["report_files", "render_page", "FIGURES"]
 
@@ -80,14 +80,7 @@ def _around_table(report, paper):
 
 
 def _comparison_table(cmp, field):
-    rows = []
-    for r in cmp["rows"]:
-        f = r[field]
-        rows.append([_e(r["partition"]), _e(r["cells"]), f"{r['area']['ratio']:.2f}", f"{r['area']['sd_over_mean']:.3f}",
-                     f"{f['mean']:.2f}", f"{f['p95']:g}", _e(f["max"]), f"{100 * f['sky_share']:.2f}%",
-                     f"{f['area_over_field']:.2f}"])
-    return _table(["partition", "cells", "area max/min", "area sd/mean", "cells touched: mean", "p95", "max",
-                   "sky searched", "area / field"], rows)
+    return partitions_table(cmp, field).html()
 
 
 def _figure(name, caption):
@@ -134,29 +127,14 @@ def draw_figures(record, catalog, mesh_level=3, progress=None):
 def _methods_section(methods, min_stars):
     """Selection methods side by side (from ``starsieve compare`` output), with its figure."""
     k = str(min_stars)
-    rows = []
-    for r in methods["rows"]:
-        c, t = r["circumscribed"], r["rectangle"]
-        lb = r["record"].get("lp_lower_bound")
-        rows.append([_e(r["method"]), _e(r["stars"]), f"{c['min']} / {c['mean']:.1f} / {c['cv']:.3f}",
-                     f"{t['min']} / {t['mean']:.1f} / {t['cv']:.3f}", f"{100 * t['p_at_least'][k]:.3f}%",
-                     f"{100 * r['true_field_shortfall']:.3f}%", _e(r["true_field_fewest"]),
-                     _e(r.get("certified_min", "")),
-                     _e(r["pair_database"]["entries"]), _e(r["pair_database"]["bytes"]), f"{r['seconds']:.2f} s",
-                     "" if lb is None else f"{lb:.0f}"])
     parts = ["<h2>Selection methods side by side</h2>",
              f"<p>All choose from the same base catalog ({methods['parameters']['base_stars']} stars after the "
              "magnitude limit and close pairs). Circle: circumscribed; true field: the rectangle at random roll; "
              f"short of min({k}, base): fields holding fewer than the base could give them.</p>",
-             _table(["method", "stars", "circle min / mean / CV", "true field min / mean / CV", f"P(≥ {k}) true field",
-                     f"short of min({k}, base)", "fewest, any attitude (search)", "certified minimum",
-                     "pair db entries", "pair db bytes",
-                     "time", "LP lower bound"], rows)]
+             methods_table(methods, min_stars).html()]
     if "convergence" in methods:
         parts.append("<p>Monte Carlo union against the exact set:</p>")
-        parts.append(_table(["M", "stars", "inside the exact set", "exact stars"],
-                            [[f"{c['samples']:.0e}", _e(c["stars"]), "yes" if c["subset_of_exact"] else "NO",
-                              _e(methods["exact_stars"])] for c in methods["convergence"]]))
+        parts.append(convergence_table(methods).html())
     parts.append(_figure("size_vs_coverage.png", "Catalog size against the fewest stars the true field holds at any "
                          "attitude, one point per method."))
     return "\n".join(parts)
@@ -272,13 +250,6 @@ def render_page(report, coverage, comparison, mesh_level=3, methods=None):
 def _identify_section(ident):
     """Catalogs ranked by what the solvers identify (from ``starsieve identify`` output), with its figures."""
     p = ident["parameters"]
-    rows = []
-    for r in ident["rows"]:
-        held = ", ".join(f"{k}: {v}" for k, v in r["unsolved_catalog_stars"].items()) or "-"
-        t, b = r["ms_per_frame"], r["boresight_error_arcsec"]
-        rows.append([_e(r["catalog"]), _e(r["stars"]), _e(r["solver"]), f"{100 * r['availability']:.2f}%",
-                     _e(r["false"]), f"{_e(r['unsolved'])} ({_e(held)})", f"{b['median']}″ / {b['p95']}″",
-                     f"{t['median']} / {t['p95']}", f"{r['database_bytes'] / 1024:.0f} KiB"])
     parts = ["<h2>Identification on simulated frames</h2>",
              f"<p>{p['frames']} frames from the full source catalog ({p['truth_stars']} stars to the detection "
              f"reach), camera {p['camera']['fov_x_deg']:g}° on {p['camera']['width_px']} × "
@@ -286,8 +257,7 @@ def _identify_section(ident):
              f"{p['detection']['centroid_noise_px']:g} px, {p['detection']['false_stars']:g} false stars a frame. "
              "Available: solved with every id right and the boresight within 0.05°; unsolved frames with the "
              "catalog stars they held.</p>",
-             _table(["catalog", "stars", "solver", "available", "false IDs", "unsolved (catalog stars held)",
-                     "boresight error median / p95", "ms median / p95", "database"], rows),
+             ranking_table(ident).html(),
              _figure("identify_size.png", "Availability against catalog size, per catalog and solver."),
              _figure("identify_failures.png", "The attitudes not identified, on the sky.")]
     if ident.get("sweeps"):

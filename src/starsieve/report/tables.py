@@ -1,8 +1,13 @@
-"""Terminal tables in the layout of seed 000's Table 1 and Table 2."""
+"""The tables starsieve prints, writes and draws: seed 000's Table 1 and Table 2 for the terminal, and the
+comparison tables as one model (:class:`Table`) with its Markdown and HTML renderers."""
 
 from __future__ import annotations
 
-__all__ = ["PAPER", "table1", "table2", "step_label"]
+import html
+from dataclasses import dataclass
+
+__all__ = ["PAPER", "Table", "table1", "table2", "step_label", "methods_table", "convergence_table",
+           "partitions_table", "ranking_table", "sweeps_table", "certificate_text", "shortfall_line", "stars"]
 
 # Seed 000 (15x15 deg, V <= 5.6, 1 deg, N_B = 15): Tables 1 and 2.
 PAPER = {
@@ -98,3 +103,101 @@ def certificate_text(cert, sensor):
             lines.append(f"  RA {w['ra_deg']:9.4f}  Dec {w['dec_deg']:8.4f}  roll {w['roll_deg']:7.3f}: "
                          f"{stars(w['bound'])} (cell radius {w['rho_deg']:.4f} deg)")
     return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class Table:
+    """One table of stored numbers, already formatted, and its renderers: Markdown (the CLI and docs/) and
+    HTML (the report). A table is built once, by the functions below, and drawn either way."""
+
+    columns: tuple  # of (header, "left" or "right")
+    rows: tuple  # of tuples of cell text
+
+    def markdown(self):
+        align = {"left": "---", "right": "---:"}
+        lines = ["| " + " | ".join(h for h, _ in self.columns) + " |",
+                 "|" + "|".join(align[a] for _, a in self.columns) + "|"]
+        lines += ["| " + " | ".join(row) + " |" for row in self.rows]
+        return "\n".join(lines)
+
+    def html(self):
+        out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h, _ in self.columns) + "</tr>"]
+        for row in self.rows:
+            out.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>")
+        return "\n".join(out) + "</table>"
+
+
+def _table(columns, rows):
+    return Table(tuple((h, "left" if a == "l" else "right") for h, a in columns), tuple(tuple(r) for r in rows))
+
+
+def methods_table(result, min_stars):
+    """Selection methods side by side (``starsieve compare``)."""
+    k = str(min_stars)
+    rows = []
+    for r in result["rows"]:
+        c, t = r["circumscribed"], r["rectangle"]
+        lb = r["record"].get("lp_lower_bound")
+        rows.append([r["method"], str(r["stars"]), f"{c['min']} / {c['mean']:.1f} / {c['cv']:.3f}",
+                     f"{t['min']} / {t['mean']:.1f} / {t['cv']:.3f}", f"{100 * t['p_at_least'][k]:.3f}%",
+                     f"{100 * r['true_field_shortfall']:.3f}%", str(r["true_field_fewest"]),
+                     str(r.get("certified_min", "-")), "-" if lb is None else f"{lb:.0f}",
+                     str(r["pair_database"]["entries"]), f"{r['seconds']:.2f} s"])
+    return _table([("method", "l"), ("stars", "r"), ("circle min / mean / CV", "r"),
+                   ("true field min / mean / CV", "r"), (f"P(≥ {k}) true field", "r"),
+                   (f"short of min({k}, base)", "r"), ("fewest, any attitude (search)", "r"),
+                   ("certified minimum", "r"), ("LP bound", "r"), ("pair db entries", "r"), ("time", "r")], rows)
+
+
+def convergence_table(result):
+    """The Monte Carlo union against the exact set, by the number of boresights."""
+    rows = [[f"{c['samples']:.0e}", str(c["stars"]), "yes" if c["subset_of_exact"] else "NO",
+             str(result["exact_stars"])] for c in result.get("convergence", [])]
+    return _table([("M", "r"), ("Monte Carlo stars", "r"), ("inside the exact set", "l"), ("exact stars", "r")], rows)
+
+
+def partitions_table(result, field="8x8"):
+    """Partitions side by side for one field size (``starsieve mesh compare``)."""
+    rows = []
+    for r in result["rows"]:
+        f = r[field]
+        rows.append([r["partition"], str(r["cells"]), f"{r['area']['ratio']:.2f}", f"{r['area']['sd_over_mean']:.3f}",
+                     f"{f['mean']:.2f}", f"{f['p95']:g}", str(f["max"]), f"{100 * f['sky_share']:.2f}%",
+                     f"{f['area_over_field']:.2f}"])
+    return _table([("partition", "l"), ("cells", "r"), ("area max/min", "r"), ("area sd/mean", "r"),
+                   (f"{field} cells mean", "r"), ("p95", "r"), ("max", "r"), ("sky searched", "r"),
+                   ("area / field", "r")], rows)
+
+
+def ranking_table(result):
+    """Catalogs ranked by what the solvers identify (``starsieve identify``)."""
+    rows = []
+    for r in result["rows"]:
+        held = ", ".join(f"{k}: {v}" for k, v in r["unsolved_catalog_stars"].items()) or "-"
+        b, t = r["boresight_error_arcsec"], r["ms_per_frame"]
+        rows.append([r["catalog"], str(r["stars"]), r["solver"], f"{100 * r['availability']:.2f}%", str(r["false"]),
+                     f"{r['unsolved']} ({held})", f"{b['median']}\" / {b['p95']}\"", f"{t['median']} / {t['p95']}",
+                     f"{r['database_bytes'] / 1024:.0f} KiB"])
+    return _table([("catalog", "l"), ("stars", "r"), ("solver", "l"), ("available", "r"), ("false IDs", "r"),
+                   ("unsolved (catalog stars held)", "l"), ("boresight error median / p95", "r"),
+                   ("ms median / p95", "r"), ("database", "r")], rows)
+
+def sweeps_table(result):
+    """Availability (false identifications) at each point of each sweep, one row per catalog and solver."""
+    out = []
+    for name, sw in result.get("sweeps", {}).items():
+        values = sw["values"]
+        out.append(f"| {name} | " + " | ".join(f"{v:g}" for v in values) + " |")
+        out.append("|---|" + "---:|" * len(values))
+        series = {}
+        for r in sw["rows"]:
+            series.setdefault(f"{r['catalog']}, {r['solver']}", {})[r["value"]] = r
+        for label, by in series.items():
+            cells = []
+            for v in values:
+                r = by.get(v)
+                false = round(r["false_rate"] * sw["frames"]) if r else 0
+                cells.append(f"{100 * r['availability']:.1f}%" + (f" ({false} false)" if false else "") if r else "-")
+            out.append(f"| {label} | " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out).rstrip()
