@@ -57,6 +57,11 @@ extern "C" {
 #define SS_EIMG_STARS (-23)     /* fewer than 4 stars, an id of 0 or past 2^63-1, a magnitude outside [-2, 30],
                                  * or a cell's records out of (magnitude, id) order */
 
+/*
+ * ss_status_message: the text of a status.
+ *   Given:    status, any int
+ *   Returned: a static, constant string (never NULL; "unknown status" for a code not listed)
+ */
 const char *ss_status_message(int status);
 
 /* ---- mesh ---------------------------------------------------------------- */
@@ -94,6 +99,9 @@ int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const doubl
 
 /*
  * ss_mesh_locate_vec: as ss_mesh_locate for a vector (x, y, z), any length > 0.
+ *   Given:    level 1..SS_MAX_LEVEL, xyz[3] finite, not zero
+ *   Returned: *cell
+ *   Status:   SS_OK, SS_ELEVEL, SS_EDOMAIN (a non-finite or zero vector), SS_ENULL
  */
 int ss_mesh_locate_vec(int level, const double xyz[3], int64_t *cell);
 
@@ -130,6 +138,9 @@ int ss_mesh_bounds(int level, int64_t cell, double *ra_min, double *ra_max, doub
 
 /*
  * ss_mesh_area: exact spherical area of a cell, steradians.
+ *   Given:    level 1..SS_MAX_LEVEL, cell 0 .. ss_mesh_n_cells(level) - 1
+ *   Returned: *area_sr (0 on error)
+ *   Status:   SS_OK, SS_ELEVEL, SS_ECELL, SS_ENULL
  *   Notes:    The area of a region bounded by straight lines in (RA, Dec) is
  *             the integral of its RA width times cos(Dec) over Dec, done in
  *             closed form.
@@ -248,8 +259,11 @@ int ss_index_cone_batch(const ss_index *index, int64_t m, const double *ra_deg, 
                         int64_t *done, ss_query_stats *stats);
 
 /*
- * ss_index_count_batch: number of stars in each of m cones, counts[m]
- *   (on index->xyz32 when attached: ss_index_attach_f32).
+ * ss_index_count_batch: number of stars in each of m cones (on index->xyz32 when attached:
+ *   ss_index_attach_f32, the same counts).
+ *   Given:    index, m centres ra_deg[m], dec_deg[m], radius_deg in (0, 90]
+ *   Returned: counts[m] (0 from the first bad centre on), *stats (may be NULL)
+ *   Status:   SS_OK, SS_EDOMAIN (a bad radius or centre), SS_ENULL
  */
 int ss_index_count_batch(const ss_index *index, int64_t m, const double *ra_deg, const double *dec_deg,
                          double radius_deg, int64_t *counts, ss_query_stats *stats);
@@ -512,6 +526,8 @@ typedef struct {
 
 /*
  * ss_crc32: CRC-32 (IEEE 802.3, as zlib's crc32) of n bytes.
+ *   Given:    data[n] (n = 0: any pointer)
+ *   Returned: the CRC; check value 0xCBF43926 for "123456789"
  */
 uint32_t ss_crc32(const void *data, size_t n);
 
@@ -550,8 +566,10 @@ int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double rad
                   int64_t capacity, int64_t *count);
 
 /*
- * ss_image_brightest: the n brightest records of a cap, brightest first
- *   (ties by record), out[n]; *count = min(n, records in the cap).
+ * ss_image_brightest: the n brightest records of a cap, brightest first (ties by record).
+ *   Given:    an opened image, the cap's centre and radius_deg in (0, 90], n >= 1
+ *   Returned: out[n], *count = min(n, records in the cap)
+ *   Status:   SS_OK, SS_EDOMAIN (n < 1, a bad centre or radius), SS_ENULL
  */
 int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t n,
                        int64_t *out, int64_t *count);
@@ -616,6 +634,12 @@ typedef struct {
     int64_t steps;              /* ... in steps: at most SS_LIS_MAX_STEPS, where the search stops unsolved */
 } ss_lis_result;
 
+/*
+ * ss_lis_defaults: the search's defaults (those of the Python matcher, MATCHER_DEFAULTS): centroid noise
+ *   0.3 px, focal tolerances 0.001 then 0.01, 2 passes, 10 pattern stars then 16, 200 triads, 100
+ *   pyramids, a false-match bound of 1e-7; the camera (focal_px, width_px, height_px) is the caller's.
+ *   Returned: *params, every field set (the camera's 0)
+ */
 void ss_lis_defaults(ss_lis_params *params);
 
 /*
@@ -635,6 +659,7 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
 /*
  * ss_track_work_size: int64 entries of work ss_identify_track needs when it does not fall back to
  *   lost-in-space (an image without pairs): its context, about 70,000 entries.
+ *   Returned: the entries (a constant of the build)
  */
 int64_t ss_track_work_size(void);
 
