@@ -1,16 +1,21 @@
-"""Builds the C core (core/src, unchanged) into the extension starsieve._core."""
+"""Builds the C core (core/src, unchanged) and its numpy binding (src/starsieve/_core*.c, one part a core
+file) into the extension starsieve._core."""
 
 import numpy
 from setuptools import Extension, setup
+
+BINDING = ["_core.c", "_core_mesh.c", "_core_index.c", "_core_cellcap.c", "_core_exact.c", "_core_roll.c",
+           "_core_image.c", "_core_identify.c"]
+CORE = ["ss_mesh.c", "ss_cap.c", "ss_index.c", "ss_cellcap.c", "ss_exact.c", "ss_lis.c", "ss_track.c", "ss_attitude.c",
+        "ss_roll.c", "ss_image.c", "ss_sort.c", "ss_status.c"]
 
 setup(
     ext_modules=[
         Extension(
             "starsieve._core",
-            sources=["src/starsieve/_core.c", "core/src/ss_mesh.c", "core/src/ss_cap.c", "core/src/ss_index.c",
-                     "core/src/ss_cellcap.c", "core/src/ss_exact.c", "core/src/ss_lis.c", "core/src/ss_track.c", "core/src/ss_attitude.c", "core/src/ss_roll.c",
-                     "core/src/ss_image.c", "core/src/ss_sort.c", "core/src/ss_status.c"],
-            include_dirs=["core/include", numpy.get_include()],
+            sources=[f"src/starsieve/{f}" for f in BINDING] + [f"core/src/{f}" for f in CORE],
+            include_dirs=["core/include", "src/starsieve", numpy.get_include()],
+            depends=["src/starsieve/_core.h", "core/include/starsieve.h"],
             extra_compile_args=["-std=c99", "-O3"],
         )
     ]

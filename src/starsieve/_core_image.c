@@ -1,0 +1,167 @@
+/*
+ * The catalog image (ss_image.c): opened once and kept, its header, queries and pairs, its CRC.
+ */
+#include "_core.h"
+
+/* ---- an opened image kept for many calls (the matcher's database) ---- */
+
+typedef struct {
+    ss_image img;
+    PyObject *owner; /* the bytes the image points into */
+} image_handle;
+
+static void handle_free(PyObject *cap)
+{
+    image_handle *h = (image_handle *)PyCapsule_GetPointer(cap, "starsieve.image");
+    if (!h) return;
+    Py_XDECREF(h->owner);
+    PyMem_Free(h);
+}
+
+/* image_handle(bytes) -> capsule: the image validated once */
+static PyObject *py_image_handle(PyObject *self, PyObject *args)
+{
+    PyObject *bytes;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!", &PyBytes_Type, &bytes)) return NULL;
+    image_handle *h = PyMem_Malloc(sizeof *h);
+    if (!h) return PyErr_NoMemory();
+    int st = ss_image_open(PyBytes_AS_STRING(bytes), (size_t)PyBytes_GET_SIZE(bytes), &h->img);
+    if (st) {
+        PyMem_Free(h);
+        return raise_status(st), NULL;
+    }
+    Py_INCREF(bytes);
+    h->owner = bytes;
+    PyObject *cap = PyCapsule_New(h, "starsieve.image", handle_free);
+    if (!cap) {
+        Py_DECREF(bytes);
+        PyMem_Free(h);
+    }
+    return cap;
+}
+
+const ss_image *handle_image(PyObject *cap)
+{
+    image_handle *h = (image_handle *)PyCapsule_GetPointer(cap, "starsieve.image");
+    return h ? &h->img : NULL;
+}
+
+
+/* image_open(buffer) -> (status, message, header dict or None) */
+static PyObject *py_image_open(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    ss_image img;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*", &view)) return NULL;
+    int st = ss_image_open(view.buf, (size_t)view.len, &img);
+    PyObject *hdr = Py_None;
+    Py_INCREF(Py_None);
+    if (st == SS_OK) {
+        Py_DECREF(Py_None);
+        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y,s:i,s:I,s:I,s:d,s:d,"
+                            "s:i,s:I,s:I,s:d}",
+                            "size", img.size, "stars", img.n_stars, "level", img.level, "cells",
+                            (unsigned)ss_mesh_n_cells(img.level), "epoch_yr", img.epoch_yr, "fov_x_deg",
+                            (double)img.fov_x_deg, "fov_y_deg", (double)img.fov_y_deg, "mag_limit",
+                            (double)img.mag_limit, "min_sep_deg", (double)img.min_sep_deg, "radius_deg",
+                            (double)img.radius_deg, "stars_per_fov", img.stars_per_fov, "min_stars", img.min_stars,
+                            "source_sha256", (const char *)img.source_sha256, (Py_ssize_t)32, "source_name",
+                            img.source_name, "version", img.version, "pairs", img.n_pairs, "pair_bins", img.n_bins,
+                            "pair_min_deg", (double)img.pair_min_deg, "pair_max_deg", (double)img.pair_max_deg,
+                            "cap_level", img.cap_level, "cap_cells", img.n_cap_cells, "cap_entries",
+                            img.n_cap_entries, "cap_radius_deg", (double)img.cap_radius_deg);
+    }
+    PyBuffer_Release(&view);
+    if (!hdr) return NULL;
+    return Py_BuildValue("isN", st, ss_status_message(st), hdr);
+}
+
+/* image_pairs(buffer, lo_deg, hi_deg) -> (first, last): the k-vector's candidate pairs for the range */
+static PyObject *py_image_pairs(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    double lo, hi;
+    ss_image img;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*dd", &view, &lo, &hi)) return NULL;
+    int64_t first = 0, last = 0;
+    int st = ss_image_open(view.buf, (size_t)view.len, &img);
+    if (!st) st = ss_image_pair_range(&img, lo, hi, &first, &last);
+    PyBuffer_Release(&view);
+    if (st) return raise_status(st), NULL;
+    return Py_BuildValue("LL", (long long)first, (long long)last);
+}
+
+/* image_query(buffer, ra, dec, r, n, offsets, out): cones (n = 0; n = -1 through the cell caps) or the n
+ * brightest of each centre, record indices; returns records written */
+static PyObject *py_image_query(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    PyArrayObject *ra, *dec, *offsets, *out;
+    double r;
+    long long nb;
+    ss_image img;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*O!O!dLO!O!", &view, &PyArray_Type, &ra, &PyArray_Type, &dec, &r, &nb,
+                          &PyArray_Type, &offsets, &PyArray_Type, &out))
+        return NULL;
+    npy_intp m = PyArray_SIZE(ra);
+    int st = SS_OK;
+    if (check(ra, NPY_FLOAT64, -1, 0, "ra") || check(dec, NPY_FLOAT64, m, 0, "dec") ||
+        check(offsets, NPY_INT64, m + 1, 1, "offsets") || check(out, NPY_INT64, -1, 1, "out"))
+        st = 1;
+    if (!st) {
+        st = ss_image_open(view.buf, (size_t)view.len, &img);
+        if (st) raise_status(st);
+    }
+    if (st) {
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    int64_t cap = PyArray_SIZE(out), used = 0;
+    Py_BEGIN_ALLOW_THREADS
+    I64(offsets)[0] = 0;
+    for (npy_intp k = 0; k < m && !st; k++) {
+        int64_t cnt = 0;
+        if (nb > 0) {
+            st = cap - used >= nb ? ss_image_brightest(&img, F64(ra)[k], F64(dec)[k], r, nb, I64(out) + used, &cnt)
+                                  : SS_ETRUNC;
+        } else if (nb < 0) { /* through the cell caps */
+            st = ss_image_caps_cone(&img, F64(ra)[k], F64(dec)[k], r, I64(out) + used, cap - used, &cnt);
+        } else {
+            st = ss_image_cone(&img, F64(ra)[k], F64(dec)[k], r, I64(out) + used, cap - used, &cnt);
+        }
+        used += cnt;
+        I64(offsets)[k + 1] = used;
+    }
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    if (st) return raise_status(st), NULL;
+    return PyLong_FromLongLong((long long)used);
+}
+
+static PyObject *py_crc32(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*", &view)) return NULL;
+    uint32_t c = ss_crc32(view.buf, (size_t)view.len);
+    PyBuffer_Release(&view);
+    return PyLong_FromUnsignedLong(c);
+}
+
+PyMethodDef ss_py_image_methods[] = {
+    {"image_handle", py_image_handle, METH_VARARGS,
+     "image_handle(bytes) -> an opened image"},
+    {"image_open", py_image_open, METH_VARARGS,
+     "image_open(buffer) -> (status, message, header or None)"},
+    {"image_pairs", py_image_pairs, METH_VARARGS,
+     "image_pairs(buffer, lo_deg, hi_deg) -> (first, last)"},
+    {"image_query", py_image_query, METH_VARARGS,
+     "image_query(buffer, ra, dec, r, n, offsets, out) -> used"},
+    {"crc32", py_crc32, METH_VARARGS,
+     "crc32(buffer) -> CRC-32 of the core"},
+    {NULL, NULL, 0, NULL},
+};
