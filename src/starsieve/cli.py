@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 
 from . import __version__
 from .commands.build import cmd_build, cmd_info, cmd_report, cmd_stats
@@ -109,175 +110,202 @@ def _add_detection_args(p):
                    help="relative error of the focal length the solver assumes (default 0)")
 
 
-def parser():
-    ap = _Parser(prog="starsieve", description="Navigation star catalogs for star sensors, and the octahedral "
-                                               "sky mesh that finds their stars fast.")
-    ap.add_argument("--version", action="version", version=f"starsieve {__version__}")
-    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    options = "; ".join(f"{m.name}: " + ", ".join(o.name for o in m.options) for m in METHODS.values() if m.options)
-    b = sub.add_parser("build", help="screen a catalog into a navigation catalog (magnitude, close pairs, "
-                                     "brightest per field)")
-    _add_catalog_args(b)
-    _add_sensor_args(b)
-    b.add_argument("--pair-policy", default="fainter-of-pair", choices=PAIR_POLICIES,
-                   help="how close pairs are resolved (default fainter-of-pair)")
-    b.add_argument("--method", default="mc", choices=tuple(METHODS),
-                   help="how step 3 chooses the stars (default mc, the paper's Monte Carlo)")
-    b.add_argument("--method-option", action="append", default=[], metavar="KEY=VALUE",
-                   help=f"an option of --method, repeatable ({options})")
-    b.add_argument("--pool-mag", type=float_in(-2.0, 30.0), default=None, metavar="V",
-                   help="a deeper pool: stars from --mag-limit to V that mc, exact and greedy-cover take only where a "
-                        "field falls short (at most the sensor's detection limit)")
-    b.add_argument("--certify", action="store_true",
-                   help="also prove a lower bound on the true field's stars at every attitude (report.json)")
-    b.add_argument("--samples", type=positive_int, default=100_000, help="random boresights M (default 100000)")
-    b.add_argument("--mag-step", type=float_in(0.0, 5.0, lo_open=True), default=0.1,
-                   help="raise of the limit per check round, in (0, 5] (default 0.1)")
-    b.add_argument("--out", required=True, help="output directory (catalog.csv, report.json, manifest.json)")
-    b.add_argument("--report", action="store_true", help="also write report.html and its figures (needs matplotlib)")
-    b.set_defaults(func=cmd_build)
-
-    rp = sub.add_parser("report", help="the HTML design-review report of a build directory")
-    rp.add_argument("dir", help="a starsieve build --out directory")
-    rp.add_argument("--mesh-level", type=int_in(1, 6), default=3, metavar="1-6",
-                    help="level of the mesh figures (default 3)")
-    rp.add_argument("--compare", default=None, metavar="DIR",
-                    help="a starsieve compare --out directory whose methods the report adds")
-    rp.add_argument("--identify", default=None, metavar="DIR",
-                    help="a starsieve identify --out directory whose ranking the report adds")
-    rp.set_defaults(func=cmd_report)
-
-    s = sub.add_parser("stats", help="stars-per-field statistics of a catalog file or a build directory")
-    s.add_argument("catalog", help="catalog name or path (see build --catalog), or a build directory")
-    _add_reader_args(s, epoch_default=None)
-    s.add_argument("--fov", default=None, help="field FXxFY or a circle's diameter, deg (default: the build's, "
-                                               "else 15x15)")
-    s.add_argument("--mag-limit", type=float_in(-2.0, 30.0), default=None,
-                   help="count only stars with V at most this (default: all)")
-    s.add_argument("--min-stars", type=int_in(1, 10000), default=None,
-                   help="the matcher's minimum for P(>= k) (default: the build's, else 4)")
-    _add_stats_args(s)
-    s.add_argument("--json", default=None, metavar="PATH", help="also write the statistics as JSON")
-    s.set_defaults(func=cmd_stats)
-
-    c = sub.add_parser("compare", help="the selection methods side by side on one catalog and sensor")
-    _add_catalog_args(c)
-    _add_sensor_args(c)
-    c.add_argument("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} (default all)")
-    c.add_argument("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)")
-    c.add_argument("--convergence", default="1e3,1e4,1e5,1e6,1e7",
-                   help="sample counts of the mc-against-exact table ('' for none; default 1e3,...,1e7)")
-    c.add_argument("--search-grid", type=float_in(0.1, 10.0), default=1.0, metavar="DEG",
-                   help="boresight spacing of the worst-attitude search, deg (default 1.0)")
-    c.add_argument("--search-roll-step", type=float_in(0.5, 45.0), default=7.5, metavar="DEG",
-                   help="roll step of the worst-attitude search, deg (default 7.5)")
-    c.add_argument("--out", required=True, help="output directory (compare.json, compare.md, size_vs_coverage.png)")
-    c.set_defaults(func=cmd_compare)
-
-    m = sub.add_parser("mesh", help="the octahedral latitude/longitude sky mesh")
-    msub = m.add_subparsers(dest="mesh_command", required=True, parser_class=_Parser)
-    mc = msub.add_parser("compare", help="the mesh against an RA/Dec grid, the cube, HTM and HEALPix")
-    mc.add_argument("--levels", default="1-8", help="mesh levels, e.g. 1-8 or 3,4,5 (default 1-8)")
-    mc.add_argument("--boresights", type=int_in(1, 10**7), default=10_000,
-                    help="random fields per size (default 10000)")
-    mc.add_argument("--seed", type=seed_type, default=0, help="random seed (default 0)")
-    mc.add_argument("--no-healpix", action="store_true", help="leave HEALPix out even if healpy is installed")
-    mc.add_argument("--json", default=None, metavar="PATH", help="also write the comparison as JSON")
-    mc.set_defaults(func=cmd_mesh_compare)
-
-    e = sub.add_parser("export", help="write a built catalog for other tools or the spacecraft")
-    e.add_argument("dir", help="a starsieve build --out directory")
-    e.add_argument("--format", required=True, choices=tuple(FORMATS),
-                   help="; ".join(f"{f.name}: {f.help}" for f in FORMATS.values()))
-    e.add_argument("--out", required=True, help="output file (c-header: PATH gives PATH.c and PATH.h)")
-    e.add_argument("--level", type=int_in(1, 12), default=None,
-                   help="mesh level of the image, 1-12 (default: chosen from the stars and the field)")
-    e.add_argument("--pairs", action="store_true",
-                   help="add the pair section (format version 2): every pair of stars up to the field's diagonal "
-                        "apart, by angle, with its k-vector, for a lost-in-space matcher")
-    e.add_argument("--pair-range", default=None, metavar="MIN,MAX",
-                   help="angles of the pair section, deg (default: 0 to the field's diagonal)")
-    e.add_argument("--caps", nargs="?", const="auto", default=None, type=_caps_level, metavar="LEVEL",
-                   help="add the cell-cap section (format version 3, with the pair section): per cell of a mesh "
-                        "level (3-9; default: cells about half the field's radius) the stars a field centred in "
-                        "it can see, so a query is one locate and one scan")
-    e.set_defaults(func=cmd_export)
-
-    sm = sub.add_parser("simulate", help="star-sensor frames from the full source catalog, with their truth")
-    sm.add_argument("source", help="a build directory (its source catalog, epoch and field) or a catalog")
-    _add_reader_args(sm, epoch_default=None)
-    sm.add_argument("--frames", type=int_in(1, 10**7), required=True, help="number of frames")
-    _add_camera_args(sm)
-    _add_detection_args(sm)
-    sm.add_argument("--seed", type=seed_type, default=0, help="random seed (default 0)")
-    sm.add_argument("--out", required=True, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it")
-    sm.set_defaults(func=cmd_simulate)
-
-    so = sub.add_parser("solve", help="identify the stars of centroid frames with a build's navigation catalog")
-    so.add_argument("dir", help="a starsieve build --out directory")
-    so.add_argument("--centroids", required=True, help="CSV with columns frame,x,y,mag (frame and mag optional)")
-    _add_camera_args(so)
-    so.add_argument("--solver", default="builtin", choices=tuple(SOLVERS), help="builtin (default), tetra3rs "
-                                                                               "or cedar")
-    so.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
-                    help="expected centroid noise, pixels: the built-in matcher's tolerances (default 0.3)")
-    so.add_argument("--engine", default="python", choices=("python", "c"),
-                    help="the built-in matcher's engine: python (the reference, default) or c (the C core)")
-    so.add_argument("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
-                    help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7, "
-                         "builtin.pattern_stars=14")
-    so.add_argument("--show", type=int_in(0, 10**7), default=10, help="frames printed (default 10)")
-    so.add_argument("--json", default=None, metavar="PATH", help="every frame's result as JSON")
-    so.set_defaults(func=cmd_solve)
-
-    idf = sub.add_parser("identify", help="rank catalogs by what solvers identify on simulated frames")
-    _add_catalog_args(idf)
-    _add_sensor_args(idf)
-    _add_camera_args(idf, fov=False)
-    _add_detection_args(idf)
-    idf.add_argument("--frames", type=int_in(1, 10**7), default=10_000, help="frames (default 10000)")
-    idf.add_argument("--methods", default="magnitude,mc,lattice,greedy-cover",
-                     help=f"selection methods ranked, of {','.join(METHODS)} (default magnitude,mc,lattice,greedy-cover)")
-    idf.add_argument("--solvers", default="builtin,tetra3rs", help="solvers, of builtin,tetra3rs,cedar "
-                                                                  "(default builtin,tetra3rs)")
-    idf.add_argument("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
-                     help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7")
-    idf.add_argument("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)")
-    idf.add_argument("--build", action="append", default=[], metavar="DIR",
-                     help="also rank the catalog of this build directory (repeatable; same epoch)")
-    idf.add_argument("--sweep-frames", type=int_in(1, 10**7), default=1000,
-                     help="frames per point of each sweep (default 1000)")
-    idf.add_argument("--no-sweeps", action="store_true", help="rank at the given conditions only")
-    idf.add_argument("--out", required=True, help="output directory (identify.json, identify.md, figures)")
-    idf.set_defaults(func=cmd_identify)
-
-    ce = sub.add_parser("certify", help="prove the fewest stars the true field of a build holds at any attitude "
-                                        "(exit 1 if fewer than --min-stars)")
-    ce.add_argument("dir", help="a starsieve build --out directory")
-    ce.add_argument("--min-stars", type=int_in(1, 10000), default=None, help="stars to prove (default: the build's)")
-    ce.add_argument("--cell", type=float_in(0.05, 10.0), default=1.0, metavar="DEG",
-                    help="size of the first cells of boresights, deg (default 1)")
-    ce.add_argument("--finest", type=float_in(0.001, 10.0), default=None, metavar="DEG",
-                    help="cells short of --min-stars are cut down to this size (default cell / 16)")
-    ce.add_argument("--json", default=None, metavar="PATH", help="also write the certificate as JSON")
-    ce.set_defaults(func=cmd_certify)
-
-    ci = sub.add_parser("check-image", help="validate a binary catalog image with the C reader (exit 1 if bad)")
-    ci.add_argument("file", help="an image written by starsieve export --format binary")
-    ci.set_defaults(func=cmd_check_image)
-
-    i = sub.add_parser("info", help="versions and the embedded catalog's provenance")
-    i.set_defaults(func=cmd_info)
-    return ap
-
-
 def _caps_level(text, _level=int_in(3, 9)):
     """argparse type of --caps: a mesh level 3-9, or 'auto'."""
     return "auto" if text == "auto" else _level(text)
 
 
 _caps_level.__name__ = "mesh level"
+
+
+@dataclass(frozen=True)
+class Command:
+    """One command of the CLI: its name, help, the function that runs it and its arguments (_arg: one
+    argument as argparse takes it; _group: a group of arguments several commands share), or its subcommands."""
+
+    name: str
+    help: str
+    func: object
+    args: tuple
+    subcommands: tuple = ()
+
+
+def _arg(*flags, **options):
+    return lambda p: p.add_argument(*flags, **options)
+
+
+def _group(add, **options):
+    return lambda p: add(p, **options)
+
+
+_METHOD_OPTIONS = "; ".join(f"{m.name}: " + ", ".join(o.name for o in m.options) for m in METHODS.values() if m.options)
+
+#: Every command, in the order of --help: the one place the CLI's commands and their arguments are declared.
+COMMANDS = (
+    Command("build", "screen a catalog into a navigation catalog (magnitude, close pairs, "
+        "brightest per field)", cmd_build, (
+        _group(_add_catalog_args),
+        _group(_add_sensor_args),
+        _arg("--pair-policy", default="fainter-of-pair", choices=PAIR_POLICIES,
+             help="how close pairs are resolved (default fainter-of-pair)"),
+        _arg("--method", default="mc", choices=tuple(METHODS),
+             help="how step 3 chooses the stars (default mc, the paper's Monte Carlo)"),
+        _arg("--method-option", action="append", default=[], metavar="KEY=VALUE",
+             help=f"an option of --method, repeatable ({_METHOD_OPTIONS})"),
+        _arg("--pool-mag", type=float_in(-2.0, 30.0), default=None, metavar="V",
+             help="a deeper pool: stars from --mag-limit to V that mc, exact and greedy-cover take only where a "
+             "field falls short (at most the sensor's detection limit)"),
+        _arg("--certify", action="store_true",
+             help="also prove a lower bound on the true field's stars at every attitude (report.json)"),
+        _arg("--samples", type=positive_int, default=100_000, help="random boresights M (default 100000)"),
+        _arg("--mag-step", type=float_in(0.0, 5.0, lo_open=True), default=0.1,
+             help="raise of the limit per check round, in (0, 5] (default 0.1)"),
+        _arg("--out", required=True, help="output directory (catalog.csv, report.json, manifest.json)"),
+        _arg("--report", action="store_true", help="also write report.html and its figures (needs matplotlib)"),
+    )),
+    Command("report", "the HTML design-review report of a build directory", cmd_report, (
+        _arg("dir", help="a starsieve build --out directory"),
+        _arg("--mesh-level", type=int_in(1, 6), default=3, metavar="1-6",
+             help="level of the mesh figures (default 3)"),
+        _arg("--compare", default=None, metavar="DIR",
+             help="a starsieve compare --out directory whose methods the report adds"),
+        _arg("--identify", default=None, metavar="DIR",
+             help="a starsieve identify --out directory whose ranking the report adds"),
+    )),
+    Command("stats", "stars-per-field statistics of a catalog file or a build directory", cmd_stats, (
+        _arg("catalog", help="catalog name or path (see build --catalog), or a build directory"),
+        _group(_add_reader_args, epoch_default=None),
+        _arg("--fov", default=None, help="field FXxFY or a circle's diameter, deg (default: the build's, "
+             "else 15x15)"),
+        _arg("--mag-limit", type=float_in(-2.0, 30.0), default=None,
+             help="count only stars with V at most this (default: all)"),
+        _arg("--min-stars", type=int_in(1, 10000), default=None,
+             help="the matcher's minimum for P(>= k) (default: the build's, else 4)"),
+        _group(_add_stats_args),
+        _arg("--json", default=None, metavar="PATH", help="also write the statistics as JSON"),
+    )),
+    Command("compare", "the selection methods side by side on one catalog and sensor", cmd_compare, (
+        _group(_add_catalog_args),
+        _group(_add_sensor_args),
+        _arg("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} (default all)"),
+        _arg("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)"),
+        _arg("--convergence", default="1e3,1e4,1e5,1e6,1e7",
+             help="sample counts of the mc-against-exact table ('' for none; default 1e3,...,1e7)"),
+        _arg("--search-grid", type=float_in(0.1, 10.0), default=1.0, metavar="DEG",
+             help="boresight spacing of the worst-attitude search, deg (default 1.0)"),
+        _arg("--search-roll-step", type=float_in(0.5, 45.0), default=7.5, metavar="DEG",
+             help="roll step of the worst-attitude search, deg (default 7.5)"),
+        _arg("--out", required=True, help="output directory (compare.json, compare.md, size_vs_coverage.png)"),
+    )),
+    Command("mesh", "the octahedral latitude/longitude sky mesh", None, (), subcommands=(
+        Command("compare", "the mesh against an RA/Dec grid, the cube, HTM and HEALPix", cmd_mesh_compare, (
+            _arg("--levels", default="1-8", help="mesh levels, e.g. 1-8 or 3,4,5 (default 1-8)"),
+            _arg("--boresights", type=int_in(1, 10**7), default=10_000,
+                 help="random fields per size (default 10000)"),
+            _arg("--seed", type=seed_type, default=0, help="random seed (default 0)"),
+            _arg("--no-healpix", action="store_true", help="leave HEALPix out even if healpy is installed"),
+            _arg("--json", default=None, metavar="PATH", help="also write the comparison as JSON"),
+        )),
+    )),
+    Command("export", "write a built catalog for other tools or the spacecraft", cmd_export, (
+        _arg("dir", help="a starsieve build --out directory"),
+        _arg("--format", required=True, choices=tuple(FORMATS),
+             help="; ".join(f"{f.name}: {f.help}" for f in FORMATS.values())),
+        _arg("--out", required=True, help="output file (c-header: PATH gives PATH.c and PATH.h)"),
+        _arg("--level", type=int_in(1, 12), default=None,
+             help="mesh level of the image, 1-12 (default: chosen from the stars and the field)"),
+        _arg("--pairs", action="store_true",
+             help="add the pair section (format version 2): every pair of stars up to the field's diagonal "
+             "apart, by angle, with its k-vector, for a lost-in-space matcher"),
+        _arg("--pair-range", default=None, metavar="MIN,MAX",
+             help="angles of the pair section, deg (default: 0 to the field's diagonal)"),
+        _arg("--caps", nargs="?", const="auto", default=None, type=_caps_level, metavar="LEVEL",
+             help="add the cell-cap section (format version 3, with the pair section): per cell of a mesh "
+             "level (3-9; default: cells about half the field's radius) the stars a field centred in "
+             "it can see, so a query is one locate and one scan"),
+    )),
+    Command("simulate", "star-sensor frames from the full source catalog, with their truth", cmd_simulate, (
+        _arg("source", help="a build directory (its source catalog, epoch and field) or a catalog"),
+        _group(_add_reader_args, epoch_default=None),
+        _arg("--frames", type=int_in(1, 10**7), required=True, help="number of frames"),
+        _group(_add_camera_args),
+        _group(_add_detection_args),
+        _arg("--seed", type=seed_type, default=0, help="random seed (default 0)"),
+        _arg("--out", required=True, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it"),
+    )),
+    Command("solve", "identify the stars of centroid frames with a build's navigation catalog", cmd_solve, (
+        _arg("dir", help="a starsieve build --out directory"),
+        _arg("--centroids", required=True, help="CSV with columns frame,x,y,mag (frame and mag optional)"),
+        _group(_add_camera_args),
+        _arg("--solver", default="builtin", choices=tuple(SOLVERS), help="builtin (default), tetra3rs "
+             "or cedar"),
+        _arg("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
+             help="expected centroid noise, pixels: the built-in matcher's tolerances (default 0.3)"),
+        _arg("--engine", default="python", choices=("python", "c"),
+             help="the built-in matcher's engine: python (the reference, default) or c (the C core)"),
+        _arg("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
+             help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7, "
+             "builtin.pattern_stars=14"),
+        _arg("--show", type=int_in(0, 10**7), default=10, help="frames printed (default 10)"),
+        _arg("--json", default=None, metavar="PATH", help="every frame's result as JSON"),
+    )),
+    Command("identify", "rank catalogs by what solvers identify on simulated frames", cmd_identify, (
+        _group(_add_catalog_args),
+        _group(_add_sensor_args),
+        _group(_add_camera_args, fov=False),
+        _group(_add_detection_args),
+        _arg("--frames", type=int_in(1, 10**7), default=10_000, help="frames (default 10000)"),
+        _arg("--methods", default="magnitude,mc,lattice,greedy-cover",
+             help=f"selection methods ranked, of {','.join(METHODS)} (default magnitude,mc,lattice,greedy-cover)"),
+        _arg("--solvers", default="builtin,tetra3rs", help="solvers, of builtin,tetra3rs,cedar "
+             "(default builtin,tetra3rs)"),
+        _arg("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
+             help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7"),
+        _arg("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)"),
+        _arg("--build", action="append", default=[], metavar="DIR",
+             help="also rank the catalog of this build directory (repeatable; same epoch)"),
+        _arg("--sweep-frames", type=int_in(1, 10**7), default=1000,
+             help="frames per point of each sweep (default 1000)"),
+        _arg("--no-sweeps", action="store_true", help="rank at the given conditions only"),
+        _arg("--out", required=True, help="output directory (identify.json, identify.md, figures)"),
+    )),
+    Command("certify", "decide whether the true field of a build holds --min-stars at every attitude (exit 0 "
+            "proved, 1 refuted by a witness attitude, 3 undecided)", cmd_certify, (
+        _arg("dir", help="a starsieve build --out directory"),
+        _arg("--min-stars", type=int_in(1, 10000), default=None, help="stars to prove (default: the build's)"),
+        _arg("--cell", type=float_in(0.05, 10.0), default=1.0, metavar="DEG",
+             help="size of the first cells of boresights, deg (default 1)"),
+        _arg("--finest", type=float_in(0.001, 10.0), default=None, metavar="DEG",
+             help="cells short of --min-stars are cut down to this size (default cell / 16)"),
+        _arg("--json", default=None, metavar="PATH", help="also write the certificate as JSON"),
+    )),
+    Command("check-image", "validate a binary catalog image with the C reader (exit 1 if bad)", cmd_check_image, (
+        _arg("file", help="an image written by starsieve export --format binary"),
+    )),
+    Command("info", "versions and the embedded catalog's provenance", cmd_info, ()),
+)
+
+
+def _add_commands(sub, commands):
+    for c in commands:
+        p = sub.add_parser(c.name, help=c.help)
+        for add in c.args:
+            add(p)
+        if c.subcommands:
+            subs = p.add_subparsers(dest=f"{c.name}_command", required=True, parser_class=_Parser)
+            _add_commands(subs, c.subcommands)
+        else:
+            p.set_defaults(func=c.func)
+
+
+def parser():
+    ap = _Parser(prog="starsieve", description="Navigation star catalogs for star sensors, and the octahedral "
+                                               "sky mesh that finds their stars fast.")
+    ap.add_argument("--version", action="version", version=f"starsieve {__version__}")
+    _add_commands(ap.add_subparsers(dest="command", required=True, parser_class=_Parser), COMMANDS)
+    return ap
+
+
 
 
 def main(argv=None):
