@@ -126,3 +126,25 @@ def test_report_adds_an_identification_ranking(built_copy, tmp_path):
     for name in ("identify_size.png", "identify_failures.png"):
         w, h = png_size((built_copy / "figures" / name).read_bytes())
         assert w > 500 and h > 300 and f'src="figures/{name}"' in page
+
+
+def test_the_mesh_figures_draw_the_stored_geometry_not_the_core(built):
+    """The build stores the mesh the report draws (level 3, every cell's corners and code); the report's
+    modules call no core function (report/ imports no sky.mesh), and another level comes from the command."""
+    import ast
+    from pathlib import Path
+
+    import numpy as np
+
+    import starsieve
+    from starsieve.sky.mesh import Mesh
+
+    out, _ = built
+    mesh = json.loads((out / "report.json").read_text())["mesh"]
+    m = Mesh(3)
+    ra, dec = m.vertices(np.arange(m.n_cells))
+    assert mesh["level"] == 3 and np.allclose(mesh["ra_deg"], ra) and np.allclose(mesh["dec_deg"], dec)
+    assert [tuple(c) for c in mesh["codes"][:2]] == [m.code(0), m.code(1)]
+    for f in (Path(starsieve.__file__).parent / "report").glob("*.py"):
+        imports = {n.module for n in ast.walk(ast.parse(f.read_text())) if isinstance(n, ast.ImportFrom)}
+        assert not any(i and i.endswith(("sky.mesh", "_core")) for i in imports), f.name

@@ -10,6 +10,7 @@ from ..evaluation.record import (
     build_record,
     catalog_statistics,
     is_paper_case,
+    mesh_geometry,
     input_record,
     sensor_record,
     stats_boresights,
@@ -111,7 +112,9 @@ def cmd_report(args):
         build = open_run(args.dir, "build")  # verified under the lock
         files = {k: v for k, v in build.files.items() if k != "report.html" and not k.startswith("figures/")}
         with Progress() as progress:
-            files.update(report_files(build.report, build.catalog, mesh_level=args.mesh_level, methods=methods,
+            stored = build.report.get("mesh")
+            mesh = stored if stored and stored["level"] == args.mesh_level else mesh_geometry(args.mesh_level)
+            files.update(report_files(build.report, build.catalog, mesh=mesh, methods=methods,
                                       progress=progress, identify=ident))
         run.commit(files)
     n_fig = sum(1 for k in files if k.startswith("figures/"))

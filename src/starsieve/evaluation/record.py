@@ -21,6 +21,7 @@ from ..seeding import rngs_for
 from ..sky.certificate import certify as prove
 from ..sky.certificate import shortfall
 from ..sky.fields import FieldIndex
+from ..sky.mesh import Mesh
 from ..sky.geometry import radec_to_unit, random_boresights
 from .mesh_compare import compare_partitions
 from .visibility import coverage, field_counts, pair_database, stars_around, summarize_counts
@@ -107,6 +108,20 @@ def _partitions(seed):
     return partition_table(seed)
 
 
+MESH_FIGURE_LEVEL = 3  # the level of the report's mesh figures unless it asks for another
+
+
+def mesh_geometry(level=MESH_FIGURE_LEVEL):
+    """The mesh the report draws (seed 001 figs. 2, 3, 5 and 7): every cell's corners in the RA/Dec plane and
+    its code, JSON-ready; stored in a build's record at the default level."""
+    m = Mesh(level)
+    ids = np.arange(m.n_cells)
+    ra, dec = m.vertices(ids)
+    octant, lat, lon = m.code(ids)
+    return {"level": int(level), "ra_deg": np.round(ra, 9).tolist(), "dec_deg": np.round(dec, 9).tolist(),
+            "codes": np.stack([octant, lat, lon], axis=1).tolist()}
+
+
 def is_paper_case(record):
     """Whether a build's record is the screening paper's case (15x15 deg, N_B 15, V <= 5.6, 1 deg pairs, no
     isolation step and no deeper pool): then its tables carry the paper's figures beside its own."""
@@ -164,5 +179,6 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
         "partitions": parts,
         "boresights": {"total": int(len(bra)), "ra_deg": np.round(bra[:shown], 3).tolist(),
                        "dec_deg": np.round(bdec[:shown], 3).tolist()},
+        "mesh": mesh_geometry(),
         **extra,
     }

@@ -106,6 +106,8 @@ REPORT = _obj(
     outputs=_obj(("catalog.csv",), **{"catalog.csv": _obj(("stars", "sha256", "epoch_yr"), stars=COUNT,
                                                            sha256=SHA256, epoch_yr=_num(1900, 2100))}),
     certificate=CERTIFICATE,
+    mesh=_obj(("level", "ra_deg", "dec_deg", "codes"), level=_int(1, 6), ra_deg=_arr(_arr(_num(0, 360), 3, 3)),
+              dec_deg=_arr(_arr(DEC, 3, 3)), codes=_arr(_arr(_int(0), 3, 3))),
 )
 REPORT["required"] = ["parameters", "input", "sensor", "rounds", "steps", "coverage", "outputs"]
 

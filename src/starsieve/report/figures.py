@@ -18,7 +18,6 @@ import numpy as np
 
 from ..errors import StarsieveError
 from ..sky.geometry import radec_to_unit, sensor_axes
-from ..sky.mesh import Mesh
 
 __all__ = ["boresights_map", "counts_histograms", "around_boresight", "catalog_map", "coverage_map",
            "mesh_radec", "mesh_sphere", "octant_codes", "size_vs_coverage", "figure_bytes"]
@@ -233,9 +232,9 @@ def _corners(ra, dec):
     return pts
 
 
-def _cell_outlines(mesh, ids, steps=24):
-    """RA/Dec polylines of cell edges (straight in the RA/Dec plane)."""
-    ra_v, dec_v = mesh.vertices(ids)
+def _cell_outlines(mesh, steps=24):
+    """RA/Dec polylines of the cell edges of a stored mesh geometry (straight in the RA/Dec plane)."""
+    ra_v, dec_v = np.asarray(mesh["ra_deg"]), np.asarray(mesh["dec_deg"])
     lines = []
     for ra, dec in zip(ra_v, dec_v):
         pts = _corners(ra, dec)
@@ -246,12 +245,13 @@ def _cell_outlines(mesh, ids, steps=24):
     return lines
 
 
-def mesh_radec(level, path):
-    """The mesh in the RA/Dec plane (seed 001 figs. 3 and 5)."""
+def mesh_radec(mesh, path):
+    """The mesh in the RA/Dec plane (seed 001 figs. 3 and 5), from its stored geometry
+    (``evaluation.record.mesh_geometry``)."""
     plt = _plt()
-    m = Mesh(level)
+    level, n_cells = mesh["level"], len(mesh["codes"])
     fig, ax = plt.subplots(figsize=(10.0, 5.2))
-    for a, d in _cell_outlines(m, np.arange(m.n_cells), steps=2):
+    for a, d in _cell_outlines(mesh, steps=2):
         ax.plot(a, d, color="#1f77b4", linewidth=0.6)
     ax.set_xlim(0, 360)
     ax.set_ylim(-90, 90)
@@ -259,21 +259,22 @@ def mesh_radec(level, path):
     ax.set_yticks(range(-90, 91, 30))
     ax.set_xlabel("right ascension (deg)")
     ax.set_ylabel("declination (deg)")
-    ax.set_title(f"Seed-001 mesh at level {level} in the RA/Dec plane: {m.n_cells} cells")
+    ax.set_title(f"Seed-001 mesh at level {level} in the RA/Dec plane: {n_cells} cells")
     ax.plot([], [], color="#1f77b4", linewidth=0.6, label="cell edge")
     ax.legend(loc="lower right", fontsize=8)
     return _save(fig, path)
 
 
-def mesh_sphere(level, path, view=(30.0, 25.0)):
-    """The mesh on the sphere, orthographic view from (RA, Dec) = ``view`` (seed 001 fig. 2)."""
+def mesh_sphere(mesh, path, view=(30.0, 25.0)):
+    """The mesh on the sphere, orthographic view from (RA, Dec) = ``view`` (seed 001 fig. 2), from its stored
+    geometry."""
     plt = _plt()
-    m = Mesh(level)
+    level = mesh["level"]
     b, u, v = (a[0] for a in sensor_axes(np.array([view[0]]), np.array([view[1]]), np.array([0.0])))
     fig, ax = plt.subplots(figsize=(6.0, 6.2))
     t = np.linspace(0, 2 * np.pi, 361)
     ax.plot(np.cos(t), np.sin(t), color="0.3", linewidth=1.0, label="limb")
-    for a, d in _cell_outlines(m, np.arange(m.n_cells)):
+    for a, d in _cell_outlines(mesh):
         p = radec_to_unit(a, d)
         front = p @ b >= 0
         x, y = -(p @ u), p @ v  # east to the left
@@ -289,15 +290,16 @@ def mesh_sphere(level, path, view=(30.0, 25.0)):
     return _save(fig, path)
 
 
-def octant_codes(path, level=3, octant=0):
-    """One octant with each cell's 2-D code (octant, latitude, longitude) written in it (seed 001 fig. 7)."""
+def octant_codes(mesh, path, octant=0):
+    """One octant with each cell's 2-D code (octant, latitude, longitude) written in it (seed 001 fig. 7), from
+    the stored geometry."""
     plt = _plt()
-    m = Mesh(level)
-    per = 4 ** (level - 1)
-    ids = np.arange(octant * per, (octant + 1) * per)
+    level = mesh["level"]
+    codes = np.asarray(mesh["codes"])
+    ids = np.flatnonzero(codes[:, 0] == octant)
     fig, ax = plt.subplots(figsize=(8.0, 6.0))
-    ra_v, dec_v = m.vertices(ids)
-    _, la, lo = m.code(ids)
+    ra_v, dec_v = np.asarray(mesh["ra_deg"])[ids], np.asarray(mesh["dec_deg"])[ids]
+    la, lo = codes[ids, 1], codes[ids, 2]
     for ra, dec, a, b in zip(ra_v, dec_v, la, lo):
         pts = np.array(_corners(ra, dec))
         ax.fill(pts[:, 0], pts[:, 1], facecolor="#dbe9f6", edgecolor="#1f77b4", linewidth=1.0)

@@ -92,8 +92,10 @@ def _sensor(record):
     return Sensor.from_record(record["sensor"])
 
 
-def draw_figures(record, catalog, mesh_level=3, progress=None):
-    """{file name: PNG bytes} of every figure of a build, from its record and catalog."""
+def draw_figures(record, catalog, mesh=None, progress=None):
+    """{file name: PNG bytes} of every figure of a build, from its record and catalog (``mesh``: the mesh
+    geometry to draw, default the record's own)."""
+    mesh = mesh or record["mesh"]
     sensor = _sensor(record)
     steps = record["steps"]
     labels = [step_label(st["name"]) for st in steps]
@@ -112,9 +114,9 @@ def draw_figures(record, catalog, mesh_level=3, progress=None):
                                   "paper": PAPER["around"] if paper and boresight == PAPER["boresight"] else None}),
         "catalog_sky.png": (figures.catalog_map, (catalog,), {}),
         "coverage.png": (figures.coverage_map, (record["coverage"], sensor.min_stars), {}),
-        "mesh_sphere.png": (figures.mesh_sphere, (mesh_level,), {}),
-        "mesh_radec.png": (figures.mesh_radec, (mesh_level,), {}),
-        "octant_codes.png": (figures.octant_codes, (), {}),
+        "mesh_sphere.png": (figures.mesh_sphere, (mesh,), {}),
+        "mesh_radec.png": (figures.mesh_radec, (mesh,), {}),
+        "octant_codes.png": (figures.octant_codes, (mesh,), {}),
     }
     out = {}
     for name, (draw, args, kwargs) in jobs.items():
@@ -266,17 +268,18 @@ def _identify_section(ident):
     return "\n".join(parts)
 
 
-def report_files(record, catalog, mesh_level=3, methods=None, progress=None, identify=None):
-    """{relative name: bytes}: report.html and figures/*.png of a build (``methods``: a compare.json record,
-    ``identify``: an identify.json record)."""
-    figs = draw_figures(record, catalog, mesh_level, progress)
+def report_files(record, catalog, mesh=None, methods=None, progress=None, identify=None):
+    """{relative name: bytes}: report.html and figures/*.png of a build (``mesh``: the mesh geometry to draw,
+    default the record's; ``methods``: a compare.json record, ``identify``: an identify.json record)."""
+    mesh = mesh or record["mesh"]
+    figs = draw_figures(record, catalog, mesh, progress)
     if methods:
         figs["size_vs_coverage.png"] = figures.figure_bytes(figures.size_vs_coverage, methods, _sensor(methods))
     if identify:
         for name, draw in figures.identify_figures().items():
             if name != "identify_sweeps.png" or identify.get("sweeps"):
                 figs[name] = figures.figure_bytes(draw, identify)
-    page = render_page(record, record["coverage"], record["partitions"], mesh_level, methods).encode("utf-8")
+    page = render_page(record, record["coverage"], record["partitions"], mesh["level"], methods).encode("utf-8")
     if identify:
         page = page.replace(b"</body></html>", _identify_section(identify).encode("utf-8") + b"\n</body></html>")
     return {"report.html": page, **{f"figures/{k}": v for k, v in figs.items()}}
