@@ -414,7 +414,7 @@ def test_cli_exports_the_cell_caps(build_dir, tmp_path, capsys):
 def test_one_figure_for_a_pair_databases_size(nav):
     """The pair section the exporter writes, the stats' pair database and both engines' database: one size."""
     from starsieve.evaluation.visibility import pair_database
-    from starsieve.io.export.image import pair_section_size
+    from starsieve.io.export.image import image_size, pair_section_size
     from starsieve.identify.camera import Camera
     from starsieve.identify.solvers import Solver
 
@@ -423,6 +423,8 @@ def test_one_figure_for_a_pair_databases_size(nav):
     plain = image_bytes(nav, SENSOR, 3)
     section = len(data) - (len(plain) - 4) - 4 - (224 - 160)  # the image less version 1's tables and header
     assert pair_section_size(len(nav), len(a["pairs"]), 0.0, SENSOR.diagonal_deg) == section
+    assert image_size(len(nav), 3) == len(plain)
+    assert image_size(len(nav), 3, (0.0, SENSOR.diagonal_deg), len(a["pairs"])) == len(data)
     pdb = pair_database(nav, SENSOR)
     assert abs(pdb["bytes"] - section) <= 8 and pdb["bytes_per_entry"] == 4
     cam = Camera()

@@ -157,11 +157,9 @@ def build_record(result, source_catalog, parameters, stats_samples, boresight, p
         extra["certificate"] = prove(result.catalog, result.sensor)
     if sky is not None:
         deepest = max(result.sensor.mag_limit, parameters.get("pool_mag") or -math.inf)
-        proofs = [extra["certificate"]] if certify else []
         for st in steps:
             cm = st["record"].get("certified_min")
             if cm:
-                proofs.append(cm)
                 cert = {"passes": cm["passes"], "outcome": cm.get("outcome"), "worst": cm["worst"],
                         "certified_min": cm["proved"], "min_stars": cm["asked"]}
                 cm["shortfall"] = shortfall(cert, result.catalog, sky, result.sensor, deepest)

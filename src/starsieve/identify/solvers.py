@@ -28,7 +28,7 @@ import numpy as np
 from .. import _core
 from ..errors import StarsieveError
 from ..io.export.formats import gdr3_bytes, hip_main_bytes
-from ..io.export.image import decode_image, image_bytes
+from ..io.export.image import decode_image, image_bytes, image_size
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
@@ -90,7 +90,9 @@ class _Builtin:
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
 
         self.m = PyramidMatcher(catalog, camera, **options)
-        self.database_bytes = len(matcher_image(catalog, camera))  # the flight database, as the C engine's
+        # the flight database the C engine searches, whose pairs this one holds: its size without writing it
+        self.database_bytes = image_size(len(catalog), auto_level(len(catalog), camera.radius_deg),
+                                         (0.0, 2.0 * camera.radius_deg), self.m.pairs.entries)
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)

@@ -293,7 +293,7 @@ def _remove_run(d, man):
 def _settle_old(old, out):
     """After a commit: the old run's own files go; whatever else is left in it moves into ``out``."""
     man = _read_manifest(old) if (old / MANIFEST).exists() else {"files": {}}
-    leftovers = [r for r in _foreign(old, man)] if old.is_dir() else []
+    leftovers = _foreign(old, man) if old.is_dir() else []
     for r in leftovers:
         if not os.path.lexists(out / r):
             (out / r).parent.mkdir(parents=True, exist_ok=True)
@@ -395,8 +395,8 @@ class _Lock:
             return True, what + " (another host: remove the lock if that run is gone)"
         if not _pid_alive(pid):
             return False, what + ", which has ended"
-        start = info.get("start")
-        if start is not None and _proc_start(pid) is not None and _proc_start(pid) != start:
+        start, now = info.get("start"), _proc_start(pid)
+        if start is not None and now is not None and now != start:
             return False, what + ", a pid now used by another process"
         return True, what
 

@@ -109,7 +109,6 @@ REPORT = _obj(
     mesh=_obj(("level", "ra_deg", "dec_deg", "codes"), level=_int(1, 6), ra_deg=_arr(_arr(_num(0, 360), 3, 3)),
               dec_deg=_arr(_arr(DEC, 3, 3)), codes=_arr(_arr(_int(0), 3, 3))),
 )
-REPORT["required"] = ["parameters", "input", "sensor", "rounds", "steps", "coverage", "outputs"]
 
 #: ``FRAMES.truth.json``, beside a simulated frames CSV.
 TRUTH = _obj(

@@ -107,7 +107,7 @@ def fewest_over_roll(catalog, sensor, ra_deg, dec_deg, margin_rad=0.0, index=Non
     return fewest, np.degrees(roll)
 
 
-def _witnesses(catalog, sensor, ra, dec, k, index):
+def _witnesses(catalog, sensor, ra, dec, index):
     """At each cell centre, the true field's own fewest stars over roll and a roll reaching it, then counted
     directly in the true field at that attitude: (true count, roll, stars inside: a function of the cell)."""
     fewest, roll = fewest_over_roll(catalog, sensor, ra, dec, 0.0, index)
@@ -155,7 +155,7 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
         tested = np.flatnonzero(short & last)
         refuted = np.zeros(ra.size, bool)
         if tested.size:
-            count, w_roll, inside = _witnesses(catalog, sensor, ra[tested], dec[tested], k, index)
+            count, w_roll, inside = _witnesses(catalog, sensor, ra[tested], dec[tested], index)
             hit = np.flatnonzero(count < k)
             refuted[tested[hit]] = True
             roll[tested[hit]] = w_roll[hit]

@@ -54,13 +54,26 @@ def _ascii_name(name):
     return raw.ljust(32, b"\0")
 
 
+def _key_range(d_min_deg, d_max_deg):
+    """(key_min, key_max): the keys 2^60 cos(angle) of a pair section's angle range, outward-rounded."""
+    return (int(np.floor(np.cos(np.radians(d_max_deg)) * KEY_SCALE)),
+            int(np.ceil(np.cos(np.radians(d_min_deg)) * KEY_SCALE)))
+
+
+def _kvector_shape(n_pairs, key_min, key_max):
+    """(width, bins) of the k-vector over ``n_pairs`` keys in [key_min, key_max]: about PAIRS_PER_BIN pairs a
+    bin, bins x width covering every key."""
+    bins = max(1, n_pairs // PAIRS_PER_BIN)
+    width = max(1, -(-(key_max - key_min + 1) // bins))
+    return width, (key_max - key_min) // width + 1
+
+
 def _pairs(q, d_min_deg, d_max_deg):
     """(i, j, key, key_min, key_max) of every record pair with angle in [d_min, d_max], by key descending
     (angle ascending), ties by (i, j); keys are the exact int64 dot products of the records."""
     from scipy.spatial import cKDTree
 
-    key_min = int(np.floor(np.cos(np.radians(d_max_deg)) * KEY_SCALE))
-    key_max = int(np.ceil(np.cos(np.radians(d_min_deg)) * KEY_SCALE))
+    key_min, key_max = _key_range(d_min_deg, d_max_deg)
     v = q / VECTOR_SCALE
     pairs = cKDTree(v).query_pairs(chord_for_angle(min(d_max_deg * 1.001 + 1e-6, 180.0)), output_type="ndarray")
     pairs = np.sort(pairs, axis=1).astype(np.int64) if len(pairs) else np.zeros((0, 2), np.int64)
@@ -91,9 +104,7 @@ class PairTable:
     def of(cls, q, d_min_deg, d_max_deg):
         """The table of records ``q`` (int, n x 3, the stored 2^30-scaled vectors)."""
         i, j, key, key_min, key_max = _pairs(q, d_min_deg, d_max_deg)
-        bins = max(1, int(i.size) // PAIRS_PER_BIN)
-        width = max(1, -(-(key_max - key_min + 1) // bins))  # ceil: bins * width covers every key
-        bins = (key_max - key_min) // width + 1
+        width, bins = _kvector_shape(int(i.size), key_min, key_max)
         kvec = np.searchsorted((key_max - key) // width, np.arange(bins + 1), side="left")
         return cls(i, j, key, key_min, key_max, width, bins, kvec)
 
@@ -117,13 +128,18 @@ def pair_section_size(n_stars, n_pairs, d_min_deg, d_max_deg):
     """Bytes of the pair section (its pair table, the padding, its k-vector) that ``pair_section_bytes`` writes
     for ``n_pairs`` pairs of ``n_stars`` records between those angles: the flight size of a pair database, the
     one figure every report gives (``evaluation.visibility.pair_database``)."""
-    key_min = int(np.floor(np.cos(np.radians(d_max_deg)) * KEY_SCALE))
-    key_max = int(np.ceil(np.cos(np.radians(d_min_deg)) * KEY_SCALE))
-    bins = max(1, n_pairs // PAIRS_PER_BIN)
-    width = max(1, -(-(key_max - key_min + 1) // bins))
-    bins = (key_max - key_min) // width + 1
+    _, bins = _kvector_shape(n_pairs, *_key_range(d_min_deg, d_max_deg))
     rec = 4 if n_stars <= 65536 else 8
     return _align8(rec * n_pairs) + 4 * (bins + 1)
+
+
+def image_size(n_stars, level, pairs=None, n_pairs=0):
+    """Bytes of the image ``image_bytes`` writes for ``n_stars`` records at ``level``, with the pair section of
+    ``n_pairs`` pairs over ``pairs`` = (d_min, d_max) when given (no cell caps): its size known without
+    writing it."""
+    head = HEADER_SIZE if pairs is None else HEADER_SIZE_V2
+    body = _align8(head + 4 * (mesh_n_cells(level) + 1)) + (RECORD_SIZE + 8) * n_stars
+    return body + (0 if pairs is None else pair_section_size(n_stars, n_pairs, *pairs)) + 4
 
 
 def pair_section_bytes(q, n, d_min_deg, d_max_deg, offset):
