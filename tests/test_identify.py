@@ -391,7 +391,7 @@ def test_the_matchers_defaults_are_the_c_cores():
     from starsieve import _core
     from starsieve.identify.matcher import MATCHER_DEFAULTS as d
 
-    assert _core.lis_defaults() == (d["centroid_noise_px"], *d["focal_tolerance"], len(d["focal_tolerance"]),
+    assert _core.lis_defaults() == (d["centroid_noise_px"], d["noise_steps"], *d["focal_tolerance"], len(d["focal_tolerance"]),
                                     d["pattern_stars"], d["deep_pattern_stars"], d["max_triads"], d["max_pyramids"],
                                     d["max_false_probability"])
 

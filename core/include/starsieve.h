@@ -607,16 +607,22 @@ int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, doub
 #define SS_LIS_MAX_STEPS (1 << 24) /* the work of one frame, in steps (pairs read, candidates tested) */
 #define SS_LIS_MAX_PIXEL_DEG (0.5) /* the coarsest pixel a search runs on, degrees */
 #define SS_LIS_MAX_FIELD_DEG (120.0) /* the widest field (its diagonal), degrees */
+#define SS_LIS_MAX_NOISE_STEPS (4) /* rungs of the centroid-noise ladder */
+#define SS_LIS_NOISE_STEP (2.5)    /* each rung's noise over the one before */
+#define SS_LIS_MAX_FOCAL_TOLERANCE (0.5) /* the widest focal-length range a pass may search */
 
 /* The sensor and the search: ss_lis_defaults fills the search's defaults (the Python matcher's). */
 typedef struct {
     double focal_px;            /* pinhole focal length, pixels */
     int width_px, height_px;    /* detector; pixel origin at its centre, x right, y down */
-    double centroid_noise_px;   /* per axis, sigma */
+    double centroid_noise_px;   /* per axis, sigma (of the ladder's first rung) */
+    int noise_steps;            /* rungs of the noise ladder, 1 .. SS_LIS_MAX_NOISE_STEPS: a frame no pass
+                                   solves is searched again with the noise SS_LIS_NOISE_STEP times larger
+                                   (1: the noise is known) */
     double tolerance_px;        /* a pair's angle error, pixels (0: max(1.5, 4 sigma)) */
     double match_radius_px;     /* 0: max(3, 8 sigma) */
     double rms_limit_px;        /* 0: max(1, 2.5 sigma) */
-    double focal_tolerance[2];  /* relative focal error of each pass */
+    double focal_tolerance[2];  /* relative focal error of each pass, [0, SS_LIS_MAX_FOCAL_TOLERANCE] */
     int n_passes;               /* 1 or 2 */
     int pattern_stars;          /* brightest centroids of the patterns, 3 .. SS_LIS_MAX_PATTERN */
     int deep_pattern_stars;     /* a last pass over this many (if more than pattern_stars) */
@@ -636,7 +642,7 @@ typedef struct {
 
 /*
  * ss_lis_defaults: the search's defaults (those of the Python matcher, MATCHER_DEFAULTS): centroid noise
- *   0.3 px, focal tolerances 0.001 then 0.01, 2 passes, 10 pattern stars then 16, 200 triads, 100
+ *   0.3 px in a ladder of 3 rungs (0.3, 0.75, 1.875 px), focal tolerances 0.001 then 0.01, 2 passes, 10 pattern stars then 16, 200 triads, 100
  *   pyramids, a false-match bound of 1e-7; the camera (focal_px, width_px, height_px) is the caller's.
  *   Returned: *params, every field set (the camera's 0)
  */

@@ -35,6 +35,7 @@ void ss_lis_defaults(ss_lis_params *p)
 {
     memset(p, 0, sizeof *p);
     p->centroid_noise_px = 0.3;
+    p->noise_steps = 3;
     p->focal_tolerance[0] = 0.001;
     p->focal_tolerance[1] = 0.01;
     p->n_passes = 2;
@@ -91,6 +92,7 @@ typedef struct {
     int64_t n;        /* centroids */
     const double *x, *y;
     double d[MAXC][3]; /* directions of the pattern centroids at the pass's focal length */
+    double ang[MAXC][MAXC]; /* their angles, radians */
     double d0[SS_LIS_MAX_CENTROIDS][3];    /* every centroid's direction at the nominal focal length */
     double d_fit[SS_LIS_MAX_CENTROIDS][3]; /* ... and at a fitted one */
     double body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3]; /* a fit's matched directions */
@@ -146,12 +148,40 @@ static int widx(int i, int j)
     return j * (j - 1) / 2 + i;
 }
 
+/* The tolerances of rung k of the noise ladder (pixels): the noise SS_LIS_NOISE_STEP^k times the first,
+ * and from it whatever the caller left 0. */
+static void rung_tolerances(const ss_lis_params *p, int k, double *tol_px, double *match_px, double *rms_px)
+{
+    double sigma = p->centroid_noise_px;
+    for (int s = 0; s < k; s++) sigma *= SS_LIS_NOISE_STEP;
+    *tol_px = p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * sigma);
+    *match_px = p->match_radius_px > 0.0 ? p->match_radius_px : fmax(3.0, 8.0 * sigma);
+    *rms_px = p->rms_limit_px > 0.0 ? p->rms_limit_px : fmax(1.0, 2.5 * sigma);
+}
+
+/* The angle of image records s and t, radians. */
+static double star_angle(const lis_ctx *c, int64_t s, int64_t t)
+{
+    double vs[3], vt[3];
+    ss_star_xyz(c->img, s, vs);
+    ss_star_xyz(c->img, t, vt);
+    return acos(ss_clamp1(ss_dot3(vs, vt)));
+}
+
+/* The scale check: the catalog angles cat_a, cat_b of two centroid pairs measured m_a, m_b must share one
+ * scale, whatever the focal length: cat = s m + e, |e| <= tol each, so |cat_b m_a - cat_a m_b| <= tol (m_a +
+ * m_b). A pass over a wide focal range keeps only the triangles and pyramids of one scale. */
+static int same_scale(double cat_a, double m_a, double cat_b, double m_b, double tol)
+{
+    return fabs(cat_b * m_a - cat_a * m_b) <= tol * (m_a + m_b);
+}
+
 /* The window of centroids i, j at focal tolerance ftol (built on first use, then cached for the pass). */
 static window *get_window(lis_ctx *c, int i, int j, double ftol)
 {
     window *w = &c->win[widx(i, j)];
     if (w->ready) return w;
-    double ang = acos(ss_clamp1(ss_dot3(c->d[i], c->d[j])));
+    double ang = c->ang[i][j];
     double eps = c->tol + ftol * ang;
     double lo = ang - eps, hi = ang + eps;
     int64_t first, last;
@@ -427,15 +457,25 @@ static double sin_crossing(const double (*d)[3], int apex, int u, int v)
     return sqrt(ss_dot3(cr, cr)) / (nu * nv);
 }
 
+/* The half-width of the annulus a catalog star must fall in, of centroid pair (a, b) given the reference
+ * pair's scale: its window, and the scale check against the pair (i, j), whichever is narrower. */
+static double annulus(const lis_ctx *c, int i, int j, int a, int b, double ftol)
+{
+    double m = c->ang[a][b], by_window = c->tol + ftol * m, by_scale = c->tol * (1.0 + m / c->ang[i][j]);
+    return by_window < by_scale ? by_window : by_scale;
+}
+
 static double chance_pyramids(const lis_ctx *c, int i, int j, int k, int r, double ftol)
 {
     double cij = ss_dot3(c->d[i], c->d[j]);
-    double eps = c->tol + ftol * acos(cij > 1.0 ? 1.0 : cij);
+    double eps = c->tol + ftol * c->ang[i][j];
     double rho = c->density, n = (double)c->img->n_stars;
     double sin_ij = sqrt(fmax(0.0, 1.0 - cij * cij));
     double s_k = fmax(sin_crossing((const double(*)[3])c->d, k, i, j), 0.1);
     double s_r = fmax(sin_crossing((const double(*)[3])c->d, r, i, j), 0.1);
-    return n * (rho * 4.0 * SS_PI * sin_ij * eps) * (rho * 4.0 * eps * eps / s_k) * (rho * 4.0 * eps * eps / s_r);
+    return n * (rho * 4.0 * SS_PI * sin_ij * eps) *
+           (rho * 4.0 * annulus(c, i, j, i, k, ftol) * annulus(c, i, j, j, k, ftol) / s_k) *
+           (rho * 4.0 * annulus(c, i, j, i, r, ftol) * annulus(c, i, j, j, r, ftol) / s_r);
 }
 
 
@@ -534,6 +574,8 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
     c->used = 0;
     for (int w = 0; w < NWIN; w++) c->win[w].ready = 0;
     for (int i = 0; i < n; i++) ss_direction(c->x[i], c->y[i], c->f0, c->d[i]);
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) c->ang[i][j] = i == j ? 0.0 : acos(ss_clamp1(ss_dot3(c->d[i], c->d[j])));
     int64_t tried = 0, t = 0;
     *solved = 0;
     for (int dj = 1; dj < n - 1; dj++)
@@ -567,6 +609,10 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                         ss_cross3(vj, vk, cc);
                         double h = ss_dot3(vi, cc);
                         if ((h > 0.0 ? 1.0 : (h < 0.0 ? -1.0 : 0.0)) != hand) continue;
+                        double a_ij = star_angle(c, I, J);
+                        if (!same_scale(a_ij, c->ang[i][j], star_angle(c, I, K), c->ang[i][k], c->tol) ||
+                            !same_scale(a_ij, c->ang[i][j], star_angle(c, J, K), c->ang[j][k], c->tol))
+                            continue;
                         if (!take(c, 3)) return SS_ETRUNC;
                         tri[3 * n_tri] = I, tri[3 * n_tri + 1] = J, tri[3 * n_tri + 2] = K;
                         n_tri++;
@@ -586,6 +632,11 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                             if (spend(c, 1)) return STOP;
                             int64_t Rs = wir->partner[z];
                             if (Rs == J || Rs == K || !has_pair(wjr, J, Rs) || !has_pair(wkr, K, Rs))
+                                continue;
+                            double a_ij = star_angle(c, I, J);
+                            if (!same_scale(a_ij, c->ang[i][j], star_angle(c, I, Rs), c->ang[i][r], c->tol) ||
+                                !same_scale(a_ij, c->ang[i][j], star_angle(c, J, Rs), c->ang[j][r], c->tol) ||
+                                !same_scale(a_ij, c->ang[i][j], star_angle(c, K, Rs), c->ang[k][r], c->tol))
                                 continue;
                             if (tried >= max_pyramids) return SS_OK;
                             tried++;
@@ -638,7 +689,9 @@ static int lis_geometry_ok(const ss_lis_params *p)
         return 0;
     double pixel_deg = atan(1.0 / p->focal_px) * SS_RAD2DEG;
     double field_deg = 2.0 * atan(hypot(p->width_px, p->height_px) / 2.0 / p->focal_px) * SS_RAD2DEG;
-    double tol_px = p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * p->centroid_noise_px);
+    if (p->noise_steps < 1 || p->noise_steps > SS_LIS_MAX_NOISE_STEPS) return 0;
+    double tol_px, match_px, rms_px; /* the last rung's tolerance: the widest */
+    rung_tolerances(p, p->noise_steps - 1, &tol_px, &match_px, &rms_px);
     return pixel_deg <= SS_LIS_MAX_PIXEL_DEG && field_deg <= SS_LIS_MAX_FIELD_DEG && isfinite(tol_px) &&
            tol_px / p->focal_px * SS_RAD2DEG <= 1.0;
 }
@@ -646,7 +699,9 @@ static int lis_geometry_ok(const ss_lis_params *p)
 int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
 {
     if (!img || !p || !img->pairs || !lis_geometry_ok(p) || p->n_passes < 1 || p->n_passes > 2) return 0;
-    double tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * p->centroid_noise_px)) / p->focal_px;
+    double tol, match_px, rms_px; /* the last rung of the noise ladder has the widest windows */
+    rung_tolerances(p, p->noise_steps - 1, &tol, &match_px, &rms_px);
+    tol /= p->focal_px;
     /* per pass: C(N, 2) windows of at most W pairs, each at most 26 (W + 2) + 48 entries (its pairs, pair
      * set, partner chains and their filters), N the pass's pattern stars; the largest pass wins */
     int64_t need = 0;
@@ -678,7 +733,7 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
         !(p->max_false_probability > 0.0))
         return SS_EDOMAIN;
     for (int k = 0; k < p->n_passes; k++)
-        if (!(p->focal_tolerance[k] >= 0.0 && p->focal_tolerance[k] < 0.5)) return SS_EDOMAIN;
+        if (!(p->focal_tolerance[k] >= 0.0 && p->focal_tolerance[k] <= SS_LIS_MAX_FOCAL_TOLERANCE)) return SS_EDOMAIN;
     for (int64_t i = 0; i < n; i++)
         if (!isfinite(x_px[i]) || !isfinite(y_px[i])) return SS_EDOMAIN;
     if (!lis_geometry_ok(p)) return SS_EDOMAIN;
@@ -691,10 +746,6 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     c->img = img;
     c->p = p;
     c->f0 = p->focal_px;
-    double sigma = p->centroid_noise_px;
-    c->tol = (p->tolerance_px > 0.0 ? p->tolerance_px : fmax(1.5, 4.0 * sigma)) / c->f0;
-    c->match_r = p->match_radius_px > 0.0 ? p->match_radius_px : fmax(3.0, 8.0 * sigma);
-    c->rms_limit = p->rms_limit_px > 0.0 ? p->rms_limit_px : fmax(1.0, 2.5 * sigma);
     c->density = (double)img->n_stars / (4.0 * SS_PI);
     c->fov_radius = atan(hypot(p->width_px, p->height_px) / 2.0 / c->f0) * SS_RAD2DEG;
     c->n = n;
@@ -724,16 +775,25 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
         plan[n_plan++].quick = 0;
     }
     solution *best = &c->best;
-    int have_best = 0, solved = 0;
-    for (int k = 0; k < n_plan && !solved; k++) {
-        int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
-        int64_t triads = plan[k].quick ? (p->max_triads / 5 > 1 ? p->max_triads / 5 : 1) : p->max_triads;
-        int64_t pyramids = plan[k].quick ? (p->max_pyramids / 5 > 1 ? p->max_pyramids / 5 : 1) : p->max_pyramids;
-        have_best = 0;
-        int st = search(c, stars, plan[k].ftol, triads, pyramids, best, &have_best, res, &solved);
-        res->steps = c->steps;
-        if (st == STOP) break; /* the frame's work bound: unsolved unless a pass already solved it */
-        if (st) return st;
+    int have_best = 0, solved = 0, stop = 0;
+    /* the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next */
+    for (int rung = 0; rung < p->noise_steps && !solved && !stop; rung++) {
+        double tol_px;
+        rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
+        c->tol = tol_px / c->f0;
+        for (int k = 0; k < n_plan && !solved; k++) {
+            int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
+            int64_t triads = plan[k].quick ? (p->max_triads / 5 > 1 ? p->max_triads / 5 : 1) : p->max_triads;
+            int64_t pyramids = plan[k].quick ? (p->max_pyramids / 5 > 1 ? p->max_pyramids / 5 : 1) : p->max_pyramids;
+            have_best = 0;
+            int st = search(c, stars, plan[k].ftol, triads, pyramids, best, &have_best, res, &solved);
+            res->steps = c->steps;
+            if (st == STOP) { /* the frame's work bound: unsolved unless a pass already solved it */
+                stop = 1;
+                break;
+            }
+            if (st) return st;
+        }
     }
     res->false_probability = have_best ? best->p_false : 1.0;
     res->matches = have_best ? best->m.n : 0;

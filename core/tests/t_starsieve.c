@@ -1769,8 +1769,11 @@ static void t_identify_bounded(void)
     p.pattern_stars = p.deep_pattern_stars = SS_LIS_MAX_PATTERN;
     p.max_triads = p.max_pyramids = 1000000;
     p.focal_tolerance[0] = 0.001;
-    p.focal_tolerance[1] = 0.01;
-    p.centroid_noise_px = 1.0; /* windows of 4 px */
+    p.focal_tolerance[1] = 0.001;
+    p.tolerance_px = 16.0; /* windows as wide as 4 px and a focal tolerance of 0.01 made, and a scale check
+                              as loose: most pyramids reach verification */
+    p.centroid_noise_px = 1.0;
+    p.noise_steps = 1;
     int64_t ws = ss_lis_work_size(&im, &p);
     viv(ws > 0 && ws <= 10000000, 1, "its work size");
     int st = ss_identify_lis(&im, &p, SS_LIS_MAX_CENTROIDS, x, y, record, &r, work, ws);

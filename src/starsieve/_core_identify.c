@@ -5,20 +5,20 @@
 
 #include <time.h> /* after Python.h, which sets the POSIX level clock_gettime needs */
 
-/* lis_params(...) is a tuple: (focal, width, height, sigma, tol_px, match_px, rms_px, ftol0, ftol1, n_passes,
+/* lis_params(...) is a tuple: (focal, width, height, sigma, noise_steps, tol_px, match_px, rms_px, ftol0, ftol1, n_passes,
  * pattern, deep, max_triads, max_pyramids, max_false) */
 static int parse_lis(PyObject *t, ss_lis_params *p)
 {
     ss_lis_defaults(p);
-    return PyArg_ParseTuple(t, "diiddddddiiiiid", &p->focal_px, &p->width_px, &p->height_px, &p->centroid_noise_px,
-                            &p->tolerance_px, &p->match_radius_px, &p->rms_limit_px, &p->focal_tolerance[0],
+    return PyArg_ParseTuple(t, "diididddddiiiiid", &p->focal_px, &p->width_px, &p->height_px,
+                            &p->centroid_noise_px, &p->noise_steps, &p->tolerance_px, &p->match_radius_px, &p->rms_limit_px, &p->focal_tolerance[0],
                             &p->focal_tolerance[1], &p->n_passes, &p->pattern_stars, &p->deep_pattern_stars,
                             &p->max_triads, &p->max_pyramids, &p->max_false_probability)
                ? 0
                : -1;
 }
 
-/* lis_defaults() -> (centroid_noise_px, focal_tolerance0, focal_tolerance1, n_passes, pattern_stars,
+/* lis_defaults() -> (centroid_noise_px, noise_steps, focal_tolerance0, focal_tolerance1, n_passes, pattern_stars,
  * deep_pattern_stars, max_triads, max_pyramids, max_false_probability): the core's own defaults */
 static PyObject *py_lis_defaults(PyObject *self, PyObject *args)
 {
@@ -26,7 +26,7 @@ static PyObject *py_lis_defaults(PyObject *self, PyObject *args)
     (void)self;
     (void)args;
     ss_lis_defaults(&p);
-    return Py_BuildValue("dddiiiiid", p.centroid_noise_px, p.focal_tolerance[0], p.focal_tolerance[1], p.n_passes,
+    return Py_BuildValue("diddiiiiid", p.centroid_noise_px, p.noise_steps, p.focal_tolerance[0], p.focal_tolerance[1], p.n_passes,
                          p.pattern_stars, p.deep_pattern_stars, p.max_triads, p.max_pyramids, p.max_false_probability);
 }
 

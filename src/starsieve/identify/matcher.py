@@ -146,9 +146,48 @@ class MatchResult:
 
 #: The built-in matcher's options and their defaults, for both engines (the C core's ss_lis_defaults gives
 #: the same numbers: tests/test_identify.py checks it).
-MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "tolerance_px": None, "focal_tolerance": (0.001, 0.01),
+MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": None, "focal_tolerance": (0.001, 0.01),
                     "match_radius_px": None, "rms_limit_px": None, "pattern_stars": 10, "deep_pattern_stars": 16,
                     "max_triads": 200, "max_pyramids": 100, "max_false_probability": 1e-7}
+
+
+#: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
+NOISE_STEP = 2.5
+MAX_NOISE_STEPS = 4  # SS_LIS_MAX_NOISE_STEPS
+MAX_FOCAL_TOLERANCE = 0.5  # SS_LIS_MAX_FOCAL_TOLERANCE
+
+
+@dataclass(frozen=True)
+class Rung:
+    """One rung of the noise ladder: the assumed centroid noise and the tolerances that follow from it
+    (pixels), those the caller gave kept as given."""
+    sigma: float
+    tolerance_px: float
+    match_radius_px: float
+    rms_limit_px: float
+
+    @classmethod
+    def of(cls, options, k):
+        sigma = float(options["centroid_noise_px"]) * NOISE_STEP ** k
+        return cls(sigma, options["tolerance_px"] or max(1.5, 4.0 * sigma),
+                   options["match_radius_px"] or max(3.0, 8.0 * sigma), options["rms_limit_px"] or max(1.0, 2.5 * sigma))
+
+
+def noise_ladder(options):
+    """The rungs a frame is searched at, in order (``noise_steps`` of them), checked."""
+    steps = options["noise_steps"]
+    if not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_NOISE_STEPS:
+        raise ParameterError(f"noise_steps = {steps!r} is out of range [1, {MAX_NOISE_STEPS}]")
+    return tuple(Rung.of(options, k) for k in range(int(steps)))
+
+
+def focal_passes(options):
+    """The focal tolerances of the passes, checked: one or two, each in [0, MAX_FOCAL_TOLERANCE]."""
+    passes = tuple(np.atleast_1d(options["focal_tolerance"]).astype(float).tolist())
+    if not 1 <= len(passes) <= 2 or not all(0.0 <= t <= MAX_FOCAL_TOLERANCE for t in passes):
+        raise ParameterError(f"focal_tolerance = {options['focal_tolerance']!r}: one or two passes, each in "
+                             f"[0, {MAX_FOCAL_TOLERANCE:g}]")
+    return passes
 
 
 def matcher_options(options):
@@ -184,13 +223,12 @@ class PyramidMatcher:
 
     def __init__(self, catalog, camera, **options):
         o = matcher_options(options)
-        centroid_noise_px, tolerance_px, focal_tolerance = o["centroid_noise_px"], o["tolerance_px"], o["focal_tolerance"]
-        match_radius_px, rms_limit_px = o["match_radius_px"], o["rms_limit_px"]
         pattern_stars, deep_pattern_stars = o["pattern_stars"], o["deep_pattern_stars"]
         max_triads, max_pyramids, max_false_probability = o["max_triads"], o["max_pyramids"], o["max_false_probability"]
         if len(catalog) < 4:
             raise ParameterError(f"the navigation catalog has {len(catalog)} stars; a matcher needs at least 4")
-        camera.check_search_range(tolerance_px or max(1.5, 4.0 * float(centroid_noise_px)))
+        self.rungs = noise_ladder(o)
+        camera.check_search_range(self.rungs[-1].tolerance_px)
         self.catalog, self.camera = catalog, camera
         self.ids = np.asarray(catalog.id, dtype=np.int64)
         self.xyz = catalog.unit_vectors()
@@ -198,11 +236,7 @@ class PyramidMatcher:
         self.pairs = PairCatalog(self.xyz, 2.0 * self.fov_radius)
         self.index = MeshIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, level="auto",
                                radius_deg=self.fov_radius)
-        sigma = float(centroid_noise_px)
-        self.tol = (tolerance_px or max(1.5, 4.0 * sigma)) / camera.focal_px
-        self.passes = tuple(np.atleast_1d(focal_tolerance).astype(float).tolist())
-        self.match_radius = match_radius_px or max(3.0, 8.0 * sigma)
-        self.rms_limit = rms_limit_px or max(1.0, 2.5 * sigma)
+        self.passes = focal_passes(o)
         self.pattern_stars = pattern_stars
         self.deep_pattern_stars = deep_pattern_stars
         self.max_triads = max_triads
@@ -212,17 +246,31 @@ class PyramidMatcher:
         self.order = {n: pyramid_order(n) for n in range(3, max(pattern_stars, deep_pattern_stars) + 1)}
 
     # --- the search -------------------------------------------------------------------------------
-    def _window(self, cache, d, i, j, tol):
-        """The catalog pairs whose angle matches that of centroids i and j (cached per frame)."""
+    def _window(self, cache, ang, i, j, tol, rung):
+        """The catalog pairs whose angle matches that of centroids i and j (cached per pass)."""
         key = (i, j) if i < j else (j, i)
         hit = cache.get(key)
         if hit is None:
-            ang = math.acos(min(1.0, max(-1.0, float(d[i] @ d[j]))))
-            eps = self.tol + tol * ang
-            s, e = self.pairs.window(ang - eps, ang + eps)
+            a = float(ang[i, j])
+            eps = self._tol(rung) + tol * a
+            s, e = self.pairs.window(a - eps, a + eps)
             hit = _Window(self.pairs.a[s:e], self.pairs.b[s:e], self.pairs.n)
             cache[key] = hit
         return hit
+
+    def _tol(self, rung):
+        """A pair angle's tolerance at ``rung``, radians."""
+        return rung.tolerance_px / self.camera.focal_px
+
+    def _angles(self, s, t):
+        """Angles (radians) of catalog star pairs (s, t)."""
+        return np.arccos(np.clip(np.einsum("ij,ij->i", self.xyz[s], self.xyz[t]), -1.0, 1.0))
+
+    @staticmethod
+    def _same_scale(cat_a, m_a, cat_b, m_b, tol):
+        """The scale check (ss_lis.c's same_scale): catalog angles cat = s m + e, |e| <= tol, of two centroid
+        pairs share one scale s whatever the focal length, so |cat_b m_a - cat_a m_b| <= tol (m_a + m_b)."""
+        return np.abs(cat_b * m_a - cat_a * m_b) <= tol * (m_a + m_b)
 
     def _triangles(self, cij, cik, cjk):
         """Catalog (I, J, K) with I-J in cij, I-K in cik, J-K in cjk."""
@@ -258,18 +306,25 @@ class PyramidMatcher:
             return 0.0
         return float(np.linalg.norm(np.cross(tu, tv)) / (nu * nv))
 
-    def _chance_pyramids(self, d, i, j, k, r, tol):
-        """Expected catalog pyramids a random pattern of this shape matches by chance (see module doc)."""
-        eps = self.tol + tol * math.acos(min(1.0, float(d[i] @ d[j])))
+    def _chance_pyramids(self, d, ang, i, j, k, r, tol, rung):
+        """Expected catalog pyramids a random pattern of this shape matches by chance (see module doc): the
+        annulus of i-j, then for k and for r the crossing of two annuli, each the narrower of its window and
+        the scale check against i-j."""
+        t = self._tol(rung)
+        eps = t + tol * ang[i, j]
         rho, n = self.density, self.pairs.n
+
+        def annulus(a, b):
+            return min(t + tol * ang[a, b], t * (1.0 + ang[a, b] / ang[i, j]))
+
         sin_ij = math.sqrt(max(0.0, 1.0 - float(d[i] @ d[j]) ** 2))
         s_k = max(self._sin_crossing(d, k, i, j), 0.1)
         s_r = max(self._sin_crossing(d, r, i, j), 0.1)
-        return n * (rho * 4.0 * math.pi * sin_ij * eps) * (rho * 4.0 * eps * eps / s_k) * \
-            (rho * 4.0 * eps * eps / s_r)
+        return n * (rho * 4.0 * math.pi * sin_ij * eps) * (rho * 4.0 * annulus(i, k) * annulus(j, k) / s_k) * \
+            (rho * 4.0 * annulus(i, r) * annulus(j, r) / s_r)
 
     # --- verification -----------------------------------------------------------------------------
-    def _match(self, R, x, y, focal_px):
+    def _match(self, R, x, y, focal_px, match_radius):
         """One-to-one nearest matches of centroids to the catalog stars projected with R: (centroid, star)."""
         b = R[2]
         ra = math.degrees(math.atan2(b[1], b[0])) % 360.0
@@ -282,7 +337,7 @@ class PyramidMatcher:
         if near.size == 0 or x.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), int(near.size)
         d2 = (x[:, None] - px[None, :]) ** 2 + (y[:, None] - py[None, :]) ** 2
-        r2 = self.match_radius ** 2
+        r2 = match_radius ** 2
         ci, si = np.nonzero(d2 <= r2)
         if ci.size == 0:
             return ci, si, int(near.size)
@@ -296,7 +351,7 @@ class PyramidMatcher:
                 ms.append(s)
         return np.array(mc, np.int64), near[np.array(ms, np.int64)], int(near.size)
 
-    def _verify(self, d, x, y, quad, stars, tried, chance, tol):
+    def _verify(self, d, x, y, quad, stars, tried, chance, tol, rung):
         f0 = f = self.camera.focal_px
         fit_focal = tol > 0.002  # a pass that allows a real focal-length error fits it
         if fit_focal:  # the pyramid's own six angles give the scale, before any projection
@@ -309,7 +364,7 @@ class PyramidMatcher:
                 d = self.camera.directions(x, y, f)
         R = wahba_svd(d[list(quad)], self.xyz[list(stars)])
         for _ in range(3 if fit_focal else 1):  # match, refit to every match (and the focal length), again
-            mc, ms, n_proj = self._match(R, x, y, f)
+            mc, ms, n_proj = self._match(R, x, y, f, rung.match_radius_px)
             if mc.size < 4:
                 return None
             if fit_focal and mc.size >= 5:
@@ -319,19 +374,19 @@ class PyramidMatcher:
                 f = min(max(float(np.sum(p * u) / np.sum(u * u)), f0 * (1 - tol)), f0 * (1 + tol))
                 d = self.camera.directions(x, y, f)
             R = wahba_svd(d[mc], self.xyz[ms])
-        mc, ms, n_proj = self._match(R, x, y, f)
+        mc, ms, n_proj = self._match(R, x, y, f, rung.match_radius_px)
         # the pyramid's four stars must be among the matches, as the pyramid said
         got = dict(zip(mc.tolist(), ms.tolist()))
         if any(got.get(c) != s for c, s in zip(quad, stars)):
             return None
         px, py, _ = self.camera.project(self.xyz[ms] @ R.T, f)
-        if math.sqrt(float(np.mean((px - x[mc]) ** 2 + (py - y[mc]) ** 2))) > self.rms_limit:
+        if math.sqrt(float(np.mean((px - x[mc]) ** 2 + (py - y[mc]) ** 2))) > rung.rms_limit_px:
             return None
-        p_hit = min(1.0, n_proj * math.pi * self.match_radius ** 2 / (self.camera.width_px * self.camera.height_px))
+        p_hit = min(1.0, n_proj * math.pi * rung.match_radius_px ** 2 / (self.camera.width_px * self.camera.height_px))
         others, extra = x.size - 4, mc.size - 4
         p_extra = 1.0 if extra <= 0 else float(bdtrc(extra - 1, others, p_hit))
         p_false = min(1.0, tried * chance) * p_extra
-        return R, mc, ms, p_false
+        return R, mc, ms, p_false, f
 
     def solve(self, x_px, y_px, mag=None):
         """Identify one frame: centroids in pixels (camera convention), brightest first (or ordered by ``mag``)."""
@@ -357,24 +412,30 @@ class PyramidMatcher:
         plan = [(tol, self.pattern_stars, k < len(self.passes) - 1) for k, tol in enumerate(self.passes)]
         if self.deep_pattern_stars > self.pattern_stars and x.size > self.pattern_stars:
             plan.append((self.passes[0], self.deep_pattern_stars, False))
-        for tol, n, quick in plan:
-            result = self._search(d, x, y, ids, t0, max(1, self.max_triads // 5) if quick else self.max_triads,
-                                  max(1, self.max_pyramids // 5) if quick else self.max_pyramids, n, tol)
-            if result.solved:
-                break
+        # the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next
+        for rung in self.rungs:
+            for tol, n, quick in plan:
+                result = self._search(d, x, y, ids, t0, max(1, self.max_triads // 5) if quick else self.max_triads,
+                                      max(1, self.max_pyramids // 5) if quick else self.max_pyramids, n, tol, rung)
+                if result.solved:
+                    return result
         return result
 
-    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars, tol):
-        """One pass: the pyramid search over the brightest ``pattern_stars`` at focal tolerance ``tol``."""
+    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars, tol, rung):
+        """One pass: the pyramid search over the brightest ``pattern_stars`` at focal tolerance ``tol`` and the
+        tolerances of ``rung``."""
         n = min(x.size, pattern_stars)
+        ang = np.arccos(np.clip(d[:n] @ d[:n].T, -1.0, 1.0))
+        np.fill_diagonal(ang, 0.0)
+        t_rad = self._tol(rung)
         cache = {}
         tried = 0
         best = None
         for t, (i, j, k) in enumerate(self.order[n]):
             if t >= max_triads or tried >= max_pyramids:
                 break
-            tri = self._triangles(self._window(cache, d, i, j, tol), self._window(cache, d, i, k, tol),
-                                  self._window(cache, d, j, k, tol))
+            tri = self._triangles(self._window(cache, ang, i, j, tol, rung), self._window(cache, ang, i, k, tol, rung),
+                                  self._window(cache, ang, j, k, tol, rung))
             if tri is None:
                 continue
             I, J, K = tri
@@ -384,25 +445,39 @@ class PyramidMatcher:
             I, J, K = I[keep], J[keep], K[keep]
             if I.size == 0:
                 continue
+            a_IJ = self._angles(I, J)
+            keep = self._same_scale(a_IJ, ang[i, j], self._angles(I, K), ang[i, k], t_rad) & \
+                self._same_scale(a_IJ, ang[i, j], self._angles(J, K), ang[j, k], t_rad)
+            I, J, K, a_IJ = I[keep], J[keep], K[keep], a_IJ[keep]
+            if I.size == 0:
+                continue
             for r in range(n):
                 if r in (i, j, k):
                     continue
-                t_idx, R4 = self._fourth(I, J, K, self._window(cache, d, i, r, tol), self._window(cache, d, j, r, tol),
-                                         self._window(cache, d, k, r, tol))
+                t_idx, R4 = self._fourth(I, J, K, self._window(cache, ang, i, r, tol, rung),
+                                         self._window(cache, ang, j, r, tol, rung),
+                                         self._window(cache, ang, k, r, tol, rung))
+                if t_idx.size:
+                    a = a_IJ[t_idx]
+                    keep = self._same_scale(a, ang[i, j], self._angles(I[t_idx], R4), ang[i, r], t_rad) & \
+                        self._same_scale(a, ang[i, j], self._angles(J[t_idx], R4), ang[j, r], t_rad) & \
+                        self._same_scale(a, ang[i, j], self._angles(K[t_idx], R4), ang[k, r], t_rad)
+                    t_idx, R4 = t_idx[keep], R4[keep]
                 for tt, s in zip(t_idx.tolist(), R4.tolist()):
                     if tried >= max_pyramids:
                         break
                     tried += 1
                     out = self._verify(d, x, y, (i, j, k, r), (int(I[tt]), int(J[tt]), int(K[tt]), s), tried,
-                                       self._chance_pyramids(d, i, j, k, r, tol), tol)
+                                       self._chance_pyramids(d, ang, i, j, k, r, tol, rung), tol, rung)
                     if out is None:
                         continue
-                    R, mc, ms, p_false = out
+                    R, mc, ms, p_false, f = out
                     if best is None or p_false < best[3]:
                         best = out
                     if p_false <= self.max_false:
                         ids[mc] = self.ids[ms]
-                        return MatchResult(True, R, ids, int(mc.size), p_false, t + 1, time.perf_counter() - t0)
+                        return MatchResult(True, R, ids, int(mc.size), p_false, t + 1, time.perf_counter() - t0,
+                                           extra={"focal_px": f, "centroid_noise_px": rung.sigma})
         reason = "no pyramid matched" if best is None else \
             f"best solution's false-match bound {best[3]:.1e} above {self.max_false:g}"
         return MatchResult(False, None, ids, 0 if best is None else int(best[1].size),

@@ -33,7 +33,7 @@ from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .camera import boresight_roll
-from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, matcher_options
+from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
 
@@ -114,15 +114,13 @@ class _CMatcher:
     def __init__(self, catalog, camera, **options):
         o = matcher_options(options)
         centroid_noise_px, tolerance_px = o["centroid_noise_px"], o["tolerance_px"]
-        camera.check_search_range(tolerance_px or max(1.5, 4.0 * float(centroid_noise_px)))
-        passes = tuple(np.atleast_1d(o["focal_tolerance"]).astype(float).tolist())
-        if not 1 <= len(passes) <= 2:
-            raise StarsieveError("engine c: focal_tolerance takes one or two passes")
+        camera.check_search_range(noise_ladder(o)[-1].tolerance_px)
+        passes = focal_passes(o)
         self.image = matcher_image(catalog, camera)
         self.handle = _core.image_handle(self.image)
         self.database_bytes = len(self.image)
         self.params = (float(camera.focal_px), int(camera.width_px), int(camera.height_px), float(centroid_noise_px),
-                       float(tolerance_px or 0.0), float(o["match_radius_px"] or 0.0), float(o["rms_limit_px"] or 0.0),
+                       int(o["noise_steps"]), float(tolerance_px or 0.0), float(o["match_radius_px"] or 0.0), float(o["rms_limit_px"] or 0.0),
                        passes[0], passes[-1], len(passes), int(o["pattern_stars"]), int(o["deep_pattern_stars"]),
                        int(o["max_triads"]), int(o["max_pyramids"]), float(o["max_false_probability"]))
 
