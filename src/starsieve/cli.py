@@ -18,6 +18,7 @@ from .commands.common import MAX_SEED, float_in, int_in, positive_int, seed_type
 from .commands.compare import cmd_compare, cmd_mesh_compare
 from .commands.export import cmd_check_image, cmd_export
 from .commands.identify import cmd_identify, cmd_simulate, cmd_solve
+from .commands.images import cmd_centroids
 from .epoch import EPOCH_RANGE_YR
 from .errors import StarsieveError
 from .identify.solvers import SOLVERS
@@ -108,6 +109,33 @@ def _add_detection_args(p):
                    help="stars closer than this merge into one centroid, pixels (default 2)")
     p.add_argument("--focal-error", type=float_in(-0.2, 0.2), default=0.0,
                    help="relative error of the focal length the solver assumes (default 0)")
+
+
+def _add_finder_args(p):
+    p.add_argument("--threshold", type=float_in(1.0, 1000.0), default=3.0, metavar="SIGMA",
+                   help="detection threshold above the background, in its RMS (default 3)")
+    p.add_argument("--max-stars", type=int_in(4, 10000), default=50, help="brightest stars kept an image "
+                                                                           "(default 50)")
+    p.add_argument("--min-pixels", type=int_in(1, 10000), default=3, help="pixels a star covers at least "
+                                                                          "(default 3)")
+
+
+def _add_image_model_args(p):
+    p.add_argument("--image-format", default="tiff", choices=("tiff", "fits"), help="images' format (default tiff)")
+    p.add_argument("--psf-sigma", type=float_in(0.3, 20.0), default=1.0, metavar="PX",
+                   help="Gaussian PSF sigma of the images, pixels (default 1)")
+    p.add_argument("--zero-point", type=float_in(1.0, 1e12), default=1e5, metavar="E",
+                   help="electrons of a V 0 star in an image (default 1e5: V 6.5 about 5 sigma)")
+    p.add_argument("--sky", type=float_in(0.0, 1e6), default=100.0, metavar="E",
+                   help="sky background, electrons a pixel (default 100)")
+    p.add_argument("--read-noise", type=float_in(0.0, 1e4), default=5.0, metavar="E",
+                   help="read noise, electrons (default 5)")
+    p.add_argument("--hot-pixels", type=int_in(0, 100000), default=20, help="hot pixels of the detector "
+                                                                            "(default 20)")
+    p.add_argument("--cosmic-rays", type=float_in(0.0, 1000.0), default=2.0, metavar="N",
+                   help="mean cosmic-ray streaks an image (default 2)")
+    p.add_argument("--k1", type=float_in(-1.0, 1.0), default=0.0,
+                   help="radial distortion of the images' lens (default 0)")
 
 
 def _caps_level(text, _level=int_in(3, 9)):
@@ -231,18 +259,38 @@ COMMANDS = (
         _group(_add_camera_args),
         _group(_add_detection_args),
         _arg("--seed", type=seed_type, default=0, help="random seed (default 0)"),
-        _arg("--out", required=True, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it"),
+        _arg("--out", default=None, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it"),
+        _arg("--images", dest="images_out", default=None, metavar="OUTDIR",
+             help="images instead of centroids: OUTDIR gets one 16-bit image a frame and truth.json"),
+        _group(_add_image_model_args),
     )),
-    Command("solve", "identify the stars of centroid frames with a build's navigation catalog", cmd_solve, (
+    Command("centroids", "find the stars of night-sky images (TIFF, PNG, JPEG, FITS) and write them as "
+            "frames", cmd_centroids, (
+        _arg("images", nargs="+", metavar="IMAGE|DIR", help="images, or directories of them (name order)"),
+        _group(_add_finder_args),
+        _arg("--out", required=True, help="FRAMES.csv (frame,x,y,mag,flux,saturated,image), the file solve "
+             "--centroids reads"),
+    )),
+    Command("solve", "identify the stars of centroid frames or images with a build's navigation catalog",
+            cmd_solve, (
         _arg("dir", help="a starsieve build --out directory"),
-        _arg("--centroids", required=True, help="CSV with columns frame,x,y,mag (frame and mag optional)"),
+        _arg("--centroids", default=None, help="CSV with columns frame,x,y,mag (frame and mag optional)"),
+        _arg("--images", nargs="+", default=None, metavar="IMAGE|DIR",
+             help="night-sky images (or directories of them) instead: their stars are found first"),
+        _group(_add_finder_args),
         _group(_add_camera_args),
+        _arg("--fov-error", default=None, metavar="SHARE",
+             help="how well the field (the focal length) is known, e.g. 5%% or 0.05: the search covers that "
+             "range and fits the focal length (default: known to 1%%)"),
+        _arg("--distortion", default="k1", choices=("none", "k1", "k1k2"),
+             help="radial distortion fitted to each solved frame with the focal length (default k1)"),
         _arg("--solver", default="builtin", choices=tuple(SOLVERS), help="builtin (default), tetra3rs "
              "or cedar"),
-        _arg("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
-             help="expected centroid noise, pixels: the built-in matcher's tolerances (default 0.3)"),
-        _arg("--engine", default="python", choices=("python", "c"),
-             help="the built-in matcher's engine: python (the reference, default) or c (the C core)"),
+        _arg("--centroid-noise", type=float_in(0.0, 50.0), default=None, metavar="PX",
+             help="centroid noise, pixels, if it is known: the built-in matcher's tolerances (default: not "
+             "known; 0.3, then 0.75 and 1.875 for a frame that does not solve)"),
+        _arg("--engine", default="c", choices=("python", "c"),
+             help="the built-in matcher's engine: c (the C core, default) or python (the reference)"),
         _arg("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
              help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7, "
              "builtin.pattern_stars=14"),

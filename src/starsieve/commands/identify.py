@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import StarsieveError
 from ..evaluation.rank import rank_catalogs
@@ -20,7 +23,9 @@ from ..report.figures import figure_bytes, identify_figures
 from ..report.tables import ranking_table, sweeps_table
 from ..screening.methods import METHODS
 from ..sensor import Sensor, parse_fov
-from .common import Progress, load_catalog_args, sensor_from
+from ..images.render import ImageModel, image_file_bytes, render_frames, truth_record
+from .common import Progress, load_catalog_args, require, sensor_from
+from .images import centroids_of_images, finder_from, parse_fov_error
 
 
 def _detection(args, sensor):
@@ -56,7 +61,49 @@ def _source(args):
     return sky, Sensor(), {"source": source.source, "source_sha256": source.source_sha256}
 
 
+class _LazyImages(dict):
+    """The files of a simulated image run, rendered one at a time as the commit writes them (a run of
+    thousands of images is never held whole): names known up front, bytes made on first access, in
+    order; truth.json last, once every frame is drawn."""
+
+    def __init__(self, frames, names, fmt, head):
+        super().__init__({n: None for n in [*names, "truth.json"]})
+        self._frames, self._fmt, self._head, self._truth = frames, fmt, head, []
+
+    def __getitem__(self, name):
+        if name == "truth.json":
+            for _ in self._frames:  # any frame not yet written (none, in the commit's name order)
+                raise StarsieveError("internal: truth.json before its images")
+            return json_bytes({**self._head, "frames": self._truth})
+        fr = next(self._frames)
+        self._truth.append(truth_record(fr, name))
+        return image_file_bytes(fr.pixels, self._fmt)
+
+
+def _simulate_images(args, sky, sensor, prov):
+    require("tifffile" if args.image_format == "tiff" else "astropy", "images", "writing images")
+    camera = _camera(args.fov, args.width, args.height, sensor)
+    model = ImageModel(psf_sigma_px=args.psf_sigma, zero_point_e=args.zero_point, sky_e=args.sky,
+                       read_noise_e=args.read_noise, hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays,
+                       k1=args.k1, focal_error=args.focal_error)
+    names = [f"frame_{k:06d}.{'tif' if args.image_format == 'tiff' else 'fits'}" for k in range(args.frames)]
+    head = {"format": "starsieve image truth", "version": 1, "camera": camera.record(), "model": model.record(),
+            "seed": int(args.seed), **prov}
+    with claim(args.images_out, "images", inputs=[args.source]) as run, Progress() as progress:
+        frames = render_frames(sky, camera, model, args.frames, seed=args.seed, progress=progress)
+        run.commit(_LazyImages(frames, names, args.image_format, head))
+    print(f"wrote {args.images_out}: {args.frames} {args.image_format.upper()} images of {camera.width_px} x "
+          f"{camera.height_px} px and truth.json (camera {camera.fov_x_deg:g} x {camera.fov_y_deg:.4g} deg, PSF "
+          f"sigma {model.psf_sigma_px:g} px, focal error {model.focal_error:+g}, k1 {model.k1:+g})")
+    return 0
+
+
 def cmd_simulate(args):
+    if (args.out is None) == (args.images_out is None):
+        raise StarsieveError("give one of --out FRAMES.csv (centroids) or --images OUTDIR (images)")
+    if args.images_out is not None:
+        sky, sensor, prov = _source(args)
+        return _simulate_images(args, sky, sensor, prov)
     out = check_output_file(args.out, inputs=[args.source])
     check_output_file(truth_path(out), inputs=[args.source])
     sky, sensor, prov = _source(args)
@@ -76,38 +123,86 @@ def cmd_simulate(args):
     return 0
 
 
-def cmd_solve(args):
-    if args.json:
-        check_output_file(args.json, "--json", inputs=[args.dir, args.centroids, truth_path(Path(args.centroids))])
-    build = open_run(args.dir, "build")
-    cent = read_centroids(args.centroids)
-    truth = read_truth(args.centroids, cent)
-    if truth is not None:  # every frame of the truth, those the CSV has no row of too
-        cent = truth
-    camera = _camera(args.fov, args.width, args.height, build.sensor)
-    if truth is not None and truth.camera.record() != camera.record():
-        print(f"starsieve: note: the frames were simulated with camera {truth.camera.record()}; solving with "
-              f"{camera.record()}", file=sys.stderr)
+def _image_camera(args, images):
+    """The camera of images: their size, and the field --fov gives across their width."""
+    if not args.fov:
+        raise StarsieveError("--images needs --fov: the field across the images' width, deg (e.g. --fov 11.4 "
+                             "--fov-error 5%)")
+    fx, _, _ = parse_fov(args.fov)
+    if args.width != 1024 or args.height is not None:
+        raise StarsieveError("--width and --height do not apply to --images: the images give their size")
+    return Camera(fx, images[0].width, images[0].height)
 
-    opts = {"centroid_noise_px": args.centroid_noise} if args.solver == "builtin" else {}
+
+def _frame_record(k, r, name=None):
+    f = {"frame": k, **({"image": name} if name else {}), "solved": r["solved"], "ms": round(r["seconds"] * 1e3, 4),
+         "matches": r["matches"]}
+    if r["solved"]:
+        f.update(ra_deg=round(r["ra_deg"], 6), dec_deg=round(r["dec_deg"], 6), roll_deg=round(r["roll_deg"], 6))
+        if "focal_px" in r:
+            f["focal_px"] = round(r["focal_px"], 4)
+        if "fit" in r:
+            f["fit"] = r["fit"]
+    else:
+        f["reason"] = r["reason"]
+    f["ids"] = [int(i) for i in r["ids"]]
+    return f
+
+
+def _frame_line(f, camera):
+    if not f["solved"]:
+        return f"not solved: {f['reason']}"
+    line = f"RA {f['ra_deg']:.4f} Dec {f['dec_deg']:+.4f} roll {f['roll_deg']:.3f}, {f['matches']} stars"
+    if "fit" in f:
+        fit = f["fit"]
+        fov = 2.0 * math.degrees(math.atan(camera.width_px / 2.0 / fit["focal_px"]))
+        terms = {"none": "pinhole", "k1": f"k1 {fit['k1']:+.4f}",
+                 "k1k2": f"k1 {fit['k1']:+.4f} k2 {fit['k2']:+.4f}"}[fit["terms"]]
+        line += (f"; field {fov:.4f} deg (focal {fit['focal_px']:.1f} px), {terms}, RMS "
+                 f"{fit['rms_start_px']:.2f} -> {fit['rms_px']:.2f} px")
+    return line
+
+
+def cmd_solve(args):
+    if (args.centroids is None) == (args.images is None):
+        raise StarsieveError("give one of --centroids FRAMES.csv or --images IMAGE|DIR...")
+    inputs = [args.dir, *(args.images or [args.centroids, truth_path(Path(args.centroids))])]
+    if args.json:
+        check_output_file(args.json, "--json", inputs=inputs)
+    build = open_run(args.dir, "build")
+    truth, names = None, None
+    if args.images:
+        images, _, cent = centroids_of_images(args.images, finder_from(args))
+        names = [Path(im.path).name for im in images]
+        camera = _image_camera(args, images)
+    else:
+        cent = read_centroids(args.centroids)
+        truth = read_truth(args.centroids, cent)
+        if truth is not None:  # every frame of the truth, those the CSV has no row of too
+            cent = truth
+        camera = _camera(args.fov, args.width, args.height, build.sensor)
+        if truth is not None and truth.camera.record() != camera.record():
+            print(f"starsieve: note: the frames were simulated with camera {truth.camera.record()}; solving with "
+                  f"{camera.record()}", file=sys.stderr)
+
+    opts = {}
+    if args.solver == "builtin":
+        if args.centroid_noise is not None:  # the noise is known: one rung
+            opts.update(centroid_noise_px=args.centroid_noise, noise_steps=1)
+        if args.fov_error is not None:
+            opts["focal_tolerance"] = (parse_fov_error(args.fov_error),)
+    elif args.fov_error is not None:
+        raise StarsieveError(f"--fov-error is the built-in matcher's; give {args.solver} its own options "
+                             "(--solver-option)")
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
-    solver = Solver(build.catalog, camera, args.solver, engine=args.engine, **opts)
+    distortion = None if args.distortion == "none" else args.distortion
+    solver = Solver(build.catalog, camera, args.solver, engine=args.engine, distortion=distortion, **opts)
     with Progress() as progress:
         results = solver.solve_frames(cent, progress)
-    frames = []
-    for k, r in zip(cent.numbers.tolist(), results):
-        f = {"frame": k, "solved": r["solved"], "ms": round(r["seconds"] * 1e3, 4), "matches": r["matches"]}
-        if r["solved"]:
-            f.update(ra_deg=round(r["ra_deg"], 6), dec_deg=round(r["dec_deg"], 6), roll_deg=round(r["roll_deg"], 6))
-        else:
-            f["reason"] = r["reason"]
-        f["ids"] = [int(i) for i in r["ids"]]
-        frames.append(f)
+    frames = [_frame_record(k, r, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
     solved = sum(f["solved"] for f in frames)
     for f in frames[:args.show]:
-        where = (f"RA {f['ra_deg']:.4f} Dec {f['dec_deg']:+.4f} roll {f['roll_deg']:.3f}, {f['matches']} stars"
-                 if f["solved"] else f"not solved: {f['reason']}")
-        print(f"frame {f['frame']}: {where} ({f['ms']:.3f} ms)")
+        print(f"{f.get('image', 'frame ' + str(f['frame']))}: {_frame_line(f, camera)} ({f['ms']:.3f} ms)")
     if len(frames) > args.show:
         print(f"... {len(frames) - args.show} more frames" + (f" (all in {args.json})" if args.json else
                                                                " (--json PATH writes them all)"))
@@ -115,6 +210,14 @@ def cmd_solve(args):
           f"database {solver.database_bytes} bytes")
     doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": len(build.catalog),
            "database_bytes": solver.database_bytes, "frames": frames}
+    focal = [f["fit"]["focal_px"] if "fit" in f else f["focal_px"] for f in frames if "focal_px" in f or "fit" in f]
+    if len(focal) >= 2:
+        med = float(np.median(focal))
+        spread = (max(focal) - min(focal)) / med
+        doc["focal_px"] = {"median": round(med, 4), "spread": round(spread, 6), "frames": len(focal)}
+        print(f"focal length over {len(focal)} solved frames: {med:.1f} px (field "
+              f"{2.0 * math.degrees(math.atan(camera.width_px / 2.0 / med)):.4f} deg), spread "
+              f"{100 * spread:.3f}%")
     if truth is not None:
         sc = score(truth, results, build.catalog.id)
         doc["score"] = sc

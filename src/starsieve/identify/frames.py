@@ -13,6 +13,7 @@ centroid's catalog id (0 for a false star), with the members of blends.
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import io
 import json
@@ -26,7 +27,8 @@ from ..io.schema import TRUTH, load_json
 from .camera import Camera
 from .simulate import Detection, Frames
 
-__all__ = ["frames_csv_bytes", "truth_json_bytes", "read_centroids", "truth_path", "read_truth"]
+__all__ = ["frames_csv_bytes", "found_csv_bytes", "truth_json_bytes", "read_centroids", "truth_path", "read_truth",
+           "Centroids"]
 
 
 def truth_path(csv_path):
@@ -41,6 +43,20 @@ def frames_csv_bytes(frames):
     for k, x, y, m in zip(owner.tolist(), frames.x.tolist(), frames.y.tolist(), frames.mag.tolist()):
         buf.write(f"{k},{x:.3f},{y:.3f},{m:.3f}\n")
     return buf.getvalue().encode("ascii")
+
+
+def found_csv_bytes(found, names):
+    """The frames CSV of stars found in images (:class:`~starsieve.images.stars.FoundStars`, one per image,
+    frame k the k-th): frame,x,y,mag as :func:`read_centroids` reads them, then flux, saturated (0/1) and
+    the image's file name."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["frame", "x", "y", "mag", "flux", "saturated", "image"])
+    for k, (st, name) in enumerate(zip(found, names)):
+        for x, y, m, fl, sat in zip(st.x.tolist(), st.y.tolist(), st.mag.tolist(), st.flux.tolist(),
+                                    st.saturated.tolist()):
+            w.writerow([k, f"{x:.3f}", f"{y:.3f}", f"{m:.3f}", f"{fl:.1f}", int(sat), name])
+    return buf.getvalue().encode("utf-8")
 
 
 def truth_json_bytes(frames, csv_bytes):

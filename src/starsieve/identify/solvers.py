@@ -33,6 +33,7 @@ from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .camera import boresight_roll
+from .distortion import DISTORTION_TERMS, refine
 from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
@@ -71,9 +72,11 @@ def _option_names(backend):
             if p.name not in skip and p.kind is not p.VAR_KEYWORD]
 
 
-def _result(solved, R, ids, seconds, matches=0, reason=""):
+def _result(solved, R, ids, seconds, matches=0, reason="", focal_px=None):
     out = {"solved": bool(solved), "R": R, "ids": ids, "matches": int(matches), "seconds": float(seconds),
            "reason": reason}
+    if solved and focal_px:
+        out["focal_px"] = float(focal_px)
     if solved:
         ra, dec, roll = boresight_roll(R)
         out.update(ra_deg=float(ra), dec_deg=float(dec), roll_deg=float(roll))
@@ -96,7 +99,7 @@ class _Builtin:
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
-        return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason)
+        return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
 
 
 def matcher_image(catalog, camera):
@@ -221,7 +224,9 @@ class _Tetra3rs:
         if not r:
             return _result(False, None, ids, seconds, reason=str(getattr(r, "status", "no match")))
         ids[np.asarray(r.matched_centroids, np.int64)] = np.asarray(r.matched_catalog_ids, np.int64)
-        return _result(True, np.asarray(r.rotation_matrix_icrs_to_camera, float), ids, seconds, r.num_matches)
+        focal = (self.camera.width_px / 2.0) / math.tan(math.radians(float(r.fov_deg)) / 2.0)
+        return _result(True, np.asarray(r.rotation_matrix_icrs_to_camera, float), ids, seconds, r.num_matches,
+                       focal_px=focal)
 
 
 @contextlib.contextmanager
@@ -321,11 +326,14 @@ class Solver:
     ``solver``: a name of :data:`SOLVERS`; ``engine``: the built-in
     matcher's ``'python'`` (the reference) or ``'c'`` (the C core's
     ``ss_identify_lis`` on a version-2 image, the same search); ``options``
-    go to the backend. Raises :class:`StarsieveError` for an unknown solver
-    or one not installed.
+    go to the backend. ``distortion`` (``'k1'`` or ``'k1k2'``): each solved
+    frame's focal length, radial distortion and attitude are then fitted to
+    every centroid they match (:func:`~starsieve.identify.distortion.refine`),
+    the same for every solver. Raises :class:`StarsieveError` for an unknown
+    solver or one not installed.
     """
 
-    def __init__(self, catalog, camera, solver="builtin", engine="python", **options):
+    def __init__(self, catalog, camera, solver="builtin", engine="python", distortion=None, **options):
         kind = SOLVERS.get(solver)
         if kind is None:
             raise StarsieveError(f"solver = {solver!r} is not one of {', '.join(SOLVERS)}")
@@ -339,7 +347,14 @@ class Solver:
             raise StarsieveError(f"solver {solver} is not installed: {kind.install}")
         if len(catalog) < 4:
             raise StarsieveError(f"the navigation catalog has {len(catalog)} stars; solver {solver} needs at least 4")
-        self.name, self.camera = solver, camera
+        if distortion is not None and distortion not in DISTORTION_TERMS:
+            raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
+        self.name, self.camera, self.distortion = solver, camera, distortion
+        if distortion is not None:
+            self._xyz = catalog.unit_vectors()
+            self._ids = np.asarray(catalog.id, np.int64)
+            self._row = {int(i): k for k, i in enumerate(self._ids.tolist())}
+            self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px", MATCHER_DEFAULTS["centroid_noise_px"])))
         t = time.perf_counter()
         try:
             self.backend = kind.backend(catalog, camera, **options)
@@ -357,7 +372,18 @@ class Solver:
         x, y, m = _centroids(x_px, y_px, mag)
         if x.size < 3:
             return _result(False, None, np.zeros(x.size, np.int64), 0.0, reason="fewer than 3 centroids")
-        return self.backend.solve(x, y, m)
+        out = self.backend.solve(x, y, m)
+        if self.distortion is None or not out["solved"]:
+            return out
+        hit = np.flatnonzero(out["ids"] > 0)
+        fit = refine(x, y, self._xyz, out["R"], out.get("focal_px") or self.camera.focal_px, hit,
+                     np.array([self._row[int(i)] for i in out["ids"][hit]], np.int64), self.camera, self.distortion,
+                     self._match_px)
+        ids = np.zeros(x.size, np.int64)
+        ids[fit.centroid] = self._ids[fit.star]
+        refined = _result(True, fit.R, ids, out["seconds"], fit.centroid.size, focal_px=fit.focal_px)
+        refined["fit"] = fit.record()
+        return refined
 
     def track(self, x_px, y_px, mag, R_prior, sigma_deg=1.0):
         """One frame from a prior attitude ``R_prior`` (ICRS to camera) good to ``sigma_deg``: the C engine's

@@ -1,0 +1,1 @@
+"""Images in: read them, find their stars, and render simulated ones."""

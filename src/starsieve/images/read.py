@@ -1,0 +1,180 @@
+"""Night-sky images in: TIFF (8/16-bit, or float), PNG and JPEG, and FITS, read with the libraries made for
+them (tifffile, Pillow, astropy), as one channel of float64 pixels, row 0 at the top.
+
+Every image is checked before its pixels are used: a regular file, no more than :data:`MAX_PIXELS` pixels
+(the header's size, before the pixels are read), at least 16 x 16, one channel or three (RGB, averaged to
+one), finite pixels, not a constant. An image that cannot be read (truncated, not the format its name
+says) is an error naming the file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import StarsieveError
+from ..io.readers._text import check_regular_file, sha256_of
+
+__all__ = ["Image", "read_image", "image_files", "IMAGE_SUFFIXES", "MAX_PIXELS"]
+
+MAX_PIXELS = 64 * 1024 * 1024  # 64 megapixels: a star camera's detector is well below it
+MIN_SIDE = 16
+TIFF = (".tif", ".tiff")
+PNG_JPEG = (".png", ".jpg", ".jpeg")
+FITS = (".fits", ".fit", ".fts", ".fits.gz", ".fit.gz")
+IMAGE_SUFFIXES = TIFF + PNG_JPEG + FITS
+
+
+@dataclass(frozen=True)
+class Image:
+    """One image: ``pixels`` (height, width) float64, row 0 at the top; ``saturation`` the largest value
+    the file's type can hold (None for float data); ``path`` and ``sha256`` of the file."""
+    pixels: np.ndarray
+    saturation: float | None
+    path: str
+    sha256: str
+
+    @property
+    def width(self):
+        return int(self.pixels.shape[1])
+
+    @property
+    def height(self):
+        return int(self.pixels.shape[0])
+
+
+def _suffix(path):
+    name = path.name.lower()
+    for s in sorted(IMAGE_SUFFIXES, key=len, reverse=True):
+        if name.endswith(s):
+            return s
+    return path.suffix.lower()
+
+
+def _check_size(path, shape):
+    """Refuse an image by its header's shape: empty, too small, or more than MAX_PIXELS."""
+    if len(shape) not in (2, 3) or (len(shape) == 3 and shape[-1] not in (1, 3, 4) and shape[0] not in (1, 3)):
+        raise StarsieveError(f"{path}: holds an array of shape {tuple(shape)}, not one image of one or three "
+                             "channels")
+    h, w = (shape[1], shape[2]) if len(shape) == 3 and shape[0] in (1, 3) and shape[-1] not in (1, 3, 4) \
+        else (shape[0], shape[1])
+    if h * w == 0:
+        raise StarsieveError(f"{path}: the image is empty ({w} x {h} pixels)")
+    if h * w > MAX_PIXELS:
+        raise StarsieveError(f"{path}: {w} x {h} pixels ({h * w / 1e6:.0f} megapixels) is more than the "
+                             f"{MAX_PIXELS / 2 ** 20:.0f} megapixels an image may have")
+    if min(h, w) < MIN_SIDE:
+        raise StarsieveError(f"{path}: {w} x {h} pixels is smaller than {MIN_SIDE} x {MIN_SIDE}")
+
+
+def _saturation(dtype):
+    return float(np.iinfo(dtype).max) if np.issubdtype(dtype, np.integer) else None
+
+
+def _read_tiff(path):
+    import tifffile
+
+    with tifffile.TiffFile(path) as tif:
+        if not tif.pages:
+            raise StarsieveError(f"{path}: a TIFF file without an image")
+        page = tif.pages[0]
+        _check_size(path, page.shape)
+        data = page.asarray()
+    return data, _saturation(data.dtype)
+
+
+def _read_png_jpeg(path):
+    from PIL import Image as PILImage
+
+    PILImage.MAX_IMAGE_PIXELS = MAX_PIXELS  # Pillow's own bomb guard, at our bound
+    with PILImage.open(path) as im:
+        _check_size(path, (im.size[1], im.size[0]))
+        im.load()
+        if im.mode in ("RGB", "RGBA", "P", "CMYK", "YCbCr", "LA", "PA"):
+            im = im.convert("RGB")
+        data = np.asarray(im)
+    if data.dtype == np.int32:  # Pillow's 16-bit PNG mode I;16 arrives as int32 of 16-bit values
+        return data, 65535.0
+    return data, _saturation(data.dtype)
+
+
+def _read_fits(path):
+    from astropy.io import fits
+
+    with fits.open(path, memmap=False) as hdus:
+        for hdu in hdus:
+            naxis = int(hdu.header.get("NAXIS", 0))
+            if naxis >= 2 and hdu.header.get("XTENSION", "IMAGE") == "IMAGE":
+                shape = tuple(int(hdu.header[f"NAXIS{k}"]) for k in range(naxis, 0, -1))
+                _check_size(path, shape)
+                data = np.asarray(hdu.data)
+                bitpix = int(hdu.header["BITPIX"])
+                sat = (2.0 ** bitpix - 1.0 if "BZERO" in hdu.header else 2.0 ** (bitpix - 1) - 1.0) \
+                    if bitpix > 0 else None
+                return data, sat
+    raise StarsieveError(f"{path}: no image HDU in this FITS file")
+
+
+def read_image(path):
+    """The image at ``path`` as :class:`Image` (see the module doc for what is refused)."""
+    path = check_regular_file(path)
+    suffix = _suffix(path)
+    reader = {**dict.fromkeys(TIFF, _read_tiff), **dict.fromkeys(PNG_JPEG, _read_png_jpeg),
+              **dict.fromkeys(FITS, _read_fits)}.get(suffix)
+    if reader is None:
+        raise StarsieveError(f"{path}: {suffix or 'no suffix'} is not an image this reads "
+                             f"({', '.join(IMAGE_SUFFIXES)})")
+    try:
+        data, saturation = reader(path)
+    except StarsieveError:
+        raise
+    except MemoryError:
+        raise StarsieveError(f"{path}: too large to read") from None
+    except Exception as exc:  # each library has its own errors for a damaged file; all mean the same here
+        raise StarsieveError(f"{path}: cannot be read as {suffix.lstrip('.').upper()}: "
+                             f"{type(exc).__name__}: {str(exc)[:120]}") from None
+    if data is None:
+        raise StarsieveError(f"{path}: holds no pixels")
+    data = np.asarray(data)
+    if data.ndim == 3:  # channels last (or first): one channel is their mean
+        axis = 0 if data.shape[0] in (1, 3) and data.shape[-1] not in (1, 3, 4) else -1
+        if data.shape[axis] == 4:  # RGBA: the alpha channel is not light
+            data = np.take(data, [0, 1, 2], axis=axis)
+        data = data.astype(np.float64).mean(axis=axis)
+    elif data.ndim != 2:
+        raise StarsieveError(f"{path}: holds an array of shape {data.shape}, not an image")
+    if not np.issubdtype(data.dtype, np.number) or np.issubdtype(data.dtype, np.complexfloating):
+        raise StarsieveError(f"{path}: pixels of type {data.dtype} are not intensities")
+    pixels = np.ascontiguousarray(data, dtype=np.float64)
+    bad = ~np.isfinite(pixels)
+    if bad.any():
+        r, c = (int(v) for v in np.argwhere(bad)[0])
+        raise StarsieveError(f"{path}: pixel (x {c}, y {r}) is {pixels[r, c]!r}; {int(bad.sum())} pixels are "
+                             "not finite numbers")
+    lo, hi = float(pixels.min()), float(pixels.max())
+    if lo == hi:
+        raise StarsieveError(f"{path}: every pixel is {lo:g}: an image of a constant holds no stars")
+    if not math.isfinite(hi - lo):
+        raise StarsieveError(f"{path}: its pixel range {lo:g} .. {hi:g} overflows")
+    return Image(pixels, saturation, str(path), sha256_of(path))
+
+
+def image_files(items):
+    """The image files of ``items`` (files, or directories whose images are taken in name order), checked to
+    exist; an empty list is an error."""
+    out = []
+    for item in items:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(q for q in p.iterdir() if q.is_file() and _suffix(q) in IMAGE_SUFFIXES)
+            if not found:
+                raise StarsieveError(f"{p}: a directory without images ({', '.join(IMAGE_SUFFIXES)})")
+            out.extend(found)
+        else:
+            out.append(check_regular_file(p))
+    if not out:
+        raise StarsieveError("no images given")
+    return out

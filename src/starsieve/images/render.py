@@ -1,0 +1,185 @@
+"""Simulated night-sky images, from the full source catalog, with their truth.
+
+Each frame: a boresight uniform on the sphere and a roll uniform in [0, 360) (the same draws as
+:func:`~starsieve.identify.simulate.simulate_frames` for the same seed); every star of the sky through the
+pinhole camera at the true focal length f (1 + ``focal_error``), then radial distortion ``k1``
+(:func:`~starsieve.identify.distortion.distort`); its light ``zero_point_e`` 10^(-0.4 V) electrons in a
+Gaussian PSF of ``psf_sigma_px`` integrated over each pixel; a sky of ``sky_e`` electrons a pixel; photon
+(Poisson) noise on all of it, read noise (Gaussian, ``read_noise_e``); ``hot_pixels`` of the detector (the
+same pixels in every frame: they belong to the camera) and ``cosmic_rays`` a frame (short streaks); then
+ADU = bias + electrons / gain, clipped at the 16-bit ceiling (saturation). Every draw comes from the seed,
+so the same inputs give the same bytes.
+
+Defaults: a star of V 6.5 is about 5 sigma above the sky in its PSF, V 0 fills the brightest pixel to about
+a third of the well, and V -1 saturates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.special import erf
+
+from ..errors import ParameterError
+from ..identify.camera import Camera, attitude_matrix
+from ..identify.distortion import distort
+from ..seeding import generators
+from ..sky.fields import FieldIndex
+from ..sky.geometry import random_boresights
+
+__all__ = ["ImageModel", "RenderedFrame", "render_frames"]
+
+ADU_MAX = 65535
+
+
+@dataclass(frozen=True)
+class ImageModel:
+    """The optics and detector of simulated images (electrons, pixels, ADU)."""
+    psf_sigma_px: float = 1.0
+    zero_point_e: float = 1.0e5
+    sky_e: float = 100.0
+    read_noise_e: float = 5.0
+    gain_e_per_adu: float = 1.0
+    bias_adu: float = 500.0
+    hot_pixels: int = 20
+    cosmic_rays: float = 2.0
+    k1: float = 0.0
+    focal_error: float = 0.0
+    faintest_mag: float = 8.0
+
+    def __post_init__(self):
+        for name, lo, hi in (("psf_sigma_px", 0.3, 20.0), ("zero_point_e", 1.0, 1e12), ("sky_e", 0.0, 1e6),
+                             ("read_noise_e", 0.0, 1e4), ("gain_e_per_adu", 0.01, 1e4), ("bias_adu", 0.0, 1e4),
+                             ("hot_pixels", 0, 100000), ("cosmic_rays", 0.0, 1000.0), ("k1", -1.0, 1.0),
+                             ("focal_error", -0.2, 0.2), ("faintest_mag", -2.0, 25.0)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v) and lo <= v <= hi):
+                raise ParameterError(f"{name} = {v!r} is out of range [{lo:g}, {hi:g}]")
+
+    def record(self):
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class RenderedFrame:
+    """One simulated image: ``pixels`` (height, width) uint16, the true attitude, and the stars it shows:
+    ``ids``, ``x``, ``y`` (true positions, pixels, origin at the centre) and ``vmag``, brightest first."""
+    pixels: np.ndarray
+    ra_deg: float
+    dec_deg: float
+    roll_deg: float
+    ids: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    vmag: np.ndarray
+
+
+def _psf_stamp(x0, y0, flux, sigma, half):
+    """A star's electrons on the pixels around it: the Gaussian integrated over each pixel (erf)."""
+    cx, cy = int(round(x0)), int(round(y0))
+    xs = np.arange(cx - half, cx + half + 1)
+    ys = np.arange(cy - half, cy + half + 1)
+    s = sigma * math.sqrt(2.0)
+    gx = 0.5 * (erf((xs + 0.5 - x0) / s) - erf((xs - 0.5 - x0) / s))
+    gy = 0.5 * (erf((ys + 0.5 - y0) / s) - erf((ys - 0.5 - y0) / s))
+    return xs, ys, flux * np.outer(gy, gx)
+
+
+def _hot_pixels(camera, model, rng):
+    """The detector's hot pixels: (row, col, ADU above the bias), the same in every frame of a run."""
+    n = int(model.hot_pixels)
+    return (rng.integers(0, camera.height_px, n), rng.integers(0, camera.width_px, n),
+            rng.uniform(2000.0, 30000.0, n))
+
+
+def render_frames(sky, camera, model, n_frames, seed=0, progress=None):
+    """Yield :class:`RenderedFrame` for ``n_frames`` random attitudes over ``sky`` (a Catalog at the wanted
+    epoch), one at a time (an image is megabytes: a run of thousands is never held whole)."""
+    if not isinstance(camera, Camera):
+        raise ParameterError("camera must be a Camera")
+    if not isinstance(n_frames, (int, np.integer)) or not 1 <= n_frames <= 10**7:
+        raise ParameterError(f"frames = {n_frames!r} is out of range [1, 10000000]")
+    sky = sky.take(np.flatnonzero(np.asarray(sky.vmag) <= model.faintest_mag))
+    rng_att, rng_noise, rng_cr, rng_hot = generators(seed, 4)
+    ra, dec = random_boresights(rng_att, n_frames)
+    roll = rng_att.random(n_frames) * 360.0
+    R = attitude_matrix(ra, dec, roll)
+    f_true = camera.focal_px * (1.0 + model.focal_error)
+    w, h = camera.width_px, camera.height_px
+    half = int(math.ceil(5.0 * model.psf_sigma_px)) + 1
+    radius = math.degrees(math.atan(math.hypot(w + 2 * half, h + 2 * half) / 2.0 / f_true)) * 1.1 + 0.05
+    xyz = sky.unit_vectors()
+    vmag = np.asarray(sky.vmag, float)
+    ids = np.asarray(sky.id, np.int64)
+    index = FieldIndex(sky.ra_deg, sky.dec_deg, radius_deg=radius)
+    hot_r, hot_c, hot_v = _hot_pixels(camera, model, rng_hot)
+    offsets, idx = index.cone_batch(ra, dec, radius)
+    for k in range(n_frames):
+        near = idx[offsets[k]:offsets[k + 1]]
+        cam = xyz[near] @ R[k].T
+        front = cam[:, 2] > 0
+        near, cam = near[front], cam[front]
+        ud, vd = distort(cam[:, 0] / cam[:, 2], cam[:, 1] / cam[:, 2], model.k1)
+        x, y = f_true * ud, f_true * vd
+        # pixel coordinates: column x + (w - 1) / 2, row y + (h - 1) / 2 (the frame convention's centre)
+        col, row = x + (w - 1) / 2.0, y + (h - 1) / 2.0
+        seen = (col > -half) & (col < w - 1 + half) & (row > -half) & (row < h - 1 + half)
+        near, x, y, col, row = near[seen], x[seen], y[seen], col[seen], row[seen]
+        pad = 2 * half  # a star up to half off the edge, and its stamp
+        electrons = np.full((h + 2 * pad, w + 2 * pad), float(model.sky_e))
+        flux = model.zero_point_e * 10.0 ** (-0.4 * vmag[near])
+        for cx, cy, fl in zip(col.tolist(), row.tolist(), flux.tolist()):
+            xs, ys, stamp = _psf_stamp(cx, cy, fl, model.psf_sigma_px, half)
+            electrons[ys[0] + pad:ys[-1] + pad + 1, xs[0] + pad:xs[-1] + pad + 1] += stamp
+        electrons = electrons[pad:pad + h, pad:pad + w]
+        counts = rng_noise.poisson(electrons).astype(np.float64)
+        if model.read_noise_e:
+            counts += rng_noise.normal(0.0, model.read_noise_e, counts.shape)
+        adu = model.bias_adu + counts / model.gain_e_per_adu
+        adu[hot_r, hot_c] += hot_v
+        for _ in range(rng_cr.poisson(model.cosmic_rays) if model.cosmic_rays else 0):  # short straight streaks
+            length = int(rng_cr.integers(1, 7))
+            r0, c0 = rng_cr.integers(0, h), rng_cr.integers(0, w)
+            ang = rng_cr.uniform(0.0, math.pi)
+            rr = np.clip(np.round(r0 + np.arange(length) * math.sin(ang)).astype(int), 0, h - 1)
+            cc = np.clip(np.round(c0 + np.arange(length) * math.cos(ang)).astype(int), 0, w - 1)
+            adu[rr, cc] += rng_cr.uniform(3000.0, 20000.0)
+        pixels = np.clip(np.rint(adu), 0, ADU_MAX).astype(np.uint16)
+        on = (np.abs(x) <= w / 2.0) & (np.abs(y) <= h / 2.0)
+        o = np.lexsort((ids[near][on], vmag[near][on]))
+        yield RenderedFrame(pixels, float(ra[k]), float(dec[k]), float(roll[k]), ids[near][on][o], x[on][o],
+                            y[on][o], vmag[near][on][o])
+        if progress and (k % 64 == 63 or k == n_frames - 1):
+            progress(k % 64 + 1, n_frames, "images")
+
+
+IMAGE_FORMATS = ("tiff", "fits")
+
+
+def image_file_bytes(pixels, fmt="tiff"):
+    """A 16-bit image as the bytes of a TIFF (tifffile, no date or software tag) or FITS (astropy: BZERO
+    32768, the standard's unsigned 16 bits) file: the same pixels give the same bytes."""
+    import io
+
+    buf = io.BytesIO()
+    if fmt == "tiff":
+        import tifffile
+
+        tifffile.imwrite(buf, pixels, photometric="minisblack", metadata=None, software=False)
+    elif fmt == "fits":
+        from astropy.io import fits
+
+        fits.PrimaryHDU(pixels).writeto(buf)
+    else:
+        raise ParameterError(f"image format {fmt!r} is not one of {', '.join(IMAGE_FORMATS)}")
+    return buf.getvalue()
+
+
+def truth_record(frame, name):
+    """A rendered frame's truth, as the truth file of a simulated image run lists it."""
+    return {"image": name, "ra_deg": round(frame.ra_deg, 9), "dec_deg": round(frame.dec_deg, 9),
+            "roll_deg": round(frame.roll_deg, 9), "ids": frame.ids.tolist(),
+            "x": [round(v, 4) for v in frame.x.tolist()], "y": [round(v, 4) for v in frame.y.tolist()],
+            "vmag": [round(v, 3) for v in frame.vmag.tolist()]}

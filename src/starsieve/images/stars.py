@@ -1,0 +1,170 @@
+"""Stars found in an image with sep, the Source Extractor library (Barbary 2016; Bertin & Arnouts 1996).
+
+Why sep: on simulated frames of the default sensor (``benchmarks/bench_images.py``) its windowed centroids
+are as accurate as photutils' (both about 0.05 px RMS at the bright end) and it finds the stars of a frame
+many times faster; it is the detector astronomers already trust, in C.
+
+The steps, each Source Extractor's own:
+
+1. a background map (meshes of ``background_box`` pixels, median-filtered), subtracted, and its global RMS
+   (the RMS map found three times the detections on the real images, most in the sky's gradients);
+2. detection: pixels ``threshold_sigma`` RMS above it, after the matched filter (a Gaussian of the PSF), in
+   groups of at least ``min_pixels``, deblended (32 thresholds, contrast 0.005);
+3. centroids: the windowed position (``sep.winpos``, a Gaussian window of the object's size), which is the
+   least noisy;
+4. rejected: hot pixels and cosmic rays, whose light is in one pixel or a line of them: the brightest pixel
+   holds more than ``max_sharpness`` of the object's flux, or the object is longer than ``max_elongation``
+   times its width;
+5. kept but flagged: saturated stars (a pixel at the file type's largest value, or ``saturation``);
+6. brightest first (flux, then position), at most ``max_stars``, in the frame convention: origin at the image
+   centre, x right, y down; ``mag`` = -2.5 log10(flux), an instrument magnitude.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError, StarsieveError
+
+__all__ = ["FoundStars", "StarFinder", "find_stars", "find_in_files", "ImageInfo"]
+
+
+@dataclass(frozen=True)
+class FoundStars:
+    """Stars of one image, brightest first: x, y (pixels, origin at the centre, x right, y down), flux (ADU
+    above the background), mag (-2.5 log10 flux), saturated (bool), and the image's background level and
+    RMS, and how many detections were rejected as hot pixels or cosmic rays."""
+    x: np.ndarray
+    y: np.ndarray
+    flux: np.ndarray
+    mag: np.ndarray
+    saturated: np.ndarray
+    background: float
+    background_rms: float
+    rejected: int
+
+    def __len__(self):
+        return int(self.x.size)
+
+
+@dataclass(frozen=True)
+class StarFinder:
+    """The star finder's settings (see the module doc)."""
+    threshold_sigma: float = 3.0
+    min_pixels: int = 3
+    background_box: int = 64
+    max_sharpness: float = 0.6
+    max_elongation: float = 4.0
+    max_stars: int = 50
+    saturation: float | None = None
+
+    def __post_init__(self):
+        checks = (("threshold_sigma", 1.0, 1000.0), ("min_pixels", 1, 10000), ("background_box", 8, 4096),
+                  ("max_sharpness", 0.05, 1.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 10000))
+        for name, lo, hi in checks:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float, np.integer, np.floating)) and lo <= v <= hi):
+                raise ParameterError(f"{name} = {v!r} is out of range [{lo}, {hi}]")
+
+    def find(self, image):
+        """The stars of an :class:`~starsieve.images.read.Image` (or a 2-D array) as :class:`FoundStars`."""
+        import sep
+
+        pixels = np.ascontiguousarray(getattr(image, "pixels", image), dtype=np.float64)
+        if pixels.ndim != 2:
+            raise StarsieveError(f"an image is a 2-D array, not one of shape {pixels.shape}")
+        saturation = self.saturation if self.saturation is not None else getattr(image, "saturation", None)
+        h, w = pixels.shape
+        box = int(min(self.background_box, max(8, min(h, w) // 4)))
+        bkg = sep.Background(pixels, bw=box, bh=box, fw=3, fh=3)
+        rms = float(bkg.globalrms)
+        if not rms > 0.0:
+            raise StarsieveError(f"{getattr(image, 'path', 'image')}: the background has no noise (RMS {rms:g}): "
+                                 "not a camera's image")
+        sub = pixels - bkg.back()
+        sep.set_extract_pixstack(max(300_000, h * w // 16))
+        sep.set_sub_object_limit(4096)
+        try:
+            obj = sep.extract(sub, self.threshold_sigma, err=rms, minarea=int(self.min_pixels),
+                              deblend_nthresh=32, deblend_cont=0.005, clean=True)
+        except Exception as exc:  # sep's buffers: an image of noise spikes everywhere
+            raise StarsieveError(f"{getattr(image, 'path', 'image')}: star finding failed: {exc}") from None
+        if obj.size == 0:
+            return _empty(bkg)
+        flux = obj["flux"].astype(np.float64)
+        # hot pixels and cosmic rays: most light in one pixel, or a streak
+        sharp = obj["peak"] > self.max_sharpness * np.maximum(flux, 1e-300)
+        a, b = obj["a"], np.maximum(obj["b"], 1e-6)
+        streak = a / b > self.max_elongation
+        keep = (flux > 0) & ~sharp & ~streak
+        rejected = int((~keep & (flux > 0)).sum())
+        obj, flux = obj[keep], flux[keep]
+        if obj.size == 0:
+            return _empty(bkg, rejected)
+        # windowed centroids, the window from each object's half-light size (sep's own recipe)
+        r_half, _ = sep.flux_radius(sub, obj["x"], obj["y"], 6.0 * obj["a"], 0.5, subpix=5)
+        sig = np.clip(2.0 / 2.35 * r_half, 0.5, 20.0)
+        xw, yw, flag = sep.winpos(sub, obj["x"], obj["y"], sig)
+        bad = (flag != 0) | ~np.isfinite(xw) | ~np.isfinite(yw) | (np.hypot(xw - obj["x"], yw - obj["y"]) > 2.0)
+        xw = np.where(bad, obj["x"], xw)
+        yw = np.where(bad, obj["y"], yw)
+        if saturation is not None:
+            x0, x1, y0, y1 = obj["xmin"], obj["xmax"], obj["ymin"], obj["ymax"]
+            saturated = np.array([pixels[p:q + 1, r:s + 1].max() >= 0.98 * saturation
+                                  for p, q, r, s in zip(y0, y1, x0, x1)], bool)
+        else:
+            saturated = np.zeros(obj.size, bool)
+        # brightest first; equal fluxes by position, so the order never depends on sep's
+        o = np.lexsort((xw, yw, -flux))[: int(self.max_stars)]
+        x = xw[o] - (w - 1) / 2.0
+        y = yw[o] - (h - 1) / 2.0
+        return FoundStars(x, y, flux[o], -2.5 * np.log10(flux[o]), saturated[o], float(bkg.globalback), rms,
+                          rejected)
+
+
+def _empty(bkg, rejected=0):
+    z = np.zeros(0)
+    return FoundStars(z, z, z, z, np.zeros(0, bool), float(bkg.globalback), float(bkg.globalrms), rejected)
+
+
+def find_stars(image, **settings):
+    """:meth:`StarFinder.find` with ``settings``."""
+    return StarFinder(**settings).find(image)
+
+
+def find_in_files(paths, finder, progress=None):
+    """(images, found): every image of ``paths`` read (:func:`~starsieve.images.read.read_image`) and its
+    stars (:class:`FoundStars`) by ``finder``; the images must share one size (one camera)."""
+    from .read import read_image
+
+    images, found = [], []
+    for k, p in enumerate(paths):
+        im = read_image(p)
+        if images and (im.width, im.height) != (images[0].width, images[0].height):
+            raise StarsieveError(f"{p}: {im.width} x {im.height} pixels, but {images[0].path} is "
+                                 f"{images[0].width} x {images[0].height}: give the images of one camera")
+        found.append(finder.find(im))
+        images.append(ImageInfo.of(im))
+        if progress:
+            progress(1, len(paths), "images: stars")
+    return images, found
+
+
+@dataclass(frozen=True)
+class ImageInfo:
+    """What a run keeps of an image once its stars are found: path, size, checksum."""
+    path: str
+    width: int
+    height: int
+    sha256: str
+
+    @classmethod
+    def of(cls, image):
+        return cls(image.path, image.width, image.height, image.sha256)
+
+    def record(self):
+        return {"image": Path(self.path).name, "width_px": self.width, "height_px": self.height,
+                "sha256": self.sha256}
