@@ -96,6 +96,8 @@ typedef struct {
     double d0[SS_LIS_MAX_CENTROIDS][3];    /* every centroid's direction at the nominal focal length */
     double d_fit[SS_LIS_MAX_CENTROIDS][3]; /* ... and at a fitted one */
     double body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3]; /* a fit's matched directions */
+    double resid[SS_LIS_MAX_CENTROIDS], sorted[SS_LIS_MAX_CENTROIDS];   /* a solution's residuals, px */
+    double pxy[SS_LIS_MAX_CENTROIDS][2];                                 /* ... and its stars' images */
     window win[NWIN];
     int64_t *work, work_size, used;
     int64_t *proj_id;  /* SS_MAXPROJ */
@@ -428,6 +430,24 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     return SS_OK;
 }
 
+#define OUTLIER_GATE (4.0)     /* a match's residual over the median's, past which it is dropped */
+#define OUTLIER_FLOOR_PX (3.0) /* ... but never below this, pixels */
+
+/* The median of v[n] (n >= 1), sorted into tmp: insertion sort, ties in order. */
+static double median(const double *v, double *tmp, int64_t n)
+{
+    for (int64_t a = 0; a < n; a++) {
+        double x = v[a];
+        int64_t b = a - 1;
+        while (b >= 0 && tmp[b] > x) {
+            tmp[b + 1] = tmp[b];
+            b--;
+        }
+        tmp[b + 1] = x;
+    }
+    return n % 2 ? tmp[n / 2] : 0.5 * (tmp[n / 2 - 1] + tmp[n / 2]);
+}
+
 static double binomial_tail(int64_t k, int64_t n, double p)
 {
     /* P(X >= k), X ~ Binomial(n, p): the first term from log C(n, k), then each from the last (lgamma
@@ -545,14 +565,40 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
             if (m->c[t] == quad[a]) found = m->s[t] == stars[a] ? 1 : -1;
         if (found != 1) return SS_OK;
     }
-    double ss = 0.0;
+    /* each match's residual; a match further than OUTLIER_GATE times the median residual (and the match
+     * radius's floor) is a neighbour taken for the star, not the star; a star with another centroid within
+     * OUTLIER_GATE median residuals is ambiguous (a pair the noise cannot tell apart): either is dropped (a pyramid star:
+     * no solution) */
     for (int64_t t = 0; t < m->n; t++) {
         double v[3], cv[3];
         ss_star_xyz(c->img, m->s[t], v);
         ss_to_camera(R, v, cv);
-        double dx = f * cv[0] / cv[2] - c->x[m->c[t]], dy = f * cv[1] / cv[2] - c->y[m->c[t]];
-        ss += dx * dx + dy * dy;
+        c->pxy[t][0] = f * cv[0] / cv[2];
+        c->pxy[t][1] = f * cv[1] / cv[2];
+        double dx = c->pxy[t][0] - c->x[m->c[t]], dy = c->pxy[t][1] - c->y[m->c[t]];
+        c->resid[t] = sqrt(dx * dx + dy * dy);
     }
+    if (spend(c, m->n * (m->n + c->n) + 1)) return STOP;
+    double spread = OUTLIER_GATE * median(c->resid, c->sorted, m->n), gate = fmax(OUTLIER_FLOOR_PX, spread);
+    int64_t kept = 0;
+    double ss = 0.0;
+    for (int64_t t = 0; t < m->n; t++) {
+        int ambiguous = 0;
+        for (int64_t i = 0; i < c->n && !ambiguous; i++) {
+            double dx = c->pxy[t][0] - c->x[i], dy = c->pxy[t][1] - c->y[i];
+            ambiguous = i != m->c[t] && dx * dx + dy * dy <= spread * spread;
+        }
+        if (c->resid[t] > gate || ambiguous) {
+            for (int a = 0; a < 4; a++)
+                if (m->c[t] == quad[a]) return SS_OK;
+            continue;
+        }
+        m->c[kept] = m->c[t];
+        m->s[kept] = m->s[t];
+        ss += c->resid[t] * c->resid[t];
+        kept++;
+    }
+    m->n = kept;
     if (sqrt(ss / (double)m->n) > c->rms_limit) return SS_OK;
     double p_hit = fmin(1.0, (double)m->n_proj * SS_PI * c->match_r * c->match_r /
                                  ((double)c->p->width_px * (double)c->p->height_px));

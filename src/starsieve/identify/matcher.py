@@ -151,6 +151,9 @@ MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": 
                     "max_triads": 200, "max_pyramids": 100, "max_false_probability": 1e-7}
 
 
+OUTLIER_GATE = 4.0  # a match's residual over the median's past which it is dropped (ss_lis.c's)
+OUTLIER_FLOOR_PX = 3.0  # ... never below this, pixels
+
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
 NOISE_STEP = 2.5
 MAX_NOISE_STEPS = 4  # SS_LIS_MAX_NOISE_STEPS
@@ -380,7 +383,20 @@ class PyramidMatcher:
         if any(got.get(c) != s for c, s in zip(quad, stars)):
             return None
         px, py, _ = self.camera.project(self.xyz[ms] @ R.T, f)
-        if math.sqrt(float(np.mean((px - x[mc]) ** 2 + (py - y[mc]) ** 2))) > rung.rms_limit_px:
+        # a match further than OUTLIER_GATE times the median residual (never under OUTLIER_FLOOR_PX) is a
+        # neighbour taken for the star; a star with another centroid within OUTLIER_GATE median residuals is
+        # ambiguous (a pair the noise
+        # cannot tell apart): either is dropped
+        resid = np.sqrt((px - x[mc]) ** 2 + (py - y[mc]) ** 2)
+        spread = OUTLIER_GATE * float(np.median(resid))
+        gate = max(OUTLIER_FLOOR_PX, spread)
+        near = (px[:, None] - x[None, :]) ** 2 + (py[:, None] - y[None, :]) ** 2 <= spread * spread
+        near[np.arange(mc.size), mc] = False
+        keep = (resid <= gate) & ~near.any(axis=1)
+        if not keep[np.isin(mc, quad)].all():
+            return None
+        mc, ms, resid = mc[keep], ms[keep], resid[keep]
+        if math.sqrt(float(np.mean(resid ** 2))) > rung.rms_limit_px:
             return None
         p_hit = min(1.0, n_proj * math.pi * rung.match_radius_px ** 2 / (self.camera.width_px * self.camera.height_px))
         others, extra = x.size - 4, mc.size - 4

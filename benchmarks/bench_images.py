@@ -1,0 +1,245 @@
+#!/usr/bin/env python3
+"""Pixels to attitude on simulated images of the default sensor, and the matcher on noise nobody measured.
+
+    python benchmarks/bench_images.py [--images 1000] [--frames 1000] [--seed 0]
+
+1. Star finding: ``--images`` 16-bit images of the default sensor (15 x 15 deg, 1024 x 1024 px, the
+   image model of ``starsieve simulate --images``) from the embedded Hipparcos catalog. Centroid error
+   against the truth (RMS per axis, px) and time per image of sep (starsieve's finder) and photutils
+   (DAOStarFinder on a Background2D-subtracted image: the alternative), on the first
+   ``--photutils-images``.
+2. End to end on the same images, the recommended catalog (greedy-cover, 6 of the 10 brightest
+   detections, certified 4, pool 6.0): built-in matcher (C engine, noise not told) and tetra3rs on the
+   same centroids, focal length known; then images whose true focal length is 3% long, solved with the
+   field known to 5% (tetra3rs: fov_max_error the same 5%).
+3. Unknown noise: ``--frames`` centroid frames at 0.3, 0.6, 1.0 and 1.5 px, the built-in matcher at its
+   defaults (nothing told) against tetra3rs at its defaults, on the same frames.
+4. Time per image, read + find + solve, against tetra3rs's extract_centroids + solve_from_centroids, on
+   the same image files, in the same run (median of ``--timed`` images).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import tempfile
+import time
+
+import numpy as np
+
+import starsieve
+from starsieve.identify.camera import Camera
+from starsieve.identify.score import score
+from starsieve.identify.simulate import Detection, simulate_frames
+from starsieve.identify.solvers import Solver
+from starsieve.images.read import read_image
+from starsieve.images.render import ImageModel, image_file_bytes, render_frames
+from starsieve.images.stars import StarFinder
+from starsieve.images.truth import centroid_errors, frames_with_truth
+from starsieve.screening.pipeline import screen
+
+RECOMMENDED = {"objective": "detections", "min_stars": 6, "detections": 10, "certified_min": 4}
+
+
+class _PhotutilsFinder:
+    """photutils' DAOStarFinder on the image less its Background2D: the alternative to sep, brightest first in
+    the frame convention."""
+
+    def __init__(self, max_stars=50, threshold_sigma=5.0, fwhm=2.35):
+        self.max_stars, self.threshold, self.fwhm = max_stars, threshold_sigma, fwhm
+
+    def find(self, pixels):
+        import photutils
+        from photutils.background import Background2D, MedianBackground
+
+        photutils.future_column_names = True  # x_centroid, y_centroid: the names of photutils 3
+        from photutils.detection import DAOStarFinder
+
+        bkg = Background2D(pixels, 64, filter_size=3, bkg_estimator=MedianBackground())
+        sub = pixels - bkg.background
+        tab = DAOStarFinder(fwhm=self.fwhm, threshold=self.threshold * bkg.background_rms_median)(sub)
+        h, w = pixels.shape
+        if tab is None:
+            return np.zeros(0), np.zeros(0)
+        o = np.argsort(-np.asarray(tab["flux"]))[: self.max_stars]
+        xc, yc = ("x_centroid", "y_centroid") if "x_centroid" in tab.colnames else ("xcentroid", "ycentroid")
+        return np.asarray(tab[xc])[o] - (w - 1) / 2.0, np.asarray(tab[yc])[o] - (h - 1) / 2.0
+
+
+class _Found:
+    def __init__(self, x, y):
+        self.x, self.y, self.mag = x, y, np.arange(x.size, dtype=float)
+
+
+def rms_axis(dx, dy):
+    return float(np.sqrt(np.mean(np.concatenate([dx, dy]) ** 2))) if dx.size else float("nan")
+
+
+def tetra3rs_solver(catalog, camera, fov_error=None):
+    opts = {}
+    if fov_error:
+        opts = {}
+    s = Solver(catalog, camera, "tetra3rs", **opts)
+    if fov_error:  # the same margin as the built-in matcher's
+        db, cam = s.backend.db, camera
+
+        def solve(x, y, mag, _db=db):
+            import tetra3rs  # noqa: F401
+
+            ids = np.zeros(len(x), np.int64)
+            cen = np.column_stack([x, y, 10.0 ** (-0.4 * np.asarray(mag, float))])
+            t = time.perf_counter()
+            r = _db.solve_from_centroids(cen, fov_estimate_deg=cam.fov_x_deg, image_width=cam.width_px,
+                                         image_height=cam.height_px, fov_max_error_deg=fov_error * cam.fov_x_deg,
+                                         solve_timeout_ms=None, max_patterns_checked=100_000)
+            sec = time.perf_counter() - t
+            if not r:
+                return {"solved": False, "R": None, "ids": ids, "matches": 0, "seconds": sec, "reason": "no match"}
+            ids[np.asarray(r.matched_centroids, np.int64)] = np.asarray(r.matched_catalog_ids, np.int64)
+            return {"solved": True, "R": np.asarray(r.rotation_matrix_icrs_to_camera, float), "ids": ids,
+                    "matches": r.num_matches, "seconds": sec, "reason": "",
+                    "focal_px": cam.width_px / 2.0 / np.tan(np.radians(r.fov_deg) / 2.0)}
+        return solve
+    return s.solve
+
+
+def solve_all(solve, frames):
+    out = []
+    for k in range(len(frames)):
+        sl = slice(int(frames.offsets[k]), int(frames.offsets[k + 1]))
+        out.append(solve(frames.x[sl], frames.y[sl], frames.mag[sl]))
+    return out
+
+
+def focal_summary(results, f_true):
+    f = np.array([r["focal_px"] for r in results if r["solved"] and r.get("focal_px")])
+    if not f.size:
+        return "-"
+    return f"{100 * np.median(np.abs(f / f_true - 1)):.3f}% / {100 * np.max(np.abs(f / f_true - 1)):.3f}%"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--images", type=int, default=1000)
+    ap.add_argument("--photutils-images", type=int, default=100)
+    ap.add_argument("--frames", type=int, default=1000)
+    ap.add_argument("--timed", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--samples", type=int, default=100_000)
+    args = ap.parse_args()
+    have_t3 = importlib.util.find_spec("tetra3rs") is not None
+    have_pu = importlib.util.find_spec("photutils") is not None
+
+    sky = starsieve.propagate(starsieve.read_embedded(), 2000.0)
+    camera, sensor = Camera(), starsieve.Sensor()
+    t = time.perf_counter()
+    nav = screen(sky, sensor, samples=args.samples, seed=args.seed, method="greedy-cover",
+                 method_options=dict(RECOMMENDED), pool_mag=6.0).catalog
+    print(f"recommended catalog: {len(nav)} stars ({time.perf_counter() - t:.1f} s)")
+    sep_finder = StarFinder()
+
+    # 1 and 2: images, known focal length and 3% long
+    rows = {}
+    for label, focal_error in (("focal known", 0.0), ("focal 3% long, field known to 5%", 0.03)):
+        model = ImageModel(focal_error=focal_error)
+        found, truths, sep_s, pu_err, pu_s = [], [], [], ([], []), []
+        pu = _PhotutilsFinder() if have_pu and focal_error == 0.0 else None
+        for k, fr in enumerate(render_frames(sky, camera, model, args.images, seed=args.seed)):
+            pixels = fr.pixels.astype(np.float64)
+            t = time.perf_counter()
+            found.append(sep_finder.find(pixels))
+            sep_s.append(time.perf_counter() - t)
+            truths.append(fr)
+            if pu is not None and k < args.photutils_images:
+                t = time.perf_counter()
+                x, y = pu.find(pixels)
+                pu_s.append(time.perf_counter() - t)
+                dx, dy = centroid_errors([_Found(x, y)], [fr], brighter_than=6.0)
+                pu_err[0].append(dx)
+                pu_err[1].append(dy)
+        frames = frames_with_truth(found, truths, camera)
+        if focal_error == 0.0:
+            n = args.photutils_images
+            sx, sy = centroid_errors(found[:n], truths[:n], brighter_than=6.0)
+            ax, ay = centroid_errors(found, truths, brighter_than=6.0)
+            print(f"\ncentroid error, stars of V < 6 (RMS per axis) and time per {camera.width_px} x "
+                  f"{camera.height_px} image:")
+            print("| finder | images | RMS px | stars matched | ms per image |")
+            print("|---|---:|---:|---:|---:|")
+            print(f"| sep (starsieve) | {len(found)} | {rms_axis(ax, ay):.3f} | {ax.size} | "
+                  f"{1e3 * np.median(sep_s):.1f} |")
+            print(f"| sep, first {n} | {n} | {rms_axis(sx, sy):.3f} | {sx.size} | {1e3 * np.median(sep_s[:n]):.1f} |")
+            if pu is not None:
+                px, py = np.concatenate(pu_err[0]), np.concatenate(pu_err[1])
+                print(f"| photutils DAOStarFinder | {len(pu_s)} | {rms_axis(px, py):.3f} | {px.size} | "
+                      f"{1e3 * np.median(pu_s):.1f} |")
+        f_true = camera.focal_px * (1.0 + focal_error)
+        opts = {} if focal_error == 0.0 else {"focal_tolerance": (0.05,)}
+        res = {"builtin (C)": solve_all(Solver(nav, camera, engine="c", **opts).solve, frames)}
+        if have_t3:
+            res["tetra3rs"] = solve_all(tetra3rs_solver(nav, camera, 0.05 if focal_error else None), frames)
+        rows[label] = {name: (score(frames, r, nav.id), focal_summary(r, f_true)) for name, r in res.items()}
+    print(f"\nend to end on {args.images} images ({len(nav)}-star catalog):")
+    print("| images | solver | available | false | unsolved | median ms | focal error median / max |")
+    print("|---|---|---:|---:|---:|---:|---:|")
+    for label, by in rows.items():
+        for name, (sc, foc) in by.items():
+            print(f"| {label} | {name} | {100 * sc['availability']:.2f}% | {sc['false']} | {sc['unsolved']} | "
+                  f"{sc['ms_per_frame']['median']} | {foc} |")
+
+    # 3: unknown noise
+    print(f"\nunknown centroid noise, {args.frames} frames a point, nothing told (built-in: its noise ladder; "
+          "tetra3rs: its defaults):")
+    noises = (0.3, 0.6, 1.0, 1.5)
+    print("| solver | " + " | ".join(f"{s} px" for s in noises) + " | failed-frame ms, median / max |")
+    print("|---|" + "---:|" * (len(noises) + 1))
+    solvers = {"builtin (C)": Solver(nav, camera, engine="c").solve}
+    if have_t3:
+        solvers["tetra3rs"] = Solver(nav, camera, "tetra3rs").solve
+    for name, solve in solvers.items():
+        cells, failed = [], []
+        for s in noises:
+            frames = simulate_frames(sky, camera, Detection(centroid_noise_px=s), args.frames, seed=args.seed)
+            r = solve_all(solve, frames)
+            sc = score(frames, r, nav.id)
+            failed += [x["seconds"] for x in r if not x["solved"]]
+            cells.append(f"{100 * sc['availability']:.2f}% / {sc['false']}")
+        fail = f"{1e3 * np.median(failed):.1f} / {1e3 * np.max(failed):.1f}" if failed else "-"
+        print(f"| {name} | " + " | ".join(cells) + f" | {fail} |", flush=True)
+
+    # 4: time per image, from the file
+    if have_t3:
+        import tetra3rs
+
+        db = Solver(nav, camera, "tetra3rs").backend.db
+        solver = Solver(nav, camera, engine="c")
+        ours, theirs = [], []
+        with tempfile.TemporaryDirectory() as tmp:
+            paths = []
+            for k, fr in enumerate(render_frames(sky, camera, ImageModel(), args.timed, seed=args.seed + 1)):
+                p = os.path.join(tmp, f"f{k}.tif")
+                with open(p, "wb") as f:
+                    f.write(image_file_bytes(fr.pixels))
+                paths.append(p)
+            for p in paths:
+                t = time.perf_counter()
+                im = read_image(p)
+                st = sep_finder.find(im)
+                solver.solve(st.x, st.y, st.mag)
+                ours.append(time.perf_counter() - t)
+                t = time.perf_counter()
+                import tifffile
+
+                pix = tifffile.imread(p)
+                ex = tetra3rs.extract_centroids(pix, max_centroids=50)
+                db.solve_from_centroids(ex.centroids, fov_estimate_deg=camera.fov_x_deg, image_width=camera.width_px,
+                                        image_height=camera.height_px)
+                theirs.append(time.perf_counter() - t)
+        a, b = np.median(ours) * 1e3, np.median(theirs) * 1e3
+        print(f"\ntime per image (read, find stars, solve), median of {args.timed}: starsieve {a:.1f} ms, "
+              f"tetra3rs (tifffile + extract_centroids + solve_from_centroids) {b:.1f} ms; ratio {a / b:.2f}")
+
+
+if __name__ == "__main__":
+    main()
