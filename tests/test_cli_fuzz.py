@@ -159,3 +159,61 @@ def test_mutated_truth_files_are_refused_in_one_line(built, tmp_path, choices):
     (tmp_path / "fr.truth.json").write_text(json.dumps(doc))
     code, _, err = cli("solve", out, "--centroids", frames, "--show", "0")
     check(code, err)
+
+
+def _image_seeds():
+    """A small valid image of each format, for the mutator below."""
+    import io
+
+    import numpy as np
+
+    out = {}
+    rng = np.random.default_rng(0)
+    pix = rng.poisson(100.0, (24, 32)).astype(np.uint16)
+    pix[10:13, 10:13] += 3000
+    try:
+        import tifffile
+
+        b = io.BytesIO()
+        tifffile.imwrite(b, pix)
+        out[".tif"] = b.getvalue()
+    except ImportError:
+        pass
+    from PIL import Image as PILImage
+
+    for suffix, fmt in ((".png", "PNG"), (".jpg", "JPEG")):
+        b = io.BytesIO()
+        PILImage.fromarray((pix // 16).astype(np.uint8)).save(b, fmt)
+        out[suffix] = b.getvalue()
+    from astropy.io import fits
+
+    b = io.BytesIO()
+    fits.PrimaryHDU(pix.astype(np.int16)).writeto(b)
+    out[".fits"] = b.getvalue()
+    return out
+
+
+IMAGE_SEEDS = _image_seeds()
+
+
+@SETTINGS
+@given(suffix=st.sampled_from(sorted(IMAGE_SEEDS)), cuts=st.lists(st.tuples(st.integers(0, 4000), st.binary(max_size=8)),
+                                                                 max_size=4), keep=st.integers(0, 5000))
+def test_mutated_images_to_centroids(tmp_path, suffix, cuts, keep):
+    """A valid image of each format, bytes overwritten and the file cut short: centroids exits 0 or 2, in one
+    line, and writes nothing when it fails."""
+    import pytest
+
+    pytest.importorskip("sep")
+    data = bytearray(IMAGE_SEEDS[suffix])
+    for at, chunk in cuts:
+        at %= max(len(data), 1)
+        data[at:at + len(chunk)] = chunk
+    p = tmp_path / f"x{suffix}"
+    p.write_bytes(bytes(data[:keep] if keep < len(data) else data))
+    out = tmp_path / "c.csv"
+    if out.exists():
+        out.unlink()
+    code, _, err = cli("centroids", p, "--out", out)
+    check(code, err)
+    assert (code == 0) == out.exists()

@@ -25,6 +25,7 @@ __all__ = ["distort", "undistort", "Refined", "refine", "DISTORTION_TERMS"]
 DISTORTION_TERMS = {"none": 0, "k1": 1, "k1k2": 2}
 MIN_MATCHES = {0: 4, 1: 20, 2: 40}  # the matches a fit of each order needs: k1 from fewer follows the noise
 ROUNDS = 4
+GATE, GATE_FLOOR_PX = 4.0, 1.0  # matches kept: within GATE median residuals, or GATE_FLOOR_PX
 
 
 def distort(u, v, k1=0.0, k2=0.0):
@@ -98,7 +99,12 @@ def _match(x, y, pu, pv, f, k1, k2, radius):
             used_s.add(s)
             mc.append(c)
             ms.append(s)
-    return np.array(mc, np.int64), np.array(ms, np.int64)
+    mc, ms = np.array(mc, np.int64), np.array(ms, np.int64)
+    if mc.size:  # a match past 4 median residuals is a neighbour taken for the star (the matcher's gate)
+        r = np.sqrt(d2[mc, ms])
+        keep = r <= max(GATE_FLOOR_PX, GATE * float(np.median(r)))
+        mc, ms = mc[keep], ms[keep]
+    return mc, ms
 
 
 def refine(x, y, xyz, R, focal_px, centroid, star, camera, terms="k1", match_radius_px=3.0):

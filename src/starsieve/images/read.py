@@ -10,6 +10,7 @@ says) is an error naming the file.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -104,12 +105,15 @@ def _read_png_jpeg(path):
 def _read_fits(path):
     from astropy.io import fits
 
-    with fits.open(path, memmap=False) as hdus:
+    with warnings.catch_warnings(record=True) as caught, fits.open(path, memmap=False) as hdus:
+        warnings.simplefilter("always")
         for hdu in hdus:
             naxis = int(hdu.header.get("NAXIS", 0))
             if naxis >= 2 and hdu.header.get("XTENSION", "IMAGE") == "IMAGE":
                 shape = tuple(int(hdu.header[f"NAXIS{k}"]) for k in range(naxis, 0, -1))
                 _check_size(path, shape)
+                if any("truncated" in str(w.message) for w in caught):
+                    raise StarsieveError(f"{path}: the FITS file is truncated (shorter than its header says)")
                 data = np.asarray(hdu.data)
                 bitpix = int(hdu.header["BITPIX"])
                 sat = (2.0 ** bitpix - 1.0 if "BZERO" in hdu.header else 2.0 ** (bitpix - 1) - 1.0) \
@@ -134,7 +138,8 @@ def read_image(path):
     except MemoryError:
         raise StarsieveError(f"{path}: too large to read") from None
     except Exception as exc:  # each library has its own errors for a damaged file; all mean the same here
-        raise StarsieveError(f"{path}: cannot be read as {suffix.lstrip('.').upper()}: "
+        kind = "TIFF" if suffix in TIFF else "FITS" if suffix in FITS else "JPEG" if "jp" in suffix else "PNG"
+        raise StarsieveError(f"{path}: cannot be read as {kind}: "
                              f"{type(exc).__name__}: {str(exc)[:120]}") from None
     if data is None:
         raise StarsieveError(f"{path}: holds no pixels")

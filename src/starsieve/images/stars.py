@@ -1,8 +1,9 @@
 """Stars found in an image with sep, the Source Extractor library (Barbary 2016; Bertin & Arnouts 1996).
 
-Why sep: on simulated frames of the default sensor (``benchmarks/bench_images.py``) its windowed centroids
-are as accurate as photutils' (both about 0.05 px RMS at the bright end) and it finds the stars of a frame
-many times faster; it is the detector astronomers already trust, in C.
+Why sep: on 1,000 simulated images of the default sensor (``benchmarks/bench_images.py``) its windowed
+centroids of the stars of V < 6 are 0.107 px RMS per axis from the truth, photutils' DAOStarFinder's 0.121
+px, and it takes 23 ms an image where photutils takes 222; it is Source Extractor, the detector astronomers
+already trust, in C.
 
 The steps, each Source Extractor's own:
 
@@ -12,9 +13,9 @@ The steps, each Source Extractor's own:
    groups of at least ``min_pixels``, deblended (32 thresholds, contrast 0.005);
 3. centroids: the windowed position (``sep.winpos``, a Gaussian window of the object's size), which is the
    least noisy;
-4. rejected: hot pixels and cosmic rays, whose light is in one pixel or a line of them: the brightest pixel
-   holds more than ``max_sharpness`` of the object's flux, or the object is longer than ``max_elongation``
-   times its width;
+4. rejected: hot pixels and cosmic rays, whose light is in one pixel or a line of them: the object's width
+   (the standard deviation across its minor axis, of its pixels above the threshold, unfiltered) under
+   ``min_width_px``, or its length over ``max_elongation`` times its width (a trail);
 5. kept but flagged: saturated stars (a pixel at the file type's largest value, or ``saturation``);
 6. brightest first (flux, then position), at most ``max_stars``, in the frame convention: origin at the image
    centre, x right, y down; ``mag`` = -2.5 log10(flux), an instrument magnitude.
@@ -56,14 +57,14 @@ class StarFinder:
     threshold_sigma: float = 3.0
     min_pixels: int = 3
     background_box: int = 64
-    max_sharpness: float = 0.6
+    min_width_px: float = 0.4
     max_elongation: float = 4.0
     max_stars: int = 50
     saturation: float | None = None
 
     def __post_init__(self):
         checks = (("threshold_sigma", 1.0, 1000.0), ("min_pixels", 1, 10000), ("background_box", 8, 4096),
-                  ("max_sharpness", 0.05, 1.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 10000))
+                  ("min_width_px", 0.0, 10.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 10000))
         for name, lo, hi in checks:
             v = getattr(self, name)
             if not (isinstance(v, (int, float, np.integer, np.floating)) and lo <= v <= hi):
@@ -95,11 +96,10 @@ class StarFinder:
         if obj.size == 0:
             return _empty(bkg)
         flux = obj["flux"].astype(np.float64)
-        # hot pixels and cosmic rays: most light in one pixel, or a streak
-        sharp = obj["peak"] > self.max_sharpness * np.maximum(flux, 1e-300)
-        a, b = obj["a"], np.maximum(obj["b"], 1e-6)
-        streak = a / b > self.max_elongation
-        keep = (flux > 0) & ~sharp & ~streak
+        # hot pixels and cosmic rays: a pixel wide, or a streak
+        major, minor = _widths(sub, obj, self.threshold_sigma * rms)
+        streak = major > self.max_elongation * np.maximum(minor, 1e-6)
+        keep = (flux > 0) & (minor >= self.min_width_px) & ~streak
         rejected = int((~keep & (flux > 0)).sum())
         obj, flux = obj[keep], flux[keep]
         if obj.size == 0:
@@ -123,6 +123,27 @@ class StarFinder:
         y = yw[o] - (h - 1) / 2.0
         return FoundStars(x, y, flux[o], -2.5 * np.log10(flux[o]), saturated[o], float(bkg.globalback), rms,
                           rejected)
+
+
+def _widths(sub, obj, level):
+    """Standard deviations (pixels) along the major and minor axes of each object's pixels above ``level`` in
+    its box, weighted by their values: sep's own moments are floored at 1/sqrt(2) px, which hides a hot pixel
+    or a streak one pixel wide."""
+    major, minor = np.zeros(obj.size), np.zeros(obj.size)
+    for k, (x0, x1, y0, y1) in enumerate(zip(obj["xmin"], obj["xmax"], obj["ymin"], obj["ymax"])):
+        box = sub[y0:y1 + 1, x0:x1 + 1]
+        w = np.where(box > level, box, 0.0)
+        total = w.sum()
+        if total <= 0:
+            continue
+        r, c = np.mgrid[y0:y1 + 1, x0:x1 + 1]
+        mr, mc = (w * r).sum() / total, (w * c).sum() / total
+        crr = (w * (r - mr) ** 2).sum() / total
+        ccc = (w * (c - mc) ** 2).sum() / total
+        crc = (w * (r - mr) * (c - mc)).sum() / total
+        half, root = (crr + ccc) / 2.0, np.sqrt(((crr - ccc) / 2.0) ** 2 + crc ** 2)
+        major[k], minor[k] = np.sqrt(half + root), np.sqrt(max(half - root, 0.0))
+    return major, minor
 
 
 def _empty(bkg, rejected=0):

@@ -1,0 +1,254 @@
+"""Images in: the readers, the star finder against hand-made and simulated skies, the renderer's truth,
+the distortion model and its fit, and the commands centroids, solve --images and simulate --images."""
+
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+
+from conftest import cli, sky
+
+pytest.importorskip("sep")
+tifffile = pytest.importorskip("tifffile")
+
+from starsieve.errors import StarsieveError  # noqa: E402
+from starsieve.identify.camera import Camera  # noqa: E402
+from starsieve.identify.distortion import distort, refine, undistort  # noqa: E402
+from starsieve.images.read import read_image  # noqa: E402
+from starsieve.images.render import ImageModel, image_file_bytes, render_frames  # noqa: E402
+from starsieve.images.stars import find_stars  # noqa: E402
+from starsieve.images.truth import centroid_errors, frames_with_truth  # noqa: E402
+
+
+def gaussian_sky(shape=(200, 300), stars=((150.3, 80.7, 20000.0),), sigma=1.2, sky_level=100.0, seed=0):
+    """A noisy image of Gaussian stars at (col, row, electrons)."""
+    rng = np.random.default_rng(seed)
+    rows, cols = np.mgrid[0:shape[0], 0:shape[1]]
+    img = np.full(shape, sky_level)
+    for c, r, f in stars:
+        img += f / (2 * math.pi * sigma ** 2) * np.exp(-((cols - c) ** 2 + (rows - r) ** 2) / (2 * sigma ** 2))
+    return np.clip(rng.poisson(img), 0, 65535).astype(np.uint16)
+
+
+def test_a_star_lands_at_its_place_in_the_frame_convention(tmp_path):
+    """Column c, row r of a W x H image is x = c - (W - 1) / 2, y = r - (H - 1) / 2: origin at the centre,
+    x right, y down; brightest first."""
+    img = gaussian_sky(stars=((150.3, 80.7, 20000.0), (40.0, 150.0, 60000.0)))
+    p = tmp_path / "two.tif"
+    tifffile.imwrite(p, img)
+    st = find_stars(read_image(p))
+    assert len(st) == 2
+    assert st.flux[0] > st.flux[1]  # brightest first
+    assert st.x[0] == pytest.approx(40.0 - 149.5, abs=0.05) and st.y[0] == pytest.approx(150.0 - 99.5, abs=0.05)
+    assert st.x[1] == pytest.approx(150.3 - 149.5, abs=0.05) and st.y[1] == pytest.approx(80.7 - 99.5, abs=0.05)
+
+
+def test_hot_pixels_and_streaks_are_left_out_saturated_stars_flagged():
+    img = gaussian_sky(stars=((150.3, 80.7, 20000.0), (60.0, 60.0, 3.0e6)))
+    img[30, 250] = 30000  # a hot pixel
+    img[170, 20:26] = 20000  # a cosmic-ray streak
+    st = find_stars(img, saturation=65535)
+    assert len(st) == 2 and st.rejected >= 2
+    bright = int(np.argmax(st.flux))
+    assert st.saturated[bright] and not st.saturated[1 - bright]
+    assert not np.any((np.abs(st.x - (250 - 149.5)) < 2) & (np.abs(st.y - (30 - 99.5)) < 2))
+
+
+def test_the_formats_read_the_same_pixels(tmp_path):
+    from astropy.io import fits
+    from PIL import Image as PILImage
+
+    img = gaussian_sky()
+    tifffile.imwrite(tmp_path / "a.tif", img)
+    tifffile.imwrite(tmp_path / "b.tiff", (img // 256).astype(np.uint8))
+    fits.PrimaryHDU(img.astype(np.float32)).writeto(tmp_path / "c.fits")
+    PILImage.fromarray(img).save(tmp_path / "d.png")  # 16-bit grey PNG
+    rgb = np.stack([img // 256] * 3, axis=-1).astype(np.uint8)
+    PILImage.fromarray(rgb).save(tmp_path / "e.png")
+    PILImage.fromarray(rgb).save(tmp_path / "f.jpg", quality=95)
+    for name in ("a.tif", "c.fits", "d.png"):
+        assert np.array_equal(read_image(tmp_path / name).pixels, img.astype(float)), name
+    assert np.array_equal(read_image(tmp_path / "b.tiff").pixels, (img // 256).astype(float))
+    assert np.array_equal(read_image(tmp_path / "e.png").pixels, (img // 256).astype(float))  # RGB: their mean
+    assert read_image(tmp_path / "a.tif").saturation == 65535 and read_image(tmp_path / "b.tiff").saturation == 255
+    assert read_image(tmp_path / "c.fits").saturation is None
+    star = find_stars(read_image(tmp_path / "f.jpg"))
+    assert len(star) >= 1 and abs(star.x[0] - 0.8) < 0.3  # a JPEG's star, where it is
+
+
+@pytest.mark.parametrize("kind, match", [
+    ("truncated", "cannot be read as TIFF"), ("empty", "cannot be read as TIFF|empty"),
+    ("nan", "not finite"), ("constant", "constant"), ("huge", "megapixels"), ("tiny", "smaller than"),
+    ("suffix", "not an image this reads"), ("dir", "is a directory"), ("fits-truncated", "truncated")])
+def test_bad_images_are_one_clear_error(tmp_path, kind, match):
+    from astropy.io import fits
+
+    p = tmp_path / "x.tif"
+    good = io.BytesIO()
+    tifffile.imwrite(good, gaussian_sky())
+    if kind == "truncated":
+        p.write_bytes(good.getvalue()[:5000])
+    elif kind == "empty":
+        p.write_bytes(b"")
+    elif kind == "nan":
+        p = tmp_path / "x.fits"
+        a = gaussian_sky().astype(np.float32)
+        a[3, 4] = np.nan
+        fits.PrimaryHDU(a).writeto(p)
+    elif kind == "constant":
+        tifffile.imwrite(p, np.full((50, 50), 7, np.uint16))
+    elif kind == "huge":  # a header of 100 megapixels and no pixels: refused before reading them
+        p = tmp_path / "x.fits"
+        h = fits.Header({"SIMPLE": True, "BITPIX": 16, "NAXIS": 2, "NAXIS1": 10000, "NAXIS2": 10000})
+        p.write_bytes(h.tostring().encode() + b"\0" * 2880)
+    elif kind == "tiny":
+        tifffile.imwrite(p, np.arange(64, dtype=np.uint16).reshape(8, 8))
+    elif kind == "suffix":
+        p = tmp_path / "x.bmp"
+        p.write_bytes(b"BM")
+    elif kind == "dir":
+        p = tmp_path
+    elif kind == "fits-truncated":
+        p = tmp_path / "x.fits"
+        fits.PrimaryHDU(gaussian_sky()).writeto(p)
+        p.write_bytes(p.read_bytes()[:20000])
+    with pytest.raises(StarsieveError, match=match):
+        read_image(p)
+
+
+def test_distortion_inverts_and_its_fit_recovers_k1():
+    rng = np.random.default_rng(2)
+    u, v = rng.uniform(-0.2, 0.2, 1000), rng.uniform(-0.2, 0.2, 1000)
+    for k1, k2 in ((-0.1, 0.0), (0.05, 0.3)):
+        ud, vd = distort(u, v, k1, k2)
+        uu, vv = undistort(ud, vd, k1, k2)
+        assert np.max(np.abs(uu - u)) < 1e-12 and np.max(np.abs(vv - v)) < 1e-12
+    # a dense hand-made sky seen through a lens with k1 = -0.08 and a focal length 2% long: refine, from the
+    # pinhole solution at the nominal focal length and its matches, finds both
+    n = 40000
+    ra, dec = rng.uniform(0, 360, n), np.degrees(np.arcsin(rng.uniform(-1, 1, n)))
+    cat = sky(ra, dec, rng.uniform(1, 6, n), ids=np.arange(1, n + 1))
+    cam = Camera(15.0, 1024, 1024)
+    xyz = cat.unit_vectors()
+    from starsieve.identify.camera import attitude_matrix
+
+    R = attitude_matrix(40.0, 20.0, 33.0)
+    c = xyz @ R.T
+    f_true, k1 = cam.focal_px * 1.02, -0.08
+    front = c[:, 2] > 0
+    ud, vd = distort(c[:, 0] / c[:, 2], c[:, 1] / c[:, 2], k1)
+    x, y = f_true * ud, f_true * vd
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = (np.abs(c[:, 0] / c[:, 2]) < 0.13) & (np.abs(c[:, 1] / c[:, 2]) < 0.13)  # the field, undistorted
+    on = front & inside & (np.abs(x) < 512) & (np.abs(y) < 512)
+    star = np.flatnonzero(on)[:60]
+    x, y = x[star] + rng.normal(0, 0.1, star.size), y[star] + rng.normal(0, 0.1, star.size)
+    fit = refine(x, y, xyz, R, f_true, np.arange(star.size), star, cam, "k1", match_radius_px=3.0)
+    assert fit.order == 1
+    assert fit.focal_px == pytest.approx(f_true, rel=2e-4)
+    assert fit.k1 == pytest.approx(k1, abs=4 * fit.sigma_k1) and fit.sigma_k1 < 0.01
+    assert fit.rms_px < 0.2 < fit.rms_start_px
+
+
+@pytest.fixture(scope="module")
+def rendered(embedded_j2000):
+    cam = Camera()
+    frames = list(render_frames(embedded_j2000, cam, ImageModel(), 12, seed=4))
+    return cam, frames
+
+
+def test_rendering_is_seeded_and_byte_identical(embedded_j2000, rendered):
+    cam, frames = rendered
+    again = list(render_frames(embedded_j2000, cam, ImageModel(), 2, seed=4))
+    other = next(render_frames(embedded_j2000, cam, ImageModel(), 1, seed=5))
+    assert image_file_bytes(again[0].pixels) == image_file_bytes(
+        next(render_frames(embedded_j2000, cam, ImageModel(), 2, seed=4)).pixels)
+    assert not np.array_equal(other.pixels, again[0].pixels)
+
+
+def test_found_stars_of_rendered_images_are_their_truth(rendered):
+    """The finder on simulated images: the stars of V < 6 found within 0.2 px RMS per axis of where they
+    are, nearly all of them found, and every hot pixel left out."""
+    cam, frames = rendered
+    found = [find_stars(f.pixels, saturation=65535) for f in frames]
+    dx, dy = centroid_errors(found, frames, brighter_than=6.0)
+    assert math.sqrt(np.mean(np.concatenate([dx, dy]) ** 2)) < 0.2
+    bright = sum(int(np.sum(f.vmag < 5.5)) for f in frames)
+    assert dx.size >= 0.95 * bright
+    assert all(st.rejected >= 15 for st in found)  # 20 hot pixels (a few fall on stars or the edge)
+
+
+def test_simulated_images_solve_end_to_end(embedded_j2000, rendered):
+    from starsieve.identify.score import score
+    from starsieve.identify.solvers import Solver
+    from starsieve.screening.pipeline import screen
+
+    cam, frames = rendered
+    nav = screen(embedded_j2000, __import__("starsieve").Sensor(), samples=20000, seed=0).catalog
+    fr = frames_with_truth([find_stars(f.pixels) for f in frames], frames, cam)
+    for engine in ("c", "python"):
+        sc = score(fr, Solver(nav, cam, engine=engine).solve_frames(fr), nav.id)
+        assert sc["false"] == 0 and sc["availability"] >= 11 / 12, engine
+
+
+def test_centroids_command_writes_what_solve_reads(tmp_path, rendered):
+    cam, frames = rendered
+    d = tmp_path / "imgs"
+    d.mkdir()
+    for k, f in enumerate(frames[:3]):
+        (d / f"f{k}.tif").write_bytes(image_file_bytes(f.pixels))
+    code, out, err = cli("centroids", d, "--out", tmp_path / "c.csv")
+    assert code == 0, err
+    assert "f0.tif: 1024 x 1024 px" in out
+    from starsieve.identify.frames import read_centroids
+
+    cent = read_centroids(tmp_path / "c.csv")
+    assert len(cent) == 3
+    direct = find_stars(read_image(d / "f1.tif"))
+    sl = slice(cent.offsets[1], cent.offsets[2])
+    assert np.allclose(cent.x[sl], direct.x, atol=5e-4) and np.allclose(cent.y[sl], direct.y, atol=5e-4)
+    # the output is an input: refused, nothing written
+    code, out, err = cli("centroids", d / "f0.tif", "--out", d / "f0.tif")
+    assert code == 2 and "f0.tif" in err and len(err.strip().splitlines()) == 1
+
+
+def test_simulate_images_then_solve_them(tmp_path, embedded_j2000):
+    code, out, err = cli("build", "--out", tmp_path / "nav", "--samples", "20000", "--stats-samples", "1000")
+    assert code == 0, err
+    for run in ("a", "b"):
+        code, out, err = cli("simulate", tmp_path / "nav", "--frames", "4", "--seed", "9", "--images",
+                             tmp_path / run, "--focal-error", "0.03")
+        assert code == 0, err
+    for name in ("frame_000000.tif", "truth.json", "manifest.json"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    truth = json.loads((tmp_path / "a" / "truth.json").read_text())
+    assert len(truth["frames"]) == 4 and truth["model"]["focal_error"] == 0.03
+    code, out, err = cli("solve", tmp_path / "nav", "--images", tmp_path / "a", "--fov", "15", "--fov-error", "5%",
+                         "--json", tmp_path / "s.json")
+    assert code == 0, err
+    doc = json.loads((tmp_path / "s.json").read_text())
+    from starsieve.identify.attitude import rotation_angle_deg
+    from starsieve.identify.camera import attitude_matrix
+
+    solved = [f for f in doc["frames"] if f["solved"]]
+    assert len(solved) >= 3
+    for f in solved:
+        t = truth["frames"][f["frame"]]
+        R, Rt = (attitude_matrix(g["ra_deg"], g["dec_deg"], g["roll_deg"]) for g in (f, t))
+        assert rotation_angle_deg(R, Rt) * 3600 < 60
+        assert f["fit"]["focal_px"] == pytest.approx(Camera().focal_px * 1.03, rel=5e-4)  # the 3% found
+
+
+@pytest.mark.parametrize("args, match", [
+    (("--fov-error", "0"), "out of range"), (("--fov-error", "60%"), "out of range"),
+    (("--fov-error", "abc"), "not a share"), ((), "needs --fov"),
+    (("--centroids", "x.csv"), "one of --centroids")])
+def test_solve_images_bad_options(tmp_path, args, match):
+    code, out, err = cli("build", "--out", tmp_path / "nav", "--samples", "2000", "--stats-samples", "500")
+    img = tmp_path / "i.tif"
+    tifffile.imwrite(img, gaussian_sky())
+    fov = () if match == "needs --fov" else ("--fov", "15")
+    code, out, err = cli("solve", tmp_path / "nav", "--images", img, *fov, *args)
+    assert code == 2 and match in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err

@@ -1,0 +1,125 @@
+"""The eight real night-sky images of ../shared/data/real_images (ESA/Gustav Pettersson CC BY-SA 3.0 IGO),
+end to end: pixels in, stars found, the field given only as 11.4 deg with a 5% error, solved by the
+built-in matcher (python and C) with a catalog of at most 5,000 stars built for this camera from Hipparcos,
+against tetra3rs's solution of the same image with its own Gaia database. Skips without the data."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import DATA, HIP, cli, need
+
+IMAGES = DATA / "real_images"
+pytestmark = [need(IMAGES / "SHA256SUMS"), need(HIP)]
+
+CAMERA_BUILD = ("--catalog", HIP, "--fov", "11.42x8.58", "--mag-limit", "6.0", "--pool-mag", "7.0", "--method",
+                "greedy-cover", "--method-option", "objective=detections", "--method-option", "min_stars=6",
+                "--method-option", "detections=10", "--method-option", "detect_mag=7.5", "--samples", "20000",
+                "--stats-samples", "2000")
+
+
+@pytest.fixture(scope="module")
+def camera_catalog(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cam") / "nav"
+    code, stdout, err = cli("build", *CAMERA_BUILD, "--out", out)
+    assert code == 0, err
+    return out
+
+
+@pytest.fixture(scope="module")
+def tetra3rs_reference():
+    """tetra3rs with its bundled Gaia database, from the images alone: (R, fov_deg) per image."""
+    tetra3rs = pytest.importorskip("tetra3rs")
+    from starsieve.images.read import image_files, read_image
+
+    db = tetra3rs.SolverDatabase.generate_from_gaia(max_fov_deg=12.0, min_fov_deg=10.5)
+    out = {}
+    for p in image_files([IMAGES]):
+        pixels = read_image(p).pixels.astype(np.uint16)
+        r = db.solve_from_centroids(tetra3rs.extract_centroids(pixels, max_centroids=50).centroids,
+                                    fov_estimate_deg=11.4, image_width=1024, image_height=768)
+        assert r, p.name
+        out[p.name] = (np.asarray(r.rotation_matrix_icrs_to_camera, float), float(r.fov_deg))
+    return out
+
+
+def test_the_images_are_the_ones_credited():
+    import hashlib
+
+    sums = dict(line.split()[::-1] for line in (IMAGES / "SHA256SUMS").read_text().splitlines() if line.strip())
+    assert len(sums) == 8
+    for name, digest in sums.items():
+        assert hashlib.sha256((IMAGES / name.lstrip("*")).read_bytes()).hexdigest() == digest
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_all_eight_real_images_solve_from_pixels(camera_catalog, tetra3rs_reference, engine, tmp_path):
+    import json
+
+    from starsieve.identify.attitude import rotation_angle_deg
+    from starsieve.identify.camera import attitude_matrix
+    from starsieve.io.rundir import open_run
+
+    assert len(open_run(camera_catalog, "build").catalog) <= 5000
+    js = tmp_path / "solve.json"
+    code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", "11.4", "--fov-error", "5%",
+                         "--engine", engine, "--json", js)
+    assert code == 0, err
+    assert "8 of 8 frames solved" in out
+    doc = json.loads(js.read_text())
+    focal = []
+    for f in doc["frames"]:
+        assert f["solved"], f
+        R = attitude_matrix(f["ra_deg"], f["dec_deg"], f["roll_deg"])
+        R_ref, _ = tetra3rs_reference[f["image"]]
+        assert rotation_angle_deg(R, R_ref) * 60.0 < 1.0, f["image"]  # within 1 arcmin of tetra3rs
+        focal.append(f["fit"]["focal_px"])
+    focal = np.array(focal)
+    assert (focal.max() - focal.min()) / np.median(focal) < 0.002  # one lens: the eight agree to 0.2%
+    fov = 2 * math.degrees(math.atan(512 / np.median(focal)))
+    ref = np.median([fov for _, fov in tetra3rs_reference.values()])
+    assert abs(fov - ref) / ref < 0.002  # and with tetra3rs's field
+
+
+def test_both_engines_give_the_same_ids_and_attitudes(camera_catalog):
+    from starsieve.identify.camera import Camera
+    from starsieve.identify.solvers import Solver
+    from starsieve.images.read import image_files, read_image
+    from starsieve.images.stars import find_stars
+    from starsieve.io.rundir import open_run
+
+    cat = open_run(camera_catalog, "build").catalog
+    cam = Camera(11.4, 1024, 768)
+    solvers = [Solver(cat, cam, engine=e, focal_tolerance=(0.05,), distortion="k1") for e in ("python", "c")]
+    for p in image_files([IMAGES]):
+        st = find_stars(read_image(p))
+        a, b = (s.solve(st.x, st.y, st.mag) for s in solvers)
+        assert a["solved"] and b["solved"], p.name
+        assert np.array_equal(a["ids"], b["ids"])
+        assert np.allclose(a["R"], b["R"], atol=1e-9)
+        assert abs(a["focal_px"] - b["focal_px"]) < 1e-6 * a["focal_px"]
+
+
+def test_our_centroids_are_tetra3rs_centroids():
+    """sep's windowed centroids of the real images and tetra3rs's own, in one convention (origin at the image
+    centre, x right, y down): the stars both find agree to a few tenths of a pixel, with no offset."""
+    tetra3rs = pytest.importorskip("tetra3rs")
+    from starsieve.images.read import image_files, read_image
+    from starsieve.images.stars import find_stars
+
+    dx, dy = [], []
+    for p in image_files([IMAGES]):
+        im = read_image(p)
+        st = find_stars(im)
+        theirs = np.array([[c.x, c.y] for c in tetra3rs.extract_centroids(im.pixels.astype(np.uint16),
+                                                                         max_centroids=50).centroids])
+        d2 = (st.x[:, None] - theirs[None, :, 0]) ** 2 + (st.y[:, None] - theirs[None, :, 1]) ** 2
+        k = np.argmin(d2, axis=1)
+        hit = d2[np.arange(st.x.size), k] < 4.0
+        assert hit.sum() >= 0.8 * min(len(st), 20)
+        dx.append(st.x[hit] - theirs[k[hit], 0])
+        dy.append(st.y[hit] - theirs[k[hit], 1])
+    dx, dy = np.concatenate(dx), np.concatenate(dy)
+    assert abs(dx.mean()) < 0.05 and abs(dy.mean()) < 0.05  # the same origin: not half a pixel apart
+    assert math.sqrt(np.mean(dx ** 2 + dy ** 2)) < 0.4
