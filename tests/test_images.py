@@ -175,7 +175,7 @@ def test_found_stars_of_rendered_images_are_their_truth(rendered):
     found = [find_stars(f.pixels, saturation=65535) for f in frames]
     dx, dy = centroid_errors(found, frames, brighter_than=6.0)
     assert math.sqrt(np.mean(np.concatenate([dx, dy]) ** 2)) < 0.2
-    bright = sum(int(np.sum(f.vmag < 5.5)) for f in frames)
+    bright = sum(int(np.sum((f.vmag < 5.5) & (np.abs(f.x) < 510) & (np.abs(f.y) < 510))) for f in frames)
     assert dx.size >= 0.95 * bright
     assert all(st.rejected >= 15 for st in found)  # 20 hot pixels (a few fall on stars or the edge)
 

@@ -64,8 +64,9 @@ class ImageModel:
 
 @dataclass(frozen=True)
 class RenderedFrame:
-    """One simulated image: ``pixels`` (height, width) uint16, the true attitude, and the stars it shows:
-    ``ids``, ``x``, ``y`` (true positions, pixels, origin at the centre) and ``vmag``, brightest first."""
+    """One simulated image: ``pixels`` (height, width) uint16, the true attitude, and the stars drawn (those
+    whose PSF reaches the detector, a few just off its edge): ``ids``, ``x``, ``y`` (true positions, pixels,
+    origin at the centre) and ``vmag``, brightest first."""
     pixels: np.ndarray
     ra_deg: float
     dec_deg: float
@@ -147,10 +148,9 @@ def render_frames(sky, camera, model, n_frames, seed=0, progress=None):
             cc = np.clip(np.round(c0 + np.arange(length) * math.cos(ang)).astype(int), 0, w - 1)
             adu[rr, cc] += rng_cr.uniform(3000.0, 20000.0)
         pixels = np.clip(np.rint(adu), 0, ADU_MAX).astype(np.uint16)
-        on = (np.abs(x) <= w / 2.0) & (np.abs(y) <= h / 2.0)
-        o = np.lexsort((ids[near][on], vmag[near][on]))
-        yield RenderedFrame(pixels, float(ra[k]), float(dec[k]), float(roll[k]), ids[near][on][o], x[on][o],
-                            y[on][o], vmag[near][on][o])
+        o = np.lexsort((ids[near], vmag[near]))  # every star drawn, those just off the edge whose light is on too
+        yield RenderedFrame(pixels, float(ra[k]), float(dec[k]), float(roll[k]), ids[near][o], x[o], y[o],
+                            vmag[near][o])
         if progress and (k % 64 == 63 or k == n_frames - 1):
             progress(k % 64 + 1, n_frames, "images")
 

@@ -95,15 +95,23 @@ class StarFinder:
             raise StarsieveError(f"{getattr(image, 'path', 'image')}: star finding failed: {exc}") from None
         if obj.size == 0:
             return _empty(bkg)
-        flux = obj["flux"].astype(np.float64)
-        # hot pixels and cosmic rays: a pixel wide, or a streak
-        major, minor = _widths(sub, obj, self.threshold_sigma * rms)
-        streak = major > self.max_elongation * np.maximum(minor, 1e-6)
-        keep = (flux > 0) & (minor >= self.min_width_px) & ~streak
-        rejected = int((~keep & (flux > 0)).sum())
-        obj, flux = obj[keep], flux[keep]
+        # brightest first (equal fluxes by position, so the order never depends on sep's); hot pixels and cosmic
+        # rays (a pixel wide, or a streak) rejected on the way, until max_stars are kept
+        obj = obj[obj["flux"] > 0]
+        obj = obj[np.lexsort((obj["x"], obj["y"], -obj["flux"].astype(np.float64)))]
+        keep, rejected = [], 0
+        for k in range(obj.size):
+            major, minor = _width(sub, obj[k], self.threshold_sigma * rms)
+            if minor < self.min_width_px or major > self.max_elongation * max(minor, 1e-6):
+                rejected += 1
+                continue
+            keep.append(k)
+            if len(keep) == self.max_stars:
+                break
+        obj = obj[np.asarray(keep, np.int64)]
         if obj.size == 0:
             return _empty(bkg, rejected)
+        flux = obj["flux"].astype(np.float64)
         # windowed centroids, the window from each object's half-light size (sep's own recipe)
         r_half, _ = sep.flux_radius(sub, obj["x"], obj["y"], 6.0 * obj["a"], 0.5, subpix=5)
         sig = np.clip(2.0 / 2.35 * r_half, 0.5, 20.0)
@@ -117,33 +125,30 @@ class StarFinder:
                                   for p, q, r, s in zip(y0, y1, x0, x1)], bool)
         else:
             saturated = np.zeros(obj.size, bool)
-        # brightest first; equal fluxes by position, so the order never depends on sep's
-        o = np.lexsort((xw, yw, -flux))[: int(self.max_stars)]
-        x = xw[o] - (w - 1) / 2.0
-        y = yw[o] - (h - 1) / 2.0
-        return FoundStars(x, y, flux[o], -2.5 * np.log10(flux[o]), saturated[o], float(bkg.globalback), rms,
+        x = xw - (w - 1) / 2.0
+        y = yw - (h - 1) / 2.0
+        return FoundStars(x, y, flux, -2.5 * np.log10(flux), saturated, float(bkg.globalback), rms,
                           rejected)
 
 
-def _widths(sub, obj, level):
-    """Standard deviations (pixels) along the major and minor axes of each object's pixels above ``level`` in
+def _width(sub, ob, level):
+    """Standard deviations (pixels) along the major and minor axes of one object's pixels above ``level`` in
     its box, weighted by their values: sep's own moments are floored at 1/sqrt(2) px, which hides a hot pixel
     or a streak one pixel wide."""
-    major, minor = np.zeros(obj.size), np.zeros(obj.size)
-    for k, (x0, x1, y0, y1) in enumerate(zip(obj["xmin"], obj["xmax"], obj["ymin"], obj["ymax"])):
-        box = sub[y0:y1 + 1, x0:x1 + 1]
-        w = np.where(box > level, box, 0.0)
-        total = w.sum()
-        if total <= 0:
-            continue
-        r, c = np.mgrid[y0:y1 + 1, x0:x1 + 1]
-        mr, mc = (w * r).sum() / total, (w * c).sum() / total
-        crr = (w * (r - mr) ** 2).sum() / total
-        ccc = (w * (c - mc) ** 2).sum() / total
-        crc = (w * (r - mr) * (c - mc)).sum() / total
-        half, root = (crr + ccc) / 2.0, np.sqrt(((crr - ccc) / 2.0) ** 2 + crc ** 2)
-        major[k], minor[k] = np.sqrt(half + root), np.sqrt(max(half - root, 0.0))
-    return major, minor
+    y0, y1, x0, x1 = int(ob["ymin"]), int(ob["ymax"]), int(ob["xmin"]), int(ob["xmax"])
+    box = sub[y0:y1 + 1, x0:x1 + 1]
+    wgt = np.where(box > level, box, 0.0)
+    total = wgt.sum()
+    if total <= 0:
+        return 0.0, 0.0
+    r = np.arange(y0, y1 + 1, dtype=np.float64)[:, None]
+    c = np.arange(x0, x1 + 1, dtype=np.float64)[None, :]
+    mr, mc = (wgt * r).sum() / total, (wgt * c).sum() / total
+    crr = (wgt * (r - mr) ** 2).sum() / total
+    ccc = (wgt * (c - mc) ** 2).sum() / total
+    crc = (wgt * (r - mr) * (c - mc)).sum() / total
+    half, root = (crr + ccc) / 2.0, float(np.sqrt(((crr - ccc) / 2.0) ** 2 + crc ** 2))
+    return float(np.sqrt(half + root)), float(np.sqrt(max(half - root, 0.0)))
 
 
 def _empty(bkg, rejected=0):

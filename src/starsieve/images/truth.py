@@ -1,5 +1,5 @@
 """The truth of simulated images, laid over the stars found in them: each found star takes the id of the
-true star it is (the nearest within ``match_px``), so the frames score as simulated centroids do
+true star it is (the brightest within ``match_px``), so the frames score as simulated centroids do
 (:func:`~starsieve.identify.score.score`), and the centroid error against the truth is measured."""
 
 from __future__ import annotations
@@ -9,6 +9,17 @@ import numpy as np
 from ..identify.simulate import Detection, Frames
 
 __all__ = ["frames_with_truth", "centroid_errors"]
+
+
+def _brightest_near(fx, fy, tx, ty, tv, match_px):
+    """Per found star: the index of the brightest true star within match_px (-1: none): a found star on a
+    bright star is that star, whatever faint one lies nearer."""
+    if fx.size == 0 or tx.size == 0:
+        return np.full(fx.size, -1)
+    d2 = (fx[:, None] - tx[None, :]) ** 2 + (fy[:, None] - ty[None, :]) ** 2
+    v = np.where(d2 <= match_px * match_px, tv[None, :], np.inf)
+    k = np.argmin(v, axis=1)
+    return np.where(np.isfinite(v[np.arange(fx.size), k]), k, -1)
 
 
 def _nearest(fx, fy, tx, ty, match_px):
@@ -21,17 +32,18 @@ def _nearest(fx, fy, tx, ty, match_px):
     return np.where(d <= match_px, k, -1), d
 
 
-def frames_with_truth(found, truths, camera, match_px=1.5, blend_px=2.0):
+def frames_with_truth(found, truths, camera, match_px=1.5, blend_px=3.0):
     """:class:`~starsieve.identify.simulate.Frames` of the stars ``found`` in images (one
     :class:`~starsieve.images.stars.FoundStars` each) whose truth is ``truths`` (one
     :class:`~starsieve.images.render.RenderedFrame` each, or anything with ra_deg, dec_deg, roll_deg, ids, x,
-    y): a found star is the true star nearest it within ``match_px`` (0: none, a false star), and any true
-    star within ``blend_px`` is a member of its blend."""
+    y, vmag): a found star is the brightest true star within ``match_px`` of it (0: none, a false star), and
+    any true star within ``blend_px`` (3 px: stars closer than three PSF sigmas make one blob) is a member
+    of its blend."""
     xs, ys, ms, tid, blends, counts = [], [], [], [], {}, []
     row = 0
     for st, tr in zip(found, truths):
         tx, ty, ids = np.asarray(tr.x, float), np.asarray(tr.y, float), np.asarray(tr.ids, np.int64)
-        k, _ = _nearest(st.x, st.y, tx, ty, match_px)
+        k = _brightest_near(st.x, st.y, tx, ty, np.asarray(tr.vmag, float), match_px)
         xs.append(st.x)
         ys.append(st.y)
         ms.append(st.mag)
