@@ -120,8 +120,10 @@ def _add_finder_args(p):
                                                                           "(default 3)")
 
 
-def _add_image_model_args(p):
-    p.add_argument("--image-format", default="tiff", choices=("tiff", "fits"), help="images' format (default tiff)")
+def _add_image_model_args(p, formats=True):
+    if formats:
+        p.add_argument("--image-format", default="tiff", choices=("tiff", "fits"),
+                       help="images' format (default tiff)")
     p.add_argument("--psf-sigma", type=float_in(0.3, 20.0), default=1.0, metavar="PX",
                    help="Gaussian PSF sigma of the images, pixels (default 1)")
     p.add_argument("--zero-point", type=float_in(1.0, 1e12), default=1e5, metavar="E",
@@ -315,6 +317,9 @@ COMMANDS = (
         _arg("--sweep-frames", type=int_in(1, 10**7), default=1000,
              help="frames per point of each sweep (default 1000)"),
         _arg("--no-sweeps", action="store_true", help="rank at the given conditions only"),
+        _arg("--images", action="store_true", help="rank on rendered images instead: their stars found, the "
+             "built-in matcher told nothing of the noise (no sweeps)"),
+        _group(_add_image_model_args, formats=False),
         _arg("--out", required=True, help="output directory (identify.json, identify.md, figures)"),
     )),
     Command("certify", "decide whether the true field of a build holds --min-stars at every attitude (exit 0 "

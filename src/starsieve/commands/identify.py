@@ -80,12 +80,17 @@ class _LazyImages(dict):
         return image_file_bytes(fr.pixels, self._fmt)
 
 
+def _image_model(args):
+    require("sep", "images", "finding stars")
+    return ImageModel(psf_sigma_px=args.psf_sigma, zero_point_e=args.zero_point, sky_e=args.sky,
+                      read_noise_e=args.read_noise, hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays,
+                      k1=args.k1, focal_error=args.focal_error)
+
+
 def _simulate_images(args, sky, sensor, prov):
     require("tifffile" if args.image_format == "tiff" else "astropy", "images", "writing images")
     camera = _camera(args.fov, args.width, args.height, sensor)
-    model = ImageModel(psf_sigma_px=args.psf_sigma, zero_point_e=args.zero_point, sky_e=args.sky,
-                       read_noise_e=args.read_noise, hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays,
-                       k1=args.k1, focal_error=args.focal_error)
+    model = _image_model(args)
     names = [f"frame_{k:06d}.{'tif' if args.image_format == 'tiff' else 'fits'}" for k in range(args.frames)]
     head = {"format": "starsieve image truth", "version": 1, "camera": camera.record(), "model": model.record(),
             "seed": int(args.seed), **prov}
@@ -262,7 +267,8 @@ def cmd_identify(args):
             result = rank_catalogs(sky, sensor, camera, det, methods, solvers, args.frames, args.seed, args.samples,
                                    sweeps=not args.no_sweeps, sweep_frames=args.sweep_frames, progress=progress,
                                    isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag,
-                                   solver_options=solver_options, extra_catalogs=extra)
+                                   solver_options=solver_options, extra_catalogs=extra,
+                                   image_model=_image_model(args) if args.images else None)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
         md = ranking_table(result).markdown()
         if result.get("sweeps"):

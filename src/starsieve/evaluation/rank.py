@@ -15,6 +15,7 @@ import dataclasses
 
 from ..identify.score import score
 from ..identify.simulate import simulate_frames
+from ..identify.matcher import MATCHER_DEFAULTS
 from ..identify.solvers import Solver
 from ..screening.methods import select
 from ..screening.steps import magnitude_limit
@@ -43,7 +44,9 @@ def _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmi
 
 
 def _solve(catalog, camera, detection, solver, frames, progress, solver_options=None):
-    opts = {"centroid_noise_px": max(detection.centroid_noise_px, 0.1)} if solver == "builtin" else {}
+    # the built-in matcher is told the frames' noise (one rung), as the sweeps need to show each noise's own
+    opts = {"centroid_noise_px": max(detection.centroid_noise_px, 0.1), "noise_steps": 1} if solver == "builtin" \
+        else {}
     opts.update((solver_options or {}).get(solver, {}))
     s = Solver(catalog, camera, solver, **opts)
     res = s.solve_frames(frames, progress)
@@ -53,11 +56,22 @@ def _solve(catalog, camera, detection, solver, frames, progress, solver_options=
 def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc", "lattice", "greedy-cover"),
                   solvers=("builtin", "tetra3rs"), frames=10_000, seed=0, samples=100_000, sweeps=True,
                   sweep_frames=1000, sweep_catalogs=("mc", OWN), progress=None, keep_failures=100,
-                  isolation_arcmin=None, isolation_mag=None, solver_options=None, extra_catalogs=()):
-    """The ranking as a JSON-ready dict (see module doc); ``extra_catalogs`` are (label, catalog) ranked too."""
+                  isolation_arcmin=None, isolation_mag=None, solver_options=None, extra_catalogs=(),
+                  image_model=None):
+    """The ranking as a JSON-ready dict (see module doc); ``extra_catalogs`` are (label, catalog) ranked too.
+    With ``image_model`` (:class:`~starsieve.images.render.ImageModel`) the frames are images rendered from the
+    source and their stars found (:mod:`starsieve.images`): pixels to attitude; the built-in matcher is then
+    told nothing of the noise, and no sweep runs."""
     cats = _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmin, isolation_mag)
     cats[-1:-1] = [(label, "build", cat) for label, cat in extra_catalogs]
-    fr = simulate_frames(source, camera, detection, frames, seed)
+    if image_model is not None:
+        fr = _image_frames(source, camera, image_model, frames, seed, progress)
+        solver_options = {**(solver_options or {}),
+                          "builtin": {"noise_steps": 3, **(solver_options or {}).get("builtin", {})}}
+        detection = dataclasses.replace(detection, centroid_noise_px=MATCHER_DEFAULTS["centroid_noise_px"])
+        sweeps = False
+    else:
+        fr = simulate_frames(source, camera, detection, frames, seed)
     rows = []
     for label, method, cat in cats:
         for solver in solvers:
@@ -71,7 +85,9 @@ def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc",
                           "isolation_arcmin": isolation_arcmin, "isolation_mag": isolation_mag,
                           "extra_catalogs": [label for label, _ in extra_catalogs],
                           "solver_options": solver_options or {},
-                          "detection": dataclasses.asdict(detection), "truth_stars": fr.provenance["truth_stars"]},
+                          "detection": dataclasses.asdict(detection),
+                          "truth_stars": fr.provenance.get("truth_stars", len(source)),
+                          **({"images": image_model.record()} if image_model is not None else {})},
            "rows": rows}
     if sweeps:
         swept = [c for c in cats if c[1] in sweep_catalogs or c[1] == "build" or
@@ -79,6 +95,19 @@ def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc",
         out["sweeps"] = _sweeps(source, sensor, camera, detection, swept, solvers, sweep_frames, seed, progress,
                                 solver_options)
     return out
+
+
+def _image_frames(source, camera, model, n, seed, progress):
+    """Frames of the stars found in ``n`` images rendered from the source, with their truth."""
+    from ..images.render import render_frames
+    from ..images.stars import StarFinder
+    from ..images.truth import frames_with_truth
+
+    finder, found, truths = StarFinder(), [], []
+    for fr in render_frames(source, camera, model, n, seed, progress):
+        found.append(finder.find(fr.pixels))
+        truths.append(fr)
+    return frames_with_truth(found, truths, camera)
 
 
 def _sweeps(source, sensor, camera, detection, cats, solvers, n, seed, progress, solver_options):

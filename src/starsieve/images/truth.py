@@ -48,9 +48,9 @@ def frames_with_truth(found, truths, camera, match_px=1.5, blend_px=3.0):
         ys.append(st.y)
         ms.append(st.mag)
         tid.append(np.where(k >= 0, ids[np.maximum(k, 0)] if ids.size else 0, 0))
-        for i in range(st.x.size):
+        for i in range(st.x.size):  # a blob of several stars, or a star cut by the edge (its centroid pulled in)
             near = np.flatnonzero((tx - st.x[i]) ** 2 + (ty - st.y[i]) ** 2 <= blend_px * blend_px)
-            if near.size > 1:
+            if near.size > 1 or (near.size == 1 and k[i] < 0):
                 blends[row + i] = [int(v) for v in ids[near]]
         row += st.x.size
         counts.append(st.x.size)
