@@ -252,3 +252,49 @@ def test_solve_images_bad_options(tmp_path, args, match):
     fov = () if match == "needs --fov" else ("--fov", "15")
     code, out, err = cli("solve", tmp_path / "nav", "--images", img, *fov, *args)
     assert code == 2 and match in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_calibrate_recovers_a_simulated_camera(tmp_path, embedded_j2000):
+    """Images of a lens with k1 = 0.1, a focal length 1% long and a band of colour term +0.3 per unit B-V:
+    calibrate finds each within its uncertainty (a few sigma), the centroid noise near the finder's, and a
+    detection limit where a 5-sigma star is."""
+    from starsieve.images.calibrate import calibrate
+    from starsieve.images.camera import camera_json_bytes, read_camera
+
+    cam = Camera(12.0, 1024, 768)
+    model = ImageModel(k1=0.1, focal_error=0.01, color_term=0.3, hot_pixels=5, cosmic_rays=0.0)
+    paths = []
+    for k, fr in enumerate(render_frames(embedded_j2000, cam, model, 6, seed=11)):
+        paths.append(tmp_path / f"f{k}.tif")
+        paths[-1].write_bytes(image_file_bytes(fr.pixels))
+    cal = calibrate(paths, embedded_j2000, 12.0, 0.05)
+    m = cal.model
+    f_true = cam.focal_px * 1.01
+    assert abs(m.focal_px - f_true) < max(4 * m.sigma["focal_px"], 1e-4 * f_true)
+    assert abs(m.k1 - 0.1) < 4 * m.sigma["k1"] and m.sigma["k1"] < 0.03
+    assert abs(m.cx_px) < 4 * m.sigma["cx_px"] + 0.5 and abs(m.cy_px) < 4 * m.sigma["cy_px"] + 0.5
+    assert abs(m.color_term - 0.3) < 4 * m.band["sigma_color_term"] + 0.02
+    assert 0.02 < m.centroid_noise_px < 0.3
+    assert m.fit["rms_px"] < m.fit["rms_pinhole_px"]  # the distortion is there, and fitted
+    assert 5.0 < m.detection_limit_mag < 7.5 and 0.05 < m.detection_width_mag < 1.0
+    # camera.json: written, read back the same
+    p = tmp_path / "camera.json"
+    p.write_bytes(camera_json_bytes(m))
+    back = read_camera(p)
+    assert back.focal_px == pytest.approx(m.focal_px, abs=1e-3) and back.k1 == pytest.approx(m.k1, abs=1e-6)
+    assert back.color_term == pytest.approx(m.color_term, abs=1e-4)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda d: d.update(format="x"), "not a starsieve camera"), (lambda d: d.update(version=2), "version"),
+    (lambda d: d.update(focal_px=float("nan")), "not a number|NaN"), (lambda d: d.update(k1=5.0), "k1"),
+    (lambda d: d["band"].pop("color_term"), "color_term"), (lambda d: d.update(width_px="wide"), "width_px")])
+def test_bad_camera_files_are_one_clear_error(tmp_path, edit, match):
+    from starsieve.images.camera import CameraModel, camera_json_bytes, read_camera
+
+    doc = json.loads(camera_json_bytes(CameraModel(1024, 768, 5000.0)))
+    edit(doc)
+    p = tmp_path / "camera.json"
+    p.write_text(json.dumps(doc))
+    with pytest.raises(StarsieveError, match=match):
+        read_camera(p)

@@ -18,7 +18,7 @@ from .commands.common import MAX_SEED, float_in, int_in, positive_int, seed_type
 from .commands.compare import cmd_compare, cmd_mesh_compare
 from .commands.export import cmd_check_image, cmd_export
 from .commands.identify import cmd_identify, cmd_simulate, cmd_solve
-from .commands.images import cmd_centroids
+from .commands.images import cmd_calibrate, cmd_centroids
 from .epoch import EPOCH_RANGE_YR
 from .errors import StarsieveError
 from .identify.solvers import SOLVERS
@@ -127,7 +127,7 @@ def _add_image_model_args(p, formats=True):
     p.add_argument("--psf-sigma", type=float_in(0.3, 20.0), default=1.0, metavar="PX",
                    help="Gaussian PSF sigma of the images, pixels (default 1)")
     p.add_argument("--zero-point", type=float_in(1.0, 1e12), default=1e5, metavar="E",
-                   help="electrons of a V 0 star in an image (default 1e5: V 6.5 about 5 sigma)")
+                   help="electrons of a V 0 star in an image (default 1e5: V 6.5 about 6 sigma over its PSF)")
     p.add_argument("--sky", type=float_in(0.0, 1e6), default=100.0, metavar="E",
                    help="sky background, electrons a pixel (default 100)")
     p.add_argument("--read-noise", type=float_in(0.0, 1e4), default=5.0, metavar="E",
@@ -138,6 +138,8 @@ def _add_image_model_args(p, formats=True):
                    help="mean cosmic-ray streaks an image (default 2)")
     p.add_argument("--k1", type=float_in(-1.0, 1.0), default=0.0,
                    help="radial distortion of the images' lens (default 0)")
+    p.add_argument("--color-term", type=float_in(-2.0, 2.0), default=0.0, metavar="C",
+                   help="the camera's band: a star shines as V + C (B-V) (default 0: V)")
 
 
 def _caps_level(text, _level=int_in(3, 9)):
@@ -272,6 +274,18 @@ COMMANDS = (
         _group(_add_finder_args),
         _arg("--out", required=True, help="FRAMES.csv (frame,x,y,mag,flux,saturated,image), the file solve "
              "--centroids reads"),
+    )),
+    Command("calibrate", "a camera's model from its own night-sky images: focal length, principal point, "
+            "distortion, its band and detection limit", cmd_calibrate, (
+        _arg("images", nargs="+", metavar="IMAGE|DIR", help="night-sky images of one camera, or directories"),
+        _group(_add_catalog_args),
+        _arg("--fov", required=True, help="the field across the images' width, deg (e.g. 11.4)"),
+        _arg("--fov-error", default=None, metavar="SHARE", help="how well --fov is known (default 5%%)"),
+        _arg("--distortion", default="k1", choices=("none", "k1", "k1k2"), help="radial terms fitted (default k1)"),
+        _arg("--solve-mag", type=float_in(1.0, 12.0), default=6.5, metavar="V",
+             help="the catalog's stars to this V solve the images (default 6.5)"),
+        _arg("--max-stars", type=int_in(20, 10000), default=300, help="stars found an image (default 300)"),
+        _arg("--out", required=True, help="camera.json (format 'starsieve camera', version 1)"),
     )),
     Command("solve", "identify the stars of centroid frames or images with a build's navigation catalog",
             cmd_solve, (

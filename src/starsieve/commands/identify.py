@@ -84,7 +84,7 @@ def _image_model(args):
     require("sep", "images", "finding stars")
     return ImageModel(psf_sigma_px=args.psf_sigma, zero_point_e=args.zero_point, sky_e=args.sky,
                       read_noise_e=args.read_noise, hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays,
-                      k1=args.k1, focal_error=args.focal_error)
+                      k1=args.k1, focal_error=args.focal_error, color_term=args.color_term)
 
 
 def _simulate_images(args, sky, sensor, prov):

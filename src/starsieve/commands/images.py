@@ -11,11 +11,16 @@ import numpy as np
 from ..errors import StarsieveError
 from ..identify.frames import Centroids, found_csv_bytes
 from ..images.read import image_files
+import sys
+
+from ..evaluation.record import versions
+from ..images.calibrate import calibrate
+from ..images.camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
 from ..io.rundir import check_output_file, write_file
-from .common import Progress, require
+from .common import Progress, load_catalog_args, require
 
-__all__ = ["cmd_centroids", "finder_from", "centroids_of_images", "parse_fov_error"]
+__all__ = ["cmd_centroids", "cmd_calibrate", "finder_from", "centroids_of_images", "parse_fov_error"]
 
 
 def finder_from(args):
@@ -67,3 +72,46 @@ def cmd_centroids(args):
     write_file(out, found_csv_bytes(found, names))
     print(f"wrote {out} ({len(images)} frames, {sum(len(s) for s in found)} stars)")
     return 0
+
+
+def cmd_calibrate(args):
+    out = check_output_file(args.out, inputs=args.images)
+    require("sep", "images", "calibrating a camera")
+    paths = image_files(args.images)
+    fov_x = _fov_x(args.fov)
+    error = parse_fov_error(args.fov_error) if args.fov_error is not None else 0.05
+    source, sky = load_catalog_args(args)
+    terms = {"none": (), "k1": ("k1",), "k1k2": ("k1", "k2")}[args.distortion]
+    with Progress() as progress:
+        cal = calibrate(paths, sky, fov_x, error, solve_mag=args.solve_mag, max_stars=args.max_stars,
+                        terms=terms, progress=progress)
+    m, s = cal.model, cal.model.sigma
+    for im in m.images:
+        print(f"{im['image']}: RA {im['ra_deg']:.4f} Dec {im['dec_deg']:+.4f} roll {im['roll_deg']:.3f}, "
+              f"{im['matches']} stars, RMS {im['rms_px']:.3f} px")
+    for u in cal.unsolved:
+        print(f"{u['image']}: not solved ({u['reason']}); left out")
+    print(f"focal length {m.focal_px:.2f} +- {s['focal_px']:.2f} px (field {m.fov_x_deg:.4f} x {m.fov_y_deg:.4f} deg); "
+          f"principal point ({m.cx_px:+.2f} +- {s['cx_px']:.2f}, {m.cy_px:+.2f} +- {s['cy_px']:.2f}) px")
+    dist = ", ".join(f"{t} {getattr(m, t):+.4f} +- {s[t]:.4f}" for t in terms) or "none fitted"
+    print(f"distortion: {dist}; RMS per axis {m.fit['rms_pinhole_px']:.3f} px pinhole, "
+          f"{m.fit['rms_px']:.3f} px fitted ({m.fit['matches']} stars in {m.fit['images']} images)")
+    b = m.band
+    print(f"band: instrument mag = {m.zero_point:.3f} (+- {b['sigma_zero_point']:.3f}) + V "
+          f"{m.color_term:+.3f} (+- {b['sigma_color_term']:.3f}) (B-V); RMS {b['rms_mag']:.3f} mag over "
+          f"{b['stars']} stars ({b['stars_without_color']} without a colour took the mean, {b['stars_clipped']} clipped)")
+    print(f"detection: half the stars of band magnitude {m.detection_limit_mag:.2f} found (width "
+          f"{m.detection_width_mag:.2f} mag); centroid noise {m.centroid_noise_px:.3f} px")
+    if "detection_limit_note" in b:
+        print(f"starsieve: note: {b['detection_limit_note']}", file=sys.stderr)
+    write_file(out, camera_json_bytes(m, versions()))
+    print(f"wrote {out}")
+    return 0
+
+
+def _fov_x(text):
+    from ..sensor import parse_fov
+
+    if not text:
+        raise StarsieveError("--fov is needed: the field across the images' width, deg (e.g. --fov 11.4)")
+    return parse_fov(text)[0]

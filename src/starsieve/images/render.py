@@ -3,15 +3,17 @@
 Each frame: a boresight uniform on the sphere and a roll uniform in [0, 360) (the same draws as
 :func:`~starsieve.identify.simulate.simulate_frames` for the same seed); every star of the sky through the
 pinhole camera at the true focal length f (1 + ``focal_error``), then radial distortion ``k1``
-(:func:`~starsieve.identify.distortion.distort`); its light ``zero_point_e`` 10^(-0.4 V) electrons in a
+(:func:`~starsieve.identify.distortion.distort`); its light ``zero_point_e`` 10^(-0.4 m) electrons, m = V +
+``color_term`` (B-V) its magnitude in the camera's band (the mean B-V for a star without one), in a
 Gaussian PSF of ``psf_sigma_px`` integrated over each pixel; a sky of ``sky_e`` electrons a pixel; photon
 (Poisson) noise on all of it, read noise (Gaussian, ``read_noise_e``); ``hot_pixels`` of the detector (the
 same pixels in every frame: they belong to the camera) and ``cosmic_rays`` a frame (short streaks); then
 ADU = bias + electrons / gain, clipped at the 16-bit ceiling (saturation). Every draw comes from the seed,
 so the same inputs give the same bytes.
 
-Defaults: a star of V 6.5 is about 5 sigma above the sky in its PSF, V 0 fills the brightest pixel to about
-a third of the well, and V -1 saturates.
+Defaults: a star of V 6.5 is about 6 sigma above the sky over its PSF (3.6 sigma in its brightest pixel:
+the finder finds most stars to V 6), V 0 fills the brightest pixel to about a third of the well, and V -1
+saturates.
 """
 
 from __future__ import annotations
@@ -48,12 +50,14 @@ class ImageModel:
     k1: float = 0.0
     focal_error: float = 0.0
     faintest_mag: float = 8.0
+    color_term: float = 0.0  # the band: a star's light is that of V + color_term (B-V) (mean B-V where unknown)
 
     def __post_init__(self):
         for name, lo, hi in (("psf_sigma_px", 0.3, 20.0), ("zero_point_e", 1.0, 1e12), ("sky_e", 0.0, 1e6),
                              ("read_noise_e", 0.0, 1e4), ("gain_e_per_adu", 0.01, 1e4), ("bias_adu", 0.0, 1e4),
                              ("hot_pixels", 0, 100000), ("cosmic_rays", 0.0, 1000.0), ("k1", -1.0, 1.0),
-                             ("focal_error", -0.2, 0.2), ("faintest_mag", -2.0, 25.0)):
+                             ("focal_error", -0.2, 0.2), ("faintest_mag", -2.0, 25.0),
+                             ("color_term", -2.0, 2.0)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v) and lo <= v <= hi):
                 raise ParameterError(f"{name} = {v!r} is out of range [{lo:g}, {hi:g}]")
@@ -113,6 +117,9 @@ def render_frames(sky, camera, model, n_frames, seed=0, progress=None):
     radius = math.degrees(math.atan(math.hypot(w + 2 * half, h + 2 * half) / 2.0 / f_true)) * 1.1 + 0.05
     xyz = sky.unit_vectors()
     vmag = np.asarray(sky.vmag, float)
+    bv = np.asarray(sky.bv, float)
+    mean_bv = float(np.mean(bv[np.isfinite(bv)])) if np.isfinite(bv).any() else 0.0
+    band = vmag + model.color_term * np.where(np.isfinite(bv), bv, mean_bv)
     ids = np.asarray(sky.id, np.int64)
     index = FieldIndex(sky.ra_deg, sky.dec_deg, radius_deg=radius)
     hot_r, hot_c, hot_v = _hot_pixels(camera, model, rng_hot)
@@ -130,7 +137,7 @@ def render_frames(sky, camera, model, n_frames, seed=0, progress=None):
         near, x, y, col, row = near[seen], x[seen], y[seen], col[seen], row[seen]
         pad = 2 * half  # a star up to half off the edge, and its stamp
         electrons = np.full((h + 2 * pad, w + 2 * pad), float(model.sky_e))
-        flux = model.zero_point_e * 10.0 ** (-0.4 * vmag[near])
+        flux = model.zero_point_e * 10.0 ** (-0.4 * band[near])
         for cx, cy, fl in zip(col.tolist(), row.tolist(), flux.tolist()):
             xs, ys, stamp = _psf_stamp(cx, cy, fl, model.psf_sigma_px, half)
             electrons[ys[0] + pad:ys[-1] + pad + 1, xs[0] + pad:xs[-1] + pad + 1] += stamp

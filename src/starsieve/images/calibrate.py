@@ -1,0 +1,257 @@
+"""A camera calibrated from its own night-sky images (``starsieve calibrate``).
+
+1. Each image's stars are found (sep, up to ``max_stars``) and the image is solved by the built-in matcher
+   (the focal length known to ``fov_error``) against the source catalog's stars to V ``solve_mag``.
+2. One model is fitted over every solved image: focal length, principal point, radial distortion k1 and
+   k2, and each image's attitude, by least squares on the pixel residuals of every source star matched
+   (one to one, nearest within ``match_px``, then within 4 median residuals), matched again after each
+   fit, ``rounds`` times; 1-sigma uncertainties from the fit's Jacobian and residuals.
+3. Brightness: instrument magnitude -2.5 log10(flux) = zero point + V + c (B-V) over the matched stars
+   that are not saturated and have a colour, by least squares clipped at 3 sigma.
+4. Detection: P(found) = Phi((limit - m) / width) of the band magnitude m = V + c (B-V) of every source
+   star on the detector, fitted by maximum likelihood; the centroid noise is the fit's RMS residual per
+   axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares, minimize
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+from scipy.special import ndtr
+
+from ..errors import StarsieveError
+from ..identify.camera import Camera, boresight_roll
+from ..identify.distortion import distort
+from ..identify.solvers import Solver
+from .camera import CameraModel
+from .stars import StarFinder
+
+__all__ = ["calibrate", "Calibration"]
+
+
+@dataclass
+class Calibration:
+    """The model, and what its figures draw: per match (image, x, y, residual dx, dy), the photometric
+    points (band magnitude, instrument magnitude - V, B-V) and the detection points (band magnitude, found)."""
+    model: CameraModel
+    residuals: dict
+    photometry: dict
+    detection: dict
+    unsolved: list
+
+
+def _pinhole(xyz, R):
+    cam = xyz @ R.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return cam[:, 0] / cam[:, 2], cam[:, 1] / cam[:, 2], cam[:, 2] > 0
+
+
+def _project(p, xyz, R):
+    f, cx, cy, k1, k2 = p
+    u, v, front = _pinhole(xyz, R)
+    ud, vd = distort(u, v, k1, k2)
+    return f * ud + cx, f * vd + cy, front
+
+
+def _match(found, px, py, radius):
+    """One-to-one nearest (found, star) within ``radius``, then within 4 median residuals (floor 1 px)."""
+    if px.size == 0 or found.x.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    tree = cKDTree(np.column_stack([px, py]))
+    d, s = tree.query(np.column_stack([found.x, found.y]), k=1, distance_upper_bound=radius)
+    ok = np.isfinite(d)
+    fi, si, d = np.flatnonzero(ok), s[ok], d[ok]
+    o = np.lexsort((fi, d))
+    used, mf, ms, md = set(), [], [], []
+    for a, b, dd in zip(fi[o].tolist(), si[o].tolist(), d[o].tolist()):
+        if b not in used:
+            used.add(b)
+            mf.append(a)
+            ms.append(b)
+            md.append(dd)
+    mf, ms, md = np.array(mf, np.int64), np.array(ms, np.int64), np.array(md)
+    if md.size:
+        keep = md <= max(1.0, 4.0 * float(np.median(md)))
+        mf, ms = mf[keep], ms[keep]
+    return mf, ms
+
+
+def _fit(solved, R0, near, xyz, p_cam, rot, terms, w, h, match_px, rounds):
+    """The joint least-squares fit: (camera parameters, rotation vectors, matches, sigmas, residual variance,
+    the rotations function)."""
+    n_img = len(solved)
+    fit_k = [t in terms for t in ("k1", "k2")]
+    p_cam = np.array(p_cam, float)
+    rot = np.array(rot, float)
+
+    def rotations(rv):
+        return [Rotation.from_rotvec(rv[i]).as_matrix() @ R0[i] for i in range(n_img)]
+
+    def unpack(q):
+        p = p_cam.copy()
+        p[:3] = q[:3]
+        k = 3
+        for j, on in enumerate(fit_k):
+            if on:
+                p[3 + j] = q[k]
+                k += 1
+        return p, q[k:].reshape(n_img, 3)
+
+    for _ in range(rounds):
+        Rs = rotations(rot)
+        matches = []
+        for i, (im, st) in enumerate(solved):
+            px, py, front = _project(p_cam, xyz[near[i]], Rs[i])
+            on = front & (np.abs(px) <= w / 2 + 2) & (np.abs(py) <= h / 2 + 2)
+            mf, ms = _match(st, px[on], py[on], match_px)
+            matches.append((mf, near[i][on][ms]))
+        obs = [(solved[i][1].x[mf], solved[i][1].y[mf], xyz[ms]) for i, (mf, ms) in enumerate(matches)]
+
+        def residuals(q):
+            p, rv = unpack(q)
+            Rs = rotations(rv)
+            out = []
+            for i, (ox, oy, v) in enumerate(obs):
+                px, py, _ = _project(p, v, Rs[i])
+                out += [px - ox, py - oy]
+            return np.concatenate(out)
+
+        q0 = np.concatenate([p_cam[:3], p_cam[3:][fit_k], rot.ravel()])
+        res = least_squares(residuals, q0, x_scale="jac", method="lm")
+        p_cam, rot = unpack(res.x)
+    m, n = res.fun.size, res.x.size
+    s2 = float(res.fun @ res.fun) / max(m - n, 1)
+    cov = np.linalg.pinv(res.jac.T @ res.jac) * s2
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    names = ["focal_px", "cx_px", "cy_px"] + [t for t, on in zip(("k1", "k2"), fit_k) if on]
+    return p_cam, rot, matches, dict(zip(names, sd[:len(names)].tolist())), s2, rotations
+
+
+def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=300, match_px=2.0, rounds=3,
+              terms=("k1",), progress=None):
+    """A :class:`Calibration` of the camera of the images at ``paths`` against ``source`` (a Catalog at the
+    images' epoch, with B-V where known). ``fov_deg``: the field across the width, known to ``fov_error``."""
+    from .read import read_image
+
+    finder = StarFinder(max_stars=max_stars)
+    images, found = [], []
+    for p in paths:
+        im = read_image(p)
+        if images and (im.width, im.height) != (images[0].width, images[0].height):
+            raise StarsieveError(f"{p}: {im.width} x {im.height} pixels, but {images[0].path} is "
+                                 f"{images[0].width} x {images[0].height}: calibrate the images of one camera")
+        found.append(finder.find(im))
+        images.append(im)
+        if progress:
+            progress(1, len(paths), "images: stars")
+    w, h = images[0].width, images[0].height
+    cam = Camera(fov_deg, w, h)
+    bright = source.take(np.flatnonzero(np.asarray(source.vmag) <= solve_mag))
+    if len(bright) < 4:
+        raise StarsieveError(f"the source holds {len(bright)} stars to V {solve_mag:g}: too few to solve with")
+    solver = Solver(bright, cam, engine="c", focal_tolerance=(fov_error,))
+    R0, f0, solved, unsolved = [], [], [], []
+    for im, st in zip(images, found):
+        n = min(len(st), 50)
+        r = solver.solve(st.x[:n], st.y[:n], st.mag[:n])
+        if r["solved"]:
+            R0.append(np.asarray(r["R"]))
+            f0.append(r.get("focal_px", cam.focal_px))
+            solved.append((im, st))
+        else:
+            unsolved.append({"image": Path(im.path).name, "reason": r["reason"]})
+    if not solved:
+        raise StarsieveError(f"none of the {len(images)} images solved at a field of {fov_deg:g} deg +- "
+                             f"{100 * fov_error:g}%: give the field better, or images with more stars")
+    xyz = source.unit_vectors()
+    vmag, bv = np.asarray(source.vmag, float), np.asarray(source.bv, float)
+    cos_r = math.cos(math.radians(min(cam.radius_deg * (1.0 + fov_error) * 1.05 + 0.2, 89.0)))
+    near = [np.flatnonzero(xyz @ R[2] >= cos_r) for R in R0]
+    n_img = len(solved)
+    # the pinhole first (its RMS is the "before"), then with the distortion terms from where it ended
+    pin = _fit(solved, R0, near, xyz, np.array([float(np.median(f0)), 0.0, 0.0, 0.0, 0.0]), np.zeros((n_img, 3)),
+               (), w, h, match_px, rounds)
+    p_cam, rot, matches, sigma, s2, rotations = _fit(solved, R0, near, xyz, pin[0], pin[1], terms, w, h, match_px,
+                                                     rounds) if terms else pin
+    rms_pinhole = math.sqrt(pin[4])
+    Rs = rotations(rot)
+    # residuals by image and the per-image records
+    res_img, res_x, res_y, res_dx, res_dy, per_image = [], [], [], [], [], []
+    for i, ((im, st), (mf, ms)) in enumerate(zip(solved, matches)):
+        px, py, _ = _project(p_cam, xyz[ms], Rs[i])
+        dx, dy = st.x[mf] - px, st.y[mf] - py
+        res_img += [i] * mf.size
+        res_x += st.x[mf].tolist()
+        res_y += st.y[mf].tolist()
+        res_dx += dx.tolist()
+        res_dy += dy.tolist()
+        ra, dec, roll = (float(v) for v in boresight_roll(Rs[i]))
+        per_image.append({"image": Path(im.path).name, "sha256": im.sha256, "ra_deg": round(ra, 6),
+                          "dec_deg": round(dec, 6), "roll_deg": round(roll, 6), "matches": int(mf.size),
+                          "rms_px": round(float(np.sqrt(np.mean(dx ** 2 + dy ** 2) / 2.0)), 4)})
+    noise = math.sqrt(s2)
+    fit_record = {"terms": list(terms), "rms_pinhole_px": round(rms_pinhole, 4), "rms_px": round(noise, 4),
+                  "matches": int(sum(mf.size for mf, _ in matches)), "images": n_img, "unsolved": unsolved}
+    # brightness: instrument magnitude - V = zero point + c (B-V)
+    inst, v_m, bv_m = [], [], []
+    for (im, st), (mf, ms) in zip(solved, matches):
+        ok = ~st.saturated[mf] & (st.flux[mf] > 0)
+        inst += (-2.5 * np.log10(st.flux[mf][ok])).tolist()
+        v_m += vmag[ms][ok].tolist()
+        bv_m += bv[ms][ok].tolist()
+    inst, v_m, bv_m = np.array(inst), np.array(v_m), np.array(bv_m)
+    has = np.isfinite(bv_m)
+    if has.sum() < 5:
+        raise StarsieveError(f"only {int(has.sum())} matched stars have a B-V: too few to fit the band")
+    keep = has.copy()
+    for _ in range(4):
+        A = np.column_stack([np.ones(keep.sum()), bv_m[keep]])
+        coef, *_ = np.linalg.lstsq(A, inst[keep] - v_m[keep], rcond=None)
+        r = inst - v_m - (coef[0] + coef[1] * np.where(has, bv_m, 0.0))
+        sig = float(np.std(r[keep]))
+        keep = has & (np.abs(r) <= 3.0 * max(sig, 1e-3))
+    A = np.column_stack([np.ones(keep.sum()), bv_m[keep]])
+    r = inst[keep] - v_m[keep] - A @ coef
+    pc = np.linalg.pinv(A.T @ A) * float(r @ r) / max(keep.sum() - 2, 1)
+    zp, c = float(coef[0]), float(coef[1])
+    mean_bv = float(np.nanmean(bv[np.isfinite(bv)])) if np.isfinite(bv).any() else 0.0
+    band = {"sigma_zero_point": round(float(math.sqrt(pc[0, 0])), 5), "sigma_color_term": round(float(math.sqrt(pc[1, 1])), 5),
+            "rms_mag": round(float(np.sqrt(np.mean(r ** 2))), 4), "stars": int(keep.sum()),
+            "stars_clipped": int(has.sum() - keep.sum()), "stars_without_color": int((~has).sum()),
+            "mean_bv": round(mean_bv, 4)}
+    # detection: every source star on the detector, found or not, by its band magnitude
+    det_m, det_found = [], []
+    for i, ((im, st), (mf, ms)) in enumerate(zip(solved, matches)):
+        px, py, front = _project(p_cam, xyz[near[i]], Rs[i])
+        on = front & (np.abs(px) <= w / 2 - 3) & (np.abs(py) <= h / 2 - 3)
+        ids = near[i][on]
+        det_m += (vmag[ids] + c * np.where(np.isfinite(bv[ids]), bv[ids], mean_bv)).tolist()
+        det_found += np.isin(ids, ms).tolist()
+    det_m, det_found = np.array(det_m), np.array(det_found, bool)
+
+    def nll(t):
+        lim, width = t[0], max(abs(t[1]), 0.02)
+        pr = np.clip(ndtr((lim - det_m) / width), 1e-9, 1 - 1e-9)
+        return -float(np.sum(np.where(det_found, np.log(pr), np.log1p(-pr))))
+
+    start = float(np.percentile(det_m[det_found], 90)) if det_found.any() else float(np.median(det_m))
+    fit = minimize(nll, [start, 0.3], method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-6})
+    limit, width = float(fit.x[0]), max(abs(float(fit.x[1])), 0.02)
+    catalog_depth = float(np.max(vmag))
+    if limit > catalog_depth - 2.0 * width:
+        band["detection_limit_note"] = (f"the limit lies within {2 * width:.2f} mag of the catalog's depth "
+                                        f"(V {catalog_depth:g}): a deeper catalog measures it better")
+    model = CameraModel(w, h, float(p_cam[0]), float(p_cam[1]), float(p_cam[2]), float(p_cam[3]), float(p_cam[4]),
+                        sigma, zp, c, band, limit, width, noise, per_image,
+                        {"source": str(getattr(source, "source", "")), "sha256": str(getattr(source, "source_sha256", "")),
+                         "stars": len(source)}, fit_record)
+    return Calibration(model, {"image": res_img, "x": res_x, "y": res_y, "dx": res_dx, "dy": res_dy},
+                       {"band_mag": (v_m + c * np.where(has, bv_m, mean_bv)).tolist(),
+                        "inst_minus_v": (inst - v_m).tolist(), "bv": np.where(has, bv_m, np.nan).tolist()},
+                       {"band_mag": det_m.tolist(), "found": det_found.tolist()}, unsolved)
