@@ -298,3 +298,51 @@ def test_bad_camera_files_are_one_clear_error(tmp_path, edit, match):
     p.write_text(json.dumps(doc))
     with pytest.raises(StarsieveError, match=match):
         read_camera(p)
+
+
+def test_a_camera_smaller_than_the_build_is_refused_unless_told(tmp_path):
+    code, out, err = cli("build", "--out", tmp_path / "nav", "--samples", "20000", "--stats-samples", "500")
+    assert code == 0, err
+    code, out, err = cli("simulate", tmp_path / "nav", "--frames", "5", "--fov", "12x12", "--out", tmp_path / "f.csv")
+    assert code == 0, err
+    code, out, err = cli("solve", tmp_path / "nav", "--centroids", tmp_path / "f.csv", "--fov", "12x12")
+    assert code == 2 and "built for a 15 x 15 deg field" in err and "--any-field" in err
+    assert len(err.strip().splitlines()) == 1
+    code, out, err = cli("solve", tmp_path / "nav", "--centroids", tmp_path / "f.csv", "--fov", "12x12",
+                         "--any-field")
+    assert code == 0 and "note: the camera's field is 12 x 12 deg, the build's 15 x 15 deg (smaller" in err
+    code, out, err = cli("solve", tmp_path / "nav", "--centroids", tmp_path / "f.csv", "--fov", "16x16")
+    assert code == 0 and "note: the camera's field is 16 x 16 deg" in err and "smaller" not in err
+
+
+def test_solve_with_a_calibrated_camera_undistorts_first(tmp_path, embedded_j2000):
+    """Images through a lens of k1 = 0.15: solved with the camera file that says so, every match's residual
+    is the noise's, not the distortion's."""
+    from starsieve.images.camera import CameraModel, camera_json_bytes
+
+    cam = Camera(15.0, 1024, 1024)
+    code, out, err = cli("build", "--out", tmp_path / "nav", "--samples", "20000", "--stats-samples", "500")
+    d = tmp_path / "imgs"
+    d.mkdir()
+    frames = list(render_frames(embedded_j2000, cam, ImageModel(k1=0.15), 4, seed=2))
+    for k, fr in enumerate(frames):
+        (d / f"f{k}.tif").write_bytes(image_file_bytes(fr.pixels))
+    (tmp_path / "camera.json").write_bytes(camera_json_bytes(CameraModel(1024, 1024, cam.focal_px, k1=0.15,
+                                                                         centroid_noise_px=0.1)))
+    code, out, err = cli("solve", tmp_path / "nav", "--images", d, "--camera", tmp_path / "camera.json", "--json",
+                         tmp_path / "s.json")
+    assert code == 0, err
+    doc = json.loads((tmp_path / "s.json").read_text())
+    from starsieve.identify.attitude import rotation_angle_deg
+    from starsieve.identify.camera import attitude_matrix
+
+    from starsieve.identify.attitude import boresight_angle_deg
+
+    for f, fr in zip(doc["frames"], frames):
+        assert f["solved"]
+        R = attitude_matrix(f["ra_deg"], f["dec_deg"], f["roll_deg"])
+        Rt = attitude_matrix(fr.ra_deg, fr.dec_deg, fr.roll_deg)
+        assert boresight_angle_deg(R, Rt) * 3600 < 8  # the noise's (0.1 px of 53"), not k1's tens of arcsec
+        assert rotation_angle_deg(R, Rt) * 3600 < 40  # the roll, from about ten stars
+    code, out, err = cli("solve", tmp_path / "nav", "--images", d, "--camera", tmp_path / "camera.json", "--fov", "15")
+    assert code == 2 and "do not apply with --camera" in err

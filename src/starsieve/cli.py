@@ -300,6 +300,10 @@ COMMANDS = (
              "range and fits the focal length (default: known to 1%%)"),
         _arg("--distortion", default="k1", choices=("none", "k1", "k1k2"),
              help="radial distortion fitted to each solved frame with the focal length (default k1)"),
+        _arg("--camera", default=None, metavar="CAMERA.json",
+             help="a camera calibrated by starsieve calibrate: its field, pixels, distortion and noise"),
+        _arg("--any-field", action="store_true",
+             help="solve with a camera whose field is smaller than the one the catalog was built for"),
         _arg("--solver", default="builtin", choices=tuple(SOLVERS), help="builtin (default), tetra3rs "
              "or cedar"),
         _arg("--centroid-noise", type=float_in(0.0, 50.0), default=None, metavar="PX",

@@ -23,6 +23,7 @@ from ..report.figures import figure_bytes, identify_figures
 from ..report.tables import ranking_table, sweeps_table
 from ..screening.methods import METHODS
 from ..sensor import Sensor, parse_fov
+from ..images.camera import read_camera
 from ..images.render import ImageModel, image_file_bytes, render_frames, truth_record
 from .common import Progress, load_catalog_args, require, sensor_from
 from .images import centroids_of_images, finder_from, parse_fov_error
@@ -168,10 +169,42 @@ def _frame_line(f, camera):
     return line
 
 
+def check_camera_fits(build_dir, sensor, camera, any_field=False):
+    """One line when the solve's camera is not the build's sensor; an error when its field is smaller than the
+    one the catalog was built for (the build's stars per field, and its proof, hold for that field only),
+    unless ``any_field``."""
+    fx, fy = camera.fov_x_deg, camera.fov_y_deg
+    smaller = fx < sensor.fov_x_deg * 0.98 or fy < sensor.fov_y_deg * 0.98
+    built = f"{sensor.fov_x_deg:g} x {sensor.fov_y_deg:g} deg"
+    if smaller and not any_field:
+        raise StarsieveError(f"the catalog of {build_dir} was built for a {built} field; this camera's is "
+                             f"{fx:.4g} x {fy:.4g} deg, smaller, and the stars the build keeps per field (and any "
+                             "proof of them) do not hold in it: build for this camera, or give --any-field")
+    if abs(fx / sensor.fov_x_deg - 1) > 0.01 or abs(fy / sensor.fov_y_deg - 1) > 0.01:
+        print(f"starsieve: note: the camera's field is {fx:.4g} x {fy:.4g} deg, the build's {built}"
+              + (" (smaller: --any-field)" if smaller else ""), file=sys.stderr)
+
+
+def _centroids_through(model, cent):
+    """Centroids as the pinhole of a calibrated camera sees them (principal point to the centre, the
+    distortion out): what the matcher's pinhole model expects."""
+    x, y = model.to_pinhole(cent.x, cent.y)
+    cent.x, cent.y = x, y
+    return cent
+
+
 def cmd_solve(args):
     if (args.centroids is None) == (args.images is None):
         raise StarsieveError("give one of --centroids FRAMES.csv or --images IMAGE|DIR...")
     inputs = [args.dir, *(args.images or [args.centroids, truth_path(Path(args.centroids))])]
+    model = None
+    if args.camera:
+        inputs.append(args.camera)
+        given = [f for f, v in (("--fov", args.fov), ("--fov-error", args.fov_error), ("--height", args.height))
+                 if v is not None] + (["--width"] if args.width != 1024 else [])
+        if given:
+            raise StarsieveError(f"{', '.join(given)} do not apply with --camera: the camera file gives the field")
+        model = read_camera(args.camera)
     if args.json:
         check_output_file(args.json, "--json", inputs=inputs)
     build = open_run(args.dir, "build")
@@ -179,7 +212,16 @@ def cmd_solve(args):
     if args.images:
         images, _, cent = centroids_of_images(args.images, finder_from(args))
         names = [Path(im.path).name for im in images]
-        camera = _image_camera(args, images)
+        if model is not None:
+            if (images[0].width, images[0].height) != (model.width_px, model.height_px):
+                raise StarsieveError(f"{images[0].path}: {images[0].width} x {images[0].height} pixels, but the camera "
+                                     f"of {args.camera} is {model.width_px} x {model.height_px}")
+            camera = model.pinhole
+        else:
+            camera = _image_camera(args, images)
+    elif model is not None:
+        cent = read_centroids(args.centroids)
+        camera = model.pinhole
     else:
         cent = read_centroids(args.centroids)
         truth = read_truth(args.centroids, cent)
@@ -190,17 +232,22 @@ def cmd_solve(args):
             print(f"starsieve: note: the frames were simulated with camera {truth.camera.record()}; solving with "
                   f"{camera.record()}", file=sys.stderr)
 
+    check_camera_fits(args.dir, build.sensor, camera, args.any_field)
+    if model is not None:
+        cent = _centroids_through(model, cent)
     opts = {}
     if args.solver == "builtin":
         if args.centroid_noise is not None:  # the noise is known: one rung
             opts.update(centroid_noise_px=args.centroid_noise, noise_steps=1)
+        elif model is not None:  # measured: the ladder starts there
+            opts["centroid_noise_px"] = max(model.centroid_noise_px, 0.1)
         if args.fov_error is not None:
             opts["focal_tolerance"] = (parse_fov_error(args.fov_error),)
     elif args.fov_error is not None:
         raise StarsieveError(f"--fov-error is the built-in matcher's; give {args.solver} its own options "
                              "(--solver-option)")
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
-    distortion = None if args.distortion == "none" else args.distortion
+    distortion = None if args.distortion == "none" or model is not None else args.distortion
     solver = Solver(build.catalog, camera, args.solver, engine=args.engine, distortion=distortion, **opts)
     with Progress() as progress:
         results = solver.solve_frames(cent, progress)
@@ -215,7 +262,7 @@ def cmd_solve(args):
           f"database {solver.database_bytes} bytes")
     doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": len(build.catalog),
            "database_bytes": solver.database_bytes, "frames": frames}
-    focal = [f["fit"]["focal_px"] if "fit" in f else f["focal_px"] for f in frames if "focal_px" in f or "fit" in f]
+    focal = [f["fit"]["focal_px"] for f in frames if "fit" in f]  # fitted frame by frame
     if len(focal) >= 2:
         med = float(np.median(focal))
         spread = (max(focal) - min(focal)) / med
