@@ -346,3 +346,34 @@ def test_solve_with_a_calibrated_camera_undistorts_first(tmp_path, embedded_j200
         assert rotation_angle_deg(R, Rt) * 3600 < 40  # the roll, from about ten stars
     code, out, err = cli("solve", tmp_path / "nav", "--images", d, "--camera", tmp_path / "camera.json", "--fov", "15")
     assert code == 2 and "do not apply with --camera" in err
+
+
+def test_build_for_a_camera_screens_in_its_band(tmp_path, embedded_j2000):
+    """A camera whose band sees red stars 0.5 mag per unit B-V brighter: its build keeps the stars brightest in
+    that band (not in V), carries their band magnitudes in catalog.csv, and exports them (gdr3's magnitude)."""
+    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.io.export.formats import read_gdr3
+    from starsieve.io.rundir import open_run
+
+    model = CameraModel(1024, 1024, Camera().focal_px, zero_point=-16.0, color_term=-0.5,
+                        band={"mean_bv": 0.6}, detection_limit_mag=6.0)
+    (tmp_path / "camera.json").write_bytes(camera_json_bytes(model))
+    code, out, err = cli("build", "--camera", tmp_path / "camera.json", "--method", "magnitude", "--out",
+                         tmp_path / "band", "--stats-samples", "500")
+    assert code == 0, err
+    assert "round 1: band <= 5.60" in out
+    code, out, err = cli("build", "--method", "magnitude", "--out", tmp_path / "v", "--stats-samples", "500")
+    band, v = (open_run(tmp_path / d, "build").catalog for d in ("band", "v"))
+    assert band.band_mag.max() <= 5.6 + 1e-9 and v.vmag.max() <= 5.6 + 1e-9  # each cut in its own magnitude
+    assert np.sum(band.vmag > 5.6) > 100  # red stars V cannot keep
+    assert len(set(v.id.tolist()) - set(band.id.tolist())) > 100  # blue stars the band cannot
+    assert np.allclose(band.band_mag, band.vmag - 0.5 * np.where(np.isfinite(band.bv), band.bv, 0.6), atol=2e-3)
+    assert np.all(np.isnan(v.band_mag))  # a V build has no band column
+    assert "band_mag" in (tmp_path / "band" / "catalog.csv").read_text().splitlines()[0]
+    assert "band_mag" not in (tmp_path / "v" / "catalog.csv").read_text().splitlines()[0]
+    code, out, err = cli("export", tmp_path / "band", "--format", "gdr3", "--out", tmp_path / "b.bin")
+    assert code == 0, err
+    g = read_gdr3((tmp_path / "b.bin").read_bytes())
+    assert np.allclose(np.sort(g.vmag), np.sort(band.band_mag), atol=1e-5)
+    code, out, err = cli("build", "--camera", tmp_path / "camera.json", "--fov", "10x10", "--out", tmp_path / "x")
+    assert code == 2 and "--fov does not apply with --camera" in err

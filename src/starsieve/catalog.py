@@ -30,6 +30,7 @@ COLUMNS = {
     "parallax_mas": (np.float64, np.nan),
     "var_flag": (np.int8, 0),
     "mult_flag": (np.int8, 0),
+    "band_mag": (np.float64, np.nan),
 }
 REQUIRED = ("ra_deg", "dec_deg", "vmag")
 # Bounds past which a value is a typo or a sentinel, never a star: Barnard's star moves 10.4"/yr and
@@ -48,7 +49,9 @@ class Catalog:
     ``vmag``, ``bv`` (NaN if unknown), ``pm_ra_mas_per_yr`` (RA*, i.e. times
     cos Dec), ``pm_dec_mas_per_yr``, ``parallax_mas`` (NaN if unknown),
     ``var_flag`` (Hipparcos H6: 0 none, 1-3 amplitude class) and ``mult_flag``
-    (1 if the source flags the entry as double or multiple).
+    (1 if the source flags the entry as double or multiple), ``band_mag`` (the
+    star's magnitude in a calibrated camera's band, V + c (B-V); NaN when the
+    catalog was not built for a camera).
 
     ``source`` names the origin, ``source_sha256`` its checksum, ``notes`` are
     counted gaps a reader skipped (e.g. Hipparcos entries without astrometry).
@@ -64,6 +67,7 @@ class Catalog:
     parallax_mas: np.ndarray
     var_flag: np.ndarray
     mult_flag: np.ndarray
+    band_mag: np.ndarray
     epoch_yr: float = 2000.0
     source: str = ""
     source_sha256: str = ""
@@ -132,6 +136,8 @@ class Catalog:
             ("dec_deg", lambda a: np.isfinite(a) & (a >= -90.0) & (a <= 90.0), "Dec must lie in [-90, 90] deg"),
             ("vmag", lambda a: np.isfinite(a) & (a >= lo) & (a <= hi), f"V must be a number in [{lo:g}, {hi:g}]"),
             ("bv", unknown_or(lambda a: (a >= blo) & (a <= bhi)), f"B-V must be blank or in [{blo:g}, {bhi:g}]"),
+            ("band_mag", unknown_or(lambda a: (a >= lo) & (a <= hi)),
+             f"a band magnitude must be blank or in [{lo:g}, {hi:g}]"),
             ("pm_ra_mas_per_yr", unknown_or(lambda a: np.abs(a) <= PM_MAX_MAS_PER_YR),
              f"proper motion must be blank or within +-{PM_MAX_MAS_PER_YR:g} mas/yr"),
             ("pm_dec_mas_per_yr", unknown_or(lambda a: np.abs(a) <= PM_MAX_MAS_PER_YR),
@@ -168,6 +174,12 @@ class Catalog:
     def columns(self):
         """Dict of column name -> array, in :data:`COLUMNS` order."""
         return {name: getattr(self, name) for name in COLUMNS}
+
+    @property
+    def sensor_mag(self):
+        """The magnitude a sensor sees each star at: its band magnitude where the catalog was built for a
+        camera's band, else V (what exports and images store, brightest first)."""
+        return np.where(np.isfinite(self.band_mag), self.band_mag, self.vmag)
 
     def take(self, index):
         """A new catalog holding the rows ``index`` (int array or bool mask)."""

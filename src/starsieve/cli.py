@@ -189,6 +189,9 @@ COMMANDS = (
              "field falls short (at most the sensor's detection limit)"),
         _arg("--certify", action="store_true",
              help="also prove a lower bound on the true field's stars at every attitude (report.json)"),
+        _arg("--camera", default=None, metavar="CAMERA.json",
+             help="build for a camera calibrated by starsieve calibrate: its field, and its band (--mag-limit "
+             "and --pool-mag are then band magnitudes, V + c (B-V)); the catalog gains a band_mag column"),
         _arg("--samples", type=positive_int, default=100_000, help="random boresights M (default 100000)"),
         _arg("--mag-step", type=float_in(0.0, 5.0, lo_open=True), default=0.1,
              help="raise of the limit per check round, in (0, 5] (default 0.1)"),

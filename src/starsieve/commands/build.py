@@ -16,7 +16,9 @@ from ..evaluation.record import (
     stats_boresights,
     versions,
 )
+from ..images.camera import read_camera
 from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
+from ..io.readers._text import sha256_of
 from ..io.readers import READERS
 from ..io.readers.embedded import embedded_provenance
 from ..io.rundir import check_output_file, claim, open_run, write_file
@@ -29,11 +31,42 @@ from ..sensor import Sensor, parse_fov
 from .common import Progress, load_catalog_args, parse_boresight, require, sensor_from
 
 
+def camera_sensor(args, model):
+    """The sensor of a calibrated camera: its field; the rest of the screening as the arguments say (their
+    magnitudes in the camera's band)."""
+    if args.fov != "15x15":
+        raise StarsieveError("--fov does not apply with --camera: the camera file gives the field")
+    return Sensor(fov_x_deg=round(model.fov_x_deg, 6), fov_y_deg=round(model.fov_y_deg, 6), mag_limit=args.mag_limit,
+                  min_sep_deg=args.min_sep, stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
+
+
+def in_band(catalog, model):
+    """``catalog`` screened in a camera's band: its vmag the band magnitude V + c (B-V), its band_mag the V
+    it had (swapped back by :func:`out_of_band`), so every step sorts and cuts by what the camera sees."""
+    return catalog.replace(vmag=model.band_mag(catalog.vmag, catalog.bv), band_mag=catalog.vmag)
+
+
+def out_of_band(catalog):
+    return catalog.replace(vmag=catalog.band_mag, band_mag=catalog.vmag)
+
+
+def camera_params(path, model):
+    """What a build records of the camera it was built for: the file, and the band and field it gave."""
+    return {"file": str(path), "sha256": sha256_of(path), "fov_x_deg": round(model.fov_x_deg, 6),
+            "fov_y_deg": round(model.fov_y_deg, 6), "width_px": model.width_px, "height_px": model.height_px,
+            "color_term": model.color_term, "mean_bv": model.band.get("mean_bv", 0.0),
+            "detection_limit_mag": model.detection_limit_mag, "centroid_noise_px": model.centroid_noise_px,
+            "band": "V + color_term (B-V): --mag-limit and --pool-mag are band magnitudes"}
+
+
 def cmd_build(args):
     if args.report:
         require("matplotlib", "report", "build --report")
     options = parse_method_options(args.method, args.method_option)
-    sensor = sensor_from(args)
+    model = read_camera(args.camera) if args.camera else None
+    sensor = camera_sensor(args, model) if model else sensor_from(args)
+    if model is not None and args.method == "greedy-cover" and options.get("objective") == "detections":
+        options.setdefault("detect_mag", round(model.detection_limit_mag, 3))  # what this camera detects
     if args.pool_mag is not None:
         if not METHODS[args.method].takes_pool:
             raise StarsieveError(f"--pool-mag: method {args.method} cannot draw on a deeper pool; use one of "
@@ -42,10 +75,12 @@ def cmd_build(args):
             raise StarsieveError(f"--pool-mag = {args.pool_mag:g} must be fainter than --mag-limit = "
                                  f"{sensor.mag_limit:g}")
     boresight = parse_boresight(args.boresight)
-    with claim(args.out, "build", inputs=[args.catalog]) as run:
+    with claim(args.out, "build", inputs=[args.catalog, args.camera]) as run:
         source, cat = load_catalog_args(args)
         for note in cat.notes:
             print(f"starsieve: note: {note['message']}", file=sys.stderr)
+        if model is not None:
+            cat = in_band(cat, model)
         with Progress() as progress:
             result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
                             mag_step=args.mag_step, progress=progress, method=args.method, method_options=options,
@@ -57,21 +92,24 @@ def cmd_build(args):
                       "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
                       "source_epoch_yr": args.source_epoch, "mag_step": args.mag_step, "columns": args.columns,
                       "ra_unit": args.ra_unit, "isolation_arcmin": args.isolation,
-                      "isolation_mag": args.isolation_mag, "pool_mag": args.pool_mag, "certify": args.certify}
+                      "isolation_mag": args.isolation_mag, "pool_mag": args.pool_mag, "certify": args.certify,
+                      **({"camera": camera_params(args.camera, model)} if model is not None else {})}
             record = build_record(result, source, params, args.stats_samples, boresight, progress=progress,
                                   certify=args.certify, sky=cat)
-        csv = catalog_csv_bytes(result.catalog)
+        nav = out_of_band(result.catalog) if model is not None else result.catalog
+        csv = catalog_csv_bytes(nav)
         record["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),
                                              "epoch_yr": result.catalog.epoch_yr}}
         files = {"catalog.csv": csv, "report.json": json_bytes(record)}
         if args.report:
-            files.update(report_files(record, result.catalog))
+            files.update(report_files(record, nav))
         run.commit(files)
     sensor = result.sensor
     paper = is_paper_case(record)
     for r in result.rounds:
-        pool = f" (pool to V {args.pool_mag:.2f})" if args.pool_mag is not None else ""
-        print(f"round {r['round']}: V <= {r['mag_limit']:.2f}{pool}: stars {' -> '.join(map(str, r['stars']))}; "
+        mag = "band" if model is not None else "V"
+        pool = f" (pool to {mag} {args.pool_mag:.2f})" if args.pool_mag is not None else ""
+        print(f"round {r['round']}: {mag} <= {r['mag_limit']:.2f}{pool}: stars {' -> '.join(map(str, r['stars']))}; "
               f"fewest in a sampled field {r['fewest_in_sampled_field']} (need {sensor.min_stars})")
     print()
     print(table1(record["steps"], paper=paper))

@@ -53,8 +53,14 @@ def _source(args):
                                  "directory: its source and epoch are the build's")
         build = open_run(args.source, "build")
         sky = build.source_catalog()
-        return sky, build.sensor, {"source": build.report["input"]["source"],
-                                   "source_sha256": build.report["input"]["sha256"], "build": str(args.source)}
+        prov = {"source": build.report["input"]["source"], "source_sha256": build.report["input"]["sha256"],
+                "build": str(args.source)}
+        cam = build.report["parameters"].get("camera")
+        if cam:  # built for a camera's band: the sky as that camera sees it
+            bv = np.where(np.isfinite(sky.bv), sky.bv, cam["mean_bv"])
+            sky = sky.replace(vmag=sky.vmag + cam["color_term"] * bv)
+            prov["band_color_term"] = cam["color_term"]
+        return sky, build.sensor, prov
     args.catalog = args.source
     if args.epoch is None:
         args.epoch = 2000.0

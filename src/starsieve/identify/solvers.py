@@ -208,7 +208,7 @@ class _Tetra3rs:
                 f.write(gdr3_bytes(catalog))
             self.db = tetra3rs.SolverDatabase.generate_from_gaia(
                 catalog_path=path, max_fov_deg=camera.fov_x_deg, epoch_proper_motion_year=None,
-                star_max_magnitude=float(np.max(catalog.vmag)) + 0.01, **options)
+                star_max_magnitude=float(np.max(catalog.sensor_mag)) + 0.01, **options)
             self.db.save_to_file(os.path.join(tmp, "db.bin"))
             self.database_bytes = os.path.getsize(os.path.join(tmp, "db.bin"))
 

@@ -24,10 +24,13 @@ _FORMATS = {
 def catalog_csv_bytes(catalog):
     """The catalog as CSV (header = starsieve column names; empty cell = unknown)."""
     cols = catalog.columns()
+    formats = dict(_FORMATS)
+    if np.isfinite(catalog.band_mag).any():  # a catalog built for a camera: its band magnitudes too
+        formats["band_mag"] = "{:.3f}"
     buf = io.StringIO()
-    buf.write(",".join(_FORMATS) + "\n")
+    buf.write(",".join(formats) + "\n")
     rendered = []
-    for name, fmt in _FORMATS.items():
+    for name, fmt in formats.items():
         arr = cols[name]
         if arr.dtype.kind == "f":
             rendered.append([fmt.format(x) if np.isfinite(x) else "" for x in arr.tolist()])

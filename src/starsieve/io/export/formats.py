@@ -119,7 +119,7 @@ def gdr3_bytes(catalog):
     f32 pm RA* and pm Dec (mas/yr; 0 where unknown). Positions are the catalog's, at its epoch: give
     tetra3rs ``epoch_proper_motion_year=None`` so that it does not move them again."""
     rec = np.zeros(len(catalog), _GDR3)
-    rec["id"], rec["ra"], rec["dec"], rec["mag"] = catalog.id, catalog.ra_deg, catalog.dec_deg, catalog.vmag
+    rec["id"], rec["ra"], rec["dec"], rec["mag"] = catalog.id, catalog.ra_deg, catalog.dec_deg, catalog.sensor_mag
     rec["pmra"] = np.nan_to_num(catalog.pm_ra_mas_per_yr)
     rec["pmdec"] = np.nan_to_num(catalog.pm_dec_mas_per_yr)
     return GDR3_MAGIC + struct.pack("<IQ", 1, len(catalog)) + rec.tobytes()
@@ -158,7 +158,7 @@ def hip_main_bytes(catalog):
         h = [""] * 78
         h[0] = "H"
         h[1] = f"{int(catalog.id[k]):>12d}"
-        h[5] = f"{catalog.vmag[k]:5.2f}"
+        h[5] = f"{catalog.sensor_mag[k]:5.2f}"
         h[6] = str(int(catalog.var_flag[k])) if catalog.var_flag[k] else " "
         h[8] = f"{catalog.ra_deg[k]:012.8f}"
         h[9] = f"{catalog.dec_deg[k]:+012.8f}"

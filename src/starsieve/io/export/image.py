@@ -215,7 +215,7 @@ def image_bytes(catalog, sensor, level, source_sha256="", source_name="", pairs=
     decoded = np.ascontiguousarray(q / VECTOR_SCALE)
     cells = np.empty(n, np.int64)
     _core.locate_vec(level, decoded, cells)  # the cell the reader will find for the stored vector
-    mag = np.rint(catalog.vmag * 1000.0)
+    mag = np.rint(catalog.sensor_mag * 1000.0)
     if n and (not np.all(np.isfinite(mag)) or mag.min() < -32768 or mag.max() > 32767):
         raise StarsieveError("a magnitude outside [-32.768, 32.767] cannot be stored in the image")
     order = np.lexsort((catalog.id, mag, cells))  # by the magnitude as stored (the reader checks this order)
