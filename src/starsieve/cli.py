@@ -142,6 +142,14 @@ def _add_image_model_args(p, formats=True):
                    help="the camera's band: a star shines as V + C (B-V) (default 0: V)")
 
 
+def _pool_mag(text, _mag=float_in(-2.0, 30.0)):
+    """argparse type of --pool-mag: a magnitude, or 'auto'."""
+    return "auto" if text == "auto" else _mag(text)
+
+
+_pool_mag.__name__ = "magnitude or auto"
+
+
 def _caps_level(text, _level=int_in(3, 9)):
     """argparse type of --caps: a mesh level 3-9, or 'auto'."""
     return "auto" if text == "auto" else _level(text)
@@ -184,9 +192,11 @@ COMMANDS = (
              help="how step 3 chooses the stars (default mc, the paper's Monte Carlo)"),
         _arg("--method-option", action="append", default=[], metavar="KEY=VALUE",
              help=f"an option of --method, repeatable ({_METHOD_OPTIONS})"),
-        _arg("--pool-mag", type=float_in(-2.0, 30.0), default=None, metavar="V",
+        _arg("--pool-mag", type=_pool_mag, default=None, metavar="V|auto",
              help="a deeper pool: stars from --mag-limit to V that mc, exact and greedy-cover take only where a "
-             "field falls short (at most the sensor's detection limit)"),
+             "field falls short (at most the sensor's detection limit); auto: deepened 0.1 mag at a time, up "
+             "to the detection limit (the camera's, with --camera), until the certificate proves --min-stars "
+             "(exit 1 if it never does)"),
         _arg("--certify", action="store_true",
              help="also prove a lower bound on the true field's stars at every attitude (report.json)"),
         _arg("--camera", default=None, metavar="CAMERA.json",

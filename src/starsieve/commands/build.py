@@ -28,7 +28,11 @@ from ..screening.methods import METHODS, parse_method_options
 from ..screening.pipeline import screen
 from ..screening.steps import magnitude_limit
 from ..sensor import Sensor, parse_fov
+from ..sky.certificate import certify
 from .common import Progress, load_catalog_args, parse_boresight, require, sensor_from
+
+
+POOL_STEP = 0.1  # --pool-mag auto: how far each try deepens the pool
 
 
 def camera_sensor(args, model):
@@ -67,6 +71,16 @@ def cmd_build(args):
     sensor = camera_sensor(args, model) if model else sensor_from(args)
     if model is not None and args.method == "greedy-cover" and options.get("objective") == "detections":
         options.setdefault("detect_mag", round(model.detection_limit_mag, 3))  # what this camera detects
+    auto_pool = args.pool_mag == "auto"
+    if auto_pool:
+        top = model.detection_limit_mag if model is not None else sensor.detect_mag
+        pools = [round(sensor.mag_limit + POOL_STEP * k, 3) for k in range(1, 1000)
+                 if sensor.mag_limit + POOL_STEP * k <= top + 1e-9]
+        if not pools:
+            raise StarsieveError(f"--pool-mag auto: the detection limit {top:g} is not fainter than --mag-limit "
+                                 f"{sensor.mag_limit:g} by {POOL_STEP:g}: no deeper pool to draw on")
+        args.pool_mag = pools[0]
+        args.certify = True
     if args.pool_mag is not None:
         if not METHODS[args.method].takes_pool:
             raise StarsieveError(f"--pool-mag: method {args.method} cannot draw on a deeper pool; use one of "
@@ -82,10 +96,23 @@ def cmd_build(args):
         if model is not None:
             cat = in_band(cat, model)
         with Progress() as progress:
-            result = screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
-                            mag_step=args.mag_step, progress=progress, method=args.method, method_options=options,
-                            isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag,
-                            pool_mag=args.pool_mag)
+            def run_screen(pool):
+                return screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
+                              mag_step=args.mag_step, progress=progress, method=args.method,
+                              method_options=dict(options), isolation_arcmin=args.isolation,
+                              isolation_mag=args.isolation_mag, pool_mag=pool)
+
+            if auto_pool:  # the pool deepened a step at a time until the certificate proves --min-stars
+                for pool in pools:
+                    result = run_screen(pool)
+                    proved = certify(result.catalog, sensor)["certified_min"]
+                    print(f"pool to {'band' if model is not None else 'V'} {pool:.2f}: {len(result.catalog)} stars, "
+                          f"certified {proved} (need {sensor.min_stars})", file=sys.stderr)
+                    if proved >= sensor.min_stars:
+                        break
+                args.pool_mag = pool
+            else:
+                result = run_screen(args.pool_mag)
             params = {"catalog": args.catalog or "embedded", "method": args.method, "method_options": options,
                       "fov": args.fov, "mag_limit": args.mag_limit, "min_sep_deg": args.min_sep,
                       "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
