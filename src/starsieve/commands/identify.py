@@ -203,6 +203,7 @@ def cmd_solve(args):
     if (args.centroids is None) == (args.images is None):
         raise StarsieveError("give one of --centroids FRAMES.csv or --images IMAGE|DIR...")
     inputs = [args.dir, *(args.images or [args.centroids, truth_path(Path(args.centroids))])]
+    fov_error = parse_fov_error(args.fov_error) if args.fov_error is not None else None  # before any work
     model = None
     if args.camera:
         inputs.append(args.camera)
@@ -247,8 +248,8 @@ def cmd_solve(args):
             opts.update(centroid_noise_px=args.centroid_noise, noise_steps=1)
         elif model is not None:  # measured: the ladder starts there
             opts["centroid_noise_px"] = max(model.centroid_noise_px, 0.1)
-        if args.fov_error is not None:
-            opts["focal_tolerance"] = (parse_fov_error(args.fov_error),)
+        if fov_error is not None:
+            opts["focal_tolerance"] = (fov_error,)
     elif args.fov_error is not None:
         raise StarsieveError(f"--fov-error is the built-in matcher's; give {args.solver} its own options "
                              "(--solver-option)")

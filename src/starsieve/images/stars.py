@@ -13,7 +13,9 @@ The steps, each Source Extractor's own:
    groups of at least ``min_pixels``, deblended (32 thresholds, contrast 0.005);
 3. centroids: the windowed position (``sep.winpos``, a Gaussian window of the object's size), which is the
    least noisy;
-4. rejected: hot pixels and cosmic rays, whose light is in one pixel or a line of them: the object's width
+4. rejected: hot pixels (a pixel far brighter than all its neighbours is set to their median before
+   detection, so one beside a star does not drag its centroid) and cosmic rays, whose light is in one
+   pixel or a line of them: the object's width
    (the standard deviation across its minor axis, of its pixels above the threshold, unfiltered) under
    ``min_width_px``, or its length over ``max_elongation`` times its width (a trail);
 5. kept but flagged: saturated stars (a pixel at the file type's largest value, or ``saturation``);
@@ -86,6 +88,7 @@ class StarFinder:
             raise StarsieveError(f"{getattr(image, 'path', 'image')}: the background has no noise (RMS {rms:g}): "
                                  "not a camera's image")
         sub = pixels - bkg.back()
+        sub, hot = _repair_hot_pixels(sub, rms)
         sep.set_extract_pixstack(max(300_000, h * w // 16))
         sep.set_sub_object_limit(4096)
         try:
@@ -99,7 +102,7 @@ class StarFinder:
         # rays (a pixel wide, or a streak) rejected on the way, until max_stars are kept
         obj = obj[obj["flux"] > 0]
         obj = obj[np.lexsort((obj["x"], obj["y"], -obj["flux"].astype(np.float64)))]
-        keep, rejected = [], 0
+        keep, rejected = [], hot
         for k in range(obj.size):
             major, minor = _width(sub, obj[k], self.threshold_sigma * rms)
             if minor < self.min_width_px or major > self.max_elongation * max(minor, 1e-6):
@@ -129,6 +132,31 @@ class StarFinder:
         y = yw - (h - 1) / 2.0
         return FoundStars(x, y, flux, -2.5 * np.log10(flux), saturated, float(bkg.globalback), rms,
                           rejected)
+
+
+HOT_SIGMA = 5.0  # a hot pixel: this many background RMS above the background ...
+HOT_RATIO = 0.25  # ... and its brightest neighbour under this share of it (a PSF of sigma 0.5 px gives 0.4)
+
+
+def _repair_hot_pixels(sub, rms):
+    """(image, count): every pixel far brighter than all eight of its neighbours (a hot pixel or a one-pixel
+    hit: no PSF puts so little light next to its peak) set to its neighbours' median, before detection, so
+    that one beside a star does not drag the star's centroid."""
+    from scipy import ndimage
+
+    ring = np.ones((3, 3), bool)
+    ring[1, 1] = False
+    nb_max = ndimage.maximum_filter(sub, footprint=ring, mode="nearest")
+    hot = (sub > HOT_SIGMA * rms) & (nb_max < HOT_RATIO * sub)
+    n = int(hot.sum())
+    if n == 0:
+        return sub, 0
+    out = sub.copy()
+    pad = np.pad(sub, 1, mode="edge")
+    for r, c in np.argwhere(hot).tolist():
+        block = pad[r:r + 3, c:c + 3].ravel()
+        out[r, c] = np.median(np.delete(block, 4))
+    return out, n
 
 
 def _width(sub, ob, level):
