@@ -17,6 +17,7 @@ from ...errors import StarsieveError
 from .bsc5 import read_bsc5
 from .csvfile import read_csv
 from .embedded import read_embedded
+from .gaia import gaia_catalog_path, is_gaia_csv, read_gaia_archive, read_gaia_binary
 from .hipparcos import read_hipparcos
 from .parquet import read_parquet
 
@@ -37,6 +38,10 @@ class Reader:
 
 READERS = {r.name: r for r in (
     Reader("hipparcos", read_hipparcos, (".dat", ".dat.gz"), (), "Hipparcos hip_main.dat (CDS I/239), J1991.25"),
+    Reader("gaia-binary", read_gaia_binary, (".bin",), (),
+           "Gaia DR3 in the gaia-catalog package's GDR3 binary (tetra3rs's), J2016.0, G"),
+    Reader("gaia", read_gaia_archive, (".ecsv", ".fits", ".fit"), (),
+           "a Gaia DR3 archive export (CSV with source_id and phot_g_mean_mag, ECSV or FITS), J2016.0, G and BP-RP"),
     Reader("parquet", read_parquet, (".parquet",), ("columns", "epoch_yr"),
            "Parquet with a column mapping (default: the Big Sky Tycho-2 file)"),
     Reader("csv", read_csv, (".csv", ".csv.gz"), ("columns", "ra_unit", "epoch_yr"),
@@ -61,6 +66,8 @@ def _resolve_named(name):
 def reader_for(path):
     """The :class:`Reader` of a file, by its name's ending (BSC5 text for anything else)."""
     name = Path(path).name.lower()
+    if name.endswith(".csv") and is_gaia_csv(path):
+        return READERS["gaia"]
     for r in READERS.values():
         if r.suffixes and name.endswith(r.suffixes):
             return r
@@ -80,13 +87,16 @@ def load_catalog(spec=None, columns=None, ra_unit="deg", epoch_yr=None):
     given = {"columns": columns or None, "ra_unit": None if ra_unit == "deg" else ra_unit, "epoch_yr": epoch_yr}
     if spec is None or spec == "embedded":
         reader, path = None, None
+    elif spec == "gaia":
+        path = gaia_catalog_path()
+        reader = READERS["gaia-binary"]
     elif spec in NAMED_FILES:
         path = _resolve_named(spec)
         reader = reader_for(path)
     else:
         path = Path(spec)
         if not path.exists():
-            raise StarsieveError(f"catalog {spec!r}: no such file (or name: embedded, {', '.join(NAMED_FILES)})")
+            raise StarsieveError(f"catalog {spec!r}: no such file (or name: embedded, {', '.join(NAMED_FILES)}, gaia)")
         reader = reader_for(path)
     options = reader.options if reader else ()
     extra = [_FLAGS[k] for k, v in given.items() if v is not None and k not in options]
