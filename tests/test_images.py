@@ -283,6 +283,18 @@ def test_calibrate_recovers_a_simulated_camera(tmp_path, embedded_j2000):
     back = read_camera(p)
     assert back.focal_px == pytest.approx(m.focal_px, abs=1e-3) and back.k1 == pytest.approx(m.k1, abs=1e-6)
     assert back.color_term == pytest.approx(m.color_term, abs=1e-4)
+    # a build for it carries the calibration, and its report draws it (from the stored points only)
+    pytest.importorskip("matplotlib")
+    code, out, err = cli("build", "--camera", p, "--out", tmp_path / "nav", "--samples", "20000", "--stats-samples",
+                         "500", "--report")
+    assert code == 0, err
+    rep = json.loads((tmp_path / "nav" / "report.json").read_text())
+    assert rep["camera"]["focal_px"] == pytest.approx(m.focal_px, abs=1e-3)
+    assert len(rep["camera"]["calibration"]["residuals"]["dx"]) == m.fit["matches"]
+    html = (tmp_path / "nav" / "report.html").read_text()
+    assert "<h2>The camera</h2>" in html and "calibration_detection.png" in html
+    for name in ("calibration_residuals.png", "calibration_band.png", "calibration_detection.png"):
+        assert (tmp_path / "nav" / "figures" / name).stat().st_size > 5000
 
 
 @pytest.mark.parametrize("edit, match", [

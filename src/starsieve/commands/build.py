@@ -142,6 +142,8 @@ def cmd_build(args):
                       **({"camera": camera_params(args.camera, model)} if model is not None else {})}
             record = build_record(result, source, params, args.stats_samples, boresight, progress=progress,
                                   certify=args.certify, sky=cat)
+        if model is not None:  # the camera as calibrated, for the report's section on it
+            record["camera"] = model.record()
         nav = out_of_band(result.catalog) if model is not None else result.catalog
         csv = catalog_csv_bytes(nav)
         record["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),

@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -252,7 +253,11 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
                         sigma, zp, c, band, limit, width, noise, per_image,
                         {"source": str(getattr(source, "source", "")), "sha256": str(getattr(source, "source_sha256", "")),
                          "stars": len(source)}, fit_record)
-    return Calibration(model, {"image": res_img, "x": res_x, "y": res_y, "dx": res_dx, "dy": res_dy},
-                       {"band_mag": (v_m + c * np.where(has, bv_m, mean_bv)).tolist(),
-                        "inst_minus_v": (inst - v_m).tolist(), "bv": np.where(has, bv_m, np.nan).tolist()},
-                       {"band_mag": det_m.tolist(), "found": det_found.tolist()}, unsolved)
+    r3 = (lambda a, d=3: [round(float(v), d) for v in a])
+    residuals = {"image": res_img, "x": r3(res_x, 2), "y": r3(res_y, 2), "dx": r3(res_dx, 4), "dy": r3(res_dy, 4)}
+    photometry = {"band_mag": r3(v_m + c * np.where(has, bv_m, mean_bv)), "inst_minus_v": r3(inst - v_m),
+                  "bv": [round(float(v), 3) if np.isfinite(v) else None for v in bv_m]}
+    detection = {"band_mag": r3(det_m), "found": [bool(v) for v in det_found]}
+    model = dataclasses.replace(model, calibration={"residuals": residuals, "photometry": photometry,
+                                                    "detection": detection})
+    return Calibration(model, residuals, photometry, detection, unsolved)

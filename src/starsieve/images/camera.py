@@ -26,6 +26,8 @@ camera.json (keys; every number finite):
   pinhole fit, before distortion), ``rms_px`` (after), ``matches``, ``images``, ``unsolved``}
 - ``images``: per image {``image``, ``sha256``, ``ra_deg``, ``dec_deg``, ``roll_deg``, ``matches``,
   ``rms_px``}; ``catalog`` {``source``, ``sha256``, ``stars``}; ``versions``
+- ``calibration``: the points the report draws: ``residuals`` {image, x, y, dx, dy} of every match,
+  ``photometry`` {band_mag, inst_minus_v, bv}, ``detection`` {band_mag, found}
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ class CameraModel:
     images: list = field(default_factory=list)
     catalog: dict = field(default_factory=dict)
     fit: dict = field(default_factory=dict)
+    calibration: dict = field(default_factory=dict)  # what the report draws of the fit (see calibrate)
 
     @property
     def pinhole(self):
@@ -112,7 +115,7 @@ class CameraModel:
                 "detection_limit_mag": round(self.detection_limit_mag, 3),
                 "detection_width_mag": round(self.detection_width_mag, 3),
                 "centroid_noise_px": round(self.centroid_noise_px, 4), "fit": self.fit, "images": self.images,
-                "catalog": self.catalog}
+                "catalog": self.catalog, **({"calibration": self.calibration} if self.calibration else {})}
 
 
 def camera_json_bytes(model, versions=None):
@@ -168,4 +171,5 @@ def read_camera(path):
     sigma = doc.get("sigma", {})
     return CameraModel(w, h, f, cx, cy, k1, k2, sigma if isinstance(sigma, dict) else {}, zp, c,
                        {k: v for k, v in band.items() if k not in ("zero_point", "color_term")}, lim, width, noise,
-                       doc.get("images", []), doc.get("catalog", {}), doc.get("fit", {}))
+                       doc.get("images", []), doc.get("catalog", {}), doc.get("fit", {}),
+                       doc.get("calibration", {}) if isinstance(doc.get("calibration", {}), dict) else {})

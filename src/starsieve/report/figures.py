@@ -423,3 +423,64 @@ def identify_figures():
     """{file name: drawing function(result, path)} of an identify run."""
     return {"identify_size.png": identify_size, "identify_sweeps.png": identify_sweeps,
             "identify_failures.png": identify_failures}
+
+
+def calibration_residuals(camera, path):
+    """Each match's residual across the detector, 200 times its size."""
+    plt = _plt()
+    r, w, h = camera["calibration"]["residuals"], camera["width_px"], camera["height_px"]
+    fig, ax = plt.subplots(figsize=(7, 7 * h / w))
+    ax.quiver(r["x"], r["y"], np.array(r["dx"]) * 200, np.array(r["dy"]) * 200, r["image"], angles="xy",
+              scale_units="xy", scale=1, cmap="tab10", width=0.003)
+    ax.set_xlim(-w / 2, w / 2)
+    ax.set_ylim(h / 2, -h / 2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, px (right)")
+    ax.set_ylabel("y, px (down)")
+    ax.set_title(f"Residuals after the fit (x 200; RMS {camera['fit']['rms_px']:.3f} px per axis), by image")
+    return _save(fig, path)
+
+
+def calibration_band(camera, path):
+    """Instrument magnitude - V against B-V, and the fitted line."""
+    plt = _plt()
+    p, b = camera["calibration"]["photometry"], camera["band"]
+    bv = np.array([np.nan if v is None else v for v in p["bv"]], float)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.scatter(bv, p["inst_minus_v"], s=6, alpha=0.6)
+    x = np.linspace(np.nanmin(bv), np.nanmax(bv), 2)
+    ax.plot(x, b["zero_point"] + b["color_term"] * x, color="C3",
+            label=f"{b['zero_point']:.3f} {b['color_term']:+.3f} (B-V), RMS {b['rms_mag']:.3f} mag")
+    ax.set_xlabel("B-V" if b.get("system", "V, B-V").startswith("V") else "BP-RP")
+    ax.set_ylabel("instrument magnitude - V")
+    ax.legend()
+    ax.set_title("The camera's band")
+    return _save(fig, path)
+
+
+def calibration_detection(camera, path):
+    """The share of catalog stars found, against their band magnitude, and the fitted limit."""
+    from scipy.special import ndtr
+
+    plt = _plt()
+    d = camera["calibration"]["detection"]
+    m, found = np.array(d["band_mag"], float), np.array(d["found"], bool)
+    edges = np.arange(np.floor(m.min() * 4) / 4, np.ceil(m.max() * 4) / 4 + 0.25, 0.25)
+    idx = np.digitize(m, edges) - 1
+    share = np.array([found[idx == k].mean() if np.any(idx == k) else np.nan for k in range(edges.size - 1)])
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.step(edges[:-1], share, where="post", label="found, per 0.25 mag")
+    x = np.linspace(edges[0], edges[-1], 200)
+    lim, width = camera["detection_limit_mag"], camera["detection_width_mag"]
+    ax.plot(x, ndtr((lim - x) / width), color="C3", label=f"Phi((limit - m) / {width:.2f}), limit {lim:.2f}")
+    ax.set_xlabel("band magnitude")
+    ax.set_ylabel("share of catalog stars found")
+    ax.legend()
+    ax.set_title("Detection")
+    return _save(fig, path)
+
+
+def calibration_figures():
+    """{file name: drawing function(camera record, path)} of a calibration."""
+    return {"calibration_residuals.png": calibration_residuals, "calibration_band.png": calibration_band,
+            "calibration_detection.png": calibration_detection}

@@ -268,6 +268,29 @@ def _identify_section(ident):
     return "\n".join(parts)
 
 
+def _calibration_section(cam):
+    """The camera a build was made for, as ``starsieve calibrate`` found it, with its figures."""
+    s, b, fit = cam["sigma"], cam["band"], cam["fit"]
+    rows = [[_e(i["image"]), f"{i['ra_deg']:.4f}", f"{i['dec_deg']:+.4f}", f"{i['roll_deg']:.3f}", str(i["matches"]),
+             f"{i['rms_px']:.3f}"] for i in cam["images"]]
+    dist = ", ".join(f"{t} {cam[t]:+.4f} ± {s[t]:.4f}" for t in fit.get("terms", [])) or "none"
+    parts = ["<h2>The camera</h2>",
+             f"<p>Calibrated from {len(cam['images'])} of its own images against {_e(cam['catalog'].get('source', ''))}: "
+             f"focal length {cam['focal_px']:.2f} ± {s['focal_px']:.2f} px (field {cam['fov_x_deg']:.4f}° × "
+             f"{cam['fov_y_deg']:.4f}°), principal point ({cam['principal_point_px'][0]:+.2f} ± {s['cx_px']:.2f}, "
+             f"{cam['principal_point_px'][1]:+.2f} ± {s['cy_px']:.2f}) px, distortion {dist}; RMS "
+             f"{fit['rms_pinhole_px']:.3f} px per axis as a pinhole, {fit['rms_px']:.3f} px fitted. Band: instrument "
+             f"magnitude = {b['zero_point']:.3f} + V {b['color_term']:+.3f} ± {b['sigma_color_term']:.3f} (B-V), "
+             f"RMS {b['rms_mag']:.3f} mag over {b['stars']} stars. Half the stars of band magnitude "
+             f"{cam['detection_limit_mag']:.2f} are found; centroid noise {cam['centroid_noise_px']:.3f} px.</p>",
+             _table(["image", "RA °", "Dec °", "roll °", "stars", "RMS px"], rows)]
+    if cam.get("calibration"):
+        parts += [_figure("calibration_residuals.png", "Residuals across the detector after the fit."),
+                  _figure("calibration_band.png", "The band: instrument magnitude - V against colour."),
+                  _figure("calibration_detection.png", "Catalog stars found, against their band magnitude.")]
+    return "\n".join(parts)
+
+
 def report_files(record, catalog, mesh=None, methods=None, progress=None, identify=None):
     """{relative name: bytes}: report.html and figures/*.png of a build (``mesh``: the mesh geometry to draw,
     default the record's; ``methods``: a compare.json record, ``identify``: an identify.json record)."""
@@ -279,7 +302,13 @@ def report_files(record, catalog, mesh=None, methods=None, progress=None, identi
         for name, draw in figures.identify_figures().items():
             if name != "identify_sweeps.png" or identify.get("sweeps"):
                 figs[name] = figures.figure_bytes(draw, identify)
+    cam = record.get("camera")
+    if cam and cam.get("calibration"):
+        for name, draw in figures.calibration_figures().items():
+            figs[name] = figures.figure_bytes(draw, cam)
     page = render_page(record, record["coverage"], record["partitions"], mesh["level"], methods).encode("utf-8")
+    if cam:
+        page = page.replace(b"</body></html>", _calibration_section(cam).encode("utf-8") + b"\n</body></html>")
     if identify:
         page = page.replace(b"</body></html>", _identify_section(identify).encode("utf-8") + b"\n</body></html>")
     return {"report.html": page, **{f"figures/{k}": v for k, v in figs.items()}}
