@@ -389,3 +389,30 @@ def test_build_for_a_camera_screens_in_its_band(tmp_path, embedded_j2000):
     assert np.allclose(np.sort(g.vmag), np.sort(band.band_mag), atol=1e-5)
     code, out, err = cli("build", "--camera", tmp_path / "camera.json", "--fov", "10x10", "--out", tmp_path / "x")
     assert code == 2 and "--fov does not apply with --camera" in err
+
+
+def test_the_camera_drives_simulate_solve_and_certify(tmp_path):
+    """--camera gives simulate its field, band, limit, noise and lens; solve takes the lens out again; the
+    two agree to the truth. A build for one band solved without a camera (or with another) says so."""
+    from starsieve.images.camera import CameraModel, camera_json_bytes
+
+    model = CameraModel(1024, 768, 5000.0, k1=0.1, cx_px=3.0, cy_px=-2.0, color_term=-0.25,
+                        band={"mean_bv": 0.7, "system": "V, B-V"}, detection_limit_mag=6.2,
+                        detection_width_mag=0.3, centroid_noise_px=0.15)
+    cam = tmp_path / "camera.json"
+    cam.write_bytes(camera_json_bytes(model))
+    code, out, err = cli("build", "--camera", cam, "--out", tmp_path / "nav", "--samples", "20000",
+                         "--stats-samples", "500")
+    assert code == 0, err
+    code, out, err = cli("simulate", tmp_path / "nav", "--camera", cam, "--frames", "60", "--out", tmp_path / "f.csv")
+    assert code == 0, err
+    assert "detection limit V 6.2" in out and "1024 x 768 px" in out
+    code, out, err = cli("solve", tmp_path / "nav", "--centroids", tmp_path / "f.csv", "--camera", cam)
+    assert code == 0, err
+    assert "false identifications 0" in out
+    avail = float(out.split("available ")[1].split("%")[0])
+    assert avail >= 95.0
+    code, out, err = cli("solve", tmp_path / "nav", "--centroids", tmp_path / "f.csv", "--fov", "11.4x8.6")
+    assert "this solve names no camera" in err
+    code, out, err = cli("certify", tmp_path / "nav", "--camera", cam)
+    assert code in (0, 1, 3) and "11.6" in out  # the camera's field: 2 atan(512 / 5000) = 11.69 deg

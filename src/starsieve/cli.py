@@ -277,6 +277,8 @@ COMMANDS = (
         _group(_add_camera_args),
         _group(_add_detection_args),
         _arg("--seed", type=seed_type, default=0, help="random seed (default 0)"),
+        _arg("--camera", default=None, metavar="CAMERA.json",
+             help="a camera calibrated by starsieve calibrate: its field, pixels, band, detection limit and noise"),
         _arg("--out", default=None, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it"),
         _arg("--images", dest="images_out", default=None, metavar="OUTDIR",
              help="images instead of centroids: OUTDIR gets one 16-bit image a frame and truth.json"),
@@ -323,7 +325,7 @@ COMMANDS = (
         _arg("--centroid-noise", type=float_in(0.0, 50.0), default=None, metavar="PX",
              help="centroid noise, pixels, if it is known: the built-in matcher's tolerances (default: not "
              "known; 0.3, then 0.75 and 1.875 for a frame that does not solve)"),
-        _arg("--engine", default="c", choices=("python", "c"),
+        _arg("--engine", default=None, choices=("python", "c"),
              help="the built-in matcher's engine: c (the C core, default) or python (the reference)"),
         _arg("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
              help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7, "
@@ -348,6 +350,8 @@ COMMANDS = (
              help="also rank the catalog of this build directory (repeatable; same epoch)"),
         _arg("--sweep-frames", type=int_in(1, 10**7), default=1000,
              help="frames per point of each sweep (default 1000)"),
+        _arg("--camera", default=None, metavar="CAMERA.json",
+             help="a camera calibrated by starsieve calibrate: its field, pixels, band, detection limit and noise"),
         _arg("--no-sweeps", action="store_true", help="rank at the given conditions only"),
         _arg("--images", action="store_true", help="rank on rendered images instead: their stars found, the "
              "built-in matcher told nothing of the noise (no sweeps)"),
@@ -358,6 +362,7 @@ COMMANDS = (
             "proved, 1 refuted by a witness attitude, 3 undecided)", cmd_certify, (
         _arg("dir", help="a starsieve build --out directory"),
         _arg("--min-stars", type=int_in(1, 10000), default=None, help="stars to prove (default: the build's)"),
+        _arg("--camera", default=None, metavar="CAMERA.json", help="prove it for this camera's true field"),
         _arg("--cell", type=float_in(0.05, 10.0), default=1.0, metavar="DEG",
              help="size of the first cells of boresights, deg (default 1)"),
         _arg("--finest", type=float_in(0.001, 10.0), default=None, metavar="DEG",

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from ..errors import StarsieveError
+from ..images.camera import read_camera
 from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, open_run, write_file
 from ..report.tables import certificate_text
@@ -19,6 +22,9 @@ def cmd_certify(args):
         raise StarsieveError(f"--finest = {args.finest:g} must not exceed --cell = {args.cell:g}")
     build = open_run(args.dir, "build")
     sensor = build.sensor
+    if args.camera:  # the true field of this camera, over the build's catalog
+        model = read_camera(args.camera)
+        sensor = dataclasses.replace(sensor, fov_x_deg=round(model.fov_x_deg, 6), fov_y_deg=round(model.fov_y_deg, 6))
     cert = certify(build.catalog, sensor, min_stars=args.min_stars, cell_deg=args.cell, finest_deg=args.finest)
     print(certificate_text(cert, sensor))
     if args.json:

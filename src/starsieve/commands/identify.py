@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import math
 import sys
@@ -29,7 +30,23 @@ from .common import Progress, load_catalog_args, require, sensor_from
 from .images import centroids_of_images, finder_from, parse_fov_error
 
 
-def _detection(args, sensor):
+def _camera_setup(args, sky, prov=None):
+    """With --camera: (sky in the camera's band, its pinhole Camera, the model); else (sky, None, None). A sky
+    already in a camera build's band stays as it is."""
+    if not getattr(args, "camera", None):
+        return sky, None, None
+    model = read_camera(args.camera)
+    if not (prov or {}).get("band_color_term") is not None:
+        bv = np.where(np.isfinite(sky.bv), sky.bv, model.band.get("mean_bv", 0.0))
+        sky = sky.replace(vmag=sky.vmag + model.color_term * bv)
+    return sky, model.pinhole, model
+
+
+def _detection(args, sensor, model=None):
+    if model is not None:  # the camera's own: its limit, the width of its fall, its centroid noise
+        return Detection(detect_mag=model.detection_limit_mag, detect_sigma=min(model.detection_width_mag, 2.0),
+                         mag_noise=args.mag_noise, centroid_noise_px=model.centroid_noise_px,
+                         false_stars=args.false_stars, blend_px=args.blend, focal_error=args.focal_error)
     return Detection(detect_mag=args.detect_mag if args.detect_mag is not None else sensor.detect_mag,
                      detect_sigma=args.detect_sigma, mag_noise=args.mag_noise,
                      centroid_noise_px=args.centroid_noise, false_stars=args.false_stars, blend_px=args.blend,
@@ -94,10 +111,12 @@ def _image_model(args):
                       k1=args.k1, focal_error=args.focal_error, color_term=args.color_term)
 
 
-def _simulate_images(args, sky, sensor, prov):
+def _simulate_images(args, sky, sensor, prov, cam=None, cam_model=None):
     require("tifffile" if args.image_format == "tiff" else "astropy", "images", "writing images")
-    camera = _camera(args.fov, args.width, args.height, sensor)
+    camera = cam or _camera(args.fov, args.width, args.height, sensor)
     model = _image_model(args)
+    if cam_model is not None:  # the camera's lens (its sky is already in its band)
+        model = dataclasses.replace(model, k1=cam_model.k1)
     names = [f"frame_{k:06d}.{'tif' if args.image_format == 'tiff' else 'fits'}" for k in range(args.frames)]
     head = {"format": "starsieve image truth", "version": 1, "camera": camera.record(), "model": model.record(),
             "seed": int(args.seed), **prov}
@@ -113,16 +132,23 @@ def _simulate_images(args, sky, sensor, prov):
 def cmd_simulate(args):
     if (args.out is None) == (args.images_out is None):
         raise StarsieveError("give one of --out FRAMES.csv (centroids) or --images OUTDIR (images)")
+    if args.camera and (args.fov or args.width != 1024 or args.height is not None or args.detect_mag is not None):
+        raise StarsieveError("--fov, --width, --height and --detect-mag do not apply with --camera: the camera "
+                             "file gives them")
     if args.images_out is not None:
         sky, sensor, prov = _source(args)
-        return _simulate_images(args, sky, sensor, prov)
+        sky, cam, model = _camera_setup(args, sky, prov)
+        return _simulate_images(args, sky, sensor, prov, cam, model)
     out = check_output_file(args.out, inputs=[args.source])
     check_output_file(truth_path(out), inputs=[args.source])
     sky, sensor, prov = _source(args)
-    camera = _camera(args.fov, args.width, args.height, sensor)
-    det = _detection(args, sensor)
+    sky, cam, model = _camera_setup(args, sky, prov)
+    camera = cam or _camera(args.fov, args.width, args.height, sensor)
+    det = _detection(args, sensor, model)
     with Progress() as progress:
         frames = simulate_frames(sky, camera, det, args.frames, seed=args.seed, provenance=prov, progress=progress)
+    if model is not None:  # through the camera's lens: its distortion and principal point
+        frames.x, frames.y = model.project(frames.x / camera.focal_px, frames.y / camera.focal_px)
     data = frames_csv_bytes(frames)
     write_files(out.parent if str(out.parent) else ".", {out.name: data,
                                                          truth_path(out).name: truth_json_bytes(frames, data)})
@@ -175,10 +201,20 @@ def _frame_line(f, camera):
     return line
 
 
-def check_camera_fits(build_dir, sensor, camera, any_field=False):
-    """One line when the solve's camera is not the build's sensor; an error when its field is smaller than the
-    one the catalog was built for (the build's stars per field, and its proof, hold for that field only),
-    unless ``any_field``."""
+def check_camera_fits(build_dir, sensor, camera, any_field=False, built_for=None, model=None):
+    """One line when the solve's camera is not the build's sensor (field, band or detection limit:
+    ``built_for`` the build's camera record, ``model`` the solve's calibrated camera); an error when its field
+    is smaller than the one the catalog was built for (the build's stars per field, and its proof, hold for
+    that field only), unless ``any_field``."""
+    if built_for and model is None:
+        print(f"starsieve: note: the catalog was built for the band of {built_for['file']} (V "
+              f"{built_for['color_term']:+.3f} (B-V)); this solve names no camera", file=sys.stderr)
+    elif model is not None:
+        c0, lim0 = (built_for["color_term"], built_for["detection_limit_mag"]) if built_for else (0.0, sensor.detect_mag)
+        what = "its band" if built_for else "V"
+        if abs(model.color_term - c0) > 0.05 or abs(model.detection_limit_mag - lim0) > 0.3:
+            print(f"starsieve: note: the camera's band is V {model.color_term:+.3f} (B-V) to {model.detection_limit_mag:.2f}, "
+                  f"the catalog was built in {what}, V {c0:+.3f} (B-V) to {lim0:.2f}", file=sys.stderr)
     fx, fy = camera.fov_x_deg, camera.fov_y_deg
     smaller = fx < sensor.fov_x_deg * 0.98 or fy < sensor.fov_y_deg * 0.98
     built = f"{sensor.fov_x_deg:g} x {sensor.fov_y_deg:g} deg"
@@ -228,6 +264,9 @@ def cmd_solve(args):
             camera = _image_camera(args, images)
     elif model is not None:
         cent = read_centroids(args.centroids)
+        truth = read_truth(args.centroids, cent)
+        if truth is not None:
+            cent = truth
         camera = model.pinhole
     else:
         cent = read_centroids(args.centroids)
@@ -239,7 +278,7 @@ def cmd_solve(args):
             print(f"starsieve: note: the frames were simulated with camera {truth.camera.record()}; solving with "
                   f"{camera.record()}", file=sys.stderr)
 
-    check_camera_fits(args.dir, build.sensor, camera, args.any_field)
+    check_camera_fits(args.dir, build.sensor, camera, args.any_field, build.report["parameters"].get("camera"), model)
     if model is not None:
         cent = _centroids_through(model, cent)
     opts = {}
@@ -255,7 +294,8 @@ def cmd_solve(args):
                              "(--solver-option)")
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
     distortion = None if args.distortion == "none" or model is not None else args.distortion
-    solver = Solver(build.catalog, camera, args.solver, engine=args.engine, distortion=distortion, **opts)
+    engine = args.engine or ("c" if args.solver == "builtin" else "python")
+    solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
     with Progress() as progress:
         results = solver.solve_frames(cent, progress)
     frames = [_frame_record(k, r, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
@@ -307,10 +347,15 @@ def cmd_identify(args):
     sensor = sensor_from(args)
     camera = _camera(args.fov, args.width, args.height, sensor)
     det = _detection(args, sensor)
+    cam_model = read_camera(args.camera) if args.camera else None
+    if cam_model is not None:
+        camera, det = cam_model.pinhole, _detection(args, sensor, cam_model)
 
     builds = [(Path(d).name, open_run(d, "build")) for d in args.build]
-    with claim(args.out, "identify", inputs=[args.catalog, *args.build]) as run:
+    with claim(args.out, "identify", inputs=[args.catalog, *args.build, args.camera]) as run:
         source, sky = load_catalog_args(args)
+        if cam_model is not None:
+            sky, _, _ = _camera_setup(args, sky)
         extra = []
         for name, b in builds:
             if abs(b.catalog.epoch_yr - sky.epoch_yr) > 1e-9:
