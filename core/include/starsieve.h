@@ -679,7 +679,12 @@ int64_t ss_track_work_size(void);
  *             the search's range: a pixel coarser than SS_LIS_MAX_PIXEL_DEG, a diagonal wider
  *             than SS_LIS_MAX_FIELD_DEG, an angle tolerance above 1 deg), SS_ETRUNC (work too
  *             small: see ss_lis_work_size), SS_ENULL
- *   Notes:    No allocation. Bounded work for every input: max_triads and max_pyramids bound
+ *   Notes:    Every triangle and pyramid passes a scale check (its catalog angles one multiple
+ *             of its measured ones), so a pass's focal tolerance may reach
+ *             SS_LIS_MAX_FOCAL_TOLERANCE; a match past 4 median residuals, or a star two
+ *             centroids could be, is dropped before a solution is judged; an unsolved frame is
+ *             searched again at each further rung of the noise ladder (noise_steps).
+ *             No allocation. Bounded work for every input: max_triads and max_pyramids bound
  *             the search, and every pair read and candidate tested counts a step; at
  *             SS_LIS_MAX_STEPS the search stops, unsolved unless solved already
  *             (result->steps), so the outcome is the same on every machine. All state in

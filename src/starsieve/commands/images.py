@@ -4,20 +4,20 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import StarsieveError
+from ..evaluation.record import versions
 from ..identify.frames import Centroids, found_csv_bytes
 from ..images.read import image_files
-import sys
-
-from ..evaluation.record import versions
 from ..images.calibrate import calibrate
 from ..images.camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
 from ..io.rundir import check_output_file, write_file
+from ..sensor import parse_fov
 from .common import Progress, load_catalog_args, require
 
 __all__ = ["cmd_centroids", "cmd_calibrate", "finder_from", "centroids_of_images", "parse_fov_error"]
@@ -110,8 +110,6 @@ def cmd_calibrate(args):
 
 
 def _fov_x(text):
-    from ..sensor import parse_fov
-
     if not text:
         raise StarsieveError("--fov is needed: the field across the images' width, deg (e.g. --fov 11.4)")
     return parse_fov(text)[0]

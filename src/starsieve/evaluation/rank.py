@@ -17,6 +17,9 @@ from ..identify.score import score
 from ..identify.simulate import simulate_frames
 from ..identify.matcher import MATCHER_DEFAULTS
 from ..identify.solvers import Solver
+from ..images.render import render_frames
+from ..images.stars import StarFinder
+from ..images.truth import frames_with_truth
 from ..screening.methods import select
 from ..screening.steps import magnitude_limit
 from ..seeding import rngs_for
@@ -99,10 +102,6 @@ def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc",
 
 def _image_frames(source, camera, model, n, seed, progress):
     """Frames of the stars found in ``n`` images rendered from the source, with their truth."""
-    from ..images.render import render_frames
-    from ..images.stars import StarFinder
-    from ..images.truth import frames_with_truth
-
     finder, found, truths = StarFinder(), [], []
     for fr in render_frames(source, camera, model, n, seed, progress):
         found.append(finder.find(fr.pixels))

@@ -13,13 +13,26 @@ catalog stars of that field are projected, and every centroid takes the
 nearest unused one within the match radius; the attitude is refit to all
 matches and matched again.
 
+Scale check: every triangle and pyramid's catalog angles must be one multiple
+of its measured angles, whatever the focal length (|c_b m_a - c_a m_b| <= tol
+(m_a + m_b) against the pair i-j), so a pass may search a focal range as wide
+as 50% (``focal_tolerance``) without false triangles flooding it.
+
 False-match bound: the expected number of catalog pyramids that a random
 pattern of the same shape would match by chance (a uniform sky of the
-catalog's density; annulus areas from the tolerance), times the pyramids
-tried so far, times the binomial probability that chance puts at least the
-extra matches found on the other centroids. A solution is accepted only when
-that bound is below ``max_false_probability``; the work is bounded by
-``max_triads``, so the outcome never depends on the machine.
+catalog's density; each annulus the narrower of its window and the scale
+check), times the pyramids tried so far, times the binomial probability that
+chance puts at least the extra matches found on the other centroids. A
+solution is accepted only when that bound is below ``max_false_probability``;
+the work is bounded by ``max_triads``, so the outcome never depends on the
+machine. Before it is judged, a match past 4 median residuals is dropped (a
+neighbour taken for the star), and so is a star that two centroids could be.
+
+Noise ladder: a frame that no pass solves is searched again with the noise
+assumed ``NOISE_STEP`` times larger, ``noise_steps`` rungs in all (the
+defaults: 0.3, 0.75, 1.875 px), so a camera whose centroid noise nobody
+measured is still solved, at the cost of the wider search only where the
+narrow one failed.
 """
 
 from __future__ import annotations

@@ -31,6 +31,7 @@ from ..identify.camera import Camera, boresight_roll
 from ..identify.distortion import distort
 from ..identify.solvers import Solver
 from .camera import CameraModel
+from .read import read_image
 from .stars import StarFinder
 
 __all__ = ["calibrate", "Calibration"]
@@ -138,8 +139,6 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
               terms=("k1",), progress=None):
     """A :class:`Calibration` of the camera of the images at ``paths`` against ``source`` (a Catalog at the
     images' epoch, with B-V where known). ``fov_deg``: the field across the width, known to ``fov_error``."""
-    from .read import read_image
-
     finder = StarFinder(max_stars=max_stars)
     images, found = [], []
     for p in paths:

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError, StarsieveError
+from .read import read_image
 
 __all__ = ["FoundStars", "StarFinder", "find_stars", "find_in_files", "ImageInfo"]
 
@@ -192,8 +193,6 @@ def find_stars(image, **settings):
 def find_in_files(paths, finder, progress=None):
     """(images, found): every image of ``paths`` read (:func:`~starsieve.images.read.read_image`) and its
     stars (:class:`FoundStars`) by ``finder``; the images must share one size (one camera)."""
-    from .read import read_image
-
     images, found = [], []
     for k, p in enumerate(paths):
         im = read_image(p)
