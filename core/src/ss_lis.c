@@ -431,7 +431,7 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
 }
 
 #define OUTLIER_GATE (4.0)     /* a match's residual over the median's, past which it is dropped */
-#define OUTLIER_FLOOR_PX (3.0) /* ... but never below this, pixels */
+#define OUTLIER_FLOOR_PX (2.0) /* ... but never below this, pixels */
 
 /* The median of v[n] (n >= 1), sorted into tmp: insertion sort, ties in order. */
 static double median(const double *v, double *tmp, int64_t n)

@@ -165,7 +165,7 @@ MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": 
 
 
 OUTLIER_GATE = 4.0  # a match's residual over the median's past which it is dropped (ss_lis.c's)
-OUTLIER_FLOOR_PX = 3.0  # ... never below this, pixels
+OUTLIER_FLOOR_PX = 2.0  # ... never below this, pixels
 
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
 NOISE_STEP = 2.5
