@@ -48,10 +48,14 @@ def solve_score(cat, camera, frames, solvers, ids=None):
             for r in res:
                 r["ids"] = np.array([ids.get(int(i), -1) if i else 0 for i in r["ids"]], np.int64)
         sc = score(frames, res, cat.id if ids is None else np.array(list(ids.values())))
-        unmapped = sum(1 for b in sc["not_available"] if b["outcome"] == "false" and b["boresight_error_deg"] < 0.01
-                       and all(i in (-1, 0) or i == t for i, t in
-                               zip(res[b["frame"]]["ids"], frames.truth_id[frames.offsets[b["frame"]]:
-                                                                           frames.offsets[b["frame"] + 1]])))
+        def only_unmapped(b):  # every wrong id a catalog star without a HIP match (a blend member is right)
+            lo, hi = int(frames.offsets[b["frame"]]), int(frames.offsets[b["frame"] + 1])
+            got = res[b["frame"]]["ids"]
+            return b["boresight_error_deg"] < 0.01 and all(
+                i in (-1, 0) or i == frames.truth_id[lo + c] or i in frames.blends.get(lo + c, ())
+                for c, i in enumerate(got.tolist()))
+
+        unmapped = sum(1 for b in sc["not_available"] if b["outcome"] == "false" and only_unmapped(b))
         note = f" ({unmapped} by a star without a HIP match)" if unmapped else ""
         cells.append(f"{100 * sc['availability']:.2f}% / {sc['false']}{note}")
     return cells
