@@ -416,3 +416,10 @@ def test_the_camera_drives_simulate_solve_and_certify(tmp_path):
     assert "this solve names no camera" in err
     code, out, err = cli("certify", tmp_path / "nav", "--camera", cam)
     assert code in (0, 1, 3) and "11.6" in out  # the camera's field: 2 atan(512 / 5000) = 11.69 deg
+
+
+def test_simulate_images_refuses_a_detector_past_the_bound(tmp_path):
+    code, out, err = cli("build", "--out", tmp_path / "nav", "--samples", "2000", "--stats-samples", "200")
+    code, out, err = cli("simulate", tmp_path / "nav", "--frames", "1", "--images", tmp_path / "big", "--width",
+                         "20000", "--height", "20000")
+    assert code == 2 and "64 megapixels" in err and not (tmp_path / "big").exists()

@@ -24,7 +24,8 @@ from ..report.figures import figure_bytes, identify_figures
 from ..report.tables import ranking_table, sweeps_table
 from ..screening.methods import METHODS
 from ..sensor import Sensor, parse_fov
-from ..images.camera import read_camera
+from ..images.camera import band_magnitudes, read_camera
+from ..images.read import MAX_PIXELS
 from ..images.render import ImageModel, image_file_bytes, render_frames, truth_record
 from .common import Progress, load_catalog_args, require, sensor_from
 from .images import centroids_of_images, finder_from, parse_fov_error
@@ -36,9 +37,8 @@ def _camera_setup(args, sky, prov=None):
     if not getattr(args, "camera", None):
         return sky, None, None
     model = read_camera(args.camera)
-    if not (prov or {}).get("band_color_term") is not None:
-        bv = np.where(np.isfinite(sky.bv), sky.bv, model.band.get("mean_bv", 0.0))
-        sky = sky.replace(vmag=sky.vmag + model.color_term * bv)
+    if (prov or {}).get("band_color_term") is None:
+        sky = sky.replace(vmag=model.band_mag(sky.vmag, sky.bv))
     return sky, model.pinhole, model
 
 
@@ -74,8 +74,7 @@ def _source(args):
                 "build": str(args.source)}
         cam = build.report["parameters"].get("camera")
         if cam:  # built for a camera's band: the sky as that camera sees it
-            bv = np.where(np.isfinite(sky.bv), sky.bv, cam["mean_bv"])
-            sky = sky.replace(vmag=sky.vmag + cam["color_term"] * bv)
+            sky = sky.replace(vmag=band_magnitudes(sky.vmag, sky.bv, cam["color_term"], cam["mean_bv"]))
             prov["band_color_term"] = cam["color_term"]
         return sky, build.sensor, prov
     args.catalog = args.source
@@ -96,8 +95,8 @@ class _LazyImages(dict):
 
     def __getitem__(self, name):
         if name == "truth.json":
-            for _ in self._frames:  # any frame not yet written (none, in the commit's name order)
-                raise StarsieveError("internal: truth.json before its images")
+            for _ in self._frames:  # the commit writes in name order: every frame is drawn by now
+                raise RuntimeError("truth.json asked for before its images")
             return json_bytes({**self._head, "frames": self._truth})
         fr = next(self._frames)
         self._truth.append(truth_record(fr, name))
@@ -114,6 +113,9 @@ def _image_model(args):
 def _simulate_images(args, sky, sensor, prov, cam=None, cam_model=None):
     require("tifffile" if args.image_format == "tiff" else "astropy", "images", "writing images")
     camera = cam or _camera(args.fov, args.width, args.height, sensor)
+    if camera.width_px * camera.height_px > MAX_PIXELS:
+        raise StarsieveError(f"--width x --height: {camera.width_px} x {camera.height_px} pixels is more than the "
+                             f"{MAX_PIXELS / 2 ** 20:.0f} megapixels an image may have")
     model = _image_model(args)
     if cam_model is not None:  # the camera's lens (its sky is already in its band)
         model = dataclasses.replace(model, k1=cam_model.k1)

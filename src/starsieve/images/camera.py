@@ -43,10 +43,16 @@ from ..identify.camera import Camera
 from ..identify.distortion import distort, undistort
 from ..io.readers._text import check_regular_file
 
-__all__ = ["CameraModel", "read_camera", "camera_json_bytes", "FORMAT", "VERSION"]
+__all__ = ["CameraModel", "read_camera", "camera_json_bytes", "band_magnitudes", "FORMAT", "VERSION"]
 
 FORMAT, VERSION = "starsieve camera", 1
 MAX_BYTES = 1 << 22
+
+
+def band_magnitudes(vmag, bv, color_term, mean_bv):
+    """Band magnitudes V + c (B-V) (G + c (BP-RP) for Gaia); a star without a colour takes ``mean_bv``."""
+    bv = np.asarray(bv, float)
+    return np.asarray(vmag, float) + color_term * np.where(np.isfinite(bv), bv, mean_bv)
 
 
 @dataclass(frozen=True)
@@ -87,9 +93,8 @@ class CameraModel:
     def band_mag(self, vmag, bv, mean_bv=None):
         """Band magnitudes V + c (B-V) of stars; a star without a colour (NaN) takes ``mean_bv`` (the band
         fit's mean colour if None)."""
-        bv = np.asarray(bv, float)
         fill = self.band.get("mean_bv", 0.0) if mean_bv is None else mean_bv
-        return np.asarray(vmag, float) + self.color_term * np.where(np.isfinite(bv), bv, fill)
+        return band_magnitudes(vmag, bv, self.color_term, fill)
 
     def project(self, u, v):
         """Pixels (origin at the image centre) of pinhole focal-plane coordinates."""
