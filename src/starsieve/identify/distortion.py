@@ -69,7 +69,8 @@ class Refined:
     order: int = 0  # the distortion terms fitted (DISTORTION_TERMS)
 
     def record(self):
-        return {"terms": {v: k for k, v in DISTORTION_TERMS.items()}[self.order], "focal_px": round(self.focal_px, 4), "sigma_focal_px": round(self.sigma_focal_px, 4),
+        terms = {v: k for k, v in DISTORTION_TERMS.items()}[self.order]
+        return {"terms": terms, "focal_px": round(self.focal_px, 4), "sigma_focal_px": round(self.sigma_focal_px, 4),
                 "k1": round(self.k1, 6), "sigma_k1": round(self.sigma_k1, 6), "k2": round(self.k2, 6),
                 "sigma_k2": round(self.sigma_k2, 6), "matches": int(self.centroid.size),
                 "rms_start_px": round(self.rms_start_px, 4), "rms_px": round(self.rms_px, 4)}

@@ -123,9 +123,10 @@ class _CMatcher:
         self.handle = _core.image_handle(self.image)
         self.database_bytes = len(self.image)
         self.params = (float(camera.focal_px), int(camera.width_px), int(camera.height_px), float(centroid_noise_px),
-                       int(o["noise_steps"]), float(tolerance_px or 0.0), float(o["match_radius_px"] or 0.0), float(o["rms_limit_px"] or 0.0),
-                       passes[0], passes[-1], len(passes), int(o["pattern_stars"]), int(o["deep_pattern_stars"]),
-                       int(o["max_triads"]), int(o["max_pyramids"]), float(o["max_false_probability"]))
+                       int(o["noise_steps"]), float(tolerance_px or 0.0), float(o["match_radius_px"] or 0.0),
+                       float(o["rms_limit_px"] or 0.0), passes[0], passes[-1], len(passes), int(o["pattern_stars"]),
+                       int(o["deep_pattern_stars"]), int(o["max_triads"]), int(o["max_pyramids"]),
+                       float(o["max_false_probability"]))
 
         self.record_id = decode_image(self.image)[1]["id"]
         self.work = np.empty(_core.lis_work_size(self.handle, self.params), np.int64)
