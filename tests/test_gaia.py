@@ -110,3 +110,16 @@ def test_a_camera_meets_a_catalog_of_its_own_system(tmp_path):
     code, out, err = cli("build", "--catalog", p, "--camera", tmp_path / "g.json", "--out", tmp_path / "b")
     errors = [line for line in err.splitlines() if not line.startswith("starsieve: note: ")]
     assert code == 2 and "star 1 has no bp_rp" in err and len(errors) == 1
+
+
+def test_a_fifo_named_csv_is_refused_not_opened(tmp_path):
+    """Telling a Gaia CSV by its header must not open what is not a regular file (a FIFO would block)."""
+    import os
+
+    from starsieve.io.readers.gaia import is_gaia_csv
+
+    p = tmp_path / "pipe.csv"
+    os.mkfifo(p)
+    assert is_gaia_csv(p) is False
+    with pytest.raises(StarsieveError, match="not a regular file"):
+        load_catalog(str(p))

@@ -347,6 +347,6 @@ def test_a_line_too_long_to_be_a_catalog_is_an_error(tmp_path):
 
 
 def test_every_format_is_in_the_reader_table():
-    assert set(starsieve.READERS) == {"hipparcos", "parquet", "csv", "bsc5"}
+    assert set(starsieve.READERS) == {"hipparcos", "gaia-binary", "gaia", "parquet", "csv", "bsc5"}
     for r in starsieve.READERS.values():
         assert callable(r.read) and set(r.options) <= {"columns", "ra_unit", "epoch_yr"}

@@ -20,6 +20,8 @@ than 2016.0 is an error naming the row.
 
 from __future__ import annotations
 
+import os
+import stat
 import struct
 from pathlib import Path
 
@@ -76,6 +78,8 @@ def is_gaia_csv(path):
     """Whether a CSV file's header is a Gaia archive export's (source_id and phot_g_mean_mag among its
     columns)."""
     try:
+        if not stat.S_ISREG(os.stat(path).st_mode):  # a FIFO or device: never opened here (it may block)
+            return False
         with open(path, "rb") as f:
             head = f.read(4096).split(b"\n", 1)[0].decode("latin-1").lower()
     except OSError:
