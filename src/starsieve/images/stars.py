@@ -142,21 +142,21 @@ HOT_RATIO = 0.25  # ... and its brightest neighbour under this share of it (a PS
 def _repair_hot_pixels(sub, rms):
     """(image, count): every pixel far brighter than all eight of its neighbours (a hot pixel or a one-pixel
     hit: no PSF puts so little light next to its peak) set to its neighbours' median, before detection, so
-    that one beside a star does not drag the star's centroid."""
-    from scipy import ndimage
-
-    ring = np.ones((3, 3), bool)
-    ring[1, 1] = False
-    nb_max = ndimage.maximum_filter(sub, footprint=ring, mode="nearest")
-    hot = (sub > HOT_SIGMA * rms) & (nb_max < HOT_RATIO * sub)
+    that one beside a star does not drag the star's centroid. Only the pixels HOT_SIGMA above the
+    background are looked at."""
+    h, w = sub.shape
+    r, c = np.nonzero(sub > HOT_SIGMA * rms)
+    if r.size == 0:
+        return sub, 0
+    rr = np.clip(r[:, None] + np.array([-1, -1, -1, 0, 0, 1, 1, 1]), 0, h - 1)
+    cc = np.clip(c[:, None] + np.array([-1, 0, 1, -1, 1, -1, 0, 1]), 0, w - 1)
+    ring = sub[rr, cc]
+    hot = ring.max(axis=1) < HOT_RATIO * sub[r, c]
     n = int(hot.sum())
     if n == 0:
         return sub, 0
     out = sub.copy()
-    pad = np.pad(sub, 1, mode="edge")
-    for r, c in np.argwhere(hot).tolist():
-        block = pad[r:r + 3, c:c + 3].ravel()
-        out[r, c] = np.median(np.delete(block, 4))
+    out[r[hot], c[hot]] = np.median(ring[hot], axis=1)
     return out, n
 
 
