@@ -1,8 +1,8 @@
 """Stars found in an image with sep, the Source Extractor library (Barbary 2016; Bertin & Arnouts 1996).
 
 Why sep: on 1,000 simulated images of the default sensor (``benchmarks/bench_images.py``) its windowed
-centroids of the stars of V < 6 are 0.107 px RMS per axis from the truth, photutils' DAOStarFinder's 0.121
-px, and it takes 23 ms an image where photutils takes 222; it is Source Extractor, the detector astronomers
+centroids of the stars of V < 6 are 0.106 px RMS per axis from the truth, photutils' DAOStarFinder's 0.125
+px, and it takes 24 ms an image where photutils takes 201; it is Source Extractor, the detector astronomers
 already trust, in C.
 
 The steps, each Source Extractor's own:
