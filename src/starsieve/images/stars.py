@@ -5,19 +5,19 @@ centroids of the stars of V < 6 are 0.106 px RMS per axis from the truth, photut
 px, and it takes 24 ms an image where photutils takes 201; it is Source Extractor, the detector astronomers
 already trust, in C.
 
-The steps, each Source Extractor's own:
+The steps (2 and 3 are Source Extractor's own):
 
 1. a background map (meshes of ``background_box`` pixels, median-filtered), subtracted, and its global RMS
-   (the RMS map found three times the detections on the real images, most in the sky's gradients);
-2. detection: pixels ``threshold_sigma`` RMS above it, after the matched filter (a Gaussian of the PSF), in
-   groups of at least ``min_pixels``, deblended (32 thresholds, contrast 0.005);
+   (the RMS map found three times the detections on the real images, most in the sky's gradients); hot
+   pixels (5 RMS up, all eight neighbours under a quarter of it: no PSF is that sharp) set to their
+   neighbours' median, so that one beside a star does not drag its centroid;
+2. detection: pixels ``threshold_sigma`` RMS above it, after sep's 3 x 3 matched filter, in groups of at
+   least ``min_pixels``, deblended (32 thresholds, contrast 0.005);
 3. centroids: the windowed position (``sep.winpos``, a Gaussian window of the object's size), which is the
    least noisy;
-4. rejected: hot pixels (a pixel far brighter than all its neighbours is set to their median before
-   detection, so one beside a star does not drag its centroid) and cosmic rays, whose light is in one
-   pixel or a line of them: the object's width
-   (the standard deviation across its minor axis, of its pixels above the threshold, unfiltered) under
-   ``min_width_px``, or its length over ``max_elongation`` times its width (a trail);
+4. rejected: cosmic rays and what is left of hot pixels, whose light is in one pixel or a line of them:
+   the object's width (the standard deviation across its minor axis, of its pixels above the threshold,
+   unfiltered) under ``min_width_px``, or its length over ``max_elongation`` times its width (a trail);
 5. kept but flagged: saturated stars (a pixel at the file type's largest value, or ``saturation``);
 6. brightest first (flux, then position), at most ``max_stars``, in the frame convention: origin at the image
    centre, x right, y down; ``mag`` = -2.5 log10(flux), an instrument magnitude.
