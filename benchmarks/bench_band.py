@@ -49,7 +49,7 @@ def solve_score(cat, camera, frames, solvers, ids=None):
                 r["ids"] = np.array([ids.get(int(i), -1) if i else 0 for i in r["ids"]], np.int64)
         sc = score(frames, res, cat.id if ids is None else np.array(list(ids.values())))
         def only_unmapped(b):  # every wrong id a catalog star without a HIP match (a blend member is right)
-            lo, hi = int(frames.offsets[b["frame"]]), int(frames.offsets[b["frame"] + 1])
+            lo = int(frames.offsets[b["frame"]])
             got = res[b["frame"]]["ids"]
             return b["boresight_error_deg"] < 0.01 and all(
                 i in (-1, 0) or i == frames.truth_id[lo + c] or i in frames.blends.get(lo + c, ())

@@ -77,31 +77,9 @@ def rms_axis(dx, dy):
 
 
 def tetra3rs_solver(catalog, camera, fov_error=None):
-    opts = {}
-    if fov_error:
-        opts = {}
-    s = Solver(catalog, camera, "tetra3rs", **opts)
-    if fov_error:  # the same margin as the built-in matcher's
-        db, cam = s.backend.db, camera
-
-        def solve(x, y, mag, _db=db):
-            import tetra3rs  # noqa: F401
-
-            ids = np.zeros(len(x), np.int64)
-            cen = np.column_stack([x, y, 10.0 ** (-0.4 * np.asarray(mag, float))])
-            t = time.perf_counter()
-            r = _db.solve_from_centroids(cen, fov_estimate_deg=cam.fov_x_deg, image_width=cam.width_px,
-                                         image_height=cam.height_px, fov_max_error_deg=fov_error * cam.fov_x_deg,
-                                         solve_timeout_ms=None, max_patterns_checked=100_000)
-            sec = time.perf_counter() - t
-            if not r:
-                return {"solved": False, "R": None, "ids": ids, "matches": 0, "seconds": sec, "reason": "no match"}
-            ids[np.asarray(r.matched_centroids, np.int64)] = np.asarray(r.matched_catalog_ids, np.int64)
-            return {"solved": True, "R": np.asarray(r.rotation_matrix_icrs_to_camera, float), "ids": ids,
-                    "matches": r.num_matches, "seconds": sec, "reason": "",
-                    "focal_px": cam.width_px / 2.0 / np.tan(np.radians(r.fov_deg) / 2.0)}
-        return solve
-    return s.solve
+    """tetra3rs's solve, searching ``fov_error`` of the field around it (the built-in matcher's margin)."""
+    margin = {"fov_max_error_deg": fov_error * camera.fov_x_deg} if fov_error else {}
+    return Solver(catalog, camera, "tetra3rs", **margin).solve
 
 
 def solve_all(solve, frames):

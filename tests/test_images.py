@@ -291,6 +291,10 @@ def test_calibrate_recovers_a_simulated_camera(tmp_path, embedded_j2000):
     rep = json.loads((tmp_path / "nav" / "report.json").read_text())
     assert rep["camera"]["focal_px"] == pytest.approx(m.focal_px, abs=1e-3)
     assert len(rep["camera"]["calibration"]["residuals"]["dx"]) == m.fit["matches"]
+    det = rep["camera"]["calibration"]["detection"]  # the share found per 0.25 mag, stored for the figure
+    found = np.array(det["found"])
+    assert det["bin_share"][0] == pytest.approx(found[np.array(det["band_mag"]) < det["bin_mag"][1]].mean(), abs=1e-4)
+    assert det["bin_share"][-1] == pytest.approx(0.0, abs=0.2)  # the faint end: few found
     html = (tmp_path / "nav" / "report.html").read_text()
     assert "<h2>The camera</h2>" in html and "calibration_detection.png" in html
     for name in ("calibration_residuals.png", "calibration_band.png", "calibration_detection.png"):
@@ -423,3 +427,44 @@ def test_simulate_images_refuses_a_detector_past_the_bound(tmp_path):
     code, out, err = cli("simulate", tmp_path / "nav", "--frames", "1", "--images", tmp_path / "big", "--width",
                          "20000", "--height", "20000")
     assert code == 2 and "64 megapixels" in err and not (tmp_path / "big").exists()
+
+
+@pytest.fixture(scope="module")
+def small_build(tmp_path_factory):
+    d = tmp_path_factory.mktemp("small")
+    code, out, err = cli("build", "--out", d / "nav", "--samples", "2000", "--stats-samples", "200")
+    assert code == 0, err
+    tifffile.imwrite(d / "sky.tif", gaussian_sky())
+    (d / "bad.json").write_text('{"format": "starsieve camera", "version": 1, "width_px": "wide"}')
+    return d
+
+
+@pytest.mark.parametrize("args", [
+    ("centroids", "{d}/sky.tif", "--threshold", "0", "--out", "{o}"),
+    ("centroids", "{d}/sky.tif", "--max-stars", "2", "--out", "{o}"),
+    ("simulate", "{d}/nav", "--frames", "1", "--images", "{o}", "--psf-sigma", "0"),
+    ("simulate", "{d}/nav", "--frames", "1", "--images", "{o}", "--color-term", "nan"),
+    ("simulate", "{d}/nav", "--frames", "1", "--images", "{o}", "--hot-pixels", "-1"),
+    ("simulate", "{d}/nav", "--frames", "1", "--images", "{o}", "--camera", "{d}/bad.json"),
+    ("simulate", "{d}/nav", "--frames", "1", "--out", "{o}", "--images", "{d}/x"),
+    ("calibrate", "{d}/sky.tif", "--fov", "11.4", "--fov-error", "0", "--out", "{o}"),
+    ("calibrate", "{d}/sky.tif", "--fov", "abc", "--out", "{o}"),
+    ("calibrate", "{d}/sky.tif", "--fov", "11.4", "--distortion", "k3", "--out", "{o}"),
+    ("calibrate", "{d}/sky.tif", "--fov", "11.4", "--out", "{d}/sky.tif"),
+    ("build", "--camera", "{d}/bad.json", "--out", "{o}"),
+    ("build", "--camera", "{d}/missing.json", "--out", "{o}"),
+    ("build", "--pool-mag", "auto", "--method", "magnitude", "--out", "{o}"),
+    ("build", "--pool-mag", "automatic", "--out", "{o}"),
+    ("solve", "{d}/nav", "--images", "{d}/sky.tif", "--camera", "{d}/bad.json", "--json", "{o}"),
+    ("certify", "{d}/nav", "--camera", "{d}/bad.json", "--json", "{o}"),
+    ("identify", "--images", "--psf-sigma", "0", "--frames", "2", "--out", "{o}"),
+    ("identify", "--camera", "{d}/bad.json", "--frames", "2", "--out", "{o}"),
+])
+def test_bad_values_of_the_image_and_camera_options(small_build, tmp_path, args):
+    """Each new option's bad value: exit 2, one line, no traceback, nothing written."""
+    out = tmp_path / "out"
+    code, stdout, err = cli(*(a.format(d=small_build, o=out) for a in args))
+    errors = [line for line in err.splitlines() if not line.startswith("starsieve: note: ")]
+    assert code == 2 and len(errors) == 1 and errors[0].startswith("starsieve") and "Traceback" not in err, err
+    assert not out.exists()
+    assert (small_build / "sky.tif").stat().st_size > 0  # an input named as the output is left as it was

@@ -42,6 +42,17 @@ static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
     return PyLong_FromLongLong((long long)ss_lis_work_size(img, &p));
 }
 
+/* A frame's arrays as the core takes them: x and y float64 of one length, record int64 of it, work int64
+ * (both written). -1 with the exception set. */
+static int check_frame(PyArrayObject *x, PyArrayObject *y, PyArrayObject *rec, PyArrayObject *work)
+{
+    npy_intp n = PyArray_SIZE(x);
+    return check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") ||
+                   check(rec, NPY_INT64, n, 1, "record") || check(work, NPY_INT64, -1, 1, "work")
+               ? -1
+               : 0;
+}
+
 /* identify_lis(handle, params, x, y, record, work) -> (solved, R tuple, focal, matches, p_false, triads, pyramids,
  * steps) */
 static PyObject *py_identify_lis(PyObject *self, PyObject *args)
@@ -56,9 +67,7 @@ static PyObject *py_identify_lis(PyObject *self, PyObject *args)
     const ss_image *img = handle_image(cap);
     if (!img || parse_lis(pt, &p)) return NULL;
     npy_intp n = PyArray_SIZE(x);
-    if (check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") || check(rec, NPY_INT64, n, 1, "record") ||
-        check(work, NPY_INT64, -1, 1, "work"))
-        return NULL;
+    if (check_frame(x, y, rec, work)) return NULL;
     ss_lis_result r;
     int st;
     Py_BEGIN_ALLOW_THREADS
@@ -85,9 +94,7 @@ static PyObject *py_identify_track(PyObject *self, PyObject *args)
     const ss_image *img = handle_image(cap);
     if (!img || parse_lis(pt, &p)) return NULL;
     npy_intp n = PyArray_SIZE(x);
-    if (check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") || check(rec, NPY_INT64, n, 1, "record") ||
-        check(work, NPY_INT64, -1, 1, "work"))
-        return NULL;
+    if (check_frame(x, y, rec, work)) return NULL;
     ss_lis_result r;
     int st;
     struct timespec t0, t1;

@@ -6,7 +6,10 @@ message without a traceback and exits with status 2.
 
 from __future__ import annotations
 
-__all__ = ["StarsieveError", "CatalogFormatError", "ParameterError"]
+import math
+from numbers import Real
+
+__all__ = ["StarsieveError", "CatalogFormatError", "ParameterError", "check_fields"]
 
 
 class StarsieveError(ValueError):
@@ -38,3 +41,12 @@ class CatalogFormatError(StarsieveError):
             super().__init__(f"{where}: {reason}")
         else:
             super().__init__(f"{where}: field {field} is {value!r}: {reason}")
+
+
+def check_fields(obj, ranges):
+    """Raise :class:`ParameterError` for the first field of ``obj`` (a settings dataclass) that is not a finite
+    number within its range: ``ranges`` holds (name, lo, hi), both ends allowed."""
+    for name, lo, hi in ranges:
+        v = getattr(obj, name)
+        if isinstance(v, bool) or not (isinstance(v, Real) and math.isfinite(v) and lo <= v <= hi):
+            raise ParameterError(f"{name} = {v!r} is out of range [{lo:g}, {hi:g}]")

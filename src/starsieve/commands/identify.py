@@ -32,14 +32,21 @@ from .images import centroids_of_images, finder_from, parse_fov_error
 
 
 def _camera_setup(args, sky, prov=None):
-    """With --camera: (sky in the camera's band, its pinhole Camera, the model); else (sky, None, None). A sky
-    already in a camera build's band stays as it is."""
-    if not getattr(args, "camera", None):
+    """(sky, Camera, model): the sky in the band the frames are seen in, once: --camera's (then its pinhole
+    Camera and its model), else the band of the camera the build was made for (``prov["build_camera"]``),
+    else V; ``prov`` records the colour term used."""
+    model = read_camera(args.camera) if getattr(args, "camera", None) else None
+    built = (prov or {}).pop("build_camera", None)
+    if model is not None:
+        color, mean_bv = model.color_term, model.band.get("mean_bv", 0.0)
+    elif built:
+        color, mean_bv = built["color_term"], built["mean_bv"]
+    else:
         return sky, None, None
-    model = read_camera(args.camera)
-    if (prov or {}).get("band_color_term") is None:
-        sky = sky.replace(vmag=model.band_mag(sky.vmag, sky.bv))
-    return sky, model.pinhole, model
+    if prov is not None:
+        prov["band_color_term"] = color
+    sky = sky.replace(vmag=band_magnitudes(sky.vmag, sky.bv, color, mean_bv))
+    return sky, (model.pinhole if model is not None else None), model
 
 
 def _detection(args, sensor, model=None):
@@ -73,9 +80,8 @@ def _source(args):
         prov = {"source": build.report["input"]["source"], "source_sha256": build.report["input"]["sha256"],
                 "build": str(args.source)}
         cam = build.report["parameters"].get("camera")
-        if cam:  # built for a camera's band: the sky as that camera sees it
-            sky = sky.replace(vmag=band_magnitudes(sky.vmag, sky.bv, cam["color_term"], cam["mean_bv"]))
-            prov["band_color_term"] = cam["color_term"]
+        if cam:  # built for a camera's band: _camera_setup shows the sky as that camera sees it
+            prov["build_camera"] = cam
         return sky, build.sensor, prov
     args.catalog = args.source
     if args.epoch is None:

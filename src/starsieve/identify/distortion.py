@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .attitude import wahba_svd
+from .matcher import one_to_one
 
 __all__ = ["distort", "undistort", "Refined", "refine", "DISTORTION_TERMS"]
 
@@ -91,16 +92,7 @@ def _match(x, y, pu, pv, f, k1, k2, radius):
     """One-to-one nearest matches (centroid, star) within ``radius`` pixels of the model's images."""
     ud, vd = distort(pu, pv, k1, k2)
     d2 = (x[:, None] - f * ud[None, :]) ** 2 + (y[:, None] - f * vd[None, :]) ** 2
-    ci, si = np.nonzero(d2 <= radius * radius)
-    o = np.lexsort((si, ci, d2[ci, si]))
-    used_c, used_s, mc, ms = set(), set(), [], []
-    for c, s in zip(ci[o].tolist(), si[o].tolist()):
-        if c not in used_c and s not in used_s:
-            used_c.add(c)
-            used_s.add(s)
-            mc.append(c)
-            ms.append(s)
-    mc, ms = np.array(mc, np.int64), np.array(ms, np.int64)
+    mc, ms = one_to_one(d2, radius)
     if mc.size:  # a match past 4 median residuals is a neighbour taken for the star (the matcher's gate)
         r = np.sqrt(d2[mc, ms])
         keep = r <= max(GATE_FLOOR_PX, GATE * float(np.median(r)))

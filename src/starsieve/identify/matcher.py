@@ -49,7 +49,7 @@ from ..io.export.image import KEY_SCALE, VECTOR_SCALE, PairTable
 from ..sky.mesh import MeshIndex
 from .attitude import wahba_svd
 
-__all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order"]
+__all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order", "one_to_one"]
 
 
 class _Window:
@@ -130,6 +130,21 @@ class PairCatalog:
         while stop > start and self.cos[stop - 1] < c_hi:
             stop -= 1
         return start, stop
+
+
+def one_to_one(d2, radius):
+    """One-to-one nearest matches (row, column) of a squared-distance matrix within ``radius``: the closest
+    pair first (ties by row, then column), each row and column used once; the order ss_lis.c's match takes."""
+    ci, si = np.nonzero(d2 <= radius * radius)
+    o = np.argsort(d2[ci, si], kind="stable")  # nonzero is row-major: ties stay in (row, column) order
+    used_c, used_s, mc, ms = set(), set(), [], []
+    for c, s in zip(ci[o].tolist(), si[o].tolist()):
+        if c not in used_c and s not in used_s:
+            used_c.add(c)
+            used_s.add(s)
+            mc.append(c)
+            ms.append(s)
+    return np.array(mc, np.int64), np.array(ms, np.int64)
 
 
 def pyramid_order(n):
@@ -353,19 +368,8 @@ class PyramidMatcher:
         if near.size == 0 or x.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), int(near.size)
         d2 = (x[:, None] - px[None, :]) ** 2 + (y[:, None] - py[None, :]) ** 2
-        r2 = match_radius ** 2
-        ci, si = np.nonzero(d2 <= r2)
-        if ci.size == 0:
-            return ci, si, int(near.size)
-        o = np.argsort(d2[ci, si], kind="stable")
-        used_c, used_s, mc, ms = set(), set(), [], []
-        for c, s in zip(ci[o].tolist(), si[o].tolist()):
-            if c not in used_c and s not in used_s:
-                used_c.add(c)
-                used_s.add(s)
-                mc.append(c)
-                ms.append(s)
-        return np.array(mc, np.int64), near[np.array(ms, np.int64)], int(near.size)
+        mc, ms = one_to_one(d2, match_radius)
+        return mc, near[ms], int(near.size)
 
     def _verify(self, d, x, y, quad, stars, tried, chance, tol, rung):
         f0 = f = self.camera.focal_px

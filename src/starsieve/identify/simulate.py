@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, check_fields
 from ..seeding import generators
 from ..sky.fields import FieldIndex
 from ..sky.geometry import random_boresights
@@ -43,12 +43,9 @@ class Detection:
     focal_error: float = 0.0  # relative: the true focal length is f (1 + focal_error)
 
     def __post_init__(self):
-        for name, lo, hi in (("detect_mag", -2.0, 25.0), ("detect_sigma", 0.0, 2.0), ("mag_noise", 0.0, 2.0),
-                             ("centroid_noise_px", 0.0, 50.0), ("false_stars", 0.0, 1000.0),
-                             ("blend_px", 0.0, 100.0), ("focal_error", -0.2, 0.2)):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
-                raise ParameterError(f"{name} = {v!r} is out of range [{lo:g}, {hi:g}]")
+        check_fields(self, (("detect_mag", -2.0, 25.0), ("detect_sigma", 0.0, 2.0), ("mag_noise", 0.0, 2.0),
+                            ("centroid_noise_px", 0.0, 50.0), ("false_stars", 0.0, 1000.0),
+                            ("blend_px", 0.0, 100.0), ("focal_error", -0.2, 0.2)))
 
     @property
     def faintest_mag(self):

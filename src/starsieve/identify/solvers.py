@@ -193,13 +193,15 @@ class _CMatcher:
 
 
 class _Tetra3rs:
-    """tetra3rs: a database generated from the catalog's GDR3 file, solved from centroids."""
+    """tetra3rs: a database generated from the catalog's GDR3 file, solved from centroids (``fov_max_error_deg``:
+    how far from the camera's field it may look, tetra3rs's own margin; None: its default)."""
 
     def __init__(self, catalog, camera, max_patterns_checked=100_000, match_radius=0.01, match_threshold=1e-5,
-                 **options):
+                 fov_max_error_deg=None, **options):
         import tetra3rs
 
         self.camera = camera
+        self.fov_max_error_deg = fov_max_error_deg
         self.max_patterns = max_patterns_checked
         self.match_radius = match_radius
         self.match_threshold = match_threshold
@@ -220,7 +222,8 @@ class _Tetra3rs:
         r = self.db.solve_from_centroids(cen, fov_estimate_deg=self.camera.fov_x_deg,
                                          image_width=self.camera.width_px, image_height=self.camera.height_px,
                                          solve_timeout_ms=None, max_patterns_checked=self.max_patterns,
-                                         match_radius=self.match_radius, match_threshold=self.match_threshold)
+                                         match_radius=self.match_radius, match_threshold=self.match_threshold,
+                                         fov_max_error_deg=self.fov_max_error_deg)
         seconds = time.perf_counter() - t
         if not r:
             return _result(False, None, ids, seconds, reason=str(getattr(r, "status", "no match")))

@@ -39,12 +39,10 @@ __all__ = ["calibrate", "Calibration"]
 
 @dataclass
 class Calibration:
-    """The model, and what its figures draw: per match (image, x, y, residual dx, dy), the photometric
-    points (band magnitude, instrument magnitude - V, B-V) and the detection points (band magnitude, found)."""
+    """The model (its ``calibration`` holds what the report draws: per match (image, x, y, residual dx, dy),
+    the photometric points (band magnitude, instrument magnitude - V, B-V) and the detection points (band
+    magnitude, found) with the share found per 0.25 mag), and the images that did not solve."""
     model: CameraModel
-    residuals: dict
-    photometry: dict
-    detection: dict
     unsolved: list
 
 
@@ -257,7 +255,12 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     residuals = {"image": res_img, "x": r3(res_x, 2), "y": r3(res_y, 2), "dx": r3(res_dx, 4), "dy": r3(res_dy, 4)}
     photometry = {"band_mag": r3(v_m + c * np.where(has, bv_m, mean_bv)), "inst_minus_v": r3(inst - v_m),
                   "bv": [round(float(v), 3) if np.isfinite(v) else None for v in bv_m]}
-    detection = {"band_mag": r3(det_m), "found": [bool(v) for v in det_found]}
+    edges = np.arange(np.floor(det_m.min() * 4) / 4, np.ceil(det_m.max() * 4) / 4 + 0.25, 0.25)
+    which = np.digitize(det_m, edges) - 1
+    share = [round(float(det_found[which == k].mean()), 4) if np.any(which == k) else None
+             for k in range(edges.size - 1)]
+    detection = {"band_mag": r3(det_m), "found": [bool(v) for v in det_found], "bin_mag": r3(edges[:-1], 2),
+                 "bin_share": share}
     model = dataclasses.replace(model, calibration={"residuals": residuals, "photometry": photometry,
                                                     "detection": detection})
-    return Calibration(model, residuals, photometry, detection, unsolved)
+    return Calibration(model, unsolved)

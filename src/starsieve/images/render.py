@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.special import erf
 
-from ..errors import ParameterError
+from ..errors import ParameterError, check_fields
 from ..identify.camera import Camera, attitude_matrix
 from ..identify.distortion import distort
 from ..seeding import generators
@@ -53,14 +53,10 @@ class ImageModel:
     color_term: float = 0.0  # the band: a star's light is that of V + color_term (B-V) (mean B-V where unknown)
 
     def __post_init__(self):
-        for name, lo, hi in (("psf_sigma_px", 0.3, 20.0), ("zero_point_e", 1.0, 1e12), ("sky_e", 0.0, 1e6),
-                             ("read_noise_e", 0.0, 1e4), ("gain_e_per_adu", 0.01, 1e4), ("bias_adu", 0.0, 1e4),
-                             ("hot_pixels", 0, 100000), ("cosmic_rays", 0.0, 1000.0), ("k1", -1.0, 1.0),
-                             ("focal_error", -0.2, 0.2), ("faintest_mag", -2.0, 25.0),
-                             ("color_term", -2.0, 2.0)):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v) and lo <= v <= hi):
-                raise ParameterError(f"{name} = {v!r} is out of range [{lo:g}, {hi:g}]")
+        check_fields(self, (("psf_sigma_px", 0.3, 20.0), ("zero_point_e", 1.0, 1e12), ("sky_e", 0.0, 1e6),
+                            ("read_noise_e", 0.0, 1e4), ("gain_e_per_adu", 0.01, 1e4), ("bias_adu", 0.0, 1e4),
+                            ("hot_pixels", 0, 100000), ("cosmic_rays", 0.0, 1000.0), ("k1", -1.0, 1.0),
+                            ("focal_error", -0.2, 0.2), ("faintest_mag", -2.0, 25.0), ("color_term", -2.0, 2.0)))
 
     def record(self):
         return asdict(self)

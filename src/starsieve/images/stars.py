@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, StarsieveError
+from ..errors import StarsieveError, check_fields
 from .read import read_image
 
 __all__ = ["FoundStars", "StarFinder", "find_stars", "find_in_files", "ImageInfo"]
@@ -66,12 +66,8 @@ class StarFinder:
     saturation: float | None = None
 
     def __post_init__(self):
-        checks = (("threshold_sigma", 1.0, 1000.0), ("min_pixels", 1, 10000), ("background_box", 8, 4096),
-                  ("min_width_px", 0.0, 10.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 10000))
-        for name, lo, hi in checks:
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float, np.integer, np.floating)) and lo <= v <= hi):
-                raise ParameterError(f"{name} = {v!r} is out of range [{lo}, {hi}]")
+        check_fields(self, (("threshold_sigma", 1.0, 1000.0), ("min_pixels", 1, 10000), ("background_box", 8, 4096),
+                            ("min_width_px", 0.0, 10.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 10000)))
 
     def find(self, image):
         """The stars of an :class:`~starsieve.images.read.Image` (or a 2-D array) as :class:`FoundStars`."""

@@ -459,18 +459,17 @@ def calibration_band(camera, path):
 
 
 def calibration_detection(camera, path):
-    """The share of catalog stars found, against their band magnitude, and the fitted limit."""
+    """The share of catalog stars found per 0.25 mag of band magnitude (as calibrate stored it), and the
+    fitted limit's curve."""
     from scipy.special import ndtr
 
     plt = _plt()
     d = camera["calibration"]["detection"]
-    m, found = np.array(d["band_mag"], float), np.array(d["found"], bool)
-    edges = np.arange(np.floor(m.min() * 4) / 4, np.ceil(m.max() * 4) / 4 + 0.25, 0.25)
-    idx = np.digitize(m, edges) - 1
-    share = np.array([found[idx == k].mean() if np.any(idx == k) else np.nan for k in range(edges.size - 1)])
+    edges = np.array(d["bin_mag"], float)
+    share = np.array([np.nan if v is None else v for v in d["bin_share"]], float)
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    ax.step(edges[:-1], share, where="post", label="found, per 0.25 mag")
-    x = np.linspace(edges[0], edges[-1], 200)
+    ax.step(edges, share, where="post", label="found, per 0.25 mag")
+    x = np.linspace(edges[0], edges[-1] + 0.25, 200)
     lim, width = camera["detection_limit_mag"], camera["detection_width_mag"]
     ax.plot(x, ndtr((lim - x) / width), color="C3", label=f"Phi((limit - m) / {width:.2f}), limit {lim:.2f}")
     ax.set_xlabel("band magnitude")
