@@ -22,12 +22,11 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 import starsieve
-from starsieve.commands.build import in_band
 from starsieve.identify.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver
-from starsieve.images.camera import CameraModel
+from starsieve.images.camera import CameraModel, in_band
 from starsieve.images.render import ImageModel, render_frames
 from starsieve.images.stars import StarFinder
 from starsieve.images.truth import frames_with_truth

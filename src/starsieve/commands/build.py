@@ -5,8 +5,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import StarsieveError
 from ..evaluation.record import (
     build_record,
@@ -18,10 +16,9 @@ from ..evaluation.record import (
     stats_boresights,
     versions,
 )
-from ..images.camera import read_camera
+from ..images.camera import in_band, out_of_band, read_camera
 from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
 from ..io.readers._text import sha256_of
-from ..io.readers.gaia import GAIA_SOURCE
 from ..io.readers import READERS
 from ..io.readers.embedded import embedded_provenance
 from ..io.rundir import check_output_file, claim, open_run, write_file
@@ -45,32 +42,6 @@ def camera_sensor(args, model):
         raise StarsieveError("--fov does not apply with --camera: the camera file gives the field")
     return Sensor(fov_x_deg=round(model.fov_x_deg, 6), fov_y_deg=round(model.fov_y_deg, 6), mag_limit=args.mag_limit,
                   min_sep_deg=args.min_sep, stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
-
-
-def in_band(catalog, model):
-    """``catalog`` screened in a camera's band: its vmag the band magnitude V + c (B-V), its band_mag the V
-    it had (swapped back by :func:`out_of_band`), so every step sorts and cuts by what the camera sees. The
-    camera must have been calibrated in the catalog's photometric system; a Gaia star without BP-RP, where
-    the band needs a colour, is an error (a Hipparcos star without B-V takes the mean colour)."""
-    system = photometric_system(catalog)
-    want = model.band.get("system", "V, B-V")
-    if system != want:
-        raise StarsieveError(f"the camera was calibrated in {want}, the catalog {catalog.source[:60]!r} is in "
-                             f"{system}: calibrate the camera against this catalog")
-    if system.startswith("G") and model.color_term != 0.0:
-        bad = np.flatnonzero(~np.isfinite(catalog.bv))
-        if bad.size:
-            raise StarsieveError(f"{catalog.source[:80]}: star {int(catalog.id[bad[0]])} has no bp_rp, which the "
-                                 f"camera's band (colour term {model.color_term:+.3f}) needs ({bad.size} such stars)")
-    return catalog.replace(vmag=model.band_mag(catalog.vmag, catalog.bv), band_mag=catalog.vmag)
-
-
-def photometric_system(catalog):
-    return "G, BP-RP" if catalog.source.startswith(GAIA_SOURCE) else "V, B-V"
-
-
-def out_of_band(catalog):
-    return catalog.replace(vmag=catalog.band_mag, band_mag=catalog.vmag)
 
 
 def camera_params(path, model):

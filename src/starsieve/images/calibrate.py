@@ -30,7 +30,7 @@ from ..errors import StarsieveError
 from ..identify.camera import Camera, boresight_roll
 from ..identify.distortion import distort
 from ..identify.solvers import Solver
-from .camera import CameraModel
+from .camera import CameraModel, photometric_system
 from .read import read_image
 from .stars import StarFinder
 
@@ -219,8 +219,7 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     pc = np.linalg.pinv(A.T @ A) * float(r @ r) / max(keep.sum() - 2, 1)
     zp, c = float(coef[0]), float(coef[1])
     mean_bv = float(np.nanmean(bv[np.isfinite(bv)])) if np.isfinite(bv).any() else 0.0
-    system = "G, BP-RP" if str(getattr(source, "source", "")).startswith("Gaia DR3") else "V, B-V"
-    band = {"system": system, "sigma_zero_point": round(float(math.sqrt(pc[0, 0])), 5),
+    band = {"system": photometric_system(source), "sigma_zero_point": round(float(math.sqrt(pc[0, 0])), 5),
             "sigma_color_term": round(float(math.sqrt(pc[1, 1])), 5),
             "rms_mag": round(float(np.sqrt(np.mean(r ** 2))), 4), "stars": int(keep.sum()),
             "stars_clipped": int(has.sum() - keep.sum()), "stars_without_color": int((~has).sum()),

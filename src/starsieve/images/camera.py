@@ -42,8 +42,10 @@ from ..errors import StarsieveError
 from ..identify.camera import Camera
 from ..identify.distortion import distort, undistort
 from ..io.readers._text import check_regular_file
+from ..io.readers.gaia import GAIA_SOURCE
 
-__all__ = ["CameraModel", "read_camera", "camera_json_bytes", "band_magnitudes", "FORMAT", "VERSION"]
+__all__ = ["CameraModel", "read_camera", "camera_json_bytes", "band_magnitudes", "in_band", "out_of_band",
+           "photometric_system", "FORMAT", "VERSION"]
 
 FORMAT, VERSION = "starsieve camera", 1
 MAX_BYTES = 1 << 22
@@ -178,3 +180,29 @@ def read_camera(path):
                        {k: v for k, v in band.items() if k not in ("zero_point", "color_term")}, lim, width, noise,
                        doc.get("images", []), doc.get("catalog", {}), doc.get("fit", {}),
                        doc.get("calibration", {}) if isinstance(doc.get("calibration", {}), dict) else {})
+
+
+def in_band(catalog, model):
+    """``catalog`` screened in a camera's band: its vmag the band magnitude V + c (B-V), its band_mag the V
+    it had (swapped back by :func:`out_of_band`), so every step sorts and cuts by what the camera sees. The
+    camera must have been calibrated in the catalog's photometric system; a Gaia star without BP-RP, where
+    the band needs a colour, is an error (a Hipparcos star without B-V takes the mean colour)."""
+    system = photometric_system(catalog)
+    want = model.band.get("system", "V, B-V")
+    if system != want:
+        raise StarsieveError(f"the camera was calibrated in {want}, the catalog {catalog.source[:60]!r} is in "
+                             f"{system}: calibrate the camera against this catalog")
+    if system.startswith("G") and model.color_term != 0.0:
+        bad = np.flatnonzero(~np.isfinite(catalog.bv))
+        if bad.size:
+            raise StarsieveError(f"{catalog.source[:80]}: star {int(catalog.id[bad[0]])} has no bp_rp, which the "
+                                 f"camera's band (colour term {model.color_term:+.3f}) needs ({bad.size} such stars)")
+    return catalog.replace(vmag=model.band_mag(catalog.vmag, catalog.bv), band_mag=catalog.vmag)
+
+
+def photometric_system(catalog):
+    return "G, BP-RP" if catalog.source.startswith(GAIA_SOURCE) else "V, B-V"
+
+
+def out_of_band(catalog):
+    return catalog.replace(vmag=catalog.band_mag, band_mag=catalog.vmag)
