@@ -31,8 +31,7 @@ from ..identify.camera import Camera, boresight_roll
 from ..identify.distortion import distort
 from ..identify.solvers import Solver
 from .camera import CameraModel, photometric_system
-from .read import read_image
-from .stars import StarFinder
+from .stars import StarFinder, find_in_files
 
 __all__ = ["calibrate", "Calibration"]
 
@@ -138,16 +137,7 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     """A :class:`Calibration` of the camera of the images at ``paths`` against ``source`` (a Catalog at the
     images' epoch, with B-V where known). ``fov_deg``: the field across the width, known to ``fov_error``."""
     finder = StarFinder(max_stars=max_stars)
-    images, found = [], []
-    for p in paths:
-        im = read_image(p)
-        if images and (im.width, im.height) != (images[0].width, images[0].height):
-            raise StarsieveError(f"{p}: {im.width} x {im.height} pixels, but {images[0].path} is "
-                                 f"{images[0].width} x {images[0].height}: calibrate the images of one camera")
-        found.append(finder.find(im))
-        images.append(im)
-        if progress:
-            progress(1, len(paths), "images: stars")
+    images, found = find_in_files(paths, finder, progress)
     w, h = images[0].width, images[0].height
     cam = Camera(fov_deg, w, h)
     bright = source.take(np.flatnonzero(np.asarray(source.vmag) <= solve_mag))
