@@ -30,11 +30,12 @@ extern "C" {
 #define SS_PI (3.14159265358979323846)
 #define SS_DEG2RAD (SS_PI / 180.0)
 #define SS_RAD2DEG (180.0 / SS_PI)
+#define SS_MAX_ABS_RA_DEG (1.0e9) /* an RA past this is SS_EDOMAIN, as NaN is: modulo 360 it keeps no digit */
 
 /* Status codes. */
 #define SS_OK (0)
 #define SS_ELEVEL (-1)     /* level outside 1..SS_MAX_LEVEL */
-#define SS_EDOMAIN (-2)    /* an angle or count outside its range, or NaN */
+#define SS_EDOMAIN (-2)    /* an angle or count outside its range, NaN, or an RA past SS_MAX_ABS_RA_DEG */
 #define SS_ECELL (-3)      /* cell id outside 0..ss_mesh_n_cells(level)-1 */
 #define SS_ETRUNC (-4)     /* output buffer too small: results truncated */
 #define SS_ENULL (-5)      /* a required pointer is NULL */

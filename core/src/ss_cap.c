@@ -183,7 +183,7 @@ static int emit_run(const band_ctx *b, int o, double xa, double xb, double ia, d
 int ss_cap_runs(const ss_cap_batch *cb, double ra_deg, double dec_deg, double sin_dec, double cos_dec,
                 ss_run_visitor visit, void *ctx)
 {
-    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    if (!ss_position_ok(ra_deg, dec_deg)) return SS_EDOMAIN;
     double ra0 = ra_deg;
     if (!(ra0 >= 0.0 && ra0 < 360.0)) {
         ra0 = fmod(ra0, 360.0);

@@ -192,7 +192,7 @@ static int locate_query(const ss_cellcap *t, double ra_deg, double dec_deg, doub
                         int64_t *cell)
 {
     double sd, cd;
-    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    if (!ss_position_ok(ra_deg, dec_deg)) return SS_EDOMAIN;
     if (!(radius_deg > 0.0 && radius_deg <= t->radius_deg)) return SS_EDOMAIN;
     ss_radec_unit(ra_deg, dec_deg, c, &sd, &cd);
     return ss_mesh_locate(t->level, ra_deg, dec_deg, cell); /* from RA/Dec: no inverse trigonometry */
@@ -233,7 +233,7 @@ int ss_cellcap_rect_count_batch(const ss_cellcap *t, int64_t m, const double *ra
     for (int64_t q = 0; q < m; q++) {
         double c[3], u[3], v[3];
         int64_t cell, n = 0;
-        if (!isfinite(roll_deg[q]) || !isfinite(ra_deg[q]) || !(dec_deg[q] >= -90.0 && dec_deg[q] <= 90.0))
+        if (!isfinite(roll_deg[q]) || !ss_position_ok(ra_deg[q], dec_deg[q]))
             return SS_EDOMAIN;
         /* the lists hold the circumscribed cap; its radius may pass the table's by rounding */
         if (!(f.r_deg <= t->radius_deg + 0.5 * SS_CELLCAP_EPS_DEG)) return SS_EDOMAIN;

@@ -495,7 +495,7 @@ static int image_query_run(image_query *q, double ra_deg, double dec_deg, double
     ss_cap_batch cb;
     int st = ss_cap_batch_init(&cb, q->img->level, radius_deg, 0);
     if (st) return st;
-    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    if (!ss_position_ok(ra_deg, dec_deg)) return SS_EDOMAIN;
     double sd, cd;
     ss_radec_unit(ra_deg, dec_deg, q->c, &sd, &cd);
     q->cos_r = cos(radius_deg * SS_DEG2RAD);
@@ -536,7 +536,7 @@ int ss_image_caps_cone(const ss_image *img, double ra_deg, double dec_deg, doubl
     *count = 0;
     if (!img->data || !img->caps) return SS_EDOMAIN;
     if (!(radius_deg > 0.0 && radius_deg <= (double)img->cap_radius_deg)) return SS_EDOMAIN;
-    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    if (!ss_position_ok(ra_deg, dec_deg)) return SS_EDOMAIN;
     double c[3], sd, cd, cos_r = cos(radius_deg * SS_DEG2RAD);
     int64_t cell, n = 0;
     ss_radec_unit(ra_deg, dec_deg, c, &sd, &cd); /* as ss_image_cone: the same records */

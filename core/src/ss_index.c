@@ -631,7 +631,7 @@ static int run_query_at(query_ctx *q, double ra_deg, double dec_deg, double sin_
 
 static int run_query(query_ctx *q, double ra_deg, double dec_deg)
 {
-    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    if (!ss_position_ok(ra_deg, dec_deg)) return SS_EDOMAIN;
     double sd, cd;
     ss_radec_unit(ra_deg, dec_deg, q->c, &sd, &cd);
     return run_query_at(q, ra_deg, dec_deg, sd, cd);
@@ -764,7 +764,7 @@ int ss_index_rect_count_batch(const ss_index *ix, int64_t m, const double *ra_de
     if (st) return st;
     st = start_batch(&q, ix, q.rect.r_deg);
     for (int64_t k = 0; k < m && !st; k++) {
-        if (!isfinite(roll_deg[k]) || !isfinite(ra_deg[k]) || !(dec_deg[k] >= -90.0 && dec_deg[k] <= 90.0)) {
+        if (!isfinite(roll_deg[k]) || !ss_position_ok(ra_deg[k], dec_deg[k])) {
             st = SS_EDOMAIN;
             break;
         }
@@ -870,7 +870,7 @@ int ss_index_brightest_union_grouped(const ss_index *ix, int64_t m, const double
     for (int64_t i = 0; i < m; i++)
         if (order[i] < 0 || order[i] >= m) return SS_EUNSORTED;
     for (int64_t i = 0; i < m; i++)
-        if (!isfinite(ra_deg[i]) || !(dec_deg[i] >= -90.0 && dec_deg[i] <= 90.0)) return SS_EDOMAIN;
+        if (!ss_position_ok(ra_deg[i], dec_deg[i])) return SS_EDOMAIN;
 
     query_ctx q = new_query(ix, MODE_LIST);
     q.entries = 1;

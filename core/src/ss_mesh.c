@@ -202,7 +202,7 @@ int ss_mesh_locate(int level, double ra_deg, double dec_deg, int64_t *cell)
     if (!cell) return SS_ENULL;
     *cell = 0;
     if (level < 1 || level > SS_MAX_LEVEL) return SS_ELEVEL;
-    if (!isfinite(ra_deg) || !(dec_deg >= -90.0 && dec_deg <= 90.0)) return SS_EDOMAIN;
+    if (!ss_position_ok(ra_deg, dec_deg)) return SS_EDOMAIN;
     *cell = locate_valid(level, ra_deg, dec_deg);
     return SS_OK;
 }
@@ -299,7 +299,7 @@ int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const doubl
             int m = (int)(n - i0 < LANE_BLOCK ? n - i0 : LANE_BLOCK), bad = m;
             for (int i = 0; i < m; i++) {
                 double a = ra_deg[i0 + i], d = dec_deg[i0 + i];
-                if (!isfinite(a) || !(d >= -90.0 && d <= 90.0)) {
+                if (!ss_position_ok(a, d)) {
                     bad = i;
                     break;
                 }
@@ -317,7 +317,7 @@ int ss_mesh_locate_batch(int level, int64_t n, const double *ra_deg, const doubl
 #endif
     for (int64_t i = 0; i < n; i++) {
         double ra = ra_deg[i], dec = dec_deg[i];
-        if (!isfinite(ra) || !(dec >= -90.0 && dec <= 90.0)) {
+        if (!ss_position_ok(ra, dec)) {
             *done = i;
             return SS_EDOMAIN;
         }

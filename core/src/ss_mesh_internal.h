@@ -7,6 +7,13 @@
 
 #include "starsieve.h"
 
+/* A position the core accepts: RA finite and within SS_MAX_ABS_RA_DEG (past it, reducing RA modulo 360
+ * keeps no digit of the angle meant), Dec in [-90, 90]; NaN fails both tests. */
+static inline int ss_position_ok(double ra_deg, double dec_deg)
+{
+    return fabs(ra_deg) <= SS_MAX_ABS_RA_DEG && dec_deg >= -90.0 && dec_deg <= 90.0;
+}
+
 /* A cell in octant-local coordinates x = (RA - RA0)/90, y = |Dec|/90:
  * the band [ylo, yhi] and the cell's left/right edges at the bottom (xb)
  * and top (xt) of the band; edges are straight between them. */

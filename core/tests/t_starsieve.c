@@ -684,6 +684,9 @@ static void t_ss_index_count_batch(void)
     double ra1 = NAN, dec1 = 0;
     viv(ss_index_count_batch(&ix, 1, &ra1, &dec1, 5.0, counts, NULL), SS_EDOMAIN, "NaN centre");
     viv(counts[0], 0, "count of a bad centre is 0");
+    ra1 = 1e300;
+    viv(ss_index_count_batch(&ix, 1, &ra1, &dec1, 5.0, counts, NULL), SS_EDOMAIN, "centre at RA 1e300");
+    ra1 = NAN;
     viv(ss_index_count_batch(&ix, 1, &ra1, &dec1, 5.0, NULL, NULL), SS_ENULL, "NULL counts");
 }
 
@@ -897,6 +900,12 @@ static void t_bad_input(void)
     viv(ss_mesh_locate(17, 0, 0, &cell), SS_ELEVEL, "level 17");
     viv(ss_mesh_locate(3, NAN, 0, &cell), SS_EDOMAIN, "RA NaN");
     viv(ss_mesh_locate(3, 0, 90.5, &cell), SS_EDOMAIN, "Dec 90.5");
+    viv(ss_mesh_locate(3, 1e300, 0, &cell), SS_EDOMAIN, "RA 1e300: modulo 360 it keeps no digit");
+    viv(ss_mesh_locate(3, -SS_MAX_ABS_RA_DEG * 1.5, 0, &cell), SS_EDOMAIN, "RA past -SS_MAX_ABS_RA_DEG");
+    viv(ss_mesh_locate(3, INFINITY, 0, &cell), SS_EDOMAIN, "RA infinite");
+    viv(ss_mesh_locate(3, 360.0 * 1048576.0 + 45.0, 35.0, &cell), SS_OK, "RA within the bound, far turned");
+    viv(cell, 6, "... lands where RA 45 does");
+    viv(ss_mesh_locate(3, NAN, 0, &cell), SS_EDOMAIN, "RA NaN again");
     viv(cell, 0, "output zeroed on error");
     viv(ss_mesh_locate(3, 0, 0, NULL), SS_ENULL, "NULL output");
     viv(ss_mesh_code(3, -1, (int *)buf, (int *)buf, (int *)buf), SS_ECELL, "cell -1");

@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 __all__ = [
+    "MAX_ABS_RA_DEG",
     "radec_to_unit",
     "unit_to_radec",
     "random_boresights",
@@ -20,6 +21,11 @@ __all__ = [
     "fibonacci_lattice",
     "lattice_for_spacing",
 ]
+
+
+#: SS_MAX_ABS_RA_DEG of the core: an RA past it is refused as NaN is (reduced modulo 360 it keeps no digit of
+#: the angle meant: 1e300 deg is "RA 0" as much as anything)
+MAX_ABS_RA_DEG = 1.0e9
 
 
 def radec_to_unit(ra_deg, dec_deg):

@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import _core
 from ..errors import ParameterError
+from .geometry import MAX_ABS_RA_DEG
 
 __all__ = ["caps_level", "Mesh", "MeshIndex", "MAX_LEVEL", "auto_level"]
 
@@ -61,13 +62,13 @@ def _as_radec(ra_deg, dec_deg):
 
 
 def _bad_position(ra, dec, i):
-    return ParameterError(f"position {i}: (ra_deg, dec_deg) = ({float(ra[i])!r}, {float(dec[i])!r}) is not a finite RA "
-                          "with Dec in [-90, 90]")
+    return ParameterError(f"position {i}: (ra_deg, dec_deg) = ({float(ra[i])!r}, {float(dec[i])!r}) is not an RA within "
+                          f"+-{MAX_ABS_RA_DEG:g} deg (past it, modulo 360 keeps no digit of it) with Dec in [-90, 90]")
 
 
 def _radec(ra_deg, dec_deg):
     ra, dec = _as_radec(ra_deg, dec_deg)
-    bad = ~np.isfinite(ra) | ~(np.abs(dec) <= 90.0)
+    bad = ~(np.abs(ra) <= MAX_ABS_RA_DEG) | ~(np.abs(dec) <= 90.0)
     if bad.any():
         raise _bad_position(ra, dec, int(np.flatnonzero(bad)[0]))
     return ra, dec

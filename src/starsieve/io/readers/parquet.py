@@ -17,7 +17,7 @@ import numpy as np
 
 from ...catalog import Catalog
 from ...errors import CatalogFormatError, StarsieveError
-from ._text import check_regular_file, sha256_of
+from ._text import MAX_ID, check_regular_file, sha256_of
 
 __all__ = ["read_parquet", "BIGSKY_COLUMNS"]
 
@@ -42,6 +42,40 @@ def _floats(table, name, path):
         except (TypeError, ValueError):
             raise CatalogFormatError(path, i + 1, name, v, "not a number", unit="row") from None
     raise CatalogFormatError(path, None, name, str(col.type), "is not a numeric column")
+
+
+def _ids(table, name, path):
+    """An id column as int64, never through float64 (which rounds 2^53 + 1 onto 2^53 and makes neighbours
+    duplicates): an integer column as it is, a float column only where every value is an integer float64
+    holds exactly (up to 2^53), text as integers; each in [1, 2^63 - 1], else an error naming its row."""
+    import pyarrow as pa
+
+    col = table.column(name)
+    kind = col.type
+    if pa.types.is_integer(kind):
+        values = col.to_numpy(zero_copy_only=False) if col.null_count == 0 else None
+        if values is not None and values.size and (values.min() < 1 or (values.dtype.kind == "u" and values.max() > MAX_ID)):
+            values = None
+        if values is not None:
+            return values.astype(np.int64)
+        rows = col.to_pylist()
+    elif pa.types.is_floating(kind):
+        values = col.to_numpy(zero_copy_only=False).astype(np.float64)
+        bad = np.flatnonzero(~np.isfinite(values) | (values < 1) | (values > 2.0 ** 53) | (values != np.round(values)))
+        if bad.size:
+            raise CatalogFormatError(path, int(bad[0]) + 1, name, float(values[bad[0]]),
+                                     "not an id: a float column holds ids exactly only to 2^53; store them as integers",
+                                     unit="row")
+        return values.astype(np.int64)
+    else:
+        rows = col.to_pylist()
+    out = np.empty(len(rows), np.int64)
+    for i, v in enumerate(rows):
+        text = "" if v is None else str(v).strip()
+        if not (text.isdigit() and 1 <= int(text) <= MAX_ID):
+            raise CatalogFormatError(path, i + 1, name, v, f"not an id (an integer in [1, {MAX_ID}])", unit="row")
+        out[i] = int(text)
+    return out
 
 
 def _tycho_ids_fast(column):
@@ -99,16 +133,10 @@ def read_parquet(path, columns=None, epoch_yr=None):
     data = {}
     for ours, theirs in mapping.items():
         if theirs in names:
-            data[ours] = _floats(table, theirs, path)
+            data[ours] = _ids(table, theirs, path) if ours == "id" else _floats(table, theirs, path)
         elif ours in ("ra_deg", "dec_deg", "vmag"):
             raise CatalogFormatError(path, None, theirs, None, f"no column {theirs!r} for {ours}; the file has: "
                                      f"{', '.join(table.column_names)[:80]}")
-    if "id" in data:
-        ids = data.pop("id")
-        bad = np.flatnonzero(~np.isfinite(ids) | (ids < 0) | (ids > 2**62) | (ids != np.round(ids)))
-        if bad.size:
-            raise CatalogFormatError(path, int(bad[0]) + 1, mapping["id"], ids[bad[0]], "not an id", unit="row")
-        data["id"] = ids.astype(np.int64)
     notes = []
     if "id" not in data and "tyc_id" in names:
         ids = _tycho_ids_fast(table.column("tyc_id"))
