@@ -20,7 +20,7 @@ import numpy as np
 from .attitude import wahba_svd
 from .matcher import one_to_one
 
-__all__ = ["distort", "undistort", "Refined", "refine", "DISTORTION_TERMS"]
+__all__ = ["distort", "undistort", "one_to_one_out_to", "Refined", "refine", "DISTORTION_TERMS"]
 
 #: The distortion terms a fit may take: none, k1, or k1 and k2.
 DISTORTION_TERMS = {"none": 0, "k1": 1, "k1k2": 2}
@@ -49,6 +49,20 @@ def undistort(ud, vd, k1=0.0, k2=0.0, iterations=12):
     with np.errstate(invalid="ignore", divide="ignore"):
         s = np.where(rd > 0, r / rd, 1.0)
     return ud * s, vd * s
+
+
+def one_to_one_out_to(k1, k2, rd_max):
+    """Whether the lens maps pinhole radii one to one onto distorted radii out to ``rd_max`` (focal-length
+    units, e.g. the detector's corner): the distorted radius r (1 + k1 r^2 + k2 r^4) must grow from r = 0
+    until it reaches ``rd_max``. Past a turn two directions land on one pixel, and no undistortion holds."""
+    r = np.linspace(0.0, 4.0 * rd_max + 1.0, 40001)
+    r2 = r * r
+    rd = r * (1.0 + k1 * r2 + k2 * r2 * r2)
+    reach = np.flatnonzero(rd >= rd_max)
+    if reach.size == 0:
+        return False
+    slope = 1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2
+    return bool(np.all(slope[:reach[0] + 1] > 0.0))
 
 
 @dataclass

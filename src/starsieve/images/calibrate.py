@@ -225,17 +225,23 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     det_m, det_found = np.array(det_m), np.array(det_found, bool)
 
     def nll(t):
-        lim, width = t[0], max(abs(t[1]), 0.02)
+        lim, width = t[0], t[1]
         pr = np.clip(ndtr((lim - det_m) / width), 1e-9, 1 - 1e-9)
         return -float(np.sum(np.where(det_found, np.log(pr), np.log1p(-pr))))
 
-    start = float(np.percentile(det_m[det_found], 90)) if det_found.any() else float(np.median(det_m))
-    fit = minimize(nll, [start, 0.3], method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-6})
-    limit, width = float(fit.x[0]), max(abs(float(fit.x[1])), 0.02)
-    catalog_depth = float(np.max(vmag))
+    # bounded: where the camera finds (nearly) every star the catalog has, the likelihood only grows with the
+    # limit, and the limit is known only to lie past the catalog's faintest stars
+    lo, hi = float(det_m.min()) - 1.0, float(det_m.max()) + 1.0
+    start = float(np.clip(np.percentile(det_m[det_found], 90), lo, hi)) if det_found.any() else float(np.median(det_m))
+    fit = minimize(nll, [start, 0.3], method="Nelder-Mead", bounds=[(lo, hi), (0.02, 2.0)],
+                   options={"xatol": 1e-4, "fatol": 1e-6})
+    limit, width = float(fit.x[0]), float(fit.x[1])
+    catalog_depth = float(np.max(det_m))
     if limit > catalog_depth - 2.0 * width:
-        band["detection_limit_note"] = (f"the limit lies within {2 * width:.2f} mag of the catalog's depth "
-                                        f"(V {catalog_depth:g}): a deeper catalog measures it better")
+        limit = min(limit, catalog_depth)
+        band["detection_limit_note"] = (f"the camera finds nearly every star to the catalog's depth (band "
+                                        f"{catalog_depth:.2f}): its limit is at least that; calibrate against a "
+                                        "deeper catalog to measure it")
     model = CameraModel(w, h, float(p_cam[0]), float(p_cam[1]), float(p_cam[2]), float(p_cam[3]), float(p_cam[4]),
                         sigma, zp, c, band, limit, width, noise, per_image,
                         {"source": str(getattr(source, "source", "")), "sha256": str(getattr(source, "source_sha256", "")),

@@ -40,8 +40,9 @@ import numpy as np
 
 from ..errors import StarsieveError
 from ..identify.camera import Camera
-from ..identify.distortion import distort, undistort
+from ..identify.distortion import distort, one_to_one_out_to, undistort
 from ..io.readers._text import check_regular_file
+from ..io.schema import CAMERA as CAMERA_SCHEMA, load_json
 from ..io.readers.gaia import GAIA_SOURCE
 
 __all__ = ["CameraModel", "read_camera", "camera_json_bytes", "band_magnitudes", "in_band", "out_of_band",
@@ -132,54 +133,43 @@ def camera_json_bytes(model, versions=None):
     return (json.dumps(doc, indent=1, allow_nan=False) + "\n").encode()
 
 
-def _finite(path, doc, key, lo, hi):
-    v = doc.get(key)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-        raise StarsieveError(f"{path}: {key} = {v!r} is not a number in [{lo:g}, {hi:g}]")
-    return float(v)
-
-
 def read_camera(path):
-    """A :class:`CameraModel` from a camera.json (see the module doc); a bad file is one error naming it and
-    the field."""
+    """A :class:`CameraModel` from a camera.json (see the module doc and :data:`~starsieve.io.schema.CAMERA`);
+    a bad file is one error naming it, the key and the value: its size is checked before it is read, then its
+    shape, then what the shape cannot say (a principal point off the detector, a lens that folds back on
+    itself before the detector's corner, calibration points of unequal counts)."""
     path = check_regular_file(path)
-    data = path.read_bytes()[: MAX_BYTES + 1]
+    size = path.stat().st_size
+    if size > MAX_BYTES:
+        raise StarsieveError(f"{path}: {size} bytes, more than the {MAX_BYTES} a camera file may have")
+    with open(path, "rb") as f:
+        data = f.read(MAX_BYTES + 1)
     if len(data) > MAX_BYTES:
-        raise StarsieveError(f"{path}: more than {MAX_BYTES} bytes; not a camera file")
-
-    def no_constant(name):
-        raise StarsieveError(f"{path}: {name} is not a number a camera file may hold")
-
-    try:
-        doc = json.loads(data.decode("utf-8"), parse_constant=no_constant)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise StarsieveError(f"{path}: not JSON ({exc})") from None
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise StarsieveError(f"{path}: not a starsieve camera file (format {str(doc.get('format'))[:40]!r})"
-                             if isinstance(doc, dict) else f"{path}: not a starsieve camera file")
-    if doc.get("version") != VERSION:
-        raise StarsieveError(f"{path}: camera file version {doc.get('version')!r}; this starsieve reads {VERSION}")
-    w = int(_finite(path, doc, "width_px", 16, 65536))
-    h = int(_finite(path, doc, "height_px", 16, 65536))
-    f = _finite(path, doc, "focal_px", 1.0, 1e7)
-    pp = doc.get("principal_point_px")
-    if not (isinstance(pp, list) and len(pp) == 2):
-        raise StarsieveError(f"{path}: principal_point_px = {pp!r} is not [cx, cy]")
-    cx, cy = (_finite(path, {"principal_point_px": v}, "principal_point_px", -w, w) for v in pp)
-    k1, k2 = _finite(path, doc, "k1", -1.0, 1.0), _finite(path, doc, "k2", -10.0, 10.0)
-    band = doc.get("band")
-    if not isinstance(band, dict):
-        raise StarsieveError(f"{path}: band = {band!r} is not an object")
-    zp, c = _finite(path, band, "zero_point", -100.0, 100.0), _finite(path, band, "color_term", -5.0, 5.0)
-    lim = _finite(path, doc, "detection_limit_mag", -2.0, 30.0)
-    width = _finite(path, doc, "detection_width_mag", 0.0, 5.0)
-    noise = _finite(path, doc, "centroid_noise_px", 0.0, 50.0)
+        raise StarsieveError(f"{path}: grew past {MAX_BYTES} bytes while read; not a camera file")
+    doc = load_json(data, path, CAMERA_SCHEMA)
+    w, h, f = int(doc["width_px"]), int(doc["height_px"]), float(doc["focal_px"])
+    cx, cy = (float(v) for v in doc["principal_point_px"])
+    if abs(cx) > w / 2.0 or abs(cy) > h / 2.0:
+        raise StarsieveError(f"{path}: principal_point_px = {doc['principal_point_px']!r} lies off the {w} x {h} "
+                             "pixel detector (it is measured from the image centre)")
+    k1, k2 = float(doc["k1"]), float(doc["k2"])
+    corner = math.hypot(w / 2.0 + abs(cx), h / 2.0 + abs(cy)) / f
+    if not one_to_one_out_to(k1, k2, corner):
+        raise StarsieveError(f"{path}: k1 = {k1:g}, k2 = {k2:g}: the lens folds back before the detector's corner "
+                             "(two directions would land on one pixel); not a camera's distortion")
     Camera(2.0 * math.degrees(math.atan(w / 2.0 / f)), w, h)  # the field a pinhole of it spans, checked
-    sigma = doc.get("sigma", {})
-    return CameraModel(w, h, f, cx, cy, k1, k2, sigma if isinstance(sigma, dict) else {}, zp, c,
-                       {k: v for k, v in band.items() if k not in ("zero_point", "color_term")}, lim, width, noise,
-                       doc.get("images", []), doc.get("catalog", {}), doc.get("fit", {}),
-                       doc.get("calibration", {}) if isinstance(doc.get("calibration", {}), dict) else {})
+    band = doc["band"]
+    cal = doc.get("calibration", {})
+    for part, keys in (("residuals", ("image", "x", "y", "dx", "dy")), ("photometry", ("band_mag", "inst_minus_v", "bv")),
+                       ("detection", ("band_mag", "found")), ("detection", ("bin_mag", "bin_share"))):
+        counts = {len(cal[part][k]) for k in keys} if cal else {0}
+        if len(counts) > 1:
+            raise StarsieveError(f"{path}: calibration.{part}: {', '.join(keys)} hold different numbers of points")
+    return CameraModel(w, h, f, cx, cy, k1, k2, dict(doc.get("sigma", {})), float(band["zero_point"]),
+                       float(band["color_term"]), {k: v for k, v in band.items() if k not in ("zero_point", "color_term")},
+                       float(doc["detection_limit_mag"]), float(doc["detection_width_mag"]),
+                       float(doc["centroid_noise_px"]), doc.get("images", []), doc.get("catalog", {}),
+                       doc.get("fit", {}), cal)
 
 
 def in_band(catalog, model):

@@ -16,7 +16,7 @@ import jsonschema
 
 from ..errors import StarsieveError
 
-__all__ = ["load_json", "REPORT", "TRUTH", "RECORD"]
+__all__ = ["load_json", "REPORT", "TRUTH", "RECORD", "CAMERA"]
 
 
 def _num(lo=None, hi=None, null=False):
@@ -43,6 +43,11 @@ def _str(null=False, pattern=None):
 
 def _obj(required=(), **props):
     return {"type": "object", "required": list(required or props), "properties": props}
+
+
+def _opt(**props):
+    """An object whose ``props`` are each optional."""
+    return {"type": "object", "required": [], "properties": props}
 
 
 def _arr(items, min_items=0, max_items=None):
@@ -128,6 +133,41 @@ TRUTH = _obj(
 )
 TRUTH["properties"]["detection"]["additionalProperties"] = False
 
+_NUMS = _arr({"type": "number"})
+#: ``camera.json`` (format "starsieve camera", version 1; :mod:`starsieve.images.camera` says what each key
+#: means): what every command given ``--camera`` reads, and the report draws.
+CAMERA = _obj(
+    ("format", "version", "width_px", "height_px", "focal_px", "principal_point_px", "k1", "k2", "band",
+     "detection_limit_mag", "detection_width_mag", "centroid_noise_px"),
+    format={"const": "starsieve camera"}, version={"const": 1},
+    width_px=_int(16, 65536), height_px=_int(16, 65536), focal_px=_num(1.0, 1e7),
+    principal_point_px=_arr(_num(-65536, 65536), 2, 2), k1=_num(-1.0, 1.0), k2=_num(-10.0, 10.0),
+    sigma={"type": "object", "additionalProperties": _num(0)},
+    fov_x_deg=_num(0, 180), fov_y_deg=_num(0, 180),
+    band=_obj(("zero_point", "color_term"), zero_point=_num(-100, 100), color_term=_num(-5, 5),
+              mean_bv=_num(-2, 10), system={"enum": ["V, B-V", "G, BP-RP"]}, sigma_zero_point=_num(0),
+              sigma_color_term=_num(0), rms_mag=_num(0), stars=COUNT, stars_clipped=COUNT,
+              stars_without_color=COUNT, detection_limit_note=_str()),
+    detection_limit_mag=_num(-2, 30), detection_width_mag=_num(0, 5), centroid_noise_px=_num(0, 50),
+    fit=_opt(terms=_arr({"enum": ["k1", "k2"]}), rms_pinhole_px=_num(0), rms_px=_num(0), matches=COUNT,
+             images=COUNT, unsolved=_arr({"type": "object"})),
+    images=_arr(_obj(("image", "ra_deg", "dec_deg", "roll_deg", "matches", "rms_px"), image=_str(), sha256=SHA256,
+                     ra_deg=RA, dec_deg=DEC, roll_deg=_num(-720, 720), matches=COUNT, rms_px=_num(0))),
+    catalog=_opt(source=_str(), sha256=_str(), stars=COUNT),
+    calibration=_obj(("residuals", "photometry", "detection"),
+                     residuals=_obj(("image", "x", "y", "dx", "dy"), image=_arr(COUNT), x=_NUMS, y=_NUMS, dx=_NUMS,
+                                    dy=_NUMS),
+                     photometry=_obj(("band_mag", "inst_minus_v", "bv"), band_mag=_NUMS, inst_minus_v=_NUMS,
+                                     bv=_arr(_num(null=True))),
+                     detection=_obj(("band_mag", "found", "bin_mag", "bin_share"), band_mag=_NUMS,
+                                    found=_arr({"type": "boolean"}), bin_mag=_arr({"type": "number"}, 1),
+                                    bin_share=_arr(_num(0, 1, null=True), 1))),
+    versions={"type": "object", "additionalProperties": _str()},
+)
+# the report draws a calibration's points with the fit's RMS and the band's: a file with points has them
+CAMERA["dependentSchemas"] = {"calibration": {"required": ["fit"], "properties": {
+    "fit": {"required": ["rms_px"]}, "band": {"required": ["rms_mag"]}}}}
+
 #: ``compare.json`` and ``identify.json``: records a report draws; their tables are checked where drawn.
 RECORD = _obj(("parameters",), parameters={"type": "object"})
 
@@ -152,6 +192,10 @@ def load_json(data, path, schema):
         raise StarsieveError(f"{path}: nested too deeply to be a starsieve file") from None
     except (ValueError, UnicodeDecodeError) as exc:
         raise StarsieveError(f"{path}: not valid JSON ({exc})") from None
+    want = schema.get("properties", {}).get("format", {}).get("const")
+    if want is not None and not (isinstance(doc, dict) and doc.get("format") == want):
+        what = f"its format is {str(doc.get('format'))[:40]!r}" if isinstance(doc, dict) else "not a JSON object"
+        raise StarsieveError(f"{path}: not a {want} file ({what})")
     try:
         error = jsonschema.exceptions.best_match(jsonschema.Draft202012Validator(schema).iter_errors(doc))
     except RecursionError:

@@ -269,21 +269,33 @@ def _identify_section(ident):
 
 
 def _calibration_section(cam):
-    """The camera a build was made for, as ``starsieve calibrate`` found it, with its figures."""
-    s, b, fit = cam["sigma"], cam["band"], cam["fit"]
+    """The camera a build was made for, as ``starsieve calibrate`` found it (or as a hand-written camera file
+    gives it: what it does not say is left out), with its figures."""
+    s, b, fit = cam.get("sigma", {}), cam["band"], cam.get("fit", {})
+
+    def pm(value, key, fmt):
+        return f"{value:{fmt}}" + (f" ± {s[key]:.{fmt[-2]}f}" if key in s else "")
+
     rows = [[_e(i["image"]), f"{i['ra_deg']:.4f}", f"{i['dec_deg']:+.4f}", f"{i['roll_deg']:.3f}", str(i["matches"]),
-             f"{i['rms_px']:.3f}"] for i in cam["images"]]
-    dist = ", ".join(f"{t} {cam[t]:+.4f} ± {s[t]:.4f}" for t in fit.get("terms", [])) or "none"
+             f"{i['rms_px']:.3f}"] for i in cam.get("images", [])]
+    dist = ", ".join(f"k{t[-1]} " + pm(cam[t], t, "+.4f") for t in fit.get("terms", [])) or "none fitted"
+    if not fit.get("terms") and (cam["k1"] or cam["k2"]):
+        dist = f"k1 {cam['k1']:+.4f}, k2 {cam['k2']:+.4f} (given)"
+    rms = (f"; RMS {fit['rms_pinhole_px']:.3f} px per axis as a pinhole, {fit['rms_px']:.3f} px fitted"
+           if "rms_px" in fit and "rms_pinhole_px" in fit else "")
+    color = f"{b['color_term']:+.3f}" + (f" ± {b['sigma_color_term']:.3f}" if "sigma_color_term" in b else "")
+    over = f", RMS {b['rms_mag']:.3f} mag over {b['stars']} stars" if "rms_mag" in b and "stars" in b else ""
+    source = cam.get("catalog", {}).get("source", "")
+    origin = (f"Calibrated from {len(cam['images'])} of its own images against {_e(source)}" if cam.get("images")
+              else "As its camera file gives it")
     parts = ["<h2>The camera</h2>",
-             f"<p>Calibrated from {len(cam['images'])} of its own images against {_e(cam['catalog'].get('source', ''))}: "
-             f"focal length {cam['focal_px']:.2f} ± {s['focal_px']:.2f} px (field {cam['fov_x_deg']:.4f}° × "
-             f"{cam['fov_y_deg']:.4f}°), principal point ({cam['principal_point_px'][0]:+.2f} ± {s['cx_px']:.2f}, "
-             f"{cam['principal_point_px'][1]:+.2f} ± {s['cy_px']:.2f}) px, distortion {dist}; RMS "
-             f"{fit['rms_pinhole_px']:.3f} px per axis as a pinhole, {fit['rms_px']:.3f} px fitted. Band: instrument "
-             f"magnitude = {b['zero_point']:.3f} + V {b['color_term']:+.3f} ± {b['sigma_color_term']:.3f} (B-V), "
-             f"RMS {b['rms_mag']:.3f} mag over {b['stars']} stars. Half the stars of band magnitude "
-             f"{cam['detection_limit_mag']:.2f} are found; centroid noise {cam['centroid_noise_px']:.3f} px.</p>",
-             _table(["image", "RA °", "Dec °", "roll °", "stars", "RMS px"], rows)]
+             f"<p>{origin}: focal length {pm(cam['focal_px'], 'focal_px', '.2f')} px (field {cam['fov_x_deg']:.4f}° × "
+             f"{cam['fov_y_deg']:.4f}°), principal point ({pm(cam['principal_point_px'][0], 'cx_px', '+.2f')}, "
+             f"{pm(cam['principal_point_px'][1], 'cy_px', '+.2f')}) px, distortion {dist}{rms}. Band: instrument "
+             f"magnitude = {b['zero_point']:.3f} + V {color} (B-V){over}. Half the stars of band magnitude "
+             f"{cam['detection_limit_mag']:.2f} are found; centroid noise {cam['centroid_noise_px']:.3f} px.</p>"]
+    if rows:
+        parts.append(_table(["image", "RA °", "Dec °", "roll °", "stars", "RMS px"], rows))
     if cam.get("calibration"):
         parts += [_figure("calibration_residuals.png", "Residuals across the detector after the fit."),
                   _figure("calibration_band.png", "The band: instrument magnitude - V against colour."),
