@@ -17,6 +17,7 @@ import csv
 import hashlib
 import io
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -48,14 +49,15 @@ def frames_csv_bytes(frames):
 def found_csv_bytes(found, names):
     """The frames CSV of stars found in images (:class:`~starsieve.images.stars.FoundStars`, one per image,
     frame k the k-th): frame,x,y,mag as :func:`read_centroids` reads them, then flux, saturated (0/1) and
-    the image's file name."""
+    the image's file name (a name that is not valid text written with backslash escapes, as it prints)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["frame", "x", "y", "mag", "flux", "saturated", "image"])
     for k, (st, name) in enumerate(zip(found, names)):
+        text = os.fsencode(name).decode("utf-8", "backslashreplace")  # b"bad\xff.tif" -> 'bad\\xff.tif'
         for x, y, m, fl, sat in zip(st.x.tolist(), st.y.tolist(), st.mag.tolist(), st.flux.tolist(),
                                     st.saturated.tolist()):
-            w.writerow([k, f"{x:.3f}", f"{y:.3f}", f"{m:.3f}", f"{fl:.1f}", int(sat), name])
+            w.writerow([k, f"{x:.3f}", f"{y:.3f}", f"{m:.3f}", f"{fl:.1f}", int(sat), text])
     return buf.getvalue().encode("utf-8")
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import StarsieveError
+from ..io.astropy_warnings import astropy_module
 from ..io.readers._text import check_regular_file, sha256_of
 
 __all__ = ["Image", "read_image", "image_files", "IMAGE_SUFFIXES", "MAX_PIXELS"]
@@ -82,6 +83,13 @@ def _read_tiff(path):
         if not tif.pages:
             raise StarsieveError(f"{path}: a TIFF file without an image")
         page = tif.pages[0]
+        # a second full image in one file is a stack, not one exposure: which to take is not ours to guess
+        # (pages marked as reduced-resolution copies, a thumbnail, are skipped)
+        images = [p for p in tif.pages if not (getattr(p, "subfiletype", 0) & 1)]
+        if len(images) > 1:
+            shapes = sorted({tuple(p.shape) for p in images})
+            raise StarsieveError(f"{path}: holds {len(images)} images ({', '.join('x'.join(map(str, s)) for s in shapes)}"
+                                 "); give one image a file")
         _check_size(path, page.shape)
         data = page.asarray()
     return data, _saturation(data.dtype)
@@ -103,7 +111,7 @@ def _read_png_jpeg(path):
 
 
 def _read_fits(path):
-    from astropy.io import fits
+    fits = astropy_module("astropy.io.fits")
 
     with warnings.catch_warnings(record=True) as caught, fits.open(path, memmap=False) as hdus:
         warnings.simplefilter("always")
@@ -144,6 +152,8 @@ def read_image(path):
     if data is None:
         raise StarsieveError(f"{path}: holds no pixels")
     data = np.asarray(data)
+    if not np.issubdtype(data.dtype, np.number) or np.issubdtype(data.dtype, np.complexfloating):
+        raise StarsieveError(f"{path}: pixels of type {data.dtype} are not intensities")
     if data.ndim == 3:  # channels last (or first): one channel is their mean
         axis = 0 if data.shape[0] in (1, 3) and data.shape[-1] not in (1, 3, 4) else -1
         if data.shape[axis] == 4:  # RGBA: the alpha channel is not light
@@ -151,8 +161,6 @@ def read_image(path):
         data = data.astype(np.float64).mean(axis=axis)
     elif data.ndim != 2:
         raise StarsieveError(f"{path}: holds an array of shape {data.shape}, not an image")
-    if not np.issubdtype(data.dtype, np.number) or np.issubdtype(data.dtype, np.complexfloating):
-        raise StarsieveError(f"{path}: pixels of type {data.dtype} are not intensities")
     pixels = np.ascontiguousarray(data, dtype=np.float64)
     bad = ~np.isfinite(pixels)
     if bad.any():

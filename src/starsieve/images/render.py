@@ -25,6 +25,7 @@ import numpy as np
 from scipy.special import erf
 
 from ..errors import ParameterError, check_fields
+from ..io.astropy_warnings import astropy_module
 from ..identify.camera import Camera, attitude_matrix
 from ..identify.distortion import distort
 from ..seeding import generators
@@ -172,7 +173,7 @@ def image_file_bytes(pixels, fmt="tiff"):
 
         tifffile.imwrite(buf, pixels, photometric="minisblack", metadata=None, software=False)
     elif fmt == "fits":
-        from astropy.io import fits
+        fits = astropy_module("astropy.io.fits")
 
         fits.PrimaryHDU(pixels).writeto(buf)
     else:

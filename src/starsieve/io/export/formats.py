@@ -18,6 +18,7 @@ import numpy as np
 
 from ...catalog import COLUMNS, Catalog
 from ...errors import StarsieveError
+from ..astropy_warnings import astropy_module
 from ..outputs import catalog_csv_bytes, json_bytes
 from ..readers.csvfile import read_csv_bytes
 from .image import image_bytes
@@ -28,7 +29,39 @@ __all__ = ["FORMATS", "ExportFormat", "export_files", "read_export", "c_identifi
 _C_KEYWORDS = frozenset(
     "auto break case char const continue default do double else enum extern float for goto if inline int long "
     "register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while "
-    "_Bool _Complex _Imaginary bool true false NULL main".split())
+    "_Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert _Thread_local "
+    "bool true false NULL main".split())
+# Names of the C99 library (and POSIX's reservations) a generated array must not take: a header defining one
+# breaks every file that includes both (extern const uint8_t uint8_t[...] does not compile). Patterns from C99
+# 7.1.3 and 7.26 (future library directions) and POSIX's *_t; names from the headers' own lists.
+_C_RESERVED = re.compile(
+    r"_.*|.*_t|u?int\w*|U?INT\w*_(MAX|MIN|C)|E[0-9A-Z]\w*|(is|to|str|mem|wcs|atomic_|cnd_|mtx_|thrd_|tss_)[a-z]\w*"
+    r"|LC_[A-Z]\w*|SIGN?_?[A-Z]\w*|(PRI|SCN)[a-zX]\w*|(FLT|DBL|LDBL|FE|MATH|FP|TIME|ATOMIC)_\w*"
+    r"|(SIZE|PTRDIFF|WCHAR|WINT|SIG_ATOMIC|CHAR|SCHAR|UCHAR|SHRT|USHRT|INT|UINT|LONG|ULONG|LLONG|ULLONG|MB_LEN|RSIZE)"
+    r"_(MAX|MIN|BIT)\w*")
+_C_LIBRARY = frozenset(
+    "abort abs acos acosh asctime asin asinh assert atan atan2 atanh atexit atof atoi atol atoll bsearch btowc "
+    "cabs cacos calloc carg cbrt ceil cexp cimag clearerr clock clog conj copysign cos cosh cpow cproj creal "
+    "csin csqrt ctan ctime difftime div erf erfc errno exit exp exp2 expm1 fabs fclose fdim feof ferror fflush "
+    "fgetc fgetpos fgets floor fma fmax fmin fmod fopen fprintf fputc fputs fread free freopen frexp fscanf fseek "
+    "fsetpos ftell fwide fwprintf fwrite fwscanf getc getchar getenv gets getwc getwchar gmtime hypot ilogb "
+    "imaxabs imaxdiv labs ldexp ldiv lgamma llabs lldiv llrint llround localeconv localtime log log10 log1p "
+    "log2 logb longjmp lrint lround malloc mblen mbrlen mbrtowc mbsinit mbsrtowcs mbstowcs mbtowc mktime modf "
+    "nan nanf nanl nearbyint nextafter nexttoward offsetof perror pow printf putc putchar puts putwc putwchar "
+    "qsort raise rand realloc remainder remove remquo rename rewind rint round scalbln scalbn scanf setbuf "
+    "setjmp setlocale setvbuf signal signbit sin sinh snprintf sprintf sqrt srand sscanf stderr stdin stdout "
+    "swprintf swscanf system tan tanh tgamma time tmpfile tmpnam trunc ungetc ungetwc va_arg va_copy va_end "
+    "va_list va_start vfprintf vfscanf vprintf vscanf vsnprintf vsprintf vsscanf wcrtomb wctob wctomb wctrans "
+    "wctype wmemchr wmemcmp wmemcpy wmemmove wmemset wprintf wscanf BUFSIZ EOF FILE FILENAME_MAX FOPEN_MAX "
+    "HUGE_VAL HUGE_VALF HUGE_VALL INFINITY NAN L_tmpnam MB_CUR_MAX RAND_MAX SEEK_CUR SEEK_END SEEK_SET TMP_MAX "
+    "WEOF CLOCKS_PER_SEC EXIT_FAILURE EXIT_SUCCESS complex imaginary I fpos_t jmp_buf static_assert "
+    "noreturn alignas alignof thread_local".split())
+
+
+def _c_reserved(name):
+    """Whether an identifier belongs to C or its library (see _C_RESERVED)."""
+    return name in _C_KEYWORDS or name.upper() in _C_KEYWORDS or name in _C_LIBRARY or \
+        _C_RESERVED.fullmatch(name) is not None
 
 
 def _meta(catalog, sensor, provenance):
@@ -51,7 +84,7 @@ def _json(catalog, sensor, provenance):
 
 def _fits(catalog, sensor, provenance):
     try:
-        from astropy.io import fits
+        fits = astropy_module("astropy.io.fits")
     except ImportError:
         raise StarsieveError("FITS export needs astropy: pip install 'starsieve[fits]'") from None
     cols = [fits.Column(name=name, format="K" if arr.dtype.kind in "iu" else "D", array=arr)
@@ -85,10 +118,13 @@ def _parquet(catalog, sensor, provenance):
 
 
 def c_identifier(stem):
-    """A C identifier for ``stem`` that is never a keyword or reserved: other characters become '_',
-    and a name that would start with a digit or '_', or be a keyword, gets the prefix ``ss_``."""
+    """A C identifier for ``stem`` that is never a keyword or a name of C's library: other characters become
+    '_', and a name that would start with a digit or '_', or whose array, length or guard (NAME, NAME_len,
+    NAME_LEN, NAME_H) C or its library owns (uint8_t, size_t, SIZE_MAX, strlen, EDOM...), gets the prefix
+    ``ss_``."""
     name = re.sub(r"[^A-Za-z0-9_]", "_", stem) or "image"
-    if not re.match(r"[A-Za-z]", name) or name in _C_KEYWORDS or name.upper() in _C_KEYWORDS:
+    derived = (name, f"{name}_len", f"{name.upper()}_LEN", f"{name.upper()}_H")
+    if not re.match(r"[A-Za-z]", name) or any(_c_reserved(n) for n in derived):
         name = "ss_" + name.lstrip("_")
     return name
 
@@ -231,7 +267,7 @@ def read_export(fmt, data, path="<export>"):
         cols = {k: np.array([np.nan if x is None else x for x in v]) for k, v in doc["columns"].items()}
         epoch = doc["epoch_yr"]
     elif fmt == "fits":
-        from astropy.io import fits
+        fits = astropy_module("astropy.io.fits")
 
         with fits.open(io.BytesIO(data)) as hdul:
             t = hdul["NAVSTARS"]
