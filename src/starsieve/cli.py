@@ -8,7 +8,9 @@ that fails.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
+import warnings
 from dataclasses import dataclass
 
 from . import __version__
@@ -62,8 +64,8 @@ def _add_reader_args(p, epoch_default=2000.0):
 
 
 def _add_sensor_args(p):
-    p.add_argument("--fov", default="15x15", help="field FXxFY in degrees, or one number for a circular field's "
-                                                 "diameter (default 15x15)")
+    p.add_argument("--fov", default=None, help="field FXxFY in degrees, one number F for F x F, or circle:D for a "
+                                               "circular field of diameter D (default 15x15)")
     p.add_argument("--mag-limit", type=float_in(-2.0, 30.0), default=5.6, help="limiting V magnitude (default 5.6)")
     p.add_argument("--min-sep", type=float_in(0.0, 10.0), default=1.0,
                    help="close-pair threshold, degrees (default 1.0)")
@@ -221,7 +223,7 @@ COMMANDS = (
     Command("stats", "stars-per-field statistics of a catalog file or a build directory", cmd_stats, (
         _arg("catalog", help="catalog name or path (see build --catalog), or a build directory"),
         _group(_add_reader_args, epoch_default=None),
-        _arg("--fov", default=None, help="field FXxFY or a circle's diameter, deg (default: the build's, "
+        _arg("--fov", default=None, help="field FXxFY, F for F x F, or circle:D, deg (default: the build's, "
              "else 15x15)"),
         _arg("--mag-limit", type=float_in(-2.0, 30.0), default=None,
              help="count only stars with V at most this (default: all)"),
@@ -396,8 +398,6 @@ def parser():
     return ap
 
 
-
-
 def main(argv=None):
     for stream in (sys.stdout, sys.stderr):  # a path that is not valid text prints escaped, never fails a run
         if hasattr(stream, "reconfigure"):
@@ -406,6 +406,37 @@ def main(argv=None):
         args = parser().parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error already printed
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    # what the libraries warn of (tifffile logs, Pillow, astropy and numpy warn) is kept, not printed line by
+    # line: a run that ends well says it in one note; one that fails says only why
+    kept = _Kept()
+    root = logging.getLogger()
+    root.addHandler(kept)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = _run(args)
+    finally:
+        root.removeHandler(kept)
+    said = [f"{w.category.__name__}: {w.message}" for w in caught] + kept.lines
+    if said and code != EXIT_USAGE:
+        more = f" ({len(said) - 1} more)" if len(said) > 1 else ""
+        text = " ".join(said[0].split())
+        print(f"starsieve: note: a library warned: {text[:160]}{more}", file=sys.stderr)
+    return code
+
+
+class _Kept(logging.Handler):
+    """The warnings libraries log during a run (tifffile's, say), kept for the run's one note."""
+
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.lines = []
+
+    def emit(self, record):
+        self.lines.append(f"{record.name}: {record.getMessage()}")
+
+
+def _run(args):
     try:
         return args.func(args)
     except StarsieveError as exc:

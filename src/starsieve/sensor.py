@@ -23,23 +23,28 @@ def circumscribed_radius_deg(fov_x_deg, fov_y_deg):
 DETECTION_MARGIN_MAG = 0.4  # the detection limit's default, past the catalog's limit
 
 
+CIRCLE = "circle:"  # --fov circle:D, a circular field of diameter D: the one spelling of a circle
+
+
 def parse_fov(text):
-    """'15x15' -> (15.0, 15.0, 'rectangle'); '20' -> (20.0, 20.0, 'circle')."""
-    parts = str(text).lower().split("x")
+    """'15x15' -> (15.0, 15.0, 'rectangle'); '15' -> (15.0, 15.0, 'rectangle'), the square (one number is F
+    across in every command: a build's F x F, an image's width); 'circle:20' -> (20.0, 20.0, 'circle')."""
+    s = str(text).strip().lower()
+    shape = "circle" if s.startswith(CIRCLE) else "rectangle"
+    parts = s.removeprefix(CIRCLE).split("x")
+    usage = f"fov = {text!r} is not 'FXxFY' (e.g. 15x15), one number F for F x F, or 'circle:D' (a circle's diameter)"
     try:
-        if "_" in str(text):
+        if "_" in s:
             raise ValueError(text)
         vals = [float(p) for p in parts]
     except ValueError:
-        raise ParameterError(f"fov = {text!r} is not 'FXxFY' (e.g. 15x15) or a circle's diameter (e.g. 20)") from None
-    if len(vals) not in (1, 2):
-        raise ParameterError(f"fov = {text!r} is not 'FXxFY' (e.g. 15x15) or a circle's diameter (e.g. 20)")
+        raise ParameterError(usage) from None
+    if len(vals) not in (1, 2) or (shape == "circle" and len(vals) != 1):
+        raise ParameterError(usage)
     for v in vals:
         if not (math.isfinite(v) and 0.0 < v <= 90.0):
             raise ParameterError(f"fov = {text!r}: {v:g} deg is out of range (0, 90]")
-    if len(vals) == 1:
-        return vals[0], vals[0], "circle"
-    return vals[0], vals[1], "rectangle"
+    return vals[0], vals[-1], shape
 
 
 def _check(name, value, lo, hi, lo_open=True, hi_open=False):
@@ -121,4 +126,4 @@ class Sensor:
                       self.min_sep_deg, self.stars_per_fov, self.min_stars)
 
     def fov_label(self):
-        return f"{self.fov_x_deg:g}" if self.shape == "circle" else f"{self.fov_x_deg:g}x{self.fov_y_deg:g}"
+        return f"{CIRCLE}{self.fov_x_deg:g}" if self.shape == "circle" else f"{self.fov_x_deg:g}x{self.fov_y_deg:g}"

@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import StarsieveError
 from ..evaluation.record import (
     build_record,
@@ -29,7 +31,7 @@ from ..screening.pipeline import screen
 from ..screening.steps import magnitude_limit
 from ..sensor import Sensor, parse_fov
 from ..sky.certificate import certify
-from .common import Progress, load_catalog_args, parse_boresight, require, sensor_from
+from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
 
 
 POOL_STEP = 0.1  # --pool-mag auto: how far each try deepens the pool
@@ -38,7 +40,7 @@ POOL_STEP = 0.1  # --pool-mag auto: how far each try deepens the pool
 def camera_sensor(args, model):
     """The sensor of a calibrated camera: its field; the rest of the screening as the arguments say (their
     magnitudes in the camera's band)."""
-    if args.fov != "15x15":
+    if args.fov is not None:
         raise StarsieveError("--fov does not apply with --camera: the camera file gives the field")
     return Sensor(fov_x_deg=round(model.fov_x_deg, 6), fov_y_deg=round(model.fov_y_deg, 6), mag_limit=args.mag_limit,
                   min_sep_deg=args.min_sep, stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
@@ -79,12 +81,13 @@ def cmd_build(args):
             raise StarsieveError(f"--pool-mag = {args.pool_mag:g} must be fainter than --mag-limit = "
                                  f"{sensor.mag_limit:g}")
     boresight = parse_boresight(args.boresight)
-    with claim(args.out, "build", inputs=[args.catalog, args.camera]) as run:
+    with claim(args.out, "build", inputs=[*catalog_inputs(args.catalog), args.camera]) as run:
         source, cat = load_catalog_args(args)
         for note in cat.notes:
             print(f"starsieve: note: {note['message']}", file=sys.stderr)
         if model is not None:
             cat = in_band(cat, model)
+        _note_past_the_catalog(cat, sensor.mag_limit, args.pool_mag, "band" if model is not None else "V")
         with Progress() as progress:
             def run_screen(pool):
                 return screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
@@ -93,18 +96,26 @@ def cmd_build(args):
                               isolation_mag=args.isolation_mag, pool_mag=pool)
 
             if auto_pool:  # the pool deepened a step at a time until the certificate proves --min-stars
-                for pool in pools:
+                mag = "band" if model is not None else "V"
+                held = np.searchsorted(np.sort(cat.vmag), pools, side="right")  # the stars each pool holds
+                for k, pool in enumerate(pools):
+                    if k and held[k] == held[k - 1]:
+                        continue  # the same stars as the try before: the same catalog
                     result = run_screen(pool)
                     proved = certify(result.catalog, sensor)["certified_min"]
-                    print(f"pool to {'band' if model is not None else 'V'} {pool:.2f}: {len(result.catalog)} stars, "
-                          f"certified {proved} (need {sensor.min_stars})", file=sys.stderr)
+                    print(f"pool to {mag} {pool:.2f}: {len(result.catalog)} stars, certified {proved} (need "
+                          f"{sensor.min_stars})", file=sys.stderr)
                     if proved >= sensor.min_stars:
+                        break
+                    if k < len(pools) - 1 and held[k] == held[-1]:  # every deeper try holds these stars
+                        print(f"starsieve: note: --pool-mag auto stops at {mag} {pool:.2f}: the catalog has no star "
+                              f"fainter, to the detection limit {top:.2f}; a deeper pool adds none", file=sys.stderr)
                         break
                 args.pool_mag = pool
             else:
                 result = run_screen(args.pool_mag)
             params = {"catalog": args.catalog or "embedded", "method": args.method, "method_options": options,
-                      "fov": args.fov, "mag_limit": args.mag_limit, "min_sep_deg": args.min_sep,
+                      "fov": sensor.fov_label(), "mag_limit": args.mag_limit, "min_sep_deg": args.min_sep,
                       "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
                       "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
                       "source_epoch_yr": args.source_epoch, "mag_step": args.mag_step, "columns": args.columns,
@@ -147,6 +158,18 @@ def cmd_build(args):
     return _proof_outcome(record)
 
 
+def _note_past_the_catalog(cat, mag_limit, pool_mag, mag):
+    """One line when a limit reaches past the catalog's faintest star: the catalog, not the limit, sets the
+    depth then (the embedded catalog stops at V 8)."""
+    faintest = float(cat.vmag.max()) if len(cat) else float("nan")
+    deepest = max(mag_limit, pool_mag if isinstance(pool_mag, float) else mag_limit)
+    if deepest > faintest:
+        flag = "--mag-limit" if mag_limit > faintest else "--pool-mag"
+        print(f"starsieve: note: {flag} {deepest:g} reaches past the catalog's faintest star ({mag} {faintest:.2f}, "
+              f"{cat.source[:60]}): the catalog sets the depth; a deeper catalog (--catalog) goes further",
+              file=sys.stderr)
+
+
 def _proof_outcome(record):
     """Exit 1 with one line when a proof the build asked for fell short (the build is written all the same and
     records it), else 0."""
@@ -181,7 +204,8 @@ def cmd_report(args):
 
 def cmd_stats(args):
     if args.json:
-        check_output_file(args.json, "--json", inputs=[args.catalog])
+        check_output_file(args.json, "--json", inputs=[args.catalog, *(() if Path(args.catalog).is_dir() else
+                                                                      catalog_inputs(args.catalog))])
     boresight = parse_boresight(args.boresight)
     if Path(args.catalog).is_dir():
         build = open_run(args.catalog, "build")

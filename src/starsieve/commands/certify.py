@@ -17,7 +17,7 @@ EXIT_OUTCOME = {"proved": 0, "refuted": 1, "undecided": 3}
 
 def cmd_certify(args):
     if args.json:
-        check_output_file(args.json, "--json", inputs=[args.dir])
+        check_output_file(args.json, "--json", inputs=[args.dir, *([args.camera] if args.camera else [])])
     if args.finest is not None and args.finest > args.cell:
         raise StarsieveError(f"--finest = {args.finest:g} must not exceed --cell = {args.cell:g}")
     build = open_run(args.dir, "build")

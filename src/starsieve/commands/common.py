@@ -7,17 +7,19 @@ import argparse
 import importlib.util
 import math
 import sys
+import time
 
 from ..epoch import check_epoch, propagate
 from ..errors import StarsieveError
-from ..io.readers import load_catalog
+from ..io.readers import catalog_file, load_catalog
 from ..io.readers.csvfile import parse_column_mapping
 from ..sensor import Sensor, parse_fov
 
-__all__ = ["sensor_from", "load_catalog_args", "parse_boresight", "Progress", "require", "seed_type",
+__all__ = ["sensor_from", "load_catalog_args", "catalog_inputs", "parse_boresight", "Progress", "require", "seed_type",
            "positive_int", "int_in", "float_in"]
 
 MAX_SEED = 2 ** 63 - 1
+DEFAULT_FOV = "15x15"  # the screening paper's sensor
 
 
 def _int(text):
@@ -71,7 +73,7 @@ positive_int = int_in(1, 10**9)
 
 def sensor_from(args):
     """The :class:`Sensor` the arguments describe."""
-    fx, fy, shape = parse_fov(args.fov)
+    fx, fy, shape = parse_fov(args.fov or DEFAULT_FOV)
     return Sensor(fov_x_deg=fx, fov_y_deg=fy, shape=shape, mag_limit=args.mag_limit, min_sep_deg=args.min_sep,
                   stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
 
@@ -83,26 +85,44 @@ def require(module, extra, what):
 
 
 class Progress:
-    """``progress(done, total, stage)``: a bar per stage on a terminal's stderr, silent otherwise.
+    """``progress(done, total, stage)``: a bar per stage on a terminal's stderr; elsewhere (a log, a pipe, CI)
+    a line when a stage has run LOG_AFTER_S seconds and then every LOG_EVERY_S, so a long run is never
+    silent, and nothing for the short ones.
 
     A new stage (or a new total) closes the bar before it, so a multi-round
     build never runs a bar past its total.
     """
 
-    def __init__(self, enabled=None):
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+    LOG_AFTER_S, LOG_EVERY_S = 10.0, 60.0
+
+    def __init__(self, enabled=None, clock=time.monotonic, stream=None):
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
         self.bar, self.key = None, None
+        self.clock, self.done, self.start, self.next_log = clock, 0, None, None
 
     def __call__(self, done, total, stage):
         if not self.enabled:
-            return
+            return self._log(done, total, stage)
         if self.key != (stage, total):
             self.close()
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc=stage, unit="", leave=False, file=sys.stderr, dynamic_ncols=True)
+            self.bar = tqdm(total=total, desc=stage, unit="", leave=False, file=self.stream, dynamic_ncols=True)
             self.key = (stage, total)
         self.bar.update(min(done, self.bar.total - self.bar.n))
+
+    def _log(self, done, total, stage):
+        now = self.clock()
+        if self.key != (stage, total):
+            self.key, self.done, self.start, self.next_log = (stage, total), 0, now, now + self.LOG_AFTER_S
+        self.done = min(self.done + done, total)
+        if now >= self.next_log:
+            print(f"starsieve: {stage}: {self.done} of {total} after {now - self.start:.0f} s", file=self.stream,
+                  flush=True)
+            self.next_log = now + self.LOG_EVERY_S
+        if self.done >= total:  # the stage is over: the same stage again (the next round's) starts anew
+            self.key = None
 
     def close(self):
         if self.bar is not None:
@@ -114,6 +134,25 @@ class Progress:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def catalog_inputs(spec):
+    """The files a ``--catalog`` spec reads ([] for the embedded catalog): inputs of the command, which no
+    output of it may be."""
+    path = catalog_file(spec)
+    return [] if path is None else [path]
+
+
+def source_inputs(build_dir):
+    """The source catalog file a build directory's record names (read again by simulate), if it can be told;
+    a build that cannot be opened says so when it is opened."""
+    from ..io.rundir import open_run
+
+    try:
+        spec = open_run(build_dir, "build").report.get("parameters", {}).get("catalog")
+        return catalog_inputs(None if spec == "embedded" else spec)
+    except StarsieveError:
+        return []
 
 
 def load_catalog_args(args):

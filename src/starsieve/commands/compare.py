@@ -14,7 +14,7 @@ from ..io.rundir import check_output_file, claim, write_file
 from ..report.figures import figure_bytes, size_vs_coverage
 from ..report.tables import convergence_table, methods_table, partitions_table
 from ..screening.methods import METHODS
-from .common import Progress, load_catalog_args, sensor_from
+from .common import Progress, catalog_inputs, load_catalog_args, sensor_from
 
 
 def _sample_counts(text):
@@ -43,7 +43,7 @@ def cmd_compare(args):
     if not draw:
         print("starsieve: note: matplotlib is not installed: tables only (pip install 'starsieve[report]')", file=sys.stderr)
     sensor = sensor_from(args)
-    with claim(args.out, "compare", inputs=[args.catalog]) as run:
+    with claim(args.out, "compare", inputs=catalog_inputs(args.catalog)) as run:
         source, cat = load_catalog_args(args)
         with Progress() as progress:
             result = compare_methods(cat, sensor, methods, samples=args.samples, seed=args.seed,

@@ -25,9 +25,9 @@ from ..report.tables import ranking_table, sweeps_table
 from ..screening.methods import METHODS
 from ..sensor import Sensor, parse_fov
 from ..images.camera import band_magnitudes, read_camera
-from ..images.read import MAX_PIXELS
+from ..images.read import MAX_PIXELS, image_files, read_image
 from ..images.render import ImageModel, image_file_bytes, render_frames, truth_record
-from .common import Progress, load_catalog_args, require, sensor_from
+from .common import Progress, catalog_inputs, load_catalog_args, require, sensor_from, source_inputs
 from .images import centroids_of_images, finder_from, parse_fov_error
 
 
@@ -62,7 +62,9 @@ def _detection(args, sensor, model=None):
 
 def _camera(fov, width, height, base=None):
     if fov:
-        fx, fy, _ = parse_fov(fov)
+        fx, fy, shape = parse_fov(fov)
+        if shape == "circle":
+            raise StarsieveError(f"--fov = {fov!r}: a camera's field is a rectangle, FXxFY (or F across)")
     else:
         fx, fy = (base.fov_x_deg, base.fov_y_deg) if base else (15.0, 15.0)
     return Camera.for_field(fx, fy, width, height)
@@ -88,6 +90,14 @@ def _source(args):
         args.epoch = 2000.0
     source, sky = load_catalog_args(args)
     return sky, Sensor(), {"source": source.source, "source_sha256": source.source_sha256}
+
+
+def _source_inputs(args):
+    """The files simulate reads: the catalog (a build's own source catalog too) and the camera."""
+    files = [args.source, *([args.camera] if args.camera else [])]
+    if Path(args.source).is_dir():
+        return files + source_inputs(args.source)
+    return files + (catalog_inputs(args.source) if args.source != "embedded" else [])
 
 
 class _LazyImages(dict):
@@ -128,7 +138,7 @@ def _simulate_images(args, sky, sensor, prov, cam=None, cam_model=None):
     names = [f"frame_{k:06d}.{'tif' if args.image_format == 'tiff' else 'fits'}" for k in range(args.frames)]
     head = {"format": "starsieve image truth", "version": 1, "camera": camera.record(), "model": model.record(),
             "seed": int(args.seed), **prov}
-    with claim(args.images_out, "images", inputs=[args.source]) as run, Progress() as progress:
+    with claim(args.images_out, "images", inputs=_source_inputs(args)) as run, Progress() as progress:
         frames = render_frames(sky, camera, model, args.frames, seed=args.seed, progress=progress)
         run.commit(_LazyImages(frames, names, args.image_format, head))
     print(f"wrote {args.images_out}: {args.frames} {args.image_format.upper()} images of {camera.width_px} x "
@@ -147,8 +157,8 @@ def cmd_simulate(args):
         sky, sensor, prov = _source(args)
         sky, cam, model = _camera_setup(args, sky, prov)
         return _simulate_images(args, sky, sensor, prov, cam, model)
-    out = check_output_file(args.out, inputs=[args.source])
-    check_output_file(truth_path(out), inputs=[args.source])
+    out = check_output_file(args.out, inputs=_source_inputs(args))
+    check_output_file(truth_path(out), inputs=_source_inputs(args))
     sky, sensor, prov = _source(args)
     sky, cam, model = _camera_setup(args, sky, prov)
     camera = cam or _camera(args.fov, args.width, args.height, sensor)
@@ -169,15 +179,17 @@ def cmd_simulate(args):
     return 0
 
 
-def _image_camera(args, images):
-    """The camera of images: their size, and the field --fov gives across their width."""
+def _image_fov(args):
+    """The field --fov gives across the images' width, checked before any image is read."""
     if not args.fov:
         raise StarsieveError("--images needs --fov: the field across the images' width, deg (e.g. --fov 11.4 "
                              "--fov-error 5%)")
-    fx, _, _ = parse_fov(args.fov)
     if args.width != 1024 or args.height is not None:
         raise StarsieveError("--width and --height do not apply to --images: the images give their size")
-    return Camera(fx, images[0].width, images[0].height)
+    fx, _, shape = parse_fov(args.fov)
+    if shape == "circle":
+        raise StarsieveError(f"--fov = {args.fov!r}: an image's field is given across its width (e.g. --fov 11.4)")
+    return fx
 
 
 def _frame_record(k, r, name=None):
@@ -244,10 +256,13 @@ def _centroids_through(model, cent):
 
 
 def cmd_solve(args):
+    """Exit 0 when a frame is solved, 1 when none is (with a hint), 2 on bad input."""
     if (args.centroids is None) == (args.images is None):
         raise StarsieveError("give one of --centroids FRAMES.csv or --images IMAGE|DIR...")
-    inputs = [args.dir, *(args.images or [args.centroids, truth_path(Path(args.centroids))])]
-    fov_error = parse_fov_error(args.fov_error) if args.fov_error is not None else None  # before any work
+    # every argument is checked, and every input named, before the first image is read
+    paths = image_files(args.images) if args.images else None
+    inputs = [args.dir, *(paths or [args.centroids, truth_path(Path(args.centroids))])]
+    fov_error = parse_fov_error(args.fov_error) if args.fov_error is not None else None
     model = None
     if args.camera:
         inputs.append(args.camera)
@@ -256,39 +271,9 @@ def cmd_solve(args):
         if given:
             raise StarsieveError(f"{', '.join(given)} do not apply with --camera: the camera file gives the field")
         model = read_camera(args.camera)
+    fov_x = _image_fov(args) if paths and model is None else None
     if args.json:
         check_output_file(args.json, "--json", inputs=inputs)
-    build = open_run(args.dir, "build")
-    truth, names = None, None
-    if args.images:
-        images, _, cent = centroids_of_images(args.images, finder_from(args))
-        names = [Path(im.path).name for im in images]
-        if model is not None:
-            if (images[0].width, images[0].height) != (model.width_px, model.height_px):
-                raise StarsieveError(f"{images[0].path}: {images[0].width} x {images[0].height} pixels, but the camera "
-                                     f"of {args.camera} is {model.width_px} x {model.height_px}")
-            camera = model.pinhole
-        else:
-            camera = _image_camera(args, images)
-    elif model is not None:
-        cent = read_centroids(args.centroids)
-        truth = read_truth(args.centroids, cent)
-        if truth is not None:
-            cent = truth
-        camera = model.pinhole
-    else:
-        cent = read_centroids(args.centroids)
-        truth = read_truth(args.centroids, cent)
-        if truth is not None:  # every frame of the truth, those the CSV has no row of too
-            cent = truth
-        camera = _camera(args.fov, args.width, args.height, build.sensor)
-        if truth is not None and truth.camera.record() != camera.record():
-            print(f"starsieve: note: the frames were simulated with camera {truth.camera.record()}; solving with "
-                  f"{camera.record()}", file=sys.stderr)
-
-    check_camera_fits(args.dir, build.sensor, camera, args.any_field, build.report["parameters"].get("camera"), model)
-    if model is not None:
-        cent = _centroids_through(model, cent)
     opts = {}
     if args.solver == "builtin":
         if args.centroid_noise is not None:  # the noise is known: one rung
@@ -301,9 +286,38 @@ def cmd_solve(args):
         raise StarsieveError(f"--fov-error is the built-in matcher's; give {args.solver} its own options "
                              "(--solver-option)")
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
+    build = open_run(args.dir, "build")
+    truth, names = None, None
+    if paths:
+        first = read_image(paths[0])  # the detector's size, so the camera is checked before the images are
+        if model is not None:
+            if (first.width, first.height) != (model.width_px, model.height_px):
+                raise StarsieveError(f"{first.path}: {first.width} x {first.height} pixels, but the camera of "
+                                     f"{args.camera} is {model.width_px} x {model.height_px}")
+            camera = model.pinhole
+        else:
+            camera = Camera(fov_x, first.width, first.height)
+    else:
+        cent = read_centroids(args.centroids)
+        truth = read_truth(args.centroids, cent)
+        if truth is not None:  # every frame of the truth, those the CSV has no row of too
+            cent = truth
+        if model is not None:
+            camera = model.pinhole
+        else:
+            camera = _camera(args.fov, args.width, args.height, build.sensor)
+            if truth is not None and truth.camera.record() != camera.record():
+                print(f"starsieve: note: the frames were simulated with camera {truth.camera.record()}; solving "
+                      f"with {camera.record()}", file=sys.stderr)
+    check_camera_fits(args.dir, build.sensor, camera, args.any_field, build.report["parameters"].get("camera"), model)
     distortion = None if args.distortion == "none" or model is not None else args.distortion
     engine = args.engine or ("c" if args.solver == "builtin" else "python")
     solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
+    if paths:
+        images, _, cent = centroids_of_images(paths, finder_from(args), first=first)
+        names = [Path(im.path).name for im in images]
+    if model is not None:
+        cent = _centroids_through(model, cent)
     with Progress() as progress:
         results = solver.solve_frames(cent, progress)
     frames = [_frame_record(k, r, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
@@ -333,7 +347,25 @@ def cmd_solve(args):
               f"median {sc['ms_per_frame']['median']} ms")
     if args.json:
         write_file(args.json, json_bytes(doc))
+    if solved == 0:
+        print(f"starsieve: none of the {len(frames)} frames solved: {_unsolved_hint(args, model, cent)}",
+              file=sys.stderr)
+        return 1
     return 0
+
+
+def _unsolved_hint(args, model, cent):
+    """What to try when no frame solves."""
+    most = int(np.diff(cent.offsets).max()) if len(cent) else 0
+    if most < 4:
+        return f"no frame holds more than {most} stars, and a match needs 4 (more stars: a deeper detection)"
+    if args.solver != "builtin":
+        return f"{args.solver} found no match; try the built-in matcher (--solver builtin)"
+    if model is not None:
+        return "the camera file may not be this camera's (calibrate it from these images)"
+    if args.fov_error is None:
+        return "the field may be wrong: check --fov, or widen the search with --fov-error 10%"
+    return "the field may be wrong: check --fov, or widen --fov-error"
 
 
 def cmd_identify(args):
@@ -360,7 +392,7 @@ def cmd_identify(args):
         camera, det = cam_model.pinhole, _detection(args, sensor, cam_model)
 
     builds = [(Path(d).name, open_run(d, "build")) for d in args.build]
-    with claim(args.out, "identify", inputs=[args.catalog, *args.build, args.camera]) as run:
+    with claim(args.out, "identify", inputs=[*catalog_inputs(args.catalog), *args.build, args.camera]) as run:
         source, sky = load_catalog_args(args)
         if cam_model is not None:
             sky, _, _ = _camera_setup(args, sky)

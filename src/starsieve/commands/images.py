@@ -18,7 +18,7 @@ from ..images.camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
 from ..io.rundir import check_output_file, write_file
 from ..sensor import parse_fov
-from .common import Progress, load_catalog_args, require
+from .common import Progress, catalog_inputs, load_catalog_args, require
 
 __all__ = ["cmd_centroids", "cmd_calibrate", "finder_from", "centroids_of_images", "parse_fov_error"]
 
@@ -27,9 +27,12 @@ def finder_from(args):
     return StarFinder(threshold_sigma=args.threshold, max_stars=args.max_stars, min_pixels=args.min_pixels)
 
 
+MIN_FOV_ERROR = 0.001  # a field known better than this is known: the matcher's own tolerance covers it
+
+
 def parse_fov_error(text):
     """'5%' -> 0.05, '0.05' -> 0.05: the relative error of the field (and so of the focal length), in
-    (0, 50%]."""
+    [0.1%, 50%]."""
     s = str(text).strip()
     try:
         if "_" in s:
@@ -37,19 +40,19 @@ def parse_fov_error(text):
         value = float(s[:-1]) / 100.0 if s.endswith("%") else float(s)
     except ValueError:
         raise StarsieveError(f"--fov-error {text!r} is not a share such as 5% or 0.05") from None
-    if not (math.isfinite(value) and 0.0 < value <= 0.5):
-        raise StarsieveError(f"--fov-error {text!r} is out of range (0, 50%]: an error of 0 is a known field "
-                             "(leave the option out), and beyond 50% the field is not known at all")
+    if not (math.isfinite(value) and MIN_FOV_ERROR <= value <= 0.5):
+        raise StarsieveError(f"--fov-error {text!r} is out of range [0.1%, 50%]: a field known better than 0.1% is "
+                             "known (leave the option out), and beyond 50% it is not known at all")
     return value
 
 
-def centroids_of_images(items, finder):
-    """(images, found, centroids): the images of ``items`` (files or directories), their stars, and the
-    stars as :class:`~starsieve.identify.frames.Centroids` (frame k: the k-th image)."""
+def centroids_of_images(paths, finder, first=None):
+    """(images, found, centroids): the image files ``paths`` (from :func:`~starsieve.images.read.image_files`),
+    their stars, and the stars as :class:`~starsieve.identify.frames.Centroids` (frame k: the k-th image);
+    ``first``: the first image, already read."""
     require("sep", "images", "finding stars")
-    paths = image_files(items)
     with Progress() as progress:
-        images, found = find_in_files(paths, finder, progress)
+        images, found = find_in_files(paths, finder, progress, first=first)
     counts = np.array([len(f) for f in found], np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     cat = (lambda name: np.concatenate([getattr(f, name) for f in found]) if counts.sum() else np.zeros(0))
@@ -58,9 +61,10 @@ def centroids_of_images(items, finder):
 
 
 def cmd_centroids(args):
-    out = check_output_file(args.out, inputs=args.images)
+    paths = image_files(args.images)  # every image a folder holds is an input: no output may replace one
+    out = check_output_file(args.out, inputs=paths)
     finder = finder_from(args)
-    images, found, _ = centroids_of_images(args.images, finder)
+    images, found, _ = centroids_of_images(paths, finder)
     names = [Path(im.path).name for im in images]
     for im, st, name in zip(images, found, names):
         print(f"{name}: {im.width} x {im.height} px, {len(st)} stars ({int(st.saturated.sum())} saturated; "
@@ -75,9 +79,9 @@ def cmd_centroids(args):
 
 
 def cmd_calibrate(args):
-    out = check_output_file(args.out, inputs=args.images)
-    require("sep", "images", "calibrating a camera")
     paths = image_files(args.images)
+    out = check_output_file(args.out, inputs=[*paths, *catalog_inputs(args.catalog)])
+    require("sep", "images", "calibrating a camera")
     fov_x = _fov_x(args.fov)
     error = parse_fov_error(args.fov_error) if args.fov_error is not None else 0.05
     source, sky = load_catalog_args(args)

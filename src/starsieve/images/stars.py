@@ -186,12 +186,13 @@ def find_stars(image, **settings):
     return StarFinder(**settings).find(image)
 
 
-def find_in_files(paths, finder, progress=None):
-    """(images, found): every image of ``paths`` read (:func:`~starsieve.images.read.read_image`) and its
-    stars (:class:`FoundStars`) by ``finder``; the images must share one size (one camera)."""
+def find_in_files(paths, finder, progress=None, first=None):
+    """(images, found): every image of ``paths`` read (:func:`~starsieve.images.read.read_image`; ``first``
+    the first of them if it is read already) and its stars (:class:`FoundStars`) by ``finder``; the images
+    must share one size (one camera)."""
     images, found = [], []
     for k, p in enumerate(paths):
-        im = read_image(p)
+        im = first if k == 0 and first is not None else read_image(p)
         if images and (im.width, im.height) != (images[0].width, images[0].height):
             raise StarsieveError(f"{p}: {im.width} x {im.height} pixels, but {images[0].path} is "
                                  f"{images[0].width} x {images[0].height}: give the images of one camera")

@@ -21,7 +21,7 @@ from .gaia import gaia_catalog_path, is_gaia_csv, read_gaia_archive, read_gaia_b
 from .hipparcos import read_hipparcos
 from .parquet import read_parquet
 
-__all__ = ["READERS", "Reader", "load_catalog", "read_bsc5", "read_csv", "read_embedded", "read_hipparcos",
+__all__ = ["READERS", "Reader", "load_catalog", "catalog_file", "read_bsc5", "read_csv", "read_embedded", "read_hipparcos",
            "read_parquet", "NAMED_FILES"]
 
 
@@ -74,6 +74,18 @@ def reader_for(path):
     return READERS["bsc5"]
 
 
+def catalog_file(spec):
+    """The file a catalog ``spec`` (see :func:`load_catalog`) reads, or None for the embedded catalog: what a
+    command counts among its inputs, which no output may replace."""
+    if spec is None or spec == "embedded":
+        return None
+    if spec == "gaia":
+        return gaia_catalog_path()
+    if spec in NAMED_FILES:
+        return _resolve_named(spec)
+    return Path(spec)
+
+
 def load_catalog(spec=None, columns=None, ra_unit="deg", epoch_yr=None):
     """Read a catalog by name or path.
 
@@ -85,16 +97,12 @@ def load_catalog(spec=None, columns=None, ra_unit="deg", epoch_yr=None):
     reader that does not is an error.
     """
     given = {"columns": columns or None, "ra_unit": None if ra_unit == "deg" else ra_unit, "epoch_yr": epoch_yr}
-    if spec is None or spec == "embedded":
-        reader, path = None, None
+    path = catalog_file(spec)
+    if path is None:
+        reader = None
     elif spec == "gaia":
-        path = gaia_catalog_path()
         reader = READERS["gaia-binary"]
-    elif spec in NAMED_FILES:
-        path = _resolve_named(spec)
-        reader = reader_for(path)
     else:
-        path = Path(spec)
         if not path.exists():
             raise StarsieveError(f"catalog {spec!r}: no such file (or name: embedded, {', '.join(NAMED_FILES)}, gaia)")
         reader = reader_for(path)
