@@ -163,7 +163,7 @@ CASES = [  # (argument list with {names} of _files, message fragment)
     (["build", "--catalog", "{csv_ok}"], "a CSV file does not give the epoch of its positions; say it with "
                                          "--source-epoch"),
     (["build", "--fov", "0.01", "--samples", "2000"], "even with every star of the catalog (V <= 8.00, 41394 stars) "
-                                                      "a sampled 0.01 deg field holds only 0 stars"),
+                                                      "a sampled 0.01x0.01 deg field holds only 0 stars"),
     (["build", "--mag-step", "-1"], "argument --mag-step: -1 is out of range (0, 5]"),
     (["build", "--mag-limit", "-3"], "argument --mag-limit: -3 is out of range [-2, 30]"),
     (["build", "--catalog", "/dev/zero"], "/dev/zero: is not a regular file"),
@@ -394,3 +394,62 @@ def test_every_message_of_the_cli_has_one_prefix(tmp_path):
     for args in cases:
         _, _, err = cli(*args)
         assert err and all(line.startswith("starsieve: ") for line in err.splitlines()), (args, err)
+
+
+def test_one_number_is_the_same_field_in_every_command(tmp_path):
+    """--fov 11.4 is 11.4 across: a build's 11.4 x 11.4 square (as calibrate's and solve's 11.4 is an image's
+    width), never a circle, which is said as circle:D."""
+    from starsieve.io.rundir import open_run
+
+    for fov, shape, fy in (("11.4", "rectangle", 11.4), ("11.4x8", "rectangle", 8.0), ("circle:11.4", "circle", 11.4)):
+        code, out, err = cli("build", "--fov", fov, "--samples", "2000", "--stats-samples", "200", "--out",
+                             tmp_path / shape / fov)
+        assert code == 0, err
+        s = open_run(tmp_path / shape / fov).sensor
+        assert (s.shape, s.fov_x_deg, s.fov_y_deg) == (shape, 11.4, fy)
+    assert "true circle:11.4 field at random roll" in out
+
+
+def test_what_a_build_cannot_honour_is_said(tmp_path):
+    from starsieve.images.camera import CameraModel, camera_json_bytes
+
+    cam = tmp_path / "cam.json"
+    cam.write_bytes(camera_json_bytes(CameraModel(1024, 1024, 3889.0)))
+    code, _, err = cli("build", "--camera", cam, "--fov", "15x15", "--out", tmp_path / "a")  # the default, given
+    assert code == 2 and "--fov does not apply with --camera" in err and not (tmp_path / "a").exists()
+    code, _, err = cli("build", "--mag-limit", "9", "--method", "magnitude", "--stats-samples", "200", "--out",
+                       tmp_path / "b")
+    assert code == 0
+    assert "note: --mag-limit 9 reaches past the catalog's faintest star (V 8.00" in err
+
+
+def test_progress_off_a_terminal_is_a_line_per_long_stage():
+    """Piped or logged, a stage says nothing for 10 s, then a line, then one a minute."""
+    import io
+
+    from starsieve.commands.common import Progress
+
+    now = [0.0]
+    stream = io.StringIO()
+    p = Progress(enabled=False, clock=lambda: now[0], stream=stream)
+    for t in (0.0, 5.0, 9.9):
+        now[0] = t
+        p(10, 1000, "boresights")
+    assert stream.getvalue() == ""
+    now[0] = 10.5
+    p(10, 1000, "boresights")
+    now[0] = 30.0
+    p(10, 1000, "boresights")
+    now[0] = 71.0
+    p(10, 1000, "boresights")
+    now[0] = 72.0
+    p(1, 3, "certificate")  # a new stage starts its own clock
+    assert stream.getvalue().splitlines() == ["starsieve: boresights: 40 of 1000 after 10 s",
+                                              "starsieve: boresights: 60 of 1000 after 71 s"]
+    now[0] = 80.0
+    p(1, 3, "certificate")  # 8 s in: a short stage says nothing
+    assert len(stream.getvalue().splitlines()) == 2
+    for t in (81.0, 95.0):  # a stage that ends starts anew when it comes again (the next round's)
+        now[0] = t
+        p(1000, 1000, "boresights")
+    assert len(stream.getvalue().splitlines()) == 2

@@ -19,6 +19,10 @@ SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
 
 
 def check(code, stderr):
+    tally = os.environ.get("STARSIEVE_FUZZ_TALLY")  # a file that counts the exit codes of a long hunt
+    if tally:
+        with open(tally, "a") as f:
+            f.write(f"{code}\n")
     assert code in (0, 1, 2), (code, stderr)
     assert "Traceback" not in stderr
     if code == 2:
@@ -217,3 +221,30 @@ def test_mutated_images_to_centroids(tmp_path, suffix, cuts, keep):
     code, _, err = cli("centroids", p, "--out", out)
     check(code, err)
     assert (code == 0) == out.exists()
+
+
+@settings(SETTINGS, max_examples=max(8, EXAMPLES // 8))  # each example runs a whole command
+@given(choices=_mutation, command=st.sampled_from(["build", "simulate", "solve", "certify"]))
+@example(choices={"path": [2], "value": [[[]]], "delete": False}, command="build")
+@example(choices={"path": [7, 1], "value": None, "delete": False}, command="simulate")
+def test_mutated_camera_files_are_refused_in_one_line(built, tmp_path, choices, command):
+    """A calibrated camera's file with one place changed (any depth, any value): every command that takes
+    --camera exits 0, 1 or 2, in one line when it is 2."""
+    import json
+
+    from starsieve.images.camera import CameraModel, camera_json_bytes
+
+    doc = json.loads(camera_json_bytes(CameraModel(1024, 768, 5000.0, k1=0.1, band={"mean_bv": 0.6,
+                                                                                  "system": "V, B-V"})))
+    cam = tmp_path / "cam.json"
+    cam.write_text(json.dumps(_mutate(doc, choices)))
+    out, _ = built
+    fast = ("--samples", "200", "--stats-samples", "20")
+    args = {"build": ["build", *fast, "--camera", cam, "--out", tmp_path / "o"],
+            "simulate": ["simulate", out, "--camera", cam, "--frames", "2", "--out", tmp_path / "f.csv"],
+            "solve": ["solve", out, "--centroids", tmp_path / "f0.csv", "--camera", cam, "--any-field"],
+            "certify": ["certify", out, "--camera", cam, "--cell", "5", "--finest", "5"]}[command]
+    if command == "solve":
+        (tmp_path / "f0.csv").write_text("frame,x,y,mag\n0,1,2,3\n0,100,2,4\n0,1,200,5\n0,-50,-60,6\n")
+    code, _, err = cli(*args)
+    check(code, err)

@@ -162,15 +162,26 @@ def test_c_header_compiles_and_the_core_reads_it(nav, tmp_path):
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
 @pytest.mark.parametrize("stem, ident", [("int", "ss_int"), ("9lives", "ss_9lives"), ("_x", "ss_x"),
-                                         ("nav-cat.v1", "nav_cat_v1"), ("static", "ss_static")])
+                                         ("nav-cat.v1", "nav_cat_v1"), ("static", "ss_static"), ("nav", "nav"),
+                                         # names C's library owns: each broke the header it was given to
+                                         ("uint8_t", "ss_uint8_t"), ("size_t", "ss_size_t"), ("int64_t", "ss_int64_t"),
+                                         ("wchar_t", "ss_wchar_t"), ("SIZE_MAX", "ss_SIZE_MAX"), ("INT8_MAX", "ss_INT8_MAX"),
+                                         ("strlen", "ss_strlen"), ("EDOM", "ss_EDOM"), ("errno", "ss_errno"),
+                                         ("printf", "ss_printf"), ("isalpha", "ss_isalpha"), ("FILE", "ss_FILE"),
+                                         ("sin", "ss_sin"), ("INFINITY", "ss_INFINITY"), ("PRId64", "ss_PRId64")])
 def test_c_header_names_are_valid_identifiers(image, tmp_path, stem, ident):
+    """The header compiles beside every C99 standard header, whatever the file is named."""
     from starsieve.io.export.formats import c_header_files, c_identifier
 
     assert c_identifier(stem) == ident
     files = c_header_files(image[:64], stem)
     for name, data in files.items():
         (tmp_path / name).write_bytes(data)
-    (tmp_path / "use.c").write_text(f'#include "{stem}.h"\nsize_t n(void) {{ return {ident}_len + {ident}[0]; }}\n')
+    std = ("assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp signal stdarg stdbool "
+           "stddef stdint stdio stdlib string tgmath time wchar wctype").split()
+    includes = "".join(f"#include <{h}.h>\n" for h in std)
+    (tmp_path / "use.c").write_text(f'{includes}#include "{stem}.h"\n'
+                                    f"size_t n(void) {{ return {ident}_len + {ident}[0]; }}\n")
     flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{tmp_path}", "-c"]
     for src in (f"{stem}.c", "use.c"):
         subprocess.run(["cc", *flags, str(tmp_path / src), "-o", str(tmp_path / (src + ".o"))], check=True)

@@ -165,7 +165,7 @@ def test_simulates_own_output_with_empty_frames_is_solved_and_scored(base, tmp_p
     empty = [f["frame"] for f in truth["frame_truth"] if not f["ids"]]
     assert empty, "the case needs frames without a centroid"
     code, text, err = cli("solve", base / "base", "--centroids", out, "--json", tmp_path / "s.json")
-    assert code == 0, err
+    assert code == 1 and "none of the 20 frames solved: no frame holds more than" in err, err  # nothing to match
     doc = json.loads((tmp_path / "s.json").read_text())
     assert [f["frame"] for f in doc["frames"]] == [f["frame"] for f in truth["frame_truth"]]
     assert doc["score"]["frames"] == 20 and "of 20 frames solved" in text
@@ -323,3 +323,204 @@ def test_magnitudes_that_round_alike_still_make_an_image():
                                          vmag=[3.0004, 3.0001, 3.0002, 4.0, 2.0], id=[5, 900, 7, 8, 9],
                                          epoch_yr=2000.0)
     assert check_image(image_bytes(cat, starsieve.Sensor(), 2))[0] == 0
+
+
+# ---- round 3: the image and camera commands, each hole as it was found ----
+
+def camera_doc(**changes):
+    from starsieve.images.camera import CameraModel, camera_json_bytes
+
+    doc = json.loads(camera_json_bytes(CameraModel(1024, 1024, 3889.0, band={"mean_bv": 0.6})))
+    for key, value in changes.items():
+        target = doc
+        *parents, last = key.split(".")
+        for p in parents:
+            target = target[p]
+        target[last] = value
+    return doc
+
+
+@pytest.mark.parametrize("changes, key", [
+    ({"width_px": 1024.9}, "width_px"), ({"version": True}, "version"), ({"version": 1.5}, "version"),
+    ({"band.mean_bv": "x"}, "band.mean_bv"), ({"band.mean_bv": None}, "band.mean_bv"),
+    ({"sigma": {"focal_px": "wide"}}, "sigma.focal_px"), ({"band.system": "Johnson"}, "band.system"),
+    ({"principal_point_px": [600.0, 0.0]}, "principal_point_px"),
+    ({"focal_px": 1000.0, "k1": -1.0, "k2": -10.0}, "k1 = -1"), ({"focal_px": 1000.0, "k1": 0.9, "k2": -10.0},
+                                                                "folds back")])
+@pytest.mark.parametrize("command", ["build", "simulate", "solve", "certify"])
+def test_a_bad_camera_file_names_its_key(base, tmp_path, changes, key, command):
+    cam = tmp_path / "cam.json"
+    cam.write_text(json.dumps(camera_doc(**changes)))
+    args = {"build": ["build", *FAST, "--camera", cam, "--out", tmp_path / "o"],
+            "simulate": ["simulate", base / "base", "--camera", cam, "--frames", "1", "--out", tmp_path / "o.csv"],
+            "solve": ["solve", base / "base", "--centroids", base / "fr.csv", "--camera", cam],
+            "certify": ["certify", base / "base", "--camera", cam]}[command]
+    code, _, err = cli(*args)
+    one_error_line(code, err)
+    assert str(cam) in err and (key.rsplit(".", 1)[-1] in err), err
+    assert not (tmp_path / "o").exists() and not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("content, says", [
+    ('{"format": "starsieve camera", "x": ' + "[" * 200_000 + "]" * 200_000 + "}", "nested too deeply"),
+    ('{"format": "starsieve camera", "version": 1, "width_px": ' + "9" * 5000 + "}", "not valid JSON"),
+    ('{"format": "starsieve camera", "version": 1, "width_px": NaN}', "not valid JSON")])
+def test_a_hostile_camera_file_is_one_line(base, tmp_path, content, says):
+    cam = tmp_path / "cam.json"
+    cam.write_text(content)
+    for args in (["build", *FAST, "--camera", cam, "--out", tmp_path / "o"],
+                 ["simulate", base / "base", "--camera", cam, "--frames", "1", "--out", tmp_path / "o.csv"]):
+        code, _, err = cli(*args)
+        one_error_line(code, err)
+        assert says in err
+
+
+def test_a_camera_file_is_measured_before_it_is_read(base, tmp_path, monkeypatch):
+    """A file past the 4 MiB bound is refused from its size (a sparse 1 GiB file here), never read whole."""
+    cam = tmp_path / "cam.json"
+    with open(cam, "wb") as f:
+        f.truncate(1 << 30)
+    import pathlib
+
+    monkeypatch.setattr(pathlib.Path, "read_bytes", lambda self: pytest.fail(f"{self} read whole"))
+    code, _, err = cli("simulate", base / "base", "--camera", cam, "--frames", "1", "--out", tmp_path / "o.csv")
+    one_error_line(code, err)
+    assert "1073741824 bytes, more than the 4194304 a camera file may have" in err
+
+
+def test_a_file_name_that_is_not_text_is_written_escaped(tmp_path):
+    tifffile = pytest.importorskip("tifffile")
+    from test_images import gaussian_sky
+
+    name = "bad\udcff.tif"  # the bytes b"bad\xff.tif": no encoding's text
+    tifffile.imwrite(tmp_path / name, gaussian_sky(stars=[(80 + 30 * k, 40 + 20 * k, 2e4) for k in range(5)]))
+    code, out, err = cli("centroids", tmp_path / name, "--out", tmp_path / "c.csv")
+    assert code == 0, err
+    rows = (tmp_path / "c.csv").read_text("utf-8").splitlines()
+    assert len(rows) == 6 and all(r.endswith(",bad\\xff.tif") for r in rows[1:]), rows
+
+
+@pytest.mark.parametrize("value, says", [("abc", "'abc': not an id"), (str(2 ** 63), f"'{2 ** 63}': not an id"),
+                                         (str(2 ** 64), f"'{2 ** 64}': not an id"), ("12.5", "'12.5': not an id")])
+def test_a_gaia_export_id_that_is_not_an_int64_is_an_error(tmp_path, value, says):
+    p = tmp_path / "gaia.csv"
+    p.write_text(f"source_id,ra,dec,phot_g_mean_mag,ref_epoch\n7,10,20,5,2016.0\n{value},11,21,5,2016.0\n")
+    code, _, err = cli("stats", p)
+    one_error_line(code, err)  # no astropy "WARNING:" line before it either
+    assert "row 2: field source_id is " + says in err
+
+
+@pytest.mark.parametrize("ra", ["1e300", "-1e10", "inf"])
+def test_an_ra_past_all_precision_is_refused_as_nan_is(tmp_path, ra):
+    p = tmp_path / "gaia.csv"
+    p.write_text(f"source_id,ra,dec,phot_g_mean_mag,ref_epoch\n7,10,20,5,2016.0\n8,{ra},21,5,2016.0\n")
+    code, _, err = cli("stats", p)
+    one_error_line(code, err)
+    assert "row 2: field ra is" in err and "not an RA" in err
+
+
+def test_the_mesh_refuses_an_ra_past_all_precision():
+    from starsieve import Mesh, MeshIndex
+    from starsieve.errors import ParameterError
+
+    cat = starsieve.read_embedded()
+    idx = MeshIndex(cat.ra_deg, cat.dec_deg, level=4)
+    assert len(idx.cone(0.0, 0.0, 5.0)) > 0 and len(idx.cone(360.0 * 2 ** 20, 0.0, 5.0)) == len(idx.cone(0.0, 0.0, 5.0))
+    for call in (lambda: idx.cone(1e300, 0.0, 5.0), lambda: idx.count_batch([1e10], [0.0], 5.0),
+                 lambda: Mesh(4).locate(-1e300, 0.0), lambda: idx.cone(float("nan"), 0.0, 5.0)):
+        with pytest.raises(ParameterError, match="is not an RA within"):
+            call()
+
+
+def test_parquet_ids_stay_int64_end_to_end(tmp_path):
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    ids = [2 ** 53, 2 ** 53 + 1, 2 ** 62 - 1, 2 ** 63 - 1]
+    t = pa.table({"ra_degrees": [1.0, 2.0, 3.0, 4.0], "dec_degrees": [0.0, 1.0, 2.0, 3.0],
+                  "magnitude": [5.0] * 4, "epoch_year": [2000.0] * 4, "X": pa.array(ids, pa.int64())})
+    pq.write_table(t, tmp_path / "c.parquet")
+    cat = starsieve.load_catalog(str(tmp_path / "c.parquet"), columns={"id": "X"})
+    assert cat.id.tolist() == ids  # neighbours, never duplicates
+    pq.write_table(t.set_column(4, "X", pa.array([1.0, 2.0, 2.0 ** 60, 4.0])), tmp_path / "f.parquet")
+    code, _, err = cli("stats", tmp_path / "f.parquet", "--columns", "id=X")
+    one_error_line(code, err)
+    assert "row 3: field X is" in err and "exactly only to 2^53" in err
+
+
+def test_images_that_are_not_one_exposure_are_refused(tmp_path):
+    tifffile = pytest.importorskip("tifffile")
+    sky = np.random.default_rng(0).normal(100, 5, (64, 64))
+    tifffile.imwrite(tmp_path / "complex.tif", (np.stack([sky] * 3, -1) + 1j).astype(np.complex64), photometric="rgb")
+    with tifffile.TiffWriter(tmp_path / "pages.tif") as w:
+        w.write(sky.astype(np.uint16))
+        w.write(sky[:32, :32].astype(np.uint16))
+    for name, says in (("complex.tif", "complex64 are not intensities"), ("pages.tif", "holds 2 images (32x32, 64x64)")):
+        code, _, err = cli("centroids", tmp_path / name, "--out", tmp_path / "c.csv")
+        one_error_line(code, err)
+        assert says in err
+    with tifffile.TiffWriter(tmp_path / "thumb.tif") as w:  # a reduced-resolution copy is no second image
+        w.write(sky.astype(np.uint16))
+        w.write(sky[::2, ::2].astype(np.uint16), subfiletype=1)
+    from starsieve.images.read import read_image
+
+    assert read_image(tmp_path / "thumb.tif").pixels.shape == (64, 64)
+
+
+@pytest.mark.parametrize("value", ["5e-324", "0.0009", "0.05%"])
+def test_a_field_error_too_small_to_mean_anything_is_refused_as_zero_is(base, tmp_path, value):
+    tifffile = pytest.importorskip("tifffile")
+    tifffile.imwrite(tmp_path / "i.tif", np.random.default_rng(0).normal(100, 5, (64, 64)).astype(np.uint16))
+    for args in (["solve", base / "base", "--images", tmp_path / "i.tif", "--fov", "15"],
+                 ["calibrate", tmp_path / "i.tif", "--fov", "15", "--out", tmp_path / "c.json"]):
+        code, _, err = cli(*args, "--fov-error", value)
+        one_error_line(code, err)
+        assert "out of range [0.1%, 50%]" in err
+
+
+def test_solve_checks_every_argument_before_the_first_image(base, tmp_path, monkeypatch):
+    """Bad --fov values and a camera of another size are refused before any image is read whole (5,000 images
+    once took 55 s to the refusal)."""
+    tifffile = pytest.importorskip("tifffile")
+    d = tmp_path / "d"
+    d.mkdir()
+    for k in range(3):
+        tifffile.imwrite(d / f"{k}.tif", np.random.default_rng(k).normal(100, 5, (64, 80)).astype(np.uint16))
+    import starsieve.images.stars as stars_module
+
+    monkeypatch.setattr(stars_module, "read_image", lambda p: pytest.fail(f"{p} read before the arguments were checked"))
+    cam = tmp_path / "cam.json"
+    cam.write_text(json.dumps(camera_doc()))
+    for args, says in ((["--fov", "abc"], "fov = 'abc'"), (["--fov", "100"], "out of range (0, 90]"),
+                       (["--fov", "circle:10"], "given across its width"), ([], "needs --fov"),
+                       (["--fov", "15", "--width", "512"], "do not apply to --images"),
+                       (["--camera", cam], "64 pixels, but the camera"),
+                       (["--fov", "15", "--solver", "tetra3rs", "--fov-error", "5%"], "built-in matcher's")):
+        code, _, err = cli("solve", base / "base", "--images", d, *args)
+        one_error_line(code, err)
+        assert says in err, (args, err)
+
+
+def test_a_library_warning_is_one_note_on_a_good_run(tmp_path):
+    """A TIFF tag whose value lies past the file's end: tifffile logs it, the run goes on and says so once,
+    in one line (tifffile's own lines, up to thousands on a folder, used to print)."""
+    import struct
+
+    tifffile = pytest.importorskip("tifffile")
+    from test_images import gaussian_sky
+
+    path = tmp_path / "w.tif"
+    tifffile.imwrite(path, gaussian_sky(stars=[(80 + 30 * k, 40 + 20 * k, 2e4) for k in range(5)]).astype(np.uint16),
+                     software="x" * 100)
+    with tifffile.TiffFile(path) as t:
+        entry = t.pages[0].tags["Software"].offset
+    raw = bytearray(path.read_bytes())
+    raw[entry + 8:entry + 12] = struct.pack("<I", 10 ** 8)
+    for k in range(3):
+        (tmp_path / f"w{k}.tif").write_bytes(bytes(raw))
+    path.unlink()
+    code, out, err = cli("centroids", tmp_path, "--out", tmp_path / "c.csv")
+    assert code == 0, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("starsieve: note: a library warned: tifffile") and \
+        "(2 more)" in lines[0], err

@@ -328,7 +328,9 @@ def test_a_camera_smaller_than_the_build_is_refused_unless_told(tmp_path):
                          "--any-field")
     assert code == 0 and "note: the camera's field is 12 x 12 deg, the build's 15 x 15 deg (smaller" in err
     code, out, err = cli("solve", tmp_path / "nav", "--centroids", tmp_path / "f.csv", "--fov", "16x16")
-    assert code == 0 and "note: the camera's field is 16 x 16 deg" in err and "smaller" not in err
+    assert "note: the camera's field is 16 x 16 deg" in err and "smaller" not in err
+    # 12 deg frames taken for 16 deg ones solve none: exit 1, and the line says what to look at
+    assert code == 1 and "none of the 5 frames solved: the field may be wrong: check --fov" in err
 
 
 def test_solve_with_a_calibrated_camera_undistorts_first(tmp_path, embedded_j2000):
@@ -468,3 +470,21 @@ def test_bad_values_of_the_image_and_camera_options(small_build, tmp_path, args)
     assert code == 2 and len(errors) == 1 and errors[0].startswith("starsieve") and "Traceback" not in err, err
     assert not out.exists()
     assert (small_build / "sky.tif").stat().st_size > 0  # an input named as the output is left as it was
+
+
+def test_calibrate_a_camera_deeper_than_its_catalog_says_so(tmp_path, embedded_j2000):
+    """Images that show every star of the V <= 8 catalog: the detection limit cannot be measured, only bounded;
+    calibrate says so and writes a camera file its own reader takes (it once wrote a limit of 3e14)."""
+    from starsieve.images.calibrate import calibrate
+    from starsieve.images.camera import camera_json_bytes, read_camera
+
+    cam = Camera(11.4, 1024, 768)
+    paths = []
+    for k, fr in enumerate(render_frames(embedded_j2000, cam, ImageModel(zero_point_e=1e6, k1=0.1), 4, seed=1)):
+        paths.append(tmp_path / f"f{k}.tif")
+        paths[-1].write_bytes(image_file_bytes(fr.pixels))
+    m = calibrate(paths, embedded_j2000, 11.4, 0.05).model
+    assert 7.5 < m.detection_limit_mag <= float(embedded_j2000.vmag.max()) + 0.05
+    assert m.detection_width_mag <= 2.0 and "at least that" in m.band["detection_limit_note"]
+    (tmp_path / "camera.json").write_bytes(camera_json_bytes(m))
+    assert read_camera(tmp_path / "camera.json").detection_limit_mag == pytest.approx(m.detection_limit_mag, abs=1e-3)

@@ -141,3 +141,20 @@ def test_certified_repair_reaches_its_certificate(deep):
     again = certify(res.catalog, SENSOR, min_stars=3)
     assert again["passes"] and again["certified_min"] == rec["proved"]
     assert len(res.catalog) > res.record["grid_cover"]  # the 3-degree grid alone did not prove it
+
+
+def test_pool_auto_stops_when_a_deeper_pool_adds_no_star(tmp_path):
+    """A camera said to detect to magnitude 30 over the V <= 8 embedded catalog: every try past 8.0 would hold
+    the same stars (about 220 tries); the search stops at the first, says why in one line, and exits 1 since
+    the proof still fails."""
+    from conftest import cli
+    from starsieve.images.camera import CameraModel, camera_json_bytes
+
+    cam = tmp_path / "cam.json"
+    cam.write_bytes(camera_json_bytes(CameraModel(1024, 1024, 3889.0, detection_limit_mag=30.0)))
+    code, out, err = cli("build", "--camera", cam, "--mag-limit", "7.9", "--pool-mag", "auto", "--min-stars", "12",
+                         "--samples", "2000", "--stats-samples", "200", "--out", tmp_path / "o")
+    tries = [line for line in err.splitlines() if line.startswith("pool to ")]
+    assert code == 1 and tries == [tries[0]] and tries[0].startswith("pool to band 8.00:"), err
+    assert "--pool-mag auto stops at band 8.00: the catalog has no star fainter" in err
+    assert "proof failed" in err and (tmp_path / "o" / "report.json").exists()  # written, and says it failed

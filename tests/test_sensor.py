@@ -51,6 +51,11 @@ def test_bad_parameters_name_value_and_range(kw, text):
 def test_parse_fov():
     assert parse_fov("15x15") == (15, 15, "rectangle")
     assert parse_fov("8X12.5") == (8, 12.5, "rectangle")
-    assert parse_fov("20") == (20, 20, "circle")
-    with pytest.raises(ParameterError, match="'15by15'"):
-        parse_fov("15by15")
+    # one number is F x F in every command (a build's square, as an image's width is F across); a circle is
+    # said so
+    assert parse_fov("20") == (20, 20, "rectangle")
+    assert parse_fov("circle:20") == parse_fov(" Circle:20 ") == (20, 20, "circle")
+    for bad in ("15by15", "circle:20x20", "circle:", "circle20", "20c"):
+        with pytest.raises(ParameterError, match="circle:D"):
+            parse_fov(bad)
+    assert Sensor(20, 20, "circle").fov_label() == "circle:20" and Sensor(15, 15).fov_label() == "15x15"
