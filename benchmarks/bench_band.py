@@ -22,11 +22,11 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 import starsieve
-from starsieve.identify.camera import Camera
+from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver
-from starsieve.images.camera import CameraModel, in_band
+from starsieve.camera import Camera, in_band
 from starsieve.images.render import ImageModel, render_frames
 from starsieve.images.stars import StarFinder
 from starsieve.images.truth import frames_with_truth
@@ -72,18 +72,17 @@ def main():
     sensor, camera = starsieve.Sensor(), Camera()
 
     # 1: the camera's band against V
-    model = CameraModel(1024, 1024, camera.focal_px, color_term=0.3,
-                        band={"mean_bv": float(np.nanmean(sky.bv)), "system": "V, B-V"})
+    model = Camera(1024, 1024, camera.focal_px, color_term=0.3, mean_color=float(np.nanmean(sky.bv)), system="V, B-V")
     v_cat = screen(sky, sensor, samples=args.samples, seed=args.seed, method="magnitude").catalog
     b_cat = screen(in_band(sky, model), sensor, samples=args.samples, seed=args.seed, method="magnitude").catalog
     n = min(len(v_cat), len(b_cat))
     v_cat, b_cat = brightest(v_cat, n), brightest(b_cat, n)
     b_cat = b_cat.replace(vmag=b_cat.band_mag, band_mag=b_cat.vmag)  # V back in vmag, the band in band_mag
     finder, found, truths = StarFinder(), [], []
-    for fr in render_frames(sky, camera, ImageModel(color_term=0.3), args.images, seed=args.seed):
+    for fr in render_frames(sky, model, ImageModel(), args.images, seed=args.seed):
         found.append(finder.find(fr.pixels))
         truths.append(fr)
-    frames = frames_with_truth(found, truths, camera)
+    frames = frames_with_truth(found, truths, model)
     common = len(set(v_cat.id.tolist()) & set(b_cat.id.tolist()))
     print(f"{args.images} images in a band of V + 0.3 (B-V); catalogs of {n} stars each ({common} in both)\n")
     print("| catalog screened in | stars | " + " | ".join(f"{s} available / false" for s in solvers) + " |")

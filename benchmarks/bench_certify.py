@@ -22,7 +22,7 @@ import time
 
 import starsieve
 from starsieve.evaluation.visibility import worst_true_field
-from starsieve.identify.camera import Camera
+from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver

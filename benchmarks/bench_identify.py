@@ -22,7 +22,7 @@ import argparse
 import importlib.util
 
 import starsieve
-from starsieve.identify.camera import Camera
+from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver
@@ -42,7 +42,7 @@ def main():
     sensor = starsieve.Sensor()
     cam, det = Camera(), Detection()
     catalogs = {"paper (mc, V <= 5.6)": starsieve.screen(sky, sensor, samples=args.samples, seed=0).catalog,
-                f"solver's own (V <= {det.detect_mag:g})": magnitude_limit(sky, det.detect_mag).catalog}
+                f"solver's own (V <= {cam.detection_limit_mag:g})": magnitude_limit(sky, cam.detection_limit_mag).catalog}
     frames = simulate_frames(sky, cam, det, args.frames, seed=args.seed)
     wanted = args.solvers.split(",")
     solvers = ["builtin"] + [s for s, m in (("builtin-c", None), ("tetra3rs", "tetra3rs"), ("cedar", "tetra3"))

@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 import starsieve
-from starsieve.identify.camera import Camera
+from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver
@@ -120,10 +120,11 @@ def main():
     # 1 and 2: images, known focal length and 3% long
     rows = {}
     for label, focal_error in (("focal known", 0.0), ("focal 3% long, field known to 5%", 0.03)):
-        model = ImageModel(focal_error=focal_error)
+        model = ImageModel()
+        taken = camera.replace(focal_px=camera.focal_px * (1.0 + focal_error))  # the camera the images are taken with
         found, truths, sep_s, pu_err, pu_s = [], [], [], ([], []), []
         pu = _PhotutilsFinder() if have_pu and focal_error == 0.0 else None
-        for k, fr in enumerate(render_frames(sky, camera, model, args.images, seed=args.seed)):
+        for k, fr in enumerate(render_frames(sky, taken, model, args.images, seed=args.seed)):
             pixels = fr.pixels.astype(np.float64)
             t = time.perf_counter()
             found.append(sep_finder.find(pixels))
@@ -136,7 +137,7 @@ def main():
                 dx, dy = centroid_errors([_Found(x, y)], [fr], brighter_than=6.0)
                 pu_err[0].append(dx)
                 pu_err[1].append(dy)
-        frames = frames_with_truth(found, truths, camera)
+        frames = frames_with_truth(found, truths, taken)
         if focal_error == 0.0:
             n = args.photutils_images
             sx, sy = centroid_errors(found[:n], truths[:n], brighter_than=6.0)
@@ -178,7 +179,7 @@ def main():
     for name, solve in solvers.items():
         cells, failed = [], []
         for s in noises:
-            frames = simulate_frames(sky, camera, Detection(centroid_noise_px=s), args.frames, seed=args.seed)
+            frames = simulate_frames(sky, camera.replace(centroid_noise_px=s), Detection(), args.frames, seed=args.seed)
             r = solve_all(solve, frames)
             sc = score(frames, r, nav.id)
             failed += [x["seconds"] for x in r if not x["solved"]]

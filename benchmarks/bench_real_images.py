@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from starsieve.identify.attitude import rotation_angle_deg
-from starsieve.identify.camera import Camera
+from starsieve.camera import Camera
 from starsieve.identify.solvers import Solver
 from starsieve.images.read import image_files, read_image
 from starsieve.images.stars import StarFinder
@@ -52,7 +52,7 @@ def main():
                        stdout=subprocess.DEVNULL)
     print("starsieve build " + " ".join(BUILD[2:]) + " --out DIR   (--catalog hipparcos)")
     cat = open_run(out, "build").catalog
-    cam = Camera(11.4, 1024, 768)
+    cam = Camera.of_field(11.4, width_px=1024, height_px=768)
     finder = StarFinder()
     solvers = {e: Solver(cat, cam, engine=e, focal_tolerance=(0.05,), distortion="k1") for e in ("c", "python")}
     db = tetra3rs.SolverDatabase.generate_from_gaia(max_fov_deg=12.0, min_fov_deg=10.5)

@@ -16,7 +16,7 @@ import argparse
 import numpy as np
 
 import starsieve
-from starsieve.identify.camera import Camera
+from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver

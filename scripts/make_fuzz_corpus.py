@@ -28,7 +28,8 @@ def identify_corpus(bright, sensor):
     frames of the 150 brightest stars at a few attitudes (solvable), and the awkward cases."""
     import numpy as np
 
-    from starsieve.identify.camera import Camera, attitude_matrix
+    from starsieve.camera import Camera
+    from starsieve.identify.attitude import attitude_matrix
 
     cam = Camera()
     xyz = bright.unit_vectors()

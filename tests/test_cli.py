@@ -411,10 +411,10 @@ def test_one_number_is_the_same_field_in_every_command(tmp_path):
 
 
 def test_what_a_build_cannot_honour_is_said(tmp_path):
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
 
     cam = tmp_path / "cam.json"
-    cam.write_bytes(camera_json_bytes(CameraModel(1024, 1024, 3889.0)))
+    cam.write_bytes(camera_json_bytes(Camera(1024, 1024, 3889.0)))
     code, _, err = cli("build", "--camera", cam, "--fov", "15x15", "--out", tmp_path / "a")  # the default, given
     assert code == 2 and "--fov does not apply with --camera" in err and not (tmp_path / "a").exists()
     code, _, err = cli("build", "--mag-limit", "9", "--method", "magnitude", "--stats-samples", "200", "--out",

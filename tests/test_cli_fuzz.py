@@ -232,10 +232,9 @@ def test_mutated_camera_files_are_refused_in_one_line(built, tmp_path, choices, 
     --camera exits 0, 1 or 2, in one line when it is 2."""
     import json
 
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
 
-    doc = json.loads(camera_json_bytes(CameraModel(1024, 768, 5000.0, k1=0.1, band={"mean_bv": 0.6,
-                                                                                  "system": "V, B-V"})))
+    doc = json.loads(camera_json_bytes(Camera(1024, 768, 5000.0, k1=0.1, mean_color=0.6, system="V, B-V")))
     cam = tmp_path / "cam.json"
     cam.write_text(json.dumps(_mutate(doc, choices)))
     out, _ = built

@@ -426,7 +426,7 @@ def test_one_figure_for_a_pair_databases_size(nav):
     """The pair section the exporter writes, the stats' pair database and both engines' database: one size."""
     from starsieve.evaluation.visibility import pair_database
     from starsieve.io.export.image import image_size, pair_section_size
-    from starsieve.identify.camera import Camera
+    from starsieve.camera import Camera
     from starsieve.identify.solvers import Solver
 
     data = image_bytes(nav, SENSOR, 3, pairs=(0.0, SENSOR.diagonal_deg))

@@ -51,7 +51,7 @@ def test_sensor_axes_orthonormal_and_roll():
 
 def test_one_roll_convention_for_the_sensor_and_the_camera():
     """sensor_axes and attitude_matrix are one convention: R's rows are (u, v, b) at the same roll."""
-    from starsieve.identify.camera import attitude_matrix, boresight_roll
+    from starsieve.identify.attitude import attitude_matrix, boresight_roll
 
     rng = np.random.default_rng(3)
     ra, dec, roll = rng.uniform(0, 360, 50), rng.uniform(-89, 89, 50), rng.uniform(0, 360, 50)

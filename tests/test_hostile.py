@@ -298,7 +298,7 @@ def test_the_search_range_is_the_c_cores():
     import re
     from pathlib import Path
 
-    from starsieve.identify import camera
+    from starsieve.camera import model as camera
 
     header = (Path(__file__).resolve().parents[1] / "core" / "include" / "starsieve.h").read_text()
     for name, value in (("PIXEL_DEG", camera.MAX_PIXEL_DEG), ("FIELD_DEG", camera.MAX_FIELD_DEG)):
@@ -328,9 +328,9 @@ def test_magnitudes_that_round_alike_still_make_an_image():
 # ---- round 3: the image and camera commands, each hole as it was found ----
 
 def camera_doc(**changes):
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
 
-    doc = json.loads(camera_json_bytes(CameraModel(1024, 1024, 3889.0, band={"mean_bv": 0.6})))
+    doc = json.loads(camera_json_bytes(Camera(1024, 1024, 3889.0, mean_color=0.6)))
     for key, value in changes.items():
         target = doc
         *parents, last = key.split(".")

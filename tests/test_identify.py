@@ -10,7 +10,8 @@ import pytest
 import starsieve
 from conftest import cli, sky
 from starsieve.identify.attitude import boresight_angle_deg, rotation_angle_deg, wahba_svd
-from starsieve.identify.camera import Camera, attitude_matrix, boresight_roll
+from starsieve.camera import Camera
+from starsieve.identify.attitude import attitude_matrix, boresight_roll
 from starsieve.identify.matcher import PairCatalog, pyramid_order
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
@@ -20,12 +21,12 @@ from starsieve.sky.geometry import radec_to_unit
 
 HAS_TETRA3RS = importlib.util.find_spec("tetra3rs") is not None
 HAS_CEDAR = importlib.util.find_spec("tetra3") is not None
-QUIET = Detection(detect_mag=6.0, detect_sigma=0.0, mag_noise=0.0, centroid_noise_px=0.0, false_stars=0.0,
-                  blend_px=0.0)
+QUIET = Detection(mag_noise=0.0, false_stars=0.0, blend_px=0.0)
+STILL = {"detection_limit_mag": 6.0, "detection_width_mag": 0.0, "centroid_noise_px": 0.0}  # a camera without noise
 
 
 def test_camera_projects_and_unprojects():
-    cam = Camera(15.0, 1024, 768)
+    cam = Camera.of_field(15.0, width_px=1024, height_px=768)
     assert cam.focal_px == pytest.approx(512 / math.tan(math.radians(7.5)))
     assert cam.fov_y_deg == pytest.approx(2 * math.degrees(math.atan(384 / cam.focal_px)))
     x, y = np.array([0.0, 511.9, -300.0]), np.array([0.0, -383.9, 100.0])
@@ -96,7 +97,7 @@ def hand_sky(n=2500, seed=3):
 
 def test_a_frame_of_a_hand_made_sky_is_solved_exactly():
     cat = hand_sky()
-    cam = Camera(20.0, 1024, 1024)
+    cam = Camera.of_field(20.0, width_px=1024, height_px=1024, **STILL)
     frames = simulate_frames(cat, cam, QUIET, 40, seed=5)
     solver = Solver(cat, cam, "builtin")
     res = solver.solve_frames(frames)
@@ -148,9 +149,8 @@ def test_simulation_is_seeded_and_its_truth_is_where_the_stars_are(embedded_j200
 def test_close_stars_make_one_image_with_both_names():
     cat = sky([100.0, 100.0 + 0.5 / 3600, 101.0, 102.0, 99.0], [10.0, 10.0, 10.5, 9.5, 9.0], [3.0, 3.5, 4.0, 4.0, 4.0],
               ids=[11, 12, 13, 14, 15])
-    det = Detection(detect_mag=9.0, detect_sigma=0.0, mag_noise=0.0, centroid_noise_px=0.0, false_stars=0.0,
-                    blend_px=2.0)
-    cam = Camera()
+    det = Detection(mag_noise=0.0, false_stars=0.0, blend_px=2.0)
+    cam = Camera(detection_limit_mag=9.0, detection_width_mag=0.0, centroid_noise_px=0.0)
     frames = simulate_frames(cat, cam, det, 2000, seed=1)
     rows = [r for r, m in frames.blends.items() if sorted(m) == [11, 12]]
     assert rows and all(frames.truth_id[r] == 11 for r in rows)  # named by the brighter
@@ -161,7 +161,7 @@ def test_close_stars_make_one_image_with_both_names():
 
 def test_scores_count_right_false_and_unsolved():
     cat = hand_sky()
-    cam = Camera(20.0)
+    cam = Camera.of_field(20.0, **STILL)
     frames = simulate_frames(cat, cam, QUIET, 3, seed=2)
     R = frames.attitudes()
     truth = [frames.truth_id[frames.offsets[k]:frames.offsets[k + 1]] for k in range(3)]
@@ -215,7 +215,7 @@ def test_simulate_and_solve_on_a_build(built, tmp_path):
     code, text, err = cli("simulate", d, "--frames", "60", "--seed", "3", "--out", out)
     assert code == 0, err and "60 frames" in text
     truth = json.loads((tmp_path / "frames.truth.json").read_text())
-    assert truth["detection"]["detect_mag"] == 6.0 and len(truth["frame_truth"]) == 60
+    assert truth["camera"]["detection_limit_mag"] == 6.0 and len(truth["frame_truth"]) == 60
     assert truth["source_sha256"] == json.loads((d / "report.json").read_text())["input"]["sha256"]
     again = tmp_path / "again.csv"
     assert cli("simulate", d, "--frames", "60", "--seed", "3", "--out", again)[0] == 0

@@ -14,8 +14,9 @@ pytest.importorskip("sep")
 tifffile = pytest.importorskip("tifffile")
 
 from starsieve.errors import StarsieveError  # noqa: E402
-from starsieve.identify.camera import Camera  # noqa: E402
-from starsieve.identify.distortion import distort, refine, undistort  # noqa: E402
+from starsieve.camera import Camera  # noqa: E402
+from starsieve.camera import distort, undistort
+from starsieve.identify.distortion import refine  # noqa: E402
 from starsieve.images.read import read_image  # noqa: E402
 from starsieve.images.render import ImageModel, image_file_bytes, render_frames  # noqa: E402
 from starsieve.images.stars import find_stars  # noqa: E402
@@ -130,9 +131,9 @@ def test_distortion_inverts_and_its_fit_recovers_k1():
     n = 40000
     ra, dec = rng.uniform(0, 360, n), np.degrees(np.arcsin(rng.uniform(-1, 1, n)))
     cat = sky(ra, dec, rng.uniform(1, 6, n), ids=np.arange(1, n + 1))
-    cam = Camera(15.0, 1024, 1024)
+    cam = Camera.of_field(15.0, width_px=1024, height_px=1024)
     xyz = cat.unit_vectors()
-    from starsieve.identify.camera import attitude_matrix
+    from starsieve.identify.attitude import attitude_matrix
 
     R = attitude_matrix(40.0, 20.0, 33.0)
     c = xyz @ R.T
@@ -224,13 +225,14 @@ def test_simulate_images_then_solve_them(tmp_path, embedded_j2000):
     for name in ("frame_000000.tif", "truth.json", "manifest.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
     truth = json.loads((tmp_path / "a" / "truth.json").read_text())
-    assert len(truth["frames"]) == 4 and truth["model"]["focal_error"] == 0.03
+    assert len(truth["frames"]) == 4 and truth["version"] == 2
+    assert truth["camera"]["focal_px"] == pytest.approx(Camera().focal_px * 1.03, abs=1e-4)  # the frames' camera
     code, out, err = cli("solve", tmp_path / "nav", "--images", tmp_path / "a", "--fov", "15", "--fov-error", "5%",
                          "--json", tmp_path / "s.json")
     assert code == 0, err
     doc = json.loads((tmp_path / "s.json").read_text())
     from starsieve.identify.attitude import rotation_angle_deg
-    from starsieve.identify.camera import attitude_matrix
+    from starsieve.identify.attitude import attitude_matrix
 
     solved = [f for f in doc["frames"] if f["solved"]]
     assert len(solved) >= 3
@@ -259,23 +261,24 @@ def test_calibrate_recovers_a_simulated_camera(tmp_path, embedded_j2000):
     calibrate finds each within its uncertainty (a few sigma), the centroid noise near the finder's, and a
     detection limit where a 5-sigma star is."""
     from starsieve.images.calibrate import calibrate
-    from starsieve.images.camera import camera_json_bytes, read_camera
+    from starsieve.camera import camera_json_bytes, read_camera
 
-    cam = Camera(12.0, 1024, 768)
-    model = ImageModel(k1=0.1, focal_error=0.01, color_term=0.3, hot_pixels=5, cosmic_rays=0.0)
+    cam = Camera.of_field(12.0, width_px=1024, height_px=768)
+    taken = cam.replace(k1=0.1, focal_px=cam.focal_px * 1.01, color_term=0.3, mean_color=0.6)
+    model = ImageModel(hot_pixels=5, cosmic_rays=0.0)
     paths = []
-    for k, fr in enumerate(render_frames(embedded_j2000, cam, model, 6, seed=11)):
+    for k, fr in enumerate(render_frames(embedded_j2000, taken, model, 6, seed=11)):
         paths.append(tmp_path / f"f{k}.tif")
         paths[-1].write_bytes(image_file_bytes(fr.pixels))
     cal = calibrate(paths, embedded_j2000, 12.0, 0.05)
     m = cal.model
     f_true = cam.focal_px * 1.01
-    assert abs(m.focal_px - f_true) < max(4 * m.sigma["focal_px"], 1e-4 * f_true)
-    assert abs(m.k1 - 0.1) < 4 * m.sigma["k1"] and m.sigma["k1"] < 0.03
-    assert abs(m.cx_px) < 4 * m.sigma["cx_px"] + 0.5 and abs(m.cy_px) < 4 * m.sigma["cy_px"] + 0.5
-    assert abs(m.color_term - 0.3) < 4 * m.band["sigma_color_term"] + 0.02
+    assert abs(m.focal_px - f_true) < max(4 * m.calibration["sigma"]["focal_px"], 1e-4 * f_true)
+    assert abs(m.k1 - 0.1) < 4 * m.calibration["sigma"]["k1"] and m.calibration["sigma"]["k1"] < 0.03
+    assert abs(m.cx_px) < 4 * m.calibration["sigma"]["cx_px"] + 0.5 and abs(m.cy_px) < 4 * m.calibration["sigma"]["cy_px"] + 0.5
+    assert abs(m.color_term - 0.3) < 4 * m.calibration["band"]["sigma_color_term"] + 0.02
     assert 0.02 < m.centroid_noise_px < 0.3
-    assert m.fit["rms_px"] < m.fit["rms_pinhole_px"]  # the distortion is there, and fitted
+    assert m.calibration["fit"]["rms_px"] < m.calibration["fit"]["rms_pinhole_px"]  # the distortion is there, and fitted
     assert 5.0 < m.detection_limit_mag < 7.5 and 0.05 < m.detection_width_mag < 1.0
     # camera.json: written, read back the same
     p = tmp_path / "camera.json"
@@ -290,7 +293,7 @@ def test_calibrate_recovers_a_simulated_camera(tmp_path, embedded_j2000):
     assert code == 0, err
     rep = json.loads((tmp_path / "nav" / "report.json").read_text())
     assert rep["camera"]["focal_px"] == pytest.approx(m.focal_px, abs=1e-3)
-    assert len(rep["camera"]["calibration"]["residuals"]["dx"]) == m.fit["matches"]
+    assert len(rep["camera"]["calibration"]["residuals"]["dx"]) == m.calibration["fit"]["matches"]
     det = rep["camera"]["calibration"]["detection"]  # the share found per 0.25 mag, stored for the figure
     found = np.array(det["found"])
     assert det["bin_share"][0] == pytest.approx(found[np.array(det["band_mag"]) < det["bin_mag"][1]].mean(), abs=1e-4)
@@ -306,9 +309,9 @@ def test_calibrate_recovers_a_simulated_camera(tmp_path, embedded_j2000):
     (lambda d: d.update(focal_px=float("nan")), "not a number|NaN"), (lambda d: d.update(k1=5.0), "k1"),
     (lambda d: d["band"].pop("color_term"), "color_term"), (lambda d: d.update(width_px="wide"), "width_px")])
 def test_bad_camera_files_are_one_clear_error(tmp_path, edit, match):
-    from starsieve.images.camera import CameraModel, camera_json_bytes, read_camera
+    from starsieve.camera import Camera, camera_json_bytes, read_camera
 
-    doc = json.loads(camera_json_bytes(CameraModel(1024, 768, 5000.0)))
+    doc = json.loads(camera_json_bytes(Camera(1024, 768, 5000.0)))
     edit(doc)
     p = tmp_path / "camera.json"
     p.write_text(json.dumps(doc))
@@ -336,23 +339,23 @@ def test_a_camera_smaller_than_the_build_is_refused_unless_told(tmp_path):
 def test_solve_with_a_calibrated_camera_undistorts_first(tmp_path, embedded_j2000):
     """Images through a lens of k1 = 0.15: solved with the camera file that says so, every match's residual
     is the noise's, not the distortion's."""
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
 
-    cam = Camera(15.0, 1024, 1024)
+    cam = Camera.of_field(15.0, width_px=1024, height_px=1024)
     code, out, err = cli("build", "--out", tmp_path / "nav", "--samples", "20000", "--stats-samples", "500")
     d = tmp_path / "imgs"
     d.mkdir()
-    frames = list(render_frames(embedded_j2000, cam, ImageModel(k1=0.15), 4, seed=2))
+    frames = list(render_frames(embedded_j2000, cam.replace(k1=0.15), ImageModel(), 4, seed=2))
     for k, fr in enumerate(frames):
         (d / f"f{k}.tif").write_bytes(image_file_bytes(fr.pixels))
-    (tmp_path / "camera.json").write_bytes(camera_json_bytes(CameraModel(1024, 1024, cam.focal_px, k1=0.15,
+    (tmp_path / "camera.json").write_bytes(camera_json_bytes(Camera(1024, 1024, cam.focal_px, k1=0.15,
                                                                          centroid_noise_px=0.1)))
     code, out, err = cli("solve", tmp_path / "nav", "--images", d, "--camera", tmp_path / "camera.json", "--json",
                          tmp_path / "s.json")
     assert code == 0, err
     doc = json.loads((tmp_path / "s.json").read_text())
     from starsieve.identify.attitude import rotation_angle_deg
-    from starsieve.identify.camera import attitude_matrix
+    from starsieve.identify.attitude import attitude_matrix
 
     from starsieve.identify.attitude import boresight_angle_deg
 
@@ -369,12 +372,12 @@ def test_solve_with_a_calibrated_camera_undistorts_first(tmp_path, embedded_j200
 def test_build_for_a_camera_screens_in_its_band(tmp_path, embedded_j2000):
     """A camera whose band sees red stars 0.5 mag per unit B-V brighter: its build keeps the stars brightest in
     that band (not in V), carries their band magnitudes in catalog.csv, and exports them (gdr3's magnitude)."""
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
     from starsieve.io.export.formats import read_gdr3
     from starsieve.io.rundir import open_run
 
-    model = CameraModel(1024, 1024, Camera().focal_px, zero_point=-16.0, color_term=-0.5,
-                        band={"mean_bv": 0.6}, detection_limit_mag=6.0)
+    model = Camera(1024, 1024, Camera().focal_px, zero_point=-16.0, color_term=-0.5,
+                        mean_color=0.6, detection_limit_mag=6.0)
     (tmp_path / "camera.json").write_bytes(camera_json_bytes(model))
     code, out, err = cli("build", "--camera", tmp_path / "camera.json", "--method", "magnitude", "--out",
                          tmp_path / "band", "--stats-samples", "500")
@@ -400,10 +403,10 @@ def test_build_for_a_camera_screens_in_its_band(tmp_path, embedded_j2000):
 def test_the_camera_drives_simulate_solve_and_certify(tmp_path):
     """--camera gives simulate its field, band, limit, noise and lens; solve takes the lens out again; the
     two agree to the truth. A build for one band solved without a camera (or with another) says so."""
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
 
-    model = CameraModel(1024, 768, 5000.0, k1=0.1, cx_px=3.0, cy_px=-2.0, color_term=-0.25,
-                        band={"mean_bv": 0.7, "system": "V, B-V"}, detection_limit_mag=6.2,
+    model = Camera(1024, 768, 5000.0, k1=0.1, cx_px=3.0, cy_px=-2.0, color_term=-0.25,
+                        mean_color=0.7, system="V, B-V", detection_limit_mag=6.2,
                         detection_width_mag=0.3, centroid_noise_px=0.15)
     cam = tmp_path / "camera.json"
     cam.write_bytes(camera_json_bytes(model))
@@ -412,7 +415,7 @@ def test_the_camera_drives_simulate_solve_and_certify(tmp_path):
     assert code == 0, err
     code, out, err = cli("simulate", tmp_path / "nav", "--camera", cam, "--frames", "60", "--out", tmp_path / "f.csv")
     assert code == 0, err
-    assert "detection limit V 6.2" in out and "1024 x 768 px" in out
+    assert "detection limit band 6.2" in out and "1024 x 768 px" in out
     code, out, err = cli("solve", tmp_path / "nav", "--centroids", tmp_path / "f.csv", "--camera", cam)
     assert code == 0, err
     assert "false identifications 0" in out
@@ -476,15 +479,15 @@ def test_calibrate_a_camera_deeper_than_its_catalog_says_so(tmp_path, embedded_j
     """Images that show every star of the V <= 8 catalog: the detection limit cannot be measured, only bounded;
     calibrate says so and writes a camera file its own reader takes (it once wrote a limit of 3e14)."""
     from starsieve.images.calibrate import calibrate
-    from starsieve.images.camera import camera_json_bytes, read_camera
+    from starsieve.camera import camera_json_bytes, read_camera
 
-    cam = Camera(11.4, 1024, 768)
+    cam = Camera.of_field(11.4, width_px=1024, height_px=768)
     paths = []
-    for k, fr in enumerate(render_frames(embedded_j2000, cam, ImageModel(zero_point_e=1e6, k1=0.1), 4, seed=1)):
+    for k, fr in enumerate(render_frames(embedded_j2000, cam.replace(k1=0.1), ImageModel(zero_point_e=1e6), 4, seed=1)):
         paths.append(tmp_path / f"f{k}.tif")
         paths[-1].write_bytes(image_file_bytes(fr.pixels))
     m = calibrate(paths, embedded_j2000, 11.4, 0.05).model
     assert 7.5 < m.detection_limit_mag <= float(embedded_j2000.vmag.max()) + 0.05
-    assert m.detection_width_mag <= 2.0 and "at least that" in m.band["detection_limit_note"]
+    assert m.detection_width_mag <= 2.0 and "at least that" in m.calibration["band"]["detection_limit_note"]
     (tmp_path / "camera.json").write_bytes(camera_json_bytes(m))
     assert read_camera(tmp_path / "camera.json").detection_limit_mag == pytest.approx(m.detection_limit_mag, abs=1e-3)

@@ -31,9 +31,9 @@ def place(tmp_path_factory):
         tifffile.imwrite(d / "d" / name, rng.normal(100, 5, (64, 96)).astype(np.uint16))
     (d / "e").symlink_to(d / "d")
     os.link(d / "d" / "a.tif", d / "hard.tif")
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
 
-    (d / "cam.json").write_bytes(camera_json_bytes(CameraModel(1024, 1024, 3889.0)))
+    (d / "cam.json").write_bytes(camera_json_bytes(Camera(1024, 1024, 3889.0)))
     (d / "camdir").mkdir()
     (d / "camdir" / "cam.json").write_bytes((d / "cam.json").read_bytes())
     (d / "data").mkdir()

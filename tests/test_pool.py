@@ -148,10 +148,10 @@ def test_pool_auto_stops_when_a_deeper_pool_adds_no_star(tmp_path):
     the same stars (about 220 tries); the search stops at the first, says why in one line, and exits 1 since
     the proof still fails."""
     from conftest import cli
-    from starsieve.images.camera import CameraModel, camera_json_bytes
+    from starsieve.camera import Camera, camera_json_bytes
 
     cam = tmp_path / "cam.json"
-    cam.write_bytes(camera_json_bytes(CameraModel(1024, 1024, 3889.0, detection_limit_mag=30.0)))
+    cam.write_bytes(camera_json_bytes(Camera(1024, 1024, 3889.0, detection_limit_mag=30.0)))
     code, out, err = cli("build", "--camera", cam, "--mag-limit", "7.9", "--pool-mag", "auto", "--min-stars", "12",
                          "--samples", "2000", "--stats-samples", "200", "--out", tmp_path / "o")
     tries = [line for line in err.splitlines() if line.startswith("pool to ")]

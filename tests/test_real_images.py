@@ -58,7 +58,7 @@ def test_all_eight_real_images_solve_from_pixels(camera_catalog, tetra3rs_refere
     import json
 
     from starsieve.identify.attitude import rotation_angle_deg
-    from starsieve.identify.camera import attitude_matrix
+    from starsieve.identify.attitude import attitude_matrix
     from starsieve.io.rundir import open_run
 
     assert len(open_run(camera_catalog, "build").catalog) <= 5000
@@ -83,14 +83,14 @@ def test_all_eight_real_images_solve_from_pixels(camera_catalog, tetra3rs_refere
 
 
 def test_both_engines_give_the_same_ids_and_attitudes(camera_catalog):
-    from starsieve.identify.camera import Camera
+    from starsieve.camera import Camera
     from starsieve.identify.solvers import Solver
     from starsieve.images.read import image_files, read_image
     from starsieve.images.stars import find_stars
     from starsieve.io.rundir import open_run
 
     cat = open_run(camera_catalog, "build").catalog
-    cam = Camera(11.4, 1024, 768)
+    cam = Camera.of_field(11.4, width_px=1024, height_px=768)
     solvers = [Solver(cat, cam, engine=e, focal_tolerance=(0.05,), distortion="k1") for e in ("python", "c")]
     for p in image_files([IMAGES]):
         st = find_stars(read_image(p))

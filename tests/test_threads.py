@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import starsieve
-from starsieve.identify.camera import Camera
+from starsieve.camera import Camera
 from starsieve.identify.simulate import Detection, simulate_frames
 
 THREADS = 8

@@ -20,7 +20,7 @@ except PackageNotFoundError:  # running from a source tree
 from .catalog import Catalog
 from .epoch import propagate
 from .errors import CatalogFormatError, ParameterError, StarsieveError
-from .identify.camera import Camera
+from .camera import Camera
 from .identify.simulate import Detection, simulate_frames
 from .identify.solvers import SOLVERS, Solver
 from .io.readers import READERS, load_catalog, read_bsc5, read_csv, read_embedded, read_hipparcos, read_parquet

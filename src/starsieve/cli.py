@@ -19,7 +19,9 @@ from .commands.certify import cmd_certify
 from .commands.common import MAX_SEED, float_in, int_in, positive_int, seed_type
 from .commands.compare import cmd_compare, cmd_mesh_compare
 from .commands.export import cmd_check_image, cmd_export
-from .commands.identify import cmd_identify, cmd_simulate, cmd_solve
+from .commands.identify import cmd_identify
+from .commands.simulate import cmd_simulate
+from .commands.solve import cmd_solve
 from .commands.images import cmd_calibrate, cmd_centroids
 from .epoch import EPOCH_RANGE_YR
 from .errors import StarsieveError
@@ -98,20 +100,30 @@ def _add_camera_args(p, fov=True):
 
 
 def _add_detection_args(p):
-    p.add_argument("--detect-mag", type=float_in(-2.0, 25.0), default=None, metavar="V",
-                   help="detection limit: half the stars of this V are detected (default: mag limit + "
-                        f"{DETECTION_MARGIN_MAG:g})")
-    p.add_argument("--detect-sigma", type=float_in(0.0, 2.0), default=0.2, metavar="MAG",
-                   help="width of the detection probability Phi((limit - V) / sigma) (default 0.2)")
+    p.add_argument("--detect-mag", type=float_in(-2.0, 25.0), default=None, metavar="MAG",
+                   help="the camera's detection limit: half the stars of this magnitude are detected (default: mag "
+                        f"limit + {DETECTION_MARGIN_MAG:g})")
+    p.add_argument("--detect-sigma", type=float_in(0.0, 2.0), default=None, metavar="MAG",
+                   help="width of the detection probability Phi((limit - m) / sigma) (default 0.2)")
+    p.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=None, metavar="PX",
+                   help="the camera's centroid noise per axis, pixels (default 0.3)")
+    p.add_argument("--focal-error", type=float_in(-0.2, 0.2), default=0.0,
+                   help="the frames' focal length off the nominal field's by this share (default 0)")
     p.add_argument("--mag-noise", type=float_in(0.0, 2.0), default=0.1, help="magnitude noise, mag (default 0.1)")
-    p.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=0.3, metavar="PX",
-                   help="centroid noise per axis, pixels (default 0.3)")
     p.add_argument("--false-stars", type=float_in(0.0, 1000.0), default=2.0, metavar="N",
                    help="mean false stars per frame, Poisson (default 2)")
     p.add_argument("--blend", type=float_in(0.0, 100.0), default=2.0, metavar="PX",
                    help="stars closer than this merge into one centroid, pixels (default 2)")
-    p.add_argument("--focal-error", type=float_in(-0.2, 0.2), default=0.0,
-                   help="relative error of the focal length the solver assumes (default 0)")
+
+
+def _add_lens_args(p):
+    p.add_argument("--principal-point", default=None, metavar="CX,CY",
+                   help="the lens's principal point, pixels from the image centre (default 0,0)")
+    p.add_argument("--k1", type=float_in(-1.0, 1.0), default=None, help="radial distortion k1 (default 0)")
+    p.add_argument("--k2", type=float_in(-10.0, 10.0), default=None, help="radial distortion k2 (default 0)")
+    p.add_argument("--color-term", type=float_in(-2.0, 2.0), default=None, metavar="C",
+                   help="the camera's band: a star shines as V + C (B-V) (default 0: V, or the band of the camera "
+                        "the build was made for)")
 
 
 def _add_finder_args(p):
@@ -139,10 +151,6 @@ def _add_image_model_args(p, formats=True):
                                                                             "(default 20)")
     p.add_argument("--cosmic-rays", type=float_in(0.0, 1000.0), default=2.0, metavar="N",
                    help="mean cosmic-ray streaks an image (default 2)")
-    p.add_argument("--k1", type=float_in(-1.0, 1.0), default=0.0,
-                   help="radial distortion of the images' lens (default 0)")
-    p.add_argument("--color-term", type=float_in(-2.0, 2.0), default=0.0, metavar="C",
-                   help="the camera's band: a star shines as V + C (B-V) (default 0: V)")
 
 
 def _pool_mag(text, _mag=float_in(-2.0, 30.0)):
@@ -277,10 +285,12 @@ COMMANDS = (
         _group(_add_reader_args, epoch_default=None),
         _arg("--frames", type=int_in(1, 10**7), required=True, help="number of frames"),
         _group(_add_camera_args),
+        _group(_add_lens_args),
         _group(_add_detection_args),
         _arg("--seed", type=seed_type, default=0, help="random seed (default 0)"),
         _arg("--camera", default=None, metavar="CAMERA.json",
-             help="a camera calibrated by starsieve calibrate: its field, pixels, band, detection limit and noise"),
+             help="a camera calibrated by starsieve calibrate: its field, pixels, lens, band, detection limit "
+             "and noise"),
         _arg("--out", default=None, help="FRAMES.csv (frame,x,y,mag); FRAMES.truth.json goes beside it"),
         _arg("--images", dest="images_out", default=None, metavar="OUTDIR",
              help="images instead of centroids: OUTDIR gets one 16-bit image a frame and truth.json"),
@@ -339,6 +349,7 @@ COMMANDS = (
         _group(_add_catalog_args),
         _group(_add_sensor_args),
         _group(_add_camera_args, fov=False),
+        _group(_add_lens_args),
         _group(_add_detection_args),
         _arg("--frames", type=int_in(1, 10**7), default=10_000, help="frames (default 10000)"),
         _arg("--methods", default="magnitude,mc,lattice,greedy-cover",

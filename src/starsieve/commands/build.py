@@ -18,7 +18,7 @@ from ..evaluation.record import (
     stats_boresights,
     versions,
 )
-from ..images.camera import in_band, out_of_band, read_camera
+from ..camera import camera_document, in_band, out_of_band, read_camera
 from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
 from ..io.readers._text import sha256_of
 from ..io.readers import READERS
@@ -50,7 +50,7 @@ def camera_params(path, model):
     """What a build records of the camera it was built for: the file, and the band and field it gave."""
     return {"file": str(path), "sha256": sha256_of(path), "fov_x_deg": round(model.fov_x_deg, 6),
             "fov_y_deg": round(model.fov_y_deg, 6), "width_px": model.width_px, "height_px": model.height_px,
-            "color_term": model.color_term, "mean_bv": model.band.get("mean_bv", 0.0),
+            "color_term": model.color_term, "mean_bv": model.mean_color, "system": model.system,
             "detection_limit_mag": model.detection_limit_mag, "centroid_noise_px": model.centroid_noise_px,
             "band": "V + color_term (B-V): --mag-limit and --pool-mag are band magnitudes"}
 
@@ -125,7 +125,7 @@ def cmd_build(args):
             record = build_record(result, source, params, args.stats_samples, boresight, progress=progress,
                                   certify=args.certify, sky=cat)
         if model is not None:  # the camera as calibrated, for the report's section on it
-            record["camera"] = model.record()
+            record["camera"] = camera_document(model)
         nav = out_of_band(result.catalog) if model is not None else result.catalog
         csv = catalog_csv_bytes(nav)
         record["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),

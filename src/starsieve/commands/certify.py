@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from ..errors import StarsieveError
-from ..images.camera import read_camera
+from ..camera import read_camera
 from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, open_run, write_file
 from ..report.tables import certificate_text

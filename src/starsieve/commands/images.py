@@ -14,7 +14,7 @@ from ..evaluation.record import versions
 from ..identify.frames import Centroids, found_csv_bytes
 from ..images.read import image_files
 from ..images.calibrate import calibrate
-from ..images.camera import camera_json_bytes
+from ..camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
 from ..io.rundir import check_output_file, write_file
 from ..sensor import parse_fov
@@ -89,18 +89,18 @@ def cmd_calibrate(args):
     with Progress() as progress:
         cal = calibrate(paths, sky, fov_x, error, solve_mag=args.solve_mag, max_stars=args.max_stars,
                         terms=terms, progress=progress)
-    m, s = cal.model, cal.model.sigma
-    for im in m.images:
+    m = cal.model
+    s, fit, b = m.calibration["sigma"], m.calibration["fit"], m.calibration["band"]
+    for im in m.calibration["images"]:
         print(f"{im['image']}: RA {im['ra_deg']:.4f} Dec {im['dec_deg']:+.4f} roll {im['roll_deg']:.3f}, "
-              f"{im['matches']} stars, RMS {im['rms_px']:.3f} px")
+              f"{im['matches']} stars, RMS per axis {im['rms_px']:.3f} px")
     for u in cal.unsolved:
         print(f"{u['image']}: not solved ({u['reason']}); left out")
     print(f"focal length {m.focal_px:.2f} +- {s['focal_px']:.2f} px (field {m.fov_x_deg:.4f} x {m.fov_y_deg:.4f} deg); "
           f"principal point ({m.cx_px:+.2f} +- {s['cx_px']:.2f}, {m.cy_px:+.2f} +- {s['cy_px']:.2f}) px")
     dist = ", ".join(f"{t} {getattr(m, t):+.4f} +- {s[t]:.4f}" for t in terms) or "none fitted"
-    print(f"distortion: {dist}; RMS per axis {m.fit['rms_pinhole_px']:.3f} px pinhole, "
-          f"{m.fit['rms_px']:.3f} px fitted ({m.fit['matches']} stars in {m.fit['images']} images)")
-    b = m.band
+    print(f"distortion: {dist}; RMS per axis {fit['rms_pinhole_px']:.3f} px pinhole, "
+          f"{fit['rms_px']:.3f} px fitted ({fit['matches']} stars in {fit['images']} images)")
     print(f"band: instrument mag = {m.zero_point:.3f} (+- {b['sigma_zero_point']:.3f}) + V "
           f"{m.color_term:+.3f} (+- {b['sigma_color_term']:.3f}) (B-V); RMS {b['rms_mag']:.3f} mag over "
           f"{b['stars']} stars ({b['stars_without_color']} without a colour took the mean, {b['stars_clipped']} clipped)")

@@ -37,18 +37,18 @@ SWEEPS = {
 }
 
 
-def _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmin=None, isolation_mag=None):
+def _catalogs(source, sensor, methods, samples, seed, camera, isolation_arcmin=None, isolation_mag=None):
     base = base_catalog(source, sensor, isolation_arcmin=isolation_arcmin, isolation_mag=isolation_mag)
     ra, dec = random_boresights(rngs_for(seed)[0], int(samples))
     out = [(m, m, select(m, base, sensor, ra, dec, source=source).catalog) for m in methods]
-    own = magnitude_limit(source, detection.detect_mag).catalog
-    out.append((f"{OWN} (V <= {detection.detect_mag:g})", None, own))
+    own = magnitude_limit(source, camera.detection_limit_mag).catalog
+    out.append((f"{OWN} (V <= {camera.detection_limit_mag:g})", None, own))
     return out
 
 
-def _solve(catalog, camera, detection, solver, frames, progress, solver_options=None):
+def _solve(catalog, camera, solver, frames, progress, solver_options=None):
     # the built-in matcher is told the frames' noise (one rung), as the sweeps need to show each noise's own
-    opts = {"centroid_noise_px": max(detection.centroid_noise_px, 0.1), "noise_steps": 1} if solver == "builtin" \
+    opts = {"centroid_noise_px": max(camera.centroid_noise_px, 0.1), "noise_steps": 1} if solver == "builtin" \
         else {}
     opts.update((solver_options or {}).get(solver, {}))
     s = Solver(catalog, camera, solver, **opts)
@@ -61,24 +61,25 @@ def rank_catalogs(source, sensor, camera, detection, methods=("magnitude", "mc",
                   sweep_frames=1000, sweep_catalogs=("mc", OWN), progress=None, keep_failures=100,
                   isolation_arcmin=None, isolation_mag=None, solver_options=None, extra_catalogs=(),
                   image_model=None):
-    """The ranking as a JSON-ready dict (see module doc); ``extra_catalogs`` are (label, catalog) ranked too.
-    With ``image_model`` (:class:`~starsieve.images.render.ImageModel`) the frames are images rendered from the
+    """The ranking as a JSON-ready dict (see module doc); ``camera``: the camera the frames are taken with and
+    solved with (its detection limit and noise); ``detection``: what the frames add (false stars, blends);
+    ``extra_catalogs`` are (label, catalog) ranked too. With ``image_model`` (:class:`~starsieve.images.render.ImageModel`) the frames are images rendered from the
     source and their stars found (:mod:`starsieve.images`): pixels to attitude; the built-in matcher is then
     told nothing of the noise, and no sweep runs."""
-    cats = _catalogs(source, sensor, methods, samples, seed, detection, isolation_arcmin, isolation_mag)
+    cats = _catalogs(source, sensor, methods, samples, seed, camera, isolation_arcmin, isolation_mag)
     cats[-1:-1] = [(label, "build", cat) for label, cat in extra_catalogs]
     if image_model is not None:
         fr = _image_frames(source, camera, image_model, frames, seed, progress)
         solver_options = {**(solver_options or {}),
                           "builtin": {"noise_steps": 3, **(solver_options or {}).get("builtin", {})}}
-        detection = dataclasses.replace(detection, centroid_noise_px=MATCHER_DEFAULTS["centroid_noise_px"])
+        camera = camera.replace(centroid_noise_px=MATCHER_DEFAULTS["centroid_noise_px"])  # the solver's ladder start
         sweeps = False
     else:
         fr = simulate_frames(source, camera, detection, frames, seed)
     rows = []
     for label, method, cat in cats:
         for solver in solvers:
-            s, sc = _solve(cat, camera, detection, solver, fr, progress, solver_options)
+            s, sc = _solve(cat, camera, solver, fr, progress, solver_options)
             rows.append({"catalog": label, "method": method, "stars": len(cat), "solver": solver,
                          "database_bytes": s.database_bytes, "database_seconds": round(s.build_seconds, 3),
                          **{k: v for k, v in sc.items() if k != "not_available"},
@@ -110,18 +111,26 @@ def _image_frames(source, camera, model, n, seed, progress):
 
 
 def _sweeps(source, sensor, camera, detection, cats, solvers, n, seed, progress, solver_options):
+    """Each sweep varies one condition of the frames: the camera's centroid noise or detection limit, the false
+    stars, or the focal length the frames are taken at (solved at the nominal one)."""
     out = {}
     for name, values in SWEEPS.items():
         rows = []
         for v in values:
+            taken, det = camera, detection
             if name == "detect_offset_mag":
-                det = dataclasses.replace(detection, detect_mag=round(sensor.mag_limit + v, 6))
+                taken = camera.replace(detection_limit_mag=round(sensor.mag_limit + v, 6))
+            elif name == "centroid_noise_px":
+                taken = camera.replace(centroid_noise_px=v)
+            elif name == "focal_error":
+                taken = camera.replace(focal_px=camera.focal_px * (1.0 + v))
             else:
                 det = dataclasses.replace(detection, **{name: v})
-            fr = simulate_frames(source, camera, det, n, seed)
+            fr = simulate_frames(source, taken, det, n, seed)
+            solve_with = camera if name == "focal_error" else taken  # the solver knows the nominal focal length
             for label, _, cat in cats:
                 for solver in solvers:
-                    _, sc = _solve(cat, camera, det, solver, fr, progress, solver_options)
+                    _, sc = _solve(cat, solve_with, solver, fr, progress, solver_options)
                     rows.append({"value": v, "catalog": label, "solver": solver, "availability": sc["availability"],
                                  "false_rate": sc["false_rate"], "ms_median": sc["ms_per_frame"]["median"]})
         out[name] = {"values": list(values), "frames": int(n), "rows": rows}

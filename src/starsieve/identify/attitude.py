@@ -1,10 +1,36 @@
-"""Attitude from matched directions, and how far apart two attitudes are."""
+"""The attitude convention, attitude from matched directions, and how far apart two attitudes are.
+
+Attitude: the rotation matrix R takes ICRS vectors into the camera frame (rows: the camera's x, y and z
+axes in ICRS; z the principal axis). Roll is the position angle of the camera's +y axis on the sky,
+measured from north through east, as tetra3rs reports it (docs/conventions.md).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["wahba_svd", "rotation_angle_deg", "boresight_angle_deg"]
+from ..sky.geometry import sensor_axes
+
+__all__ = ["attitude_matrix", "boresight_roll", "wahba_svd", "rotation_angle_deg", "boresight_angle_deg"]
+
+
+def attitude_matrix(ra_deg, dec_deg, roll_deg):
+    """R (..., 3, 3), ICRS to camera, of boresights and rolls (roll: PA of +y, north through east)."""
+    b, x, y = sensor_axes(ra_deg, dec_deg, roll_deg)  # x = u, y = v: the one roll convention
+    return np.stack([x, y, b], axis=-2)
+
+
+def boresight_roll(R):
+    """(ra_deg, dec_deg, roll_deg) of an ICRS-to-camera rotation (inverse of :func:`attitude_matrix`)."""
+    R = np.asarray(R, dtype=np.float64)
+    b, y = R[..., 2, :], R[..., 1, :]
+    ra = np.degrees(np.arctan2(b[..., 1], b[..., 0])) % 360.0
+    dec = np.degrees(np.arcsin(np.clip(b[..., 2], -1.0, 1.0)))
+    a = np.radians(ra)
+    east = np.stack([-np.sin(a), np.cos(a), np.zeros_like(a)], axis=-1)
+    north = np.cross(b, east)
+    roll = np.degrees(np.arctan2(np.sum(y * east, axis=-1), np.sum(y * north, axis=-1))) % 360.0
+    return ra, dec, roll
 
 
 def wahba_svd(body, reference, weights=None):

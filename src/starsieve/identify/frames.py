@@ -5,10 +5,12 @@ brightest first within a frame; x, y in pixels (origin at the image centre,
 x right, y down), mag the measured magnitude. A file without a ``frame``
 column is one frame; without ``mag``, its rows are taken brightest first.
 
-``FRAMES.truth.json`` (beside a simulated FRAMES.csv): the camera, the
-detection model, the seed, the source catalog's checksum, the sha256 of the
-CSV it belongs to, and per frame its true boresight, roll and each
-centroid's catalog id (0 for a false star), with the members of blends.
+``FRAMES.truth.json`` (beside a simulated FRAMES.csv; format version 2): the
+camera that took the frames (its whole model, :meth:`~starsieve.camera.Camera.record`),
+what the simulation added (magnitude noise, false stars, blends), the seed, the
+source catalog's checksum, the sha256 of the CSV it belongs to, and per frame its
+true boresight, roll and each centroid's catalog id (0 for a false star), with the
+members of blends.
 """
 
 from __future__ import annotations
@@ -25,11 +27,14 @@ import numpy as np
 from ..errors import CatalogFormatError, StarsieveError
 from ..io.readers._text import check_regular_file, csv_table, open_text, parse_int, parse_number, sha256_of
 from ..io.schema import TRUTH, load_json
-from .camera import Camera
+from ..camera import Camera
 from .simulate import Detection, Frames
 
 __all__ = ["frames_csv_bytes", "found_csv_bytes", "truth_json_bytes", "read_centroids", "truth_path", "read_truth",
            "Centroids"]
+
+
+TRUTH_VERSION = 2  # version 1 (before the camera was one model) held a pinhole and its detection apart
 
 
 def truth_path(csv_path):
@@ -70,7 +75,7 @@ def truth_json_bytes(frames, csv_bytes):
         out.append({"frame": k, "ra_deg": round(float(frames.ra_deg[k]), 9),
                     "dec_deg": round(float(frames.dec_deg[k]), 9), "roll_deg": round(float(frames.roll_deg[k]), 9),
                     "ids": ids[lo:hi], **({"blends": blends} if blends else {})})
-    doc = {"format": "starsieve frames truth", "version": 1, **frames.record(),
+    doc = {"format": "starsieve frames truth", "version": TRUTH_VERSION, **frames.record(),
            "centroids_sha256": hashlib.sha256(csv_bytes).hexdigest(), "frame_truth": out}
     return (json.dumps(doc, separators=(",", ":")) + "\n").encode("ascii")
 
@@ -146,6 +151,9 @@ def read_truth(csv_path, centroids):
     if not tp.is_file():
         return None
     doc = load_json(check_regular_file(tp).read_bytes(), tp, TRUTH)
+    if doc.get("version") != TRUTH_VERSION:
+        raise StarsieveError(f"{tp}: a truth file of version {doc.get('version')!r}, from an older starsieve; this one "
+                             f"reads version {TRUTH_VERSION}: simulate the frames again")
     if doc["centroids_sha256"] != centroids.sha256:
         raise StarsieveError(f"{tp}: belongs to another centroid file (its sha256 differs from {csv_path}'s)")
     ft = doc["frame_truth"]
@@ -163,9 +171,8 @@ def read_truth(csv_path, centroids):
             if not r.isdigit() or int(r) >= n:
                 raise StarsieveError(f"{tp}: frame {f['frame']}: blend row {r!r} is not one of its {n} centroids")
             blends[int(lo) + int(r)] = mem
-    cam = doc["camera"]
     try:
-        camera = Camera(cam["fov_x_deg"], cam["width_px"], cam["height_px"])
+        camera = Camera.from_record(doc["camera"])
         det = Detection(**doc["detection"])
     except StarsieveError as exc:
         raise StarsieveError(f"{tp}: {exc}") from None

@@ -44,12 +44,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import bdtrc
 
+from ..camera.match import match, one_to_one
 from ..errors import ParameterError
 from ..io.export.image import KEY_SCALE, VECTOR_SCALE, PairTable
 from ..sky.mesh import MeshIndex
 from .attitude import wahba_svd
 
-__all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order", "one_to_one"]
+__all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order"]
 
 
 class _Window:
@@ -132,21 +133,6 @@ class PairCatalog:
         return start, stop
 
 
-def one_to_one(d2, radius):
-    """One-to-one nearest matches (row, column) of a squared-distance matrix within ``radius``: the closest
-    pair first (ties by row, then column), each row and column used once; the order ss_lis.c's match takes."""
-    ci, si = np.nonzero(d2 <= radius * radius)
-    o = np.argsort(d2[ci, si], kind="stable")  # nonzero is row-major: ties stay in (row, column) order
-    used_c, used_s, mc, ms = set(), set(), [], []
-    for c, s in zip(ci[o].tolist(), si[o].tolist()):
-        if c not in used_c and s not in used_s:
-            used_c.add(c)
-            used_s.add(s)
-            mc.append(c)
-            ms.append(s)
-    return np.array(mc, np.int64), np.array(ms, np.int64)
-
-
 def pyramid_order(n):
     """Triads (i, j, k) of n stars in the pyramid's order: the triads of the brightest stars early,
     and no star kept long in triads that keep failing (Mortari et al. 2004)."""
@@ -178,9 +164,6 @@ MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": 
                     "match_radius_px": None, "rms_limit_px": None, "pattern_stars": 10, "deep_pattern_stars": 16,
                     "max_triads": 200, "max_pyramids": 100, "max_false_probability": 1e-7}
 
-
-OUTLIER_GATE = 4.0  # a match's residual over the median's past which it is dropped (ss_lis.c's)
-OUTLIER_FLOOR_PX = 2.0  # ... never below this, pixels
 
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
 NOISE_STEP = 2.5
@@ -233,7 +216,8 @@ class PyramidMatcher:
     """Lost-in-space identification of centroids against a navigation catalog.
 
     ``catalog`` is a :class:`~starsieve.catalog.Catalog` at the epoch of the
-    frames, ``camera`` the :class:`~starsieve.identify.camera.Camera`.
+    frames, ``camera`` the :class:`~starsieve.camera.Camera`, a pinhole (the
+    centroids come through a camera's lens first: :meth:`~starsieve.camera.Camera.to_pinhole`).
     ``focal_tolerance`` is the relative focal-length error the search allows
     (pair angles may differ by that share too, and verification fits the
     focal length within it): a tuple of passes, the next tried only when the
@@ -258,6 +242,9 @@ class PyramidMatcher:
         max_triads, max_pyramids, max_false_probability = o["max_triads"], o["max_pyramids"], o["max_false_probability"]
         if len(catalog) < 4:
             raise ParameterError(f"the navigation catalog has {len(catalog)} stars; a matcher needs at least 4")
+        if not camera.is_pinhole:
+            raise ParameterError("the pyramid matcher searches a pinhole: give camera.pinhole(), the centroids "
+                                 "through camera.to_pinhole()")
         self.rungs = noise_ladder(o)
         camera.check_search_range(self.rungs[-1].tolerance_px)
         self.catalog, self.camera = catalog, camera
@@ -355,21 +342,31 @@ class PyramidMatcher:
             (rho * 4.0 * annulus(i, r) * annulus(j, r) / s_r)
 
     # --- verification -----------------------------------------------------------------------------
-    def _match(self, R, x, y, focal_px, match_radius):
-        """One-to-one nearest matches of centroids to the catalog stars projected with R: (centroid, star)."""
+    def _match(self, R, x, y, focal_px, match_radius, gated=False):
+        """One-to-one nearest matches of centroids to the catalog stars projected with R: (centroid, star,
+        residual, stars projected); ``gated``: the one gate too (:func:`starsieve.camera.match.match`)."""
         b = R[2]
         ra = math.degrees(math.atan2(b[1], b[0])) % 360.0
         dec = math.degrees(math.asin(max(-1.0, min(1.0, b[2]))))
         near = self.index.cone(ra, dec, min(self.fov_radius * 1.02 + 0.1, 90.0))
+        none = np.zeros(0, np.int64)
         if near.size == 0:
-            return np.zeros(0, np.int64), np.zeros(0, np.int64), 0
-        px, py, on = self.camera.project(self.xyz[near] @ R.T, focal_px)
+            return none, none, np.zeros(0), 0
+        px, py, on = self._at(focal_px).project(self.xyz[near] @ R.T)
         near, px, py = near[on], px[on], py[on]
         if near.size == 0 or x.size == 0:
-            return np.zeros(0, np.int64), np.zeros(0, np.int64), int(near.size)
-        d2 = (x[:, None] - px[None, :]) ** 2 + (y[:, None] - py[None, :]) ** 2
-        mc, ms = one_to_one(d2, match_radius)
-        return mc, near[ms], int(near.size)
+            return none, none, np.zeros(0), int(near.size)
+        if gated:
+            mc, ms, resid = match(x, y, px, py, match_radius, ambiguous=True)
+        else:
+            d2 = (x[:, None] - px[None, :]) ** 2 + (y[:, None] - py[None, :]) ** 2
+            mc, ms = one_to_one(d2, match_radius)
+            resid = np.sqrt(d2[mc, ms])
+        return mc, near[ms], resid, int(near.size)
+
+    def _at(self, focal_px):
+        """The camera at focal length ``focal_px`` (a pass fits it)."""
+        return self.camera if focal_px == self.camera.focal_px else self.camera.replace(focal_px=focal_px)
 
     def _verify(self, d, x, y, quad, stars, tried, chance, tol, rung):
         f0 = f = self.camera.focal_px
@@ -381,10 +378,10 @@ class PyramidMatcher:
             cat = sum(math.acos(min(1.0, float(self.xyz[c[a]] @ self.xyz[c[b]]))) for a, b in pairs)
             if cat > 0:
                 f = min(max(f0 * meas / cat, f0 * (1 - tol)), f0 * (1 + tol))
-                d = self.camera.directions(x, y, f)
+                d = self._at(f).directions(x, y)
         R = wahba_svd(d[list(quad)], self.xyz[list(stars)])
         for _ in range(3 if fit_focal else 1):  # match, refit to every match (and the focal length), again
-            mc, ms, n_proj = self._match(R, x, y, f, rung.match_radius_px)
+            mc, ms, _, n_proj = self._match(R, x, y, f, rung.match_radius_px)
             if mc.size < 4:
                 return None
             if fit_focal and mc.size >= 5:
@@ -392,28 +389,15 @@ class PyramidMatcher:
                 u = cam[:, :2] / cam[:, 2:3]
                 p = np.stack([x[mc], y[mc]], axis=1)
                 f = min(max(float(np.sum(p * u) / np.sum(u * u)), f0 * (1 - tol)), f0 * (1 + tol))
-                d = self.camera.directions(x, y, f)
+                d = self._at(f).directions(x, y)
             R = wahba_svd(d[mc], self.xyz[ms])
-        mc, ms, n_proj = self._match(R, x, y, f, rung.match_radius_px)
-        # the pyramid's four stars must be among the matches, as the pyramid said
+        # matched again through the one gate (a neighbour taken for the star, or a star two centroids could be,
+        # dropped): the pyramid's four stars must be among the matches, as the pyramid said
+        mc, ms, resid, n_proj = self._match(R, x, y, f, rung.match_radius_px, gated=True)
         got = dict(zip(mc.tolist(), ms.tolist()))
         if any(got.get(c) != s for c, s in zip(quad, stars)):
             return None
-        px, py, _ = self.camera.project(self.xyz[ms] @ R.T, f)
-        # a match further than OUTLIER_GATE times the median residual (never under OUTLIER_FLOOR_PX) is a
-        # neighbour taken for the star; a star with another centroid within OUTLIER_GATE median residuals is
-        # ambiguous (a pair the noise
-        # cannot tell apart): either is dropped
-        resid = np.sqrt((px - x[mc]) ** 2 + (py - y[mc]) ** 2)
-        spread = OUTLIER_GATE * float(np.median(resid))
-        gate = max(OUTLIER_FLOOR_PX, spread)
-        near = (px[:, None] - x[None, :]) ** 2 + (py[:, None] - y[None, :]) ** 2 <= spread * spread
-        near[np.arange(mc.size), mc] = False
-        keep = (resid <= gate) & ~near.any(axis=1)
-        if not keep[np.isin(mc, quad)].all():
-            return None
-        mc, ms, resid = mc[keep], ms[keep], resid[keep]
-        if math.sqrt(float(np.mean(resid ** 2))) > rung.rms_limit_px:
+        if math.sqrt(float(np.mean(resid ** 2))) > rung.rms_limit_px:  # the radial RMS limit, as ss_lis.c's
             return None
         p_hit = min(1.0, n_proj * math.pi * rung.match_radius_px ** 2 / (self.camera.width_px * self.camera.height_px))
         others, extra = x.size - 4, mc.size - 4

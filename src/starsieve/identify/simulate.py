@@ -2,16 +2,19 @@
 
 For each frame: a boresight uniform on the sphere and a roll uniform in
 [0, 360); the stars of the truth sky that land on the detector, or within
-``blend_px`` of its edge, through the pinhole camera (its focal length off by
-``focal_error`` if given); stars closer than ``blend_px`` merged into one
-image at their flux-weighted mean (named by its brightest member, all members
-recorded, their fluxes summed), and the images whose centre is off the
-detector dropped (a star just off the edge still merges with its neighbour on it);
-each image detected with probability Phi((detect_mag - V) / detect_sigma) of
-its total V; its measured magnitude V + N(0, mag_noise); centroid noise N(0, centroid_noise_px) on each axis; and a Poisson
-number (mean ``false_stars``) of false stars, uniform on the detector, with
-magnitudes uniform between detect_mag - 2 and detect_mag. Centroids come
-brightest first. Every draw comes from one seed.
+``blend_px`` of its edge, through the camera (:class:`~starsieve.camera.Camera`:
+its focal length, principal point and lens, the camera the frames are taken
+with, which the solver may know only roughly), each at its magnitude in the
+camera's band; stars closer than ``blend_px`` merged into one image at their
+flux-weighted mean (named by its brightest member, all members recorded, their
+fluxes summed), and the images whose centre is off the detector dropped (a star
+just off the edge still merges with its neighbour on it); each image detected
+with the camera's probability Phi((limit - m) / width) of its total band
+magnitude m; its measured magnitude m + N(0, mag_noise); the camera's centroid
+noise N(0, sigma) on each axis; and a Poisson number (mean ``false_stars``) of
+false stars, uniform on the detector, with magnitudes uniform between the
+limit - 2 and the limit. Centroids come brightest first. Every draw comes from
+one seed.
 """
 
 from __future__ import annotations
@@ -21,36 +24,32 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..camera import Camera, band_of
 from ..errors import ParameterError, check_fields
 from ..seeding import generators
 from ..sky.fields import FieldIndex
 from ..sky.geometry import random_boresights
-from .camera import Camera, attitude_matrix
+from .attitude import attitude_matrix
 
 __all__ = ["Detection", "Frames", "simulate_frames", "truth_sky"]
 
 
 @dataclass(frozen=True)
 class Detection:
-    """What the sensor detects; magnitudes in V, noise in pixels."""
+    """What a simulated frame adds to the stars its camera detects: magnitude noise (mag), false stars a frame
+    (the mean of a Poisson count) and the distance within which stars blend into one centroid (pixels). The
+    detection limit and the centroid noise are the camera's."""
 
-    detect_mag: float = 6.0
-    detect_sigma: float = 0.2
     mag_noise: float = 0.1
-    centroid_noise_px: float = 0.3
     false_stars: float = 2.0
     blend_px: float = 2.0
-    focal_error: float = 0.0  # relative: the true focal length is f (1 + focal_error)
 
     def __post_init__(self):
-        check_fields(self, (("detect_mag", -2.0, 25.0), ("detect_sigma", 0.0, 2.0), ("mag_noise", 0.0, 2.0),
-                            ("centroid_noise_px", 0.0, 50.0), ("false_stars", 0.0, 1000.0),
-                            ("blend_px", 0.0, 100.0), ("focal_error", -0.2, 0.2)))
+        check_fields(self, (("mag_noise", 0.0, 2.0), ("false_stars", 0.0, 1000.0), ("blend_px", 0.0, 100.0)))
 
-    @property
-    def faintest_mag(self):
-        """The faintest truth star that can be detected at all (6 sigma past the cutoff)."""
-        return self.detect_mag + 6.0 * self.detect_sigma + 4.0 * self.mag_noise
+    def faintest_mag(self, camera):
+        """The faintest band magnitude that can be detected at all (6 sigma past the camera's limit)."""
+        return camera.detection_limit_mag + 6.0 * camera.detection_width_mag + 4.0 * self.mag_noise
 
 
 @dataclass
@@ -58,10 +57,11 @@ class Frames:
     """Centroids of many frames, grouped by frame, brightest first within a frame.
 
     ``offsets`` (frames + 1): frame k is rows offsets[k]:offsets[k+1] of
-    ``x``, ``y`` (pixels) and ``mag``; ``truth_id`` is each centroid's catalog
+    ``x``, ``y`` (pixels) and ``mag`` (band); ``truth_id`` is each centroid's catalog
     id (0 for a false star; the brightest member of a blend); ``blends`` maps
     the row of a blended centroid to the ids of all its members;
-    ``ra_deg``, ``dec_deg``, ``roll_deg`` the true attitude of each frame.
+    ``ra_deg``, ``dec_deg``, ``roll_deg`` the true attitude of each frame, ``camera`` the camera that took
+    them (the truth: a solver may be told another).
     """
 
     offsets: np.ndarray
@@ -89,9 +89,10 @@ class Frames:
                 **self.provenance}
 
 
-def truth_sky(catalog, detection):
-    """The stars of the source catalog a sensor could ever detect (V up to :attr:`Detection.faintest_mag`)."""
-    return catalog.take(np.flatnonzero(catalog.vmag <= detection.faintest_mag))
+def truth_sky(catalog, camera, detection):
+    """The stars of the source catalog the camera could ever detect (band magnitude up to
+    :meth:`Detection.faintest_mag`)."""
+    return catalog.take(np.flatnonzero(band_of(catalog, camera) <= detection.faintest_mag(camera)))
 
 
 def _blend(x, y, flux, ids, blend_px):
@@ -130,21 +131,22 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None, p
     ``progress(done, total, stage)`` is told the frames done."""
     if not isinstance(n_frames, (int, np.integer)) or not 1 <= n_frames <= 10**7:
         raise ParameterError(f"frames = {n_frames!r} is out of range [1, 10000000]")
-    sky = truth_sky(sky, detection)
+    if not isinstance(camera, Camera):
+        raise ParameterError("camera must be a starsieve.Camera")
+    sky = truth_sky(sky, camera, detection)
+    band = band_of(sky, camera)
     rng_att, rng_det, rng_noise, rng_false, rng_fmag = generators(seed, 5)
     ra, dec = random_boresights(rng_att, n_frames)
     roll = rng_att.random(n_frames) * 360.0
     R = attitude_matrix(ra, dec, roll)
-    f_true = camera.focal_px * (1.0 + detection.focal_error)
     edge = detection.blend_px  # a star just off the detector still merges with one just on it
-    radius = math.degrees(math.atan(math.hypot(camera.width_px + 2 * edge, camera.height_px + 2 * edge) / 2.0
-                                    / f_true)) + 0.01
+    radius = min(camera.radius_deg + math.degrees(2.0 * edge / camera.focal_px) + 0.01, 89.0)
     xyz = sky.unit_vectors()
     index = FieldIndex(sky.ra_deg, sky.dec_deg, radius_deg=radius)
     offsets, idx = index.cone_batch(ra, dec, radius)
     owner = np.repeat(np.arange(n_frames), np.diff(offsets))
     d = np.einsum("kij,kj->ki", R[owner], xyz[idx])
-    x, y, on = camera.project(d, f_true, margin_px=edge)
+    x, y, on = camera.project(d, margin_px=edge)
     owner, idx, x, y = owner[on], idx[on], x[on], y[on]
     # false detections (hot pixels, particle hits) on the detector, and the stars: what lies closer than the
     # blend distance makes one image, merged first (true fluxes); a star image is then detected by its total
@@ -152,13 +154,13 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None, p
     n_false = rng_false.poisson(detection.false_stars, n_frames) if detection.false_stars else np.zeros(n_frames, int)
     fx = (rng_false.random(n_false.sum()) - 0.5) * camera.width_px
     fy = (rng_false.random(n_false.sum()) - 0.5) * camera.height_px
-    fmag = detection.detect_mag - 2.0 * rng_fmag.random(n_false.sum())
+    fmag = camera.detection_limit_mag - 2.0 * rng_fmag.random(n_false.sum())
     f_owner = np.repeat(np.arange(n_frames), n_false)
     own = np.concatenate([owner, f_owner])
     order = np.argsort(own, kind="stable")
     own = own[order]
     ax, ay = np.concatenate([x, fx])[order], np.concatenate([y, fy])[order]
-    aflux = np.concatenate([10.0 ** (-0.4 * sky.vmag[idx]), 10.0 ** (-0.4 * fmag)])[order]
+    aflux = np.concatenate([10.0 ** (-0.4 * band[idx]), 10.0 ** (-0.4 * fmag)])[order]
     aid = np.concatenate([sky.id[idx], np.full(f_owner.size, -1, np.int64)])[order]  # -1: a false detection
     starts = np.searchsorted(own, np.arange(n_frames + 1))
     parts = {k: [] for k in ("x", "y", "mag", "id", "own", "false")}
@@ -178,9 +180,7 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None, p
     cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
     sx, sy, smag = cat["x"].astype(float), cat["y"].astype(float), cat["mag"].astype(float)
     sid, sown, sfalse = cat["id"].astype(np.int64), cat["own"].astype(np.int64), cat["false"].astype(bool)
-    from scipy.special import ndtr  # here, not at import: scipy.special takes 0.2 s to load
-
-    p_detect = ndtr((detection.detect_mag - smag) / max(detection.detect_sigma, 1e-9))
+    p_detect = camera.detection_probability(smag)
     on = (np.abs(sx) <= camera.width_px / 2.0) & (np.abs(sy) <= camera.height_px / 2.0)  # images off the edge go
     keep = np.flatnonzero(on & (sfalse | (rng_det.random(sx.size) < p_detect)))
     sx, sy, smag, sid, sown, sfalse = sx[keep], sy[keep], smag[keep], sid[keep], sown[keep], sfalse[keep]
@@ -194,8 +194,8 @@ def simulate_frames(sky, camera, detection, n_frames, seed=0, provenance=None, p
     blends = {row: list(members[i]) for row, i in enumerate(order.tolist())
               if len(members[i]) > 1 or (members[i] and truth[row] == 0)}
     out_off = np.searchsorted(sown[order], np.arange(n_frames + 1)).astype(np.int64)
-    if detection.centroid_noise_px:
-        x = x + rng_noise.normal(0.0, detection.centroid_noise_px, x.size)
-        y = y + rng_noise.normal(0.0, detection.centroid_noise_px, y.size)
+    if camera.centroid_noise_px:
+        x = x + rng_noise.normal(0.0, camera.centroid_noise_px, x.size)
+        y = y + rng_noise.normal(0.0, camera.centroid_noise_px, y.size)
     prov = dict(provenance or {}, seed=int(seed), truth_stars=len(sky))
     return Frames(out_off, x, y, mag, truth, ra, dec, roll, camera, detection, prov, blends)

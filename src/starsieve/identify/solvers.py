@@ -26,13 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
+from ..camera import model as camera_model
 from ..errors import StarsieveError
 from ..io.export.formats import gdr3_bytes, hip_main_bytes
 from ..io.export.image import decode_image, image_bytes, image_size
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
-from .camera import boresight_roll
+from .attitude import boresight_roll
 from .distortion import DISTORTION_TERMS, refine
 from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder
 
@@ -228,7 +229,7 @@ class _Tetra3rs:
         if not r:
             return _result(False, None, ids, seconds, reason=str(getattr(r, "status", "no match")))
         ids[np.asarray(r.matched_centroids, np.int64)] = np.asarray(r.matched_catalog_ids, np.int64)
-        focal = (self.camera.width_px / 2.0) / math.tan(math.radians(float(r.fov_deg)) / 2.0)
+        focal = camera_model.focal_px(float(r.fov_deg), self.camera.width_px)
         return _result(True, np.asarray(r.rotation_matrix_icrs_to_camera, float), ids, seconds, r.num_matches,
                        focal_px=focal)
 
@@ -326,7 +327,9 @@ class Solver:
     """Lost-in-space identification of centroids against a navigation catalog.
 
     ``catalog``: the navigation :class:`~starsieve.catalog.Catalog` at the
-    frames' epoch; ``camera``: a :class:`~starsieve.identify.camera.Camera`;
+    frames' epoch; ``camera``: the :class:`~starsieve.camera.Camera` the
+    centroids are measured with (every solver is given them through its lens,
+    :meth:`~starsieve.camera.Camera.to_pinhole`, and searches its pinhole);
     ``solver``: a name of :data:`SOLVERS`; ``engine``: the built-in
     matcher's ``'python'`` (the reference) or ``'c'`` (the C core's
     ``ss_identify_lis`` on a version-2 image, the same search); ``options``
@@ -354,6 +357,7 @@ class Solver:
         if distortion is not None and distortion not in DISTORTION_TERMS:
             raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
         self.name, self.camera, self.distortion = solver, camera, distortion
+        pinhole = camera.pinhole()
         if distortion is not None:
             self._xyz = catalog.unit_vectors()
             self._ids = np.asarray(catalog.id, np.int64)
@@ -361,7 +365,7 @@ class Solver:
             self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px", MATCHER_DEFAULTS["centroid_noise_px"])))
         t = time.perf_counter()
         try:
-            self.backend = kind.backend(catalog, camera, **options)
+            self.backend = kind.backend(catalog, pinhole, **options)
         except TypeError:  # an option the backend does not take
             known = _option_names(kind.backend)
             bad = sorted(set(options) - set(known) - {"engine"})
@@ -376,13 +380,15 @@ class Solver:
         x, y, m = _centroids(x_px, y_px, mag)
         if x.size < 3:
             return _result(False, None, np.zeros(x.size, np.int64), 0.0, reason="fewer than 3 centroids")
+        if not self.camera.is_pinhole:
+            x, y = self.camera.to_pinhole(x, y)
         out = self.backend.solve(x, y, m)
         if self.distortion is None or not out["solved"]:
             return out
         hit = np.flatnonzero(out["ids"] > 0)
         fit = refine(x, y, self._xyz, out["R"], out.get("focal_px") or self.camera.focal_px, hit,
-                     np.array([self._row[int(i)] for i in out["ids"][hit]], np.int64), self.camera, self.distortion,
-                     self._match_px)
+                     np.array([self._row[int(i)] for i in out["ids"][hit]], np.int64), self.camera.pinhole(),
+                     self.distortion, self._match_px)
         ids = np.zeros(x.size, np.int64)
         ids[fit.centroid] = self._ids[fit.star]
         refined = _result(True, fit.R, ids, out["seconds"], fit.centroid.size, focal_px=fit.focal_px)
@@ -396,6 +402,8 @@ class Solver:
         if self.name != "builtin" or not isinstance(self.backend.m, _CMatcher):
             raise StarsieveError("tracking needs the built-in matcher's C engine: Solver(..., engine='c')")
         x, y, m = _centroids(x_px, y_px, mag)
+        if not self.camera.is_pinhole:
+            x, y = self.camera.to_pinhole(x, y)
         if not (isinstance(sigma_deg, (int, float)) and 0.0 <= sigma_deg <= 10.0):
             raise StarsieveError(f"sigma_deg = {sigma_deg!r} is out of range [0, 10]")
         r = self.backend.m.track(x, y, m, R_prior, sigma_deg)

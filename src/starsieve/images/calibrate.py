@@ -15,22 +15,21 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares, minimize
-from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtr
 
+from ..camera import Camera, photometric_system
+from ..camera.match import match, rms_px
+from ..camera.model import pinhole_uv, pixels_of
 from ..errors import StarsieveError
-from ..identify.camera import Camera, boresight_roll
-from ..identify.distortion import distort
+from ..identify.attitude import boresight_roll
 from ..identify.solvers import Solver
-from .camera import CameraModel, photometric_system
 from .stars import StarFinder, find_in_files
 
 __all__ = ["calibrate", "Calibration"]
@@ -38,46 +37,24 @@ __all__ = ["calibrate", "Calibration"]
 
 @dataclass
 class Calibration:
-    """The model (its ``calibration`` holds what the report draws: per match (image, x, y, residual dx, dy),
-    the photometric points (band magnitude, instrument magnitude - V, B-V) and the detection points (band
-    magnitude, found) with the share found per 0.25 mag), and the images that did not solve."""
-    model: CameraModel
+    """The camera (its ``calibration`` holds the fit's uncertainties and records, and the points the report
+    draws: per match (image, x, y, residual dx, dy), the photometric points (band magnitude, instrument
+    magnitude - V, B-V) and the detection points (band magnitude, found) with the share found per 0.25 mag),
+    and the images that did not solve."""
+    model: Camera
     unsolved: list
 
 
-def _pinhole(xyz, R):
-    cam = xyz @ R.T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return cam[:, 0] / cam[:, 2], cam[:, 1] / cam[:, 2], cam[:, 2] > 0
-
-
 def _project(p, xyz, R):
-    f, cx, cy, k1, k2 = p
-    u, v, front = _pinhole(xyz, R)
-    ud, vd = distort(u, v, k1, k2)
-    return f * ud + cx, f * vd + cy, front
+    """Pixels (x, y) and in-front of catalog directions at attitude R through the lens p = (f, cx, cy, k1, k2)."""
+    u, v, front = pinhole_uv(xyz @ R.T)
+    x, y = pixels_of(u, v, *p)
+    return x, y, front
 
 
 def _match(found, px, py, radius):
-    """One-to-one nearest (found, star) within ``radius``, then within 4 median residuals (floor 1 px)."""
-    if px.size == 0 or found.x.size == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    tree = cKDTree(np.column_stack([px, py]))
-    d, s = tree.query(np.column_stack([found.x, found.y]), k=1, distance_upper_bound=radius)
-    ok = np.isfinite(d)
-    fi, si, d = np.flatnonzero(ok), s[ok], d[ok]
-    o = np.lexsort((fi, d))
-    used, mf, ms, md = set(), [], [], []
-    for a, b, dd in zip(fi[o].tolist(), si[o].tolist(), d[o].tolist()):
-        if b not in used:
-            used.add(b)
-            mf.append(a)
-            ms.append(b)
-            md.append(dd)
-    mf, ms, md = np.array(mf, np.int64), np.array(ms, np.int64), np.array(md)
-    if md.size:
-        keep = md <= max(1.0, 4.0 * float(np.median(md)))
-        mf, ms = mf[keep], ms[keep]
+    """The one gated one-to-one match (:func:`starsieve.camera.match.match`) of found stars to projected ones."""
+    mf, ms, _ = match(found.x, found.y, px, py, radius)
     return mf, ms
 
 
@@ -139,7 +116,7 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     finder = StarFinder(max_stars=max_stars)
     images, found = find_in_files(paths, finder, progress)
     w, h = images[0].width, images[0].height
-    cam = Camera(fov_deg, w, h)
+    cam = Camera.of_field(fov_deg, width_px=w, height_px=h)
     bright = source.take(np.flatnonzero(np.asarray(source.vmag) <= solve_mag))
     if len(bright) < 4:
         raise StarsieveError(f"the source holds {len(bright)} stars to V {solve_mag:g}: too few to solve with")
@@ -182,7 +159,7 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
         ra, dec, roll = (float(v) for v in boresight_roll(Rs[i]))
         per_image.append({"image": Path(im.path).name, "sha256": im.sha256, "ra_deg": round(ra, 6),
                           "dec_deg": round(dec, 6), "roll_deg": round(roll, 6), "matches": int(mf.size),
-                          "rms_px": round(float(np.sqrt(np.mean(dx ** 2 + dy ** 2) / 2.0)), 4)})
+                          "rms_px": round(rms_px(dx, dy), 4)})
     noise = math.sqrt(s2)
     fit_record = {"terms": list(terms), "rms_pinhole_px": round(rms_pinhole, 4), "rms_px": round(noise, 4),
                   "matches": int(sum(mf.size for mf, _ in matches)), "images": n_img, "unsolved": unsolved}
@@ -209,11 +186,10 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     pc = np.linalg.pinv(A.T @ A) * float(r @ r) / max(keep.sum() - 2, 1)
     zp, c = float(coef[0]), float(coef[1])
     mean_bv = float(np.nanmean(bv[np.isfinite(bv)])) if np.isfinite(bv).any() else 0.0
-    band = {"system": photometric_system(source), "sigma_zero_point": round(float(math.sqrt(pc[0, 0])), 5),
+    band = {"sigma_zero_point": round(float(math.sqrt(pc[0, 0])), 5),
             "sigma_color_term": round(float(math.sqrt(pc[1, 1])), 5),
             "rms_mag": round(float(np.sqrt(np.mean(r ** 2))), 4), "stars": int(keep.sum()),
-            "stars_clipped": int(has.sum() - keep.sum()), "stars_without_color": int((~has).sum()),
-            "mean_bv": round(mean_bv, 4)}
+            "stars_clipped": int(has.sum() - keep.sum()), "stars_without_color": int((~has).sum())}
     # detection: every source star on the detector, found or not, by its band magnitude
     det_m, det_found = [], []
     for i, ((im, st), (mf, ms)) in enumerate(zip(solved, matches)):
@@ -242,10 +218,6 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
         band["detection_limit_note"] = (f"the camera finds nearly every star to the catalog's depth (band "
                                         f"{catalog_depth:.2f}): its limit is at least that; calibrate against a "
                                         "deeper catalog to measure it")
-    model = CameraModel(w, h, float(p_cam[0]), float(p_cam[1]), float(p_cam[2]), float(p_cam[3]), float(p_cam[4]),
-                        sigma, zp, c, band, limit, width, noise, per_image,
-                        {"source": str(getattr(source, "source", "")), "sha256": str(getattr(source, "source_sha256", "")),
-                         "stars": len(source)}, fit_record)
     r3 = (lambda a, d=3: [round(float(v), d) for v in a])
     residuals = {"image": res_img, "x": r3(res_x, 2), "y": r3(res_y, 2), "dx": r3(res_dx, 4), "dy": r3(res_dy, 4)}
     photometry = {"band_mag": r3(v_m + c * np.where(has, bv_m, mean_bv)), "inst_minus_v": r3(inst - v_m),
@@ -256,6 +228,11 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
              for k in range(edges.size - 1)]
     detection = {"band_mag": r3(det_m), "found": [bool(v) for v in det_found], "bin_mag": r3(edges[:-1], 2),
                  "bin_share": share}
-    model = dataclasses.replace(model, calibration={"residuals": residuals, "photometry": photometry,
-                                                    "detection": detection})
+    catalog = {"source": str(getattr(source, "source", "")), "sha256": str(getattr(source, "source_sha256", "")),
+               "stars": len(source)}
+    model = Camera(w, h, float(p_cam[0]), float(p_cam[1]), float(p_cam[2]), float(p_cam[3]), float(p_cam[4]), zp, c,
+                   photometric_system(source), round(mean_bv, 4), limit, width, noise,
+                   calibration={"sigma": sigma, "band": band, "fit": fit_record, "images": per_image,
+                                "catalog": catalog, "points": {"residuals": residuals, "photometry": photometry,
+                                                               "detection": detection}})
     return Calibration(model, unsolved)

@@ -2,10 +2,10 @@
 
 Each frame: a boresight uniform on the sphere and a roll uniform in [0, 360) (the same draws as
 :func:`~starsieve.identify.simulate.simulate_frames` for the same seed); every star of the sky through the
-pinhole camera at the true focal length f (1 + ``focal_error``), then radial distortion ``k1``
-(:func:`~starsieve.identify.distortion.distort`); its light ``zero_point_e`` 10^(-0.4 m) electrons, m = V +
-``color_term`` (B-V) its magnitude in the camera's band (the mean B-V for a star without one), in a
-Gaussian PSF of ``psf_sigma_px`` integrated over each pixel; a sky of ``sky_e`` electrons a pixel; photon
+camera (:class:`~starsieve.camera.Camera`: its focal length, principal point and lens k1, k2, the camera the
+images are taken with); its light ``zero_point_e`` 10^(-0.4 m) electrons, m its magnitude in the camera's
+band (V + c (B-V), the mean colour for a star without one), in a Gaussian PSF of ``psf_sigma_px``
+integrated over each pixel; a sky of ``sky_e`` electrons a pixel; photon
 (Poisson) noise on all of it, read noise (Gaussian, ``read_noise_e``); ``hot_pixels`` of the detector (the
 same pixels in every frame: they belong to the camera) and ``cosmic_rays`` a frame (short streaks); then
 ADU = bias + electrons / gain, clipped at the 16-bit ceiling (saturation). Every draw comes from the seed,
@@ -24,10 +24,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.special import erf
 
+from ..camera import Camera, band_of
 from ..errors import ParameterError, check_fields
 from ..io.astropy_warnings import astropy_module
-from ..identify.camera import Camera, attitude_matrix
-from ..identify.distortion import distort
+from ..identify.attitude import attitude_matrix
 from ..seeding import generators
 from ..sky.fields import FieldIndex
 from ..sky.geometry import random_boresights
@@ -39,7 +39,7 @@ ADU_MAX = 65535
 
 @dataclass(frozen=True)
 class ImageModel:
-    """The optics and detector of simulated images (electrons, pixels, ADU)."""
+    """The exposure of simulated images (electrons, pixels, ADU): what the camera's model does not hold."""
     psf_sigma_px: float = 1.0
     zero_point_e: float = 1.0e5
     sky_e: float = 100.0
@@ -48,16 +48,12 @@ class ImageModel:
     bias_adu: float = 500.0
     hot_pixels: int = 20
     cosmic_rays: float = 2.0
-    k1: float = 0.0
-    focal_error: float = 0.0
     faintest_mag: float = 8.0
-    color_term: float = 0.0  # the band: a star's light is that of V + color_term (B-V) (mean B-V where unknown)
 
     def __post_init__(self):
         check_fields(self, (("psf_sigma_px", 0.3, 20.0), ("zero_point_e", 1.0, 1e12), ("sky_e", 0.0, 1e6),
                             ("read_noise_e", 0.0, 1e4), ("gain_e_per_adu", 0.01, 1e4), ("bias_adu", 0.0, 1e4),
-                            ("hot_pixels", 0, 100000), ("cosmic_rays", 0.0, 1000.0), ("k1", -1.0, 1.0),
-                            ("focal_error", -0.2, 0.2), ("faintest_mag", -2.0, 25.0), ("color_term", -2.0, 2.0)))
+                            ("hot_pixels", 0, 100000), ("cosmic_rays", 0.0, 1000.0), ("faintest_mag", -2.0, 25.0)))
 
     def record(self):
         return asdict(self)
@@ -67,7 +63,7 @@ class ImageModel:
 class RenderedFrame:
     """One simulated image: ``pixels`` (height, width) uint16, the true attitude, and the stars drawn (those
     whose PSF reaches the detector, a few just off its edge): ``ids``, ``x``, ``y`` (true positions, pixels,
-    origin at the centre) and ``vmag``, brightest first."""
+    origin at the centre) and ``vmag`` (the catalog's magnitude), brightest first."""
     pixels: np.ndarray
     ra_deg: float
     dec_deg: float
@@ -103,35 +99,28 @@ def render_frames(sky, camera, model, n_frames, seed=0, progress=None):
         raise ParameterError("camera must be a Camera")
     if not isinstance(n_frames, (int, np.integer)) or not 1 <= n_frames <= 10**7:
         raise ParameterError(f"frames = {n_frames!r} is out of range [1, 10000000]")
-    sky = sky.take(np.flatnonzero(np.asarray(sky.vmag) <= model.faintest_mag))
+    band = band_of(sky, camera)
+    keep = np.flatnonzero(band <= model.faintest_mag)
+    sky, band = sky.take(keep), band[keep]
     rng_att, rng_noise, rng_cr, rng_hot = generators(seed, 4)
     ra, dec = random_boresights(rng_att, n_frames)
     roll = rng_att.random(n_frames) * 360.0
     R = attitude_matrix(ra, dec, roll)
-    f_true = camera.focal_px * (1.0 + model.focal_error)
     w, h = camera.width_px, camera.height_px
     half = int(math.ceil(5.0 * model.psf_sigma_px)) + 1
-    radius = math.degrees(math.atan(math.hypot(w + 2 * half, h + 2 * half) / 2.0 / f_true)) * 1.1 + 0.05
+    radius = min(camera.radius_deg + math.degrees(2.0 * half / camera.focal_px) + 0.05, 89.0)
     xyz = sky.unit_vectors()
     vmag = np.asarray(sky.vmag, float)
-    bv = np.asarray(sky.bv, float)
-    mean_bv = float(np.mean(bv[np.isfinite(bv)])) if np.isfinite(bv).any() else 0.0
-    band = vmag + model.color_term * np.where(np.isfinite(bv), bv, mean_bv)
     ids = np.asarray(sky.id, np.int64)
     index = FieldIndex(sky.ra_deg, sky.dec_deg, radius_deg=radius)
     hot_r, hot_c, hot_v = _hot_pixels(camera, model, rng_hot)
     offsets, idx = index.cone_batch(ra, dec, radius)
     for k in range(n_frames):
         near = idx[offsets[k]:offsets[k + 1]]
-        cam = xyz[near] @ R[k].T
-        front = cam[:, 2] > 0
-        near, cam = near[front], cam[front]
-        ud, vd = distort(cam[:, 0] / cam[:, 2], cam[:, 1] / cam[:, 2], model.k1)
-        x, y = f_true * ud, f_true * vd
+        x, y, on = camera.project(xyz[near] @ R[k].T, margin_px=half)
+        near, x, y = near[on], x[on], y[on]
         # pixel coordinates: column x + (w - 1) / 2, row y + (h - 1) / 2 (the frame convention's centre)
         col, row = x + (w - 1) / 2.0, y + (h - 1) / 2.0
-        seen = (col > -half) & (col < w - 1 + half) & (row > -half) & (row < h - 1 + half)
-        near, x, y, col, row = near[seen], x[seen], y[seen], col[seen], row[seen]
         pad = 2 * half  # a star up to half off the edge, and its stamp
         electrons = np.full((h + 2 * pad, w + 2 * pad), float(model.sky_e))
         flux = model.zero_point_e * 10.0 ** (-0.4 * band[near])

@@ -115,15 +115,22 @@ REPORT = _obj(
               dec_deg=_arr(_arr(DEC, 3, 3)), codes=_arr(_arr(_int(0), 3, 3))),
 )
 
+_PP = _arr(_num(-65536, 65536), 2, 2)
+#: A camera's model as a record holds it (:meth:`starsieve.camera.Camera.record`).
+CAMERA_RECORD = _obj(("width_px", "height_px", "focal_px"), width_px=_int(16, 65536), height_px=_int(16, 65536),
+                     focal_px=_num(1.0, 1e7), principal_point_px=_PP, k1=_num(-1, 1), k2=_num(-10, 10),
+                     fov_x_deg=_num(0, 180), fov_y_deg=_num(0, 180),
+                     band=_opt(system={"enum": ["V, B-V", "G, BP-RP"]}, zero_point=_num(-100, 100),
+                               color_term=_num(-5, 5), mean_bv=_num(-2, 10)),
+                     detection_limit_mag=_num(-2, 30), detection_width_mag=_num(0, 5), centroid_noise_px=_num(0, 50))
+
 #: ``FRAMES.truth.json``, beside a simulated frames CSV.
 TRUTH = _obj(
-    ("format", "camera", "detection", "centroids_sha256", "frame_truth"),
+    ("format", "version", "camera", "detection", "centroids_sha256", "frame_truth"),
     format={"const": "starsieve frames truth"},
-    camera=_obj(("fov_x_deg", "width_px", "height_px"), fov_x_deg=_num(1e-6, 179.0), width_px=_int(1, 10 ** 6),
-                height_px=_int(1, 10 ** 6)),
-    detection=_obj((), detect_mag=_num(-2, 25), detect_sigma=_num(0, 2), mag_noise=_num(0, 2),
-                   centroid_noise_px=_num(0, 50), false_stars=_num(0, 1000), blend_px=_num(0, 100),
-                   focal_error=_num(-0.2, 0.2)),
+    version=_int(1),
+    camera=CAMERA_RECORD,
+    detection=_obj((), mag_noise=_num(0, 2), false_stars=_num(0, 1000), blend_px=_num(0, 100)),
     centroids_sha256=SHA256,
     seed=_int(0, null=True),
     truth_stars=COUNT,
@@ -134,7 +141,7 @@ TRUTH = _obj(
 TRUTH["properties"]["detection"]["additionalProperties"] = False
 
 _NUMS = _arr({"type": "number"})
-#: ``camera.json`` (format "starsieve camera", version 1; :mod:`starsieve.images.camera` says what each key
+#: ``camera.json`` (format "starsieve camera", version 1; :mod:`starsieve.camera.file` says what each key
 #: means): what every command given ``--camera`` reads, and the report draws.
 CAMERA = _obj(
     ("format", "version", "width_px", "height_px", "focal_px", "principal_point_px", "k1", "k2", "band",

@@ -255,8 +255,8 @@ def _identify_section(ident):
     parts = ["<h2>Identification on simulated frames</h2>",
              f"<p>{p['frames']} frames from the full source catalog ({p['truth_stars']} stars to the detection "
              f"reach), camera {p['camera']['fov_x_deg']:g}° on {p['camera']['width_px']} × "
-             f"{p['camera']['height_px']} px, detection limit V {p['detection']['detect_mag']:g}, centroid noise "
-             f"{p['detection']['centroid_noise_px']:g} px, {p['detection']['false_stars']:g} false stars a frame. "
+             f"{p['camera']['height_px']} px, detection limit {p['camera']['detection_limit_mag']:g}, centroid noise "
+             f"{p['camera']['centroid_noise_px']:g} px, {p['detection']['false_stars']:g} false stars a frame. "
              "Available: solved with every id right and the boresight within 0.05°; unsolved frames with the "
              "catalog stars they held.</p>",
              ranking_table(ident).html(),

@@ -1,0 +1,218 @@
+"""``starsieve solve``: the identification of centroid frames or images with a build's navigation catalog.
+
+Exit 0 when a frame is solved, 1 when none is (with a line saying what to look at), 2 on bad input."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..camera import Camera, field_deg, read_camera
+from ..errors import StarsieveError
+from ..identify.frames import read_centroids, read_truth, truth_path
+from ..identify.score import score
+from ..identify.solvers import Solver, parse_solver_options
+from ..images.read import image_files, read_image
+from ..io.outputs import json_bytes
+from ..io.rundir import check_output_file, open_run, write_file
+from ..sensor import parse_fov
+from .cameras import pinhole_of
+from .common import Progress
+from .images import centroids_of_images, finder_from, parse_fov_error
+
+__all__ = ["cmd_solve", "check_camera_fits"]
+
+
+def _image_fov(args):
+    """The field --fov gives across the images' width, checked before any image is read."""
+    if not args.fov:
+        raise StarsieveError("--images needs --fov: the field across the images' width, deg (e.g. --fov 11.4 "
+                             "--fov-error 5%)")
+    if args.width != 1024 or args.height is not None:
+        raise StarsieveError("--width and --height do not apply to --images: the images give their size")
+    fx, _, shape = parse_fov(args.fov)
+    if shape == "circle":
+        raise StarsieveError(f"--fov = {args.fov!r}: an image's field is given across its width (e.g. --fov 11.4)")
+    return fx
+
+
+def _frame_record(k, r, name=None):
+    f = {"frame": k, **({"image": name} if name else {}), "solved": r["solved"], "ms": round(r["seconds"] * 1e3, 4),
+         "matches": r["matches"]}
+    if r["solved"]:
+        f.update(ra_deg=round(r["ra_deg"], 6), dec_deg=round(r["dec_deg"], 6), roll_deg=round(r["roll_deg"], 6))
+        if "focal_px" in r:
+            f["focal_px"] = round(r["focal_px"], 4)
+        if "fit" in r:
+            f["fit"] = r["fit"]
+    else:
+        f["reason"] = r["reason"]
+    f["ids"] = [int(i) for i in r["ids"]]
+    return f
+
+
+def _frame_line(f, camera):
+    if not f["solved"]:
+        return f"not solved: {f['reason']}"
+    line = f"RA {f['ra_deg']:.4f} Dec {f['dec_deg']:+.4f} roll {f['roll_deg']:.3f}, {f['matches']} stars"
+    if "fit" in f:
+        fit = f["fit"]
+        fov = field_deg(fit["focal_px"], camera.width_px)
+        terms = {"none": "pinhole", "k1": f"k1 {fit['k1']:+.4f}",
+                 "k1k2": f"k1 {fit['k1']:+.4f} k2 {fit['k2']:+.4f}"}[fit["terms"]]
+        line += (f"; field {fov:.4f} deg (focal {fit['focal_px']:.1f} px), {terms}, RMS per axis "
+                 f"{fit['rms_start_px']:.2f} -> {fit['rms_px']:.2f} px")
+    return line
+
+
+def check_camera_fits(build_dir, sensor, camera, any_field=False, built_for=None, calibrated=False):
+    """One line when the solve's camera is not the build's sensor (field, band or detection limit:
+    ``built_for`` the build's camera record; ``calibrated``: the camera is a camera file's, whose band and
+    limit are known); an error when its field is smaller than the one the catalog was built for (the
+    build's stars per field, and its proof, hold for that field only), unless ``any_field``."""
+    if built_for and not calibrated:
+        print(f"starsieve: note: the catalog was built for the band of {built_for['file']} (V "
+              f"{built_for['color_term']:+.3f} (B-V)); this solve names no camera", file=sys.stderr)
+    elif calibrated:
+        c0, lim0 = (built_for["color_term"], built_for["detection_limit_mag"]) if built_for else (0.0, sensor.detect_mag)
+        what = "its band" if built_for else "V"
+        if abs(camera.color_term - c0) > 0.05 or abs(camera.detection_limit_mag - lim0) > 0.3:
+            print(f"starsieve: note: the camera's band is V {camera.color_term:+.3f} (B-V) to "
+                  f"{camera.detection_limit_mag:.2f}, the catalog was built in {what}, V {c0:+.3f} (B-V) to "
+                  f"{lim0:.2f}", file=sys.stderr)
+    fx, fy = camera.fov_x_deg, camera.fov_y_deg
+    smaller = fx < sensor.fov_x_deg * 0.98 or fy < sensor.fov_y_deg * 0.98
+    built = f"{sensor.fov_x_deg:g} x {sensor.fov_y_deg:g} deg"
+    if smaller and not any_field:
+        raise StarsieveError(f"the catalog of {build_dir} was built for a {built} field; this camera's is "
+                             f"{fx:.4g} x {fy:.4g} deg, smaller, and the stars the build keeps per field (and any "
+                             "proof of them) do not hold in it: build for this camera, or give --any-field")
+    if abs(fx / sensor.fov_x_deg - 1) > 0.01 or abs(fy / sensor.fov_y_deg - 1) > 0.01:
+        print(f"starsieve: note: the camera's field is {fx:.4g} x {fy:.4g} deg, the build's {built}"
+              + (" (smaller: --any-field)" if smaller else ""), file=sys.stderr)
+
+
+def _geometry(camera):
+    return (camera.width_px, camera.height_px, round(camera.focal_px, 3), round(camera.cx_px, 3),
+            round(camera.cy_px, 3), round(camera.k1, 6), round(camera.k2, 6))
+
+
+def _lens_words(camera):
+    w, h, f, cx, cy, k1, k2 = _geometry(camera)
+    return f"{w} x {h} px, focal {f:g} px" + (f", principal point ({cx:+g}, {cy:+g}), k1 {k1:+g}, k2 {k2:+g}"
+                                              if not camera.is_pinhole else "")
+
+
+def cmd_solve(args):
+    """Exit 0 when a frame is solved, 1 when none is (with a hint), 2 on bad input."""
+    if (args.centroids is None) == (args.images is None):
+        raise StarsieveError("give one of --centroids FRAMES.csv or --images IMAGE|DIR...")
+    # every argument is checked, and every input named, before the first image is read
+    paths = image_files(args.images) if args.images else None
+    inputs = [args.dir, *(paths or [args.centroids, truth_path(Path(args.centroids))])]
+    fov_error = parse_fov_error(args.fov_error) if args.fov_error is not None else None
+    model = None
+    if args.camera:
+        inputs.append(args.camera)
+        given = [f for f, v in (("--fov", args.fov), ("--fov-error", args.fov_error), ("--height", args.height))
+                 if v is not None] + (["--width"] if args.width != 1024 else [])
+        if given:
+            raise StarsieveError(f"{', '.join(given)} do not apply with --camera: the camera file gives the field")
+        model = read_camera(args.camera)
+    fov_x = _image_fov(args) if paths and model is None else None
+    if args.json:
+        check_output_file(args.json, "--json", inputs=inputs)
+    opts = {}
+    if args.solver == "builtin":
+        if args.centroid_noise is not None:  # the noise is known: one rung
+            opts.update(centroid_noise_px=args.centroid_noise, noise_steps=1)
+        elif model is not None:  # measured: the ladder starts there
+            opts["centroid_noise_px"] = max(model.centroid_noise_px, 0.1)
+        if fov_error is not None:
+            opts["focal_tolerance"] = (fov_error,)
+    elif args.fov_error is not None:
+        raise StarsieveError(f"--fov-error is the built-in matcher's; give {args.solver} its own options "
+                             "(--solver-option)")
+    opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
+    build = open_run(args.dir, "build")
+    truth, names = None, None
+    if paths:
+        first = read_image(paths[0])  # the detector's size, so the camera is checked before the images are
+        if model is not None:
+            if (first.width, first.height) != (model.width_px, model.height_px):
+                raise StarsieveError(f"{first.path}: {first.width} x {first.height} pixels, but the camera of "
+                                     f"{args.camera} is {model.width_px} x {model.height_px}")
+            camera = model
+        else:
+            camera = Camera.of_field(fov_x, width_px=first.width, height_px=first.height)
+    else:
+        cent = read_centroids(args.centroids)
+        truth = read_truth(args.centroids, cent)
+        if truth is not None:  # every frame of the truth, those the CSV has no row of too
+            cent = truth
+        if model is not None:
+            camera = model
+        else:
+            camera = pinhole_of(args.fov, args.width, args.height, build.sensor)
+        if truth is not None and _geometry(truth.camera) != _geometry(camera):
+            print(f"starsieve: note: the frames were simulated with a camera of {_lens_words(truth.camera)}; solving "
+                  f"with one of {_lens_words(camera)}", file=sys.stderr)
+    check_camera_fits(args.dir, build.sensor, camera, args.any_field, build.report["parameters"].get("camera"),
+                      calibrated=model is not None)
+    distortion = None if args.distortion == "none" or model is not None else args.distortion
+    engine = args.engine or ("c" if args.solver == "builtin" else "python")
+    solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
+    if paths:
+        images, _, cent = centroids_of_images(paths, finder_from(args), first=first)
+        names = [Path(im.path).name for im in images]
+    with Progress() as progress:
+        results = solver.solve_frames(cent, progress)
+    frames = [_frame_record(k, r, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
+    solved = sum(f["solved"] for f in frames)
+    for f in frames[:args.show]:
+        print(f"{f.get('image', 'frame ' + str(f['frame']))}: {_frame_line(f, camera)} ({f['ms']:.3f} ms)")
+    if len(frames) > args.show:
+        print(f"... {len(frames) - args.show} more frames" + (f" (all in {args.json})" if args.json else
+                                                               " (--json PATH writes them all)"))
+    print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {len(build.catalog)} stars, "
+          f"database {solver.database_bytes} bytes")
+    doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": len(build.catalog),
+           "database_bytes": solver.database_bytes, "frames": frames}
+    focal = [f["fit"]["focal_px"] for f in frames if "fit" in f]  # fitted frame by frame
+    if len(focal) >= 2:
+        med = float(np.median(focal))
+        spread = (max(focal) - min(focal)) / med
+        doc["focal_px"] = {"median": round(med, 4), "spread": round(spread, 6), "frames": len(focal)}
+        print(f"focal length over {len(focal)} solved frames: {med:.1f} px (field "
+              f"{field_deg(med, camera.width_px):.4f} deg), spread {100 * spread:.3f}%")
+    if truth is not None:
+        sc = score(truth, results, build.catalog.id)
+        doc["score"] = sc
+        print(f"against {Path(args.centroids).name.removesuffix('.csv')}.truth.json: available "
+              f"{100 * sc['availability']:.2f}%, false identifications {sc['false']}, unsolved {sc['unsolved']}, "
+              f"median {sc['ms_per_frame']['median']} ms")
+    if args.json:
+        write_file(args.json, json_bytes(doc))
+    if solved == 0:
+        print(f"starsieve: none of the {len(frames)} frames solved: {_unsolved_hint(args, model, cent)}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _unsolved_hint(args, model, cent):
+    """What to try when no frame solves."""
+    most = int(np.diff(cent.offsets).max()) if len(cent) else 0
+    if most < 4:
+        return f"no frame holds more than {most} stars, and a match needs 4 (more stars: a deeper detection)"
+    if args.solver != "builtin":
+        return f"{args.solver} found no match; try the built-in matcher (--solver builtin)"
+    if model is not None:
+        return "the camera file may not be this camera's (calibrate it from these images)"
+    if args.fov_error is None:
+        return "the field may be wrong: check --fov, or widen the search with --fov-error 10%"
+    return "the field may be wrong: check --fov, or widen --fov-error"
+
+
