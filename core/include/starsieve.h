@@ -708,6 +708,180 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *params, const do
                       int64_t n, const double *x_px, const double *y_px, int64_t *record, ss_lis_result *result,
                       int64_t *work, int64_t work_size);
 
+
+/* ---- the camera (ss_camera.c) -------------------------------------------------------------------------- */
+
+#define SS_CAMERA_UNDISTORT_STEPS (12) /* Newton steps on the radius (starsieve.camera.model.UNDISTORT_STEPS) */
+
+/* A camera: the detector (pixel origin at its centre, x right, y down), the focal length, the principal
+ * point's offset from the centre and radial distortion: a camera-frame direction of pinhole coordinates u
+ * (focal-length units) lands at the pixel f u (1 + k1 r^2 + k2 r^4) + (cx, cy), r = |u|. */
+typedef struct {
+    int width_px, height_px;
+    double focal_px;
+    double cx_px, cy_px;
+    double k1, k2;
+} ss_camera;
+
+/*
+ * ss_camera_check: whether a camera is one the core works with.
+ *   Status:   SS_OK; SS_EDOMAIN (a detector outside 16 .. 65536 px a side, a focal length outside [1, 1e7] px,
+ *             a principal point off the detector, |k1| > 1, |k2| > 10, or a lens that folds back before the
+ *             detector's corner: two directions on one pixel); SS_ENULL
+ */
+int ss_camera_check(const ss_camera *cam);
+
+/*
+ * ss_camera_undistort: pixels as the pinhole of the camera's focal length, centred on its principal axis,
+ *   sees them: (x - cx, y - cy) / f undistorted (SS_CAMERA_UNDISTORT_STEPS Newton steps), times f.
+ *   Given:    cam, n pixels x_px[n], y_px[n]
+ *   Returned: xp_px[n], yp_px[n] (may be x_px and y_px themselves)
+ *   Status:   SS_OK, SS_EDOMAIN (a bad camera, n < 0, a non-finite pixel), SS_ENULL
+ */
+int ss_camera_undistort(const ss_camera *cam, int64_t n, const double *x_px, const double *y_px, double *xp_px,
+                        double *yp_px);
+
+/*
+ * ss_camera_distort: the inverse: the pixels of pinhole ones (about the principal axis) through the lens.
+ *   Status:   as ss_camera_undistort
+ */
+int ss_camera_distort(const ss_camera *cam, int64_t n, const double *xp_px, const double *yp_px, double *x_px,
+                      double *y_px);
+
+/* ---- stars from pixels (ss_find.c) --------------------------------------------------------------------- */
+
+#define SS_PIXEL_U8 (1)  /* pixels of 8 bits */
+#define SS_PIXEL_U16 (2) /* ... 16 bits, native byte order */
+#define SS_PIXEL_F64 (3) /* ... doubles (finite) */
+#define SS_FIND_MAX_STARS (4096)        /* stars a call may return */
+#define SS_FIND_MAX_BLOBS (8192)        /* groups of detection pixels kept (the brightest) */
+#define SS_FIND_MAX_PIXELS (64 << 20)   /* pixels a frame may have (64 megapixels) */
+
+typedef struct {
+    double threshold_sigma; /* detection: the matched-filtered frame this many noise sigmas up (3) */
+    int min_pixels;         /* detection pixels a star covers at least (3) */
+    int background_box;     /* background mesh, pixels (64; at most a quarter of the shorter side) */
+    double min_width_px;    /* a narrower star is a hot pixel or a cosmic ray (0.4) */
+    double max_elongation;  /* a longer one is a streak (4) */
+    int max_stars;          /* the brightest kept (50), at most SS_FIND_MAX_STARS */
+    double saturation;      /* a pixel at 0.98 of this is saturated (0: the type's largest value) */
+} ss_find_params;
+
+typedef struct {
+    double x_px, y_px; /* the centroid: origin at the detector's centre, x right, y down */
+    double flux;       /* light above the background, in the frame's units */
+    int32_t pixels;    /* detection pixels */
+    int32_t saturated; /* 1 if a pixel reached 0.98 of saturation */
+} ss_star;
+
+typedef struct {
+    int64_t found;      /* stars returned */
+    int64_t detections; /* groups of at least min_pixels */
+    int64_t rejected;   /* hot pixels repaired, and groups rejected as hot pixels, cosmic rays or streaks */
+    double background, background_rms; /* the background map's mean, and the noise of the threshold */
+} ss_find_result;
+
+/* ss_find_defaults: the finder's defaults (starsieve.images.stars.StarFinder's). */
+void ss_find_defaults(ss_find_params *params);
+
+/*
+ * ss_find_work_size: int64 entries of work ss_find_stars needs for a width x height frame: about 5 bytes a
+ *   pixel (a mask byte and a flood-fill entry) plus 30 KiB and 6 rows. 0 for a frame outside the bounds.
+ */
+int64_t ss_find_work_size(int width, int height, const ss_find_params *params);
+
+/*
+ * ss_find_stars: the stars of a frame, brightest first (the steps: ss_find.c's opening comment).
+ *   Given:    pixels (type SS_PIXEL_U8, _U16 or _F64; row r at pixels + r * row_stride elements), width and
+ *             height (16 .. 65536, at most SS_FIND_MAX_PIXELS), params (ss_find_defaults, then the caller's),
+ *             stars[capacity], work[work_size]
+ *   Returned: stars[0 .. result->found - 1] (at most min(capacity, max_stars)), *result
+ *   Status:   SS_OK; SS_EDOMAIN (a bad parameter or type, row_stride < width, or a frame whose background has
+ *             no noise: no camera's); SS_ETRUNC (work_size < ss_find_work_size); SS_ENULL
+ *   Notes:    No allocation; work O(pixels), plus O(window) per star returned; all state in work[]: calls with
+ *             work buffers of their own may run at once. An F64 frame must hold finite pixels (the caller's
+ *             check: the core reads each once).
+ */
+int ss_find_stars(const void *pixels, int type, int width, int height, int64_t row_stride, const ss_find_params *params,
+                  ss_star *stars, int64_t capacity, ss_find_result *result, int64_t *work, int64_t work_size);
+
+
+/* ---- the per-frame fit (ss_refit.c) and pixels to attitude (ss_solve.c) ------------------------------- */
+
+typedef struct {
+    double R[9];                      /* ICRS to camera, row-major */
+    double focal_px, k1, k2;          /* the fitted lens (about the detector's centre) */
+    double sigma_focal_px, sigma_k1, sigma_k2; /* their 1-sigma uncertainties, from the fit's residuals */
+    int64_t matches;                  /* centroids matched at the end */
+    double rms_start_px, rms_px;      /* RMS per axis over the search's matches: its pinhole, the fit */
+    int order;                        /* the distortion terms fitted: 0 none, 1 k1, 2 k1 and k2 */
+} ss_refit_result;
+
+/*
+ * ss_refit_work_size: int64 entries of work ss_refit needs for n centroids (about 35,000 + 130 n).
+ */
+int64_t ss_refit_work_size(const ss_image *img, int64_t n);
+
+/*
+ * ss_refit: fit a solved frame's focal length, `terms` of radial distortion (0: none, 1: k1, 2: k1 and k2) and
+ *   attitude to every centroid it matches, matching again with each fit (ss_refit.c's opening comment).
+ *   Given:    img, cam (the detector; its principal point and lens are taken as 0: give pinhole centroids),
+ *             n centroids x_px[n], y_px[n] (pinhole pixels from the centre), the search's R, focal_px and its
+ *             n_matches (>= 4) matches centroid[] -> record[], match_radius_px, work[work_size]
+ *   Returned: *res; out_centroid[], out_record[] (n at most): its matches (res->matches of them)
+ *   Status:   SS_OK, SS_EDOMAIN (a bad camera, terms, count, match or number), SS_ETRUNC (work), SS_ENULL
+ *   Notes:    No allocation; bounded: 4 rounds of each order tried, each over at most 4096 stars of the field.
+ */
+int ss_refit(const ss_image *img, const ss_camera *cam, int terms, int64_t n, const double *x_px, const double *y_px,
+             const double R[9], double focal_px, int64_t n_matches, const int64_t *centroid, const int64_t *record,
+             double match_radius_px, int64_t *out_centroid, int64_t *out_record, ss_refit_result *res, int64_t *work,
+             int64_t work_size);
+
+typedef struct {
+    ss_camera camera;      /* the camera the frame is taken with: its lens is taken out before the search */
+    ss_find_params find;   /* the star finder */
+    ss_lis_params lis;     /* the search (its focal_px, width_px and height_px are the camera's) */
+    int refit_terms;       /* -1: no per-frame fit; 0: the focal length; 1: and k1; 2: and k2 */
+    double refit_radius_px; /* the fit's match radius (0: max(3, 8 x the search's centroid noise)) */
+} ss_solve_params;
+
+typedef struct {
+    int solved;
+    double R[9];           /* ICRS to camera (the camera's principal axis: its third row) */
+    double focal_px, k1, k2; /* the search's focal length, or the fit's lens (about the pinhole's centre) */
+    int64_t stars;         /* stars found */
+    int64_t matches;       /* stars identified */
+    double false_probability;
+    ss_find_result find;
+    ss_lis_result lis;
+    ss_refit_result refit;
+} ss_solve_result;
+
+/* ss_solve_defaults: the finder's and the search's defaults, no per-frame fit; the camera the caller's. */
+void ss_solve_defaults(ss_solve_params *params);
+
+/*
+ * ss_solve_work_size: int64 entries of work ss_solve_pixels needs: the most of the finder's, the search's and
+ *   the fit's, plus 2048. 0 for a bad camera or an image without pairs.
+ */
+int64_t ss_solve_work_size(const ss_image *img, const ss_solve_params *params);
+
+/*
+ * ss_solve_pixels: pixels to attitude: the frame's stars, through the camera to its pinhole, identified
+ *   against img, and the fit of the frame's lens if asked (ss_solve.c).
+ *   Given:    img (with pairs), params (ss_solve_defaults, then the camera), pixels (type SS_PIXEL_*, width x
+ *             height: the camera's detector, rows row_stride elements apart), stars[capacity], record[capacity],
+ *             work[work_size]
+ *   Returned: stars[0 .. res->stars - 1] (raw centroids, brightest first), record[] (the image record each is,
+ *             -1 if none), *res
+ *   Status:   SS_OK (solved or not: res->solved), SS_EDOMAIN (a bad camera or parameter, pixels not of the
+ *             camera's size), SS_ETRUNC (work), SS_ENULL; the steps' own statuses
+ *   Notes:    No allocation; bounded by the finder's and the search's bounds; all state in work[].
+ */
+int ss_solve_pixels(const ss_image *img, const ss_solve_params *params, const void *pixels, int type, int width,
+                    int height, int64_t row_stride, ss_star *stars, int64_t capacity, int64_t *record,
+                    ss_solve_result *res, int64_t *work, int64_t work_size);
+
 #ifdef __cplusplus
 }
 #endif

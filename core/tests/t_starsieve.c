@@ -1791,6 +1791,181 @@ static void t_identify_bounded(void)
     viv(r.solved, 0, "random centroids: not solved");
 }
 
+
+/* ---- the camera, stars from pixels, and pixels to attitude ---- */
+
+static void t_ss_camera(void)
+{
+    ss_camera c = {1024, 768, 5000.0, 12.0, -8.0, 0.1, 0.0};
+    viv(ss_camera_check(&c), SS_OK, "a camera with a principal point and k1");
+    double x[5] = {0.0, 511.0, -500.0, 300.0, -1.0}, y[5] = {0.0, 383.0, 380.0, -200.0, 7.0}, xp[5], yp[5], xb[5], yb[5];
+    viv(ss_camera_undistort(&c, 5, x, y, xp, yp), SS_OK, "undistort");
+    viv(ss_camera_distort(&c, 5, xp, yp, xb, yb), SS_OK, "distort");
+    double worst = 0.0;
+    for (int k = 0; k < 5; k++) worst = fmax(worst, fmax(fabs(xb[k] - x[k]), fabs(yb[k] - y[k])));
+    vvd(worst, 0.0, 1e-9, "distort(undistort(p)) = p over the detector");
+    vvd(xp[0], -12.0 * (1.0 - 0.1 * (144.0 + 64.0) / 25e6), 1e-7, "the image centre: the principal point's offset away, its distortion out");
+    /* a corner star through k1 = 0.1: r = 0.126 in focal units, moved r^3 k1 f = 1 px */
+    double r = hypot(512.0 - 12.0, 384.0 + 8.0) / 5000.0;
+    vvd(hypot(xp[1] + 12.0 - 511.0, yp[1] - 8.0 - 383.0) > 0.5, 1.0, 0, "the lens moves a corner star");
+    (void)r;
+    ss_camera bad = c;
+    bad.k1 = -1.0, bad.k2 = -10.0, bad.focal_px = 1000.0;
+    viv(ss_camera_check(&bad), SS_EDOMAIN, "a lens folding back before the corner");
+    bad = c, bad.cx_px = 600.0;
+    viv(ss_camera_check(&bad), SS_EDOMAIN, "a principal point off the detector");
+    bad = c, bad.width_px = 15;
+    viv(ss_camera_check(&bad), SS_EDOMAIN, "a detector under 16 px");
+    bad = c, bad.focal_px = NAN;
+    viv(ss_camera_check(&bad), SS_EDOMAIN, "a NaN focal length");
+    double nan_x = NAN;
+    viv(ss_camera_undistort(&c, 1, &nan_x, y, xp, yp), SS_EDOMAIN, "a NaN pixel");
+    viv(ss_camera_undistort(NULL, 1, x, y, xp, yp), SS_ENULL, "no camera");
+}
+
+/* A frame of Gaussian stars (sigma px) at (col, row, flux) over a sky of 200 with deterministic noise of
+ * RMS about 5. */
+static void render(uint16_t *pix, int w, int h, const double *col, const double *row, const double *flux, int n,
+                   double sigma)
+{
+    for (int64_t i = 0; i < (int64_t)w * h; i++) pix[i] = (uint16_t)(200.0 + 17.3 * (urand() - 0.5) + 0.5);
+    for (int k = 0; k < n; k++) {
+        int c0 = (int)floor(col[k]), r0 = (int)floor(row[k]);
+        for (int r = r0 - 7; r <= r0 + 8; r++)
+            for (int c = c0 - 7; c <= c0 + 8; c++) {
+                if (r < 0 || c < 0 || r >= h || c >= w) continue;
+                double dx = c - col[k], dy = r - row[k];
+                double v = pix[r * w + c] + flux[k] / (2.0 * SS_PI * sigma * sigma) * exp(-(dx * dx + dy * dy) / (2.0 * sigma * sigma));
+                pix[r * w + c] = (uint16_t)(v > 65535.0 ? 65535.0 : v);
+            }
+    }
+}
+
+static void t_ss_find_stars(void)
+{
+    enum { W = 300, H = 200 };
+    static uint16_t pix[W * H];
+    static int64_t work[1 << 19];
+    double col[4] = {150.3, 40.7, 250.2, 90.5}, row[4] = {80.7, 30.2, 150.6, 170.1}, flux[4] = {20000, 8000, 40000, 3000};
+    render(pix, W, H, col, row, flux, 4, 1.2);
+    pix[100 * W + 200] = 9000;                                /* a hot pixel */
+    for (int k = 0; k < 6; k++) pix[(60 + k) * W + 220] = 9000; /* a streak one pixel wide */
+    ss_find_params p;
+    ss_find_defaults(&p);
+    int64_t ws = ss_find_work_size(W, H, &p);
+    viv(ws > 0 && ws <= (1 << 19), 1, "the finder's work size");
+    ss_star stars[10];
+    ss_find_result r;
+    viv(ss_find_stars(pix, SS_PIXEL_U16, W, H, W, &p, stars, 10, &r, work, ws), SS_OK, "find");
+    viv(r.found, 4, "four stars, no hot pixel, no streak");
+    int order[4] = {2, 0, 1, 3}; /* brightest first */
+    double worst = 0.0;
+    for (int k = 0; k < 4 && k < r.found; k++)
+        worst = fmax(worst, hypot(stars[k].x_px - (col[order[k]] - (W - 1) / 2.0),
+                                  stars[k].y_px - (row[order[k]] - (H - 1) / 2.0)));
+    vvd(worst, 0.0, 0.05, "each where it is, to 0.05 px, brightest first");
+    viv(r.rejected >= 2, 1, "the hot pixel and the streak counted as rejected");
+    vvd(r.background, 200.0, 2.0, "the background");
+    /* the same pixels in 8 bits and as doubles give the same stars */
+    static uint8_t p8[W * H];
+    static double pd[W * H];
+    for (int i = 0; i < W * H; i++) p8[i] = (uint8_t)(pix[i] / 64), pd[i] = pix[i];
+    ss_star s2[10];
+    ss_find_result r2;
+    viv(ss_find_stars(pd, SS_PIXEL_F64, W, H, W, &p, s2, 10, &r2, work, ws), SS_OK, "find in doubles");
+    viv(r2.found == r.found && fabs(s2[0].x_px - stars[0].x_px) < 1e-6, 1, "doubles: the same stars");
+    viv(ss_find_stars(p8, SS_PIXEL_U8, W, H, W, &p, s2, 10, &r2, work, ws), SS_OK, "find in 8 bits");
+    viv(r2.found >= 2 && fabs(s2[0].x_px - stars[0].x_px) < 0.2, 1, "8 bits: the bright stars where they are");
+    /* bounds: capacity, work, sizes, types */
+    viv(ss_find_stars(pix, SS_PIXEL_U16, W, H, W, &p, stars, 2, &r, work, ws), SS_OK, "capacity 2");
+    viv(r.found, 2, "two kept: the brightest");
+    viv(ss_find_stars(pix, SS_PIXEL_U16, W, H, W, &p, stars, 10, &r, work, ws - 1), SS_ETRUNC, "work too small");
+    viv(ss_find_stars(pix, SS_PIXEL_U16, 15, H, 15, &p, stars, 10, &r, work, ws), SS_EDOMAIN, "15 px wide");
+    viv(ss_find_stars(pix, 9, W, H, W, &p, stars, 10, &r, work, ws), SS_EDOMAIN, "an unknown pixel type");
+    viv(ss_find_stars(pix, SS_PIXEL_U16, W, H, W - 1, &p, stars, 10, &r, work, ws), SS_EDOMAIN, "a short stride");
+    ss_find_params bad = p;
+    bad.threshold_sigma = NAN;
+    viv(ss_find_stars(pix, SS_PIXEL_U16, W, H, W, &bad, stars, 10, &r, work, ws), SS_EDOMAIN, "a NaN threshold");
+    viv(ss_find_stars(NULL, SS_PIXEL_U16, W, H, W, &p, stars, 10, &r, work, ws), SS_ENULL, "no pixels");
+    /* a flat frame: nothing found, no failure */
+    for (int i = 0; i < W * H; i++) pix[i] = 300;
+    viv(ss_find_stars(pix, SS_PIXEL_U16, W, H, W, &p, stars, 10, &r, work, ws), SS_OK, "a flat frame");
+    viv(r.found, 0, "... holds no star");
+}
+
+/* R (row-major, ICRS to camera) of a boresight and roll (docs/conventions.md). */
+static void attitude_of(double ra_deg, double dec_deg, double roll_deg, double R[9])
+{
+    double a = ra_deg * SS_DEG2RAD, d = dec_deg * SS_DEG2RAD, r = roll_deg * SS_DEG2RAD;
+    double z[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0};
+    double n[3] = {z[1] * e[2] - z[2] * e[1], z[2] * e[0] - z[0] * e[2], z[0] * e[1] - z[1] * e[0]}, x[3], y[3];
+    for (int k = 0; k < 3; k++) x[k] = cos(r) * e[k] - sin(r) * n[k], y[k] = sin(r) * e[k] + cos(r) * n[k];
+    for (int k = 0; k < 3; k++) R[k] = x[k], R[3 + k] = y[k], R[6 + k] = z[k];
+}
+
+static void t_ss_solve_pixels(void)
+{
+    /* the image's own stars seen through a camera with a principal point (+12, -8) px and k1 0.1, rendered
+     * into 16-bit pixels: solved in one call, the attitude where it was drawn */
+    static unsigned char img[1 << 16];
+    size_t n = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", img, sizeof img);
+    ss_image im;
+    viv(ss_image_open(img, n, &im), SS_OK, "the catalog image");
+    enum { W = 1024, H = 1024 };
+    static uint16_t pix[W * H];
+    ss_camera cam = {W, H, 512.0 / tan(7.5 * SS_DEG2RAD), 12.0, -8.0, 0.1, 0.0};
+    double R[9], ra0 = 83.8, dec0 = -1.2;
+    attitude_of(ra0, dec0, 30.0, R);
+    double col[256], row[256], flux[256];
+    int ns = 0;
+    for (int64_t k = 0; k < im.n_stars && ns < 256; k++) {
+        double v[3], m, c[3];
+        ss_image_star(&im, k, NULL, v, &m, NULL);
+        for (int q = 0; q < 3; q++) c[q] = R[3 * q] * v[0] + R[3 * q + 1] * v[1] + R[3 * q + 2] * v[2];
+        if (c[2] <= 0.0) continue;
+        double xp = cam.focal_px * c[0] / c[2], yp = cam.focal_px * c[1] / c[2], x, y;
+        ss_camera_distort(&cam, 1, &xp, &yp, &x, &y);
+        if (fabs(x) > W / 2.0 - 4 || fabs(y) > H / 2.0 - 4) continue;
+        col[ns] = x + (W - 1) / 2.0, row[ns] = y + (H - 1) / 2.0, flux[ns] = 2e5 * pow(10.0, -0.4 * (m - 2.0));
+        ns++;
+    }
+    viv(ns >= 6, 1, "the field holds 6 stars or more");
+    render(pix, W, H, col, row, flux, ns, 1.2);
+    ss_solve_params p;
+    ss_solve_defaults(&p);
+    p.camera = cam;
+    int64_t ws = ss_solve_work_size(&im, &p);
+    static int64_t work[12000000];
+    viv(ws > 0 && ws <= 12000000, 1, "the pipeline's work size");
+    static ss_star stars[64];
+    static int64_t record[64];
+    ss_solve_result r;
+    viv(ss_solve_pixels(&im, &p, pix, SS_PIXEL_U16, W, H, W, stars, 64, record, &r, work, ws), SS_OK, "solve");
+    viv(r.solved, 1, "solved from its pixels");
+    double ra, dec;
+    ra = atan2(r.R[7], r.R[6]) * SS_RAD2DEG, dec = asin(r.R[8]) * SS_RAD2DEG;
+    ra = ra < 0 ? ra + 360.0 : ra;
+    vvd(sep_deg(ra, dec, ra0, dec0) * 3600.0, 0.0, 5.0, "the principal axis within 5 arcsec");
+    viv(r.matches >= ns - 1, 1, "nearly every star identified");
+    /* the same pixels as a pinhole camera, its lens fitted per frame: the focal length found, k1 as drawn */
+    p.camera.cx_px = p.camera.cy_px = p.camera.k1 = 0.0;
+    p.refit_terms = 1;
+    p.lis.focal_tolerance[0] = 0.02, p.lis.n_passes = 1;
+    ws = ss_solve_work_size(&im, &p);
+    viv(ss_solve_pixels(&im, &p, pix, SS_PIXEL_U16, W, H, W, stars, 64, record, &r, work, ws), SS_OK, "solve, fit");
+    viv(r.solved, 1, "solved as a pinhole with the lens fitted");
+    vvd(r.focal_px / cam.focal_px, 1.0, 2e-3, "its focal length");
+    /* bad input: its status, no crash */
+    viv(ss_solve_pixels(&im, &p, pix, SS_PIXEL_U16, W - 1, H, W, stars, 64, record, &r, work, ws), SS_EDOMAIN,
+        "pixels not of the camera's size");
+    viv(ss_solve_pixels(&im, &p, pix, SS_PIXEL_U16, W, H, W, stars, 64, record, &r, work, ws / 4), SS_ETRUNC,
+        "work too small");
+    p.refit_terms = 3;
+    viv(ss_solve_pixels(&im, &p, pix, SS_PIXEL_U16, W, H, W, stars, 64, record, &r, work, ws), SS_EDOMAIN,
+        "refit terms 3");
+    viv(ss_solve_pixels(&im, &p, NULL, SS_PIXEL_U16, W, H, W, stars, 64, record, &r, work, ws), SS_ENULL, "no pixels");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -1819,6 +1994,9 @@ int main(void)
     t_image_invariants();
     t_identify_lis();
     t_identify_bounded();
+    t_ss_camera();
+    t_ss_find_stars();
+    t_ss_solve_pixels();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

@@ -1,7 +1,8 @@
 /*
  * The core called from several tasks at once: threads that each solve
  * (lost in space), track and query cones on one shared, read-only image,
- * each with its own work buffer, must get exactly what one thread gets.
+ * each with its own work buffer, must get exactly what one thread gets; and pixels to attitude
+ * (ss_solve_pixels: finder, lens, search, refit in one call) on frames rendered from those stars.
  *
  *   t_threads [IMAGE [THREADS [RUNS]]]
  *
@@ -22,9 +23,12 @@
 #define MAX_FRAMES (64)
 #define CONE_CAP (4096)
 
+#define PIX_FRAMES (4)
+#define PIX_W (1024)
+
 typedef struct {
     int64_t n;
-    double x[SS_LIS_MAX_CENTROIDS], y[SS_LIS_MAX_CENTROIDS];
+    double x[SS_LIS_MAX_CENTROIDS], y[SS_LIS_MAX_CENTROIDS], mag[SS_LIS_MAX_CENTROIDS];
     double prior[9]; /* the true attitude turned by 0.5 deg: tracking's prior */
     double ra, dec;
 } frame;
@@ -76,6 +80,7 @@ static int make_frame(double ra, double dec, double roll, frame *fr)
         }
         fr->x[at] = px, fr->y[at] = py, mag[at] = m;
     }
+    memcpy(fr->mag, mag, (size_t)fr->n * sizeof *mag);
     attitude(ra + 0.3, dec - 0.4, roll + 0.5, fr->prior);
     fr->ra = ra, fr->dec = dec;
     return fr->n >= 5;
@@ -92,11 +97,52 @@ static void run_frame(const frame *fr, int64_t *work, outcome *o)
 
 static outcome reference[MAX_FRAMES];
 
+/* Pixel frames: the stars of frames[k] as Gaussian images over a noisy sky (a deterministic generator),
+ * and what ss_solve_pixels makes of each. */
+typedef struct {
+    ss_solve_result res;
+    ss_star stars[64];
+    int64_t record[64];
+    int st;
+} pix_outcome;
+static uint16_t *pixels[PIX_FRAMES];
+static pix_outcome pix_reference[PIX_FRAMES];
+static ss_solve_params solve_params;
+static int64_t solve_work_size;
+static int n_pix;
+
+static void render(const frame *fr, uint16_t *pix)
+{
+    unsigned long long z = 99;
+    for (int64_t i = 0; i < (int64_t)PIX_W * PIX_W; i++) {
+        z = z * 6364136223846793005ULL + 1442695040888963407ULL;
+        pix[i] = (uint16_t)(200 + (int)((z >> 33) % 17));
+    }
+    for (int64_t k = 0; k < fr->n; k++) {
+        double col = fr->x[k] + (PIX_W - 1) / 2.0, row = fr->y[k] + (PIX_W - 1) / 2.0;
+        double flux = 2e5 * pow(10.0, -0.4 * (fr->mag[k] - 2.0)), s2 = 2.0 * 1.2 * 1.2;
+        for (int r = (int)row - 7; r <= (int)row + 8; r++)
+            for (int c = (int)col - 7; c <= (int)col + 8; c++) {
+                if (r < 0 || c < 0 || r >= PIX_W || c >= PIX_W) continue;
+                double v = pix[r * PIX_W + c] + flux / (SS_PI * s2) * exp(-((c - col) * (c - col) + (r - row) * (r - row)) / s2);
+                pix[r * PIX_W + c] = (uint16_t)(v > 65535.0 ? 65535.0 : v);
+            }
+    }
+}
+
+static void run_pixels(int k, int64_t *work, pix_outcome *o)
+{
+    memset(o, 0, sizeof *o);
+    o->st = ss_solve_pixels(&img, &solve_params, pixels[k], SS_PIXEL_U16, PIX_W, PIX_W, PIX_W, o->stars, 64, o->record,
+                            &o->res, work, solve_work_size);
+}
+
 typedef struct {
     int first;
     int mismatches;
-    int64_t *work;
+    int64_t *work, *pix_work;
     outcome out;
+    pix_outcome pix_out;
 } task;
 
 static int same(const outcome *a, const outcome *b, int64_t n)
@@ -115,6 +161,11 @@ static void *worker(void *arg)
         int f = (t->first + k) % n_frames;
         run_frame(&frames[f], t->work, &t->out);
         if (!same(&t->out, &reference[f], frames[f].n)) t->mismatches++;
+    }
+    for (int k = 0; k < n_pix; k++) {
+        int f = (t->first + k) % n_pix;
+        run_pixels(f, t->pix_work, &t->pix_out);
+        if (memcmp(&t->pix_out, &pix_reference[f], sizeof t->pix_out)) t->mismatches++;
     }
     return NULL;
 }
@@ -168,6 +219,26 @@ int main(int argc, char **argv)
         tracked += reference[f].track.solved;
     }
     free(work);
+    ss_solve_defaults(&solve_params);
+    solve_params.camera = (ss_camera){PIX_W, PIX_W, params.focal_px, 0.0, 0.0, 0.0, 0.0};
+    solve_params.refit_terms = 1;
+    solve_work_size = ss_solve_work_size(&img, &solve_params);
+    int64_t *pix_work = malloc((size_t)solve_work_size * sizeof(int64_t));
+    int pix_solved = 0;
+    for (int f = 0; f < n_frames && n_pix < PIX_FRAMES && pix_work; f++) {
+        if (frames[f].n < 8) continue;
+        pixels[n_pix] = malloc((size_t)PIX_W * PIX_W * sizeof(uint16_t));
+        if (!pixels[n_pix]) break;
+        render(&frames[f], pixels[n_pix]);
+        run_pixels(n_pix, pix_work, &pix_reference[n_pix]);
+        pix_solved += pix_reference[n_pix].res.solved;
+        n_pix++;
+    }
+    free(pix_work);
+    if (n_pix < PIX_FRAMES || pix_solved < n_pix) {
+        fprintf(stderr, "t_threads: %d pixel frames, %d solved alone: too few to test with\n", n_pix, pix_solved);
+        return 1;
+    }
     if (n_frames < 8 || solved < n_frames / 2) {
         fprintf(stderr, "t_threads: %s: %d frames, %d solved alone: too few to test with\n", path, n_frames, solved);
         return 1;
@@ -180,7 +251,8 @@ int main(int argc, char **argv)
             tasks[k].first = (k * n_frames) / threads + r;
             tasks[k].mismatches = 0;
             tasks[k].work = malloc((size_t)work_size * sizeof(int64_t));
-            if (!tasks[k].work || pthread_create(&tid[k], NULL, worker, &tasks[k])) {
+            tasks[k].pix_work = malloc((size_t)solve_work_size * sizeof(int64_t));
+            if (!tasks[k].work || !tasks[k].pix_work || pthread_create(&tid[k], NULL, worker, &tasks[k])) {
                 fprintf(stderr, "t_threads: cannot start thread %d\n", k);
                 return 2;
             }
@@ -189,12 +261,15 @@ int main(int argc, char **argv)
             pthread_join(tid[k], NULL);
             mismatches += tasks[k].mismatches;
             free(tasks[k].work);
+            free(tasks[k].pix_work);
         }
         failures += mismatches > 0;
     }
     free(buf);
-    printf("%d threads x %d runs x %d frames (%d solved, %d tracked alone): %d results differ from one "
-           "thread's\n", threads, runs, n_frames, solved, tracked, mismatches);
+    for (int k = 0; k < n_pix; k++) free(pixels[k]);
+    printf("%d threads x %d runs x %d frames (%d solved, %d tracked alone) and %d pixel frames (solved from their "
+           "pixels): %d results differ from one thread's\n", threads, runs, n_frames, solved, tracked, n_pix,
+           mismatches);
     printf("%d passed, %d failed\n", runs - failures, failures);
     return mismatches ? 1 : 0;
 }

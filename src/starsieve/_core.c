@@ -2,7 +2,7 @@
  * Thin numpy binding of the starsieve C core (core/src). Python validates and allocates (starsieve.sky.mesh
  * and the modules that call it); the binding checks buffer types and sizes once more, releases the GIL and
  * calls the core. One part a core file (_core_mesh.c, _core_index.c, _core_cellcap.c, _core_exact.c,
- * _core_roll.c, _core_image.c, _core_identify.c); this file makes the module of their tables.
+ * _core_roll.c, _core_image.c, _core_identify.c, _core_pixels.c); this file makes the module of their tables.
  */
 #define SS_PY_CORE_MAIN
 #include "_core.h"
@@ -41,7 +41,7 @@ PyMODINIT_FUNC PyInit__core(void)
     PyObject *m = PyModule_Create(&module);
     if (!m) return NULL;
     PyMethodDef *tables[] = {ss_py_mesh_methods, ss_py_index_methods, ss_py_cellcap_methods, ss_py_exact_methods,
-                             ss_py_roll_methods, ss_py_image_methods, ss_py_identify_methods};
+                             ss_py_roll_methods, ss_py_image_methods, ss_py_identify_methods, ss_py_pixels_methods};
     for (size_t k = 0; k < sizeof tables / sizeof tables[0]; k++)
         if (PyModule_AddFunctions(m, tables[k]) < 0) {
             Py_DECREF(m);

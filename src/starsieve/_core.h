@@ -46,5 +46,9 @@ extern PyMethodDef ss_py_exact_methods[];
 extern PyMethodDef ss_py_roll_methods[];
 extern PyMethodDef ss_py_image_methods[];
 extern PyMethodDef ss_py_identify_methods[];
+extern PyMethodDef ss_py_pixels_methods[];
+
+/* The ss_camera a camera() bytes object holds (_core_pixels.c), or NULL with TypeError set. */
+const ss_camera *camera_of(PyObject *b);
 
 #endif /* SS_PY_CORE_H */

@@ -3,19 +3,51 @@
  */
 #include "_core.h"
 
+#include <string.h>
+
 #include <time.h> /* after Python.h, which sets the POSIX level clock_gettime needs */
 
-/* lis_params(...) is a tuple: (focal, width, height, sigma, noise_steps, tol_px, match_px, rms_px, ftol0, ftol1, n_passes,
- * pattern, deep, max_triads, max_pyramids, max_false) */
-static int parse_lis(PyObject *t, ss_lis_params *p)
+/* The ss_lis_params a lis_params() bytes object holds; NULL with TypeError set. */
+static const ss_lis_params *lis_of(PyObject *b)
 {
-    ss_lis_defaults(p);
-    return PyArg_ParseTuple(t, "diididddddiiiiid", &p->focal_px, &p->width_px, &p->height_px,
-                            &p->centroid_noise_px, &p->noise_steps, &p->tolerance_px, &p->match_radius_px, &p->rms_limit_px, &p->focal_tolerance[0],
-                            &p->focal_tolerance[1], &p->n_passes, &p->pattern_stars, &p->deep_pattern_stars,
-                            &p->max_triads, &p->max_pyramids, &p->max_false_probability)
-               ? 0
-               : -1;
+    if (!PyBytes_Check(b) || PyBytes_GET_SIZE(b) != (Py_ssize_t)sizeof(ss_lis_params)) {
+        PyErr_SetString(PyExc_TypeError, "params: expected the bytes lis_params() returns");
+        return NULL;
+    }
+    return (const ss_lis_params *)PyBytes_AS_STRING(b);
+}
+
+/* lis_params(focal_px, width_px, height_px, centroid_noise_px=..., noise_steps=..., tolerance_px=0,
+ * match_radius_px=0, rms_limit_px=0, focal_tolerance=(f0[, f1]), pattern_stars=..., deep_pattern_stars=...,
+ * max_triads=..., max_pyramids=..., max_false_probability=...) -> bytes: the core's ss_lis_params, its
+ * defaults (ss_lis_defaults) for what is not given; the number of passes is focal_tolerance's length */
+static PyObject *py_lis_params(PyObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"focal_px", "width_px", "height_px", "centroid_noise_px", "noise_steps", "tolerance_px",
+                            "match_radius_px", "rms_limit_px", "focal_tolerance", "pattern_stars",
+                            "deep_pattern_stars", "max_triads", "max_pyramids", "max_false_probability", NULL};
+    ss_lis_params p;
+    PyObject *ftol = NULL;
+    (void)self;
+    ss_lis_defaults(&p);
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "dii|didddO!iiiid", names, &p.focal_px, &p.width_px, &p.height_px,
+                                     &p.centroid_noise_px, &p.noise_steps, &p.tolerance_px, &p.match_radius_px,
+                                     &p.rms_limit_px, &PyTuple_Type, &ftol, &p.pattern_stars, &p.deep_pattern_stars,
+                                     &p.max_triads, &p.max_pyramids, &p.max_false_probability))
+        return NULL;
+    if (ftol) {
+        Py_ssize_t k = PyTuple_GET_SIZE(ftol);
+        if (k < 1 || k > 2) {
+            PyErr_SetString(PyExc_ValueError, "focal_tolerance: one or two passes");
+            return NULL;
+        }
+        p.n_passes = (int)k;
+        for (Py_ssize_t i = 0; i < k; i++) {
+            p.focal_tolerance[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(ftol, i));
+            if (PyErr_Occurred()) return NULL;
+        }
+    }
+    return PyBytes_FromStringAndSize((const char *)&p, sizeof p);
 }
 
 /* lis_defaults() -> (centroid_noise_px, noise_steps, focal_tolerance0, focal_tolerance1, n_passes, pattern_stars,
@@ -33,13 +65,13 @@ static PyObject *py_lis_defaults(PyObject *self, PyObject *args)
 /* lis_work_size(handle, params) -> int */
 static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
 {
-    PyObject *cap, *pt;
-    ss_lis_params p;
+    PyObject *cap, *pb;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OO!", &cap, &PyTuple_Type, &pt)) return NULL;
+    if (!PyArg_ParseTuple(args, "OO", &cap, &pb)) return NULL;
     const ss_image *img = handle_image(cap);
-    if (!img || parse_lis(pt, &p)) return NULL;
-    return PyLong_FromLongLong((long long)ss_lis_work_size(img, &p));
+    const ss_lis_params *p = lis_of(pb);
+    if (!img || !p) return NULL;
+    return PyLong_FromLongLong((long long)ss_lis_work_size(img, p));
 }
 
 /* A frame's arrays as the core takes them: x and y float64 of one length, record int64 of it, work int64
@@ -57,21 +89,21 @@ static int check_frame(PyArrayObject *x, PyArrayObject *y, PyArrayObject *rec, P
  * steps) */
 static PyObject *py_identify_lis(PyObject *self, PyObject *args)
 {
-    PyObject *cap, *pt;
+    PyObject *cap, *pb;
     PyArrayObject *x, *y, *rec, *work;
-    ss_lis_params p;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OO!O!O!O!O!", &cap, &PyTuple_Type, &pt, &PyArray_Type, &x, &PyArray_Type, &y,
-                          &PyArray_Type, &rec, &PyArray_Type, &work))
+    if (!PyArg_ParseTuple(args, "OOO!O!O!O!", &cap, &pb, &PyArray_Type, &x, &PyArray_Type, &y, &PyArray_Type, &rec,
+                          &PyArray_Type, &work))
         return NULL;
     const ss_image *img = handle_image(cap);
-    if (!img || parse_lis(pt, &p)) return NULL;
+    const ss_lis_params *pp = lis_of(pb);
+    if (!img || !pp) return NULL;
     npy_intp n = PyArray_SIZE(x);
     if (check_frame(x, y, rec, work)) return NULL;
     ss_lis_result r;
     int st;
     Py_BEGIN_ALLOW_THREADS
-    st = ss_identify_lis(img, &p, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    st = ss_identify_lis(img, pp, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
     return Py_BuildValue("i(ddddddddd)dLdLLL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
@@ -82,17 +114,17 @@ static PyObject *py_identify_lis(PyObject *self, PyObject *args)
 /* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> as identify_lis */
 static PyObject *py_identify_track(PyObject *self, PyObject *args)
 {
-    PyObject *cap, *pt;
+    PyObject *cap, *pb;
     PyArrayObject *x, *y, *rec, *work;
     double R0[9], sigma;
-    ss_lis_params p;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OO!(ddddddddd)dO!O!O!O!", &cap, &PyTuple_Type, &pt, &R0[0], &R0[1], &R0[2], &R0[3],
-                          &R0[4], &R0[5], &R0[6], &R0[7], &R0[8], &sigma, &PyArray_Type, &x, &PyArray_Type, &y,
-                          &PyArray_Type, &rec, &PyArray_Type, &work))
+    if (!PyArg_ParseTuple(args, "OO(ddddddddd)dO!O!O!O!", &cap, &pb, &R0[0], &R0[1], &R0[2], &R0[3], &R0[4], &R0[5],
+                          &R0[6], &R0[7], &R0[8], &sigma, &PyArray_Type, &x, &PyArray_Type, &y, &PyArray_Type, &rec,
+                          &PyArray_Type, &work))
         return NULL;
     const ss_image *img = handle_image(cap);
-    if (!img || parse_lis(pt, &p)) return NULL;
+    const ss_lis_params *pp = lis_of(pb);
+    if (!img || !pp) return NULL;
     npy_intp n = PyArray_SIZE(x);
     if (check_frame(x, y, rec, work)) return NULL;
     ss_lis_result r;
@@ -100,7 +132,7 @@ static PyObject *py_identify_track(PyObject *self, PyObject *args)
     struct timespec t0, t1;
     Py_BEGIN_ALLOW_THREADS
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    st = ss_identify_track(img, &p, R0, sigma, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    st = ss_identify_track(img, pp, R0, sigma, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
     clock_gettime(CLOCK_MONOTONIC, &t1);
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
@@ -110,9 +142,158 @@ static PyObject *py_identify_track(PyObject *self, PyObject *args)
                          (long long)r.pyramids, secs);
 }
 
+/* refit(handle, camera, terms, x, y, R (9), focal, centroid, record, radius, out_centroid, out_record, work) ->
+ * (R tuple, focal, k1, k2, sigma_focal, sigma_k1, sigma_k2, matches, rms_start, rms, order) */
+static PyObject *py_refit(PyObject *self, PyObject *args)
+{
+    PyObject *cap, *cb;
+    PyArrayObject *x, *y, *mc, *ms, *oc, *os, *work;
+    int terms;
+    double R[9], f, radius;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOiO!O!(ddddddddd)dO!O!dO!O!O!", &cap, &cb, &terms, &PyArray_Type, &x, &PyArray_Type,
+                          &y, &R[0], &R[1], &R[2], &R[3], &R[4], &R[5], &R[6], &R[7], &R[8], &f, &PyArray_Type, &mc,
+                          &PyArray_Type, &ms, &radius, &PyArray_Type, &oc, &PyArray_Type, &os, &PyArray_Type, &work))
+        return NULL;
+    const ss_image *img = handle_image(cap);
+    const ss_camera *cam = camera_of(cb);
+    npy_intp n = PyArray_SIZE(x), m = PyArray_SIZE(mc);
+    if (!img || !cam || check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") ||
+        check(mc, NPY_INT64, -1, 0, "centroid") || check(ms, NPY_INT64, m, 0, "record") ||
+        check(oc, NPY_INT64, n, 1, "out_centroid") || check(os, NPY_INT64, n, 1, "out_record") ||
+        check(work, NPY_INT64, -1, 1, "work"))
+        return NULL;
+    ss_refit_result r;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_refit(img, cam, terms, (int64_t)n, F64(x), F64(y), R, f, (int64_t)m, I64(mc), I64(ms), radius, I64(oc),
+                  I64(os), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return Py_BuildValue("(ddddddddd)ddddddLddi", r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6], r.R[7],
+                         r.R[8], r.focal_px, r.k1, r.k2, r.sigma_focal_px, r.sigma_k1, r.sigma_k2, (long long)r.matches,
+                         r.rms_start_px, r.rms_px, r.order);
+}
+
+/* refit_work_size(handle, n) -> int64 entries */
+static PyObject *py_refit_work_size(PyObject *self, PyObject *args)
+{
+    PyObject *cap;
+    long long n;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OL", &cap, &n)) return NULL;
+    const ss_image *img = handle_image(cap);
+    if (!img) return NULL;
+    return PyLong_FromLongLong((long long)ss_refit_work_size(img, (int64_t)n));
+}
+
+/* The ss_solve_params a solve_params() bytes object holds; NULL with TypeError set. */
+static const ss_solve_params *solve_of(PyObject *b)
+{
+    if (!PyBytes_Check(b) || PyBytes_GET_SIZE(b) != (Py_ssize_t)sizeof(ss_solve_params)) {
+        PyErr_SetString(PyExc_TypeError, "params: expected the bytes solve_params() returns");
+        return NULL;
+    }
+    return (const ss_solve_params *)PyBytes_AS_STRING(b);
+}
+
+/* solve_params(camera, find, lis, refit_terms=-1, refit_radius_px=0) -> bytes: the core's ss_solve_params of
+ * the three structs camera(), find_params() and lis_params() return */
+static PyObject *py_solve_params(PyObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"camera", "find", "lis", "refit_terms", "refit_radius_px", NULL};
+    PyObject *cb, *fb, *lb;
+    ss_solve_params p;
+    (void)self;
+    ss_solve_defaults(&p);
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OOO|id", names, &cb, &fb, &lb, &p.refit_terms, &p.refit_radius_px))
+        return NULL;
+    const ss_camera *cam = camera_of(cb);
+    const ss_lis_params *lis = lis_of(lb);
+    if (!cam || !lis) return NULL;
+    if (!PyBytes_Check(fb) || PyBytes_GET_SIZE(fb) != (Py_ssize_t)sizeof(ss_find_params)) {
+        PyErr_SetString(PyExc_TypeError, "find: expected the bytes find_params() returns");
+        return NULL;
+    }
+    p.camera = *cam;
+    memcpy(&p.find, PyBytes_AS_STRING(fb), sizeof p.find);
+    p.lis = *lis;
+    return PyBytes_FromStringAndSize((const char *)&p, sizeof p);
+}
+
+/* solve_work_size(handle, params) -> int64 entries (0: a bad camera) */
+static PyObject *py_solve_work_size(PyObject *self, PyObject *args)
+{
+    PyObject *cap, *pb;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO", &cap, &pb)) return NULL;
+    const ss_image *img = handle_image(cap);
+    const ss_solve_params *p = solve_of(pb);
+    if (!img || !p) return NULL;
+    return PyLong_FromLongLong((long long)ss_solve_work_size(img, p));
+}
+
+/* solve_pixels(handle, params, pixels, stars, record, work) -> (solved, R tuple, focal, k1, k2, stars, matches,
+ * p_false, detections, rejected, background, background_rms, triads, pyramids, steps, order, rms_start, rms,
+ * sigma_focal, sigma_k1, sigma_k2, search_matches) */
+static PyObject *py_solve_pixels(PyObject *self, PyObject *args)
+{
+    PyObject *cap, *pb;
+    PyArrayObject *pix, *stars, *rec, *work;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOO!O!O!O!", &cap, &pb, &PyArray_Type, &pix, &PyArray_Type, &stars, &PyArray_Type,
+                          &rec, &PyArray_Type, &work))
+        return NULL;
+    const ss_image *img = handle_image(cap);
+    const ss_solve_params *p = solve_of(pb);
+    if (!img || !p) return NULL;
+    int t = PyArray_TYPE(pix);
+    if (PyArray_NDIM(pix) != 2 || !PyArray_IS_C_CONTIGUOUS(pix) || !PyArray_ISALIGNED(pix) ||
+        (t != NPY_UINT8 && t != NPY_UINT16 && t != NPY_FLOAT64)) {
+        PyErr_SetString(PyExc_TypeError, "pixels: expected a contiguous 2-D uint8, uint16 or float64 array");
+        return NULL;
+    }
+    int type = t == NPY_UINT8 ? SS_PIXEL_U8 : t == NPY_UINT16 ? SS_PIXEL_U16 : SS_PIXEL_F64;
+    if (PyArray_NDIM(stars) != 1 || !PyArray_IS_C_CONTIGUOUS(stars) || !PyArray_ISWRITEABLE(stars) ||
+        PyArray_ITEMSIZE(stars) != (npy_intp)sizeof(ss_star)) {
+        PyErr_SetString(PyExc_TypeError, "stars: expected a contiguous writeable 1-D array of ss_star records");
+        return NULL;
+    }
+    npy_intp cap_n = PyArray_SIZE(stars);
+    if (check(rec, NPY_INT64, cap_n, 1, "record") || check(work, NPY_INT64, -1, 1, "work")) return NULL;
+    npy_intp h = PyArray_DIM(pix, 0), w = PyArray_DIM(pix, 1);
+    if (h > 65536 || w > 65536) return raise_status(SS_EDOMAIN), NULL;
+    ss_solve_result r;
+    int st;
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_solve_pixels(img, p, PyArray_DATA(pix), type, (int)w, (int)h, (int64_t)w, (ss_star *)PyArray_DATA(stars),
+                         (int64_t)cap_n, I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    Py_END_ALLOW_THREADS
+    if (st) return raise_status(st), NULL;
+    return Py_BuildValue("i(ddddddddd)dddLLdLLddLLLidddddL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5],
+                         r.R[6], r.R[7], r.R[8], r.focal_px, r.k1, r.k2, (long long)r.stars, (long long)r.matches,
+                         r.false_probability, (long long)r.find.detections, (long long)r.find.rejected,
+                         r.find.background, r.find.background_rms, (long long)r.lis.triads, (long long)r.lis.pyramids,
+                         (long long)r.lis.steps, r.refit.order, r.refit.rms_start_px, r.refit.rms_px,
+                         r.refit.sigma_focal_px, r.refit.sigma_k1, r.refit.sigma_k2, (long long)r.lis.matches);
+}
+
 PyMethodDef ss_py_identify_methods[] = {
     {"lis_defaults", py_lis_defaults, METH_NOARGS,
      "lis_defaults() -> the core's ss_lis_defaults as a tuple"},
+    {"lis_params", (PyCFunction)(void (*)(void))py_lis_params, METH_VARARGS | METH_KEYWORDS,
+     "lis_params(focal_px, width_px, height_px, **options) -> bytes: the core's ss_lis_params by name"},
+    {"refit", py_refit, METH_VARARGS,
+     "refit(handle, camera, terms, x, y, R, focal, centroid, record, radius, out_centroid, out_record, work) -> "
+     "(R, focal, k1, k2, sigma_focal, sigma_k1, sigma_k2, matches, rms_start, rms, order)"},
+    {"refit_work_size", py_refit_work_size, METH_VARARGS, "refit_work_size(handle, n) -> int64 entries"},
+    {"solve_params", (PyCFunction)(void (*)(void))py_solve_params, METH_VARARGS | METH_KEYWORDS,
+     "solve_params(camera, find, lis, refit_terms=-1, refit_radius_px=0) -> bytes: the core's ss_solve_params"},
+    {"solve_work_size", py_solve_work_size, METH_VARARGS, "solve_work_size(handle, params) -> int64 entries"},
+    {"solve_pixels", py_solve_pixels, METH_VARARGS,
+     "solve_pixels(handle, params, pixels, stars, record, work) -> (solved, R, focal, k1, k2, stars, matches, "
+     "p_false, detections, rejected, background, background_rms, triads, pyramids, steps, order, rms_start, rms, "
+     "sigma_focal, sigma_k1, sigma_k2, search_matches)"},
     {"lis_work_size", py_lis_work_size, METH_VARARGS,
      "lis_work_size(handle, params) -> int64 entries"},
     {"identify_lis", py_identify_lis, METH_VARARGS,

@@ -215,7 +215,7 @@ class Camera:
         d = self.directions(np.array([-w, w, w, -w]), np.array([-h, -h, h, h]))
         return float(np.degrees(np.arccos(np.clip(d[:, 2].min(), -1.0, 1.0))))
 
-    def inscribed_field_deg(self, samples=400):
+    def inscribed_field_deg(self, samples=4001):
         """(FX, FY): the largest gnomonic rectangle centred on the principal axis, of the detector's aspect,
         that lies inside what the detector sees (its edges through the lens): every attitude's true field
         holds at least the stars of this one, so a proof over it holds for the detector."""
@@ -228,7 +228,9 @@ class Camera:
         d = self.directions(ex, ey)
         ux, uy = d[:, 0] / d[:, 2], d[:, 1] / d[:, 2]
         a, b = w / self.focal_px, h / self.focal_px  # the pinhole rectangle's half sides: the aspect
-        s = float(np.min(np.maximum(np.abs(ux) / a, np.abs(uy) / b))) * (1.0 - 1e-9)
+        # each edge sampled every 1/2000 of its length, and the rectangle shrunk by 1e-5 more than the sampling
+        # could miss between two samples (a fraction of an arcsecond)
+        s = float(np.min(np.maximum(np.abs(ux) / a, np.abs(uy) / b))) * (1.0 - 1e-5)
         return 2.0 * math.degrees(math.atan(s * a)), 2.0 * math.degrees(math.atan(s * b))
 
     def check_search_range(self, tolerance_px):

@@ -38,12 +38,14 @@ POOL_STEP = 0.1  # --pool-mag auto: how far each try deepens the pool
 
 
 def camera_sensor(args, model):
-    """The sensor of a calibrated camera: its field; the rest of the screening as the arguments say (their
-    magnitudes in the camera's band)."""
+    """The sensor of a calibrated camera: the largest gnomonic rectangle its detector sees whole, about its
+    principal axis and through its lens (every count and proof over it holds for the detector); the rest of
+    the screening as the arguments say (their magnitudes in the camera's band)."""
     if args.fov is not None:
         raise StarsieveError("--fov does not apply with --camera: the camera file gives the field")
-    return Sensor(fov_x_deg=round(model.fov_x_deg, 6), fov_y_deg=round(model.fov_y_deg, 6), mag_limit=args.mag_limit,
-                  min_sep_deg=args.min_sep, stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
+    fx, fy = model.inscribed_field_deg()
+    return Sensor(fov_x_deg=round(fx, 6), fov_y_deg=round(fy, 6), mag_limit=args.mag_limit, min_sep_deg=args.min_sep,
+                  stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
 
 
 def camera_params(path, model):

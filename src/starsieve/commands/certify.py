@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..errors import StarsieveError
 from ..camera import read_camera
 from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, open_run, write_file
 from ..report.tables import certificate_text
-from ..sky.certificate import certify
+from ..sky.certificate import certify, proof_sensor
 
 
 EXIT_OUTCOME = {"proved": 0, "refuted": 1, "undecided": 3}
@@ -20,13 +18,12 @@ def cmd_certify(args):
         check_output_file(args.json, "--json", inputs=[args.dir, *([args.camera] if args.camera else [])])
     if args.finest is not None and args.finest > args.cell:
         raise StarsieveError(f"--finest = {args.finest:g} must not exceed --cell = {args.cell:g}")
+    camera = read_camera(args.camera) if args.camera else None  # its detector as calibrated, over the build's catalog
     build = open_run(args.dir, "build")
     sensor = build.sensor
-    if args.camera:  # the true field of this camera, over the build's catalog
-        model = read_camera(args.camera)
-        sensor = dataclasses.replace(sensor, fov_x_deg=round(model.fov_x_deg, 6), fov_y_deg=round(model.fov_y_deg, 6))
-    cert = certify(build.catalog, sensor, min_stars=args.min_stars, cell_deg=args.cell, finest_deg=args.finest)
-    print(certificate_text(cert, sensor))
+    cert = certify(build.catalog, sensor, min_stars=args.min_stars, cell_deg=args.cell, finest_deg=args.finest,
+                   camera=camera)
+    print(certificate_text(cert, proof_sensor(sensor, camera) if camera is not None else sensor, camera))
     if args.json:
         write_file(args.json, json_bytes({"build": str(args.dir), "catalog_sha256": build.report["outputs"]
                                           ["catalog.csv"]["sha256"], "stars": len(build.catalog), **cert}))

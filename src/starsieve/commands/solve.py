@@ -5,6 +5,7 @@ Exit 0 when a frame is solved, 1 when none is (with a line saying what to look a
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from ..camera import Camera, field_deg, read_camera
 from ..errors import StarsieveError
 from ..identify.frames import read_centroids, read_truth, truth_path
 from ..identify.score import score
+from ..identify.pixels import PixelSolver
 from ..identify.solvers import Solver, parse_solver_options
 from ..images.read import image_files, read_image
 from ..io.outputs import json_bytes
@@ -20,7 +22,7 @@ from ..io.rundir import check_output_file, open_run, write_file
 from ..sensor import parse_fov
 from .cameras import pinhole_of
 from .common import Progress
-from .images import centroids_of_images, finder_from, parse_fov_error
+from .images import finder_from, parse_fov_error
 
 __all__ = ["cmd_solve", "check_camera_fits"]
 
@@ -139,7 +141,9 @@ def cmd_solve(args):
     build = open_run(args.dir, "build")
     truth, names = None, None
     if paths:
-        first = read_image(paths[0])  # the detector's size, so the camera is checked before the images are
+        t0 = time.perf_counter()
+        first = read_image(paths[0], checksum=False)  # the detector's size: the camera checked before the others
+        first_seconds = time.perf_counter() - t0
         if model is not None:
             if (first.width, first.height) != (model.width_px, model.height_px):
                 raise StarsieveError(f"{first.path}: {first.width} x {first.height} pixels, but the camera of "
@@ -163,12 +167,22 @@ def cmd_solve(args):
                       calibrated=model is not None)
     distortion = None if args.distortion == "none" or model is not None else args.distortion
     engine = args.engine or ("c" if args.solver == "builtin" else "python")
-    solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
-    if paths:
-        images, _, cent = centroids_of_images(paths, finder_from(args), first=first)
-        names = [Path(im.path).name for im in images]
-    with Progress() as progress:
-        results = solver.solve_frames(cent, progress)
+    finder = finder_from(args)
+    if paths:  # frame by frame: each image's time is its read, its stars and its solve
+        if args.solver == "builtin" and engine == "c" and finder.engine == "c":
+            solver = PixelSolver(build.catalog, camera, finder, distortion, **opts)  # one C call an image
+            solve_one = (lambda im: solver.solve(im.pixels))
+        else:
+            solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
+            solve_one = (lambda im: _solve_found(solver, finder.find(im)))
+        with Progress() as progress:
+            results, counts = _solve_images(paths, first, first_seconds, solve_one, progress)
+        names = [p.name for p in paths]
+        cent = _Numbered(len(paths), counts)
+    else:
+        solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
+        with Progress() as progress:
+            results = solver.solve_frames(cent, progress)
     frames = [_frame_record(k, r, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
     solved = sum(f["solved"] for f in frames)
     for f in frames[:args.show]:
@@ -200,6 +214,41 @@ def cmd_solve(args):
               file=sys.stderr)
         return 1
     return 0
+
+
+class _Numbered:
+    """What the reports need of a run of images: their numbers, and the stars each held (offsets)."""
+
+    def __init__(self, n, counts):
+        self.numbers = np.arange(n, dtype=np.int64)
+        self.offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+    def __len__(self):
+        return int(self.numbers.size)
+
+
+def _solve_found(solver, found):
+    """A solver's answer for the stars found in one image (brightest first)."""
+    return solver.solve(found.x, found.y, found.mag)
+
+
+def _solve_images(paths, first, first_seconds, solve_one, progress):
+    """(results, stars found) of every image, each result's ``seconds`` its read, its stars and its solve (the
+    first, read already, ``first_seconds`` to read); the images must share the first's size (one camera)."""
+    results, counts = [], []
+    for k, path in enumerate(paths):
+        t0 = time.perf_counter()
+        im = first if k == 0 else read_image(path, checksum=False)
+        if (im.width, im.height) != (first.width, first.height):
+            raise StarsieveError(f"{path}: {im.width} x {im.height} pixels, but {first.path} is {first.width} x "
+                                 f"{first.height}: give the images of one camera")
+        r = solve_one(im)
+        r["seconds"] = time.perf_counter() - t0 + (first_seconds if k == 0 else 0.0)
+        results.append(r)
+        counts.append(len(r["ids"]))
+        if progress:
+            progress(1, len(paths), "images")
+    return results, counts
 
 
 def _unsolved_hint(args, model, cent):

@@ -33,8 +33,7 @@ from ..io.export.image import decode_image, image_bytes, image_size
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
-from .attitude import boresight_roll
-from .distortion import DISTORTION_TERMS, refine
+from .distortion import DISTORTION_TERMS, Refined, refine
 from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
@@ -73,14 +72,28 @@ def _option_names(backend):
             if p.name not in skip and p.kind is not p.VAR_KEYWORD]
 
 
+def _radec_roll(R):
+    """(ra_deg, dec_deg, roll_deg) of one ICRS-to-camera rotation (a 3 x 3 array or 9 numbers), in scalar
+    arithmetic: :func:`~starsieve.identify.attitude.boresight_roll`'s formulas, without numpy's per-call
+    overhead (the binding's time is the user's)."""
+    r = R.ravel().tolist() if hasattr(R, "ravel") else list(R)
+    bx, by, bz, yx, yy, yz = r[6], r[7], r[8], r[3], r[4], r[5]
+    ra = math.degrees(math.atan2(by, bx)) % 360.0
+    dec = math.degrees(math.asin(max(-1.0, min(1.0, bz))))
+    a = math.radians(ra)
+    ex, ey = -math.sin(a), math.cos(a)  # east, z 0
+    nx, ny, nz = by * 0.0 - bz * ey, bz * ex - bx * 0.0, bx * ey - by * ex  # north = b x east
+    roll = math.degrees(math.atan2(yx * ex + yy * ey, yx * nx + yy * ny + yz * nz)) % 360.0
+    return ra, dec, roll
+
+
 def _result(solved, R, ids, seconds, matches=0, reason="", focal_px=None):
     out = {"solved": bool(solved), "R": R, "ids": ids, "matches": int(matches), "seconds": float(seconds),
            "reason": reason}
     if solved and focal_px:
         out["focal_px"] = float(focal_px)
     if solved:
-        ra, dec, roll = boresight_roll(R)
-        out.update(ra_deg=float(ra), dec_deg=float(dec), roll_deg=float(roll))
+        out["ra_deg"], out["dec_deg"], out["roll_deg"] = _radec_roll(R)
     return out
 
 
@@ -100,7 +113,10 @@ class _Builtin:
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
-        return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
+        out = _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
+        if "records" in r.extra:
+            out["_core"] = (r.extra["records"], r.extra["order"])
+        return out
 
 
 def matcher_image(catalog, camera):
@@ -111,26 +127,34 @@ def matcher_image(catalog, camera):
                        pairs=(0.0, 2.0 * camera.radius_deg))
 
 
+def lis_params(camera, options):
+    """The C core's ss_lis_params of the matcher's ``options`` on ``camera``'s pinhole, by name."""
+    o = matcher_options(options)
+    return _core.lis_params(focal_px=float(camera.focal_px), width_px=int(camera.width_px),
+                            height_px=int(camera.height_px), centroid_noise_px=float(o["centroid_noise_px"]),
+                            noise_steps=int(o["noise_steps"]), tolerance_px=float(o["tolerance_px"] or 0.0),
+                            match_radius_px=float(o["match_radius_px"] or 0.0),
+                            rms_limit_px=float(o["rms_limit_px"] or 0.0), focal_tolerance=focal_passes(o),
+                            pattern_stars=int(o["pattern_stars"]), deep_pattern_stars=int(o["deep_pattern_stars"]),
+                            max_triads=int(o["max_triads"]), max_pyramids=int(o["max_pyramids"]),
+                            max_false_probability=float(o["max_false_probability"]))
+
+
 class _CMatcher:
     """The C core's ss_identify_lis on a version-2 image of the catalog (its pair section up to the
     camera's diagonal): the same search as :class:`~starsieve.identify.matcher.PyramidMatcher`."""
 
     def __init__(self, catalog, camera, **options):
         o = matcher_options(options)
-        centroid_noise_px, tolerance_px = o["centroid_noise_px"], o["tolerance_px"]
         camera.check_search_range(noise_ladder(o)[-1].tolerance_px)
-        passes = focal_passes(o)
+        self.camera, self.options = camera, o
         self.image = matcher_image(catalog, camera)
         self.handle = _core.image_handle(self.image)
         self.database_bytes = len(self.image)
-        self.params = (float(camera.focal_px), int(camera.width_px), int(camera.height_px), float(centroid_noise_px),
-                       int(o["noise_steps"]), float(tolerance_px or 0.0), float(o["match_radius_px"] or 0.0),
-                       float(o["rms_limit_px"] or 0.0), passes[0], passes[-1], len(passes), int(o["pattern_stars"]),
-                       int(o["deep_pattern_stars"]), int(o["max_triads"]), int(o["max_pyramids"]),
-                       float(o["max_false_probability"]))
-
+        self.params = lis_params(camera, o)
         self.record_id = decode_image(self.image)[1]["id"]
         self.work = np.empty(_core.lis_work_size(self.handle, self.params), np.int64)
+        self.rec = np.empty(512, np.int64)  # the core's bound on centroids: the brightest 512
         self._core = _core
         # the core keeps its state in self.work and releases the GIL: one frame at a time per matcher
         # (a matcher for each thread runs them at once)
@@ -139,15 +163,14 @@ class _CMatcher:
     def _frame(self, x, y, mag):
         """(x, y, order, n): the centroids brightest first as the core takes them (``order`` None if they
         were already), and how many the core takes (the brightest 512)."""
-        x = np.ascontiguousarray(x, np.float64)
-        y = np.ascontiguousarray(y, np.float64)
         order = None
         if mag is not None and x.size > 1:
-            m = np.asarray(mag, float)
-            if not np.all(m[1:] >= m[:-1]):
-                order = np.argsort(m, kind="stable")
+            if not np.all(mag[1:] >= mag[:-1]):
+                order = np.argsort(mag, kind="stable")
                 x, y = x[order], y[order]
-        n = min(x.size, 512)  # the core's bound on centroids: the brightest 512
+        n = min(x.size, 512)
+        if n < x.size or not (x.flags.c_contiguous and y.flags.c_contiguous):
+            x, y = np.ascontiguousarray(x[:n]), np.ascontiguousarray(y[:n])
         return x, y, order, n
 
     def _ids(self, rec, size, order):
@@ -163,18 +186,44 @@ class _CMatcher:
 
     def solve(self, x, y, mag=None):
         """One frame; ``seconds`` is the C call's time alone (as tetra3rs's is its own call's)."""
+        size = x.size
         x, y, order, n = self._frame(x, y, mag)
-        rec = np.empty(n, np.int64)
-        t0 = time.perf_counter()
         with self._busy:
+            rec = self.rec[:n]
+            t0 = time.perf_counter()
             solved, R, focal, matches, p_false, triads, pyramids, steps = self._core.identify_lis(
-                self.handle, self.params, x[:n], y[:n], rec, self.work)
-        seconds = time.perf_counter() - t0
+                self.handle, self.params, x, y, rec, self.work)
+            seconds = time.perf_counter() - t0
+            ids = self._ids(rec, size, order)
         R = np.array(R).reshape(3, 3) if solved else None
         reason = "" if solved else ("no pyramid matched" if matches == 0 else
                                     f"best solution's false-match bound {p_false:.1e} above limit")
-        return MatchResult(bool(solved), R, self._ids(rec, x.size, order), int(matches), p_false, int(triads),
-                           seconds, reason, {"focal_px": focal, "pyramids": pyramids, "steps": steps})
+        return MatchResult(bool(solved), R, ids, int(matches), p_false, int(triads), seconds, reason,
+                           {"focal_px": focal, "pyramids": pyramids, "steps": steps, "records": rec.copy(),
+                            "order": order})
+
+    def refit(self, x, y, R, focal_px, terms, match_radius_px, records, order):
+        """The C core's ss_refit of a solved frame (pinhole centroids ``x``, ``y`` in the caller's order; the
+        search's ``records`` in the core's): (R, focal, k1, k2, sigmas, ids, rms_start, rms, order) as
+        :class:`~starsieve.identify.distortion.Refined` reads them."""
+        xs, ys, _, n = self._frame(x, y, None) if order is None else \
+            (np.ascontiguousarray(x[order][:512]), np.ascontiguousarray(y[order][:512]), order, min(x.size, 512))
+        hit = np.flatnonzero(records[:n] >= 0)
+        cam = _core.camera(width_px=self.camera.width_px, height_px=self.camera.height_px,
+                           focal_px=float(self.camera.focal_px))
+        oc, os_ = np.empty(n, np.int64), np.empty(n, np.int64)
+        work = np.empty(_core.refit_work_size(self.handle, n), np.int64)
+        R2, f, k1, k2, sf, s1, s2, m, rms0, rms, k = _core.refit(
+            self.handle, cam, int(terms), xs, ys, tuple(float(v) for v in np.asarray(R, float).ravel()), float(focal_px),
+            hit.astype(np.int64), records[:n][hit].astype(np.int64), float(match_radius_px), oc, os_, work)
+        core_ids = np.zeros(n, np.int64)
+        core_ids[oc[:m]] = self.record_id[os_[:m]]
+        ids = np.zeros(x.size, np.int64)
+        if order is None:
+            ids[:n] = core_ids
+        else:
+            ids[order[:n]] = core_ids
+        return np.array(R2).reshape(3, 3), f, k1, k2, (sf, s1, s2), ids, m, rms0, rms, k
 
     def track(self, x, y, mag, R_prior, sigma_deg):
         """Tracking (see :meth:`Solver.track`); ``seconds`` is taken in the binding around the C call:
@@ -182,14 +231,15 @@ class _CMatcher:
         prior = tuple(float(v) for v in np.asarray(R_prior, float).ravel())
         if len(prior) != 9 or not all(math.isfinite(v) for v in prior):
             raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
+        size = x.size
         x, y, order, n = self._frame(x, y, mag)
-        rec = np.empty(n, np.int64)
         with self._busy:
+            rec = self.rec[:n]
             solved, R, focal, matches, p_false, triads, votes, seconds = self._core.identify_track(
-                self.handle, self.params, prior, float(sigma_deg), x[:n], y[:n], rec, self.work)
-        return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None,
-                           self._ids(rec, x.size, order), int(matches), p_false, int(triads), seconds,
-                           "" if solved else "tracking and lost-in-space found no solution",
+                self.handle, self.params, prior, float(sigma_deg), x, y, rec, self.work)
+            ids = self._ids(rec, size, order)
+        return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None, ids, int(matches), p_false,
+                           int(triads), seconds, "" if solved else "tracking and lost-in-space found no solution",
                            {"lost_in_space": triads < 0})
 
 
@@ -383,14 +433,21 @@ class Solver:
         if not self.camera.is_pinhole:
             x, y = self.camera.to_pinhole(x, y)
         out = self.backend.solve(x, y, m)
+        core = out.pop("_core", None)
         if self.distortion is None or not out["solved"]:
             return out
-        hit = np.flatnonzero(out["ids"] > 0)
-        fit = refine(x, y, self._xyz, out["R"], out.get("focal_px") or self.camera.focal_px, hit,
-                     np.array([self._row[int(i)] for i in out["ids"][hit]], np.int64), self.camera.pinhole(),
-                     self.distortion, self._match_px)
-        ids = np.zeros(x.size, np.int64)
-        ids[fit.centroid] = self._ids[fit.star]
+        f0 = out.get("focal_px") or self.camera.focal_px
+        if core is not None:  # the C engine: the fit in the core too
+            R, f, k1, k2, sig, ids, matches, rms0, rms, order = self.backend.m.refit(
+                x, y, out["R"], f0, DISTORTION_TERMS[self.distortion], self._match_px, *core)
+            fit = Refined(R, f, k1, k2, *sig, np.flatnonzero(ids > 0), np.zeros(0, np.int64), rms0, rms, order)
+        else:
+            hit = np.flatnonzero(out["ids"] > 0)
+            fit = refine(x, y, self._xyz, out["R"], f0, hit, np.array([self._row[int(i)] for i in out["ids"][hit]],
+                                                                      np.int64), self.camera.pinhole(),
+                         self.distortion, self._match_px)
+            ids = np.zeros(x.size, np.int64)
+            ids[fit.centroid] = self._ids[fit.star]
         refined = _result(True, fit.R, ids, out["seconds"], fit.centroid.size, focal_px=fit.focal_px)
         refined["fit"] = fit.record()
         return refined

@@ -45,6 +45,9 @@ class Calibration:
     unsolved: list
 
 
+EDGE_PX = 4.0  # stars this near the edge stay out of the fit
+
+
 def _project(p, xyz, R):
     """Pixels (x, y) and in-front of catalog directions at attitude R through the lens p = (f, cx, cy, k1, k2)."""
     u, v, front = pinhole_uv(xyz @ R.T)
@@ -84,7 +87,8 @@ def _fit(solved, R0, near, xyz, p_cam, rot, terms, w, h, match_px, rounds):
         matches = []
         for i, (im, st) in enumerate(solved):
             px, py, front = _project(p_cam, xyz[near[i]], Rs[i])
-            on = front & (np.abs(px) <= w / 2 + 2) & (np.abs(py) <= h / 2 + 2)
+            # a star whose light the edge cuts has its centroid pulled in: it would read as less distortion
+            on = front & (np.abs(px) <= w / 2 - EDGE_PX) & (np.abs(py) <= h / 2 - EDGE_PX)
             mf, ms = _match(st, px[on], py[on], match_px)
             matches.append((mf, near[i][on][ms]))
         obs = [(solved[i][1].x[mf], solved[i][1].y[mf], xyz[ms]) for i, (mf, ms) in enumerate(matches)]

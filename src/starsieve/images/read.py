@@ -1,5 +1,6 @@
 """Night-sky images in: TIFF (8/16-bit, or float), PNG and JPEG, and FITS, read with the libraries made for
-them (tifffile, Pillow, astropy), as one channel of float64 pixels, row 0 at the top.
+them (tifffile, Pillow, astropy), as one channel of pixels, row 0 at the top: 8 and 16-bit images as they are
+(uint8, uint16: what the C core's star finder reads without a copy), any other as float64.
 
 Every image is checked before its pixels are used: a regular file, no more than :data:`MAX_PIXELS` pixels
 (the header's size, before the pixels are read), at least 16 x 16, one channel or three (RGB, averaged to
@@ -32,12 +33,13 @@ IMAGE_SUFFIXES = TIFF + PNG_JPEG + FITS
 
 @dataclass(frozen=True)
 class Image:
-    """One image: ``pixels`` (height, width) float64, row 0 at the top; ``saturation`` the largest value
-    the file's type can hold (None for float data); ``path`` and ``sha256`` of the file."""
+    """One image: ``pixels`` (height, width) uint8, uint16 or float64, row 0 at the top; ``saturation`` the
+    largest value the file's type can hold (None for float data); ``path`` and ``sha256`` of the file (None
+    when it was not asked for)."""
     pixels: np.ndarray
     saturation: float | None
     path: str
-    sha256: str
+    sha256: str | None
 
     @property
     def width(self):
@@ -130,8 +132,9 @@ def _read_fits(path):
     raise StarsieveError(f"{path}: no image HDU in this FITS file")
 
 
-def read_image(path):
-    """The image at ``path`` as :class:`Image` (see the module doc for what is refused)."""
+def read_image(path, checksum=True):
+    """The image at ``path`` as :class:`Image` (see the module doc for what is refused); ``checksum``: its
+    file's sha256 too (what records of it need; a solve does not)."""
     path = check_regular_file(path)
     suffix = _suffix(path)
     reader = {**dict.fromkeys(TIFF, _read_tiff), **dict.fromkeys(PNG_JPEG, _read_png_jpeg),
@@ -161,18 +164,23 @@ def read_image(path):
         data = data.astype(np.float64).mean(axis=axis)
     elif data.ndim != 2:
         raise StarsieveError(f"{path}: holds an array of shape {data.shape}, not an image")
-    pixels = np.ascontiguousarray(data, dtype=np.float64)
-    bad = ~np.isfinite(pixels)
-    if bad.any():
-        r, c = (int(v) for v in np.argwhere(bad)[0])
-        raise StarsieveError(f"{path}: pixel (x {c}, y {r}) is {pixels[r, c]!r}; {int(bad.sum())} pixels are "
-                             "not finite numbers")
+    if data.dtype == np.int32 and saturation == 65535.0:  # Pillow's 16-bit PNG: 16-bit values in int32
+        data = data.astype(np.uint16)
+    if data.dtype in (np.uint8, np.uint16):  # as read: every value is a pixel's, no check can fail but one
+        pixels = np.ascontiguousarray(data)
+    else:
+        pixels = np.ascontiguousarray(data, dtype=np.float64)
+        bad = ~np.isfinite(pixels)
+        if bad.any():
+            r, c = (int(v) for v in np.argwhere(bad)[0])
+            raise StarsieveError(f"{path}: pixel (x {c}, y {r}) is {pixels[r, c]!r}; {int(bad.sum())} pixels are "
+                                 "not finite numbers")
     lo, hi = float(pixels.min()), float(pixels.max())
     if lo == hi:
         raise StarsieveError(f"{path}: every pixel is {lo:g}: an image of a constant holds no stars")
     if not math.isfinite(hi - lo):
         raise StarsieveError(f"{path}: its pixel range {lo:g} .. {hi:g} overflows")
-    return Image(pixels, saturation, str(path), sha256_of(path))
+    return Image(pixels, saturation, str(path), sha256_of(path) if checksum else None)
 
 
 def image_files(items):

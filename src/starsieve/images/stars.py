@@ -1,11 +1,13 @@
-"""Stars found in an image with sep, the Source Extractor library (Barbary 2016; Bertin & Arnouts 1996).
+"""Stars found in an image: by the C core's finder (``engine='c'``, the default: ss_find.c, what flight
+software runs), or by sep, the Source Extractor library (Barbary 2016; Bertin & Arnouts 1996), kept beside it
+as the ground reference (``engine='sep'``), as the Python matcher is beside the C one.
 
-Why sep: on 1,000 simulated images of the default sensor (``benchmarks/bench_images.py``) its windowed
-centroids of the stars of V < 6 are 0.106 px RMS per axis from the truth, photutils' DAOStarFinder's 0.125
-px, and it takes 24 ms an image where photutils takes 201; it is Source Extractor, the detector astronomers
-already trust, in C.
+Both take the same settings and the same steps; the core's are in ss_find.c's opening comment (a mesh
+background clipped at 3 sigma, the same hot-pixel test, the 3 x 3 matched filter, 8-connected groups, the
+same width and elongation tests, Source Extractor's windowed centroid). ``benchmarks/bench_images.py`` says
+which is more accurate and faster on 1,000 simulated images, and sep against photutils' DAOStarFinder.
 
-The steps (2 and 3 are Source Extractor's own):
+The steps of the sep engine (2 and 3 are Source Extractor's own):
 
 1. a background map (meshes of ``background_box`` pixels, median-filtered), subtracted, and its global RMS
    (the RMS map found three times the detections on the real images, most in the sky's gradients); hot
@@ -25,15 +27,21 @@ The steps (2 and 3 are Source Extractor's own):
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .. import _core
 from ..errors import StarsieveError, check_fields
 from .read import read_image
 
-__all__ = ["FoundStars", "StarFinder", "find_stars", "find_in_files", "ImageInfo"]
+__all__ = ["FoundStars", "StarFinder", "find_stars", "find_in_files", "ImageInfo", "STAR_RECORD", "ENGINES"]
+
+#: ss_star of the C core (its fields in order: 32 bytes a star)
+STAR_RECORD = np.dtype([("x", "f8"), ("y", "f8"), ("flux", "f8"), ("pixels", "i4"), ("saturated", "i4")])
+ENGINES = ("c", "sep")
 
 
 @dataclass(frozen=True)
@@ -64,13 +72,59 @@ class StarFinder:
     max_elongation: float = 4.0
     max_stars: int = 50
     saturation: float | None = None
+    engine: str = "c"
 
     def __post_init__(self):
         check_fields(self, (("threshold_sigma", 1.0, 1000.0), ("min_pixels", 1, 10000), ("background_box", 8, 4096),
-                            ("min_width_px", 0.0, 10.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 10000)))
+                            ("min_width_px", 0.0, 10.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 4096)))
+        if self.engine not in ENGINES:
+            raise StarsieveError(f"engine = {self.engine!r} is not one of {', '.join(ENGINES)}")
+        if self.saturation is not None:
+            check_fields(self, (("saturation", 1e-9, 1e30),))
+
+    def core_params(self):
+        """The settings as the C core's ss_find_params (bytes, by name)."""
+        return _core.find_params(threshold_sigma=float(self.threshold_sigma), min_pixels=int(self.min_pixels),
+                                 background_box=int(self.background_box), min_width_px=float(self.min_width_px),
+                                 max_elongation=float(self.max_elongation), max_stars=int(self.max_stars),
+                                 saturation=float(self.saturation or 0.0))
 
     def find(self, image):
         """The stars of an :class:`~starsieve.images.read.Image` (or a 2-D array) as :class:`FoundStars`."""
+        if self.engine == "c":
+            return self._find_c(image)
+        return self._find_sep(image)
+
+    def _find_c(self, image):
+        pixels = getattr(image, "pixels", image)
+        pixels = np.asarray(pixels)
+        if pixels.ndim != 2:
+            raise StarsieveError(f"an image is a 2-D array, not one of shape {pixels.shape}")
+        if pixels.dtype not in (np.uint8, np.uint16):
+            pixels = np.ascontiguousarray(pixels, dtype=np.float64)
+            if not np.isfinite(pixels).all():
+                raise StarsieveError(f"{getattr(image, 'path', 'image')}: pixels that are not finite numbers")
+        else:
+            pixels = np.ascontiguousarray(pixels)
+        h, w = pixels.shape
+        if min(h, w) < 16:
+            raise StarsieveError(f"{getattr(image, 'path', 'image')}: {w} x {h} pixels is smaller than 16 x 16")
+        saturation = self.saturation if self.saturation is not None else getattr(image, "saturation", None)
+        params = self.core_params() if saturation == self.saturation else \
+            dataclasses.replace(self, saturation=saturation).core_params()
+        work = np.empty(_core.find_work_size(w, h, params), np.int64)
+        stars = np.empty(self.max_stars, STAR_RECORD)
+        try:
+            n, _, rejected, background, rms = _core.find_stars(pixels, params, stars, work)
+        except _core.CoreError:
+            raise StarsieveError(f"{getattr(image, 'path', 'image')}: the background has no noise: not a camera's "
+                                 "image") from None
+        st = stars[:n]
+        flux = st["flux"].copy()
+        return FoundStars(st["x"].copy(), st["y"].copy(), flux, -2.5 * np.log10(flux), st["saturated"].astype(bool),
+                          float(background), float(rms), int(rejected))
+
+    def _find_sep(self, image):
         import sep
 
         pixels = np.ascontiguousarray(getattr(image, "pixels", image), dtype=np.float64)
@@ -186,13 +240,13 @@ def find_stars(image, **settings):
     return StarFinder(**settings).find(image)
 
 
-def find_in_files(paths, finder, progress=None, first=None):
+def find_in_files(paths, finder, progress=None, first=None, checksum=True):
     """(images, found): every image of ``paths`` read (:func:`~starsieve.images.read.read_image`; ``first``
     the first of them if it is read already) and its stars (:class:`FoundStars`) by ``finder``; the images
     must share one size (one camera)."""
     images, found = [], []
     for k, p in enumerate(paths):
-        im = first if k == 0 and first is not None else read_image(p)
+        im = first if k == 0 and first is not None else read_image(p, checksum=checksum)
         if images and (im.width, im.height) != (images[0].width, images[0].height):
             raise StarsieveError(f"{p}: {im.width} x {im.height} pixels, but {images[0].path} is "
                                  f"{images[0].width} x {images[0].height}: give the images of one camera")
@@ -205,11 +259,11 @@ def find_in_files(paths, finder, progress=None, first=None):
 
 @dataclass(frozen=True)
 class ImageInfo:
-    """What a run keeps of an image once its stars are found: path, size, checksum."""
+    """What a run keeps of an image once its stars are found: path, size, checksum (None if not asked)."""
     path: str
     width: int
     height: int
-    sha256: str
+    sha256: str | None
 
     @classmethod
     def of(cls, image):

@@ -68,14 +68,24 @@ def shortfall_line(short, what="the certificate"):
                 f"attitude below the {short['asked']} asked; the least cell near RA {short['ra_deg']:.4f} Dec "
                 f"{short['dec_deg']:.4f}")
     return (f"{what} proves at least {stars(short['proved'])} in the true field, not the {short['asked']} asked; "
-            f"worst attitude RA {short['ra_deg']:.4f} Dec {short['dec_deg']:.4f} roll {short['roll_deg']:.3f}: the "
+            f"worst attitude {attitude_text(short)}: the "
             f"catalog holds {stars(short['catalog_stars'])} there, the sky to V {short['sky_mag_limit']:g} holds "
             f"{stars(short['sky_stars'])}")
 
 
-def certificate_text(cert, sensor):
-    """A few lines on a certificate (:func:`starsieve.sky.certificate.certify`): its decision first."""
+def attitude_text(w):
+    """A witness's attitude as it is stored, every digit (:data:`starsieve.sky.certificate.WITNESS_DIGITS`):
+    counted again at what is printed, it holds what is printed."""
+    return f"RA {w['ra_deg']:.9f} Dec {w['dec_deg']:.9f} roll {w['roll_deg']:.9f}"
+
+
+def certificate_text(cert, sensor, camera=None):
+    """A few lines on a certificate (:func:`starsieve.sky.certificate.certify`): its decision first; with the
+    ``camera`` it was made for, the detector it was proved over."""
     k, fov = cert["min_stars"], sensor.fov_label()
+    if camera is not None:
+        fov = (f"{camera.width_px} x {camera.height_px} px detector (as calibrated; proved over its inscribed "
+               f"{sensor.fov_x_deg:.4f} x {sensor.fov_y_deg:.4f} deg)")
     outcome = cert.get("outcome", "proved" if cert["passes"] else "refuted")
     head = {"proved": f"proved: at least {stars(cert['certified_min'])} in the true {fov} field at every attitude "
                       f"(it proves {k})",
@@ -91,8 +101,8 @@ def certificate_text(cert, sensor):
     if outcome == "refuted":
         lines.append("witnesses, the fewest first (attitude, the stars inside):")
         for w in cert["witnesses"][:5]:
-            lines.append(f"  RA {w['ra_deg']:9.4f}  Dec {w['dec_deg']:8.4f}  roll {w['roll_deg']:7.3f}: "
-                         f"{stars(w['stars'])}" + (f" (id {', '.join(map(str, w['ids']))})" if w["ids"] else ""))
+            lines.append(f"  {attitude_text(w)}: {stars(w['stars'])}"
+                         + (f" (id {', '.join(map(str, w['ids']))})" if w["ids"] else ""))
     elif outcome == "undecided":
         for u in cert["undecided"][:5]:
             lines.append(f"  RA {u['ra_deg']:.6f}  Dec {u['dec_deg']:.6f}: bound {u['bound']}, cell radius "

@@ -25,6 +25,12 @@ of the true field at every attitude. Cells whose bound falls short are cut in
 four (smaller rho, smaller margin, tighter bound) down to a finest size. The attitudes that reach it
 are real attitudes whose shrunk field holds that few stars; the true field
 there holds at least as many.
+
+A camera's detector, through its lens and about its principal point, sees no gnomonic rectangle: the proof
+runs over the largest one inside what it sees (:meth:`starsieve.camera.Camera.inscribed_field_deg`), which
+every attitude's detector holds, and a witness is counted on the detector itself (every star projected
+through the lens). A witness's attitude is rounded to WITNESS_DIGITS decimals of a degree, and counted at
+the rounded attitude: what is printed is a witness as it is printed.
 """
 
 from __future__ import annotations
@@ -32,6 +38,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+import dataclasses
 
 from .. import _core
 from .fields import FieldIndex
@@ -44,6 +52,7 @@ DEFAULT_CELL_DEG = 1.0
 FLOOR_DEG = 1e-7  # a cell's radius below which refinement stops, undecided: its margin 1.7e-9, 1e6 times rounding
 MAX_REFINED_CELLS = 400_000  # the most cells one cut may make; past that the short cells are undecided
 _CHUNK = 20_000
+WITNESS_DIGITS = 9  # decimals of a degree a witness's attitude is given to (3.6 micro-arcseconds)
 
 
 def certificate_grid(cell_deg=DEFAULT_CELL_DEG):
@@ -107,21 +116,43 @@ def fewest_over_roll(catalog, sensor, ra_deg, dec_deg, margin_rad=0.0, index=Non
     return fewest, np.degrees(roll)
 
 
-def _witnesses(catalog, sensor, ra, dec, index):
-    """At each cell centre, the true field's own fewest stars over roll and a roll reaching it, then counted
-    directly in the true field at that attitude: (true count, roll, stars inside: a function of the cell)."""
-    fewest, roll = fewest_over_roll(catalog, sensor, ra, dec, 0.0, index)
+def _witnesses(catalog, sensor, ra, dec, index, camera=None):
+    """At each cell centre, the true field's own fewest stars over roll and a roll reaching it, the attitude
+    rounded to WITNESS_DIGITS, then counted directly at that rounded attitude in the true field (on the
+    ``camera``'s detector, if given): (ra, dec, roll, true count, stars inside: a function of the cell)."""
+    _, roll = fewest_over_roll(catalog, sensor, ra, dec, 0.0, index)
+    ra, dec, roll = (np.round(a, WITNESS_DIGITS) for a in (ra, dec, roll))
     xyz = catalog.unit_vectors()
-    offsets, stars = index.cone_batch(ra, dec, sensor.circumscribed_radius_deg)
+    radius = sensor.circumscribed_radius_deg if camera is None else min(camera.radius_deg + 0.01, 89.0)
+    offsets, stars = index.cone_batch(ra, dec, radius)
     owner = np.repeat(np.arange(ra.size), np.diff(offsets))
-    b, u, v = sensor_axes(ra, dec, roll)
-    inside = in_rectangle(xyz[stars], b[owner], u[owner], v[owner], sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)
+    if camera is None:
+        b, u, v = sensor_axes(ra, dec, roll)
+        inside = in_rectangle(xyz[stars], b[owner], u[owner], v[owner], sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)
+    else:
+        inside = on_detector(xyz[stars], camera, ra[owner], dec[owner], roll[owner])
     count = np.bincount(owner[inside], minlength=ra.size)
-    return count, roll, lambda q: stars[offsets[q]:offsets[q + 1]][inside[offsets[q]:offsets[q + 1]]]
+    return ra, dec, roll, count, lambda q: stars[offsets[q]:offsets[q + 1]][inside[offsets[q]:offsets[q + 1]]]
+
+
+def on_detector(xyz, camera, ra_deg, dec_deg, roll_deg):
+    """Whether each star (n, 3) lands on ``camera``'s detector at its attitude (each an array of n, or one)."""
+    from ..identify.attitude import attitude_matrix
+
+    R = attitude_matrix(ra_deg, dec_deg, roll_deg)
+    d = np.einsum("...ij,...j->...i", R, xyz) if R.ndim == 3 else xyz @ R.T
+    return camera.project(np.atleast_2d(d))[2]
+
+
+def proof_sensor(sensor, camera):
+    """The sensor whose gnomonic rectangle a certificate for ``camera`` proves: the largest one inside what its
+    detector sees (its pinhole rectangle, for a pinhole)."""
+    fx, fy = camera.inscribed_field_deg()
+    return dataclasses.replace(sensor, fov_x_deg=round(fx, 9), fov_y_deg=round(fy, 9), shape="rectangle")
 
 
 def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_deg=None, worst=10, progress=None,
-            floor_deg=FLOOR_DEG, max_cells=MAX_REFINED_CELLS):
+            floor_deg=FLOOR_DEG, max_cells=MAX_REFINED_CELLS, camera=None):
     """The certificate as a JSON-ready dict: a decision on ``min_stars`` (default the sensor's), with its cells.
 
     Cells of ``cell_deg`` are bounded (module doc); a cell short of ``min_stars`` is first tested at its
@@ -137,8 +168,14 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
     final cells, a lower bound on the stars of the true field at every attitude. ``worst`` lists the
     attitudes (cell centre and roll) of the smallest bounds, ``hole_cells`` the refuted cells (centre, the
     witness's roll, its count, rho).
+
+    With ``camera`` (a :class:`~starsieve.camera.Camera`), the field is its detector as calibrated: the
+    proof over :func:`proof_sensor`'s rectangle, the witnesses counted on the detector (module doc);
+    ``field`` records both.
     """
     k = min_stars or sensor.min_stars
+    if camera is not None:
+        sensor = proof_sensor(sensor, camera)
     finest = finest_deg or cell_deg / 16.0
     index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
     cells = certificate_grid(cell_deg)
@@ -155,11 +192,11 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
         tested = np.flatnonzero(short & last)
         refuted = np.zeros(ra.size, bool)
         if tested.size:
-            count, w_roll, inside = _witnesses(catalog, sensor, ra[tested], dec[tested], index)
+            w_ra, w_dec, w_roll, count, inside = _witnesses(catalog, sensor, ra[tested], dec[tested], index, camera)
             hit = np.flatnonzero(count < k)
             refuted[tested[hit]] = True
             roll[tested[hit]] = w_roll[hit]
-            witnesses.extend((int(count[j]), float(ra[tested[j]]), float(dec[tested[j]]), float(w_roll[j]),
+            witnesses.extend((int(count[j]), float(w_ra[j]), float(w_dec[j]), float(w_roll[j]),
                               float(rho[tested[j]]), inside, int(j)) for j in hit)
         cut = short & ~refuted
         if witnesses:  # decided: refuted. The short cells left are not cut further (repairs act on witnesses)
@@ -189,10 +226,15 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
     witnesses.sort(key=lambda w: w[:3])  # the fewest stars first; each kept with the stars inside
     outcome = "refuted" if witnesses else ("undecided" if undecided else "proved")
     n_witnesses = len(witnesses)
-    witnesses = [{"ra_deg": round(w_ra, 6), "dec_deg": round(w_dec, 6), "roll_deg": round(w_roll, 4), "stars": n,
+    witnesses = [{"ra_deg": w_ra, "dec_deg": w_dec, "roll_deg": w_roll, "stars": n,
                   "ids": sorted(int(i) for i in catalog.id[inside(j)]), "rho_deg": round(w_rho, 9)}
                  for n, w_ra, w_dec, w_roll, w_rho, inside, j in witnesses[:max(worst, 20)]]
-    return {"min_stars": int(k), "cell_deg": float(cell_deg), "finest_deg": float(finest), "floor_deg": float(floor_deg),
+    field = {"shape": "rectangle" if sensor.shape != "circle" else "circle", "fov_x_deg": sensor.fov_x_deg,
+             "fov_y_deg": sensor.fov_y_deg}
+    if camera is not None:
+        field.update(detector="the camera's, as calibrated: witnesses counted on it",
+                     camera={k_: v for k_, v in camera.record().items() if k_ != "band"})
+    return {"min_stars": int(k), "field": field, "cell_deg": float(cell_deg), "finest_deg": float(finest), "floor_deg": float(floor_deg),
             "levels": levels, "cells": int(ra.size), "certified_min": int(bound.min()), "outcome": outcome,
             "passes": outcome == "proved", "holes": n_witnesses,
             "witnesses": witnesses, "undecided": undecided[:1000], "n_undecided": len(undecided),

@@ -1,0 +1,109 @@
+/*
+ * Pixels to attitude in one call, for flight software: the frame's stars (ss_find_stars), their pixels
+ * through the camera's principal point and lens to its pinhole (ss_camera_undistort), the lost-in-space
+ * search (ss_identify_lis) and the per-frame fit of focal length and distortion (ss_refit). One work
+ * buffer serves every step in turn: the finder's mask and stack, once the stars are out, become the search's
+ * windows. No allocation, no state: calls with work buffers of their own may run at once.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "ss_identify_internal.h"
+
+void ss_solve_defaults(ss_solve_params *p)
+{
+    memset(p, 0, sizeof *p);
+    ss_find_defaults(&p->find);
+    ss_lis_defaults(&p->lis);
+    p->refit_terms = -1;
+    p->refit_radius_px = 0.0;
+}
+
+/* The search's parameters: the caller's, on the camera's pinhole (its focal length and detector). */
+static void lis_of(const ss_solve_params *p, ss_lis_params *lis)
+{
+    *lis = p->lis;
+    lis->focal_px = p->camera.focal_px;
+    lis->width_px = p->camera.width_px;
+    lis->height_px = p->camera.height_px;
+}
+
+/* Entries past the stars' pinhole pixels (2 SS_LIS_MAX_CENTROIDS doubles) and the matches (2 of int64). */
+#define HEAD (4 * (int64_t)SS_LIS_MAX_CENTROIDS)
+
+int64_t ss_solve_work_size(const ss_image *img, const ss_solve_params *p)
+{
+    if (!img || !p || ss_camera_check(&p->camera) != SS_OK) return 0;
+    ss_lis_params lis;
+    lis_of(p, &lis);
+    int64_t find = ss_find_work_size(p->camera.width_px, p->camera.height_px, &p->find);
+    int64_t search = ss_lis_work_size(img, &lis), refit = ss_refit_work_size(img, SS_LIS_MAX_CENTROIDS);
+    if (!find || !search) return 0;
+    int64_t later = search > refit ? search : refit;
+    return HEAD + (find > later ? find : later);
+}
+
+int ss_solve_pixels(const ss_image *img, const ss_solve_params *p, const void *pixels, int type, int width, int height,
+                    int64_t row_stride, ss_star *stars, int64_t capacity, int64_t *record, ss_solve_result *res,
+                    int64_t *work, int64_t work_size)
+{
+    if (!img || !p || !pixels || !res || !work || (capacity > 0 && (!stars || !record))) return SS_ENULL;
+    memset(res, 0, sizeof *res);
+    int st = ss_camera_check(&p->camera);
+    if (st) return st;
+    if (width != p->camera.width_px || height != p->camera.height_px || capacity < 0 || p->refit_terms < -1 ||
+        p->refit_terms > 2 || !(p->refit_radius_px >= 0.0 && isfinite(p->refit_radius_px)))
+        return SS_EDOMAIN;
+    int64_t need = ss_solve_work_size(img, p);
+    if (!need) return SS_EDOMAIN;
+    if (work_size < need) return SS_ETRUNC;
+    double *xp = (double *)work, *yp = xp + SS_LIS_MAX_CENTROIDS;
+    int64_t *mc = work + 2 * SS_LIS_MAX_CENTROIDS, *ms = mc + SS_LIS_MAX_CENTROIDS, *rest = work + HEAD;
+    int64_t rest_size = work_size - HEAD;
+    /* 1: the stars, brightest first */
+    int64_t cap = capacity < SS_LIS_MAX_CENTROIDS ? capacity : SS_LIS_MAX_CENTROIDS;
+    st = ss_find_stars(pixels, type, width, height, row_stride, &p->find, stars, cap, &res->find, rest, rest_size);
+    if (st) return st;
+    int64_t n = res->find.found;
+    res->stars = n;
+    for (int64_t i = 0; i < n; i++) record[i] = -1;
+    /* 2: through the lens to the pinhole */
+    for (int64_t i = 0; i < n; i++) xp[i] = stars[i].x_px, yp[i] = stars[i].y_px;
+    st = ss_camera_undistort(&p->camera, n, xp, yp, xp, yp);
+    if (st) return st;
+    /* 3: the search */
+    ss_lis_params lis;
+    lis_of(p, &lis);
+    st = ss_identify_lis(img, &lis, n, xp, yp, record, &res->lis, rest, rest_size);
+    if (st) return st;
+    res->false_probability = res->lis.false_probability;
+    if (!res->lis.solved) {
+        res->matches = res->lis.matches;
+        for (int64_t i = 0; i < n; i++) record[i] = -1;
+        return SS_OK;
+    }
+    res->solved = 1;
+    memcpy(res->R, res->lis.R, sizeof res->R);
+    res->focal_px = res->lis.focal_px;
+    int64_t m = 0;
+    for (int64_t i = 0; i < n; i++)
+        if (record[i] >= 0) mc[m] = i, ms[m++] = record[i];
+    res->matches = m;
+    if (p->refit_terms < 0 || m < 4) return SS_OK;
+    /* 4: the per-frame fit, about the pinhole's centre */
+    ss_camera pin = p->camera;
+    pin.cx_px = pin.cy_px = pin.k1 = pin.k2 = 0.0;
+    double radius = p->refit_radius_px > 0.0 ? p->refit_radius_px : fmax(3.0, 8.0 * p->lis.centroid_noise_px);
+    int64_t *oc = rest, *os = rest + SS_LIS_MAX_CENTROIDS;
+    st = ss_refit(img, &pin, p->refit_terms, n, xp, yp, res->R, res->focal_px, m, mc, ms, radius, oc, os, &res->refit,
+                  rest + 2 * SS_LIS_MAX_CENTROIDS, rest_size - 2 * SS_LIS_MAX_CENTROIDS);
+    if (st) return st;
+    memcpy(res->R, res->refit.R, sizeof res->R);
+    res->focal_px = res->refit.focal_px;
+    res->k1 = res->refit.k1;
+    res->k2 = res->refit.k2;
+    res->matches = res->refit.matches;
+    for (int64_t i = 0; i < n; i++) record[i] = -1;
+    for (int64_t t = 0; t < res->refit.matches; t++) record[oc[t]] = os[t];
+    return SS_OK;
+}

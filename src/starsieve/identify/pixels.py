@@ -1,0 +1,95 @@
+"""Pixels to attitude in one call of the C core: what flight software runs (ss_solve_pixels), behind a small
+Python face.
+
+:class:`PixelSolver` holds, built once, the catalog's flight image, the camera, the finder's and the search's
+parameters (the core's structs, set by name) and the work buffer; :meth:`PixelSolver.solve` hands a frame's
+pixels (uint8, uint16 or float64) to the core, which finds the stars (ss_find.c), takes them through the
+camera's principal point and lens to its pinhole, identifies them (ss_lis.c) and, if asked, fits the frame's
+focal length and distortion (ss_refit.c). The Python around the call does no more than unpack the answer.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from .. import _core
+from ..errors import StarsieveError
+from ..images.stars import STAR_RECORD, StarFinder
+from ..io.export.image import decode_image
+from .distortion import DISTORTION_TERMS
+from .matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
+from .solvers import _radec_roll, lis_params, matcher_image
+
+__all__ = ["PixelSolver"]
+
+
+class PixelSolver:
+    """Frames of ``camera`` (a :class:`~starsieve.camera.Camera`) identified against ``catalog`` from their
+    pixels by the C core; ``finder`` (a :class:`~starsieve.images.stars.StarFinder`: its settings),
+    ``distortion`` (None, or 'k1' / 'k1k2': the frame's focal length and lens fitted about the image centre,
+    after the camera's own), ``options`` the matcher's (:data:`~starsieve.identify.matcher.MATCHER_DEFAULTS`).
+    One frame at a time per solver (its work buffer is its own; one a thread runs them at once)."""
+
+    def __init__(self, catalog, camera, finder=None, distortion=None, **options):
+        finder = finder or StarFinder()
+        if distortion is not None and distortion not in DISTORTION_TERMS:
+            raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
+        try:
+            o = matcher_options(options)
+        except TypeError as exc:
+            raise StarsieveError(f"solver builtin: {exc}; its options are {', '.join(MATCHER_DEFAULTS)}") from None
+        pinhole = camera.pinhole()
+        pinhole.check_search_range(noise_ladder(o)[-1].tolerance_px)
+        self.camera = camera
+        self.image = matcher_image(catalog, pinhole)
+        self.handle = _core.image_handle(self.image)
+        self.record_id = decode_image(self.image)[1]["id"]
+        self.database_bytes = len(self.image)
+        core_camera = _core.camera(width_px=camera.width_px, height_px=camera.height_px,
+                                   focal_px=float(camera.focal_px), cx_px=float(camera.cx_px),
+                                   cy_px=float(camera.cy_px), k1=float(camera.k1), k2=float(camera.k2))
+        terms = -1 if distortion is None or distortion == "none" else DISTORTION_TERMS[distortion]
+        self.params = _core.solve_params(camera=core_camera, find=finder.core_params(), lis=lis_params(pinhole, o),
+                                         refit_terms=terms, refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
+        self.distortion = distortion if terms >= 0 else None
+        self.work = np.empty(_core.solve_work_size(self.handle, self.params), np.int64)
+        self.stars = np.empty(min(finder.max_stars, 512), STAR_RECORD)
+        self.record = np.empty(self.stars.size, np.int64)
+        self._busy = threading.Lock()
+
+    def solve(self, pixels):
+        """One frame's pixels (height, width: the camera's detector): a dict as :meth:`Solver.solve
+        <starsieve.identify.solvers.Solver.solve>` answers (solved, R, ids per star, matches, ra/dec/roll,
+        focal_px, fit, seconds: the core call's), and ``stars``: the stars found (x, y raw pixels from the
+        centre, flux, saturated), brightest first."""
+        h, w = pixels.shape
+        if (w, h) != (self.camera.width_px, self.camera.height_px):
+            raise StarsieveError(f"a frame of {w} x {h} pixels, the camera's is {self.camera.width_px} x "
+                                 f"{self.camera.height_px}")
+        with self._busy:
+            t0 = time.perf_counter()
+            (solved, R, focal, k1, k2, n, matches, p_false, _, rejected, background, rms, triads, _, steps, order,
+             rms0, rms1, sf, s1, s2, search_matches) = _core.solve_pixels(self.handle, self.params, pixels,
+                                                                           self.stars, self.record, self.work)
+            seconds = time.perf_counter() - t0
+            rec = self.record[:n]
+            ids = np.where(rec >= 0, self.record_id[np.maximum(rec, 0)], 0).astype(np.int64)
+            st = self.stars[:n].copy()
+        out = {"solved": bool(solved), "R": np.array(R).reshape(3, 3) if solved else None, "ids": ids,
+               "matches": int(matches), "seconds": seconds, "reason": "", "stars": st, "rejected": int(rejected),
+               "background": float(background), "background_rms": float(rms)}
+        if not solved:
+            out["reason"] = ("fewer than 4 stars found" if n < 4 else "no pyramid matched" if search_matches == 0
+                             else f"best solution's false-match bound {p_false:.1e} above limit")
+            return out
+        out["focal_px"] = float(focal)
+        out["ra_deg"], out["dec_deg"], out["roll_deg"] = _radec_roll(R)
+        if self.distortion is not None:
+            terms = {v: k for k, v in DISTORTION_TERMS.items()}[order]
+            out["fit"] = {"terms": terms, "focal_px": round(focal, 4), "sigma_focal_px": round(sf, 4),
+                          "k1": round(k1, 6), "sigma_k1": round(s1, 6), "k2": round(k2, 6), "sigma_k2": round(s2, 6),
+                          "matches": int(matches), "rms_start_px": round(rms0, 4), "rms_px": round(rms1, 4)}
+        return out
