@@ -1,7 +1,8 @@
 # starsieve core: a static library, its C tests, the example and the fuzz target.
 #   make            library + tests, run the tests
 #   make SAN=1      the same under AddressSanitizer and UBSan
-#   make examples   build/query_image (loads an image, prints a field's stars)
+#   make examples   build/query_image (loads an image, prints a field's stars), build/identify (centroids to
+#                   attitude), build/solve_pixels (a PGM frame's pixels to attitude)
 #   make replay     the fuzz target over the saved corpus (add SAN=1)
 #   make fuzz       libFuzzer run of FUZZ_SECONDS (needs clang)
 #   make tsan       the thread test under ThreadSanitizer
@@ -51,12 +52,15 @@ check:
 	cd $(CHECK_BUILD) && for f in $(SRC); do $(CC) $(WARN) -O2 -I../include -fcallgraph-info=su -c ../$$f || exit 1; done
 	python3 tools/check_core.py $(CHECK_BUILD) --stack-limit $(STACK_LIMIT)
 
-examples: $(BUILD)/query_image $(BUILD)/identify
+examples: $(BUILD)/query_image $(BUILD)/identify $(BUILD)/solve_pixels
 
 $(BUILD)/query_image: examples/query_image.c examples/example_input.h $(BUILD)/libstarsieve.a
 	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
 
 $(BUILD)/identify: examples/identify.c examples/example_input.h $(BUILD)/libstarsieve.a
+	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
+
+$(BUILD)/solve_pixels: examples/solve_pixels.c examples/example_input.h $(BUILD)/libstarsieve.a
 	$(CC) $(WARN) $(CFLAGS) -Iinclude $< $(BUILD)/libstarsieve.a -lm $(LDFLAGS) -o $@
 
 # the fuzz target and its replay read images with the CRC check off, so that
@@ -70,12 +74,18 @@ $(BUILD)/replay_identify: fuzz/replay.c fuzz/fuzz_identify.c $(SRC) include/star
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_identify.c $(SRC) -lm $(LDFLAGS) -o $@
 
-replay: $(BUILD)/replay $(BUILD)/replay_identify
+$(BUILD)/replay_pixels: fuzz/replay.c fuzz/fuzz_pixels.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h
+	@mkdir -p $(BUILD)
+	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_pixels.c $(SRC) -lm $(LDFLAGS) -o $@
+
+replay: $(BUILD)/replay $(BUILD)/replay_identify $(BUILD)/replay_pixels
 	./$(BUILD)/replay fuzz/corpus/*
 	./$(BUILD)/replay_identify fuzz/corpus_identify/*
+	./$(BUILD)/replay_pixels fuzz/corpus_pixels/*
 
 FUZZ_SECONDS ?= 60
 FUZZ_IDENTIFY_SECONDS ?= 30
+FUZZ_PIXELS_SECONDS ?= 30
 FUZZ_BUILD = build-fuzz
 fuzz:
 	@mkdir -p $(FUZZ_BUILD)/corpus
@@ -88,6 +98,11 @@ fuzz:
 	    fuzz/fuzz_identify.c $(SRC) -lm -o $(FUZZ_BUILD)/fuzz_identify
 	./$(FUZZ_BUILD)/fuzz_identify -max_total_time=$(FUZZ_IDENTIFY_SECONDS) -timeout=10 -rss_limit_mb=1024 \
 	    -max_len=16512 $(FUZZ_BUILD)/corpus_identify fuzz/corpus_identify
+	@mkdir -p $(FUZZ_BUILD)/corpus_pixels
+	clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude -Isrc \
+	    fuzz/fuzz_pixels.c $(SRC) -lm -o $(FUZZ_BUILD)/fuzz_pixels
+	./$(FUZZ_BUILD)/fuzz_pixels -max_total_time=$(FUZZ_PIXELS_SECONDS) -timeout=10 -rss_limit_mb=1024 \
+	    -max_len=4096 $(FUZZ_BUILD)/corpus_pixels fuzz/corpus_pixels
 
 clean:
 	rm -rf $(BUILD) $(FUZZ_BUILD) $(TSAN_BUILD) $(CHECK_BUILD)

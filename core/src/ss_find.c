@@ -402,7 +402,13 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
             switch (type) {
             case SS_PIXEL_U8: LOAD_ROW(uint8_t) break;
             case SS_PIXEL_U16: LOAD_ROW(uint16_t) break;
-            default: LOAD_ROW(double) break;
+            default: {
+                LOAD_ROW(double)
+                const double *src = (const double *)pixels + load * row_stride;
+                int finite = 1;
+                for (int64_t x = 0; x < width; x++) finite &= isfinite(src[x]) != 0;
+                if (!finite) return SS_EDOMAIN; /* a pixel that is not a number: no frame */
+            } break;
             }
         }
         int64_t fix = y + 1; /* row fix + 1 is read now (or fix is the last row) */

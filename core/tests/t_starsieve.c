@@ -1874,6 +1874,8 @@ static void t_ss_find_stars(void)
     ss_find_result r2;
     viv(ss_find_stars(pd, SS_PIXEL_F64, W, H, W, &p, s2, 10, &r2, work, ws), SS_OK, "find in doubles");
     viv(r2.found == r.found && fabs(s2[0].x_px - stars[0].x_px) < 1e-6, 1, "doubles: the same stars");
+    pd[7 * W + 9] = NAN;
+    viv(ss_find_stars(pd, SS_PIXEL_F64, W, H, W, &p, s2, 10, &r2, work, ws), SS_EDOMAIN, "a NaN pixel");
     viv(ss_find_stars(p8, SS_PIXEL_U8, W, H, W, &p, s2, 10, &r2, work, ws), SS_OK, "find in 8 bits");
     viv(r2.found >= 2 && fabs(s2[0].x_px - stars[0].x_px) < 0.2, 1, "8 bits: the bright stars where they are");
     /* bounds: capacity, work, sizes, types */
