@@ -12,7 +12,7 @@ from starsieve.sky.certificate import (cell_radius_deg, certificate_grid, certif
 from starsieve.sky.fields import field_counts, field_members
 from starsieve.sky.geometry import fibonacci_lattice, in_rectangle, radec_to_unit, sensor_axes
 
-from conftest import sky
+from conftest import cli, sky
 
 SENSOR = starsieve.Sensor()
 
@@ -172,3 +172,56 @@ def test_refinement_tightens_the_bound_of_the_paper_catalog(bright):
     # the paper's hole: the true field near (52.5, -50.8) holds one star at V <= 5.6
     assert fine["certified_min"] <= 1
 
+
+
+def _printed_witnesses(text):
+    import re
+
+    return [(float(a), float(b), float(c), int(n)) for a, b, c, n in
+            re.findall(r"RA (\S+) Dec (\S+) roll (\S+): (\d+) stars?", text)]
+
+
+def test_a_printed_witness_holds_what_it_prints(built):
+    """Every witness certify prints, counted again at the attitude as printed, holds the stars printed (a
+    witness rounded to 1e-3 deg of roll once held 4 where it said 3: its 3-star stretch was 7e-6 deg wide)."""
+    from starsieve.io.rundir import open_run
+    from starsieve.sky.certificate import in_shrunk_field
+
+    build = open_run(built[0])
+    code, out, _ = cli("certify", built[0], "--min-stars", "5")
+    assert code == 1
+    shown = _printed_witnesses(out)
+    assert shown
+    xyz = build.catalog.unit_vectors()
+    for ra, dec, roll, n in shown:
+        assert int(np.count_nonzero(in_shrunk_field(xyz, build.sensor, ra, dec, roll, 0.0))) == n < 5
+
+
+def test_certify_for_a_camera_proves_its_detector_and_counts_witnesses_on_it(built, tmp_path):
+    """A camera whose principal point is off the centre and whose lens has k1 0.1: the proof runs over the
+    largest rectangle its detector sees whole, smaller than its pinhole's, and every witness is counted on the
+    detector through the lens."""
+    from starsieve.camera import Camera, camera_json_bytes
+    from starsieve.io.rundir import open_run
+    from starsieve.sky.certificate import on_detector
+
+    cam = Camera.of_field(15.0, width_px=1024, height_px=1024).replace(cx_px=12.0, cy_px=-8.0, k1=0.1)
+    fx, fy = cam.inscribed_field_deg()
+    assert fx < cam.fov_x_deg and fy < cam.fov_y_deg  # pincushion: the corners see further, the edges less
+    # its rectangle lies inside what the detector sees: every point of the rectangle's edge lands on it
+    t = np.linspace(-1, 1, 201)
+    ux, uy = np.tan(np.radians(fx / 2)), np.tan(np.radians(fy / 2))
+    edge = np.concatenate([np.stack([t * ux, np.full_like(t, s * uy)], 1) for s in (-1, 1)] +
+                          [np.stack([np.full_like(t, s * ux), t * uy], 1) for s in (-1, 1)])
+    d = np.column_stack([edge, np.ones(len(edge))])
+    assert cam.project(d / np.linalg.norm(d, axis=1, keepdims=True))[2].all()
+    (tmp_path / "cam.json").write_bytes(camera_json_bytes(cam))
+    code, out, _ = cli("certify", built[0], "--camera", tmp_path / "cam.json", "--min-stars", "5", "--json",
+                       tmp_path / "c.json")
+    assert code == 1 and "1024 x 1024 px detector (as calibrated; proved over its inscribed" in out
+    build = open_run(built[0])
+    xyz = build.catalog.unit_vectors()
+    for ra, dec, roll, n in _printed_witnesses(out):
+        assert int(np.count_nonzero(on_detector(xyz, cam, ra, dec, roll))) == n < 5
+    doc = __import__("json").loads((tmp_path / "c.json").read_text())
+    assert doc["field"]["camera"]["principal_point_px"] == [12.0, -8.0]

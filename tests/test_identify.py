@@ -342,6 +342,27 @@ def test_the_c_engine_takes_centroids_in_any_order_and_refuses_bad_ones(paper_an
     assert r["ids"].size == 1000
     with pytest.raises(starsieve.StarsieveError, match="finite"):
         s.solve(np.array([np.nan, 0, 1, 2.0]), np.zeros(4), np.arange(4.0))
+    with pytest.raises(starsieve.StarsieveError, match="finite"):
+        s.solve(np.zeros(4), np.zeros(4), np.array([0, 1, np.inf, 2.0]))
+    with pytest.raises(starsieve.StarsieveError, match="one length"):
+        s.solve(x, y[:-1], m)
+    with pytest.raises(starsieve.StarsieveError, match="1-D"):
+        s.solve(np.zeros((4, 2)), np.zeros(4), np.arange(4.0))
+    # the angles the binding computes are boresight_roll's of the matrix it returns
+    ra, dec, roll = boresight_roll(want["R"])
+    assert abs(want["dec_deg"] - dec) < 1e-9 and abs((want["ra_deg"] - ra + 180) % 360 - 180) < 1e-9
+    assert abs((want["roll_deg"] - roll + 180) % 360 - 180) < 1e-9
+    # ties keep the caller's order: equal magnitudes are the order given, as no magnitudes are
+    tied = s.solve(x, y, np.zeros(x.size))
+    assert tied["solved"] == s.solve(x, y)["solved"] and np.array_equal(tied["ids"], s.solve(x, y)["ids"])
+    # past the core's 512: the brightest 512 of a shuffled frame
+    fx, fy = many.uniform(-512, 512, 900), many.uniform(-512, 512, 900)
+    fx[:x.size], fy[:x.size] = x, y
+    fm = np.concatenate([m, 20.0 + 1e-3 * np.arange(900 - x.size)])  # the frame's stars, then fainter ones
+    shuffle = many.permutation(900)
+    a, b = s.solve(fx, fy, fm), s.solve(fx[shuffle], fy[shuffle], fm[shuffle])
+    assert a["solved"] == want["solved"] and np.array_equal(a["ids"][:x.size], want["ids"])
+    assert b["solved"] == a["solved"] and np.array_equal(b["ids"], a["ids"][shuffle])
     with pytest.raises(starsieve.StarsieveError, match="only the built-in matcher has a C engine"):
         Solver(nav, Camera(), "tetra3rs", engine="c")
     with pytest.raises(starsieve.StarsieveError, match="engine = 'rust'"):

@@ -491,3 +491,22 @@ def test_calibrate_a_camera_deeper_than_its_catalog_says_so(tmp_path, embedded_j
     assert m.detection_width_mag <= 2.0 and "at least that" in m.calibration["band"]["detection_limit_note"]
     (tmp_path / "camera.json").write_bytes(camera_json_bytes(m))
     assert read_camera(tmp_path / "camera.json").detection_limit_mag == pytest.approx(m.detection_limit_mag, abs=1e-3)
+
+
+def test_calibrate_recovers_a_principal_point_and_k1(tmp_path, embedded_j2000):
+    """16 images of a camera whose principal point is (+12, -8) px from the centre and whose lens has k1 0.1:
+    calibrate finds the point within 1.5 px on each axis and k1 within 0.01 (a renderer that could not place
+    a principal point once left calibrate's checked by nothing; it found (+2.6, -0.2) px)."""
+    from starsieve.images.calibrate import calibrate
+
+    taken = Camera.of_field(11.4, width_px=1024, height_px=768).replace(cx_px=12.0, cy_px=-8.0, k1=0.1)
+    paths = []
+    for k, fr in enumerate(render_frames(embedded_j2000, taken, ImageModel(zero_point_e=1e6), 16, seed=3)):
+        paths.append(tmp_path / f"f{k:02d}.tif")
+        paths[-1].write_bytes(image_file_bytes(fr.pixels))
+    cal = calibrate(paths, embedded_j2000, 11.4, 0.05)
+    m, sigma = cal.model, cal.model.calibration["sigma"]
+    assert not cal.unsolved
+    assert abs(m.cx_px - 12.0) < 1.5 and abs(m.cy_px + 8.0) < 1.5 and abs(m.k1 - 0.1) < 0.01
+    assert sigma["cx_px"] < 1.0 and sigma["cy_px"] < 1.0  # what made the test's bound possible
+    assert m.focal_px == pytest.approx(taken.focal_px, rel=1e-4)

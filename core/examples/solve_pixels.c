@@ -127,13 +127,10 @@ int main(int argc, char **argv)
     printf("%lld stars found (background %.1f, noise %.1f)\n", (long long)r.stars, r.find.background,
            r.find.background_rms);
     if (r.solved) {
-        double ra = atan2(r.R[7], r.R[6]) * SS_RAD2DEG, dec = asin(r.R[8]) * SS_RAD2DEG;
-        double a = atan2(r.R[7], r.R[6]), e[3] = {-sin(a), cos(a), 0.0}, b[3] = {r.R[6], r.R[7], r.R[8]};
-        double nn[3] = {b[1] * e[2] - b[2] * e[1], b[2] * e[0] - b[0] * e[2], b[0] * e[1] - b[1] * e[0]};
-        double roll = atan2(r.R[3] * e[0] + r.R[4] * e[1] + r.R[5] * e[2], r.R[3] * nn[0] + r.R[4] * nn[1] + r.R[5] * nn[2]);
-        printf("solved: RA %.5f Dec %+.5f roll %.4f deg, %lld stars identified, false-match bound %.1e\n",
-               ra < 0 ? ra + 360.0 : ra, dec, fmod(roll * SS_RAD2DEG + 360.0, 360.0), (long long)r.matches,
-               r.false_probability);
+        double ra, dec, roll;
+        ss_attitude_angles(r.R, &ra, &dec, &roll);
+        printf("solved: RA %.5f Dec %+.5f roll %.4f deg, %lld stars identified, false-match bound %.1e\n", ra, dec,
+               roll, (long long)r.matches, r.false_probability);
         for (int k = 0; k < 3; k++) printf("  R[%d] = %+.9f %+.9f %+.9f\n", k, r.R[3 * k], r.R[3 * k + 1], r.R[3 * k + 2]);
     } else {
         printf("not solved: %lld stars matched at best, false-match bound %.1e\n", (long long)r.matches,

@@ -781,12 +781,16 @@ typedef struct {
     double background, background_rms; /* the background map's mean, and the noise of the threshold */
 } ss_find_result;
 
-/* ss_find_defaults: the finder's defaults (starsieve.images.stars.StarFinder's). */
+/*
+ * ss_find_defaults: the finder's defaults (starsieve.images.stars.StarFinder's).
+ *   Returned: *params, every field set
+ */
 void ss_find_defaults(ss_find_params *params);
 
 /*
  * ss_find_work_size: int64 entries of work ss_find_stars needs for a width x height frame: about 5 bytes a
- *   pixel (a mask byte and a flood-fill entry) plus 30 KiB and 6 rows. 0 for a frame outside the bounds.
+ *   pixel (a mask byte and a flood-fill entry) plus 30 KiB and 6 rows.
+ *   Returned: the entries; 0 for a frame outside the bounds or bad params
  */
 int64_t ss_find_work_size(int width, int height, const ss_find_params *params);
 
@@ -818,7 +822,8 @@ typedef struct {
 } ss_refit_result;
 
 /*
- * ss_refit_work_size: int64 entries of work ss_refit needs for n centroids (about 35,000 + 130 n).
+ * ss_refit_work_size: int64 entries of work ss_refit needs for n centroids on img.
+ *   Returned: the entries (about 35,000 + 130 n)
  */
 int64_t ss_refit_work_size(const ss_image *img, int64_t n);
 
@@ -857,12 +862,16 @@ typedef struct {
     ss_refit_result refit;
 } ss_solve_result;
 
-/* ss_solve_defaults: the finder's and the search's defaults, no per-frame fit; the camera the caller's. */
+/*
+ * ss_solve_defaults: the finder's and the search's defaults, no per-frame fit.
+ *   Returned: *params, every field set (the camera's 0: the caller's to fill)
+ */
 void ss_solve_defaults(ss_solve_params *params);
 
 /*
- * ss_solve_work_size: int64 entries of work ss_solve_pixels needs: the most of the finder's, the search's and
- *   the fit's, plus 2048. 0 for a bad camera or an image without pairs.
+ * ss_solve_work_size: int64 entries of work ss_solve_pixels (and ss_solve_centroids) needs.
+ *   Returned: the most of the finder's, the search's and the fit's, plus 6144; 0 for a bad camera or an
+ *             image without pairs
  */
 int64_t ss_solve_work_size(const ss_image *img, const ss_solve_params *params);
 
@@ -881,6 +890,26 @@ int64_t ss_solve_work_size(const ss_image *img, const ss_solve_params *params);
 int ss_solve_pixels(const ss_image *img, const ss_solve_params *params, const void *pixels, int type, int width,
                     int height, int64_t row_stride, ss_star *stars, int64_t capacity, int64_t *record,
                     ss_solve_result *res, int64_t *work, int64_t work_size);
+
+/*
+ * ss_solve_centroids: ss_solve_pixels from its second step: n stars already found, at raw pixels x_px[n],
+ *   y_px[n] (brightest first, origin at the detector's centre), through the camera's lens, identified and
+ *   fitted. res->find is zero.
+ *   Status:   as ss_solve_pixels; SS_EDOMAIN for n above SS_LIS_MAX_CENTROIDS or a non-finite centroid
+ */
+int ss_solve_centroids(const ss_image *img, const ss_solve_params *params, int64_t n, const double *x_px,
+                       const double *y_px, int64_t *record, ss_solve_result *res, int64_t *work, int64_t work_size);
+
+/*
+ * ss_attitude_angles: the boresight and roll of an ICRS-to-camera rotation R (rows: the detector's x, y and
+ *   boresight axes in ICRS): the boresight's RA in [0, 360) and Dec, and the roll in [0, 360), the angle
+ *   from north to the detector's y axis (down), turned towards east (ss_solve.c).
+ *   Given:    R[9], row-major
+ *   Returned: *ra_deg, *dec_deg, *roll_deg
+ *   Notes:    At a pole the RA is that of the boresight's (tiny) x, y part, and the roll is measured from
+ *             that meridian's north.
+ */
+void ss_attitude_angles(const double R[9], double *ra_deg, double *dec_deg, double *roll_deg);
 
 #ifdef __cplusplus
 }

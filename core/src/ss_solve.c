@@ -19,6 +19,18 @@ void ss_solve_defaults(ss_solve_params *p)
     p->refit_radius_px = 0.0;
 }
 
+void ss_attitude_angles(const double R[9], double *ra_deg, double *dec_deg, double *roll_deg)
+{
+    const double *b = R + 6, *y = R + 3; /* the boresight and the detector's y axis (down), in ICRS */
+    double a = atan2(b[1], b[0]), e[3] = {-sin(a), cos(a), 0.0}; /* east at the boresight */
+    double n[3] = {b[1] * e[2] - b[2] * e[1], b[2] * e[0] - b[0] * e[2], b[0] * e[1] - b[1] * e[0]}; /* north */
+    double ra = a * SS_RAD2DEG, roll = atan2(y[0] * e[0] + y[1] * e[1], y[0] * n[0] + y[1] * n[1] + y[2] * n[2]);
+    *ra_deg = ra < 0.0 ? ra + 360.0 : ra;
+    *dec_deg = asin(b[2] > 1.0 ? 1.0 : b[2] < -1.0 ? -1.0 : b[2]) * SS_RAD2DEG;
+    roll *= SS_RAD2DEG;
+    *roll_deg = roll < 0.0 ? roll + 360.0 : roll;
+}
+
 /* The search's parameters: the caller's, on the camera's pinhole (its focal length and detector). */
 static void lis_of(const ss_solve_params *p, ss_lis_params *lis)
 {
@@ -40,36 +52,21 @@ int64_t ss_solve_work_size(const ss_image *img, const ss_solve_params *p)
     int64_t search = ss_lis_work_size(img, &lis), refit = ss_refit_work_size(img, SS_LIS_MAX_CENTROIDS);
     if (!find || !search) return 0;
     int64_t later = search > refit ? search : refit;
-    return HEAD + (find > later ? find : later);
+    return 3 * HEAD + (find > later ? find : later); /* the stars' pixels, the scratch, the largest step */
 }
 
-int ss_solve_pixels(const ss_image *img, const ss_solve_params *p, const void *pixels, int type, int width, int height,
-                    int64_t row_stride, ss_star *stars, int64_t capacity, int64_t *record, ss_solve_result *res,
-                    int64_t *work, int64_t work_size)
+/* Steps 2 to 4 on n stars at raw pixels x[], y[] (brightest first): through the lens, identified, fitted.
+ * record[n] out; the scratch of HEAD entries at work[0 ..], the rest after. */
+static int solve_stars(const ss_image *img, const ss_solve_params *p, int64_t n, const double *x, const double *y,
+                       int64_t *record, ss_solve_result *res, int64_t *work, int64_t work_size)
 {
-    if (!img || !p || !pixels || !res || !work || (capacity > 0 && (!stars || !record))) return SS_ENULL;
-    memset(res, 0, sizeof *res);
-    int st = ss_camera_check(&p->camera);
-    if (st) return st;
-    if (width != p->camera.width_px || height != p->camera.height_px || capacity < 0 || p->refit_terms < -1 ||
-        p->refit_terms > 2 || !(p->refit_radius_px >= 0.0 && isfinite(p->refit_radius_px)))
-        return SS_EDOMAIN;
-    int64_t need = ss_solve_work_size(img, p);
-    if (!need) return SS_EDOMAIN;
-    if (work_size < need) return SS_ETRUNC;
     double *xp = (double *)work, *yp = xp + SS_LIS_MAX_CENTROIDS;
     int64_t *mc = work + 2 * SS_LIS_MAX_CENTROIDS, *ms = mc + SS_LIS_MAX_CENTROIDS, *rest = work + HEAD;
     int64_t rest_size = work_size - HEAD;
-    /* 1: the stars, brightest first */
-    int64_t cap = capacity < SS_LIS_MAX_CENTROIDS ? capacity : SS_LIS_MAX_CENTROIDS;
-    st = ss_find_stars(pixels, type, width, height, row_stride, &p->find, stars, cap, &res->find, rest, rest_size);
-    if (st) return st;
-    int64_t n = res->find.found;
     res->stars = n;
     for (int64_t i = 0; i < n; i++) record[i] = -1;
     /* 2: through the lens to the pinhole */
-    for (int64_t i = 0; i < n; i++) xp[i] = stars[i].x_px, yp[i] = stars[i].y_px;
-    st = ss_camera_undistort(&p->camera, n, xp, yp, xp, yp);
+    int st = ss_camera_undistort(&p->camera, n, x, y, xp, yp);
     if (st) return st;
     /* 3: the search */
     ss_lis_params lis;
@@ -106,4 +103,51 @@ int ss_solve_pixels(const ss_image *img, const ss_solve_params *p, const void *p
     for (int64_t i = 0; i < n; i++) record[i] = -1;
     for (int64_t t = 0; t < res->refit.matches; t++) record[oc[t]] = os[t];
     return SS_OK;
+}
+
+static int check_params(const ss_image *img, const ss_solve_params *p, int64_t work_size)
+{
+    int st = ss_camera_check(&p->camera);
+    if (st) return st;
+    if (p->refit_terms < -1 || p->refit_terms > 2 || !(p->refit_radius_px >= 0.0 && isfinite(p->refit_radius_px)))
+        return SS_EDOMAIN;
+    int64_t need = ss_solve_work_size(img, p);
+    if (!need) return SS_EDOMAIN;
+    return work_size < need ? SS_ETRUNC : SS_OK;
+}
+
+int ss_solve_pixels(const ss_image *img, const ss_solve_params *p, const void *pixels, int type, int width, int height,
+                    int64_t row_stride, ss_star *stars, int64_t capacity, int64_t *record, ss_solve_result *res,
+                    int64_t *work, int64_t work_size)
+{
+    if (!img || !p || !pixels || !res || !work || (capacity > 0 && (!stars || !record))) return SS_ENULL;
+    memset(res, 0, sizeof *res);
+    int st = check_params(img, p, work_size);
+    if (st) return st;
+    if (width != p->camera.width_px || height != p->camera.height_px || capacity < 0) return SS_EDOMAIN;
+    /* 1: the stars, brightest first (the finder's work: all past the scratch) */
+    int64_t cap = capacity < SS_LIS_MAX_CENTROIDS ? capacity : SS_LIS_MAX_CENTROIDS;
+    st = ss_find_stars(pixels, type, width, height, row_stride, &p->find, stars, cap, &res->find, work + HEAD,
+                       work_size - HEAD);
+    if (st) return st;
+    int64_t n = res->find.found;
+    /* their pixels: in the scratch's pinhole slots, which solve_stars reads before it writes them */
+    double *x = (double *)(work + HEAD), *y = x + SS_LIS_MAX_CENTROIDS;
+    for (int64_t i = 0; i < n; i++) x[i] = stars[i].x_px, y[i] = stars[i].y_px;
+    /* the rest of the work (past the pixels) is solve_stars's: the search never reaches back to them */
+    int64_t *w2 = work + HEAD + 2 * SS_LIS_MAX_CENTROIDS;
+    return solve_stars(img, p, n, x, y, record, res, w2, work_size - HEAD - 2 * SS_LIS_MAX_CENTROIDS);
+}
+
+int ss_solve_centroids(const ss_image *img, const ss_solve_params *p, int64_t n, const double *x_px,
+                       const double *y_px, int64_t *record, ss_solve_result *res, int64_t *work, int64_t work_size)
+{
+    if (!img || !p || !res || !work || (n > 0 && (!x_px || !y_px || !record))) return SS_ENULL;
+    memset(res, 0, sizeof *res);
+    int st = check_params(img, p, work_size);
+    if (st) return st;
+    if (n < 0 || n > SS_LIS_MAX_CENTROIDS) return SS_EDOMAIN;
+    for (int64_t i = 0; i < n; i++)
+        if (!isfinite(x_px[i]) || !isfinite(y_px[i])) return SS_EDOMAIN;
+    return solve_stars(img, p, n, x_px, y_px, record, res, work, work_size);
 }

@@ -1806,9 +1806,8 @@ static void t_ss_camera(void)
     vvd(worst, 0.0, 1e-9, "distort(undistort(p)) = p over the detector");
     vvd(xp[0], -12.0 * (1.0 - 0.1 * (144.0 + 64.0) / 25e6), 1e-7, "the image centre: the principal point's offset away, its distortion out");
     /* a corner star through k1 = 0.1: r = 0.126 in focal units, moved r^3 k1 f = 1 px */
-    double r = hypot(512.0 - 12.0, 384.0 + 8.0) / 5000.0;
-    vvd(hypot(xp[1] + 12.0 - 511.0, yp[1] - 8.0 - 383.0) > 0.5, 1.0, 0, "the lens moves a corner star");
-    (void)r;
+    double r = hypot(511.0 - 12.0, 383.0 + 8.0) / 5000.0;
+    vvd(hypot(xp[1] + 12.0 - 511.0, yp[1] - 8.0 - 383.0), 0.1 * r * r * r * 5000.0, 0.05, "the lens moves a corner star");
     ss_camera bad = c;
     bad.k1 = -1.0, bad.k2 = -10.0, bad.focal_px = 1000.0;
     viv(ss_camera_check(&bad), SS_EDOMAIN, "a lens folding back before the corner");
@@ -1821,6 +1820,29 @@ static void t_ss_camera(void)
     double nan_x = NAN;
     viv(ss_camera_undistort(&c, 1, &nan_x, y, xp, yp), SS_EDOMAIN, "a NaN pixel");
     viv(ss_camera_undistort(NULL, 1, x, y, xp, yp), SS_ENULL, "no camera");
+}
+
+/* The angles of rotations built by hand from a boresight and a roll (north towards east to the y axis). */
+static void t_ss_attitude_angles(void)
+{
+    const double cases[4][3] = {{30.0, 45.0, 10.0}, {359.5, -80.0, 350.0}, {180.0, 0.0, 0.0}, {123.4, -41.9, 271.3}};
+    for (int k = 0; k < 4; k++) {
+        double a = cases[k][0] * SS_DEG2RAD, d = cases[k][1] * SS_DEG2RAD, q = cases[k][2] * SS_DEG2RAD;
+        double b[3] = {cos(d) * cos(a), cos(d) * sin(a), sin(d)}, e[3] = {-sin(a), cos(a), 0.0};
+        double n[3] = {b[1] * e[2] - b[2] * e[1], b[2] * e[0] - b[0] * e[2], b[0] * e[1] - b[1] * e[0]}, y[3], R[9];
+        for (int i = 0; i < 3; i++) y[i] = cos(q) * n[i] + sin(q) * e[i];
+        double x[3] = {y[1] * b[2] - y[2] * b[1], y[2] * b[0] - y[0] * b[2], y[0] * b[1] - y[1] * b[0]};
+        for (int i = 0; i < 3; i++) R[i] = x[i], R[3 + i] = y[i], R[6 + i] = b[i];
+        double ra, dec, roll;
+        ss_attitude_angles(R, &ra, &dec, &roll);
+        vvd(ra, cases[k][0], 1e-10, "the boresight's RA");
+        vvd(dec, cases[k][1], 1e-10, "the boresight's Dec");
+        vvd(roll, cases[k][2], 1e-10, "the roll");
+    }
+    double pole[9] = {0, 1, 0, -1, 0, 0, 0, 0, 1}, ra, dec, roll; /* boresight at the north pole */
+    ss_attitude_angles(pole, &ra, &dec, &roll);
+    vvd(dec, 90.0, 1e-12, "a boresight at the pole");
+    vvd(ra >= 0.0 && ra < 360.0 && roll >= 0.0 && roll < 360.0, 1.0, 0, "its angles in range");
 }
 
 /* A frame of Gaussian stars (sigma px) at (col, row, flux) over a sky of 200 with deterministic noise of
@@ -1997,6 +2019,7 @@ int main(void)
     t_identify_lis();
     t_identify_bounded();
     t_ss_camera();
+    t_ss_attitude_angles();
     t_ss_find_stars();
     t_ss_solve_pixels();
     t_bad_input();

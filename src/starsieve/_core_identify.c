@@ -1,8 +1,12 @@
 /*
- * Identification (ss_lis.c, ss_track.c): lost in space and tracking on an opened image.
+ * Identification on an opened image: the search's and the solve's parameters by name, a frame's centroids to its
+ * attitude (ss_solve_centroids: the lens, the search, the fit) and tracking (ss_identify_track); pixels to
+ * attitude (ss_solve_pixels).
  */
 #include "_core.h"
 
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <time.h> /* after Python.h, which sets the POSIX level clock_gettime needs */
@@ -85,33 +89,18 @@ static int check_frame(PyArrayObject *x, PyArrayObject *y, PyArrayObject *rec, P
                : 0;
 }
 
-/* identify_lis(handle, params, x, y, record, work) -> (solved, R tuple, focal, matches, p_false, triads, pyramids,
- * steps) */
-static PyObject *py_identify_lis(PyObject *self, PyObject *args)
+/* The ss_solve_params a solve_params() bytes object holds; NULL with TypeError set. */
+static const ss_solve_params *solve_of(PyObject *b)
 {
-    PyObject *cap, *pb;
-    PyArrayObject *x, *y, *rec, *work;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOO!O!O!O!", &cap, &pb, &PyArray_Type, &x, &PyArray_Type, &y, &PyArray_Type, &rec,
-                          &PyArray_Type, &work))
+    if (!PyBytes_Check(b) || PyBytes_GET_SIZE(b) != (Py_ssize_t)sizeof(ss_solve_params)) {
+        PyErr_SetString(PyExc_TypeError, "params: expected the bytes solve_params() returns");
         return NULL;
-    const ss_image *img = handle_image(cap);
-    const ss_lis_params *pp = lis_of(pb);
-    if (!img || !pp) return NULL;
-    npy_intp n = PyArray_SIZE(x);
-    if (check_frame(x, y, rec, work)) return NULL;
-    ss_lis_result r;
-    int st;
-    Py_BEGIN_ALLOW_THREADS
-    st = ss_identify_lis(img, pp, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
-    Py_END_ALLOW_THREADS
-    if (st) return raise_status(st), NULL;
-    return Py_BuildValue("i(ddddddddd)dLdLLL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
-                         r.R[7], r.R[8], r.focal_px, (long long)r.matches, r.false_probability, (long long)r.triads,
-                         (long long)r.pyramids, (long long)r.steps);
+    }
+    return (const ss_solve_params *)PyBytes_AS_STRING(b);
 }
 
-/* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> as identify_lis */
+/* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> (solved, R tuple, focal, matches,
+ * p_false, triads, pyramids, seconds: the core's time alone) */
 static PyObject *py_identify_track(PyObject *self, PyObject *args)
 {
     PyObject *cap, *pb;
@@ -142,63 +131,6 @@ static PyObject *py_identify_track(PyObject *self, PyObject *args)
                          (long long)r.pyramids, secs);
 }
 
-/* refit(handle, camera, terms, x, y, R (9), focal, centroid, record, radius, out_centroid, out_record, work) ->
- * (R tuple, focal, k1, k2, sigma_focal, sigma_k1, sigma_k2, matches, rms_start, rms, order) */
-static PyObject *py_refit(PyObject *self, PyObject *args)
-{
-    PyObject *cap, *cb;
-    PyArrayObject *x, *y, *mc, *ms, *oc, *os, *work;
-    int terms;
-    double R[9], f, radius;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOiO!O!(ddddddddd)dO!O!dO!O!O!", &cap, &cb, &terms, &PyArray_Type, &x, &PyArray_Type,
-                          &y, &R[0], &R[1], &R[2], &R[3], &R[4], &R[5], &R[6], &R[7], &R[8], &f, &PyArray_Type, &mc,
-                          &PyArray_Type, &ms, &radius, &PyArray_Type, &oc, &PyArray_Type, &os, &PyArray_Type, &work))
-        return NULL;
-    const ss_image *img = handle_image(cap);
-    const ss_camera *cam = camera_of(cb);
-    npy_intp n = PyArray_SIZE(x), m = PyArray_SIZE(mc);
-    if (!img || !cam || check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") ||
-        check(mc, NPY_INT64, -1, 0, "centroid") || check(ms, NPY_INT64, m, 0, "record") ||
-        check(oc, NPY_INT64, n, 1, "out_centroid") || check(os, NPY_INT64, n, 1, "out_record") ||
-        check(work, NPY_INT64, -1, 1, "work"))
-        return NULL;
-    ss_refit_result r;
-    int st;
-    Py_BEGIN_ALLOW_THREADS
-    st = ss_refit(img, cam, terms, (int64_t)n, F64(x), F64(y), R, f, (int64_t)m, I64(mc), I64(ms), radius, I64(oc),
-                  I64(os), &r, I64(work), (int64_t)PyArray_SIZE(work));
-    Py_END_ALLOW_THREADS
-    if (st) return raise_status(st), NULL;
-    return Py_BuildValue("(ddddddddd)ddddddLddi", r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6], r.R[7],
-                         r.R[8], r.focal_px, r.k1, r.k2, r.sigma_focal_px, r.sigma_k1, r.sigma_k2, (long long)r.matches,
-                         r.rms_start_px, r.rms_px, r.order);
-}
-
-/* refit_work_size(handle, n) -> int64 entries */
-static PyObject *py_refit_work_size(PyObject *self, PyObject *args)
-{
-    PyObject *cap;
-    long long n;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OL", &cap, &n)) return NULL;
-    const ss_image *img = handle_image(cap);
-    if (!img) return NULL;
-    return PyLong_FromLongLong((long long)ss_refit_work_size(img, (int64_t)n));
-}
-
-/* The ss_solve_params a solve_params() bytes object holds; NULL with TypeError set. */
-static const ss_solve_params *solve_of(PyObject *b)
-{
-    if (!PyBytes_Check(b) || PyBytes_GET_SIZE(b) != (Py_ssize_t)sizeof(ss_solve_params)) {
-        PyErr_SetString(PyExc_TypeError, "params: expected the bytes solve_params() returns");
-        return NULL;
-    }
-    return (const ss_solve_params *)PyBytes_AS_STRING(b);
-}
-
-/* solve_params(camera, find, lis, refit_terms=-1, refit_radius_px=0) -> bytes: the core's ss_solve_params of
- * the three structs camera(), find_params() and lis_params() return */
 static PyObject *py_solve_params(PyObject *self, PyObject *args, PyObject *kw)
 {
     static char *names[] = {"camera", "find", "lis", "refit_terms", "refit_radius_px", NULL};
@@ -278,28 +210,149 @@ static PyObject *py_solve_pixels(PyObject *self, PyObject *args)
                          r.refit.sigma_focal_px, r.refit.sigma_k1, r.refit.sigma_k2, (long long)r.lis.matches);
 }
 
+/* One centroid's brightness and place in the caller's frame, for the stable sort of a frame brightest first. */
+typedef struct {
+    double mag;
+    npy_intp at;
+} by_mag;
+
+static int by_mag_cmp(const void *a, const void *b)
+{
+    const by_mag *p = a, *q = b;
+    return p->mag < q->mag ? -1 : p->mag > q->mag ? 1 : p->at < q->at ? -1 : p->at > q->at;
+}
+
+/* A 1-D float64 array of obj (a new reference), NULL with ValueError set. */
+static PyArrayObject *column(PyObject *obj, const char *name)
+{
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_FLOAT64, 1, 1, NPY_ARRAY_CARRAY_RO);
+    if (!a) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s must be a 1-D array of numbers", name);
+    }
+    return a;
+}
+
+/* solve_frame(handle, params, x, y, mag or None, work) -> (code, R 3x3 array or None, ra, dec, roll, ids,
+ * matches, focal, p_false, search_matches, (order, focal, sigma_focal, k1, sigma_k1, k2, sigma_k2, rms_start,
+ * rms), seconds): ss_solve_centroids on a frame's raw centroids in any order, all of a Solver's call but
+ * its dict: the frame checked (one length, finite), sorted brightest first (stable) and cut to the core's
+ * 512, the catalog id of each centroid in the caller's order (0: unmatched), the attitude's angles, and the
+ * core's time alone (seconds). code: 0 solved, 1 fewer than 3 centroids, 2 no pyramid matched, 3 the best
+ * solution's false-match bound above the limit. */
+static PyObject *py_solve_frame(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6 || !PyArray_Check(args[5])) {
+        PyErr_SetString(PyExc_TypeError, "solve_frame(handle, params, x, y, mag, work)");
+        return NULL;
+    }
+    const ss_image *img = handle_image(args[0]);
+    const ss_solve_params *p = solve_of(args[1]);
+    PyArrayObject *work = (PyArrayObject *)args[5];
+    if (!img || !p || check(work, NPY_INT64, -1, 1, "work")) return NULL;
+    PyArrayObject *x = column(args[2], "x"), *y = x ? column(args[3], "y") : NULL, *m = NULL;
+    PyObject *ids = NULL, *out = NULL;
+    by_mag *order = NULL;
+    if (!y) goto done;
+    if (args[4] != Py_None && !(m = column(args[4], "mag"))) goto done;
+    npy_intp n = PyArray_SIZE(x);
+    if (PyArray_SIZE(y) != n || (m && PyArray_SIZE(m) != n)) {
+        PyErr_SetString(PyExc_ValueError, "x, y and mag must be 1-D arrays of one length");
+        goto done;
+    }
+    const double *xs = F64(x), *ys = F64(y), *ms = m ? F64(m) : NULL;
+    int sorted = 1;
+    for (npy_intp i = 0; i < n; i++) {
+        if (!isfinite(xs[i]) || !isfinite(ys[i]) || (ms && !isfinite(ms[i]))) {
+            PyErr_SetString(PyExc_ValueError, "centroids must be finite numbers");
+            goto done;
+        }
+        if (ms && i > 0 && ms[i] < ms[i - 1]) sorted = 0;
+    }
+    if (!(ids = PyArray_ZEROS(1, &n, NPY_INT64, 0))) goto done;
+    if (n < 3) {
+        out = Py_BuildValue("iOdddOLddL(idddddddd)d", 1, Py_None, 0.0, 0.0, 0.0, ids, 0LL, 0.0, 1.0, 0LL, 0, 0.0,
+                            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        goto done;
+    }
+    npy_intp k = n < SS_LIS_MAX_CENTROIDS ? n : SS_LIS_MAX_CENTROIDS;
+    double fx[SS_LIS_MAX_CENTROIDS], fy[SS_LIS_MAX_CENTROIDS];
+    int64_t rec[SS_LIS_MAX_CENTROIDS];
+    npy_intp at[SS_LIS_MAX_CENTROIDS];
+    if (!sorted) {
+        if (!(order = PyMem_Malloc((size_t)n * sizeof *order))) {
+            PyErr_NoMemory();
+            goto done;
+        }
+        for (npy_intp i = 0; i < n; i++) order[i].mag = ms[i], order[i].at = i;
+        qsort(order, (size_t)n, sizeof *order, by_mag_cmp);
+    }
+    for (npy_intp i = 0; i < k; i++) {
+        at[i] = order ? order[i].at : i;
+        fx[i] = xs[at[i]], fy[i] = ys[at[i]];
+    }
+    ss_solve_result r;
+    int st;
+    struct timespec t0, t1;
+    Py_BEGIN_ALLOW_THREADS
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    st = ss_solve_centroids(img, p, (int64_t)k, fx, fy, rec, &r, I64(work), (int64_t)PyArray_SIZE(work));
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    Py_END_ALLOW_THREADS
+    if (st) {
+        raise_status(st);
+        goto done;
+    }
+    double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    int64_t *id = (int64_t *)PyArray_DATA((PyArrayObject *)ids);
+    for (npy_intp i = 0; i < k; i++) {
+        uint64_t cid;
+        double xyz[3], mag;
+        unsigned flags;
+        if (rec[i] >= 0 && ss_image_star(img, rec[i], &cid, xyz, &mag, &flags) == SS_OK) id[at[i]] = (int64_t)cid;
+    }
+    double ra = 0.0, dec = 0.0, roll = 0.0;
+    PyObject *R = Py_None;
+    Py_INCREF(R);
+    if (r.solved) {
+        npy_intp dims[2] = {3, 3};
+        Py_DECREF(R);
+        if (!(R = PyArray_SimpleNew(2, dims, NPY_FLOAT64))) goto done;
+        memcpy(PyArray_DATA((PyArrayObject *)R), r.R, sizeof r.R);
+        ss_attitude_angles(r.R, &ra, &dec, &roll);
+    }
+    int code = r.solved ? 0 : r.lis.matches == 0 ? 2 : 3;
+    out = Py_BuildValue("iNdddOLddL(idddddddd)d", code, R, ra, dec, roll, ids, (long long)r.matches, r.focal_px,
+                        r.false_probability, (long long)r.lis.matches, r.refit.order, r.focal_px,
+                        r.refit.sigma_focal_px, r.k1, r.refit.sigma_k1, r.k2, r.refit.sigma_k2, r.refit.rms_start_px,
+                        r.refit.rms_px, secs);
+done:
+    PyMem_Free(order);
+    Py_XDECREF(ids);
+    Py_XDECREF(x), Py_XDECREF(y), Py_XDECREF(m);
+    return out;
+}
+
 PyMethodDef ss_py_identify_methods[] = {
     {"lis_defaults", py_lis_defaults, METH_NOARGS,
      "lis_defaults() -> the core's ss_lis_defaults as a tuple"},
     {"lis_params", (PyCFunction)(void (*)(void))py_lis_params, METH_VARARGS | METH_KEYWORDS,
      "lis_params(focal_px, width_px, height_px, **options) -> bytes: the core's ss_lis_params by name"},
-    {"refit", py_refit, METH_VARARGS,
-     "refit(handle, camera, terms, x, y, R, focal, centroid, record, radius, out_centroid, out_record, work) -> "
-     "(R, focal, k1, k2, sigma_focal, sigma_k1, sigma_k2, matches, rms_start, rms, order)"},
-    {"refit_work_size", py_refit_work_size, METH_VARARGS, "refit_work_size(handle, n) -> int64 entries"},
     {"solve_params", (PyCFunction)(void (*)(void))py_solve_params, METH_VARARGS | METH_KEYWORDS,
      "solve_params(camera, find, lis, refit_terms=-1, refit_radius_px=0) -> bytes: the core's ss_solve_params"},
     {"solve_work_size", py_solve_work_size, METH_VARARGS, "solve_work_size(handle, params) -> int64 entries"},
+    {"solve_frame", (PyCFunction)(void (*)(void))py_solve_frame, METH_FASTCALL,
+     "solve_frame(handle, params, x, y, mag, work) -> (code, R, ra, dec, roll, ids, matches, focal, p_false, "
+     "search_matches, fit, seconds)"},
     {"solve_pixels", py_solve_pixels, METH_VARARGS,
      "solve_pixels(handle, params, pixels, stars, record, work) -> (solved, R, focal, k1, k2, stars, matches, "
      "p_false, detections, rejected, background, background_rms, triads, pyramids, steps, order, rms_start, rms, "
      "sigma_focal, sigma_k1, sigma_k2, search_matches)"},
     {"lis_work_size", py_lis_work_size, METH_VARARGS,
      "lis_work_size(handle, params) -> int64 entries"},
-    {"identify_lis", py_identify_lis, METH_VARARGS,
-     "identify_lis(handle, params, x, y, record, work) -> (solved, R, focal, matches, p_false, triads, pyramids, "
-     "steps)"},
     {"identify_track", py_identify_track, METH_VARARGS,
-     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> as identify_lis + C seconds"},
+     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> (solved, R, focal, matches, p_false, "
+     "triads, pyramids, seconds)"},
     {NULL, NULL, 0, NULL},
 };

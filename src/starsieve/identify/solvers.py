@@ -33,7 +33,7 @@ from ..io.export.image import decode_image, image_bytes, image_size
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
-from .distortion import DISTORTION_TERMS, Refined, refine
+from .distortion import DISTORTION_TERMS, refine
 from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
@@ -98,25 +98,26 @@ def _result(solved, R, ids, seconds, matches=0, reason="", focal_px=None):
 
 
 class _Builtin:
-    def __init__(self, catalog, camera, engine="python", **options):
+    """The built-in matcher: the C engine takes a frame's raw centroids through the camera's lens, searches
+    and fits it in one core call (ss_solve_centroids); the Python reference searches the pinhole's centroids
+    (the Solver takes them through the lens first) and fits in Python."""
+
+    def __init__(self, catalog, camera, engine="python", distortion=None, **options):
         if engine == "c":
-            self.m = _CMatcher(catalog, camera, **options)
+            self.m = _CMatcher(catalog, camera, distortion, **options)
             self.database_bytes = self.m.database_bytes
             return
         if engine != "python":
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
-
-        self.m = PyramidMatcher(catalog, camera, **options)
+        pin = camera.pinhole()
+        self.m = PyramidMatcher(catalog, pin, **options)
         # the flight database the C engine searches, whose pairs this one holds: its size without writing it
-        self.database_bytes = image_size(len(catalog), auto_level(len(catalog), camera.radius_deg),
-                                         (0.0, 2.0 * camera.radius_deg), self.m.pairs.entries)
+        self.database_bytes = image_size(len(catalog), auto_level(len(catalog), pin.radius_deg),
+                                         (0.0, 2.0 * pin.radius_deg), self.m.pairs.entries)
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
-        out = _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
-        if "records" in r.extra:
-            out["_core"] = (r.extra["records"], r.extra["order"])
-        return out
+        return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
 
 
 def matcher_image(catalog, camera):
@@ -141,19 +142,28 @@ def lis_params(camera, options):
 
 
 class _CMatcher:
-    """The C core's ss_identify_lis on a version-2 image of the catalog (its pair section up to the
-    camera's diagonal): the same search as :class:`~starsieve.identify.matcher.PyramidMatcher`."""
+    """The C core on a version-2 image of the catalog (its pair section up to the camera's diagonal): a frame's
+    raw centroids through the camera's lens, the search of :class:`~starsieve.identify.matcher.PyramidMatcher`
+    and, with ``distortion``, the per-frame fit, in one call (ss_solve_centroids); tracking by
+    ss_identify_track on the pinhole's centroids."""
 
-    def __init__(self, catalog, camera, **options):
+    def __init__(self, catalog, camera, distortion=None, **options):
         o = matcher_options(options)
-        camera.check_search_range(noise_ladder(o)[-1].tolerance_px)
-        self.camera, self.options = camera, o
-        self.image = matcher_image(catalog, camera)
+        pin = camera.pinhole()
+        pin.check_search_range(noise_ladder(o)[-1].tolerance_px)
+        self.camera = camera
+        self.image = matcher_image(catalog, pin)
         self.handle = _core.image_handle(self.image)
         self.database_bytes = len(self.image)
-        self.params = lis_params(camera, o)
+        self.params = lis_params(pin, o)
+        terms = -1 if distortion is None else DISTORTION_TERMS[distortion]
+        self.solve_params = _core.solve_params(camera=core_camera(camera), find=_core.find_params(), lis=self.params,
+                                               refit_terms=terms,
+                                               refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
+        self.fits = distortion is not None
         self.record_id = decode_image(self.image)[1]["id"]
-        self.work = np.empty(_core.lis_work_size(self.handle, self.params), np.int64)
+        self.work = np.empty(max(_core.lis_work_size(self.handle, self.params),
+                                 _core.solve_work_size(self.handle, self.solve_params)), np.int64)
         self.rec = np.empty(512, np.int64)  # the core's bound on centroids: the brightest 512
         self._core = _core
         # the core keeps its state in self.work and releases the GIL: one frame at a time per matcher
@@ -165,7 +175,7 @@ class _CMatcher:
         were already), and how many the core takes (the brightest 512)."""
         order = None
         if mag is not None and x.size > 1:
-            if not np.all(mag[1:] >= mag[:-1]):
+            if not (mag[1:] >= mag[:-1]).all():
                 order = np.argsort(mag, kind="stable")
                 x, y = x[order], y[order]
         n = min(x.size, 512)
@@ -185,49 +195,31 @@ class _CMatcher:
         return back
 
     def solve(self, x, y, mag=None):
-        """One frame; ``seconds`` is the C call's time alone (as tetra3rs's is its own call's)."""
-        size = x.size
-        x, y, order, n = self._frame(x, y, mag)
-        with self._busy:
-            rec = self.rec[:n]
-            t0 = time.perf_counter()
-            solved, R, focal, matches, p_false, triads, pyramids, steps = self._core.identify_lis(
-                self.handle, self.params, x, y, rec, self.work)
-            seconds = time.perf_counter() - t0
-            ids = self._ids(rec, size, order)
-        R = np.array(R).reshape(3, 3) if solved else None
-        reason = "" if solved else ("no pyramid matched" if matches == 0 else
-                                    f"best solution's false-match bound {p_false:.1e} above limit")
-        return MatchResult(bool(solved), R, ids, int(matches), p_false, int(triads), seconds, reason,
-                           {"focal_px": focal, "pyramids": pyramids, "steps": steps, "records": rec.copy(),
-                            "order": order})
-
-    def refit(self, x, y, R, focal_px, terms, match_radius_px, records, order):
-        """The C core's ss_refit of a solved frame (pinhole centroids ``x``, ``y`` in the caller's order; the
-        search's ``records`` in the core's): (R, focal, k1, k2, sigmas, ids, rms_start, rms, order) as
-        :class:`~starsieve.identify.distortion.Refined` reads them."""
-        xs, ys, _, n = self._frame(x, y, None) if order is None else \
-            (np.ascontiguousarray(x[order][:512]), np.ascontiguousarray(y[order][:512]), order, min(x.size, 512))
-        hit = np.flatnonzero(records[:n] >= 0)
-        cam = _core.camera(width_px=self.camera.width_px, height_px=self.camera.height_px,
-                           focal_px=float(self.camera.focal_px))
-        oc, os_ = np.empty(n, np.int64), np.empty(n, np.int64)
-        work = np.empty(_core.refit_work_size(self.handle, n), np.int64)
-        R2, f, k1, k2, sf, s1, s2, m, rms0, rms, k = _core.refit(
-            self.handle, cam, int(terms), xs, ys, tuple(float(v) for v in np.asarray(R, float).ravel()), float(focal_px),
-            hit.astype(np.int64), records[:n][hit].astype(np.int64), float(match_radius_px), oc, os_, work)
-        core_ids = np.zeros(n, np.int64)
-        core_ids[oc[:m]] = self.record_id[os_[:m]]
-        ids = np.zeros(x.size, np.int64)
-        if order is None:
-            ids[:n] = core_ids
-        else:
-            ids[order[:n]] = core_ids
-        return np.array(R2).reshape(3, 3), f, k1, k2, (sf, s1, s2), ids, m, rms0, rms, k
+        """One frame's raw centroids (any order, ``mag`` None: brightest first) to the Solver's answer, all but
+        the dict in one binding call (the frame's checks, its order, the ids, the angles); ``seconds`` is the
+        core's time alone (as tetra3rs's solve_time_ms is its own)."""
+        try:
+            with self._busy:
+                (code, R, ra, dec, roll, ids, matches, focal, p_false, search, fit,
+                 seconds) = self._core.solve_frame(self.handle, self.solve_params, x, y, mag, self.work)
+        except ValueError as e:
+            raise StarsieveError(str(e)) from None
+        if code:
+            reason = ("", "fewer than 3 centroids", "no pyramid matched",
+                      f"best solution's false-match bound {p_false:.1e} above limit")[code]
+            return {"solved": False, "R": None, "ids": ids, "matches": search, "seconds": seconds, "reason": reason}
+        out = {"solved": True, "R": R, "ids": ids, "matches": matches, "seconds": seconds, "reason": "",
+               "focal_px": focal, "ra_deg": ra, "dec_deg": dec, "roll_deg": roll}
+        if self.fits:
+            k, f, sf, k1, s1, k2, s2, rms0, rms = fit
+            out["fit"] = {"terms": ("none", "k1", "k1k2")[k], "focal_px": round(f, 4), "sigma_focal_px": round(sf, 4),
+                          "k1": round(k1, 6), "sigma_k1": round(s1, 6), "k2": round(k2, 6), "sigma_k2": round(s2, 6),
+                          "matches": matches, "rms_start_px": round(rms0, 4), "rms_px": round(rms, 4)}
+        return out
 
     def track(self, x, y, mag, R_prior, sigma_deg):
-        """Tracking (see :meth:`Solver.track`); ``seconds`` is taken in the binding around the C call:
-        tracking has no rival whose binding it should share."""
+        """Tracking (see :meth:`Solver.track`) of pinhole centroids; ``seconds`` is taken in the binding around
+        the C call: tracking has no rival whose binding it should share."""
         prior = tuple(float(v) for v in np.asarray(R_prior, float).ravel())
         if len(prior) != 9 or not all(math.isfinite(v) for v in prior):
             raise StarsieveError("R_prior must be a finite 3 x 3 rotation")
@@ -241,6 +233,13 @@ class _CMatcher:
         return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None, ids, int(matches), p_false,
                            int(triads), seconds, "" if solved else "tracking and lost-in-space found no solution",
                            {"lost_in_space": triads < 0})
+
+
+def core_camera(camera):
+    """A :class:`~starsieve.camera.Camera`'s geometry as the C core's ss_camera (bytes, by name)."""
+    return _core.camera(width_px=camera.width_px, height_px=camera.height_px, focal_px=float(camera.focal_px),
+                        cx_px=float(camera.cx_px), cy_px=float(camera.cy_px), k1=float(camera.k1),
+                        k2=float(camera.k2))
 
 
 class _Tetra3rs:
@@ -400,6 +399,8 @@ class Solver:
             raise StarsieveError(f"engine = {engine!r}: only the built-in matcher has a C engine, not {solver}")
         if solver == "builtin":
             options["engine"] = engine
+            if engine == "c":
+                options["distortion"] = distortion
         if kind.module and importlib.util.find_spec(kind.module) is None:
             raise StarsieveError(f"solver {solver} is not installed: {kind.install}")
         if len(catalog) < 4:
@@ -413,12 +414,13 @@ class Solver:
             self._ids = np.asarray(catalog.id, np.int64)
             self._row = {int(i): k for k, i in enumerate(self._ids.tolist())}
             self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px", MATCHER_DEFAULTS["centroid_noise_px"])))
+        self._in_core = solver == "builtin" and engine == "c"  # the lens and the fit in the core too
         t = time.perf_counter()
         try:
-            self.backend = kind.backend(catalog, pinhole, **options)
+            self.backend = kind.backend(catalog, camera if solver == "builtin" else pinhole, **options)
         except TypeError:  # an option the backend does not take
             known = _option_names(kind.backend)
-            bad = sorted(set(options) - set(known) - {"engine"})
+            bad = sorted(set(options) - set(known) - {"engine", "distortion"})
             raise StarsieveError(f"solver {solver}: no option {', '.join(bad) or '?'}; its options are "
                                  f"{', '.join(known)}") from None
         self.build_seconds = time.perf_counter() - t
@@ -427,27 +429,23 @@ class Solver:
     def solve(self, x_px, y_px, mag=None):
         """One frame: pixel centroids (origin at the centre, x right, y down), ``mag`` (brightest first
         if None)."""
+        if self._in_core:  # one core call: the checks, the lens, the search and the fit
+            return self.backend.m.solve(x_px, y_px, mag)
         x, y, m = _centroids(x_px, y_px, mag)
         if x.size < 3:
             return _result(False, None, np.zeros(x.size, np.int64), 0.0, reason="fewer than 3 centroids")
         if not self.camera.is_pinhole:
             x, y = self.camera.to_pinhole(x, y)
         out = self.backend.solve(x, y, m)
-        core = out.pop("_core", None)
         if self.distortion is None or not out["solved"]:
             return out
         f0 = out.get("focal_px") or self.camera.focal_px
-        if core is not None:  # the C engine: the fit in the core too
-            R, f, k1, k2, sig, ids, matches, rms0, rms, order = self.backend.m.refit(
-                x, y, out["R"], f0, DISTORTION_TERMS[self.distortion], self._match_px, *core)
-            fit = Refined(R, f, k1, k2, *sig, np.flatnonzero(ids > 0), np.zeros(0, np.int64), rms0, rms, order)
-        else:
-            hit = np.flatnonzero(out["ids"] > 0)
-            fit = refine(x, y, self._xyz, out["R"], f0, hit, np.array([self._row[int(i)] for i in out["ids"][hit]],
-                                                                      np.int64), self.camera.pinhole(),
-                         self.distortion, self._match_px)
-            ids = np.zeros(x.size, np.int64)
-            ids[fit.centroid] = self._ids[fit.star]
+        hit = np.flatnonzero(out["ids"] > 0)
+        fit = refine(x, y, self._xyz, out["R"], f0, hit, np.array([self._row[int(i)] for i in out["ids"][hit]],
+                                                                  np.int64), self.camera.pinhole(), self.distortion,
+                     self._match_px)
+        ids = np.zeros(x.size, np.int64)
+        ids[fit.centroid] = self._ids[fit.star]
         refined = _result(True, fit.R, ids, out["seconds"], fit.centroid.size, focal_px=fit.focal_px)
         refined["fit"] = fit.record()
         return refined
