@@ -4,23 +4,26 @@
     python benchmarks/bench_images.py [--images 1000] [--frames 1000] [--seed 0]
 
 1. Star finding: ``--images`` 16-bit images of the default sensor (15 x 15 deg, 1024 x 1024 px, the
-   image model of ``starsieve simulate --images``) from the embedded Hipparcos catalog. Centroid error
-   against the truth (RMS per axis, px) and time per image of sep (starsieve's finder) and photutils
-   (DAOStarFinder on a Background2D-subtracted image: the alternative), on the first
-   ``--photutils-images``.
+   image model of ``starsieve simulate --images``) from the embedded Hipparcos catalog. Each finder on the
+   same pixels: starsieve's C finder (ss_find_stars, the default), sep (the ground reference beside it),
+   tetra3rs's extract_centroids and, on the first ``--photutils-images``, photutils (DAOStarFinder on a
+   Background2D-subtracted image). Centroid error against the truth (RMS per axis, px) over every star of
+   V < 6 each finds, and over the stars both the C finder and sep find; the true stars found within 1.5 px,
+   the detections that are no star, and the time per image.
 2. End to end on the same images, the recommended catalog (greedy-cover, 6 of the 10 brightest
    detections, certified 4, pool 6.0): built-in matcher (C engine, noise not told) and tetra3rs on the
    same centroids, focal length known; then images whose true focal length is 3% long, solved with the
    field known to 5% (tetra3rs: fov_max_error the same 5%).
 3. Unknown noise: ``--frames`` centroid frames at 0.3, 0.6, 1.0 and 1.5 px, the built-in matcher at its
    defaults (nothing told) against tetra3rs at its defaults, on the same frames.
-4. Time per image, read + find + solve, against tetra3rs's extract_centroids + solve_from_centroids, on
+4. Time per image, read + find + solve (solve --images: ss_solve_pixels), against tetra3rs's extract_centroids + solve_from_centroids, on
    the same image files, in the same run (median of ``--timed`` images).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.util
 import os
 import tempfile
@@ -32,11 +35,12 @@ import starsieve
 from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
+from starsieve.identify.pixels import PixelSolver
 from starsieve.identify.solvers import Solver
 from starsieve.images.read import read_image
 from starsieve.images.render import ImageModel, image_file_bytes, render_frames
 from starsieve.images.stars import StarFinder
-from starsieve.images.truth import centroid_errors, frames_with_truth
+from starsieve.images.truth import frames_with_truth
 from starsieve.screening.pipeline import screen
 
 RECOMMENDED = {"objective": "detections", "min_stars": 6, "detections": 10, "certified_min": 4}
@@ -72,8 +76,70 @@ class _Found:
         self.x, self.y, self.mag = x, y, np.arange(x.size, dtype=float)
 
 
-def rms_axis(dx, dy):
-    return float(np.sqrt(np.mean(np.concatenate([dx, dy]) ** 2))) if dx.size else float("nan")
+class _Tetra3rsFinder:
+    """tetra3rs's extract_centroids at its defaults (its 50 brightest, as the solver is given), frame convention."""
+
+    def find(self, pixels):
+        import tetra3rs
+
+        c = tetra3rs.extract_centroids(pixels, max_centroids=50).centroids
+        return np.array([p.x for p in c], float), np.array([p.y for p in c], float)
+
+
+def matched(x, y, truth, match_px=1.5, brighter_than=6.0):
+    """{true star's row: (dx, dy)} for the found stars within ``match_px`` of a true star of V below
+    ``brighter_than``, and the number of detections within ``match_px`` of no true star at all."""
+    tx, ty, v = np.asarray(truth.x, float), np.asarray(truth.y, float), np.asarray(truth.vmag, float)
+    out = {}
+    if x.size and tx.size:
+        d2 = (x[:, None] - tx[None, :]) ** 2 + (y[:, None] - ty[None, :]) ** 2
+        k = np.argmin(d2, axis=1)
+        near = d2[np.arange(x.size), k] <= match_px ** 2
+        for i in np.flatnonzero(near & (v[k] < brighter_than)):
+            out.setdefault(int(k[i]), (float(x[i] - tx[k[i]]), float(y[i] - ty[k[i]])))
+        return out, int(np.count_nonzero(~near))
+    return out, int(x.size)
+
+
+def finder_table(sky, camera, n_images, n_photutils, seed):
+    """Part 1: every finder on the same images; the table's rows printed."""
+    finders = {"starsieve C (ss_find_stars)": StarFinder(), "sep (StarFinder engine='sep')": StarFinder(engine="sep")}
+    if importlib.util.find_spec("tetra3rs"):
+        finders["tetra3rs extract_centroids"] = _Tetra3rsFinder()
+    if importlib.util.find_spec("photutils"):
+        finders["photutils DAOStarFinder"] = _PhotutilsFinder()
+    hits = {name: [] for name in finders}
+    false = dict.fromkeys(finders, 0)
+    secs = {name: [] for name in finders}
+    images = dict.fromkeys(finders, 0)
+    for k, fr in enumerate(render_frames(sky, camera, ImageModel(), n_images, seed=seed)):
+        for name, finder in finders.items():
+            if name.startswith("photutils") and k >= n_photutils:
+                continue
+            pix = fr.pixels if not name.startswith("photutils") else fr.pixels.astype(np.float64)
+            t = time.perf_counter()
+            got = finder.find(pix)
+            secs[name].append(time.perf_counter() - t)
+            x, y = (got.x, got.y) if hasattr(got, "x") else got
+            h, f = matched(np.asarray(x, float), np.asarray(y, float), fr)
+            hits[name].append(h)
+            false[name] += f
+            images[name] += 1
+    c_name, sep_name = list(finders)[:2]
+    common = [set(a) & set(b) for a, b in zip(hits[c_name], hits[sep_name])]
+    print(f"\nstar finding on {n_images} images of {camera.width_px} x {camera.height_px} px (true stars of V < 6; "
+          "RMS per axis):")
+    print("| finder | images | stars of V < 6 found | RMS px | RMS px, stars C and sep both find | not a star | "
+          "ms an image |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for name in finders:
+        d = np.array([v for h in hits[name] for v in h.values()]).reshape(-1, 2)
+        both = "-"
+        if name in (c_name, sep_name):
+            dc = np.array([h[i] for h, c in zip(hits[name], common) for i in c]).reshape(-1, 2)
+            both = f"{np.sqrt(np.mean(dc ** 2)):.4f} ({len(dc)})"
+        print(f"| {name} | {images[name]} | {len(d)} | {np.sqrt(np.mean(d ** 2)):.4f} | {both} | {false[name]} | "
+              f"{1e3 * np.median(secs[name]):.2f} |", flush=True)
 
 
 def tetra3rs_solver(catalog, camera, fov_error=None):
@@ -107,7 +173,6 @@ def main():
     ap.add_argument("--samples", type=int, default=100_000)
     args = ap.parse_args()
     have_t3 = importlib.util.find_spec("tetra3rs") is not None
-    have_pu = importlib.util.find_spec("photutils") is not None
 
     sky = starsieve.propagate(starsieve.read_embedded(), 2000.0)
     camera, sensor = Camera(), starsieve.Sensor()
@@ -115,44 +180,20 @@ def main():
     nav = screen(sky, sensor, samples=args.samples, seed=args.seed, method="greedy-cover",
                  method_options=dict(RECOMMENDED), pool_mag=6.0).catalog
     print(f"recommended catalog: {len(nav)} stars ({time.perf_counter() - t:.1f} s)")
-    sep_finder = StarFinder()
 
-    # 1 and 2: images, known focal length and 3% long
+    # 1: the finders
+    finder_table(sky, camera, args.images, args.photutils_images, args.seed)
+
+    # 2: images, known focal length and 3% long, the stars found by the default finder
+    finder = StarFinder()
     rows = {}
     for label, focal_error in (("focal known", 0.0), ("focal 3% long, field known to 5%", 0.03)):
-        model = ImageModel()
         taken = camera.replace(focal_px=camera.focal_px * (1.0 + focal_error))  # the camera the images are taken with
-        found, truths, sep_s, pu_err, pu_s = [], [], [], ([], []), []
-        pu = _PhotutilsFinder() if have_pu and focal_error == 0.0 else None
-        for k, fr in enumerate(render_frames(sky, taken, model, args.images, seed=args.seed)):
-            pixels = fr.pixels.astype(np.float64)
-            t = time.perf_counter()
-            found.append(sep_finder.find(pixels))
-            sep_s.append(time.perf_counter() - t)
-            truths.append(fr)
-            if pu is not None and k < args.photutils_images:
-                t = time.perf_counter()
-                x, y = pu.find(pixels)
-                pu_s.append(time.perf_counter() - t)
-                dx, dy = centroid_errors([_Found(x, y)], [fr], brighter_than=6.0)
-                pu_err[0].append(dx)
-                pu_err[1].append(dy)
+        found, truths = [], []
+        for fr in render_frames(sky, taken, ImageModel(), args.images, seed=args.seed):
+            found.append(finder.find(fr.pixels))
+            truths.append(dataclasses.replace(fr, pixels=None))  # the truth, not a gigabyte of pixels
         frames = frames_with_truth(found, truths, taken)
-        if focal_error == 0.0:
-            n = args.photutils_images
-            sx, sy = centroid_errors(found[:n], truths[:n], brighter_than=6.0)
-            ax, ay = centroid_errors(found, truths, brighter_than=6.0)
-            print(f"\ncentroid error, stars of V < 6 (RMS per axis) and time per {camera.width_px} x "
-                  f"{camera.height_px} image:")
-            print("| finder | images | RMS px | stars matched | ms per image |")
-            print("|---|---:|---:|---:|---:|")
-            print(f"| sep (starsieve) | {len(found)} | {rms_axis(ax, ay):.3f} | {ax.size} | "
-                  f"{1e3 * np.median(sep_s):.1f} |")
-            print(f"| sep, first {n} | {n} | {rms_axis(sx, sy):.3f} | {sx.size} | {1e3 * np.median(sep_s[:n]):.1f} |")
-            if pu is not None:
-                px, py = np.concatenate(pu_err[0]), np.concatenate(pu_err[1])
-                print(f"| photutils DAOStarFinder | {len(pu_s)} | {rms_axis(px, py):.3f} | {px.size} | "
-                      f"{1e3 * np.median(pu_s):.1f} |")
         f_true = camera.focal_px * (1.0 + focal_error)
         opts = {} if focal_error == 0.0 else {"focal_tolerance": (0.05,)}
         res = {"builtin (C)": solve_all(Solver(nav, camera, engine="c", **opts).solve, frames)}
@@ -187,12 +228,13 @@ def main():
         fail = f"{1e3 * np.median(failed):.1f} / {1e3 * np.max(failed):.1f}" if failed else "-"
         print(f"| {name} | " + " | ".join(cells) + f" | {fail} |", flush=True)
 
-    # 4: time per image, from the file
+    # 4: time per image, from the file: solve --images's path (one C call an image) against tetra3rs's
     if have_t3:
         import tetra3rs
+        import tifffile
 
         db = Solver(nav, camera, "tetra3rs").backend.db
-        solver = Solver(nav, camera, engine="c")
+        ps = PixelSolver(nav, camera)
         ours, theirs = [], []
         with tempfile.TemporaryDirectory() as tmp:
             paths = []
@@ -203,21 +245,17 @@ def main():
                 paths.append(p)
             for p in paths:
                 t = time.perf_counter()
-                im = read_image(p)
-                st = sep_finder.find(im)
-                solver.solve(st.x, st.y, st.mag)
+                ps.solve(read_image(p, checksum=False).pixels)
                 ours.append(time.perf_counter() - t)
                 t = time.perf_counter()
-                import tifffile
-
-                pix = tifffile.imread(p)
-                ex = tetra3rs.extract_centroids(pix, max_centroids=50)
+                ex = tetra3rs.extract_centroids(tifffile.imread(p), max_centroids=50)
                 db.solve_from_centroids(ex.centroids, fov_estimate_deg=camera.fov_x_deg, image_width=camera.width_px,
                                         image_height=camera.height_px)
                 theirs.append(time.perf_counter() - t)
         a, b = np.median(ours) * 1e3, np.median(theirs) * 1e3
-        print(f"\ntime per image (read, find stars, solve), median of {args.timed}: starsieve {a:.1f} ms, "
-              f"tetra3rs (tifffile + extract_centroids + solve_from_centroids) {b:.1f} ms; ratio {a / b:.2f}")
+        print(f"\ntime per image (read, find stars, solve), median of {args.timed}: starsieve (ss_solve_pixels) "
+              f"{a:.2f} ms, tetra3rs (tifffile + extract_centroids + solve_from_centroids) {b:.2f} ms; ratio "
+              f"{a / b:.2f}")
 
 
 if __name__ == "__main__":

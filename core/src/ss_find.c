@@ -16,8 +16,9 @@
  *    widths: the standard deviations along its major and minor axes of its pixels more than
  *    threshold_sigma RMS up (unfiltered), weighted by their excess. A minor width under min_width_px (a hot
  *    pixel, a one-pixel cosmic ray) or a major one over max_elongation times the minor (a streak) rejects it.
- * 5. Centroids: the windowed position (Source Extractor's XWIN): a Gaussian window of sigma the group's
- *    own (between 0.5 and 20 px), moved by twice the weighted mean offset until it moves less than 1e-4 px
+ * 5. Centroids: the windowed position (Source Extractor's XWIN): a Gaussian window of sigma WIN_SCALE times
+ *    the frame's PSF width (the median width of its 9 brightest unsaturated stars, whose light is nearly all
+ *    past the threshold) or the group's own if wider (a saturated star), between 0.5 and 20 px, moved by twice the weighted mean offset until it moves less than 1e-4 px
  *    (at most 16 times); a window that runs off (more than 2 px, or no light) leaves the barycentre.
  * 6. Brightest first (flux, then row, then column), at most max_stars, in the frame convention: the origin
  *    at the detector's centre, x right, y down.
@@ -34,7 +35,8 @@
 #define WIN_NSIG (4.0)
 #define QUANTUM_NOISE (0.28867513459481287) /* 1 / sqrt(12) */
 #define WIN_STEPS (16)
-#define WIN_SCALE (1.3) /* the window's sigma over the group's own (its pixels past the threshold: the PSF's core) */
+#define WIN_SCALE (1.15) /* window sigma over the PSF width: the best on simulated PSFs of sigma 0.65-1.5 px */
+#define FRAME_PSF_STARS (9) /* the brightest stars whose median width is the frame's PSF */
 
 enum { BELOW = 0, DETECTED = 1, VISITED = 2, HOT = 3, HOT_VISITED = 4 };
 
@@ -464,7 +466,7 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
     }
     res->rejected = hot;
     /* 4: the groups, by flood fill from each detection pixel in row order */
-    int64_t nb = 0, dropped = 0;
+    int64_t nb = 0;
     for (int64_t seed = 0; seed < npx; seed++) {
         if (!(seed & 7) && seed + 8 <= npx) { /* eight pixels of nothing at a time */
             uint64_t word;
@@ -522,10 +524,8 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
             for (int64_t k = 1; k < nb; k++)
                 if (brighter(blobs + faint, blobs + k)) faint = k;
             if (brighter(&b, blobs + faint)) blobs[faint] = b;
-            dropped++;
         }
     }
-    (void)dropped;
     /* 6 (the order), then 4's rejection and 5 on the way, until max_stars are kept */
     for (int64_t k = 0; k < nb; k++) order[k] = k;
     for (int64_t a = 1; a < nb; a++) { /* insertion sort: the groups are few, and mostly in order already */
@@ -537,6 +537,21 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
         order[c + 1] = t;
     }
     int64_t kept = 0, limit = capacity < p->max_stars ? capacity : p->max_stars;
+    /* the frame's PSF: the median width of its brightest unsaturated stars (their light is nearly all past
+     * the threshold, so their width is the PSF's; a faint star's is the part of it above the noise) */
+    double best[FRAME_PSF_STARS];
+    int nbest = 0;
+    for (int64_t k = 0; k < nb && nbest < FRAME_PSF_STARS; k++) {
+        const blob *b = blobs + order[k];
+        double major, minor;
+        widths(b, &major, &minor);
+        if (b->saturated || minor < p->min_width_px || major > p->max_elongation * fmax(minor, 1e-6)) continue;
+        double w = 0.5 * (major + minor);
+        int at = nbest++;
+        while (at > 0 && best[at - 1] > w) best[at] = best[at - 1], at--;
+        best[at] = w;
+    }
+    double psf = nbest ? 0.5 * (best[(nbest - 1) / 2] + best[nbest / 2]) : 0.0;
     for (int64_t k = 0; k < nb && kept < limit; k++) {
         const blob *b = blobs + order[k];
         double major, minor;
@@ -545,7 +560,8 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
             res->rejected++;
             continue;
         }
-        double x = b->sx / b->sum, y = b->sy / b->sum, sig = WIN_SCALE * 0.5 * (major + minor);
+        double own = 0.5 * (major + minor), x = b->sx / b->sum, y = b->sy / b->sum;
+        double sig = WIN_SCALE * (b->saturated || own > psf ? own : psf);
         sig = sig < 0.5 ? 0.5 : (sig > 20.0 ? 20.0 : sig);
         windowed(&f, sig, &x, &y);
         ss_star *s = stars + kept++;

@@ -22,7 +22,7 @@ from ..camera.match import match, rms_px
 from ..camera.model import pinhole_uv
 from .attitude import wahba_svd
 
-__all__ = ["Refined", "refine", "DISTORTION_TERMS"]
+__all__ = ["Refined", "refine", "DISTORTION_TERMS", "fit_record"]
 
 #: The distortion terms a fit may take: none, k1, or k1 and k2.
 DISTORTION_TERMS = {"none": 0, "k1": 1, "k1k2": 2}
@@ -49,11 +49,20 @@ class Refined:
     order: int = 0  # the distortion terms fitted (DISTORTION_TERMS)
 
     def record(self):
-        terms = {v: k for k, v in DISTORTION_TERMS.items()}[self.order]
-        return {"terms": terms, "focal_px": round(self.focal_px, 4), "sigma_focal_px": round(self.sigma_focal_px, 4),
-                "k1": round(self.k1, 6), "sigma_k1": round(self.sigma_k1, 6), "k2": round(self.k2, 6),
-                "sigma_k2": round(self.sigma_k2, 6), "matches": int(self.centroid.size),
-                "rms_start_px": round(self.rms_start_px, 4), "rms_px": round(self.rms_px, 4)}
+        return fit_record((self.order, self.focal_px, self.sigma_focal_px, self.k1, self.sigma_k1, self.k2,
+                           self.sigma_k2, self.rms_start_px, self.rms_px), self.centroid.size)
+
+
+_TERMS = {v: k for k, v in DISTORTION_TERMS.items()}
+
+
+def fit_record(fit, matches):
+    """A per-frame fit, (order, focal, sigma_focal, k1, sigma_k1, k2, sigma_k2, rms_start, rms) as the C core's
+    bindings return it, over ``matches`` centroids: a solve's ``fit`` record, the same for both engines."""
+    k, f, sf, k1, s1, k2, s2, rms0, rms = fit
+    return {"terms": _TERMS[k], "focal_px": round(f, 4), "sigma_focal_px": round(sf, 4), "k1": round(k1, 6),
+            "sigma_k1": round(s1, 6), "k2": round(k2, 6), "sigma_k2": round(s2, 6), "matches": int(matches),
+            "rms_start_px": round(rms0, 4), "rms_px": round(rms, 4)}
 
 
 def _lens(camera, f, k1, k2):

@@ -19,9 +19,9 @@ from .. import _core
 from ..errors import StarsieveError
 from ..images.stars import STAR_RECORD, StarFinder
 from ..io.export.image import decode_image
-from .distortion import DISTORTION_TERMS
+from .distortion import DISTORTION_TERMS, fit_record
 from .matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
-from .solvers import _radec_roll, lis_params, matcher_image
+from .solvers import _radec_roll, core_camera, lis_params, matcher_image
 
 __all__ = ["PixelSolver"]
 
@@ -48,11 +48,8 @@ class PixelSolver:
         self.handle = _core.image_handle(self.image)
         self.record_id = decode_image(self.image)[1]["id"]
         self.database_bytes = len(self.image)
-        core_camera = _core.camera(width_px=camera.width_px, height_px=camera.height_px,
-                                   focal_px=float(camera.focal_px), cx_px=float(camera.cx_px),
-                                   cy_px=float(camera.cy_px), k1=float(camera.k1), k2=float(camera.k2))
         terms = -1 if distortion is None or distortion == "none" else DISTORTION_TERMS[distortion]
-        self.params = _core.solve_params(camera=core_camera, find=finder.core_params(), lis=lis_params(pinhole, o),
+        self.params = _core.solve_params(camera=core_camera(camera), find=finder.core_params(), lis=lis_params(pinhole, o),
                                          refit_terms=terms, refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
         self.distortion = distortion if terms >= 0 else None
         self.work = np.empty(_core.solve_work_size(self.handle, self.params), np.int64)
@@ -88,8 +85,5 @@ class PixelSolver:
         out["focal_px"] = float(focal)
         out["ra_deg"], out["dec_deg"], out["roll_deg"] = _radec_roll(R)
         if self.distortion is not None:
-            terms = {v: k for k, v in DISTORTION_TERMS.items()}[order]
-            out["fit"] = {"terms": terms, "focal_px": round(focal, 4), "sigma_focal_px": round(sf, 4),
-                          "k1": round(k1, 6), "sigma_k1": round(s1, 6), "k2": round(k2, 6), "sigma_k2": round(s2, 6),
-                          "matches": int(matches), "rms_start_px": round(rms0, 4), "rms_px": round(rms1, 4)}
+            out["fit"] = fit_record((order, focal, sf, k1, s1, k2, s2, rms0, rms1), matches)
         return out

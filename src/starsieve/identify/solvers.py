@@ -33,7 +33,7 @@ from ..io.export.image import decode_image, image_bytes, image_size
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
-from .distortion import DISTORTION_TERMS, refine
+from .distortion import DISTORTION_TERMS, fit_record, refine
 from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
@@ -211,10 +211,7 @@ class _CMatcher:
         out = {"solved": True, "R": R, "ids": ids, "matches": matches, "seconds": seconds, "reason": "",
                "focal_px": focal, "ra_deg": ra, "dec_deg": dec, "roll_deg": roll}
         if self.fits:
-            k, f, sf, k1, s1, k2, s2, rms0, rms = fit
-            out["fit"] = {"terms": ("none", "k1", "k1k2")[k], "focal_px": round(f, 4), "sigma_focal_px": round(sf, 4),
-                          "k1": round(k1, 6), "sigma_k1": round(s1, 6), "k2": round(k2, 6), "sigma_k2": round(s2, 6),
-                          "matches": matches, "rms_start_px": round(rms0, 4), "rms_px": round(rms, 4)}
+            out["fit"] = fit_record(fit, matches)
         return out
 
     def track(self, x, y, mag, R_prior, sigma_deg):
