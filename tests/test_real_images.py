@@ -123,3 +123,53 @@ def test_our_centroids_are_tetra3rs_centroids():
     dx, dy = np.concatenate(dx), np.concatenate(dy)
     assert abs(dx.mean()) < 0.05 and abs(dy.mean()) < 0.05  # the same origin: not half a pixel apart
     assert math.sqrt(np.mean(dx ** 2 + dy ** 2)) < 0.4
+
+
+def test_solve_wcs_headers_of_the_real_images(camera_catalog, tetra3rs_reference, tmp_path):
+    """solve --wcs on the eight images with the camera calibrated from them: a TAN-SIP header each (its
+    principal point and k1), whose image centre astropy puts within 1 arcmin of tetra3rs's solution (tetra3rs's attitude is the image centre's),
+    and whose matched stars land on their catalog places (at the images' epoch) to the centroids' noise."""
+    import json
+    import warnings
+
+    fits = pytest.importorskip("astropy.io.fits")
+    from astropy.wcs import WCS, FITSFixedWarning
+
+    from starsieve import propagate
+    from starsieve.io.rundir import open_run
+
+    js = tmp_path / "solve.json"
+    code, _, err = cli("calibrate", IMAGES, "--catalog", HIP, "--epoch", "2019.58", "--fov", "11.4", "--out",
+                       tmp_path / "camera.json")
+    assert code == 0, err
+    code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--camera", tmp_path / "camera.json",
+                         "--any-field", "--json", js, "--wcs", tmp_path / "wcs")
+    assert code == 0, err
+    assert "8 FITS WCS headers (TAN-SIP)" in out
+    cat = propagate(open_run(camera_catalog, "build").catalog, 2019.58)  # the stars where the images saw them
+    where = {int(i): (a, d) for i, a, d in zip(cat.id, cat.ra_deg, cat.dec_deg)}
+    errors = []
+    for f in json.loads(js.read_text())["frames"]:
+        header = fits.getheader(tmp_path / "wcs" / (f["image"].rsplit(".", 1)[0] + ".wcs"))
+        assert header["CTYPE1"] == "RA---TAN-SIP" and header["A_ORDER"] >= 3
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FITSFixedWarning)  # a header alone: no image axes
+            w = WCS(header)
+        centre = w.pixel_to_world_values(511.5, 383.5)  # 0-based: the centre of 1024 x 768
+        R_ref, _ = tetra3rs_reference[f["image"]]
+        ra, dec = np.radians(centre)
+        c = np.array([np.cos(dec) * np.cos(ra), np.cos(dec) * np.sin(ra), np.sin(dec)])
+        b = R_ref[2] / np.linalg.norm(R_ref[2])
+        assert math.degrees(math.atan2(np.linalg.norm(np.cross(c, b)), c @ b)) * 60.0 < 1.0, f["image"]
+        ids = np.array(f["ids"])
+        hit = np.flatnonzero(ids > 0)
+        a, d = w.pixel_to_world_values(np.array(f["x"])[hit] + 511.5, np.array(f["y"])[hit] + 383.5)
+        ref = np.radians(np.array([where[i] for i in ids[hit]]))
+        a, d = np.radians(a), np.radians(d)
+        cosd = np.sin(d) * np.sin(ref[:, 1]) + np.cos(d) * np.cos(ref[:, 1]) * np.cos(a - ref[:, 0])
+        errors.append(np.degrees(np.arccos(np.clip(cosd, -1, 1))) * 3600.0)
+    errors = np.concatenate(errors)
+    # 4.9" RMS over 80 stars, 11.5" the worst: 0.12 px, the centroids' noise (tetra3rs's own RMS on these
+    # images, against its Gaia: 7-10"); the header itself adds under 1e-4" (tests/test_wcs.py)
+    assert errors.size >= 60
+    assert np.sqrt(np.mean(errors ** 2)) < 7.0 and errors.max() < 20.0

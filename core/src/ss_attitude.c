@@ -1,7 +1,8 @@
 /*
  * Attitude from matched directions: Wahba's problem by Davenport's q-method,
- * the largest eigenvector of the 4 x 4 K matrix by cyclic Jacobi rotations.
- * Used by the lost-in-space search and by tracking; no state.
+ * the largest eigenvector of the 4 x 4 K matrix by cyclic Jacobi rotations;
+ * and the median residual the matches' outlier gate is measured against.
+ * Used by the lost-in-space search, tracking and the refit; no state.
  */
 #include <math.h>
 
@@ -74,3 +75,16 @@ void ss_wahba(int64_t k, const double (*body)[3], const double (*ref)[3], double
     R[8] = -q1 * q1 - q2 * q2 + q3 * q3 + q4 * q4;
 }
 
+double ss_median(const double *v, double *tmp, int64_t n)
+{
+    for (int64_t a = 0; a < n; a++) {
+        double x = v[a];
+        int64_t b = a - 1;
+        while (b >= 0 && tmp[b] > x) {
+            tmp[b + 1] = tmp[b];
+            b--;
+        }
+        tmp[b + 1] = x;
+    }
+    return n % 2 ? tmp[n / 2] : 0.5 * (tmp[n / 2 - 1] + tmp[n / 2]);
+}

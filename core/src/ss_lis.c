@@ -430,23 +430,6 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     return SS_OK;
 }
 
-#define OUTLIER_GATE (4.0)     /* a match's residual over the median's, past which it is dropped */
-#define OUTLIER_FLOOR_PX (2.0) /* ... but never below this, pixels */
-
-/* The median of v[n] (n >= 1), sorted into tmp: insertion sort, ties in order. */
-static double median(const double *v, double *tmp, int64_t n)
-{
-    for (int64_t a = 0; a < n; a++) {
-        double x = v[a];
-        int64_t b = a - 1;
-        while (b >= 0 && tmp[b] > x) {
-            tmp[b + 1] = tmp[b];
-            b--;
-        }
-        tmp[b + 1] = x;
-    }
-    return n % 2 ? tmp[n / 2] : 0.5 * (tmp[n / 2 - 1] + tmp[n / 2]);
-}
 
 static double binomial_tail(int64_t k, int64_t n, double p)
 {
@@ -565,10 +548,10 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
             if (m->c[t] == quad[a]) found = m->s[t] == stars[a] ? 1 : -1;
         if (found != 1) return SS_OK;
     }
-    /* each match's residual; a match further than OUTLIER_GATE times the median residual (and the match
+    /* each match's residual; a match further than SS_MATCH_GATE times the median residual (and the match
      * radius's floor) is a neighbour taken for the star, not the star; a star with another centroid within
-     * OUTLIER_GATE median residuals is ambiguous (a pair the noise cannot tell apart): either is dropped (a pyramid star:
-     * no solution) */
+     * SS_MATCH_GATE median residuals is ambiguous (a pair the noise cannot tell apart): either is dropped (a
+     * pyramid star: no solution) */
     for (int64_t t = 0; t < m->n; t++) {
         double v[3], cv[3];
         ss_star_xyz(c->img, m->s[t], v);
@@ -579,7 +562,7 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
         c->resid[t] = sqrt(dx * dx + dy * dy);
     }
     if (spend(c, m->n * (m->n + c->n) + 1)) return STOP;
-    double spread = OUTLIER_GATE * median(c->resid, c->sorted, m->n), gate = fmax(OUTLIER_FLOOR_PX, spread);
+    double spread = SS_MATCH_GATE * ss_median(c->resid, c->sorted, m->n), gate = fmax(SS_MATCH_FLOOR_PX, spread);
     int64_t kept = 0;
     double ss = 0.0;
     for (int64_t t = 0; t < m->n; t++) {

@@ -15,8 +15,6 @@
 #include "ss_identify_internal.h"
 
 #define ROUNDS (4)
-#define GATE (4.0)
-#define GATE_FLOOR_PX (2.0)
 static const int64_t MIN_MATCHES[3] = {4, 20, 40};
 
 typedef struct {
@@ -57,20 +55,6 @@ static void direction(const ss_camera *lens, double x, double y, double d[3])
     ss_direction(xp, yp, lens->focal_px, d);
 }
 
-static double median(double *v, double *tmp, int64_t n)
-{
-    for (int64_t a = 0; a < n; a++) {
-        double t = v[a];
-        int64_t b = a - 1;
-        while (b >= 0 && tmp[b] > t) {
-            tmp[b + 1] = tmp[b];
-            b--;
-        }
-        tmp[b + 1] = t;
-    }
-    return n % 2 ? tmp[n / 2] : 0.5 * (tmp[n / 2 - 1] + tmp[n / 2]);
-}
-
 /* The gated one-to-one match of the centroids to the on-detector projections (starsieve.camera.match):
  * (mc, ms) and their count. */
 static int64_t match(refit_ctx *c, int64_t n_on, double radius, int64_t *mc, int64_t *ms)
@@ -107,7 +91,7 @@ static int64_t match(refit_ctx *c, int64_t n_on, double radius, int64_t *mc, int
         c->resid[m++] = sqrt(c->cand_d2[a]);
     }
     if (m == 0) return 0;
-    double gate = fmax(GATE_FLOOR_PX, GATE * median(c->resid, c->sorted, m));
+    double gate = fmax(SS_MATCH_FLOOR_PX, SS_MATCH_GATE * ss_median(c->resid, c->sorted, m));
     int64_t kept = 0;
     for (int64_t t = 0; t < m; t++)
         if (c->resid[t] <= gate) {

@@ -344,6 +344,8 @@ COMMANDS = (
              "builtin.pattern_stars=14"),
         _arg("--show", type=int_in(0, 10**7), default=10, help="frames printed (default 10)"),
         _arg("--json", default=None, metavar="PATH", help="every frame's result as JSON"),
+        _arg("--wcs", default=None, metavar="DIR", help="a FITS WCS header (TAN, SIP for the lens) of each solved "
+             "image, NAME.wcs, written to the new directory DIR"),
     )),
     Command("identify", "rank catalogs by what solvers identify on simulated frames", cmd_identify, (
         _group(_add_catalog_args),

@@ -4,6 +4,7 @@ Exit 0 when a frame is solved, 1 when none is (with a line saying what to look a
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,7 +19,8 @@ from ..identify.pixels import PixelSolver
 from ..identify.solvers import Solver, parse_solver_options
 from ..images.read import image_files, read_image
 from ..io.outputs import json_bytes
-from ..io.rundir import check_output_file, open_run, write_file
+from ..images.wcs import wcs_file_bytes, wcs_header
+from ..io.rundir import check_output_file, claim, open_run, write_file
 from ..sensor import parse_fov
 from .cameras import pinhole_of
 from .common import Progress
@@ -52,6 +54,9 @@ def _frame_record(k, r, name=None):
     else:
         f["reason"] = r["reason"]
     f["ids"] = [int(i) for i in r["ids"]]
+    if "x" in r:  # an image's stars: where they were found
+        f["x"] = [round(float(v), 4) for v in r["x"]]
+        f["y"] = [round(float(v), 4) for v in r["y"]]
     return f
 
 
@@ -114,6 +119,36 @@ def cmd_solve(args):
     # every argument is checked, and every input named, before the first image is read
     paths = image_files(args.images) if args.images else None
     inputs = [args.dir, *(paths or [args.centroids, truth_path(Path(args.centroids))])]
+    if args.wcs is None:
+        return _solve(args, paths, inputs, None)
+    if paths is None:
+        raise StarsieveError("--wcs writes the world coordinates of images: give --images")
+    wcs_names(paths)
+    if args.json and _inside(args.json, args.wcs):
+        raise StarsieveError(f"--json = {args.json!r} lies in --wcs = {args.wcs!r}, which holds the headers alone")
+    with claim(args.wcs, "wcs", inputs=[*inputs, args.camera]) as run:
+        return _solve(args, paths, inputs, run)
+
+
+def _inside(path, directory):
+    d = os.path.realpath(directory).rstrip(os.sep) + os.sep
+    return os.path.realpath(path).startswith(d)
+
+
+def wcs_names(paths):
+    """The header file of each image (its name with ``.wcs`` for its suffix), refused when two images would
+    share one."""
+    names = {}
+    for p in paths:
+        name = Path(p).stem + ".wcs"
+        if name in names:
+            raise StarsieveError(f"--wcs: {names[name]} and {p} would both write {name}; give images of distinct "
+                                 "names")
+        names[name] = p
+    return list(names)
+
+
+def _solve(args, paths, inputs, wcs_run):
     fov_error = parse_fov_error(args.fov_error) if args.fov_error is not None else None
     model = None
     if args.camera:
@@ -171,7 +206,7 @@ def cmd_solve(args):
     if paths:  # frame by frame: each image's time is its read, its stars and its solve
         if args.solver == "builtin" and engine == "c" and finder.engine == "c":
             solver = PixelSolver(build.catalog, camera, finder, distortion, **opts)  # one C call an image
-            solve_one = (lambda im: solver.solve(im.pixels))
+            solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
         else:
             solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
             solve_one = (lambda im: _solve_found(solver, finder.find(im)))
@@ -209,6 +244,11 @@ def cmd_solve(args):
               f"median {sc['ms_per_frame']['median']} ms")
     if args.json:
         write_file(args.json, json_bytes(doc))
+    if wcs_run is not None:
+        files = _wcs_files(paths, results, camera, build)
+        wcs_run.commit(files)
+        print(f"wrote {args.wcs}: {len(files)} FITS WCS headers (TAN{'-SIP' if _any_lens(results, camera) else ''}), "
+              "one a solved image")
     if solved == 0:
         print(f"starsieve: none of the {len(frames)} frames solved: {_unsolved_hint(args, model, cent)}",
               file=sys.stderr)
@@ -228,8 +268,16 @@ class _Numbered:
 
 
 def _solve_found(solver, found):
-    """A solver's answer for the stars found in one image (brightest first)."""
-    return solver.solve(found.x, found.y, found.mag)
+    """A solver's answer for the stars found in one image (brightest first), with their pixels."""
+    r = solver.solve(found.x, found.y, found.mag)
+    r["x"], r["y"] = found.x, found.y
+    return r
+
+
+def _with_stars(r):
+    """A PixelSolver's answer with its stars' pixels as the other solvers' (x, y)."""
+    r["x"], r["y"] = r["stars"]["x"], r["stars"]["y"]
+    return r
 
 
 def _solve_images(paths, first, first_seconds, solve_one, progress):
@@ -249,6 +297,39 @@ def _solve_images(paths, first, first_seconds, solve_one, progress):
         if progress:
             progress(1, len(paths), "images")
     return results, counts
+
+
+def frame_camera(camera, result):
+    """The camera a solved frame was solved through: ``camera`` itself, or, where the solve fitted the frame's
+    lens (a camera without one: the fit is about the image centre), that lens at its fitted focal length."""
+    fit = result.get("fit")
+    if not fit:
+        return camera
+    if not camera.is_pinhole:
+        raise StarsieveError("a frame's fitted lens after a camera's own has no one WCS here")
+    return camera.replace(focal_px=fit["focal_px"], k1=fit["k1"], k2=fit["k2"])
+
+
+def _any_lens(results, camera):
+    return any(not frame_camera(camera, r).is_pinhole for r in results if r["solved"])
+
+
+def _wcs_files(paths, results, camera, build):
+    """{name.wcs: FITS bytes} of every solved image: its WCS (the principal axis, the attitude, the lens) and
+    cards saying what made it."""
+    from .. import __version__
+
+    out = {}
+    for path, name, f in zip(paths, wcs_names(paths), results):
+        if not f["solved"]:
+            continue
+        cam = frame_camera(camera, f)
+        R = f["R"]
+        cards = [("MATCHED", f["matches"], "stars identified"),
+                 ("HISTORY", f"starsieve {__version__} solve of {Path(path).name}"),
+                 ("HISTORY", f"catalog: {len(build.catalog)} stars at epoch {build.catalog.epoch_yr:g}")]
+        out[name] = wcs_file_bytes(wcs_header(cam, R, f.get("focal_px"), cards))
+    return out
 
 
 def _unsolved_hint(args, model, cent):

@@ -56,7 +56,7 @@ __all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "refu
 MANIFEST = "manifest.json"
 FORMAT = "starsieve run"
 VERSION = 1
-KINDS = ("build", "compare", "identify", "images")
+KINDS = ("build", "compare", "identify", "images", "wcs")
 _HINT = {"build": "starsieve build --out DIR", "compare": "starsieve compare --out DIR",
          "identify": "starsieve identify --out DIR"}
 MAX_MANIFEST_BYTES = 1 << 24
