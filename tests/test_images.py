@@ -366,7 +366,7 @@ def test_solve_with_a_calibrated_camera_undistorts_first(tmp_path, embedded_j200
         assert boresight_angle_deg(R, Rt) * 3600 < 8  # the noise's (0.1 px of 53"), not k1's tens of arcsec
         assert rotation_angle_deg(R, Rt) * 3600 < 40  # the roll, from about ten stars
     code, out, err = cli("solve", tmp_path / "nav", "--images", d, "--camera", tmp_path / "camera.json", "--fov", "15")
-    assert code == 2 and "do not apply with --camera" in err
+    assert code == 2 and "--fov does not apply with --camera" in err
 
 
 def test_build_for_a_camera_screens_in_its_band(tmp_path, embedded_j2000):

@@ -18,8 +18,9 @@
  *    pixel, a one-pixel cosmic ray) or a major one over max_elongation times the minor (a streak) rejects it.
  * 5. Centroids: the windowed position (Source Extractor's XWIN): a Gaussian window of sigma WIN_SCALE times
  *    the frame's PSF width (the median width of its 9 brightest unsaturated stars, whose light is nearly all
- *    past the threshold) or the group's own if wider (a saturated star), between 0.5 and 20 px, moved by twice the weighted mean offset until it moves less than 1e-4 px
- *    (at most 16 times); a window that runs off (more than 2 px, or no light) leaves the barycentre.
+ *    past the threshold) or the group's own if wider (a saturated star), between 0.5 and 20 px, moved by
+ *    twice the weighted mean offset until it moves less than 1e-4 px (at most 16 times); a window that runs
+ *    off (more than 2 px, or no light) leaves the barycentre.
  * 6. Brightest first (flux, then row, then column), at most max_stars, in the frame convention: the origin
  *    at the detector's centre, x right, y down.
  */

@@ -10,7 +10,6 @@ from ..errors import StarsieveError
 from ..identify.simulate import Detection
 from ..images.render import ImageModel
 from ..sensor import parse_fov
-from .common import require
 
 __all__ = ["pinhole_of", "taken_with", "detection_of", "image_model_of", "LENS_FLAGS", "parse_principal_point"]
 
@@ -56,7 +55,8 @@ def taken_with(args, sensor, band=None, camera_fov=True):
     if getattr(args, "camera", None):
         given = _given(args, camera_fov)
         if given:
-            raise StarsieveError(f"{', '.join(given)} do not apply with --camera: the camera file gives them")
+            verb, it = ("does", "it") if len(given) == 1 else ("do", "them")
+            raise StarsieveError(f"{', '.join(given)} {verb} not apply with --camera: the camera file gives {it}")
         camera = read_camera(args.camera)
     else:
         nominal = pinhole_of(args.fov if camera_fov else None, args.width, args.height, sensor)
@@ -84,6 +84,5 @@ def detection_of(args):
 
 
 def image_model_of(args):
-    require("sep", "images", "finding stars")
     return ImageModel(psf_sigma_px=args.psf_sigma, zero_point_e=args.zero_point, sky_e=args.sky,
                       read_noise_e=args.read_noise, hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays)

@@ -18,7 +18,7 @@ from ..camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
 from ..io.rundir import check_output_file, write_file
 from ..sensor import parse_fov
-from .common import Progress, catalog_inputs, load_catalog_args, require
+from .common import Progress, catalog_inputs, load_catalog_args
 
 __all__ = ["cmd_centroids", "cmd_calibrate", "finder_from", "centroids_of_images", "parse_fov_error"]
 
@@ -50,7 +50,6 @@ def centroids_of_images(paths, finder, first=None):
     """(images, found, centroids): the image files ``paths`` (from :func:`~starsieve.images.read.image_files`),
     their stars, and the stars as :class:`~starsieve.identify.frames.Centroids` (frame k: the k-th image);
     ``first``: the first image, already read."""
-    require("sep", "images", "finding stars")
     with Progress() as progress:
         images, found = find_in_files(paths, finder, progress, first=first)
     counts = np.array([len(f) for f in found], np.int64)
@@ -81,7 +80,6 @@ def cmd_centroids(args):
 def cmd_calibrate(args):
     paths = image_files(args.images)
     out = check_output_file(args.out, inputs=[*paths, *catalog_inputs(args.catalog)])
-    require("sep", "images", "calibrating a camera")
     fov_x = _fov_x(args.fov)
     error = parse_fov_error(args.fov_error) if args.fov_error is not None else 0.05
     source, sky = load_catalog_args(args)

@@ -23,7 +23,7 @@ from ..images.wcs import wcs_file_bytes, wcs_header
 from ..io.rundir import check_output_file, claim, open_run, write_file
 from ..sensor import parse_fov
 from .cameras import pinhole_of
-from .common import Progress
+from .common import Progress, require
 from .images import finder_from, parse_fov_error
 
 __all__ = ["cmd_solve", "check_camera_fits"]
@@ -123,6 +123,7 @@ def cmd_solve(args):
         return _solve(args, paths, inputs, None)
     if paths is None:
         raise StarsieveError("--wcs writes the world coordinates of images: give --images")
+    require("astropy", "fits", "--wcs (writing FITS headers)")
     wcs_names(paths)
     if args.json and _inside(args.json, args.wcs):
         raise StarsieveError(f"--json = {args.json!r} lies in --wcs = {args.wcs!r}, which holds the headers alone")
@@ -156,7 +157,8 @@ def _solve(args, paths, inputs, wcs_run):
         given = [f for f, v in (("--fov", args.fov), ("--fov-error", args.fov_error), ("--height", args.height))
                  if v is not None] + (["--width"] if args.width != 1024 else [])
         if given:
-            raise StarsieveError(f"{', '.join(given)} do not apply with --camera: the camera file gives the field")
+            verb = "does" if len(given) == 1 else "do"
+            raise StarsieveError(f"{', '.join(given)} {verb} not apply with --camera: the camera file gives the field")
         model = read_camera(args.camera)
     fov_x = _image_fov(args) if paths and model is None else None
     if args.json:

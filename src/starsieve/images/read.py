@@ -10,6 +10,8 @@ says) is an error naming the file.
 
 from __future__ import annotations
 
+import importlib.util
+
 import math
 import warnings
 from dataclasses import dataclass
@@ -137,11 +139,14 @@ def read_image(path, checksum=True):
     file's sha256 too (what records of it need; a solve does not)."""
     path = check_regular_file(path)
     suffix = _suffix(path)
-    reader = {**dict.fromkeys(TIFF, _read_tiff), **dict.fromkeys(PNG_JPEG, _read_png_jpeg),
-              **dict.fromkeys(FITS, _read_fits)}.get(suffix)
+    reader, module, extra = {**dict.fromkeys(TIFF, (_read_tiff, "tifffile", "images")),
+                             **dict.fromkeys(PNG_JPEG, (_read_png_jpeg, "PIL", "images")),
+                             **dict.fromkeys(FITS, (_read_fits, "astropy", "fits"))}.get(suffix, (None,) * 3)
     if reader is None:
         raise StarsieveError(f"{path}: {suffix or 'no suffix'} is not an image this reads "
                              f"({', '.join(IMAGE_SUFFIXES)})")
+    if importlib.util.find_spec(module) is None:
+        raise StarsieveError(f"{path}: reading it needs {module}: pip install 'starsieve[{extra}]'")
     try:
         data, saturation = reader(path)
     except StarsieveError:

@@ -4,8 +4,9 @@ as the ground reference (``engine='sep'``), as the Python matcher is beside the 
 
 Both take the same settings and the same steps; the core's are in ss_find.c's opening comment (a mesh
 background clipped at 3 sigma, the same hot-pixel test, the 3 x 3 matched filter, 8-connected groups, the
-same width and elongation tests, Source Extractor's windowed centroid). ``benchmarks/bench_images.py`` says
-which is more accurate and faster on 1,000 simulated images, and sep against photutils' DAOStarFinder.
+same width and elongation tests, Source Extractor's windowed centroid; the core's window is the frame's PSF,
+sep's each object's). ``benchmarks/bench_images.py`` says which is more accurate and faster on 1,000
+simulated images, beside tetra3rs's extract_centroids and photutils' DAOStarFinder: the C finder.
 
 The steps of the sep engine (2 and 3 are Source Extractor's own):
 
@@ -28,6 +29,7 @@ The steps of the sep engine (2 and 3 are Source Extractor's own):
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -79,6 +81,8 @@ class StarFinder:
                             ("min_width_px", 0.0, 10.0), ("max_elongation", 1.0, 1000.0), ("max_stars", 4, 4096)))
         if self.engine not in ENGINES:
             raise StarsieveError(f"engine = {self.engine!r} is not one of {', '.join(ENGINES)}")
+        if self.engine == "sep" and importlib.util.find_spec("sep") is None:
+            raise StarsieveError("StarFinder(engine='sep') needs sep: pip install 'starsieve[images]'")
         if self.saturation is not None:
             check_fields(self, (("saturation", 1e-9, 1e30),))
 
