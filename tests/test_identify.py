@@ -112,13 +112,16 @@ def test_a_frame_of_a_hand_made_sky_is_solved_exactly():
             assert hi - lo < 5, r["reason"]
 
 
-@pytest.mark.parametrize("name", ["builtin"] + (["tetra3rs"] if HAS_TETRA3RS else []))
-def test_frames_of_false_stars_are_never_solved(embedded_j2000, name):
+@pytest.mark.parametrize("name,engine,frames", [("builtin", "c", 25), ("builtin", "python", 6)] +
+                         ([("tetra3rs", "python", 25)] if HAS_TETRA3RS else []))
+def test_frames_of_false_stars_are_never_solved(embedded_j2000, name, engine, frames):
+    """Random centroids, no star among them: never solved (the Python reference searches each to its bound
+    for seconds, so it gets fewer)."""
     nav = starsieve.screen(embedded_j2000, starsieve.Sensor(), samples=20000).catalog
     cam = Camera()
-    solver = Solver(nav, cam, name)
+    solver = Solver(nav, cam, name, engine=engine)
     rng = np.random.default_rng(11)
-    for _ in range(25):
+    for _ in range(frames):
         n = int(rng.integers(4, 40))
         r = solver.solve(rng.uniform(-512, 512, n), rng.uniform(-512, 512, n), np.sort(rng.uniform(2, 6, n)))
         assert not r["solved"] and not r["ids"].any()
