@@ -108,7 +108,8 @@ def test_bench_images_smoke():
     pytest.importorskip("sep")
     out = run("bench_images.py", "--images", "6", "--photutils-images", "2", "--frames", "20", "--timed", "2",
               "--samples", "5000")
-    assert "| sep (starsieve) | 6 |" in out and "unknown centroid noise" in out and "time per image" in out
+    assert "| starsieve C (ss_find_stars) | 6 |" in out and "| sep (StarFinder engine='sep') | 6 |" in out
+    assert "unknown centroid noise" in out and "time per image" in out
 
 
 def test_bench_band_smoke():
