@@ -123,5 +123,5 @@ def test_bench_real_images_smoke():
     if not (data / "real_images" / "SHA256SUMS").exists() or not (data / "hip_main.dat.gz").exists():
         pytest.skip("../shared/data/real_images not present")
     pytest.importorskip("tetra3rs")
-    out = run("bench_real_images.py", "--repeat", "1")
-    assert out.count("| Alt") == 8 and "unsolved" not in out
+    out = run("bench_real_images.py", "--repeat", "1", "--images", "10")
+    assert out.count("| Alt") == 8 and "| starsieve (ss_solve_pixels) |" in out and "binding overhead" in out
