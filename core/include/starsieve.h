@@ -605,12 +605,13 @@ int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, doub
 
 #define SS_LIS_MAX_PATTERN (24)    /* centroids a pattern may draw on */
 #define SS_LIS_MAX_CENTROIDS (512) /* centroids a frame may hold */
-#define SS_LIS_MAX_STEPS (1 << 24) /* the work of one frame, in steps (pairs read, candidates tested) */
+#define SS_LIS_MAX_STEPS (1 << 24) /* a frame's work a band (pairs read, candidates tested), in steps */
 #define SS_LIS_MAX_PIXEL_DEG (0.5) /* the coarsest pixel a search runs on, degrees */
 #define SS_LIS_MAX_FIELD_DEG (120.0) /* the widest field (its diagonal), degrees */
 #define SS_LIS_MAX_NOISE_STEPS (4) /* rungs of the centroid-noise ladder */
 #define SS_LIS_NOISE_STEP (2.5)    /* each rung's noise over the one before */
-#define SS_LIS_MAX_FOCAL_TOLERANCE (0.5) /* the widest focal-length range a pass may search */
+#define SS_LIS_MAX_FOCAL_TOLERANCE (0.75) /* the widest focal range a pass may search: 90 deg known to 50% */
+#define SS_LIS_BAND_TOLERANCE (0.02)     /* a pass wider than this is searched in bands (ss_lis_band) */
 
 /* The sensor and the search: ss_lis_defaults fills the search's defaults (the Python matcher's). */
 typedef struct {
@@ -638,7 +639,7 @@ typedef struct {
     int64_t matches;            /* centroids matched (of the best solution, if unsolved) */
     double false_probability;   /* the accepted (or best) solution's false-match bound */
     int64_t triads, pyramids;   /* work done */
-    int64_t steps;              /* ... in steps: at most SS_LIS_MAX_STEPS, where the search stops unsolved */
+    int64_t steps;              /* ... in steps: at most SS_LIS_MAX_STEPS times the bands of the widest pass */
 } ss_lis_result;
 
 /*
@@ -657,11 +658,29 @@ void ss_lis_defaults(ss_lis_params *params);
  *   triad's triangles) + 3 x 4096 (projections) + 2 (64 x 512 + 64) (match
  *   candidates), where N is the pass's pattern stars and W the most pairs of
  *   the image in one angle window of that pass (2 eps wide, eps = tolerance
- *   + focal tolerance x the largest pair angle), D = stars / 2 + 2 up to 16384
+ *   + focal tolerance x the largest pair angle; of a banded pass, its shortest
+ *   band's), D = stars / 2 + 2 up to 16384
  *   stars (a window's star table), else 0; at least ss_track_work_size().
  *   Returned: the entries, or 0 for an image without pairs or bad parameters.
  */
 int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
+
+/*
+ * ss_lis_bands: the bands a pass of focal tolerance t is searched in: 1 up to SS_LIS_BAND_TOLERANCE, else
+ *   the fewest bands of one ratio, each at most that wide, tiling f (1 - t) .. f (1 + t).
+ *   Returned: the bands, 0 for t outside [0, 1) (or NaN)
+ */
+int ss_lis_bands(double focal_tolerance);
+
+/*
+ * ss_lis_band: band b (0 .. ss_lis_bands - 1, in the order searched: the middle first, then outward, the
+ *   shorter focal length first of two) of a pass of focal_px and focal_tolerance.
+ *   Returned: the band's centre focal length (NaN for b out of range), *band_tolerance (may be NULL)
+ *   Notes:    The bands share one ratio (1 + tb) / (1 - tb) and tile the pass exactly; each is searched
+ *             with the pass's budget, and its false-match bound counts the pyramids of the bands
+ *             searched before it. Python's identify.matcher.focal_bands gives the same numbers.
+ */
+double ss_lis_band(double focal_px, double focal_tolerance, int b, double *band_tolerance);
 
 /*
  * ss_track_work_size: int64 entries of work ss_identify_track needs when it does not fall back to
@@ -681,13 +700,15 @@ int64_t ss_track_work_size(void);
  *             than SS_LIS_MAX_FIELD_DEG, an angle tolerance above 1 deg), SS_ETRUNC (work too
  *             small: see ss_lis_work_size), SS_ENULL
  *   Notes:    Every triangle and pyramid passes a scale check (its catalog angles one multiple
- *             of its measured ones), so a pass's focal tolerance may reach
- *             SS_LIS_MAX_FOCAL_TOLERANCE; a match past 4 median residuals, or a star two
+ *             of its measured ones); a pass's focal tolerance may reach
+ *             SS_LIS_MAX_FOCAL_TOLERANCE, searched in bands past SS_LIS_BAND_TOLERANCE
+ *             (ss_lis_band); a match past 4 median residuals, or a star two
  *             centroids could be, is dropped before a solution is judged; an unsolved frame is
  *             searched again at each further rung of the noise ladder (noise_steps).
  *             No allocation. Bounded work for every input: max_triads and max_pyramids bound
  *             the search, and every pair read and candidate tested counts a step; at
- *             SS_LIS_MAX_STEPS the search stops, unsolved unless solved already
+ *             SS_LIS_MAX_STEPS times the bands of the widest pass the search stops, unsolved
+ *             unless solved already
  *             (result->steps), so the outcome is the same on every machine. All state in
  *             work[]: calls with work buffers of their own may run at once.
  */

@@ -88,7 +88,8 @@ static int bits_for(int64_t n)
 typedef struct {
     const ss_image *img;
     const ss_lis_params *p;
-    double f0, tol, match_r, rms_limit, density, fov_radius;
+    double f0, tol, match_r, rms_limit, density;
+    int64_t tried_before, band_tried; /* pyramids verified by the pass's bands before this one, and by this */
     int64_t n;        /* centroids */
     const double *x, *y;
     double d[MAXC][3]; /* directions of the pattern centroids at the pass's focal length */
@@ -108,17 +109,18 @@ typedef struct {
     int overflow;
     matches m;               /* a verification's matches */
     solution sol, best;      /* the search's latest and best solutions */
-    int64_t steps;           /* work done: pairs read, candidates tested (the frame's bound: SS_LIS_MAX_STEPS) */
+    int64_t steps;           /* work done: pairs read, candidates tested */
+    int64_t max_steps;       /* the frame's bound: SS_LIS_MAX_STEPS times the bands of its widest pass */
     int stopped;             /* the bound was reached */
 } lis_ctx;
 
 #define STOP (1) /* an internal status: the step bound is spent, the search ends unsolved */
 
 /* Count k steps of work before doing it; 1 (and c->stopped), with the work not done, when it would pass the
- * frame's bound: c->steps never exceeds SS_LIS_MAX_STEPS. */
+ * frame's bound: c->steps never exceeds c->max_steps. */
 static int spend(lis_ctx *c, int64_t k)
 {
-    if (c->stopped || c->steps + k > SS_LIS_MAX_STEPS) {
+    if (c->stopped || c->steps + k > c->max_steps) {
         c->stopped = 1;
         return 1;
     }
@@ -368,7 +370,8 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     const ss_image *img = c->img;
     double ra, dec;
     ss_boresight(R, &ra, &dec);
-    double radius = c->fov_radius * 1.02 + 0.1;
+    /* the field's half-diagonal at the focal length being fitted: a short focal length sees a wider field */
+    double radius = atan(hypot(c->p->width_px, c->p->height_px) / 2.0 / f) * SS_RAD2DEG * 1.02 + 0.1;
     int64_t cnt = 0;
     int st = ss_image_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
     if (st == SS_ETRUNC) cnt = SS_MAXPROJ;
@@ -589,7 +592,7 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     double p_extra = extra <= 0 ? 1.0 : binomial_tail(extra, others, p_hit);
     memcpy(out->R, R, sizeof R);
     out->f = f;
-    out->p_false = fmin(1.0, (double)tried * chance) * p_extra;
+    out->p_false = fmin(1.0, (double)(c->tried_before + tried) * chance) * p_extra;
     out->m = *m;
     *ok = 1;
     return SS_OK;
@@ -605,12 +608,13 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
     for (int i = 0; i < n; i++) ss_direction(c->x[i], c->y[i], c->f0, c->d[i]);
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) c->ang[i][j] = i == j ? 0.0 : acos(ss_clamp1(ss_dot3(c->d[i], c->d[j])));
-    int64_t tried = 0, t = 0;
+    int64_t t = 0;
+    c->band_tried = 0;
     *solved = 0;
     for (int dj = 1; dj < n - 1; dj++)
         for (int dk = 1; dk < n - dj; dk++)
             for (int i = 0; i < n - dj - dk; i++, t++) {
-                if (t >= max_triads || tried >= max_pyramids) return SS_OK;
+                if (t >= max_triads || c->band_tried >= max_pyramids) return SS_OK;
                 res->triads = t + 1;
                 int j = i + dj, k = j + dk;
                 window *wij = get_window(c, i, j, ftol), *wik = get_window(c, i, k, ftol),
@@ -667,14 +671,14 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                                 !same_scale(a_ij, c->ang[i][j], star_angle(c, J, Rs), c->ang[j][r], c->tol) ||
                                 !same_scale(a_ij, c->ang[i][j], star_angle(c, K, Rs), c->ang[k][r], c->tol))
                                 continue;
-                            if (tried >= max_pyramids) return SS_OK;
-                            tried++;
+                            if (c->band_tried >= max_pyramids) return SS_OK;
+                            c->band_tried++;
                             res->pyramids++;
                             int quad[4] = {i, j, k, r}, ok;
                             int64_t stars[4] = {I, J, K, Rs};
                             solution *sol = &c->sol;
-                            int st = verify(c, quad, stars, tried, chance_pyramids(c, i, j, k, r, ftol), ftol, sol,
-                                            &ok);
+                            int st = verify(c, quad, stars, c->band_tried, chance_pyramids(c, i, j, k, r, ftol),
+                                            ftol, sol, &ok);
                             if (st) return st;
                             if (!ok) continue;
                             if (!*have_best || sol->p_false < best->p_false) {
@@ -692,6 +696,37 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
                 if (c->used == mark + 3 * n_tri) c->used = mark;
             }
     return SS_OK;
+}
+
+int ss_lis_bands(double focal_tolerance)
+{
+    if (!(focal_tolerance >= 0.0 && focal_tolerance < 1.0)) return 0;
+    if (focal_tolerance <= SS_LIS_BAND_TOLERANCE) return 1;
+    double total = log((1.0 + focal_tolerance) / (1.0 - focal_tolerance));
+    double one = log((1.0 + SS_LIS_BAND_TOLERANCE) / (1.0 - SS_LIS_BAND_TOLERANCE));
+    return (int)ceil(total / one - 1e-9);
+}
+
+/* The centre focal length of band idx of a pass of focal tolerance ftol in bands (idx 0 the shortest), and
+ * the band's tolerance: bands of one ratio tiling f (1 - ftol) .. f (1 + ftol) exactly. */
+static double band_at(double f, double ftol, int bands, int idx, double *band_tol)
+{
+    double ratio = exp(log((1.0 + ftol) / (1.0 - ftol)) / bands); /* each band's f_hi / f_lo */
+    *band_tol = (ratio - 1.0) / (ratio + 1.0);
+    return f * (1.0 - ftol) * pow(ratio, idx) / (1.0 - *band_tol);
+}
+
+double ss_lis_band(double focal_px, double focal_tolerance, int b, double *band_tolerance)
+{
+    int bands = ss_lis_bands(focal_tolerance);
+    double tol = focal_tolerance, f = bands == 1 && b == 0 ? focal_px : (double)NAN;
+    if (bands > 1 && b >= 0 && b < bands) {
+        int lo = (bands - 1) / 2; /* the middle band (of two, the shorter focal length's) first, then outward */
+        int idx = bands % 2 ? (b % 2 ? lo - (b + 1) / 2 : lo + b / 2) : (b % 2 ? lo + (b + 1) / 2 : lo - b / 2);
+        f = band_at(focal_px, focal_tolerance, bands, idx, &tol);
+    }
+    if (band_tolerance) *band_tolerance = tol;
+    return f;
 }
 
 /* Pairs in the widest window of a pass at focal tolerance ftol: the most pairs within 2 eps of one angle. */
@@ -738,7 +773,11 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
         int stars = k < p->n_passes ? p->pattern_stars : p->deep_pattern_stars;
         double ftol = k < p->n_passes ? p->focal_tolerance[k] : p->focal_tolerance[0];
         if (k == p->n_passes && p->deep_pattern_stars <= p->pattern_stars) break;
-        int64_t w = widest_window(img, tol, ftol), windows = (int64_t)stars * (stars - 1) / 2;
+        /* a banded pass's widest windows are its shortest band's: the angle tolerance is largest there */
+        int bands = ss_lis_bands(ftol);
+        double band_tol = ftol, f_short = bands > 1 ? band_at(p->focal_px, ftol, bands, 0, &band_tol) : p->focal_px;
+        int64_t w = widest_window(img, tol * p->focal_px / f_short, band_tol);
+        int64_t windows = (int64_t)stars * (stars - 1) / 2;
         int64_t direct = img->n_stars <= DIRECT_STARS ? ((int64_t)img->n_stars + 1) / 2 + 2 : 0;
         int64_t pass = windows * (26 * (w + 2) + 48 + direct) + 2 * w;
         if (pass > need) need = pass;
@@ -776,11 +815,13 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     c->p = p;
     c->f0 = p->focal_px;
     c->density = (double)img->n_stars / (4.0 * SS_PI);
-    c->fov_radius = atan(hypot(p->width_px, p->height_px) / 2.0 / c->f0) * SS_RAD2DEG;
+    int most_bands = ss_lis_bands(p->focal_tolerance[0]);
+    if (p->n_passes > 1 && ss_lis_bands(p->focal_tolerance[1]) > most_bands)
+        most_bands = ss_lis_bands(p->focal_tolerance[1]);
+    c->max_steps = (int64_t)SS_LIS_MAX_STEPS * most_bands;
     c->n = n;
     c->x = x_px;
     c->y = y_px;
-    for (int64_t i = 0; i < n; i++) ss_direction(x_px[i], y_px[i], c->f0, c->d0[i]);
     int64_t *rest = work + CTX_WORDS;
     c->proj_id = rest;
     c->proj_xy = (double *)(rest + SS_MAXPROJ);
@@ -805,23 +846,32 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     }
     solution *best = &c->best;
     int have_best = 0, solved = 0, stop = 0;
-    /* the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next */
+    /* the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next; a pass
+     * wider than SS_LIS_BAND_TOLERANCE is searched band by band (ss_lis_band), each with the pass's budget */
     for (int rung = 0; rung < p->noise_steps && !solved && !stop; rung++) {
         double tol_px;
         rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
-        c->tol = tol_px / c->f0;
-        for (int k = 0; k < n_plan && !solved; k++) {
+        for (int k = 0; k < n_plan && !solved && !stop; k++) {
             int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
             int64_t triads = plan[k].quick ? (p->max_triads / 5 > 1 ? p->max_triads / 5 : 1) : p->max_triads;
             int64_t pyramids = plan[k].quick ? (p->max_pyramids / 5 > 1 ? p->max_pyramids / 5 : 1) : p->max_pyramids;
+            int bands = ss_lis_bands(plan[k].ftol);
+            c->tried_before = 0;
             have_best = 0;
-            int st = search(c, stars, plan[k].ftol, triads, pyramids, best, &have_best, res, &solved);
-            res->steps = c->steps;
-            if (st == STOP) { /* the frame's work bound: unsolved unless a pass already solved it */
-                stop = 1;
-                break;
+            for (int b = 0; b < bands && !solved; b++) {
+                double band_tol;
+                c->f0 = ss_lis_band(p->focal_px, plan[k].ftol, b, &band_tol);
+                c->tol = tol_px / c->f0;
+                for (int64_t i = 0; i < n; i++) ss_direction(x_px[i], y_px[i], c->f0, c->d0[i]);
+                int st = search(c, stars, band_tol, triads, pyramids, best, &have_best, res, &solved);
+                res->steps = c->steps;
+                if (st == STOP) { /* the frame's work bound: unsolved unless a pass already solved it */
+                    stop = 1;
+                    break;
+                }
+                if (st) return st;
+                c->tried_before += c->band_tried;
             }
-            if (st) return st;
         }
     }
     res->false_probability = have_best ? best->p_false : 1.0;

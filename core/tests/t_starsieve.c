@@ -1456,6 +1456,38 @@ static void t_identify_lis(void)
         matched &= fabs(r.focal_px * cx / cz - x[k]) < 0.01 && fabs(r.focal_px * cy / cz - y[k]) < 0.01;
     }
     viv(matched, 1, "each centroid's record projects onto it");
+    /* the focal length told 20% long, searched to 25%: in bands, the middle first; solved at the true one */
+    {
+        ss_lis_params pb = p;
+        ss_lis_result rb;
+        double f_true = p.focal_px, tb;
+        pb.focal_px = 1.2 * f_true;
+        pb.focal_tolerance[0] = 0.25;
+        pb.n_passes = 1;
+        int bands = ss_lis_bands(0.25);
+        viv(bands, (int)ceil(log(1.25 / 0.75) / log((1.0 + SS_LIS_BAND_TOLERANCE) / (1.0 - SS_LIS_BAND_TOLERANCE))),
+            "the fewest bands");
+        double lo = 1e300, hi = 0.0, width = 0.0;
+        for (int b = 0; b < bands; b++) {
+            double fb = ss_lis_band(pb.focal_px, 0.25, b, &tb);
+            lo = fmin(lo, fb * (1.0 - tb));
+            hi = fmax(hi, fb * (1.0 + tb));
+            width += log((1.0 + tb) / (1.0 - tb));
+        }
+        vvd(lo, 0.75 * pb.focal_px, 1e-9 * pb.focal_px, "the bands start at f (1 - t)");
+        vvd(hi, 1.25 * pb.focal_px, 1e-9 * pb.focal_px, "... end at f (1 + t)");
+        vvd(width, log(1.25 / 0.75), 1e-12, "... and tile it: no gap, no overlap");
+        viv(tb <= SS_LIS_BAND_TOLERANCE, 1, "each band at most SS_LIS_BAND_TOLERANCE");
+        viv(isnan(ss_lis_band(pb.focal_px, 0.25, bands, NULL)) && isnan(ss_lis_band(pb.focal_px, 0.25, -1, NULL)), 1,
+            "a band out of range is NaN");
+        viv(ss_lis_bands((double)NAN) == 0 && ss_lis_bands(1.0) == 0 && ss_lis_bands(-0.1) == 0 &&
+                ss_lis_bands(SS_LIS_BAND_TOLERANCE) == 1, 1, "bands of bad tolerances: 0; of a narrow one: 1");
+        int64_t wsb = ss_lis_work_size(&im, &pb);
+        viv(wsb > 0 && wsb <= 4000000, 1, "banded work size");
+        viv(ss_identify_lis(&im, &pb, nc, x, y, record, &rb, work, wsb), SS_OK, "identify, banded");
+        viv(rb.solved && rb.matches == nc, 1, "solved in its band, every centroid matched");
+        vvd(rb.focal_px, f_true, 1e-3 * f_true, "at the true focal length");
+    }
     /* tracking from that attitude turned by 1 deg about an axis: the same records, the same attitude */
     {
         double Rp[9], ax[3] = {0.3, -0.5, 0.81}, na = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);

@@ -66,6 +66,28 @@ static PyObject *py_lis_defaults(PyObject *self, PyObject *args)
                          p.pattern_stars, p.deep_pattern_stars, p.max_triads, p.max_pyramids, p.max_false_probability);
 }
 
+/* lis_bands(focal_px, focal_tolerance) -> [(centre focal, tolerance), ...]: the core's bands of a pass
+ * (ss_lis_bands, ss_lis_band), in the order it searches them */
+static PyObject *py_lis_bands(PyObject *self, PyObject *args)
+{
+    double f, t;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "dd", &f, &t)) return NULL;
+    int bands = ss_lis_bands(t);
+    PyObject *out = PyList_New(bands);
+    if (!out) return NULL;
+    for (int b = 0; b < bands; b++) {
+        double tb, fb = ss_lis_band(f, t, b, &tb);
+        PyObject *item = Py_BuildValue("(dd)", fb, tb);
+        if (!item) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SET_ITEM(out, b, item);
+    }
+    return out;
+}
+
 /* lis_work_size(handle, params) -> int */
 static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
 {
@@ -335,6 +357,7 @@ done:
 }
 
 PyMethodDef ss_py_identify_methods[] = {
+    {"lis_bands", py_lis_bands, METH_VARARGS, "lis_bands(focal_px, focal_tolerance) -> the core's bands of a pass"},
     {"lis_defaults", py_lis_defaults, METH_NOARGS,
      "lis_defaults() -> the core's ss_lis_defaults as a tuple"},
     {"lis_params", (PyCFunction)(void (*)(void))py_lis_params, METH_VARARGS | METH_KEYWORDS,

@@ -308,7 +308,8 @@ COMMANDS = (
         _arg("images", nargs="+", metavar="IMAGE|DIR", help="night-sky images of one camera, or directories"),
         _group(_add_catalog_args),
         _arg("--fov", required=True, help="the field across the images' width, deg (e.g. 11.4)"),
-        _arg("--fov-error", default=None, metavar="SHARE", help="how well --fov is known (default 5%%)"),
+        _arg("--fov-error", default=None, metavar="SHARE",
+             help="how well --fov is known: the fields F (1 +- E) across are searched (default 5%%)"),
         _arg("--distortion", default="k1", choices=("none", "k1", "k1k2"), help="radial terms fitted (default k1)"),
         _arg("--solve-mag", type=float_in(1.0, 12.0), default=6.5, metavar="V",
              help="the catalog's stars to this V solve the images (default 6.5)"),
@@ -324,8 +325,8 @@ COMMANDS = (
         _group(_add_finder_args),
         _group(_add_camera_args),
         _arg("--fov-error", default=None, metavar="SHARE",
-             help="how well the field (the focal length) is known, e.g. 5%% or 0.05: the search covers that "
-             "range and fits the focal length (default: known to 1%%)"),
+             help="how well the field is known, e.g. 5%% or 0.05: the search covers the fields F (1 +- E) "
+             "across and fits the focal length (default: known to 1%%)"),
         _arg("--distortion", default="k1", choices=("none", "k1", "k1k2"),
              help="radial distortion fitted to each solved frame with the focal length (default k1)"),
         _arg("--camera", default=None, metavar="CAMERA.json",

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["Camera", "field_deg", "focal_px", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
+__all__ = ["Camera", "field_deg", "focal_px", "focal_range", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
            "MAX_PIXEL_DEG", "MAX_FIELD_DEG"]
 
 SYSTEMS = ("V, B-V", "G, BP-RP")  # the photometric systems a band is measured in: Hipparcos's and Gaia's
@@ -42,6 +42,17 @@ UNDISTORT_STEPS = 12  # Newton steps on the radius, in Python and in the C core 
 def focal_px(fov_deg, pixels):
     """The focal length (pixels) of a pinhole whose field across ``pixels`` is ``fov_deg``."""
     return (pixels / 2.0) / math.tan(math.radians(fov_deg) / 2.0)
+
+
+def focal_range(fov_deg, share, pixels):
+    """(focal, tolerance): a field ``fov_deg`` across ``pixels`` known to ``share`` of itself spans the
+    fields fov (1 - share) .. fov (1 + share); their focal lengths f_hi .. f_lo are ``focal`` (their mean)
+    times 1 +- ``tolerance`` ((f_hi - f_lo) / (f_hi + f_lo)): the focal length a search starts from and the
+    tolerance that covers exactly that range of fields."""
+    if not (math.isfinite(share) and 0.0 <= share < 1.0):
+        raise ParameterError(f"a field known to {share!r} of itself: need a share in [0, 1)")
+    f_lo, f_hi = focal_px(min(fov_deg * (1.0 + share), 179.0), pixels), focal_px(fov_deg * (1.0 - share), pixels)
+    return 0.5 * (f_lo + f_hi), (f_hi - f_lo) / (f_hi + f_lo)
 
 
 def field_deg(focal, pixels):

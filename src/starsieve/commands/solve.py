@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..camera import Camera, field_deg, read_camera
+from ..camera import Camera, field_deg, focal_range, read_camera
 from ..errors import StarsieveError
 from ..identify.frames import read_centroids, read_truth, truth_path
 from ..identify.score import score
@@ -169,8 +169,6 @@ def _solve(args, paths, inputs, wcs_run):
             opts.update(centroid_noise_px=args.centroid_noise, noise_steps=1)
         elif model is not None:  # measured: the ladder starts there
             opts["centroid_noise_px"] = max(model.centroid_noise_px, 0.1)
-        if fov_error is not None:
-            opts["focal_tolerance"] = (fov_error,)
     elif args.fov_error is not None:
         raise StarsieveError(f"--fov-error is the built-in matcher's; give {args.solver} its own options "
                              "(--solver-option)")
@@ -204,20 +202,24 @@ def _solve(args, paths, inputs, wcs_run):
                       calibrated=model is not None)
     distortion = None if args.distortion == "none" or model is not None else args.distortion
     engine = args.engine or ("c" if args.solver == "builtin" else "python")
+    search = camera
+    if fov_error is not None and args.solver == "builtin":  # the fields F (1 +- E): their focal range
+        f0, tol = focal_range(camera.fov_x_deg, fov_error, camera.width_px)
+        search, opts["focal_tolerance"] = camera.replace(focal_px=f0), (tol,)
     finder = finder_from(args)
     if paths:  # frame by frame: each image's time is its read, its stars and its solve
         if args.solver == "builtin" and engine == "c" and finder.engine == "c":
-            solver = PixelSolver(build.catalog, camera, finder, distortion, **opts)  # one C call an image
+            solver = PixelSolver(build.catalog, search, finder, distortion, **opts)  # one C call an image
             solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
         else:
-            solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
+            solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
             solve_one = (lambda im: _solve_found(solver, finder.find(im)))
         with Progress() as progress:
             results, counts = _solve_images(paths, first, first_seconds, solve_one, progress)
         names = [p.name for p in paths]
         cent = _Numbered(len(paths), counts)
     else:
-        solver = Solver(build.catalog, camera, args.solver, engine=engine, distortion=distortion, **opts)
+        solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
         with Progress() as progress:
             results = solver.solve_frames(cent, progress)
     frames = [_frame_record(k, r, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]

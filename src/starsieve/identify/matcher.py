@@ -168,7 +168,7 @@ MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": 
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
 NOISE_STEP = 2.5
 MAX_NOISE_STEPS = 4  # SS_LIS_MAX_NOISE_STEPS
-MAX_FOCAL_TOLERANCE = 0.5  # SS_LIS_MAX_FOCAL_TOLERANCE
+MAX_FOCAL_TOLERANCE = 0.75  # SS_LIS_MAX_FOCAL_TOLERANCE: a field of 90 deg known to 50% (docs/conventions.md)
 
 
 @dataclass(frozen=True)
@@ -202,6 +202,37 @@ def focal_passes(options):
         raise ParameterError(f"focal_tolerance = {options['focal_tolerance']!r}: one or two passes, each in "
                              f"[0, {MAX_FOCAL_TOLERANCE:g}]")
     return passes
+
+
+BAND_TOLERANCE = 0.02  # SS_LIS_BAND_TOLERANCE: a pass wider than this is searched in bands
+
+
+def focal_bands(focal_px, focal_tolerance):
+    """The bands a pass of ``focal_tolerance`` about ``focal_px`` is searched in, in order: (centre focal
+    length, tolerance) each, the fewest of one ratio, each at most BAND_TOLERANCE wide, tiling the pass;
+    the middle first, then outward, the shorter focal length first of two (ss_lis_band: the same numbers)."""
+    t = float(focal_tolerance)
+    if t <= BAND_TOLERANCE:
+        return [(float(focal_px), t)]
+    total = math.log((1.0 + t) / (1.0 - t))
+    bands = int(math.ceil(total / math.log((1.0 + BAND_TOLERANCE) / (1.0 - BAND_TOLERANCE)) - 1e-9))
+    ratio = math.exp(total / bands)
+    tb = (ratio - 1.0) / (ratio + 1.0)
+    lo = (bands - 1) // 2
+    out = []
+    for b in range(bands):
+        if bands % 2:
+            idx = lo - (b + 1) // 2 if b % 2 else lo + b // 2
+        else:
+            idx = lo + (b + 1) // 2 if b % 2 else lo - b // 2
+        out.append((focal_px * (1.0 - t) * math.pow(ratio, idx) / (1.0 - tb), tb))
+    return out
+
+
+def widest_radius_deg(camera, focal_tolerance):
+    """The half-diagonal (deg) of ``camera``'s field at its focal length short by ``focal_tolerance``: the
+    widest field a pass of that tolerance searches, to which the pair catalog reaches."""
+    return camera.replace(focal_px=camera.focal_px * (1.0 - focal_tolerance)).radius_deg
 
 
 def matcher_options(options):
@@ -251,10 +282,12 @@ class PyramidMatcher:
         self.ids = np.asarray(catalog.id, dtype=np.int64)
         self.xyz = catalog.unit_vectors()
         self.fov_radius = camera.radius_deg
-        self.pairs = PairCatalog(self.xyz, 2.0 * self.fov_radius)
-        self.index = MeshIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, level="auto",
-                               radius_deg=self.fov_radius)
         self.passes = focal_passes(o)
+        # the pairs reach the diagonal of the widest field a pass allows (the focal length short by its tolerance)
+        self.reach_deg = widest_radius_deg(camera, max(self.passes))
+        self.pairs = PairCatalog(self.xyz, 2.0 * self.reach_deg)
+        self.index = MeshIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, level="auto",
+                               radius_deg=self.reach_deg)
         self.pattern_stars = pattern_stars
         self.deep_pattern_stars = deep_pattern_stars
         self.max_triads = max_triads
@@ -264,21 +297,22 @@ class PyramidMatcher:
         self.order = {n: pyramid_order(n) for n in range(3, max(pattern_stars, deep_pattern_stars) + 1)}
 
     # --- the search -------------------------------------------------------------------------------
-    def _window(self, cache, ang, i, j, tol, rung):
+    def _window(self, cache, ang, i, j, tol, t_rad):
         """The catalog pairs whose angle matches that of centroids i and j (cached per pass)."""
         key = (i, j) if i < j else (j, i)
         hit = cache.get(key)
         if hit is None:
             a = float(ang[i, j])
-            eps = self._tol(rung) + tol * a
+            eps = t_rad + tol * a
             s, e = self.pairs.window(a - eps, a + eps)
             hit = _Window(self.pairs.a[s:e], self.pairs.b[s:e], self.pairs.n)
             cache[key] = hit
         return hit
 
-    def _tol(self, rung):
-        """A pair angle's tolerance at ``rung``, radians."""
-        return rung.tolerance_px / self.camera.focal_px
+    @staticmethod
+    def _tol(rung, f0):
+        """A pair angle's tolerance at ``rung`` and focal length ``f0``, radians."""
+        return rung.tolerance_px / f0
 
     def _angles(self, s, t):
         """Angles (radians) of catalog star pairs (s, t)."""
@@ -324,11 +358,10 @@ class PyramidMatcher:
             return 0.0
         return float(np.linalg.norm(np.cross(tu, tv)) / (nu * nv))
 
-    def _chance_pyramids(self, d, ang, i, j, k, r, tol, rung):
+    def _chance_pyramids(self, d, ang, i, j, k, r, tol, t):
         """Expected catalog pyramids a random pattern of this shape matches by chance (see module doc): the
         annulus of i-j, then for k and for r the crossing of two annuli, each the narrower of its window and
-        the scale check against i-j."""
-        t = self._tol(rung)
+        the scale check against i-j (``t``: a pair angle's tolerance, radians)."""
         eps = t + tol * ang[i, j]
         rho, n = self.density, self.pairs.n
 
@@ -348,7 +381,8 @@ class PyramidMatcher:
         b = R[2]
         ra = math.degrees(math.atan2(b[1], b[0])) % 360.0
         dec = math.degrees(math.asin(max(-1.0, min(1.0, b[2]))))
-        near = self.index.cone(ra, dec, min(self.fov_radius * 1.02 + 0.1, 90.0))
+        # the field's half-diagonal at the focal length being fitted: a short focal length sees a wider field
+        near = self.index.cone(ra, dec, min(self._at(focal_px).radius_deg * 1.02 + 0.1, 90.0))
         none = np.zeros(0, np.int64)
         if near.size == 0:
             return none, none, np.zeros(0), 0
@@ -368,8 +402,8 @@ class PyramidMatcher:
         """The camera at focal length ``focal_px`` (a pass fits it)."""
         return self.camera if focal_px == self.camera.focal_px else self.camera.replace(focal_px=focal_px)
 
-    def _verify(self, d, x, y, quad, stars, tried, chance, tol, rung):
-        f0 = f = self.camera.focal_px
+    def _verify(self, d, x, y, quad, stars, tried, chance, tol, rung, f0):
+        f = f0
         fit_focal = tol > 0.002  # a pass that allows a real focal-length error fits it
         if fit_focal:  # the pyramid's own six angles give the scale, before any projection
             q, c = list(quad), list(stars)
@@ -421,7 +455,6 @@ class PyramidMatcher:
         ids = np.zeros(x.size, np.int64)
         if x.size < 4:
             return MatchResult(False, None, ids, reason="fewer than 4 centroids", seconds=time.perf_counter() - t0)
-        d = self.camera.directions(x, y)
         result = None
         # the focal-tolerance passes over the brightest pattern_stars (every pass but the last focal one a
         # quick look: a fifth of the work), then, where more centroids are there, a deeper pool at the
@@ -429,30 +462,38 @@ class PyramidMatcher:
         plan = [(tol, self.pattern_stars, k < len(self.passes) - 1) for k, tol in enumerate(self.passes)]
         if self.deep_pattern_stars > self.pattern_stars and x.size > self.pattern_stars:
             plan.append((self.passes[0], self.deep_pattern_stars, False))
-        # the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next
+        # the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next; a pass
+        # wider than BAND_TOLERANCE band by band (focal_bands), each with the pass's budget, the false-match
+        # bound counting the pyramids of the bands before
         for rung in self.rungs:
             for tol, n, quick in plan:
-                result = self._search(d, x, y, ids, t0, max(1, self.max_triads // 5) if quick else self.max_triads,
-                                      max(1, self.max_pyramids // 5) if quick else self.max_pyramids, n, tol, rung)
-                if result.solved:
-                    return result
+                tried = 0
+                for f_band, t_band in focal_bands(self.camera.focal_px, tol):
+                    result = self._search(self._at(f_band).directions(x, y), x, y, ids, t0,
+                                          max(1, self.max_triads // 5) if quick else self.max_triads,
+                                          max(1, self.max_pyramids // 5) if quick else self.max_pyramids, n, t_band,
+                                          rung, f_band, tried)
+                    if result.solved:
+                        return result
+                    tried += result.extra["pyramids"]
         return result
 
-    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars, tol, rung):
-        """One pass: the pyramid search over the brightest ``pattern_stars`` at focal tolerance ``tol`` and the
-        tolerances of ``rung``."""
+    def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars, tol, rung, f0, tried_before):
+        """One pass (or band of one): the pyramid search over the brightest ``pattern_stars`` at focal length
+        ``f0`` (``d``: the centroids' directions there), focal tolerance ``tol`` and the tolerances of ``rung``;
+        ``tried_before`` pyramids were verified by the pass's bands before."""
         n = min(x.size, pattern_stars)
         ang = np.arccos(np.clip(d[:n] @ d[:n].T, -1.0, 1.0))
         np.fill_diagonal(ang, 0.0)
-        t_rad = self._tol(rung)
+        t_rad = self._tol(rung, f0)
         cache = {}
         tried = 0
         best = None
         for t, (i, j, k) in enumerate(self.order[n]):
             if t >= max_triads or tried >= max_pyramids:
                 break
-            tri = self._triangles(self._window(cache, ang, i, j, tol, rung), self._window(cache, ang, i, k, tol, rung),
-                                  self._window(cache, ang, j, k, tol, rung))
+            tri = self._triangles(self._window(cache, ang, i, j, tol, t_rad),
+                                  self._window(cache, ang, i, k, tol, t_rad), self._window(cache, ang, j, k, tol, t_rad))
             if tri is None:
                 continue
             I, J, K = tri
@@ -471,9 +512,9 @@ class PyramidMatcher:
             for r in range(n):
                 if r in (i, j, k):
                     continue
-                t_idx, R4 = self._fourth(I, J, K, self._window(cache, ang, i, r, tol, rung),
-                                         self._window(cache, ang, j, r, tol, rung),
-                                         self._window(cache, ang, k, r, tol, rung))
+                t_idx, R4 = self._fourth(I, J, K, self._window(cache, ang, i, r, tol, t_rad),
+                                         self._window(cache, ang, j, r, tol, t_rad),
+                                         self._window(cache, ang, k, r, tol, t_rad))
                 if t_idx.size:
                     a = a_IJ[t_idx]
                     keep = self._same_scale(a, ang[i, j], self._angles(I[t_idx], R4), ang[i, r], t_rad) & \
@@ -484,8 +525,9 @@ class PyramidMatcher:
                     if tried >= max_pyramids:
                         break
                     tried += 1
-                    out = self._verify(d, x, y, (i, j, k, r), (int(I[tt]), int(J[tt]), int(K[tt]), s), tried,
-                                       self._chance_pyramids(d, ang, i, j, k, r, tol, rung), tol, rung)
+                    out = self._verify(d, x, y, (i, j, k, r), (int(I[tt]), int(J[tt]), int(K[tt]), s),
+                                       tried_before + tried, self._chance_pyramids(d, ang, i, j, k, r, tol, t_rad),
+                                       tol, rung, f0)
                     if out is None:
                         continue
                     R, mc, ms, p_false, f = out
@@ -494,9 +536,9 @@ class PyramidMatcher:
                     if p_false <= self.max_false:
                         ids[mc] = self.ids[ms]
                         return MatchResult(True, R, ids, int(mc.size), p_false, t + 1, time.perf_counter() - t0,
-                                           extra={"focal_px": f, "centroid_noise_px": rung.sigma})
+                                           extra={"focal_px": f, "centroid_noise_px": rung.sigma, "pyramids": tried})
         reason = "no pyramid matched" if best is None else \
             f"best solution's false-match bound {best[3]:.1e} above {self.max_false:g}"
         return MatchResult(False, None, ids, 0 if best is None else int(best[1].size),
                            1.0 if best is None else best[3], min(len(self.order[n]), max_triads),
-                           time.perf_counter() - t0, reason)
+                           time.perf_counter() - t0, reason, extra={"pyramids": tried})

@@ -44,7 +44,7 @@ class PixelSolver:
         pinhole = camera.pinhole()
         pinhole.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
-        self.image = matcher_image(catalog, pinhole)
+        self.image = matcher_image(catalog, pinhole, o)
         self.handle = _core.image_handle(self.image)
         self.record_id = decode_image(self.image)[1]["id"]
         self.database_bytes = len(self.image)

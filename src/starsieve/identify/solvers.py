@@ -34,7 +34,8 @@ from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .distortion import DISTORTION_TERMS, fit_record, refine
-from .matcher import MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder
+from .matcher import (MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder,
+                      widest_radius_deg)
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
 
@@ -113,19 +114,20 @@ class _Builtin:
         self.m = PyramidMatcher(catalog, pin, **options)
         # the flight database the C engine searches, whose pairs this one holds: its size without writing it
         self.database_bytes = image_size(len(catalog), auto_level(len(catalog), pin.radius_deg),
-                                         (0.0, 2.0 * pin.radius_deg), self.m.pairs.entries)
+                                         (0.0, 2.0 * self.m.reach_deg), self.m.pairs.entries)
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
         return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
 
 
-def matcher_image(catalog, camera):
+def matcher_image(catalog, camera, options):
     """The built-in matcher's database: the version-2 image of the catalog for the camera (its pair section to
-    the camera's diagonal). The C engine searches it; its size is the database size of both engines."""
+    the diagonal of the widest field the matcher's ``options`` search). The C engine searches it; its size is
+    the database size of both engines."""
     sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
-    return image_bytes(catalog, sensor, auto_level(len(catalog), camera.radius_deg),
-                       pairs=(0.0, 2.0 * camera.radius_deg))
+    reach = widest_radius_deg(camera, max(focal_passes(matcher_options(options))))
+    return image_bytes(catalog, sensor, auto_level(len(catalog), camera.radius_deg), pairs=(0.0, 2.0 * reach))
 
 
 def lis_params(camera, options):
@@ -152,7 +154,7 @@ class _CMatcher:
         pin = camera.pinhole()
         pin.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
-        self.image = matcher_image(catalog, pin)
+        self.image = matcher_image(catalog, pin, o)
         self.handle = _core.image_handle(self.image)
         self.database_bytes = len(self.image)
         self.params = lis_params(pin, o)
