@@ -82,6 +82,31 @@ def test_all_eight_real_images_solve_from_pixels(camera_catalog, tetra3rs_refere
     assert abs(fov - ref) / ref < 0.002  # and with tetra3rs's field
 
 
+@pytest.mark.parametrize("fov,share,engine", [("15", "35%", "c"), ("14.5", "50%", "c"),
+                                              pytest.param("14.5", "50%", "python", marks=pytest.mark.slow)])
+def test_a_field_barely_known_still_solves_all_eight(camera_catalog, tetra3rs_reference, fov, share, engine,
+                                                     tmp_path):
+    """The field given as 15 deg +- 35% (9.75 .. 20.25 deg) or 14.5 +- 50% (7.25 .. 21.75): the 11.4 deg camera is
+    inside, every image is solved within 1 arcmin of tetra3rs, at the focal length the 5% search finds, and the
+    two engines match the same stars."""
+    import json
+
+    from starsieve.identify.attitude import attitude_matrix, rotation_angle_deg
+
+    runs = {}
+    for f_arg, e_arg, name in ((fov, share, "wide"), ("11.4", "5%", "narrow")):
+        js = tmp_path / f"{name}.json"
+        code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", f_arg, "--fov-error", e_arg,
+                             "--engine", engine, "--json", js)
+        assert code == 0 and "8 of 8 frames solved" in out, err
+        runs[name] = json.loads(js.read_text())["frames"]
+    for w, n in zip(runs["wide"], runs["narrow"]):
+        R = attitude_matrix(w["ra_deg"], w["dec_deg"], w["roll_deg"])
+        assert rotation_angle_deg(R, tetra3rs_reference[w["image"]][0]) * 60.0 < 1.0, w["image"]
+        assert w["ids"] == n["ids"]
+        assert abs(w["fit"]["focal_px"] / n["fit"]["focal_px"] - 1.0) < 1e-4
+
+
 def test_both_engines_give_the_same_ids_and_attitudes(camera_catalog):
     from starsieve.camera import Camera
     from starsieve.identify.solvers import Solver
@@ -173,3 +198,25 @@ def test_solve_wcs_headers_of_the_real_images(camera_catalog, tetra3rs_reference
     # images, against its Gaia: 7-10"); the header itself adds under 1e-4" (tests/test_wcs.py)
     assert errors.size >= 60
     assert np.sqrt(np.mean(errors ** 2)) < 7.0 and errors.max() < 20.0
+
+
+def test_one_image_keeps_the_principal_point_at_the_centre_and_says_so(tmp_path):
+    """One real image does not constrain the principal point (its fit's uncertainty is several pixels): calibrate
+    keeps it at the centre, says so in one note line and in camera.json, and still fits the focal length."""
+    import json
+    import shutil
+
+    one = tmp_path / "one"
+    one.mkdir()
+    shutil.copy(sorted(IMAGES.glob("*.tif*"))[0], one)
+    code, out, err = cli("calibrate", one, "--catalog", HIP, "--epoch", "2019.58", "--fov", "11.4", "--out",
+                         tmp_path / "camera.json")
+    assert code == 0, err
+    assert "principal point kept at the image centre" in out
+    notes = [line for line in err.splitlines() if "principal point" in line]
+    assert len(notes) == 1 and notes[0].startswith("starsieve: note: ") and "not constrained by 1 image" in notes[0]
+    doc = json.loads((tmp_path / "camera.json").read_text())
+    fit = doc["fit"]
+    assert fit["principal_point_fitted"] is False and "principal_point_note" in fit
+    assert doc["principal_point_px"] == [0.0, 0.0]
+    assert abs(doc["focal_px"] / 5114.26 - 1.0) < 0.002  # the eight images' focal length

@@ -94,8 +94,10 @@ def cmd_calibrate(args):
               f"{im['matches']} stars, RMS per axis {im['rms_px']:.3f} px")
     for u in cal.unsolved:
         print(f"{u['image']}: not solved ({u['reason']}); left out")
+    pp = (f"principal point ({m.cx_px:+.2f} +- {s['cx_px']:.2f}, {m.cy_px:+.2f} +- {s['cy_px']:.2f}) px"
+          if fit.get("principal_point_fitted", True) else "principal point kept at the image centre (see the note)")
     print(f"focal length {m.focal_px:.2f} +- {s['focal_px']:.2f} px (field {m.fov_x_deg:.4f} x {m.fov_y_deg:.4f} deg); "
-          f"principal point ({m.cx_px:+.2f} +- {s['cx_px']:.2f}, {m.cy_px:+.2f} +- {s['cy_px']:.2f}) px")
+          f"{pp}")
     dist = ", ".join(f"{t} {getattr(m, t):+.4f} +- {s[t]:.4f}" for t in terms) or "none fitted"
     print(f"distortion: {dist}; RMS per axis {fit['rms_pinhole_px']:.3f} px pinhole, "
           f"{fit['rms_px']:.3f} px fitted ({fit['matches']} stars in {fit['images']} images)")
@@ -104,6 +106,8 @@ def cmd_calibrate(args):
           f"{b['stars']} stars ({b['stars_without_color']} without a colour took the mean, {b['stars_clipped']} clipped)")
     print(f"detection: half the stars of band magnitude {m.detection_limit_mag:.2f} found (width "
           f"{m.detection_width_mag:.2f} mag); centroid noise {m.centroid_noise_px:.3f} px")
+    if "principal_point_note" in fit:
+        print(f"starsieve: note: {fit['principal_point_note']}", file=sys.stderr)
     if "detection_limit_note" in b:
         print(f"starsieve: note: {b['detection_limit_note']}", file=sys.stderr)
     write_file(out, camera_json_bytes(m, versions()))

@@ -24,7 +24,7 @@ from scipy.optimize import least_squares, minimize
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtr
 
-from ..camera import Camera, photometric_system
+from ..camera import Camera, focal_range, photometric_system
 from ..camera.match import match, rms_px
 from ..camera.model import pinhole_uv, pixels_of
 from ..errors import StarsieveError
@@ -46,6 +46,7 @@ class Calibration:
 
 
 EDGE_PX = 4.0  # stars this near the edge stay out of the fit
+PP_MAX_SIGMA_PX = 5.0  # a principal point known worse than this (1 sigma) is not fitted: the centre is kept
 
 
 def _project(p, xyz, R):
@@ -61,10 +62,11 @@ def _match(found, px, py, radius):
     return mf, ms
 
 
-def _fit(solved, R0, near, xyz, p_cam, rot, terms, w, h, match_px, rounds):
+def _fit(solved, R0, near, xyz, p_cam, rot, terms, w, h, match_px, rounds, fit_pp=True):
     """The joint least-squares fit: (camera parameters, rotation vectors, matches, sigmas, residual variance,
-    the rotations function)."""
+    the rotations function); ``fit_pp`` False keeps the principal point where ``p_cam`` has it."""
     n_img = len(solved)
+    n_lens = 3 if fit_pp else 1
     fit_k = [t in terms for t in ("k1", "k2")]
     p_cam = np.array(p_cam, float)
     rot = np.array(rot, float)
@@ -74,8 +76,8 @@ def _fit(solved, R0, near, xyz, p_cam, rot, terms, w, h, match_px, rounds):
 
     def unpack(q):
         p = p_cam.copy()
-        p[:3] = q[:3]
-        k = 3
+        p[:n_lens] = q[:n_lens]
+        k = n_lens
         for j, on in enumerate(fit_k):
             if on:
                 p[3 + j] = q[k]
@@ -102,15 +104,16 @@ def _fit(solved, R0, near, xyz, p_cam, rot, terms, w, h, match_px, rounds):
                 out += [px - ox, py - oy]
             return np.concatenate(out)
 
-        q0 = np.concatenate([p_cam[:3], p_cam[3:][fit_k], rot.ravel()])
+        q0 = np.concatenate([p_cam[:n_lens], p_cam[3:][fit_k], rot.ravel()])
         res = least_squares(residuals, q0, x_scale="jac", method="lm")
         p_cam, rot = unpack(res.x)
     m, n = res.fun.size, res.x.size
     s2 = float(res.fun @ res.fun) / max(m - n, 1)
     cov = np.linalg.pinv(res.jac.T @ res.jac) * s2
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    names = ["focal_px", "cx_px", "cy_px"] + [t for t, on in zip(("k1", "k2"), fit_k) if on]
-    return p_cam, rot, matches, dict(zip(names, sd[:len(names)].tolist())), s2, rotations
+    names = ["focal_px", "cx_px", "cy_px"][:n_lens] + [t for t, on in zip(("k1", "k2"), fit_k) if on]
+    sigma = {"cx_px": 0.0, "cy_px": 0.0, **dict(zip(names, sd[:len(names)].tolist()))}
+    return p_cam, rot, matches, sigma, s2, rotations
 
 
 def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=300, match_px=2.0, rounds=3,
@@ -121,17 +124,18 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     images, found = find_in_files(paths, finder, progress)
     w, h = images[0].width, images[0].height
     cam = Camera.of_field(fov_deg, width_px=w, height_px=h)
+    f_search, tol = focal_range(fov_deg, fov_error, w)  # the fields fov_deg (1 +- fov_error): their focal range
     bright = source.take(np.flatnonzero(np.asarray(source.vmag) <= solve_mag))
     if len(bright) < 4:
         raise StarsieveError(f"the source holds {len(bright)} stars to V {solve_mag:g}: too few to solve with")
-    solver = Solver(bright, cam, engine="c", focal_tolerance=(fov_error,))
+    solver = Solver(bright, cam.replace(focal_px=f_search), engine="c", focal_tolerance=(tol,))
     R0, f0, solved, unsolved = [], [], [], []
     for im, st in zip(images, found):
         n = min(len(st), 50)
         r = solver.solve(st.x[:n], st.y[:n], st.mag[:n])
         if r["solved"]:
             R0.append(np.asarray(r["R"]))
-            f0.append(r.get("focal_px", cam.focal_px))
+            f0.append(r.get("focal_px", f_search))
             solved.append((im, st))
         else:
             unsolved.append({"image": Path(im.path).name, "reason": r["reason"]})
@@ -140,7 +144,8 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
                              f"{100 * fov_error:g}%: give the field better, or images with more stars")
     xyz = source.unit_vectors()
     vmag, bv = np.asarray(source.vmag, float), np.asarray(source.bv, float)
-    cos_r = math.cos(math.radians(min(cam.radius_deg * (1.0 + fov_error) * 1.05 + 0.2, 89.0)))
+    reach = cam.replace(focal_px=float(np.min(f0))).radius_deg  # the widest field the solves found
+    cos_r = math.cos(math.radians(min(reach * 1.05 + 0.2, 89.0)))
     near = [np.flatnonzero(xyz @ R[2] >= cos_r) for R in R0]
     n_img = len(solved)
     # the pinhole first (its RMS is the "before"), then with the distortion terms from where it ended
@@ -148,6 +153,16 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
                (), w, h, match_px, rounds)
     p_cam, rot, matches, sigma, s2, rotations = _fit(solved, R0, near, xyz, pin[0], pin[1], terms, w, h, match_px,
                                                      rounds) if terms else pin
+    pp_note = None
+    if max(sigma["cx_px"], sigma["cy_px"]) > PP_MAX_SIGMA_PX:  # the images do not constrain it: the centre
+        pp_note = (f"the principal point ({p_cam[1]:+.1f} +- {sigma['cx_px']:.1f}, {p_cam[2]:+.1f} +- "
+                   f"{sigma['cy_px']:.1f}) px is not constrained by {n_img} image{'s' if n_img > 1 else ''} (an "
+                   f"uncertainty above {PP_MAX_SIGMA_PX:g} px): kept at the image centre; calibrate with more images, "
+                   "the stars spread over the field")
+        start = np.array([pin[0][0], 0.0, 0.0, 0.0, 0.0])
+        pin = _fit(solved, R0, near, xyz, start, np.zeros((n_img, 3)), (), w, h, match_px, rounds, fit_pp=False)
+        p_cam, rot, matches, sigma, s2, rotations = _fit(solved, R0, near, xyz, pin[0], pin[1], terms, w, h, match_px,
+                                                         rounds, fit_pp=False) if terms else pin
     rms_pinhole = math.sqrt(pin[4])
     Rs = rotations(rot)
     # residuals by image and the per-image records
@@ -166,7 +181,10 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
                           "rms_px": round(rms_px(dx, dy), 4)})
     noise = math.sqrt(s2)
     fit_record = {"terms": list(terms), "rms_pinhole_px": round(rms_pinhole, 4), "rms_px": round(noise, 4),
-                  "matches": int(sum(mf.size for mf, _ in matches)), "images": n_img, "unsolved": unsolved}
+                  "matches": int(sum(mf.size for mf, _ in matches)), "images": n_img, "unsolved": unsolved,
+                  "principal_point_fitted": pp_note is None}
+    if pp_note:
+        fit_record["principal_point_note"] = pp_note
     # brightness: instrument magnitude - V = zero point + c (B-V)
     inst, v_m, bv_m = [], [], []
     for (im, st), (mf, ms) in zip(solved, matches):
