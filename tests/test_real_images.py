@@ -82,8 +82,7 @@ def test_all_eight_real_images_solve_from_pixels(camera_catalog, tetra3rs_refere
     assert abs(fov - ref) / ref < 0.002  # and with tetra3rs's field
 
 
-@pytest.mark.parametrize("fov,share,engine", [("15", "35%", "c"), ("14.5", "50%", "c"),
-                                              pytest.param("14.5", "50%", "python", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("fov,share,engine", [("15", "35%", "c"), ("14.5", "50%", "c"), ("14.5", "50%", "python")])
 def test_a_field_barely_known_still_solves_all_eight(camera_catalog, tetra3rs_reference, fov, share, engine,
                                                      tmp_path):
     """The field given as 15 deg +- 35% (9.75 .. 20.25 deg) or 14.5 +- 50% (7.25 .. 21.75): the 11.4 deg camera is

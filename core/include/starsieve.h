@@ -502,10 +502,33 @@ int ss_fewest_over_roll(int64_t m, const double *g, const double *margin, const 
 #define SS_IMAGE_VERSION (3) /* version 1 (no pair section) and 2 (no cell caps) still open */
 
 /*
+ * A pattern table: four-star patterns of an image's records keyed by their shape (the five smaller of
+ * their six angles over the largest, sorted, each in one of SS_PAT_BINS bins: key = sum b_k SS_PAT_BINS^k),
+ * in an open-addressing table of 2^bits slots, each pattern at or after its home slot (the top bits of
+ * key x 0x9E3779B97F4A7C15) with no empty slot between (identify/patterns.py builds it). The arrays are
+ * the caller's; ss_patterns_attach checks them once.
+ */
+#define SS_PAT_BINS (50)
+#define SS_PAT_EMPTY (0xFFFFFFFFu)  /* the key of an empty slot */
+#define SS_PAT_MAX_KEYS (64)        /* the keys of one combination of centroids looked up at most */
+#define SS_PAT_MAX_CANDIDATES (64)  /* the candidates of one combination kept at most */
+#define SS_PAT_COMBOS (5)           /* a pattern pass looks at most this many times max_triads combinations */
+
+typedef struct {
+    const uint32_t *keys;  /* 2^bits keys, SS_PAT_EMPTY where empty */
+    const uint32_t *stars; /* 4 x 2^bits image records, ascending within a pattern */
+    int bits;              /* 4 .. 28 */
+    int longest_run;       /* the furthest a pattern lies from its home slot */
+    int64_t patterns;      /* slots in use */
+    double fov_min_deg, fov_max_deg; /* the fields across it serves */
+} ss_patterns;
+
+/*
  * A validated image: pointers into the caller's buffer (never copied) and
  * its header decoded. Valid while the buffer is.
  */
 typedef struct {
+    const ss_patterns *patterns; /* attached by ss_patterns_attach (NULL: none): the scale-free search */
     const unsigned char *data, *cells, *stars, *ids;
     const unsigned char *pairs, *kvector; /* version 2's pair section, NULL in version 1 */
     const unsigned char *caps, *cap_entries; /* version 3's cell caps, NULL before */
@@ -600,6 +623,19 @@ int ss_image_pair_range(const ss_image *img, double lo_deg, double hi_deg, int64
  *   Status:   SS_OK, SS_EDOMAIN (no pair section or p out of range), SS_ENULL
  */
 int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, double *cos_angle);
+
+/*
+ * ss_patterns_attach: attach a pattern table to an opened image; ss_identify_lis then searches by shape
+ *   over the whole focal range of its widest pass (the pattern pass) instead of by pairs.
+ *   Returned: img->patterns = pt
+ *   Given:    img (opened), pt (its arrays the caller's, kept while the image is used)
+ *   Status:   SS_OK, SS_ENULL, SS_EDOMAIN (bits outside 4 .. 28, a key past SS_PAT_BINS^5, a record past
+ *             the image's stars or not ascending, a pattern further than longest_run from its home or
+ *             with an empty slot between, no empty slot, a count that is not pt->patterns, a field
+ *             range outside 0.1 .. 90 deg); img untouched unless SS_OK
+ *   Notes:    Reads every slot once: O(2^bits).
+ */
+int ss_patterns_attach(ss_image *img, const ss_patterns *pt);
 
 /* ---- lost-in-space identification (on an image with pairs: version 2 or 3) - */
 

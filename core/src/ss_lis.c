@@ -111,6 +111,7 @@ typedef struct {
     solution sol, best;      /* the search's latest and best solutions */
     int64_t steps;           /* work done: pairs read, candidates tested */
     int64_t max_steps;       /* the frame's bound: SS_LIS_MAX_STEPS times the bands of its widest pass */
+    int64_t pat_cand[SS_PAT_MAX_CANDIDATES][4]; /* a pattern pass's candidates of one combination */
     int stopped;             /* the bound was reached */
 } lis_ctx;
 
@@ -729,6 +730,206 @@ double ss_lis_band(double focal_px, double focal_tolerance, int b, double *band_
     return f;
 }
 
+/* ---- the scale-free pass: four-star patterns by shape (identify/pattern_search.py: its reference) ---- */
+
+static const int EDGE[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+#define PAT_VERIFY_TOLERANCE (0.01) /* the focal length a candidate's verification fits, about its own */
+#define PAT_FOCAL_STEPS (3)         /* fixed-point steps of a candidate's focal length */
+#define PAT_RANGE_SLACK (0.002)     /* a candidate's focal length may lie this share outside the range */
+
+static double angle_of(const double u[3], const double v[3]) { return acos(ss_clamp1(ss_dot3(u, v))); }
+
+static double triple_of(const double u[3], const double v[3], const double w[3])
+{
+    return u[0] * (v[1] * w[2] - v[2] * w[1]) + u[1] * (v[2] * w[0] - v[0] * w[2]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+}
+
+static int sign_of(double v) { return v > 0.0 ? 1 : (v < 0.0 ? -1 : 0); }
+
+/* The six angles of four directions, in EDGE order. */
+static void edges_of(const double d[4][3], double e[6])
+{
+    for (int k = 0; k < 6; k++) e[k] = angle_of(d[EDGE[k][0]], d[EDGE[k][1]]);
+}
+
+/* The five smaller of six angles over the largest, ascending; the largest returned. */
+static double ratios_of(const double e[6], double r[5])
+{
+    double s[6];
+    for (int k = 0; k < 6; k++) s[k] = e[k];
+    for (int i = 1; i < 6; i++) /* insertion sort: six values */
+        for (int j = i; j > 0 && s[j - 1] > s[j]; j--) {
+            double t = s[j];
+            s[j] = s[j - 1];
+            s[j - 1] = t;
+        }
+    for (int k = 0; k < 5; k++) r[k] = s[k] / s[5];
+    return s[5];
+}
+
+static void quad_directions(const lis_ctx *c, const int quad[4], double f, double d[4][3])
+{
+    for (int a = 0; a < 4; a++) ss_direction(c->x[quad[a]], c->y[quad[a]], f, d[a]);
+}
+
+/* The intervals of the five sorted ratios of centroids quad over focal lengths f_lo .. f_hi (both ends and
+ * the middle), widened by the noise (tol_px); 0 for a degenerate shape. */
+static int ratio_intervals(const lis_ctx *c, const int quad[4], double f_lo, double f_hi, double tol_px, double lo[5],
+                           double hi[5])
+{
+    double f_mid = 0.5 * (f_lo + f_hi), fs[3] = {f_lo, f_mid, f_hi}, largest = 0.0;
+    for (int k = 0; k < 5; k++) lo[k] = 2.0, hi[k] = -1.0;
+    for (int q = 0; q < 3; q++) {
+        double d[4][3], e[6], r[5];
+        quad_directions(c, quad, fs[q], d);
+        edges_of((const double(*)[3])d, e);
+        double a5 = ratios_of(e, r);
+        if (!(a5 > 0.0)) return 0;
+        if (q == 1) largest = a5;
+        for (int k = 0; k < 5; k++) lo[k] = fmin(lo[k], r[k]), hi[k] = fmax(hi[k], r[k]);
+    }
+    double t = tol_px / f_mid / largest;
+    for (int k = 0; k < 5; k++) {
+        double w = t * (1.0 + hi[k]);
+        lo[k] = fmax(0.0, lo[k] - w);
+        hi[k] = fmin(1.0, hi[k] + w);
+    }
+    return 1;
+}
+
+static int bin_of(double r)
+{
+    int b = (int)floor(r * SS_PAT_BINS);
+    return b < SS_PAT_BINS - 1 ? b : SS_PAT_BINS - 1;
+}
+
+/* The lexicographic permutations of four. */
+static const unsigned char PERM[24][4] = {
+    {0, 1, 2, 3}, {0, 1, 3, 2}, {0, 2, 1, 3}, {0, 2, 3, 1}, {0, 3, 1, 2}, {0, 3, 2, 1}, {1, 0, 2, 3}, {1, 0, 3, 2},
+    {1, 2, 0, 3}, {1, 2, 3, 0}, {1, 3, 0, 2}, {1, 3, 2, 0}, {2, 0, 1, 3}, {2, 0, 3, 1}, {2, 1, 0, 3}, {2, 1, 3, 0},
+    {2, 3, 0, 1}, {2, 3, 1, 0}, {3, 0, 1, 2}, {3, 0, 2, 1}, {3, 1, 0, 2}, {3, 1, 2, 0}, {3, 2, 0, 1}, {3, 2, 1, 0}};
+
+/* A candidate pattern P (four records) of centroids quad: its focal length (in f_lo .. f_hi) and the order of
+ * its stars that matches the centroids (stars[a] for quad[a]); 0 if none. */
+static int candidate_fit(lis_ctx *c, const int quad[4], const int64_t P[4], double f_lo, double f_hi, double tol_px,
+                         double *f_out, int64_t stars[4])
+{
+    double v[4][3], cat = 0.0, f = 0.5 * (f_lo + f_hi);
+    for (int a = 0; a < 4; a++) ss_star_xyz(c->img, P[a], v[a]);
+    for (int k = 0; k < 6; k++) cat += angle_of(v[EDGE[k][0]], v[EDGE[k][1]]);
+    for (int it = 0; it < PAT_FOCAL_STEPS; it++) {
+        double d[4][3], e[6], meas = 0.0;
+        quad_directions(c, quad, f, d);
+        edges_of((const double(*)[3])d, e);
+        for (int k = 0; k < 6; k++) meas += e[k];
+        f *= meas / cat;
+    }
+    if (!(f >= f_lo * (1.0 - PAT_RANGE_SLACK) && f <= f_hi * (1.0 + PAT_RANGE_SLACK))) return 0;
+    double d4[4][3], meas[6], eps = 2.0 * tol_px / f;
+    quad_directions(c, quad, f, d4);
+    edges_of((const double(*)[3])d4, meas);
+    int hand = sign_of(triple_of(d4[0], d4[1], d4[2]));
+    for (int q = 0; q < 24; q++) {
+        int ok = 1;
+        for (int k = 0; k < 6 && ok; k++)
+            ok = fabs(angle_of(v[PERM[q][EDGE[k][0]]], v[PERM[q][EDGE[k][1]]]) - meas[k]) <= eps;
+        if (!ok || sign_of(triple_of(v[PERM[q][0]], v[PERM[q][1]], v[PERM[q][2]])) != hand) continue;
+        for (int a = 0; a < 4; a++) stars[a] = P[PERM[q][a]];
+        *f_out = f;
+        return 1;
+    }
+    return 0;
+}
+
+/* One pattern pass over the brightest n centroids at focal lengths f_lo .. f_hi and the rung's tolerances. */
+static int pattern_pass(lis_ctx *c, int n, double f_lo, double f_hi, double tol_px, int64_t max_combos,
+                        int64_t max_tried, solution *best, int *have_best, ss_lis_result *res, int *solved)
+{
+    const ss_patterns *pt = c->img->patterns;
+    const uint64_t mask = ((uint64_t)1 << pt->bits) - 1;
+    int64_t combos = 0, tried = 0, (*cand)[4] = c->pat_cand;
+    c->tried_before = 0;
+    *solved = 0;
+    for (int d = 3; d < n; d++)
+        for (int a = 0; a < d - 2; a++)
+            for (int b = a + 1; b < d - 1; b++)
+                for (int e = b + 1; e < d; e++) {
+                    if (combos >= max_combos || tried >= max_tried) return SS_OK;
+                    combos++;
+                    res->triads = combos;
+                    int quad[4] = {a, b, e, d}, lo_b[5], hi_b[5];
+                    double lo[5], hi[5];
+                    if (!ratio_intervals(c, quad, f_lo, f_hi, tol_px, lo, hi)) continue;
+                    int64_t n_keys = 1;
+                    for (int k = 0; k < 5; k++) {
+                        lo_b[k] = bin_of(lo[k]);
+                        hi_b[k] = bin_of(hi[k]);
+                        n_keys *= hi_b[k] - lo_b[k] + 1;
+                    }
+                    if (n_keys > SS_PAT_MAX_KEYS) continue;
+                    /* every key of the bins' box, ascending (the last ratio's bin the most significant) */
+                    int64_t read = 0, n_cand = 0;
+                    int bk[5];
+                    for (bk[4] = lo_b[4]; bk[4] <= hi_b[4]; bk[4]++)
+                        for (bk[3] = lo_b[3]; bk[3] <= hi_b[3]; bk[3]++)
+                            for (bk[2] = lo_b[2]; bk[2] <= hi_b[2]; bk[2]++)
+                                for (bk[1] = lo_b[1]; bk[1] <= hi_b[1]; bk[1]++)
+                                    for (bk[0] = lo_b[0]; bk[0] <= hi_b[0]; bk[0]++) {
+                                        uint32_t key = 0, scale = 1;
+                                        for (int k = 0; k < 5; k++, scale *= SS_PAT_BINS) key += (uint32_t)bk[k] * scale;
+                                        uint64_t h = ((uint64_t)key * 0x9E3779B97F4A7C15ULL) >> (64 - pt->bits);
+                                        for (uint64_t probe = 0; probe <= mask && pt->keys[h] != SS_PAT_EMPTY;
+                                             probe++, h = (h + 1) & mask) {
+                                            if (spend(c, 1)) return STOP;
+                                            if (pt->keys[h] != key) continue;
+                                            read++;
+                                            double v[4][3], ev[6], r[5];
+                                            int64_t P[4];
+                                            for (int q = 0; q < 4; q++) {
+                                                P[q] = pt->stars[4 * h + (uint64_t)q];
+                                                ss_star_xyz(c->img, P[q], v[q]);
+                                            }
+                                            edges_of((const double(*)[3])v, ev);
+                                            ratios_of(ev, r);
+                                            int in = 1;
+                                            for (int k = 0; k < 5 && in; k++) in = lo[k] <= r[k] && r[k] <= hi[k];
+                                            if (in && n_cand < SS_PAT_MAX_CANDIDATES) {
+                                                for (int q = 0; q < 4; q++) cand[n_cand][q] = P[q];
+                                                n_cand++;
+                                            }
+                                        }
+                                    }
+                    if (!n_cand) continue;
+                    double vol = 1.0;
+                    for (int k = 0; k < 5; k++) vol *= (hi[k] - lo[k]) / ((double)(hi_b[k] - lo_b[k] + 1) / SS_PAT_BINS);
+                    double chance = (double)read * vol;
+                    for (int64_t q = 0; q < n_cand; q++) {
+                        if (tried >= max_tried) break;
+                        double f;
+                        int64_t stars[4];
+                        if (!candidate_fit(c, quad, cand[q], f_lo, f_hi, tol_px, &f, stars)) continue;
+                        tried++;
+                        res->pyramids++;
+                        c->f0 = f;
+                        for (int64_t i = 0; i < c->n; i++) ss_direction(c->x[i], c->y[i], f, c->d0[i]);
+                        int ok;
+                        solution *sol = &c->sol;
+                        int st = verify(c, quad, stars, tried, chance, PAT_VERIFY_TOLERANCE, sol, &ok);
+                        if (st) return st;
+                        if (!ok) continue;
+                        if (!*have_best || sol->p_false < best->p_false) {
+                            *best = *sol;
+                            *have_best = 1;
+                        }
+                        if (sol->p_false <= c->p->max_false_probability) {
+                            *solved = 1;
+                            return SS_OK;
+                        }
+                    }
+                }
+    return SS_OK;
+}
+
 /* Pairs in the widest window of a pass at focal tolerance ftol: the most pairs within 2 eps of one angle. */
 static int64_t widest_window(const ss_image *img, double tol, double ftol)
 {
@@ -846,9 +1047,32 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     }
     solution *best = &c->best;
     int have_best = 0, solved = 0, stop = 0;
+    if (img->patterns) { /* the scale-free search: the pattern passes over the widest pass's range, rung by rung */
+        double t = p->focal_tolerance[0];
+        for (int k = 1; k < p->n_passes; k++) t = fmax(t, p->focal_tolerance[k]);
+        int sizes[2] = {p->pattern_stars, p->deep_pattern_stars}, n_sizes = 1;
+        if (p->deep_pattern_stars > p->pattern_stars && n > p->pattern_stars) n_sizes = 2;
+        for (int rung = 0; rung < p->noise_steps && !solved && !stop; rung++) {
+            double tol_px;
+            rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
+            for (int k = 0; k < n_sizes && !solved; k++) {
+                int stars = (int)(n < sizes[k] ? n : sizes[k]);
+                c->tol = tol_px / p->focal_px;
+                int st = pattern_pass(c, stars, p->focal_px * (1.0 - t), p->focal_px * (1.0 + t), tol_px,
+                                      (int64_t)SS_PAT_COMBOS * p->max_triads, p->max_pyramids, best, &have_best, res,
+                                      &solved);
+                res->steps = c->steps;
+                if (st == STOP) {
+                    stop = 1;
+                    break;
+                }
+                if (st) return st;
+            }
+        }
+    }
     /* the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next; a pass
      * wider than SS_LIS_BAND_TOLERANCE is searched band by band (ss_lis_band), each with the pass's budget */
-    for (int rung = 0; rung < p->noise_steps && !solved && !stop; rung++) {
+    for (int rung = 0; rung < p->noise_steps && !solved && !stop && !img->patterns; rung++) {
         double tol_px;
         rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
         for (int k = 0; k < n_plan && !solved && !stop; k++) {

@@ -7,7 +7,9 @@
 
 typedef struct {
     ss_image img;
-    PyObject *owner; /* the bytes the image points into */
+    ss_patterns patterns;
+    PyObject *owner;         /* the bytes the image points into */
+    PyObject *pattern_owner; /* ... and those its pattern table does (or NULL) */
 } image_handle;
 
 static void handle_free(PyObject *cap)
@@ -15,27 +17,52 @@ static void handle_free(PyObject *cap)
     image_handle *h = (image_handle *)PyCapsule_GetPointer(cap, "starsieve.image");
     if (!h) return;
     Py_XDECREF(h->owner);
+    Py_XDECREF(h->pattern_owner);
     PyMem_Free(h);
 }
 
-/* image_handle(bytes) -> capsule: the image validated once */
+/* image_handle(bytes[, (table, bits, longest_run, patterns, fov_min_deg, fov_max_deg)]) -> capsule: the image
+ * validated once, with its pattern table attached (table: the 2^bits uint32 keys then the 4 x 2^bits uint32
+ * records, native order; ss_patterns_attach checks it) */
 static PyObject *py_image_handle(PyObject *self, PyObject *args)
 {
-    PyObject *bytes;
+    PyObject *bytes, *pat = NULL, *table = NULL;
     (void)self;
-    if (!PyArg_ParseTuple(args, "O!", &PyBytes_Type, &bytes)) return NULL;
+    if (!PyArg_ParseTuple(args, "O!|O!", &PyBytes_Type, &bytes, &PyTuple_Type, &pat)) return NULL;
     image_handle *h = PyMem_Malloc(sizeof *h);
     if (!h) return PyErr_NoMemory();
+    memset(h, 0, sizeof *h);
     int st = ss_image_open(PyBytes_AS_STRING(bytes), (size_t)PyBytes_GET_SIZE(bytes), &h->img);
+    if (!st && pat) {
+        long long n_pat;
+        if (!PyArg_ParseTuple(pat, "O!iiLdd", &PyBytes_Type, &table, &h->patterns.bits, &h->patterns.longest_run,
+                              &n_pat, &h->patterns.fov_min_deg, &h->patterns.fov_max_deg)) {
+            PyMem_Free(h);
+            return NULL;
+        }
+        h->patterns.patterns = (int64_t)n_pat;
+        if (h->patterns.bits < 4 || h->patterns.bits > 28 ||
+            PyBytes_GET_SIZE(table) != (Py_ssize_t)20 * ((Py_ssize_t)1 << h->patterns.bits)) {
+            st = SS_EDOMAIN;
+        } else {
+            const uint32_t *t = (const uint32_t *)(const void *)PyBytes_AS_STRING(table);
+            h->patterns.keys = t;
+            h->patterns.stars = t + ((size_t)1 << h->patterns.bits);
+            st = ss_patterns_attach(&h->img, &h->patterns);
+        }
+    }
     if (st) {
         PyMem_Free(h);
         return raise_status(st), NULL;
     }
     Py_INCREF(bytes);
     h->owner = bytes;
+    Py_XINCREF(table);
+    h->pattern_owner = table;
     PyObject *cap = PyCapsule_New(h, "starsieve.image", handle_free);
     if (!cap) {
         Py_DECREF(bytes);
+        Py_XDECREF(table);
         PyMem_Free(h);
     }
     return cap;

@@ -15,6 +15,7 @@ from ..camera import Camera, field_deg, focal_range, read_camera
 from ..errors import StarsieveError
 from ..identify.frames import read_centroids, read_truth, truth_path
 from ..identify.score import score
+from ..identify.matcher import BAND_TOLERANCE
 from ..identify.pixels import PixelSolver
 from ..identify.solvers import Solver, parse_solver_options
 from ..images.read import image_files, read_image
@@ -206,6 +207,8 @@ def _solve(args, paths, inputs, wcs_run):
     if fov_error is not None and args.solver == "builtin":  # the fields F (1 +- E): their focal range
         f0, tol = focal_range(camera.fov_x_deg, fov_error, camera.width_px)
         search, opts["focal_tolerance"] = camera.replace(focal_px=f0), (tol,)
+        if tol > BAND_TOLERANCE:  # a field barely known: the scale-free pattern search over the whole range
+            opts["patterns"] = True
     finder = finder_from(args)
     if paths:  # frame by frame: each image's time is its read, its stars and its solve
         if args.solver == "builtin" and engine == "c" and finder.engine == "c":

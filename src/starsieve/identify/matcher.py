@@ -49,6 +49,7 @@ from ..errors import ParameterError
 from ..io.export.image import KEY_SCALE, VECTOR_SCALE, PairTable
 from ..sky.mesh import MeshIndex
 from .attitude import wahba_svd
+from .pattern_search import search_patterns
 
 __all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order"]
 
@@ -165,6 +166,8 @@ MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": 
                     "max_triads": 200, "max_pyramids": 100, "max_false_probability": 1e-7}
 
 
+PATTERN_COMBOS = 5  # a pattern pass looks at most this many times max_triads combinations of four centroids
+
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
 NOISE_STEP = 2.5
 MAX_NOISE_STEPS = 4  # SS_LIS_MAX_NOISE_STEPS
@@ -229,6 +232,17 @@ def focal_bands(focal_px, focal_tolerance):
     return out
 
 
+def check_pattern_range(patterns, camera, focal_tolerance):
+    """Refused unless the pattern table serves every field a pass of ``focal_tolerance`` on ``camera`` searches."""
+    from ..camera import field_deg
+
+    widest = field_deg(camera.focal_px * (1.0 - focal_tolerance), camera.width_px)
+    narrowest = field_deg(camera.focal_px * (1.0 + focal_tolerance), camera.width_px)
+    if narrowest < patterns.fov_min_deg * 0.999 or widest > patterns.fov_max_deg * 1.001:
+        raise ParameterError(f"the search covers fields {narrowest:.2f} .. {widest:.2f} deg across; the pattern "
+                             f"table serves {patterns.fov_min_deg:g} .. {patterns.fov_max_deg:g}")
+
+
 def widest_radius_deg(camera, focal_tolerance):
     """The half-diagonal (deg) of ``camera``'s field at its focal length short by ``focal_tolerance``: the
     widest field a pass of that tolerance searches, to which the pair catalog reaches."""
@@ -267,7 +281,7 @@ class PyramidMatcher:
     2.5 sigma), which refuses an attitude pulled off by one wrong match).
     """
 
-    def __init__(self, catalog, camera, **options):
+    def __init__(self, catalog, camera, patterns=None, **options):
         o = matcher_options(options)
         pattern_stars, deep_pattern_stars = o["pattern_stars"], o["deep_pattern_stars"]
         max_triads, max_pyramids, max_false_probability = o["max_triads"], o["max_pyramids"], o["max_false_probability"]
@@ -295,6 +309,11 @@ class PyramidMatcher:
         self.max_false = max_false_probability
         self.density = len(catalog) / (4.0 * math.pi)  # stars per steradian
         self.order = {n: pyramid_order(n) for n in range(3, max(pattern_stars, deep_pattern_stars) + 1)}
+        self.patterns = patterns
+        if patterns is not None:  # its records' catalog rows
+            check_pattern_range(patterns, camera, max(self.passes))
+            row = {int(i): k for k, i in enumerate(self.ids.tolist())}
+            self.pattern_rows = np.array([row[int(i)] for i in patterns.ids], np.int64)
 
     # --- the search -------------------------------------------------------------------------------
     def _window(self, cache, ang, i, j, tol, t_rad):
@@ -456,6 +475,8 @@ class PyramidMatcher:
         if x.size < 4:
             return MatchResult(False, None, ids, reason="fewer than 4 centroids", seconds=time.perf_counter() - t0)
         result = None
+        if self.patterns is not None:  # the scale-free search: the pattern passes, rung by rung
+            return self._pattern_passes(x, y, ids, t0)
         # the focal-tolerance passes over the brightest pattern_stars (every pass but the last focal one a
         # quick look: a fifth of the work), then, where more centroids are there, a deeper pool at the
         # narrow tolerance: a frame whose brightest detections are mostly not catalog stars
@@ -476,6 +497,21 @@ class PyramidMatcher:
                     if result.solved:
                         return result
                     tried += result.extra["pyramids"]
+        return result
+
+    def _pattern_passes(self, x, y, ids, t0):
+        """The pattern search (identify.pattern_search) over the pass's whole focal range: the brightest
+        pattern_stars, then deep_pattern_stars, at each rung of the noise ladder until one solves."""
+        f0, t = self.camera.focal_px, max(self.passes)
+        sizes = [self.pattern_stars] + ([self.deep_pattern_stars] if self.deep_pattern_stars > self.pattern_stars
+                                        and x.size > self.pattern_stars else [])
+        result = None
+        for rung in self.rungs:
+            for n in sizes:
+                result = search_patterns(self, self.patterns, x, y, ids, t0, rung, f0 * (1.0 - t), f0 * (1.0 + t), n,
+                                         PATTERN_COMBOS * self.max_triads, self.max_pyramids, MatchResult)
+                if result.solved:
+                    return result
         return result
 
     def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars, tol, rung, f0, tried_before):

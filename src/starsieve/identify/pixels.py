@@ -21,7 +21,7 @@ from ..images.stars import STAR_RECORD, StarFinder
 from ..io.export.image import decode_image
 from .distortion import DISTORTION_TERMS, fit_record
 from .matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
-from .solvers import _radec_roll, core_camera, lis_params, matcher_image
+from .solvers import _radec_roll, core_camera, core_handle, lis_params, matcher_image, pattern_table
 
 __all__ = ["PixelSolver"]
 
@@ -33,7 +33,7 @@ class PixelSolver:
     after the camera's own), ``options`` the matcher's (:data:`~starsieve.identify.matcher.MATCHER_DEFAULTS`).
     One frame at a time per solver (its work buffer is its own; one a thread runs them at once)."""
 
-    def __init__(self, catalog, camera, finder=None, distortion=None, **options):
+    def __init__(self, catalog, camera, finder=None, distortion=None, patterns=None, **options):
         finder = finder or StarFinder()
         if distortion is not None and distortion not in DISTORTION_TERMS:
             raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
@@ -45,9 +45,10 @@ class PixelSolver:
         pinhole.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
         self.image = matcher_image(catalog, pinhole, o)
-        self.handle = _core.image_handle(self.image)
+        self.patterns = pattern_table(self.image, pinhole, o) if patterns else None
+        self.handle = core_handle(self.image, self.patterns, pinhole, o)
         self.record_id = decode_image(self.image)[1]["id"]
-        self.database_bytes = len(self.image)
+        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0)
         terms = -1 if distortion is None or distortion == "none" else DISTORTION_TERMS[distortion]
         self.params = _core.solve_params(camera=core_camera(camera), find=finder.core_params(), lis=lis_params(pinhole, o),
                                          refit_terms=terms, refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))

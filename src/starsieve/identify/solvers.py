@@ -33,9 +33,10 @@ from ..io.export.image import decode_image, image_bytes, image_size
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
+from .patterns import PatternTable
 from .distortion import DISTORTION_TERMS, fit_record, refine
-from .matcher import (MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes, matcher_options, noise_ladder,
-                      widest_radius_deg)
+from .matcher import (MATCHER_DEFAULTS, MatchResult, PyramidMatcher, check_pattern_range, focal_passes,
+                      matcher_options, noise_ladder, widest_radius_deg)
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
 
@@ -103,18 +104,20 @@ class _Builtin:
     and fits it in one core call (ss_solve_centroids); the Python reference searches the pinhole's centroids
     (the Solver takes them through the lens first) and fits in Python."""
 
-    def __init__(self, catalog, camera, engine="python", distortion=None, **options):
+    def __init__(self, catalog, camera, engine="python", distortion=None, patterns=None, **options):
         if engine == "c":
-            self.m = _CMatcher(catalog, camera, distortion, **options)
+            self.m = _CMatcher(catalog, camera, distortion, patterns, **options)
             self.database_bytes = self.m.database_bytes
             return
         if engine != "python":
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
         pin = camera.pinhole()
-        self.m = PyramidMatcher(catalog, pin, **options)
+        table = pattern_table(matcher_image(catalog, pin, options), pin, options) if patterns else None
+        self.m = PyramidMatcher(catalog, pin, patterns=table, **options)
         # the flight database the C engine searches, whose pairs this one holds: its size without writing it
         self.database_bytes = image_size(len(catalog), auto_level(len(catalog), pin.radius_deg),
-                                         (0.0, 2.0 * self.m.reach_deg), self.m.pairs.entries)
+                                         (0.0, 2.0 * self.m.reach_deg), self.m.pairs.entries) + \
+            (table.core_bytes if table else 0)
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
@@ -128,6 +131,20 @@ def matcher_image(catalog, camera, options):
     sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
     reach = widest_radius_deg(camera, max(focal_passes(matcher_options(options))))
     return image_bytes(catalog, sensor, auto_level(len(catalog), camera.radius_deg), pairs=(0.0, 2.0 * reach))
+
+
+def pattern_table(image, camera, options):
+    """The pattern table of ``image``'s records for every field the options' widest pass searches on ``camera``
+    (a pinhole): the scale-free search's database, the same for both engines."""
+    t = max(focal_passes(matcher_options(options)))
+    widest = camera_model.field_deg(camera.focal_px * (1.0 - t), camera.width_px)
+    narrowest = camera_model.field_deg(camera.focal_px * (1.0 + t), camera.width_px)
+    return PatternTable.of_image(image, narrowest, widest, camera.height_px / camera.width_px)
+
+
+def core_handle(image, patterns, camera, options):
+    """The C core's opened ``image``, with its pattern table attached when ``patterns`` (the table, or None)."""
+    return _core.image_handle(image) if patterns is None else _core.image_handle(image, patterns.core_table())
 
 
 def lis_params(camera, options):
@@ -149,14 +166,15 @@ class _CMatcher:
     and, with ``distortion``, the per-frame fit, in one call (ss_solve_centroids); tracking by
     ss_identify_track on the pinhole's centroids."""
 
-    def __init__(self, catalog, camera, distortion=None, **options):
+    def __init__(self, catalog, camera, distortion=None, patterns=None, **options):
         o = matcher_options(options)
         pin = camera.pinhole()
         pin.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
         self.image = matcher_image(catalog, pin, o)
-        self.handle = _core.image_handle(self.image)
-        self.database_bytes = len(self.image)
+        self.patterns = pattern_table(self.image, pin, o) if patterns else None
+        self.handle = core_handle(self.image, self.patterns, pin, o)
+        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0)
         self.params = lis_params(pin, o)
         terms = -1 if distortion is None else DISTORTION_TERMS[distortion]
         self.solve_params = _core.solve_params(camera=core_camera(camera), find=_core.find_params(), lis=self.params,
