@@ -82,3 +82,20 @@ def test_frames_of_cameras_across_the_range_are_solved_alike_by_both_engines(emb
             assert a["solved"] == b["solved"] and np.array_equal(a["ids"], b["ids"])
             if a["solved"]:
                 assert abs(a["focal_px"] / cam.focal_px - 1) < 1e-3
+
+
+def test_no_field_needs_a_build_for_a_range_and_says_why(built, tmp_path):
+    """solve --images with no --fov on a build without --fov-max, --fov-error without --fov, and a --fov-max
+    narrower than the build's field: one line each, exit 2, nothing written."""
+    from conftest import cli
+    from starsieve.images.render import image_file_bytes
+
+    d = tmp_path / "imgs"
+    d.mkdir()
+    (d / "a.tif").write_bytes(image_file_bytes(np.zeros((64, 64), np.uint16)))
+    out, _ = built
+    code, _, err = cli("solve", out, "--images", d)
+    assert code == 2 and "--images needs --fov" in err and "--fov-max" in err and "Traceback" not in err
+    code, _, err = cli("build", "--fov", "15", "--fov-max", "12", "--out", tmp_path / "narrow")
+    assert code == 2 and "--fov-max 12 is narrower than the field the catalog is built for, 15 deg" in err
+    assert not (tmp_path / "narrow").exists()

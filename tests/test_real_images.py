@@ -219,3 +219,32 @@ def test_one_image_keeps_the_principal_point_at_the_centre_and_says_so(tmp_path)
     assert fit["principal_point_fitted"] is False and "principal_point_note" in fit
     assert doc["principal_point_px"] == [0.0, 0.0]
     assert abs(doc["focal_px"] / 5114.26 - 1.0) < 0.002  # the eight images' focal length
+
+
+@pytest.fixture(scope="module")
+def wide_catalog(tmp_path_factory):
+    out = tmp_path_factory.mktemp("wide") / "nav"
+    code, stdout, err = cli("build", *CAMERA_BUILD, "--fov-max", "21", "--out", out)
+    assert code == 0, err
+    return out
+
+
+def test_no_field_given_solves_all_eight_from_a_build_for_a_range_of_cameras(wide_catalog, tetra3rs_reference,
+                                                                           tmp_path):
+    """A build for cameras of 11.42 to 21 deg across: solve --images with no field at all searches that range
+    (the pattern search); every image within 1 arcmin of tetra3rs, both engines the same ids."""
+    import json
+
+    from starsieve.identify.attitude import attitude_matrix, rotation_angle_deg
+
+    runs = {}
+    for engine in ("c", "python"):
+        js = tmp_path / f"{engine}.json"
+        code, out, err = cli("solve", wide_catalog, "--images", IMAGES, "--engine", engine, "--json", js)
+        assert code == 0 and "8 of 8 frames solved" in out, err
+        assert "no field given: searching the build's range, 11.42 to 21 deg across" in err
+        runs[engine] = json.loads(js.read_text())["frames"]
+    for a, b in zip(runs["c"], runs["python"]):
+        assert a["ids"] == b["ids"]
+        R = attitude_matrix(a["ra_deg"], a["dec_deg"], a["roll_deg"])
+        assert rotation_angle_deg(R, tetra3rs_reference[a["image"]][0]) * 60.0 < 1.0, a["image"]

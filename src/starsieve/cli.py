@@ -199,6 +199,9 @@ COMMANDS = (
         _group(_add_sensor_args),
         _arg("--pair-policy", default="fainter-of-pair", choices=PAIR_POLICIES,
              help="how close pairs are resolved (default fainter-of-pair)"),
+        _arg("--fov-max", type=float_in(0.1, 90.0), default=None, metavar="DEG",
+             help="the widest camera the catalog serves, deg across its width: solve --images with no --fov "
+             "searches every field from the build's to this one"),
         _arg("--method", default="mc", choices=tuple(METHODS),
              help="how step 3 chooses the stars (default mc, the paper's Monte Carlo)"),
         _arg("--method-option", action="append", default=[], metavar="KEY=VALUE",

@@ -63,6 +63,9 @@ def cmd_build(args):
     options = parse_method_options(args.method, args.method_option)
     model = read_camera(args.camera) if args.camera else None
     sensor = camera_sensor(args, model) if model else sensor_from(args)
+    if args.fov_max is not None and args.fov_max < sensor.fov_x_deg:
+        raise StarsieveError(f"--fov-max {args.fov_max:g} is narrower than the field the catalog is built for, "
+                             f"{sensor.fov_x_deg:g} deg across: give the widest camera's field across its width")
     if model is not None and args.method == "greedy-cover" and options.get("objective") == "detections":
         options.setdefault("detect_mag", round(model.detection_limit_mag, 3))  # what this camera detects
     auto_pool = args.pool_mag == "auto"
@@ -123,6 +126,7 @@ def cmd_build(args):
                       "source_epoch_yr": args.source_epoch, "mag_step": args.mag_step, "columns": args.columns,
                       "ra_unit": args.ra_unit, "isolation_arcmin": args.isolation,
                       "isolation_mag": args.isolation_mag, "pool_mag": args.pool_mag, "certify": args.certify,
+                      **({"fov_max_deg": args.fov_max} if args.fov_max is not None else {}),
                       **({"camera": camera_params(args.camera, model)} if model is not None else {})}
             record = build_record(result, source, params, args.stats_samples, boresight, progress=progress,
                                   certify=args.certify, sky=cat)

@@ -31,16 +31,29 @@ __all__ = ["cmd_solve", "check_camera_fits"]
 
 
 def _image_fov(args):
-    """The field --fov gives across the images' width, checked before any image is read."""
-    if not args.fov:
-        raise StarsieveError("--images needs --fov: the field across the images' width, deg (e.g. --fov 11.4 "
-                             "--fov-error 5%)")
+    """The field --fov gives across the images' width (None: not given), checked before any image is read."""
     if args.width != 1024 or args.height is not None:
         raise StarsieveError("--width and --height do not apply to --images: the images give their size")
+    if not args.fov:
+        return None
     fx, _, shape = parse_fov(args.fov)
     if shape == "circle":
         raise StarsieveError(f"--fov = {args.fov!r}: an image's field is given across its width (e.g. --fov 11.4)")
     return fx
+
+
+def _build_range(args, build):
+    """(field, share): the fields the build serves across the images' width, from its own to its --fov-max,
+    as a field known to a share of itself; refused when the build records no range."""
+    lo, hi = build.sensor.fov_x_deg, build.report["parameters"].get("fov_max_deg")
+    if hi is None:
+        raise StarsieveError("--images needs --fov: the field across the images' width, deg (e.g. --fov 11.4 "
+                             "--fov-error 5%), or a build made with --fov-max, whose range is searched")
+    if args.fov_error is not None:
+        raise StarsieveError("--fov-error needs --fov: with no field given the build's range is searched")
+    print(f"starsieve: note: no field given: searching the build's range, {lo:g} to {hi:g} deg across",
+          file=sys.stderr)
+    return 0.5 * (lo + hi), max((hi - lo) / (hi + lo), 0.001)
 
 
 def _frame_record(k, r, name=None):
@@ -175,6 +188,9 @@ def _solve(args, paths, inputs, wcs_run):
                              "(--solver-option)")
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
     build = open_run(args.dir, "build")
+    ranged = bool(paths) and model is None and fov_x is None
+    if ranged:  # no field given: the build's range of cameras
+        fov_x, fov_error = _build_range(args, build)
     truth, names = None, None
     if paths:
         t0 = time.perf_counter()
@@ -199,8 +215,9 @@ def _solve(args, paths, inputs, wcs_run):
         if truth is not None and _geometry(truth.camera) != _geometry(camera):
             print(f"starsieve: note: the frames were simulated with a camera of {_lens_words(truth.camera)}; solving "
                   f"with one of {_lens_words(camera)}", file=sys.stderr)
-    check_camera_fits(args.dir, build.sensor, camera, args.any_field, build.report["parameters"].get("camera"),
-                      calibrated=model is not None)
+    if not ranged:  # (a range starts at the build's own field)
+        check_camera_fits(args.dir, build.sensor, camera, args.any_field, build.report["parameters"].get("camera"),
+                          calibrated=model is not None)
     distortion = None if args.distortion == "none" or model is not None else args.distortion
     engine = args.engine or ("c" if args.solver == "builtin" else "python")
     search = camera
