@@ -125,3 +125,15 @@ def test_bench_real_images_smoke():
     pytest.importorskip("tetra3rs")
     out = run("bench_real_images.py", "--repeat", "1", "--images", "10")
     assert out.count("| Alt") == 8 and "| starsieve (ss_solve_pixels) |" in out and "binding overhead" in out
+
+
+def test_bench_any_lens_smoke():
+    data = BENCH.parents[1] / "shared" / "data"
+    if not (data / "hip_main.dat.gz").exists():
+        pytest.skip("../shared/data not present")
+    pytest.importorskip("tetra3rs")
+    out = run("bench_any_lens.py", "--images", "3", "--frames", "20")
+    assert out.count("| starsieve |") == 3 and out.count("| tetra3rs |") == 3
+    rows = [line for line in out.splitlines() if line.startswith(("| 14 deg +-", "| none"))]
+    assert len(rows) == 3 and all(line.rstrip(" |").endswith("of 20") for line in rows)
+    assert all(line.split("|")[4].strip() == "20 of 20" for line in rows)  # the engines' ids alike

@@ -248,3 +248,20 @@ def test_no_field_given_solves_all_eight_from_a_build_for_a_range_of_cameras(wid
         assert a["ids"] == b["ids"]
         R = attitude_matrix(a["ra_deg"], a["dec_deg"], a["roll_deg"])
         assert rotation_angle_deg(R, tetra3rs_reference[a["image"]][0]) * 60.0 < 1.0, a["image"]
+
+
+def test_calibrate_with_no_field_finds_the_field(tmp_path):
+    """calibrate with no --fov searches every field of 8 to 30 deg (the pattern search) and ends where --fov 11.4
+    does: the field within 0.03 deg (measured: the same 5114.26 px), and says what it searched."""
+    import json
+
+    fov = {}
+    for name, extra in (("blind", ()), ("told", ("--fov", "11.4"))):
+        code, out, err = cli("calibrate", IMAGES, "--catalog", HIP, "--epoch", "2019.58", *extra, "--out",
+                             tmp_path / f"{name}.json")
+        assert code == 0, err
+        assert ("no field given: searching every field of 8 to 30 deg across" in err) == (name == "blind")
+        fov[name] = json.loads((tmp_path / f"{name}.json").read_text())["fov_x_deg"]
+    assert abs(fov["blind"] - fov["told"]) < 0.03
+    code, _, err = cli("calibrate", IMAGES, "--catalog", HIP, "--fov-error", "10%", "--out", tmp_path / "x.json")
+    assert code == 2 and "--fov-error needs --fov" in err and not (tmp_path / "x.json").exists()

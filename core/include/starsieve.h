@@ -696,7 +696,8 @@ void ss_lis_defaults(ss_lis_params *params);
  *   the image in one angle window of that pass (2 eps wide, eps = tolerance
  *   + focal tolerance x the largest pair angle; of a banded pass, its shortest
  *   band's), D = stars / 2 + 2 up to 16384
- *   stars (a window's star table), else 0; at least ss_track_work_size().
+ *   stars (a window's star table), else 0 (and no windows with a pattern table attached: the
+ *   pattern pass builds none); at least ss_track_work_size().
  *   Returned: the entries, or 0 for an image without pairs or bad parameters.
  */
 int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);

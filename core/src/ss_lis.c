@@ -970,7 +970,7 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
     /* per pass: C(N, 2) windows of at most W pairs, each at most 26 (W + 2) + 48 entries (its pairs, pair
      * set, partner chains and their filters), N the pass's pattern stars; the largest pass wins */
     int64_t need = 0;
-    for (int k = 0; k <= p->n_passes; k++) {
+    for (int k = 0; k <= p->n_passes && !img->patterns; k++) { /* (the pattern pass builds no windows) */
         int stars = k < p->n_passes ? p->pattern_stars : p->deep_pattern_stars;
         double ftol = k < p->n_passes ? p->focal_tolerance[k] : p->focal_tolerance[0];
         if (k == p->n_passes && p->deep_pattern_stars <= p->pattern_stars) break;

@@ -310,7 +310,8 @@ COMMANDS = (
             "distortion, its band and detection limit", cmd_calibrate, (
         _arg("images", nargs="+", metavar="IMAGE|DIR", help="night-sky images of one camera, or directories"),
         _group(_add_catalog_args),
-        _arg("--fov", required=True, help="the field across the images' width, deg (e.g. 11.4)"),
+        _arg("--fov", default=None, help="the field across the images' width, deg (e.g. 11.4; default: not known, "
+             "every field of 8 to 30 deg searched)"),
         _arg("--fov-error", default=None, metavar="SHARE",
              help="how well --fov is known: the fields F (1 +- E) across are searched (default 5%%)"),
         _arg("--distortion", default="k1", choices=("none", "k1", "k1k2"), help="radial terms fitted (default k1)"),

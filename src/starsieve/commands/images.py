@@ -13,7 +13,7 @@ from ..errors import StarsieveError
 from ..evaluation.record import versions
 from ..identify.frames import Centroids, found_csv_bytes
 from ..images.read import image_files
-from ..images.calibrate import calibrate
+from ..images.calibrate import BLIND_FOV_DEG, calibrate
 from ..camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
 from ..io.rundir import check_output_file, write_file
@@ -81,7 +81,13 @@ def cmd_calibrate(args):
     paths = image_files(args.images)
     out = check_output_file(args.out, inputs=[*paths, *catalog_inputs(args.catalog)])
     fov_x = _fov_x(args.fov)
+    if fov_x is None and args.fov_error is not None:
+        raise StarsieveError("--fov-error needs --fov: with no field given every field of "
+                             f"{BLIND_FOV_DEG[0]:g} to {BLIND_FOV_DEG[1]:g} deg across is searched")
     error = parse_fov_error(args.fov_error) if args.fov_error is not None else 0.05
+    if fov_x is None:
+        print(f"starsieve: note: no field given: searching every field of {BLIND_FOV_DEG[0]:g} to "
+              f"{BLIND_FOV_DEG[1]:g} deg across", file=sys.stderr)
     source, sky = load_catalog_args(args)
     terms = {"none": (), "k1": ("k1",), "k1k2": ("k1", "k2")}[args.distortion]
     with Progress() as progress:
@@ -116,6 +122,5 @@ def cmd_calibrate(args):
 
 
 def _fov_x(text):
-    if not text:
-        raise StarsieveError("--fov is needed: the field across the images' width, deg (e.g. --fov 11.4)")
-    return parse_fov(text)[0]
+    """The field across the images' width --fov gives; None when not given."""
+    return parse_fov(text)[0] if text else None

@@ -297,9 +297,10 @@ class PyramidMatcher:
         self.xyz = catalog.unit_vectors()
         self.fov_radius = camera.radius_deg
         self.passes = focal_passes(o)
-        # the pairs reach the diagonal of the widest field a pass allows (the focal length short by its tolerance)
+        # the pairs reach the diagonal of the widest field a pass allows (the focal length short by its tolerance);
+        # the pattern search reads none, and keeps those of the camera's own field
         self.reach_deg = widest_radius_deg(camera, max(self.passes))
-        self.pairs = PairCatalog(self.xyz, 2.0 * self.reach_deg)
+        self.pairs = PairCatalog(self.xyz, 2.0 * (camera.radius_deg if patterns is not None else self.reach_deg))
         self.index = MeshIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, level="auto",
                                radius_deg=self.reach_deg)
         self.pattern_stars = pattern_stars

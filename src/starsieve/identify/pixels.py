@@ -44,7 +44,7 @@ class PixelSolver:
         pinhole = camera.pinhole()
         pinhole.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
-        self.image = matcher_image(catalog, pinhole, o)
+        self.image = matcher_image(catalog, pinhole, o, bool(patterns))
         self.patterns = pattern_table(self.image, pinhole, o) if patterns else None
         self.handle = core_handle(self.image, self.patterns, pinhole, o)
         self.record_id = decode_image(self.image)[1]["id"]

@@ -112,11 +112,12 @@ class _Builtin:
         if engine != "python":
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
         pin = camera.pinhole()
-        table = pattern_table(matcher_image(catalog, pin, options), pin, options) if patterns else None
+        table = pattern_table(matcher_image(catalog, pin, options, True), pin, options) if patterns else None
         self.m = PyramidMatcher(catalog, pin, patterns=table, **options)
         # the flight database the C engine searches, whose pairs this one holds: its size without writing it
         self.database_bytes = image_size(len(catalog), auto_level(len(catalog), pin.radius_deg),
-                                         (0.0, 2.0 * self.m.reach_deg), self.m.pairs.entries) + \
+                                         (0.0, 2.0 * (pin.radius_deg if table else self.m.reach_deg)),
+                                         self.m.pairs.entries) + \
             (table.core_bytes if table else 0)
 
     def solve(self, x, y, mag):
@@ -124,12 +125,12 @@ class _Builtin:
         return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
 
 
-def matcher_image(catalog, camera, options):
+def matcher_image(catalog, camera, options, patterns=False):
     """The built-in matcher's database: the version-2 image of the catalog for the camera (its pair section to
-    the diagonal of the widest field the matcher's ``options`` search). The C engine searches it; its size is
-    the database size of both engines."""
+    the diagonal of the widest field the matcher's ``options`` search; with ``patterns``, whose search reads no
+    pairs, to the camera's own). The C engine searches it; its size is the database size of both engines."""
     sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
-    reach = widest_radius_deg(camera, max(focal_passes(matcher_options(options))))
+    reach = camera.radius_deg if patterns else widest_radius_deg(camera, max(focal_passes(matcher_options(options))))
     return image_bytes(catalog, sensor, auto_level(len(catalog), camera.radius_deg), pairs=(0.0, 2.0 * reach))
 
 
@@ -171,7 +172,7 @@ class _CMatcher:
         pin = camera.pinhole()
         pin.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
-        self.image = matcher_image(catalog, pin, o)
+        self.image = matcher_image(catalog, pin, o, bool(patterns))
         self.patterns = pattern_table(self.image, pin, o) if patterns else None
         self.handle = core_handle(self.image, self.patterns, pin, o)
         self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0)

@@ -29,6 +29,7 @@ from ..camera.match import match, rms_px
 from ..camera.model import pinhole_uv, pixels_of
 from ..errors import StarsieveError
 from ..identify.attitude import boresight_roll
+from ..identify.matcher import BAND_TOLERANCE
 from ..identify.solvers import Solver
 from .stars import StarFinder, find_in_files
 
@@ -46,6 +47,7 @@ class Calibration:
 
 
 EDGE_PX = 4.0  # stars this near the edge stay out of the fit
+BLIND_FOV_DEG = (8.0, 30.0)  # the fields across a calibration with no --fov searches
 PP_MAX_SIGMA_PX = 5.0  # a principal point known worse than this (1 sigma) is not fitted: the centre is kept
 
 
@@ -119,7 +121,11 @@ def _fit(solved, R0, near, xyz, p_cam, rot, terms, w, h, match_px, rounds, fit_p
 def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=300, match_px=2.0, rounds=3,
               terms=("k1",), progress=None):
     """A :class:`Calibration` of the camera of the images at ``paths`` against ``source`` (a Catalog at the
-    images' epoch, with B-V where known). ``fov_deg``: the field across the width, known to ``fov_error``."""
+    images' epoch, with B-V where known). ``fov_deg``: the field across the width, known to ``fov_error``; None:
+    not known, every field of BLIND_FOV_DEG searched."""
+    if fov_deg is None:  # the range as a field known to a share of itself
+        lo, hi = BLIND_FOV_DEG
+        fov_deg, fov_error = 0.5 * (lo + hi), (hi - lo) / (hi + lo)
     finder = StarFinder(max_stars=max_stars)
     images, found = find_in_files(paths, finder, progress)
     w, h = images[0].width, images[0].height
@@ -128,7 +134,8 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     bright = source.take(np.flatnonzero(np.asarray(source.vmag) <= solve_mag))
     if len(bright) < 4:
         raise StarsieveError(f"the source holds {len(bright)} stars to V {solve_mag:g}: too few to solve with")
-    solver = Solver(bright, cam.replace(focal_px=f_search), engine="c", focal_tolerance=(tol,))
+    solver = Solver(bright, cam.replace(focal_px=f_search), engine="c", focal_tolerance=(tol,),
+                    patterns=tol > BAND_TOLERANCE)  # a field barely known: searched by the shape of patterns
     R0, f0, solved, unsolved = [], [], [], []
     for im, st in zip(images, found):
         n = min(len(st), 50)
