@@ -24,7 +24,7 @@ def table_and_image(nav):
     from starsieve.identify.solvers import matcher_image
 
     cam = Camera.of_field(15.0, width_px=1024, height_px=1024)
-    image = matcher_image(nav, cam, {"focal_tolerance": (0.3,)})
+    image = matcher_image(nav, cam, {"focal_tolerance": (0.3,)}, True)
     return PatternTable.of_image(image, 10.0, 20.0, 1.0), image
 
 
@@ -171,3 +171,32 @@ def test_random_centroids_are_never_solved_by_the_pattern_search(nav, embedded_j
                 continue
             r = s.solve(x, y, mag)
             assert not r["solved"] and not r["ids"].any()
+
+
+def test_a_corrupted_table_is_refused_or_searched_safely(nav, table_and_image):
+    """Random words of a good table overwritten (keys, records, counts): the core either refuses it or, where what
+    is left is still a table, searches with it and returns; never a crash, never a read past its arrays."""
+    from starsieve.identify.solvers import Solver
+
+    pt, image = table_and_image
+    data, bits, run, n, lo, hi = pt.core_table()
+    good = np.frombuffer(data, np.uint32)
+    solver = Solver(nav, Camera.of_field(15.0, width_px=1024, height_px=1024), engine="c", patterns=True,
+                    focal_tolerance=(0.3,))  # its image is table_and_image's: the same stars, camera and options
+    assert solver.backend.m.image == image
+    rng = np.random.default_rng(5)
+    refused = taken = 0
+    for _ in range(40):
+        bad = good.copy()
+        where = rng.integers(0, bad.size, int(rng.integers(1, 6)))
+        bad[where] = rng.choice([0, 1, PATTERN_BINS ** 5 - 1, EMPTY_KEY, int(rng.integers(0, 2 ** 32))], where.size)
+        try:
+            handle = _core.image_handle(image, (bad.tobytes(), bits, run, n, lo, hi))
+        except _core.CoreError:
+            refused += 1
+            continue
+        taken += 1
+        solver.backend.m.handle = handle  # the search on what the check let through
+        r = solver.solve(rng.uniform(-500, 500, 20), rng.uniform(-500, 500, 20), np.arange(20.0))
+        assert not r["solved"]
+    assert refused >= 20  # most corruptions break a check
