@@ -1487,6 +1487,42 @@ static void t_identify_lis(void)
         viv(ss_identify_lis(&im, &pb, nc, x, y, record, &rb, work, wsb), SS_OK, "identify, banded");
         viv(rb.solved && rb.matches == nc, 1, "solved in its band, every centroid matched");
         vvd(rb.focal_px, f_true, 1e-3 * f_true, "at the true focal length");
+        /* the same by shape: the image's pattern table (fuzz/corpus_patterns, identify/patterns.py's of this
+         * image for fields 9.5 .. 17.5 deg: 2^8 slots, 97 patterns, the longest run 2) attached */
+        static uint32_t table[5 << 8];
+        static int64_t rec2[SS_LIS_MAX_CENTROIDS + 1]; /* record[] stays lost-in-space's, for tracking */
+        size_t nt = read_corpus("fuzz/corpus_patterns/l3_150_9.5-17.5.bin", (unsigned char *)table, sizeof table);
+        viv((long long)nt, (long long)sizeof table, "the pattern table's file");
+        ss_patterns pt = {table, table + 256, 8, 2, 97, 9.5, 17.5}, bad = pt;
+        ss_image ip = im;
+        viv(ss_patterns_attach(&ip, &pt), SS_OK, "the table attached");
+        viv(ip.patterns == &pt && im.patterns == NULL, 1, "to the one image");
+        bad.patterns = 96;
+        viv(ss_patterns_attach(&im, &bad), SS_EDOMAIN, "a wrong count is refused");
+        bad = pt;
+        bad.longest_run = 1;
+        viv(ss_patterns_attach(&im, &bad), SS_EDOMAIN, "an understated run is refused");
+        bad = pt;
+        bad.bits = 3;
+        viv(ss_patterns_attach(&im, &bad), SS_EDOMAIN, "too few slots are refused");
+        viv(ss_patterns_attach(&im, NULL) == SS_ENULL && im.patterns == NULL, 1, "no table: SS_ENULL, untouched");
+        int64_t wsp = ss_lis_work_size(&ip, &pb);
+        viv(wsp > 0 && wsp <= wsb, 1, "the pattern pass needs no more work than the pairs'");
+        viv(ss_identify_lis(&ip, &pb, nc, x, y, rec2, &rb, work, wsp), SS_OK, "identify by shape");
+        viv(rb.solved && rb.matches == nc, 1, "solved by shape, every centroid matched");
+        vvd(rb.focal_px, f_true, 1e-3 * f_true, "by shape at the true focal length");
+        double ra_p = atan2(rb.R[7], rb.R[6]) * SS_RAD2DEG, dec_p = asin(rb.R[8]) * SS_RAD2DEG;
+        vvd(ra_p, 83.8, 1e-5, "by shape: boresight RA");
+        vvd(dec_p, -1.2, 1e-5, "by shape: boresight Dec");
+        for (int t = 0; t < 20; t++) { /* random centroids: never solved, the work bounded */
+            double rx[20], ry[20];
+            for (int q = 0; q < 20; q++) {
+                rx[q] = 1000.0 * ((double)((t * 7919 + q * 104729) % 1000) / 1000.0 - 0.5);
+                ry[q] = 1000.0 * ((double)((t * 15485863 + q * 32452843) % 1000) / 1000.0 - 0.5);
+            }
+            viv(ss_identify_lis(&ip, &pb, 20, rx, ry, rec2, &rb, work, wsp), SS_OK, "random frame by shape");
+            viv(rb.solved, 0, "random centroids are not solved by shape");
+        }
     }
     /* tracking from that attitude turned by 1 deg about an axis: the same records, the same attitude */
     {
