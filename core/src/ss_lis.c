@@ -841,12 +841,51 @@ static int candidate_fit(lis_ctx *c, const int quad[4], const int64_t P[4], doub
     return 0;
 }
 
+/* The patterns under every key of the bins' box lo_b .. hi_b, ascending (the last ratio's bin the most
+ * significant): *read of them, the first SS_PAT_MAX_CANDIDATES whose own ratios lie in lo .. hi kept in
+ * c->pat_cand (*n_cand); STOP at the step bound. */
+static int read_box(lis_ctx *c, const int lo_b[5], const int hi_b[5], const double lo[5], const double hi[5],
+                    int64_t *read, int64_t *n_cand)
+{
+    const ss_patterns *pt = c->img->patterns;
+    const uint64_t mask = ((uint64_t)1 << pt->bits) - 1;
+    int bk[5];
+    for (bk[4] = lo_b[4]; bk[4] <= hi_b[4]; bk[4]++)
+        for (bk[3] = lo_b[3]; bk[3] <= hi_b[3]; bk[3]++)
+            for (bk[2] = lo_b[2]; bk[2] <= hi_b[2]; bk[2]++)
+                for (bk[1] = lo_b[1]; bk[1] <= hi_b[1]; bk[1]++)
+                    for (bk[0] = lo_b[0]; bk[0] <= hi_b[0]; bk[0]++) {
+                        uint32_t key = 0, scale = 1;
+                        for (int k = 0; k < 5; k++, scale *= SS_PAT_BINS) key += (uint32_t)bk[k] * scale;
+                        uint64_t h = ((uint64_t)key * 0x9E3779B97F4A7C15ULL) >> (64 - pt->bits);
+                        for (uint64_t probe = 0; probe <= mask && pt->keys[h] != SS_PAT_EMPTY;
+                             probe++, h = (h + 1) & mask) {
+                            if (spend(c, 1)) return STOP;
+                            if (pt->keys[h] != key) continue;
+                            (*read)++;
+                            double v[4][3], ev[6], r[5];
+                            int64_t P[4];
+                            for (int q = 0; q < 4; q++) {
+                                P[q] = pt->stars[4 * h + (uint64_t)q];
+                                ss_star_xyz(c->img, P[q], v[q]);
+                            }
+                            edges_of((const double(*)[3])v, ev);
+                            ratios_of(ev, r);
+                            int in = 1;
+                            for (int k = 0; k < 5 && in; k++) in = lo[k] <= r[k] && r[k] <= hi[k];
+                            if (in && *n_cand < SS_PAT_MAX_CANDIDATES) {
+                                for (int q = 0; q < 4; q++) c->pat_cand[*n_cand][q] = P[q];
+                                (*n_cand)++;
+                            }
+                        }
+                    }
+    return SS_OK;
+}
+
 /* One pattern pass over the brightest n centroids at focal lengths f_lo .. f_hi and the rung's tolerances. */
 static int pattern_pass(lis_ctx *c, int n, double f_lo, double f_hi, double tol_px, int64_t max_combos,
                         int64_t max_tried, solution *best, int *have_best, ss_lis_result *res, int *solved)
 {
-    const ss_patterns *pt = c->img->patterns;
-    const uint64_t mask = ((uint64_t)1 << pt->bits) - 1;
     int64_t combos = 0, tried = 0, (*cand)[4] = c->pat_cand;
     c->tried_before = 0;
     *solved = 0;
@@ -867,41 +906,13 @@ static int pattern_pass(lis_ctx *c, int n, double f_lo, double f_hi, double tol_
                         n_keys *= hi_b[k] - lo_b[k] + 1;
                     }
                     if (n_keys > SS_PAT_MAX_KEYS) continue;
-                    /* every key of the bins' box, ascending (the last ratio's bin the most significant) */
                     int64_t read = 0, n_cand = 0;
-                    int bk[5];
-                    for (bk[4] = lo_b[4]; bk[4] <= hi_b[4]; bk[4]++)
-                        for (bk[3] = lo_b[3]; bk[3] <= hi_b[3]; bk[3]++)
-                            for (bk[2] = lo_b[2]; bk[2] <= hi_b[2]; bk[2]++)
-                                for (bk[1] = lo_b[1]; bk[1] <= hi_b[1]; bk[1]++)
-                                    for (bk[0] = lo_b[0]; bk[0] <= hi_b[0]; bk[0]++) {
-                                        uint32_t key = 0, scale = 1;
-                                        for (int k = 0; k < 5; k++, scale *= SS_PAT_BINS) key += (uint32_t)bk[k] * scale;
-                                        uint64_t h = ((uint64_t)key * 0x9E3779B97F4A7C15ULL) >> (64 - pt->bits);
-                                        for (uint64_t probe = 0; probe <= mask && pt->keys[h] != SS_PAT_EMPTY;
-                                             probe++, h = (h + 1) & mask) {
-                                            if (spend(c, 1)) return STOP;
-                                            if (pt->keys[h] != key) continue;
-                                            read++;
-                                            double v[4][3], ev[6], r[5];
-                                            int64_t P[4];
-                                            for (int q = 0; q < 4; q++) {
-                                                P[q] = pt->stars[4 * h + (uint64_t)q];
-                                                ss_star_xyz(c->img, P[q], v[q]);
-                                            }
-                                            edges_of((const double(*)[3])v, ev);
-                                            ratios_of(ev, r);
-                                            int in = 1;
-                                            for (int k = 0; k < 5 && in; k++) in = lo[k] <= r[k] && r[k] <= hi[k];
-                                            if (in && n_cand < SS_PAT_MAX_CANDIDATES) {
-                                                for (int q = 0; q < 4; q++) cand[n_cand][q] = P[q];
-                                                n_cand++;
-                                            }
-                                        }
-                                    }
+                    int st = read_box(c, lo_b, hi_b, lo, hi, &read, &n_cand);
+                    if (st) return st;
                     if (!n_cand) continue;
                     double vol = 1.0;
-                    for (int k = 0; k < 5; k++) vol *= (hi[k] - lo[k]) / ((double)(hi_b[k] - lo_b[k] + 1) / SS_PAT_BINS);
+                    for (int k = 0; k < 5; k++)
+                        vol *= (hi[k] - lo[k]) / ((double)(hi_b[k] - lo_b[k] + 1) / SS_PAT_BINS);
                     double chance = (double)read * vol;
                     for (int64_t q = 0; q < n_cand; q++) {
                         if (tried >= max_tried) break;
@@ -914,7 +925,7 @@ static int pattern_pass(lis_ctx *c, int n, double f_lo, double f_hi, double tol_
                         for (int64_t i = 0; i < c->n; i++) ss_direction(c->x[i], c->y[i], f, c->d0[i]);
                         int ok;
                         solution *sol = &c->sol;
-                        int st = verify(c, quad, stars, tried, chance, PAT_VERIFY_TOLERANCE, sol, &ok);
+                        st = verify(c, quad, stars, tried, chance, PAT_VERIFY_TOLERANCE, sol, &ok);
                         if (st) return st;
                         if (!ok) continue;
                         if (!*have_best || sol->p_false < best->p_false) {

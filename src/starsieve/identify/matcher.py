@@ -28,6 +28,11 @@ the work is bounded by ``max_triads``, so the outcome never depends on the
 machine. Before it is judged, a match past 4 median residuals is dropped (a
 neighbour taken for the star), and so is a star that two centroids could be.
 
+Focal bands: a pass wider than ``BAND_TOLERANCE`` (2%) is searched band by band (:func:`focal_bands`, the
+middle first), each band with the pass's budget. Patterns: given a table (``patterns``, from
+:mod:`~starsieve.identify.patterns`), the passes are the scale-free search of
+:mod:`~starsieve.identify.pattern_search` over the widest pass's whole focal range instead.
+
 Noise ladder: a frame that no pass solves is searched again with the noise
 assumed ``NOISE_STEP`` times larger, ``noise_steps`` rungs in all (the
 defaults: 0.3, 0.75, 1.875 px), so a camera whose centroid noise nobody
@@ -171,7 +176,7 @@ PATTERN_COMBOS = 5  # a pattern pass looks at most this many times max_triads co
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
 NOISE_STEP = 2.5
 MAX_NOISE_STEPS = 4  # SS_LIS_MAX_NOISE_STEPS
-MAX_FOCAL_TOLERANCE = 0.75  # SS_LIS_MAX_FOCAL_TOLERANCE: a field of 90 deg known to 50% (docs/conventions.md)
+MAX_FOCAL_TOLERANCE = 0.75  # SS_LIS_MAX_FOCAL_TOLERANCE: a field of 90 deg known to 50% (camera.focal_range)
 
 
 @dataclass(frozen=True)
@@ -270,7 +275,9 @@ class PyramidMatcher:
     pays for the narrow windows only. The work is bounded by ``max_triads``
     triads and ``max_pyramids`` pyramids verified in the last focal pass, a
     fifth of that in each pass before it; a frame none of them solves gets a
-    last pass over its ``deep_pattern_stars`` brightest centroids.
+    last pass over its ``deep_pattern_stars`` brightest centroids. ``patterns``: a
+    :class:`~starsieve.identify.patterns.PatternTable` of the catalog's stars (with their ids) for every
+    field the widest pass searches: the search by shape instead of by pairs.
     ``centroid_noise_px`` is the sensor's expected centroid error (per axis);
     from it come, unless given, ``tolerance_px`` (how far a pair's angle may
     differ from its catalog angle, in pixels at the focal length: max(1.5, 4

@@ -3,19 +3,20 @@
 A pattern is four navigation stars; its **key** is its shape alone: the six angles between its stars sorted,
 the five smaller over the largest, each ratio in one of ``PATTERN_BINS`` bins, so a camera of any focal
 length sees the same key (as tetra3 and astrometry.net key theirs). The **database** (:class:`PatternTable`,
-the image's pattern section: docs/image_format.md) holds, for every field from ``fov_min_deg`` to
-``fov_max_deg`` across, the patterns a camera of that field is sure to see whole: at each scale (the fields
-``SCALE_STEP`` apart from the narrowest to the widest) a disk of radius ``DISK_FILL`` times the field's
-inscribed radius is centred on every point of a lattice ``LATTICE_SPACING`` disk radii apart, and every four
-of the disk's ``DISK_STARS`` brightest stars are a pattern. The patterns sit in an open-addressing table of
-2^bits slots (at least twice the patterns), each at or after its home slot (the key times 2^64 / phi, its
-top bits) with no empty slot between: the same probe finds it in Python and in the C core.
+built in memory when a solve starts and handed to the C core as ss_patterns; not yet in the flight image)
+holds, for every field from ``fov_min_deg`` to ``fov_max_deg`` across, the patterns a camera of that field
+is sure to see whole: at each scale (the fields ``SCALE_STEP`` apart from the narrowest to the widest) a
+disk of radius ``DISK_FILL`` times the field's inscribed radius is centred on every point of a lattice
+``LATTICE_SPACING`` disk radii apart, and every four of the disk's ``DISK_STARS`` brightest stars are a
+pattern. The patterns sit in an open-addressing table of 2^bits slots (at least twice the patterns), each
+at or after its home slot (the key times 2^64 / phi, its top bits) with no empty slot between: the same
+probe finds it in Python and in the C core.
 
-The **query** (``identify.matcher``, ss_lis.c) takes every four of a frame's brightest centroids, the
-interval each sorted ratio can take over the pass's focal range (the angles at its two ends and middle) and
-the centroid noise, the bins of those intervals, and the table's patterns of those keys: candidates
-whatever the scale, each checked for its shape, its correspondence, its handedness and its scale before it
-is verified.
+The **query** (``identify.pattern_search``, ss_lis.c's pattern pass) takes every four of a frame's
+brightest centroids, the interval each sorted ratio can take over the pass's focal range (the angles at its
+two ends and middle) and the centroid noise, the bins of those intervals, and the table's patterns of those
+keys: candidates whatever the scale, each checked for its shape, its correspondence, its handedness and its
+scale before it is verified.
 """
 
 from __future__ import annotations
