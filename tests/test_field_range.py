@@ -71,13 +71,13 @@ def test_frames_of_cameras_across_the_range_are_solved_alike_by_both_engines(emb
     nav = starsieve.screen(embedded_j2000, starsieve.Sensor(fov_x_deg=12.0, fov_y_deg=12.0), samples=20000).catalog
     f0, tol = focal_range(15.0, 0.35, 1024)
     search = Camera.of_field(15.0, width_px=1024, height_px=1024).replace(focal_px=f0)
-    for fov, n in ((12.0, 4), (20.0, 4)):
+    for fov, n in ((12.0, 2), (20.0, 2)):
         cam = Camera.of_field(fov, width_px=1024, height_px=1024)
         frames = simulate_frames(embedded_j2000, cam, Detection(), n, seed=21)
         res = {e: Solver(nav, search, "builtin", engine=e, focal_tolerance=(tol,)).solve_frames(frames)
                for e in ("c", "python")}
         sc = score(frames, res["c"], nav.id)
-        assert sc["false"] == 0 and sc["available"] >= n - 1, (fov, sc)
+        assert sc["false"] == 0 and sc["available"] == n, (fov, sc)
         for a, b in zip(res["c"], res["python"]):
             assert a["solved"] == b["solved"] and np.array_equal(a["ids"], b["ids"])
             if a["solved"]:

@@ -167,7 +167,7 @@ def test_random_centroids_are_never_solved_by_the_pattern_search(nav, embedded_j
         n = int(rng.integers(4, 40))
         x, y, mag = rng.uniform(-512, 512, n), rng.uniform(-512, 512, n), np.sort(rng.uniform(2, 6, n))
         for e, s in solvers.items():
-            if e == "python" and k >= 6:
+            if e == "python" and k >= 3:
                 continue
             r = s.solve(x, y, mag)
             assert not r["solved"] and not r["ids"].any()

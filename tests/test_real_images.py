@@ -82,9 +82,20 @@ def test_all_eight_real_images_solve_from_pixels(camera_catalog, tetra3rs_refere
     assert abs(fov - ref) / ref < 0.002  # and with tetra3rs's field
 
 
+@pytest.fixture(scope="module")
+def narrow_solve(camera_catalog, tmp_path_factory):
+    """solve --images at 11.4 deg +- 5%: its frames (JSON)."""
+    import json
+
+    js = tmp_path_factory.mktemp("narrow") / "narrow.json"
+    code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", "11.4", "--fov-error", "5%", "--json", js)
+    assert code == 0 and "8 of 8 frames solved" in out, err
+    return json.loads(js.read_text())["frames"]
+
+
 @pytest.mark.parametrize("fov,share,engine", [("15", "35%", "c"), ("14.5", "50%", "c"), ("14.5", "50%", "python")])
-def test_a_field_barely_known_still_solves_all_eight(camera_catalog, tetra3rs_reference, fov, share, engine,
-                                                     tmp_path):
+def test_a_field_barely_known_still_solves_all_eight(camera_catalog, tetra3rs_reference, narrow_solve, fov, share,
+                                                     engine, tmp_path):
     """The field given as 15 deg +- 35% (9.75 .. 20.25 deg) or 14.5 +- 50% (7.25 .. 21.75): the 11.4 deg camera is
     inside, every image is solved within 1 arcmin of tetra3rs, at the focal length the 5% search finds, and the
     two engines match the same stars."""
@@ -92,14 +103,11 @@ def test_a_field_barely_known_still_solves_all_eight(camera_catalog, tetra3rs_re
 
     from starsieve.identify.attitude import attitude_matrix, rotation_angle_deg
 
-    runs = {}
-    for f_arg, e_arg, name in ((fov, share, "wide"), ("11.4", "5%", "narrow")):
-        js = tmp_path / f"{name}.json"
-        code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", f_arg, "--fov-error", e_arg,
-                             "--engine", engine, "--json", js)
-        assert code == 0 and "8 of 8 frames solved" in out, err
-        runs[name] = json.loads(js.read_text())["frames"]
-    for w, n in zip(runs["wide"], runs["narrow"]):
+    js = tmp_path / "wide.json"
+    code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", fov, "--fov-error", share, "--engine",
+                         engine, "--json", js)
+    assert code == 0 and "8 of 8 frames solved" in out, err
+    for w, n in zip(json.loads(js.read_text())["frames"], narrow_solve):  # the narrow search's: the C engine's
         R = attitude_matrix(w["ra_deg"], w["dec_deg"], w["roll_deg"])
         assert rotation_angle_deg(R, tetra3rs_reference[w["image"]][0]) * 60.0 < 1.0, w["image"]
         assert w["ids"] == n["ids"]
