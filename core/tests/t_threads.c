@@ -137,12 +137,30 @@ static void run_pixels(int k, int64_t *work, pix_outcome *o)
                             &o->res, work, solve_work_size);
 }
 
+/* The search by shape: the corpus image of 150 stars with its pattern table attached (fuzz/corpus_patterns)
+ * and its frame (fuzz/corpus_identify/frame_0.bin), the focal length told 20% long and searched to 25%. */
+static ss_image pat_img;
+static ss_patterns pat_table;
+static uint32_t pat_words[5 << 8];
+static ss_lis_params pat_params;
+static double pat_x[64], pat_y[64];
+static int64_t pat_n, pat_work_size;
+static ss_lis_result pat_reference;
+static int64_t pat_reference_rec[64];
+
+static int run_patterns(int64_t *work, ss_lis_result *res, int64_t *rec)
+{
+    return ss_identify_lis(&pat_img, &pat_params, pat_n, pat_x, pat_y, rec, res, work, pat_work_size);
+}
+
 typedef struct {
     int first;
     int mismatches;
-    int64_t *work, *pix_work;
+    int64_t *work, *pix_work, *pat_work;
     outcome out;
     pix_outcome pix_out;
+    ss_lis_result pat_out;
+    int64_t pat_rec[64];
 } task;
 
 static int same(const outcome *a, const outcome *b, int64_t n)
@@ -166,6 +184,13 @@ static void *worker(void *arg)
         int f = (t->first + k) % n_pix;
         run_pixels(f, t->pix_work, &t->pix_out);
         if (memcmp(&t->pix_out, &pix_reference[f], sizeof t->pix_out)) t->mismatches++;
+    }
+    for (int k = 0; k < 4; k++) {
+        memset(&t->pat_out, 0, sizeof t->pat_out);
+        if (run_patterns(t->pat_work, &t->pat_out, t->pat_rec) != SS_OK ||
+            memcmp(&t->pat_out, &pat_reference, sizeof pat_reference) ||
+            memcmp(t->pat_rec, pat_reference_rec, (size_t)pat_n * sizeof(int64_t)))
+            t->mismatches++;
     }
     return NULL;
 }
@@ -243,6 +268,35 @@ int main(int argc, char **argv)
         fprintf(stderr, "t_threads: %s: %d frames, %d solved alone: too few to test with\n", path, n_frames, solved);
         return 1;
     }
+    /* the search by shape (files relative to core/, as the tests run) */
+    size_t n_img = 0, n_tab = 0, n_fr = 0;
+    unsigned char *pbuf = read_file("fuzz/corpus/valid_l3_150_pairs.img", &n_img);
+    unsigned char *tbuf = read_file("fuzz/corpus_patterns/l3_150_9.5-17.5.bin", &n_tab);
+    unsigned char *fbuf = read_file("fuzz/corpus_identify/frame_0.bin", &n_fr);
+    if (!pbuf || !tbuf || !fbuf || n_tab != sizeof pat_words || ss_image_open(pbuf, n_img, &pat_img)) {
+        fprintf(stderr, "t_threads: the pattern corpus is not readable\n");
+        return 2;
+    }
+    memcpy(pat_words, tbuf, sizeof pat_words);
+    pat_table = (ss_patterns){pat_words, pat_words + 256, 8, 2, 97, 9.5, 17.5};
+    pat_n = (int64_t)(n_fr / 16) < 64 ? (int64_t)(n_fr / 16) : 64;
+    for (int64_t k = 0; k < pat_n; k++) {
+        memcpy(&pat_x[k], fbuf + 16 * k, 8);
+        memcpy(&pat_y[k], fbuf + 16 * k + 8, 8);
+    }
+    ss_lis_defaults(&pat_params);
+    pat_params.width_px = pat_params.height_px = 1024;
+    pat_params.focal_px = 1.2 * 512.0 / tan(7.5 * SS_DEG2RAD);
+    pat_params.focal_tolerance[0] = 0.25;
+    pat_params.n_passes = 1;
+    pat_work_size = ss_lis_work_size(&pat_img, &pat_params);
+    int64_t *pw = malloc((size_t)pat_work_size * sizeof(int64_t));
+    if (ss_patterns_attach(&pat_img, &pat_table) || !pw || run_patterns(pw, &pat_reference, pat_reference_rec) ||
+        !pat_reference.solved) {
+        fprintf(stderr, "t_threads: the pattern frame is not solved alone\n");
+        return 1;
+    }
+    free(pw);
     static task tasks[64];
     pthread_t tid[64];
     int mismatches = 0, failures = 0;
@@ -252,7 +306,9 @@ int main(int argc, char **argv)
             tasks[k].mismatches = 0;
             tasks[k].work = malloc((size_t)work_size * sizeof(int64_t));
             tasks[k].pix_work = malloc((size_t)solve_work_size * sizeof(int64_t));
-            if (!tasks[k].work || !tasks[k].pix_work || pthread_create(&tid[k], NULL, worker, &tasks[k])) {
+            tasks[k].pat_work = malloc((size_t)pat_work_size * sizeof(int64_t));
+            if (!tasks[k].work || !tasks[k].pix_work || !tasks[k].pat_work ||
+                pthread_create(&tid[k], NULL, worker, &tasks[k])) {
                 fprintf(stderr, "t_threads: cannot start thread %d\n", k);
                 return 2;
             }
@@ -262,14 +318,18 @@ int main(int argc, char **argv)
             mismatches += tasks[k].mismatches;
             free(tasks[k].work);
             free(tasks[k].pix_work);
+            free(tasks[k].pat_work);
         }
         failures += mismatches > 0;
     }
     free(buf);
+    free(pbuf);
+    free(tbuf);
+    free(fbuf);
     for (int k = 0; k < n_pix; k++) free(pixels[k]);
-    printf("%d threads x %d runs x %d frames (%d solved, %d tracked alone) and %d pixel frames (solved from their "
-           "pixels): %d results differ from one thread's\n", threads, runs, n_frames, solved, tracked, n_pix,
-           mismatches);
+    printf("%d threads x %d runs x %d frames (%d solved, %d tracked alone), %d pixel frames (solved from their "
+           "pixels) and 4 frames by shape (a pattern table attached): %d results differ from one thread's\n",
+           threads, runs, n_frames, solved, tracked, n_pix, mismatches);
     printf("%d passed, %d failed\n", runs - failures, failures);
     return mismatches ? 1 : 0;
 }
