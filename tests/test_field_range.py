@@ -99,3 +99,13 @@ def test_no_field_needs_a_build_for_a_range_and_says_why(built, tmp_path):
     code, _, err = cli("build", "--fov", "15", "--fov-max", "12", "--out", tmp_path / "narrow")
     assert code == 2 and "--fov-max 12 is narrower than the field the catalog is built for, 15 deg" in err
     assert not (tmp_path / "narrow").exists()
+    for bad in ("nan", "inf", "0", "91", "wide"):
+        code, _, err = cli("build", "--fov-max", bad, "--out", tmp_path / "bad")
+        assert code == 2 and "--fov-max" in err and len(err.strip().splitlines()) <= 2 and "Traceback" not in err
+        assert not (tmp_path / "bad").exists()
+    code, _, err = cli("build", "--fov", "15", "--fov-max", "20", "--samples", "2000", "--stats-samples", "200",
+                       "--out", tmp_path / "ranged")
+    assert code == 0, err
+    js = tmp_path / "s.json"
+    code, _, err = cli("solve", tmp_path / "ranged", "--images", d, "--fov-error", "10%", "--json", js)
+    assert code == 2 and "--fov-error needs --fov" in err and not js.exists()

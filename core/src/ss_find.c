@@ -28,6 +28,7 @@
 #include <string.h>
 
 #include "starsieve.h"
+#include "ss_identify_internal.h" /* ss_median */
 
 #define MESH_MAX (4096) /* meshes a frame may have */
 #define HOT_SIGMA (5.0)
@@ -188,23 +189,14 @@ static void median_filter(const double *in, double *out, int nx, int ny)
 {
     for (int y = 0; y < ny; y++)
         for (int x = 0; x < nx; x++) {
-            double v[9];
+            double v[9], sorted[9];
             int k = 0;
             for (int dy = -1; dy <= 1; dy++)
                 for (int dx = -1; dx <= 1; dx++) {
                     int xx = x + dx, yy = y + dy;
                     if (xx >= 0 && xx < nx && yy >= 0 && yy < ny) v[k++] = in[yy * nx + xx];
                 }
-            for (int a = 1; a < k; a++) {
-                double t = v[a];
-                int b = a - 1;
-                while (b >= 0 && v[b] > t) {
-                    v[b + 1] = v[b];
-                    b--;
-                }
-                v[b + 1] = t;
-            }
-            out[y * nx + x] = k % 2 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
+            out[y * nx + x] = ss_median(v, sorted, k);
         }
 }
 

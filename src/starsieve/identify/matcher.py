@@ -517,7 +517,7 @@ class PyramidMatcher:
         for rung in self.rungs:
             for n in sizes:
                 result = search_patterns(self, self.patterns, x, y, ids, t0, rung, f0 * (1.0 - t), f0 * (1.0 + t), n,
-                                         PATTERN_COMBOS * self.max_triads, self.max_pyramids, MatchResult)
+                                         PATTERN_COMBOS * self.max_triads, self.max_pyramids)
                 if result.solved:
                     return result
         return result
@@ -574,15 +574,23 @@ class PyramidMatcher:
                                        tol, rung, f0)
                     if out is None:
                         continue
-                    R, mc, ms, p_false, f = out
-                    if best is None or p_false < best[3]:
+                    if best is None or out[3] < best[3]:
                         best = out
-                    if p_false <= self.max_false:
-                        ids[mc] = self.ids[ms]
-                        return MatchResult(True, R, ids, int(mc.size), p_false, t + 1, time.perf_counter() - t0,
-                                           extra={"focal_px": f, "centroid_noise_px": rung.sigma, "pyramids": tried})
-        reason = "no pyramid matched" if best is None else \
+                    if out[3] <= self.max_false:
+                        return self._solved(out, ids, t + 1, t0, rung, tried)
+        return self._unsolved(best, "pyramid", ids, min(len(self.order[n]), max_triads), t0, tried)
+
+    def _solved(self, out, ids, triads, t0, rung, tried):
+        """The MatchResult of an accepted verification ``out`` (R, centroids, stars, bound, focal length)."""
+        R, mc, ms, p_false, f = out
+        ids[mc] = self.ids[ms]
+        return MatchResult(True, R, ids, int(mc.size), p_false, triads, time.perf_counter() - t0,
+                           extra={"focal_px": f, "centroid_noise_px": rung.sigma, "pyramids": tried})
+
+    def _unsolved(self, best, what, ids, triads, t0, tried):
+        """The MatchResult of a search that accepted nothing (``best``: its best verification, or None)."""
+        reason = f"no {what} matched" if best is None else \
             f"best solution's false-match bound {best[3]:.1e} above {self.max_false:g}"
         return MatchResult(False, None, ids, 0 if best is None else int(best[1].size),
-                           1.0 if best is None else best[3], min(len(self.order[n]), max_triads),
-                           time.perf_counter() - t0, reason, extra={"pyramids": tried})
+                           1.0 if best is None else best[3], triads, time.perf_counter() - t0, reason,
+                           extra={"pyramids": tried})

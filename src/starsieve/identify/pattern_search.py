@@ -21,7 +21,6 @@ times the candidates verified so far, times the binomial chance of the extra mat
 from __future__ import annotations
 
 import math
-import time
 from itertools import permutations
 
 from .patterns import EDGES, PATTERN_BINS
@@ -109,7 +108,7 @@ def _keys(b_lo, b_hi):
     return sorted(out)
 
 
-def search_patterns(m, table, x, y, ids, t0, rung, f_lo, f_hi, stars, max_combos, max_tried, MatchResult):
+def search_patterns(m, table, x, y, ids, t0, rung, f_lo, f_hi, stars, max_combos, max_tried):
     """One pattern pass of matcher ``m`` (a PyramidMatcher) over the brightest ``stars`` centroids at focal lengths
     f_lo .. f_hi and the tolerances of ``rung``: a MatchResult (solved or not)."""
     n = min(len(x), stars)
@@ -171,14 +170,8 @@ def search_patterns(m, table, x, y, ids, t0, rung, f_lo, f_hi, stars, max_combos
             out = m._verify(d, x, y, quad, tuple(stars4), tried, chance, VERIFY_TOLERANCE, rung, f)
             if out is None:
                 continue
-            R, mc, ms, p_false, f_fit = out
-            if best is None or p_false < best[3]:
+            if best is None or out[3] < best[3]:
                 best = out
-            if p_false <= m.max_false:
-                ids[mc] = m.ids[ms]
-                return MatchResult(True, R, ids, int(mc.size), p_false, combos, time.perf_counter() - t0,
-                                   extra={"focal_px": f_fit, "centroid_noise_px": rung.sigma, "pyramids": tried})
-    reason = "no pattern matched" if best is None else \
-        f"best solution's false-match bound {best[3]:.1e} above {m.max_false:g}"
-    return MatchResult(False, None, ids, 0 if best is None else int(best[1].size), 1.0 if best is None else best[3],
-                       combos, time.perf_counter() - t0, reason, extra={"pyramids": tried})
+            if out[3] <= m.max_false:
+                return m._solved(out, ids, combos, t0, rung, tried)
+    return m._unsolved(best, "pattern", ids, combos, t0, tried)
