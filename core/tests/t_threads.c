@@ -268,13 +268,19 @@ int main(int argc, char **argv)
         fprintf(stderr, "t_threads: %s: %d frames, %d solved alone: too few to test with\n", path, n_frames, solved);
         return 1;
     }
-    /* the search by shape (files relative to core/, as the tests run) */
+    /* the search by shape: its corpus lives under core/fuzz, the fourth argument is core/ (default: here) */
+    const char *core_dir = argc > 4 ? argv[4] : ".";
+    char p_img[1024], p_tab[1024], p_fr[1024];
+    snprintf(p_img, sizeof p_img, "%s/fuzz/corpus/valid_l3_150_pairs.img", core_dir);
+    snprintf(p_tab, sizeof p_tab, "%s/fuzz/corpus_patterns/l3_150_9.5-17.5.bin", core_dir);
+    snprintf(p_fr, sizeof p_fr, "%s/fuzz/corpus_identify/frame_0.bin", core_dir);
     size_t n_img = 0, n_tab = 0, n_fr = 0;
-    unsigned char *pbuf = read_file("fuzz/corpus/valid_l3_150_pairs.img", &n_img);
-    unsigned char *tbuf = read_file("fuzz/corpus_patterns/l3_150_9.5-17.5.bin", &n_tab);
-    unsigned char *fbuf = read_file("fuzz/corpus_identify/frame_0.bin", &n_fr);
+    unsigned char *pbuf = read_file(p_img, &n_img);
+    unsigned char *tbuf = read_file(p_tab, &n_tab);
+    unsigned char *fbuf = read_file(p_fr, &n_fr);
     if (!pbuf || !tbuf || !fbuf || n_tab != sizeof pat_words || ss_image_open(pbuf, n_img, &pat_img)) {
-        fprintf(stderr, "t_threads: the pattern corpus is not readable\n");
+        fprintf(stderr, "t_threads: the pattern corpus under %s/fuzz is not readable (the fourth argument is core/)\n",
+                core_dir);
         return 2;
     }
     memcpy(pat_words, tbuf, sizeof pat_words);
