@@ -379,8 +379,8 @@ def test_build_for_a_camera_screens_in_its_band(tmp_path, embedded_j2000):
     model = Camera(1024, 1024, Camera().focal_px, zero_point=-16.0, color_term=-0.5,
                         mean_color=0.6, detection_limit_mag=6.0)
     (tmp_path / "camera.json").write_bytes(camera_json_bytes(model))
-    code, out, err = cli("build", "--camera", tmp_path / "camera.json", "--method", "magnitude", "--out",
-                         tmp_path / "band", "--stats-samples", "500")
+    code, out, err = cli("build", "--camera", tmp_path / "camera.json", "--method", "magnitude", "--min-sep", "1",
+                         "--out", tmp_path / "band", "--stats-samples", "500")  # the V build's close pairs
     assert code == 0, err
     assert "round 1: band <= 5.60" in out
     code, out, err = cli("build", "--method", "magnitude", "--out", tmp_path / "v", "--stats-samples", "500")

@@ -108,7 +108,8 @@ def test_greedy_cover_covers_its_fields_and_the_lp_bounds_it(base):
     have_c = np.bincount(owner_c, minlength=nf)
     assert np.all(have_c >= np.minimum(k, have_b))
     # the bound of a problem with every field needing min(k, stars) is at least the largest need
-    lb = lp_lower_bound(owner_b, star_b, nf, len(base), k)
+    lb, how = lp_lower_bound(owner_b, star_b, nf, len(base), k, upper=rec["grid_cover"])
+    assert how == ("lp" if nf <= 4000 else "dual") and rec["lower_bound_method"] == how
     assert lb == pytest.approx(rec["lp_lower_bound"], abs=1e-3) and lb >= np.minimum(k, have_b).max()
 
 
@@ -176,3 +177,19 @@ def test_greedy_cover_names_each_stage_while_it_runs(base):
     for name in ("the grid's fields", "the cover", "the LP lower bound"):
         i = stages.index(f"greedy cover: {name}")
         assert calls[i][:2] == (0, 1) and (1, 1, f"greedy cover: {name}") in calls[i:]
+
+
+def test_the_dual_bound_of_a_large_grid_is_a_bound_and_near_the_lp(base):
+    """Past LP_EXACT_FIELDS the bound is the Lagrangian dual's: on a grid the LP still solves (2,000-odd
+    fields of 6 deg, rolls every 30 deg), the dual is never above the LP's optimum and within 5% of it."""
+    from starsieve.screening.methods.greedy_cover import _dual_bound, greedy_cover
+    from starsieve.screening.ranking import selection_rank
+
+    k = 4
+    owner, star, nf = covering_fields(base, SENSOR, 6.0, 30.0)
+    lp, how = lp_lower_bound(owner, star, nf, len(base), k)
+    assert how == "lp" and 1000 < nf <= 4000
+    need = np.minimum(np.bincount(owner, minlength=nf), k).astype(float)
+    cover = int(greedy_cover(owner, star, nf, len(base), selection_rank(base, np.zeros(len(base), bool)), k).sum())
+    dual = _dual_bound(owner, star, nf, len(base), need, cover)
+    assert dual <= lp + 1e-6 and dual >= 0.95 * lp, (dual, lp, cover)

@@ -13,6 +13,7 @@ from starsieve.sky.certificate import certify
 from starsieve.sky.fields import FieldIndex
 from starsieve.sky.geometry import random_boresights
 from starsieve.errors import ParameterError, StarsieveError
+from conftest import HIP, need
 
 SENSOR = Sensor()
 
@@ -158,3 +159,60 @@ def test_pool_auto_stops_when_a_deeper_pool_adds_no_star(tmp_path):
     assert code == 1 and tries == [tries[0]] and tries[0].startswith("pool to band 8.00:"), err
     assert "--pool-mag auto stops at band 8.00: the catalog has no star fainter" in err
     assert "proof failed" in err and (tmp_path / "o" / "report.json").exists()  # written, and says it failed
+
+
+@pytest.mark.parametrize("threshold", [5.75, 6.3, 7.05, 9.0])
+def test_pool_auto_finds_the_shallowest_proof_in_few_tries(embedded_j2000, threshold, capsys):
+    """The search by galloping and bisection, with a screening that proves exactly from ``threshold`` on:
+    it returns the first depth at or past it (or the deepest when none proves), tries about 2 log2 of the
+    steps it needs, and never tries a depth twice."""
+    import argparse
+    import math
+    from types import SimpleNamespace
+
+    from starsieve.commands.build import POOL_STEP, _auto_pool
+
+    calls = []
+
+    def run_screen(pool, depth_steps):
+        calls.append(pool)
+        assert depth_steps.depth >= pool  # steps 1-2 come from the one deeper run
+        ok = pool >= threshold - 1e-9
+        rec = {"certified_min": {"asked": 4, "proved": 4 if ok else 2, "outcome": "proved" if ok else "refuted"}}
+        return SimpleNamespace(steps=[SimpleNamespace(record=rec)], catalog=[0] * int(100 * pool))
+
+    sensor = Sensor(fov_x_deg=20.0, fov_y_deg=20.0)  # every sampled field holds 4 stars from the limit on
+    args = argparse.Namespace(pair_policy="fainter-of-pair", samples=2000, seed=0)
+    result, pool = _auto_pool(embedded_j2000, sensor, args, None, run_screen, None)
+    pools = [round(5.6 + POOL_STEP * k, 3) for k in range(1, 25)]  # the embedded catalog stops at V 8.0
+    want = next((p for p in pools if p >= threshold - 1e-9), pools[-1])
+    assert pool == want and len(calls) == len(set(calls))
+    steps = pools.index(want) + 1
+    assert len(calls) <= 2 * math.ceil(math.log2(steps)) + 2, calls
+    if threshold < 8.0:
+        assert result.steps[0].record["certified_min"]["outcome"] == "proved"
+        assert round(want - POOL_STEP, 3) in calls or want == pools[0]  # the depth before it was tried: it failed
+    else:
+        assert calls[-1] == pools[-1] and "the catalog has no star fainter" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@need(HIP)
+def test_an_8_deg_field_is_proved_from_hipparcos(tmp_path):
+    """Issue 33's first case: an 8x8 deg field, greedy cover repaired to a proof of 4, the pool found by the
+    search. With the paper's 1 deg close pairs no depth to V 6.0 proved it (exit 1, 0 stars at the worst
+    attitude); the detector's 0.2348 deg keeps the pairs an 8 deg camera separates, and V 7.2 proves 4."""
+    from conftest import cli
+    from starsieve.io.rundir import open_run
+
+    code, out, err = cli("build", "--catalog", HIP, "--fov", "8x8", "--method", "greedy-cover", "--method-option",
+                         "certified_min=4", "--pool-mag", "auto", "--out", tmp_path / "b8")
+    assert code == 0, err
+    tries = [line for line in err.splitlines() if line.startswith("pool to V ")]
+    assert 2 <= len(tries) <= 8 and "proved: at least 4 stars in the true 8x8 field" in out
+    rep = open_run(tmp_path / "b8", "build").report
+    assert rep["certificate"]["passes"] and rep["certificate"]["certified_min"] >= 4
+    assert rep["parameters"]["close_pair_rule"]["min_sep_deg"] == pytest.approx(0.234757)
+    pool = rep["parameters"]["pool_mag"]
+    shallower = [t for t in tries if t.startswith(f"pool to V {pool - 0.1:.2f}:")]
+    assert shallower and "certified 4" not in shallower[0]  # the depth before it was tried, and failed

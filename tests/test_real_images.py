@@ -13,7 +13,10 @@ from conftest import DATA, HIP, cli, need
 IMAGES = DATA / "real_images"
 pytestmark = [need(IMAGES / "SHA256SUMS"), need(HIP)]
 
-CAMERA_BUILD = ("--catalog", HIP, "--fov", "11.42x8.58", "--mag-limit", "6.0", "--pool-mag", "7.0", "--method",
+# the paper's 1 deg close pairs, as this catalog was first measured with (the detector's own, 0.34 deg on
+# 1024 px, keeps 5,101 stars here): test_close_pair_rule.py tests that rule
+CAMERA_BUILD = ("--catalog", HIP, "--fov", "11.42x8.58", "--min-sep", "1", "--mag-limit", "6.0", "--pool-mag", "7.0",
+                "--method",
                 "greedy-cover", "--method-option", "objective=detections", "--method-option", "min_stars=6",
                 "--method-option", "detections=10", "--method-option", "detect_mag=7.5", "--samples", "20000",
                 "--stats-samples", "2000")

@@ -69,8 +69,10 @@ def _add_sensor_args(p):
     p.add_argument("--fov", default=None, help="field FXxFY in degrees, one number F for F x F, or circle:D for a "
                                                "circular field of diameter D (default 15x15)")
     p.add_argument("--mag-limit", type=float_in(-2.0, 30.0), default=5.6, help="limiting V magnitude (default 5.6)")
-    p.add_argument("--min-sep", type=float_in(0.0, 10.0), default=1.0,
-                   help="close-pair threshold, degrees (default 1.0)")
+    p.add_argument("--min-sep", type=float_in(0.0, 10.0), default=None,
+                   help="close-pair threshold, degrees (default: what the detector cannot tell apart, twice the "
+                        "matcher's match radius or 2 PSF widths, in its pixels; the paper's 1 deg for its 15x15 "
+                        "sensor on 1024 px)")
     p.add_argument("--stars-per-fov", type=int_in(1, 10000), default=15,
                    help="N_B brightest kept per field (default 15)")
     p.add_argument("--min-stars", type=int_in(1, 10000), default=4,
@@ -213,6 +215,9 @@ COMMANDS = (
              "(exit 1 if it never does)"),
         _arg("--certify", action="store_true",
              help="also prove a lower bound on the true field's stars at every attitude (report.json)"),
+        _arg("--width", type=int_in(16, 65536), default=None, metavar="PX",
+             help="the detector's width, pixels: the close-pair distance follows from its pixel (default 1024, "
+             "the paper's)"),
         _arg("--camera", default=None, metavar="CAMERA.json",
              help="build for a camera calibrated by starsieve calibrate: its field, and its band (--mag-limit "
              "and --pool-mag are then band magnitudes, V + c (B-V)); the catalog gains a band_mag column"),

@@ -9,7 +9,8 @@ Keys (every number finite; :data:`starsieve.io.schema.CAMERA` is the shape check
 - ``band``: {``system``, ``zero_point``, ``color_term``, ``mean_bv`` (the colour a star without one takes),
   and from a calibration ``sigma_zero_point``, ``sigma_color_term``, ``rms_mag``, ``stars``,
   ``stars_without_color``, ``stars_clipped``, ``detection_limit_note``}
-- ``detection_limit_mag``, ``detection_width_mag``, ``centroid_noise_px``
+- ``detection_limit_mag``, ``detection_width_mag``, ``centroid_noise_px``, and from a calibration
+  ``psf_sigma_px`` (the stars' Gaussian width, which sets the close pairs it cannot tell apart)
 - ``fit``: {``terms`` (the distortion terms fitted), ``rms_pinhole_px`` (the RMS residual per axis of the
   pinhole fit, before distortion), ``rms_px`` (after), ``matches``, ``images``, ``unsolved``}
 - ``images``: per image {``image``, ``sha256``, ``ra_deg``, ``dec_deg``, ``roll_deg``, ``matches``,
@@ -93,6 +94,7 @@ def read_camera(path):
                       mean_color=float(band.get("mean_bv", 0.0)),
                       detection_limit_mag=float(doc["detection_limit_mag"]),
                       detection_width_mag=float(doc["detection_width_mag"]),
-                      centroid_noise_px=float(doc["centroid_noise_px"]), calibration=cal)
+                      centroid_noise_px=float(doc["centroid_noise_px"]), psf_sigma_px=doc.get("psf_sigma_px"),
+                      calibration=cal)
     except StarsieveError as exc:  # what the model refuses (a lens folding back, a field past 90 deg): named
         raise StarsieveError(f"{path}: {exc}") from None

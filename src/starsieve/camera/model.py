@@ -141,6 +141,7 @@ class Camera:
     detection_limit_mag: float = 6.0
     detection_width_mag: float = 0.2
     centroid_noise_px: float = 0.3
+    psf_sigma_px: float | None = None
     calibration: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
@@ -169,6 +170,9 @@ class Camera:
         _number(self, "detection_limit_mag", -2.0, 30.0)
         _number(self, "detection_width_mag", 0.0, 5.0)
         _number(self, "centroid_noise_px", 0.0, 50.0)
+        if self.psf_sigma_px is not None:
+            _number(self, "psf_sigma_px", 0.1, 50.0)
+            object.__setattr__(self, "psf_sigma_px", float(self.psf_sigma_px))
         for name in ("focal_px", "cx_px", "cy_px", "k1", "k2", "zero_point", "color_term", "mean_color",
                      "detection_limit_mag", "detection_width_mag", "centroid_noise_px"):
             object.__setattr__(self, name, float(getattr(self, name)))
@@ -318,7 +322,8 @@ class Camera:
                          "color_term": round(self.color_term, 4), "mean_bv": round(self.mean_color, 4)},
                 "detection_limit_mag": round(self.detection_limit_mag, 4),
                 "detection_width_mag": round(self.detection_width_mag, 4),
-                "centroid_noise_px": round(self.centroid_noise_px, 4)}
+                "centroid_noise_px": round(self.centroid_noise_px, 4),
+                **({"psf_sigma_px": round(self.psf_sigma_px, 4)} if self.psf_sigma_px is not None else {})}
 
     @classmethod
     def from_record(cls, rec, calibration=None):
@@ -330,4 +335,5 @@ class Camera:
                    color_term=band.get("color_term", 0.0), system=band.get("system", SYSTEMS[0]),
                    mean_color=band.get("mean_bv", 0.0), detection_limit_mag=rec.get("detection_limit_mag", 6.0),
                    detection_width_mag=rec.get("detection_width_mag", 0.2),
-                   centroid_noise_px=rec.get("centroid_noise_px", 0.3), calibration=calibration or {})
+                   centroid_noise_px=rec.get("centroid_noise_px", 0.3), psf_sigma_px=rec.get("psf_sigma_px"),
+                   calibration=calibration or {})

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -26,15 +27,104 @@ from ..io.readers.embedded import embedded_provenance
 from ..io.rundir import check_output_file, claim, open_run, write_file
 from ..report.page import report_files
 from ..report.tables import certificate_text, shortfall_line, step_label, table1, table2
+from ..screening.close_pair_rule import camera_detector, close_pair_rule
 from ..screening.methods import METHODS, parse_method_options
 from ..screening.pipeline import screen
-from ..screening.steps import magnitude_limit
+from ..screening.steps import DepthSteps, magnitude_limit
 from ..sensor import Sensor, parse_fov
+from ..seeding import rngs_for
 from ..sky.certificate import certify
+from ..sky.fields import FieldIndex
+from ..sky.geometry import random_boresights
 from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
 
 
-POOL_STEP = 0.1  # --pool-mag auto: how far each try deepens the pool
+POOL_STEP = 0.1  # --pool-mag auto: the depths tried are this far apart ...
+POOL_SPAN = 3.0  # ... from the limit to at most this much deeper, with no camera to give a detection limit
+
+
+def _auto_pool(cat, sensor, args, top, run_screen, model):
+    """(result, pool): the shallowest pool, POOL_STEP apart from the limit to ``top`` (the camera's detection
+    limit; None: the catalog's faintest star, at most POOL_SPAN past the limit), at which the certificate
+    proves --min-stars, or the deepest if none does.
+
+    The depths are searched by galloping (1, 2, 4, ... steps down) and then bisection between the last
+    depth that failed and the first that proved, so a catalog that needs k steps costs about 2 log2(k) tries;
+    the close pairs are found once, at the deepest depth tried, and every try takes its steps 1 and 2 from
+    there (:class:`~starsieve.screening.steps.DepthSteps`). Each try is printed."""
+    mag = "band" if model is not None else "V"
+    vmag = np.sort(np.asarray(cat.vmag))
+    faintest = float(vmag[-1])
+    reach = top if top is not None else min(faintest, sensor.mag_limit + POOL_SPAN)
+    pools = [round(sensor.mag_limit + POOL_STEP * k, 3) for k in range(1, 1000)
+             if sensor.mag_limit + POOL_STEP * k <= reach + 1e-9]
+    if not pools:
+        what = f"the detection limit {top:g}" if top is not None else f"the catalog's faintest star ({faintest:g})"
+        raise StarsieveError(f"--pool-mag auto: {what} is not fainter than --mag-limit {sensor.mag_limit:g} by "
+                             f"{POOL_STEP:g}: no deeper pool to draw on")
+    held = np.searchsorted(vmag, pools, side="right")  # the stars each pool holds: equal counts, equal catalogs
+    pools = [p for k, p in enumerate(pools) if k == 0 or held[k] != held[k - 1]]  # the shallowest of each run
+    # of depths that hold the same stars (the same catalog)
+    depth_steps = {"steps": DepthSteps(cat, max(pools[-1], sensor.mag_limit), sensor.min_sep_deg, args.pair_policy)}
+    floor = _sky_floor(depth_steps["steps"], sensor, args.samples, args.seed)
+    tried = {}
+
+    def attempt(k):
+        if k not in tried:
+            result = run_screen(pools[k], depth_steps["steps"])
+            rec = result.steps[-1].record.get("certified_min") or {}
+            if rec.get("asked") == sensor.min_stars:  # the method's own certificate decided it
+                proved = rec["proved"] if rec["outcome"] == "proved" else min(rec["proved"], sensor.min_stars - 1)
+            else:
+                proved = certify(result.catalog, sensor)["certified_min"]
+            print(f"pool to {mag} {pools[k]:.2f}: {len(result.catalog)} stars, certified {proved} (need "
+                  f"{sensor.min_stars})", file=sys.stderr)
+            tried[k] = (result, proved >= sensor.min_stars)
+        return tried[k][1]
+
+    # a depth at which some sampled field holds fewer than --min-stars stars even before step 3 cannot pass
+    # the check: the search starts at the first that can
+    fail, good, step = int(np.searchsorted(pools, floor - 1e-9)) - 1, None, 1
+    if fail >= 0:
+        print(f"starsieve: note: --pool-mag auto starts at {mag} {pools[min(fail + 1, len(pools) - 1)]:.2f}: a "
+              f"shallower pool leaves a sampled field fewer than {sensor.min_stars} stars after the close pairs",
+              file=sys.stderr)
+    fail = min(fail, len(pools) - 2)
+    while good is None:  # gallop: 1, 2, 4, ... depths down until one proves, or the deepest has failed
+        k = min(fail + step, len(pools) - 1)
+        if attempt(k):
+            good = k
+        elif k == len(pools) - 1:
+            break
+        else:
+            fail, step = k, 2 * step
+    if good is None:
+        if top is None or held[-1] == len(vmag):
+            print(f"starsieve: note: --pool-mag auto stops at {mag} {pools[-1]:.2f}: "
+                  + ("the catalog has no star fainter; a deeper pool adds none" if held[-1] == len(vmag) else
+                     f"{POOL_SPAN:g} mag past --mag-limit, as deep as it searches without a camera"), file=sys.stderr)
+        return tried[len(pools) - 1][0], pools[-1]
+    while good - fail > 1:  # bisect between the last failure and the first proof
+        mid = (fail + good) // 2
+        if attempt(mid):
+            good = mid
+        else:
+            fail = mid
+    return tried[good][0], pools[good]
+
+
+def _sky_floor(depth_steps, sensor, samples, seed):
+    """The shallowest magnitude at which every sampled boresight's circumscribed field holds --min-stars stars
+    after the close-pair step (the screening's own boresights): the V of the min_stars-th brightest star of
+    the field that needs the deepest (inf if a field holds fewer even at the steps' depth)."""
+    base = depth_steps.steps(depth_steps.depth)[1].catalog  # brightest first: a cone's k-th index is its k-th
+    ra, dec = random_boresights(rngs_for(seed)[0], int(samples))
+    offsets, near = FieldIndex(base.ra_deg, base.dec_deg, radius_deg=sensor.circumscribed_radius_deg).cone_batch(
+        ra, dec, sensor.circumscribed_radius_deg)
+    k = sensor.min_stars
+    if np.any(np.diff(offsets) < k):
+        return math.inf
+    return float(np.max(np.asarray(base.vmag)[near[offsets[:-1] + k - 1]]))
 
 
 def camera_sensor(args, model):
@@ -43,9 +133,12 @@ def camera_sensor(args, model):
     the screening as the arguments say (their magnitudes in the camera's band)."""
     if args.fov is not None:
         raise StarsieveError("--fov does not apply with --camera: the camera file gives the field")
+    if args.width is not None:
+        raise StarsieveError("--width does not apply with --camera: the camera file gives the detector")
     fx, fy = model.inscribed_field_deg()
-    return Sensor(fov_x_deg=round(fx, 6), fov_y_deg=round(fy, 6), mag_limit=args.mag_limit, min_sep_deg=args.min_sep,
-                  stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
+    args.close_pair_rule = rule = close_pair_rule(round(fx, 6), round(fy, 6), args.min_sep, **camera_detector(model))
+    return Sensor(fov_x_deg=round(fx, 6), fov_y_deg=round(fy, 6), mag_limit=args.mag_limit,
+                  min_sep_deg=rule["min_sep_deg"], stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
 
 
 def camera_params(path, model):
@@ -70,13 +163,11 @@ def cmd_build(args):
         options.setdefault("detect_mag", round(model.detection_limit_mag, 3))  # what this camera detects
     auto_pool = args.pool_mag == "auto"
     if auto_pool:
-        top = model.detection_limit_mag if model is not None else sensor.detect_mag
-        pools = [round(sensor.mag_limit + POOL_STEP * k, 3) for k in range(1, 1000)
-                 if sensor.mag_limit + POOL_STEP * k <= top + 1e-9]
-        if not pools:
+        top = model.detection_limit_mag if model is not None else None  # None: as deep as the catalog goes
+        if top is not None and top < sensor.mag_limit + POOL_STEP - 1e-9:
             raise StarsieveError(f"--pool-mag auto: the detection limit {top:g} is not fainter than --mag-limit "
                                  f"{sensor.mag_limit:g} by {POOL_STEP:g}: no deeper pool to draw on")
-        args.pool_mag = pools[0]
+        args.pool_mag = round(sensor.mag_limit + POOL_STEP, 3)  # checked below; the search sets it
         args.certify = True
     if args.pool_mag is not None:
         if not METHODS[args.method].takes_pool:
@@ -92,35 +183,22 @@ def cmd_build(args):
             print(f"starsieve: note: {note['message']}", file=sys.stderr)
         if model is not None:
             cat = in_band(cat, model)
-        _note_past_the_catalog(cat, sensor.mag_limit, args.pool_mag, "band" if model is not None else "V")
+        _note_past_the_catalog(cat, sensor.mag_limit, None if auto_pool else args.pool_mag,
+                               "band" if model is not None else "V")
         with Progress() as progress:
-            def run_screen(pool):
+            def run_screen(pool, depth_steps=None):
                 return screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
                               mag_step=args.mag_step, progress=progress, method=args.method,
                               method_options=dict(options), isolation_arcmin=args.isolation,
-                              isolation_mag=args.isolation_mag, pool_mag=pool)
+                              isolation_mag=args.isolation_mag, pool_mag=pool, depth_steps=depth_steps)
 
-            if auto_pool:  # the pool deepened a step at a time until the certificate proves --min-stars
-                mag = "band" if model is not None else "V"
-                held = np.searchsorted(np.sort(cat.vmag), pools, side="right")  # the stars each pool holds
-                for k, pool in enumerate(pools):
-                    if k and held[k] == held[k - 1]:
-                        continue  # the same stars as the try before: the same catalog
-                    result = run_screen(pool)
-                    proved = certify(result.catalog, sensor)["certified_min"]
-                    print(f"pool to {mag} {pool:.2f}: {len(result.catalog)} stars, certified {proved} (need "
-                          f"{sensor.min_stars})", file=sys.stderr)
-                    if proved >= sensor.min_stars:
-                        break
-                    if k < len(pools) - 1 and held[k] == held[-1]:  # every deeper try holds these stars
-                        print(f"starsieve: note: --pool-mag auto stops at {mag} {pool:.2f}: the catalog has no star "
-                              f"fainter, to the detection limit {top:.2f}; a deeper pool adds none", file=sys.stderr)
-                        break
-                args.pool_mag = pool
+            if auto_pool:
+                result, args.pool_mag = _auto_pool(cat, sensor, args, top, run_screen, model)
             else:
                 result = run_screen(args.pool_mag)
             params = {"catalog": args.catalog or "embedded", "method": args.method, "method_options": options,
-                      "fov": sensor.fov_label(), "mag_limit": args.mag_limit, "min_sep_deg": args.min_sep,
+                      "fov": sensor.fov_label(), "mag_limit": args.mag_limit, "min_sep_deg": sensor.min_sep_deg,
+                      "close_pair_rule": args.close_pair_rule, **({"width_px": args.width} if args.width else {}),
                       "pair_policy": args.pair_policy, "stars_per_fov": args.stars_per_fov,
                       "min_stars": args.min_stars, "samples": args.samples, "seed": args.seed, "epoch_yr": args.epoch,
                       "source_epoch_yr": args.source_epoch, "mag_step": args.mag_step, "columns": args.columns,

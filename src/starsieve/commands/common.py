@@ -13,6 +13,7 @@ from ..epoch import check_epoch, propagate
 from ..errors import StarsieveError
 from ..io.readers import catalog_file, load_catalog
 from ..io.readers.csvfile import parse_column_mapping
+from ..screening.close_pair_rule import close_pair_rule
 from ..sensor import Sensor, parse_fov
 
 __all__ = ["sensor_from", "load_catalog_args", "catalog_inputs", "parse_boresight", "Progress", "require", "seed_type",
@@ -71,10 +72,14 @@ seed_type = int_in(0, MAX_SEED)
 positive_int = int_in(1, 10**9)
 
 
-def sensor_from(args):
-    """The :class:`Sensor` the arguments describe."""
+def sensor_from(args, rule=None):
+    """The :class:`Sensor` the arguments describe; its close-pair distance ``--min-sep``, else the detector's
+    (:func:`~starsieve.screening.close_pair_rule.close_pair_rule` of ``--width``, or of ``rule``'s camera
+    keywords), and the rule's record in ``args.close_pair_rule``."""
     fx, fy, shape = parse_fov(args.fov or DEFAULT_FOV)
-    return Sensor(fov_x_deg=fx, fov_y_deg=fy, shape=shape, mag_limit=args.mag_limit, min_sep_deg=args.min_sep,
+    rule = close_pair_rule(fx, fy, args.min_sep, **(rule or {"width_px": getattr(args, "width", None)}))
+    args.close_pair_rule = rule
+    return Sensor(fov_x_deg=fx, fov_y_deg=fy, shape=shape, mag_limit=args.mag_limit, min_sep_deg=rule["min_sep_deg"],
                   stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
 
 

@@ -14,6 +14,7 @@ from ..io.rundir import claim, open_run
 from ..report.figures import figure_bytes, identify_figures
 from ..report.tables import ranking_table, sweeps_table
 from ..screening.methods import METHODS
+from ..screening.close_pair_rule import camera_detector
 from .cameras import detection_of, image_model_of, taken_with
 from .common import Progress, catalog_inputs, load_catalog_args, sensor_from
 
@@ -38,6 +39,8 @@ def cmd_identify(args):
     draw = importlib.util.find_spec("matplotlib") is not None
     sensor = sensor_from(args)
     camera = taken_with(args, sensor, camera_fov=False)  # its field is the sensor's, unless a camera file says
+    if args.camera:  # the close pairs this camera cannot tell apart
+        sensor = sensor_from(args, rule=camera_detector(camera))
     det = detection_of(args)
 
     builds = [(Path(d).name, open_run(d, "build")) for d in args.build]

@@ -203,6 +203,12 @@ def noise_ladder(options):
     return tuple(Rung.of(options, k) for k in range(int(steps)))
 
 
+def widest_match_radius_px(centroid_noise_px=MATCHER_DEFAULTS["centroid_noise_px"]):
+    """How far from its projected star the matcher's noisiest rung takes a centroid, pixels: two catalog stars
+    more than twice this apart can never both claim one centroid."""
+    return noise_ladder(matcher_options({"centroid_noise_px": float(centroid_noise_px)}))[-1].match_radius_px
+
+
 def focal_passes(options):
     """The focal tolerances of the passes, checked: one or two, each in [0, MAX_FOCAL_TOLERANCE]."""
     passes = tuple(np.atleast_1d(options["focal_tolerance"]).astype(float).tolist())

@@ -127,7 +127,7 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
         lo, hi = BLIND_FOV_DEG
         fov_deg, fov_error = 0.5 * (lo + hi), (hi - lo) / (hi + lo)
     finder = StarFinder(max_stars=max_stars)
-    images, found = find_in_files(paths, finder, progress)
+    images, found = find_in_files(paths, finder, progress, psf=True)
     w, h = images[0].width, images[0].height
     cam = Camera.of_field(fov_deg, width_px=w, height_px=h)
     f_search, tol = focal_range(fov_deg, fov_error, w)  # the fields fov_deg (1 +- fov_error): their focal range
@@ -259,8 +259,10 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
                  "bin_share": share}
     catalog = {"source": str(getattr(source, "source", "")), "sha256": str(getattr(source, "source_sha256", "")),
                "stars": len(source)}
+    psfs = [im.psf_sigma_px for im, _ in solved if im.psf_sigma_px is not None]
+    psf = round(float(np.median(psfs)), 4) if psfs else None  # the median star width of the solved images
     model = Camera(w, h, float(p_cam[0]), float(p_cam[1]), float(p_cam[2]), float(p_cam[3]), float(p_cam[4]), zp, c,
-                   photometric_system(source), round(mean_bv, 4), limit, width, noise,
+                   photometric_system(source), round(mean_bv, 4), limit, width, noise, psf_sigma_px=psf,
                    calibration={"sigma": sigma, "band": band, "fit": fit_record, "images": per_image,
                                 "catalog": catalog, "points": {"residuals": residuals, "photometry": photometry,
                                                                "detection": detection}})

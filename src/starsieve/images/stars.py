@@ -37,6 +37,7 @@ import numpy as np
 
 from .. import _core
 from ..errors import StarsieveError, check_fields
+from .psf import psf_sigma_px
 from .read import read_image
 
 __all__ = ["FoundStars", "StarFinder", "find_stars", "find_in_files", "ImageInfo", "STAR_RECORD", "ENGINES"]
@@ -244,10 +245,11 @@ def find_stars(image, **settings):
     return StarFinder(**settings).find(image)
 
 
-def find_in_files(paths, finder, progress=None, first=None, checksum=True):
+def find_in_files(paths, finder, progress=None, first=None, checksum=True, psf=False):
     """(images, found): every image of ``paths`` read (:func:`~starsieve.images.read.read_image`; ``first``
     the first of them if it is read already) and its stars (:class:`FoundStars`) by ``finder``; the images
-    must share one size (one camera)."""
+    must share one size (one camera). ``psf``: each :class:`ImageInfo` also holds its PSF's width
+    (:func:`~starsieve.images.psf.psf_sigma_px`)."""
     images, found = [], []
     for k, p in enumerate(paths):
         im = first if k == 0 and first is not None else read_image(p, checksum=checksum)
@@ -255,7 +257,7 @@ def find_in_files(paths, finder, progress=None, first=None, checksum=True):
             raise StarsieveError(f"{p}: {im.width} x {im.height} pixels, but {images[0].path} is "
                                  f"{images[0].width} x {images[0].height}: give the images of one camera")
         found.append(finder.find(im))
-        images.append(ImageInfo.of(im))
+        images.append(ImageInfo.of(im, psf_sigma_px(im.pixels, found[-1]) if psf else None))
         if progress:
             progress(1, len(paths), "images: stars")
     return images, found
@@ -263,15 +265,17 @@ def find_in_files(paths, finder, progress=None, first=None, checksum=True):
 
 @dataclass(frozen=True)
 class ImageInfo:
-    """What a run keeps of an image once its stars are found: path, size, checksum (None if not asked)."""
+    """What a run keeps of an image once its stars are found: path, size, checksum (None if not asked) and
+    its PSF's sigma in pixels (None if not asked or not measured)."""
     path: str
     width: int
     height: int
     sha256: str | None
+    psf_sigma_px: float | None = None
 
     @classmethod
-    def of(cls, image):
-        return cls(image.path, image.width, image.height, image.sha256)
+    def of(cls, image, psf_sigma_px=None):
+        return cls(image.path, image.width, image.height, image.sha256, psf_sigma_px)
 
     def record(self):
         return {"image": Path(self.path).name, "width_px": self.width, "height_px": self.height,

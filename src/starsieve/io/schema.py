@@ -122,7 +122,8 @@ CAMERA_RECORD = _obj(("width_px", "height_px", "focal_px"), width_px=_int(16, 65
                      fov_x_deg=_num(0, 180), fov_y_deg=_num(0, 180),
                      band=_opt(system={"enum": ["V, B-V", "G, BP-RP"]}, zero_point=_num(-100, 100),
                                color_term=_num(-5, 5), mean_bv=_num(-2, 10)),
-                     detection_limit_mag=_num(-2, 30), detection_width_mag=_num(0, 5), centroid_noise_px=_num(0, 50))
+                     detection_limit_mag=_num(-2, 30), detection_width_mag=_num(0, 5), centroid_noise_px=_num(0, 50),
+                     psf_sigma_px=_num(0.1, 50))
 
 #: ``FRAMES.truth.json``, beside a simulated frames CSV.
 TRUTH = _obj(
@@ -156,6 +157,7 @@ CAMERA = _obj(
               sigma_color_term=_num(0), rms_mag=_num(0), stars=COUNT, stars_clipped=COUNT,
               stars_without_color=COUNT, detection_limit_note=_str()),
     detection_limit_mag=_num(-2, 30), detection_width_mag=_num(0, 5), centroid_noise_px=_num(0, 50),
+    psf_sigma_px=_num(0.1, 50),
     fit=_opt(terms=_arr({"enum": ["k1", "k2"]}), rms_pinhole_px=_num(0), rms_px=_num(0), matches=COUNT,
              images=COUNT, unsolved=_arr({"type": "object"})),
     images=_arr(_obj(("image", "ra_deg", "dec_deg", "roll_deg", "matches", "rms_px"), image=_str(), sha256=SHA256,

@@ -54,7 +54,7 @@ def _check(step3, sensor, ra, dec):
 
 def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
            max_rounds=50, progress=None, method="mc", method_options=None, isolation_arcmin=None,
-           isolation_mag=None, pool_mag=None):
+           isolation_mag=None, pool_mag=None, depth_steps=None):
     """Run the screening with the check loop; returns a :class:`ScreeningResult`.
 
     ``catalog`` must already be at the wanted epoch. ``progress`` is an
@@ -66,7 +66,9 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
     taken from ``catalog`` itself: pass the full source). ``pool_mag`` adds a
     deeper pool: stars from the limit to ``pool_mag`` go through the close-pair
     and isolation steps with the rest, and the method (mc, exact, greedy-cover)
-    takes them only where a field falls short. Raises :class:`StarsieveError` for an empty catalog, or if no
+    takes them only where a field falls short. ``depth_steps``: a :class:`~starsieve.screening.steps.DepthSteps`
+    of ``catalog`` at least as deep as every round's, with the sensor's close-pair distance and
+    ``pair_policy``, gives steps 1 and 2 without running them again. Raises :class:`StarsieveError` for an empty catalog, or if no
     limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
     catalog's faintest star) satisfies the check.
     """
@@ -95,8 +97,13 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
         if progress is not None and k:
             tick = (lambda done, total, stage, k=k: progress(done, total, f"round {k + 1}: {stage}"))
         deepest = max(s.mag_limit, pool_mag) if pool_mag is not None else s.mag_limit
-        steps = [magnitude_limit(catalog, deepest)]
-        steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
+        if depth_steps is not None and deepest <= depth_steps.depth:
+            if (depth_steps.min_sep_deg, depth_steps.policy) != (s.min_sep_deg, pair_policy):
+                raise StarsieveError("depth_steps were made for another close-pair distance or policy")
+            steps = depth_steps.steps(deepest)
+        else:
+            steps = [magnitude_limit(catalog, deepest)]
+            steps.append(close_pairs(steps[-1].catalog, s.min_sep_deg, pair_policy))
         if isolation_arcmin:
             mag = isolation_mag if isolation_mag is not None else deepest + 1.0
             steps.append(isolation(steps[-1].catalog, catalog, isolation_arcmin, mag))

@@ -60,18 +60,59 @@ def greedy_cover(owner, star, n_fields, n_stars, rank, k):
     return kept
 
 
-def lp_lower_bound(owner, star, n_fields, n_stars, k):
-    """Optimum of the LP relaxation (a lower bound on the fewest stars covering every field k-fold)."""
+LP_EXACT_FIELDS = 4000  # up to this many fields HiGHS solves the LP itself (8,000 took 17 s, 30,000 389 s) ...
+DUAL_ITERATIONS = 200  # ... past it, a bound from this many steps of the LP's Lagrangian dual (10 s at 124,000)
+
+
+def lp_lower_bound(owner, star, n_fields, n_stars, k, upper=None):
+    """A lower bound on the fewest stars covering every field k-fold, and how it was found: (bound, method).
+
+    Up to LP_EXACT_FIELDS fields, the optimum of the LP relaxation (minimise the stars, 0 <= x <= 1, HiGHS's
+    interior point): method 'lp'. Past it, the LP's cost grows far faster than the fields, and the bound is
+    the best value of its Lagrangian dual over DUAL_ITERATIONS subgradient steps: for any y >= 0 on the
+    fields, sum_f need_f y_f + sum_s min(0, 1 - sum_{f of s} y_f) is at most the LP's optimum, so every
+    value is a valid bound (method 'dual'; on the real camera's 8,000-field grid it reached 98.5% of the LP).
+    ``upper``: a cover's size (the greedy's), the dual steps' target. None when no field needs a star or the
+    LP fails."""
+    need = np.minimum(np.bincount(owner, minlength=n_fields), k).astype(float)
+    if not need.any():
+        return None, None
+    if n_fields > LP_EXACT_FIELDS:
+        return _dual_bound(owner, star, n_fields, n_stars, need, upper), "dual"
     from scipy.optimize import linprog
     from scipy.sparse import csr_matrix
 
-    need = np.minimum(np.bincount(owner, minlength=n_fields), k).astype(float)
     rows = need > 0
     a = csr_matrix((np.ones(owner.size), (owner, star)), shape=(n_fields, n_stars))[rows]
     res = linprog(np.ones(n_stars), A_ub=-a, b_ub=-need[rows], bounds=(0, 1), method="highs-ipm")
     if res.status != 0:
-        return None
-    return float(res.fun)
+        return None, None
+    return float(res.fun), "lp"
+
+
+def _dual_bound(owner, star, n_fields, n_stars, need, upper=None):
+    """The best Lagrangian-dual value of the covering LP over DUAL_ITERATIONS subgradient steps (Polyak steps
+    towards the greedy cover's size, halved after 10 steps without a better bound)."""
+    members = np.bincount(owner, minlength=n_fields).astype(float)
+    y = 0.5 * need / np.maximum(members, 1.0)  # half of each field's need spread over its stars
+    target = float(upper if upper is not None else need.sum())  # at least the optimum: a cover's size
+    best, lam, stall = 0.0, 1.0, 0
+    for _ in range(DUAL_ITERATIONS):
+        reduced = 1.0 - np.bincount(star, weights=y[owner], minlength=n_stars)
+        x = reduced < 0.0
+        value = float(need @ y + reduced[x].sum())
+        if value > best + 1e-9:
+            best, stall = value, 0
+        else:
+            stall += 1
+            if stall >= 10:
+                lam, stall = lam / 2.0, 0
+        g = need - np.bincount(owner, weights=x[star].astype(float), minlength=n_fields)
+        gg = float(g @ g)
+        if gg == 0.0:
+            break
+        y = np.maximum(0.0, y + lam * max(target - value, 0.0) / gg * g)
+    return best
 
 
 def detection_fields(source, catalog, sensor, detections, detect_mag, tolerance_deg=2.0, roll_step_deg=15.0):
@@ -166,9 +207,10 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
     record["grid_cover"] = int(kept_mask.sum())
     if lower_bound:
         stage("the LP lower bound", False)
-        lb = lp_lower_bound(owner, star, n_fields, len(catalog), k)
+        lb, how = lp_lower_bound(owner, star, n_fields, len(catalog), k, upper=int(kept_mask.sum()))
         record["lp_lower_bound"] = None if lb is None else round(lb, 3)
-        record["gap_to_lp"] = None if lb is None else round(int(kept_mask.sum()) / lb - 1.0, 4)
+        record["lower_bound_method"] = how
+        record["gap_to_lp"] = None if not lb else round(int(kept_mask.sum()) / lb - 1.0, 4)
         stage("the LP lower bound", True)
     if certified_min:
         kept_mask, cert, added = repair_to_certificate(catalog, kept_mask, rank, sensor, certified_min,

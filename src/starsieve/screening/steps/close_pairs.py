@@ -20,6 +20,7 @@ import numpy as np
 
 from ...errors import ParameterError
 from ...sky.mesh import MeshIndex
+from .magnitude_limit import magnitude_limit
 from .result import StepResult
 
 PAIR_POLICIES = ("fainter-of-pair", "greedy")
@@ -46,9 +47,48 @@ def close_pairs_of(catalog, min_sep_deg):
 
 def close_pairs(catalog, min_sep_deg, policy="fainter-of-pair"):
     """Drop one star of each close pair according to ``policy`` (see module doc)."""
+    pairs = close_pairs_of(catalog, min_sep_deg)
+    return _kept(catalog, pairs, _dropped(catalog, pairs, policy), min_sep_deg, policy)
+
+
+def _kept(catalog, pairs, drop, min_sep_deg, policy):
+    kept = catalog.take(np.flatnonzero(~drop))
+    return StepResult("close_pairs", kept, {"min_sep_deg": float(min_sep_deg), "policy": policy,
+                                            "pairs_closer": int(pairs.shape[0]), "input": len(catalog),
+                                            "dropped": int(drop.sum()), "kept": len(kept)})
+
+
+class DepthSteps:
+    """Steps 1 and 2 at every depth to ``depth`` from one run at ``depth``.
+
+    Whether a star is dropped depends only on the stars brighter than it (both policies), and every one of
+    them is in any magnitude-limited catalog that holds it: so steps 1 and 2 at a shallower limit are
+    this run's stars to that limit, each record as its own run would write it (what ``--pool-mag auto``
+    tries at each depth without finding the close pairs again).
+    """
+
+    def __init__(self, catalog, depth, min_sep_deg, policy="fainter-of-pair"):
+        self.source_stars, self.depth, self.min_sep_deg, self.policy = len(catalog), float(depth), min_sep_deg, policy
+        self.base = magnitude_limit(catalog, depth).catalog  # brightest first: a shallower limit is a prefix
+        self.pairs = close_pairs_of(self.base, min_sep_deg)  # (brighter, fainter) rows: i < j
+        self.drop = _dropped(self.base, self.pairs, policy)
+
+    def steps(self, mag_limit):
+        """[magnitude_limit, close_pairs] at ``mag_limit`` (at most ``depth``), as :func:`magnitude_limit` and
+        :func:`close_pairs` give them."""
+        if mag_limit > self.depth:
+            raise ParameterError(f"mag_limit = {mag_limit} is deeper than the steps' {self.depth}")
+        n = int(np.count_nonzero(np.asarray(self.base.vmag) <= mag_limit))
+        cat = self.base.take(np.arange(n))
+        step1 = StepResult("magnitude_limit", cat, {"mag_limit": float(mag_limit), "input": self.source_stars,
+                                                    "kept": n})
+        return [step1, _kept(cat, self.pairs[self.pairs[:, 1] < n], self.drop[:n], self.min_sep_deg, self.policy)]
+
+
+def _dropped(catalog, pairs, policy):
+    """Mask of the stars ``policy`` drops for ``pairs`` (see module doc)."""
     if policy not in PAIR_POLICIES:
         raise ParameterError(f"pair_policy = {policy!r} is not one of {', '.join(PAIR_POLICIES)}")
-    pairs = close_pairs_of(catalog, min_sep_deg)
     drop = np.zeros(len(catalog), dtype=bool)
     if policy == "fainter-of-pair":
         drop[pairs[:, 1]] = True
@@ -63,7 +103,4 @@ def close_pairs(catalog, min_sep_deg, policy="fainter-of-pair"):
         for r, star in enumerate(order):
             if starts[r] != ends[r] and not drop[by_faint[starts[r]:ends[r], 0]].all():
                 drop[star] = True
-    kept = catalog.take(np.flatnonzero(~drop))
-    return StepResult("close_pairs", kept, {"min_sep_deg": float(min_sep_deg), "policy": policy,
-                                            "pairs_closer": int(pairs.shape[0]), "input": len(catalog),
-                                            "dropped": int(drop.sum()), "kept": len(kept)})
+    return drop
