@@ -177,6 +177,8 @@ def test_solve_wcs_headers_of_the_real_images(camera_catalog, tetra3rs_reference
     code, _, err = cli("calibrate", IMAGES, "--catalog", HIP, "--epoch", "2019.58", "--fov", "11.4", "--out",
                        tmp_path / "camera.json")
     assert code == 0, err
+    # the stars' width, fitted per image (0.62-0.67 px on these 8), is in the file: the close pairs follow from it
+    assert 0.5 < json.loads((tmp_path / "camera.json").read_text())["psf_sigma_px"] < 0.8
     code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--camera", tmp_path / "camera.json",
                          "--any-field", "--json", js, "--wcs", tmp_path / "wcs")
     assert code == 0, err
