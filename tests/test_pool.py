@@ -146,26 +146,30 @@ def test_certified_repair_reaches_its_certificate(deep):
 
 def test_pool_auto_stops_when_a_deeper_pool_adds_no_star(tmp_path):
     """A camera said to detect to magnitude 30 over the V <= 8 embedded catalog: every try past 8.0 would hold
-    the same stars (about 220 tries); the search stops at the first, says why in one line, and exits 1 since
-    the proof still fails."""
+    the same stars (about 220 tries); the search tries 8.00 once. The paper's mc does not prove 12 stars
+    itself: auto repairs its catalog from the pool until the certificate does, and the build records it."""
     from conftest import cli
     from starsieve.camera import Camera, camera_json_bytes
+    from starsieve.io.rundir import open_run
 
     cam = tmp_path / "cam.json"
     cam.write_bytes(camera_json_bytes(Camera(1024, 1024, 3889.0, detection_limit_mag=30.0)))
     code, out, err = cli("build", "--camera", cam, "--mag-limit", "7.9", "--pool-mag", "auto", "--min-stars", "12",
                          "--samples", "2000", "--stats-samples", "200", "--out", tmp_path / "o")
     tries = [line for line in err.splitlines() if line.startswith("pool to ")]
-    assert code == 1 and tries == [tries[0]] and tries[0].startswith("pool to band 8.00:"), err
-    assert "--pool-mag auto stops at band 8.00: the catalog has no star fainter" in err
-    assert "proof failed" in err and (tmp_path / "o" / "report.json").exists()  # written, and says it failed
+    assert code == 0 and len(tries) == 1 and tries[0].startswith("pool to band 8.00: "), err
+    assert tries[0].endswith("certified 12 (need 12)")
+    rep = open_run(tmp_path / "o", "build").report
+    rec = rep["steps"][-1]["record"]["certified_min"]
+    assert rec["outcome"] == "proved" and sum(rec["added_per_round"]) > 0  # mc's own stars did not prove it
+    assert rep["certificate"]["passes"] and rep["parameters"]["pool_mag"] == 8.0
 
 
-@pytest.mark.parametrize("threshold", [5.75, 6.3, 7.05, 9.0])
-def test_pool_auto_finds_the_shallowest_proof_in_few_tries(embedded_j2000, threshold, capsys):
-    """The search by galloping and bisection, with a screening that proves exactly from ``threshold`` on:
-    it returns the first depth at or past it (or the deepest when none proves), tries about 2 log2 of the
-    steps it needs, and never tries a depth twice."""
+@pytest.mark.parametrize("threshold, faintest_taken", [(5.75, 5.8), (6.3, 6.3), (7.05, 7.1), (7.05, 6.5), (9.0, 8.0)])
+def test_pool_auto_finds_the_shallowest_proof_in_few_tries(embedded_j2000, threshold, faintest_taken, capsys):
+    """The search, with a screening that proves exactly from ``threshold`` on and whose deepest cover takes
+    stars to ``faintest_taken``: it tries the deepest depth, then the faintest star's, then bisects; it returns
+    the first depth at or past ``threshold`` (the deepest when none proves) and never tries a depth twice."""
     import argparse
     import math
     from types import SimpleNamespace
@@ -174,26 +178,29 @@ def test_pool_auto_finds_the_shallowest_proof_in_few_tries(embedded_j2000, thres
 
     calls = []
 
-    def run_screen(pool, depth_steps):
+    class Taken(list):
+        vmag = np.array([5.0, faintest_taken])
+
+    def run_screen(pool, depth_steps, extra, certified_min):
         calls.append(pool)
-        assert depth_steps.depth >= pool  # steps 1-2 come from the one deeper run
+        assert depth_steps.depth >= pool and extra == {} and certified_min == 4  # mc: no bound, repaired
         ok = pool >= threshold - 1e-9
         rec = {"certified_min": {"asked": 4, "proved": 4 if ok else 2, "outcome": "proved" if ok else "refuted"}}
-        return SimpleNamespace(steps=[SimpleNamespace(record=rec)], catalog=[0] * int(100 * pool))
+        return SimpleNamespace(steps=[SimpleNamespace(record=rec)], catalog=Taken([0] * int(100 * pool)))
 
-    sensor = Sensor(fov_x_deg=20.0, fov_y_deg=20.0)  # every sampled field holds 4 stars from the limit on
-    args = argparse.Namespace(pair_policy="fainter-of-pair", samples=2000, seed=0)
+    sensor = Sensor(fov_x_deg=20.0, fov_y_deg=20.0)
+    args = argparse.Namespace(pair_policy="fainter-of-pair", samples=2000, seed=0, method="mc")
     result, pool = _auto_pool(embedded_j2000, sensor, args, None, run_screen, None)
     pools = [round(5.6 + POOL_STEP * k, 3) for k in range(1, 25)]  # the embedded catalog stops at V 8.0
     want = next((p for p in pools if p >= threshold - 1e-9), pools[-1])
-    assert pool == want and len(calls) == len(set(calls))
-    steps = pools.index(want) + 1
-    assert len(calls) <= 2 * math.ceil(math.log2(steps)) + 2, calls
-    if threshold < 8.0:
-        assert result.steps[0].record["certified_min"]["outcome"] == "proved"
-        assert round(want - POOL_STEP, 3) in calls or want == pools[0]  # the depth before it was tried: it failed
-    else:
-        assert calls[-1] == pools[-1] and "the catalog has no star fainter" in capsys.readouterr().err
+    assert pool == want and len(calls) == len(set(calls)) and calls[0] == pools[-1]
+    if threshold > 8.0:
+        assert calls == [pools[-1]] and "the catalog has no star fainter" in capsys.readouterr().err
+    elif faintest_taken >= threshold:
+        assert len(calls) == 2 or (len(calls) == 1 and want == pools[-1])  # the deepest, then its faintest star's
+    else:  # the faintest star's depth failed: bisection up to the deepest
+        assert len(calls) <= 2 + math.ceil(math.log2(len(pools))), calls
+        assert round(want - POOL_STEP, 3) in calls  # the depth before it was tried: it failed
 
 
 @pytest.mark.slow
@@ -209,10 +216,10 @@ def test_an_8_deg_field_is_proved_from_hipparcos(tmp_path):
                          "certified_min=4", "--pool-mag", "auto", "--out", tmp_path / "b8")
     assert code == 0, err
     tries = [line for line in err.splitlines() if line.startswith("pool to V ")]
-    assert 2 <= len(tries) <= 8 and "proved: at least 4 stars in the true 8x8 field" in out
+    assert 2 <= len(tries) <= 6 and "proved: at least 4 stars in the true 8x8 field" in out
     rep = open_run(tmp_path / "b8", "build").report
     assert rep["certificate"]["passes"] and rep["certificate"]["certified_min"] >= 4
     assert rep["parameters"]["close_pair_rule"]["min_sep_deg"] == pytest.approx(0.234757)
     pool = rep["parameters"]["pool_mag"]
-    shallower = [t for t in tries if t.startswith(f"pool to V {pool - 0.1:.2f}:")]
-    assert shallower and "certified 4" not in shallower[0]  # the depth before it was tried, and failed
+    assert tries[0].startswith("pool to V 8.60:")  # the deepest first: 3 mag past the limit, no camera
+    assert open_run(tmp_path / "b8", "build").catalog.vmag.max() <= pool + 1e-9 and 6.5 < pool < 8.0

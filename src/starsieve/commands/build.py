@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -32,10 +31,8 @@ from ..screening.methods import METHODS, parse_method_options
 from ..screening.pipeline import screen
 from ..screening.steps import DepthSteps, magnitude_limit
 from ..sensor import Sensor, parse_fov
-from ..seeding import rngs_for
+from ..screening.methods.greedy_cover import add_lower_bound
 from ..sky.certificate import certify
-from ..sky.fields import FieldIndex
-from ..sky.geometry import random_boresights
 from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
 
 
@@ -48,10 +45,14 @@ def _auto_pool(cat, sensor, args, top, run_screen, model):
     limit; None: the catalog's faintest star, at most POOL_SPAN past the limit), at which the certificate
     proves --min-stars, or the deepest if none does.
 
-    The depths are searched by galloping (1, 2, 4, ... steps down) and then bisection between the last
-    depth that failed and the first that proved, so a catalog that needs k steps costs about 2 log2(k) tries;
-    the close pairs are found once, at the deepest depth tried, and every try takes its steps 1 and 2 from
-    there (:class:`~starsieve.screening.steps.DepthSteps`). Each try is printed."""
+    A pool's stars rank after the limit's, brightest first, so a cover from the deepest pool takes a deep
+    star only where no brighter one serves: the faintest star it takes says how deep the pool must be. The
+    search tries the deepest depth first; if it proves, it tries the depth of the faintest star taken, and
+    if that fails, bisects between the two. The close pairs are found once, at the deepest depth, and every
+    try takes its steps 1 and 2 from there (:class:`~starsieve.screening.steps.DepthSteps`); greedy-cover's
+    lower bound is computed once, for the cover kept. A method that does not prove its stars itself (mc,
+    exact) has them repaired until the certificate proves --min-stars, the pool's stars last. Each try is
+    printed."""
     mag = "band" if model is not None else "V"
     vmag = np.sort(np.asarray(cat.vmag))
     faintest = float(vmag[-1])
@@ -65,13 +66,13 @@ def _auto_pool(cat, sensor, args, top, run_screen, model):
     held = np.searchsorted(vmag, pools, side="right")  # the stars each pool holds: equal counts, equal catalogs
     pools = [p for k, p in enumerate(pools) if k == 0 or held[k] != held[k - 1]]  # the shallowest of each run
     # of depths that hold the same stars (the same catalog)
-    depth_steps = {"steps": DepthSteps(cat, max(pools[-1], sensor.mag_limit), sensor.min_sep_deg, args.pair_policy)}
-    floor = _sky_floor(depth_steps["steps"], sensor, args.samples, args.seed)
+    steps = DepthSteps(cat, max(pools[-1], sensor.mag_limit), sensor.min_sep_deg, args.pair_policy)
+    deferred = args.method == "greedy-cover"  # its lower bound: once, for the cover kept
     tried = {}
 
     def attempt(k):
         if k not in tried:
-            result = run_screen(pools[k], depth_steps["steps"])
+            result = run_screen(pools[k], steps, {"lower_bound": "none"} if deferred else {}, sensor.min_stars)
             rec = result.steps[-1].record.get("certified_min") or {}
             if rec.get("asked") == sensor.min_stars:  # the method's own certificate decided it
                 proved = rec["proved"] if rec["outcome"] == "proved" else min(rec["proved"], sensor.min_stars - 1)
@@ -82,49 +83,34 @@ def _auto_pool(cat, sensor, args, top, run_screen, model):
             tried[k] = (result, proved >= sensor.min_stars)
         return tried[k][1]
 
-    # a depth at which some sampled field holds fewer than --min-stars stars even before step 3 cannot pass
-    # the check: the search starts at the first that can
-    fail, good, step = int(np.searchsorted(pools, floor - 1e-9)) - 1, None, 1
-    if fail >= 0:
-        print(f"starsieve: note: --pool-mag auto starts at {mag} {pools[min(fail + 1, len(pools) - 1)]:.2f}: a "
-              f"shallower pool leaves a sampled field fewer than {sensor.min_stars} stars after the close pairs",
-              file=sys.stderr)
-    fail = min(fail, len(pools) - 2)
-    while good is None:  # gallop: 1, 2, 4, ... depths down until one proves, or the deepest has failed
-        k = min(fail + step, len(pools) - 1)
-        if attempt(k):
-            good = k
-        elif k == len(pools) - 1:
-            break
-        else:
-            fail, step = k, 2 * step
-    if good is None:
+    def kept(k):
+        result = tried[k][0]
+        if deferred:
+            add_lower_bound(result.steps[-1].record, result.steps[-2].catalog, result.sensor, cat)
+        return result, pools[k]
+
+    deepest = len(pools) - 1
+    if not attempt(deepest):
         if top is None or held[-1] == len(vmag):
             print(f"starsieve: note: --pool-mag auto stops at {mag} {pools[-1]:.2f}: "
                   + ("the catalog has no star fainter; a deeper pool adds none" if held[-1] == len(vmag) else
                      f"{POOL_SPAN:g} mag past --mag-limit, as deep as it searches without a camera"), file=sys.stderr)
-        return tried[len(pools) - 1][0], pools[-1]
-    while good - fail > 1:  # bisect between the last failure and the first proof
+        return kept(deepest)
+    taken = np.asarray(tried[deepest][0].catalog.vmag)
+    need = float(taken.max()) if taken.size else sensor.mag_limit
+    fail, good = int(np.searchsorted(pools, need - 1e-9)) - 1, deepest  # the depths short of its faintest star
+    if fail + 1 < good:  # the depth of the faintest star taken, then bisection if it fails
+        if attempt(fail + 1):
+            good = fail + 1
+        else:
+            fail += 1
+    while good - fail > 1:
         mid = (fail + good) // 2
         if attempt(mid):
             good = mid
         else:
             fail = mid
-    return tried[good][0], pools[good]
-
-
-def _sky_floor(depth_steps, sensor, samples, seed):
-    """The shallowest magnitude at which every sampled boresight's circumscribed field holds --min-stars stars
-    after the close-pair step (the screening's own boresights): the V of the min_stars-th brightest star of
-    the field that needs the deepest (inf if a field holds fewer even at the steps' depth)."""
-    base = depth_steps.steps(depth_steps.depth)[1].catalog  # brightest first: a cone's k-th index is its k-th
-    ra, dec = random_boresights(rngs_for(seed)[0], int(samples))
-    offsets, near = FieldIndex(base.ra_deg, base.dec_deg, radius_deg=sensor.circumscribed_radius_deg).cone_batch(
-        ra, dec, sensor.circumscribed_radius_deg)
-    k = sensor.min_stars
-    if np.any(np.diff(offsets) < k):
-        return math.inf
-    return float(np.max(np.asarray(base.vmag)[near[offsets[:-1] + k - 1]]))
+    return kept(good)
 
 
 def camera_sensor(args, model):
@@ -186,11 +172,12 @@ def cmd_build(args):
         _note_past_the_catalog(cat, sensor.mag_limit, None if auto_pool else args.pool_mag,
                                "band" if model is not None else "V")
         with Progress() as progress:
-            def run_screen(pool, depth_steps=None):
+            def run_screen(pool, depth_steps=None, extra=None, certified_min=None):
                 return screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
                               mag_step=args.mag_step, progress=progress, method=args.method,
-                              method_options=dict(options), isolation_arcmin=args.isolation,
-                              isolation_mag=args.isolation_mag, pool_mag=pool, depth_steps=depth_steps)
+                              method_options={**options, **(extra or {})}, isolation_arcmin=args.isolation,
+                              isolation_mag=args.isolation_mag, pool_mag=pool, depth_steps=depth_steps,
+                              certified_min=certified_min)
 
             if auto_pool:
                 result, args.pool_mag = _auto_pool(cat, sensor, args, top, run_screen, model)

@@ -126,7 +126,9 @@ METHODS = {m.name: m for m in (
         Option("detect_mag", float, None, f"faintest V detected (objective=detections; default: mag limit + {DETECTION_MARGIN_MAG:g})",
                -2.0, 30.0),
         Option("certified_min", int, None, "then add stars until the certificate proves this many in the "
-               "true field at every attitude", 1, 1000)),
+               "true field at every attitude", 1, 1000),
+        Option("lower_bound", ("lp", "none"), "lp", "the lower bound on the cover's size in the record: the LP's "
+               "(its dual past 4,000 fields), or none")),
         "brightest-first greedy multicover of a grid of fields, with its LP lower bound",
         takes_pool=True, takes_source=True),
 )}

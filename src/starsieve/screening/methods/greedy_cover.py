@@ -29,8 +29,8 @@ from ...sky.geometry import lattice_for_spacing
 from ..ranking import selection_rank
 from ..steps.result import StepResult
 
-__all__ = ["covering_fields", "detection_fields", "greedy_cover", "lp_lower_bound", "repair_to_certificate",
-           "greedy_cover_selection"]
+__all__ = ["covering_fields", "detection_fields", "grid_incidence", "greedy_cover", "lp_lower_bound",
+           "add_lower_bound", "repair_to_certificate", "certified_step", "greedy_cover_selection"]
 
 
 def covering_fields(catalog, sensor, tolerance_deg=2.0, roll_step_deg=15.0, shape="rectangle"):
@@ -164,9 +164,53 @@ def repair_to_certificate(catalog, kept, rank, sensor, k, max_rounds=30, progres
     return kept, certify(catalog.take(np.flatnonzero(kept)), sensor, min_stars=k), added
 
 
+def grid_incidence(catalog, sensor, tolerance_deg, roll_step_deg, shape, objective, detections, detect_mag, source):
+    """(owner, star, n_fields) of the grid's fields for ``objective`` (field or detections)."""
+    if objective == "detections":
+        if source is None:
+            raise ParameterError("greedy-cover objective=detections needs the source catalog (the stars detected)")
+        if shape != "rectangle":
+            raise ParameterError("greedy-cover objective=detections covers the true field: use shape=rectangle")
+        return detection_fields(source, catalog, sensor, detections, detect_mag, tolerance_deg, roll_step_deg)
+    return covering_fields(catalog, sensor, tolerance_deg, roll_step_deg, shape)
+
+
+def add_lower_bound(record, catalog, sensor, source=None):
+    """Add the lower bound (``lp_lower_bound``, ``lower_bound_method``, ``gap_to_lp``) to the record of a
+    greedy cover of ``catalog`` made with ``lower_bound=False``, from the grid its record names: what a search
+    that made many covers computes once, for the one it keeps."""
+    owner, star, n_fields = grid_incidence(catalog, sensor, record["tolerance_deg"], record["roll_step_deg"],
+                                           record["shape"], record["objective"], record.get("detections"),
+                                           record.get("detect_mag"), source)
+    _bound_into(record, owner, star, n_fields, len(catalog), record["min_stars"], record["grid_cover"])
+
+
+def _bound_into(record, owner, star, n_fields, n_stars, k, cover):
+    lb, how = lp_lower_bound(owner, star, n_fields, n_stars, k, upper=cover)
+    record["lp_lower_bound"] = None if lb is None else round(lb, 3)
+    record["lower_bound_method"] = how
+    record["gap_to_lp"] = None if not lb else round(cover / lb - 1.0, 4)
+
+
+def certified_step(step, base, sensor, k, pool=None, progress=None):
+    """``step`` (a selection from ``base``) repaired until the certificate proves ``k`` stars in the true
+    field at every attitude (:func:`repair_to_certificate`, ``pool`` stars of ``base`` ranked last), its record
+    gaining ``certified_min`` as greedy-cover's: what ``--pool-mag auto`` asks of a method that does not
+    prove itself."""
+    kept = np.isin(np.asarray(base.id), np.asarray(step.catalog.id))
+    rank = selection_rank(base, pool)
+    kept, cert, added = repair_to_certificate(base, kept, rank, sensor, k, progress=progress)
+    record = {**step.record, "certified_min": {"asked": int(k), "proved": cert["certified_min"],
+                                               "passes": cert["passes"], "outcome": cert["outcome"],
+                                               "added_per_round": added,
+                                               "worst": (cert["witnesses"] or cert["worst"])[:1]},
+              "kept": int(kept.sum())}
+    return StepResult(step.name, base.take(np.flatnonzero(kept)), record)
+
+
 def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, roll_step_deg=15.0,
                            shape="rectangle", objective="field", detections=10, detect_mag=None,
-                           certified_min=None, pool=None, source=None, lower_bound=True, progress=None):
+                           certified_min=None, pool=None, source=None, lower_bound="lp", progress=None):
     """Greedy multicover of the grid of fields (see module doc), with the LP bound in the record.
 
     ``objective='detections'`` covers, instead of each field's stars, those
@@ -175,25 +219,21 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
     the catalog there. ``pool`` stars rank last (taken only where the rest
     fall short). ``certified_min`` then adds stars until the certificate
     (:mod:`starsieve.sky.certificate`) proves that many in the true field at
-    every attitude. ``progress(done, total, stage)`` is told each stage.
+    every attitude. ``lower_bound``: 'lp' (or True) records the bound of :func:`lp_lower_bound`, 'none' (or
+    False) does not. ``progress(done, total, stage)`` is told each stage.
     """
 
     k = min_stars or sensor.min_stars
+    lower_bound = lower_bound in (True, "lp")
 
     def stage(name, done):  # each stage shows as its own bar while it runs: 0 of 1, then 1 of 1
         if progress:
             progress(int(done), 1, f"greedy cover: {name}")
     stage("the grid's fields", False)
     if objective == "detections":
-        if source is None:
-            raise ParameterError("greedy-cover objective=detections needs the source catalog (the stars detected)")
-        if shape != "rectangle":
-            raise ParameterError("greedy-cover objective=detections covers the true field: use shape=rectangle")
         detect_mag = sensor.detect_mag if detect_mag is None else detect_mag
-        owner, star, n_fields = detection_fields(source, catalog, sensor, detections, detect_mag, tolerance_deg,
-                                                 roll_step_deg)
-    else:
-        owner, star, n_fields = covering_fields(catalog, sensor, tolerance_deg, roll_step_deg, shape)
+    owner, star, n_fields = grid_incidence(catalog, sensor, tolerance_deg, roll_step_deg, shape, objective,
+                                           detections, detect_mag, source)
     stage("the grid's fields", True)
     stage("the cover", False)
     pool = np.zeros(len(catalog), bool) if pool is None else np.asarray(pool, bool)
@@ -207,10 +247,7 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
     record["grid_cover"] = int(kept_mask.sum())
     if lower_bound:
         stage("the LP lower bound", False)
-        lb, how = lp_lower_bound(owner, star, n_fields, len(catalog), k, upper=int(kept_mask.sum()))
-        record["lp_lower_bound"] = None if lb is None else round(lb, 3)
-        record["lower_bound_method"] = how
-        record["gap_to_lp"] = None if not lb else round(int(kept_mask.sum()) / lb - 1.0, 4)
+        _bound_into(record, owner, star, n_fields, len(catalog), k, int(kept_mask.sum()))
         stage("the LP lower bound", True)
     if certified_min:
         kept_mask, cert, added = repair_to_certificate(catalog, kept_mask, rank, sensor, certified_min,
