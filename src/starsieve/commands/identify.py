@@ -13,8 +13,8 @@ from ..io.outputs import json_bytes
 from ..io.rundir import claim, open_run
 from ..report.figures import figure_bytes, identify_figures
 from ..report.tables import ranking_table, sweeps_table
-from ..screening.methods import METHODS
 from ..screening.close_pair_rule import camera_detector
+from ..screening.methods import METHODS
 from .cameras import detection_of, image_model_of, taken_with
 from .common import Progress, catalog_inputs, load_catalog_args, sensor_from
 

@@ -67,12 +67,12 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
     taken from ``catalog`` itself: pass the full source). ``pool_mag`` adds a
     deeper pool: stars from the limit to ``pool_mag`` go through the close-pair
     and isolation steps with the rest, and the method (mc, exact, greedy-cover)
-    takes them only where a field falls short. ``depth_steps``: a :class:`~starsieve.screening.steps.DepthSteps`
-    of ``catalog`` at least as deep as every round's, with the sensor's close-pair distance and
-    ``pair_policy``, gives steps 1 and 2 without running them again. ``certified_min``: step 3's stars are
-    then repaired until the certificate proves that many in the true field at every attitude
-    (:func:`~starsieve.screening.methods.greedy_cover.certified_step`), unless the method proved them itself. Raises :class:`StarsieveError` for an empty catalog, or if no
-    limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
+    takes them only where a field falls short. ``depth_steps``: a
+    :class:`~starsieve.screening.steps.DepthSteps` of ``catalog`` at least as deep as every round's, with
+    the sensor's close-pair distance and ``pair_policy``, gives steps 1 and 2 without running them again.
+    ``certified_min``: step 3's stars are then repaired until the certificate proves that many in the true
+    field at every attitude (:func:`~starsieve.screening.methods.greedy_cover.certified_step`), unless the
+    method proved them itself. Raises :class:`StarsieveError` for an empty catalog, or if no limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
     catalog's faintest star) satisfies the check.
     """
     if not isinstance(samples, (int, np.integer)) or isinstance(samples, bool) or samples < 1:

@@ -200,7 +200,8 @@ def certified_step(step, base, sensor, k, pool=None, progress=None):
     kept = np.isin(np.asarray(base.id), np.asarray(step.catalog.id))
     rank = selection_rank(base, pool)
     kept, cert, added = repair_to_certificate(base, kept, rank, sensor, k, progress=progress)
-    record = {**step.record, "certified_min": {"asked": int(k), "proved": cert["certified_min"],
+    stale = ("fewest_in_field_up_to_n", "fields_below_min_stars")  # the method's counts, before the repair
+    record = {**{k: v for k, v in step.record.items() if k not in stale}, "certified_min": {"asked": int(k), "proved": cert["certified_min"],
                                                "passes": cert["passes"], "outcome": cert["outcome"],
                                                "added_per_round": added,
                                                "worst": (cert["witnesses"] or cert["worst"])[:1]},
