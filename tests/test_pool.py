@@ -223,3 +223,19 @@ def test_an_8_deg_field_is_proved_from_hipparcos(tmp_path):
     pool = rep["parameters"]["pool_mag"]
     assert tries[0].startswith("pool to V 8.60:")  # the deepest first: 3 mag past the limit, no camera
     assert open_run(tmp_path / "b8", "build").catalog.vmag.max() <= pool + 1e-9 and 6.5 < pool < 8.0
+
+
+def test_a_repaired_step_finds_its_own_stars_when_ids_repeat(embedded_j2000):
+    """certified_step finds the step's stars in the base by id and place (rows_of): where two entries share
+    an id, as in bigsky, only the one the step chose is marked."""
+    from dataclasses import replace
+
+    from starsieve.screening.methods.greedy_cover import rows_of
+
+    base = embedded_j2000.take(np.arange(50))
+    ids = np.asarray(base.id).copy()
+    ids[7] = ids[3]  # the eighth entry repeats the fourth's id
+    base = replace(base, id=ids)
+    mask = rows_of(base, base.take(np.array([3, 10, 20])))
+    assert np.flatnonzero(mask).tolist() == [3, 10, 20]
+    assert np.flatnonzero(rows_of(base, base.take(np.array([7])))).tolist() == [7]

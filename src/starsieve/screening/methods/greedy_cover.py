@@ -192,12 +192,20 @@ def _bound_into(record, owner, star, n_fields, n_stars, k, cover):
     record["gap_to_lp"] = None if not lb else round(cover / lb - 1.0, 4)
 
 
+def rows_of(base, sub):
+    """Mask of the rows of ``base`` that ``sub`` (a selection from it) holds, by id and place: a catalog may
+    repeat an id (bigsky has 254 such entries), and only the entry chosen is the one kept."""
+    chosen = set(zip(sub.id.tolist(), sub.ra_deg.tolist(), sub.dec_deg.tolist()))
+    return np.fromiter((k in chosen for k in zip(base.id.tolist(), base.ra_deg.tolist(), base.dec_deg.tolist())),
+                       bool, len(base))
+
+
 def certified_step(step, base, sensor, k, pool=None, progress=None):
     """``step`` (a selection from ``base``) repaired until the certificate proves ``k`` stars in the true
     field at every attitude (:func:`repair_to_certificate`, ``pool`` stars of ``base`` ranked last), its record
     gaining ``certified_min`` as greedy-cover's: what ``--pool-mag auto`` asks of a method that does not
     prove itself."""
-    kept = np.isin(np.asarray(base.id), np.asarray(step.catalog.id))
+    kept = rows_of(base, step.catalog)
     rank = selection_rank(base, pool)
     kept, cert, added = repair_to_certificate(base, kept, rank, sensor, k, progress=progress)
     stale = ("fewest_in_field_up_to_n", "fields_below_min_stars")  # the method's counts, before the repair
