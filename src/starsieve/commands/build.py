@@ -18,7 +18,7 @@ from ..evaluation.record import (
     stats_boresights,
     versions,
 )
-from ..camera import camera_document, in_band, out_of_band, read_camera
+from ..camera import camera_document, in_band, out_of_band, photometric_system, read_camera
 from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
 from ..io.readers._text import sha256_of
 from ..io.readers import READERS
@@ -53,7 +53,7 @@ def _auto_pool(cat, sensor, args, top, run_screen, model):
     lower bound is computed once, for the cover kept. A method that does not prove its stars itself (mc,
     exact) has them repaired until the certificate proves --min-stars, the pool's stars last. Each try is
     printed."""
-    mag = "band" if model is not None else "V"
+    mag = _mag_name(cat, model)
     vmag = np.sort(np.asarray(cat.vmag))
     faintest = float(vmag[-1])
     reach = top if top is not None else min(faintest, sensor.mag_limit + POOL_SPAN)
@@ -113,6 +113,11 @@ def _auto_pool(cat, sensor, args, top, run_screen, model):
     return kept(good)
 
 
+def _mag_name(cat, model):
+    """What the build's magnitudes are, for its lines: the camera's band, else the catalog's own (V, or G)."""
+    return "band" if model is not None else photometric_system(cat).split(",")[0]
+
+
 def camera_sensor(args, model):
     """The sensor of a calibrated camera: the largest gnomonic rectangle its detector sees whole, about its
     principal axis and through its lens (every count and proof over it holds for the detector); the rest of
@@ -170,7 +175,7 @@ def cmd_build(args):
         if model is not None:
             cat = in_band(cat, model)
         _note_past_the_catalog(cat, sensor.mag_limit, None if auto_pool else args.pool_mag,
-                               "band" if model is not None else "V")
+                               _mag_name(cat, model))
         with Progress() as progress:
             def run_screen(pool, depth_steps=None, extra=None, certified_min=None):
                 return screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
@@ -208,7 +213,7 @@ def cmd_build(args):
     sensor = result.sensor
     paper = is_paper_case(record)
     for r in result.rounds:
-        mag = "band" if model is not None else "V"
+        mag = _mag_name(cat, model)
         pool = f" (pool to {mag} {args.pool_mag:.2f})" if args.pool_mag is not None else ""
         print(f"round {r['round']}: {mag} <= {r['mag_limit']:.2f}{pool}: stars {' -> '.join(map(str, r['stars']))}; "
               f"fewest in a sampled field {r['fewest_in_sampled_field']} (need {sensor.min_stars})")
