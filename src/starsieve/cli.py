@@ -210,9 +210,9 @@ COMMANDS = (
              help=f"an option of --method, repeatable ({_METHOD_OPTIONS})"),
         _arg("--pool-mag", type=_pool_mag, default=None, metavar="V|auto",
              help="a deeper pool: stars from --mag-limit to V that mc, exact and greedy-cover take only where a "
-             "field falls short (at most the sensor's detection limit); auto: deepened 0.1 mag at a time, up "
-             "to the detection limit (the camera's, with --camera), until the certificate proves --min-stars "
-             "(exit 1 if it never does)"),
+             "field falls short (at most the sensor's detection limit); auto: the shallowest depth, in steps of "
+             "0.1 mag to the detection limit (the camera's with --camera, else at most 3 mag past the limit), at "
+             "which the certificate proves --min-stars, the catalog repaired to it (exit 1 if none does)"),
         _arg("--certify", action="store_true",
              help="also prove a lower bound on the true field's stars at every attitude (report.json)"),
         _arg("--width", type=int_in(16, 65536), default=None, metavar="PX",
