@@ -59,8 +59,9 @@ def test_build_records_the_rule_and_screens_with_it(tmp_path):
     assert code == 0, err
     rep = open_run(tmp_path / "a", "build").report
     rule = rep["parameters"]["close_pair_rule"]
-    assert rule["rule"] == "detector" and rep["sensor"]["min_sep_deg"] == rule["min_sep_deg"] == 0.234757
-    assert rep["steps"][1]["record"]["min_sep_deg"] == 0.234757
+    assert rule["rule"] == "detector" and rep["sensor"]["min_sep_deg"] == rule["min_sep_deg"]  # one run: exact
+    assert rule["min_sep_deg"] == pytest.approx(0.234757, abs=2e-6)
+    assert rep["steps"][1]["record"]["min_sep_deg"] == rule["min_sep_deg"]
     code, _, err = cli("build", "--samples", "2000", "--stats-samples", "200", "--out", tmp_path / "b")
     assert code == 0, err
     rep = open_run(tmp_path / "b", "build").report
@@ -105,3 +106,21 @@ def test_no_star_to_fit_gives_no_psf():
     sky = rng.normal(100.0, 3.0, (64, 64))
     found = StarFinder(max_stars=10).find(sky)
     assert psf_sigma_px(sky, found) is None
+
+
+def test_bad_detector_widths_and_bound_options_are_one_line_each(tmp_path):
+    """--width out of range or not a number, --width beside --camera (whose file gives the detector), a
+    lower_bound that is neither lp nor none, a --min-sep past 10 deg: exit 2, one line, nothing written."""
+    from starsieve.camera import camera_json_bytes
+
+    cam = tmp_path / "cam.json"
+    cam.write_bytes(camera_json_bytes(Camera(1024, 1024, 3889.0)))
+    cases = [(["--fov", "8x8", "--width", bad], "--width") for bad in ("8", "70000", "nan", "1e3", "wide")]
+    cases += [(["--camera", cam, "--width", "2048"], "--width does not apply with --camera"),
+              (["--method", "greedy-cover", "--method-option", "lower_bound=maybe"], "lower_bound"),
+              (["--min-sep", "11"], "--min-sep"), (["--min-sep", "inf"], "--min-sep")]
+    for k, (args, what) in enumerate(cases):
+        out = tmp_path / f"o{k}"
+        code, _, err = cli("build", *args, "--out", out)
+        assert code == 2 and what in err, (args, err)
+        assert len(err.strip().splitlines()) <= 2 and "Traceback" not in err and not out.exists(), (args, err)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+from ..camera import focal_px as focal_of_field
 from ..identify.matcher import MATCHER_DEFAULTS, widest_match_radius_px
 
 __all__ = ["close_pair_rule", "camera_detector", "PAPER_MIN_SEP_DEG", "PAPER_FOV_DEG", "DETECTOR_WIDTH_PX", "BLEND_FWHM",
@@ -50,7 +51,7 @@ def close_pair_rule(fov_x_deg, fov_y_deg, given_deg=None, width_px=None, focal_p
         return {"rule": "paper", "min_sep_deg": PAPER_MIN_SEP_DEG}
     width = int(width_px or DETECTOR_WIDTH_PX)
     if focal_px is None:
-        focal_px = (width / 2.0) / math.tan(math.radians(fov_x_deg) / 2.0)
+        focal_px = focal_of_field(fov_x_deg, width)
     pixel_deg = math.degrees(1.0 / focal_px)
     psf_from = "camera" if psf_sigma_px is not None else "default"
     sigma = float(psf_sigma_px if psf_sigma_px is not None else DEFAULT_PSF_SIGMA_PX)

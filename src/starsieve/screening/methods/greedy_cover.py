@@ -192,6 +192,12 @@ def _bound_into(record, owner, star, n_fields, n_stars, k, cover):
     record["gap_to_lp"] = None if not lb else round(cover / lb - 1.0, 4)
 
 
+def _certified_record(k, cert, added):
+    """A step record's ``certified_min``: what was asked, what the repaired stars' certificate proved."""
+    return {"asked": int(k), "proved": cert["certified_min"], "passes": cert["passes"], "outcome": cert["outcome"],
+            "added_per_round": added, "worst": (cert["witnesses"] or cert["worst"])[:1]}
+
+
 def rows_of(base, sub):
     """Mask of the rows of ``base`` that ``sub`` (a selection from it) holds, by id and place: a catalog may
     repeat an id (bigsky has 254 such entries), and only the entry chosen is the one kept."""
@@ -209,11 +215,8 @@ def certified_step(step, base, sensor, k, pool=None, progress=None):
     rank = selection_rank(base, pool)
     kept, cert, added = repair_to_certificate(base, kept, rank, sensor, k, progress=progress)
     stale = ("fewest_in_field_up_to_n", "fields_below_min_stars")  # the method's counts, before the repair
-    record = {**{k: v for k, v in step.record.items() if k not in stale}, "certified_min": {"asked": int(k), "proved": cert["certified_min"],
-                                               "passes": cert["passes"], "outcome": cert["outcome"],
-                                               "added_per_round": added,
-                                               "worst": (cert["witnesses"] or cert["worst"])[:1]},
-              "kept": int(kept.sum())}
+    record = {**{key: v for key, v in step.record.items() if key not in stale},
+              "certified_min": _certified_record(k, cert, added), "kept": int(kept.sum())}
     return StepResult(step.name, base.take(np.flatnonzero(kept)), record)
 
 
@@ -261,9 +264,7 @@ def greedy_cover_selection(catalog, sensor, min_stars=None, tolerance_deg=2.0, r
     if certified_min:
         kept_mask, cert, added = repair_to_certificate(catalog, kept_mask, rank, sensor, certified_min,
                                                        progress=progress)
-        record["certified_min"] = {"asked": int(certified_min), "proved": cert["certified_min"],
-                                   "passes": cert["passes"], "outcome": cert["outcome"], "added_per_round": added,
-                                   "worst": (cert["witnesses"] or cert["worst"])[:1]}
+        record["certified_min"] = _certified_record(certified_min, cert, added)
     if pool.any():
         record["pool_stars"] = int(np.count_nonzero(kept_mask & pool))
     kept = catalog.take(np.flatnonzero(kept_mask))
