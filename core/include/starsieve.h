@@ -819,7 +819,7 @@ typedef struct {
     double threshold_sigma; /* detection: the matched-filtered frame this many noise sigmas up (3) */
     int min_pixels;         /* detection pixels a star covers at least (3) */
     int background_box;     /* background mesh, pixels (64; at most a quarter of the shorter side) */
-    double min_width_px;    /* a narrower star is a hot pixel or a cosmic ray (0.4) */
+    double min_width_px;    /* a narrower star is a hot pixel or a cosmic ray (0.3: three pixels in an L are 0.33) */
     double max_elongation;  /* a longer one is a streak (4) */
     int max_stars;          /* the brightest kept (50), at most SS_FIND_MAX_STARS */
     double saturation;      /* a pixel at 0.98 of this is saturated (0: the type's largest value) */

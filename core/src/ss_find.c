@@ -15,7 +15,9 @@
  * 4. Each group: its flux (its pixels above the background), its barycentre, its saturation, and its
  *    widths: the standard deviations along its major and minor axes of its pixels more than
  *    threshold_sigma RMS up (unfiltered), weighted by their excess. A minor width under min_width_px (a hot
- *    pixel, a one-pixel cosmic ray) or a major one over max_elongation times the minor (a streak) rejects it.
+ *    pixel, a one-pixel cosmic ray: one pixel, two, or a line of them read 0; the faintest star, three
+ *    pixels in an L, reads 0.33, so the default is 0.3) or a major one over max_elongation times the minor (a
+ *    streak) rejects it.
  * 5. Centroids: the windowed position (Source Extractor's XWIN): a Gaussian window of sigma WIN_SCALE times
  *    the frame's PSF width (the median width of its 9 brightest unsaturated stars, whose light is nearly all
  *    past the threshold) or the group's own if wider (a saturated star), between 0.5 and 20 px, moved by
@@ -206,7 +208,7 @@ void ss_find_defaults(ss_find_params *p)
     p->threshold_sigma = 3.0;
     p->min_pixels = 3;
     p->background_box = 64;
-    p->min_width_px = 0.4;
+    p->min_width_px = 0.3;
     p->max_elongation = 4.0;
     p->max_stars = 50;
     p->saturation = 0.0;

@@ -53,7 +53,7 @@ static PyObject *py_camera_undistort(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-/* find_params(threshold_sigma=3, min_pixels=3, background_box=64, min_width_px=0.4, max_elongation=4,
+/* find_params(threshold_sigma=3, min_pixels=3, background_box=64, min_width_px=0.3, max_elongation=4,
  * max_stars=50, saturation=0) -> bytes (an ss_find_params; the core's defaults for what is not given) */
 static PyObject *py_find_params(PyObject *self, PyObject *args, PyObject *kw)
 {

@@ -71,7 +71,7 @@ class StarFinder:
     threshold_sigma: float = 3.0
     min_pixels: int = 3
     background_box: int = 64
-    min_width_px: float = 0.4
+    min_width_px: float = 0.3  # the narrowest group of real extent: three pixels in an L read 0.33
     max_elongation: float = 4.0
     max_stars: int = 50
     saturation: float | None = None
