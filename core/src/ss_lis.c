@@ -587,6 +587,11 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     }
     m->n = kept;
     if (sqrt(ss / (double)m->n) > c->rms_limit) return SS_OK;
+    for (int64_t t = 0; t < m->n; t++) { /* the attitude of the matches it reports */
+        memcpy(body[t], d_all[m->c[t]], sizeof body[t]);
+        ss_star_xyz(c->img, m->s[t], ref[t]);
+    }
+    ss_wahba(m->n, (const double(*)[3])body, (const double(*)[3])ref, R);
     double p_hit = fmin(1.0, (double)m->n_proj * SS_PI * c->match_r * c->match_r /
                                  ((double)c->p->width_px * (double)c->p->height_px));
     int64_t others = c->n - 4, extra = m->n - 4;

@@ -470,7 +470,7 @@ class PyramidMatcher:
         others, extra = x.size - 4, mc.size - 4
         p_extra = 1.0 if extra <= 0 else float(bdtrc(extra - 1, others, p_hit))
         p_false = min(1.0, tried * chance) * p_extra
-        return R, mc, ms, p_false, f
+        return wahba_svd(d[mc], self.xyz[ms]), mc, ms, p_false, f  # the attitude of the matches it reports
 
     def solve(self, x_px, y_px, mag=None):
         """Identify one frame: centroids in pixels (camera convention), brightest first (or ordered by ``mag``)."""
