@@ -1,7 +1,8 @@
 /*
  * solve_pixels: a frame's pixels to its attitude in one call of the core (ss_solve_pixels), as flight
  * software would run it: the stars found, taken through the camera's lens, identified against a version-2
- * image (starsieve export --format binary --pairs).
+ * image (starsieve export --format binary --pairs) or a flight image (--format flight: confirmed against its
+ * verification tier, and with FOCAL_PX 0 searched by shape over its whole range of fields).
  *
  *   solve_pixels IMAGE FRAME.pgm FOCAL_PX [CX_PX CY_PX K1 K2]
  *
@@ -69,7 +70,7 @@ static uint16_t *read_pgm(const unsigned char *buf, size_t n, int *w, int *h, ch
 int main(int argc, char **argv)
 {
     if (argc != 4 && argc != 8) {
-        fprintf(stderr, "usage: %s IMAGE FRAME.pgm FOCAL_PX [CX_PX CY_PX K1 K2]\n", argv[0]);
+        fprintf(stderr, "usage: %s IMAGE FRAME.pgm FOCAL_PX [CX_PX CY_PX K1 K2] (FOCAL_PX 0: a flight image's range)\n", argv[0]);
         return 2;
     }
     double v[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
@@ -88,12 +89,20 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: %s: %s\n", argv[0], argv[1], why);
         return 2;
     }
-    ss_image img;
-    int st = ss_image_open(buf, size, &img);
-    if (st || !img.pairs) {
+    /* a flight image (export --format flight: its tier and patterns attached) or a catalog image with pairs */
+    ss_flight fl;
+    int flight = size >= 8 && memcmp(buf, SS_FLIGHT_MAGIC, 8) == 0;
+    int st = flight ? ss_flight_open(buf, size, &fl) : ss_image_open(buf, size, &fl.nav);
+    const ss_image *img = &fl.nav;
+    if (st || !img->pairs) {
         printf("%s: %s\n", argv[1], st ? ss_status_message(st) : "no pair section (export with --pairs)");
         free(buf);
         return 1;
+    }
+    if (v[0] == 0.0 && !flight) {
+        fprintf(stderr, "%s: FOCAL_PX 0 (search the image's range of fields) needs a flight image\n", argv[0]);
+        free(buf);
+        return 2;
     }
     unsigned char *fbuf = read_regular_file(argv[2], &fsize, why, sizeof why);
     int w = 0, h = 0;
@@ -106,18 +115,27 @@ int main(int argc, char **argv)
     }
     ss_solve_params p;
     ss_solve_defaults(&p);
+    if (v[0] == 0.0) { /* no field given: the flight image's range, as one focal length and its tolerance */
+        double lo = (double)fl.fov_min_deg, hi = (double)fl.fov_max_deg;
+        double f_lo = w / 2.0 / tan(hi * SS_DEG2RAD / 2.0), f_hi = w / 2.0 / tan(lo * SS_DEG2RAD / 2.0);
+        v[0] = 0.5 * (f_lo + f_hi);
+        p.lis.focal_tolerance[0] = (f_hi - f_lo) / (f_hi + f_lo);
+        p.lis.n_passes = 1;
+        printf("no field given: searching %.4f to %.4f deg across (focal %.1f px +- %.4f)\n", lo, hi, v[0],
+               p.lis.focal_tolerance[0]);
+    }
     p.camera = (ss_camera){w, h, v[0], v[1], v[2], v[3], v[4]};
     if ((st = ss_camera_check(&p.camera)) != SS_OK) {
         fprintf(stderr, "%s: the camera: %s\n", argv[0], ss_status_message(st));
         free(buf), free(pix);
         return 2;
     }
-    int64_t ws = ss_solve_work_size(&img, &p);
+    int64_t ws = ss_solve_work_size(img, &p);
     int64_t *work = ws > 0 ? malloc((size_t)ws * sizeof *work) : NULL;
     ss_star stars[64];
     int64_t record[64];
     ss_solve_result r;
-    st = work ? ss_solve_pixels(&img, &p, pix, SS_PIXEL_U16, w, h, w, stars, 64, record, &r, work, ws) : SS_ENULL;
+    st = work ? ss_solve_pixels(img, &p, pix, SS_PIXEL_U16, w, h, w, stars, 64, record, &r, work, ws) : SS_ENULL;
     free(work), free(pix);
     if (st) {
         printf("%s: %s\n", argv[2], ss_status_message(st));
@@ -138,7 +156,7 @@ int main(int argc, char **argv)
     }
     for (int64_t k = 0; k < r.stars; k++) {
         uint64_t id = 0;
-        if (record[k] >= 0) ss_image_star(&img, record[k], &id, NULL, NULL, NULL);
+        if (record[k] >= 0) ss_image_star(img, record[k], &id, NULL, NULL, NULL);
         printf("  star %2lld at (%9.3f, %9.3f) px, flux %10.1f%s: id %llu\n", (long long)k, stars[k].x_px,
                stars[k].y_px, stars[k].flux, stars[k].saturated ? " (saturated)" : "", (unsigned long long)id);
     }

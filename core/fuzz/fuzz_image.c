@@ -19,6 +19,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     ss_image img;
+    if (size >= 8 && memcmp(data, SS_FLIGHT_MAGIC, 8) == 0) { /* a flight image: its parts, then its cones */
+        ss_flight fl;
+        if (ss_flight_open(data, size, &fl) != SS_OK) return 0;
+        int64_t all[512], n_all;
+        ss_image_verify_cone(&fl.nav, 123.4, -41.9, 20.0, all, 512, &n_all);
+        return 0;
+    }
     if (ss_image_open(data, size, &img) != SS_OK) return 0;
     int64_t out[256], count;
     static const double centres[4][2] = {{0.0, 90.0}, {123.4, -41.9}, {359.99, 0.0}, {45.0, 35.0}};

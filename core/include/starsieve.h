@@ -57,6 +57,7 @@ extern "C" {
 #define SS_EIMG_CAPS (-22)      /* a cell-cap list past the stars, not ascending or incomplete, or its offsets out of order */
 #define SS_EIMG_STARS (-23)     /* fewer than 4 stars, an id of 0 or past 2^63-1, a magnitude outside [-2, 30],
                                  * or a cell's records out of (magnitude, id) order */
+#define SS_EIMG_PATTERNS (-24)  /* a flight image's pattern table refused by ss_patterns_attach */
 
 /*
  * ss_status_message: the text of a status.
@@ -527,8 +528,9 @@ typedef struct {
  * A validated image: pointers into the caller's buffer (never copied) and
  * its header decoded. Valid while the buffer is.
  */
-typedef struct {
+typedef struct ss_image {
     const ss_patterns *patterns; /* attached by ss_patterns_attach (NULL: none): the scale-free search */
+    const struct ss_image *tier; /* attached by ss_tier_attach (NULL: none): the stars that confirm, not search */
     const unsigned char *data, *cells, *stars, *ids;
     const unsigned char *pairs, *kvector; /* version 2's pair section, NULL in version 1 */
     const unsigned char *caps, *cap_entries; /* version 3's cell caps, NULL before */
@@ -577,10 +579,35 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img);
 /*
  * ss_image_star: record k (0 .. n_stars-1) of an image: catalog id, unit
  *   vector, magnitude, flags (bit 0 variable, bit 1 multiple). Any output
- *   pointer may be NULL.
+ *   pointer may be NULL. With a verification tier attached, k = n_stars + t
+ *   is the tier's record t (the numbering every match of the solver uses).
  *   Status:   SS_OK, SS_ENULL, SS_EDOMAIN (k out of range)
  */
 int ss_image_star(const ss_image *img, int64_t k, uint64_t *id, double xyz[3], double *mag, unsigned *flags);
+
+/*
+ * ss_tier_attach: attach a verification tier to an opened image. The tier
+ *   is another opened image (version 1 is enough) of the stars the camera
+ *   detects that the navigation catalog does not hold; the searches still
+ *   look up patterns in the image alone, but every attitude they try is
+ *   confirmed, and its false-match bound computed, over the stars of both
+ *   (ss_image_verify_cone), and the per-frame fit (ss_refit) matches both.
+ *   Given:    img and tier opened, tier with no tier of its own, the same
+ *             epoch (to 1e-6 yr), n_stars of both below 2^31 together
+ *   Returned: img->tier = tier (the caller keeps tier valid while img is)
+ *   Status:   SS_OK, SS_ENULL, SS_EDOMAIN
+ */
+int ss_tier_attach(ss_image *img, const ss_image *tier);
+
+/*
+ * ss_image_verify_cone: ss_image_cone over the image's records and then its
+ *   tier's (numbered n_stars + t, ascending after the image's own): the
+ *   stars a solution is confirmed against.
+ *   Status:   as ss_image_cone; SS_ETRUNC with *count the total when past
+ *             capacity (out[] holds the first capacity of them)
+ */
+int ss_image_verify_cone(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                         int64_t capacity, int64_t *count);
 
 /*
  * ss_image_cone: records within radius_deg of (ra_deg, dec_deg), ascending.
@@ -636,6 +663,45 @@ int ss_image_pair(const ss_image *img, int64_t p, uint32_t *i, uint32_t *j, doub
  *   Notes:    Reads every slot once: O(2^bits).
  */
 int ss_patterns_attach(ss_image *img, const ss_patterns *pt);
+
+/* ---- the flight image: navigation image, verification tier, patterns -- */
+
+#define SS_FLIGHT_MAGIC "SSFLIGHT"
+#define SS_FLIGHT_VERSION (1)
+
+/*
+ * An opened flight image: its navigation image with the tier and the pattern
+ * table attached (nav.tier = &tier, nav.patterns = &patterns when present), the
+ * fields across it serves. It points into itself: do not copy or move it
+ * after ss_flight_open.
+ */
+typedef struct {
+    ss_image nav, tier;
+    ss_patterns patterns;
+    uint32_t size;
+    float fov_min_deg, fov_max_deg; /* the fields across (the detector's width) its patterns serve */
+    float tier_mag_limit;           /* the tier's faintest magnitude (0 without a tier) */
+} ss_flight;
+
+/*
+ * ss_flight_open: validate a flight image in buffer[0 .. length-1] and attach
+ *   its parts. Layout (docs/image_format.md): a 64-byte header (magic
+ *   SSFLIGHT, version, byte-order mark, sizes and offsets, the pattern
+ *   table's bits, longest run and count, the range of fields, the tier's
+ *   magnitude limit), the navigation image (version 2 or 3), its tier (an
+ *   image of any version, or none), its pattern table (2^bits u32 keys, then
+ *   4 x 2^bits u32 records, or none), each 8-aligned after the one before,
+ *   padding zero, then the CRC-32 of all before it.
+ *   Returned: *fl (zeroed unless SS_OK); then ss_identify_lis(&fl->nav, ...)
+ *             and ss_solve_pixels search by shape and confirm over the tier
+ *   Status:   SS_OK, SS_ENULL, the SS_EIMG_* of the container (as
+ *             ss_image_open's) and of each image inside it, SS_EIMG_LAYOUT
+ *             for a navigation image without pairs or a pattern table not
+ *             4-aligned in memory, SS_EIMG_BYTEORDER for a pattern table on a
+ *             big-endian host, SS_EIMG_PATTERNS, SS_EDOMAIN (ss_tier_attach)
+ *   Notes:    Reads nothing outside the buffer; O(the parts' own checks).
+ */
+int ss_flight_open(const void *buffer, size_t length, ss_flight *fl);
 
 /* ---- lost-in-space identification (on an image with pairs: version 2 or 3) - */
 

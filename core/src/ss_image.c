@@ -426,12 +426,26 @@ int ss_image_open(const void *buffer, size_t length, ss_image *img)
 int ss_image_star(const ss_image *img, int64_t k, uint64_t *id, double xyz[3], double *mag, unsigned *flags)
 {
     if (!img || !img->data) return SS_ENULL;
+    if (img->tier && k >= (int64_t)img->n_stars) { /* the tier's record k - n_stars */
+        k -= (int64_t)img->n_stars;
+        img = img->tier;
+    }
     if (k < 0 || k >= (int64_t)img->n_stars) return SS_EDOMAIN;
     const unsigned char *r = img->stars + (size_t)k * RECORD_SIZE;
     if (xyz) star_vector(img, (uint32_t)k, xyz);
     if (mag) *mag = (double)(int16_t)rd16(r + 12) / 1000.0;
     if (flags) *flags = rd16(r + 14);
     if (id) *id = rd64(img->ids + 8 * (size_t)k);
+    return SS_OK;
+}
+
+int ss_tier_attach(ss_image *img, const ss_image *tier)
+{
+    if (!img || !tier) return SS_ENULL;
+    if (!img->data || !tier->data || tier->tier || tier == img) return SS_EDOMAIN;
+    if (!(fabs(img->epoch_yr - tier->epoch_yr) <= 1e-6)) return SS_EDOMAIN;
+    if ((uint64_t)img->n_stars + tier->n_stars >= ((uint64_t)1 << 31)) return SS_EDOMAIN;
+    img->tier = tier;
     return SS_OK;
 }
 
@@ -514,6 +528,26 @@ int ss_image_cone(const ss_image *img, double ra_deg, double dec_deg, double rad
     if (q.count > q.capacity) return SS_ETRUNC;
     ss_sort_ids(out, q.count, q.capacity);
     return SS_OK;
+}
+
+int ss_image_verify_cone(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t *out,
+                         int64_t capacity, int64_t *count)
+{
+    if (!img || !count || (!out && capacity > 0)) return SS_ENULL;
+    *count = 0;
+    int64_t own = 0, more = 0;
+    int st = ss_image_cone(img, ra_deg, dec_deg, radius_deg, out, capacity, &own);
+    if (st && st != SS_ETRUNC) return st;
+    if (!img->tier) {
+        *count = own;
+        return st;
+    }
+    int64_t room = capacity > own ? capacity - own : 0;
+    int st2 = ss_image_cone(img->tier, ra_deg, dec_deg, radius_deg, room ? out + own : NULL, room, &more);
+    if (st2 && st2 != SS_ETRUNC) return st2;
+    for (int64_t k = 0; k < more && k < room; k++) out[own + k] += (int64_t)img->n_stars;
+    *count = own + more;
+    return *count > capacity ? SS_ETRUNC : SS_OK;
 }
 
 int ss_image_brightest(const ss_image *img, double ra_deg, double dec_deg, double radius_deg, int64_t n,

@@ -374,7 +374,7 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     /* the field's half-diagonal at the focal length being fitted: a short focal length sees a wider field */
     double radius = atan(hypot(c->p->width_px, c->p->height_px) / 2.0 / f) * SS_RAD2DEG * 1.02 + 0.1;
     int64_t cnt = 0;
-    int st = ss_image_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
+    int st = ss_image_verify_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
     if (st == SS_ETRUNC) cnt = SS_MAXPROJ;
     else if (st) return st;
     if (spend(c, cnt + 1)) return STOP;

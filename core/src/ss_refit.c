@@ -270,7 +270,9 @@ int ss_refit(const ss_image *img, const ss_camera *cam, int terms, int64_t n, co
     for (int k = 0; k < 9; k++)
         if (!isfinite(R[k])) return SS_EDOMAIN;
     for (int64_t t = 0; t < n_matches; t++)
-        if (centroid[t] < 0 || centroid[t] >= n || record[t] < 0 || record[t] >= img->n_stars) return SS_EDOMAIN;
+        if (centroid[t] < 0 || centroid[t] >= n || record[t] < 0 ||
+            record[t] >= (int64_t)img->n_stars + (img->tier ? (int64_t)img->tier->n_stars : 0))
+            return SS_EDOMAIN;
     if (work_size < ss_refit_work_size(img, n)) return SS_ETRUNC;
     refit_ctx c;
     memset(&c, 0, sizeof c);
@@ -294,7 +296,7 @@ int ss_refit(const ss_image *img, const ss_camera *cam, int terms, int64_t n, co
     /* the stars within the field's reach of the boresight (the pinhole's corner, 5% and 0.2 deg more) */
     double ra, dec, reach = atan(hypot(cam->width_px, cam->height_px) / 2.0 / cam->focal_px) * SS_RAD2DEG * 1.05 + 0.2;
     ss_boresight(R, &ra, &dec);
-    int st = ss_image_cone(img, ra, dec, reach > 89.0 ? 89.0 : reach, near, SS_MAXPROJ, &c.n_near);
+    int st = ss_image_verify_cone(img, ra, dec, reach > 89.0 ? 89.0 : reach, near, SS_MAXPROJ, &c.n_near);
     if (st == SS_ETRUNC) c.n_near = SS_MAXPROJ;
     else if (st) return st;
     c.near = near;

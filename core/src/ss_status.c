@@ -24,6 +24,7 @@ const char *ss_status_message(int status)
     case SS_EIMG_PAIRS: return "a pair of the pair section outside the stars or its range, out of order, or in the wrong k-vector bin";
     case SS_EIMG_CAPS: return "a cell-cap list of the image past its stars, not ascending, or not every record its cell's cones can see; or its offsets out of order";
     case SS_EIMG_STARS: return "image stars the writer would not write: fewer than 4, an id of 0 or past 2^63 - 1, a magnitude outside [-2, 30], or a cell out of (magnitude, id) order";
+    case SS_EIMG_PATTERNS: return "the flight image's pattern table is refused: a key, record or run out of its range, or a count that is not its own";
     default: return "unknown status";
     }
 }

@@ -2058,6 +2058,169 @@ static void t_ss_solve_pixels(void)
     viv(ss_solve_pixels(&im, &p, NULL, SS_PIXEL_U16, W, H, W, stars, 64, record, &r, work, ws), SS_ENULL, "no pixels");
 }
 
+
+static void wr32le(unsigned char *p, uint32_t v)
+{
+    for (int k = 0; k < 4; k++) p[k] = (unsigned char)(v >> (8 * k));
+}
+
+static void wrf32le(unsigned char *p, float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    wr32le(p, u);
+}
+
+/* A flight image of the corpus's parts: header, navigation image, tier, pattern table (each 8-aligned), CRC. */
+static size_t flight_of(unsigned char *out, const unsigned char *nav, size_t n_nav, const unsigned char *tier,
+                        size_t n_tier, const uint32_t *table, int bits, int run, int count, float lo, float hi)
+{
+    size_t at = 64, tier_off = 0, pat_off = 0;
+    memset(out, 0, 64);
+    memcpy(out + at, nav, n_nav);
+    at += n_nav;
+    if (tier) {
+        tier_off = (at + 7) & ~(size_t)7;
+        memset(out + at, 0, tier_off - at);
+        memcpy(out + tier_off, tier, n_tier);
+        at = tier_off + n_tier;
+    }
+    if (table) {
+        pat_off = (at + 7) & ~(size_t)7;
+        memset(out + at, 0, pat_off - at);
+        memcpy(out + pat_off, table, (size_t)20 << bits);
+        at = pat_off + ((size_t)20 << bits);
+    }
+    size_t size = at + 4;
+    memcpy(out, SS_FLIGHT_MAGIC, 8);
+    out[8] = SS_FLIGHT_VERSION, out[9] = 0, out[10] = 0xff, out[11] = 0xfe;
+    wr32le(out + 12, 64), wr32le(out + 16, (uint32_t)size), wr32le(out + 20, 64), wr32le(out + 24, (uint32_t)n_nav);
+    wr32le(out + 28, (uint32_t)tier_off), wr32le(out + 32, tier ? (uint32_t)n_tier : 0);
+    wr32le(out + 36, (uint32_t)pat_off), wr32le(out + 40, table ? (uint32_t)bits : 0);
+    wr32le(out + 44, table ? (uint32_t)run : 0), wr32le(out + 48, table ? (uint32_t)count : 0);
+    wrf32le(out + 52, lo), wrf32le(out + 56, hi), wrf32le(out + 60, tier ? 7.5f : 0.0f);
+    wr32le(out + at, ss_crc32(out, at));
+    return size;
+}
+
+/* The verification tier (ss_tier_attach, ss_image_verify_cone, records past n_stars) and the flight image
+ * (ss_flight_open) on the corpus's images: the 150-star image with pairs, the same stars as a version-1 tier. */
+static void t_tier_and_flight(void)
+{
+    static unsigned char v1[1 << 16], v2[1 << 20], moved[1 << 16], buf[(1 << 20) + (1 << 16) + 8192];
+    static uint32_t table[5 << 8];
+    size_t n1 = read_corpus("fuzz/corpus/valid_l3_150.img", v1, sizeof v1);
+    size_t n2 = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", v2, sizeof v2);
+    size_t nt = read_corpus("fuzz/corpus_patterns/l3_150_9.5-17.5.bin", (unsigned char *)table, sizeof table);
+    if (!n1 || !n2 || nt != sizeof table) return;
+    ss_image nav, tier, other;
+    viv(ss_image_open(v2, n2, &nav), SS_OK, "tier: the navigation image");
+    viv(ss_image_open(v1, n1, &tier), SS_OK, "tier: the tier image");
+    viv(nav.tier == NULL, 1, "an opened image has no tier");
+    viv(ss_tier_attach(&nav, NULL), SS_ENULL, "no tier: SS_ENULL");
+    viv(ss_tier_attach(&nav, &nav), SS_EDOMAIN, "an image is not its own tier");
+    viv(ss_tier_attach(&nav, &tier), SS_OK, "the tier attached");
+    viv(nav.tier == &tier, 1, "img->tier set");
+    other = nav;
+    viv(ss_tier_attach(&tier, &other), SS_EDOMAIN, "a tier with a tier of its own is refused");
+    /* another epoch: the tier's header moved to 2016.0, its CRC made again */
+    memcpy(moved, v1, n1);
+    double e = 2016.0;
+    uint64_t u;
+    memcpy(&u, &e, sizeof u);
+    for (int k = 0; k < 8; k++) moved[48 + k] = (unsigned char)(u >> (8 * k));
+    wr32le(moved + n1 - 4, ss_crc32(moved, n1 - 4));
+    viv(ss_image_open(moved, n1, &other), SS_OK, "the tier at J2016 opens");
+    ss_image plain;
+    viv(ss_image_open(v2, n2, &plain), SS_OK, "the navigation image again");
+    viv(ss_tier_attach(&plain, &other), SS_EDOMAIN, "a tier at another epoch is refused");
+    /* records past n_stars are the tier's */
+    uint64_t id_a = 0, id_b = 0;
+    double xa[3], xb[3], ma = 0, mb = 0;
+    viv(ss_image_star(&nav, (int64_t)nav.n_stars + 7, &id_a, xa, &ma, NULL), SS_OK, "record n + 7");
+    viv(ss_image_star(&tier, 7, &id_b, xb, &mb, NULL), SS_OK, "the tier's record 7");
+    viv(id_a == id_b && xa[0] == xb[0] && xa[2] == xb[2] && ma == mb, 1, "are one star");
+    viv(ss_image_star(&nav, (int64_t)nav.n_stars + tier.n_stars, NULL, xa, NULL, NULL), SS_EDOMAIN,
+        "past the tier: SS_EDOMAIN");
+    viv(ss_image_star(&plain, (int64_t)plain.n_stars, NULL, xa, NULL, NULL), SS_EDOMAIN,
+        "record n without a tier: SS_EDOMAIN");
+    /* the verification cone: the image's cone, then the tier's numbered after it */
+    static int64_t all[1024], own[1024], more[1024];
+    int ok = 1;
+    for (int t = 0; t < 40; t++) {
+        double ra = fmod(37.0 * t + 11.0, 360.0), dec = -80.0 + 4.0 * t, r = 5.0 + (t % 5) * 6.0;
+        int64_t na = 0, no = 0, nm = 0;
+        int sa = ss_image_verify_cone(&nav, ra, dec, r, all, 1024, &na);
+        int so = ss_image_cone(&plain, ra, dec, r, own, 1024, &no);
+        int sm = ss_image_cone(&tier, ra, dec, r, more, 1024, &nm);
+        ok &= sa == SS_OK && so == SS_OK && sm == SS_OK && na == no + nm;
+        for (int64_t k = 0; ok && k < no; k++) ok &= all[k] == own[k];
+        for (int64_t k = 0; ok && k < nm; k++) ok &= all[no + k] == more[k] + (int64_t)nav.n_stars;
+        int64_t nc = 0;
+        if (no + nm > 2) { /* past capacity: SS_ETRUNC with the whole count */
+            int st = ss_image_verify_cone(&nav, ra, dec, r, all, no + nm - 1, &nc);
+            ok &= st == SS_ETRUNC && nc == no + nm;
+        }
+    }
+    viv(ok, 1, "verify cone = the image's cone, then the tier's after n_stars (40 cones), SS_ETRUNC past capacity");
+    int64_t cnt = 0;
+    viv(ss_image_verify_cone(&nav, 10.0, 95.0, 5.0, all, 1024, &cnt), SS_EDOMAIN, "a bad centre: SS_EDOMAIN");
+
+    /* the flight image */
+    ss_flight fl;
+    size_t n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
+    viv(ss_flight_open(buf, n, &fl), SS_OK, "flight: opened");
+    viv(fl.nav.tier == &fl.tier && fl.nav.patterns == &fl.patterns, 1, "flight: tier and table attached");
+    viv(fl.tier.n_stars == tier.n_stars && fl.patterns.patterns == 97 && fl.size == n, 1, "flight: its parts");
+    vvd(fl.fov_min_deg, 9.5, 0.0, "flight: narrowest field");
+    vvd(fl.fov_max_deg, 17.5, 0.0, "flight: widest field");
+    vvd(fl.tier_mag_limit, 7.5, 0.0, "flight: the tier's depth");
+    n = flight_of(buf, v2, n2, NULL, 0, NULL, 0, 0, 0, 15.0f, 15.0f);
+    viv(ss_flight_open(buf, n, &fl), SS_OK, "flight: navigation image alone");
+    viv(fl.nav.tier == NULL && fl.nav.patterns == NULL, 1, "flight: nothing attached");
+    n = flight_of(buf, v1, n1, NULL, 0, NULL, 0, 0, 0, 15.0f, 15.0f);
+    viv(ss_flight_open(buf, n, &fl), SS_EIMG_LAYOUT, "flight: a navigation image without pairs");
+    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 96, 9.5f, 17.5f);
+    viv(ss_flight_open(buf, n, &fl), SS_EIMG_PATTERNS, "flight: a pattern count not its own");
+    n = flight_of(buf, v2, n2, moved, n1, NULL, 0, 0, 0, 15.0f, 15.0f);
+    viv(ss_flight_open(buf, n, &fl), SS_EDOMAIN, "flight: a tier at another epoch");
+    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 17.5f, 9.5f);
+    viv(ss_flight_open(buf, n, &fl), SS_EIMG_HEADER, "flight: a range that runs backwards");
+    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
+    viv(ss_flight_open(buf, n - 1, &fl), SS_EIMG_TRUNC, "flight: one byte short");
+    viv(ss_flight_open(buf, n + 1, &fl), SS_EIMG_TRAILING, "flight: one byte more");
+    buf[64 + 100] ^= 1;
+    viv(ss_flight_open(buf, n, &fl), SS_EIMG_CRC, "flight: a flipped bit");
+    buf[64 + 100] ^= 1;
+    wr32le(buf + 28, 64 + (uint32_t)n2 + 8); /* the tier one word later than its place */
+    wr32le(buf + n - 4, ss_crc32(buf, n - 4));
+    viv(ss_flight_open(buf, n, &fl), SS_EIMG_LAYOUT, "flight: a part off its place");
+    viv(fl.nav.data == NULL && fl.size == 0, 1, "flight: zeroed when refused");
+    viv(ss_flight_open(NULL, n, &fl), SS_ENULL, "flight: no buffer");
+    memcpy(buf, "SSNAVIMG", 8);
+    viv(ss_flight_open(buf, n, &fl), SS_EIMG_MAGIC, "flight: a catalog image is not a flight image");
+    /* every truncation and every single-byte change of the header: refused or opened, never read outside */
+    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
+    int refused = 0;
+    for (size_t k = 0; k < 64; k++) {
+        unsigned char keep = buf[k];
+        buf[k] ^= 0x5a;
+        wr32le(buf + n - 4, ss_crc32(buf, n - 4));
+        int st = ss_flight_open(buf, n, &fl);
+        refused += st != SS_OK;
+        if (st == SS_OK && !(k == 44 || (k >= 52 && k < 64))) printf("FAIL flight: header byte %d changed opens\n", (int)k);
+        buf[k] = keep;
+    }
+    wr32le(buf + n - 4, ss_crc32(buf, n - 4));
+    /* all but the run's low byte (a longer run only searches further) and the floats' bytes that keep them
+     * in range (a range, a depth) */
+    viv(refused >= 44, 1, "flight: a changed header byte is refused, but for a run and the floats");
+    int truncs = 0, tries = 0;
+    for (size_t len = 0; len < n; len += 997, tries++) truncs += ss_flight_open(buf, len, &fl) == SS_EIMG_TRUNC;
+    viv(truncs, tries, "flight: every truncation is SS_EIMG_TRUNC");
+    viv(ss_flight_open(buf, n, &fl), SS_OK, "flight: opened again");
+}
+
 int main(void)
 {
     t_paper_example();
@@ -2090,6 +2253,7 @@ int main(void)
     t_ss_attitude_angles();
     t_ss_find_stars();
     t_ss_solve_pixels();
+    t_tier_and_flight();
     t_bad_input();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

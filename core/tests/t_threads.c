@@ -139,7 +139,7 @@ static void run_pixels(int k, int64_t *work, pix_outcome *o)
 
 /* The search by shape: the corpus image of 150 stars with its pattern table attached (fuzz/corpus_patterns)
  * and its frame (fuzz/corpus_identify/frame_0.bin), the focal length told 20% long and searched to 25%. */
-static ss_image pat_img;
+static ss_image pat_img, pat_tier; /* the tier: the corpus's version-1 image of the same stars */
 static ss_patterns pat_table;
 static uint32_t pat_words[5 << 8];
 static ss_lis_params pat_params;
@@ -274,7 +274,14 @@ int main(int argc, char **argv)
     snprintf(p_img, sizeof p_img, "%s/fuzz/corpus/valid_l3_150_pairs.img", core_dir);
     snprintf(p_tab, sizeof p_tab, "%s/fuzz/corpus_patterns/l3_150_9.5-17.5.bin", core_dir);
     snprintf(p_fr, sizeof p_fr, "%s/fuzz/corpus_identify/frame_0.bin", core_dir);
-    size_t n_img = 0, n_tab = 0, n_fr = 0;
+    char p_tier[1024];
+    snprintf(p_tier, sizeof p_tier, "%s/fuzz/corpus/valid_l3_150.img", core_dir);
+    size_t n_img = 0, n_tab = 0, n_fr = 0, n_tier = 0;
+    unsigned char *vbuf = read_file(p_tier, &n_tier);
+    if (!vbuf || ss_image_open(vbuf, n_tier, &pat_tier)) {
+        fprintf(stderr, "t_threads: %s is not readable\n", p_tier);
+        return 2;
+    }
     unsigned char *pbuf = read_file(p_img, &n_img);
     unsigned char *tbuf = read_file(p_tab, &n_tab);
     unsigned char *fbuf = read_file(p_fr, &n_fr);
@@ -297,7 +304,7 @@ int main(int argc, char **argv)
     pat_params.n_passes = 1;
     pat_work_size = ss_lis_work_size(&pat_img, &pat_params);
     int64_t *pw = malloc((size_t)pat_work_size * sizeof(int64_t));
-    if (ss_patterns_attach(&pat_img, &pat_table) || !pw || run_patterns(pw, &pat_reference, pat_reference_rec) ||
+    if (ss_patterns_attach(&pat_img, &pat_table) || ss_tier_attach(&pat_img, &pat_tier) || !pw || run_patterns(pw, &pat_reference, pat_reference_rec) ||
         !pat_reference.solved) {
         fprintf(stderr, "t_threads: the pattern frame is not solved alone\n");
         return 1;
@@ -331,10 +338,11 @@ int main(int argc, char **argv)
     free(buf);
     free(pbuf);
     free(tbuf);
+    free(vbuf);
     free(fbuf);
     for (int k = 0; k < n_pix; k++) free(pixels[k]);
     printf("%d threads x %d runs x %d frames (%d solved, %d tracked alone), %d pixel frames (solved from their "
-           "pixels) and 4 frames by shape (a pattern table attached): %d results differ from one thread's\n",
+           "pixels) and 4 frames by shape (a pattern table and a tier attached): %d results differ from one thread's\n",
            threads, runs, n_frames, solved, tracked, n_pix, mismatches);
     printf("%d passed, %d failed\n", runs - failures, failures);
     return mismatches ? 1 : 0;
