@@ -183,8 +183,11 @@ def test_solve_wcs_headers_of_the_real_images(camera_catalog, tetra3rs_reference
                          "--any-field", "--json", js, "--wcs", tmp_path / "wcs")
     assert code == 0, err
     assert "8 FITS WCS headers (TAN-SIP)" in out
-    cat = propagate(open_run(camera_catalog, "build").catalog, 2019.58)  # the stars where the images saw them
-    where = {int(i): (a, d) for i, a, d in zip(cat.id, cat.ra_deg, cat.dec_deg)}
+    build = open_run(camera_catalog, "build")
+    where = {}
+    for cat in (build.catalog, build.verify):  # the catalog and its tier, where the images saw them
+        cat = propagate(cat, 2019.58)
+        where.update({int(i): (a, d) for i, a, d in zip(cat.id, cat.ra_deg, cat.dec_deg)})
     errors = []
     for f in json.loads(js.read_text())["frames"]:
         header = fits.getheader(tmp_path / "wcs" / (f["image"].rsplit(".", 1)[0] + ".wcs"))
@@ -236,27 +239,35 @@ def test_one_image_keeps_the_principal_point_at_the_centre_and_says_so(tmp_path)
 
 @pytest.fixture(scope="module")
 def wide_catalog(tmp_path_factory):
+    """One catalog for every camera of 10 to 21 deg across, built with no hand-tuning: the camera's field
+    is not given, its catalog is certified for the narrowest, its tier to the pool's depth."""
     out = tmp_path_factory.mktemp("wide") / "nav"
-    code, stdout, err = cli("build", *CAMERA_BUILD, "--fov-max", "21", "--out", out)
+    code, stdout, err = cli("build", "--catalog", HIP, "--fov", "10x7.5", "--fov-max", "21", "--pool-mag", "auto",
+                            "--out", out)
     assert code == 0, err
+    assert "verification tier:" in stdout
     return out
 
 
 def test_no_field_given_solves_all_eight_from_a_build_for_a_range_of_cameras(wide_catalog, tetra3rs_reference,
                                                                            tmp_path):
-    """A build for cameras of 11.42 to 21 deg across: solve --images with no field at all searches that range
-    (the pattern search); every image within 1 arcmin of tetra3rs, both engines the same ids."""
+    """`build --fov 10x7.5 --fov-max 21 --pool-mag auto`: solve --images with no field at all searches that
+    range (the pattern search), confirming against the build's tier; every image within 1 arcmin of
+    tetra3rs's Gaia solution, both engines the same ids, tier stars among them."""
     import json
 
     from starsieve.identify.attitude import attitude_matrix, rotation_angle_deg
+    from starsieve.io.rundir import open_run
 
     runs = {}
     for engine in ("c", "python"):
         js = tmp_path / f"{engine}.json"
         code, out, err = cli("solve", wide_catalog, "--images", IMAGES, "--engine", engine, "--json", js)
         assert code == 0 and "8 of 8 frames solved" in out, err
-        assert "no field given: searching the build's range, 11.42 to 21 deg across" in err
+        assert "no field given: searching the build's range, 10 to 21 deg across" in err
         runs[engine] = json.loads(js.read_text())["frames"]
+    tier = set(open_run(wide_catalog).verify.id.tolist())
+    assert sum(int(i) in tier for f in runs["c"] for i in f["ids"]) > 20  # confirmed against the tier too
     for a, b in zip(runs["c"], runs["python"]):
         assert a["ids"] == b["ids"]
         R = attitude_matrix(a["ra_deg"], a["dec_deg"], a["roll_deg"])

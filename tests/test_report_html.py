@@ -80,7 +80,7 @@ def test_a_rebuild_without_report_leaves_no_old_report(built_copy):
     assert code == 0, err
     assert not (built_copy / "report.html").exists() and not (built_copy / "figures").exists()
     names = {p.name for p in built_copy.iterdir()}
-    assert names == {"catalog.csv", "report.json", "manifest.json"}
+    assert names == {"catalog.csv", "verify.csv", "report.json", "manifest.json"}
 
 
 @pytest.mark.slow

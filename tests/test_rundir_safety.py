@@ -39,7 +39,7 @@ def test_nested_builds_and_a_users_file_survive_a_rebuild_and_a_report(tmp_path)
     assert (x / "notes.txt").read_text() == "hi\n" and listing(x / "bsc5") == nested
     assert not (x / "report.html").exists() and not (x / "figures").exists()
     open_run(x / "bsc5")
-    assert json.loads((x / MANIFEST).read_text())["files"].keys() == {"catalog.csv", "report.json"}
+    assert json.loads((x / MANIFEST).read_text())["files"].keys() == {"catalog.csv", "verify.csv", "report.json"}
 
 
 def test_a_nested_run_of_another_kind_and_a_symlink_are_kept_as_they_are(tmp_path):

@@ -107,8 +107,9 @@ def test_solve_writes_a_header_of_each_solved_image_that_puts_its_stars_where_th
     run = open_run(tmp_path / "wcs", "wcs")  # a run: its manifest lists the six and nothing else
     assert sorted(run.files) == [f"f{k}.wcs" for k in range(6)]
     doc = json.loads((tmp_path / "s.json").read_text())
-    cat = open_run(out_dir, "build").catalog
-    where = {int(i): (a, b) for i, a, b in zip(cat.id, cat.ra_deg, cat.dec_deg)}
+    build = open_run(out_dir, "build")
+    where = {int(i): (a, b) for cat in (build.catalog, build.verify) for i, a, b in zip(cat.id, cat.ra_deg,
+                                                                                      cat.dec_deg)}  # and its tier
     for k, fr in enumerate(truth):
         w, h = read_wcs(run.files[f"f{k}.wcs"])
         assert h["A_ORDER"] >= 3 and "MATCHED" in h

@@ -6,10 +6,11 @@
 /* ---- an opened image kept for many calls (the matcher's database) ---- */
 
 typedef struct {
-    ss_image img;
+    ss_image img, tier;
     ss_patterns patterns;
     PyObject *owner;         /* the bytes the image points into */
     PyObject *pattern_owner; /* ... and those its pattern table does (or NULL) */
+    PyObject *tier_owner;    /* ... and those of its verification tier (or NULL) */
 } image_handle;
 
 static void handle_free(PyObject *cap)
@@ -18,21 +19,32 @@ static void handle_free(PyObject *cap)
     if (!h) return;
     Py_XDECREF(h->owner);
     Py_XDECREF(h->pattern_owner);
+    Py_XDECREF(h->tier_owner);
     PyMem_Free(h);
 }
 
-/* image_handle(bytes[, (table, bits, longest_run, patterns, fov_min_deg, fov_max_deg)]) -> capsule: the image
- * validated once, with its pattern table attached (table: the 2^bits uint32 keys then the 4 x 2^bits uint32
- * records, native order; ss_patterns_attach checks it) */
+/* image_handle(bytes[, (table, bits, longest_run, patterns, fov_min_deg, fov_max_deg) or None[, tier]]) ->
+ * capsule: the image validated once, with its pattern table attached (table: the 2^bits uint32 keys then the
+ * 4 x 2^bits uint32 records, native order; ss_patterns_attach checks it) and its verification tier (the bytes
+ * of another image: ss_tier_attach) */
 static PyObject *py_image_handle(PyObject *self, PyObject *args)
 {
-    PyObject *bytes, *pat = NULL, *table = NULL;
+    PyObject *bytes, *pat = NULL, *table = NULL, *tier = NULL;
     (void)self;
-    if (!PyArg_ParseTuple(args, "O!|O!", &PyBytes_Type, &bytes, &PyTuple_Type, &pat)) return NULL;
+    if (!PyArg_ParseTuple(args, "O!|OO!", &PyBytes_Type, &bytes, &pat, &PyBytes_Type, &tier)) return NULL;
+    if (pat == Py_None) pat = NULL;
+    if (pat && !PyTuple_Check(pat)) {
+        PyErr_SetString(PyExc_TypeError, "image_handle: the pattern table is a tuple or None");
+        return NULL;
+    }
     image_handle *h = PyMem_Malloc(sizeof *h);
     if (!h) return PyErr_NoMemory();
     memset(h, 0, sizeof *h);
     int st = ss_image_open(PyBytes_AS_STRING(bytes), (size_t)PyBytes_GET_SIZE(bytes), &h->img);
+    if (!st && tier) {
+        st = ss_image_open(PyBytes_AS_STRING(tier), (size_t)PyBytes_GET_SIZE(tier), &h->tier);
+        if (!st) st = ss_tier_attach(&h->img, &h->tier);
+    }
     if (!st && pat) {
         long long n_pat;
         if (!PyArg_ParseTuple(pat, "O!iiLdd", &PyBytes_Type, &table, &h->patterns.bits, &h->patterns.longest_run,
@@ -59,10 +71,13 @@ static PyObject *py_image_handle(PyObject *self, PyObject *args)
     h->owner = bytes;
     Py_XINCREF(table);
     h->pattern_owner = table;
+    Py_XINCREF(tier);
+    h->tier_owner = tier;
     PyObject *cap = PyCapsule_New(h, "starsieve.image", handle_free);
     if (!cap) {
         Py_DECREF(bytes);
         Py_XDECREF(table);
+        Py_XDECREF(tier);
         PyMem_Free(h);
     }
     return cap;
@@ -74,6 +89,24 @@ const ss_image *handle_image(PyObject *cap)
     return h ? &h->img : NULL;
 }
 
+
+/* an opened image's header as a dict */
+static PyObject *header_dict(const ss_image *im)
+{
+    const ss_image img = *im;
+    return Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y,s:i,s:I,s:I,s:d,s:d,"
+                            "s:i,s:I,s:I,s:d}",
+                            "size", img.size, "stars", img.n_stars, "level", img.level, "cells",
+                            (unsigned)ss_mesh_n_cells(img.level), "epoch_yr", img.epoch_yr, "fov_x_deg",
+                            (double)img.fov_x_deg, "fov_y_deg", (double)img.fov_y_deg, "mag_limit",
+                            (double)img.mag_limit, "min_sep_deg", (double)img.min_sep_deg, "radius_deg",
+                            (double)img.radius_deg, "stars_per_fov", img.stars_per_fov, "min_stars", img.min_stars,
+                            "source_sha256", (const char *)img.source_sha256, (Py_ssize_t)32, "source_name",
+                            img.source_name, "version", img.version, "pairs", img.n_pairs, "pair_bins", img.n_bins,
+                            "pair_min_deg", (double)img.pair_min_deg, "pair_max_deg", (double)img.pair_max_deg,
+                            "cap_level", img.cap_level, "cap_cells", img.n_cap_cells, "cap_entries",
+                            img.n_cap_entries, "cap_radius_deg", (double)img.cap_radius_deg);
+}
 
 /* image_open(buffer) -> (status, message, header dict or None) */
 static PyObject *py_image_open(PyObject *self, PyObject *args)
@@ -87,22 +120,51 @@ static PyObject *py_image_open(PyObject *self, PyObject *args)
     Py_INCREF(Py_None);
     if (st == SS_OK) {
         Py_DECREF(Py_None);
-        hdr = Py_BuildValue("{s:I,s:I,s:i,s:I,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:I,s:y#,s:y,s:i,s:I,s:I,s:d,s:d,"
-                            "s:i,s:I,s:I,s:d}",
-                            "size", img.size, "stars", img.n_stars, "level", img.level, "cells",
-                            (unsigned)ss_mesh_n_cells(img.level), "epoch_yr", img.epoch_yr, "fov_x_deg",
-                            (double)img.fov_x_deg, "fov_y_deg", (double)img.fov_y_deg, "mag_limit",
-                            (double)img.mag_limit, "min_sep_deg", (double)img.min_sep_deg, "radius_deg",
-                            (double)img.radius_deg, "stars_per_fov", img.stars_per_fov, "min_stars", img.min_stars,
-                            "source_sha256", (const char *)img.source_sha256, (Py_ssize_t)32, "source_name",
-                            img.source_name, "version", img.version, "pairs", img.n_pairs, "pair_bins", img.n_bins,
-                            "pair_min_deg", (double)img.pair_min_deg, "pair_max_deg", (double)img.pair_max_deg,
-                            "cap_level", img.cap_level, "cap_cells", img.n_cap_cells, "cap_entries",
-                            img.n_cap_entries, "cap_radius_deg", (double)img.cap_radius_deg);
+        hdr = header_dict(&img);
     }
     PyBuffer_Release(&view);
     if (!hdr) return NULL;
     return Py_BuildValue("isN", st, ss_status_message(st), hdr);
+}
+
+/* flight_open(buffer) -> (status, message, dict or None): the flight image checked by ss_flight_open; the dict
+ * holds its size, range, tier and patterns, and "nav" (and "tier") the images' headers */
+static PyObject *py_flight_open(PyObject *self, PyObject *args)
+{
+    Py_buffer view;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*", &view)) return NULL;
+    ss_flight *fl = PyMem_Malloc(sizeof *fl);
+    if (!fl) {
+        PyBuffer_Release(&view);
+        return PyErr_NoMemory();
+    }
+    int st = ss_flight_open(view.buf, (size_t)view.len, fl);
+    PyObject *out = Py_None;
+    Py_INCREF(Py_None);
+    if (st == SS_OK) {
+        PyObject *nav = header_dict(&fl->nav), *tier = fl->nav.tier ? header_dict(&fl->tier) : Py_None;
+        if (!fl->nav.tier) Py_INCREF(Py_None);
+        Py_DECREF(Py_None);
+        out = (nav && tier) ? Py_BuildValue("{s:I,s:d,s:d,s:d,s:I,s:L,s:i,s:i,s:N,s:N}", "size", fl->size,
+                                            "fov_min_deg", (double)fl->fov_min_deg, "fov_max_deg",
+                                            (double)fl->fov_max_deg, "tier_mag_limit", (double)fl->tier_mag_limit,
+                                            "tier_stars", fl->nav.tier ? fl->tier.n_stars : 0u, "patterns",
+                                            (long long)(fl->nav.patterns ? fl->patterns.patterns : 0),
+                                            "pattern_bits", fl->nav.patterns ? fl->patterns.bits : 0,
+                                            "longest_run", fl->nav.patterns ? fl->patterns.longest_run : 0,
+                                            "nav", nav, "tier", tier)
+                            : NULL; /* (Py_BuildValue consumes both N, failing or not) */
+        if (!nav || !tier) { /* one of them failed: the other is still ours */
+            Py_XDECREF(nav);
+            if (tier != Py_None) Py_XDECREF(tier);
+            else Py_DECREF(Py_None);
+        }
+    }
+    PyMem_Free(fl);
+    PyBuffer_Release(&view);
+    if (!out) return NULL;
+    return Py_BuildValue("isN", st, ss_status_message(st), out);
 }
 
 /* image_pairs(buffer, lo_deg, hi_deg) -> (first, last): the k-vector's candidate pairs for the range */
@@ -182,6 +244,8 @@ static PyObject *py_crc32(PyObject *self, PyObject *args)
 PyMethodDef ss_py_image_methods[] = {
     {"image_handle", py_image_handle, METH_VARARGS,
      "image_handle(bytes) -> an opened image"},
+    {"flight_open", py_flight_open, METH_VARARGS,
+     "flight_open(bytes) -> (status, message, dict or None)"},
     {"image_open", py_image_open, METH_VARARGS,
      "image_open(buffer) -> (status, message, header or None)"},
     {"image_pairs", py_image_pairs, METH_VARARGS,

@@ -163,6 +163,14 @@ def _pool_mag(text, _mag=float_in(-2.0, 30.0)):
 _pool_mag.__name__ = "magnitude or auto"
 
 
+def _verify_mag(text, _mag=float_in(-2.0, 30.0)):
+    """argparse type of --verify-mag: a magnitude, 'auto' or 'none'."""
+    return text if text in ("auto", "none") else _mag(text)
+
+
+_verify_mag.__name__ = "magnitude, auto or none"
+
+
 def _caps_level(text, _level=int_in(3, 9)):
     """argparse type of --caps: a mesh level 3-9, or 'auto'."""
     return "auto" if text == "auto" else _level(text)
@@ -215,6 +223,10 @@ COMMANDS = (
              "which the certificate proves --min-stars, the catalog repaired to it (exit 1 if none does)"),
         _arg("--certify", action="store_true",
              help="also prove a lower bound on the true field's stars at every attitude (report.json)"),
+        _arg("--verify-mag", type=_verify_mag, default="auto", metavar="V|auto|none",
+             help="the verification tier, verify.csv: the source's stars to V that the catalog does not hold, "
+             "against which a solution is confirmed (auto, the default: the camera's detection limit with "
+             "--camera, else the pool's depth or --mag-limit; none: no tier)"),
         _arg("--width", type=int_in(16, 65536), default=None, metavar="PX",
              help="the detector's width, pixels: the close-pair distance follows from its pixel (default 1024, "
              "the paper's)"),

@@ -31,7 +31,7 @@ from ..screening.methods import METHODS, parse_method_options
 from ..screening.pipeline import screen
 from ..screening.steps import DepthSteps, magnitude_limit
 from ..sensor import Sensor, parse_fov
-from ..screening.methods.greedy_cover import add_lower_bound
+from ..screening.methods.greedy_cover import add_lower_bound, rows_of
 from ..sky.certificate import certify
 from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
 
@@ -206,7 +206,15 @@ def cmd_build(args):
         csv = catalog_csv_bytes(nav)
         record["outputs"] = {"catalog.csv": {"stars": len(result.catalog), "sha256": sha256_bytes(csv),
                                              "epoch_yr": result.catalog.epoch_yr}}
-        files = {"catalog.csv": csv, "report.json": json_bytes(record)}
+        files = {"catalog.csv": csv}
+        tier, record["verification"] = verification_tier(cat, result.catalog, _tier_mag(args, sensor, model),
+                                                         _mag_name(cat, model), sensor.min_sep_deg, args.pair_policy)
+        if tier is not None:
+            vcsv = catalog_csv_bytes(out_of_band(tier) if model is not None else tier)
+            files["verify.csv"] = vcsv
+            record["outputs"]["verify.csv"] = {"stars": len(tier), "sha256": sha256_bytes(vcsv),
+                                               "epoch_yr": tier.epoch_yr}
+        files["report.json"] = json_bytes(record)
         if args.report:
             files.update(report_files(record, nav))
         run.commit(files)
@@ -229,9 +237,44 @@ def cmd_build(args):
           f"{cov['holes']} of {cov['boresights']} directions below {sensor.min_stars}")
     if args.certify:
         print(certificate_text(record["certificate"], sensor))
+    v = record["verification"]
+    if v["stars"]:
+        print(f"verification tier: {v['stars']} more stars to {v['mag']} {v['mag_limit']:.2f} ({v['source']}), "
+              "what a solution is confirmed against")
     extra = ", report.html" if args.report else ""
-    print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars), report.json{extra} and manifest.json")
+    tier_file = ", verify.csv" if "verify.csv" in files else ""
+    print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars){tier_file}, report.json{extra} and "
+          "manifest.json")
     return _proof_outcome(record)
+
+
+def _tier_mag(args, sensor, model):
+    """(magnitude, where it comes from) of the verification tier: --verify-mag, else the camera's detection
+    limit, else the deepest the build assumes its sensor sees (its pool, or --mag-limit); None: no tier."""
+    if args.verify_mag == "none":
+        return None
+    if args.verify_mag != "auto":
+        return float(args.verify_mag), "--verify-mag"
+    if model is not None:
+        return float(model.detection_limit_mag), "the camera's detection limit"
+    if isinstance(args.pool_mag, float):
+        return float(args.pool_mag), "the pool's depth"
+    return float(sensor.mag_limit), "--mag-limit"
+
+
+def verification_tier(cat, nav, limit, mag, min_sep_deg, policy):
+    """(tier, record): the stars of ``cat`` (the source, in the build's magnitudes) down to ``limit``
+    ((magnitude, where it comes from), or None) that pass the build's close pairs at that depth and that the
+    navigation catalog ``nav`` does not hold, by id and place (a star that blends with a brighter one would
+    confirm a centroid pulled off it); None and a record of 0 stars when fewer than 4 are left (a tier the C
+    core attaches is an image)."""
+    if limit is None:
+        return None, {"stars": 0, "mag": mag, "mag_limit": None, "source": "--verify-mag none"}
+    single = DepthSteps(cat, limit[0], min_sep_deg, policy).steps(limit[0])[1].catalog
+    tier = single.take(np.flatnonzero(~rows_of(single, nav)))
+    rec = {"stars": len(tier) if len(tier) >= 4 else 0, "mag": mag, "mag_limit": round(limit[0], 3),
+           "source": limit[1]}
+    return (tier if len(tier) >= 4 else None), rec
 
 
 def _note_past_the_catalog(cat, mag_limit, pool_mag, mag):

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..errors import StarsieveError
 from ..io.export.formats import FORMATS, export_files
+from ..identify.flight import FLIGHT_MAGIC, FLIGHT_VERSION, check_flight
 from ..io.export.image import HEADER_SIZE, check_image, decode_image
 from ..io.rundir import check_output_file, open_run, write_files
 from ..sky.mesh import auto_level, caps_level, n_cells
@@ -38,6 +39,8 @@ def cmd_export(args):
     pair_range = _pair_range(args.pair_range) if args.pair_range else None
     build = open_run(args.dir, "build")
     cat, sensor = build.catalog, build.sensor
+    if args.format == "flight":
+        return _export_flight(build, out, name)
     level = args.level or auto_level(len(cat), sensor.circumscribed_radius_deg)
     pairs = caps = None
     if args.pairs or pair_range or args.caps:  # the cell caps come with the pair section (version 3)
@@ -63,6 +66,41 @@ def cmd_export(args):
     elif args.format == "c-header":
         print(f"image: {len(cat)} stars, mesh level {level}")
     return 0
+
+
+def _export_flight(build, out, name):
+    """export --format flight: the build's flight image (identify.flight), searched as solve searches a
+    build with no field given (its range, from the build's field to its --fov-max), on its detector's width."""
+    from ..identify.flight import flight_bytes, flight_search_camera
+
+    params, sensor = build.report["parameters"], build.sensor
+    cam = params.get("camera") or {}
+    width = int(cam.get("width_px") or params.get("width_px") or 1024)
+    camera, tol = flight_search_camera(sensor.fov_x_deg, sensor.fov_y_deg, params.get("fov_max_deg"), width)
+    tier = build.verify
+    data = flight_bytes(build.catalog, camera, tol, tier, (build.report.get("verification") or {}).get("mag_limit"))
+    write_files(out.parent if str(out.parent) else ".", {name: data})
+    print(f"wrote {out} ({len(data)} bytes)")
+    _print_flight(check_flight(data)[2])
+    return 0
+
+
+def _print_flight(f):
+    """check-image's and export's lines of a flight image's parts."""
+    nav = f["nav"]
+    print(f"  navigation image: {nav['stars']} stars, {nav['pairs']} pairs to {nav['pair_max_deg']:.4f} deg, "
+          f"{nav['size']} bytes")
+    print(f"  fields served: {f['fov_min_deg']:.4f} to {f['fov_max_deg']:.4f} deg across")
+    if f["tier"] is not None:
+        print(f"  verification tier: {f['tier_stars']} stars to {f['tier_mag_limit']:.2f}, {f['tier']['size']} "
+              "bytes")
+    else:
+        print("  verification tier: none")
+    if f["patterns"]:
+        print(f"  pattern table: {f['patterns']} patterns in 2^{f['pattern_bits']} slots ({20 << f['pattern_bits']} "
+              f"bytes), longest run {f['longest_run']}")
+    else:
+        print("  pattern table: none (the field is known: the pair search)")
 
 
 def _pair_range(text):
@@ -95,6 +133,14 @@ def cmd_check_image(args):
     except OSError as exc:
         print(f"{p}: bad image: cannot read: {exc.strerror}")
         return 1
+    if data[:8] == FLIGHT_MAGIC:
+        status, message, f = check_flight(data)
+        if status != 0:
+            print(f"{p}: bad flight image: {message} (status {status})")
+            return 1
+        print(f"{p}: good flight image, format version {FLIGHT_VERSION}, {f['size']} bytes, CRC-32 ok")
+        _print_flight(f)
+        return 0
     status, message, h = check_image(data)
     if status != 0:
         print(f"{p}: bad image: {message} (status {status})")

@@ -227,6 +227,8 @@ def _solve(args, paths, inputs, wcs_run):
         if tol > BAND_TOLERANCE:  # a field barely known: the scale-free pattern search over the whole range
             opts["patterns"] = True
     finder = finder_from(args)
+    if args.solver == "builtin":  # confirmed against the build's verification tier too
+        opts["verify"] = build.verify
     if paths:  # frame by frame: each image's time is its read, its stars and its solve
         if args.solver == "builtin" and engine == "c" and finder.engine == "c":
             solver = PixelSolver(build.catalog, search, finder, distortion, **opts)  # one C call an image
@@ -249,9 +251,12 @@ def _solve(args, paths, inputs, wcs_run):
     if len(frames) > args.show:
         print(f"... {len(frames) - args.show} more frames" + (f" (all in {args.json})" if args.json else
                                                                " (--json PATH writes them all)"))
-    print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {len(build.catalog)} stars, "
+    tier = opts.get("verify")
+    more = f" (+ {len(tier)} to confirm)" if tier is not None else ""
+    print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {len(build.catalog)} stars{more}, "
           f"database {solver.database_bytes} bytes")
     doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": len(build.catalog),
+           "verify_stars": 0 if tier is None else len(tier),
            "database_bytes": solver.database_bytes, "frames": frames}
     focal = [f["fit"]["focal_px"] for f in frames if "fit" in f]  # fitted frame by frame
     if len(focal) >= 2:

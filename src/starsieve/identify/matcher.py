@@ -283,7 +283,10 @@ class PyramidMatcher:
     fifth of that in each pass before it; a frame none of them solves gets a
     last pass over its ``deep_pattern_stars`` brightest centroids. ``patterns``: a
     :class:`~starsieve.identify.patterns.PatternTable` of the catalog's stars (with their ids) for every
-    field the widest pass searches: the search by shape instead of by pairs.
+    field the widest pass searches: the search by shape instead of by pairs. ``verify``: a
+    :class:`~starsieve.catalog.Catalog` of the stars the camera detects that ``catalog`` lacks (the build's
+    verification tier): the search finds patterns in ``catalog`` alone, but every attitude is confirmed, and its
+    false-match bound computed, over the stars of both (the C core's ss_tier_attach).
     ``centroid_noise_px`` is the sensor's expected centroid error (per axis);
     from it come, unless given, ``tolerance_px`` (how far a pair's angle may
     differ from its catalog angle, in pixels at the focal length: max(1.5, 4
@@ -294,7 +297,7 @@ class PyramidMatcher:
     2.5 sigma), which refuses an attitude pulled off by one wrong match).
     """
 
-    def __init__(self, catalog, camera, patterns=None, **options):
+    def __init__(self, catalog, camera, patterns=None, verify=None, **options):
         o = matcher_options(options)
         pattern_stars, deep_pattern_stars = o["pattern_stars"], o["deep_pattern_stars"]
         max_triads, max_pyramids, max_false_probability = o["max_triads"], o["max_pyramids"], o["max_false_probability"]
@@ -316,6 +319,13 @@ class PyramidMatcher:
         self.pairs = PairCatalog(self.xyz, 2.0 * (camera.radius_deg if patterns is not None else self.reach_deg))
         self.index = MeshIndex(catalog.ra_deg, catalog.dec_deg, catalog.vmag, level="auto",
                                radius_deg=self.reach_deg)
+        # the stars an attitude is confirmed against: the catalog's, then the verification tier's (rows n ..)
+        self.vxyz, self.vids, self.vindex = self.xyz, self.ids, self.index
+        if verify is not None and len(verify):
+            self.vxyz = np.concatenate([self.xyz, verify.unit_vectors()])
+            self.vids = np.concatenate([self.ids, np.asarray(verify.id, dtype=np.int64)])
+            self.vindex = MeshIndex(*(np.concatenate([getattr(catalog, c), getattr(verify, c)])
+                                      for c in ("ra_deg", "dec_deg", "vmag")), level="auto", radius_deg=self.reach_deg)
         self.pattern_stars = pattern_stars
         self.deep_pattern_stars = deep_pattern_stars
         self.max_triads = max_triads
@@ -415,11 +425,11 @@ class PyramidMatcher:
         ra = math.degrees(math.atan2(b[1], b[0])) % 360.0
         dec = math.degrees(math.asin(max(-1.0, min(1.0, b[2]))))
         # the field's half-diagonal at the focal length being fitted: a short focal length sees a wider field
-        near = self.index.cone(ra, dec, min(self._at(focal_px).radius_deg * 1.02 + 0.1, 90.0))
+        near = self.vindex.cone(ra, dec, min(self._at(focal_px).radius_deg * 1.02 + 0.1, 90.0))
         none = np.zeros(0, np.int64)
         if near.size == 0:
             return none, none, np.zeros(0), 0
-        px, py, on = self._at(focal_px).project(self.xyz[near] @ R.T)
+        px, py, on = self._at(focal_px).project(self.vxyz[near] @ R.T)
         near, px, py = near[on], px[on], py[on]
         if near.size == 0 or x.size == 0:
             return none, none, np.zeros(0), int(near.size)
@@ -452,12 +462,12 @@ class PyramidMatcher:
             if mc.size < 4:
                 return None
             if fit_focal and mc.size >= 5:
-                cam = self.xyz[ms] @ R.T
+                cam = self.vxyz[ms] @ R.T
                 u = cam[:, :2] / cam[:, 2:3]
                 p = np.stack([x[mc], y[mc]], axis=1)
                 f = min(max(float(np.sum(p * u) / np.sum(u * u)), f0 * (1 - tol)), f0 * (1 + tol))
                 d = self._at(f).directions(x, y)
-            R = wahba_svd(d[mc], self.xyz[ms])
+            R = wahba_svd(d[mc], self.vxyz[ms])
         # matched again through the one gate (a neighbour taken for the star, or a star two centroids could be,
         # dropped): the pyramid's four stars must be among the matches, as the pyramid said
         mc, ms, resid, n_proj = self._match(R, x, y, f, rung.match_radius_px, gated=True)
@@ -470,7 +480,7 @@ class PyramidMatcher:
         others, extra = x.size - 4, mc.size - 4
         p_extra = 1.0 if extra <= 0 else float(bdtrc(extra - 1, others, p_hit))
         p_false = min(1.0, tried * chance) * p_extra
-        return wahba_svd(d[mc], self.xyz[ms]), mc, ms, p_false, f  # the attitude of the matches it reports
+        return wahba_svd(d[mc], self.vxyz[ms]), mc, ms, p_false, f  # the attitude of the matches it reports
 
     def solve(self, x_px, y_px, mag=None):
         """Identify one frame: centroids in pixels (camera convention), brightest first (or ordered by ``mag``)."""
@@ -589,7 +599,7 @@ class PyramidMatcher:
     def _solved(self, out, ids, triads, t0, rung, tried):
         """The MatchResult of an accepted verification ``out`` (R, centroids, stars, bound, focal length)."""
         R, mc, ms, p_false, f = out
-        ids[mc] = self.ids[ms]
+        ids[mc] = self.vids[ms]
         return MatchResult(True, R, ids, int(mc.size), p_false, triads, time.perf_counter() - t0,
                            extra={"focal_px": f, "centroid_noise_px": rung.sigma, "pyramids": tried})
 

@@ -21,7 +21,7 @@ from ..images.stars import STAR_RECORD, StarFinder
 from ..io.export.image import decode_image
 from .distortion import DISTORTION_TERMS, fit_record
 from .matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
-from .solvers import _radec_roll, core_camera, core_handle, lis_params, matcher_image, pattern_table
+from .solvers import _radec_roll, core_camera, core_handle, lis_params, matcher_image, pattern_table, tier_image
 
 __all__ = ["PixelSolver"]
 
@@ -31,9 +31,11 @@ class PixelSolver:
     pixels by the C core; ``finder`` (a :class:`~starsieve.images.stars.StarFinder`: its settings),
     ``distortion`` (None, or 'k1' / 'k1k2': the frame's focal length and lens fitted about the image centre,
     after the camera's own), ``options`` the matcher's (:data:`~starsieve.identify.matcher.MATCHER_DEFAULTS`).
-    One frame at a time per solver (its work buffer is its own; one a thread runs them at once)."""
+    ``verify``: the build's verification tier (a :class:`~starsieve.catalog.Catalog`, or None), attached to the
+    core's image (ss_tier_attach). One frame at a time per solver (its work buffer is its own; one a thread runs
+    them at once)."""
 
-    def __init__(self, catalog, camera, finder=None, distortion=None, patterns=None, **options):
+    def __init__(self, catalog, camera, finder=None, distortion=None, patterns=None, verify=None, **options):
         finder = finder or StarFinder()
         if distortion is not None and distortion not in DISTORTION_TERMS:
             raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
@@ -46,9 +48,13 @@ class PixelSolver:
         self.camera = camera
         self.image = matcher_image(catalog, pinhole, o, bool(patterns))
         self.patterns = pattern_table(self.image, pinhole, o) if patterns else None
-        self.handle = core_handle(self.image, self.patterns, pinhole, o)
+        self.tier = tier_image(verify, pinhole) if verify is not None and len(verify) >= 4 else None
+        self.handle = core_handle(self.image, self.patterns, self.tier)
         self.record_id = decode_image(self.image)[1]["id"]
-        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0)
+        if self.tier is not None:  # the tier's records follow the image's (ss_image_star)
+            self.record_id = np.concatenate([self.record_id, decode_image(self.tier)[1]["id"]])
+        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0) + \
+            (len(self.tier) if self.tier else 0)
         terms = -1 if distortion is None or distortion == "none" else DISTORTION_TERMS[distortion]
         self.params = _core.solve_params(camera=core_camera(camera), find=finder.core_params(), lis=lis_params(pinhole, o),
                                          refit_terms=terms, refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))

@@ -104,21 +104,21 @@ class _Builtin:
     and fits it in one core call (ss_solve_centroids); the Python reference searches the pinhole's centroids
     (the Solver takes them through the lens first) and fits in Python."""
 
-    def __init__(self, catalog, camera, engine="python", distortion=None, patterns=None, **options):
+    def __init__(self, catalog, camera, engine="python", distortion=None, patterns=None, verify=None, **options):
         if engine == "c":
-            self.m = _CMatcher(catalog, camera, distortion, patterns, **options)
+            self.m = _CMatcher(catalog, camera, distortion, patterns, verify, **options)
             self.database_bytes = self.m.database_bytes
             return
         if engine != "python":
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
         pin = camera.pinhole()
         table = pattern_table(matcher_image(catalog, pin, options, True), pin, options) if patterns else None
-        self.m = PyramidMatcher(catalog, pin, patterns=table, **options)
+        self.m = PyramidMatcher(catalog, pin, patterns=table, verify=verify, **options)
         # the flight database the C engine searches, whose pairs this one holds: its size without writing it
         self.database_bytes = image_size(len(catalog), auto_level(len(catalog), pin.radius_deg),
                                          (0.0, 2.0 * (pin.radius_deg if table else self.m.reach_deg)),
                                          self.m.pairs.entries) + \
-            (table.core_bytes if table else 0)
+            (table.core_bytes if table else 0) + (len(tier_image(verify, pin)) if verify is not None else 0)
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
@@ -134,6 +134,12 @@ def matcher_image(catalog, camera, options, patterns=False):
     return image_bytes(catalog, sensor, auto_level(len(catalog), camera.radius_deg), pairs=(0.0, 2.0 * reach))
 
 
+def tier_image(verify, camera):
+    """The verification tier as the C core attaches it (ss_tier_attach): a version-1 image of ``verify``."""
+    sensor = Sensor(fov_x_deg=camera.fov_x_deg, fov_y_deg=camera.fov_y_deg)
+    return image_bytes(verify, sensor, auto_level(len(verify), camera.radius_deg))
+
+
 def pattern_table(image, camera, options):
     """The pattern table of ``image``'s records for every field the options' widest pass searches on ``camera``
     (a pinhole): the scale-free search's database, the same for both engines."""
@@ -143,9 +149,11 @@ def pattern_table(image, camera, options):
     return PatternTable.of_image(image, narrowest, widest, camera.height_px / camera.width_px)
 
 
-def core_handle(image, patterns, camera, options):
-    """The C core's opened ``image``, with its pattern table attached when ``patterns`` (the table, or None)."""
-    return _core.image_handle(image) if patterns is None else _core.image_handle(image, patterns.core_table())
+def core_handle(image, patterns, tier=None):
+    """The C core's opened ``image``, with its pattern table attached when ``patterns`` (the table, or None) and
+    its verification tier when ``tier`` (an image's bytes, or None)."""
+    table = None if patterns is None else patterns.core_table()
+    return _core.image_handle(image, table, *(() if tier is None else (tier,)))
 
 
 def lis_params(camera, options):
@@ -167,15 +175,17 @@ class _CMatcher:
     and, with ``distortion``, the per-frame fit, in one call (ss_solve_centroids); tracking by
     ss_identify_track on the pinhole's centroids."""
 
-    def __init__(self, catalog, camera, distortion=None, patterns=None, **options):
+    def __init__(self, catalog, camera, distortion=None, patterns=None, verify=None, **options):
         o = matcher_options(options)
         pin = camera.pinhole()
         pin.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
         self.image = matcher_image(catalog, pin, o, bool(patterns))
         self.patterns = pattern_table(self.image, pin, o) if patterns else None
-        self.handle = core_handle(self.image, self.patterns, pin, o)
-        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0)
+        self.tier = tier_image(verify, pin) if verify is not None else None
+        self.handle = core_handle(self.image, self.patterns, self.tier)
+        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0) + \
+            (len(self.tier) if self.tier else 0)
         self.params = lis_params(pin, o)
         terms = -1 if distortion is None else DISTORTION_TERMS[distortion]
         self.solve_params = _core.solve_params(camera=core_camera(camera), find=_core.find_params(), lis=self.params,
@@ -183,6 +193,8 @@ class _CMatcher:
                                                refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
         self.fits = distortion is not None
         self.record_id = decode_image(self.image)[1]["id"]
+        if self.tier is not None:  # the tier's records follow the image's (ss_image_star)
+            self.record_id = np.concatenate([self.record_id, decode_image(self.tier)[1]["id"]])
         self.work = np.empty(max(_core.lis_work_size(self.handle, self.params),
                                  _core.solve_work_size(self.handle, self.solve_params)), np.int64)
         self.rec = np.empty(512, np.int64)  # the core's bound on centroids: the brightest 512
@@ -407,7 +419,8 @@ class Solver:
     solver or one not installed.
     """
 
-    def __init__(self, catalog, camera, solver="builtin", engine="python", distortion=None, **options):
+    def __init__(self, catalog, camera, solver="builtin", engine="python", distortion=None, verify=None,
+                 **options):
         kind = SOLVERS.get(solver)
         if kind is None:
             raise StarsieveError(f"solver = {solver!r} is not one of {', '.join(SOLVERS)}")
@@ -415,8 +428,14 @@ class Solver:
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
         if engine != "python" and solver != "builtin":
             raise StarsieveError(f"engine = {engine!r}: only the built-in matcher has a C engine, not {solver}")
+        if verify is not None and len(verify) < 4:
+            verify = None  # fewer than an image holds: no tier, in both engines
+        if verify is not None and solver != "builtin":
+            raise StarsieveError(f"solver {solver} confirms against its own database: a verification tier is "
+                                 "the built-in matcher's")
         if solver == "builtin":
             options["engine"] = engine
+            options["verify"] = verify
             if engine == "c":
                 options["distortion"] = distortion
         if kind.module and importlib.util.find_spec(kind.module) is None:
@@ -427,9 +446,11 @@ class Solver:
             raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
         self.name, self.camera, self.distortion = solver, camera, distortion
         pinhole = camera.pinhole()
-        if distortion is not None:
-            self._xyz = catalog.unit_vectors()
-            self._ids = np.asarray(catalog.id, np.int64)
+        if distortion is not None:  # the fit matches the tier's stars too, as the core's does
+            self._xyz = catalog.unit_vectors() if verify is None else \
+                np.concatenate([catalog.unit_vectors(), verify.unit_vectors()])
+            self._ids = np.asarray(catalog.id if verify is None else np.concatenate([catalog.id, verify.id]),
+                                   np.int64)
             self._row = {int(i): k for k, i in enumerate(self._ids.tolist())}
             self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px", MATCHER_DEFAULTS["centroid_noise_px"])))
         self._in_core = solver == "builtin" and engine == "c"  # the lens and the fit in the core too
@@ -438,7 +459,7 @@ class Solver:
             self.backend = kind.backend(catalog, camera if solver == "builtin" else pinhole, **options)
         except TypeError:  # an option the backend does not take
             known = _option_names(kind.backend)
-            bad = sorted(set(options) - set(known) - {"engine", "distortion"})
+            bad = sorted(set(options) - set(known) - {"engine", "distortion", "verify"})
             raise StarsieveError(f"solver {solver}: no option {', '.join(bad) or '?'}; its options are "
                                  f"{', '.join(known)}") from None
         self.build_seconds = time.perf_counter() - t

@@ -625,6 +625,28 @@ class RunDir:
         self._catalog = cat
         return cat
 
+    @property
+    def verify(self):
+        """The build's verification tier (verify.csv: the stars the camera detects that the navigation catalog
+        lacks, what a solution is confirmed against), checked against the report; None if the build has none."""
+        if hasattr(self, "_verify"):
+            return self._verify
+        out = self.report.get("outputs", {})
+        if not isinstance(out, dict) or "verify.csv" not in out:
+            self._verify = None
+            return None
+        if "verify.csv" not in self.files:
+            raise StarsieveError(f"{self.path / 'report.json'}: lists verify.csv, which {MANIFEST} does not")
+        try:
+            epoch, stars = float(out["verify.csv"]["epoch_yr"]), int(out["verify.csv"]["stars"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise StarsieveError(f"{self.path / 'report.json'}: outputs record incomplete ({exc})") from None
+        cat = read_csv_bytes(self.files["verify.csv"], self.path / "verify.csv", epoch_yr=epoch)
+        if len(cat) != stars:
+            raise StarsieveError(f"{self.path / 'verify.csv'}: {len(cat)} stars, its report says {stars}")
+        self._verify = cat
+        return cat
+
     def source_catalog(self):
         """The build's source catalog, read again as the build read it and checked against its sha256, at
         the build's epoch (the truth sky of simulated frames: never the navigation catalog)."""

@@ -232,6 +232,9 @@ FORMATS = {f.name: f for f in (
     ExportFormat("c-header", lambda c, s, p, n, lv, **sections: c_header_files(_image(c, s, p, lv, **sections), n),
                  (),
                  "the image as PATH.c and PATH.h", uses_level=True),
+    ExportFormat("flight", None, (), "the flight image: the navigation image with its pairs, its verification "
+                 "tier and, for a --fov-max build, its pattern table, in one file the C core opens with "
+                 "ss_flight_open (docs/image_format.md)"),
     ExportFormat("gdr3", lambda c, s, p, n, lv: {n: gdr3_bytes(c)}, (),
                  "the GDR3 star file tetra3rs's SolverDatabase.generate_from_gaia reads"),
     ExportFormat("hip-main", lambda c, s, p, n, lv: {n: hip_main_bytes(c)}, (),
@@ -249,6 +252,8 @@ def export_files(fmt, catalog, sensor, provenance, name, level, pairs=None, caps
         f = FORMATS[fmt]
     except KeyError:
         raise StarsieveError(f"format = {fmt!r} is not one of {', '.join(FORMATS)}") from None
+    if f.write is None:
+        raise StarsieveError(f"format {fmt} is written from a whole build (starsieve export DIR --format {fmt})")
     if pairs is not None or caps is not None:
         if not f.uses_level:
             raise StarsieveError(f"--pairs and --caps apply to the binary and c-header formats, not {fmt}")

@@ -1,0 +1,90 @@
+"""The flight image: what a star tracker loads to go from pixels to attitude with no field given, in one file.
+
+One buffer holds the navigation image with its pair section (version 2), its verification tier (a version-1
+image of the stars the camera detects that the catalog lacks), and, for a build made for a range of cameras
+(``build --fov-max``), the pattern table of the scale-free search over that range; its 64-byte header records
+the range of fields and the tier's depth. The C core opens it in place with ``ss_flight_open``, which checks
+every part with its own reader and attaches the tier and the table to the navigation image; the layout is in
+docs/image_format.md. The parts are the very ones ``solve`` builds for the C engine (:func:`matcher_image`,
+:func:`tier_image`, :func:`pattern_table` on the same search camera), so the core on a flight image answers
+as ``solve --engine c`` does.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+
+from .. import _core
+from ..camera import Camera, focal_range
+from ..errors import StarsieveError
+from .patterns import EMPTY_KEY
+from .solvers import matcher_image, pattern_table, tier_image
+
+__all__ = ["FLIGHT_MAGIC", "flight_bytes", "flight_search_camera", "check_flight"]
+
+FLIGHT_MAGIC = b"SSFLIGHT"
+FLIGHT_VERSION = 1
+_HEADER = struct.Struct("<8sHHII IIII IIII fff")  # 64 bytes (ss_flight.c)
+assert _HEADER.size == 64
+
+
+def _align8(n):
+    return (n + 7) & ~7
+
+
+def flight_search_camera(fov_x_deg, fov_y_deg, fov_max_deg, width_px):
+    """(camera, focal tolerance): the pinhole a flight image is searched with, ``width_px`` across and the
+    build's aspect, at the mean focal length of the fields ``fov_x_deg`` .. ``fov_max_deg`` (None: the build's
+    field alone, tolerance 0) with the tolerance that spans exactly them (``solve``'s search with no field)."""
+    height = max(16, int(round(width_px * math.tan(math.radians(fov_y_deg) / 2) /
+                               math.tan(math.radians(fov_x_deg) / 2))))
+    if fov_max_deg is None or fov_max_deg <= fov_x_deg:
+        return Camera.of_field(fov_x_deg, width_px=width_px, height_px=height), 0.0
+    mid, share = 0.5 * (fov_x_deg + fov_max_deg), (fov_max_deg - fov_x_deg) / (fov_max_deg + fov_x_deg)
+    f0, tol = focal_range(mid, share, width_px)
+    return Camera.of_field(mid, width_px=width_px, height_px=height).replace(focal_px=f0), tol
+
+
+def flight_bytes(catalog, camera, tolerance, verify=None, tier_mag=None):
+    """The flight image of navigation ``catalog`` searched with pinhole ``camera`` at focal ``tolerance``
+    (:func:`flight_search_camera`): its pattern table when the tolerance is past the band search's 2% (the
+    search by shape), its verification tier when ``verify`` holds 4 stars or more (``tier_mag``: its depth)."""
+    options = {"focal_tolerance": (max(float(tolerance), 0.001),)}
+    ranged = tolerance > 0.02
+    nav = matcher_image(catalog, camera, options, ranged)
+    tier = tier_image(verify, camera) if verify is not None and len(verify) >= 4 else None
+    table = pattern_table(nav, camera, options) if ranged else None
+    fov_lo, fov_hi = (table.fov_min_deg, table.fov_max_deg) if table is not None else (camera.fov_x_deg,) * 2
+    at = _HEADER.size + len(nav)
+    tier_off = _align8(at) if tier else 0
+    if tier:
+        at = tier_off + len(tier)
+    pat_off = _align8(at) if table is not None else 0
+    body = bytearray(nav)
+    if tier:
+        body += bytes(tier_off - _HEADER.size - len(body)) + tier
+    if table is not None:
+        keys = np.where(table.keys == EMPTY_KEY, EMPTY_KEY, table.keys).astype("<u4")
+        stars = np.where(table.stars < 0, EMPTY_KEY, table.stars).astype("<u4")
+        body += bytes(pat_off - _HEADER.size - len(body)) + keys.tobytes() + stars.tobytes()
+    size = _HEADER.size + len(body) + 4
+    if size >= 1 << 32:
+        raise StarsieveError(f"a flight image of {size} bytes: more than its u32 size can say")
+    head = _HEADER.pack(FLIGHT_MAGIC, FLIGHT_VERSION, 0xFEFF, _HEADER.size, size, _HEADER.size, len(nav),
+                        tier_off, len(tier) if tier else 0, pat_off, table.bits if table is not None else 0,
+                        table.longest_run if table is not None else 0, table.patterns if table is not None else 0,
+                        fov_lo, fov_hi, float(tier_mag) if tier else 0.0)
+    data = head + bytes(body)
+    data += struct.pack("<I", _core.crc32(data))
+    status, message, _ = check_flight(data)
+    if status != 0:
+        raise StarsieveError(f"this catalog makes a flight image the C reader refuses: {message}")
+    return data
+
+
+def check_flight(data):
+    """Run the C reader (ss_flight_open) on ``data``: (status, message, dict or None)."""
+    return _core.flight_open(bytes(data))
