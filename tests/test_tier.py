@@ -167,3 +167,35 @@ def test_a_build_without_a_range_makes_a_flight_image_without_patterns(tiered, t
     assert "pattern table: none" in out and "fields served: 10.0000 to 10.0000" in out
     code, out, err = cli("export", tiered, "--format", "flight", "--pairs", "--out", tmp_path / "m.flight")
     assert code == 2 and not (tmp_path / "m.flight").exists()
+
+
+def test_a_frame_of_few_stars_gets_a_second_look_in_both_engines(tiered):
+    """An image that gives fewer than 12 stars and solves nothing is looked at again at 0.8 times the
+    threshold (ss_solve_pixels's second look; solve's Python path does the same): frames of a 10 deg camera
+    that only the second look solves, the same ids from the C call and the Python path."""
+    from starsieve.camera import Camera
+    from starsieve.commands.solve import SECOND_LOOK_STARS, _solve_looking_twice
+    from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg
+    from starsieve.identify.pixels import PixelSolver
+    from starsieve.identify.solvers import Solver
+    from starsieve.images.render import ImageModel, render_frames
+    from starsieve.images.stars import StarFinder
+    from starsieve.io.rundir import open_run
+
+    b = open_run(tiered)
+    cam = Camera.of_field(10.0, width_px=1024, height_px=768)
+    source = starsieve.propagate(starsieve.read_embedded(), 2000.0)
+    finder = StarFinder()
+    c = PixelSolver(b.catalog, cam, finder, verify=b.verify)
+    py = Solver(b.catalog, cam, engine="python", verify=b.verify)
+    second = 0
+    for fr in render_frames(source, cam, ImageModel(zero_point_e=3e4), 40, seed=2):
+        rc = c.solve(fr.pixels)
+        rp = _solve_looking_twice(py, finder, fr.pixels)
+        assert rc["solved"] == rp["solved"] and np.array_equal(rc["ids"], rp["ids"])
+        if rc["solved"]:
+            assert boresight_angle_deg(rc["R"], attitude_matrix(fr.ra_deg, fr.dec_deg, fr.roll_deg)) < 0.05
+            if len(finder.find(fr.pixels).x) < SECOND_LOOK_STARS and not py.solve(
+                    *(lambda f: (f.x, f.y, f.mag))(finder.find(fr.pixels)))["solved"]:
+                second += 1  # solved by the second look alone
+    assert second >= 3  # (6 of the 40 here)

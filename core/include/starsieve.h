@@ -980,6 +980,7 @@ typedef struct {
     double focal_px, k1, k2; /* the search's focal length, or the fit's lens (about the pinhole's centre) */
     int64_t stars;         /* stars found */
     int64_t matches;       /* stars identified */
+    int second_look;       /* 1: the stars are the second look's (SS_SECOND_LOOK_*), the first solved nothing */
     double false_probability;
     ss_find_result find;
     ss_lis_result lis;
@@ -1009,8 +1010,12 @@ int64_t ss_solve_work_size(const ss_image *img, const ss_solve_params *params);
  *             -1 if none), *res
  *   Status:   SS_OK (solved or not: res->solved), SS_EDOMAIN (a bad camera or parameter, pixels not of the
  *             camera's size), SS_ETRUNC (work), SS_ENULL; the steps' own statuses
- *   Notes:    No allocation; bounded by the finder's and the search's bounds; all state in work[].
+ *   Notes:    No allocation; bounded by the finder's and the search's bounds (twice: a frame that gives
+ *             fewer than SS_SECOND_LOOK_STARS stars and solves nothing is looked at once more, its stars
+ *             found at SS_SECOND_LOOK_SIGMA times the threshold, and searched again); all state in work[].
  */
+#define SS_SECOND_LOOK_STARS (12)
+#define SS_SECOND_LOOK_SIGMA (0.8)
 int ss_solve_pixels(const ss_image *img, const ss_solve_params *params, const void *pixels, int type, int width,
                     int height, int64_t row_stride, ss_star *stars, int64_t capacity, int64_t *record,
                     ss_solve_result *res, int64_t *work, int64_t work_size);

@@ -125,18 +125,28 @@ int ss_solve_pixels(const ss_image *img, const ss_solve_params *p, const void *p
     int st = check_params(img, p, work_size);
     if (st) return st;
     if (width != p->camera.width_px || height != p->camera.height_px || capacity < 0) return SS_EDOMAIN;
-    /* 1: the stars, brightest first (the finder's work: all past the scratch) */
     int64_t cap = capacity < SS_LIS_MAX_CENTROIDS ? capacity : SS_LIS_MAX_CENTROIDS;
-    st = ss_find_stars(pixels, type, width, height, row_stride, &p->find, stars, cap, &res->find, work + HEAD,
-                       work_size - HEAD);
-    if (st) return st;
-    int64_t n = res->find.found;
-    /* their pixels: in the scratch's pinhole slots, which solve_stars reads before it writes them */
-    double *x = (double *)(work + HEAD), *y = x + SS_LIS_MAX_CENTROIDS;
-    for (int64_t i = 0; i < n; i++) x[i] = stars[i].x_px, y[i] = stars[i].y_px;
-    /* the rest of the work (past the pixels) is solve_stars's: the search never reaches back to them */
-    int64_t *w2 = work + HEAD + 2 * SS_LIS_MAX_CENTROIDS;
-    return solve_stars(img, p, n, x, y, record, res, w2, work_size - HEAD - 2 * SS_LIS_MAX_CENTROIDS);
+    ss_find_params find = p->find;
+    for (int look = 0; look < 2; look++) {
+        /* 1: the stars, brightest first (the finder's work: all past the scratch) */
+        st = ss_find_stars(pixels, type, width, height, row_stride, &find, stars, cap, &res->find, work + HEAD,
+                           work_size - HEAD);
+        if (st) return st;
+        int64_t n = res->find.found;
+        /* their pixels: in the scratch's pinhole slots, which solve_stars reads before it writes them */
+        double *x = (double *)(work + HEAD), *y = x + SS_LIS_MAX_CENTROIDS;
+        for (int64_t i = 0; i < n; i++) x[i] = stars[i].x_px, y[i] = stars[i].y_px;
+        /* the rest of the work (past the pixels) is solve_stars's: the search never reaches back to them */
+        int64_t *w2 = work + HEAD + 2 * SS_LIS_MAX_CENTROIDS;
+        ss_find_result found = res->find;
+        st = solve_stars(img, p, n, x, y, record, res, w2, work_size - HEAD - 2 * SS_LIS_MAX_CENTROIDS);
+        res->find = found;
+        res->second_look = look;
+        if (st || res->solved || n >= SS_SECOND_LOOK_STARS || n >= cap) return st;
+        /* a frame of few stars that solved nothing: a second look, deeper */
+        find.threshold_sigma = fmax(1.0, SS_SECOND_LOOK_SIGMA * p->find.threshold_sigma);
+    }
+    return st;
 }
 
 int ss_solve_centroids(const ss_image *img, const ss_solve_params *p, int64_t n, const double *x_px,

@@ -4,6 +4,7 @@ Exit 0 when a frame is solved, 1 when none is (with a line saying what to look a
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import time
@@ -235,7 +236,7 @@ def _solve(args, paths, inputs, wcs_run):
             solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
         else:
             solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
-            solve_one = (lambda im: _solve_found(solver, finder.find(im)))
+            solve_one = (lambda im: _solve_looking_twice(solver, finder, im))
         with Progress() as progress:
             results, counts = _solve_images(paths, first, first_seconds, solve_one, progress)
         names = [p.name for p in paths]
@@ -301,6 +302,20 @@ def _solve_found(solver, found):
     r = solver.solve(found.x, found.y, found.mag)
     r["x"], r["y"] = found.x, found.y
     return r
+
+
+SECOND_LOOK_STARS, SECOND_LOOK_SIGMA = 12, 0.8  # ss_solve_pixels's SS_SECOND_LOOK_*
+
+
+def _solve_looking_twice(solver, finder, image):
+    """An image's answer as ss_solve_pixels gives it: a frame of fewer than SECOND_LOOK_STARS stars that solves
+    nothing is looked at once more, its stars found at SECOND_LOOK_SIGMA times the threshold."""
+    found = finder.find(image)
+    r = _solve_found(solver, found)
+    if r["solved"] or len(found.x) >= min(SECOND_LOOK_STARS, finder.max_stars):
+        return r
+    deeper = dataclasses.replace(finder, threshold_sigma=max(1.0, SECOND_LOOK_SIGMA * finder.threshold_sigma))
+    return _solve_found(solver, deeper.find(image))
 
 
 def _with_stars(r):
