@@ -6,7 +6,7 @@
 And the matcher's (core/fuzz/corpus_identify): frames of those stars and awkward centroids.
 
 Small valid images from the embedded catalog's brightest stars at levels 1,
-2 and 3 (format version 1, and version 2 with its pair section), and a few
+2 and 3 (format version 1, and version 2 with its pair section), a flight image, and a few
 broken ones (truncated, wrong magic, empty), so the fuzzer starts from inputs
 that reach every check of ss_image_open.
 """
@@ -64,6 +64,12 @@ def main():
                                                  pairs=(0.0, sensor.diagonal_deg), caps=4)
     files["valid_l2_40_caps.img"] = image_bytes(cat.take(slice(0, 40)), sensor, 2, "00" * 32, "embedded",
                                                 pairs=(1.0, 40.0), caps=3)
+    # the flight image: the 150 brightest with pairs, the next 100 as its tier, patterns for 10 to 21 deg
+    from starsieve.identify.flight import flight_bytes, flight_search_camera
+
+    camera, tol = flight_search_camera(10.0, 10.0, 21.0, 1024)
+    files["valid_flight_150.img"] = flight_bytes(cat.take(slice(0, 150)), camera, tol, cat.take(slice(150, 250)),
+                                                 6.0)
     good = files["valid_l2_40.img"]
     files["truncated.img"] = good[:200]
     files["bad_magic.img"] = b"XXNAVIMG" + good[8:]
