@@ -415,8 +415,11 @@ class Solver:
     go to the backend. ``distortion`` (``'k1'`` or ``'k1k2'``): each solved
     frame's focal length, radial distortion and attitude are then fitted to
     every centroid they match (:func:`~starsieve.identify.distortion.refine`),
-    the same for every solver. Raises :class:`StarsieveError` for an unknown
-    solver or one not installed.
+    the same for every solver. ``verify``: the build's verification tier (a
+    :class:`~starsieve.catalog.Catalog` of the stars the camera sees that
+    ``catalog`` lacks; the built-in matcher's alone, fewer than 4 stars are
+    none), against which every attitude is confirmed and fitted. Raises
+    :class:`StarsieveError` for an unknown solver or one not installed.
     """
 
     def __init__(self, catalog, camera, solver="builtin", engine="python", distortion=None, verify=None,
