@@ -93,11 +93,12 @@ def main():
     print("starsieve " + " ".join(CALIBRATE[:2]) + " ... --out camera.json; starsieve " + " ".join(BUILD[:1]) +
           " --catalog hipparcos --epoch 2019.58 --camera camera.json --pool-mag auto --out nav")
     cam = read_camera(d / "camera.json")
-    cat = open_run(d / "nav", "build").catalog
+    build = open_run(d / "nav", "build")
+    cat, tier = build.catalog, build.verify
     print(f"camera: focal {cam.focal_px:.2f} px, principal point ({cam.cx_px:+.2f}, {cam.cy_px:+.2f}), k1 "
           f"{cam.k1:+.4f}, band V {cam.color_term:+.3f} (B-V) to {cam.detection_limit_mag:.2f}; catalog {len(cat)} "
-          "stars\n")
-    ps = PixelSolver(cat, cam)
+          f"stars, its verification tier {0 if tier is None else len(tier)}\n")
+    ps = PixelSolver(cat, cam, verify=tier)  # solve --images's path: confirmed against the build's tier
     gaia = tetra3rs.SolverDatabase.generate_from_gaia(max_fov_deg=12.0, min_fov_deg=10.5)
 
     # 2: the eight real TIFFs

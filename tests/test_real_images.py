@@ -276,7 +276,7 @@ def test_no_field_given_solves_all_eight_from_a_build_for_a_range_of_cameras(wid
 
 def test_calibrate_with_no_field_finds_the_field(tmp_path):
     """calibrate with no --fov searches every field of 8 to 30 deg (the pattern search) and ends where --fov 11.4
-    does: the field within 0.03 deg (measured: the same 5114.26 px), and says what it searched."""
+    does: the field within 0.03 deg (measured: the same 5114.24 px), and says what it searched."""
     import json
 
     fov = {}
