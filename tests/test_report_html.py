@@ -148,3 +148,12 @@ def test_the_mesh_figures_draw_the_stored_geometry_not_the_core(built):
     for f in (Path(starsieve.__file__).parent / "report").glob("*.py"):
         imports = {n.module for n in ast.walk(ast.parse(f.read_text())) if isinstance(n, ast.ImportFrom)}
         assert not any(i and i.endswith(("sky.mesh", "_core")) for i in imports), f.name
+
+
+def test_the_page_shows_the_verification_tier_the_build_stored(built):
+    import json
+
+    tier = json.loads((built[0] / "report.json").read_text())["verification"]
+    page = (built[0] / "report.html").read_text()
+    assert tier["stars"] > 0
+    assert f"<div>verification tier, to V {tier['mag_limit']:.2f}<b>{tier['stars']} stars</b></div>" in page

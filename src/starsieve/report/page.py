@@ -142,6 +142,14 @@ def _methods_section(methods, min_stars):
     return "\n".join(parts)
 
 
+def _tier_box(tier):
+    """The summary's box of the verification tier (report.json's ``verification``), or nothing."""
+    if not tier or not tier.get("stars"):
+        return ""
+    return (f"<div>verification tier, to {_e(tier['mag'])} {tier['mag_limit']:.2f}<b>{tier['stars']} stars</b>"
+            "</div>")
+
+
 def _certificate_box(cert, min_stars):
     if not cert:
         return ""
@@ -209,6 +217,7 @@ def render_page(report, coverage, comparison, mesh_level=3, methods=None):
         f"<div>fewest over {coverage['boresights']} × {coverage['rolls']} attitudes"
         f"<b class='{hole_cls}'>{coverage['fewest']}</b></div>",
         f"<div>pair database<b>{last['pair_database']['entries']} pairs</b></div>",
+        _tier_box(report.get("verification")),
         _certificate_box(report.get("certificate"), s["min_stars"]),
         "</div>",
         "<h2>Screening steps</h2>",
