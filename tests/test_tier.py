@@ -199,3 +199,26 @@ def test_a_frame_of_few_stars_gets_a_second_look_in_both_engines(tiered):
                     *(lambda f: (f.x, f.y, f.mag))(finder.find(fr.pixels)))["solved"]:
                 second += 1  # solved by the second look alone
     assert second >= 3  # (6 of the 40 here)
+
+
+def test_the_python_fit_takes_the_matched_star_not_the_first_of_its_id(tiered, frames_of):
+    """A source may repeat an id (bigsky does): a tier whose every star shares its id with a catalog star. The
+    Python path's per-frame fit takes each match's own star (its row), as the C core takes its record, so
+    both engines give the same ids and attitudes."""
+    from starsieve.identify.attitude import rotation_angle_deg
+    from starsieve.identify.solvers import Solver
+    from starsieve.io.rundir import open_run
+
+    b = open_run(tiered)
+    cam, fr = frames_of
+    tier = b.verify.replace(id=np.asarray(b.catalog.id[: len(b.verify)], np.int64).copy())
+    assert len(b.catalog) >= len(b.verify)
+    runs = {e: Solver(b.catalog, cam, engine=e, distortion="k1", verify=tier).solve_frames(fr)
+            for e in ("c", "python")}
+    both = 0
+    for a, q in zip(runs["c"], runs["python"]):
+        assert a["solved"] == q["solved"] and np.array_equal(a["ids"], q["ids"])
+        if a["solved"]:
+            both += 1
+            assert rotation_angle_deg(a["R"], q["R"]) * 3600.0 < 0.01
+    assert both > 150

@@ -493,6 +493,8 @@ class PyramidMatcher:
             inv[o] = np.arange(o.size)
             res = self.solve(x[o], y[o])
             res.ids = res.ids[inv]
+            if "rows" in res.extra:
+                res.extra["rows"] = res.extra["rows"][inv]
             res.seconds = time.perf_counter() - t0
             return res
         ids = np.zeros(x.size, np.int64)
@@ -600,8 +602,10 @@ class PyramidMatcher:
         """The MatchResult of an accepted verification ``out`` (R, centroids, stars, bound, focal length)."""
         R, mc, ms, p_false, f = out
         ids[mc] = self.vids[ms]
+        rows = np.full(ids.size, -1, np.int64)  # each centroid's star: a row of the catalog, then of the tier
+        rows[mc] = ms
         return MatchResult(True, R, ids, int(mc.size), p_false, triads, time.perf_counter() - t0,
-                           extra={"focal_px": f, "centroid_noise_px": rung.sigma, "pyramids": tried})
+                           extra={"focal_px": f, "centroid_noise_px": rung.sigma, "pyramids": tried, "rows": rows})
 
     def _unsolved(self, best, what, ids, triads, t0, tried):
         """The MatchResult of a search that accepted nothing (``best``: its best verification, or None)."""

@@ -122,7 +122,10 @@ class _Builtin:
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
-        return _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
+        out = _result(r.solved, r.R, r.ids, r.seconds, r.matches, r.reason, r.extra.get("focal_px"))
+        if "rows" in r.extra:  # the stars by row, not id: a catalog may repeat an id (bigsky does)
+            out["rows"] = r.extra["rows"]
+        return out
 
 
 def matcher_image(catalog, camera, options, patterns=False):
@@ -479,12 +482,13 @@ class Solver:
         if not self.camera.is_pinhole:
             x, y = self.camera.to_pinhole(x, y)
         out = self.backend.solve(x, y, m)
+        rows = out.pop("rows", None)
         if self.distortion is None or not out["solved"]:
             return out
         f0 = out.get("focal_px") or self.camera.focal_px
         hit = np.flatnonzero(out["ids"] > 0)
-        fit = refine(x, y, self._xyz, out["R"], f0, hit, np.array([self._row[int(i)] for i in out["ids"][hit]],
-                                                                  np.int64), self.camera.pinhole(), self.distortion,
+        star = rows[hit] if rows is not None else np.array([self._row[int(i)] for i in out["ids"][hit]], np.int64)
+        fit = refine(x, y, self._xyz, out["R"], f0, hit, star, self.camera.pinhole(), self.distortion,
                      self._match_px)
         ids = np.zeros(x.size, np.int64)
         ids[fit.centroid] = self._ids[fit.star]
