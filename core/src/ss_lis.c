@@ -365,8 +365,10 @@ static int32_t first_entry(const window *w, int64_t s)
 /* ---- verification ---- */
 
 
-/* One-to-one nearest matches of centroids to the catalog stars projected with R at focal f. */
-static int match(lis_ctx *c, const double R[9], double f, matches *out)
+/* One-to-one nearest matches of centroids to the catalog stars projected with R at focal f (and the tier's,
+ * with_tier: the final match, which the solution is judged and fitted on; the refinements before it, of an
+ * attitude and a focal length from the pyramid, need only the catalog's). */
+static int match(lis_ctx *c, const double R[9], double f, int with_tier, matches *out)
 {
     const ss_image *img = c->img;
     double ra, dec;
@@ -374,7 +376,8 @@ static int match(lis_ctx *c, const double R[9], double f, matches *out)
     /* the field's half-diagonal at the focal length being fitted: a short focal length sees a wider field */
     double radius = atan(hypot(c->p->width_px, c->p->height_px) / 2.0 / f) * SS_RAD2DEG * 1.02 + 0.1;
     int64_t cnt = 0;
-    int st = ss_image_verify_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
+    int st = with_tier ? ss_image_verify_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt)
+                       : ss_image_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
     if (st == SS_ETRUNC) cnt = SS_MAXPROJ;
     else if (st) return st;
     if (spend(c, cnt + 1)) return STOP;
@@ -520,7 +523,7 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     ss_wahba(4, (const double(*)[3])body, (const double(*)[3])ref, R);
     int st;
     for (int it = 0; it < (fit_focal ? 3 : 1); it++) {
-        st = match(c, R, f, m);
+        st = match(c, R, f, 0, m);
         if (st) return st;
         if (m->n < 4) return SS_OK;
         if (fit_focal && m->n >= 5) {
@@ -543,7 +546,7 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
         }
         ss_wahba(m->n, (const double(*)[3])body, (const double(*)[3])ref, R);
     }
-    st = match(c, R, f, m);
+    st = match(c, R, f, 1, m);
     if (st) return st;
     /* the pyramid's four stars must be among the matches, as the pyramid said */
     for (int a = 0; a < 4; a++) {

@@ -420,16 +420,19 @@ class PyramidMatcher:
     # --- verification -----------------------------------------------------------------------------
     def _match(self, R, x, y, focal_px, match_radius, gated=False):
         """One-to-one nearest matches of centroids to the catalog stars projected with R: (centroid, star,
-        residual, stars projected); ``gated``: the one gate too (:func:`starsieve.camera.match.match`)."""
+        residual, stars projected); ``gated``: the final match, the one gate too
+        (:func:`starsieve.camera.match.match`), over the catalog and its tier (the refinements before it, of
+        the pyramid's attitude and focal length, match the catalog's stars alone, as ss_lis.c's)."""
         b = R[2]
         ra = math.degrees(math.atan2(b[1], b[0])) % 360.0
         dec = math.degrees(math.asin(max(-1.0, min(1.0, b[2]))))
         # the field's half-diagonal at the focal length being fitted: a short focal length sees a wider field
-        near = self.vindex.cone(ra, dec, min(self._at(focal_px).radius_deg * 1.02 + 0.1, 90.0))
+        index, xyz = (self.vindex, self.vxyz) if gated else (self.index, self.xyz)
+        near = index.cone(ra, dec, min(self._at(focal_px).radius_deg * 1.02 + 0.1, 90.0))
         none = np.zeros(0, np.int64)
         if near.size == 0:
             return none, none, np.zeros(0), 0
-        px, py, on = self._at(focal_px).project(self.vxyz[near] @ R.T)
+        px, py, on = self._at(focal_px).project(xyz[near] @ R.T)
         near, px, py = near[on], px[on], py[on]
         if near.size == 0 or x.size == 0:
             return none, none, np.zeros(0), int(near.size)
