@@ -30,8 +30,9 @@ from ..screening.close_pair_rule import camera_detector, close_pair_rule
 from ..screening.methods import METHODS, parse_method_options
 from ..screening.pipeline import screen
 from ..screening.steps import DepthSteps, magnitude_limit
+from ..screening.verification_tier import verification_tier
 from ..sensor import Sensor, parse_fov
-from ..screening.methods.greedy_cover import add_lower_bound, rows_of
+from ..screening.methods.greedy_cover import add_lower_bound
 from ..sky.certificate import certify
 from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
 
@@ -260,21 +261,6 @@ def _tier_mag(args, sensor, model):
     if isinstance(args.pool_mag, float):
         return float(args.pool_mag), "the pool's depth"
     return float(sensor.mag_limit), "--mag-limit"
-
-
-def verification_tier(cat, nav, limit, mag, min_sep_deg, policy):
-    """(tier, record): the stars of ``cat`` (the source, in the build's magnitudes) down to ``limit``
-    ((magnitude, where it comes from), or None) that pass the build's close pairs at that depth and that the
-    navigation catalog ``nav`` does not hold, by id and place (a star that blends with a brighter one would
-    confirm a centroid pulled off it); None and a record of 0 stars when fewer than 4 are left (a tier the C
-    core attaches is an image)."""
-    if limit is None:
-        return None, {"stars": 0, "mag": mag, "mag_limit": None, "source": "--verify-mag none"}
-    single = DepthSteps(cat, limit[0], min_sep_deg, policy).steps(limit[0])[1].catalog
-    tier = single.take(np.flatnonzero(~rows_of(single, nav)))
-    rec = {"stars": len(tier) if len(tier) >= 4 else 0, "mag": mag, "mag_limit": round(limit[0], 3),
-           "source": limit[1]}
-    return (tier if len(tier) >= 4 else None), rec
 
 
 def _note_past_the_catalog(cat, mag_limit, pool_mag, mag):
