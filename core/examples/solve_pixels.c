@@ -116,13 +116,10 @@ int main(int argc, char **argv)
     ss_solve_params p;
     ss_solve_defaults(&p);
     if (v[0] == 0.0) { /* no field given: the flight image's range, as one focal length and its tolerance */
-        double lo = (double)fl.fov_min_deg, hi = (double)fl.fov_max_deg;
-        double f_lo = w / 2.0 / tan(hi * SS_DEG2RAD / 2.0), f_hi = w / 2.0 / tan(lo * SS_DEG2RAD / 2.0);
-        v[0] = 0.5 * (f_lo + f_hi);
-        p.lis.focal_tolerance[0] = (f_hi - f_lo) / (f_hi + f_lo);
+        ss_flight_search(&fl, w, &v[0], &p.lis.focal_tolerance[0]);
         p.lis.n_passes = 1;
-        printf("no field given: searching %.4f to %.4f deg across (focal %.1f px +- %.4f)\n", lo, hi, v[0],
-               p.lis.focal_tolerance[0]);
+        printf("no field given: searching %.4f to %.4f deg across (focal %.1f px +- %.4f)\n",
+               (double)fl.fov_min_deg, (double)fl.fov_max_deg, v[0], p.lis.focal_tolerance[0]);
     }
     p.camera = (ss_camera){w, h, v[0], v[1], v[2], v[3], v[4]};
     if ((st = ss_camera_check(&p.camera)) != SS_OK) {

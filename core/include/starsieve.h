@@ -703,6 +703,14 @@ typedef struct {
  */
 int ss_flight_open(const void *buffer, size_t length, ss_flight *fl);
 
+/*
+ * ss_flight_search: the one search that covers an opened flight image's range of fields on a detector
+ *   width_px across: the mean of the focal lengths of its narrowest and widest fields, and the tolerance
+ *   that spans both (starsieve.camera.focal_range's numbers); set params.lis.focal_tolerance[0] to it.
+ *   Status:   SS_OK, SS_ENULL, SS_EDOMAIN (an image not opened, width_px < 1)
+ */
+int ss_flight_search(const ss_flight *fl, int width_px, double *focal_px, double *focal_tolerance);
+
 /* ---- lost-in-space identification (on an image with pairs: version 2 or 3) - */
 
 #define SS_LIS_MAX_PATTERN (24)    /* centroids a pattern may draw on */

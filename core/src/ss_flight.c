@@ -9,29 +9,9 @@
 #include <math.h>
 #include <string.h>
 
+#include "ss_bytes_internal.h"
+
 #define FLIGHT_HEADER (64)
-
-static uint32_t rd32(const unsigned char *p)
-{
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
-
-static float rdf32(const unsigned char *p)
-{
-    uint32_t u = rd32(p);
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return f;
-}
-
-static int zero_gap(const unsigned char *b, uint32_t from, uint32_t to)
-{
-    for (uint32_t k = from; k < to; k++)
-        if (b[k] != 0) return 0;
-    return 1;
-}
-
-static uint32_t align8(uint32_t v) { return (v + 7u) & ~7u; }
 
 static int little_endian_host(void)
 {
@@ -112,5 +92,17 @@ int ss_flight_open(const void *buffer, size_t length, ss_flight *fl)
     fl->fov_min_deg = fov_min;
     fl->fov_max_deg = fov_max;
     fl->tier_mag_limit = tier_mag;
+    return SS_OK;
+}
+
+int ss_flight_search(const ss_flight *fl, int width_px, double *focal_px, double *focal_tolerance)
+{
+    if (!fl || !focal_px || !focal_tolerance) return SS_ENULL;
+    if (!fl->nav.data || width_px < 1) return SS_EDOMAIN;
+    double half = width_px / 2.0;
+    double f_wide = half / tan((double)fl->fov_max_deg * SS_DEG2RAD / 2.0);
+    double f_narrow = half / tan((double)fl->fov_min_deg * SS_DEG2RAD / 2.0);
+    *focal_px = 0.5 * (f_wide + f_narrow);
+    *focal_tolerance = (f_narrow - f_wide) / (f_narrow + f_wide);
     return SS_OK;
 }

@@ -11,6 +11,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "ss_bytes_internal.h"
 #include "ss_mesh_internal.h"
 #include "starsieve.h"
 
@@ -26,49 +27,6 @@
 #define ID_MAX (9223372036854775807ull) /* ids are int64 catalog numbers, 1 or more */
 #define KEY_TOLERANCE (1e-6)        /* |key / 2^60 - cos(angle)| of the pair range's keys: float32 angles */
 #define CAP_SLACK_DEG (1e-8)        /* a record this near a cap list's rim may be in the list or not */
-
-static uint32_t align8(uint32_t v) { return (v + 7u) & ~7u; }
-
-/* Whether bytes [from, to) of b are zero: the padding between two tables. */
-static int zero_gap(const unsigned char *b, uint32_t from, uint32_t to)
-{
-    for (uint32_t k = from; k < to; k++)
-        if (b[k] != 0) return 0;
-    return 1;
-}
-
-static uint16_t rd16(const unsigned char *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
-static uint32_t rd32(const unsigned char *p)
-{
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
-static uint64_t rd64(const unsigned char *p) { return (uint64_t)rd32(p) | ((uint64_t)rd32(p + 4) << 32); }
-static int64_t rdi64(const unsigned char *p)
-{
-    uint64_t u = rd64(p);
-    int64_t v;
-    memcpy(&v, &u, sizeof v);
-    return v;
-}
-static int32_t rdi32(const unsigned char *p)
-{
-    uint32_t u = rd32(p);
-    return u <= 0x7fffffffu ? (int32_t)u : -(int32_t)(~u) - 1;
-}
-static double rdf64(const unsigned char *p)
-{
-    uint64_t u = rd64(p);
-    double d;
-    memcpy(&d, &u, sizeof d);
-    return d;
-}
-static float rdf32(const unsigned char *p)
-{
-    uint32_t u = rd32(p);
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return f;
-}
 
 uint32_t ss_crc32(const void *data, size_t n)
 {

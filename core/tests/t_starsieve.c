@@ -2175,6 +2175,12 @@ static void t_tier_and_flight(void)
     vvd(fl.fov_min_deg, 9.5, 0.0, "flight: narrowest field");
     vvd(fl.fov_max_deg, 17.5, 0.0, "flight: widest field");
     vvd(fl.tier_mag_limit, 7.5, 0.0, "flight: the tier's depth");
+    double f_search = 0.0, t_search = 0.0;
+    viv(ss_flight_search(&fl, 1024, &f_search, &t_search), SS_OK, "flight: its search");
+    /* starsieve.camera.focal_range(*fields_as_share(9.5, 17.5), 1024) */
+    vvd(f_search, 4744.122021606301, 1e-9 * 4744.0, "flight: the search's focal length");
+    vvd(t_search, 0.2988128467917769, 1e-12, "flight: its tolerance, spanning 9.5 .. 17.5 deg");
+    viv(ss_flight_search(&fl, 0, &f_search, &t_search), SS_EDOMAIN, "flight: a detector of 0 px");
     n = flight_of(buf, v2, n2, NULL, 0, NULL, 0, 0, 0, 15.0f, 15.0f);
     viv(ss_flight_open(buf, n, &fl), SS_OK, "flight: navigation image alone");
     viv(fl.nav.tier == NULL && fl.nav.patterns == NULL, 1, "flight: nothing attached");
