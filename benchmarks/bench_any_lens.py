@@ -29,7 +29,7 @@ import numpy as np
 
 import starsieve
 from starsieve.catalog import Catalog
-from starsieve.camera import Camera, focal_range
+from starsieve.camera import Camera, fields_as_share, focal_range
 from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg
 from starsieve.identify.frames import Detection
 from starsieve.identify.pixels import PixelSolver
@@ -65,7 +65,7 @@ def main():
     print(f"starsieve build --catalog hipparcos --fov 10x7.5 --fov-max 21 --pool-mag auto: {len(cat)} stars "
           f"(+ {len(tier)} to confirm, V <= {wide.report['verification']['mag_limit']:g}), "
           f"{time.perf_counter() - t:.1f} s\n")
-    mid, share = 0.5 * (FOV_MIN + FOV_MAX), (FOV_MAX - FOV_MIN) / (FOV_MAX + FOV_MIN)  # solve's _build_range
+    mid, share = fields_as_share(FOV_MIN, FOV_MAX)  # solve's _build_range
     f0, tol = focal_range(mid, share, 1024)
     search = Camera.of_field(mid, width_px=1024, height_px=768).replace(focal_px=f0)
     t = time.perf_counter()

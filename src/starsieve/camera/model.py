@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["Camera", "field_deg", "focal_px", "focal_range", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
+__all__ = ["Camera", "field_deg", "fields_as_share", "focal_px", "focal_range", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
            "MAX_PIXEL_DEG", "MAX_FIELD_DEG"]
 
 SYSTEMS = ("V, B-V", "G, BP-RP")  # the photometric systems a band is measured in: Hipparcos's and Gaia's
@@ -53,6 +53,12 @@ def focal_range(fov_deg, share, pixels):
         raise ParameterError(f"a field known to {share!r} of itself: need a share in [0, 1)")
     f_lo, f_hi = focal_px(min(fov_deg * (1.0 + share), 179.0), pixels), focal_px(fov_deg * (1.0 - share), pixels)
     return 0.5 * (f_lo + f_hi), (f_hi - f_lo) / (f_hi + f_lo)
+
+
+def fields_as_share(narrowest_deg, widest_deg):
+    """(field, share): the fields ``narrowest_deg`` .. ``widest_deg`` across as one field known to a share of
+    itself, field (1 +- share): what :func:`focal_range` takes to search every one of them."""
+    return 0.5 * (narrowest_deg + widest_deg), (widest_deg - narrowest_deg) / (widest_deg + narrowest_deg)
 
 
 def field_deg(focal, pixels):

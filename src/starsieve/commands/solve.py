@@ -4,7 +4,6 @@ Exit 0 when a frame is solved, 1 when none is (with a line saying what to look a
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import sys
 import time
@@ -12,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..camera import Camera, field_deg, focal_range, read_camera
+from ..camera import Camera, field_deg, fields_as_share, focal_range, read_camera
 from ..errors import StarsieveError
 from ..identify.frames import read_centroids, read_truth, truth_path
 from ..identify.score import score
 from ..identify.matcher import BAND_TOLERANCE
-from ..identify.pixels import PixelSolver
+from ..identify.pixels import PixelSolver, solve_image
 from ..identify.solvers import Solver, parse_solver_options
 from ..images.read import image_files, read_image
 from ..io.outputs import json_bytes
@@ -54,7 +53,8 @@ def _build_range(args, build):
         raise StarsieveError("--fov-error needs --fov: with no field given the build's range is searched")
     print(f"starsieve: note: no field given: searching the build's range, {lo:g} to {hi:g} deg across",
           file=sys.stderr)
-    return 0.5 * (lo + hi), max((hi - lo) / (hi + lo), 0.001)
+    mid, share = fields_as_share(lo, hi)
+    return mid, max(share, 0.001)
 
 
 def _frame_record(k, r, name=None):
@@ -236,7 +236,7 @@ def _solve(args, paths, inputs, wcs_run):
             solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
         else:
             solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
-            solve_one = (lambda im: _solve_looking_twice(solver, finder, im))
+            solve_one = (lambda im: solve_image(solver, finder, im))
         with Progress() as progress:
             results, counts = _solve_images(paths, first, first_seconds, solve_one, progress)
         names = [p.name for p in paths]
@@ -295,27 +295,6 @@ class _Numbered:
 
     def __len__(self):
         return int(self.numbers.size)
-
-
-def _solve_found(solver, found):
-    """A solver's answer for the stars found in one image (brightest first), with their pixels."""
-    r = solver.solve(found.x, found.y, found.mag)
-    r["x"], r["y"] = found.x, found.y
-    return r
-
-
-SECOND_LOOK_STARS, SECOND_LOOK_SIGMA = 12, 0.8  # ss_solve_pixels's SS_SECOND_LOOK_*
-
-
-def _solve_looking_twice(solver, finder, image):
-    """An image's answer as ss_solve_pixels gives it: a frame of fewer than SECOND_LOOK_STARS stars that solves
-    nothing is looked at once more, its stars found at SECOND_LOOK_SIGMA times the threshold."""
-    found = finder.find(image)
-    r = _solve_found(solver, found)
-    if r["solved"] or len(found.x) >= min(SECOND_LOOK_STARS, finder.max_stars):
-        return r
-    deeper = dataclasses.replace(finder, threshold_sigma=max(1.0, SECOND_LOOK_SIGMA * finder.threshold_sigma))
-    return _solve_found(solver, deeper.find(image))
 
 
 def _with_stars(r):

@@ -12,15 +12,13 @@ as ``solve --engine c`` does.
 
 from __future__ import annotations
 
-import math
 import struct
 
-import numpy as np
-
 from .. import _core
-from ..camera import Camera, focal_range
+from ..camera import Camera, fields_as_share, focal_range
 from ..errors import StarsieveError
-from .patterns import EMPTY_KEY
+from ..io.export.image import MIN_STARS
+from .matcher import BAND_TOLERANCE
 from .solvers import matcher_image, pattern_table, tier_image
 
 __all__ = ["FLIGHT_MAGIC", "flight_bytes", "flight_search_camera", "check_flight"]
@@ -39,23 +37,22 @@ def flight_search_camera(fov_x_deg, fov_y_deg, fov_max_deg, width_px):
     """(camera, focal tolerance): the pinhole a flight image is searched with, ``width_px`` across and the
     build's aspect, at the mean focal length of the fields ``fov_x_deg`` .. ``fov_max_deg`` (None: the build's
     field alone, tolerance 0) with the tolerance that spans exactly them (``solve``'s search with no field)."""
-    height = max(16, int(round(width_px * math.tan(math.radians(fov_y_deg) / 2) /
-                               math.tan(math.radians(fov_x_deg) / 2))))
+    build = Camera.of_field(fov_x_deg, fov_y_deg, width_px=width_px)  # the build's aspect
     if fov_max_deg is None or fov_max_deg <= fov_x_deg:
-        return Camera.of_field(fov_x_deg, width_px=width_px, height_px=height), 0.0
-    mid, share = 0.5 * (fov_x_deg + fov_max_deg), (fov_max_deg - fov_x_deg) / (fov_max_deg + fov_x_deg)
+        return build, 0.0
+    mid, share = fields_as_share(fov_x_deg, fov_max_deg)
     f0, tol = focal_range(mid, share, width_px)
-    return Camera.of_field(mid, width_px=width_px, height_px=height).replace(focal_px=f0), tol
+    return Camera.of_field(mid, width_px=width_px, height_px=build.height_px).replace(focal_px=f0), tol
 
 
 def flight_bytes(catalog, camera, tolerance, verify=None, tier_mag=None):
     """The flight image of navigation ``catalog`` searched with pinhole ``camera`` at focal ``tolerance``
     (:func:`flight_search_camera`): its pattern table when the tolerance is past the band search's 2% (the
-    search by shape), its verification tier when ``verify`` holds 4 stars or more (``tier_mag``: its depth)."""
+    search by shape, as solve's), its verification tier when ``verify`` holds MIN_STARS or more (``tier_mag``: its depth)."""
     options = {"focal_tolerance": (max(float(tolerance), 0.001),)}
-    ranged = tolerance > 0.02
+    ranged = tolerance > BAND_TOLERANCE
     nav = matcher_image(catalog, camera, options, ranged)
-    tier = tier_image(verify, camera) if verify is not None and len(verify) >= 4 else None
+    tier = tier_image(verify, camera) if verify is not None and len(verify) >= MIN_STARS else None
     table = pattern_table(nav, camera, options) if ranged else None
     fov_lo, fov_hi = (table.fov_min_deg, table.fov_max_deg) if table is not None else (camera.fov_x_deg,) * 2
     at = _HEADER.size + len(nav)
@@ -67,9 +64,7 @@ def flight_bytes(catalog, camera, tolerance, verify=None, tier_mag=None):
     if tier:
         body += bytes(tier_off - _HEADER.size - len(body)) + tier
     if table is not None:
-        keys = np.where(table.keys == EMPTY_KEY, EMPTY_KEY, table.keys).astype("<u4")
-        stars = np.where(table.stars < 0, EMPTY_KEY, table.stars).astype("<u4")
-        body += bytes(pat_off - _HEADER.size - len(body)) + keys.tobytes() + stars.tobytes()
+        body += bytes(pat_off - _HEADER.size - len(body)) + table.table_bytes("<")
     size = _HEADER.size + len(body) + 4
     if size >= 1 << 32:
         raise StarsieveError(f"a flight image of {size} bytes: more than its u32 size can say")

@@ -186,13 +186,17 @@ class PatternTable:
         """The table's size as the C core holds it: 20 bytes a slot (a key and four records)."""
         return 20 << self.bits
 
+    def table_bytes(self, order="="):
+        """The 2^bits uint32 keys then the 4 x 2^bits uint32 records (an empty slot's: EMPTY_KEY), in byte
+        ``order`` (numpy's: '=' native, '<' little-endian, the flight image's)."""
+        keys = self.keys.astype(order + "u4")
+        stars = np.where(self.stars < 0, EMPTY_KEY, self.stars).astype(order + "u4")
+        return keys.tobytes() + stars.tobytes()
+
     def core_table(self):
-        """The table as the C core takes it (ss_patterns, through the binding's image_handle): (the 2^bits uint32
-        keys then the 4 x 2^bits uint32 records, native order; bits, longest run, patterns, field range)."""
-        keys = np.where(self.keys == EMPTY_KEY, EMPTY_KEY, self.keys).astype(np.uint32)
-        stars = np.where(self.stars < 0, EMPTY_KEY, self.stars).astype(np.uint32)
-        return (keys.tobytes() + stars.tobytes(), self.bits, self.longest_run, self.patterns, self.fov_min_deg,
-                self.fov_max_deg)
+        """The table as the C core takes it (ss_patterns, through the binding's image_handle): (its bytes in
+        native order, bits, longest run, patterns, field range)."""
+        return (self.table_bytes(), self.bits, self.longest_run, self.patterns, self.fov_min_deg, self.fov_max_deg)
 
     def lookup(self, key):
         """Slots holding ``key``, in probe order (from its home to the first empty slot)."""

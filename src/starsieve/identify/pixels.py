@@ -10,6 +10,7 @@ focal length and distortion (ss_refit.c). The Python around the call does no mor
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 
@@ -18,12 +19,11 @@ import numpy as np
 from .. import _core
 from ..errors import StarsieveError
 from ..images.stars import STAR_RECORD, StarFinder
-from ..io.export.image import decode_image
 from .distortion import DISTORTION_TERMS, fit_record
 from .matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
-from .solvers import _radec_roll, core_camera, core_handle, lis_params, matcher_image, pattern_table, tier_image
+from .solvers import CoreDatabase, _radec_roll, core_camera, lis_params
 
-__all__ = ["PixelSolver"]
+__all__ = ["PixelSolver", "solve_image", "SECOND_LOOK_STARS", "SECOND_LOOK_SIGMA"]
 
 
 class PixelSolver:
@@ -46,15 +46,10 @@ class PixelSolver:
         pinhole = camera.pinhole()
         pinhole.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
-        self.image = matcher_image(catalog, pinhole, o, bool(patterns))
-        self.patterns = pattern_table(self.image, pinhole, o) if patterns else None
-        self.tier = tier_image(verify, pinhole) if verify is not None and len(verify) >= 4 else None
-        self.handle = core_handle(self.image, self.patterns, self.tier)
-        self.record_id = decode_image(self.image)[1]["id"]
-        if self.tier is not None:  # the tier's records follow the image's (ss_image_star)
-            self.record_id = np.concatenate([self.record_id, decode_image(self.tier)[1]["id"]])
-        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0) + \
-            (len(self.tier) if self.tier else 0)
+        db = CoreDatabase.of(catalog, pinhole, o, patterns, verify)
+        self.image, self.patterns, self.tier, self.handle, self.record_id = \
+            db.image, db.patterns, db.tier, db.handle, db.record_id
+        self.database_bytes = db.size
         terms = -1 if distortion is None or distortion == "none" else DISTORTION_TERMS[distortion]
         self.params = _core.solve_params(camera=core_camera(camera), find=finder.core_params(), lis=lis_params(pinhole, o),
                                          refit_terms=terms, refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
@@ -94,3 +89,25 @@ class PixelSolver:
         if self.distortion is not None:
             out["fit"] = fit_record((order, focal, sf, k1, s1, k2, s2, rms0, rms1), matches)
         return out
+
+
+SECOND_LOOK_STARS, SECOND_LOOK_SIGMA = 12, 0.8  # ss_solve_pixels's SS_SECOND_LOOK_*
+
+
+def _solve_found(solver, found):
+    """A solver's answer for the stars found in one image (brightest first), with their pixels (x, y)."""
+    r = solver.solve(found.x, found.y, found.mag)
+    r["x"], r["y"] = found.x, found.y
+    return r
+
+
+def solve_image(solver, finder, image):
+    """An image's answer from any :class:`~starsieve.identify.solvers.Solver` and ``finder``, as
+    :meth:`PixelSolver.solve` gives it in one core call: a frame of fewer than SECOND_LOOK_STARS stars that
+    solves nothing is looked at once more, its stars found at SECOND_LOOK_SIGMA times the threshold."""
+    found = finder.find(image)
+    r = _solve_found(solver, found)
+    if r["solved"] or len(found.x) >= min(SECOND_LOOK_STARS, finder.max_stars):
+        return r
+    deeper = dataclasses.replace(finder, threshold_sigma=max(1.0, SECOND_LOOK_SIGMA * finder.threshold_sigma))
+    return _solve_found(solver, deeper.find(image))

@@ -29,7 +29,7 @@ from .. import _core
 from ..camera import model as camera_model
 from ..errors import StarsieveError
 from ..io.export.formats import gdr3_bytes, hip_main_bytes
-from ..io.export.image import decode_image, image_bytes, image_size
+from ..io.export.image import MIN_STARS, decode_image, image_bytes, image_size
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
@@ -118,7 +118,8 @@ class _Builtin:
         self.database_bytes = image_size(len(catalog), auto_level(len(catalog), pin.radius_deg),
                                          (0.0, 2.0 * (pin.radius_deg if table else self.m.reach_deg)),
                                          self.m.pairs.entries) + \
-            (table.core_bytes if table else 0) + (len(tier_image(verify, pin)) if verify is not None else 0)
+            (table.core_bytes if table else 0) + \
+            (image_size(len(verify), auto_level(len(verify), pin.radius_deg)) if verify is not None else 0)
 
     def solve(self, x, y, mag):
         r = self.m.solve(x, y, mag)
@@ -152,11 +153,35 @@ def pattern_table(image, camera, options):
     return PatternTable.of_image(image, narrowest, widest, camera.height_px / camera.width_px)
 
 
-def core_handle(image, patterns, tier=None):
-    """The C core's opened ``image``, with its pattern table attached when ``patterns`` (the table, or None) and
-    its verification tier when ``tier`` (an image's bytes, or None)."""
-    table = None if patterns is None else patterns.core_table()
-    return _core.image_handle(image, table, *(() if tier is None else (tier,)))
+@dataclass(frozen=True)
+class CoreDatabase:
+    """What the C core searches, made once: the catalog's image (:func:`matcher_image`), its pattern table
+    (or None), its verification tier's image (or None), the core's handle on them (the table and the tier
+    attached) and the catalog id of each record (the tier's after the image's, as ss_image_star numbers them)."""
+    image: bytes
+    patterns: PatternTable | None
+    tier: bytes | None
+    handle: object
+    record_id: np.ndarray
+
+    @classmethod
+    def of(cls, catalog, camera, options, patterns=False, verify=None):
+        """The database of ``catalog`` on ``camera`` (a pinhole) for the matcher's ``options``; ``verify``: the
+        tier's catalog (fewer than an image's MIN_STARS: none)."""
+        image = matcher_image(catalog, camera, options, bool(patterns))
+        table = pattern_table(image, camera, options) if patterns else None
+        tier = tier_image(verify, camera) if verify is not None and len(verify) >= MIN_STARS else None
+        ids = decode_image(image)[1]["id"]
+        if tier is not None:
+            ids = np.concatenate([ids, decode_image(tier)[1]["id"]])
+        handle = _core.image_handle(image, None if table is None else table.core_table(),
+                                    *(() if tier is None else (tier,)))
+        return cls(image, table, tier, handle, ids)
+
+    @property
+    def size(self):
+        """Its bytes: the image, the table as the core holds it, the tier."""
+        return len(self.image) + (self.patterns.core_bytes if self.patterns else 0) + len(self.tier or b"")
 
 
 def lis_params(camera, options):
@@ -183,21 +208,16 @@ class _CMatcher:
         pin = camera.pinhole()
         pin.check_search_range(noise_ladder(o)[-1].tolerance_px)
         self.camera = camera
-        self.image = matcher_image(catalog, pin, o, bool(patterns))
-        self.patterns = pattern_table(self.image, pin, o) if patterns else None
-        self.tier = tier_image(verify, pin) if verify is not None else None
-        self.handle = core_handle(self.image, self.patterns, self.tier)
-        self.database_bytes = len(self.image) + (self.patterns.core_bytes if self.patterns else 0) + \
-            (len(self.tier) if self.tier else 0)
+        db = CoreDatabase.of(catalog, pin, o, patterns, verify)
+        self.image, self.patterns, self.tier, self.handle, self.record_id = \
+            db.image, db.patterns, db.tier, db.handle, db.record_id
+        self.database_bytes = db.size
         self.params = lis_params(pin, o)
         terms = -1 if distortion is None else DISTORTION_TERMS[distortion]
         self.solve_params = _core.solve_params(camera=core_camera(camera), find=_core.find_params(), lis=self.params,
                                                refit_terms=terms,
                                                refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
         self.fits = distortion is not None
-        self.record_id = decode_image(self.image)[1]["id"]
-        if self.tier is not None:  # the tier's records follow the image's (ss_image_star)
-            self.record_id = np.concatenate([self.record_id, decode_image(self.tier)[1]["id"]])
         self.work = np.empty(max(_core.lis_work_size(self.handle, self.params),
                                  _core.solve_work_size(self.handle, self.solve_params)), np.int64)
         self.rec = np.empty(512, np.int64)  # the core's bound on centroids: the brightest 512
@@ -434,7 +454,7 @@ class Solver:
             raise StarsieveError(f"engine = {engine!r} is not 'python' or 'c'")
         if engine != "python" and solver != "builtin":
             raise StarsieveError(f"engine = {engine!r}: only the built-in matcher has a C engine, not {solver}")
-        if verify is not None and len(verify) < 4:
+        if verify is not None and len(verify) < MIN_STARS:
             verify = None  # fewer than an image holds: no tier, in both engines
         if verify is not None and solver != "builtin":
             raise StarsieveError(f"solver {solver} confirms against its own database: a verification tier is "

@@ -24,7 +24,7 @@ from scipy.optimize import least_squares, minimize
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtr
 
-from ..camera import Camera, focal_range, photometric_system
+from ..camera import Camera, fields_as_share, focal_range, photometric_system
 from ..camera.match import match, rms_px
 from ..camera.model import pinhole_uv, pixels_of
 from ..errors import StarsieveError
@@ -125,7 +125,7 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     not known, every field of BLIND_FOV_DEG searched."""
     if fov_deg is None:  # the range as a field known to a share of itself
         lo, hi = BLIND_FOV_DEG
-        fov_deg, fov_error = 0.5 * (lo + hi), (hi - lo) / (hi + lo)
+        fov_deg, fov_error = fields_as_share(lo, hi)
     finder = StarFinder(max_stars=max_stars)
     images, found = find_in_files(paths, finder, progress, psf=True)
     w, h = images[0].width, images[0].height

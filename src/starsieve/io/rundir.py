@@ -611,40 +611,33 @@ class RunDir:
     @property
     def catalog(self):
         """The navigation catalog, read back from catalog.csv and checked against the report."""
-        if hasattr(self, "_catalog"):
-            return self._catalog
-
-        try:
-            out = self.report["outputs"]["catalog.csv"]
-            epoch, stars = float(out["epoch_yr"]), int(out["stars"])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise StarsieveError(f"{self.path / 'report.json'}: outputs record incomplete ({exc})") from None
-        cat = read_csv_bytes(self.files["catalog.csv"], self.path / "catalog.csv", epoch_yr=epoch)
-        if len(cat) != stars:
-            raise StarsieveError(f"{self.path / 'catalog.csv'}: {len(cat)} stars, its report says {stars}")
-        self._catalog = cat
-        return cat
+        if not hasattr(self, "_catalog"):
+            self._catalog = self._listed_catalog("catalog.csv")
+        return self._catalog
 
     @property
     def verify(self):
         """The build's verification tier (verify.csv: the stars the camera detects that the navigation catalog
         lacks, what a solution is confirmed against), checked against the report; None if the build has none."""
-        if hasattr(self, "_verify"):
-            return self._verify
-        out = self.report.get("outputs", {})
-        if not isinstance(out, dict) or "verify.csv" not in out:
-            self._verify = None
-            return None
-        if "verify.csv" not in self.files:
-            raise StarsieveError(f"{self.path / 'report.json'}: lists verify.csv, which {MANIFEST} does not")
+        if not hasattr(self, "_verify"):
+            out = self.report.get("outputs", {})
+            listed = isinstance(out, dict) and "verify.csv" in out
+            if listed and "verify.csv" not in self.files:
+                raise StarsieveError(f"{self.path / 'report.json'}: lists verify.csv, which {MANIFEST} does not")
+            self._verify = self._listed_catalog("verify.csv") if listed else None
+        return self._verify
+
+    def _listed_catalog(self, name):
+        """The catalog file ``name`` of the run, read at the epoch its report's outputs record gives and checked
+        against the star count it gives."""
         try:
-            epoch, stars = float(out["verify.csv"]["epoch_yr"]), int(out["verify.csv"]["stars"])
+            out = self.report["outputs"][name]
+            epoch, stars = float(out["epoch_yr"]), int(out["stars"])
         except (KeyError, TypeError, ValueError) as exc:
             raise StarsieveError(f"{self.path / 'report.json'}: outputs record incomplete ({exc})") from None
-        cat = read_csv_bytes(self.files["verify.csv"], self.path / "verify.csv", epoch_yr=epoch)
+        cat = read_csv_bytes(self.files[name], self.path / name, epoch_yr=epoch)
         if len(cat) != stars:
-            raise StarsieveError(f"{self.path / 'verify.csv'}: {len(cat)} stars, its report says {stars}")
-        self._verify = cat
+            raise StarsieveError(f"{self.path / name}: {len(cat)} stars, its report says {stars}")
         return cat
 
     def source_catalog(self):
