@@ -91,3 +91,33 @@ def test_query_image_refuses_a_directory_and_prints_no_negative_zero(programs, t
     r = subprocess.run([str(build / "query_image"), str(d / "nav2.img"), "0", "-0.00001"], capture_output=True,
                        text=True)
     assert r.returncode == 0 and "boresight (0.0000, 0.0000)" in r.stdout and " -0.0" not in r.stdout
+
+
+def test_solve_pixels_solves_from_a_flight_image_and_refuses_a_searchless_focal(programs, tmp_path):
+    """solve_pixels on the build's flight image with FOCAL_PX 0 searches the image's own fields (ss_flight_search)
+    and gives solve's attitude; FOCAL_PX 0 on an image that records no range is one line and exit 2."""
+    import json
+
+    import numpy as np
+    import tifffile
+
+    build, d = programs
+    assert cli("export", d / "nav", "--format", "flight", "--out", tmp_path / "nav.flight")[0] == 0
+    assert cli("simulate", d / "nav", "--frames", "1", "--seed", "2", "--images", tmp_path / "sim")[0] == 0
+    tif = tmp_path / "sim" / "frame_000000.tif"
+    p = tifffile.imread(tif)
+    pgm = tmp_path / "f.pgm"
+    pgm.write_bytes(b"P5\n%d %d\n65535\n" % (p.shape[1], p.shape[0]) + p.astype(">u2").tobytes())
+    r = subprocess.run([str(build / "solve_pixels"), str(tmp_path / "nav.flight"), str(pgm), "0"], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0 and "no field given: searching 15.0000 to 15.0000 deg across" in r.stdout, r.stderr
+    line = next(x for x in r.stdout.splitlines() if x.startswith("solved: "))
+    ra, dec = float(line.split()[2]), float(line.split()[4])
+    code, _, err = cli("solve", d / "nav", "--images", tif, "--fov", "15", "--json", tmp_path / "s.json")
+    assert code == 0, err
+    f = json.loads((tmp_path / "s.json").read_text())["frames"][0]
+    assert abs(ra - f["ra_deg"]) * np.cos(np.radians(dec)) < 1e-4 and abs(dec - f["dec_deg"]) < 1e-4
+    r = subprocess.run([str(build / "solve_pixels"), str(d / "nav2.img"), str(pgm), "0"], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 2 and r.stdout == "" and len(r.stderr.strip().splitlines()) == 1
+    assert "needs a flight image" in r.stderr

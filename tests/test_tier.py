@@ -167,6 +167,10 @@ def test_a_build_without_a_range_makes_a_flight_image_without_patterns(tiered, t
     assert "pattern table: none" in out and "fields served: 10.0000 to 10.0000" in out
     code, out, err = cli("export", tiered, "--format", "flight", "--pairs", "--out", tmp_path / "m.flight")
     assert code == 2 and not (tmp_path / "m.flight").exists()
+    tier = (tiered / "verify.csv").read_bytes()  # an output over the build's own tier: refused, the tier kept
+    code, out, err = cli("export", tiered, "--format", "flight", "--out", tiered / "verify.csv")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "inside the starsieve run" in err
+    assert (tiered / "verify.csv").read_bytes() == tier
 
 
 def test_a_frame_of_few_stars_gets_a_second_look_in_both_engines(tiered):
@@ -174,9 +178,8 @@ def test_a_frame_of_few_stars_gets_a_second_look_in_both_engines(tiered):
     threshold (ss_solve_pixels's second look; solve's Python path does the same): frames of a 10 deg camera
     that only the second look solves, the same ids from the C call and the Python path."""
     from starsieve.camera import Camera
-    from starsieve.commands.solve import SECOND_LOOK_STARS, _solve_looking_twice
     from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg
-    from starsieve.identify.pixels import PixelSolver
+    from starsieve.identify.pixels import SECOND_LOOK_STARS, PixelSolver, solve_image
     from starsieve.identify.solvers import Solver
     from starsieve.images.render import ImageModel, render_frames
     from starsieve.images.stars import StarFinder
@@ -191,7 +194,7 @@ def test_a_frame_of_few_stars_gets_a_second_look_in_both_engines(tiered):
     second = 0
     for fr in render_frames(source, cam, ImageModel(zero_point_e=3e4), 40, seed=2):
         rc = c.solve(fr.pixels)
-        rp = _solve_looking_twice(py, finder, fr.pixels)
+        rp = solve_image(py, finder, fr.pixels)
         assert rc["solved"] == rp["solved"] and np.array_equal(rc["ids"], rp["ids"])
         if rc["solved"]:
             assert boresight_angle_deg(rc["R"], attitude_matrix(fr.ra_deg, fr.dec_deg, fr.roll_deg)) < 0.05
