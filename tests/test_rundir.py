@@ -2,6 +2,7 @@
 
 import json
 import os
+import socket
 import subprocess
 import sys
 
@@ -65,7 +66,8 @@ def test_a_second_writer_is_refused_while_one_runs(tmp_path):
 
 def test_a_lock_left_by_a_killed_run_is_taken_over(tmp_path):
     p = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    (tmp_path / "out.lock").write_text(p.stdout)  # that process has exited
+    lock = {"pid": int(p.stdout), "host": socket.gethostname(), "start": None, "token": "0"}
+    (tmp_path / "out.lock").write_text(json.dumps(lock))  # that process has exited
     assert cli("build", "--samples", "2000", "--stats-samples", "100", "--out", tmp_path / "out")[0] == 0
 
 

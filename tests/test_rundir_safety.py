@@ -121,7 +121,8 @@ def test_a_commit_killed_at_any_step_is_completed_by_the_next_run(tmp_path, monk
                 monkeypatch.undo()
     # what a killed process leaves: its lock too (a pid that has ended)
     ended = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    (tmp_path / "X.lock").write_text(ended.stdout)
+    lock = {"pid": int(ended.stdout), "host": socket.gethostname(), "start": None, "token": "0"}
+    (tmp_path / "X.lock").write_text(json.dumps(lock))
     code, _, err = cli("build", *FAST, "--seed", "5", "--out", x)
     assert code == 0, err
     assert "broke the lock" in err
@@ -139,10 +140,11 @@ def test_a_reader_between_the_two_renames_is_told_to_run_again(tmp_path):
     assert code == 2 and "interrupted" in err
 
 
-def test_an_empty_lock_left_by_a_full_disk_is_broken(tmp_path):
+def test_an_empty_lock_is_not_starsieves_and_is_kept(tmp_path):
+    """starsieve's lock is written whole before it is linked into place: an empty file there is someone else's."""
     (tmp_path / "out.lock").write_bytes(b"")
     code, _, err = cli("build", *FAST, "--out", tmp_path / "out")
-    assert code == 0 and "broke the lock" in err and "an unreadable lock" in err
+    assert code == 2 and "is not a starsieve lock" in err and (tmp_path / "out.lock").exists()
 
 
 def test_a_lock_naming_a_live_pid_of_another_process_is_broken(tmp_path):

@@ -293,7 +293,8 @@ def cmd_report(args):
         methods = open_run(args.compare, "compare").json("compare.json")
     if args.identify:
         ident = open_run(args.identify, "identify").json("identify.json")
-    with claim(args.dir, "build") as run:
+    open_run(args.dir, "build")  # a build directory, or its own message, before the lock
+    with claim(args.dir, "build", flag="DIR") as run:
         build = open_run(args.dir, "build")  # verified under the lock
         files = {k: v for k, v in build.files.items() if k != "report.html" and not k.startswith("figures/")}
         with Progress() as progress:

@@ -76,7 +76,7 @@ def _simulate_images(args, sky, camera, prov):
     names = [f"frame_{k:06d}.{'tif' if args.image_format == 'tiff' else 'fits'}" for k in range(args.frames)]
     head = {"format": "starsieve image truth", "version": IMAGE_TRUTH_VERSION, "camera": camera.record(),
             "model": model.record(), "seed": int(args.seed), **prov}
-    with claim(args.images_out, "images", inputs=_source_inputs(args)) as run, Progress() as progress:
+    with claim(args.images_out, "images", inputs=_source_inputs(args), flag="--images") as run, Progress() as progress:
         frames = render_frames(sky, camera, model, args.frames, seed=args.seed, progress=progress)
         run.commit(_LazyImages(frames, names, args.image_format, head))
     print(f"wrote {args.images_out}: {args.frames} {args.image_format.upper()} images of {camera.width_px} x "

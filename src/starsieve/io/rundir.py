@@ -122,6 +122,7 @@ def check_output_file(path, flag="--out", inputs=()):
     if not str(path) or not path.name:
         raise StarsieveError(f"{flag} = {str(path)!r} is not a file name")
     refuse_over_inputs(path, flag, inputs)
+    refuse_at_a_lock(path, flag)
     if path.is_dir():
         raise StarsieveError(f"{flag} = {str(path)!r} is a directory; give a file name")
     if path.exists() and not os.access(path, os.W_OK):
@@ -370,26 +371,85 @@ def _pid_alive(pid):
     return True
 
 
-class _Lock:
-    """``DIR.lock``: written whole, naming its process (pid, host, start time); a stale one is broken."""
+MAX_LOCK_BYTES = 4096  # a starsieve lock is one line of JSON, far under this
+_LOCK_KEYS = {"pid", "host", "start", "token"}
 
-    def __init__(self, path):
-        self.path = path
+
+def lock_of(path):
+    """``path``'s lock: ``DIR.lock`` beside it."""
+    path = Path(path)
+    return path.with_name(path.name + ".lock")
+
+
+def read_lock(path):
+    """What the lock file ``path`` holds: its decoded record (pid, host, start, token) if it is a starsieve
+    lock, None if it is missing; :class:`StarsieveError`, naming it, if it is anything else (a user's file, a
+    FIFO, a directory, a file too large to be a lock), which is never read past MAX_LOCK_BYTES nor removed."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise StarsieveError(f"{path}: cannot read this lock: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a symlink" if stat.S_ISLNK(st.st_mode) else "a directory" if stat.S_ISDIR(st.st_mode) else \
+            "not a regular file (a FIFO, socket or device)"
+        raise StarsieveError(f"{path} is {kind}, not a starsieve lock: move it away (starsieve never removes "
+                             "what it did not write)")
+    if st.st_size > MAX_LOCK_BYTES:
+        raise StarsieveError(f"{path}: {st.st_size} bytes, not a starsieve lock (one short line): move it away "
+                             "(starsieve never removes what it did not write)")
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            data = f.read(MAX_LOCK_BYTES + 1)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise StarsieveError(f"{path}: cannot read this lock: {exc.strerror}") from None
+    try:
+        info = json.loads(data)
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        info = None
+    if not (isinstance(info, dict) and set(info) == _LOCK_KEYS and type(info["pid"]) is int and info["pid"] > 0
+            and isinstance(info["host"], str) and (info["start"] is None or type(info["start"]) is int)
+            and isinstance(info["token"], str)) or len(data) > MAX_LOCK_BYTES:
+        raise StarsieveError(f"{path} is not a starsieve lock (a file starsieve did not write): move it away "
+                             "(starsieve never removes what it did not write)")
+    return {**info, "bytes": data}
+
+
+def refuse_at_a_lock(path, flag):
+    """Refuse an output ``path`` that is a run's lock: a starsieve lock, or ``X.lock`` beside an existing ``X``
+    (writing there would defeat the lock of a run into ``X``, and the next run would meet it)."""
+    path = Path(path)
+    name = path.name
+    if name.endswith(".lock") and len(name) > len(".lock") and os.path.lexists(path.with_name(name[:-len(".lock")])):
+        raise StarsieveError(f"{flag} = {str(path)!r} is the lock name of {path.with_name(name[:-len('.lock')])}; "
+                             "give another name")
+    if name.endswith(".lock") and os.path.lexists(path):
+        try:
+            held = read_lock(path)
+        except StarsieveError:
+            held = None
+        if held is not None:
+            raise StarsieveError(f"{flag} = {str(path)!r} is the lock of a starsieve run; give another name")
+
+
+class _Lock:
+    """``DIR.lock``: written whole, naming its process (pid, host, start time); a stale one is broken. A file
+    there that is not a starsieve lock is refused, never removed."""
+
+    def __init__(self, path, flag="--out"):
+        self.path, self.flag = path, flag
         me = os.getpid()
         self.payload = json.dumps({"pid": me, "host": socket.gethostname(), "start": _proc_start(me),
                                    "token": secrets.token_hex(8)}).encode() + b"\n"
 
-    def _holder(self, data):
-        """(live, description) of the lock's content ``data``."""
-        try:
-            info = json.loads(data)
-        except (ValueError, UnicodeDecodeError):
-            info = None
-        if isinstance(info, int):  # an older starsieve's lock: its pid alone
-            info = {"pid": info, "host": socket.gethostname(), "start": None}
-        if not isinstance(info, dict) or not isinstance(info.get("pid"), int) or info["pid"] <= 0:
-            return False, "an unreadable lock"
-        pid, host = info["pid"], str(info.get("host"))
+    @staticmethod
+    def _holder(info):
+        """(live, description) of a starsieve lock's record ``info``."""
+        pid, host = info["pid"], info["host"]
         what = f"pid {pid} on {host}"
         if host != socket.gethostname():
             return True, what + " (another host: remove the lock if that run is gone)"
@@ -401,6 +461,7 @@ class _Lock:
         return True, what
 
     def acquire(self, out):
+        where = f"{self.flag} = {str(out)!r}"
         self.path.parent.mkdir(parents=True, exist_ok=True)
         for _ in range(3):
             fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
@@ -414,20 +475,19 @@ class _Lock:
             except FileExistsError:
                 pass
             except OSError as exc:
-                raise StarsieveError(f"--out = {str(out)!r}: cannot create {self.path}: {exc.strerror}") from None
+                raise StarsieveError(f"{where}: cannot create {self.path}: {exc.strerror}") from None
             finally:
                 with contextlib.suppress(OSError):
                     os.unlink(tmp)
             try:
-                data = self.path.read_bytes()
-            except FileNotFoundError:
+                info = read_lock(self.path)
+            except StarsieveError as exc:
+                raise StarsieveError(f"{where}: {exc}") from None
+            if info is None:
                 continue
-            except OSError as exc:
-                raise StarsieveError(f"--out = {str(out)!r}: cannot read the lock {self.path}: {exc.strerror}") \
-                    from None
-            live, who = self._holder(data)
+            live, who = self._holder(info)
             if live:
-                raise StarsieveError(f"--out = {str(out)!r} is being written by another starsieve run ({who}, lock "
+                raise StarsieveError(f"{where} is being written by another starsieve run ({who}, lock "
                                      f"{self.path}); wait for it or remove the lock if that run is gone")
             # break the stale lock: move it aside, and put it back if what moved is no longer what was judged
             aside = self.path.with_name(f".{self.path.name}.stale-{secrets.token_hex(4)}")
@@ -435,43 +495,56 @@ class _Lock:
                 os.rename(self.path, aside)
             except FileNotFoundError:
                 continue
-            if aside.read_bytes() != data:
-                with contextlib.suppress(OSError):
+            try:
+                moved, foreign = read_lock(aside), False
+            except StarsieveError:
+                moved, foreign = None, True
+            if foreign or moved is None or moved["bytes"] != info["bytes"]:  # changed since judged: put back
+                try:
                     os.link(aside, self.path)
-            else:
-                _note(f"broke the lock {self.path} of {who}")
+                except OSError:
+                    if foreign:  # never removed: kept beside, and said
+                        raise StarsieveError(f"{where}: a file that is not a starsieve lock appeared at "
+                                             f"{self.path} while a stale lock was broken; it is kept as "
+                                             f"{aside}") from None
+                with contextlib.suppress(OSError):
+                    os.unlink(aside)
+                continue
+            _note(f"broke the lock {self.path} of {who}")
             aside.unlink()
-        raise StarsieveError(f"--out = {str(out)!r}: cannot take the lock {self.path}")
+        raise StarsieveError(f"{where}: cannot take the lock {self.path}")
 
     def release(self):
         """Remove the lock if it is still this run's own."""
-        with contextlib.suppress(OSError):
-            if self.path.read_bytes() == self.payload:
+        with contextlib.suppress(OSError, StarsieveError):
+            held = read_lock(self.path)
+            if held is not None and held["bytes"] == self.payload:
                 self.path.unlink()
 
 
 class _Claim:
     """A destination checked and locked for one run; :meth:`commit` writes it whole."""
 
-    def __init__(self, out, kind):
-        self.out, self.kind = out, kind
-        self.lock = _Lock(out.with_name(out.name + ".lock"))
+    def __init__(self, out, kind, flag="--out"):
+        self.out, self.kind, self.flag = out, kind, flag
+        self.where = f"{flag} = {str(out)!r}"
+        self.lock = _Lock(lock_of(out), flag)
 
     def _check_place(self):
         out = self.out
         if out.is_symlink():
-            raise StarsieveError(f"--out = {str(out)!r} is a symlink; give the directory itself")
+            raise StarsieveError(f"{self.where} is a symlink; give the directory itself")
         if out.exists() and not out.is_dir():
-            raise StarsieveError(f"--out = {str(out)!r} is a file, not a directory")
+            raise StarsieveError(f"{self.where} is a file, not a directory")
         if out.is_dir():
             man = _read_manifest(out)
             if man is None and any(out.iterdir()):
-                raise StarsieveError(f"--out = {str(out)!r} is a directory that starsieve did not write (no "
+                raise StarsieveError(f"{self.where} is a directory that starsieve did not write (no "
                                      f"{MANIFEST}) and is not empty; give a new or empty directory")
             if man is not None and man.get("kind") != self.kind:
-                raise StarsieveError(f"--out = {str(out)!r} holds a starsieve {man.get('kind')} run; "
+                raise StarsieveError(f"{self.where} holds a starsieve {man.get('kind')} run; "
                                      f"give another directory for this {self.kind}")
-        _check_parent_writable(out, "--out")
+        _check_parent_writable(out, self.flag)
 
     def acquire(self):
         self._check_place()
@@ -500,7 +573,7 @@ class _Claim:
         for name in files:
             hit = _clash(name, keep)
             if hit is not None:
-                raise StarsieveError(f"--out = {str(out)!r}: {hit} is not a file of the earlier run, and this run "
+                raise StarsieveError(f"{self.where}: {hit} is not a file of the earlier run, and this run "
                                      f"would write {name}; move it away and run again")
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
         old = out.with_name(f".{out.name}.old-{tmp.name.rsplit('-', 1)[1]}")
@@ -519,7 +592,7 @@ class _Claim:
             os.chmod(tmp, 0o777 & ~umask)
         except OSError as exc:
             _remove_run(tmp, {"files": {k: {} for k in files}})
-            raise StarsieveError(f"--out = {str(out)!r}: cannot write: {exc.strerror or exc}") from None
+            raise StarsieveError(f"{self.where}: cannot write: {exc.strerror or exc}") from None
         except BaseException:
             _remove_run(tmp, {"files": {k: {} for k in files}})
             raise
@@ -530,7 +603,7 @@ class _Claim:
                 os.rename(tmp, out)
             except OSError as exc:
                 _remove_run(tmp, manifest)
-                raise StarsieveError(f"--out = {str(out)!r}: cannot write: {exc.strerror or exc}") from None
+                raise StarsieveError(f"{self.where}: cannot write: {exc.strerror or exc}") from None
             return out
         try:
             write_file(jpath, json.dumps({"new": tmp.name, "old": old.name, "moved": keep}).encode())
@@ -547,30 +620,32 @@ class _Claim:
             _settle_old(old, out)
             jpath.unlink()
         except OSError as exc:
-            raise StarsieveError(f"--out = {str(out)!r}: the commit stopped ({exc.strerror or exc}); run again to "
+            raise StarsieveError(f"{self.where}: the commit stopped ({exc.strerror or exc}); run again to "
                                  "complete it") from None
         return out
 
 
 @contextlib.contextmanager
-def claim(out, kind="build", inputs=()):
+def claim(out, kind="build", inputs=(), flag="--out"):
     """Check that ``out`` can take a run of ``kind`` and lock it for this process (see module doc). No input
-    of the command (``inputs``: paths) may lie inside ``out``: the run replaces what is there."""
+    of the command (``inputs``: paths) may lie inside ``out``: the run replaces what is there; nor may ``out``
+    be a run's lock. ``flag`` names ``out`` in messages (the option that gave it)."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}")
     path = Path(out)
     if not str(out) or not path.name or path.name == "..":
-        raise StarsieveError(f"--out = {str(out)!r} is not a directory a run can be written to; give a new "
+        raise StarsieveError(f"{flag} = {str(out)!r} is not a directory a run can be written to; give a new "
                              "directory's name")
+    refuse_at_a_lock(path, flag)
     where = os.path.realpath(path)
     for given in inputs:
         if given is None or not str(given) or not os.path.exists(given):
             continue
         inp = os.path.realpath(given)
         if inp == where or inp.startswith(where.rstrip(os.sep) + os.sep):
-            raise StarsieveError(f"--out = {str(out)!r} holds {given}, an input of this command; give another "
+            raise StarsieveError(f"{flag} = {str(out)!r} holds {given}, an input of this command; give another "
                                  "directory")
-    c = _Claim(path, kind).acquire()
+    c = _Claim(path, kind, flag).acquire()
     try:
         yield c
     finally:
