@@ -149,8 +149,43 @@ def test_solve_wcs_is_refused_before_any_work(built, lens_images, tmp_path):
     assert code == 2 and "an input of this command" in err  # the images' folder: never written over
     code, _, err = cli("solve", out_dir, "--images", d / "img", "--camera", d / "camera.json", "--wcs",
                        tmp_path / "w", "--json", tmp_path / "w" / "s.json")
-    assert code == 2 and "lies in --wcs" in err
+    assert code == 2 and "is, or lies in, --wcs" in err
     assert not (tmp_path / "w").exists()
+    for json_at in (tmp_path / "w", tmp_path / "w.lock"):  # the directory itself, or its lock: refused unsolved
+        code, out, err = cli("solve", out_dir, "--images", d / "img", "--camera", d / "camera.json", "--wcs",
+                             tmp_path / "w", "--json", json_at)
+        assert code == 2 and "is, or lies in, --wcs" in err and out == ""
+        assert not (tmp_path / "w").exists() and not (tmp_path / "w.lock").exists()
+
+
+@pytest.mark.parametrize("name", ["ünï☃.tif", b"raw\xff\x01name.tif"])
+def test_an_image_name_that_is_not_ascii_is_written_escaped(lens_images, tmp_path, name):
+    import os
+
+    d, _, _ = lens_images
+    name = os.fsdecode(name) if isinstance(name, bytes) else name
+    (tmp_path / "in").mkdir()
+    (tmp_path / "in" / name).write_bytes((d / "img" / "f0.tif").read_bytes())
+    code, _, err = cli("solve", d / "nav", "--images", tmp_path / "in" / name, "--camera", d / "camera.json",
+                       "--wcs", tmp_path / "w")
+    assert code == 0, err
+    (header_file,) = (tmp_path / "w").glob("*.wcs")
+    history = " ".join(str(c) for c in read_wcs(header_file)[1]["HISTORY"])
+    expect = "".join(chr(c) if 32 <= c <= 126 and c != 92 else f"\\x{c:02x}" for c in os.fsencode(name))
+    assert f"solve of {expect}" in history and all(" " <= ch <= "~" for ch in history)
+
+
+def test_no_image_solved_writes_no_wcs_run(lens_images, tmp_path):
+    d, _, _ = lens_images
+    (tmp_path / "in").mkdir()
+    noise = np.random.default_rng(1).normal(1000, 10, (768, 1024)).clip(0, 65535).astype(np.uint16)
+    import tifffile
+
+    tifffile.imwrite(tmp_path / "in" / "dark.tif", noise)
+    code, _, err = cli("solve", d / "nav", "--images", tmp_path / "in", "--camera", d / "camera.json",
+                       "--wcs", tmp_path / "w")
+    assert code == 1 and "nothing written to --wcs" in err
+    assert not (tmp_path / "w").exists() and not (tmp_path / "w.lock").exists()
 
 
 def test_solve_wcs_is_reproducible(lens_images, tmp_path):

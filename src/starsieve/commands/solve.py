@@ -141,14 +141,16 @@ def cmd_solve(args):
     require("astropy", "fits", "--wcs (writing FITS headers)")
     wcs_names(paths)
     if args.json and _inside(args.json, args.wcs):
-        raise StarsieveError(f"--json = {args.json!r} lies in --wcs = {args.wcs!r}, which holds the headers alone")
-    with claim(args.wcs, "wcs", inputs=[*inputs, args.camera]) as run:
+        raise StarsieveError(f"--json = {args.json!r} is, or lies in, --wcs = {args.wcs!r}, which holds the headers "
+                             "alone; give another file")
+    with claim(args.wcs, "wcs", inputs=[*inputs, args.camera], flag="--wcs") as run:
         return _solve(args, paths, inputs, run)
 
 
 def _inside(path, directory):
-    d = os.path.realpath(directory).rstrip(os.sep) + os.sep
-    return os.path.realpath(path).startswith(d)
+    """Whether ``path`` is ``directory`` or lies inside it (or is its lock)."""
+    p, d = os.path.realpath(path), os.path.realpath(directory).rstrip(os.sep)
+    return p == d or p == d + ".lock" or p.startswith(d + os.sep)
 
 
 def wcs_names(paths):
@@ -274,11 +276,13 @@ def _solve(args, paths, inputs, wcs_run):
               f"median {sc['ms_per_frame']['median']} ms")
     if args.json:
         write_file(args.json, json_bytes(doc))
-    if wcs_run is not None:
+    if wcs_run is not None and solved:
         files = _wcs_files(paths, results, camera, build)
         wcs_run.commit(files)
         print(f"wrote {args.wcs}: {len(files)} FITS WCS headers (TAN{'-SIP' if _any_lens(results, camera) else ''}), "
               "one a solved image")
+    elif wcs_run is not None:
+        print(f"starsieve: note: no image solved: nothing written to --wcs {args.wcs}", file=sys.stderr)
     if solved == 0:
         print(f"starsieve: none of the {len(frames)} frames solved: {_unsolved_hint(args, model, cent)}",
               file=sys.stderr)
@@ -349,10 +353,16 @@ def _wcs_files(paths, results, camera, build):
         cam = frame_camera(camera, f)
         R = f["R"]
         cards = [("MATCHED", f["matches"], "stars identified"),
-                 ("HISTORY", f"starsieve {__version__} solve of {Path(path).name}"),
+                 ("HISTORY", f"starsieve {__version__} solve of {ascii_name(Path(path).name)}"),
                  ("HISTORY", f"catalog: {len(build.catalog)} stars at epoch {build.catalog.epoch_yr:g}")]
         out[name] = wcs_file_bytes(wcs_header(cam, R, f.get("focal_px"), cards))
     return out
+
+
+def ascii_name(name):
+    """A file name as FITS cards hold text, printable ASCII: every other byte of the name as the file system
+    holds it (UTF-8, or bytes that are not) escaped as \\xNN."""
+    return "".join(chr(c) if 32 <= c <= 126 and c != 92 else f"\\x{c:02x}" for c in os.fsencode(name))
 
 
 def _unsolved_hint(args, model, cent):
