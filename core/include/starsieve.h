@@ -932,11 +932,13 @@ int64_t ss_find_work_size(int width, int height, const ss_find_params *params);
  *             height (16 .. 65536, at most SS_FIND_MAX_PIXELS), params (ss_find_defaults, then the caller's),
  *             stars[capacity], work[work_size]
  *   Returned: stars[0 .. result->found - 1] (at most min(capacity, max_stars)), *result
- *   Status:   SS_OK; SS_EDOMAIN (a bad parameter or type, row_stride < width, a double that is not finite);
+ *   Status:   SS_OK; SS_EDOMAIN (a bad parameter or type, row_stride < width, a double that is not finite, a
+ *             star's flux past the largest double);
  *             SS_ETRUNC (work_size < ss_find_work_size); SS_ENULL
  *   Notes:    No allocation; work O(pixels), plus O(window) per star returned; all state in work[]: calls with
  *             work buffers of their own may run at once. The noise of a flat integer frame is its
- *             quantisation's (1 / sqrt(12) of a unit).
+ *             quantisation's (1 / sqrt(12) of a unit). A double frame is read scaled to its own range first:
+ *             the frame times any factor, plus any offset, gives the same stars.
  */
 int ss_find_stars(const void *pixels, int type, int width, int height, int64_t row_stride, const ss_find_params *params,
                   ss_star *stars, int64_t capacity, ss_find_result *result, int64_t *work, int64_t work_size);

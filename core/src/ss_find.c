@@ -6,7 +6,10 @@
  * 1. Background: the frame cut in meshes of background_box pixels; in each, the mean and the RMS of its
  *    pixels, clipped at 3 sigma three times; both maps median-filtered over 3 x 3 meshes and read between
  *    mesh centres by bilinear interpolation. The threshold's noise is the median of the RMS map (for integer
- *    pixels at least their quantisation's, 1 / sqrt(12); a float frame's too where its sky is flat).
+ *    pixels at least their quantisation's, 1 / sqrt(12); a flat double frame's, that of its range in 16 bits).
+ *    A double frame is read as (v - off) / scale, its values in [-1, 1], before anything is computed (the rows
+ *    below hold floats): the same stars in the frame times any factor, plus any offset; its background, noise
+ *    and fluxes come back in its own units.
  * 2. Hot pixels: a pixel 5 RMS above the background whose eight neighbours all hold under a quarter of its
  *    excess (no PSF is that sharp) reads as its neighbours' median from here on.
  * 3. Detection: the background-subtracted frame through the 3 x 3 matched filter [1 2 1; 2 4 2; 1 2 1] / 16;
@@ -56,6 +59,7 @@ typedef struct {
     const void *pix;
     int type, w, h;
     int64_t stride;
+    double off, scale; /* a double frame's values are read as (v - off) / scale, in [-1, 1]; integers as they are */
     int nx, ny, box;
     double *back, *rms; /* mesh maps, nx * ny each */
     unsigned char *mask;
@@ -67,7 +71,7 @@ static double raw(const frame *f, int64_t x, int64_t y)
     switch (f->type) {
     case SS_PIXEL_U8: return (double)((const uint8_t *)f->pix)[i];
     case SS_PIXEL_U16: return (double)((const uint16_t *)f->pix)[i];
-    default: return ((const double *)f->pix)[i];
+    default: return (((const double *)f->pix)[i] - f->off) / f->scale;
     }
 }
 
@@ -146,12 +150,13 @@ static double excess(const frame *f, int64_t x, int64_t y)
     return over(f, x, y, b);
 }
 
-/* One pass of mesh_stats over rows y0, y0 + step, ... and columns x0, x0 + step, ... of type T. */
-#define MESH_PASS(T)                                                                                              \
+/* One pass of mesh_stats over rows y0, y0 + step, ... and columns x0, x0 + step, ... of type T, each value
+ * read as (src[x] - off) / scale. */
+#define MESH_PASS(T, off, scale)                                                                                  \
     for (int64_t y = y0; y < y1; y += step) {                                                                     \
         const T *src = (const T *)f->pix + y * f->stride;                                                         \
         for (int64_t x = x0; x < x1; x += step) {                                                                 \
-            double v = (double)src[x];                                                                            \
+            double v = ((double)src[x] - (off)) / (scale);                                                        \
             if (it == 0 || (v >= lo && v <= hi)) {                                                                \
                 n += 1.0;                                                                                         \
                 sum += v;                                                                                         \
@@ -171,9 +176,9 @@ static void mesh_stats(const frame *f, int mx, int my, double *mean, double *rms
     for (int it = 0; it < 4; it++) {
         double n = 0.0, sum = 0.0, sum2 = 0.0, lo = m - 3.0 * s, hi = m + 3.0 * s;
         switch (f->type) {
-        case SS_PIXEL_U8: MESH_PASS(uint8_t) break;
-        case SS_PIXEL_U16: MESH_PASS(uint16_t) break;
-        default: MESH_PASS(double) break;
+        case SS_PIXEL_U8: MESH_PASS(uint8_t, 0.0, 1.0) break;
+        case SS_PIXEL_U16: MESH_PASS(uint16_t, 0.0, 1.0) break;
+        default: MESH_PASS(double, f->off, f->scale) break;
         }
         if (n < 2.0) break;
         m = sum / n;
@@ -320,7 +325,7 @@ static int windowed(const frame *f, double sig, double *x, double *y)
     return 1;
 }
 
-/* Row `load` of type T less its background, into row[]. */
+/* Row `load` of integer type T less its background, into row[]. */
 #define LOAD_ROW(T)                                                                                               \
     {                                                                                                             \
         const T *src = (const T *)pixels + load * row_stride;                                                     \
@@ -330,6 +335,29 @@ static int windowed(const frame *f, double sig, double *x, double *y)
         row_top[load % 4] = (double)most - bg_low;                                                                \
     }
 
+/* A double frame's range: off and scale that read its values into [-1, 1] (so that the finder, whose rows are
+ * floats, finds the same stars in the frame times any factor, plus any offset); 0 if a value is not finite. */
+static int double_range(const double *pix, int64_t width, int64_t height, int64_t row_stride, double *off,
+                        double *scale)
+{
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    for (int64_t y = 0; y < height; y++) {
+        const double *src = pix + y * row_stride;
+        int finite = 1;
+        for (int64_t x = 0; x < width; x++) {
+            double v = src[x];
+            finite &= isfinite(v) != 0;
+            lo = v < lo ? v : lo;
+            hi = v > hi ? v : hi;
+        }
+        if (!finite) return 0;
+    }
+    *off = 0.5 * lo + 0.5 * hi; /* halves first: never past the largest double */
+    *scale = 0.5 * hi - 0.5 * lo;
+    if (!(*scale > 0.0)) *scale = 1.0; /* a flat frame: read as it is */
+    return 1;
+}
+
 int ss_find_stars(const void *pixels, int type, int width, int height, int64_t row_stride, const ss_find_params *p,
                   ss_star *stars, int64_t capacity, ss_find_result *res, int64_t *work, int64_t work_size)
 {
@@ -338,7 +366,9 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
     if (!params_ok(p, width, height, type) || row_stride < width || capacity < 0) return SS_EDOMAIN;
     if (work_size < ss_find_work_size(width, height, p)) return SS_ETRUNC;
     int64_t npx = (int64_t)width * height;
-    frame f = {pixels, type, width, height, row_stride, 0, 0, mesh_box(p, width, height), NULL, NULL, NULL};
+    frame f = {pixels, type, width, height, row_stride, 0.0, 1.0, 0, 0, mesh_box(p, width, height), NULL, NULL, NULL};
+    if (type == SS_PIXEL_F64 && !double_range((const double *)pixels, width, height, row_stride, &f.off, &f.scale))
+        return SS_EDOMAIN; /* a pixel that is not a number: no frame */
     f.nx = (width + f.box - 1) / f.box;
     f.ny = (height + f.box - 1) / f.box;
     /* the work buffer: mask | stack | rows | meshes | blobs | order */
@@ -374,13 +404,15 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
     double rms = nm % 2 ? raw_back[nm / 2] : 0.5 * (raw_back[nm / 2 - 1] + raw_back[nm / 2]);
     double bsum = 0.0;
     for (int k = 0; k < nm; k++) bsum += f.back[k];
-    res->background = bsum / nm;
+    res->background = bsum / nm * f.scale + f.off;
     /* integer pixels hold at least their quantisation's noise, 1 / sqrt(12) of a unit: a sky under one unit
      * reads as a constant, and its stars still stand out */
-    if ((type != SS_PIXEL_F64 && rms < QUANTUM_NOISE) || rms == 0.0) rms = QUANTUM_NOISE; /* floats: when flat */
-    res->background_rms = rms;
+    /* (a flat double frame: the quantisation of its range in 16 bits, 2 / 65535 of [-1, 1]) */
+    if (type != SS_PIXEL_F64 && rms < QUANTUM_NOISE) rms = QUANTUM_NOISE;
+    if (type == SS_PIXEL_F64 && rms == 0.0) rms = QUANTUM_NOISE * (2.0 / 65535.0);
+    res->background_rms = rms * f.scale;
     if (!(rms > 0.0)) return SS_EDOMAIN; /* a frame without noise is no camera's */
-    double saturation = p->saturation > 0.0 ? p->saturation
+    double saturation = p->saturation > 0.0 ? (p->saturation - f.off) / f.scale
                                             : (type == SS_PIXEL_U8 ? 255.0 : (type == SS_PIXEL_U16 ? 65535.0 : HUGE_VAL));
     double raw_t = p->threshold_sigma * rms, filt_t = p->threshold_sigma * rms * FILTER_NOISE, hot_t = HOT_SIGMA * rms;
     memset(mask, BELOW, (size_t)npx);
@@ -399,12 +431,15 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
             switch (type) {
             case SS_PIXEL_U8: LOAD_ROW(uint8_t) break;
             case SS_PIXEL_U16: LOAD_ROW(uint16_t) break;
-            default: {
-                LOAD_ROW(double)
+            default: { /* in double until the value is over the background: the float holds the excess */
                 const double *src = (const double *)pixels + load * row_stride;
-                int finite = 1;
-                for (int64_t x = 0; x < width; x++) finite &= isfinite(src[x]) != 0;
-                if (!finite) return SS_EDOMAIN; /* a pixel that is not a number: no frame */
+                double most = -HUGE_VAL;
+                for (int64_t x = 0; x < width; x++) {
+                    double v = (src[x] - f.off) / f.scale;
+                    row[x] = (float)(v - (double)bgf[x]);
+                    most = v > most ? v : most;
+                }
+                row_top[load % 4] = most - bg_low;
             } break;
             }
         }
@@ -562,7 +597,8 @@ int ss_find_stars(const void *pixels, int type, int width, int height, int64_t r
         ss_star *s = stars + kept++;
         s->x_px = x - (width - 1) / 2.0;
         s->y_px = y - (height - 1) / 2.0;
-        s->flux = b->sum;
+        s->flux = b->sum * f.scale;
+        if (!isfinite(s->flux)) return SS_EDOMAIN; /* a double frame's light past what a double holds */
         s->pixels = (int32_t)b->pixels;
         s->saturated = b->saturated;
     }

@@ -1964,6 +1964,27 @@ static void t_ss_find_stars(void)
     ss_find_result r2;
     viv(ss_find_stars(pd, SS_PIXEL_F64, W, H, W, &p, s2, 10, &r2, work, ws), SS_OK, "find in doubles");
     viv(r2.found == r.found && fabs(s2[0].x_px - stars[0].x_px) < 1e-6, 1, "doubles: the same stars");
+    /* doubles times any factor, plus any offset: the same stars, their numbers in the frame's units */
+    const double scales[5][2] = {{1e35, 0.0}, {1e300, 0.0}, {1e-300, 0.0}, {1.0, 1e15}, {-1.0, 0.0}};
+    for (int c = 0; c < 5; c++) {
+        static double ps[W * H];
+        for (int i = 0; i < W * H; i++) ps[i] = fabs(scales[c][0]) * pix[i] + scales[c][1];
+        ss_star s3[10];
+        ss_find_result r3;
+        viv(ss_find_stars(ps, SS_PIXEL_F64, W, H, W, &p, s3, 10, &r3, work, ws), SS_OK, "find in scaled doubles");
+        int same = r3.found == r.found;
+        for (int k = 0; same && k < r.found; k++)
+            same = fabs(s3[k].x_px - stars[k].x_px) < 1e-6 && fabs(s3[k].y_px - stars[k].y_px) < 1e-6 &&
+                   fabs(s3[k].flux / (fabs(scales[c][0]) * stars[k].flux) - 1.0) < 1e-6;
+        viv(same, 1, "scaled doubles: the same stars and fluxes");
+        double want = fabs(scales[c][0]) * r2.background + scales[c][1]; /* to the rounding of its units */
+        vvd(r3.background, want, 1e-15 * fabs(want) + 1e-9 * fabs(scales[c][0] * r2.background), "... and background");
+    }
+    for (int i = 0; i < W * H; i++) pd[i] = 1e290 * pix[i]; /* a star whose light is past the largest double */
+    for (int dy = 0; dy < 5; dy++)
+        for (int dx = 0; dx < 5; dx++) pd[(120 + dy) * W + 60 + dx] = 1.7e308;
+    viv(ss_find_stars(pd, SS_PIXEL_F64, W, H, W, &p, s2, 10, &r2, work, ws), SS_EDOMAIN, "a flux no double holds");
+    for (int i = 0; i < W * H; i++) pd[i] = pix[i];
     pd[7 * W + 9] = NAN;
     viv(ss_find_stars(pd, SS_PIXEL_F64, W, H, W, &p, s2, 10, &r2, work, ws), SS_EDOMAIN, "a NaN pixel");
     viv(ss_find_stars(p8, SS_PIXEL_U8, W, H, W, &p, s2, 10, &r2, work, ws), SS_OK, "find in 8 bits");

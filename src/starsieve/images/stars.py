@@ -122,8 +122,10 @@ class StarFinder:
         try:
             n, _, rejected, background, rms = _core.find_stars(pixels, params, stars, work)
         except _core.CoreError:
-            raise StarsieveError(f"{getattr(image, 'path', 'image')}: the background has no noise: not a camera's "
-                                 "image") from None
+            why = ("a star's light is past what a double holds: scale the image down" if pixels.dtype == np.float64
+                   and not np.isfinite(float(pixels.max()) * pixels.size / 2.0 + 0.0) else
+                   "the background has no noise: not a camera's image")
+            raise StarsieveError(f"{getattr(image, 'path', 'image')}: {why}") from None
         st = stars[:n]
         flux = st["flux"].copy()
         return FoundStars(st["x"].copy(), st["y"].copy(), flux, -2.5 * np.log10(flux), st["saturated"].astype(bool),
@@ -132,16 +134,23 @@ class StarFinder:
     def _find_sep(self, image):
         import sep
 
-        pixels = np.ascontiguousarray(getattr(image, "pixels", image), dtype=np.float64)
-        if pixels.ndim != 2:
-            raise StarsieveError(f"an image is a 2-D array, not one of shape {pixels.shape}")
+        raw = np.ascontiguousarray(getattr(image, "pixels", image), dtype=np.float64)
+        if raw.ndim != 2:
+            raise StarsieveError(f"an image is a 2-D array, not one of shape {raw.shape}")
+        if not np.isfinite(raw).all():
+            raise StarsieveError(f"{getattr(image, 'path', 'image')}: pixels that are not finite numbers")
         saturation = self.saturation if self.saturation is not None else getattr(image, "saturation", None)
+        # sep works in floats: the frame is read into [-1, 1] first, as the C finder reads a double frame (the
+        # same stars in the frame times any factor, plus any offset), and its numbers given back in its units
+        lo, hi = float(raw.min()), float(raw.max())
+        off, scale = 0.5 * lo + 0.5 * hi, (0.5 * hi - 0.5 * lo) or 1.0
+        pixels = (raw - off) / scale
         h, w = pixels.shape
         box = int(min(self.background_box, max(8, min(h, w) // 4)))
         bkg = sep.Background(pixels, bw=box, bh=box, fw=3, fh=3)
         rms = float(bkg.globalrms)
         if not rms > 0.0:
-            raise StarsieveError(f"{getattr(image, 'path', 'image')}: the background has no noise (RMS {rms:g}): "
+            raise StarsieveError(f"{getattr(image, 'path', 'image')}: the background has no noise (RMS {rms * scale:g}): "
                                  "not a camera's image")
         sub = pixels - bkg.back()
         sub, hot = _repair_hot_pixels(sub, rms)
@@ -153,7 +162,7 @@ class StarFinder:
         except Exception as exc:  # sep's buffers: an image of noise spikes everywhere
             raise StarsieveError(f"{getattr(image, 'path', 'image')}: star finding failed: {exc}") from None
         if obj.size == 0:
-            return _empty(bkg)
+            return _empty(bkg, 0, off, scale)
         # brightest first (equal fluxes by position, so the order never depends on sep's); hot pixels and cosmic
         # rays (a pixel wide, or a streak) rejected on the way, until max_stars are kept
         obj = obj[obj["flux"] > 0]
@@ -169,8 +178,8 @@ class StarFinder:
                 break
         obj = obj[np.asarray(keep, np.int64)]
         if obj.size == 0:
-            return _empty(bkg, rejected)
-        flux = obj["flux"].astype(np.float64)
+            return _empty(bkg, rejected, off, scale)
+        flux = obj["flux"].astype(np.float64) * scale
         # windowed centroids, the window from each object's half-light size (sep's own recipe)
         r_half, _ = sep.flux_radius(sub, obj["x"], obj["y"], 6.0 * obj["a"], 0.5, subpix=5)
         sig = np.clip(2.0 / 2.35 * r_half, 0.5, 20.0)
@@ -180,14 +189,15 @@ class StarFinder:
         yw = np.where(bad, obj["y"], yw)
         if saturation is not None:
             x0, x1, y0, y1 = obj["xmin"], obj["xmax"], obj["ymin"], obj["ymax"]
-            saturated = np.array([pixels[p:q + 1, r:s + 1].max() >= 0.98 * saturation
+            full = (0.98 * saturation - off) / scale  # 98% of saturation, read as the frame is
+            saturated = np.array([pixels[p:q + 1, r:s + 1].max() >= full
                                   for p, q, r, s in zip(y0, y1, x0, x1)], bool)
         else:
             saturated = np.zeros(obj.size, bool)
         x = xw - (w - 1) / 2.0
         y = yw - (h - 1) / 2.0
-        return FoundStars(x, y, flux, -2.5 * np.log10(flux), saturated, float(bkg.globalback), rms,
-                          rejected)
+        return FoundStars(x, y, flux, -2.5 * np.log10(flux), saturated, float(bkg.globalback) * scale + off,
+                          rms * scale, rejected)
 
 
 HOT_SIGMA = 5.0  # a hot pixel: this many background RMS above the background ...
@@ -235,9 +245,10 @@ def _width(sub, ob, level):
     return float(np.sqrt(half + root)), float(np.sqrt(max(half - root, 0.0)))
 
 
-def _empty(bkg, rejected=0):
+def _empty(bkg, rejected=0, off=0.0, scale=1.0):
     z = np.zeros(0)
-    return FoundStars(z, z, z, z, np.zeros(0, bool), float(bkg.globalback), float(bkg.globalrms), rejected)
+    return FoundStars(z, z, z, z, np.zeros(0, bool), float(bkg.globalback) * scale + off,
+                      float(bkg.globalrms) * scale, rejected)
 
 
 def find_stars(image, **settings):
