@@ -109,3 +109,28 @@ def test_no_field_needs_a_build_for_a_range_and_says_why(built, tmp_path):
     js = tmp_path / "s.json"
     code, _, err = cli("solve", tmp_path / "ranged", "--images", d, "--fov-error", "10%", "--json", js)
     assert code == 2 and "--fov-error needs --fov" in err and not js.exists()
+
+
+def test_the_widest_field_served_is_the_focal_ranges_edge():
+    from starsieve.camera import fields_as_share, widest_field_deg
+
+    for lo in (0.5, 5.0, 10.0, 20.0):
+        hi = widest_field_deg(lo, MAX_FOCAL_TOLERANCE)
+        if hi < 90.0:
+            assert focal_range(*fields_as_share(lo, hi), 1024)[1] == pytest.approx(MAX_FOCAL_TOLERANCE, rel=1e-9)
+            assert focal_range(*fields_as_share(lo, hi * 0.999), 1024)[1] < MAX_FOCAL_TOLERANCE
+    assert widest_field_deg(10.0, MAX_FOCAL_TOLERANCE) == pytest.approx(62.96, abs=0.01)
+
+
+def test_a_fov_max_no_search_serves_is_refused_at_build_and_the_widest_one_works(tmp_path):
+    from conftest import cli
+
+    fast = ("--samples", "2000", "--stats-samples", "200")
+    code, _, err = cli("build", "--fov", "10x7.5", "--fov-max", "90", *fast, "--out", tmp_path / "B")
+    assert code == 2 and "--fov-max 90" in err and "62.96 deg across at most" in err and not (tmp_path / "B").exists()
+    assert cli("build", "--fov", "10x7.5", "--fov-max", "62.9", *fast, "--out", tmp_path / "B")[0] == 0
+    code, out, err = cli("export", tmp_path / "B", "--format", "flight", "--out", tmp_path / "B.flight")
+    assert code == 0 and "fields served: 10.0000 to 62.9000" in out, err
+    assert cli("simulate", tmp_path / "B", "--frames", "1", "--seed", "3", "--images", tmp_path / "sky")[0] == 0
+    code, out, err = cli("solve", tmp_path / "B", "--images", tmp_path / "sky")
+    assert code == 0 and "1 of 1 frames solved" in out, err

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["Camera", "field_deg", "fields_as_share", "focal_px", "focal_range", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
+__all__ = ["Camera", "field_deg", "fields_as_share", "focal_px", "focal_range", "widest_field_deg", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
            "MAX_PIXEL_DEG", "MAX_FIELD_DEG"]
 
 SYSTEMS = ("V, B-V", "G, BP-RP")  # the photometric systems a band is measured in: Hipparcos's and Gaia's
@@ -53,6 +53,14 @@ def focal_range(fov_deg, share, pixels):
         raise ParameterError(f"a field known to {share!r} of itself: need a share in [0, 1)")
     f_lo, f_hi = focal_px(min(fov_deg * (1.0 + share), 179.0), pixels), focal_px(fov_deg * (1.0 - share), pixels)
     return 0.5 * (f_lo + f_hi), (f_hi - f_lo) / (f_hi + f_lo)
+
+
+def widest_field_deg(narrowest_deg, tolerance):
+    """The widest field (deg across, at most 90) that one search about a focal length known to ``tolerance`` of
+    itself reaches when its narrowest is ``narrowest_deg``: :func:`focal_range` of the two fields gives
+    (f_n - f_w) / (f_n + f_w) <= tolerance, f ~ 1 / tan(F / 2), so tan(F_w / 2) <= (1 + t) / (1 - t) tan(F_n / 2)."""
+    t = float(tolerance)
+    return min(90.0, 2.0 * math.degrees(math.atan((1.0 + t) / (1.0 - t) * math.tan(math.radians(narrowest_deg) / 2))))
 
 
 def fields_as_share(narrowest_deg, widest_deg):

@@ -34,6 +34,7 @@ from ..screening.verification_tier import verification_tier
 from ..sensor import Sensor, parse_fov
 from ..screening.methods.greedy_cover import add_lower_bound
 from ..sky.certificate import certify
+from ..identify.flight import check_field_range
 from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
 
 
@@ -151,6 +152,11 @@ def cmd_build(args):
     if args.fov_max is not None and args.fov_max < sensor.fov_x_deg:
         raise StarsieveError(f"--fov-max {args.fov_max:g} is narrower than the field the catalog is built for, "
                              f"{sensor.fov_x_deg:g} deg across: give the widest camera's field across its width")
+    if args.fov_max is not None:
+        try:
+            check_field_range(sensor.fov_x_deg, sensor.fov_y_deg, args.fov_max)
+        except StarsieveError as exc:
+            raise StarsieveError(str(exc).replace("fov_max_deg = ", "--fov-max ", 1)) from None
     if model is not None and args.method == "greedy-cover" and options.get("objective") == "detections":
         options.setdefault("detect_mag", round(model.detection_limit_mag, 3))  # what this camera detects
     auto_pool = args.pool_mag == "auto"

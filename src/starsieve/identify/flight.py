@@ -12,16 +12,17 @@ as ``solve --engine c`` does.
 
 from __future__ import annotations
 
+import math
 import struct
 
 from .. import _core
-from ..camera import Camera, fields_as_share, focal_range
-from ..errors import StarsieveError
+from ..camera import Camera, fields_as_share, focal_range, widest_field_deg
+from ..errors import ParameterError, StarsieveError
 from ..io.export.image import MIN_STARS
-from .matcher import BAND_TOLERANCE
+from .matcher import BAND_TOLERANCE, MAX_FOCAL_TOLERANCE
 from .solvers import matcher_image, pattern_table, tier_image
 
-__all__ = ["FLIGHT_MAGIC", "flight_bytes", "flight_search_camera", "check_flight"]
+__all__ = ["FLIGHT_MAGIC", "flight_bytes", "flight_search_camera", "check_field_range", "check_flight"]
 
 FLIGHT_MAGIC = b"SSFLIGHT"
 FLIGHT_VERSION = 1
@@ -31,6 +32,26 @@ assert _HEADER.size == 64
 
 def _align8(n):
     return (n + 7) & ~7
+
+
+def check_field_range(fov_x_deg, fov_y_deg, fov_max_deg, width_px=1024):
+    """Refuse (ParameterError) a range of cameras from the build's ``fov_x_deg`` x ``fov_y_deg`` to
+    ``fov_max_deg`` across that no search can serve: one search spans focal lengths f (1 +- MAX_FOCAL_TOLERANCE),
+    so the widest field is :func:`~starsieve.camera.widest_field_deg` of the narrowest; and the widest camera, of
+    the build's aspect, must be one the search runs on. What ``solve`` with no field, the flight image and
+    ``calibrate`` then search."""
+    widest = widest_field_deg(fov_x_deg, MAX_FOCAL_TOLERANCE)
+    if fov_max_deg > widest * (1.0 - 1e-9):
+        raise ParameterError(f"fov_max_deg = {fov_max_deg:g}: a build for a {fov_x_deg:g} deg field serves cameras "
+                             f"to {math.floor(widest * 100) / 100:.2f} deg across at most (one search spans focal "
+                             f"lengths within {MAX_FOCAL_TOLERANCE:g} of one)")
+    camera, tol = flight_search_camera(fov_x_deg, fov_y_deg, fov_max_deg, width_px)
+    try:
+        camera.replace(focal_px=camera.focal_px * (1.0 - tol)).check_search_range(1.0)
+    except ParameterError as exc:
+        raise ParameterError(f"fov_max_deg = {fov_max_deg:g}: the widest camera of the build's aspect is one the "
+                             f"search cannot run on ({exc})") from None
+    return camera, tol
 
 
 def flight_search_camera(fov_x_deg, fov_y_deg, fov_max_deg, width_px):
