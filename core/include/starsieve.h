@@ -514,6 +514,7 @@ int ss_fewest_over_roll(int64_t m, const double *g, const double *margin, const 
 #define SS_PAT_MAX_KEYS (64)        /* the keys of one combination of centroids looked up at most */
 #define SS_PAT_MAX_CANDIDATES (64)  /* the candidates of one combination kept at most */
 #define SS_PAT_COMBOS (5)           /* a pattern pass looks at most this many times max_triads combinations */
+#define SS_PAT_DISK_FILL (0.8)      /* a pattern's disk: its radius over the inscribed half-field (patterns.py) */
 
 typedef struct {
     const uint32_t *keys;  /* 2^bits keys, SS_PAT_EMPTY where empty */
@@ -695,10 +696,18 @@ typedef struct {
  *   Returned: *fl (zeroed unless SS_OK); then ss_identify_lis(&fl->nav, ...)
  *             and ss_solve_pixels search by shape and confirm over the tier
  *   Status:   SS_OK, SS_ENULL, the SS_EIMG_* of the container (as
- *             ss_image_open's) and of each image inside it, SS_EIMG_LAYOUT
+ *             ss_image_open's) and of each image inside it, SS_EIMG_HEADER
+ *             for a range or a tier depth its writer never makes (the
+ *             narrowest field under 0.1 deg, the widest past 90 deg or past
+ *             what one search spans, a range whose mean focal length is not
+ *             the navigation image's field, a table for a range the band
+ *             search covers or none for one it does not; a tier depth
+ *             outside [-2, 30] or brighter than a tier star), SS_EIMG_LAYOUT
  *             for a navigation image without pairs or a pattern table not
  *             4-aligned in memory, SS_EIMG_BYTEORDER for a pattern table on a
- *             big-endian host, SS_EIMG_PATTERNS, SS_EDOMAIN (ss_tier_attach)
+ *             big-endian host, SS_EIMG_PATTERNS (ss_patterns_attach, or a
+ *             pattern wider than the widest field's disk, or none half as
+ *             wide: a table for another range), SS_EDOMAIN (ss_tier_attach)
  *   Notes:    Reads nothing outside the buffer; O(the parts' own checks).
  */
 int ss_flight_open(const void *buffer, size_t length, ss_flight *fl);

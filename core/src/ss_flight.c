@@ -13,6 +13,55 @@
 
 #define FLIGHT_HEADER (64)
 
+/* The header's range against the navigation image it was written with: the writer's search camera is the
+ * navigation image's field Fx at the mean focal length of the narrowest and widest fields (f ~ 1 / tan(F / 2)),
+ * their tolerance within the search's, and past the band search's exactly when a pattern table is there. */
+static int range_fits(float fov_min, float fov_max, const ss_image *nav, int with_table)
+{
+    if (!(fov_min >= 0.1f && fov_min <= fov_max && fov_max <= 90.0f)) return 0;
+    double c_lo = 1.0 / tan((double)fov_min * SS_DEG2RAD / 2.0), c_hi = 1.0 / tan((double)fov_max * SS_DEG2RAD / 2.0);
+    double c_nav = 1.0 / tan((double)nav->fov_x_deg * SS_DEG2RAD / 2.0), tol = (c_lo - c_hi) / (c_lo + c_hi);
+    if (!(fabs(0.5 * (c_lo + c_hi) / c_nav - 1.0) <= 1e-5)) return 0;
+    if (!(tol <= SS_LIS_MAX_FOCAL_TOLERANCE + 1e-6)) return 0;
+    return with_table ? tol > SS_LIS_BAND_TOLERANCE : tol <= SS_LIS_BAND_TOLERANCE + 1e-6;
+}
+
+/* The pattern table against the widest field: every pattern's four stars lie in one disk of radius
+ * SS_PAT_DISK_FILL times the inscribed half-field of a field at most fov_max across (of the navigation image's
+ * aspect), so no angle of a pattern passes that disk's diameter; and the widest fields' disks give patterns
+ * of nearly that size, so the largest is more than half of it. O(patterns). */
+static int patterns_fit(const ss_patterns *pt, const ss_image *nav, float fov_max)
+{
+    double aspect = tan((double)nav->fov_y_deg * SS_DEG2RAD / 2.0) / tan((double)nav->fov_x_deg * SS_DEG2RAD / 2.0);
+    double diameter = SS_PAT_DISK_FILL * (double)fov_max * (aspect < 1.0 ? aspect : 1.0) * SS_DEG2RAD;
+    double cos_max = cos(diameter + 1e-8), least = 1.0; /* the least cosine of any pattern's pair */
+    const uint64_t slots = (uint64_t)1 << pt->bits;
+    for (uint64_t h = 0; h < slots; h++) {
+        if (pt->keys[h] == SS_PAT_EMPTY) continue;
+        double v[4][3];
+        for (int a = 0; a < 4; a++)
+            if (ss_image_star(nav, pt->stars[4 * h + a], NULL, v[a], NULL, NULL)) return 0;
+        for (int a = 0; a < 4; a++)
+            for (int b = a + 1; b < 4; b++) {
+                double c = v[a][0] * v[b][0] + v[a][1] * v[b][1] + v[a][2] * v[b][2];
+                least = c < least ? c : least;
+            }
+    }
+    double largest = acos(least > 1.0 ? 1.0 : (least < -1.0 ? -1.0 : least));
+    return least >= cos_max && largest > 0.5 * diameter;
+}
+
+/* The tier's depth: a magnitude records can hold, and no tier star fainter (to the records' millimagnitude). */
+static int tier_depth_fits(const ss_image *tier, float tier_mag)
+{
+    if (!(tier_mag >= -2.0f && tier_mag <= 30.0f)) return 0;
+    for (int64_t k = 0; k < tier->n_stars; k++) {
+        double mag;
+        if (ss_image_star(tier, k, NULL, NULL, &mag, NULL) || mag > (double)tier_mag + 0.0015) return 0;
+    }
+    return 1;
+}
+
 static int little_endian_host(void)
 {
     const uint32_t one = 1;
@@ -42,9 +91,10 @@ int ss_flight_open(const void *buffer, size_t length, ss_flight *fl)
     uint32_t nav_off = rd32(b + 20), nav_size = rd32(b + 24), tier_off = rd32(b + 28), tier_size = rd32(b + 32);
     uint32_t pat_off = rd32(b + 36), bits = rd32(b + 40), run = rd32(b + 44), count = rd32(b + 48);
     float fov_min = rdf32(b + 52), fov_max = rdf32(b + 56), tier_mag = rdf32(b + 60);
-    if (!(isfinite(fov_min) && isfinite(fov_max) && fov_min > 0.0f && fov_min <= fov_max && fov_max <= 90.0f))
+    if (!(isfinite(fov_min) && isfinite(fov_max) && fov_min >= 0.1f && fov_min <= fov_max && fov_max <= 90.0f))
         return SS_EIMG_HEADER;
-    if (tier_size ? !isfinite(tier_mag) : (tier_off != 0 || tier_mag != 0.0f)) return SS_EIMG_HEADER;
+    if (tier_size ? !(tier_mag >= -2.0f && tier_mag <= 30.0f) : (tier_off != 0 || tier_mag != 0.0f))
+        return SS_EIMG_HEADER;
     if (!pat_off && (bits || run || count)) return SS_EIMG_HEADER;
     /* the parts in order, each 8-aligned right after the one before, padding zero, the last ending at the CRC */
     uint32_t end = size - 4, at = FLIGHT_HEADER;
@@ -65,8 +115,10 @@ int ss_flight_open(const void *buffer, size_t length, ss_flight *fl)
     if (at != end) return SS_EIMG_LAYOUT;
     int st = ss_image_open(b + nav_off, nav_size, &fl->nav);
     if (!st && !fl->nav.pairs) st = SS_EIMG_LAYOUT; /* a solver's image holds its pairs */
+    if (!st && !range_fits(fov_min, fov_max, &fl->nav, pat_off != 0)) st = SS_EIMG_HEADER;
     if (!st && tier_size) {
         st = ss_image_open(b + tier_off, tier_size, &fl->tier);
+        if (!st && !tier_depth_fits(&fl->tier, tier_mag)) st = SS_EIMG_HEADER;
         if (!st) st = ss_tier_attach(&fl->nav, &fl->tier);
     }
     if (!st && pat_off) {
@@ -82,6 +134,7 @@ int ss_flight_open(const void *buffer, size_t length, ss_flight *fl)
             fl->patterns.fov_min_deg = fov_min;
             fl->patterns.fov_max_deg = fov_max;
             st = ss_patterns_attach(&fl->nav, &fl->patterns) ? SS_EIMG_PATTERNS : SS_OK;
+            if (!st && !patterns_fit(&fl->patterns, &fl->nav, fov_max)) st = SS_EIMG_PATTERNS;
         }
     }
     if (st) {

@@ -2187,9 +2187,45 @@ static void t_tier_and_flight(void)
     int64_t cnt = 0;
     viv(ss_image_verify_cone(&nav, 10.0, 95.0, 5.0, all, 1024, &cnt), SS_EDOMAIN, "a bad centre: SS_EDOMAIN");
 
-    /* the flight image */
+    /* the flight image: its navigation image at the field of the search the writer makes for 9.5 .. 17.5 deg,
+     * whose focal length is the mean of the two ends' (f ~ 1 / tan(F / 2)), the header's range tied to it */
+    static unsigned char v2r[1 << 20];
+    memcpy(v2r, v2, n2);
+    double c_mid = 0.5 * (1.0 / tan(9.5 * SS_DEG2RAD / 2.0) + 1.0 / tan(17.5 * SS_DEG2RAD / 2.0));
+    float f_mid = (float)(2.0 * atan(1.0 / c_mid) * SS_RAD2DEG); /* 12.32 deg */
+    wrf32le(v2r + 56, f_mid), wrf32le(v2r + 60, f_mid);
+    wr32le(v2r + n2 - 4, ss_crc32(v2r, n2 - 4));
     ss_flight fl;
     size_t n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
+    viv(ss_flight_open(buf, n, &fl), SS_EIMG_HEADER, "flight: a range whose mean is not the navigation image's field");
+    /* headers its writer never makes: each field within what the writer writes */
+    const float ranges[4][2] = {{1e-45f, 1e-45f}, {0.05f, 0.05f}, {0.1f, 90.0f}, {15.0f, 30.0f}};
+    for (int c = 0; c < 4; c++) {
+        static unsigned char v2c[1 << 20];
+        memcpy(v2c, v2, n2);
+        double cm = 0.5 * (1.0 / tan((double)ranges[c][0] * SS_DEG2RAD / 2.0) +
+                           1.0 / tan((double)ranges[c][1] * SS_DEG2RAD / 2.0));
+        float fm = (float)(2.0 * atan(1.0 / cm) * SS_RAD2DEG);
+        wrf32le(v2c + 56, fm), wrf32le(v2c + 60, fm);
+        wr32le(v2c + n2 - 4, ss_crc32(v2c, n2 - 4));
+        n = flight_of(buf, v2c, n2, NULL, 0, NULL, 0, 0, 0, ranges[c][0], ranges[c][1]);
+        int st = ss_flight_open(buf, n, &fl);
+        /* under 0.1 deg; wider than one search spans; a range past the band search with no table */
+        viv(st, SS_EIMG_HEADER, "flight: a range no writer writes");
+    }
+    {
+        static unsigned char v2c[1 << 20]; /* a table for 9.5 .. 17.5 under a header for 40 .. 61 */
+        memcpy(v2c, v2, n2);
+        double cm = 0.5 * (1.0 / tan(40.0 * SS_DEG2RAD / 2.0) + 1.0 / tan(61.0 * SS_DEG2RAD / 2.0));
+        float fm = (float)(2.0 * atan(1.0 / cm) * SS_RAD2DEG);
+        wrf32le(v2c + 56, fm), wrf32le(v2c + 60, fm);
+        wr32le(v2c + n2 - 4, ss_crc32(v2c, n2 - 4));
+        n = flight_of(buf, v2c, n2, v1, n1, table, 8, 2, 97, 40.0f, 61.0f);
+        viv(ss_flight_open(buf, n, &fl), SS_EIMG_PATTERNS, "flight: a table for another range");
+        n = flight_of(buf, v2r, n2, NULL, 0, NULL, 0, 0, 0, 9.5f, 17.5f);
+        viv(ss_flight_open(buf, n, &fl), SS_EIMG_HEADER, "flight: a range past the band search without a table");
+    }
+    n = flight_of(buf, v2r, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
     viv(ss_flight_open(buf, n, &fl), SS_OK, "flight: opened");
     viv(fl.nav.tier == &fl.tier && fl.nav.patterns == &fl.patterns, 1, "flight: tier and table attached");
     viv(fl.tier.n_stars == tier.n_stars && fl.patterns.patterns == 97 && fl.size == n, 1, "flight: its parts");
@@ -2202,18 +2238,25 @@ static void t_tier_and_flight(void)
     vvd(f_search, 4744.122021606301, 1e-9 * 4744.0, "flight: the search's focal length");
     vvd(t_search, 0.2988128467917769, 1e-12, "flight: its tolerance, spanning 9.5 .. 17.5 deg");
     viv(ss_flight_search(&fl, 0, &f_search, &t_search), SS_EDOMAIN, "flight: a detector of 0 px");
+    const float depths[4] = {-5.0f, 1e30f, -2.5f, 1.0f}; /* out of a record's range, or brighter than a tier star */
+    for (int c = 0; c < 4; c++) {
+        n = flight_of(buf, v2r, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
+        wrf32le(buf + 60, depths[c]);
+        wr32le(buf + n - 4, ss_crc32(buf, n - 4));
+        viv(ss_flight_open(buf, n, &fl), SS_EIMG_HEADER, "flight: a tier depth no writer writes");
+    }
     n = flight_of(buf, v2, n2, NULL, 0, NULL, 0, 0, 0, 15.0f, 15.0f);
     viv(ss_flight_open(buf, n, &fl), SS_OK, "flight: navigation image alone");
     viv(fl.nav.tier == NULL && fl.nav.patterns == NULL, 1, "flight: nothing attached");
     n = flight_of(buf, v1, n1, NULL, 0, NULL, 0, 0, 0, 15.0f, 15.0f);
     viv(ss_flight_open(buf, n, &fl), SS_EIMG_LAYOUT, "flight: a navigation image without pairs");
-    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 96, 9.5f, 17.5f);
+    n = flight_of(buf, v2r, n2, v1, n1, table, 8, 2, 96, 9.5f, 17.5f);
     viv(ss_flight_open(buf, n, &fl), SS_EIMG_PATTERNS, "flight: a pattern count not its own");
     n = flight_of(buf, v2, n2, moved, n1, NULL, 0, 0, 0, 15.0f, 15.0f);
     viv(ss_flight_open(buf, n, &fl), SS_EDOMAIN, "flight: a tier at another epoch");
-    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 17.5f, 9.5f);
+    n = flight_of(buf, v2r, n2, v1, n1, table, 8, 2, 97, 17.5f, 9.5f);
     viv(ss_flight_open(buf, n, &fl), SS_EIMG_HEADER, "flight: a range that runs backwards");
-    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
+    n = flight_of(buf, v2r, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
     viv(ss_flight_open(buf, n - 1, &fl), SS_EIMG_TRUNC, "flight: one byte short");
     viv(ss_flight_open(buf, n + 1, &fl), SS_EIMG_TRAILING, "flight: one byte more");
     buf[64 + 100] ^= 1;
@@ -2227,7 +2270,7 @@ static void t_tier_and_flight(void)
     memcpy(buf, "SSNAVIMG", 8);
     viv(ss_flight_open(buf, n, &fl), SS_EIMG_MAGIC, "flight: a catalog image is not a flight image");
     /* every truncation and every single-byte change of the header: refused or opened, never read outside */
-    n = flight_of(buf, v2, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
+    n = flight_of(buf, v2r, n2, v1, n1, table, 8, 2, 97, 9.5f, 17.5f);
     int refused = 0;
     for (size_t k = 0; k < 64; k++) {
         unsigned char keep = buf[k];

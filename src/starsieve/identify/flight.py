@@ -16,7 +16,7 @@ import math
 import struct
 
 from .. import _core
-from ..camera import Camera, fields_as_share, focal_range, widest_field_deg
+from ..camera import Camera, field_deg, fields_as_share, focal_range, widest_field_deg
 from ..errors import ParameterError, StarsieveError
 from ..io.export.image import MIN_STARS
 from .matcher import BAND_TOLERANCE, MAX_FOCAL_TOLERANCE
@@ -75,7 +75,11 @@ def flight_bytes(catalog, camera, tolerance, verify=None, tier_mag=None):
     nav = matcher_image(catalog, camera, options, ranged)
     tier = tier_image(verify, camera) if verify is not None and len(verify) >= MIN_STARS else None
     table = pattern_table(nav, camera, options) if ranged else None
-    fov_lo, fov_hi = (table.fov_min_deg, table.fov_max_deg) if table is not None else (camera.fov_x_deg,) * 2
+    # the fields served, narrowest to widest: the search's own (with a table, the table's), tied by the reader
+    # to the navigation image's field (their mean focal length is its)
+    fov_lo, fov_hi = (table.fov_min_deg, table.fov_max_deg) if table is not None else \
+        (field_deg(camera.focal_px * (1.0 + tolerance), camera.width_px),
+         field_deg(camera.focal_px * (1.0 - tolerance), camera.width_px))
     at = _HEADER.size + len(nav)
     tier_off = _align8(at) if tier else 0
     if tier:

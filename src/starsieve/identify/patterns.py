@@ -27,6 +27,7 @@ from itertools import combinations
 
 import numpy as np
 
+from .. import _core
 from ..errors import StarsieveError
 from ..sky.geometry import lattice_for_spacing, unit_to_radec
 
@@ -34,7 +35,8 @@ __all__ = ["EDGES", "PATTERN_BINS", "PatternTable", "pattern_scales", "home_slot
 
 PATTERN_BINS = 50  # bins of each ratio: 50^5 keys, below 2^32
 DISK_STARS = 6  # the brightest stars of a disk its patterns are drawn from: C(6, 4) = 15 patterns a disk
-DISK_FILL = 0.8  # a disk's radius over the field's inscribed radius
+DISK_FILL = _core.PAT_DISK_FILL  # a disk's radius over the field's inscribed radius (SS_PAT_DISK_FILL, 0.8: the
+# flight image's reader bounds a table's patterns by it)
 LATTICE_SPACING = 0.3  # the lattice's spacing over the disk's radius: a camera's centre is near a disk's
 SCALE_STEP = 1.35  # one scale's field over the one before
 EMPTY_KEY = 0xFFFFFFFF
