@@ -212,7 +212,7 @@ CASES = [  # (argument list with {names} of _files, message fragment)
     (["export", "{a_dir}", "--format", "binary", "--pair-range", "1,2,3", "--out", "x.img"],
      "--pair-range = '1,2,3' is not MIN,MAX in degrees"),
     (["export", "{a_dir}", "--format", "binary", "--pair-range", "0,nan", "--out", "x.img"],
-     "--pair-range = '0,nan': need 0 <= MIN < MAX <= 180"),
+     "--pair-range = '0,nan' is not MIN,MAX in degrees"),
     (["export", "{a_dir}", "--format", "gdr3", "--pairs", "--out", "x.img"],
      "--pairs and --caps apply to the binary and c-header formats, not gdr3"),
     (["solve", "{a_dir}", "--centroids", "{csv_ok}", "--engine", "rust"], "argument --engine: invalid choice: 'rust'"),

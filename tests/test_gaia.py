@@ -45,7 +45,9 @@ def test_an_archive_export_reads_as_gaia(tmp_path, fmt):
 
 @pytest.mark.parametrize("edit, match", [
     (lambda r: r.__setitem__(6, float("nan")), "phot_g_mean_mag"), (lambda r: r.__setitem__(8, 2015.5), "ref_epoch"),
-    (lambda r: r.__setitem__(5, 5000.0), "parallax"), (lambda r: r.__setitem__(2, 95.0), "Dec")])
+    (lambda r: r.__setitem__(5, 5000.0), "parallax"), (lambda r: r.__setitem__(2, 95.0), "Dec"),
+    (lambda r: r.__setitem__(1, -10.0), "field ra is -10.0: not a Gaia RA"),
+    (lambda r: r.__setitem__(1, 360.0), "field ra is 360.0: not a Gaia RA")])
 def test_bad_gaia_values_are_one_error_naming_the_row(tmp_path, edit, match):
     rows = [list(r) for r in ROWS]
     edit(rows[1])

@@ -416,7 +416,7 @@ def test_an_ra_past_all_precision_is_refused_as_nan_is(tmp_path, ra):
     p.write_text(f"source_id,ra,dec,phot_g_mean_mag,ref_epoch\n7,10,20,5,2016.0\n8,{ra},21,5,2016.0\n")
     code, _, err = cli("stats", p)
     one_error_line(code, err)
-    assert "row 2: field ra is" in err and "not an RA" in err
+    assert "row 2: field ra is" in err and "not a Gaia RA" in err
 
 
 def test_the_mesh_refuses_an_ra_past_all_precision():
@@ -492,7 +492,7 @@ def test_solve_checks_every_argument_before_the_first_image(base, tmp_path, monk
     cam = tmp_path / "cam.json"
     cam.write_text(json.dumps(camera_doc()))
     for args, says in ((["--fov", "abc"], "fov = 'abc'"), (["--fov", "100"], "out of range (0, 90]"),
-                       (["--fov", "circle:10"], "given across its width"), ([], "needs --fov"),
+                       (["--fov", "circle:10"], "a camera's field is a rectangle"), ([], "needs --fov"),
                        (["--fov", "15", "--width", "512"], "do not apply to --images"),
                        (["--camera", cam], "64 pixels, but the camera"),
                        (["--fov", "15", "--solver", "tetra3rs", "--fov-error", "5%"], "built-in matcher's")):

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from .errors import ParameterError
+from .numbers import parse_float
 
 __all__ = ["Sensor", "circumscribed_radius_deg", "parse_fov"]
 
@@ -34,9 +35,7 @@ def parse_fov(text):
     parts = s.removeprefix(CIRCLE).split("x")
     usage = f"fov = {text!r} is not 'FXxFY' (e.g. 15x15), one number F for F x F, or 'circle:D' (a circle's diameter)"
     try:
-        if "_" in s:
-            raise ValueError(text)
-        vals = [float(p) for p in parts]
+        vals = [parse_float(p) for p in parts]
     except ValueError:
         raise ParameterError(usage) from None
     if len(vals) not in (1, 2) or (shape == "circle" and len(vals) != 1):

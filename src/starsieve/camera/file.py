@@ -28,7 +28,7 @@ import json
 from ..errors import StarsieveError
 from ..io.readers._text import check_regular_file
 from ..io.schema import CAMERA as CAMERA_SCHEMA, load_json
-from .model import Camera
+from .model import Camera, field_deg
 
 __all__ = ["read_camera", "camera_document", "camera_json_bytes", "FORMAT", "VERSION", "MAX_BYTES"]
 
@@ -88,7 +88,7 @@ def read_camera(path):
            **{k: doc[k] for k in ("sigma", "fit", "images", "catalog") if k in doc},
            **({"points": points} if points else {})}
     try:
-        return Camera(width_px=w, height_px=h, focal_px=float(doc["focal_px"]), cx_px=float(cx), cy_px=float(cy),
+        camera = Camera(width_px=w, height_px=h, focal_px=float(doc["focal_px"]), cx_px=float(cx), cy_px=float(cy),
                       k1=float(doc["k1"]), k2=float(doc["k2"]), zero_point=float(band["zero_point"]),
                       color_term=float(band["color_term"]), system=band.get("system", "V, B-V"),
                       mean_color=float(band.get("mean_bv", 0.0)),
@@ -98,3 +98,10 @@ def read_camera(path):
                       calibration=cal)
     except StarsieveError as exc:  # what the model refuses (a lens folding back, a field past 90 deg): named
         raise StarsieveError(f"{path}: {exc}") from None
+    for key, pixels in (("fov_x_deg", w), ("fov_y_deg", h)):  # written from the focal length: they must agree
+        if key in doc:
+            own = field_deg(camera.focal_px, pixels)
+            if abs(doc[key] - own) > 1e-6 + 1e-6 * own:
+                raise StarsieveError(f"{path}: {key} = {doc[key]!r} contradicts focal_px = {camera.focal_px:g} over "
+                                     f"{pixels} px, a field of {own:.6f} deg: leave {key} out, or make it agree")
+    return camera

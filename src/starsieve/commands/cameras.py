@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import math
 
-from ..camera import Camera, read_camera
+from ..camera import Camera, field_deg, focal_px, read_camera
 from ..errors import StarsieveError
+from ..numbers import parse_float
 from ..identify.simulate import Detection
 from ..images.render import ImageModel
 from ..sensor import parse_fov
 
-__all__ = ["pinhole_of", "taken_with", "detection_of", "image_model_of", "LENS_FLAGS", "parse_principal_point"]
+__all__ = ["pinhole_of", "camera_fov", "check_fov_height", "taken_with", "detection_of", "image_model_of", "LENS_FLAGS", "parse_principal_point"]
 
 #: The flags that say what a camera file says: refused beside --camera (its values would be applied twice).
 LENS_FLAGS = (("--fov", "fov"), ("--height", "height"), ("--detect-mag", "detect_mag"),
@@ -19,13 +20,38 @@ LENS_FLAGS = (("--fov", "fov"), ("--height", "height"), ("--detect-mag", "detect
               ("--k2", "k2"), ("--principal-point", "principal_point"), ("--color-term", "color_term"))
 
 
+FOV_HEIGHT_TOLERANCE = 0.01  # FY of --fov FXxFY against a detector's given height: square pixels, to 1%
+
+
+def camera_fov(text):
+    """(FX, FY or None): a camera's --fov, F across its width or FXxFY (FY None when one number is given); the
+    one grammar of every command's camera field (a circle is no camera's)."""
+    fx, fy, shape = parse_fov(text)
+    if shape == "circle":
+        raise StarsieveError(f"--fov = {text!r}: a camera's field is a rectangle, FXxFY (or F across)")
+    return fx, (fy if "x" in str(text).lower() else None)
+
+
+def check_fov_height(text, fx, fy, width, height, whose):
+    """Refuse --fov FXxFY whose FY is not what a detector ``width`` x ``height`` px (``whose``: what gives that
+    size) sees at FX across, square pixels, to FOV_HEIGHT_TOLERANCE: both numbers are used, or refused."""
+    if fy is None:
+        return
+    implied = field_deg(focal_px(fx, width), height)
+    if abs(implied - fy) > FOV_HEIGHT_TOLERANCE * fy:
+        raise StarsieveError(f"--fov = {text!r}: {whose} {width} x {height} px, over which a field {fx:g} deg across "
+                             f"is {implied:.4g} deg high (square pixels), not {fy:g}; give --fov {fx:g}, or "
+                             f"{fx:g}x{implied:.4g}")
+
+
 def pinhole_of(fov, width, height, base=None):
     """The pinhole camera of ``--fov`` (else the ``base`` sensor's field, else 15 x 15) on ``width`` pixels
-    (``height``: from the aspect unless given)."""
+    (``height``: from the aspect unless given, when --fov's FY must agree with it)."""
     if fov:
-        fx, fy, shape = parse_fov(fov)
-        if shape == "circle":
-            raise StarsieveError(f"--fov = {fov!r}: a camera's field is a rectangle, FXxFY (or F across)")
+        fx, fy = camera_fov(fov)
+        if height is not None:
+            check_fov_height(fov, fx, fy, width, height, "--width and --height give")
+        fy = fx if fy is None and height is None else fy
     else:
         fx, fy = (base.fov_x_deg, base.fov_y_deg) if base else (15.0, 15.0)
     return Camera.of_field(fx, fy, width_px=width, height_px=height)
@@ -34,7 +60,7 @@ def pinhole_of(fov, width, height, base=None):
 def parse_principal_point(text):
     """'CX,CY' (pixels from the image centre) -> (cx, cy)."""
     try:
-        cx, cy = (float(v) for v in str(text).split(","))
+        cx, cy = (parse_float(v) for v in str(text).split(","))
     except ValueError:
         raise StarsieveError(f"--principal-point = {text!r} is not CX,CY in pixels (e.g. 12,-8)") from None
     if not (math.isfinite(cx) and math.isfinite(cy)):

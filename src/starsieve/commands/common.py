@@ -11,6 +11,7 @@ import time
 
 from ..epoch import check_epoch, propagate
 from ..errors import StarsieveError
+from ..numbers import NotANumber, parse_float, parse_int
 from ..io.readers import catalog_file, load_catalog
 from ..io.readers.csvfile import parse_column_mapping
 from ..screening.close_pair_rule import close_pair_rule
@@ -25,23 +26,16 @@ DEFAULT_FOV = "15x15"  # the screening paper's sensor
 
 def _int(text):
     try:
-        if "_" in text:  # Python's digit separators: 1_0 is no way to write 10 on a command line
-            raise ValueError(text)
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        return parse_int(text)
+    except NotANumber as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _float(text):
     try:
-        if "_" in text:
-            raise ValueError(text)
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(x):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return x
+        return parse_float(text)
+    except NotANumber as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def int_in(lo, hi):
@@ -171,7 +165,7 @@ def load_catalog_args(args):
 
 def parse_boresight(text):
     try:
-        ra, dec = (float(x) for x in text.split(","))
+        ra, dec = (parse_float(x) for x in text.split(","))
     except ValueError:
         raise StarsieveError(f"--boresight = {text!r} is not RA,DEC in degrees (e.g. 123.4,-41.9)") from None
     if not (0 <= ra < 360 and -90 <= dec <= 90):

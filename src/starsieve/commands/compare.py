@@ -6,6 +6,7 @@ import importlib.util
 import sys
 
 from ..errors import StarsieveError
+from ..numbers import parse_float, parse_int
 from ..evaluation.compare import compare_methods
 from ..evaluation.mesh_compare import compare_partitions
 from ..evaluation.record import input_record, sensor_record, versions
@@ -21,7 +22,7 @@ def _sample_counts(text):
     counts = []
     for item in filter(None, (t.strip() for t in text.split(","))):
         try:
-            x = float(item)
+            x = parse_float(item)
         except ValueError:
             raise StarsieveError(f"--convergence: {item!r} is not a number of boresights (e.g. 1e3,1e4)") from None
         if not (1 <= x <= 1e8) or x != int(x):
@@ -66,10 +67,10 @@ def cmd_compare(args):
 def _levels(text):
     try:
         if "-" in text:
-            lo, hi = (int(x) for x in text.split("-"))
+            lo, hi = (parse_int(x) for x in text.split("-"))
             levels = list(range(lo, hi + 1))
         else:
-            levels = [int(x) for x in text.split(",")]
+            levels = [parse_int(x) for x in text.split(",")]
     except ValueError:
         raise StarsieveError(f"--levels = {text!r} is not a range like 1-8 or a list like 3,4,5") from None
     if not levels or min(levels) < 1 or max(levels) > 10:

@@ -9,6 +9,7 @@ import stat
 from pathlib import Path
 
 from ..errors import StarsieveError
+from ..numbers import parse_float
 from ..io.export.formats import FORMATS, export_files
 from ..identify.flight import FLIGHT_MAGIC, FLIGHT_VERSION, check_flight
 from ..io.export.image import HEADER_SIZE, check_image, decode_image
@@ -106,7 +107,7 @@ def _print_flight(f):
 def _pair_range(text):
     parts = text.split(",")
     try:
-        lo, hi = (float(x) for x in parts)
+        lo, hi = (parse_float(x) for x in parts)
     except ValueError:
         raise StarsieveError(f"--pair-range = {text!r} is not MIN,MAX in degrees (e.g. 0,21.1)") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi <= 180.0):

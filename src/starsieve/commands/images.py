@@ -10,14 +10,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import StarsieveError
+from ..numbers import parse_float
 from ..evaluation.record import versions
 from ..identify.frames import Centroids, found_csv_bytes
-from ..images.read import image_files
+from ..images.read import image_files, read_image
 from ..images.calibrate import BLIND_FOV_DEG, calibrate
 from ..camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
 from ..io.rundir import check_output_file, write_file
-from ..sensor import parse_fov
+from .cameras import camera_fov, check_fov_height
 from .common import Progress, catalog_inputs, load_catalog_args
 
 __all__ = ["cmd_centroids", "cmd_calibrate", "finder_from", "centroids_of_images", "parse_fov_error"]
@@ -33,11 +34,9 @@ MIN_FOV_ERROR = 0.001  # a field known better than this is known: the matcher's 
 def parse_fov_error(text):
     """'5%' -> 0.05, '0.05' -> 0.05: the relative error of the field (and so of the focal length), in
     [0.1%, 50%]."""
-    s = str(text).strip()
+    s = str(text).strip()  # around the value, as --fov's; inside it, none ('5 %' is refused)
     try:
-        if "_" in s:
-            raise ValueError(s)
-        value = float(s[:-1]) / 100.0 if s.endswith("%") else float(s)
+        value = parse_float(s[:-1]) / 100.0 if s.endswith("%") else parse_float(s)
     except ValueError:
         raise StarsieveError(f"--fov-error {text!r} is not a share such as 5% or 0.05") from None
     if not (math.isfinite(value) and MIN_FOV_ERROR <= value <= 0.5):
@@ -80,7 +79,10 @@ def cmd_centroids(args):
 def cmd_calibrate(args):
     paths = image_files(args.images)
     out = check_output_file(args.out, inputs=[*paths, *catalog_inputs(args.catalog)])
-    fov_x = _fov_x(args.fov)
+    fov_x, fov_y = camera_fov(args.fov) if args.fov else (None, None)
+    if fov_y is not None:  # both numbers used: FY checked against the images' size, before any work
+        first = read_image(paths[0], checksum=False)
+        check_fov_height(args.fov, fov_x, fov_y, first.width, first.height, f"the images ({first.path}) are")
     if fov_x is None and args.fov_error is not None:
         raise StarsieveError("--fov-error needs --fov: with no field given every field of "
                              f"{BLIND_FOV_DEG[0]:g} to {BLIND_FOV_DEG[1]:g} deg across is searched")
@@ -120,7 +122,3 @@ def cmd_calibrate(args):
     print(f"wrote {out}")
     return 0
 
-
-def _fov_x(text):
-    """The field across the images' width --fov gives; None when not given."""
-    return parse_fov(text)[0] if text else None

@@ -23,7 +23,7 @@ from ..io.outputs import json_bytes
 from ..images.wcs import wcs_file_bytes, wcs_header
 from ..io.rundir import check_output_file, claim, open_run, write_file
 from ..sensor import parse_fov
-from .cameras import pinhole_of
+from .cameras import camera_fov, check_fov_height, pinhole_of
 from .common import Progress, require
 from .images import finder_from, parse_fov_error
 
@@ -31,15 +31,13 @@ __all__ = ["cmd_solve", "check_camera_fits"]
 
 
 def _image_fov(args):
-    """The field --fov gives across the images' width (None: not given), checked before any image is read."""
+    """(FX, FY or None) --fov gives over the images (None: not given), checked before any image is read; FY is
+    checked against the first image's size once it is read."""
     if args.width != 1024 or args.height is not None:
         raise StarsieveError("--width and --height do not apply to --images: the images give their size")
     if not args.fov:
         return None
-    fx, _, shape = parse_fov(args.fov)
-    if shape == "circle":
-        raise StarsieveError(f"--fov = {args.fov!r}: an image's field is given across its width (e.g. --fov 11.4)")
-    return fx
+    return camera_fov(args.fov)
 
 
 def _build_range(args, build):
@@ -177,7 +175,8 @@ def _solve(args, paths, inputs, wcs_run):
             verb = "does" if len(given) == 1 else "do"
             raise StarsieveError(f"{', '.join(given)} {verb} not apply with --camera: the camera file gives the field")
         model = read_camera(args.camera)
-    fov_x = _image_fov(args) if paths and model is None else None
+    fov = _image_fov(args) if paths and model is None else None
+    fov_x = fov[0] if fov else None
     if args.json:
         check_output_file(args.json, "--json", inputs=inputs)
     opts = {}
@@ -205,6 +204,8 @@ def _solve(args, paths, inputs, wcs_run):
                                      f"{args.camera} is {model.width_px} x {model.height_px}")
             camera = model
         else:
+            if fov:
+                check_fov_height(args.fov, *fov, first.width, first.height, f"the images ({first.path}) are")
             camera = Camera.of_field(fov_x, width_px=first.width, height_px=first.height)
     else:
         cent = read_centroids(args.centroids)

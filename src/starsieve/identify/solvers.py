@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import _core
 from ..camera import model as camera_model
+from ..numbers import NotANumber, parse_float
 from ..errors import StarsieveError
 from ..io.export.formats import gdr3_bytes, hip_main_bytes
 from ..io.export.image import MIN_STARS, decode_image, image_bytes, image_size
@@ -55,11 +56,9 @@ def parse_solver_options(items, running=None):
         if running is not None and solver not in running:
             raise StarsieveError(f"--solver-option {item!r}: this command runs {', '.join(running)}, not {solver}")
         try:
-            number = float(value)
-        except ValueError:
-            raise StarsieveError(f"--solver-option {item!r}: {value!r} is not a number") from None
-        if not math.isfinite(number):
-            raise StarsieveError(f"--solver-option {item!r}: {value!r} is not a finite number")
+            number = parse_float(value)
+        except NotANumber as exc:
+            raise StarsieveError(f"--solver-option {item!r}: {exc}") from None
         out.setdefault(solver, {})[name] = int(number) if number == int(number) and "." not in value and \
             "e" not in value.lower() else number
     return out

@@ -48,7 +48,7 @@ from ..errors import StarsieveError
 from ..sensor import Sensor
 from .readers import load_catalog
 from .readers.csvfile import parse_column_mapping, read_csv_bytes
-from .schema import RECORD, REPORT, load_json
+from .schema import RECORD, REPORT, load_json, unique_keys
 
 __all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "refuse_over_inputs", "write_file",
            "write_files"]
@@ -225,7 +225,7 @@ def _read_manifest(d):
         return None
     data = _read_regular(mpath, MAX_MANIFEST_BYTES, "the run's manifest")
     try:
-        man = json.loads(data)
+        man = json.loads(data, object_pairs_hook=unique_keys)
     except RecursionError:
         raise _bad_manifest(mpath, "nested too deeply") from None
     except (ValueError, UnicodeDecodeError) as exc:

@@ -16,7 +16,7 @@ import jsonschema
 
 from ..errors import StarsieveError
 
-__all__ = ["load_json", "REPORT", "TRUTH", "RECORD", "CAMERA"]
+__all__ = ["load_json", "unique_keys", "RepeatedKey", "REPORT", "TRUTH", "RECORD", "CAMERA"]
 
 
 def _num(lo=None, hi=None, null=False):
@@ -147,7 +147,7 @@ _NUMS = _arr({"type": "number"})
 CAMERA = _obj(
     ("format", "version", "width_px", "height_px", "focal_px", "principal_point_px", "k1", "k2", "band",
      "detection_limit_mag", "detection_width_mag", "centroid_noise_px"),
-    format={"const": "starsieve camera"}, version={"const": 1},
+    format={"const": "starsieve camera"}, version={"const": 1, "type": "integer"},
     width_px=_int(16, 65536), height_px=_int(16, 65536), focal_px=_num(1.0, 1e7),
     principal_point_px=_arr(_num(-65536, 65536), 2, 2), k1=_num(-1.0, 1.0), k2=_num(-10.0, 10.0),
     sigma={"type": "object", "additionalProperties": _num(0)},
@@ -185,6 +185,28 @@ def _refuse_constant(name):
     raise ValueError(f"{name} is not a JSON number")
 
 
+class RepeatedKey(ValueError):
+    """An object of a JSON file names a key twice (json.loads would keep the last silently)."""
+
+
+def unique_keys(pairs):
+    """json's object_pairs_hook: the object, refused when it names a key twice."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise RepeatedKey(f"the key {key[:40]!r} appears twice in one object")
+        out[key] = value
+    return out
+
+
+# "integer" is a JSON number written without a fraction or exponent (1, not 1.0): jsonschema's own would take
+# 1.0, and a file that says version 1.0 was not written by starsieve
+_Strict = jsonschema.validators.extend(
+    jsonschema.Draft202012Validator,
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
+        "integer", lambda _checker, x: isinstance(x, int) and not isinstance(x, bool)))
+
+
 def _where(path_parts):
     out = ""
     for p in path_parts:
@@ -196,9 +218,11 @@ def load_json(data, path, schema):
     """``data`` (bytes) parsed as JSON and checked against ``schema``; a :class:`StarsieveError` naming the file,
     the place in it and the bad value otherwise."""
     try:
-        doc = json.loads(data, parse_constant=_refuse_constant)
+        doc = json.loads(data, parse_constant=_refuse_constant, object_pairs_hook=unique_keys)
     except RecursionError:
         raise StarsieveError(f"{path}: nested too deeply to be a starsieve file") from None
+    except RepeatedKey as exc:
+        raise StarsieveError(f"{path}: {exc}") from None
     except (ValueError, UnicodeDecodeError) as exc:
         raise StarsieveError(f"{path}: not valid JSON ({exc})") from None
     want = schema.get("properties", {}).get("format", {}).get("const")
@@ -206,7 +230,7 @@ def load_json(data, path, schema):
         what = f"its format is {str(doc.get('format'))[:40]!r}" if isinstance(doc, dict) else "not a JSON object"
         raise StarsieveError(f"{path}: not a {want} file ({what})")
     try:
-        error = jsonschema.exceptions.best_match(jsonschema.Draft202012Validator(schema).iter_errors(doc))
+        error = jsonschema.exceptions.best_match(_Strict(schema).iter_errors(doc))
     except RecursionError:
         raise StarsieveError(f"{path}: nested too deeply to be a starsieve file") from None
     if error is not None:

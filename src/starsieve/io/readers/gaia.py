@@ -29,7 +29,6 @@ import numpy as np
 
 from ...catalog import Catalog
 from ...errors import CatalogFormatError, StarsieveError
-from ...sky.geometry import MAX_ABS_RA_DEG
 from ..astropy_warnings import astropy_module
 from ._text import MAX_ID, check_regular_file, sha256_of
 
@@ -43,12 +42,13 @@ MAX_STARS = 50_000_000
 
 
 def _ra(path, ra, unit):
-    """RA folded into [0, 360); one past +-MAX_ABS_RA_DEG (or not a number) is an error naming its row."""
-    bad = np.flatnonzero(~(np.abs(ra) <= MAX_ABS_RA_DEG))
+    """RA as Gaia gives it, in [0, 360) (the archive's and the binary's own range); any other value, -10 or 360
+    as much as NaN, is an error naming its row, never folded into the range."""
+    bad = np.flatnonzero(~((ra >= 0.0) & (ra < 360.0)))
     if bad.size:
         raise CatalogFormatError(path, int(bad[0]) + 1, "ra", float(ra[bad[0]]),
-                                 f"not an RA (a number within +-{MAX_ABS_RA_DEG:g} deg)", unit=unit)
-    return ra % 360.0
+                                 "not a Gaia RA (deg in [0, 360))", unit=unit)
+    return ra
 
 
 def _source_ids(path, column):

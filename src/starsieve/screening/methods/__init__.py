@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import ParameterError
+from ...numbers import parse_float, parse_int
 from ...sensor import DETECTION_MARGIN_MAG
 from ..steps.brightest_per_fov import brightest_per_fov
 from ..steps.result import StepResult
@@ -51,7 +52,7 @@ class Option:
                 raise ParameterError(f"{where}: {self.name} of {method} is one of {', '.join(self.kind)}")
             return text
         try:
-            value = self.kind(text)
+            value = parse_int(text) if self.kind is int else parse_float(text) if self.kind is float else self.kind(text)
         except ValueError:
             raise ParameterError(f"{where}: {self.name} of {method} must be a {self.kind.__name__}") from None
         return self.check(value, where, method)
