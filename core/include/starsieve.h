@@ -497,6 +497,33 @@ int ss_fewest_over_roll(int64_t m, const double *g, const double *margin, const 
                         const int64_t *stars, int64_t n, const double *xyz, double half_x_rad, double half_y_rad,
                         ss_roll_event *work, int64_t work_size, int64_t *fewest, double *roll_rad, int64_t *done);
 
+#define SS_ROLL_MAX_EDGES (64) /* the edges of a polygon field */
+
+/*
+ * ss_fewest_over_roll_polygon: ss_fewest_over_roll for a convex polygon field
+ *   about the boresight (a detector seen through its lens, held inside such a
+ *   polygon): the intersection of n_edges planes through the eye, each given
+ *   by its inward unit normal in the camera frame (x right, y down, z the
+ *   boresight); a star counts when it lies at least margin inside each.
+ *   Given:    m, g, margin, offsets, stars, n, xyz as ss_fewest_over_roll's;
+ *             n_edges in [3, SS_ROLL_MAX_EDGES], normals[3 n_edges] (unit to
+ *             1e-9); work[work_size]: work_size >= 4 n_edges k + 1 for the
+ *             largest k
+ *   Returned: fewest[m]; roll_rad[m] in [0, 2 pi) (a polygon has no period);
+ *             *done = boresights finished
+ *   Status:   SS_OK, SS_EDOMAIN (as ss_fewest_over_roll's, a normal that is
+ *             not unit, n_edges out of range, a field whose pieces over roll
+ *             are more than a convex polygon makes), SS_ETRUNC, SS_ENULL
+ *   Notes:    A star at angle phi from east through north lies at the camera's
+ *             polar angle phi + roll; each edge holds it on an arc of roll,
+ *             their intersection is at most n_edges pieces. The count is over
+ *             open intervals, as ss_fewest_over_roll's. No allocation.
+ */
+int ss_fewest_over_roll_polygon(int64_t m, const double *g, const double *margin, const int64_t *offsets,
+                                const int64_t *stars, int64_t n, const double *xyz, int n_edges, const double *normals,
+                                ss_roll_event *work, int64_t work_size, int64_t *fewest, double *roll_rad,
+                                int64_t *done);
+
 /* ---- on-board catalog image (docs/image_format.md) ------------------------ */
 
 #define SS_IMAGE_MAGIC "SSNAVIMG"

@@ -1125,6 +1125,123 @@ static int64_t shrunk_count(const double *xyz, const int64_t *stars, int64_t n, 
     return k;
 }
 
+/* Stars in a polygon field at roll r (the camera's axes: x = cos r east - sin r north, y = sin r east +
+ * cos r north, z = g), each at least c inside every edge: the brute force of ss_fewest_over_roll_polygon. */
+static int64_t polygon_count(const double *xyz, const int64_t *stars, int64_t n, const double g[3], double r,
+                             int n_edges, const double *nrm, double c)
+{
+    double e[3] = {-g[1], g[0], 0.0}, en = sqrt(e[0] * e[0] + e[1] * e[1]), nn[3];
+    if (en < 1e-12) {
+        e[0] = 0.0;
+        e[1] = 1.0;
+    } else {
+        e[0] /= en;
+        e[1] /= en;
+    }
+    nn[0] = g[1] * e[2] - g[2] * e[1];
+    nn[1] = g[2] * e[0] - g[0] * e[2];
+    nn[2] = g[0] * e[1] - g[1] * e[0];
+    int64_t k = 0;
+    for (int64_t i = 0; i < n; i++) {
+        const double *p = xyz + 3 * (stars ? stars[i] : i);
+        double w = p[0] * g[0] + p[1] * g[1] + p[2] * g[2];
+        double pe = p[0] * e[0] + p[1] * e[1] + p[2] * e[2], pn = p[0] * nn[0] + p[1] * nn[1] + p[2] * nn[2];
+        double x = cos(r) * pe - sin(r) * pn, y = sin(r) * pe + cos(r) * pn;
+        int in = 1;
+        for (int j = 0; j < n_edges && in; j++) in = nrm[3 * j] * x + nrm[3 * j + 1] * y + nrm[3 * j + 2] * w >= c;
+        k += in;
+    }
+    return k;
+}
+
+/* The rectangle's four edges as a polygon: inward unit normals, x right, y down, z the boresight; shifted by
+ * (ox, oy) in the tangent plane (a principal point off the centre: the field no longer symmetric). */
+static void rectangle_edges(double hx, double hy, double ox, double oy, double nrm[12])
+{
+    double t[4][3] = {{-1.0, 0.0, tan(hx) + ox}, {1.0, 0.0, tan(hx) - ox}, {0.0, -1.0, tan(hy) + oy},
+                      {0.0, 1.0, tan(hy) - oy}};
+    for (int i = 0; i < 4; i++) {
+        double norm = sqrt(t[i][0] * t[i][0] + t[i][1] * t[i][1] + t[i][2] * t[i][2]);
+        for (int k = 0; k < 3; k++) nrm[3 * i + k] = t[i][k] / norm;
+    }
+}
+
+static void t_ss_fewest_over_roll_polygon(void)
+{
+    enum { NS = 4000, NQ = 30, NR = 7200 };
+    static ss_roll_event work[4 * 8 * 4000 + 1], wr[8 * 4000 + 1];
+    static double xyz[3 * NS];
+    static int64_t cand[NQ * NS], offs[NQ + 1];
+    const double two_pi = 2.0 * 3.14159265358979323846;
+    double gq[3 * NQ], margin[NQ], rolls[NQ], rolls_r[NQ], nrm[12];
+    int64_t few[NQ], few_r[NQ], done = 0, used = 0;
+    for (int i = 0; i < NS; i++) {
+        double ra, dec, sd, cd;
+        random_dir(&ra, &dec);
+        ss_radec_unit(ra, dec, xyz + 3 * i, &sd, &cd);
+    }
+    offs[0] = 0;
+    for (int q = 0; q < NQ; q++) {
+        double ra, dec, sd, cd;
+        random_dir(&ra, &dec);
+        if (q == 0) dec = 90.0;
+        ss_radec_unit(ra, dec, gq + 3 * q, &sd, &cd);
+        margin[q] = q % 3 == 0 ? 0.0 : 0.01 * urand();
+        for (int i = 0; i < NS; i++)
+            if (xyz[3 * i] * gq[3 * q] + xyz[3 * i + 1] * gq[3 * q + 1] + xyz[3 * i + 2] * gq[3 * q + 2] >=
+                cos(15.0 * SS_DEG2RAD))
+                cand[used++] = i;
+        offs[q + 1] = used;
+    }
+    /* the rectangle as four edges: the rectangle's own minimum (its roll modulo its period) */
+    double hx = 10.0 * SS_DEG2RAD, hy = 6.0 * SS_DEG2RAD;
+    rectangle_edges(hx, hy, 0.0, 0.0, nrm);
+    viv(ss_fewest_over_roll_polygon(NQ, gq, margin, offs, cand, NS, xyz, 4, nrm, work, 4 * 4 * 4000 + 1, few, rolls,
+                                    &done), SS_OK, "polygon: the rectangle's edges");
+    viv(ss_fewest_over_roll(NQ, gq, margin, offs, cand, NS, xyz, hx, hy, wr, 8 * 4000 + 1, few_r, rolls_r, &done),
+        SS_OK, "polygon: the rectangle");
+    int same = 1, at = 1;
+    for (int q = 0; q < NQ; q++) {
+        same &= few[q] == few_r[q];
+        at &= polygon_count(xyz, cand + offs[q], offs[q + 1] - offs[q], gq + 3 * q, rolls[q], 4, nrm, margin[q]) ==
+              few[q] && rolls[q] >= 0.0 && rolls[q] < two_pi;
+    }
+    viv(same, 1, "polygon: four edges give the rectangle's minimum at every boresight");
+    viv(at, 1, "polygon: the roll returned holds it, in [0, 2 pi)");
+    /* off the centre (a principal point 1.5 deg right, 1 deg down): no period; against a sweep of 7200 rolls */
+    rectangle_edges(hx, hy, tan(1.5 * SS_DEG2RAD), tan(1.0 * SS_DEG2RAD), nrm);
+    viv(ss_fewest_over_roll_polygon(NQ, gq, margin, offs, cand, NS, xyz, 4, nrm, work, 4 * 4 * 4000 + 1, few, rolls,
+                                    &done), SS_OK, "polygon: off the centre");
+    int below = 0, equal = 0;
+    at = 1;
+    for (int q = 0; q < NQ; q++) {
+        const int64_t *in = cand + offs[q];
+        int64_t nin = offs[q + 1] - offs[q], lo = INT64_MAX;
+        for (int r = 0; r < NR; r++) {
+            int64_t k = polygon_count(xyz, in, nin, gq + 3 * q, two_pi * r / NR, 4, nrm, margin[q]);
+            lo = k < lo ? k : lo;
+        }
+        below += lo < few[q];
+        equal += lo == few[q];
+        at &= polygon_count(xyz, in, nin, gq + 3 * q, rolls[q], 4, nrm, margin[q]) == few[q];
+    }
+    viv(below, 0, "polygon off the centre: no sampled roll below the minimum");
+    viv(equal >= NQ - 2, 1, "polygon off the centre: the sweep finds the minimum");
+    viv(at, 1, "polygon off the centre: the roll returned holds it");
+    /* bad input */
+    double bad[12];
+    for (int k = 0; k < 12; k++) bad[k] = nrm[k];
+    bad[0] *= 1.01;
+    viv(ss_fewest_over_roll_polygon(1, gq, margin, offs, cand, NS, xyz, 4, bad, work, 4 * 4 * 4000 + 1, few, rolls,
+                                    &done), SS_EDOMAIN, "polygon: a normal not of unit length");
+    viv(ss_fewest_over_roll_polygon(1, gq, margin, offs, cand, NS, xyz, 2, nrm, work, 4 * 4 * 4000 + 1, few, rolls,
+                                    &done), SS_EDOMAIN, "polygon: two edges");
+    viv(ss_fewest_over_roll_polygon(1, gq, margin, offs, cand, NS, xyz, 4, nrm, work, 8, few, rolls, &done), SS_ETRUNC,
+        "polygon: work too small");
+    viv(ss_fewest_over_roll_polygon(1, gq, margin, offs, cand, NS, xyz, 4, NULL, work, 8, few, rolls, &done), SS_ENULL,
+        "polygon: no normals");
+}
+
 static void t_ss_fewest_over_roll(void)
 {
     /* a hand-computed sky about the pole, 10 x 10 deg: a star on the axis and one 4 deg off it are in at
@@ -2322,6 +2439,7 @@ int main(void)
     t_ss_camera();
     t_ss_attitude_angles();
     t_ss_find_stars();
+    t_ss_fewest_over_roll_polygon();
     t_ss_solve_pixels();
     t_tier_and_flight();
     t_bad_input();

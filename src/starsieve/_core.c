@@ -57,5 +57,6 @@ PyMODINIT_FUNC PyInit__core(void)
     PyModule_AddIntConstant(m, "MAX_LEVEL", SS_MAX_LEVEL);
     PyModule_AddIntConstant(m, "CELLCAP_GEOMETRY", SS_CELLCAP_GEOMETRY);
     PyModule_AddObject(m, "PAT_DISK_FILL", PyFloat_FromDouble(SS_PAT_DISK_FILL));
+    PyModule_AddIntConstant(m, "ROLL_MAX_EDGES", SS_ROLL_MAX_EDGES);
     return m;
 }

@@ -262,6 +262,40 @@ class Camera:
         s = float(np.min(np.maximum(np.abs(ux) / a, np.abs(uy) / b))) * (1.0 - 1e-5)
         return 2.0 * math.degrees(math.atan(s * a)), 2.0 * math.degrees(math.atan(s * b))
 
+    def detector_edges(self, per_side=8, samples=2000):
+        """(edges, 3): the inward unit normals (camera frame) of a convex polygon of directions that the
+        detector sees whole through its lens, ``per_side`` edges a side: what a proof over the detector itself
+        runs on (ss_fewest_over_roll_polygon), not the smaller rectangle centred on the principal axis.
+
+        Its vertices lie on the detector's edges (the corners among them), each edge the chord between two,
+        moved in past the lens's curve between them (``samples`` points, and 1e-9 more: a fraction of a
+        milliarcsecond). Every direction the polygon holds is on the detector: the lens is radial about the
+        principal point, which lies on the detector, so each ray from the principal axis leaves what the
+        detector sees once, past the chord of its sector."""
+        w, h = self.width_px / 2.0, self.height_px / 2.0
+        corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]])
+        t = np.linspace(0.0, 1.0, samples + 1)
+        normals = []
+        for c in range(4):
+            a, b = corners[c], corners[(c + 1) % 4]
+            for j in range(per_side):
+                s0, s1 = j / per_side, (j + 1) / per_side
+                px = a + (b - a) * (s0 + (s1 - s0) * t)[:, None]  # the side's pixels, this edge's stretch
+                d = self.directions(px[:, 0], px[:, 1])
+                u, v = d[:, 0] / d[:, 2], d[:, 1] / d[:, 2]
+                (ua, va), (ub, vb) = (u[0], v[0]), (u[-1], v[-1])
+                n2 = np.array([vb - va, ua - ub])
+                n2 /= np.hypot(*n2)
+                if n2 @ np.array([ua, va]) > 0.0:  # inward: towards the principal axis, (0, 0)
+                    n2 = -n2
+                edge = n2[0] * ua + n2[1] * va  # the chord: n2 . q = edge; inside: n2 . q >= edge + moved
+                moved = max(0.0, float(np.max(n2[0] * u + n2[1] * v - edge))) + 1e-9
+                if not edge + moved < 0.0:
+                    raise ParameterError(f"principal_point_px = ({self.cx_px:g}, {self.cy_px:g}): at the detector's "
+                                         "edge, the principal axis sees no field around it")
+                normals.append(np.array([n2[0], n2[1], -(edge + moved)]) / math.sqrt(1.0 + (edge + moved) ** 2))
+        return np.array(normals)
+
     def check_search_range(self, tolerance_px):
         """Refuse a camera the lost-in-space search cannot run on (the C core's bound, ss_identify_lis): a pixel
         coarser than MAX_PIXEL_DEG, a diagonal wider than MAX_FIELD_DEG, or an angle tolerance of more than

@@ -7,7 +7,7 @@ from ..camera import read_camera
 from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, open_run, write_file
 from ..report.tables import certificate_text
-from ..sky.certificate import certify, proof_sensor
+from ..sky.certificate import certify
 
 
 EXIT_OUTCOME = {"proved": 0, "refuted": 1, "undecided": 3}
@@ -23,7 +23,7 @@ def cmd_certify(args):
     sensor = build.sensor
     cert = certify(build.catalog, sensor, min_stars=args.min_stars, cell_deg=args.cell, finest_deg=args.finest,
                    camera=camera)
-    print(certificate_text(cert, proof_sensor(sensor, camera) if camera is not None else sensor, camera))
+    print(certificate_text(cert, sensor, camera))
     if args.json:
         write_file(args.json, json_bytes({"build": str(args.dir), "catalog_sha256": build.report["outputs"]
                                           ["catalog.csv"]["sha256"], "stars": len(build.catalog), **cert}))

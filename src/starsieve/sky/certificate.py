@@ -27,9 +27,10 @@ are real attitudes whose shrunk field holds that few stars; the true field
 there holds at least as many.
 
 A camera's detector, through its lens and about its principal point, sees no gnomonic rectangle: the proof
-runs over the largest one inside what it sees (:meth:`starsieve.camera.Camera.inscribed_field_deg`), which
-every attitude's detector holds, and a witness is counted on the detector itself (every star projected
-through the lens). A witness's attitude is rounded to WITNESS_DIGITS decimals of a degree, and counted at
+runs over the convex polygon of directions it sees whole (:meth:`starsieve.camera.Camera.detector_edges`, 32
+edges within a fraction of a milliarcsecond of the detector's own, its lens's curve inside every one), over a
+whole turn of roll (the detector is not symmetric about its principal axis), and a witness is counted on the
+detector itself (every star projected through the lens). A witness's attitude is rounded to WITNESS_DIGITS decimals of a degree, and counted at
 the rounded attitude: what is printed is a witness as it is printed.
 """
 
@@ -46,7 +47,7 @@ from .fields import FieldIndex
 from .geometry import in_rectangle, radec_to_unit, sensor_axes
 
 __all__ = ["certificate_grid", "cell_radius_deg", "fewest_over_roll", "certify", "in_shrunk_field", "shortfall",
-           "DEFAULT_CELL_DEG"]
+           "ProofField", "DEFAULT_CELL_DEG"]
 
 DEFAULT_CELL_DEG = 1.0
 FLOOR_DEG = 1e-7  # a cell's radius below which refinement stops, undecided: its margin 1.7e-9, 1e6 times rounding
@@ -91,48 +92,94 @@ def _split(ra_lo, ra_hi, dec_lo, dec_hi):
             np.concatenate([dec_lo, dec_lo, dec_m, dec_m]), np.concatenate([dec_m, dec_m, dec_hi, dec_hi]))
 
 
-def fewest_over_roll(catalog, sensor, ra_deg, dec_deg, margin_rad=0.0, index=None):
+CONE_ENTRIES = 4_000_000  # the star indices one chunk of cones may hold: what bounds certify's memory
+
+
+def _chunk(n_stars, radius_deg):
+    """Boresights a chunk takes: at most _CHUNK, and few enough that its cones hold about CONE_ENTRIES stars
+    (a slit's 30-degree cones, a dense catalog's: the same memory)."""
+    per_cone = n_stars * (1.0 - math.cos(math.radians(radius_deg))) / 2.0
+    return int(min(_CHUNK, max(16, CONE_ENTRIES // max(per_cone, 1.0))))
+
+
+@dataclasses.dataclass(frozen=True)
+class ProofField:
+    """The field a certificate is proved over: a gnomonic rectangle (``sensor``'s; ``edges`` None) or, for a
+    camera, the convex polygon its detector sees whole through the lens (``edges``: inward unit normals,
+    :meth:`~starsieve.camera.Camera.detector_edges`); ``radius_deg`` the cone about the boresight that holds it."""
+    sensor: object
+    edges: np.ndarray | None = None
+    radius_deg: float | None = None
+
+    @classmethod
+    def of(cls, sensor, camera=None):
+        if camera is None:
+            return cls(sensor, None, sensor.circumscribed_radius_deg)
+        return cls(sensor, camera.detector_edges(), min(camera.radius_deg + 0.01, 89.0))
+
+    @property
+    def period_deg(self):
+        """The roll after which the field looks the same: a polygon's, a whole turn."""
+        s = self.sensor
+        return 360.0 if self.edges is not None else (90.0 if s.fov_x_deg == s.fov_y_deg else 180.0)
+
+
+def fewest_over_roll(catalog, sensor, ra_deg, dec_deg, margin_rad=0.0, index=None, field=None, xyz=None):
     """(fewest, roll_deg): the fewest stars of the field shrunk by ``margin_rad`` at each boresight over every roll.
 
-    ``margin_rad`` is one number or one per boresight.
+    ``margin_rad`` is one number or one per boresight; ``field`` (:class:`ProofField`) the field, by default
+    ``sensor``'s rectangle.
 
     The count is over open roll intervals, so it never exceeds the true count
     at the roll returned. ``margin_rad`` is the chord 2 sin(rho / 2) of step 3
     of the module doc; 0 gives the true field's own minimum over roll.
     """
+    field = field or ProofField.of(sensor)
     ra_deg, dec_deg = np.asarray(ra_deg, float), np.asarray(dec_deg, float)
     margin_rad = np.broadcast_to(np.asarray(margin_rad, float), ra_deg.shape)
-    index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
-    xyz = catalog.unit_vectors()
+    index = index or FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=field.radius_deg)
+    xyz = catalog.unit_vectors() if xyz is None else xyz
     half_x, half_y = math.radians(sensor.fov_x_deg / 2), math.radians(sensor.fov_y_deg / 2)
     fewest = np.empty(ra_deg.size, np.int64)
     roll = np.empty(ra_deg.size)
     g = radec_to_unit(ra_deg, dec_deg)
-    for lo in range(0, ra_deg.size, _CHUNK):
-        sl = slice(lo, lo + _CHUNK)
-        offsets, stars = index.cone_batch(ra_deg[sl], dec_deg[sl], sensor.circumscribed_radius_deg)
-        _core.fewest_over_roll(np.ascontiguousarray(g[sl]), np.ascontiguousarray(margin_rad[sl]), offsets, stars, xyz,
-                               half_x, half_y, fewest[sl], roll[sl])
+    step = _chunk(len(catalog), field.radius_deg)
+    for lo in range(0, ra_deg.size, step):
+        sl = slice(lo, lo + step)
+        offsets, stars = index.cone_batch(ra_deg[sl], dec_deg[sl], field.radius_deg)
+        args = (np.ascontiguousarray(g[sl]), np.ascontiguousarray(margin_rad[sl]), offsets, stars, xyz)
+        if field.edges is None:
+            _core.fewest_over_roll(*args, half_x, half_y, fewest[sl], roll[sl])
+        else:
+            _core.fewest_over_roll_polygon(*args, np.ascontiguousarray(field.edges, float), fewest[sl], roll[sl])
     return fewest, np.degrees(roll)
 
 
-def _witnesses(catalog, sensor, ra, dec, index, camera=None):
+def _witnesses(catalog, field, ra, dec, index, xyz, k, camera=None):
     """At each cell centre, the true field's own fewest stars over roll and a roll reaching it, the attitude
     rounded to WITNESS_DIGITS, then counted directly at that rounded attitude in the true field (on the
-    ``camera``'s detector, if given): (ra, dec, roll, true count, stars inside: a function of the cell)."""
-    _, roll = fewest_over_roll(catalog, sensor, ra, dec, 0.0, index)
+    ``camera``'s detector, if given), a chunk of cones at a time: (ra, dec, roll, true count, {cell: the stars
+    inside, for each cell of fewer than ``k``})."""
+    sensor = field.sensor
+    _, roll = fewest_over_roll(catalog, sensor, ra, dec, 0.0, index, field, xyz)
     ra, dec, roll = (np.round(a, WITNESS_DIGITS) for a in (ra, dec, roll))
-    xyz = catalog.unit_vectors()
-    radius = sensor.circumscribed_radius_deg if camera is None else min(camera.radius_deg + 0.01, 89.0)
-    offsets, stars = index.cone_batch(ra, dec, radius)
-    owner = np.repeat(np.arange(ra.size), np.diff(offsets))
-    if camera is None:
-        b, u, v = sensor_axes(ra, dec, roll)
-        inside = in_rectangle(xyz[stars], b[owner], u[owner], v[owner], sensor.fov_x_deg / 2, sensor.fov_y_deg / 2)
-    else:
-        inside = on_detector(xyz[stars], camera, ra[owner], dec[owner], roll[owner])
-    count = np.bincount(owner[inside], minlength=ra.size)
-    return ra, dec, roll, count, lambda q: stars[offsets[q]:offsets[q + 1]][inside[offsets[q]:offsets[q + 1]]]
+    count = np.empty(ra.size, np.int64)
+    inside_of = {}
+    step = _chunk(len(catalog), field.radius_deg)
+    for lo in range(0, ra.size, step):
+        sl = slice(lo, lo + step)
+        offsets, stars = index.cone_batch(ra[sl], dec[sl], field.radius_deg)
+        owner = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))
+        if camera is None:
+            b, u, v = sensor_axes(ra[sl], dec[sl], roll[sl])
+            inside = in_rectangle(xyz[stars], b[owner], u[owner], v[owner], sensor.fov_x_deg / 2,
+                                  sensor.fov_y_deg / 2)
+        else:
+            inside = on_detector(xyz[stars], camera, ra[sl][owner], dec[sl][owner], roll[sl][owner])
+        count[sl] = np.bincount(owner[inside], minlength=offsets.size - 1)
+        for q in np.flatnonzero(count[sl] < k):
+            inside_of[lo + int(q)] = stars[offsets[q]:offsets[q + 1]][inside[offsets[q]:offsets[q + 1]]]
+    return ra, dec, roll, count, inside_of
 
 
 def on_detector(xyz, camera, ra_deg, dec_deg, roll_deg):
@@ -144,13 +191,6 @@ def on_detector(xyz, camera, ra_deg, dec_deg, roll_deg):
     return camera.project(np.atleast_2d(d))[2]
 
 
-def proof_sensor(sensor, camera):
-    """The sensor whose gnomonic rectangle a certificate for ``camera`` proves: the largest one inside what its
-    detector sees (its pinhole rectangle, for a pinhole)."""
-    fx, fy = camera.inscribed_field_deg()
-    return dataclasses.replace(sensor, fov_x_deg=round(fx, 9), fov_y_deg=round(fy, 9), shape="rectangle")
-
-
 def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_deg=None, worst=10, progress=None,
             floor_deg=FLOOR_DEG, max_cells=MAX_REFINED_CELLS, camera=None):
     """The certificate as a JSON-ready dict: a decision on ``min_stars`` (default the sensor's), with its cells.
@@ -160,7 +200,8 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
     *witness* (a real attitude holding that few: the cell is refuted and cut no further). Otherwise the cell
     is cut in four (a smaller margin, a tighter bound), past ``finest_deg`` (default ``cell_deg`` / 16) if it
     must, until it proves ``min_stars`` or yields a witness; one that reaches ``floor_deg`` (its radius,
-    far above rounding) without either, or past ``max_cells`` cells in one cut, is *undecided*.
+    far above rounding) without either, or past ``max_cells`` cells in one cut, is *undecided*. Its memory is
+    bounded whatever the catalog: cones are taken a chunk at a time (CONE_ENTRIES stars).
 
     ``outcome`` is 'proved' (every cell proves ``min_stars``), 'refuted' (a witness: ``witnesses``, the
     fewest first, each with its attitude and the stars inside) or 'undecided' (``undecided``, the cells, with
@@ -170,21 +211,22 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
     witness's roll, its count, rho).
 
     With ``camera`` (a :class:`~starsieve.camera.Camera`), the field is its detector as calibrated: the
-    proof over :func:`proof_sensor`'s rectangle, the witnesses counted on the detector (module doc);
-    ``field`` records both.
+    proof over the polygon it sees whole through its lens (every roll of a whole turn: the detector about its
+    principal point has no symmetry), the witnesses counted on the detector itself (module doc); ``field``
+    records it.
     """
     k = min_stars or sensor.min_stars
-    if camera is not None:
-        sensor = proof_sensor(sensor, camera)
+    field_ = ProofField.of(sensor, camera)
     finest = finest_deg or cell_deg / 16.0
-    index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.circumscribed_radius_deg)
+    index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=field_.radius_deg)
+    xyz = catalog.unit_vectors()
     cells = certificate_grid(cell_deg)
     levels, leaves, witnesses, undecided = [], [], [], []
     size = cell_deg
     while cells[0].size:
         ra, dec, rho = cell_radius_deg(*cells)
         margin = 2.0 * np.sin(np.radians(rho) / 2.0)
-        bound, roll = fewest_over_roll(catalog, sensor, ra, dec, margin, index)
+        bound, roll = fewest_over_roll(catalog, sensor, ra, dec, margin, index, field_, xyz)
         short = bound < k
         # a short cell is tested at its centre before it is cut past the finest size, at the floor, when the
         # cut would pass its budget, and once any witness is known
@@ -192,12 +234,13 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
         tested = np.flatnonzero(short & last)
         refuted = np.zeros(ra.size, bool)
         if tested.size:
-            w_ra, w_dec, w_roll, count, inside = _witnesses(catalog, sensor, ra[tested], dec[tested], index, camera)
+            w_ra, w_dec, w_roll, count, inside = _witnesses(catalog, field_, ra[tested], dec[tested], index, xyz, k,
+                                                            camera)
             hit = np.flatnonzero(count < k)
             refuted[tested[hit]] = True
             roll[tested[hit]] = w_roll[hit]
             witnesses.extend((int(count[j]), float(w_ra[j]), float(w_dec[j]), float(w_roll[j]),
-                              float(rho[tested[j]]), inside, int(j)) for j in hit)
+                              float(rho[tested[j]]), inside[int(j)]) for j in hit)
         cut = short & ~refuted
         if witnesses:  # decided: refuted. The short cells left are not cut further (repairs act on witnesses)
             unresolved = cut
@@ -227,13 +270,16 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
     outcome = "refuted" if witnesses else ("undecided" if undecided else "proved")
     n_witnesses = len(witnesses)
     witnesses = [{"ra_deg": w_ra, "dec_deg": w_dec, "roll_deg": w_roll, "stars": n,
-                  "ids": sorted(int(i) for i in catalog.id[inside(j)]), "rho_deg": round(w_rho, 9)}
-                 for n, w_ra, w_dec, w_roll, w_rho, inside, j in witnesses[:max(worst, 20)]]
+                  "ids": sorted(int(i) for i in catalog.id[inside]), "rho_deg": round(w_rho, 9)}
+                 for n, w_ra, w_dec, w_roll, w_rho, inside in witnesses[:max(worst, 20)]]
     field = {"shape": "rectangle" if sensor.shape != "circle" else "circle", "fov_x_deg": sensor.fov_x_deg,
              "fov_y_deg": sensor.fov_y_deg}
     if camera is not None:
-        field.update(detector="the camera's, as calibrated: witnesses counted on it",
-                     camera={k_: v for k_, v in camera.record().items() if k_ != "band"})
+        field = {"shape": "detector", "fov_x_deg": round(camera.fov_x_deg, 9), "fov_y_deg": round(camera.fov_y_deg, 9),
+                 "edges": int(len(field_.edges)),
+                 "detector": "the camera's, as calibrated: proved over the polygon it sees whole through its lens, "
+                             "witnesses counted on it",
+                 "camera": {k_: v for k_, v in camera.record().items() if k_ != "band"}}
     return {"min_stars": int(k), "field": field, "cell_deg": float(cell_deg), "finest_deg": float(finest), "floor_deg": float(floor_deg),
             "levels": levels, "cells": int(ra.size), "certified_min": int(bound.min()), "outcome": outcome,
             "passes": outcome == "proved", "holes": n_witnesses,
