@@ -84,6 +84,7 @@ class Catalog:
         meta = {k: kw.pop(k) for k in ("epoch_yr", "source", "source_sha256", "notes") if k in kw}
         unit = kw.pop("row_unit", "line")
         unique_ids = kw.pop("unique_ids", True)
+        numbered = kw.get("id") is None  # no ids: each row is a star of its own, at a place of its own
         unknown = set(kw) - set(COLUMNS)
         if unknown:
             raise TypeError(f"unknown catalog columns: {sorted(unknown)}")
@@ -107,7 +108,26 @@ class Catalog:
             check_epoch(meta["epoch_yr"], f"{path}: epoch of the positions")
         cat = cls(**cols, **meta)
         cat.validate(path, rows, unit, unique_ids=unique_ids)
+        if numbered and unique_ids:
+            cat._refuse_repeated_positions(path, rows, unit)
         return cat
+
+    def _refuse_repeated_positions(self, path, rows, unit):
+        """A catalog without ids names each star by its row: two rows at one position are one star listed twice
+        (a file of 20,000 copies of one line would otherwise make 2e8 close pairs)."""
+        if len(self) < 2:
+            return
+        order = np.lexsort((np.arange(len(self)), self.ra_deg, self.dec_deg))
+        same = np.flatnonzero((self.ra_deg[order][1:] == self.ra_deg[order][:-1]) &
+                              (self.dec_deg[order][1:] == self.dec_deg[order][:-1]))
+        if same.size:
+            first, again = int(order[same[0]]), int(order[same[0] + 1])
+            where = (lambda i: None if rows is None else int(rows[i]))
+            seen = f" of {unit} {where(first)}" if rows is not None else f" of row {first + 1}"
+            raise CatalogFormatError(path, where(again), "ra_deg, dec_deg",
+                                     f"{float(self.ra_deg[again])!r}, {float(self.dec_deg[again])!r}",
+                                     f"repeats the position{seen}: a catalog without ids lists each star once "
+                                     "(give an id column to keep two entries at one place)", unit=unit)
 
     def validate(self, path="<arrays>", rows=None, unit="line", unique_ids=True):
         """Raise :class:`CatalogFormatError` at the first out-of-range value.

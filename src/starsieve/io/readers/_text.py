@@ -95,14 +95,18 @@ def lines(f, path):
         yield lineno, line
 
 
-def csv_table(f, path, empty):
+def csv_table(f, path, empty, check_header=None):
     """(header, records, line numbers) of CSV text: a header line, then rows of as many fields each (blank lines
-    skipped); ``empty`` says what an empty file lacks. The one CSV reader of catalogs and frame files."""
+    skipped); ``empty`` says what an empty file lacks; ``check_header(header)``, if given, runs before any row is
+    read (a header that names nothing wanted is refused without reading the file). The one CSV reader of
+    catalogs and frame files."""
     reader = csv.reader(line for _, line in lines(f, path))
     try:
         header = [h.strip() for h in next(reader, [])]
         if not header or header == [""]:
             raise CatalogFormatError(path, 1, "header", "", f"the file is empty: {empty}")
+        if check_header is not None:
+            check_header(header)
         records, rows = [], []
         for row in reader:
             if not row or (len(row) == 1 and not row[0].strip()):

@@ -50,16 +50,22 @@ def _read(f, path, columns, ra_unit, epoch_yr, source, sha256):
         raise StarsieveError(f"{path}: a CSV file does not give the epoch of its positions; say it with "
                              "--source-epoch (Julian years, e.g. 2000.0 or 1991.25)")
     mapping = dict(columns or {})
-    header, records, rows = csv_table(f, path, "no header, no stars")
-    for name, theirs in mapping.items():
-        if theirs not in header:
-            raise CatalogFormatError(path, 1, "header", theirs,
-                                     f"no column {theirs!r} for {name}; the header has: {', '.join(header)[:80]}")
-    where = {name: header.index(mapping.get(name, name)) for name in COLUMNS if mapping.get(name, name) in header}
-    for name in REQUIRED:
-        if name not in where:
-            raise CatalogFormatError(path, 1, "header", ",".join(header)[:60],
-                                     f"no column for {name}; name one with --columns {name}=HEADER")
+
+    def columns_of(header):
+        """{name: column} of the header, refused (before any row is read) when it lacks a column asked for."""
+        for name, theirs in mapping.items():
+            if theirs not in header:
+                raise CatalogFormatError(path, 1, "header", theirs,
+                                         f"no column {theirs!r} for {name}; the header has: {', '.join(header)[:80]}")
+        found = {name: header.index(mapping.get(name, name)) for name in COLUMNS if mapping.get(name, name) in header}
+        for name in REQUIRED:
+            if name not in found:
+                raise CatalogFormatError(path, 1, "header", ",".join(header)[:60],
+                                         f"no column for {name}; name one with --columns {name}=HEADER")
+        return found
+
+    header, records, rows = csv_table(f, path, "no header, no stars", check_header=columns_of)
+    where = columns_of(header)
     data = {}
     fields = list(zip(*records)) if records else [()] * len(header)
     for name, j in where.items():
