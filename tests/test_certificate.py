@@ -218,7 +218,7 @@ def test_certify_for_a_camera_proves_its_detector_and_counts_witnesses_on_it(bui
     (tmp_path / "cam.json").write_bytes(camera_json_bytes(cam))
     code, out, _ = cli("certify", built[0], "--camera", tmp_path / "cam.json", "--min-stars", "5", "--json",
                        tmp_path / "c.json")
-    assert code == 1 and "1024 x 1024 px detector (as calibrated, through its lens: the 32-edge polygon" in out
+    assert code == 1 and "1024 x 1024 px detector, 15.0000 x 15.0000 deg (as calibrated, through its lens: the 32-edge polygon" in out
     build = open_run(built[0])
     xyz = build.catalog.unit_vectors()
     for ra, dec, roll, n in _printed_witnesses(out):

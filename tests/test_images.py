@@ -80,7 +80,7 @@ def test_the_formats_read_the_same_pixels(tmp_path):
 
 
 @pytest.mark.parametrize("kind, match", [
-    ("truncated", "cannot be read as TIFF"), ("empty", "cannot be read as TIFF|empty"),
+    ("truncated", "not a readable TIFF image"), ("empty", "not a readable TIFF image|empty"),
     ("nan", "not finite"), ("constant", "constant"), ("huge", "megapixels"), ("tiny", "smaller than"),
     ("suffix", "not an image this reads"), ("dir", "is a directory"), ("fits-truncated", "truncated")])
 def test_bad_images_are_one_clear_error(tmp_path, kind, match):

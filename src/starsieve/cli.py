@@ -8,6 +8,7 @@ that fails.
 from __future__ import annotations
 
 import argparse
+import difflib
 import logging
 import sys
 import warnings
@@ -38,11 +39,84 @@ EXIT_INTERNAL = 70  # EX_SOFTWARE: a bug, reported in one line
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with its errors in one line, as every other error of starsieve."""
+    """argparse with its errors in one line, as every other error of starsieve: a value that begins with a
+    minus sign is the option's value (``--fov-error -5%``, refused by the option's own check, not taken for an
+    option), an option no command has is named with the nearest one it has."""
 
     def error(self, message):
-        print(f"starsieve: error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        prog = self.prog if self.prog != "starsieve" else ""
+        where = f"{prog}: " if prog else ""
+        print(f"starsieve: error: {where}{message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
+
+    def parse_args(self, args=None, namespace=None):
+        args = list(sys.argv[1:] if args is None else args)
+        parsed, extras = self.parse_known_args(_values_joined(self, args), namespace)
+        if extras:
+            command = _subparser(self, parsed)
+            first = extras[0]
+            known = [o for a in command._actions for o in a.option_strings] if command else []
+            near = difflib.get_close_matches(first.split("=", 1)[0], known, n=1, cutoff=0.75)
+            hint = f" (did you mean {near[0]}?)" if near else ""
+            (command or self).error(f"unrecognized argument {first!r}{hint}")
+        return parsed
+
+
+def _subparser(parser, parsed):
+    """The (sub)command parser ``parsed`` came from (None for the top level)."""
+    found = None
+    while True:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            return found
+        name = getattr(parsed, subs[0].dest, None)
+        if name not in subs[0].choices:
+            return found
+        parser = found = subs[0].choices[name]
+
+
+def _one_value_options(parser, out=None):
+    """Every option string of the parser tree that takes exactly one value."""
+    out = set() if out is None else out
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for p in a.choices.values():
+                _one_value_options(p, out)
+        elif a.option_strings and a.nargs is None and not isinstance(a, (argparse._StoreTrueAction,
+                                                                          argparse._StoreFalseAction,
+                                                                          argparse._HelpAction,
+                                                                          argparse._VersionAction)):
+            out.update(a.option_strings)
+    return out
+
+
+def _values_joined(parser, args):
+    """``--opt -5%`` as ``--opt=-5%`` where ``--opt`` takes one value and ``-5%`` is no option: argparse would
+    take a value with a minus sign for an option of its own and say only 'expected one argument'."""
+    takes, known = _one_value_options(parser), set()
+    _all_options(parser, known)
+    out, k = [], 0
+    while k < len(args):
+        a = args[k]
+        if a in takes and k + 1 < len(args) and args[k + 1].startswith("-") and args[k + 1] not in known and \
+                args[k + 1] != "--" and args[k + 1].split("=", 1)[0] not in known:
+            out.append(f"{a}={args[k + 1]}")
+            k += 2
+            continue
+        if a == "--":
+            out.extend(args[k:])
+            break
+        out.append(a)
+        k += 1
+    return out
+
+
+def _all_options(parser, out):
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for p in a.choices.values():
+                _all_options(p, out)
+        out.update(a.option_strings)
 
 
 def _add_catalog_args(p, epoch_default=2000.0):
@@ -155,28 +229,23 @@ def _add_image_model_args(p, formats=True):
                    help="mean cosmic-ray streaks an image (default 2)")
 
 
-def _pool_mag(text, _mag=float_in(-2.0, 30.0)):
-    """argparse type of --pool-mag: a magnitude, or 'auto'."""
-    return "auto" if text == "auto" else _mag(text)
+def _or_words(parse, words, what):
+    """argparse type: one of ``words``, else ``parse``'s value, its refusal saying the words are allowed too."""
+
+    def typed(text):
+        if text in words:
+            return text
+        try:
+            return parse(text)
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"{exc}; give {what} or {' or '.join(words)}") from None
+    typed.__name__ = f"{what} or {' or '.join(words)}"
+    return typed
 
 
-_pool_mag.__name__ = "magnitude or auto"
-
-
-def _verify_mag(text, _mag=float_in(-2.0, 30.0)):
-    """argparse type of --verify-mag: a magnitude, 'auto' or 'none'."""
-    return text if text in ("auto", "none") else _mag(text)
-
-
-_verify_mag.__name__ = "magnitude, auto or none"
-
-
-def _caps_level(text, _level=int_in(3, 9)):
-    """argparse type of --caps: a mesh level 3-9, or 'auto'."""
-    return "auto" if text == "auto" else _level(text)
-
-
-_caps_level.__name__ = "mesh level"
+_pool_mag = _or_words(float_in(-2.0, 30.0), ("auto",), "a magnitude")  # --pool-mag
+_verify_mag = _or_words(float_in(-2.0, 30.0), ("auto", "none"), "a magnitude")  # --verify-mag
+_caps_level = _or_words(int_in(3, 9), ("auto",), "a mesh level 3-9")  # --caps
 
 
 @dataclass(frozen=True)

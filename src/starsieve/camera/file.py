@@ -63,7 +63,7 @@ def read_camera(path):
     and the value: its size is checked before it is read, then its shape, then what the shape cannot say (a
     principal point off the detector, a lens that folds back on itself before the detector's corner,
     calibration points of unequal counts)."""
-    path = check_regular_file(path)
+    path = check_regular_file(path, "a camera file (camera.json)")
     size = path.stat().st_size
     if size > MAX_BYTES:
         raise StarsieveError(f"{path}: {size} bytes, more than the {MAX_BYTES} a camera file may have")
@@ -74,8 +74,8 @@ def read_camera(path):
     doc = load_json(data, path, CAMERA_SCHEMA)
     w, h = int(doc["width_px"]), int(doc["height_px"])
     cx, cy = doc["principal_point_px"]
-    if abs(cx) > w / 2.0 or abs(cy) > h / 2.0:
-        raise StarsieveError(f"{path}: principal_point_px = {doc['principal_point_px']!r} lies off the {w} x {h} "
+    if abs(cx) >= w / 2.0 or abs(cy) >= h / 2.0:
+        raise StarsieveError(f"{path}: principal_point_px = {doc['principal_point_px']!r} lies on or off the {w} x {h} "
                              "pixel detector (it is measured from the image centre)")
     points = doc.get("calibration", {})
     for part, keys in (("residuals", ("image", "x", "y", "dx", "dy")), ("photometry", ("band_mag", "inst_minus_v", "bv")),

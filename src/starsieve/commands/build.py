@@ -129,7 +129,14 @@ def camera_sensor(args, model):
     if args.width is not None:
         raise StarsieveError("--width does not apply with --camera: the camera file gives the detector")
     fx, fy = model.inscribed_field_deg()
-    args.close_pair_rule = rule = close_pair_rule(round(fx, 6), round(fy, 6), args.min_sep, **camera_detector(model))
+    if not (fx > 0.0 and fy > 0.0):
+        raise StarsieveError(f"{args.camera}: principal_point_px = ({model.cx_px:g}, {model.cy_px:g}) lies on the "
+                             "detector's edge: no field is centred on the principal axis")
+    try:
+        args.close_pair_rule = rule = close_pair_rule(round(fx, 6), round(fy, 6), args.min_sep,
+                                                      **camera_detector(model))
+    except StarsieveError as exc:
+        raise StarsieveError(f"{args.camera}: {exc}") from None
     return Sensor(fov_x_deg=round(fx, 6), fov_y_deg=round(fy, 6), mag_limit=args.mag_limit,
                   min_sep_deg=rule["min_sep_deg"], stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
 

@@ -14,10 +14,10 @@ from ..errors import StarsieveError
 from ..numbers import NotANumber, parse_float, parse_int
 from ..io.readers import catalog_file, load_catalog
 from ..io.readers.csvfile import parse_column_mapping
-from ..screening.close_pair_rule import close_pair_rule
+from ..screening.close_pair_rule import DETECTOR_WIDTH_PX, close_pair_rule
 from ..sensor import Sensor, parse_fov
 
-__all__ = ["sensor_from", "load_catalog_args", "catalog_inputs", "parse_boresight", "Progress", "require", "seed_type",
+__all__ = ["counted", "sensor_from", "load_catalog_args", "catalog_inputs", "parse_boresight", "Progress", "require", "seed_type",
            "positive_int", "int_in", "float_in"]
 
 MAX_SEED = 2 ** 63 - 1
@@ -71,10 +71,19 @@ def sensor_from(args, rule=None):
     (:func:`~starsieve.screening.close_pair_rule.close_pair_rule` of ``--width``, or of ``rule``'s camera
     keywords), and the rule's record in ``args.close_pair_rule``."""
     fx, fy, shape = parse_fov(args.fov or DEFAULT_FOV)
-    rule = close_pair_rule(fx, fy, args.min_sep, **(rule or {"width_px": getattr(args, "width", None)}))
+    try:
+        rule = close_pair_rule(fx, fy, args.min_sep, **(rule or {"width_px": getattr(args, "width", None)}))
+    except StarsieveError as exc:  # the detector the flags give: named by its flag
+        width = getattr(args, "width", None) or DETECTOR_WIDTH_PX
+        raise StarsieveError(f"--width {width} across a {fx:g} deg field: {exc}") from None
     args.close_pair_rule = rule
     return Sensor(fov_x_deg=fx, fov_y_deg=fy, shape=shape, mag_limit=args.mag_limit, min_sep_deg=rule["min_sep_deg"],
                   stars_per_fov=args.stars_per_fov, min_stars=args.min_stars)
+
+
+def counted(n, noun, plural=None):
+    """'1 star', '2 stars': a count and its noun, in the number it takes."""
+    return f"{n} {noun if n == 1 else plural or noun + 's'}"
 
 
 def require(module, extra, what):

@@ -17,9 +17,10 @@ from ..images.read import image_files, read_image
 from ..images.calibrate import BLIND_FOV_DEG, calibrate
 from ..camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
+from ..identify.matcher import MIN_MATCH_STARS
 from ..io.rundir import check_output_file, write_file
 from .cameras import camera_fov, check_fov_height
-from .common import Progress, catalog_inputs, load_catalog_args
+from .common import Progress, catalog_inputs, counted, load_catalog_args
 
 __all__ = ["cmd_centroids", "cmd_calibrate", "finder_from", "centroids_of_images", "parse_fov_error"]
 
@@ -65,14 +66,17 @@ def cmd_centroids(args):
     images, found, _ = centroids_of_images(paths, finder)
     names = [Path(im.path).name for im in images]
     for im, st, name in zip(images, found, names):
-        print(f"{name}: {im.width} x {im.height} px, {len(st)} stars ({int(st.saturated.sum())} saturated; "
-              f"{st.rejected} hot pixels or cosmic rays left out), background {st.background:.1f} "
-              f"+- {st.background_rms:.1f}")
+        print(f"{name}: {im.width} x {im.height} px, {counted(len(st), 'star')} ({int(st.saturated.sum())} "
+              f"saturated; {counted(st.rejected, 'hot pixel or cosmic ray', 'hot pixels or cosmic rays')} left out), "
+              f"background {st.background:.1f} +- {st.background_rms:.1f}")
     if not any(len(st) for st in found):
-        raise StarsieveError(f"no stars found in {len(images)} image{'s' if len(images) > 1 else ''} at "
-                             f"{finder.threshold_sigma:g} sigma")
+        raise StarsieveError(f"no stars found in {counted(len(images), 'image')} at {finder.threshold_sigma:g} sigma")
+    few = [name for st, name in zip(found, names) if len(st) < MIN_MATCH_STARS]
+    if few:  # written, as found: but no solve can use them, and a screenshot finds a star or two
+        print(f"starsieve: note: {counted(len(few), 'image')} ({', '.join(few[:3])}{', ...' if len(few) > 3 else ''}) "
+              f"held fewer than the {MIN_MATCH_STARS} stars a solve needs: is it a night-sky image?", file=sys.stderr)
     write_file(out, found_csv_bytes(found, names))
-    print(f"wrote {out} ({len(images)} frames, {sum(len(s) for s in found)} stars)")
+    print(f"wrote {out} ({counted(len(images), 'frame')}, {counted(sum(len(s) for s in found), 'star')})")
     return 0
 
 

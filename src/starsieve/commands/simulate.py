@@ -13,7 +13,7 @@ from ..io.outputs import json_bytes
 from ..io.rundir import check_output_file, claim, open_run, write_files
 from ..sensor import Sensor
 from .cameras import detection_of, image_model_of, taken_with
-from .common import Progress, catalog_inputs, load_catalog_args, require, source_inputs
+from .common import Progress, catalog_inputs, counted, load_catalog_args, require, source_inputs
 
 __all__ = ["cmd_simulate"]
 
@@ -79,7 +79,7 @@ def _simulate_images(args, sky, camera, prov):
     with claim(args.images_out, "images", inputs=_source_inputs(args), flag="--images") as run, Progress() as progress:
         frames = render_frames(sky, camera, model, args.frames, seed=args.seed, progress=progress)
         run.commit(_LazyImages(frames, names, args.image_format, head))
-    print(f"wrote {args.images_out}: {args.frames} {args.image_format.upper()} images of {camera.width_px} x "
+    print(f"wrote {args.images_out}: {counted(args.frames, args.image_format.upper() + ' image')} of {camera.width_px} x "
           f"{camera.height_px} px and truth.json ({_camera_words(camera)}, PSF sigma {model.psf_sigma_px:g} px)")
     return 0
 
@@ -113,7 +113,7 @@ def cmd_simulate(args):
     write_files(out.parent if str(out.parent) else ".", {out.name: data,
                                                          truth_path(out).name: truth_json_bytes(frames, data)})
     n = frames.offsets[-1]
-    print(f"wrote {out} ({len(frames)} frames, {n} centroids, {n / len(frames):.1f} per frame) and "
+    print(f"wrote {out} ({counted(len(frames), 'frame')}, {counted(n, 'centroid')}, {n / len(frames):.1f} per frame) and "
           f"{truth_path(out)}")
     mag = "V" if camera.sees_v else "band"
     print(f"truth sky: {prov['source']} to {mag} {det.faintest_mag(camera):.2f} ({frames.provenance['truth_stars']} "

@@ -15,7 +15,7 @@ from ..camera import Camera, field_deg, fields_as_share, focal_range, read_camer
 from ..errors import StarsieveError
 from ..identify.frames import read_centroids, read_truth, truth_path
 from ..identify.score import score
-from ..identify.matcher import BAND_TOLERANCE
+from ..identify.matcher import BAND_TOLERANCE, MIN_MATCH_STARS
 from ..identify.pixels import PixelSolver, solve_image
 from ..identify.solvers import Solver, parse_solver_options
 from ..images.read import image_files, read_image
@@ -24,7 +24,7 @@ from ..images.wcs import wcs_file_bytes, wcs_header
 from ..io.rundir import check_output_file, claim, open_run, write_file
 from ..sensor import parse_fov
 from .cameras import camera_fov, check_fov_height, pinhole_of
-from .common import Progress, require
+from .common import Progress, counted, require
 from .images import finder_from, parse_fov_error
 
 __all__ = ["cmd_solve", "check_camera_fits"]
@@ -369,8 +369,9 @@ def ascii_name(name):
 def _unsolved_hint(args, model, cent):
     """What to try when no frame solves."""
     most = int(np.diff(cent.offsets).max()) if len(cent) else 0
-    if most < 4:
-        return f"no frame holds more than {most} stars, and a match needs 4 (more stars: a deeper detection)"
+    if most < MIN_MATCH_STARS:
+        return (f"no frame holds more than {counted(most, 'star')}, and a match needs {MIN_MATCH_STARS} (more stars: "
+                "a deeper detection)")
     if args.solver != "builtin":
         return f"{args.solver} found no match; try the built-in matcher (--solver builtin)"
     if model is not None:

@@ -86,8 +86,15 @@ def pair_database(catalog, sensor):
     if n >= 2:  # each star's cone at the diagonal through the mesh index, counting the stars after it in
         # the index's order (MeshIndex.pair_count; a cell-cap table never repays its build for one cone a
         # star: benchmarks/bench_pairs.py measures both)
-        index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
-        entries = index.pair_count(sensor.diagonal_deg)
+        if sensor.diagonal_deg <= 90.0:
+            index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=sensor.diagonal_deg)
+            entries = index.pair_count(sensor.diagonal_deg)
+        else:  # a field wider than a hemisphere's cone: every pair but those further apart, found as the stars
+            # near each star's antipode (each such pair twice)
+            far = 180.0 - sensor.diagonal_deg
+            index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=far)
+            anti_ra, anti_dec = (np.asarray(catalog.ra_deg) + 180.0) % 360.0, -np.asarray(catalog.dec_deg)
+            entries = n * (n - 1) // 2 - int(index.count_batch(anti_ra, anti_dec, far).sum()) // 2
     per = 4 if n <= 65536 else 8
     return {"radius_deg": sensor.diagonal_deg, "entries": entries, "bytes_per_entry": per,
             "bytes": pair_section_size(n, entries, 0.0, sensor.diagonal_deg)}

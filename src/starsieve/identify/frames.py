@@ -108,7 +108,7 @@ class Centroids:
 
 def read_centroids(path, max_abs_px=1e6, max_abs_mag=50.0):
     """Read a centroid CSV (see module doc); errors name the line, field and value."""
-    path = check_regular_file(path)
+    path = check_regular_file(path, "a frames file (CSV)")
     with open_text(path) as f:
         header, records, rows = csv_table(f, path, "give a header frame,x,y,mag")
     for need in ("x", "y"):
@@ -150,7 +150,7 @@ def read_truth(csv_path, centroids):
     tp = truth_path(csv_path)
     if not tp.is_file():
         return None
-    doc = load_json(check_regular_file(tp).read_bytes(), tp, TRUTH)
+    doc = load_json(check_regular_file(tp, "a truth file").read_bytes(), tp, TRUTH)
     if doc.get("version") != TRUTH_VERSION:
         raise StarsieveError(f"{tp}: a truth file of version {doc.get('version')!r}, from an older starsieve; this one "
                              f"reads version {TRUTH_VERSION}: simulate the frames again")

@@ -171,6 +171,7 @@ MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": 
                     "max_triads": 200, "max_pyramids": 100, "max_false_probability": 1e-7}
 
 
+MIN_MATCH_STARS = 4  # the stars of a pyramid: a frame of fewer is never solved
 PATTERN_COMBOS = 5  # a pattern pass looks at most this many times max_triads combinations of four centroids
 
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).

@@ -137,7 +137,7 @@ def _read_fits(path):
 def read_image(path, checksum=True):
     """The image at ``path`` as :class:`Image` (see the module doc for what is refused); ``checksum``: its
     file's sha256 too (what records of it need; a solve does not)."""
-    path = check_regular_file(path)
+    path = check_regular_file(path, "an image file")
     suffix = _suffix(path)
     reader, module, extra = {**dict.fromkeys(TIFF, (_read_tiff, "tifffile", "images")),
                              **dict.fromkeys(PNG_JPEG, (_read_png_jpeg, "PIL", "images")),
@@ -155,8 +155,8 @@ def read_image(path, checksum=True):
         raise StarsieveError(f"{path}: too large to read") from None
     except Exception as exc:  # each library has its own errors for a damaged file; all mean the same here
         kind = "TIFF" if suffix in TIFF else "FITS" if suffix in FITS else "JPEG" if "jp" in suffix else "PNG"
-        raise StarsieveError(f"{path}: cannot be read as {kind}: "
-                             f"{type(exc).__name__}: {str(exc)[:120]}") from None
+        raise StarsieveError(f"{path}: not a readable {kind} image ({path.stat().st_size} bytes: damaged, cut "
+                             f"short, or not {kind} inside)") from None
     if data is None:
         raise StarsieveError(f"{path}: holds no pixels")
     data = np.asarray(data)
@@ -200,7 +200,7 @@ def image_files(items):
                 raise StarsieveError(f"{p}: a directory without images ({', '.join(IMAGE_SUFFIXES)})")
             out.extend(found)
         else:
-            out.append(check_regular_file(p))
+            out.append(check_regular_file(p, "an image file"))
     if not out:
         raise StarsieveError("no images given")
     return out

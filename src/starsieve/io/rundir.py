@@ -462,9 +462,12 @@ class _Lock:
 
     def acquire(self, out):
         where = f"{self.flag} = {str(out)!r}"
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         for _ in range(3):
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
+            except OSError as exc:  # the lock is named, never the temporary file it is written through
+                raise StarsieveError(f"{where}: cannot create its lock {self.path}: {exc.strerror or exc}") from None
             try:
                 with os.fdopen(fd, "wb") as f:
                     f.write(self.payload)

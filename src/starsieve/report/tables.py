@@ -84,8 +84,10 @@ def certificate_text(cert, sensor, camera=None):
     ``camera`` it was made for, the detector it was proved over."""
     k, fov = cert["min_stars"], sensor.fov_label()
     if camera is not None:
-        fov = (f"{camera.width_px} x {camera.height_px} px detector (as calibrated, through its lens: the "
-               f"{cert['field'].get('edges', 0)}-edge polygon it sees whole, at every roll of a turn)")
+        f = cert["field"]
+        fov = (f"{camera.width_px} x {camera.height_px} px detector, {f['fov_x_deg']:.4f} x {f['fov_y_deg']:.4f} deg "
+               f"(as calibrated, through its lens: the {f.get('edges', 0)}-edge polygon it sees whole, at every roll "
+               "of a turn)")
     outcome = cert.get("outcome", "proved" if cert["passes"] else "refuted")
     head = {"proved": f"proved: at least {stars(cert['certified_min'])} in the true {fov} field at every attitude "
                       f"(it proves {k})",

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 from ..camera import focal_px as focal_of_field
+from ..errors import ParameterError
 from ..identify.matcher import MATCHER_DEFAULTS, widest_match_radius_px
 
 __all__ = ["close_pair_rule", "camera_detector", "PAPER_MIN_SEP_DEG", "PAPER_FOV_DEG", "DETECTOR_WIDTH_PX", "BLEND_FWHM",
@@ -32,6 +33,7 @@ DETECTOR_WIDTH_PX = 1024  # ... on its detector: the width a sensor given no det
 BLEND_FWHM = 2.0  # two stars closer than this many FWHM of the PSF are one detection
 DEFAULT_PSF_SIGMA_PX = 1.0  # a PSF no calibration measured: the simulator's (images.render.RenderModel)
 FWHM_PER_SIGMA = 2.0 * math.sqrt(2.0 * math.log(2.0))
+MAX_MIN_SEP_DEG = 10.0  # the widest close-pair threshold a Sensor takes
 
 
 def close_pair_rule(fov_x_deg, fov_y_deg, given_deg=None, width_px=None, focal_px=None, psf_sigma_px=None,
@@ -59,6 +61,10 @@ def close_pair_rule(fov_x_deg, fov_y_deg, given_deg=None, width_px=None, focal_p
     blend_px = BLEND_FWHM * FWHM_PER_SIGMA * sigma
     confusion_px = 2.0 * widest_match_radius_px(noise)
     sep_px = max(blend_px, confusion_px)
+    if sep_px * pixel_deg > MAX_MIN_SEP_DEG:  # what the sensor's close-pair threshold may be
+        raise ParameterError(f"pixels of {3600 * pixel_deg:.4g} arcsec, so the stars the detector "
+                             f"cannot tell apart ({sep_px:.3g} px) are {sep_px * pixel_deg:.3g} deg apart, past the "
+                             f"{MAX_MIN_SEP_DEG:g} deg a close-pair rule may be: a wider detector (or --min-sep)")
     return {"rule": "detector", "min_sep_deg": round(sep_px * pixel_deg, 6), "pixel_arcsec": round(3600 * pixel_deg, 4),
             "width_px": width, "psf_sigma_px": round(sigma, 4), "psf_from": psf_from,
             "blend_px": round(blend_px, 3), "centroid_noise_px": round(noise, 4),

@@ -31,8 +31,9 @@ MAX_LINE = 1 << 16  # no catalog format here has a line near this long
 MAX_ID = 2 ** 63 - 1  # ids are stored as int64
 
 
-def check_regular_file(path):
-    """Refuse what is not a regular file (a directory, FIFO or device such as /dev/zero) before reading."""
+def check_regular_file(path, what="a catalog file"):
+    """Refuse what is not a regular file (a directory, FIFO or device such as /dev/zero) before reading; the
+    message asks for ``what`` the command reads."""
     path = Path(path)
     try:
         st = os.stat(path)
@@ -42,7 +43,7 @@ def check_regular_file(path):
         raise StarsieveError(f"{path}: cannot read: {exc.strerror}") from None
     if not stat.S_ISREG(st.st_mode):
         kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
-        raise StarsieveError(f"{path}: is {kind}; give a catalog file")
+        raise StarsieveError(f"{path}: is {kind}; give {what}")
     return path
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from ...catalog import Catalog
 from ...errors import CatalogFormatError, StarsieveError
 from ..astropy_warnings import astropy_module
-from ._text import MAX_ID, check_regular_file, sha256_of
+from ._text import BOM, MAX_ID, check_regular_file, sha256_of
 
 __all__ = ["read_gaia_binary", "read_gaia_archive", "is_gaia_csv", "GAIA_EPOCH", "GAIA_SOURCE"]
 
@@ -119,7 +119,7 @@ def is_gaia_csv(path):
         if not stat.S_ISREG(os.stat(path).st_mode):  # a FIFO or device: never opened here (it may block)
             return False
         with open(path, "rb") as f:
-            head = f.read(4096).split(b"\n", 1)[0].decode("latin-1").lower()
+            head = f.read(4096).removeprefix(BOM).split(b"\n", 1)[0].decode("latin-1").lower()
     except OSError:
         return False
     names = [h.strip().strip('"') for h in head.split(",")]
@@ -138,7 +138,7 @@ def read_gaia_archive(path):
     except Exception as exc:  # astropy's own errors for a damaged file
         raise StarsieveError(f"{path}: cannot be read as a Gaia export ({type(exc).__name__}: {str(exc)[:120]})") \
             from None
-    cols = {c.lower(): c for c in t.colnames}
+    cols = {c.lower().removeprefix("\ufeff").removeprefix("ï»¿"): c for c in t.colnames}  # a byte-order mark
     missing = [c for c in NEEDED if c not in cols]
     if missing:
         raise CatalogFormatError(path, None, "header", ",".join(t.colnames)[:60],
