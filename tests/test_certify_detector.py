@@ -83,3 +83,17 @@ def test_a_chunk_of_cones_holds_a_bounded_number_of_stars():
     for n, radius in ((1746, 30.1), (1_000_000, 10.5), (84_230, 7.2), (100, 1.0)):
         per_cone = n * (1 - np.cos(np.radians(radius))) / 2
         assert _chunk(n, radius) * per_cone <= 4_000_000 + 16 * per_cone and _chunk(n, radius) >= 16
+
+
+def test_certify_out_of_memory_is_undecided_never_bad_input(tmp_path, monkeypatch):
+    from conftest import cli
+    import starsieve.commands.certify as command
+
+    assert cli("build", "--samples", "2000", "--stats-samples", "200", "--out", tmp_path / "b")[0] == 0
+
+    def exhausted(*a, **k):
+        raise MemoryError()
+
+    monkeypatch.setattr(command, "certify", exhausted)
+    code, out, err = cli("certify", tmp_path / "b", "--json", tmp_path / "c.json")
+    assert code == 3 and out.startswith("undecided: the machine's memory ran out") and not (tmp_path / "c.json").exists()

@@ -21,8 +21,14 @@ def cmd_certify(args):
     camera = read_camera(args.camera) if args.camera else None  # its detector as calibrated, over the build's catalog
     build = open_run(args.dir, "build")
     sensor = build.sensor
-    cert = certify(build.catalog, sensor, min_stars=args.min_stars, cell_deg=args.cell, finest_deg=args.finest,
-                   camera=camera)
+    try:
+        cert = certify(build.catalog, sensor, min_stars=args.min_stars, cell_deg=args.cell, finest_deg=args.finest,
+                       camera=camera)
+    except MemoryError:  # a budget ran out before a decision: undecided, not bad input (and nothing written)
+        k = args.min_stars or sensor.min_stars
+        print(f"undecided: the machine's memory ran out before the certificate decided {k} stars (try a coarser "
+              "--cell)")
+        return EXIT_OUTCOME["undecided"]
     print(certificate_text(cert, sensor, camera))
     if args.json:
         write_file(args.json, json_bytes({"build": str(args.dir), "catalog_sha256": build.report["outputs"]
