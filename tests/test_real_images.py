@@ -117,6 +117,26 @@ def test_a_field_barely_known_still_solves_all_eight(camera_catalog, tetra3rs_re
         assert abs(w["fit"]["focal_px"] / n["fit"]["focal_px"] - 1.0) < 1e-4
 
 
+@pytest.mark.parametrize("scale", [0.75, 1.0, 1.3])
+def test_a_field_told_wrong_by_a_quarter_gives_the_same_ids_in_both_engines(camera_catalog, narrow_solve, scale,
+                                                                           tmp_path):
+    """The field told as 0.75, 1.0 or 1.3 times the true 11.43 deg with --fov-error 35%: both engines solve all
+    eight with the stars the field told to 5% gives, to the detector's edges (the C refit once matched only
+    inside the told field: every match within 458 px of the centre at 0.75x, against 602 at 1.0x)."""
+    import json
+
+    frames = {}
+    for engine in ("c", "python"):
+        js = tmp_path / f"{engine}.json"
+        code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", f"{11.434 * scale:.3f}",
+                             "--fov-error", "35%", "--any-field", "--engine", engine, "--json", js)
+        assert code == 0 and "8 of 8 frames solved" in out, err
+        frames[engine] = json.loads(js.read_text())["frames"]
+    for c, p, n in zip(frames["c"], frames["python"], narrow_solve):
+        assert c["ids"] == p["ids"] == n["ids"], c["image"]
+        assert abs(c["fit"]["focal_px"] - p["fit"]["focal_px"]) < 1e-3 * c["fit"]["focal_px"]
+
+
 def test_both_engines_give_the_same_ids_and_attitudes(camera_catalog):
     from starsieve.camera import Camera
     from starsieve.identify.solvers import Solver

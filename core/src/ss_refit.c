@@ -293,8 +293,10 @@ int ss_refit(const ss_image *img, const ss_camera *cam, int terms, int64_t n, co
     c.ref = (double(*)[3])(scratch + 5 * SS_LIS_MAX_CENTROIDS);
     c.m2c = scratch + 8 * SS_LIS_MAX_CENTROIDS;
     c.m2s = scratch + 9 * SS_LIS_MAX_CENTROIDS;
-    /* the stars within the field's reach of the boresight (the pinhole's corner, 5% and 0.2 deg more) */
-    double ra, dec, reach = atan(hypot(cam->width_px, cam->height_px) / 2.0 / cam->focal_px) * SS_RAD2DEG * 1.05 + 0.2;
+    /* the stars within the field's reach of the boresight (the pinhole's corner, 5% and 0.2 deg more), at the
+     * shorter of the told focal length and the search's: a field told too narrow is the wider one found */
+    double f_reach = focal_px < cam->focal_px ? focal_px : cam->focal_px;
+    double ra, dec, reach = atan(hypot(cam->width_px, cam->height_px) / 2.0 / f_reach) * SS_RAD2DEG * 1.05 + 0.2;
     ss_boresight(R, &ra, &dec);
     int st = ss_image_verify_cone(img, ra, dec, reach > 89.0 ? 89.0 : reach, near, SS_MAXPROJ, &c.n_near);
     if (st == SS_ETRUNC) c.n_near = SS_MAXPROJ;
