@@ -137,6 +137,23 @@ def test_a_field_told_wrong_by_a_quarter_gives_the_same_ids_in_both_engines(came
         assert abs(c["fit"]["focal_px"] - p["fit"]["focal_px"]) < 1e-3 * c["fit"]["focal_px"]
 
 
+@pytest.mark.parametrize("stars", [10, 24, 25, 40])
+def test_a_pattern_of_more_stars_gives_the_same_ids_in_both_engines(camera_catalog, narrow_solve, stars, tmp_path):
+    """builtin.pattern_stars 10 to 40 (and the deep pass 8 more): every image solved alike by both engines (the C
+    engine ended every image in an internal error past 24)."""
+    import json
+
+    frames = {}
+    for engine in ("c", "python"):
+        js = tmp_path / f"{engine}.json"
+        code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", "11.4", "--fov-error", "5%",
+                             "--engine", engine, "--solver-option", f"builtin.pattern_stars={stars}",
+                             "--solver-option", f"builtin.deep_pattern_stars={stars + 8}", "--json", js)
+        assert code == 0 and "8 of 8 frames solved" in out, err
+        frames[engine] = json.loads(js.read_text())["frames"]
+    assert [f["ids"] for f in frames["c"]] == [f["ids"] for f in frames["python"]]
+
+
 def test_both_engines_give_the_same_ids_and_attitudes(camera_catalog):
     from starsieve.camera import Camera
     from starsieve.identify.solvers import Solver

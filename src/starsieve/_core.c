@@ -58,5 +58,6 @@ PyMODINIT_FUNC PyInit__core(void)
     PyModule_AddIntConstant(m, "CELLCAP_GEOMETRY", SS_CELLCAP_GEOMETRY);
     PyModule_AddObject(m, "PAT_DISK_FILL", PyFloat_FromDouble(SS_PAT_DISK_FILL));
     PyModule_AddIntConstant(m, "ROLL_MAX_EDGES", SS_ROLL_MAX_EDGES);
+    PyModule_AddIntConstant(m, "LIS_MAX_PATTERN", SS_LIS_MAX_PATTERN);
     return m;
 }

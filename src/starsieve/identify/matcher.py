@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import bdtrc
 
+from .. import _core
 from ..camera.match import match, one_to_one
 from ..errors import ParameterError
 from ..io.export.image import KEY_SCALE, VECTOR_SCALE, PairTable
@@ -261,12 +262,41 @@ def widest_radius_deg(camera, focal_tolerance):
     return camera.replace(focal_px=camera.focal_px * (1.0 - focal_tolerance)).radius_deg
 
 
+MAX_PATTERN_STARS = _core.LIS_MAX_PATTERN  # SS_LIS_MAX_PATTERN: the most centroids a pass draws its patterns from
+MAX_WORK = 1_000_000  # triads or pyramids a pass may spend at most
+
+
 def matcher_options(options):
-    """``options`` over :data:`MATCHER_DEFAULTS`; a key it does not know raises TypeError (as a keyword would)."""
+    """``options`` over :data:`MATCHER_DEFAULTS`, each checked against the range both engines take (the C core's
+    ss_identify_lis refuses the same); a key it does not know raises TypeError (as a keyword would)."""
     unknown = sorted(set(options) - set(MATCHER_DEFAULTS))
     if unknown:
         raise TypeError(f"unexpected option {unknown[0]!r}")
-    return {**MATCHER_DEFAULTS, **options}
+    o = {**MATCHER_DEFAULTS, **options}
+
+    def whole(name, lo, hi):
+        v = o[name]
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+            raise ParameterError(f"{name} = {v!r} is not a whole number in [{lo}, {hi}]")
+
+    def number(name, lo, hi, lo_open=False, optional=False):
+        v = o[name]
+        if optional and v is None:
+            return
+        ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v) \
+            and (v > lo if lo_open else v >= lo) and v <= hi
+        if not ok:
+            raise ParameterError(f"{name} = {v!r} is out of range {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+
+    whole("pattern_stars", 3, MAX_PATTERN_STARS)
+    whole("deep_pattern_stars", 0, MAX_PATTERN_STARS)
+    whole("max_triads", 1, MAX_WORK)
+    whole("max_pyramids", 1, MAX_WORK)
+    number("centroid_noise_px", 0.0, 50.0)
+    number("max_false_probability", 0.0, 1.0, lo_open=True)
+    for name in ("tolerance_px", "match_radius_px", "rms_limit_px"):
+        number(name, 0.0, 1e4, lo_open=True, optional=True)
+    return o
 
 
 class PyramidMatcher:

@@ -61,6 +61,11 @@ def parse_solver_options(items, running=None):
             raise StarsieveError(f"--solver-option {item!r}: {exc}") from None
         out.setdefault(solver, {})[name] = int(number) if number == int(number) and "." not in value and \
             "e" not in value.lower() else number
+        if solver == "builtin" and name in MATCHER_DEFAULTS:  # its range checked now, before any work
+            try:
+                matcher_options({name: out[solver][name]})
+            except StarsieveError as exc:
+                raise StarsieveError(f"--solver-option {item!r}: {exc}") from None
     return out
 
 
