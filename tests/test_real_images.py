@@ -139,8 +139,8 @@ def test_a_field_told_wrong_by_a_quarter_gives_the_same_ids_in_both_engines(came
 
 @pytest.mark.parametrize("stars", [10, 24, 25, 40])
 def test_a_pattern_of_more_stars_gives_the_same_ids_in_both_engines(camera_catalog, narrow_solve, stars, tmp_path):
-    """builtin.pattern_stars 10 to 40 (and the deep pass 8 more): every image solved alike by both engines (the C
-    engine ended every image in an internal error past 24)."""
+    """builtin.pattern_stars 10 to 40 (and the deep pass 8 more, at most 40): every image solved alike by both
+    engines (the C engine ended every image in an internal error past 24)."""
     import json
 
     frames = {}
@@ -148,7 +148,7 @@ def test_a_pattern_of_more_stars_gives_the_same_ids_in_both_engines(camera_catal
         js = tmp_path / f"{engine}.json"
         code, out, err = cli("solve", camera_catalog, "--images", IMAGES, "--fov", "11.4", "--fov-error", "5%",
                              "--engine", engine, "--solver-option", f"builtin.pattern_stars={stars}",
-                             "--solver-option", f"builtin.deep_pattern_stars={stars + 8}", "--json", js)
+                             "--solver-option", f"builtin.deep_pattern_stars={min(stars + 8, 40)}", "--json", js)
         assert code == 0 and "8 of 8 frames solved" in out, err
         frames[engine] = json.loads(js.read_text())["frames"]
     assert [f["ids"] for f in frames["c"]] == [f["ids"] for f in frames["python"]]

@@ -749,7 +749,7 @@ int ss_flight_search(const ss_flight *fl, int width_px, double *focal_px, double
 
 /* ---- lost-in-space identification (on an image with pairs: version 2 or 3) - */
 
-#define SS_LIS_MAX_PATTERN (64)    /* centroids a pattern may draw on */
+#define SS_LIS_MAX_PATTERN (40)    /* centroids a pattern may draw on (the costliest search: 200 MB of work) */
 #define SS_LIS_MAX_CENTROIDS (512) /* centroids a frame may hold */
 #define SS_LIS_MAX_STEPS (1 << 24) /* a frame's work a band (pairs read, candidates tested), in steps */
 #define SS_LIS_MAX_PIXEL_DEG (0.5) /* the coarsest pixel a search runs on, degrees */

@@ -1969,8 +1969,11 @@ static void t_identify_bounded(void)
     p.centroid_noise_px = 1.0;
     p.noise_steps = 1;
     int64_t ws = ss_lis_work_size(&im, &p);
-    viv(ws > 0 && ws <= 10000000, 1, "its work size");
-    int st = ss_identify_lis(&im, &p, SS_LIS_MAX_CENTROIDS, x, y, record, &r, work, ws);
+    viv(ws > 0 && ws <= 26000000, 1, "its work size: at most 26 M entries (200 MB)");
+    int64_t *big = malloc((size_t)ws * sizeof *big);
+    if (!big) return;
+    int st = ss_identify_lis(&im, &p, SS_LIS_MAX_CENTROIDS, x, y, record, &r, big, ws);
+    free(big);
     viv(st == SS_OK || st == SS_ETRUNC, 1, "the costliest search ends");
     viv(r.steps > SS_LIS_MAX_STEPS / 2 && r.steps <= SS_LIS_MAX_STEPS, 1, "its steps: up to the bound, not past it");
     viv(r.solved, 0, "random centroids: not solved");
