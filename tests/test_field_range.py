@@ -134,3 +134,8 @@ def test_a_fov_max_no_search_serves_is_refused_at_build_and_the_widest_one_works
     assert cli("simulate", tmp_path / "B", "--frames", "1", "--seed", "3", "--images", tmp_path / "sky")[0] == 0
     code, out, err = cli("solve", tmp_path / "B", "--images", tmp_path / "sky")
     assert code == 0 and "1 of 1 frames solved" in out, err
+    # centroids with no field: the build's range too, as images (its narrowest field alone solved none of these)
+    assert cli("simulate", tmp_path / "B", "--frames", "10", "--seed", "4", "--fov", "14x10.5",
+               "--out", tmp_path / "f14.csv")[0] == 0
+    code, out, err = cli("solve", tmp_path / "B", "--centroids", tmp_path / "f14.csv")
+    assert code == 0 and "available 100.00%" in out and "searching the build's range" in err, err

@@ -4,6 +4,7 @@ Exit 0 when a frame is solved, 1 when none is (with a line saying what to look a
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -190,8 +191,10 @@ def _solve(args, paths, inputs, wcs_run):
                              "(--solver-option)")
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
     build = open_run(args.dir, "build")
-    ranged = bool(paths) and model is None and fov_x is None
-    if ranged:  # no field given: the build's range of cameras
+    # no field given, images or centroids alike: a build made for a range of cameras searches its range (a
+    # build of one field solves at its own)
+    ranged = model is None and not args.fov and (bool(paths) or build.report["parameters"].get("fov_max_deg"))
+    if ranged:
         fov_x, fov_error = _build_range(args, build)
     truth, names = None, None
     if paths:
@@ -214,6 +217,11 @@ def _solve(args, paths, inputs, wcs_run):
             cent = truth
         if model is not None:
             camera = model
+        elif ranged:  # the range's middle field across --width, at the build's aspect
+            s_ = build.sensor
+            aspect = math.tan(math.radians(s_.fov_y_deg) / 2) / math.tan(math.radians(s_.fov_x_deg) / 2)
+            camera = Camera.of_field(fov_x, width_px=args.width,
+                                     height_px=args.height or int(round(args.width * aspect)))
         else:
             camera = pinhole_of(args.fov, args.width, args.height, build.sensor)
         if truth is not None and _geometry(truth.camera) != _geometry(camera):
