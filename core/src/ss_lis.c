@@ -99,6 +99,7 @@ typedef struct {
     double body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3]; /* a fit's matched directions */
     double resid[SS_LIS_MAX_CENTROIDS], sorted[SS_LIS_MAX_CENTROIDS];   /* a solution's residuals, px */
     double pxy[SS_LIS_MAX_CENTROIDS][2];                                 /* ... and its stars' images */
+    double xt[SS_LIS_MAX_CENTROIDS], yt[SS_LIS_MAX_CENTROIDS];           /* the centroids turned: the fainter pass */
     window win[NWIN];
     int64_t *work, work_size, used;
     int64_t *proj_id;  /* SS_MAXPROJ */
@@ -109,6 +110,7 @@ typedef struct {
     int overflow;
     matches m;               /* a verification's matches */
     solution sol, best;      /* the search's latest and best solutions */
+    solution kept;           /* the first passes' best, while the fainter pass searches */
     int64_t steps;           /* work done: pairs read, candidates tested */
     int64_t max_steps;       /* the frame's bound: SS_LIS_MAX_STEPS times the bands of its widest pass */
     int64_t pat_cand[SS_PAT_MAX_CANDIDATES][4]; /* a pattern pass's candidates of one combination */
@@ -116,6 +118,12 @@ typedef struct {
 } lis_ctx;
 
 #define STOP (1) /* an internal status: the step bound is spent, the search ends unsolved */
+
+typedef struct {
+    double ftol; /* the pass's focal tolerance */
+    int stars;   /* its pool: the brightest centroids its patterns are drawn from */
+    int quick;   /* a fifth of the work */
+} pass_plan;
 
 /* Count k steps of work before doing it; 1 (and c->stopped), with the work not done, when it would pass the
  * frame's bound: c->steps never exceeds c->max_steps. */
@@ -1007,6 +1015,67 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
     return lis > track ? lis : track; /* tracking falls back to this search in the same buffer */
 }
 
+/* The passes of ``plan`` over the centroids c->x, c->y: with a pattern table, the pattern passes over the widest
+ * pass's range, rung by rung (the plan's pools); else the noise ladder: every pass at the first rung's
+ * tolerances, then, while unsolved, at the next, a pass wider than SS_LIS_BAND_TOLERANCE band by band
+ * (ss_lis_band), each with the pass's budget. */
+static int ladder(lis_ctx *c, const pass_plan *plan, int n_plan, solution *best, int *have_best, ss_lis_result *res,
+                  int *solved, int *stop)
+{
+    const ss_lis_params *p = c->p;
+    int64_t n = c->n;
+    if (c->img->patterns) {
+        double t = p->focal_tolerance[0];
+        for (int k = 1; k < p->n_passes; k++) t = fmax(t, p->focal_tolerance[k]);
+        for (int rung = 0; rung < p->noise_steps && !*solved && !*stop; rung++) {
+            double tol_px;
+            rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
+            for (int k = 0; k < n_plan && !*solved; k++) {
+                if (k > 0 && plan[k].stars == plan[k - 1].stars) continue; /* one pool a size */
+                int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
+                c->tol = tol_px / p->focal_px;
+                int st = pattern_pass(c, stars, p->focal_px * (1.0 - t), p->focal_px * (1.0 + t), tol_px,
+                                      (int64_t)SS_PAT_COMBOS * p->max_triads, p->max_pyramids, best, have_best, res,
+                                      solved);
+                res->steps = c->steps;
+                if (st == STOP) {
+                    *stop = 1;
+                    break;
+                }
+                if (st) return st;
+            }
+        }
+        return SS_OK;
+    }
+    for (int rung = 0; rung < p->noise_steps && !*solved && !*stop; rung++) {
+        double tol_px;
+        rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
+        for (int k = 0; k < n_plan && !*solved && !*stop; k++) {
+            int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
+            int64_t triads = plan[k].quick ? (p->max_triads / 5 > 1 ? p->max_triads / 5 : 1) : p->max_triads;
+            int64_t pyramids = plan[k].quick ? (p->max_pyramids / 5 > 1 ? p->max_pyramids / 5 : 1) : p->max_pyramids;
+            int bands = ss_lis_bands(plan[k].ftol);
+            c->tried_before = 0;
+            *have_best = 0;
+            for (int b = 0; b < bands && !*solved; b++) {
+                double band_tol;
+                c->f0 = ss_lis_band(p->focal_px, plan[k].ftol, b, &band_tol);
+                c->tol = tol_px / c->f0;
+                for (int64_t i = 0; i < n; i++) ss_direction(c->x[i], c->y[i], c->f0, c->d0[i]);
+                int st = search(c, stars, band_tol, triads, pyramids, best, have_best, res, solved);
+                res->steps = c->steps;
+                if (st == STOP) { /* the frame's work bound: unsolved unless a pass already solved it */
+                    *stop = 1;
+                    break;
+                }
+                if (st) return st;
+                c->tried_before += c->band_tried;
+            }
+        }
+    }
+    return SS_OK;
+}
+
 int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, const double *x_px, const double *y_px,
                     int64_t *record, ss_lis_result *res, int64_t *work, int64_t work_size)
 {
@@ -1052,7 +1121,7 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     c->work_size = work_size - CTX_WORDS - fixed;
     /* the passes: the focal tolerances over the brightest pattern_stars (all but the last a quick look,
      * a fifth of the work), then the deeper pool at the narrow tolerance */
-    struct { double ftol; int stars; int quick; } plan[3];
+    pass_plan plan[3];
     int n_plan = 0;
     for (int k = 0; k < p->n_passes; k++) {
         plan[n_plan].ftol = p->focal_tolerance[k];
@@ -1065,57 +1134,33 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
         plan[n_plan++].quick = 0;
     }
     solution *best = &c->best;
-    int have_best = 0, solved = 0, stop = 0;
-    if (img->patterns) { /* the scale-free search: the pattern passes over the widest pass's range, rung by rung */
-        double t = p->focal_tolerance[0];
-        for (int k = 1; k < p->n_passes; k++) t = fmax(t, p->focal_tolerance[k]);
-        int sizes[2] = {p->pattern_stars, p->deep_pattern_stars}, n_sizes = 1;
-        if (p->deep_pattern_stars > p->pattern_stars && n > p->pattern_stars) n_sizes = 2;
-        for (int rung = 0; rung < p->noise_steps && !solved && !stop; rung++) {
-            double tol_px;
-            rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
-            for (int k = 0; k < n_sizes && !solved; k++) {
-                int stars = (int)(n < sizes[k] ? n : sizes[k]);
-                c->tol = tol_px / p->focal_px;
-                int st = pattern_pass(c, stars, p->focal_px * (1.0 - t), p->focal_px * (1.0 + t), tol_px,
-                                      (int64_t)SS_PAT_COMBOS * p->max_triads, p->max_pyramids, best, &have_best, res,
-                                      &solved);
-                res->steps = c->steps;
-                if (st == STOP) {
-                    stop = 1;
-                    break;
-                }
-                if (st) return st;
-            }
+    int have_best = 0, solved = 0, stop = 0, turned = 0;
+    int st = ladder(c, plan, n_plan, best, &have_best, res, &solved, &stop);
+    if (st) return st;
+    /* the fainter pass: a frame whose brightest detections are not stars (a foreground, hot spots, a planet's
+     * glare) has its stars further down. The centroids are turned so that those past the brightest
+     * pattern_stars come first, and the deep pass's pool of them is searched as the first passes were (every
+     * centroid still verifies); the same in identify/matcher.py */
+    int64_t skip = p->pattern_stars;
+    if (!solved && !stop && n - skip >= 4) {
+        for (int64_t i = 0; i < n; i++) c->xt[i] = x_px[(i + skip) % n], c->yt[i] = y_px[(i + skip) % n];
+        c->x = c->xt;
+        c->y = c->yt;
+        plan[0].ftol = p->focal_tolerance[0];
+        plan[0].stars = p->deep_pattern_stars > p->pattern_stars ? p->deep_pattern_stars : p->pattern_stars;
+        plan[0].quick = 0;
+        int had = have_best, found = 0;
+        c->kept = *best;
+        st = ladder(c, plan, 1, best, &found, res, &solved, &stop);
+        if (st) return st;
+        if (solved) {
+            turned = (int)skip, have_best = 1;
+        } else { /* the first passes' best stays the frame's best */
+            *best = c->kept;
+            have_best = had;
         }
-    }
-    /* the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next; a pass
-     * wider than SS_LIS_BAND_TOLERANCE is searched band by band (ss_lis_band), each with the pass's budget */
-    for (int rung = 0; rung < p->noise_steps && !solved && !stop && !img->patterns; rung++) {
-        double tol_px;
-        rung_tolerances(p, rung, &tol_px, &c->match_r, &c->rms_limit);
-        for (int k = 0; k < n_plan && !solved && !stop; k++) {
-            int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
-            int64_t triads = plan[k].quick ? (p->max_triads / 5 > 1 ? p->max_triads / 5 : 1) : p->max_triads;
-            int64_t pyramids = plan[k].quick ? (p->max_pyramids / 5 > 1 ? p->max_pyramids / 5 : 1) : p->max_pyramids;
-            int bands = ss_lis_bands(plan[k].ftol);
-            c->tried_before = 0;
-            have_best = 0;
-            for (int b = 0; b < bands && !solved; b++) {
-                double band_tol;
-                c->f0 = ss_lis_band(p->focal_px, plan[k].ftol, b, &band_tol);
-                c->tol = tol_px / c->f0;
-                for (int64_t i = 0; i < n; i++) ss_direction(x_px[i], y_px[i], c->f0, c->d0[i]);
-                int st = search(c, stars, band_tol, triads, pyramids, best, &have_best, res, &solved);
-                res->steps = c->steps;
-                if (st == STOP) { /* the frame's work bound: unsolved unless a pass already solved it */
-                    stop = 1;
-                    break;
-                }
-                if (st) return st;
-                c->tried_before += c->band_tried;
-            }
-        }
+        c->x = x_px;
+        c->y = y_px;
     }
     res->false_probability = have_best ? best->p_false : 1.0;
     res->matches = have_best ? best->m.n : 0;
@@ -1123,6 +1168,6 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     res->solved = 1;
     memcpy(res->R, best->R, sizeof res->R);
     res->focal_px = best->f;
-    for (int64_t t = 0; t < best->m.n; t++) record[best->m.c[t]] = best->m.s[t];
+    for (int64_t t = 0; t < best->m.n; t++) record[(best->m.c[t] + turned) % n] = best->m.s[t];
     return SS_OK;
 }

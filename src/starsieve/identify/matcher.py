@@ -534,18 +534,50 @@ class PyramidMatcher:
         ids = np.zeros(x.size, np.int64)
         if x.size < 4:
             return MatchResult(False, None, ids, reason="fewer than 4 centroids", seconds=time.perf_counter() - t0)
-        result = None
-        if self.patterns is not None:  # the scale-free search: the pattern passes, rung by rung
-            return self._pattern_passes(x, y, ids, t0)
         # the focal-tolerance passes over the brightest pattern_stars (every pass but the last focal one a
         # quick look: a fifth of the work), then, where more centroids are there, a deeper pool at the
-        # narrow tolerance: a frame whose brightest detections are mostly not catalog stars
+        # narrow tolerance
         plan = [(tol, self.pattern_stars, k < len(self.passes) - 1) for k, tol in enumerate(self.passes)]
         if self.deep_pattern_stars > self.pattern_stars and x.size > self.pattern_stars:
             plan.append((self.passes[0], self.deep_pattern_stars, False))
-        # the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next; a pass
-        # wider than BAND_TOLERANCE band by band (focal_bands), each with the pass's budget, the false-match
-        # bound counting the pyramids of the bands before
+        result = self._ladder(x, y, ids, t0, plan)
+        skip = self.pattern_stars
+        if result.solved or x.size - skip < 4:
+            return result
+        # the fainter pass: a frame whose brightest detections are not stars (a foreground, hot spots) has its
+        # stars further down; the centroids turned so that those past the brightest pattern_stars come first,
+        # the deep pass's pool of them searched as the first passes were (every centroid still verifies): as
+        # ss_lis.c does
+        turn = (np.arange(x.size) + skip) % x.size
+        fainter = self._ladder(x[turn], y[turn], np.zeros(x.size, np.int64), t0,
+                               [(self.passes[0], max(self.pattern_stars, self.deep_pattern_stars), False)])
+        if not fainter.solved:  # the first passes' best stays the frame's
+            return result
+        back = np.empty_like(turn)
+        back[turn] = np.arange(turn.size)
+        fainter.ids = fainter.ids[back]
+        if "rows" in fainter.extra:
+            fainter.extra["rows"] = fainter.extra["rows"][back]
+        fainter.extra["fainter_pass"] = True
+        return fainter
+
+    def _ladder(self, x, y, ids, t0, plan):
+        """The passes of ``plan`` ((focal tolerance, pool, quick) each) over centroids ``x``, ``y``: with a
+        pattern table, the pattern passes over the widest pass's range (the plan's pools), rung by rung; else
+        the noise ladder: every pass at the first rung's tolerances, then, while unsolved, at the next; a pass
+        wider than BAND_TOLERANCE band by band (focal_bands), each with the pass's budget, the false-match
+        bound counting the pyramids of the bands before."""
+        result = None
+        if self.patterns is not None:
+            f0, t = self.camera.focal_px, max(self.passes)
+            sizes = [n for k, (_, n, _) in enumerate(plan) if k == 0 or n != plan[k - 1][1]]
+            for rung in self.rungs:
+                for n in sizes:
+                    result = search_patterns(self, self.patterns, x, y, ids, t0, rung, f0 * (1.0 - t),
+                                             f0 * (1.0 + t), n, PATTERN_COMBOS * self.max_triads, self.max_pyramids)
+                    if result.solved:
+                        return result
+            return result
         for rung in self.rungs:
             for tol, n, quick in plan:
                 tried = 0
@@ -557,21 +589,6 @@ class PyramidMatcher:
                     if result.solved:
                         return result
                     tried += result.extra["pyramids"]
-        return result
-
-    def _pattern_passes(self, x, y, ids, t0):
-        """The pattern search (identify.pattern_search) over the pass's whole focal range: the brightest
-        pattern_stars, then deep_pattern_stars, at each rung of the noise ladder until one solves."""
-        f0, t = self.camera.focal_px, max(self.passes)
-        sizes = [self.pattern_stars] + ([self.deep_pattern_stars] if self.deep_pattern_stars > self.pattern_stars
-                                        and x.size > self.pattern_stars else [])
-        result = None
-        for rung in self.rungs:
-            for n in sizes:
-                result = search_patterns(self, self.patterns, x, y, ids, t0, rung, f0 * (1.0 - t), f0 * (1.0 + t), n,
-                                         PATTERN_COMBOS * self.max_triads, self.max_pyramids)
-                if result.solved:
-                    return result
         return result
 
     def _search(self, d, x, y, ids, t0, max_triads, max_pyramids, pattern_stars, tol, rung, f0, tried_before):
