@@ -90,15 +90,16 @@ def test_steps_from_one_deeper_run_are_the_steps_run_at_each_depth(embedded_j200
 
 
 def test_the_psf_of_rendered_stars_is_the_one_drawn(embedded_j2000):
-    """Images drawn with Gaussian PSFs of sigma 0.8 and 1.6 px: the fit finds each to 6% (a pixel's area
-    widens a sampled Gaussian by sqrt(sigma^2 + 1/12))."""
+    """Images drawn with Gaussian PSFs of sigma 0.8 and 1.6 px: the fit, of a Gaussian integrated over each
+    pixel as the images are drawn, finds each to 5% (a Gaussian sampled at pixel centres would read sqrt(sigma^2
+    + 1/12): 0.85 for 0.8)."""
     cam = Camera.of_field(15.0, width_px=512)
     for sigma in (0.8, 1.6):
         frames = render_frames(embedded_j2000, cam, ImageModel(psf_sigma_px=sigma), 3, seed=4)
         for fr in frames:
             found = StarFinder(max_stars=50).find(fr.pixels)
             got = psf_sigma_px(fr.pixels, found)
-            assert got == pytest.approx(math.sqrt(sigma ** 2 + 1 / 12), rel=0.06), (sigma, got)
+            assert got == pytest.approx(sigma, rel=0.05), (sigma, got)
 
 
 def test_no_star_to_fit_gives_no_psf():

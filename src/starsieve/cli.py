@@ -215,13 +215,15 @@ def _add_image_model_args(p, formats=True):
     if formats:
         p.add_argument("--image-format", default="tiff", choices=("tiff", "fits"),
                        help="images' format (default tiff)")
-    p.add_argument("--psf-sigma", type=float_in(0.3, 20.0), default=1.0, metavar="PX",
-                   help="Gaussian PSF sigma of the images, pixels (default 1)")
-    p.add_argument("--zero-point", type=float_in(1.0, 1e12), default=1e5, metavar="E",
-                   help="electrons of a V 0 star in an image (default 1e5: V 6.5 about 6 sigma over its PSF)")
-    p.add_argument("--sky", type=float_in(0.0, 1e6), default=100.0, metavar="E",
-                   help="sky background, electrons a pixel (default 100)")
-    p.add_argument("--read-noise", type=float_in(0.0, 1e4), default=5.0, metavar="E",
+    p.add_argument("--psf-sigma", type=float_in(0.3, 20.0), default=None, metavar="PX",
+                   help="Gaussian PSF sigma of the images, pixels (default 1; with --camera, its calibrated PSF)")
+    p.add_argument("--zero-point", type=float_in(1.0, 1e12), default=None, metavar="E",
+                   help="electrons of a band-0 star in an image (default 1e5: V 6.5 about 6 sigma over its PSF; "
+                        "with --camera, its calibrated zero point)")
+    p.add_argument("--sky", type=float_in(0.0, 1e6), default=None, metavar="E",
+                   help="sky background, electrons a pixel (default 100; with --camera, the sky that puts the "
+                        "finder's half-detection at its detection limit)")
+    p.add_argument("--read-noise", type=float_in(0.0, 1e4), default=None, metavar="E",
                    help="read noise, electrons (default 5)")
     p.add_argument("--hot-pixels", type=int_in(0, 100000), default=20, help="hot pixels of the detector "
                                                                             "(default 20)")

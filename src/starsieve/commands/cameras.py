@@ -3,13 +3,15 @@ and identify hand to every stage, from a camera file or from the flags."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import sys
 
 from ..camera import Camera, field_deg, focal_px, read_camera
 from ..errors import StarsieveError
 from ..numbers import parse_float
 from ..identify.simulate import Detection
-from ..images.render import ImageModel
+from ..images.render import ImageModel, camera_exposure
 from ..sensor import parse_fov
 
 __all__ = ["pinhole_of", "camera_fov", "check_fov_height", "taken_with", "detection_of", "image_model_of", "LENS_FLAGS", "parse_principal_point"]
@@ -109,6 +111,22 @@ def detection_of(args):
     return Detection(mag_noise=args.mag_noise, false_stars=args.false_stars, blend_px=args.blend)
 
 
-def image_model_of(args):
-    return ImageModel(psf_sigma_px=args.psf_sigma, zero_point_e=args.zero_point, sky_e=args.sky,
-                      read_noise_e=args.read_noise, hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays)
+EXPOSURE_FLAGS = (("--psf-sigma", "psf_sigma", "psf_sigma_px"), ("--zero-point", "zero_point", "zero_point_e"),
+                  ("--sky", "sky", "sky_e"), ("--read-noise", "read_noise", "read_noise_e"))
+
+
+def image_model_of(args, camera=None):
+    """The exposure of simulated images: the flags' over ImageModel's defaults; with ``camera`` (a camera file's),
+    that camera's own (:func:`~starsieve.images.render.camera_exposure`: its PSF, zero point and a sky at its
+    detection limit), each flag given overriding it, and said."""
+    given = {field: getattr(args, name) for _, name, field in EXPOSURE_FLAGS if getattr(args, name, None) is not None}
+    base = ImageModel(hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays,
+                      **({k: v for k, v in given.items() if k == "read_noise_e"}))
+    if camera is None:
+        return dataclasses.replace(base, **given)
+    model = camera_exposure(camera, base)
+    over = [flag for flag, name, _ in EXPOSURE_FLAGS if getattr(args, name, None) is not None]
+    if over:
+        print(f"starsieve: note: {', '.join(over)} {'overrides' if len(over) == 1 else 'override'} the exposure of "
+              f"the camera file (PSF, zero point, the sky of its detection limit)", file=sys.stderr)
+    return dataclasses.replace(model, **given)

@@ -57,7 +57,8 @@ def cmd_identify(args):
                                    sweeps=not args.no_sweeps, sweep_frames=args.sweep_frames, progress=progress,
                                    isolation_arcmin=args.isolation, isolation_mag=args.isolation_mag,
                                    solver_options=solver_options, extra_catalogs=extra,
-                                   image_model=image_model_of(args) if args.images else None)
+                                   image_model=image_model_of(args, camera if args.camera else None)
+                                   if args.images else None)
         result.update(versions=versions(), input=input_record(source), sensor=sensor_record(sensor))
         md = ranking_table(result).markdown()
         if result.get("sweeps"):

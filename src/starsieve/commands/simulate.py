@@ -72,7 +72,7 @@ def _simulate_images(args, sky, camera, prov):
     if camera.width_px * camera.height_px > MAX_PIXELS:
         raise StarsieveError(f"--width x --height: {camera.width_px} x {camera.height_px} pixels is more than the "
                              f"{MAX_PIXELS / 2 ** 20:.0f} megapixels an image may have")
-    model = image_model_of(args)
+    model = image_model_of(args, camera if args.camera else None)
     names = [f"frame_{k:06d}.{'tif' if args.image_format == 'tiff' else 'fits'}" for k in range(args.frames)]
     head = {"format": "starsieve image truth", "version": IMAGE_TRUTH_VERSION, "camera": camera.record(),
             "model": model.record(), "seed": int(args.seed), **prov}

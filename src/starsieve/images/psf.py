@@ -1,8 +1,9 @@
 """The width of an image's stars: the Gaussian sigma of its point-spread function, in pixels.
 
 Each of the ``PSF_STARS`` brightest unsaturated stars at least ``PSF_HALF`` pixels from the edge is fitted
-in its (2 PSF_HALF + 1)^2 stamp by a circular Gaussian with a constant sky (amplitude, centre, sigma, sky;
-scipy's least squares); the image's PSF is the median sigma of the fits that converge inside the stamp. A
+in its (2 PSF_HALF + 1)^2 stamp by a circular Gaussian integrated over each pixel (as images.render draws a
+star: the optics' sigma, not the pixels' added to it) with a constant sky (light, centre, sigma, sky; scipy's
+least squares); the image's PSF is the median sigma of the fits that converge inside the stamp. A
 calibration keeps the median over its images (``Camera.psf_sigma_px``): what the camera blurs together sets
 the close pairs it cannot tell apart (:mod:`starsieve.screening.close_pair_rule`).
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.special import erf
 
 __all__ = ["psf_sigma_px", "PSF_STARS", "PSF_HALF"]
 
@@ -21,16 +23,21 @@ SIGMA_RANGE = (0.2, 0.6 * PSF_HALF)  # a fit outside is not a star's PSF (a hot 
 
 def _fit(stamp, x0, y0):
     """(sigma, ok) of a circular Gaussian plus sky fitted to ``stamp`` from the centre (x0, y0)."""
-    yy, xx = np.mgrid[0:stamp.shape[0], 0:stamp.shape[1]]
     sky0 = float(np.median(np.concatenate([stamp[0], stamp[-1], stamp[:, 0], stamp[:, -1]])))
     amp0 = float(stamp.max() - sky0)
     if not amp0 > 0.0:
         return 0.0, False
 
-    def resid(p):
-        a, x, y, s, b = p
-        return (a * np.exp(-((xx - x) ** 2 + (yy - y) ** 2) / (2.0 * s * s)) + b - stamp).ravel()
+    cols, rows = np.arange(stamp.shape[1], dtype=float), np.arange(stamp.shape[0], dtype=float)
 
+    def resid(p):  # the light of a Gaussian of total a over each pixel, as images.render draws a star
+        a, x, y, s, b = p
+        r = np.sqrt(2.0) * s
+        gx = 0.5 * (erf((cols + 0.5 - x) / r) - erf((cols - 0.5 - x) / r))
+        gy = 0.5 * (erf((rows + 0.5 - y) / r) - erf((rows - 0.5 - y) / r))
+        return (a * np.outer(gy, gx) + b - stamp).ravel()
+
+    amp0 *= 2.0 * np.pi * 1.2 ** 2  # the peak's light spread over the starting PSF
     fit = least_squares(resid, [amp0, x0, y0, 1.2, sky0], x_scale=[amp0, 1.0, 1.0, 1.0, max(abs(sky0), 1.0)],
                         bounds=([0.0, 0.0, 0.0, 0.1, -np.inf], [np.inf, stamp.shape[1] - 1.0, stamp.shape[0] - 1.0,
                                                               2.0 * PSF_HALF, np.inf]))

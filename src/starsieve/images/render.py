@@ -18,6 +18,7 @@ saturates.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 
@@ -32,7 +33,7 @@ from ..seeding import generators
 from ..sky.fields import FieldIndex
 from ..sky.geometry import random_boresights
 
-__all__ = ["ImageModel", "RenderedFrame", "render_frames"]
+__all__ = ["ImageModel", "RenderedFrame", "render_frames", "camera_exposure"]
 
 ADU_MAX = 65535
 
@@ -57,6 +58,62 @@ class ImageModel:
 
     def record(self):
         return asdict(self)
+
+
+#: what the exposure of a camera is fitted to: the star finder's defaults (images.stars.StarFinder, ss_find.c)
+FINDER_THRESHOLD_SIGMA = 3.0  # a detection pixel: its filtered excess past this many times the filtered noise
+FINDER_MIN_PIXELS = 3  # a star: this many detection pixels at least
+FILTER_KERNEL = np.array([[1.0, 2.0, 1.0], [2.0, 4.0, 2.0], [1.0, 2.0, 1.0]]) / 16.0  # ss_find.c's matched filter
+FILTER_NOISE = float(np.sqrt(np.sum(FILTER_KERNEL ** 2)))  # the filtered noise over the pixel noise: 0.375
+
+
+def _detection_peak(sigma_px, phases=5):
+    """What a star of unit light must bring past the finder's noise to be seen half the time: the finder keeps a
+    star whose FINDER_MIN_PIXELS-th brightest pixel passes FINDER_THRESHOLD_SIGMA noise raw (fewer read as no
+    width: a hot pixel) and, through its 3 x 3 filter, FILTER_NOISE times that; the smaller of those pixels'
+    light over its threshold's multiple of the noise, for a Gaussian of ``sigma_px`` integrated over each pixel,
+    the median over ``phases`` x ``phases`` sub-pixel places. The noise at which a star of flux F is seen half
+    the time is F times this."""
+    half = int(math.ceil(4.0 * sigma_px)) + 2
+    raw_k, filt_k = [], []
+    for fx in (np.arange(phases) + 0.5) / phases - 0.5:
+        for fy in (np.arange(phases) + 0.5) / phases - 0.5:
+            _, _, stamp = _psf_stamp(fx, fy, 1.0, sigma_px, half)
+            pad = np.pad(stamp, 1)
+            filt = sum(FILTER_KERNEL[a, b] * pad[a:a + stamp.shape[0], b:b + stamp.shape[1]]
+                       for a in range(3) for b in range(3))
+            raw_k.append(np.sort(stamp.ravel())[::-1][FINDER_MIN_PIXELS - 1])
+            filt_k.append(np.sort(filt.ravel())[::-1][FINDER_MIN_PIXELS - 1])
+    return min(float(np.median(raw_k)), float(np.median(filt_k)) / FILTER_NOISE) / FINDER_THRESHOLD_SIGMA
+
+
+SKY_ADU = 2000.0  # where a camera's rendered sky sits above the bias: room for its stars in 16 bits
+
+
+def camera_exposure(camera, model=None):
+    """The :class:`ImageModel` that renders ``camera`` as camera.json gives it (``model``'s other settings kept):
+    its PSF (``psf_sigma_px``, where calibrated); a band-0 star of 10^(-0.4 zero_point) ADU, so that the finder's
+    instrument magnitudes are the camera's; and the noise that puts the star finder's half-detection at the
+    camera's ``detection_limit_mag`` (:func:`_detection_peak`). The noise is the sky's (Poisson)
+    and the read noise, with a gain that puts the sky SKY_ADU above the bias. A camera without a zero point (0:
+    not calibrated) keeps ``model``'s exposure, its PSF taken where it has one."""
+    model = model or ImageModel()
+    psf = camera.psf_sigma_px if camera.psf_sigma_px is not None else model.psf_sigma_px
+    if not camera.zero_point:
+        return dataclasses.replace(model, psf_sigma_px=float(psf))
+    limit_adu = 10.0 ** (-0.4 * (camera.zero_point + camera.detection_limit_mag))
+    sigma_adu = limit_adu * _detection_peak(psf)
+    read = model.read_noise_e
+    # (g sigma)^2 = g SKY_ADU + read^2: the gain g (electrons an ADU) of a sky SKY_ADU up with that noise
+    gain = (SKY_ADU + math.sqrt(SKY_ADU ** 2 + 4.0 * sigma_adu ** 2 * read ** 2)) / (2.0 * sigma_adu ** 2)
+    zp_e, sky = gain * 10.0 ** (-0.4 * camera.zero_point), gain * SKY_ADU
+    faintest = max(model.faintest_mag, min(camera.detection_limit_mag + 2.5, 25.0))  # the detection curve whole
+    try:
+        return dataclasses.replace(model, psf_sigma_px=float(psf), zero_point_e=float(zp_e), sky_e=float(sky),
+                                   gain_e_per_adu=float(gain), faintest_mag=float(faintest))
+    except ParameterError as exc:
+        raise ParameterError(f"camera: its zero point {camera.zero_point:g} and detection limit "
+                             f"{camera.detection_limit_mag:g} make no image this renders ({exc})") from None
 
 
 @dataclass(frozen=True)
