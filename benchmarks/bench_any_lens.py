@@ -32,7 +32,7 @@ from starsieve.catalog import Catalog
 from starsieve.camera import Camera, fields_as_share, focal_range
 from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg
 from starsieve.identify.frames import Detection
-from starsieve.identify.pixels import PixelSolver
+from starsieve.images.pixels import PixelSolver
 from starsieve.identify.simulate import simulate_frames
 from starsieve.identify.solvers import Solver
 from starsieve.images.read import read_image

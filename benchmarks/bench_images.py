@@ -35,7 +35,7 @@ import starsieve
 from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
-from starsieve.identify.pixels import PixelSolver
+from starsieve.images.pixels import PixelSolver
 from starsieve.identify.solvers import Solver
 from starsieve.images.read import read_image
 from starsieve.images.render import ImageModel, image_file_bytes, render_frames

@@ -33,10 +33,10 @@ import numpy as np
 import starsieve
 from starsieve.camera import read_camera
 from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg, rotation_angle_deg
-from starsieve.identify.pixels import PixelSolver
+from starsieve.images.pixels import PixelSolver
 from starsieve.identify.solvers import Solver
 from starsieve.images.read import image_files, read_image
-from starsieve.images.render import ImageModel, image_file_bytes, render_frames
+from starsieve.images.render import ImageModel, camera_exposure, image_file_bytes, render_frames
 from starsieve.images.stars import StarFinder
 from starsieve.io.export.formats import gdr3_bytes
 from starsieve.io.rundir import open_run
@@ -61,12 +61,9 @@ def tetra3rs_camera(tetra3rs, cam):
 
 
 def real_image_model(cam):
-    """An exposure like the real images': a sky of about 3,300 ADU with 150 ADU of noise, stars as bright as the
-    calibration's zero point says, a PSF of sigma 0.65 px (the real stars are undersampled)."""
-    gain = 0.124  # electrons an ADU: 3,300 - 500 ADU of sky, 150 ADU of noise
-    return ImageModel(psf_sigma_px=0.65, zero_point_e=gain * 10 ** (-0.4 * cam.zero_point), sky_e=348.0,
-                      read_noise_e=2.0, gain_e_per_adu=gain, bias_adu=500.0, hot_pixels=20, cosmic_rays=1.0,
-                      faintest_mag=9.0)
+    """The calibrated camera's own exposure (images.render.camera_exposure: its PSF, zero point and the noise of
+    its detection limit), as `simulate --camera` renders it; a cosmic ray an image."""
+    return camera_exposure(cam, ImageModel(hot_pixels=20, cosmic_rays=1.0))
 
 
 def angle_deg(a, b):

@@ -425,7 +425,8 @@ def test_cli_exports_the_cell_caps(build_dir, tmp_path, capsys):
 def test_one_figure_for_a_pair_databases_size(nav):
     """The pair section the exporter writes, the stats' pair database and both engines' database: one size."""
     from starsieve.evaluation.visibility import pair_database
-    from starsieve.io.export.image import image_size, pair_section_size
+    from starsieve.io.export.image import image_size
+    from starsieve.onboard import pair_section_size
     from starsieve.camera import Camera
     from starsieve.identify.solvers import Solver
 

@@ -9,7 +9,7 @@ import pytest
 import starsieve
 from starsieve.camera import Camera
 from starsieve.identify.attitude import attitude_matrix, rotation_angle_deg
-from starsieve.identify.pixels import PixelSolver
+from starsieve.images.pixels import PixelSolver
 from starsieve.identify.score import score
 from starsieve.identify.solvers import Solver
 from starsieve.images.render import ImageModel, render_frames

@@ -179,7 +179,7 @@ def test_a_frame_of_few_stars_gets_a_second_look_in_both_engines(tiered):
     that only the second look solves, the same ids from the C call and the Python path."""
     from starsieve.camera import Camera
     from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg
-    from starsieve.identify.pixels import SECOND_LOOK_STARS, PixelSolver, solve_image
+    from starsieve.images.pixels import SECOND_LOOK_STARS, PixelSolver, solve_image
     from starsieve.identify.solvers import Solver
     from starsieve.images.render import ImageModel, render_frames
     from starsieve.images.stars import StarFinder

@@ -4,7 +4,7 @@ import pytest
 from starsieve import Sensor
 from starsieve.sky.geometry import angular_separation_deg, chord_for_angle, in_rectangle, radec_to_unit, sensor_axes
 from starsieve.evaluation.visibility import field_counts, pair_database, stars_around, summarize_counts
-from starsieve.io.export.image import pair_section_size
+from starsieve.onboard import pair_section_size
 
 from conftest import sky
 

@@ -12,18 +12,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..camera import Camera, field_deg, fields_as_share, focal_range, read_camera
+from ..camera import Camera, field_deg, fields_as_share, read_camera
 from ..errors import StarsieveError
 from ..identify.frames import read_centroids, read_truth, truth_path
 from ..identify.score import score
-from ..identify.matcher import BAND_TOLERANCE, MIN_MATCH_STARS
-from ..identify.pixels import PixelSolver, solve_image
+from ..identify.matcher import MIN_MATCH_STARS
+from ..identify.search import search_for_share
+from ..images.pixels import PixelSolver, solve_image
 from ..identify.solvers import Solver, parse_solver_options
 from ..images.read import image_files, read_image
 from ..io.outputs import json_bytes
 from ..images.wcs import wcs_file_bytes, wcs_header
 from ..io.rundir import check_output_file, claim, open_run, write_file
-from ..sensor import parse_fov
 from .cameras import camera_fov, check_fov_height, pinhole_of
 from .common import Progress, counted, require
 from .images import finder_from, parse_fov_error
@@ -233,11 +233,10 @@ def _solve(args, paths, inputs, wcs_run):
     distortion = None if args.distortion == "none" or model is not None else args.distortion
     engine = args.engine or ("c" if args.solver == "builtin" else "python")
     search = camera
-    if fov_error is not None and args.solver == "builtin":  # the fields F (1 +- E): their focal range
-        f0, tol = focal_range(camera.fov_x_deg, fov_error, camera.width_px)
-        search, opts["focal_tolerance"] = camera.replace(focal_px=f0), (tol,)
-        if tol > BAND_TOLERANCE:  # a field barely known: the scale-free pattern search over the whole range
-            opts["patterns"] = True
+    if fov_error is not None and args.solver == "builtin":  # the fields F (1 +- E), by pairs or by shape
+        plan = search_for_share(camera, fov_error)
+        search = plan.camera
+        opts.update(plan.options)
     finder = finder_from(args)
     if args.solver == "builtin":  # confirmed against the build's verification tier too
         opts["verify"] = build.verify

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ..io.export.image import pair_section_size
+from ..onboard import pair_section_size
 from ..sky.fields import FieldIndex
 from ..sky.fields import field_counts as _count
 from ..sky.fields import field_members, roll_span
@@ -78,7 +78,7 @@ def stars_around(catalog, sensor, ra_deg, dec_deg, roll_deg=0.0):
 
 def pair_database(catalog, sensor):
     """A pair (k-vector) database: star pairs closer than the field's diagonal, and its size as the flight
-    image's pair section holds it (``io.export.image.pair_section_size``: two u16 record indices a pair up to
+    image's pair section holds it (``onboard.pair_section_size``: two u16 record indices a pair up to
     65,536 stars, else two u32, the k-vector after them). Returns entries, bytes per entry, bytes.
     """
     n = len(catalog)

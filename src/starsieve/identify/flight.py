@@ -16,10 +16,11 @@ import math
 import struct
 
 from .. import _core
-from ..camera import Camera, field_deg, fields_as_share, focal_range, widest_field_deg
+from ..camera import Camera, field_deg, widest_field_deg
 from ..errors import ParameterError, StarsieveError
-from ..io.export.image import MIN_STARS
-from .matcher import BAND_TOLERANCE, MAX_FOCAL_TOLERANCE
+from ..onboard import MIN_STARS
+from .matcher import MAX_FOCAL_TOLERANCE
+from .search import Search, search_for_fields
 from .solvers import matcher_image, pattern_table, tier_image
 
 __all__ = ["FLIGHT_MAGIC", "flight_bytes", "flight_search_camera", "check_field_range", "check_flight"]
@@ -57,21 +58,21 @@ def check_field_range(fov_x_deg, fov_y_deg, fov_max_deg, width_px=1024):
 def flight_search_camera(fov_x_deg, fov_y_deg, fov_max_deg, width_px):
     """(camera, focal tolerance): the pinhole a flight image is searched with, ``width_px`` across and the
     build's aspect, at the mean focal length of the fields ``fov_x_deg`` .. ``fov_max_deg`` (None: the build's
-    field alone, tolerance 0) with the tolerance that spans exactly them (``solve``'s search with no field)."""
+    field alone, tolerance 0) with the tolerance that spans exactly them (``solve``'s search with no field:
+    :func:`~starsieve.identify.search.search_for_fields`)."""
     build = Camera.of_field(fov_x_deg, fov_y_deg, width_px=width_px)  # the build's aspect
     if fov_max_deg is None or fov_max_deg <= fov_x_deg:
         return build, 0.0
-    mid, share = fields_as_share(fov_x_deg, fov_max_deg)
-    f0, tol = focal_range(mid, share, width_px)
-    return Camera.of_field(mid, width_px=width_px, height_px=build.height_px).replace(focal_px=f0), tol
+    plan = search_for_fields(build, fov_x_deg, fov_max_deg)
+    return plan.camera, plan.tolerance
 
 
 def flight_bytes(catalog, camera, tolerance, verify=None, tier_mag=None):
     """The flight image of navigation ``catalog`` searched with pinhole ``camera`` at focal ``tolerance``
     (:func:`flight_search_camera`): its pattern table when the tolerance is past the band search's 2% (the
     search by shape, as solve's), its verification tier when ``verify`` holds MIN_STARS or more (``tier_mag``: its depth)."""
-    options = {"focal_tolerance": (max(float(tolerance), 0.001),)}
-    ranged = tolerance > BAND_TOLERANCE
+    plan = Search(camera, tolerance)
+    options, ranged = {"focal_tolerance": plan.options["focal_tolerance"]}, plan.patterns
     nav = matcher_image(catalog, camera, options, ranged)
     tier = tier_image(verify, camera) if verify is not None and len(verify) >= MIN_STARS else None
     table = pattern_table(nav, camera, options) if ranged else None

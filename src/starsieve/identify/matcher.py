@@ -52,7 +52,7 @@ from scipy.special import bdtrc
 from .. import _core
 from ..camera.match import match, one_to_one
 from ..errors import ParameterError
-from ..io.export.image import KEY_SCALE, VECTOR_SCALE, PairTable
+from ..onboard import KEY_SCALE, VECTOR_SCALE, PairTable
 from ..sky.mesh import MeshIndex
 from .attitude import wahba_svd
 from .pattern_search import search_patterns

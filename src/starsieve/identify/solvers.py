@@ -30,13 +30,14 @@ from ..camera import model as camera_model
 from ..numbers import NotANumber, parse_float
 from ..errors import StarsieveError
 from ..io.export.formats import gdr3_bytes, hip_main_bytes
-from ..io.export.image import MIN_STARS, decode_image, image_bytes, image_size
+from ..io.export.image import decode_image, image_bytes, image_size
+from ..onboard import MIN_STARS
 from ..sensor import Sensor
 from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .patterns import PatternTable
 from .distortion import DISTORTION_TERMS, fit_record, refine
-from .matcher import (MATCHER_DEFAULTS, MatchResult, PyramidMatcher, check_pattern_range, focal_passes,
+from .matcher import (MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes,
                       matcher_options, noise_ladder, widest_radius_deg)
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]

@@ -24,12 +24,12 @@ from scipy.optimize import least_squares, minimize
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtr
 
-from ..camera import Camera, fields_as_share, focal_range, photometric_system
+from ..camera import Camera, fields_as_share, photometric_system
 from ..camera.match import match, rms_px
 from ..camera.model import pinhole_uv, pixels_of
 from ..errors import StarsieveError
 from ..identify.attitude import boresight_roll
-from ..identify.matcher import BAND_TOLERANCE
+from ..identify.search import search_for_share
 from ..identify.solvers import Solver
 from .stars import StarFinder, find_in_files
 
@@ -130,12 +130,12 @@ def calibrate(paths, source, fov_deg, fov_error=0.05, solve_mag=6.5, max_stars=3
     images, found = find_in_files(paths, finder, progress, psf=True)
     w, h = images[0].width, images[0].height
     cam = Camera.of_field(fov_deg, width_px=w, height_px=h)
-    f_search, tol = focal_range(fov_deg, fov_error, w)  # the fields fov_deg (1 +- fov_error): their focal range
+    plan = search_for_share(cam, fov_error)  # the fields fov_deg (1 +- fov_error), by pairs or by shape
+    f_search = plan.camera.focal_px
     bright = source.take(np.flatnonzero(np.asarray(source.vmag) <= solve_mag))
     if len(bright) < 4:
         raise StarsieveError(f"the source holds {len(bright)} stars to V {solve_mag:g}: too few to solve with")
-    solver = Solver(bright, cam.replace(focal_px=f_search), engine="c", focal_tolerance=(tol,),
-                    patterns=tol > BAND_TOLERANCE)  # a field barely known: searched by the shape of patterns
+    solver = Solver(bright, plan.camera, engine="c", **plan.options)
     R0, f0, solved, unsolved = [], [], [], []
     for im, st in zip(images, found):
         n = min(len(st), 50)

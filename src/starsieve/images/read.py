@@ -153,7 +153,7 @@ def read_image(path, checksum=True):
         raise
     except MemoryError:
         raise StarsieveError(f"{path}: too large to read") from None
-    except Exception as exc:  # each library has its own errors for a damaged file; all mean the same here
+    except Exception:  # each library has its own errors for a damaged file; all mean the same here
         kind = "TIFF" if suffix in TIFF else "FITS" if suffix in FITS else "JPEG" if "jp" in suffix else "PNG"
         raise StarsieveError(f"{path}: not a readable {kind} image ({path.stat().st_size} bytes: damaged, cut "
                              f"short, or not {kind} inside)") from None

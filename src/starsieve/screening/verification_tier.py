@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..io.export.image import MIN_STARS
+from ..onboard import MIN_STARS
 from .methods.greedy_cover import rows_of
 from .steps import DepthSteps
 

@@ -183,11 +183,12 @@ def _witnesses(catalog, field, ra, dec, index, xyz, k, camera=None):
 
 
 def on_detector(xyz, camera, ra_deg, dec_deg, roll_deg):
-    """Whether each star (n, 3) lands on ``camera``'s detector at its attitude (each an array of n, or one)."""
-    from ..identify.attitude import attitude_matrix
-
-    R = attitude_matrix(ra_deg, dec_deg, roll_deg)
-    d = np.einsum("...ij,...j->...i", R, xyz) if R.ndim == 3 else xyz @ R.T
+    """Whether each star (n, 3) lands on ``camera``'s detector at its attitude (each an array of n, or one): its
+    camera-frame direction (x, y, z) = (u, v, b) . p of the attitude's axes (sky.geometry.sensor_axes, the rows of
+    identify.attitude.attitude_matrix)."""
+    b, u, v = sensor_axes(ra_deg, dec_deg, roll_deg)
+    xyz = np.atleast_2d(xyz)
+    d = np.stack([np.sum(u * xyz, axis=-1), np.sum(v * xyz, axis=-1), np.sum(b * xyz, axis=-1)], axis=-1)
     return camera.project(np.atleast_2d(d))[2]
 
 

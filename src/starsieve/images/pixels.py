@@ -18,10 +18,10 @@ import numpy as np
 
 from .. import _core
 from ..errors import StarsieveError
-from ..images.stars import STAR_RECORD, StarFinder
-from .distortion import DISTORTION_TERMS, fit_record
-from .matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
-from .solvers import CoreDatabase, _radec_roll, core_camera, lis_params
+from ..identify.distortion import DISTORTION_TERMS, fit_record
+from ..identify.matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
+from ..identify.solvers import CoreDatabase, _radec_roll, core_camera, lis_params
+from .stars import STAR_RECORD, StarFinder
 
 __all__ = ["PixelSolver", "solve_image", "SECOND_LOOK_STARS", "SECOND_LOOK_SIGMA"]
 
