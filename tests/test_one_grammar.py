@@ -113,3 +113,32 @@ def test_a_camera_file_as_written_reads_back(base, tmp_path):
     cam = camera_file(tmp_path, lambda t: t)
     code, _, err = cli("solve", base / "nav", "--images", base / "sky", "--camera", cam, "--any-field")
     assert code == 0, err
+
+
+def test_the_clis_camera_flags_take_the_models_ranges():
+    """A flag that sets a number of the camera model takes the range the model takes: none of them drifts."""
+    import argparse
+
+    from starsieve.camera.model import RANGES
+    from starsieve.cli import parser
+
+    flags = {"--k1": "k1", "--k2": "k2", "--color-term": "color_term", "--detect-mag": "detection_limit_mag",
+             "--detect-sigma": "detection_width_mag", "--centroid-noise": "centroid_noise_px"}
+    seen = set()
+
+    def walk(p):
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub in a.choices.values():
+                    walk(sub)
+            for opt in a.option_strings:
+                if opt in flags:
+                    lo, hi = RANGES[flags[opt]]
+                    a.type(repr(lo)), a.type(repr(hi))  # both ends taken
+                    for out in (lo - 1e-6 * max(1, abs(lo)), hi + 1e-6 * max(1, abs(hi))):
+                        with pytest.raises(argparse.ArgumentTypeError):
+                            a.type(repr(out))
+                    seen.add(opt)
+
+    walk(parser())
+    assert seen == set(flags)

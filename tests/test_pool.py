@@ -170,11 +170,10 @@ def test_pool_auto_finds_the_shallowest_proof_in_few_tries(embedded_j2000, thres
     """The search, with a screening that proves exactly from ``threshold`` on and whose deepest cover takes
     stars to ``faintest_taken``: it tries the deepest depth, then the faintest star's, then bisects; it returns
     the first depth at or past ``threshold`` (the deepest when none proves) and never tries a depth twice."""
-    import argparse
     import math
     from types import SimpleNamespace
 
-    from starsieve.commands.build import POOL_STEP, _auto_pool
+    from starsieve.screening.pool_search import POOL_STEP, shallowest_proved_pool
 
     calls = []
 
@@ -189,13 +188,14 @@ def test_pool_auto_finds_the_shallowest_proof_in_few_tries(embedded_j2000, thres
         return SimpleNamespace(steps=[SimpleNamespace(record=rec)], catalog=Taken([0] * int(100 * pool)))
 
     sensor = Sensor(fov_x_deg=20.0, fov_y_deg=20.0)
-    args = argparse.Namespace(pair_policy="fainter-of-pair", samples=2000, seed=0, method="mc")
-    result, pool = _auto_pool(embedded_j2000, sensor, args, None, run_screen, None)
+    search = shallowest_proved_pool(embedded_j2000, sensor, None, run_screen, "fainter-of-pair")
+    pool = search.pool
+    assert [t[0] for t in search.tries] == calls
     pools = [round(5.6 + POOL_STEP * k, 3) for k in range(1, 25)]  # the embedded catalog stops at V 8.0
     want = next((p for p in pools if p >= threshold - 1e-9), pools[-1])
     assert pool == want and len(calls) == len(set(calls)) and calls[0] == pools[-1]
     if threshold > 8.0:
-        assert calls == [pools[-1]] and "the catalog has no star fainter" in capsys.readouterr().err
+        assert calls == [pools[-1]] and "the catalog has no star fainter" in search.stopped
     elif faintest_taken >= threshold:
         assert len(calls) == 2 or (len(calls) == 1 and want == pools[-1])  # the deepest, then its faintest star's
     else:  # the faintest star's depth failed: bisection up to the deepest

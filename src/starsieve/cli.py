@@ -15,6 +15,7 @@ import warnings
 from dataclasses import dataclass
 
 from . import __version__
+from .camera.model import RANGES as CAMERA_RANGES
 from .commands.build import cmd_build, cmd_info, cmd_report, cmd_stats
 from .commands.certify import cmd_certify
 from .commands.common import MAX_SEED, float_in, int_in, positive_int, seed_type
@@ -176,12 +177,12 @@ def _add_camera_args(p, fov=True):
 
 
 def _add_detection_args(p):
-    p.add_argument("--detect-mag", type=float_in(-2.0, 25.0), default=None, metavar="MAG",
+    p.add_argument("--detect-mag", type=float_in(*CAMERA_RANGES["detection_limit_mag"]), default=None, metavar="MAG",
                    help="the camera's detection limit: half the stars of this magnitude are detected (default: mag "
                         f"limit + {DETECTION_MARGIN_MAG:g})")
-    p.add_argument("--detect-sigma", type=float_in(0.0, 2.0), default=None, metavar="MAG",
+    p.add_argument("--detect-sigma", type=float_in(*CAMERA_RANGES["detection_width_mag"]), default=None, metavar="MAG",
                    help="width of the detection probability Phi((limit - m) / sigma) (default 0.2)")
-    p.add_argument("--centroid-noise", type=float_in(0.0, 50.0), default=None, metavar="PX",
+    p.add_argument("--centroid-noise", type=float_in(*CAMERA_RANGES["centroid_noise_px"]), default=None, metavar="PX",
                    help="the camera's centroid noise per axis, pixels (default 0.3)")
     p.add_argument("--focal-error", type=float_in(-0.2, 0.2), default=0.0,
                    help="the frames' focal length off the nominal field's by this share (default 0)")
@@ -195,9 +196,9 @@ def _add_detection_args(p):
 def _add_lens_args(p):
     p.add_argument("--principal-point", default=None, metavar="CX,CY",
                    help="the lens's principal point, pixels from the image centre (default 0,0)")
-    p.add_argument("--k1", type=float_in(-1.0, 1.0), default=None, help="radial distortion k1 (default 0)")
-    p.add_argument("--k2", type=float_in(-10.0, 10.0), default=None, help="radial distortion k2 (default 0)")
-    p.add_argument("--color-term", type=float_in(-2.0, 2.0), default=None, metavar="C",
+    p.add_argument("--k1", type=float_in(*CAMERA_RANGES["k1"]), default=None, help="radial distortion k1 (default 0)")
+    p.add_argument("--k2", type=float_in(*CAMERA_RANGES["k2"]), default=None, help="radial distortion k2 (default 0)")
+    p.add_argument("--color-term", type=float_in(*CAMERA_RANGES["color_term"]), default=None, metavar="C",
                    help="the camera's band: a star shines as V + C (B-V) (default 0: V, or the band of the camera "
                         "the build was made for)")
 
@@ -427,7 +428,7 @@ COMMANDS = (
              help="solve with a camera whose field is smaller than the one the catalog was built for"),
         _arg("--solver", default="builtin", choices=tuple(SOLVERS), help="builtin (default), tetra3rs "
              "or cedar"),
-        _arg("--centroid-noise", type=float_in(0.0, 50.0), default=None, metavar="PX",
+        _arg("--centroid-noise", type=float_in(*CAMERA_RANGES["centroid_noise_px"]), default=None, metavar="PX",
              help="centroid noise, pixels, if it is known: the built-in matcher's tolerances (default: not "
              "known; 0.3, then 0.75 and 1.875 for a frame that does not solve)"),
         _arg("--engine", default=None, choices=("python", "c"),

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import ParameterError
 
 __all__ = ["Camera", "field_deg", "fields_as_share", "focal_px", "focal_range", "widest_field_deg", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
-           "MAX_PIXEL_DEG", "MAX_FIELD_DEG"]
+           "MAX_PIXEL_DEG", "MAX_FIELD_DEG", "RANGES"]
 
 SYSTEMS = ("V, B-V", "G, BP-RP")  # the photometric systems a band is measured in: Hipparcos's and Gaia's
 MAX_PIXEL_DEG = 0.5  # SS_LIS_MAX_PIXEL_DEG of the C core: the coarsest pixel a search runs on
@@ -129,7 +129,15 @@ def one_to_one_out_to(k1, k2, rd_max):
     return math.sqrt(t0) * (1.0 + k1 * t0 + k2 * t0 * t0) >= rd_max
 
 
-def _number(obj, name, lo, hi):
+#: What each number of the model may be: Camera refuses outside it, and the CLI's flags that set one take the same.
+RANGES = {"focal_px": (1.0, 1e7), "k1": (-1.0, 1.0), "k2": (-10.0, 10.0), "zero_point": (-100.0, 100.0),
+          "color_term": (-5.0, 5.0), "mean_color": (-2.0, 10.0), "detection_limit_mag": (-2.0, 30.0),
+          "detection_width_mag": (0.0, 5.0), "centroid_noise_px": (0.0, 50.0), "psf_sigma_px": (0.1, 50.0)}
+
+
+def _number(obj, name, lo=None, hi=None):
+    if lo is None:
+        lo, hi = RANGES[name]
     v = getattr(obj, name)
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v) \
             or not lo <= v <= hi:
@@ -165,27 +173,27 @@ class Camera:
                 raise ParameterError(f"{name} = {v!r} is out of range [16, 65536] (a whole number of pixels)")
         object.__setattr__(self, "width_px", int(self.width_px))
         object.__setattr__(self, "height_px", int(self.height_px))
-        _number(self, "focal_px", 1.0, 1e7)
+        _number(self, "focal_px")
         if not 0.1 <= self.fov_x_deg <= 90.0:
             raise ParameterError(f"focal_px = {self.focal_px!r}: the field across {self.width_px} px is "
                                  f"{self.fov_x_deg:.4g} deg, out of range [0.1, 90]")
         _number(self, "cx_px", -self.width_px / 2.0, self.width_px / 2.0)
         _number(self, "cy_px", -self.height_px / 2.0, self.height_px / 2.0)
-        _number(self, "k1", -1.0, 1.0)
-        _number(self, "k2", -10.0, 10.0)
+        _number(self, "k1")
+        _number(self, "k2")
         if (self.k1 or self.k2) and not one_to_one_out_to(self.k1, self.k2, self.corner_radius):
             raise ParameterError(f"k1 = {self.k1:g}, k2 = {self.k2:g}: the lens folds back before the detector's "
                                  "corner (two directions would land on one pixel)")
-        _number(self, "zero_point", -100.0, 100.0)
-        _number(self, "color_term", -5.0, 5.0)
+        _number(self, "zero_point")
+        _number(self, "color_term")
         if self.system not in SYSTEMS:
             raise ParameterError(f"system = {self.system!r} is not one of {', '.join(map(repr, SYSTEMS))}")
-        _number(self, "mean_color", -2.0, 10.0)
-        _number(self, "detection_limit_mag", -2.0, 30.0)
-        _number(self, "detection_width_mag", 0.0, 5.0)
-        _number(self, "centroid_noise_px", 0.0, 50.0)
+        _number(self, "mean_color")
+        _number(self, "detection_limit_mag")
+        _number(self, "detection_width_mag")
+        _number(self, "centroid_noise_px")
         if self.psf_sigma_px is not None:
-            _number(self, "psf_sigma_px", 0.1, 50.0)
+            _number(self, "psf_sigma_px")
             object.__setattr__(self, "psf_sigma_px", float(self.psf_sigma_px))
         for name in ("focal_px", "cx_px", "cy_px", "k1", "k2", "zero_point", "color_term", "mean_color",
                      "detection_limit_mag", "detection_width_mag", "centroid_noise_px"):

@@ -5,8 +5,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import StarsieveError
 from ..evaluation.record import (
     build_record,
@@ -29,90 +27,12 @@ from ..report.tables import certificate_text, shortfall_line, step_label, table1
 from ..screening.close_pair_rule import camera_detector, close_pair_rule
 from ..screening.methods import METHODS, parse_method_options
 from ..screening.pipeline import screen
-from ..screening.steps import DepthSteps, magnitude_limit
+from ..screening.steps import magnitude_limit
 from ..screening.verification_tier import verification_tier
 from ..sensor import Sensor, parse_fov
-from ..screening.methods.greedy_cover import add_lower_bound
-from ..sky.certificate import certify
+from ..screening.pool_search import POOL_STEP, shallowest_proved_pool
 from ..identify.flight import check_field_range
 from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
-
-
-POOL_STEP = 0.1  # --pool-mag auto: the depths tried are this far apart ...
-POOL_SPAN = 3.0  # ... from the limit to at most this much deeper, with no camera to give a detection limit
-
-
-def _auto_pool(cat, sensor, args, top, run_screen, model):
-    """(result, pool): the shallowest pool, POOL_STEP apart from the limit to ``top`` (the camera's detection
-    limit; None: the catalog's faintest star, at most POOL_SPAN past the limit), at which the certificate
-    proves --min-stars, or the deepest if none does.
-
-    A pool's stars rank after the limit's, brightest first, so a cover from the deepest pool takes a deep
-    star only where no brighter one serves: the faintest star it takes says how deep the pool must be. The
-    search tries the deepest depth first; if it proves, it tries the depth of the faintest star taken, and
-    if that fails, bisects between the two. The close pairs are found once, at the deepest depth, and every
-    try takes its steps 1 and 2 from there (:class:`~starsieve.screening.steps.DepthSteps`); greedy-cover's
-    lower bound is computed once, for the cover kept. A method that does not prove its stars itself (mc,
-    exact) has them repaired until the certificate proves --min-stars, the pool's stars last. Each try is
-    printed."""
-    mag = _mag_name(cat, model)
-    vmag = np.sort(np.asarray(cat.vmag))
-    faintest = float(vmag[-1])
-    reach = top if top is not None else min(faintest, sensor.mag_limit + POOL_SPAN)
-    pools = [round(sensor.mag_limit + POOL_STEP * k, 3) for k in range(1, 1000)
-             if sensor.mag_limit + POOL_STEP * k <= reach + 1e-9]
-    if not pools:
-        what = f"the detection limit {top:g}" if top is not None else f"the catalog's faintest star ({faintest:g})"
-        raise StarsieveError(f"--pool-mag auto: {what} is not fainter than --mag-limit {sensor.mag_limit:g} by "
-                             f"{POOL_STEP:g}: no deeper pool to draw on")
-    held = np.searchsorted(vmag, pools, side="right")  # the stars each pool holds: equal counts, equal catalogs
-    pools = [p for k, p in enumerate(pools) if k == 0 or held[k] != held[k - 1]]  # the shallowest of each run
-    # of depths that hold the same stars (the same catalog)
-    steps = DepthSteps(cat, max(pools[-1], sensor.mag_limit), sensor.min_sep_deg, args.pair_policy)
-    deferred = args.method == "greedy-cover"  # its lower bound: once, for the cover kept
-    tried = {}
-
-    def attempt(k):
-        if k not in tried:
-            result = run_screen(pools[k], steps, {"lower_bound": "none"} if deferred else {}, sensor.min_stars)
-            rec = result.steps[-1].record.get("certified_min") or {}
-            if rec.get("asked") == sensor.min_stars:  # the method's own certificate decided it
-                proved = rec["proved"] if rec["outcome"] == "proved" else min(rec["proved"], sensor.min_stars - 1)
-            else:
-                proved = certify(result.catalog, sensor)["certified_min"]
-            print(f"pool to {mag} {pools[k]:.2f}: {len(result.catalog)} stars, certified {proved} (need "
-                  f"{sensor.min_stars})", file=sys.stderr)
-            tried[k] = (result, proved >= sensor.min_stars)
-        return tried[k][1]
-
-    def kept(k):
-        result = tried[k][0]
-        if deferred:
-            add_lower_bound(result.steps[-1].record, result.steps[-2].catalog, result.sensor, cat)
-        return result, pools[k]
-
-    deepest = len(pools) - 1
-    if not attempt(deepest):
-        if top is None or held[-1] == len(vmag):
-            print(f"starsieve: note: --pool-mag auto stops at {mag} {pools[-1]:.2f}: "
-                  + ("the catalog has no star fainter; a deeper pool adds none" if held[-1] == len(vmag) else
-                     f"{POOL_SPAN:g} mag past --mag-limit, as deep as it searches without a camera"), file=sys.stderr)
-        return kept(deepest)
-    taken = np.asarray(tried[deepest][0].catalog.vmag)
-    need = float(taken.max()) if taken.size else sensor.mag_limit
-    fail, good = int(np.searchsorted(pools, need - 1e-9)) - 1, deepest  # the depths short of its faintest star
-    if fail + 1 < good:  # the depth of the faintest star taken, then bisection if it fails
-        if attempt(fail + 1):
-            good = fail + 1
-        else:
-            fail += 1
-    while good - fail > 1:
-        mid = (fail + good) // 2
-        if attempt(mid):
-            good = mid
-        else:
-            fail = mid
-    return kept(good)
 
 
 def _mag_name(cat, model):
@@ -199,7 +119,15 @@ def cmd_build(args):
                               certified_min=certified_min)
 
             if auto_pool:
-                result, args.pool_mag = _auto_pool(cat, sensor, args, top, run_screen, model)
+                mag = _mag_name(cat, model)
+                search = shallowest_proved_pool(
+                    cat, sensor, top, run_screen, args.pair_policy, lower_bound_later=args.method == "greedy-cover",
+                    tried=lambda pool, n, proved: print(f"pool to {mag} {pool:.2f}: {n} stars, certified {proved} "
+                                                        f"(need {sensor.min_stars})", file=sys.stderr))
+                if search.stopped:
+                    print(f"starsieve: note: --pool-mag auto stops at {mag} {search.pool:.2f}: {search.stopped}",
+                          file=sys.stderr)
+                result, args.pool_mag = search.result, search.pool
             else:
                 result = run_screen(args.pool_mag)
             params = {"catalog": args.catalog or "embedded", "method": args.method, "method_options": options,
