@@ -415,9 +415,9 @@ def test_the_matchers_defaults_are_the_c_cores():
     from starsieve import _core
     from starsieve.identify.matcher import MATCHER_DEFAULTS as d
 
-    assert _core.lis_defaults() == (d["centroid_noise_px"], d["noise_steps"], *d["focal_tolerance"], len(d["focal_tolerance"]),
-                                    d["pattern_stars"], d["deep_pattern_stars"], d["max_triads"], d["max_pyramids"],
-                                    d["max_false_probability"])
+    core = _core.lis_defaults()
+    assert core == {k: d[k] for k in core} and set(d) - set(core) == {"tolerance_px", "match_radius_px",
+                                                                      "rms_limit_px"}  # (derived from the noise)
 
 
 def test_simulate_tells_its_progress_frame_by_frame(embedded_j2000):

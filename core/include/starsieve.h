@@ -758,6 +758,10 @@ int ss_flight_search(const ss_flight *fl, int width_px, double *focal_px, double
 #define SS_LIS_NOISE_STEP (2.5)    /* each rung's noise over the one before */
 #define SS_LIS_MAX_FOCAL_TOLERANCE (0.75) /* the widest focal range a pass may search: 90 deg known to 50% */
 #define SS_LIS_BAND_TOLERANCE (0.02)     /* a pass wider than this is searched in bands (ss_lis_band) */
+/* The one-to-one match's outlier gate (starsieve.camera.match's): a match whose residual is more than
+ * SS_MATCH_GATE times the median residual, and more than SS_MATCH_FLOOR_PX, is a neighbour taken for the star. */
+#define SS_MATCH_GATE (4.0)
+#define SS_MATCH_FLOOR_PX (2.0)
 
 /* The sensor and the search: ss_lis_defaults fills the search's defaults (the Python matcher's). */
 typedef struct {
@@ -786,6 +790,7 @@ typedef struct {
     double false_probability;   /* the accepted (or best) solution's false-match bound */
     int64_t triads, pyramids;   /* work done */
     int64_t steps;              /* ... in steps: at most SS_LIS_MAX_STEPS times the bands of the widest pass */
+    int lost_in_space;          /* ss_identify_track: 1 when tracking fell back to the lost-in-space search */
 } ss_lis_result;
 
 /*
@@ -868,7 +873,7 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n,
  *   the image shift most of the 8 brightest centroids agree on (the prior's error moves every star
  *   alike, up to a roll), nearest-neighbour matches, Wahba's attitude, matches at the match radius
  *   and a refit, twice. Solved with 3 matches or more within the RMS limit; otherwise it falls back
- *   to ss_identify_lis (result->triads < 0 then: -(triads + 1)), which needs the pair section.
+ *   to ss_identify_lis (result->lost_in_space then 1), which needs the pair section.
  *   Status:   as ss_identify_lis; work_size >= ss_track_work_size() for tracking alone, and
  *             ss_lis_work_size() for the fallback (SS_ETRUNC below either)
  */

@@ -54,10 +54,6 @@ static inline void ss_boresight(const double R[9], double *ra_deg, double *dec_d
  * the body ones, by Davenport's q-method. */
 void ss_wahba(int64_t k, const double (*body)[3], const double (*ref)[3], double R[9]);
 
-/* The one-to-one match's outlier gate (starsieve.camera.match's): a match whose residual is more than
- * SS_MATCH_GATE times the median residual, and more than SS_MATCH_FLOOR_PX, is a neighbour taken for the star. */
-#define SS_MATCH_GATE (4.0)
-#define SS_MATCH_FLOOR_PX (2.0)
 
 /* The median of v[n] (n >= 1), sorted into tmp[n]: insertion sort (n is a frame's matches), ties in order. */
 double ss_median(const double *v, double *tmp, int64_t n);

@@ -312,6 +312,6 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     /* too few matches: lost in space (needs the pair section) */
     if (!img->pairs) return SS_OK;
     st = ss_identify_lis(img, p, n, x_px, y_px, record, res, work, work_size);
-    if (!st) res->triads = -res->triads - 1; /* marks the fallback: -(triads + 1) */
+    res->lost_in_space = 1;
     return st;
 }

@@ -1662,7 +1662,7 @@ static void t_identify_lis(void)
         static int64_t trec[SS_LIS_MAX_CENTROIDS + 1];
         ss_lis_result tr;
         viv(ss_identify_track(&im, &p, Rp, 1.0, nc, x, y, trec, &tr, work, ws), SS_OK, "track");
-        viv(tr.solved && tr.triads >= 0, 1, "tracked, without lost-in-space");
+        viv(tr.solved && !tr.lost_in_space && tr.triads >= 0, 1, "tracked, without lost-in-space");
         int same = 1;
         for (int64_t k = 0; k < nc; k++) same &= trec[k] == record[k];
         viv(same, 1, "tracking matches the records lost-in-space found");

@@ -54,9 +54,30 @@ PyMODINIT_FUNC PyInit__core(void)
         Py_DECREF(m);
         return NULL;
     }
+    /* the core's constants Python reads, never copies (tests/test_core_constants.py) */
+    struct {
+        const char *name;
+        double value;
+    } floats[] = {{"PAT_DISK_FILL", SS_PAT_DISK_FILL},
+                  {"LIS_NOISE_STEP", SS_LIS_NOISE_STEP},
+                  {"LIS_MAX_FOCAL_TOLERANCE", SS_LIS_MAX_FOCAL_TOLERANCE},
+                  {"LIS_BAND_TOLERANCE", SS_LIS_BAND_TOLERANCE},
+                  {"LIS_MAX_PIXEL_DEG", SS_LIS_MAX_PIXEL_DEG},
+                  {"LIS_MAX_FIELD_DEG", SS_LIS_MAX_FIELD_DEG},
+                  {"MATCH_GATE", SS_MATCH_GATE},
+                  {"MATCH_FLOOR_PX", SS_MATCH_FLOOR_PX},
+                  {"SECOND_LOOK_SIGMA", SS_SECOND_LOOK_SIGMA}};
+    for (size_t k = 0; k < sizeof floats / sizeof floats[0]; k++)
+        if (PyModule_AddObject(m, floats[k].name, PyFloat_FromDouble(floats[k].value)) < 0) {
+            Py_DECREF(m);
+            return NULL;
+        }
+    PyModule_AddIntConstant(m, "LIS_MAX_NOISE_STEPS", SS_LIS_MAX_NOISE_STEPS);
+    PyModule_AddIntConstant(m, "LIS_MAX_CENTROIDS", SS_LIS_MAX_CENTROIDS);
+    PyModule_AddIntConstant(m, "SECOND_LOOK_STARS", SS_SECOND_LOOK_STARS);
+    PyModule_AddIntConstant(m, "CAMERA_UNDISTORT_STEPS", SS_CAMERA_UNDISTORT_STEPS);
     PyModule_AddIntConstant(m, "MAX_LEVEL", SS_MAX_LEVEL);
     PyModule_AddIntConstant(m, "CELLCAP_GEOMETRY", SS_CELLCAP_GEOMETRY);
-    PyModule_AddObject(m, "PAT_DISK_FILL", PyFloat_FromDouble(SS_PAT_DISK_FILL));
     PyModule_AddIntConstant(m, "ROLL_MAX_EDGES", SS_ROLL_MAX_EDGES);
     PyModule_AddIntConstant(m, "LIS_MAX_PATTERN", SS_LIS_MAX_PATTERN);
     return m;

@@ -54,16 +54,21 @@ static PyObject *py_lis_params(PyObject *self, PyObject *args, PyObject *kw)
     return PyBytes_FromStringAndSize((const char *)&p, sizeof p);
 }
 
-/* lis_defaults() -> (centroid_noise_px, noise_steps, focal_tolerance0, focal_tolerance1, n_passes, pattern_stars,
- * deep_pattern_stars, max_triads, max_pyramids, max_false_probability): the core's own defaults */
+/* lis_defaults() -> {centroid_noise_px, noise_steps, focal_tolerance (a pass each), pattern_stars,
+ * deep_pattern_stars, max_triads, max_pyramids, max_false_probability}: the core's own defaults, by name */
 static PyObject *py_lis_defaults(PyObject *self, PyObject *args)
 {
     ss_lis_params p;
     (void)self;
     (void)args;
     ss_lis_defaults(&p);
-    return Py_BuildValue("diddiiiiid", p.centroid_noise_px, p.noise_steps, p.focal_tolerance[0], p.focal_tolerance[1], p.n_passes,
-                         p.pattern_stars, p.deep_pattern_stars, p.max_triads, p.max_pyramids, p.max_false_probability);
+    PyObject *passes = p.n_passes == 2 ? Py_BuildValue("(dd)", p.focal_tolerance[0], p.focal_tolerance[1])
+                                       : Py_BuildValue("(d)", p.focal_tolerance[0]);
+    if (!passes) return NULL;
+    return Py_BuildValue("{s:d,s:i,s:N,s:i,s:i,s:i,s:i,s:d}", "centroid_noise_px", p.centroid_noise_px, "noise_steps",
+                         p.noise_steps, "focal_tolerance", passes, "pattern_stars", p.pattern_stars,
+                         "deep_pattern_stars", p.deep_pattern_stars, "max_triads", p.max_triads, "max_pyramids",
+                         p.max_pyramids, "max_false_probability", p.max_false_probability);
 }
 
 /* lis_bands(focal_px, focal_tolerance) -> [(centre focal, tolerance), ...]: the core's bands of a pass
@@ -100,6 +105,50 @@ static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
     return PyLong_FromLongLong((long long)ss_lis_work_size(img, p));
 }
 
+/* An attitude R (row-major 9) as a 3 x 3 float64 array (a new reference), or None when not solved. */
+static PyObject *rotation_or_none(int solved, const double R[9])
+{
+    if (!solved) Py_RETURN_NONE;
+    npy_intp dims[2] = {3, 3};
+    PyObject *a = PyArray_SimpleNew(2, dims, NPY_FLOAT64);
+    if (a) memcpy(PyArray_DATA((PyArrayObject *)a), R, 9 * sizeof(double));
+    return a;
+}
+
+/* The search's result by name: {solved, R, focal_px, matches, false_probability, triads, pyramids, steps,
+ * lost_in_space}. */
+static PyObject *lis_dict(const ss_lis_result *r)
+{
+    return Py_BuildValue("{s:O,s:N,s:d,s:L,s:d,s:L,s:L,s:L,s:O}", "solved", r->solved ? Py_True : Py_False, "R",
+                         rotation_or_none(r->solved, r->R), "focal_px", r->focal_px, "matches", (long long)r->matches,
+                         "false_probability", r->false_probability, "triads", (long long)r->triads, "pyramids",
+                         (long long)r->pyramids, "steps", (long long)r->steps, "lost_in_space",
+                         r->lost_in_space ? Py_True : Py_False);
+}
+
+/* A solve's result by name: the search's (lis), the finder's (find), the refit's (refit) and the whole's. */
+static PyObject *solve_dict(const ss_solve_result *r)
+{
+    PyObject *find = Py_BuildValue("{s:L,s:L,s:L,s:d,s:d}", "found", (long long)r->find.found, "detections",
+                                   (long long)r->find.detections, "rejected", (long long)r->find.rejected,
+                                   "background", r->find.background, "background_rms", r->find.background_rms);
+    PyObject *refit = Py_BuildValue("{s:i,s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:L}", "order", r->refit.order, "focal_px",
+                                    r->refit.focal_px, "k1", r->refit.k1, "k2", r->refit.k2, "sigma_focal_px",
+                                    r->refit.sigma_focal_px, "sigma_k1", r->refit.sigma_k1, "sigma_k2",
+                                    r->refit.sigma_k2, "rms_start_px", r->refit.rms_start_px, "rms_px",
+                                    r->refit.rms_px, "matches", (long long)r->refit.matches);
+    PyObject *lis = lis_dict(&r->lis);
+    if (!find || !refit || !lis) {
+        Py_XDECREF(find), Py_XDECREF(refit), Py_XDECREF(lis);
+        return NULL;
+    }
+    return Py_BuildValue("{s:O,s:N,s:d,s:d,s:d,s:L,s:L,s:d,s:O,s:N,s:N,s:N}", "solved", r->solved ? Py_True : Py_False,
+                         "R", rotation_or_none(r->solved, r->R), "focal_px", r->focal_px, "k1", r->k1, "k2", r->k2,
+                         "stars", (long long)r->stars, "matches", (long long)r->matches, "false_probability",
+                         r->false_probability, "second_look", r->second_look ? Py_True : Py_False, "find", find,
+                         "lis", lis, "refit", refit);
+}
+
 /* A frame's arrays as the core takes them: x and y float64 of one length, record int64 of it, work int64
  * (both written). -1 with the exception set. */
 static int check_frame(PyArrayObject *x, PyArrayObject *y, PyArrayObject *rec, PyArrayObject *work)
@@ -121,8 +170,8 @@ static const ss_solve_params *solve_of(PyObject *b)
     return (const ss_solve_params *)PyBytes_AS_STRING(b);
 }
 
-/* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> (solved, R tuple, focal, matches,
- * p_false, triads, pyramids, seconds: the core's time alone) */
+/* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> the search's result by name
+ * (lis_dict) and seconds: the core's time alone */
 static PyObject *py_identify_track(PyObject *self, PyObject *args)
 {
     PyObject *cap, *pb;
@@ -148,9 +197,13 @@ static PyObject *py_identify_track(PyObject *self, PyObject *args)
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
     double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-    return Py_BuildValue("i(ddddddddd)dLdLLd", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5], r.R[6],
-                         r.R[7], r.R[8], r.focal_px, (long long)r.matches, r.false_probability, (long long)r.triads,
-                         (long long)r.pyramids, secs);
+    PyObject *out = lis_dict(&r), *t = PyFloat_FromDouble(secs);
+    if (!out || !t || PyDict_SetItemString(out, "seconds", t) < 0) {
+        Py_XDECREF(out), Py_XDECREF(t);
+        return NULL;
+    }
+    Py_DECREF(t);
+    return out;
 }
 
 static PyObject *py_solve_params(PyObject *self, PyObject *args, PyObject *kw)
@@ -187,9 +240,7 @@ static PyObject *py_solve_work_size(PyObject *self, PyObject *args)
     return PyLong_FromLongLong((long long)ss_solve_work_size(img, p));
 }
 
-/* solve_pixels(handle, params, pixels, stars, record, work) -> (solved, R tuple, focal, k1, k2, stars, matches,
- * p_false, detections, rejected, background, background_rms, triads, pyramids, steps, order, rms_start, rms,
- * sigma_focal, sigma_k1, sigma_k2, search_matches) */
+/* solve_pixels(handle, params, pixels, stars, record, work) -> the solve's result by name (solve_dict) */
 static PyObject *py_solve_pixels(PyObject *self, PyObject *args)
 {
     PyObject *cap, *pb;
@@ -224,12 +275,7 @@ static PyObject *py_solve_pixels(PyObject *self, PyObject *args)
                          (int64_t)cap_n, I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
-    return Py_BuildValue("i(ddddddddd)dddLLdLLddLLLidddddL", r.solved, r.R[0], r.R[1], r.R[2], r.R[3], r.R[4], r.R[5],
-                         r.R[6], r.R[7], r.R[8], r.focal_px, r.k1, r.k2, (long long)r.stars, (long long)r.matches,
-                         r.false_probability, (long long)r.find.detections, (long long)r.find.rejected,
-                         r.find.background, r.find.background_rms, (long long)r.lis.triads, (long long)r.lis.pyramids,
-                         (long long)r.lis.steps, r.refit.order, r.refit.rms_start_px, r.refit.rms_px,
-                         r.refit.sigma_focal_px, r.refit.sigma_k1, r.refit.sigma_k2, (long long)r.lis.matches);
+    return solve_dict(&r);
 }
 
 /* One centroid's brightness and place in the caller's frame, for the stable sort of a frame brightest first. */
@@ -255,13 +301,11 @@ static PyArrayObject *column(PyObject *obj, const char *name)
     return a;
 }
 
-/* solve_frame(handle, params, x, y, mag or None, work) -> (code, R 3x3 array or None, ra, dec, roll, ids,
- * matches, focal, p_false, search_matches, (order, focal, sigma_focal, k1, sigma_k1, k2, sigma_k2, rms_start,
- * rms), seconds): ss_solve_centroids on a frame's raw centroids in any order, all of a Solver's call but
- * its dict: the frame checked (one length, finite), sorted brightest first (stable) and cut to the core's
- * 512, the catalog id of each centroid in the caller's order (0: unmatched), the attitude's angles, and the
- * core's time alone (seconds). code: 0 solved, 1 fewer than 3 centroids, 2 no pyramid matched, 3 the best
- * solution's false-match bound above the limit. */
+/* solve_frame(handle, params, x, y, mag or None, work) -> the solve's result by name (solve_dict; None for a
+ * frame of fewer than 3 centroids) with ids, ra_deg, dec_deg, roll_deg and seconds: ss_solve_centroids on a
+ * frame's raw centroids in any order, all of a Solver's call but its own dict: the frame checked (one length,
+ * finite), sorted brightest first (stable) and cut to the core's SS_LIS_MAX_CENTROIDS, the catalog id of each
+ * centroid in the caller's order (0: unmatched), the attitude's angles, and the core's time alone. */
 static PyObject *py_solve_frame(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -294,8 +338,7 @@ static PyObject *py_solve_frame(PyObject *self, PyObject *const *args, Py_ssize_
     }
     if (!(ids = PyArray_ZEROS(1, &n, NPY_INT64, 0))) goto done;
     if (n < 3) {
-        out = Py_BuildValue("iOdddOLddL(idddddddd)d", 1, Py_None, 0.0, 0.0, 0.0, ids, 0LL, 0.0, 1.0, 0LL, 0, 0.0,
-                            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        out = Py_BuildValue("{s:O,s:O}", "result", Py_None, "ids", ids);
         goto done;
     }
     npy_intp k = n < SS_LIS_MAX_CENTROIDS ? n : SS_LIS_MAX_CENTROIDS;
@@ -335,20 +378,11 @@ static PyObject *py_solve_frame(PyObject *self, PyObject *const *args, Py_ssize_
         if (rec[i] >= 0 && ss_image_star(img, rec[i], &cid, xyz, &mag, &flags) == SS_OK) id[at[i]] = (int64_t)cid;
     }
     double ra = 0.0, dec = 0.0, roll = 0.0;
-    PyObject *R = Py_None;
-    Py_INCREF(R);
-    if (r.solved) {
-        npy_intp dims[2] = {3, 3};
-        Py_DECREF(R);
-        if (!(R = PyArray_SimpleNew(2, dims, NPY_FLOAT64))) goto done;
-        memcpy(PyArray_DATA((PyArrayObject *)R), r.R, sizeof r.R);
-        ss_attitude_angles(r.R, &ra, &dec, &roll);
-    }
-    int code = r.solved ? 0 : r.lis.matches == 0 ? 2 : 3;
-    out = Py_BuildValue("iNdddOLddL(idddddddd)d", code, R, ra, dec, roll, ids, (long long)r.matches, r.focal_px,
-                        r.false_probability, (long long)r.lis.matches, r.refit.order, r.focal_px,
-                        r.refit.sigma_focal_px, r.k1, r.refit.sigma_k1, r.k2, r.refit.sigma_k2, r.refit.rms_start_px,
-                        r.refit.rms_px, secs);
+    if (r.solved) ss_attitude_angles(r.R, &ra, &dec, &roll);
+    PyObject *res = solve_dict(&r);
+    if (!res) goto done;
+    out = Py_BuildValue("{s:N,s:O,s:d,s:d,s:d,s:d}", "result", res, "ids", ids, "ra_deg", ra, "dec_deg", dec,
+                        "roll_deg", roll, "seconds", secs);
 done:
     PyMem_Free(order);
     Py_XDECREF(ids);
@@ -359,23 +393,22 @@ done:
 PyMethodDef ss_py_identify_methods[] = {
     {"lis_bands", py_lis_bands, METH_VARARGS, "lis_bands(focal_px, focal_tolerance) -> the core's bands of a pass"},
     {"lis_defaults", py_lis_defaults, METH_NOARGS,
-     "lis_defaults() -> the core's ss_lis_defaults as a tuple"},
+     "lis_defaults() -> the core's ss_lis_defaults by name"},
     {"lis_params", (PyCFunction)(void (*)(void))py_lis_params, METH_VARARGS | METH_KEYWORDS,
      "lis_params(focal_px, width_px, height_px, **options) -> bytes: the core's ss_lis_params by name"},
     {"solve_params", (PyCFunction)(void (*)(void))py_solve_params, METH_VARARGS | METH_KEYWORDS,
      "solve_params(camera, find, lis, refit_terms=-1, refit_radius_px=0) -> bytes: the core's ss_solve_params"},
     {"solve_work_size", py_solve_work_size, METH_VARARGS, "solve_work_size(handle, params) -> int64 entries"},
     {"solve_frame", (PyCFunction)(void (*)(void))py_solve_frame, METH_FASTCALL,
-     "solve_frame(handle, params, x, y, mag, work) -> (code, R, ra, dec, roll, ids, matches, focal, p_false, "
-     "search_matches, fit, seconds)"},
+     "solve_frame(handle, params, x, y, mag, work) -> {result (the solve's by name, or None), ids, ra_deg, dec_deg, "
+     "roll_deg, seconds}"},
     {"solve_pixels", py_solve_pixels, METH_VARARGS,
-     "solve_pixels(handle, params, pixels, stars, record, work) -> (solved, R, focal, k1, k2, stars, matches, "
-     "p_false, detections, rejected, background, background_rms, triads, pyramids, steps, order, rms_start, rms, "
-     "sigma_focal, sigma_k1, sigma_k2, search_matches)"},
+     "solve_pixels(handle, params, pixels, stars, record, work) -> the solve's result by name: solved, R, focal_px, "
+     "k1, k2, stars, matches, false_probability, second_look, find {...}, lis {...}, refit {...}"},
     {"lis_work_size", py_lis_work_size, METH_VARARGS,
      "lis_work_size(handle, params) -> int64 entries"},
     {"identify_track", py_identify_track, METH_VARARGS,
-     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> (solved, R, focal, matches, p_false, "
-     "triads, pyramids, seconds)"},
+     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> the search's result by name: solved, "
+     "R, focal_px, matches, false_probability, triads, pyramids, steps, lost_in_space, seconds"},
     {NULL, NULL, 0, NULL},
 };

@@ -104,7 +104,7 @@ static int check_stars(PyArrayObject *s)
     return 0;
 }
 
-/* find_stars(pixels, params, stars, work) -> (found, detections, rejected, background, background_rms) */
+/* find_stars(pixels, params, stars, work) -> {found, detections, rejected, background, background_rms} */
 static PyObject *py_find_stars(PyObject *self, PyObject *args)
 {
     PyArrayObject *pix, *stars, *work;
@@ -124,7 +124,8 @@ static PyObject *py_find_stars(PyObject *self, PyObject *args)
                        (int64_t)PyArray_SIZE(stars), &r, I64(work), (int64_t)PyArray_SIZE(work));
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
-    return Py_BuildValue("LLLdd", (long long)r.found, (long long)r.detections, (long long)r.rejected, r.background,
+    return Py_BuildValue("{s:L,s:L,s:L,s:d,s:d}", "found", (long long)r.found, "detections", (long long)r.detections,
+                         "rejected", (long long)r.rejected, "background", r.background, "background_rms",
                          r.background_rms);
 }
 
@@ -138,6 +139,6 @@ PyMethodDef ss_py_pixels_methods[] = {
      "saturation) -> bytes: the core's ss_find_params"},
     {"find_work_size", py_find_work_size, METH_VARARGS, "find_work_size(width, height, params) -> int64 entries"},
     {"find_stars", py_find_stars, METH_VARARGS,
-     "find_stars(pixels, params, stars, work) -> (found, detections, rejected, background, background_rms)"},
+     "find_stars(pixels, params, stars, work) -> {found, detections, rejected, background, background_rms}"},
     {NULL, NULL, 0, NULL},
 };

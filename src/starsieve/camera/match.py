@@ -17,10 +17,12 @@ import math
 
 import numpy as np
 
+from .. import _core
+
 __all__ = ["one_to_one", "match", "rms_px", "GATE", "GATE_FLOOR_PX"]
 
-GATE = 4.0  # a match's residual over the median's past which it is dropped (ss_lis.c's OUTLIER_GATE)
-GATE_FLOOR_PX = 2.0  # ... never below this, pixels (ss_lis.c's OUTLIER_FLOOR_PX)
+GATE = _core.MATCH_GATE  # a match's residual over the median's past which it is dropped (SS_MATCH_GATE)
+GATE_FLOOR_PX = _core.MATCH_FLOOR_PX  # ... never below this, pixels (SS_MATCH_FLOOR_PX)
 
 
 def one_to_one(d2, radius):

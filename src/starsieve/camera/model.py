@@ -28,15 +28,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _core
 from ..errors import ParameterError
 
 __all__ = ["Camera", "field_deg", "fields_as_share", "focal_px", "focal_range", "widest_field_deg", "pinhole_uv", "pixels_of", "distort", "undistort", "one_to_one_out_to", "SYSTEMS",
            "MAX_PIXEL_DEG", "MAX_FIELD_DEG", "RANGES"]
 
 SYSTEMS = ("V, B-V", "G, BP-RP")  # the photometric systems a band is measured in: Hipparcos's and Gaia's
-MAX_PIXEL_DEG = 0.5  # SS_LIS_MAX_PIXEL_DEG of the C core: the coarsest pixel a search runs on
-MAX_FIELD_DEG = 120.0  # SS_LIS_MAX_FIELD_DEG: the widest diagonal
-UNDISTORT_STEPS = 12  # Newton steps on the radius, in Python and in the C core alike (ss_camera_undistort)
+MAX_PIXEL_DEG = _core.LIS_MAX_PIXEL_DEG  # SS_LIS_MAX_PIXEL_DEG of the C core: the coarsest pixel a search runs on
+MAX_FIELD_DEG = _core.LIS_MAX_FIELD_DEG  # SS_LIS_MAX_FIELD_DEG: the widest diagonal
+UNDISTORT_STEPS = _core.CAMERA_UNDISTORT_STEPS  # Newton steps on the radius, Python's and ss_camera_undistort's
 
 
 def focal_px(fov_deg, pixels):

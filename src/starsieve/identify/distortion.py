@@ -49,20 +49,22 @@ class Refined:
     order: int = 0  # the distortion terms fitted (DISTORTION_TERMS)
 
     def record(self):
-        return fit_record((self.order, self.focal_px, self.sigma_focal_px, self.k1, self.sigma_k1, self.k2,
-                           self.sigma_k2, self.rms_start_px, self.rms_px), self.centroid.size)
+        return fit_record({"order": self.order, "sigma_focal_px": self.sigma_focal_px, "sigma_k1": self.sigma_k1,
+                           "sigma_k2": self.sigma_k2, "rms_start_px": self.rms_start_px, "rms_px": self.rms_px},
+                          self.centroid.size, self.k1, self.k2, self.focal_px)
 
 
 _TERMS = {v: k for k, v in DISTORTION_TERMS.items()}
 
 
-def fit_record(fit, matches):
-    """A per-frame fit, (order, focal, sigma_focal, k1, sigma_k1, k2, sigma_k2, rms_start, rms) as the C core's
-    bindings return it, over ``matches`` centroids: a solve's ``fit`` record, the same for both engines."""
-    k, f, sf, k1, s1, k2, s2, rms0, rms = fit
-    return {"terms": _TERMS[k], "focal_px": round(f, 4), "sigma_focal_px": round(sf, 4), "k1": round(k1, 6),
-            "sigma_k1": round(s1, 6), "k2": round(k2, 6), "sigma_k2": round(s2, 6), "matches": int(matches),
-            "rms_start_px": round(rms0, 4), "rms_px": round(rms, 4)}
+def fit_record(refit, matches, k1, k2, focal_px):
+    """A per-frame fit as a solve reports it, the same for both engines: the ``refit`` by name (the C core's
+    ss_refit_result as the binding gives it: order, sigma_focal_px, sigma_k1, sigma_k2, rms_start_px, rms_px),
+    over ``matches`` centroids, of lens ``k1``, ``k2`` at ``focal_px``."""
+    return {"terms": _TERMS[refit["order"]], "focal_px": round(focal_px, 4),
+            "sigma_focal_px": round(refit["sigma_focal_px"], 4), "k1": round(k1, 6), "sigma_k1": round(refit["sigma_k1"], 6),
+            "k2": round(k2, 6), "sigma_k2": round(refit["sigma_k2"], 6), "matches": int(matches),
+            "rms_start_px": round(refit["rms_start_px"], 4), "rms_px": round(refit["rms_px"], 4)}
 
 
 def _lens(camera, f, k1, k2):

@@ -176,9 +176,10 @@ MIN_MATCH_STARS = 4  # the stars of a pyramid: a frame of fewer is never solved
 PATTERN_COMBOS = 5  # a pattern pass looks at most this many times max_triads combinations of four centroids
 
 #: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
-NOISE_STEP = 2.5
-MAX_NOISE_STEPS = 4  # SS_LIS_MAX_NOISE_STEPS
-MAX_FOCAL_TOLERANCE = 0.75  # SS_LIS_MAX_FOCAL_TOLERANCE: a field of 90 deg known to 50% (camera.focal_range)
+NOISE_STEP = _core.LIS_NOISE_STEP
+MAX_NOISE_STEPS = _core.LIS_MAX_NOISE_STEPS  # SS_LIS_MAX_NOISE_STEPS
+MAX_FOCAL_TOLERANCE = _core.LIS_MAX_FOCAL_TOLERANCE  # a field of 90 deg known to 50% (camera.focal_range)
+MAX_CENTROIDS = _core.LIS_MAX_CENTROIDS  # SS_LIS_MAX_CENTROIDS: the brightest a frame's search takes
 
 
 @dataclass(frozen=True)
@@ -220,7 +221,7 @@ def focal_passes(options):
     return passes
 
 
-BAND_TOLERANCE = 0.02  # SS_LIS_BAND_TOLERANCE: a pass wider than this is searched in bands
+BAND_TOLERANCE = _core.LIS_BAND_TOLERANCE  # SS_LIS_BAND_TOLERANCE: a pass wider than this is searched in bands
 
 
 def focal_bands(focal_px, focal_tolerance):

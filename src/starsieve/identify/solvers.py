@@ -37,7 +37,7 @@ from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .patterns import PatternTable
 from .distortion import DISTORTION_TERMS, fit_record, refine
-from .matcher import (MATCHER_DEFAULTS, MatchResult, PyramidMatcher, focal_passes,
+from .matcher import (MATCHER_DEFAULTS, MAX_CENTROIDS, MatchResult, PyramidMatcher, focal_passes,
                       matcher_options, noise_ladder, widest_radius_deg)
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
@@ -225,7 +225,7 @@ class _CMatcher:
         self.fits = distortion is not None
         self.work = np.empty(max(_core.lis_work_size(self.handle, self.params),
                                  _core.solve_work_size(self.handle, self.solve_params)), np.int64)
-        self.rec = np.empty(512, np.int64)  # the core's bound on centroids: the brightest 512
+        self.rec = np.empty(MAX_CENTROIDS, np.int64)  # the core's bound on centroids: the brightest MAX_CENTROIDS
         self._core = _core
         # the core keeps its state in self.work and releases the GIL: one frame at a time per matcher
         # (a matcher for each thread runs them at once)
@@ -233,13 +233,13 @@ class _CMatcher:
 
     def _frame(self, x, y, mag):
         """(x, y, order, n): the centroids brightest first as the core takes them (``order`` None if they
-        were already), and how many the core takes (the brightest 512)."""
+        were already), and how many the core takes (the brightest MAX_CENTROIDS)."""
         order = None
         if mag is not None and x.size > 1:
             if not (mag[1:] >= mag[:-1]).all():
                 order = np.argsort(mag, kind="stable")
                 x, y = x[order], y[order]
-        n = min(x.size, 512)
+        n = min(x.size, MAX_CENTROIDS)
         if n < x.size or not (x.flags.c_contiguous and y.flags.c_contiguous):
             x, y = np.ascontiguousarray(x[:n]), np.ascontiguousarray(y[:n])
         return x, y, order, n
@@ -261,18 +261,23 @@ class _CMatcher:
         core's time alone (as tetra3rs's solve_time_ms is its own)."""
         try:
             with self._busy:
-                (code, R, ra, dec, roll, ids, matches, focal, p_false, search, fit,
-                 seconds) = self._core.solve_frame(self.handle, self.solve_params, x, y, mag, self.work)
+                frame = self._core.solve_frame(self.handle, self.solve_params, x, y, mag, self.work)
         except ValueError as e:
             raise StarsieveError(str(e)) from None
-        if code:
-            reason = ("", "fewer than 3 centroids", "no pyramid matched",
-                      f"best solution's false-match bound {p_false:.1e} above limit")[code]
-            return {"solved": False, "R": None, "ids": ids, "matches": search, "seconds": seconds, "reason": reason}
-        out = {"solved": True, "R": R, "ids": ids, "matches": matches, "seconds": seconds, "reason": "",
-               "focal_px": focal, "ra_deg": ra, "dec_deg": dec, "roll_deg": roll}
+        r, ids = frame["result"], frame["ids"]
+        if r is None:
+            return {"solved": False, "R": None, "ids": ids, "matches": 0, "seconds": 0.0,
+                    "reason": "fewer than 3 centroids"}
+        if not r["solved"]:
+            reason = "no pyramid matched" if r["lis"]["matches"] == 0 else \
+                f"best solution's false-match bound {r['false_probability']:.1e} above limit"
+            return {"solved": False, "R": None, "ids": ids, "matches": r["lis"]["matches"],
+                    "seconds": frame["seconds"], "reason": reason}
+        out = {"solved": True, "R": r["R"], "ids": ids, "matches": r["matches"], "seconds": frame["seconds"],
+               "reason": "", "focal_px": r["focal_px"], "ra_deg": frame["ra_deg"], "dec_deg": frame["dec_deg"],
+               "roll_deg": frame["roll_deg"]}
         if self.fits:
-            out["fit"] = fit_record(fit, matches)
+            out["fit"] = fit_record(r["refit"], r["matches"], r["k1"], r["k2"], r["focal_px"])
         return out
 
     def track(self, x, y, mag, R_prior, sigma_deg):
@@ -285,12 +290,11 @@ class _CMatcher:
         x, y, order, n = self._frame(x, y, mag)
         with self._busy:
             rec = self.rec[:n]
-            solved, R, focal, matches, p_false, triads, votes, seconds = self._core.identify_track(
-                self.handle, self.params, prior, float(sigma_deg), x, y, rec, self.work)
+            r = self._core.identify_track(self.handle, self.params, prior, float(sigma_deg), x, y, rec, self.work)
             ids = self._ids(rec, size, order)
-        return MatchResult(bool(solved), np.array(R).reshape(3, 3) if solved else None, ids, int(matches), p_false,
-                           int(triads), seconds, "" if solved else "tracking and lost-in-space found no solution",
-                           {"lost_in_space": triads < 0})
+        return MatchResult(r["solved"], r["R"], ids, r["matches"], r["false_probability"], r["triads"], r["seconds"],
+                           "" if r["solved"] else "tracking and lost-in-space found no solution",
+                           {"lost_in_space": r["lost_in_space"]})
 
 
 def core_camera(camera):

@@ -19,7 +19,7 @@ import numpy as np
 from .. import _core
 from ..errors import StarsieveError
 from ..identify.distortion import DISTORTION_TERMS, fit_record
-from ..identify.matcher import MATCHER_DEFAULTS, matcher_options, noise_ladder
+from ..identify.matcher import MATCHER_DEFAULTS, MAX_CENTROIDS, matcher_options, noise_ladder
 from ..identify.solvers import CoreDatabase, _radec_roll, core_camera, lis_params
 from .stars import STAR_RECORD, StarFinder
 
@@ -55,7 +55,7 @@ class PixelSolver:
                                          refit_terms=terms, refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
         self.distortion = distortion if terms >= 0 else None
         self.work = np.empty(_core.solve_work_size(self.handle, self.params), np.int64)
-        self.stars = np.empty(min(finder.max_stars, 512), STAR_RECORD)
+        self.stars = np.empty(min(finder.max_stars, MAX_CENTROIDS), STAR_RECORD)
         self.record = np.empty(self.stars.size, np.int64)
         self._busy = threading.Lock()
 
@@ -70,28 +70,27 @@ class PixelSolver:
                                  f"{self.camera.height_px}")
         with self._busy:
             t0 = time.perf_counter()
-            (solved, R, focal, k1, k2, n, matches, p_false, _, rejected, background, rms, triads, _, steps, order,
-             rms0, rms1, sf, s1, s2, search_matches) = _core.solve_pixels(self.handle, self.params, pixels,
-                                                                           self.stars, self.record, self.work)
+            r = _core.solve_pixels(self.handle, self.params, pixels, self.stars, self.record, self.work)
             seconds = time.perf_counter() - t0
+            n = r["stars"]
             rec = self.record[:n]
             ids = np.where(rec >= 0, self.record_id[np.maximum(rec, 0)], 0).astype(np.int64)
             st = self.stars[:n].copy()
-        out = {"solved": bool(solved), "R": np.array(R).reshape(3, 3) if solved else None, "ids": ids,
-               "matches": int(matches), "seconds": seconds, "reason": "", "stars": st, "rejected": int(rejected),
-               "background": float(background), "background_rms": float(rms)}
-        if not solved:
-            out["reason"] = ("fewer than 4 stars found" if n < 4 else "no pyramid matched" if search_matches == 0
-                             else f"best solution's false-match bound {p_false:.1e} above limit")
+        out = {"solved": r["solved"], "R": r["R"], "ids": ids, "matches": r["matches"], "seconds": seconds,
+               "reason": "", "stars": st, "rejected": r["find"]["rejected"], "background": r["find"]["background"],
+               "background_rms": r["find"]["background_rms"]}
+        if not r["solved"]:
+            out["reason"] = ("fewer than 4 stars found" if n < 4 else "no pyramid matched" if r["lis"]["matches"] == 0
+                             else f"best solution's false-match bound {r['false_probability']:.1e} above limit")
             return out
-        out["focal_px"] = float(focal)
-        out["ra_deg"], out["dec_deg"], out["roll_deg"] = _radec_roll(R)
+        out["focal_px"] = r["focal_px"]
+        out["ra_deg"], out["dec_deg"], out["roll_deg"] = _radec_roll(r["R"])
         if self.distortion is not None:
-            out["fit"] = fit_record((order, focal, sf, k1, s1, k2, s2, rms0, rms1), matches)
+            out["fit"] = fit_record(r["refit"], r["matches"], r["k1"], r["k2"], r["focal_px"])
         return out
 
 
-SECOND_LOOK_STARS, SECOND_LOOK_SIGMA = 12, 0.8  # ss_solve_pixels's SS_SECOND_LOOK_*
+SECOND_LOOK_STARS, SECOND_LOOK_SIGMA = _core.SECOND_LOOK_STARS, _core.SECOND_LOOK_SIGMA  # ss_solve_pixels's
 
 
 def _solve_found(solver, found):

@@ -120,7 +120,8 @@ class StarFinder:
         work = np.empty(_core.find_work_size(w, h, params), np.int64)
         stars = np.empty(self.max_stars, STAR_RECORD)
         try:
-            n, _, rejected, background, rms = _core.find_stars(pixels, params, stars, work)
+            r = _core.find_stars(pixels, params, stars, work)
+            n, rejected, background, rms = r["found"], r["rejected"], r["background"], r["background_rms"]
         except _core.CoreError:
             why = ("a star's light is past what a double holds: scale the image down" if pixels.dtype == np.float64
                    and not np.isfinite(float(pixels.max()) * pixels.size / 2.0 + 0.0) else
