@@ -9,7 +9,7 @@ HEADER = Path(__file__).resolve().parents[1] / "core" / "include" / "starsieve.h
 
 def test_every_public_function_has_its_block():
     text = HEADER.read_text()
-    protos = list(re.finditer(r"\n(?:int|int64_t|void|uint32_t|const char \*)\s*\**\s*(ss_\w+)\([^;]*\);", text))
+    protos = list(re.finditer(r"\n(?:int|int64_t|void|uint32_t|double|ss_camera|const char \*)\s*\**\s*(ss_\w+)\([^;]*\);", text))
     assert len(protos) >= 40
     bare = []
     for m in protos:

@@ -46,7 +46,7 @@ int main(int argc, char **argv)
     ss_lis_params p;
     ss_lis_defaults(&p);
     double fov = img.fov_x_deg;
-    p.width_px = p.height_px = 1024;
+    ss_camera cam = {1024, 1024, 1.0, 0.0, 0.0, 0.0, 0.0}; /* the pinhole the centroids are on */
     if (argc == 6) {
         char *e1, *e2, *e3;
         long w = strtol(argv[3], &e1, 10), h = strtol(argv[4], &e2, 10);
@@ -56,10 +56,10 @@ int main(int argc, char **argv)
             free(buf);
             return 2;
         }
-        p.width_px = (int)w;
-        p.height_px = (int)h;
+        cam.width_px = (int)w;
+        cam.height_px = (int)h;
     }
-    p.focal_px = (p.width_px / 2.0) / tan(fov / 2.0 * 3.14159265358979323846 / 180.0);
+    cam.focal_px = ss_camera_focal_px(fov, cam.width_px);
     static double x[SS_LIS_MAX_CENTROIDS], y[SS_LIS_MAX_CENTROIDS];
     int64_t n = read_centroids(argv[2], x, y, why, sizeof why);
     if (n < 0) {
@@ -67,10 +67,10 @@ int main(int argc, char **argv)
         free(buf);
         return 2;
     }
-    int64_t work_size = ss_lis_work_size(&img, &p);
+    int64_t work_size = ss_lis_work_size(&img, &cam, &p);
     if (work_size <= 0) {
-        fprintf(stderr, "%s: the camera (%d x %d px, %g deg) is past the search's range\n", argv[0], p.width_px,
-                p.height_px, fov);
+        fprintf(stderr, "%s: the camera (%d x %d px, %g deg) is past the search's range\n", argv[0], cam.width_px,
+                cam.height_px, fov);
         free(buf);
         return 2;
     }
@@ -82,7 +82,7 @@ int main(int argc, char **argv)
         free(buf);
         return 2;
     }
-    st = ss_identify_lis(&img, &p, n, x, y, record, &r, work, work_size);
+    st = ss_identify_lis(&img, &cam, &p, n, x, y, record, &r, work, work_size);
     if (st) {
         printf("status %d: %s\n", st, ss_status_message(st));
     } else if (!r.solved) {

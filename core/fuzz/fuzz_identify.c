@@ -19,6 +19,7 @@ static unsigned char image[1 << 16];
 static ss_image img;
 static int64_t *work, work_size;
 static ss_lis_params params;
+static ss_camera camera = {1024, 1024, 3889.0, 0.0, 0.0, 0.0, 0.0};
 
 static int load(void)
 {
@@ -29,13 +30,11 @@ static int load(void)
     size_t n = f ? fread(image, 1, sizeof image, f) : 0;
     if (f) fclose(f);
     ss_lis_defaults(&params);
-    params.focal_px = 3889.0;
-    params.width_px = params.height_px = 1024;
     if (ss_image_open(image, n, &img) != SS_OK || !img.pairs) {
         fprintf(stderr, "fuzz_identify: no version-2 image at %s\n", path);
         abort();
     }
-    work_size = ss_lis_work_size(&img, &params);
+    work_size = ss_lis_work_size(&img, &camera, &params);
     work = malloc((size_t)work_size * sizeof *work);
     done = work ? 1 : -1;
     return done > 0;
@@ -53,10 +52,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         memcpy(&y[k], data + 16 * k + 8, 8);
     }
     ss_lis_result r;
-    ss_identify_lis(&img, &params, n, x, y, record, &r, work, work_size);
+    ss_identify_lis(&img, &camera, &params, n, x, y, record, &r, work, work_size);
     /* tracking from a fixed prior (boresight RA 83.8, Dec -1.2, as the seed frames), 1 deg */
     static const double prior[9] = {-0.862090874, 0.083120222, -0.499890341, -0.495116733, 0.072030264,
                                     0.865835470, 0.107975670, 0.993932930, -0.020942420};
-    ss_identify_track(&img, &params, prior, 1.0, n, x, y, record, &r, work, work_size);
+    ss_identify_track(&img, &camera, &params, prior, 1.0, n, x, y, record, &r, work, work_size);
     return 0;
 }

@@ -747,6 +747,16 @@ int ss_flight_open(const void *buffer, size_t length, ss_flight *fl);
  */
 int ss_flight_search(const ss_flight *fl, int width_px, double *focal_px, double *focal_tolerance);
 
+/* A camera: the detector (pixel origin at its centre, x right, y down), the focal length, the principal
+ * point's offset from the centre and radial distortion: a camera-frame direction of pinhole coordinates u
+ * (focal-length units) lands at the pixel f u (1 + k1 r^2 + k2 r^4) + (cx, cy), r = |u|. */
+typedef struct {
+    int width_px, height_px;
+    double focal_px;
+    double cx_px, cy_px;
+    double k1, k2;
+} ss_camera;
+
 /* ---- lost-in-space identification (on an image with pairs: version 2 or 3) - */
 
 #define SS_LIS_MAX_PATTERN (40)    /* centroids a pattern may draw on (the costliest search: 200 MB of work) */
@@ -763,10 +773,9 @@ int ss_flight_search(const ss_flight *fl, int width_px, double *focal_px, double
 #define SS_MATCH_GATE (4.0)
 #define SS_MATCH_FLOOR_PX (2.0)
 
-/* The sensor and the search: ss_lis_defaults fills the search's defaults (the Python matcher's). */
+/* The search: ss_lis_defaults fills its defaults (the Python matcher's). The camera it runs on is an ss_camera
+ * of its own (a pinhole: ss_camera_pinhole), given beside it. */
 typedef struct {
-    double focal_px;            /* pinhole focal length, pixels */
-    int width_px, height_px;    /* detector; pixel origin at its centre, x right, y down */
     double centroid_noise_px;   /* per axis, sigma (of the ladder's first rung) */
     int noise_steps;            /* rungs of the noise ladder, 1 .. SS_LIS_MAX_NOISE_STEPS: a frame no pass
                                    solves is searched again with the noise SS_LIS_NOISE_STEP times larger
@@ -796,8 +805,8 @@ typedef struct {
 /*
  * ss_lis_defaults: the search's defaults (those of the Python matcher, MATCHER_DEFAULTS): centroid noise
  *   0.3 px in a ladder of 3 rungs (0.3, 0.75, 1.875 px), focal tolerances 0.001 then 0.01, 2 passes, 10 pattern stars then 16, 200 triads, 100
- *   pyramids, a false-match bound of 1e-7; the camera (focal_px, width_px, height_px) is the caller's.
- *   Returned: *params, every field set (the camera's 0)
+ *   pyramids, a false-match bound of 1e-7; the camera is given beside them.
+ *   Returned: *params, every field set
  */
 void ss_lis_defaults(ss_lis_params *params);
 
@@ -815,7 +824,7 @@ void ss_lis_defaults(ss_lis_params *params);
  *   pattern pass builds none); at least ss_track_work_size().
  *   Returned: the entries, or 0 for an image without pairs or bad parameters.
  */
-int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *params);
+int64_t ss_lis_work_size(const ss_image *img, const ss_camera *camera, const ss_lis_params *params);
 
 /*
  * ss_lis_bands: the bands a pass of focal tolerance t is searched in: 1 up to SS_LIS_BAND_TOLERANCE, else
@@ -844,7 +853,8 @@ int64_t ss_track_work_size(void);
 /*
  * ss_identify_lis: identify one frame from its centroids (pixels, brightest first).
  *   Returned: record[n] (the image record matched to each centroid, -1 if none), *result
- *   Given:    img (with pairs), params (ss_lis_defaults, then the camera), n centroids x_px[n],
+ *   Given:    img (with pairs), camera (a pinhole, ss_camera_pinhole: the centroids are through its
+ *             lens already), params (ss_lis_defaults, then the caller's), n centroids x_px[n],
  *             y_px[n] (origin at the detector's centre, x right, y down), work[work_size]
  *   Status:   SS_OK (solved or not: result->solved), SS_EDOMAIN (no pair section, n above
  *             SS_LIS_MAX_CENTROIDS, a non-finite centroid, a bad parameter, or a camera past
@@ -864,8 +874,9 @@ int64_t ss_track_work_size(void);
  *             (result->steps), so the outcome is the same on every machine. All state in
  *             work[]: calls with work buffers of their own may run at once.
  */
-int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n, const double *x_px,
-                    const double *y_px, int64_t *record, ss_lis_result *result, int64_t *work, int64_t work_size);
+int ss_identify_lis(const ss_image *img, const ss_camera *camera, const ss_lis_params *params, int64_t n,
+                    const double *x_px, const double *y_px, int64_t *record, ss_lis_result *result, int64_t *work,
+                    int64_t work_size);
 
 /*
  * ss_identify_track: identify a frame from a prior attitude R_prior (ICRS to camera) known to within
@@ -877,24 +888,16 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *params, int64_t n,
  *   Status:   as ss_identify_lis; work_size >= ss_track_work_size() for tracking alone, and
  *             ss_lis_work_size() for the fallback (SS_ETRUNC below either)
  */
-int ss_identify_track(const ss_image *img, const ss_lis_params *params, const double R_prior[9], double sigma_deg,
-                      int64_t n, const double *x_px, const double *y_px, int64_t *record, ss_lis_result *result,
-                      int64_t *work, int64_t work_size);
+int ss_identify_track(const ss_image *img, const ss_camera *camera, const ss_lis_params *params,
+                      const double R_prior[9], double sigma_deg, int64_t n, const double *x_px, const double *y_px,
+                      int64_t *record, ss_lis_result *result, int64_t *work, int64_t work_size);
 
 
 /* ---- the camera (ss_camera.c) -------------------------------------------------------------------------- */
 
 #define SS_CAMERA_UNDISTORT_STEPS (12) /* Newton steps on the radius (starsieve.camera.model.UNDISTORT_STEPS) */
 
-/* A camera: the detector (pixel origin at its centre, x right, y down), the focal length, the principal
- * point's offset from the centre and radial distortion: a camera-frame direction of pinhole coordinates u
- * (focal-length units) lands at the pixel f u (1 + k1 r^2 + k2 r^4) + (cx, cy), r = |u|. */
-typedef struct {
-    int width_px, height_px;
-    double focal_px;
-    double cx_px, cy_px;
-    double k1, k2;
-} ss_camera;
+/* (ss_camera: declared with the search, which runs on one) */
 
 /*
  * ss_camera_check: whether a camera is one the core works with.
@@ -920,6 +923,89 @@ int ss_camera_undistort(const ss_camera *cam, int64_t n, const double *x_px, con
  */
 int ss_camera_distort(const ss_camera *cam, int64_t n, const double *xp_px, const double *yp_px, double *x_px,
                       double *y_px);
+
+/* The camera's geometry: the one place of every projection and field conversion of the core (Python's
+ * starsieve.camera.Camera holds the same formulas, tested function for function against these). */
+
+/*
+ * ss_camera_pinhole: the pinhole of cam's detector and focal length (no principal point offset, no lens):
+ *   the camera a lost-in-space search models once the centroids are through ss_camera_undistort.
+ *   Given:    cam (ss_camera_check's)
+ *   Returned: the pinhole (a copy; cam untouched)
+ */
+ss_camera ss_camera_pinhole(const ss_camera *cam);
+
+/*
+ * ss_camera_pinhole_uv: the pinhole coordinates (focal-length units) of a camera-frame direction.
+ *   Given:    d (any length; z along the boresight)
+ *   Returned: *u = d_x / d_z, *v = d_y / d_z (untouched behind the camera)
+ *   Status:   1 in front of the camera (d_z > 0), 0 behind it
+ */
+int ss_camera_pinhole_uv(const double d[3], double *u, double *v);
+
+/*
+ * ss_camera_pixel: the pixel (x right, y down, from the detector's centre) of a camera-frame direction
+ *   through the camera: its pinhole coordinates, the lens (k1, k2), the principal point.
+ *   Given:    cam, d
+ *   Returned: *x_px, *y_px (untouched behind the camera)
+ *   Status:   1 in front of the camera, 0 behind it
+ */
+int ss_camera_pixel(const ss_camera *cam, const double d[3], double *x_px, double *y_px);
+
+/*
+ * ss_camera_sees: ss_camera_pixel, and whether that pixel lands on the detector grown by margin_px, inside
+ *   the radius the lens model holds to (twice the detector's corner: starsieve.camera's Camera.project).
+ *   Given:    cam, d, margin_px
+ *   Returned: *x_px, *y_px (written whenever d is in front of the camera)
+ *   Status:   1 seen, 0 not
+ */
+int ss_camera_sees(const ss_camera *cam, const double d[3], double margin_px, double *x_px, double *y_px);
+
+/*
+ * ss_camera_on_detector: whether a pixel lies on the detector grown by margin_px on every side.
+ *   Given:    cam, x_px, y_px (from the detector's centre), margin_px
+ *   Status:   1 on it, 0 not (a non-finite pixel is not on it)
+ */
+int ss_camera_on_detector(const ss_camera *cam, double x_px, double y_px, double margin_px);
+
+/*
+ * ss_camera_direction: the unit camera-frame direction of a pixel: the principal point and the lens taken
+ *   out (ss_camera_undistort's Newton steps), then (u, v, 1) normalised.
+ *   Given:    cam, x_px, y_px
+ *   Returned: d (unit)
+ */
+void ss_camera_direction(const ss_camera *cam, double x_px, double y_px, double d[3]);
+
+/*
+ * ss_camera_field_deg: the field across `pixels` of a pinhole of focal length focal_px.
+ *   Given:    focal_px > 0, pixels > 0
+ *   Returned: 2 atan(pixels / 2 / focal_px) in degrees
+ */
+double ss_camera_field_deg(double focal_px, double pixels);
+
+/*
+ * ss_camera_focal_px: ss_camera_field_deg's inverse.
+ *   Given:    field_deg in (0, 180), pixels > 0
+ *   Returned: pixels / 2 / tan(field_deg / 2)
+ */
+double ss_camera_focal_px(double field_deg, double pixels);
+
+/*
+ * ss_camera_reach_deg: the angle from the principal axis to the detector's corner of a pinhole of cam's
+ *   detector at focal length focal_px: the cone that holds every star such a pinhole sees.
+ *   Given:    cam (its detector), focal_px > 0
+ *   Returned: the angle in degrees
+ */
+double ss_camera_reach_deg(const ss_camera *cam, double focal_px);
+
+/*
+ * ss_camera_focal_range: the one focal length and tolerance that span the fields narrowest_deg ..
+ *   widest_deg across `pixels` (starsieve.camera.focal_range's numbers, fields_as_share's range).
+ *   Given:    0 < narrowest_deg <= widest_deg < 180, pixels > 0
+ *   Returned: *focal_px, the mean of f_n (the narrowest's) and f_w; *tolerance, (f_n - f_w) / (f_n + f_w)
+ */
+void ss_camera_focal_range(double narrowest_deg, double widest_deg, double pixels, double *focal_px,
+                           double *tolerance);
 
 /* ---- stars from pixels (ss_find.c) --------------------------------------------------------------------- */
 

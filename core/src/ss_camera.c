@@ -98,3 +98,70 @@ int ss_camera_distort(const ss_camera *cam, int64_t n, const double *xp_px, cons
     }
     return SS_OK;
 }
+
+ss_camera ss_camera_pinhole(const ss_camera *cam)
+{
+    ss_camera pin = *cam;
+    pin.cx_px = pin.cy_px = pin.k1 = pin.k2 = 0.0;
+    return pin;
+}
+
+int ss_camera_pinhole_uv(const double d[3], double *u, double *v)
+{
+    if (!(d[2] > 0.0)) return 0;
+    *u = d[0] / d[2], *v = d[1] / d[2];
+    return 1;
+}
+
+int ss_camera_sees(const ss_camera *cam, const double d[3], double margin_px, double *x_px, double *y_px)
+{
+    if (!ss_camera_pixel(cam, d, x_px, y_px)) return 0;
+    if (cam->k1 != 0.0 || cam->k2 != 0.0) { /* past twice the detector's corner the lens model does not hold */
+        double u = d[0] / d[2], v = d[1] / d[2], corner = 2.0 * corner_radius(cam);
+        if (u * u + v * v > corner * corner) return 0;
+    }
+    return ss_camera_on_detector(cam, *x_px, *y_px, margin_px);
+}
+
+int ss_camera_pixel(const ss_camera *cam, const double d[3], double *x_px, double *y_px)
+{
+    if (!(d[2] > 0.0)) return 0;
+    double u = d[0] / d[2], v = d[1] / d[2], s = 1.0;
+    if (cam->k1 != 0.0 || cam->k2 != 0.0) {
+        double r2 = u * u + v * v;
+        s = 1.0 + cam->k1 * r2 + cam->k2 * r2 * r2;
+    }
+    *x_px = cam->focal_px * (u * s) + cam->cx_px;
+    *y_px = cam->focal_px * (v * s) + cam->cy_px;
+    return 1;
+}
+
+int ss_camera_on_detector(const ss_camera *cam, double x_px, double y_px, double margin_px)
+{
+    return fabs(x_px) <= cam->width_px / 2.0 + margin_px && fabs(y_px) <= cam->height_px / 2.0 + margin_px;
+}
+
+void ss_camera_direction(const ss_camera *cam, double x_px, double y_px, double d[3])
+{
+    double u, v;
+    undistort_uv(cam->k1, cam->k2, (x_px - cam->cx_px) / cam->focal_px, (y_px - cam->cy_px) / cam->focal_px, &u, &v);
+    double n = sqrt(u * u + v * v + 1.0);
+    d[0] = u / n, d[1] = v / n, d[2] = 1.0 / n;
+}
+
+double ss_camera_field_deg(double focal_px, double pixels) { return 2.0 * atan(pixels / 2.0 / focal_px) * SS_RAD2DEG; }
+
+double ss_camera_focal_px(double field_deg, double pixels) { return pixels / 2.0 / tan(field_deg * SS_DEG2RAD / 2.0); }
+
+double ss_camera_reach_deg(const ss_camera *cam, double focal_px)
+{
+    return atan(hypot(cam->width_px, cam->height_px) / 2.0 / focal_px) * SS_RAD2DEG;
+}
+
+void ss_camera_focal_range(double narrowest_deg, double widest_deg, double pixels, double *focal_px,
+                           double *tolerance)
+{
+    double f_n = ss_camera_focal_px(narrowest_deg, pixels), f_w = ss_camera_focal_px(widest_deg, pixels);
+    *focal_px = 0.5 * (f_n + f_w);
+    *tolerance = (f_n - f_w) / (f_n + f_w);
+}

@@ -19,9 +19,9 @@
 static int range_fits(float fov_min, float fov_max, const ss_image *nav, int with_table)
 {
     if (!(fov_min >= 0.1f && fov_min <= fov_max && fov_max <= 90.0f)) return 0;
-    double c_lo = 1.0 / tan((double)fov_min * SS_DEG2RAD / 2.0), c_hi = 1.0 / tan((double)fov_max * SS_DEG2RAD / 2.0);
-    double c_nav = 1.0 / tan((double)nav->fov_x_deg * SS_DEG2RAD / 2.0), tol = (c_lo - c_hi) / (c_lo + c_hi);
-    if (!(fabs(0.5 * (c_lo + c_hi) / c_nav - 1.0) <= 1e-5)) return 0;
+    double f_mid, tol; /* across 2 px: focal lengths 1 / tan(F / 2) */
+    ss_camera_focal_range((double)fov_min, (double)fov_max, 2.0, &f_mid, &tol);
+    if (!(fabs(f_mid / ss_camera_focal_px((double)nav->fov_x_deg, 2.0) - 1.0) <= 1e-5)) return 0;
     if (!(tol <= SS_LIS_MAX_FOCAL_TOLERANCE + 1e-6)) return 0;
     return with_table ? tol > SS_LIS_BAND_TOLERANCE : tol <= SS_LIS_BAND_TOLERANCE + 1e-6;
 }
@@ -32,7 +32,7 @@ static int range_fits(float fov_min, float fov_max, const ss_image *nav, int wit
  * of nearly that size, so the largest is more than half of it. O(patterns). */
 static int patterns_fit(const ss_patterns *pt, const ss_image *nav, float fov_max)
 {
-    double aspect = tan((double)nav->fov_y_deg * SS_DEG2RAD / 2.0) / tan((double)nav->fov_x_deg * SS_DEG2RAD / 2.0);
+    double aspect = ss_camera_focal_px((double)nav->fov_x_deg, 2.0) / ss_camera_focal_px((double)nav->fov_y_deg, 2.0);
     double diameter = SS_PAT_DISK_FILL * (double)fov_max * (aspect < 1.0 ? aspect : 1.0) * SS_DEG2RAD;
     double cos_max = cos(diameter + 1e-8), least = 1.0; /* the least cosine of any pattern's pair */
     const uint64_t slots = (uint64_t)1 << pt->bits;
@@ -152,10 +152,7 @@ int ss_flight_search(const ss_flight *fl, int width_px, double *focal_px, double
 {
     if (!fl || !focal_px || !focal_tolerance) return SS_ENULL;
     if (!fl->nav.data || width_px < 1) return SS_EDOMAIN;
-    double half = width_px / 2.0;
-    double f_wide = half / tan((double)fl->fov_max_deg * SS_DEG2RAD / 2.0);
-    double f_narrow = half / tan((double)fl->fov_min_deg * SS_DEG2RAD / 2.0);
-    *focal_px = 0.5 * (f_wide + f_narrow);
-    *focal_tolerance = (f_narrow - f_wide) / (f_narrow + f_wide);
+    ss_camera_focal_range((double)fl->fov_min_deg, (double)fl->fov_max_deg, (double)width_px, focal_px,
+                          focal_tolerance);
     return SS_OK;
 }

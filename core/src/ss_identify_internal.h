@@ -33,13 +33,6 @@ static inline void ss_to_camera(const double R[9], const double v[3], double c[3
     c[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
 }
 
-/* The unit direction of pixel (x, y) at focal length f (pixels). */
-static inline void ss_direction(double x, double y, double f, double d[3])
-{
-    double v[3] = {x / f, y / f, 1.0}, n = sqrt(ss_dot3(v, v));
-    d[0] = v[0] / n, d[1] = v[1] / n, d[2] = v[2] / n;
-}
-
 static inline void ss_star_xyz(const ss_image *img, int64_t s, double v[3]) { ss_image_star(img, s, NULL, v, NULL, NULL); }
 
 /* The boresight of attitude R (its third row) as RA in [0, 360) and Dec, degrees. */

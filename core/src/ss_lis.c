@@ -78,6 +78,14 @@ typedef struct {
 
 static uint64_t hash64(uint64_t k) { return k * 0x9e3779b97f4a7c15ULL; }
 
+/* The directions of centroids 0 .. n-1 through the search's pinhole at focal length f (ss_camera_direction). */
+static void directions_at(const ss_camera *cam, double f, const double *x, const double *y, int64_t n, double (*d)[3])
+{
+    ss_camera pin = *cam;
+    pin.focal_px = f;
+    for (int64_t i = 0; i < n; i++) ss_camera_direction(&pin, x[i], y[i], d[i]);
+}
+
 static int bits_for(int64_t n)
 {
     int b = 4;
@@ -87,6 +95,7 @@ static int bits_for(int64_t n)
 
 typedef struct {
     const ss_image *img;
+    ss_camera cam;   /* the pinhole the centroids are on (its focal length the told one; each pass's band's own) */
     const ss_lis_params *p;
     double f0, tol, match_r, rms_limit, density;
     int64_t tried_before, band_tried; /* pyramids verified by the pass's bands before this one, and by this */
@@ -382,7 +391,9 @@ static int match(lis_ctx *c, const double R[9], double f, int with_tier, matches
     double ra, dec;
     ss_boresight(R, &ra, &dec);
     /* the field's half-diagonal at the focal length being fitted: a short focal length sees a wider field */
-    double radius = atan(hypot(c->p->width_px, c->p->height_px) / 2.0 / f) * SS_RAD2DEG * 1.02 + 0.1;
+    ss_camera pin = c->cam;
+    pin.focal_px = f;
+    double radius = ss_camera_reach_deg(&pin, f) * 1.02 + 0.1;
     int64_t cnt = 0;
     int st = with_tier ? ss_image_verify_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt)
                        : ss_image_cone(img, ra, dec, radius > 90.0 ? 90.0 : radius, c->proj_id, SS_MAXPROJ, &cnt);
@@ -390,15 +401,11 @@ static int match(lis_ctx *c, const double R[9], double f, int with_tier, matches
     else if (st) return st;
     if (spend(c, cnt + 1)) return STOP;
     int64_t np = 0;
-    double hw = c->p->width_px / 2.0, hh = c->p->height_px / 2.0;
     for (int64_t k = 0; k < cnt; k++) {
-        double v[3];
-        double cv[3];
+        double v[3], cv[3], px, py;
         ss_star_xyz(img, c->proj_id[k], v);
         ss_to_camera(R, v, cv);
-        if (!(cv[2] > 0.0)) continue;
-        double px = f * cv[0] / cv[2], py = f * cv[1] / cv[2];
-        if (fabs(px) <= hw && fabs(py) <= hh) {
+        if (ss_camera_pixel(&pin, cv, &px, &py) && ss_camera_on_detector(&pin, px, py, 0.0)) {
             c->proj_id[np] = c->proj_id[k];
             c->proj_xy[2 * np] = px;
             c->proj_xy[2 * np + 1] = py;
@@ -506,6 +513,8 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     matches *m = &c->m;
     double f0 = c->f0, f = f0;
     int fit_focal = ftol > 0.002;
+    ss_camera unit = c->cam, at_f; /* the pinhole at unit focal length, and at the one fitted */
+    unit.focal_px = 1.0;
     *ok = 0;
     if (fit_focal) { /* the pyramid's own six angles give the scale */
         double meas = 0.0, cat = 0.0;
@@ -519,7 +528,7 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
             }
         if (cat > 0.0) {
             f = fmin(fmax(f0 * meas / cat, f0 * (1.0 - ftol)), f0 * (1.0 + ftol));
-            for (int64_t i = 0; i < c->n; i++) ss_direction(c->x[i], c->y[i], f, d_fit[i]);
+            directions_at(&c->cam, f, c->x, c->y, c->n, d_fit);
             d_all = d_fit;
         }
     }
@@ -540,12 +549,13 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
                 double v[3], cv[3];
                 ss_star_xyz(c->img, m->s[t], v);
                 ss_to_camera(R, v, cv);
-                double ux = cv[0] / cv[2], uy = cv[1] / cv[2];
+                double ux, uy; /* pinhole coordinates: the pixel of a pinhole of unit focal length */
+                ss_camera_pixel(&unit, cv, &ux, &uy);
                 num += c->x[m->c[t]] * ux + c->y[m->c[t]] * uy;
                 den += ux * ux + uy * uy;
             }
             f = fmin(fmax(num / den, f0 * (1.0 - ftol)), f0 * (1.0 + ftol));
-            for (int64_t i = 0; i < c->n; i++) ss_direction(c->x[i], c->y[i], f, d_fit[i]);
+            directions_at(&c->cam, f, c->x, c->y, c->n, d_fit);
             d_all = d_fit;
         }
         for (int64_t t = 0; t < m->n; t++) {
@@ -567,12 +577,13 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
      * radius's floor) is a neighbour taken for the star, not the star; a star with another centroid within
      * SS_MATCH_GATE median residuals is ambiguous (a pair the noise cannot tell apart): either is dropped (a
      * pyramid star: no solution) */
+    at_f = c->cam;
+    at_f.focal_px = f;
     for (int64_t t = 0; t < m->n; t++) {
         double v[3], cv[3];
         ss_star_xyz(c->img, m->s[t], v);
         ss_to_camera(R, v, cv);
-        c->pxy[t][0] = f * cv[0] / cv[2];
-        c->pxy[t][1] = f * cv[1] / cv[2];
+        ss_camera_pixel(&at_f, cv, &c->pxy[t][0], &c->pxy[t][1]);
         double dx = c->pxy[t][0] - c->x[m->c[t]], dy = c->pxy[t][1] - c->y[m->c[t]];
         c->resid[t] = sqrt(dx * dx + dy * dy);
     }
@@ -604,7 +615,7 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     }
     ss_wahba(m->n, (const double(*)[3])body, (const double(*)[3])ref, R);
     double p_hit = fmin(1.0, (double)m->n_proj * SS_PI * c->match_r * c->match_r /
-                                 ((double)c->p->width_px * (double)c->p->height_px));
+                                 ((double)c->cam.width_px * (double)c->cam.height_px));
     int64_t others = c->n - 4, extra = m->n - 4;
     double p_extra = extra <= 0 ? 1.0 : binomial_tail(extra, others, p_hit);
     memcpy(out->R, R, sizeof R);
@@ -622,7 +633,7 @@ static int search(lis_ctx *c, int n, double ftol, int64_t max_triads, int64_t ma
 {
     c->used = 0;
     for (int w = 0; w < NWIN; w++) c->win[w].ready = 0;
-    for (int i = 0; i < n; i++) ss_direction(c->x[i], c->y[i], c->f0, c->d[i]);
+    directions_at(&c->cam, c->f0, c->x, c->y, n, c->d);
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) c->ang[i][j] = i == j ? 0.0 : acos(ss_clamp1(ss_dot3(c->d[i], c->d[j])));
     int64_t t = 0;
@@ -785,7 +796,7 @@ static double ratios_of(const double e[6], double r[5])
 
 static void quad_directions(const lis_ctx *c, const int quad[4], double f, double d[4][3])
 {
-    for (int a = 0; a < 4; a++) ss_direction(c->x[quad[a]], c->y[quad[a]], f, d[a]);
+    for (int a = 0; a < 4; a++) directions_at(&c->cam, f, c->x + quad[a], c->y + quad[a], 1, d + a);
 }
 
 /* The intervals of the five sorted ratios of centroids quad over focal lengths f_lo .. f_hi (both ends and
@@ -938,7 +949,7 @@ static int pattern_pass(lis_ctx *c, int n, double f_lo, double f_hi, double tol_
                         tried++;
                         res->pyramids++;
                         c->f0 = f;
-                        for (int64_t i = 0; i < c->n; i++) ss_direction(c->x[i], c->y[i], f, c->d0[i]);
+                        directions_at(&c->cam, f, c->x, c->y, c->n, c->d0);
                         int ok;
                         solution *sol = &c->sol;
                         st = verify(c, quad, stars, tried, chance, PAT_VERIFY_TOLERANCE, sol, &ok);
@@ -974,26 +985,26 @@ static int64_t widest_window(const ss_image *img, double tol, double ftol)
 /* The camera a search can run on: a pixel of at most SS_LIS_MAX_PIXEL_DEG and a field of at most
  * SS_LIS_MAX_FIELD_DEG across its diagonal, each pass's angle tolerance at most 1 deg at the pairs' largest
  * angle. Anything wider makes every window hold most pairs: work without a use. */
-static int lis_geometry_ok(const ss_lis_params *p)
+static int lis_geometry_ok(const ss_camera *cam, const ss_lis_params *p)
 {
-    if (!(p->focal_px > 0.0 && isfinite(p->focal_px)) || p->width_px < 1 || p->height_px < 1 ||
-        p->width_px > 65536 || p->height_px > 65536)
+    if (!cam || ss_camera_check(cam) != SS_OK || cam->cx_px != 0.0 || cam->cy_px != 0.0 || cam->k1 != 0.0 ||
+        cam->k2 != 0.0) /* the search's camera is a pinhole: the centroids come through its lens first */
         return 0;
-    double pixel_deg = atan(1.0 / p->focal_px) * SS_RAD2DEG;
-    double field_deg = 2.0 * atan(hypot(p->width_px, p->height_px) / 2.0 / p->focal_px) * SS_RAD2DEG;
+    double pixel_deg = ss_camera_field_deg(cam->focal_px, 2.0) / 2.0; /* a pixel at the centre */
+    double field_deg = 2.0 * ss_camera_reach_deg(cam, cam->focal_px);
     if (p->noise_steps < 1 || p->noise_steps > SS_LIS_MAX_NOISE_STEPS) return 0;
     double tol_px, match_px, rms_px; /* the last rung's tolerance: the widest */
     rung_tolerances(p, p->noise_steps - 1, &tol_px, &match_px, &rms_px);
     return pixel_deg <= SS_LIS_MAX_PIXEL_DEG && field_deg <= SS_LIS_MAX_FIELD_DEG && isfinite(tol_px) &&
-           tol_px / p->focal_px * SS_RAD2DEG <= 1.0;
+           tol_px / cam->focal_px * SS_RAD2DEG <= 1.0;
 }
 
-int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
+int64_t ss_lis_work_size(const ss_image *img, const ss_camera *cam, const ss_lis_params *p)
 {
-    if (!img || !p || !img->pairs || !lis_geometry_ok(p) || p->n_passes < 1 || p->n_passes > 2) return 0;
+    if (!img || !p || !img->pairs || !lis_geometry_ok(cam, p) || p->n_passes < 1 || p->n_passes > 2) return 0;
     double tol, match_px, rms_px; /* the last rung of the noise ladder has the widest windows */
     rung_tolerances(p, p->noise_steps - 1, &tol, &match_px, &rms_px);
-    tol /= p->focal_px;
+    tol /= cam->focal_px;
     /* per pass: C(N, 2) windows of at most W pairs, each at most 26 (W + 2) + 48 entries (its pairs, pair
      * set, partner chains and their filters), N the pass's pattern stars; the largest pass wins */
     int64_t need = 0;
@@ -1003,8 +1014,8 @@ int64_t ss_lis_work_size(const ss_image *img, const ss_lis_params *p)
         if (k == p->n_passes && p->deep_pattern_stars <= p->pattern_stars) break;
         /* a banded pass's widest windows are its shortest band's: the angle tolerance is largest there */
         int bands = ss_lis_bands(ftol);
-        double band_tol = ftol, f_short = bands > 1 ? band_at(p->focal_px, ftol, bands, 0, &band_tol) : p->focal_px;
-        int64_t w = widest_window(img, tol * p->focal_px / f_short, band_tol);
+        double band_tol = ftol, f_short = bands > 1 ? band_at(cam->focal_px, ftol, bands, 0, &band_tol) : cam->focal_px;
+        int64_t w = widest_window(img, tol * cam->focal_px / f_short, band_tol);
         int64_t windows = (int64_t)stars * (stars - 1) / 2;
         int64_t direct = img->n_stars <= DIRECT_STARS ? ((int64_t)img->n_stars + 1) / 2 + 2 : 0;
         int64_t pass = windows * (26 * (w + 2) + 48 + direct) + 2 * w;
@@ -1033,8 +1044,8 @@ static int ladder(lis_ctx *c, const pass_plan *plan, int n_plan, solution *best,
             for (int k = 0; k < n_plan && !*solved; k++) {
                 if (k > 0 && plan[k].stars == plan[k - 1].stars) continue; /* one pool a size */
                 int stars = (int)(n < plan[k].stars ? n : plan[k].stars);
-                c->tol = tol_px / p->focal_px;
-                int st = pattern_pass(c, stars, p->focal_px * (1.0 - t), p->focal_px * (1.0 + t), tol_px,
+                c->tol = tol_px / c->cam.focal_px;
+                int st = pattern_pass(c, stars, c->cam.focal_px * (1.0 - t), c->cam.focal_px * (1.0 + t), tol_px,
                                       (int64_t)SS_PAT_COMBOS * p->max_triads, p->max_pyramids, best, have_best, res,
                                       solved);
                 res->steps = c->steps;
@@ -1059,9 +1070,9 @@ static int ladder(lis_ctx *c, const pass_plan *plan, int n_plan, solution *best,
             *have_best = 0;
             for (int b = 0; b < bands && !*solved; b++) {
                 double band_tol;
-                c->f0 = ss_lis_band(p->focal_px, plan[k].ftol, b, &band_tol);
+                c->f0 = ss_lis_band(c->cam.focal_px, plan[k].ftol, b, &band_tol);
                 c->tol = tol_px / c->f0;
-                for (int64_t i = 0; i < n; i++) ss_direction(c->x[i], c->y[i], c->f0, c->d0[i]);
+                directions_at(&c->cam, c->f0, c->x, c->y, n, c->d0);
                 int st = search(c, stars, band_tol, triads, pyramids, best, have_best, res, solved);
                 res->steps = c->steps;
                 if (st == STOP) { /* the frame's work bound: unsolved unless a pass already solved it */
@@ -1076,16 +1087,15 @@ static int ladder(lis_ctx *c, const pass_plan *plan, int n_plan, solution *best,
     return SS_OK;
 }
 
-int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, const double *x_px, const double *y_px,
-                    int64_t *record, ss_lis_result *res, int64_t *work, int64_t work_size)
+int ss_identify_lis(const ss_image *img, const ss_camera *cam, const ss_lis_params *p, int64_t n, const double *x_px,
+                    const double *y_px, int64_t *record, ss_lis_result *res, int64_t *work, int64_t work_size)
 {
-    if (!img || !p || !res || !record || !work || (n > 0 && (!x_px || !y_px))) return SS_ENULL;
+    if (!img || !cam || !p || !res || !record || !work || (n > 0 && (!x_px || !y_px))) return SS_ENULL;
     memset(res, 0, sizeof *res);
     for (int64_t i = 0; i < n; i++) record[i] = -1;
     if (!img->data || !img->pairs) return SS_EDOMAIN;
     if (n < 0 || n > SS_LIS_MAX_CENTROIDS) return SS_EDOMAIN;
-    if (!(p->focal_px > 0.0 && isfinite(p->focal_px)) || p->width_px < 1 || p->height_px < 1 ||
-        !(p->centroid_noise_px >= 0.0) || p->n_passes < 1 || p->n_passes > 2 || p->pattern_stars < 3 ||
+    if (!(p->centroid_noise_px >= 0.0) || p->n_passes < 1 || p->n_passes > 2 || p->pattern_stars < 3 ||
         p->pattern_stars > MAXC || p->deep_pattern_stars > MAXC || p->max_triads < 1 || p->max_pyramids < 1 ||
         !(p->max_false_probability > 0.0))
         return SS_EDOMAIN;
@@ -1093,7 +1103,7 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
         if (!(p->focal_tolerance[k] >= 0.0 && p->focal_tolerance[k] <= SS_LIS_MAX_FOCAL_TOLERANCE)) return SS_EDOMAIN;
     for (int64_t i = 0; i < n; i++)
         if (!isfinite(x_px[i]) || !isfinite(y_px[i])) return SS_EDOMAIN;
-    if (!lis_geometry_ok(p)) return SS_EDOMAIN;
+    if (!lis_geometry_ok(cam, p)) return SS_EDOMAIN;
     if (n < 4) return SS_OK; /* unsolved: fewer than 4 centroids */
     /* the context first, then the fixed parts of the work buffer (projections and match candidates) */
     int64_t fixed = FIXED_WORK(n);
@@ -1101,8 +1111,9 @@ int ss_identify_lis(const ss_image *img, const ss_lis_params *p, int64_t n, cons
     lis_ctx *c = (lis_ctx *)work;
     memset(c, 0, sizeof *c);
     c->img = img;
+    c->cam = *cam;
     c->p = p;
-    c->f0 = p->focal_px;
+    c->f0 = cam->focal_px;
     c->density = (double)img->n_stars / (4.0 * SS_PI);
     int most_bands = ss_lis_bands(p->focal_tolerance[0]);
     if (p->n_passes > 1 && ss_lis_bands(p->focal_tolerance[1]) > most_bands)

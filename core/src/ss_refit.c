@@ -37,22 +37,12 @@ typedef struct {
 /* The work refit's context takes past the projections (int64 entries, SS_LIS_MAX_CENTROIDS of each array). */
 #define SCRATCH_WORDS (14 * (int64_t)SS_LIS_MAX_CENTROIDS)
 
-/* Pixels of camera-frame direction c through the lens (f, k1, k2) about the centre; 0 behind the camera. */
-static int project(double f, double k1, double k2, const double c[3], double *x, double *y)
+/* The fit's lens: the detector of cam with focal length f and distortion k1, k2, about the centre. */
+static ss_camera lens_of(const ss_camera *cam, double f, double k1, double k2)
 {
-    if (!(c[2] > 0.0)) return 0;
-    double u = c[0] / c[2], v = c[1] / c[2], r2 = u * u + v * v, s = 1.0 + k1 * r2 + k2 * r2 * r2;
-    *x = f * (u * s);
-    *y = f * (v * s);
-    return 1;
-}
-
-/* The unit direction of a centroid through the lens (undistorted, about the centre). */
-static void direction(const ss_camera *lens, double x, double y, double d[3])
-{
-    double xp = x, yp = y;
-    ss_camera_undistort(lens, 1, &x, &y, &xp, &yp);
-    ss_direction(xp, yp, lens->focal_px, d);
+    ss_camera lens = ss_camera_pinhole(cam);
+    lens.focal_px = f, lens.k1 = k1, lens.k2 = k2;
+    return lens;
 }
 
 /* The gated one-to-one match of the centroids to the on-detector projections (starsieve.camera.match):
@@ -106,11 +96,12 @@ static double rms(const refit_ctx *c, const double R[9], double f, double k1, do
                   const int64_t *ms, int star_is_record)
 {
     double ss = 0.0;
+    ss_camera lens = lens_of(c->cam, f, k1, k2);
     for (int64_t t = 0; t < m; t++) {
         double v[3], cv[3], px = 0.0, py = 0.0;
         ss_star_xyz(c->img, star_is_record ? ms[t] : c->near[ms[t]], v);
         ss_to_camera(R, v, cv);
-        project(f, k1, k2, cv, &px, &py);
+        ss_camera_pixel(&lens, cv, &px, &py);
         double dx = px - c->x[mc[t]], dy = py - c->y[mc[t]];
         ss += dx * dx + dy * dy;
     }
@@ -180,7 +171,9 @@ static void fit_order(refit_ctx *c, int order, const double R0[9], double f0, in
             double v[3], cv[3];
             ss_star_xyz(c->img, c->near[ms[t]], v);
             ss_to_camera(R, v, cv);
-            double u = cv[0] / cv[2], w = cv[1] / cv[2], r2 = u * u + w * w;
+            double u = 0.0, w = 0.0;
+            ss_camera_pinhole_uv(cv, &u, &w);
+            double r2 = u * u + w * w;
             uu[t][0] = u, uu[t][1] = w;
             double au[3] = {u, u * r2, u * r2 * r2}, av[3] = {w, w * r2, w * r2 * r2};
             for (int i = 0; i <= k; i++) {
@@ -203,9 +196,8 @@ static void fit_order(refit_ctx *c, int order, const double R0[9], double f0, in
         f = p[0];
         k1 = k >= 1 ? p[1] / f : 0.0;
         k2 = k >= 2 ? p[2] / f : 0.0;
-        ss_camera lens = *c->cam;
-        lens.focal_px = f, lens.cx_px = 0.0, lens.cy_px = 0.0, lens.k1 = k1, lens.k2 = k2;
-        if (ss_camera_check(&lens) != SS_OK || !(2.0 * atan(lens.width_px / 2.0 / f) * SS_RAD2DEG <= 90.0)) {
+        ss_camera lens = lens_of(c->cam, f, k1, k2);
+        if (ss_camera_check(&lens) != SS_OK || !(ss_camera_field_deg(f, lens.width_px) <= 90.0)) {
             k1 = k2 = 0.0; /* a fit no lens can be: the pinhole */
             k = 0;
             lens.k1 = lens.k2 = 0.0;
@@ -213,22 +205,17 @@ static void fit_order(refit_ctx *c, int order, const double R0[9], double f0, in
         }
         double(*body)[3] = c->body, (*ref)[3] = c->ref;
         for (int64_t t = 0; t < m; t++) {
-            direction(&lens, c->x[mc[t]], c->y[mc[t]], body[t]);
+            ss_camera_direction(&lens, c->x[mc[t]], c->y[mc[t]], body[t]);
             ss_star_xyz(c->img, c->near[ms[t]], ref[t]);
         }
         ss_wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
         /* every star of the field through the new lens: those on the detector (2 px margin) */
         int64_t n_on = 0;
-        double hw = lens.width_px / 2.0 + 2.0, hh = lens.height_px / 2.0 + 2.0, corner = 0.0;
-        corner = hypot(lens.width_px / 2.0, lens.height_px / 2.0) / f;
         for (int64_t q = 0; q < c->n_near; q++) {
             double v[3], cv[3];
             ss_star_xyz(c->img, c->near[q], v);
             ss_to_camera(R, v, cv);
-            if (!project(f, k1, k2, cv, c->px + q, c->py + q)) continue;
-            double u = cv[0] / cv[2], w = cv[1] / cv[2];
-            if ((k1 != 0.0 || k2 != 0.0) && u * u + w * w > 4.0 * corner * corner) continue;
-            if (fabs(c->px[q]) <= hw && fabs(c->py[q]) <= hh) c->on[n_on++] = q;
+            if (ss_camera_sees(&lens, cv, 2.0, c->px + q, c->py + q)) c->on[n_on++] = q;
         }
         int64_t *m2c = c->m2c, *m2s = c->m2s;
         int64_t m2 = match(c, n_on, radius, m2c, m2s);
@@ -296,7 +283,7 @@ int ss_refit(const ss_image *img, const ss_camera *cam, int terms, int64_t n, co
     /* the stars within the field's reach of the boresight (the pinhole's corner, 5% and 0.2 deg more), at the
      * shorter of the told focal length and the search's: a field told too narrow is the wider one found */
     double f_reach = focal_px < cam->focal_px ? focal_px : cam->focal_px;
-    double ra, dec, reach = atan(hypot(cam->width_px, cam->height_px) / 2.0 / f_reach) * SS_RAD2DEG * 1.05 + 0.2;
+    double ra, dec, reach = ss_camera_reach_deg(cam, f_reach) * 1.05 + 0.2;
     ss_boresight(R, &ra, &dec);
     int st = ss_image_verify_cone(img, ra, dec, reach > 89.0 ? 89.0 : reach, near, SS_MAXPROJ, &c.n_near);
     if (st == SS_ETRUNC) c.n_near = SS_MAXPROJ;

@@ -31,25 +31,15 @@ void ss_attitude_angles(const double R[9], double *ra_deg, double *dec_deg, doub
     *roll_deg = roll < 0.0 ? roll + 360.0 : roll;
 }
 
-/* The search's parameters: the caller's, on the camera's pinhole (its focal length and detector). */
-static void lis_of(const ss_solve_params *p, ss_lis_params *lis)
-{
-    *lis = p->lis;
-    lis->focal_px = p->camera.focal_px;
-    lis->width_px = p->camera.width_px;
-    lis->height_px = p->camera.height_px;
-}
-
 /* Entries past the stars' pinhole pixels (2 SS_LIS_MAX_CENTROIDS doubles) and the matches (2 of int64). */
 #define HEAD (4 * (int64_t)SS_LIS_MAX_CENTROIDS)
 
 int64_t ss_solve_work_size(const ss_image *img, const ss_solve_params *p)
 {
     if (!img || !p || ss_camera_check(&p->camera) != SS_OK) return 0;
-    ss_lis_params lis;
-    lis_of(p, &lis);
+    ss_camera pin = ss_camera_pinhole(&p->camera); /* the search's camera: the centroids come through the lens */
     int64_t find = ss_find_work_size(p->camera.width_px, p->camera.height_px, &p->find);
-    int64_t search = ss_lis_work_size(img, &lis), refit = ss_refit_work_size(img, SS_LIS_MAX_CENTROIDS);
+    int64_t search = ss_lis_work_size(img, &pin, &p->lis), refit = ss_refit_work_size(img, SS_LIS_MAX_CENTROIDS);
     if (!find || !search) return 0;
     int64_t later = search > refit ? search : refit;
     return 3 * HEAD + (find > later ? find : later); /* the stars' pixels, the scratch, the largest step */
@@ -68,10 +58,9 @@ static int solve_stars(const ss_image *img, const ss_solve_params *p, int64_t n,
     /* 2: through the lens to the pinhole */
     int st = ss_camera_undistort(&p->camera, n, x, y, xp, yp);
     if (st) return st;
-    /* 3: the search */
-    ss_lis_params lis;
-    lis_of(p, &lis);
-    st = ss_identify_lis(img, &lis, n, xp, yp, record, &res->lis, rest, rest_size);
+    /* 3: the search, on the camera's pinhole */
+    ss_camera pin = ss_camera_pinhole(&p->camera);
+    st = ss_identify_lis(img, &pin, &p->lis, n, xp, yp, record, &res->lis, rest, rest_size);
     if (st) return st;
     res->false_probability = res->lis.false_probability;
     if (!res->lis.solved) {
@@ -88,8 +77,6 @@ static int solve_stars(const ss_image *img, const ss_solve_params *p, int64_t n,
     res->matches = m;
     if (p->refit_terms < 0 || m < 4) return SS_OK;
     /* 4: the per-frame fit, about the pinhole's centre */
-    ss_camera pin = p->camera;
-    pin.cx_px = pin.cy_px = pin.k1 = pin.k2 = 0.0;
     double radius = p->refit_radius_px > 0.0 ? p->refit_radius_px : fmax(3.0, 8.0 * p->lis.centroid_noise_px);
     int64_t *oc = rest, *os = rest + SS_LIS_MAX_CENTROIDS;
     st = ss_refit(img, &pin, p->refit_terms, n, xp, yp, res->R, res->focal_px, m, mc, ms, radius, oc, os, &res->refit,

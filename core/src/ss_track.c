@@ -69,19 +69,16 @@ static void grid_clear(track_grid *g, double margin_px, int w, int h)
     for (int k = 0; k < TRACK_GRID * TRACK_GRID; k++) g->head[k] = -1;
 }
 
-/* The cnt stars of the predicted field projected with R at focal f, those within the detector and a
- * margin into t->g. */
-static void project_all(track_ctx *t, const double R[9], double f, double margin_px, int w, int h, int64_t cnt)
+/* The cnt stars of the predicted field projected with R through the pinhole cam, those within the detector
+ * and a margin into t->g. */
+static void project_all(track_ctx *t, const double R[9], const ss_camera *cam, double margin_px, int64_t cnt)
 {
     track_grid *g = &t->g;
-    grid_clear(g, margin_px, w, h);
-    double hw = -g->x0, hh = -g->y0;
+    grid_clear(g, margin_px, cam->width_px, cam->height_px);
     for (int64_t k = 0; k < cnt && g->np < SS_MAXPROJ; k++) {
-        double cv[3];
+        double cv[3], px, py;
         ss_to_camera(R, t->xyz[k], cv);
-        if (!(cv[2] > 0.0)) continue;
-        double px = f * cv[0] / cv[2], py = f * cv[1] / cv[2];
-        if (!(fabs(px) <= hw && fabs(py) <= hh)) continue;
+        if (!ss_camera_pixel(cam, cv, &px, &py) || !ss_camera_on_detector(cam, px, py, margin_px)) continue;
         int64_t e = g->np++;
         g->id[e] = t->ids[k];
         g->src[e] = k;
@@ -118,9 +115,9 @@ static int64_t nearest(const track_grid *g, double x, double y, double r)
 }
 
 /* Match m: centroid k (at x, y) and predicted star e of the grid; returns m + 1. */
-static int64_t add_match(track_ctx *t, int64_t m, int64_t k, double x, double y, double f, int64_t e)
+static int64_t add_match(track_ctx *t, int64_t m, int64_t k, double x, double y, const ss_camera *cam, int64_t e)
 {
-    ss_direction(x, y, f, t->body[m]);
+    ss_camera_direction(cam, x, y, t->body[m]);
     memcpy(t->ref[m], t->xyz[t->g.src[e]], sizeof t->ref[m]);
     t->mc[m] = k;
     t->ms[m] = t->g.id[e];
@@ -128,16 +125,17 @@ static int64_t add_match(track_ctx *t, int64_t m, int64_t k, double x, double y,
 }
 
 /* The m matches' squared residuals in pixels: (sum, largest) and the largest's place in *worst. */
-static double residuals(int64_t m, const double (*ref)[3], const int64_t *mc, const double R[9], double f,
+static double residuals(int64_t m, const double (*ref)[3], const int64_t *mc, const double R[9], const ss_camera *cam,
                         const double *x_px, const double *y_px, double *largest, int64_t *worst)
 {
     double sum = 0.0;
     *largest = -1.0;
     *worst = 0;
     for (int64_t t = 0; t < m; t++) {
-        double cv[3];
+        double cv[3], px = 0.0, py = 0.0;
         ss_to_camera(R, ref[t], cv);
-        double dx = f * cv[0] / cv[2] - x_px[mc[t]], dy = f * cv[1] / cv[2] - y_px[mc[t]], d2 = dx * dx + dy * dy;
+        ss_camera_pixel(cam, cv, &px, &py);
+        double dx = px - x_px[mc[t]], dy = py - y_px[mc[t]], d2 = dx * dx + dy * dy;
         sum += d2;
         if (d2 > *largest) *largest = d2, *worst = t;
     }
@@ -149,13 +147,13 @@ static double residuals(int64_t m, const double (*ref)[3], const int64_t *mc, co
  * correspondence (a detection that is not a catalog star, near one) pulls the fit, and the fit then shows
  * it. Returns the matches kept; *rms their RMS residual. */
 static int64_t drop_outliers(int64_t m, double (*body)[3], double (*ref)[3], int64_t *mc, int64_t *ms, double R[9],
-                             double f, const double *x_px, const double *y_px, double max_px, double rms_px,
+                             const ss_camera *cam, const double *x_px, const double *y_px, double max_px, double rms_px,
                              int64_t keep, double *rms)
 {
     for (;;) {
         double largest;
         int64_t wi;
-        double sum = residuals(m, (const double(*)[3])ref, mc, R, f, x_px, y_px, &largest, &wi);
+        double sum = residuals(m, (const double(*)[3])ref, mc, R, cam, x_px, y_px, &largest, &wi);
         *rms = m > 0 ? sqrt(sum / (double)m) : 0.0;
         int bad = (max_px > 0.0 && largest > max_px * max_px) || (rms_px > 0.0 && *rms > rms_px);
         if (m <= keep || !bad) return m;
@@ -186,16 +184,17 @@ static int any_within(const track_grid *g, double x, double y, double r)
     return 0;
 }
 
-int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double R_prior[9], double sigma_deg,
-                      int64_t n, const double *x_px, const double *y_px, int64_t *record, ss_lis_result *res,
-                      int64_t *work, int64_t work_size)
+int ss_identify_track(const ss_image *img, const ss_camera *cam, const ss_lis_params *p, const double R_prior[9],
+                      double sigma_deg, int64_t n, const double *x_px, const double *y_px, int64_t *record,
+                      ss_lis_result *res, int64_t *work, int64_t work_size)
 {
-    if (!img || !p || !R_prior || !res || !record || !work || (n > 0 && (!x_px || !y_px))) return SS_ENULL;
+    if (!img || !cam || !p || !R_prior || !res || !record || !work || (n > 0 && (!x_px || !y_px))) return SS_ENULL;
     memset(res, 0, sizeof *res);
     for (int64_t i = 0; i < n; i++) record[i] = -1;
     if (!img->data) return SS_EDOMAIN;
     if (n < 0 || n > SS_LIS_MAX_CENTROIDS || !(sigma_deg >= 0.0 && sigma_deg <= 10.0)) return SS_EDOMAIN;
-    if (!(p->focal_px > 0.0 && isfinite(p->focal_px)) || p->width_px < 1 || p->height_px < 1) return SS_EDOMAIN;
+    if (ss_camera_check(cam) != SS_OK || cam->cx_px != 0.0 || cam->cy_px != 0.0 || cam->k1 != 0.0 || cam->k2 != 0.0)
+        return SS_EDOMAIN; /* a pinhole: the centroids come through the lens first */
     for (int k = 0; k < 9; k++)
         if (!isfinite(R_prior[k])) return SS_EDOMAIN;
     for (int64_t i = 0; i < n; i++)
@@ -203,14 +202,14 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     if (work_size < TRACK_WORDS) return SS_ETRUNC;
     track_ctx *t = (track_ctx *)work;
     track_grid *g = &t->g, *cg = &t->cg;
-    double f = p->focal_px, sigma = p->centroid_noise_px;
+    double f = cam->focal_px, sigma = p->centroid_noise_px;
     double match_r = p->match_radius_px > 0.0 ? p->match_radius_px : fmax(3.0, 8.0 * sigma);
     double rms_limit = p->rms_limit_px > 0.0 ? p->rms_limit_px : fmax(1.0, 2.5 * sigma);
     double s_rad = sigma_deg * SS_DEG2RAD;
     double shift_r = f * tan(s_rad) + match_r;                            /* how far a star may have moved */
-    double half_diag = hypot(p->width_px, p->height_px) / 2.0;
+    double half_diag = hypot(cam->width_px, cam->height_px) / 2.0;
     double vote_r = match_r + s_rad * half_diag * 1.2 + 2.0;             /* after a shift: the roll part */
-    double fov_radius = atan(half_diag / f) * SS_RAD2DEG;
+    double fov_radius = ss_camera_reach_deg(cam, f);
     int64_t cnt = 0;
     double ra, dec;
     ss_boresight(R_prior, &ra, &dec);
@@ -219,11 +218,11 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     if (st && st != SS_ETRUNC) return st;
     if (cnt > SS_MAXPROJ) cnt = SS_MAXPROJ;
     for (int64_t k = 0; k < cnt; k++) ss_star_xyz(img, t->ids[k], t->xyz[k]);
-    project_all(t, R_prior, f, shift_r, p->width_px, p->height_px, cnt);
+    project_all(t, R_prior, cam, shift_r, cnt);
     /* the shift most of the predicted stars agree on: each star's centroids within the prior's error give a
      * shift; the shift that brings most other stars onto a centroid wins (stars, not centroids, vote:
      * detections that are not catalog stars cannot outvote them) */
-    grid_clear(cg, shift_r, p->width_px, p->height_px);
+    grid_clear(cg, shift_r, cam->width_px, cam->height_px);
     for (int64_t k = 0; k < n; k++) {
         int64_t e = cg->np++;
         cg->id[e] = k;
@@ -267,13 +266,13 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
         for (int64_t k = 0; k < n; k++) {
             int64_t e = nearest(g, x_px[k] + best_dx, y_px[k] + best_dy, vote_r);
             if (e < 0) continue;
-            m = add_match(t, m, k, x_px[k], y_px[k], f, e);
+            m = add_match(t, m, k, x_px[k], y_px[k], cam, e);
         }
         if (m >= 2) ss_wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
         double rms0;
-        m = drop_outliers(m, body, ref, mc, ms, R, f, x_px, y_px, match_r, 0.0, 3, &rms0);
+        m = drop_outliers(m, body, ref, mc, ms, R, cam, x_px, y_px, match_r, 0.0, 3, &rms0);
         for (int it = 0; it < 2 && m >= 2; it++) {
-            project_all(t, R, f, match_r, p->width_px, p->height_px, cnt);
+            project_all(t, R, cam, match_r, cnt);
             /* one to one: each centroid's nearest star, a star kept by its nearest centroid */
             for (int64_t e = 0; e < g->np; e++) t->best[e] = -1;
             for (int64_t k = 0; k < n; k++) {
@@ -290,14 +289,14 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
             for (int64_t k = 0; k < n; k++) {
                 int64_t e = t->near[k];
                 if (e < 0 || t->best[e] != k) continue;
-                m = add_match(t, m, k, x_px[k], y_px[k], f, e);
+                m = add_match(t, m, k, x_px[k], y_px[k], cam, e);
             }
             if (m >= 2) ss_wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);
         }
     }
     /* while the RMS is above its limit, the worst match goes and the attitude is refit */
     double rms = 0.0;
-    m = drop_outliers(m, body, ref, mc, ms, R, f, x_px, y_px, 0.0, rms_limit, 3, &rms);
+    m = drop_outliers(m, body, ref, mc, ms, R, cam, x_px, y_px, 0.0, rms_limit, 3, &rms);
     res->triads = 0;
     res->pyramids = best_votes;
     if (m >= 3 && rms <= rms_limit) { /* with the prior, three stars agreeing are enough */
@@ -311,7 +310,7 @@ int ss_identify_track(const ss_image *img, const ss_lis_params *p, const double 
     }
     /* too few matches: lost in space (needs the pair section) */
     if (!img->pairs) return SS_OK;
-    st = ss_identify_lis(img, p, n, x_px, y_px, record, res, work, work_size);
+    st = ss_identify_lis(img, cam, p, n, x_px, y_px, record, res, work, work_size);
     res->lost_in_space = 1;
     return st;
 }

@@ -1548,13 +1548,12 @@ static void t_identify_lis(void)
     viv(nc >= 6, 1, "the frame holds 6 or more centroids");
     ss_lis_params p;
     ss_lis_defaults(&p);
-    p.width_px = p.height_px = 1024;
-    p.focal_px = 512.0 / tan(7.5 * SS_DEG2RAD);
-    int64_t ws = ss_lis_work_size(&im, &p);
+    ss_camera cam = {1024, 1024, 512.0 / tan(7.5 * SS_DEG2RAD), 0.0, 0.0, 0.0, 0.0}; /* the search's pinhole */
+    int64_t ws = ss_lis_work_size(&im, &cam, &p);
     static int64_t work[4000000], record[SS_LIS_MAX_CENTROIDS + 1];
     viv(ws > 0 && ws <= 4000000, 1, "work size");
     ss_lis_result r;
-    viv(ss_identify_lis(&im, &p, nc, x, y, record, &r, work, ws), SS_OK, "identify");
+    viv(ss_identify_lis(&im, &cam, &p, nc, x, y, record, &r, work, ws), SS_OK, "identify");
     viv(r.solved, 1, "solved");
     viv(r.matches, nc, "every centroid matched");
     double ra = atan2(r.R[7], r.R[6]) * SS_RAD2DEG, dec = asin(r.R[8]) * SS_RAD2DEG;
@@ -1577,8 +1576,9 @@ static void t_identify_lis(void)
     {
         ss_lis_params pb = p;
         ss_lis_result rb;
-        double f_true = p.focal_px, tb;
-        pb.focal_px = 1.2 * f_true;
+        double f_true = cam.focal_px, tb;
+        ss_camera camb = cam;
+        camb.focal_px = 1.2 * f_true;
         pb.focal_tolerance[0] = 0.25;
         pb.n_passes = 1;
         int bands = ss_lis_bands(0.25);
@@ -1586,22 +1586,22 @@ static void t_identify_lis(void)
             "the fewest bands");
         double lo = 1e300, hi = 0.0, width = 0.0;
         for (int b = 0; b < bands; b++) {
-            double fb = ss_lis_band(pb.focal_px, 0.25, b, &tb);
+            double fb = ss_lis_band(camb.focal_px, 0.25, b, &tb);
             lo = fmin(lo, fb * (1.0 - tb));
             hi = fmax(hi, fb * (1.0 + tb));
             width += log((1.0 + tb) / (1.0 - tb));
         }
-        vvd(lo, 0.75 * pb.focal_px, 1e-9 * pb.focal_px, "the bands start at f (1 - t)");
-        vvd(hi, 1.25 * pb.focal_px, 1e-9 * pb.focal_px, "... end at f (1 + t)");
+        vvd(lo, 0.75 * camb.focal_px, 1e-9 * camb.focal_px, "the bands start at f (1 - t)");
+        vvd(hi, 1.25 * camb.focal_px, 1e-9 * camb.focal_px, "... end at f (1 + t)");
         vvd(width, log(1.25 / 0.75), 1e-12, "... and tile it: no gap, no overlap");
         viv(tb <= SS_LIS_BAND_TOLERANCE, 1, "each band at most SS_LIS_BAND_TOLERANCE");
-        viv(isnan(ss_lis_band(pb.focal_px, 0.25, bands, NULL)) && isnan(ss_lis_band(pb.focal_px, 0.25, -1, NULL)), 1,
+        viv(isnan(ss_lis_band(camb.focal_px, 0.25, bands, NULL)) && isnan(ss_lis_band(camb.focal_px, 0.25, -1, NULL)), 1,
             "a band out of range is NaN");
         viv(ss_lis_bands((double)NAN) == 0 && ss_lis_bands(1.0) == 0 && ss_lis_bands(-0.1) == 0 &&
                 ss_lis_bands(SS_LIS_BAND_TOLERANCE) == 1, 1, "bands of bad tolerances: 0; of a narrow one: 1");
-        int64_t wsb = ss_lis_work_size(&im, &pb);
+        int64_t wsb = ss_lis_work_size(&im, &camb, &pb);
         viv(wsb > 0 && wsb <= 4000000, 1, "banded work size");
-        viv(ss_identify_lis(&im, &pb, nc, x, y, record, &rb, work, wsb), SS_OK, "identify, banded");
+        viv(ss_identify_lis(&im, &camb, &pb, nc, x, y, record, &rb, work, wsb), SS_OK, "identify, banded");
         viv(rb.solved && rb.matches == nc, 1, "solved in its band, every centroid matched");
         vvd(rb.focal_px, f_true, 1e-3 * f_true, "at the true focal length");
         /* the same by shape: the image's pattern table (fuzz/corpus_patterns, identify/patterns.py's of this
@@ -1623,9 +1623,9 @@ static void t_identify_lis(void)
         bad.bits = 3;
         viv(ss_patterns_attach(&im, &bad), SS_EDOMAIN, "too few slots are refused");
         viv(ss_patterns_attach(&im, NULL) == SS_ENULL && im.patterns == NULL, 1, "no table: SS_ENULL, untouched");
-        int64_t wsp = ss_lis_work_size(&ip, &pb);
+        int64_t wsp = ss_lis_work_size(&ip, &camb, &pb);
         viv(wsp > 0 && wsp <= wsb, 1, "the pattern pass needs no more work than the pairs'");
-        viv(ss_identify_lis(&ip, &pb, nc, x, y, rec2, &rb, work, wsp), SS_OK, "identify by shape");
+        viv(ss_identify_lis(&ip, &camb, &pb, nc, x, y, rec2, &rb, work, wsp), SS_OK, "identify by shape");
         viv(rb.solved && rb.matches == nc, 1, "solved by shape, every centroid matched");
         vvd(rb.focal_px, f_true, 1e-3 * f_true, "by shape at the true focal length");
         double ra_p = atan2(rb.R[7], rb.R[6]) * SS_RAD2DEG, dec_p = asin(rb.R[8]) * SS_RAD2DEG;
@@ -1637,7 +1637,7 @@ static void t_identify_lis(void)
                 rx[q] = 1000.0 * ((double)((t * 7919 + q * 104729) % 1000) / 1000.0 - 0.5);
                 ry[q] = 1000.0 * ((double)((t * 15485863 + q * 32452843) % 1000) / 1000.0 - 0.5);
             }
-            viv(ss_identify_lis(&ip, &pb, 20, rx, ry, rec2, &rb, work, wsp), SS_OK, "random frame by shape");
+            viv(ss_identify_lis(&ip, &camb, &pb, 20, rx, ry, rec2, &rb, work, wsp), SS_OK, "random frame by shape");
             viv(rb.solved, 0, "random centroids are not solved by shape");
         }
     }
@@ -1661,7 +1661,7 @@ static void t_identify_lis(void)
             }
         static int64_t trec[SS_LIS_MAX_CENTROIDS + 1];
         ss_lis_result tr;
-        viv(ss_identify_track(&im, &p, Rp, 1.0, nc, x, y, trec, &tr, work, ws), SS_OK, "track");
+        viv(ss_identify_track(&im, &cam, &p, Rp, 1.0, nc, x, y, trec, &tr, work, ws), SS_OK, "track");
         viv(tr.solved && !tr.lost_in_space && tr.triads >= 0, 1, "tracked, without lost-in-space");
         int same = 1;
         for (int64_t k = 0; k < nc; k++) same &= trec[k] == record[k];
@@ -1669,33 +1669,36 @@ static void t_identify_lis(void)
         double dmax = 0.0;
         for (int q = 0; q < 9; q++) dmax = fmax(dmax, fabs(tr.R[q] - r.R[q]));
         vvd(dmax, 0.0, 1e-9, "tracking's attitude");
-        viv(ss_identify_track(&im, &p, Rp, 11.0, nc, x, y, trec, &tr, work, ws), SS_EDOMAIN, "sigma above 10 deg");
+        viv(ss_identify_track(&im, &cam, &p, Rp, 11.0, nc, x, y, trec, &tr, work, ws), SS_EDOMAIN, "sigma above 10 deg");
         Rp[4] = NAN;
-        viv(ss_identify_track(&im, &p, Rp, 1.0, nc, x, y, trec, &tr, work, ws), SS_EDOMAIN, "a NaN prior");
+        viv(ss_identify_track(&im, &cam, &p, Rp, 1.0, nc, x, y, trec, &tr, work, ws), SS_EDOMAIN, "a NaN prior");
     }
     /* the same frame with its brightest three only: not solvable, not an error */
-    viv(ss_identify_lis(&im, &p, 3, x, y, record, &r, work, ws), SS_OK, "3 centroids");
+    viv(ss_identify_lis(&im, &cam, &p, 3, x, y, record, &r, work, ws), SS_OK, "3 centroids");
     viv(r.solved, 0, "3 centroids: unsolved");
     viv(record[0], -1, "no record for an unsolved frame");
     double keep = x[1];
     x[1] = NAN;
-    viv(ss_identify_lis(&im, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "NaN centroid");
+    viv(ss_identify_lis(&im, &cam, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "NaN centroid");
     x[1] = keep;
-    viv(ss_identify_lis(&im, &p, SS_LIS_MAX_CENTROIDS + 1, x, y, record, &r, work, ws), SS_EDOMAIN,
+    viv(ss_identify_lis(&im, &cam, &p, SS_LIS_MAX_CENTROIDS + 1, x, y, record, &r, work, ws), SS_EDOMAIN,
         "more centroids than the bound");
-    viv(ss_identify_lis(&im, &p, nc, x, y, record, &r, work, 100), SS_ETRUNC, "work too small");
+    viv(ss_identify_lis(&im, &cam, &p, nc, x, y, record, &r, work, 100), SS_ETRUNC, "work too small");
+    ss_camera badc = cam;
+    badc.focal_px = -1.0;
+    viv(ss_identify_lis(&im, &badc, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "negative focal length");
+    badc = cam;
+    badc.k1 = 0.1;
+    viv(ss_identify_lis(&im, &badc, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "a camera with a lens");
     ss_lis_params bad = p;
-    bad.focal_px = -1.0;
-    viv(ss_identify_lis(&im, &bad, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "negative focal length");
-    bad = p;
     bad.pattern_stars = SS_LIS_MAX_PATTERN + 1;
-    viv(ss_identify_lis(&im, &bad, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "pattern too large");
-    viv(ss_identify_lis(NULL, &p, nc, x, y, record, &r, work, ws), SS_ENULL, "NULL image");
+    viv(ss_identify_lis(&im, &cam, &bad, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "pattern too large");
+    viv(ss_identify_lis(NULL, &cam, &p, nc, x, y, record, &r, work, ws), SS_ENULL, "NULL image");
     static unsigned char img1[1 << 16];
     size_t n1 = read_corpus("fuzz/corpus/valid_l3_150.img", img1, sizeof img1);
     ss_image v1;
     viv(ss_image_open(img1, n1, &v1), SS_OK, "version 1");
-    viv(ss_identify_lis(&v1, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "no pair section");
+    viv(ss_identify_lis(&v1, &cam, &p, nc, x, y, record, &r, work, ws), SS_EDOMAIN, "no pair section");
 }
 
 static int cmp_i64(const void *a, const void *b)
@@ -1939,27 +1942,26 @@ static void t_identify_bounded(void)
     viv(ss_image_open(img, n, &im), SS_OK, "the matcher's image");
     ss_lis_params p;
     ss_lis_defaults(&p);
-    p.width_px = p.height_px = 1024;
-    p.focal_px = 512.0 / tan(7.5 * SS_DEG2RAD);
+    ss_camera cam = {1024, 1024, 512.0 / tan(7.5 * SS_DEG2RAD), 0.0, 0.0, 0.0, 0.0};
     static double x[SS_LIS_MAX_CENTROIDS], y[SS_LIS_MAX_CENTROIDS];
     static int64_t record[SS_LIS_MAX_CENTROIDS], work[10000000];
     for (int k = 0; k < SS_LIS_MAX_CENTROIDS; k++) x[k] = 1024.0 * urand() - 512.0, y[k] = 1024.0 * urand() - 512.0;
     ss_lis_result r;
+    ss_camera badc = cam;
+    badc.focal_px = 1e-300;
+    viv(ss_identify_lis(&im, &badc, &p, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "a focal length of 1e-300 px");
+    viv(ss_lis_work_size(&im, &badc, &p) == 0, 1, "no work size for it");
+    badc = cam;
+    badc.width_px = badc.height_px = 16;
+    badc.focal_px = 8.0; /* 16 px across 90 deg: 7 deg pixels */
+    viv(ss_identify_lis(&im, &badc, &p, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "16 px across 90 deg");
+    badc = cam;
+    badc.width_px = badc.height_px = 1;
+    badc.focal_px = 0.5 / tan(7.5 * SS_DEG2RAD);
+    viv(ss_identify_lis(&im, &badc, &p, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "1 px across 15 deg");
     ss_lis_params bad = p;
-    bad.focal_px = 1e-300;
-    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "a focal length of 1e-300 px");
-    viv(ss_lis_work_size(&im, &bad) == 0, 1, "no work size for it");
-    bad = p;
-    bad.width_px = bad.height_px = 16;
-    bad.focal_px = 8.0; /* 16 px across 90 deg: 7 deg pixels */
-    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "16 px across 90 deg");
-    bad = p;
-    bad.width_px = bad.height_px = 1;
-    bad.focal_px = 0.5 / tan(7.5 * SS_DEG2RAD);
-    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "1 px across 15 deg");
-    bad = p;
     bad.tolerance_px = 1e6;
-    viv(ss_identify_lis(&im, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "an angle tolerance of 1e6 px");
+    viv(ss_identify_lis(&im, &cam, &bad, 40, x, y, record, &r, work, 8000000), SS_EDOMAIN, "an angle tolerance of 1e6 px");
     p.pattern_stars = p.deep_pattern_stars = SS_LIS_MAX_PATTERN;
     p.max_triads = p.max_pyramids = 1000000;
     p.focal_tolerance[0] = 0.001;
@@ -1968,11 +1970,11 @@ static void t_identify_bounded(void)
                               as loose: most pyramids reach verification */
     p.centroid_noise_px = 1.0;
     p.noise_steps = 1;
-    int64_t ws = ss_lis_work_size(&im, &p);
+    int64_t ws = ss_lis_work_size(&im, &cam, &p);
     viv(ws > 0 && ws <= 26000000, 1, "its work size: at most 26 M entries (200 MB)");
     int64_t *big = malloc((size_t)ws * sizeof *big);
     if (!big) return;
-    int st = ss_identify_lis(&im, &p, SS_LIS_MAX_CENTROIDS, x, y, record, &r, big, ws);
+    int st = ss_identify_lis(&im, &cam, &p, SS_LIS_MAX_CENTROIDS, x, y, record, &r, big, ws);
     free(big);
     viv(st == SS_OK || st == SS_ETRUNC, 1, "the costliest search ends");
     viv(r.steps > SS_LIS_MAX_STEPS / 2 && r.steps <= SS_LIS_MAX_STEPS, 1, "its steps: up to the bound, not past it");

@@ -43,6 +43,7 @@ typedef struct { /* one frame's outcome: every number a caller sees */
 
 static ss_image img;
 static ss_lis_params params;
+static ss_camera camera; /* the search's pinhole: 1024 px across 15 deg */
 static frame frames[MAX_FRAMES];
 static int n_frames;
 static int64_t work_size;
@@ -71,8 +72,8 @@ static int make_frame(double ra, double dec, double roll, frame *fr)
         double v[3], m, c[3];
         ss_image_star(&img, ids[k], NULL, v, &m, NULL);
         for (int q = 0; q < 3; q++) c[q] = R[3 * q] * v[0] + R[3 * q + 1] * v[1] + R[3 * q + 2] * v[2];
-        double px = params.focal_px * c[0] / c[2], py = params.focal_px * c[1] / c[2];
-        if (c[2] <= 0.0 || fabs(px) > 512.0 || fabs(py) > 512.0) continue;
+        double px, py;
+        if (!ss_camera_pixel(&camera, c, &px, &py) || !ss_camera_on_detector(&camera, px, py, 0.0)) continue;
         int64_t at = fr->n++; /* insertion by magnitude */
         while (at > 0 && mag[at - 1] > m) {
             fr->x[at] = fr->x[at - 1], fr->y[at] = fr->y[at - 1], mag[at] = mag[at - 1];
@@ -89,8 +90,8 @@ static int make_frame(double ra, double dec, double roll, frame *fr)
 static void run_frame(const frame *fr, int64_t *work, outcome *o)
 {
     memset(o, 0, sizeof *o);
-    o->st_lis = ss_identify_lis(&img, &params, fr->n, fr->x, fr->y, o->lis_rec, &o->lis, work, work_size);
-    o->st_track = ss_identify_track(&img, &params, fr->prior, 1.0, fr->n, fr->x, fr->y, o->track_rec, &o->track,
+    o->st_lis = ss_identify_lis(&img, &camera, &params, fr->n, fr->x, fr->y, o->lis_rec, &o->lis, work, work_size);
+    o->st_track = ss_identify_track(&img, &camera, &params, fr->prior, 1.0, fr->n, fr->x, fr->y, o->track_rec, &o->track,
                                     work, work_size);
     o->st_cone = ss_image_cone(&img, fr->ra, fr->dec, 10.0, o->cone, CONE_CAP, &o->cone_n);
 }
@@ -143,6 +144,7 @@ static ss_image pat_img, pat_tier; /* the tier: the corpus's version-1 image of 
 static ss_patterns pat_table;
 static uint32_t pat_words[5 << 8];
 static ss_lis_params pat_params;
+static ss_camera pat_camera;
 static double pat_x[64], pat_y[64];
 static int64_t pat_n, pat_work_size;
 static ss_lis_result pat_reference;
@@ -150,7 +152,7 @@ static int64_t pat_reference_rec[64];
 
 static int run_patterns(int64_t *work, ss_lis_result *res, int64_t *rec)
 {
-    return ss_identify_lis(&pat_img, &pat_params, pat_n, pat_x, pat_y, rec, res, work, pat_work_size);
+    return ss_identify_lis(&pat_img, &pat_camera, &pat_params, pat_n, pat_x, pat_y, rec, res, work, pat_work_size);
 }
 
 typedef struct {
@@ -227,9 +229,8 @@ int main(int argc, char **argv)
         return 2;
     }
     ss_lis_defaults(&params);
-    params.width_px = params.height_px = 1024;
-    params.focal_px = 512.0 / tan(7.5 * SS_DEG2RAD);
-    work_size = ss_lis_work_size(&img, &params);
+    camera = (ss_camera){1024, 1024, 512.0 / tan(7.5 * SS_DEG2RAD), 0.0, 0.0, 0.0, 0.0};
+    work_size = ss_lis_work_size(&img, &camera, &params);
     for (int64_t s = 0; s < img.n_stars && n_frames < MAX_FRAMES; s += 1 + img.n_stars / MAX_FRAMES) {
         double v[3];
         ss_image_star(&img, s, NULL, v, NULL, NULL);
@@ -245,7 +246,7 @@ int main(int argc, char **argv)
     }
     free(work);
     ss_solve_defaults(&solve_params);
-    solve_params.camera = (ss_camera){PIX_W, PIX_W, params.focal_px, 0.0, 0.0, 0.0, 0.0};
+    solve_params.camera = (ss_camera){PIX_W, PIX_W, camera.focal_px, 0.0, 0.0, 0.0, 0.0};
     solve_params.refit_terms = 1;
     solve_work_size = ss_solve_work_size(&img, &solve_params);
     int64_t *pix_work = malloc((size_t)solve_work_size * sizeof(int64_t));
@@ -298,11 +299,10 @@ int main(int argc, char **argv)
         memcpy(&pat_y[k], fbuf + 16 * k + 8, 8);
     }
     ss_lis_defaults(&pat_params);
-    pat_params.width_px = pat_params.height_px = 1024;
-    pat_params.focal_px = 1.2 * 512.0 / tan(7.5 * SS_DEG2RAD);
+    pat_camera = (ss_camera){1024, 1024, 1.2 * 512.0 / tan(7.5 * SS_DEG2RAD), 0.0, 0.0, 0.0, 0.0};
     pat_params.focal_tolerance[0] = 0.25;
     pat_params.n_passes = 1;
-    pat_work_size = ss_lis_work_size(&pat_img, &pat_params);
+    pat_work_size = ss_lis_work_size(&pat_img, &pat_camera, &pat_params);
     int64_t *pw = malloc((size_t)pat_work_size * sizeof(int64_t));
     if (ss_patterns_attach(&pat_img, &pat_table) || ss_tier_attach(&pat_img, &pat_tier) || !pw || run_patterns(pw, &pat_reference, pat_reference_rec) ||
         !pat_reference.solved) {

@@ -21,21 +21,20 @@ static const ss_lis_params *lis_of(PyObject *b)
     return (const ss_lis_params *)PyBytes_AS_STRING(b);
 }
 
-/* lis_params(focal_px, width_px, height_px, centroid_noise_px=..., noise_steps=..., tolerance_px=0,
+/* lis_params(centroid_noise_px=..., noise_steps=..., tolerance_px=0,
  * match_radius_px=0, rms_limit_px=0, focal_tolerance=(f0[, f1]), pattern_stars=..., deep_pattern_stars=...,
  * max_triads=..., max_pyramids=..., max_false_probability=...) -> bytes: the core's ss_lis_params, its
  * defaults (ss_lis_defaults) for what is not given; the number of passes is focal_tolerance's length */
 static PyObject *py_lis_params(PyObject *self, PyObject *args, PyObject *kw)
 {
-    static char *names[] = {"focal_px", "width_px", "height_px", "centroid_noise_px", "noise_steps", "tolerance_px",
+    static char *names[] = {"centroid_noise_px", "noise_steps", "tolerance_px",
                             "match_radius_px", "rms_limit_px", "focal_tolerance", "pattern_stars",
                             "deep_pattern_stars", "max_triads", "max_pyramids", "max_false_probability", NULL};
     ss_lis_params p;
     PyObject *ftol = NULL;
     (void)self;
     ss_lis_defaults(&p);
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "dii|didddO!iiiid", names, &p.focal_px, &p.width_px, &p.height_px,
-                                     &p.centroid_noise_px, &p.noise_steps, &p.tolerance_px, &p.match_radius_px,
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "|didddO!iiiid", names, &p.centroid_noise_px, &p.noise_steps, &p.tolerance_px, &p.match_radius_px,
                                      &p.rms_limit_px, &PyTuple_Type, &ftol, &p.pattern_stars, &p.deep_pattern_stars,
                                      &p.max_triads, &p.max_pyramids, &p.max_false_probability))
         return NULL;
@@ -93,16 +92,18 @@ static PyObject *py_lis_bands(PyObject *self, PyObject *args)
     return out;
 }
 
-/* lis_work_size(handle, params) -> int */
+/* lis_work_size(handle, camera, params) -> int */
 static PyObject *py_lis_work_size(PyObject *self, PyObject *args)
 {
-    PyObject *cap, *pb;
+    PyObject *cap, *cb, *pb;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OO", &cap, &pb)) return NULL;
+    if (!PyArg_ParseTuple(args, "OOO", &cap, &cb, &pb)) return NULL;
     const ss_image *img = handle_image(cap);
+    const ss_camera *cam = camera_of(cb);
+    if (!cam) return NULL;
     const ss_lis_params *p = lis_of(pb);
     if (!img || !p) return NULL;
-    return PyLong_FromLongLong((long long)ss_lis_work_size(img, p));
+    return PyLong_FromLongLong((long long)ss_lis_work_size(img, cam, p));
 }
 
 /* An attitude R (row-major 9) as a 3 x 3 float64 array (a new reference), or None when not solved. */
@@ -170,21 +171,22 @@ static const ss_solve_params *solve_of(PyObject *b)
     return (const ss_solve_params *)PyBytes_AS_STRING(b);
 }
 
-/* identify_track(handle, params, R_prior (9), sigma_deg, x, y, record, work) -> the search's result by name
+/* identify_track(handle, camera, params, R_prior (9), sigma_deg, x, y, record, work) -> the search's result by name
  * (lis_dict) and seconds: the core's time alone */
 static PyObject *py_identify_track(PyObject *self, PyObject *args)
 {
-    PyObject *cap, *pb;
+    PyObject *cap, *cb, *pb;
     PyArrayObject *x, *y, *rec, *work;
     double R0[9], sigma;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OO(ddddddddd)dO!O!O!O!", &cap, &pb, &R0[0], &R0[1], &R0[2], &R0[3], &R0[4], &R0[5],
-                          &R0[6], &R0[7], &R0[8], &sigma, &PyArray_Type, &x, &PyArray_Type, &y, &PyArray_Type, &rec,
-                          &PyArray_Type, &work))
+    if (!PyArg_ParseTuple(args, "OOO(ddddddddd)dO!O!O!O!", &cap, &cb, &pb, &R0[0], &R0[1], &R0[2], &R0[3], &R0[4],
+                          &R0[5], &R0[6], &R0[7], &R0[8], &sigma, &PyArray_Type, &x, &PyArray_Type, &y, &PyArray_Type,
+                          &rec, &PyArray_Type, &work))
         return NULL;
     const ss_image *img = handle_image(cap);
+    const ss_camera *cam = camera_of(cb);
     const ss_lis_params *pp = lis_of(pb);
-    if (!img || !pp) return NULL;
+    if (!img || !cam || !pp) return NULL;
     npy_intp n = PyArray_SIZE(x);
     if (check_frame(x, y, rec, work)) return NULL;
     ss_lis_result r;
@@ -192,7 +194,8 @@ static PyObject *py_identify_track(PyObject *self, PyObject *args)
     struct timespec t0, t1;
     Py_BEGIN_ALLOW_THREADS
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    st = ss_identify_track(img, pp, R0, sigma, n, F64(x), F64(y), I64(rec), &r, I64(work), (int64_t)PyArray_SIZE(work));
+    st = ss_identify_track(img, cam, pp, R0, sigma, n, F64(x), F64(y), I64(rec), &r, I64(work),
+                           (int64_t)PyArray_SIZE(work));
     clock_gettime(CLOCK_MONOTONIC, &t1);
     Py_END_ALLOW_THREADS
     if (st) return raise_status(st), NULL;
@@ -395,7 +398,7 @@ PyMethodDef ss_py_identify_methods[] = {
     {"lis_defaults", py_lis_defaults, METH_NOARGS,
      "lis_defaults() -> the core's ss_lis_defaults by name"},
     {"lis_params", (PyCFunction)(void (*)(void))py_lis_params, METH_VARARGS | METH_KEYWORDS,
-     "lis_params(focal_px, width_px, height_px, **options) -> bytes: the core's ss_lis_params by name"},
+     "lis_params(**options) -> bytes: the core's ss_lis_params by name"},
     {"solve_params", (PyCFunction)(void (*)(void))py_solve_params, METH_VARARGS | METH_KEYWORDS,
      "solve_params(camera, find, lis, refit_terms=-1, refit_radius_px=0) -> bytes: the core's ss_solve_params"},
     {"solve_work_size", py_solve_work_size, METH_VARARGS, "solve_work_size(handle, params) -> int64 entries"},
@@ -406,9 +409,10 @@ PyMethodDef ss_py_identify_methods[] = {
      "solve_pixels(handle, params, pixels, stars, record, work) -> the solve's result by name: solved, R, focal_px, "
      "k1, k2, stars, matches, false_probability, second_look, find {...}, lis {...}, refit {...}"},
     {"lis_work_size", py_lis_work_size, METH_VARARGS,
-     "lis_work_size(handle, params) -> int64 entries"},
+     "lis_work_size(handle, camera, params) -> int64 entries"},
     {"identify_track", py_identify_track, METH_VARARGS,
-     "identify_track(handle, params, R_prior, sigma_deg, x, y, record, work) -> the search's result by name: solved, "
+     "identify_track(handle, camera, params, R_prior, sigma_deg, x, y, record, work) -> the search's result by name: "
+     "solved, "
      "R, focal_px, matches, false_probability, triads, pyramids, steps, lost_in_space, seconds"},
     {NULL, NULL, 0, NULL},
 };

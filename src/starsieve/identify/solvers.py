@@ -189,11 +189,11 @@ class CoreDatabase:
         return len(self.image) + (self.patterns.core_bytes if self.patterns else 0) + len(self.tier or b"")
 
 
-def lis_params(camera, options):
-    """The C core's ss_lis_params of the matcher's ``options`` on ``camera``'s pinhole, by name."""
+def lis_params(options):
+    """The C core's ss_lis_params of the matcher's ``options``, by name (the camera it searches is given beside
+    it: :func:`core_camera` of the pinhole)."""
     o = matcher_options(options)
-    return _core.lis_params(focal_px=float(camera.focal_px), width_px=int(camera.width_px),
-                            height_px=int(camera.height_px), centroid_noise_px=float(o["centroid_noise_px"]),
+    return _core.lis_params(centroid_noise_px=float(o["centroid_noise_px"]),
                             noise_steps=int(o["noise_steps"]), tolerance_px=float(o["tolerance_px"] or 0.0),
                             match_radius_px=float(o["match_radius_px"] or 0.0),
                             rms_limit_px=float(o["rms_limit_px"] or 0.0), focal_tolerance=focal_passes(o),
@@ -217,13 +217,14 @@ class _CMatcher:
         self.image, self.patterns, self.tier, self.handle, self.record_id = \
             db.image, db.patterns, db.tier, db.handle, db.record_id
         self.database_bytes = db.size
-        self.params = lis_params(pin, o)
+        self.params = lis_params(o)
+        self.pinhole = core_camera(pin)  # the camera tracking searches: the centroids come through the lens first
         terms = -1 if distortion is None else DISTORTION_TERMS[distortion]
         self.solve_params = _core.solve_params(camera=core_camera(camera), find=_core.find_params(), lis=self.params,
                                                refit_terms=terms,
                                                refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
         self.fits = distortion is not None
-        self.work = np.empty(max(_core.lis_work_size(self.handle, self.params),
+        self.work = np.empty(max(_core.lis_work_size(self.handle, self.pinhole, self.params),
                                  _core.solve_work_size(self.handle, self.solve_params)), np.int64)
         self.rec = np.empty(MAX_CENTROIDS, np.int64)  # the core's bound on centroids: the brightest MAX_CENTROIDS
         self._core = _core
@@ -290,7 +291,8 @@ class _CMatcher:
         x, y, order, n = self._frame(x, y, mag)
         with self._busy:
             rec = self.rec[:n]
-            r = self._core.identify_track(self.handle, self.params, prior, float(sigma_deg), x, y, rec, self.work)
+            r = self._core.identify_track(self.handle, self.pinhole, self.params, prior, float(sigma_deg), x, y, rec,
+                                          self.work)
             ids = self._ids(rec, size, order)
         return MatchResult(r["solved"], r["R"], ids, r["matches"], r["false_probability"], r["triads"], r["seconds"],
                            "" if r["solved"] else "tracking and lost-in-space found no solution",
