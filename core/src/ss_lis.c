@@ -107,12 +107,12 @@ typedef struct {
     double d_fit[SS_LIS_MAX_CENTROIDS][3]; /* ... and at a fitted one */
     double body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3]; /* a fit's matched directions */
     double resid[SS_LIS_MAX_CENTROIDS], sorted[SS_LIS_MAX_CENTROIDS];   /* a solution's residuals, px */
-    double pxy[SS_LIS_MAX_CENTROIDS][2];                                 /* ... and its stars' images */
+    int64_t proj_of[SS_LIS_MAX_CENTROIDS];                               /* a match's projected star */
     double xt[SS_LIS_MAX_CENTROIDS], yt[SS_LIS_MAX_CENTROIDS];           /* the centroids turned: the fainter pass */
     window win[NWIN];
     int64_t *work, work_size, used;
     int64_t *proj_id;  /* SS_MAXPROJ */
-    double *proj_xy;   /* 2 SS_MAXPROJ */
+    double *proj_x, *proj_y; /* SS_MAXPROJ each */
     int64_t *cand;     /* candidate (centroid, star) codes for matching */
     double *cand_d2;
     int64_t cand_cap;
@@ -407,8 +407,8 @@ static int match(lis_ctx *c, const double R[9], double f, int with_tier, matches
         ss_to_camera(R, v, cv);
         if (ss_camera_pixel(&pin, cv, &px, &py) && ss_camera_on_detector(&pin, px, py, 0.0)) {
             c->proj_id[np] = c->proj_id[k];
-            c->proj_xy[2 * np] = px;
-            c->proj_xy[2 * np + 1] = py;
+            c->proj_x[np] = px;
+            c->proj_y[np] = py;
             np++;
         }
     }
@@ -416,39 +416,12 @@ static int match(lis_ctx *c, const double R[9], double f, int with_tier, matches
     out->n_proj = np;
     if (np == 0) return SS_OK;
     if (spend(c, c->n * np)) return STOP;
-    double r2 = c->match_r * c->match_r;
-    int64_t nc = 0;
-    for (int64_t i = 0; i < c->n; i++)
-        for (int64_t k = 0; k < np; k++) {
-            double dx = c->x[i] - c->proj_xy[2 * k], dy = c->y[i] - c->proj_xy[2 * k + 1], d2 = dx * dx + dy * dy;
-            if (d2 <= r2) {
-                if (nc >= c->cand_cap) return SS_ETRUNC;
-                c->cand[nc] = i * np + k;
-                c->cand_d2[nc] = d2;
-                nc++;
-            }
-        }
-    /* by distance, ties in (centroid, star) order: insertion sort of a short list */
-    for (int64_t a = 1; a < nc; a++) {
-        int64_t ck = c->cand[a];
-        double dk = c->cand_d2[a];
-        int64_t b = a - 1;
-        while (b >= 0 && (c->cand_d2[b] > dk || (c->cand_d2[b] == dk && c->cand[b] > ck))) {
-            c->cand[b + 1] = c->cand[b];
-            c->cand_d2[b + 1] = c->cand_d2[b];
-            b--;
-        }
-        c->cand[b + 1] = ck;
-        c->cand_d2[b + 1] = dk;
-    }
-    for (int64_t a = 0; a < nc; a++) {
-        int64_t i = c->cand[a] / np, k = c->cand[a] % np, dup = 0;
-        for (int64_t t = 0; t < out->n && !dup; t++) dup = out->c[t] == i || out->s[t] == c->proj_id[k];
-        if (dup) continue;
-        out->c[out->n] = i;
-        out->s[out->n] = c->proj_id[k];
-        out->n++;
-    }
+    ss_match_work w = {c->cand, c->cand_d2, c->cand_cap, c->resid, c->sorted};
+    int64_t n_cand = 0;
+    if (ss_match_candidates(&w, c->n, c->x, c->y, np, c->proj_x, c->proj_y, c->match_r, &n_cand) != SS_OK)
+        return SS_ETRUNC;
+    out->n = ss_match_one_to_one(&w, n_cand, np, out->c, c->proj_of);
+    for (int64_t t = 0; t < out->n; t++) out->s[t] = c->proj_id[c->proj_of[t]];
     return SS_OK;
 }
 
@@ -513,7 +486,7 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     matches *m = &c->m;
     double f0 = c->f0, f = f0;
     int fit_focal = ftol > 0.002;
-    ss_camera unit = c->cam, at_f; /* the pinhole at unit focal length, and at the one fitted */
+    ss_camera unit = c->cam; /* the pinhole at unit focal length */
     unit.focal_px = 1.0;
     *ok = 0;
     if (fit_focal) { /* the pyramid's own six angles give the scale */
@@ -566,49 +539,20 @@ static int verify(lis_ctx *c, const int quad[4], const int64_t stars[4], int64_t
     }
     st = match(c, R, f, 1, m);
     if (st) return st;
-    /* the pyramid's four stars must be among the matches, as the pyramid said */
+    /* the gated match (ss_match_gate): a neighbour taken for the star, or a star two centroids could be, is
+     * dropped; the pyramid's four stars must be among the matches kept, as the pyramid said */
+    if (spend(c, m->n * (m->n + c->n) + 1)) return STOP;
+    ss_match_work w = {c->cand, c->cand_d2, c->cand_cap, c->resid, c->sorted};
+    ss_match_fit fit;
+    m->n = ss_match_gate(&w, m->n, m->c, c->proj_of, c->n, c->x, c->y, c->proj_x, c->proj_y, 1, &fit);
+    for (int64_t t = 0; t < m->n; t++) m->s[t] = c->proj_id[c->proj_of[t]];
     for (int a = 0; a < 4; a++) {
         int found = 0;
         for (int64_t t = 0; t < m->n; t++)
-            if (m->c[t] == quad[a]) found = m->s[t] == stars[a] ? 1 : -1;
-        if (found != 1) return SS_OK;
+            if (m->c[t] == quad[a]) found = m->s[t] == stars[a];
+        if (!found) return SS_OK;
     }
-    /* each match's residual; a match further than SS_MATCH_GATE times the median residual (and the match
-     * radius's floor) is a neighbour taken for the star, not the star; a star with another centroid within
-     * SS_MATCH_GATE median residuals is ambiguous (a pair the noise cannot tell apart): either is dropped (a
-     * pyramid star: no solution) */
-    at_f = c->cam;
-    at_f.focal_px = f;
-    for (int64_t t = 0; t < m->n; t++) {
-        double v[3], cv[3];
-        ss_star_xyz(c->img, m->s[t], v);
-        ss_to_camera(R, v, cv);
-        ss_camera_pixel(&at_f, cv, &c->pxy[t][0], &c->pxy[t][1]);
-        double dx = c->pxy[t][0] - c->x[m->c[t]], dy = c->pxy[t][1] - c->y[m->c[t]];
-        c->resid[t] = sqrt(dx * dx + dy * dy);
-    }
-    if (spend(c, m->n * (m->n + c->n) + 1)) return STOP;
-    double spread = SS_MATCH_GATE * ss_median(c->resid, c->sorted, m->n), gate = fmax(SS_MATCH_FLOOR_PX, spread);
-    int64_t kept = 0;
-    double ss = 0.0;
-    for (int64_t t = 0; t < m->n; t++) {
-        int ambiguous = 0;
-        for (int64_t i = 0; i < c->n && !ambiguous; i++) {
-            double dx = c->pxy[t][0] - c->x[i], dy = c->pxy[t][1] - c->y[i];
-            ambiguous = i != m->c[t] && dx * dx + dy * dy <= spread * spread;
-        }
-        if (c->resid[t] > gate || ambiguous) {
-            for (int a = 0; a < 4; a++)
-                if (m->c[t] == quad[a]) return SS_OK;
-            continue;
-        }
-        m->c[kept] = m->c[t];
-        m->s[kept] = m->s[t];
-        ss += c->resid[t] * c->resid[t];
-        kept++;
-    }
-    m->n = kept;
-    if (sqrt(ss / (double)m->n) > c->rms_limit) return SS_OK;
+    if (fit.rms_radial_px > c->rms_limit) return SS_OK;
     for (int64_t t = 0; t < m->n; t++) { /* the attitude of the matches it reports */
         memcpy(body[t], d_all[m->c[t]], sizeof body[t]);
         ss_star_xyz(c->img, m->s[t], ref[t]);
@@ -1124,7 +1068,8 @@ int ss_identify_lis(const ss_image *img, const ss_camera *cam, const ss_lis_para
     c->y = y_px;
     int64_t *rest = work + CTX_WORDS;
     c->proj_id = rest;
-    c->proj_xy = (double *)(rest + SS_MAXPROJ);
+    c->proj_x = (double *)(rest + SS_MAXPROJ);
+    c->proj_y = c->proj_x + SS_MAXPROJ;
     c->cand_cap = CAND_CAP(n);
     c->cand = rest + 3 * SS_MAXPROJ;
     c->cand_d2 = (double *)(rest + 3 * SS_MAXPROJ + c->cand_cap);

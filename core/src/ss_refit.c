@@ -24,8 +24,8 @@ typedef struct {
     const double *x, *y;
     int64_t n_near;
     const int64_t *near; /* the catalog records within the field's reach */
-    double *px, *py;     /* n_near: their projections */
-    int64_t *on;         /* n_near: those on the detector */
+    double *px, *py;     /* n_near: the projections of those on the detector, compacted */
+    int64_t *on;         /* n_near: which of near[] each is */
     int64_t *cand;       /* candidates (centroid, star) and their distances, for the match */
     double *cand_d2;
     int64_t cand_cap;
@@ -45,50 +45,16 @@ static ss_camera lens_of(const ss_camera *cam, double f, double k1, double k2)
     return lens;
 }
 
-/* The gated one-to-one match of the centroids to the on-detector projections (starsieve.camera.match):
- * (mc, ms) and their count. */
+/* The gated one-to-one match (ss_match_gated, no ambiguity rule: the search has settled the solution) of the
+ * centroids to the n_on on-detector projections (c->px, c->py): (mc, ms, ms an index into near[]), their
+ * count. Past the candidates' cap the nearer ones found first are matched (the bound on the work). */
 static int64_t match(refit_ctx *c, int64_t n_on, double radius, int64_t *mc, int64_t *ms)
 {
-    int64_t nc = 0;
-    double r2 = radius * radius;
-    for (int64_t i = 0; i < c->n; i++)
-        for (int64_t k = 0; k < n_on; k++) {
-            double dx = c->x[i] - c->px[c->on[k]], dy = c->y[i] - c->py[c->on[k]], d2 = dx * dx + dy * dy;
-            if (d2 <= r2 && nc < c->cand_cap) {
-                c->cand[nc] = i * n_on + k;
-                c->cand_d2[nc++] = d2;
-            }
-        }
-    for (int64_t a = 1; a < nc; a++) { /* by distance, ties in (centroid, star) order */
-        int64_t ck = c->cand[a];
-        double dk = c->cand_d2[a];
-        int64_t b = a - 1;
-        while (b >= 0 && (c->cand_d2[b] > dk || (c->cand_d2[b] == dk && c->cand[b] > ck))) {
-            c->cand[b + 1] = c->cand[b];
-            c->cand_d2[b + 1] = c->cand_d2[b];
-            b--;
-        }
-        c->cand[b + 1] = ck;
-        c->cand_d2[b + 1] = dk;
-    }
-    int64_t m = 0;
-    for (int64_t a = 0; a < nc; a++) {
-        int64_t i = c->cand[a] / n_on, k = c->cand[a] % n_on, dup = 0;
-        for (int64_t t = 0; t < m && !dup; t++) dup = mc[t] == i || ms[t] == k;
-        if (dup) continue;
-        mc[m] = i;
-        ms[m] = k;
-        c->resid[m++] = sqrt(c->cand_d2[a]);
-    }
-    if (m == 0) return 0;
-    double gate = fmax(SS_MATCH_FLOOR_PX, SS_MATCH_GATE * ss_median(c->resid, c->sorted, m));
-    int64_t kept = 0;
-    for (int64_t t = 0; t < m; t++)
-        if (c->resid[t] <= gate) {
-            mc[kept] = mc[t];
-            ms[kept++] = c->on[ms[t]]; /* the index into near[] */
-        }
-    return kept;
+    ss_match_work w = {c->cand, c->cand_d2, c->cand_cap, c->resid, c->sorted};
+    ss_match_fit fit;
+    (void)ss_match_gated(&w, c->n, c->x, c->y, n_on, c->px, c->py, radius, 0, mc, ms, &fit);
+    for (int64_t t = 0; t < fit.n; t++) ms[t] = c->on[ms[t]];
+    return fit.n;
 }
 
 /* The RMS per axis over matches (centroid mc, near star ms) of the lens (f, k1, k2) at attitude R. */
@@ -105,7 +71,9 @@ static double rms(const refit_ctx *c, const double R[9], double f, double k1, do
         double dx = px - c->x[mc[t]], dy = py - c->y[mc[t]];
         ss += dx * dx + dy * dy;
     }
-    return m ? sqrt(ss / (double)m / 2.0) : 0.0;
+    ss_match_fit fit;
+    ss_match_rms(m, ss, &fit);
+    return fit.rms_axis_px;
 }
 
 /* Solve the symmetric k x k system A p = b (k <= 3) by Gauss-Jordan with partial pivoting; its inverse into
@@ -215,7 +183,7 @@ static void fit_order(refit_ctx *c, int order, const double R0[9], double f0, in
             double v[3], cv[3];
             ss_star_xyz(c->img, c->near[q], v);
             ss_to_camera(R, v, cv);
-            if (ss_camera_sees(&lens, cv, 2.0, c->px + q, c->py + q)) c->on[n_on++] = q;
+            if (ss_camera_sees(&lens, cv, 2.0, c->px + n_on, c->py + n_on)) c->on[n_on++] = q; /* compacted */
         }
         int64_t *m2c = c->m2c, *m2s = c->m2s;
         int64_t m2 = match(c, n_on, radius, m2c, m2s);

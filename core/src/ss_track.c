@@ -14,6 +14,7 @@
 #include "ss_mesh_internal.h"
 
 #define TRACK_GRID (32) /* the projected stars' grid over the detector, for nearest-neighbour lookups */
+#define TRACK_CAND (16 * SS_LIS_MAX_CENTROIDS) /* match candidates: past it the nearer ones found first */
 
 typedef struct {
     int64_t np;
@@ -38,9 +39,10 @@ typedef struct {
     double xyz[SS_MAXPROJ][3];       /* ... their directions, decoded once a frame */
     track_grid g;                    /* ... projected */
     track_grid cg;                   /* the centroids, in a grid of their own */
-    int64_t best[SS_MAXPROJ];        /* each projected star's nearest centroid */
-    double d2[SS_MAXPROJ];           /* ... at this squared distance */
-    int64_t near[SS_LIS_MAX_CENTROIDS]; /* each centroid's nearest projected star */
+    int64_t cand[TRACK_CAND];        /* the match's (centroid, projected star) candidates (ss_match.c) */
+    double cand_d2[TRACK_CAND];
+    double resid[SS_LIS_MAX_CENTROIDS], sorted[SS_LIS_MAX_CENTROIDS];
+    int64_t mp[SS_LIS_MAX_CENTROIDS];   /* a match's projected star */
     double body[SS_LIS_MAX_CENTROIDS][3], ref[SS_LIS_MAX_CENTROIDS][3]; /* the matches' directions */
     int64_t mc[SS_LIS_MAX_CENTROIDS], ms[SS_LIS_MAX_CENTROIDS];          /* ... centroid and record */
 } track_ctx;
@@ -114,6 +116,24 @@ static int64_t nearest(const track_grid *g, double x, double y, double r)
     return best;
 }
 
+/* Every projected star of g within r of centroid k at (x, y), as match candidates (code k * g->np + e);
+ * SS_ETRUNC once the work is full. */
+static int candidates_near(const track_grid *g, int64_t k, double x, double y, double r, ss_match_work *w,
+                           int64_t *n_cand)
+{
+    double ix = 1.0 / g->cell_w, iy = 1.0 / g->cell_h, ax = (x - r - g->x0) * ix, ay = (y - r - g->y0) * iy;
+    double bx = (x + r - g->x0) * ix, by = (y + r - g->y0) * iy;
+    if (bx < 0.0 || by < 0.0 || ax >= TRACK_GRID || ay >= TRACK_GRID) return SS_OK; /* off the grid */
+    int gx0 = grid_cell(ax), gx1 = grid_cell(bx), gy0 = grid_cell(ay), gy1 = grid_cell(by);
+    for (int gy = gy0; gy <= gy1; gy++)
+        for (int gx = gx0; gx <= gx1; gx++)
+            for (int32_t e = g->head[gy * TRACK_GRID + gx]; e >= 0; e = g->next[e]) {
+                double dx = g->px[e] - x, dy = g->py[e] - y, d2 = dx * dx + dy * dy;
+                if (d2 <= r * r && ss_match_add(w, n_cand, k * g->np + e, d2) != SS_OK) return SS_ETRUNC;
+            }
+    return SS_OK;
+}
+
 /* Match m: centroid k (at x, y) and predicted star e of the grid; returns m + 1. */
 static int64_t add_match(track_ctx *t, int64_t m, int64_t k, double x, double y, const ss_camera *cam, int64_t e)
 {
@@ -154,7 +174,9 @@ static int64_t drop_outliers(int64_t m, double (*body)[3], double (*ref)[3], int
         double largest;
         int64_t wi;
         double sum = residuals(m, (const double(*)[3])ref, mc, R, cam, x_px, y_px, &largest, &wi);
-        *rms = m > 0 ? sqrt(sum / (double)m) : 0.0;
+        ss_match_fit fit;
+        ss_match_rms(m, sum, &fit);
+        *rms = fit.rms_radial_px; /* radial: what a solution is accepted on, as the search's */
         int bad = (max_px > 0.0 && largest > max_px * max_px) || (rms_px > 0.0 && *rms > rms_px);
         if (m <= keep || !bad) return m;
         for (int64_t t = wi; t + 1 < m; t++) {
@@ -206,7 +228,9 @@ int ss_identify_track(const ss_image *img, const ss_camera *cam, const ss_lis_pa
     double match_r = p->match_radius_px > 0.0 ? p->match_radius_px : fmax(3.0, 8.0 * sigma);
     double rms_limit = p->rms_limit_px > 0.0 ? p->rms_limit_px : fmax(1.0, 2.5 * sigma);
     double s_rad = sigma_deg * SS_DEG2RAD;
-    double shift_r = f * tan(s_rad) + match_r;                            /* how far a star may have moved */
+    double axis_off[3] = {sin(s_rad), 0.0, cos(s_rad)}, shift_px = 0.0, unused; /* how far a star may have moved */
+    ss_camera_pixel(cam, axis_off, &shift_px, &unused);
+    double shift_r = shift_px + match_r;
     double half_diag = hypot(cam->width_px, cam->height_px) / 2.0;
     double vote_r = match_r + s_rad * half_diag * 1.2 + 2.0;             /* after a shift: the roll part */
     double fov_radius = ss_camera_reach_deg(cam, f);
@@ -273,22 +297,15 @@ int ss_identify_track(const ss_image *img, const ss_camera *cam, const ss_lis_pa
         m = drop_outliers(m, body, ref, mc, ms, R, cam, x_px, y_px, match_r, 0.0, 3, &rms0);
         for (int it = 0; it < 2 && m >= 2; it++) {
             project_all(t, R, cam, match_r, cnt);
-            /* one to one: each centroid's nearest star, a star kept by its nearest centroid */
-            for (int64_t e = 0; e < g->np; e++) t->best[e] = -1;
-            for (int64_t k = 0; k < n; k++) {
-                int64_t e = nearest(g, x_px[k], y_px[k], match_r);
-                t->near[k] = e;
-                if (e < 0) continue;
-                double dx = g->px[e] - x_px[k], dy = g->py[e] - y_px[k], d2 = dx * dx + dy * dy;
-                if (t->best[e] < 0 || d2 < t->d2[e]) {
-                    t->best[e] = k;
-                    t->d2[e] = d2;
-                }
-            }
+            /* one to one, nearest first (ss_match_one_to_one, the search's and the refit's rule) */
+            ss_match_work w = {t->cand, t->cand_d2, TRACK_CAND, t->resid, t->sorted};
+            int64_t n_cand = 0;
+            for (int64_t k = 0; k < n; k++)
+                if (candidates_near(g, k, x_px[k], y_px[k], match_r, &w, &n_cand) != SS_OK) break;
+            int64_t n_one = ss_match_one_to_one(&w, n_cand, g->np, t->mc, t->mp);
             m = 0;
-            for (int64_t k = 0; k < n; k++) {
-                int64_t e = t->near[k];
-                if (e < 0 || t->best[e] != k) continue;
+            for (int64_t q = 0; q < n_one; q++) {
+                int64_t k = t->mc[q], e = t->mp[q];
                 m = add_match(t, m, k, x_px[k], y_px[k], cam, e);
             }
             if (m >= 2) ss_wahba(m, (const double(*)[3])body, (const double(*)[3])ref, R);

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ss_identify_internal.h"
 #include "ss_mesh_internal.h"
 #include "starsieve.h"
 
@@ -2413,8 +2414,124 @@ static void t_tier_and_flight(void)
     viv(ss_flight_open(buf, n, &fl), SS_OK, "flight: opened again");
 }
 
+
+/* The gated one-to-one match (ss_match.c) on a hand-made frame: nearest first, each centroid and star once,
+ * the gate of 4 median residuals (floor 2 px), the ambiguity rule, the named RMS, the candidates' bound. */
+static void t_ss_match(void)
+{
+    /* five centroids; stars at known offsets: 0.3, 0.4, 0.5, 0.6 px, and centroid 4 is 9 px from star 4 */
+    double x[5] = {0, 100, 200, 300, 400}, y[5] = {0, 0, 0, 0, 0};
+    double px[6] = {0.3, 100, 200.5, 300, 409, 100.8}, py[6] = {0, 0.4, 0, 0.6, 0, 0};
+    int64_t cand[64], mc[SS_LIS_MAX_CENTROIDS], mp[SS_LIS_MAX_CENTROIDS];
+    double cand_d2[64], resid[SS_LIS_MAX_CENTROIDS], sorted[SS_LIS_MAX_CENTROIDS];
+    ss_match_work w = {cand, cand_d2, 64, resid, sorted};
+    ss_match_fit fit;
+    /* star 5 (0.8 px from centroid 1) loses centroid 1 to star 1 (0.4 px): one to one, nearest first */
+    viv(ss_match_gated(&w, 5, x, y, 6, px, py, 10.0, 0, mc, mp, &fit), SS_OK, "match: status");
+    viv(fit.n, 4, "match: the 9 px neighbour is past the gate (4 x median 0.5 = 2 px floor)");
+    int ok = 1;
+    int64_t want_c[4] = {0, 1, 2, 3}, want_p[4] = {0, 1, 2, 3};
+    for (int t = 0; t < 4; t++) ok &= mc[t] == want_c[t] && mp[t] == want_p[t];
+    viv(ok, 1, "match: the nearest star of each centroid, nearest first");
+    vvd(fit.gate_px, 2.0, 1e-12, "match: the gate's floor");
+    double radial = sqrt((0.09 + 0.16 + 0.25 + 0.36) / 4.0);
+    vvd(fit.rms_radial_px, radial, 1e-12, "match: radial RMS");
+    vvd(fit.rms_axis_px, radial / sqrt(2.0), 1e-12, "match: per-axis RMS");
+    /* with the ambiguity rule: no star has a second centroid within the spread (4 x 0.45 = 1.8 px): all kept */
+    viv(ss_match_gated(&w, 5, x, y, 6, px, py, 10.0, 1, mc, mp, &fit), SS_OK, "ambiguity: status");
+    viv(fit.n, 4, "ambiguity: no star two centroids could be");
+    /* a centroid 1.2 px from star 2 beside its own: star 2 is ambiguous and goes */
+    double x2[6] = {0, 100, 200, 300, 400, 201.2}, y2[6] = {0, 0, 0, 0, 0, 0};
+    viv(ss_match_gated(&w, 6, x2, y2, 6, px, py, 10.0, 1, mc, mp, &fit), SS_OK, "ambiguous: status");
+    ok = 1;
+    for (int64_t t = 0; t < fit.n; t++) ok &= mp[t] != 2;
+    viv(ok && fit.n == 3, 1, "ambiguous: star 2 dropped, the other three kept");
+    /* a larger spread: the gate is 4 median residuals, not the floor */
+    double px3[4] = {1, 101, 203, 306}, py3[4] = {0, 0, 0, 0};
+    viv(ss_match_gated(&w, 4, x, y, 4, px3, py3, 10.0, 0, mc, mp, &fit), SS_OK, "gate: status");
+    vvd(fit.gate_px, 4.0 * 2.0, 1e-12, "gate: 4 x the median of 1, 1, 3, 6");
+    viv(fit.n, 4, "gate: 6 px is inside 8 px");
+    /* the candidates' bound: 2 slots, 4 pairs within reach: SS_ETRUNC, the first two matched */
+    ss_match_work small = {cand, cand_d2, 2, resid, sorted};
+    viv(ss_match_gated(&small, 4, x, y, 4, px3, py3, 10.0, 0, mc, mp, &fit), SS_ETRUNC, "bound: SS_ETRUNC");
+    viv(fit.n, 2, "bound: the candidates taken are matched");
+    /* no candidates: nothing, an empty fit */
+    viv(ss_match_gated(&w, 4, x, y, 4, px3, py3, 0.5, 0, mc, mp, &fit), SS_OK, "none: status");
+    viv(fit.n, 0, "none: no match");
+    vvd(fit.rms_radial_px, 0.0, 0.0, "none: RMS 0");
+    /* against brute force: random frames, the greedy matching is one to one and each match is the nearest
+     * free pair at its turn */
+    for (int trial = 0; trial < 50; trial++) {
+        double rx[20], ry[20], sx[30], sy[30];
+        for (int i = 0; i < 20; i++) rx[i] = urand() * 100.0, ry[i] = urand() * 100.0;
+        for (int k = 0; k < 30; k++) sx[k] = urand() * 100.0, sy[k] = urand() * 100.0;
+        int64_t bc[640];
+        double bd[640];
+        ss_match_work wb = {bc, bd, 640, resid, sorted};
+        int64_t n_cand = 0;
+        ss_match_candidates(&wb, 20, rx, ry, 30, sx, sy, 12.0, &n_cand);
+        int64_t m = ss_match_one_to_one(&wb, n_cand, 30, mc, mp);
+        int used_c[20] = {0}, used_s[30] = {0}, good = 1;
+        for (int64_t t = 0; t < m; t++) {
+            /* no free pair (both unused so far) nearer than this one */
+            double d2 = (rx[mc[t]] - sx[mp[t]]) * (rx[mc[t]] - sx[mp[t]]) + (ry[mc[t]] - sy[mp[t]]) * (ry[mc[t]] - sy[mp[t]]);
+            for (int i = 0; i < 20; i++)
+                for (int k = 0; k < 30; k++) {
+                    if (used_c[i] || used_s[k]) continue;
+                    double e2 = (rx[i] - sx[k]) * (rx[i] - sx[k]) + (ry[i] - sy[k]) * (ry[i] - sy[k]);
+                    if (e2 < d2) good = 0;
+                }
+            good &= !used_c[mc[t]] && !used_s[mp[t]] && fabs(resid[t] - sqrt(d2)) < 1e-12;
+            used_c[mc[t]] = used_s[mp[t]] = 1;
+        }
+        for (int i = 0; i < 20; i++) /* and no free pair left within reach */
+            for (int k = 0; k < 30; k++)
+                if (!used_c[i] && !used_s[k] && (rx[i] - sx[k]) * (rx[i] - sx[k]) + (ry[i] - sy[k]) * (ry[i] - sy[k]) <= 144.0)
+                    good = 0;
+        viv(good, 1, "match: greedy nearest-first one to one, as brute force");
+    }
+}
+
+/* The camera's geometry against hand-computed values. */
+static void t_camera_geometry(void)
+{
+    ss_camera c = {1024, 768, 1500.0, 12.0, -8.0, 0.1, 0.0};
+    double d[3] = {0.1, -0.05, 1.0}, x, y;
+    viv(ss_camera_pixel(&c, d, &x, &y), 1, "pixel: in front");
+    double u = 0.1, v = -0.05, r2 = u * u + v * v, g = 1.0 + 0.1 * r2;
+    vvd(x, 1500.0 * u * g + 12.0, 1e-9, "pixel x: f u (1 + k1 r^2) + cx");
+    vvd(y, 1500.0 * v * g - 8.0, 1e-9, "pixel y");
+    double back[3] = {0.0, 0.0, -1.0};
+    viv(ss_camera_pixel(&c, back, &x, &y), 0, "pixel: behind");
+    double dd[3];
+    ss_camera_pixel(&c, d, &x, &y);
+    ss_camera_direction(&c, x, y, dd);
+    double n = sqrt(0.01 + 0.0025 + 1.0);
+    vvd(dd[0], 0.1 / n, 1e-12, "direction: the pixel's own direction x");
+    vvd(dd[1], -0.05 / n, 1e-12, "direction y");
+    vvd(dd[2], 1.0 / n, 1e-12, "direction z");
+    vvd(ss_camera_field_deg(1000.0, 2000.0), 90.0, 1e-12, "field: 2 atan(1) = 90 deg");
+    vvd(ss_camera_focal_px(90.0, 2000.0), 1000.0, 1e-9, "focal: the inverse");
+    ss_camera pin = ss_camera_pinhole(&c);
+    viv(pin.cx_px == 0.0 && pin.cy_px == 0.0 && pin.k1 == 0.0 && pin.focal_px == 1500.0, 1, "pinhole: no lens, no offset");
+    vvd(ss_camera_reach_deg(&c, 1500.0), atan(hypot(512.0, 384.0) / 1500.0) * SS_RAD2DEG, 1e-12, "reach: the corner");
+    double f, tol;
+    ss_camera_focal_range(10.0, 20.0, 1000.0, &f, &tol);
+    double fn = 500.0 / tan(5.0 * SS_DEG2RAD), fw = 500.0 / tan(10.0 * SS_DEG2RAD);
+    vvd(f, (fn + fw) / 2.0, 1e-9, "focal range: the mean");
+    vvd(tol, (fn - fw) / (fn + fw), 1e-12, "focal range: the tolerance");
+    viv(ss_camera_on_detector(&c, 512.0, -384.0, 0.0), 1, "on detector: the corner");
+    viv(ss_camera_on_detector(&c, 512.5, 0.0, 0.0), 0, "on detector: past the edge");
+    viv(ss_camera_on_detector(&c, 512.5, 0.0, 1.0), 1, "on detector: inside the margin");
+    viv(ss_camera_on_detector(&c, NAN, 0.0, 1.0), 0, "on detector: NaN is not");
+    double far[3] = {3.0, 0.0, 1.0};
+    viv(ss_camera_sees(&c, far, 1e6, &x, &y), 0, "sees: not past twice the corner's radius, whatever the margin");
+}
+
 int main(void)
 {
+    t_ss_match();
+    t_camera_geometry();
     t_paper_example();
     t_counts_codes_areas();
     t_locate_agrees_with_shapes();

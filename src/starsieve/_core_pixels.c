@@ -53,6 +53,75 @@ static PyObject *py_camera_undistort(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* camera_project(camera, d, margin_px, x, y, seen): each camera-frame direction d[i] (float64, n x 3) through
+ * ss_camera_pixel into x, y (NaN behind the camera) and ss_camera_sees's answer into seen (uint8) */
+static PyObject *py_camera_project(PyObject *self, PyObject *args)
+{
+    PyObject *cb;
+    PyArrayObject *d, *x, *y, *seen;
+    double margin;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO!dO!O!O!", &cb, &PyArray_Type, &d, &margin, &PyArray_Type, &x, &PyArray_Type, &y,
+                          &PyArray_Type, &seen))
+        return NULL;
+    const ss_camera *c = camera_of(cb);
+    npy_intp n = PyArray_SIZE(x);
+    if (!c || check(d, NPY_FLOAT64, 3 * n, 0, "d") || check(x, NPY_FLOAT64, -1, 1, "x") ||
+        check(y, NPY_FLOAT64, n, 1, "y") || check(seen, NPY_UINT8, n, 1, "seen"))
+        return NULL;
+    const double *dv = F64(d);
+    double *xo = F64(x), *yo = F64(y);
+    unsigned char *so = (unsigned char *)PyArray_DATA(seen);
+    Py_BEGIN_ALLOW_THREADS
+    for (npy_intp i = 0; i < n; i++) {
+        xo[i] = yo[i] = NAN;
+        ss_camera_pixel(c, dv + 3 * i, xo + i, yo + i);
+        double sx, sy;
+        so[i] = (unsigned char)ss_camera_sees(c, dv + 3 * i, margin, &sx, &sy);
+    }
+    Py_END_ALLOW_THREADS
+    Py_RETURN_NONE;
+}
+
+/* camera_directions(camera, x, y, d): the unit camera-frame direction of each pixel (ss_camera_direction) into
+ * d (float64, n x 3) */
+static PyObject *py_camera_directions(PyObject *self, PyObject *args)
+{
+    PyObject *cb;
+    PyArrayObject *x, *y, *d;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO!O!O!", &cb, &PyArray_Type, &x, &PyArray_Type, &y, &PyArray_Type, &d)) return NULL;
+    const ss_camera *c = camera_of(cb);
+    npy_intp n = PyArray_SIZE(x);
+    if (!c || check(x, NPY_FLOAT64, -1, 0, "x") || check(y, NPY_FLOAT64, n, 0, "y") ||
+        check(d, NPY_FLOAT64, 3 * n, 1, "d"))
+        return NULL;
+    const double *xv = F64(x), *yv = F64(y);
+    double *dv = F64(d);
+    Py_BEGIN_ALLOW_THREADS
+    for (npy_intp i = 0; i < n; i++) ss_camera_direction(c, xv[i], yv[i], dv + 3 * i);
+    Py_END_ALLOW_THREADS
+    Py_RETURN_NONE;
+}
+
+/* camera_fields(camera, focal_px, narrowest_deg, widest_deg) -> the core's field conversions by name: the
+ * camera's field across its width at focal_px and the focal length of that field back, the reach of its
+ * pinhole at focal_px, and the focal range of the fields narrowest .. widest across its width */
+static PyObject *py_camera_fields(PyObject *self, PyObject *args)
+{
+    PyObject *cb;
+    double f, narrow, wide;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "Oddd", &cb, &f, &narrow, &wide)) return NULL;
+    const ss_camera *c = camera_of(cb);
+    if (!c) return NULL;
+    if (!(f > 0.0 && narrow > 0.0 && narrow <= wide && wide < 180.0)) return raise_status(SS_EDOMAIN), NULL;
+    double field = ss_camera_field_deg(f, c->width_px), focal = 0.0, tol = 0.0;
+    ss_camera_focal_range(narrow, wide, c->width_px, &focal, &tol);
+    return Py_BuildValue("{s:d,s:d,s:d,s:d,s:d}", "field_deg", field, "focal_px", ss_camera_focal_px(field, c->width_px),
+                         "reach_deg", ss_camera_reach_deg(c, f), "range_focal_px", focal, "range_tolerance", tol);
+}
+
 /* find_params(threshold_sigma=3, min_pixels=3, background_box=64, min_width_px=0.3, max_elongation=4,
  * max_stars=50, saturation=0) -> bytes (an ss_find_params; the core's defaults for what is not given) */
 static PyObject *py_find_params(PyObject *self, PyObject *args, PyObject *kw)
@@ -134,6 +203,12 @@ PyMethodDef ss_py_pixels_methods[] = {
      "camera(width_px, height_px, focal_px, cx_px=0, cy_px=0, k1=0, k2=0) -> bytes: the core's ss_camera, checked"},
     {"camera_undistort", py_camera_undistort, METH_VARARGS,
      "camera_undistort(camera, x, y, xp, yp): the pinhole pixels of x, y into xp, yp"},
+    {"camera_project", py_camera_project, METH_VARARGS,
+     "camera_project(camera, d, margin_px, x, y, seen): directions through the camera (ss_camera_pixel, _sees)"},
+    {"camera_directions", py_camera_directions, METH_VARARGS,
+     "camera_directions(camera, x, y, d): the directions of pixels (ss_camera_direction)"},
+    {"camera_fields", py_camera_fields, METH_VARARGS,
+     "camera_fields(camera, focal_px, narrowest_deg, widest_deg) -> dict: the core's field conversions"},
     {"find_params", (PyCFunction)(void (*)(void))py_find_params, METH_VARARGS | METH_KEYWORDS,
      "find_params(threshold_sigma, min_pixels, background_box, min_width_px, max_elongation, max_stars, "
      "saturation) -> bytes: the core's ss_find_params"},

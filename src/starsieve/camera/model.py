@@ -319,6 +319,13 @@ class Camera:
                                      f"px: {what} spans {value:.3g} deg, more than the {most:g} a search runs on")
 
     # --- geometry --------------------------------------------------------------------------------------
+    def core(self):
+        """This camera's geometry as the C core's ss_camera (bytes, by name): what every core call takes, whose
+        functions (ss_camera.c) compute what :meth:`project`, :meth:`directions` and the field conversions here
+        do, tested function for function."""
+        return _core.camera(width_px=self.width_px, height_px=self.height_px, focal_px=self.focal_px,
+                            cx_px=self.cx_px, cy_px=self.cy_px, k1=self.k1, k2=self.k2)
+
     def project(self, d_cam, margin_px=0.0):
         """Pixels (x, y) of camera-frame directions (n, 3) through the lens, and whether each lands on the
         detector (grown by ``margin_px`` on every side) in front of the camera."""

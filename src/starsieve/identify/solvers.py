@@ -191,7 +191,7 @@ class CoreDatabase:
 
 def lis_params(options):
     """The C core's ss_lis_params of the matcher's ``options``, by name (the camera it searches is given beside
-    it: :func:`core_camera` of the pinhole)."""
+    it: :meth:`~starsieve.camera.Camera.core` of the pinhole)."""
     o = matcher_options(options)
     return _core.lis_params(centroid_noise_px=float(o["centroid_noise_px"]),
                             noise_steps=int(o["noise_steps"]), tolerance_px=float(o["tolerance_px"] or 0.0),
@@ -218,9 +218,9 @@ class _CMatcher:
             db.image, db.patterns, db.tier, db.handle, db.record_id
         self.database_bytes = db.size
         self.params = lis_params(o)
-        self.pinhole = core_camera(pin)  # the camera tracking searches: the centroids come through the lens first
+        self.pinhole = pin.core()  # the camera tracking searches: the centroids come through the lens first
         terms = -1 if distortion is None else DISTORTION_TERMS[distortion]
-        self.solve_params = _core.solve_params(camera=core_camera(camera), find=_core.find_params(), lis=self.params,
+        self.solve_params = _core.solve_params(camera=camera.core(), find=_core.find_params(), lis=self.params,
                                                refit_terms=terms,
                                                refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
         self.fits = distortion is not None
@@ -297,13 +297,6 @@ class _CMatcher:
         return MatchResult(r["solved"], r["R"], ids, r["matches"], r["false_probability"], r["triads"], r["seconds"],
                            "" if r["solved"] else "tracking and lost-in-space found no solution",
                            {"lost_in_space": r["lost_in_space"]})
-
-
-def core_camera(camera):
-    """A :class:`~starsieve.camera.Camera`'s geometry as the C core's ss_camera (bytes, by name)."""
-    return _core.camera(width_px=camera.width_px, height_px=camera.height_px, focal_px=float(camera.focal_px),
-                        cx_px=float(camera.cx_px), cy_px=float(camera.cy_px), k1=float(camera.k1),
-                        k2=float(camera.k2))
 
 
 class _Tetra3rs:

@@ -20,7 +20,7 @@ from .. import _core
 from ..errors import StarsieveError
 from ..identify.distortion import DISTORTION_TERMS, fit_record
 from ..identify.matcher import MATCHER_DEFAULTS, MAX_CENTROIDS, matcher_options, noise_ladder
-from ..identify.solvers import CoreDatabase, _radec_roll, core_camera, lis_params
+from ..identify.solvers import CoreDatabase, _radec_roll, lis_params
 from .stars import STAR_RECORD, StarFinder
 
 __all__ = ["PixelSolver", "solve_image", "SECOND_LOOK_STARS", "SECOND_LOOK_SIGMA"]
@@ -51,7 +51,7 @@ class PixelSolver:
             db.image, db.patterns, db.tier, db.handle, db.record_id
         self.database_bytes = db.size
         terms = -1 if distortion is None or distortion == "none" else DISTORTION_TERMS[distortion]
-        self.params = _core.solve_params(camera=core_camera(camera), find=finder.core_params(), lis=lis_params(o),
+        self.params = _core.solve_params(camera=camera.core(), find=finder.core_params(), lis=lis_params(o),
                                          refit_terms=terms, refit_radius_px=max(3.0, 8.0 * float(o["centroid_noise_px"])))
         self.distortion = distortion if terms >= 0 else None
         self.work = np.empty(_core.solve_work_size(self.handle, self.params), np.int64)
