@@ -5,7 +5,7 @@
 
 In one run, each as a user types it (a fresh process, its wall time and peak memory):
 
-1. the default ``starsieve build`` (the yardstick of the issue: the camera's smallest proof in at most 30x);
+1. the default ``starsieve build`` (the yardstick: the camera's smallest proof in at most 15x, the 8x8 under 500 MB);
 2. ``calibrate`` of the eight real images (../shared/data/real_images) into camera.json, then
    ``build --catalog hipparcos --camera camera.json --method greedy-cover --method-option certified_min=4
    --pool-mag auto``;

@@ -140,7 +140,7 @@ def test_certified_repair_reaches_its_certificate(deep):
     rec = res.record["certified_min"]
     assert rec["passes"] and rec["proved"] >= 3
     again = certify(res.catalog, SENSOR, min_stars=3)
-    assert again["passes"] and again["certified_min"] == rec["proved"]
+    assert again["passes"] and again["certified_min"] >= rec["proved"]  # the repair's bound: a lower bound
     assert len(res.catalog) > res.record["grid_cover"]  # the 3-degree grid alone did not prove it
 
 
@@ -180,9 +180,13 @@ def test_pool_auto_finds_the_shallowest_proof_in_few_tries(embedded_j2000, thres
     class Taken(list):
         vmag = np.array([5.0, faintest_taken])
 
-    def run_screen(pool, depth_steps, extra, certified_min):
+    memos = set()
+
+    def run_screen(pool, depth_steps, extra, certified_min, memo):
         calls.append(pool)
+        memos.add(id(memo))
         assert depth_steps.depth >= pool and extra == {} and certified_min == 4  # mc: no bound, repaired
+        assert len(memos) == 1  # one memo: the work every try of the search shares
         ok = pool >= threshold - 1e-9
         rec = {"certified_min": {"asked": 4, "proved": 4 if ok else 2, "outcome": "proved" if ok else "refuted"}}
         return SimpleNamespace(steps=[SimpleNamespace(record=rec)], catalog=Taken([0] * int(100 * pool)))

@@ -111,12 +111,12 @@ def cmd_build(args):
         _note_past_the_catalog(cat, sensor.mag_limit, None if auto_pool else args.pool_mag,
                                _mag_name(cat, model))
         with Progress() as progress:
-            def run_screen(pool, depth_steps=None, extra=None, certified_min=None):
+            def run_screen(pool, depth_steps=None, extra=None, certified_min=None, memo=None):
                 return screen(cat, sensor, samples=args.samples, seed=args.seed, pair_policy=args.pair_policy,
                               mag_step=args.mag_step, progress=progress, method=args.method,
                               method_options={**options, **(extra or {})}, isolation_arcmin=args.isolation,
                               isolation_mag=args.isolation_mag, pool_mag=pool, depth_steps=depth_steps,
-                              certified_min=certified_min)
+                              certified_min=certified_min, memo=memo)
 
             if auto_pool:
                 mag = _mag_name(cat, model)

@@ -55,7 +55,7 @@ def _check(step3, sensor, ra, dec):
 
 def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pair", mag_step=0.1,
            max_rounds=50, progress=None, method="mc", method_options=None, isolation_arcmin=None,
-           isolation_mag=None, pool_mag=None, depth_steps=None, certified_min=None):
+           isolation_mag=None, pool_mag=None, depth_steps=None, certified_min=None, memo=None):
     """Run the screening with the check loop; returns a :class:`ScreeningResult`.
 
     ``catalog`` must already be at the wanted epoch. ``progress`` is an
@@ -72,7 +72,8 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
     the sensor's close-pair distance and ``pair_policy``, gives steps 1 and 2 without running them again.
     ``certified_min``: step 3's stars are then repaired until the certificate proves that many in the true
     field at every attitude (:func:`~starsieve.screening.methods.greedy_cover.certified_step`), unless the
-    method proved them itself. Raises :class:`StarsieveError` for an empty catalog, or if no limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
+    method proved them itself. ``memo``: a search's :class:`~starsieve.screening.memo.ScreenMemo`, the work its
+    tries share. Raises :class:`StarsieveError` for an empty catalog, or if no limit up to ``max_rounds`` steps above ``sensor.mag_limit`` (or the
     catalog's faintest star) satisfies the check.
     """
     if not isinstance(samples, (int, np.integer)) or isinstance(samples, bool) or samples < 1:
@@ -112,10 +113,10 @@ def screen(catalog, sensor, samples=100_000, seed=0, pair_policy="fainter-of-pai
             steps.append(isolation(steps[-1].catalog, catalog, isolation_arcmin, mag))
         base = steps[-1].catalog
         pool = np.asarray(base.vmag) > s.mag_limit if pool_mag is not None else None
-        steps.append(select(method, base, s, ra, dec, progress=tick, pool=pool, source=catalog,
+        steps.append(select(method, base, s, ra, dec, progress=tick, pool=pool, source=catalog, memo=memo,
                             **(method_options or {})))
         if certified_min and "certified_min" not in steps[-1].record:
-            steps[-1] = certified_step(steps[-1], base, s, certified_min, pool, progress=tick)
+            steps[-1] = certified_step(steps[-1], base, s, certified_min, pool, progress=tick, memo=memo)
         fewest, deficient = _check(steps[-1], s, ra, dec)
         rounds.append({"round": k + 1, "mag_limit": s.mag_limit, "stars": [len(st.catalog) for st in steps],
                        "fewest_in_sampled_field": fewest, "fields_below_min_stars": deficient})

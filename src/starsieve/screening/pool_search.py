@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import StarsieveError
 from ..sky.certificate import certify
 from .methods.greedy_cover import add_lower_bound
+from .memo import ScreenMemo
 from .steps import DepthSteps
 
 __all__ = ["POOL_STEP", "POOL_SPAN", "PoolSearch", "shallowest_proved_pool"]
@@ -56,16 +57,18 @@ def pool_depths(cat, sensor, top):
 
 def shallowest_proved_pool(cat, sensor, top, run_screen, pair_policy, lower_bound_later=False, tried=None):
     """The :class:`PoolSearch` (module doc) of catalog ``cat`` for ``sensor``: ``run_screen(pool, steps, extra,
-    certified_min)`` screens at one depth; ``lower_bound_later``: greedy-cover's lower bound left out of every
+    certified_min, memo)`` screens at one depth (``memo``: the :class:`~starsieve.screening.memo.ScreenMemo` every
+    try shares); ``lower_bound_later``: greedy-cover's lower bound left out of every
     try and computed once for the cover kept; ``tried(pool, stars, proved)`` is told of each try."""
     pools, held, vmag = pool_depths(cat, sensor, top)
     steps = DepthSteps(cat, max(pools[-1], sensor.mag_limit), sensor.min_sep_deg, pair_policy)
     done, tries = {}, []
+    memo = ScreenMemo()
 
     def attempt(k):
         if k not in done:
             result = run_screen(pools[k], steps, {"lower_bound": "none"} if lower_bound_later else {},
-                                sensor.min_stars)
+                                sensor.min_stars, memo)
             rec = result.steps[-1].record.get("certified_min") or {}
             if rec.get("asked") == sensor.min_stars:  # the method's own certificate decided it
                 proved = rec["proved"] if rec["outcome"] == "proved" else min(rec["proved"], sensor.min_stars - 1)
@@ -80,7 +83,7 @@ def shallowest_proved_pool(cat, sensor, top, run_screen, pair_policy, lower_boun
     def kept(k, stopped=None):
         result = done[k][0]
         if lower_bound_later:
-            add_lower_bound(result.steps[-1].record, result.steps[-2].catalog, result.sensor, cat)
+            add_lower_bound(result.steps[-1].record, result.steps[-2].catalog, result.sensor, cat, memo)
         return PoolSearch(result, pools[k], tries, stopped)
 
     deepest = len(pools) - 1

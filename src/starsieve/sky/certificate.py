@@ -46,7 +46,7 @@ from .. import _core
 from .fields import FieldIndex
 from .geometry import in_rectangle, radec_to_unit, sensor_axes
 
-__all__ = ["certificate_grid", "cell_radius_deg", "fewest_over_roll", "certify", "in_shrunk_field", "shortfall",
+__all__ = ["Cells", "certificate_grid", "cell_radius_deg", "fewest_over_roll", "certify", "in_shrunk_field", "shortfall",
            "ProofField", "DEFAULT_CELL_DEG"]
 
 DEFAULT_CELL_DEG = 1.0
@@ -95,11 +95,14 @@ def _split(ra_lo, ra_hi, dec_lo, dec_hi):
 CONE_ENTRIES = 4_000_000  # the star indices one chunk of cones may hold: what bounds certify's memory
 
 
-def _chunk(n_stars, radius_deg):
-    """Boresights a chunk takes: at most _CHUNK, and few enough that its cones hold about CONE_ENTRIES stars
+WITNESS_ENTRIES = 1_000_000  # ... and one chunk of witnesses (each star tested with its attitude's axes: ~150 bytes)
+
+
+def _chunk(n_stars, radius_deg, entries=CONE_ENTRIES):
+    """Boresights a chunk takes: at most _CHUNK, and few enough that its cones hold about ``entries`` stars
     (a slit's 30-degree cones, a dense catalog's: the same memory)."""
     per_cone = n_stars * (1.0 - math.cos(math.radians(radius_deg))) / 2.0
-    return int(min(_CHUNK, max(16, CONE_ENTRIES // max(per_cone, 1.0))))
+    return int(min(_CHUNK, max(16, entries // max(per_cone, 1.0))))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -165,7 +168,7 @@ def _witnesses(catalog, field, ra, dec, index, xyz, k, camera=None):
     ra, dec, roll = (np.round(a, WITNESS_DIGITS) for a in (ra, dec, roll))
     count = np.empty(ra.size, np.int64)
     inside_of = {}
-    step = _chunk(len(catalog), field.radius_deg)
+    step = _chunk(len(catalog), field.radius_deg, WITNESS_ENTRIES)
     for lo in range(0, ra.size, step):
         sl = slice(lo, lo + step)
         offsets, stars = index.cone_batch(ra[sl], dec[sl], field.radius_deg)
@@ -192,38 +195,41 @@ def on_detector(xyz, camera, ra_deg, dec_deg, roll_deg):
     return camera.project(np.atleast_2d(d))[2]
 
 
-def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_deg=None, worst=10, progress=None,
-            floor_deg=FLOOR_DEG, max_cells=MAX_REFINED_CELLS, camera=None):
-    """The certificate as a JSON-ready dict: a decision on ``min_stars`` (default the sensor's), with its cells.
+@dataclasses.dataclass
+class Cells:
+    """A certificate's final cells (its leaves), each with its box, its nominal size, the bound proved over it,
+    the roll reaching it and whether a witness refuted it: what :func:`certify` of a catalog grown from the one
+    certified starts from (``grown_from``)."""
+    ra_lo: np.ndarray
+    ra_hi: np.ndarray
+    dec_lo: np.ndarray
+    dec_hi: np.ndarray
+    size: np.ndarray
+    bound: np.ndarray
+    roll: np.ndarray
+    refuted: np.ndarray
+    min_stars: int
+    n_stars: int
 
-    Cells of ``cell_deg`` are bounded (module doc); a cell short of ``min_stars`` is first tested at its
-    centre: the true field's own minimum over roll there, counted directly, below ``min_stars`` is a
-    *witness* (a real attitude holding that few: the cell is refuted and cut no further). Otherwise the cell
-    is cut in four (a smaller margin, a tighter bound), past ``finest_deg`` (default ``cell_deg`` / 16) if it
-    must, until it proves ``min_stars`` or yields a witness; one that reaches ``floor_deg`` (its radius,
-    far above rounding) without either, or past ``max_cells`` cells in one cut, is *undecided*. Its memory is
-    bounded whatever the catalog: cones are taken a chunk at a time (CONE_ENTRIES stars).
+    def take(self, mask):
+        return Cells(*(a[mask] for a in (self.ra_lo, self.ra_hi, self.dec_lo, self.dec_hi, self.size, self.bound,
+                                          self.roll, self.refuted)), self.min_stars, self.n_stars)
 
-    ``outcome`` is 'proved' (every cell proves ``min_stars``), 'refuted' (a witness: ``witnesses``, the
-    fewest first, each with its attitude and the stars inside) or 'undecided' (``undecided``, the cells, with
-    no witness found); ``passes`` is outcome == 'proved'. ``certified_min`` is the smallest bound over the
-    final cells, a lower bound on the stars of the true field at every attitude. ``worst`` lists the
-    attitudes (cell centre and roll) of the smallest bounds, ``hole_cells`` the refuted cells (centre, the
-    witness's roll, its count, rho).
+    @staticmethod
+    def join(a, b):
+        return Cells(*(np.concatenate([x, y]) for x, y in zip(a._arrays(), b._arrays())), a.min_stars, b.n_stars)
 
-    With ``camera`` (a :class:`~starsieve.camera.Camera`), the field is its detector as calibrated: the
-    proof over the polygon it sees whole through its lens (every roll of a whole turn: the detector about its
-    principal point has no symmetry), the witnesses counted on the detector itself (module doc); ``field``
-    records it.
-    """
-    k = min_stars or sensor.min_stars
-    field_ = ProofField.of(sensor, camera)
-    finest = finest_deg or cell_deg / 16.0
+    def _arrays(self):
+        return (self.ra_lo, self.ra_hi, self.dec_lo, self.dec_hi, self.size, self.bound, self.roll, self.refuted)
+
+
+def _refine(catalog, sensor, field_, boxes, sizes, k, finest, floor_deg, max_cells, camera, progress):
+    """The certificate's loop (:func:`certify`'s doc) from cells ``boxes`` of nominal ``sizes``: (leaves as
+    :class:`Cells`, witnesses, undecided, levels)."""
     index = FieldIndex(catalog.ra_deg, catalog.dec_deg, radius_deg=field_.radius_deg)
     xyz = catalog.unit_vectors()
-    cells = certificate_grid(cell_deg)
+    cells, size = boxes, np.asarray(sizes, float)
     levels, leaves, witnesses, undecided = [], [], [], []
-    size = cell_deg
     while cells[0].size:
         ra, dec, rho = cell_radius_deg(*cells)
         margin = 2.0 * np.sin(np.radians(rho) / 2.0)
@@ -256,14 +262,74 @@ def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_d
                               "roll_deg": round(float(roll[q]), 4), "bound": int(bound[q]),
                               "rho_deg": float(rho[q])})
         final = ~cut | floor | unresolved
-        leaves.append((ra[final], dec[final], roll[final], bound[final], rho[final], refuted[final]))
-        levels.append({"cell_deg": round(size, 9), "cells": int(ra.size), "rho_max_deg": round(float(rho.max()), 9),
+        leaves.append(Cells(*(c[final] for c in cells), size[final], bound[final], roll[final], refuted[final], k,
+                            len(catalog)))
+        levels.append({"cell_deg": round(float(size.max()), 9), "cells": int(ra.size),
+                       "rho_max_deg": round(float(rho.max()), 9),
                        "below_min_stars": int(np.count_nonzero(short)), "refuted": int(np.count_nonzero(refuted))})
         if progress is not None:
-            progress(1, 1, f"certificate: {ra.size} cells of {size:g} deg")
-        cells = _split(*(c[cut & ~floor] for c in cells))
-        size /= 2.0
-    ra, dec, roll, bound, rho, refuted = (np.concatenate(x) for x in zip(*leaves))
+            progress(1, 1, f"certificate: {ra.size} cells of {float(size.max()):g} deg")
+        grow = cut & ~floor
+        cells = _split(*(c[grow] for c in cells))
+        size = np.tile(size[grow] / 2.0, 4)
+    out = leaves[0]
+    for leaf in leaves[1:]:
+        out = Cells.join(out, leaf)
+    return out, witnesses, undecided, levels
+
+
+def certify(catalog, sensor, min_stars=None, cell_deg=DEFAULT_CELL_DEG, finest_deg=None, worst=10, progress=None,
+            floor_deg=FLOOR_DEG, max_cells=MAX_REFINED_CELLS, camera=None, grown_from=None, cells_out=None):
+    """The certificate as a JSON-ready dict: a decision on ``min_stars`` (default the sensor's), with its cells.
+
+    Cells of ``cell_deg`` are bounded (module doc); a cell short of ``min_stars`` is first tested at its
+    centre: the true field's own minimum over roll there, counted directly, below ``min_stars`` is a
+    *witness* (a real attitude holding that few: the cell is refuted and cut no further). Otherwise the cell
+    is cut in four (a smaller margin, a tighter bound), past ``finest_deg`` (default ``cell_deg`` / 16) if it
+    must, until it proves ``min_stars`` or yields a witness; one that reaches ``floor_deg`` (its radius,
+    far above rounding) without either, or past ``max_cells`` cells in one cut, is *undecided*. Its memory is
+    bounded whatever the catalog: cones are taken a chunk at a time (CONE_ENTRIES stars).
+
+    ``outcome`` is 'proved' (every cell proves ``min_stars``), 'refuted' (a witness: ``witnesses``, the
+    fewest first, each with its attitude and the stars inside) or 'undecided' (``undecided``, the cells, with
+    no witness found); ``passes`` is outcome == 'proved'. ``certified_min`` is the smallest bound over the
+    final cells, a lower bound on the stars of the true field at every attitude. ``worst`` lists the
+    attitudes (cell centre and roll) of the smallest bounds, ``hole_cells`` the refuted cells (centre, the
+    witness's roll, its count, rho).
+
+    With ``camera`` (a :class:`~starsieve.camera.Camera`), the field is its detector as calibrated: the
+    proof over the polygon it sees whole through its lens (every roll of a whole turn: the detector about its
+    principal point has no symmetry), the witnesses counted on the detector itself (module doc); ``field``
+    records it.
+
+    ``grown_from``: the final :class:`Cells` of a certificate of the same ``min_stars`` for a catalog this
+    one holds whole (stars only added, as a repair adds them). A field's stars can only grow, so every cell
+    that proved ``min_stars`` there proves it here with at least its bound: only the cells short of it are
+    bounded again, from their own size, and the proved ones keep their bound (a lower bound still).
+    ``cells_out`` (a list): the final cells are appended to it, for the next ``grown_from``.
+    """
+    k = min_stars or sensor.min_stars
+    field_ = ProofField.of(sensor, camera)
+    finest = finest_deg or cell_deg / 16.0
+    if grown_from is not None:
+        if grown_from.min_stars != k or grown_from.n_stars > len(catalog):
+            raise ValueError("grown_from: a certificate of another min_stars, or of a catalog this one cannot hold")
+        again = grown_from.bound < k
+        kept = grown_from.take(~again)
+        boxes = (grown_from.ra_lo[again], grown_from.ra_hi[again], grown_from.dec_lo[again], grown_from.dec_hi[again])
+        sizes = grown_from.size[again]
+    else:
+        kept = None
+        boxes = certificate_grid(cell_deg)
+        sizes = np.full(boxes[0].size, float(cell_deg))
+    leaves, witnesses, undecided, levels = _refine(catalog, sensor, field_, boxes, sizes, k, finest, floor_deg,
+                                                   max_cells, camera, progress)
+    if kept is not None:
+        leaves = Cells.join(kept, leaves)
+    if cells_out is not None:
+        cells_out.append(leaves)
+    ra, dec, rho = cell_radius_deg(leaves.ra_lo, leaves.ra_hi, leaves.dec_lo, leaves.dec_hi)
+    roll, bound, refuted = leaves.roll, leaves.bound, leaves.refuted
     order = np.lexsort((np.arange(ra.size), bound))
     holes = np.flatnonzero(refuted)
     holes = holes[np.lexsort((holes, bound[holes]))]

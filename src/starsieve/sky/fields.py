@@ -12,6 +12,8 @@ evaluation use only this module.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .geometry import in_rectangle, sensor_axes
@@ -87,13 +89,17 @@ def roll_span(sensor):
     return 90.0 if sensor.fov_x_deg == sensor.fov_y_deg else 180.0
 
 
-def field_members(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectangle", index=None, chunk=50_000):
+MEMBER_ENTRIES = 250_000  # the cone stars one chunk of field_members holds (each ~130 bytes while tested)
+
+
+def field_members(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectangle", index=None, chunk=None):
     """(attitude, star) index pairs of the stars inside each field, grouped by attitude.
 
     ``shape`` is 'circumscribed', 'inscribed' or 'rectangle' (the true field
     at ``roll_deg``; for a circular sensor, its circle). ``index`` may be a
     :class:`FieldIndex` over ``catalog`` built for the circumscribed radius.
-    Star indices ascend within an attitude.
+    Star indices ascend within an attitude. ``chunk``: the attitudes taken at once (default: as many as hold
+    about MEMBER_ENTRIES cone stars, what bounds its memory whatever the field and catalog).
     """
     if shape not in SHAPES:
         raise ValueError(f"shape = {shape!r} is not one of {', '.join(SHAPES)}")
@@ -105,6 +111,9 @@ def field_members(catalog, sensor, ra_deg, dec_deg, roll_deg=None, shape="rectan
     if rect:
         roll_deg = np.broadcast_to(np.asarray(roll_deg, dtype=np.float64), ra_deg.shape)
         xyz = catalog.unit_vectors()
+    if chunk is None:
+        per_cone = max(1.0, len(catalog) * (1.0 - math.cos(math.radians(r))) / 2.0)
+        chunk = int(min(50_000, max(16, MEMBER_ENTRIES // per_cone)))
     owners, stars = [], []
     for lo in range(0, len(ra_deg), chunk):
         sl = slice(lo, lo + chunk)

@@ -77,6 +77,7 @@ class Method:
     summary: str
     takes_pool: bool = False  # can draw on a deeper pool (--pool-mag) where a field falls short
     takes_source: bool = False  # reads the full source catalog (the stars a sensor detects)
+    takes_memo: bool = False  # shares a search's work between its tries (screening.memo.ScreenMemo)
 
 
 def _mc(base, sensor, ra, dec, progress, pool=None):
@@ -99,8 +100,8 @@ def _equal_area(base, sensor, ra, dec, progress, **opts):
     return equal_area_selection(base, sensor, **opts)
 
 
-def _greedy_cover(base, sensor, ra, dec, progress, pool=None, source=None, **opts):
-    return greedy_cover_selection(base, sensor, progress=progress, pool=pool, source=source, **opts)
+def _greedy_cover(base, sensor, ra, dec, progress, pool=None, source=None, memo=None, **opts):
+    return greedy_cover_selection(base, sensor, progress=progress, pool=pool, source=source, memo=memo, **opts)
 
 
 METHODS = {m.name: m for m in (
@@ -131,7 +132,7 @@ METHODS = {m.name: m for m in (
         Option("lower_bound", ("lp", "none"), "lp", "the lower bound on the cover's size in the record: the LP's "
                "(its dual past 4,000 fields), or none")),
         "brightest-first greedy multicover of a grid of fields, with its LP lower bound",
-        takes_pool=True, takes_source=True),
+        takes_pool=True, takes_source=True, takes_memo=True),
 )}
 
 
@@ -158,14 +159,15 @@ def _method(name):
         raise ParameterError(f"method = {name!r} is not one of {', '.join(METHODS)}") from None
 
 
-def select(method, base, sensor, ra_deg=None, dec_deg=None, progress=None, pool=None, source=None, **options):
+def select(method, base, sensor, ra_deg=None, dec_deg=None, progress=None, pool=None, source=None, memo=None,
+           **options):
     """Step 3 by ``method`` on the base catalog; ``ra_deg``/``dec_deg`` are mc's boresights.
 
     ``options`` are the method's (:data:`METHODS`); unknown or out-of-range
     ones raise :class:`ParameterError`. ``pool`` (bool per star of ``base``)
     marks a deeper pool the method draws on only where a field falls short
     (mc, exact and greedy-cover); ``source`` is the full catalog a sensor
-    sees, for greedy-cover's detections objective.
+    sees, for greedy-cover's detections objective; ``memo`` a search's shared work (methods that take it).
     """
     m = _method(method)
     extra = {}
@@ -176,6 +178,8 @@ def select(method, base, sensor, ra_deg=None, dec_deg=None, progress=None, pool=
         extra["pool"] = np.asarray(pool, bool)
     if m.takes_source:
         extra["source"] = source
+    if m.takes_memo and memo is not None:
+        extra["memo"] = memo
     known = {o.name: o for o in m.options}
     for key, value in options.items():
         if key not in known:
