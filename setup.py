@@ -15,7 +15,7 @@ setup(
             "starsieve._core",
             sources=[f"src/starsieve/{f}" for f in BINDING] + [f"core/src/{f}" for f in CORE],
             include_dirs=["core/include", "src/starsieve", numpy.get_include()],
-            depends=["src/starsieve/_core.h", "core/include/starsieve.h"],
+            depends=["src/starsieve/_core.h", "core/include/starsieve.h", "core/src/ss_crc_table.h"],
             extra_compile_args=["-std=c99", "-O3"],
         )
     ]

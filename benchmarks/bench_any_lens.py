@@ -121,7 +121,7 @@ def main():
             med[name] = float(np.median([t for _, _, t in res]))
             print(f"| {fov:g} deg | {name} | {100 * good / len(res):.1f}% | {solved - good} | {1e3 * med[name]:.2f} |")
         ratios.append(med["starsieve"] / med["tetra3rs"])
-    print(f"\ntime per image, starsieve over tetra3rs: " + ", ".join(f"{fov:g} deg {r:.2f}" for fov, r in
+    print("\ntime per image, starsieve over tetra3rs: " + ", ".join(f"{fov:g} deg {r:.2f}" for fov, r in
                                                                    zip((10, 14, 20), ratios)) + "\n")
 
     cam = Camera.of_field(14.0, width_px=1024, height_px=768)

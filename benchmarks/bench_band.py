@@ -22,7 +22,6 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 import starsieve
-from starsieve.camera import Camera
 from starsieve.identify.score import score
 from starsieve.identify.simulate import Detection, simulate_frames
 from starsieve.identify.solvers import Solver

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import subprocess
 import sys
 import tempfile
@@ -32,7 +31,7 @@ import numpy as np
 
 import starsieve
 from starsieve.camera import read_camera
-from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg, rotation_angle_deg
+from starsieve.identify.attitude import attitude_matrix, boresight_angle_deg
 from starsieve.images.pixels import PixelSolver
 from starsieve.identify.solvers import Solver
 from starsieve.images.read import image_files, read_image

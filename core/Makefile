@@ -21,7 +21,7 @@ OBJ = $(SRC:src/%.c=$(BUILD)/%.o)
 
 all: test
 
-$(BUILD)/%.o: src/%.c include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h
+$(BUILD)/%.o: src/%.c include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h src/ss_crc_table.h
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -c $< -o $@
 
@@ -66,15 +66,15 @@ $(BUILD)/solve_pixels: examples/solve_pixels.c examples/example_input.h $(BUILD)
 # the fuzz target and its replay read images with the CRC check off, so that
 # mutated inputs reach the layout checks and the queries behind it
 FUZZ_DEFS = -DSS_FUZZING_IGNORE_CRC
-$(BUILD)/replay: fuzz/replay.c fuzz/fuzz_image.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h
+$(BUILD)/replay: fuzz/replay.c fuzz/fuzz_image.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h src/ss_crc_table.h
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) $(FUZZ_DEFS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_image.c $(SRC) -lm $(LDFLAGS) -o $@
 
-$(BUILD)/replay_identify: fuzz/replay.c fuzz/fuzz_identify.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h
+$(BUILD)/replay_identify: fuzz/replay.c fuzz/fuzz_identify.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h src/ss_crc_table.h
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_identify.c $(SRC) -lm $(LDFLAGS) -o $@
 
-$(BUILD)/replay_pixels: fuzz/replay.c fuzz/fuzz_pixels.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h
+$(BUILD)/replay_pixels: fuzz/replay.c fuzz/fuzz_pixels.c $(SRC) include/starsieve.h src/ss_mesh_internal.h src/ss_identify_internal.h src/ss_bytes_internal.h src/ss_crc_table.h
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc fuzz/replay.c fuzz/fuzz_pixels.c $(SRC) -lm $(LDFLAGS) -o $@
 

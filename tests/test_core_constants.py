@@ -56,3 +56,20 @@ def test_no_core_constant_is_written_again_in_python():
         text = (src / name).read_text()
         for literal in ("512,", "(512)", "= 0.75", "= 2.5\n", "= 0.02 ", "GATE = 4.0", "= 12, 0.8", "DISK_FILL = 0.8"):
             assert literal not in text, (name, literal)
+
+
+def test_the_cores_crc32_is_zlibs():
+    """ss_crc32 (slicing by 8, every image's and flight image's check; from 12 KiB three blocks side by side,
+    their CRCs combined) gives zlib's CRC-32 at every length and alignment, either side of the blocks' start
+    and of each block's 8-byte rounding."""
+    import zlib
+
+    import numpy as np
+
+    rng = np.random.default_rng(5)
+    data = rng.integers(0, 256, 100_003, dtype=np.uint8).tobytes()
+    blocks = 3 * 4096  # CRC_BLOCKS_FROM
+    for n in list(range(0, 40)) + [1000, 4097, *range(blocks - 9, blocks + 26), 65_536, 99_999]:
+        for start in (0, 1, 3):
+            chunk = data[start:start + n]
+            assert _core.crc32(chunk) == zlib.crc32(chunk)

@@ -311,7 +311,7 @@ def test_identify_refuses_a_tampered_build_before_any_work(built_copy, tmp_path)
     code, _, err = cli("identify", "--build", built_copy, "--frames", "5", "--methods", "mc", "--solvers", "builtin",
                        "--no-sweeps", "--samples", "1000", "--out", tmp_path / "id")
     one_error_line(code, err)
-    assert "catalog.csv: sha256" in err and not (tmp_path / "id").exists()
+    assert "catalog.csv: " in err and "differs from manifest.json" in err and not (tmp_path / "id").exists()
 
 
 def test_magnitudes_that_round_alike_still_make_an_image():

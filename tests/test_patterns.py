@@ -11,7 +11,7 @@ import pytest
 import starsieve
 from starsieve import _core
 from starsieve.camera import Camera, focal_range
-from starsieve.identify.patterns import EDGES, EMPTY_KEY, PATTERN_BINS, PatternTable, home_slot
+from starsieve.identify.patterns import EDGES, EMPTY_KEY, MAX_LOAD, PATTERN_BINS, PatternTable, home_slot
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +39,8 @@ def test_every_pattern_sits_under_its_own_key_and_is_found_by_its_probe(table_an
     pt, image = table_and_image
     xyz = decode_image(image)[1]["xyz"]
     used = np.flatnonzero(pt.keys != EMPTY_KEY)
-    assert used.size == pt.patterns and pt.patterns <= (1 << pt.bits) // 2
+    # the fewest slots that leave the table at most MAX_LOAD full
+    assert used.size == pt.patterns and MAX_LOAD * (1 << pt.bits) / 2 < pt.patterns <= MAX_LOAD * (1 << pt.bits)
     rng = np.random.default_rng(3)
     for slot in rng.choice(used, 300, replace=False):
         quad = [int(s) for s in pt.stars[slot]]

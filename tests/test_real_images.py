@@ -311,6 +311,57 @@ def test_no_field_given_solves_all_eight_from_a_build_for_a_range_of_cameras(wid
         assert rotation_angle_deg(R, tetra3rs_reference[a["image"]][0]) * 60.0 < 1.0, a["image"]
 
 
+def test_solve_searches_the_flight_image_the_build_wrote(wide_catalog, tmp_path):
+    """A build for a range writes flight.img (in its manifest, the bytes `export --format flight` gives), and
+    `solve --images` with no field searches it as the core opens it: the same ids on the eight images as the
+    database built again in Python from the build's catalog and tier, searched with the same camera and
+    tolerance (what solve did before it had the flight image)."""
+    import json
+
+    from starsieve.identify.search import Search
+    from starsieve.images.pixels import PixelSolver
+    from starsieve.images.read import image_files, read_image
+    from starsieve.images.stars import StarFinder
+    from starsieve.io.rundir import open_run
+
+    run = open_run(wide_catalog)
+    assert "flight.img" in json.loads((wide_catalog / "manifest.json").read_text())["files"]
+    code, _, err = cli("export", wide_catalog, "--format", "flight", "--out", tmp_path / "f.img")
+    assert code == 0, err
+    assert (tmp_path / "f.img").read_bytes() == run.files["flight.img"]
+    code, _, err = cli("solve", wide_catalog, "--images", IMAGES)
+    assert code == 0 and "(its flight image)" in err, err
+    paths = image_files([IMAGES])
+    first = read_image(paths[0])
+    flight = PixelSolver.of_flight(run.files["flight.img"], first.width, first.height, StarFinder())
+    plan = Search(flight.camera, flight.flight_search["focal_tolerance"])
+    again = PixelSolver(run.catalog, plan.camera, StarFinder(), verify=run.verify, **plan.options)
+    for p in paths:
+        px = read_image(p).pixels
+        a, b = flight.solve(px), again.solve(px)
+        assert a["solved"] and a["ids"].tolist() == b["ids"].tolist(), p.name
+
+
+def test_a_one_image_solve_imports_only_what_it_uses(wide_catalog):
+    """`solve WIDE --images ONE.tiff` in a fresh process: no scipy, pyerfa, jsonschema, matplotlib or astropy,
+    no catalog reader, no screening, no Python search (the core searches the flight image)."""
+    import subprocess
+    import sys
+
+    one = sorted(IMAGES.glob("*.tiff"))[0]
+    probe = ("import sys; from starsieve.cli import main; code = main(['solve', sys.argv[1], '--images', sys.argv[2]]); "
+             "print(code, ' '.join(sorted(m for m in sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", probe, str(wide_catalog), str(one)], capture_output=True, text=True)
+    code, modules = out.stdout.strip().splitlines()[-1].split(" ", 1)
+    assert code == "0", out.stderr
+    modules = set(modules.split())
+    heavy = {m for m in modules if m.split(".")[0] in ("scipy", "erfa", "jsonschema", "matplotlib", "astropy")}
+    ours = {m for m in modules if m.startswith(("starsieve.screening", "starsieve.io.readers.", "starsieve.report",
+                                                "starsieve.identify.matcher", "starsieve.identify.solvers",
+                                                "starsieve.identify.patterns", "starsieve.epoch"))}
+    assert not heavy and ours <= {"starsieve.io.readers._text"}, (heavy, ours)
+
+
 def test_calibrate_with_no_field_finds_the_field(tmp_path):
     """calibrate with no --fov searches every field of 8 to 30 deg (the pattern search) and ends where --fov 11.4
     does: the field within 0.03 deg (measured: the same 5114.24 px), and says what it searched."""

@@ -68,7 +68,7 @@ def test_report_refuses_a_changed_build_and_writes_nothing(built_copy):
     csv.write_text("".join(lines[:5] + lines[6:]))  # a star deleted by hand
     page = (built_copy / "report.html").read_bytes()
     code, _, err = cli("report", built_copy)
-    assert code == 2 and f"{csv}: sha256" in err and "differs from manifest.json" in err
+    assert code == 2 and f"{csv}: " in err and "differs from manifest.json" in err  # its size, before any hash
     assert (built_copy / "report.html").read_bytes() == page
     code, _, err = cli("report", built_copy / "nowhere")
     assert code == 2 and "not found" in err

@@ -95,3 +95,41 @@ def test_a_run_of_another_kind_is_refused(built, tmp_path):
     code, _, err = cli("export", cmp, "--format", "csv", "--out", tmp_path / "x.csv")
     assert code == 2 and "a starsieve compare run, not a build run" in err
     assert (cmp / "compare.json").exists()
+
+
+def test_a_file_is_checked_when_it_is_read_however_it_is_read(built_copy):
+    """open_run checks that every listed file is there at its size; each is read and checked against its
+    sha256 when first asked for: plainly, prefetched in a thread, or opened beside its hash. A file changed
+    in place after the run was opened (its size kept) is refused by each way with the manifest's message,
+    and the opener's result is never returned."""
+    name = "catalog.csv"
+    good = (built_copy / name).read_bytes()
+    for way in ("plain", "prefetch", "opened", "prefetch then opened"):
+        (built_copy / name).write_bytes(good)
+        run = open_run(built_copy)
+        bad = bytearray(good)
+        bad[-2] ^= 1  # the same size: only the hash tells
+        (built_copy / name).write_bytes(bytes(bad))
+        seen = []
+        with pytest.raises(starsieve.StarsieveError, match=f"{name}: sha256 .* differs from manifest.json"):
+            if way.startswith("prefetch"):
+                run.files.prefetch(name)
+            if way.endswith("opened"):
+                run.files.opened(name, lambda data: seen.append(len(data)) or "opened")
+            else:
+                run.files[name]
+        # opened alone runs the opener beside the hash (and does not answer it); prefetched, the hash is known first
+        assert (way == "opened") == bool(seen), way
+    (built_copy / name).write_bytes(good)
+    run = open_run(built_copy)
+    run.files.prefetch(name)
+    assert run.files.opened(name, len) == len(good) and run.files[name] == good  # read once, then kept
+    (built_copy / name).write_bytes(good + b"x")
+    with pytest.raises(starsieve.StarsieveError, match="differs from manifest.json"):
+        open_run(built_copy)  # a size that differs is refused at the open
+    (built_copy / name).write_bytes(good)
+    run = open_run(built_copy)
+    (built_copy / name).unlink()
+    run.files.prefetch(name)  # the thread's error is raised where the file is asked for
+    with pytest.raises(starsieve.StarsieveError, match="missing"):
+        run.files[name]

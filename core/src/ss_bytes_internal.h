@@ -52,4 +52,16 @@ static inline float rdf32(const unsigned char *p)
     return f;
 }
 
+/* A catalog image's star record (docs/image_format.md): its unit vector as three 2^30-scaled int32, then its
+ * magnitude and flags. */
+#define SS_RECORD_SIZE (16u)
+
+/* The integer dot product of records i and j of a record table: exact in int64 (2^60 times the cosine of
+ * their angle), so the writer and every reader order pairs alike. */
+static inline int64_t ss_record_dot(const unsigned char *records, uint32_t i, uint32_t j)
+{
+    const unsigned char *a = records + (size_t)i * SS_RECORD_SIZE, *b = records + (size_t)j * SS_RECORD_SIZE;
+    return (int64_t)rdi32(a) * rdi32(b) + (int64_t)rdi32(a + 4) * rdi32(b + 4) + (int64_t)rdi32(a + 8) * rdi32(b + 8);
+}
+
 #endif

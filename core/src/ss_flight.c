@@ -29,26 +29,33 @@ static int range_fits(float fov_min, float fov_max, const ss_image *nav, int wit
 /* The pattern table against the widest field: every pattern's four stars lie in one disk of radius
  * SS_PAT_DISK_FILL times the inscribed half-field of a field at most fov_max across (of the navigation image's
  * aspect), so no angle of a pattern passes that disk's diameter; and the widest fields' disks give patterns
- * of nearly that size, so the largest is more than half of it. O(patterns). */
+ * of nearly that size, so the largest is more than half of it. O(patterns), on the records' exact integer
+ * dot products (ss_patterns_attach has checked every star index below the image's count). */
 static int patterns_fit(const ss_patterns *pt, const ss_image *nav, float fov_max)
 {
     double aspect = ss_camera_focal_px((double)nav->fov_x_deg, 2.0) / ss_camera_focal_px((double)nav->fov_y_deg, 2.0);
     double diameter = SS_PAT_DISK_FILL * (double)fov_max * (aspect < 1.0 ? aspect : 1.0) * SS_DEG2RAD;
-    double cos_max = cos(diameter + 1e-8), least = 1.0; /* the least cosine of any pattern's pair */
+    double cos_max = cos(diameter + 1e-8);
+    int64_t least = INT64_MAX; /* the least 2^60-scaled cosine of any pattern's pair */
     const uint64_t slots = (uint64_t)1 << pt->bits;
     for (uint64_t h = 0; h < slots; h++) {
         if (pt->keys[h] == SS_PAT_EMPTY) continue;
-        double v[4][3];
-        for (int a = 0; a < 4; a++)
-            if (ss_image_star(nav, pt->stars[4 * h + a], NULL, v[a], NULL, NULL)) return 0;
+        const uint32_t *s = pt->stars + 4 * h;
+        int64_t v[4][3]; /* the four records' 2^30-scaled vectors, each read once */
+        for (int a = 0; a < 4; a++) {
+            if (s[a] >= nav->n_stars) return 0;
+            const unsigned char *r = nav->stars + (size_t)s[a] * SS_RECORD_SIZE;
+            v[a][0] = rdi32(r), v[a][1] = rdi32(r + 4), v[a][2] = rdi32(r + 8);
+        }
         for (int a = 0; a < 4; a++)
             for (int b = a + 1; b < 4; b++) {
-                double c = v[a][0] * v[b][0] + v[a][1] * v[b][1] + v[a][2] * v[b][2];
+                int64_t c = v[a][0] * v[b][0] + v[a][1] * v[b][1] + v[a][2] * v[b][2]; /* exact: |c| <= 3 2^60 */
                 least = c < least ? c : least;
             }
     }
-    double largest = acos(least > 1.0 ? 1.0 : (least < -1.0 ? -1.0 : least));
-    return least >= cos_max && largest > 0.5 * diameter;
+    double c = (double)least / 1152921504606846976.0; /* 2^60 */
+    double largest = acos(c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c));
+    return c >= cos_max && largest > 0.5 * diameter;
 }
 
 /* The tier's depth: a magnitude records can hold, and no tier star fainter (to the records' millimagnitude). */

@@ -12,13 +12,14 @@
 #include <string.h>
 
 #include "ss_bytes_internal.h"
+#include "ss_crc_table.h"
 #include "ss_mesh_internal.h"
 #include "starsieve.h"
 
 #define HEADER_SIZE (160u)    /* version 1 */
 #define HEADER_SIZE_V2 (224u) /* version 2: the pair section's fields after version 1's */
 #define HEADER_SIZE_V3 (288u) /* version 3: the cell-cap section's fields after version 2's */
-#define RECORD_SIZE (16u)
+#define RECORD_SIZE SS_RECORD_SIZE
 #define VECTOR_SCALE (1073741824.0) /* 2^30 */
 #define UNIT_TOLERANCE (1e-6)       /* |v| of a stored vector, after rounding to 2^-30 */
 #define MIN_STARS (4u)              /* fewer cannot make a pattern: no navigation catalog */
@@ -28,19 +29,61 @@
 #define KEY_TOLERANCE (1e-6)        /* |key / 2^60 - cos(angle)| of the pair range's keys: float32 angles */
 #define CAP_SLACK_DEG (1e-8)        /* a record this near a cap list's rim may be in the list or not */
 
+/* The CRC register after eight more bytes (slicing by 8). */
+static inline uint32_t crc_step8(uint32_t c, const unsigned char *p)
+{
+    uint32_t lo = c ^ ((uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24);
+    uint32_t hi = (uint32_t)p[4] | (uint32_t)p[5] << 8 | (uint32_t)p[6] << 16 | (uint32_t)p[7] << 24;
+    return SS_CRC_T[7][lo & 0xffu] ^ SS_CRC_T[6][(lo >> 8) & 0xffu] ^ SS_CRC_T[5][(lo >> 16) & 0xffu] ^
+           SS_CRC_T[4][lo >> 24] ^ SS_CRC_T[3][hi & 0xffu] ^ SS_CRC_T[2][(hi >> 8) & 0xffu] ^
+           SS_CRC_T[1][(hi >> 16) & 0xffu] ^ SS_CRC_T[0][hi >> 24];
+}
+
+/* a x b modulo the CRC polynomial, in its reflected bit order (zlib's multmodp) */
+static uint32_t crc_multmodp(uint32_t a, uint32_t b)
+{
+    uint32_t m = 0x80000000u, p = 0;
+    for (; m; m >>= 1) {
+        if (a & m) p ^= b;
+        b = (b & 1u) ? (b >> 1) ^ 0xEDB88320u : b >> 1;
+    }
+    return p;
+}
+
+/* The CRC of A followed by B from the CRCs of each (B of `len_b` bytes): zlib's crc32_combine. */
+static uint32_t crc_combine(uint32_t crc_a, uint32_t crc_b, uint64_t len_b)
+{
+    uint32_t x = 0x80000000u; /* x^(8 len_b): 1, times x^(2^k) for each bit k of 8 len_b */
+    for (unsigned k = 3; len_b && k < 67; len_b >>= 1, k++)
+        if (len_b & 1u) x = crc_multmodp(SS_CRC_X2N[k & 31u], x);
+    return crc_multmodp(x, crc_a) ^ crc_b;
+}
+
+#define CRC_BLOCKS_FROM (3u * 4096u) /* shorter buffers: one run */
+
 uint32_t ss_crc32(const void *data, size_t n)
 {
-    /* CRC-32 of IEEE 802.3 (zlib's crc32), four bits at a time */
-    static const uint32_t T[16] = {0x00000000u, 0x1db71064u, 0x3b6e20c8u, 0x26d930acu, 0x76dc4190u, 0x6b6b51f4u,
-                                   0x4db26158u, 0x5005713cu, 0xedb88320u, 0xf00f9344u, 0xd6d6a3e8u, 0xcb61b38cu,
-                                   0x9b64c2b0u, 0x86d3d2d4u, 0xa00ae278u, 0xbdbdf21cu};
+    /* CRC-32 of IEEE 802.3 (zlib's crc32), eight bytes at a time (slicing by 8); a long buffer as three
+     * blocks side by side, whose table reads overlap where one chain waits on its last, their CRCs then
+     * combined: a flight image of 24 MB in about 6.5 ms, where one chain took 11 and a nibble table 120 */
     const unsigned char *p = (const unsigned char *)data;
     uint32_t c = 0xffffffffu;
-    for (size_t i = 0; i < n; i++) {
-        c ^= p[i];
-        c = (c >> 4) ^ T[c & 15u];
-        c = (c >> 4) ^ T[c & 15u];
+    if (n >= CRC_BLOCKS_FROM) {
+        size_t len = (n / 3u) & ~(size_t)7u;
+        const unsigned char *pb = p + len, *pc = p + 2u * len;
+        uint32_t b = 0xffffffffu, d = 0xffffffffu;
+        for (size_t k = 0; k < len; k += 8) {
+            c = crc_step8(c, p + k);
+            b = crc_step8(b, pb + k);
+            d = crc_step8(d, pc + k);
+        }
+        uint32_t crc = crc_combine(c ^ 0xffffffffu, b ^ 0xffffffffu, len);
+        c = crc_combine(crc, d ^ 0xffffffffu, len) ^ 0xffffffffu; /* the register, to run on */
+        p += 3u * len;
+        n -= 3u * len;
     }
+    for (; n >= 8; n -= 8, p += 8) c = crc_step8(c, p);
+    for (; n > 0; n--, p++) c = SS_CRC_T[0][(c ^ *p) & 0xffu] ^ (c >> 8);
     return c ^ 0xffffffffu;
 }
 
@@ -62,13 +105,7 @@ static int table_fits(uint32_t off, uint64_t count, uint32_t size, uint32_t lo, 
 
 static int angle_ok(float a) { return isfinite(a) && a > 0.0f && a <= 90.0f; }
 
-/* The integer dot product of two records' vectors (each component a 2^30-scaled int32): exact in int64,
- * so the writer and every reader order pairs alike. */
-static int64_t record_dot(const ss_image *img, uint32_t i, uint32_t j)
-{
-    const unsigned char *a = img->stars + (size_t)i * RECORD_SIZE, *b = img->stars + (size_t)j * RECORD_SIZE;
-    return (int64_t)rdi32(a) * rdi32(b) + (int64_t)rdi32(a + 4) * rdi32(b + 4) + (int64_t)rdi32(a + 8) * rdi32(b + 8);
-}
+static int64_t record_dot(const ss_image *img, uint32_t i, uint32_t j) { return ss_record_dot(img->stars, i, j); }
 
 static void pair_at(const ss_image *img, uint32_t p, uint32_t *i, uint32_t *j)
 {

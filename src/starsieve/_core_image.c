@@ -11,6 +11,9 @@ typedef struct {
     PyObject *owner;         /* the bytes the image points into */
     PyObject *pattern_owner; /* ... and those its pattern table does (or NULL) */
     PyObject *tier_owner;    /* ... and those of its verification tier (or NULL) */
+    int is_flight;           /* opened by ss_flight_open: the images are fl's, in the buffer `view` holds */
+    ss_flight fl;
+    Py_buffer view;
 } image_handle;
 
 static void handle_free(PyObject *cap)
@@ -20,6 +23,7 @@ static void handle_free(PyObject *cap)
     Py_XDECREF(h->owner);
     Py_XDECREF(h->pattern_owner);
     Py_XDECREF(h->tier_owner);
+    if (h->is_flight) PyBuffer_Release(&h->view);
     PyMem_Free(h);
 }
 
@@ -86,7 +90,90 @@ static PyObject *py_image_handle(PyObject *self, PyObject *args)
 const ss_image *handle_image(PyObject *cap)
 {
     image_handle *h = (image_handle *)PyCapsule_GetPointer(cap, "starsieve.image");
-    return h ? &h->img : NULL;
+    return h ? (h->is_flight ? &h->fl.nav : &h->img) : NULL;
+}
+
+/* flight_handle(buffer) -> capsule: a flight image opened in place by ss_flight_open (every part checked, the
+ * tier and the pattern table attached to the navigation image), the buffer held while the capsule lives: what
+ * solve_pixels, identify and identify_track take as the image handle_image gives */
+static PyObject *py_flight_handle(PyObject *self, PyObject *args)
+{
+    PyObject *obj;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O", &obj)) return NULL;
+    image_handle *h = PyMem_Malloc(sizeof *h);
+    if (!h) return PyErr_NoMemory();
+    memset(h, 0, sizeof *h);
+    if (PyObject_GetBuffer(obj, &h->view, PyBUF_SIMPLE) < 0) {
+        PyMem_Free(h);
+        return NULL;
+    }
+    int st;
+    /* the buffer is held and the handle not yet shared: the check of every part (its CRC over the whole
+     * image) runs without the GIL, beside the caller's other threads (the run's sha256) */
+    Py_BEGIN_ALLOW_THREADS
+    st = ss_flight_open(h->view.buf, (size_t)h->view.len, &h->fl);
+    Py_END_ALLOW_THREADS
+    if (st) {
+        PyBuffer_Release(&h->view);
+        PyMem_Free(h);
+        return raise_status(st), NULL;
+    }
+    h->is_flight = 1;
+    PyObject *cap = PyCapsule_New(h, "starsieve.image", handle_free);
+    if (!cap) {
+        PyBuffer_Release(&h->view);
+        PyMem_Free(h);
+    }
+    return cap;
+}
+
+/* flight_search(capsule, width_px) -> {focal_px, focal_tolerance, fov_min_deg, fov_max_deg, stars, tier_stars,
+ * tier_mag_limit, patterns, size}: ss_flight_search's one search over the flight image's range on a detector
+ * width_px across, and what the image holds */
+static PyObject *py_flight_search(PyObject *self, PyObject *args)
+{
+    PyObject *cap;
+    int width;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "Oi", &cap, &width)) return NULL;
+    image_handle *h = (image_handle *)PyCapsule_GetPointer(cap, "starsieve.image");
+    if (!h) return NULL;
+    if (!h->is_flight) {
+        PyErr_SetString(PyExc_TypeError, "flight_search: a handle of flight_handle()");
+        return NULL;
+    }
+    double f = 0.0, tol = 0.0;
+    int st = ss_flight_search(&h->fl, width, &f, &tol);
+    if (st) return raise_status(st), NULL;
+    const ss_flight *fl = &h->fl;
+    return Py_BuildValue("{s:d,s:d,s:d,s:d,s:I,s:I,s:d,s:L,s:I}", "focal_px", f, "focal_tolerance", tol, "fov_min_deg",
+                         (double)fl->fov_min_deg, "fov_max_deg", (double)fl->fov_max_deg, "stars", fl->nav.n_stars,
+                         "tier_stars", fl->nav.tier ? fl->tier.n_stars : 0u, "tier_mag_limit",
+                         (double)fl->tier_mag_limit, "patterns", (long long)(fl->nav.patterns ? fl->patterns.patterns : 0),
+                         "size", fl->size);
+}
+
+/* handle_ids(capsule, out): the catalog id of every record the solver numbers (the image's, then its tier's) into
+ * out (int64, writeable, that many); their count */
+static PyObject *py_handle_ids(PyObject *self, PyObject *args)
+{
+    PyObject *cap;
+    PyArrayObject *out;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO!", &cap, &PyArray_Type, &out)) return NULL;
+    const ss_image *img = handle_image(cap);
+    if (!img) return NULL;
+    int64_t n = (int64_t)img->n_stars + (img->tier ? (int64_t)img->tier->n_stars : 0);
+    if (check(out, NPY_INT64, (npy_intp)n, 1, "out")) return NULL;
+    int64_t *o = I64(out);
+    for (int64_t k = 0; k < n; k++) {
+        uint64_t id = 0;
+        int st = ss_image_star(img, k, &id, NULL, NULL, NULL);
+        if (st) return raise_status(st), NULL;
+        o[k] = (int64_t)id;
+    }
+    return PyLong_FromLongLong((long long)n);
 }
 
 
@@ -244,6 +331,11 @@ static PyObject *py_crc32(PyObject *self, PyObject *args)
 PyMethodDef ss_py_image_methods[] = {
     {"image_handle", py_image_handle, METH_VARARGS,
      "image_handle(bytes) -> an opened image"},
+    {"flight_handle", py_flight_handle, METH_VARARGS,
+     "flight_handle(buffer) -> capsule: a flight image opened in place (ss_flight_open), for solve_pixels"},
+    {"flight_search", py_flight_search, METH_VARARGS,
+     "flight_search(capsule, width_px) -> dict: ss_flight_search's focal length and tolerance, and the parts"},
+    {"handle_ids", py_handle_ids, METH_VARARGS, "handle_ids(capsule, out) -> n: the catalog id of each record"},
     {"flight_open", py_flight_open, METH_VARARGS,
      "flight_open(bytes) -> (status, message, dict or None)"},
     {"image_open", py_image_open, METH_VARARGS,

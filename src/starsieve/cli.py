@@ -9,31 +9,34 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import importlib
 import logging
+import os
 import sys
 import warnings
 from dataclasses import dataclass
 
-from . import __version__
-from .camera.model import RANGES as CAMERA_RANGES
-from .commands.build import cmd_build, cmd_info, cmd_report, cmd_stats
-from .commands.certify import cmd_certify
 from .commands.common import MAX_SEED, float_in, int_in, positive_int, seed_type
-from .commands.compare import cmd_compare, cmd_mesh_compare
-from .commands.export import cmd_check_image, cmd_export
-from .commands.identify import cmd_identify
-from .commands.simulate import cmd_simulate
-from .commands.solve import cmd_solve
-from .commands.images import cmd_calibrate, cmd_centroids
-from .epoch import EPOCH_RANGE_YR
 from .errors import StarsieveError
-from .identify.solvers import SOLVERS
-from .io.export.formats import FORMATS
-from .screening.methods import METHODS
-from .screening.steps import PAIR_POLICIES
-from .sensor import DETECTION_MARGIN_MAG
 
 __all__ = ["main", "parser"]
+
+
+class _Lazy:
+    """The names the arguments of some command need, each imported when that command's arguments are made
+    (a command's parser is built for it alone: ``starsieve solve`` loads no screening, no report)."""
+
+    _WHERE = {"METHODS": ("screening.methods", "METHODS"), "SOLVERS": ("identify.options", "SOLVER_NAMES"),
+              "FORMATS": ("io.export.formats", "FORMATS"), "PAIR_POLICIES": ("screening.steps", "PAIR_POLICIES"),
+              "CAMERA_RANGES": ("camera.model", "RANGES"), "DETECTION_MARGIN_MAG": ("sensor", "DETECTION_MARGIN_MAG"),
+              "EPOCH_RANGE_YR": ("epoch", "EPOCH_RANGE_YR")}
+
+    def __getattr__(self, name):
+        module, attr = self._WHERE[name]
+        return getattr(importlib.import_module(f"starsieve.{module}"), attr)
+
+
+_c = _Lazy()
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 70  # EX_SOFTWARE: a bug, reported in one line
@@ -132,10 +135,10 @@ def _add_reader_args(p, epoch_default=2000.0):
     p.add_argument("--columns", default=None, metavar="NAME=HEADER,...",
                    help="CSV/Parquet column mapping, e.g. ra_deg=RA,dec_deg=DE,vmag=V,id=HIP")
     p.add_argument("--ra-unit", default="deg", choices=("deg", "hours"), help="unit of RA in CSV files (default deg)")
-    p.add_argument("--source-epoch", type=float_in(*EPOCH_RANGE_YR), default=None, metavar="YEAR",
+    p.add_argument("--source-epoch", type=float_in(*_c.EPOCH_RANGE_YR), default=None, metavar="YEAR",
                    help="Julian epoch of a CSV or Parquet file's positions (required for CSV; Parquet "
                         "defaults to its epoch_year column)")
-    p.add_argument("--epoch", type=float_in(*EPOCH_RANGE_YR), default=epoch_default, metavar="YEAR",
+    p.add_argument("--epoch", type=float_in(*_c.EPOCH_RANGE_YR), default=epoch_default, metavar="YEAR",
                    help="epoch of the output positions, Julian years in [1900, 2100] (default 2000.0" +
                         ("" if epoch_default else "; a build directory keeps its own") + ")")
 
@@ -177,12 +180,12 @@ def _add_camera_args(p, fov=True):
 
 
 def _add_detection_args(p):
-    p.add_argument("--detect-mag", type=float_in(*CAMERA_RANGES["detection_limit_mag"]), default=None, metavar="MAG",
+    p.add_argument("--detect-mag", type=float_in(*_c.CAMERA_RANGES["detection_limit_mag"]), default=None, metavar="MAG",
                    help="the camera's detection limit: half the stars of this magnitude are detected (default: mag "
-                        f"limit + {DETECTION_MARGIN_MAG:g})")
-    p.add_argument("--detect-sigma", type=float_in(*CAMERA_RANGES["detection_width_mag"]), default=None, metavar="MAG",
+                        f"limit + {_c.DETECTION_MARGIN_MAG:g})")
+    p.add_argument("--detect-sigma", type=float_in(*_c.CAMERA_RANGES["detection_width_mag"]), default=None, metavar="MAG",
                    help="width of the detection probability Phi((limit - m) / sigma) (default 0.2)")
-    p.add_argument("--centroid-noise", type=float_in(*CAMERA_RANGES["centroid_noise_px"]), default=None, metavar="PX",
+    p.add_argument("--centroid-noise", type=float_in(*_c.CAMERA_RANGES["centroid_noise_px"]), default=None, metavar="PX",
                    help="the camera's centroid noise per axis, pixels (default 0.3)")
     p.add_argument("--focal-error", type=float_in(-0.2, 0.2), default=0.0,
                    help="the frames' focal length off the nominal field's by this share (default 0)")
@@ -196,9 +199,9 @@ def _add_detection_args(p):
 def _add_lens_args(p):
     p.add_argument("--principal-point", default=None, metavar="CX,CY",
                    help="the lens's principal point, pixels from the image centre (default 0,0)")
-    p.add_argument("--k1", type=float_in(*CAMERA_RANGES["k1"]), default=None, help="radial distortion k1 (default 0)")
-    p.add_argument("--k2", type=float_in(*CAMERA_RANGES["k2"]), default=None, help="radial distortion k2 (default 0)")
-    p.add_argument("--color-term", type=float_in(*CAMERA_RANGES["color_term"]), default=None, metavar="C",
+    p.add_argument("--k1", type=float_in(*_c.CAMERA_RANGES["k1"]), default=None, help="radial distortion k1 (default 0)")
+    p.add_argument("--k2", type=float_in(*_c.CAMERA_RANGES["k2"]), default=None, help="radial distortion k2 (default 0)")
+    p.add_argument("--color-term", type=float_in(*_c.CAMERA_RANGES["color_term"]), default=None, metavar="C",
                    help="the camera's band: a star shines as V + C (B-V) (default 0: V, or the band of the camera "
                         "the build was made for)")
 
@@ -253,13 +256,15 @@ _caps_level = _or_words(int_in(3, 9), ("auto",), "a mesh level 3-9")  # --caps
 
 @dataclass(frozen=True)
 class Command:
-    """One command of the CLI: its name, help, the function that runs it and its arguments (_arg: one
-    argument as argparse takes it; _group: a group of arguments several commands share), or its subcommands."""
+    """One command of the CLI: its name, help, the function that runs it ("module:function" of
+    starsieve.commands, imported when the command runs) and its arguments (a function returning them, called when
+    the command's parser is made: _arg, one argument as argparse takes it; _group, a group of arguments several
+    commands share), or its subcommands."""
 
     name: str
     help: str
-    func: object
-    args: tuple
+    func: str | None
+    args: object
     subcommands: tuple = ()
 
 
@@ -271,23 +276,24 @@ def _group(add, **options):
     return lambda p: add(p, **options)
 
 
-_METHOD_OPTIONS = "; ".join(f"{m.name}: " + ", ".join(o.name for o in m.options) for m in METHODS.values() if m.options)
+def _method_options():
+    return "; ".join(f"{m.name}: " + ", ".join(o.name for o in m.options) for m in _c.METHODS.values() if m.options)
 
 #: Every command, in the order of --help: the one place the CLI's commands and their arguments are declared.
 COMMANDS = (
     Command("build", "screen a catalog into a navigation catalog (magnitude, close pairs, "
-        "brightest per field)", cmd_build, (
+        "brightest per field)", "build:cmd_build", lambda: (
         _group(_add_catalog_args),
         _group(_add_sensor_args),
-        _arg("--pair-policy", default="fainter-of-pair", choices=PAIR_POLICIES,
+        _arg("--pair-policy", default="fainter-of-pair", choices=_c.PAIR_POLICIES,
              help="how close pairs are resolved (default fainter-of-pair)"),
         _arg("--fov-max", type=float_in(0.1, 90.0), default=None, metavar="DEG",
              help="the widest camera the catalog serves, deg across its width: solve --images with no --fov "
              "searches every field from the build's to this one"),
-        _arg("--method", default="mc", choices=tuple(METHODS),
+        _arg("--method", default="mc", choices=tuple(_c.METHODS),
              help="how step 3 chooses the stars (default mc, the paper's Monte Carlo)"),
         _arg("--method-option", action="append", default=[], metavar="KEY=VALUE",
-             help=f"an option of --method, repeatable ({_METHOD_OPTIONS})"),
+             help=f"an option of --method, repeatable ({_method_options()})"),
         _arg("--pool-mag", type=_pool_mag, default=None, metavar="V|auto",
              help="a deeper pool: stars from --mag-limit to V that mc, exact and greedy-cover take only where a "
              "field falls short (at most the sensor's detection limit); auto: the shallowest depth, in steps of "
@@ -311,7 +317,7 @@ COMMANDS = (
         _arg("--out", required=True, help="output directory (catalog.csv, report.json, manifest.json)"),
         _arg("--report", action="store_true", help="also write report.html and its figures (needs matplotlib)"),
     )),
-    Command("report", "the HTML design-review report of a build directory", cmd_report, (
+    Command("report", "the HTML design-review report of a build directory", "build:cmd_report", lambda: (
         _arg("dir", help="a starsieve build --out directory"),
         _arg("--mesh-level", type=int_in(1, 6), default=3, metavar="1-6",
              help="level of the mesh figures (default 3)"),
@@ -320,7 +326,7 @@ COMMANDS = (
         _arg("--identify", default=None, metavar="DIR",
              help="a starsieve identify --out directory whose ranking the report adds"),
     )),
-    Command("stats", "stars-per-field statistics of a catalog file or a build directory", cmd_stats, (
+    Command("stats", "stars-per-field statistics of a catalog file or a build directory", "build:cmd_stats", lambda: (
         _arg("catalog", help="catalog name or path (see build --catalog), or a build directory"),
         _group(_add_reader_args, epoch_default=None),
         _arg("--fov", default=None, help="field FXxFY, F for F x F, or circle:D, deg (default: the build's, "
@@ -332,10 +338,10 @@ COMMANDS = (
         _group(_add_stats_args),
         _arg("--json", default=None, metavar="PATH", help="also write the statistics as JSON"),
     )),
-    Command("compare", "the selection methods side by side on one catalog and sensor", cmd_compare, (
+    Command("compare", "the selection methods side by side on one catalog and sensor", "compare:cmd_compare", lambda: (
         _group(_add_catalog_args),
         _group(_add_sensor_args),
-        _arg("--methods", default=None, help=f"comma-separated subset of {','.join(METHODS)} (default all)"),
+        _arg("--methods", default=None, help=f"comma-separated subset of {','.join(_c.METHODS)} (default all)"),
         _arg("--samples", type=positive_int, default=100_000, help="random boresights of mc (default 100000)"),
         _arg("--convergence", default="1e3,1e4,1e5,1e6,1e7",
              help="sample counts of the mc-against-exact table ('' for none; default 1e3,...,1e7)"),
@@ -345,8 +351,8 @@ COMMANDS = (
              help="roll step of the worst-attitude search, deg (default 7.5)"),
         _arg("--out", required=True, help="output directory (compare.json, compare.md, size_vs_coverage.png)"),
     )),
-    Command("mesh", "the octahedral latitude/longitude sky mesh", None, (), subcommands=(
-        Command("compare", "the mesh against an RA/Dec grid, the cube, HTM and HEALPix", cmd_mesh_compare, (
+    Command("mesh", "the octahedral latitude/longitude sky mesh", None, lambda: (), subcommands=(
+        Command("compare", "the mesh against an RA/Dec grid, the cube, HTM and HEALPix", "compare:cmd_mesh_compare", lambda: (
             _arg("--levels", default="1-8", help="mesh levels, e.g. 1-8 or 3,4,5 (default 1-8)"),
             _arg("--boresights", type=int_in(1, 10**7), default=10_000,
                  help="random fields per size (default 10000)"),
@@ -355,10 +361,10 @@ COMMANDS = (
             _arg("--json", default=None, metavar="PATH", help="also write the comparison as JSON"),
         )),
     )),
-    Command("export", "write a built catalog for other tools or the spacecraft", cmd_export, (
+    Command("export", "write a built catalog for other tools or the spacecraft", "export:cmd_export", lambda: (
         _arg("dir", help="a starsieve build --out directory"),
-        _arg("--format", required=True, choices=tuple(FORMATS),
-             help="; ".join(f"{f.name}: {f.help}" for f in FORMATS.values())),
+        _arg("--format", required=True, choices=tuple(_c.FORMATS),
+             help="; ".join(f"{f.name}: {f.help}" for f in _c.FORMATS.values())),
         _arg("--out", required=True, help="output file (c-header: PATH gives PATH.c and PATH.h)"),
         _arg("--level", type=int_in(1, 12), default=None,
              help="mesh level of the image, 1-12 (default: chosen from the stars and the field)"),
@@ -372,7 +378,7 @@ COMMANDS = (
              "level (3-9; default: cells about half the field's radius) the stars a field centred in "
              "it can see, so a query is one locate and one scan"),
     )),
-    Command("simulate", "star-sensor frames from the full source catalog, with their truth", cmd_simulate, (
+    Command("simulate", "star-sensor frames from the full source catalog, with their truth", "simulate:cmd_simulate", lambda: (
         _arg("source", help="a build directory (its source catalog, epoch and field) or a catalog"),
         _group(_add_reader_args, epoch_default=None),
         _arg("--frames", type=int_in(1, 10**7), required=True, help="number of frames"),
@@ -389,14 +395,14 @@ COMMANDS = (
         _group(_add_image_model_args),
     )),
     Command("centroids", "find the stars of night-sky images (TIFF, PNG, JPEG, FITS) and write them as "
-            "frames", cmd_centroids, (
+            "frames", "images:cmd_centroids", lambda: (
         _arg("images", nargs="+", metavar="IMAGE|DIR", help="images, or directories of them (name order)"),
         _group(_add_finder_args),
         _arg("--out", required=True, help="FRAMES.csv (frame,x,y,mag,flux,saturated,image), the file solve "
              "--centroids reads"),
     )),
     Command("calibrate", "a camera's model from its own night-sky images: focal length, principal point, "
-            "distortion, its band and detection limit", cmd_calibrate, (
+            "distortion, its band and detection limit", "images:cmd_calibrate", lambda: (
         _arg("images", nargs="+", metavar="IMAGE|DIR", help="night-sky images of one camera, or directories"),
         _group(_add_catalog_args),
         _arg("--fov", default=None, help="the field across the images' width, deg (e.g. 11.4; default: not known, "
@@ -410,7 +416,7 @@ COMMANDS = (
         _arg("--out", required=True, help="camera.json (format 'starsieve camera', version 1)"),
     )),
     Command("solve", "identify the stars of centroid frames or images with a build's navigation catalog",
-            cmd_solve, (
+            "solve:cmd_solve", lambda: (
         _arg("dir", help="a starsieve build --out directory"),
         _arg("--centroids", default=None, help="CSV with columns frame,x,y,mag (frame and mag optional)"),
         _arg("--images", nargs="+", default=None, metavar="IMAGE|DIR",
@@ -426,9 +432,9 @@ COMMANDS = (
              help="a camera calibrated by starsieve calibrate: its field, pixels, distortion and noise"),
         _arg("--any-field", action="store_true",
              help="solve with a camera whose field is smaller than the one the catalog was built for"),
-        _arg("--solver", default="builtin", choices=tuple(SOLVERS), help="builtin (default), tetra3rs "
+        _arg("--solver", default="builtin", choices=tuple(_c.SOLVERS), help="builtin (default), tetra3rs "
              "or cedar"),
-        _arg("--centroid-noise", type=float_in(*CAMERA_RANGES["centroid_noise_px"]), default=None, metavar="PX",
+        _arg("--centroid-noise", type=float_in(*_c.CAMERA_RANGES["centroid_noise_px"]), default=None, metavar="PX",
              help="centroid noise, pixels, if it is known: the built-in matcher's tolerances (default: not "
              "known; 0.3, then 0.75 and 1.875 for a frame that does not solve)"),
         _arg("--engine", default=None, choices=("python", "c"),
@@ -441,7 +447,7 @@ COMMANDS = (
         _arg("--wcs", default=None, metavar="DIR", help="a FITS WCS header (TAN, SIP for the lens) of each solved "
              "image, NAME.wcs, written to the new directory DIR"),
     )),
-    Command("identify", "rank catalogs by what solvers identify on simulated frames", cmd_identify, (
+    Command("identify", "rank catalogs by what solvers identify on simulated frames", "identify:cmd_identify", lambda: (
         _group(_add_catalog_args),
         _group(_add_sensor_args),
         _group(_add_camera_args, fov=False),
@@ -449,7 +455,7 @@ COMMANDS = (
         _group(_add_detection_args),
         _arg("--frames", type=int_in(1, 10**7), default=10_000, help="frames (default 10000)"),
         _arg("--methods", default="magnitude,mc,lattice,greedy-cover",
-             help=f"selection methods ranked, of {','.join(METHODS)} (default magnitude,mc,lattice,greedy-cover)"),
+             help=f"selection methods ranked, of {','.join(_c.METHODS)} (default magnitude,mc,lattice,greedy-cover)"),
         _arg("--solvers", default="builtin,tetra3rs", help="solvers, of builtin,tetra3rs,cedar "
              "(default builtin,tetra3rs)"),
         _arg("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
@@ -468,7 +474,7 @@ COMMANDS = (
         _arg("--out", required=True, help="output directory (identify.json, identify.md, figures)"),
     )),
     Command("certify", "decide whether the true field of a build holds --min-stars at every attitude (exit 0 "
-            "proved, 1 refuted by a witness attitude, 3 undecided)", cmd_certify, (
+            "proved, 1 refuted by a witness attitude, 3 undecided)", "certify:cmd_certify", lambda: (
         _arg("dir", help="a starsieve build --out directory"),
         _arg("--min-stars", type=int_in(1, 10000), default=None, help="stars to prove (default: the build's)"),
         _arg("--camera", default=None, metavar="CAMERA.json", help="prove it for this camera's true field"),
@@ -478,17 +484,19 @@ COMMANDS = (
              help="cells short of --min-stars are cut down to this size (default cell / 16)"),
         _arg("--json", default=None, metavar="PATH", help="also write the certificate as JSON"),
     )),
-    Command("check-image", "validate a binary catalog image with the C reader (exit 1 if bad)", cmd_check_image, (
+    Command("check-image", "validate a binary catalog image with the C reader (exit 1 if bad)", "export:cmd_check_image", lambda: (
         _arg("file", help="an image written by starsieve export --format binary"),
     )),
-    Command("info", "versions and the embedded catalog's provenance", cmd_info, ()),
+    Command("info", "versions and the embedded catalog's provenance", "build:cmd_info", lambda: ()),
 )
 
 
-def _add_commands(sub, commands):
+def _add_commands(sub, commands, only=None):
     for c in commands:
         p = sub.add_parser(c.name, help=c.help)
-        for add in c.args:
+        if only is not None and c.name != only:
+            continue  # named in the list of commands; its arguments made only when it is the one run
+        for add in c.args():
             add(p)
         if c.subcommands:
             subs = p.add_subparsers(dest=f"{c.name}_command", required=True, parser_class=_Parser)
@@ -497,11 +505,38 @@ def _add_commands(sub, commands):
             p.set_defaults(func=c.func)
 
 
-def parser():
+def _version():
+    from . import __version__
+
+    return __version__
+
+
+class _Version(argparse.Action):
+    """--version: the package's version, read when asked."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"starsieve {_version()}")
+        parser.exit()
+
+
+def parser(argv=None):
+    """The CLI's parser: every command's arguments, or (``argv`` given) only those of the command it names, the
+    others listed by name (what a run needs: a command's arguments can name a library's choices)."""
     ap = _Parser(prog="starsieve", description="Navigation star catalogs for star sensors, and the octahedral "
                                                "sky mesh that finds their stars fast.")
-    ap.add_argument("--version", action="version", version=f"starsieve {__version__}")
-    _add_commands(ap.add_subparsers(dest="command", required=True, parser_class=_Parser), COMMANDS)
+    ap.add_argument("--version", action=_Version)
+    only = None
+    if argv is not None:
+        names = {c.name for c in COMMANDS}
+        only = next((a for a in argv if not a.startswith("-")), None)
+        only = only if only in names else None
+        if only is None and any(a in ("-h", "--help") for a in argv):
+            only = ""  # the top level's help: the commands by name
+    _add_commands(ap.add_subparsers(dest="command", required=True, parser_class=_Parser), COMMANDS,
+                  only if only is not None else None)
     return ap
 
 
@@ -510,7 +545,9 @@ def main(argv=None):
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="backslashreplace")
     try:
-        args = parser().parse_args(argv)
+        argv = list(sys.argv[1:] if argv is None else argv)
+        _one_blas_thread(argv)
+        args = parser(argv).parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error already printed
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     # what the libraries warn of (tifffile logs, Pillow, astropy and numpy warn) is kept, not printed line by
@@ -532,6 +569,14 @@ def main(argv=None):
     return code
 
 
+def _one_blas_thread(argv):
+    """A solve's linear algebra is of 3 x 3 matrices: OpenBLAS's threads, one a core, started and spinning when
+    numpy loads, would only take the core its flight image is read and hashed on (17 ms of a one-image solve's
+    250 on two cores). Set before numpy is imported, unless the user set it."""
+    if argv[:1] == ["solve"] and "numpy" not in sys.modules:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 class _Kept(logging.Handler):
     """The warnings libraries log during a run (tifffile's, say), kept for the run's one note."""
 
@@ -543,9 +588,15 @@ class _Kept(logging.Handler):
         self.lines.append(f"{record.name}: {record.getMessage()}")
 
 
+def _command(func):
+    """The function of a command, "module:function" of starsieve.commands."""
+    module, name = func.split(":")
+    return getattr(importlib.import_module(f"starsieve.commands.{module}"), name)
+
+
 def _run(args):
     try:
-        return args.func(args)
+        return _command(args.func)(args)
     except StarsieveError as exc:
         print(f"starsieve: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

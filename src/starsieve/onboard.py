@@ -13,12 +13,14 @@ import numpy as np
 
 from .sky.geometry import chord_for_angle
 
-__all__ = ["VECTOR_SCALE", "KEY_SCALE", "MIN_STARS", "PAIRS_PER_BIN", "PairTable", "angle_key", "pair_section_size"]
+__all__ = ["VECTOR_SCALE", "KEY_SCALE", "MIN_STARS", "PAIRS_PER_BIN", "PairTable", "angle_key", "pair_section_size",
+           "FLIGHT_FILE"]
 
 VECTOR_SCALE = 2 ** 30  # a record's unit vector, each component times this, rounded: 0.2 mas
 KEY_SCALE = 2 ** 60  # a pair's key: the exact integer dot product of its two records' 2^30-scaled vectors
 PAIRS_PER_BIN = 16  # the k-vector's bins hold this many pairs on average
 MIN_STARS = 4  # the reader refuses fewer: no pattern can be made
+FLIGHT_FILE = "flight.img"  # the flight image a build made for a range of cameras (--fov-max) writes beside its catalog
 
 
 def _align8(n):

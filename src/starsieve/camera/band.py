@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import StarsieveError
-from ..io.readers.gaia import GAIA_SOURCE
 from .model import SYSTEMS
 
 __all__ = ["photometric_system", "in_band", "out_of_band", "band_of"]
@@ -20,6 +19,8 @@ __all__ = ["photometric_system", "in_band", "out_of_band", "band_of"]
 
 def photometric_system(catalog):
     """The photometric system of a catalog's ``vmag`` and ``bv`` columns: 'V, B-V' or 'G, BP-RP'."""
+    from ..io.readers.gaia import GAIA_SOURCE
+
     return SYSTEMS[1] if catalog.source.startswith(GAIA_SOURCE) else SYSTEMS[0]
 
 

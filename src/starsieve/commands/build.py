@@ -19,6 +19,7 @@ from ..evaluation.record import (
 from ..camera import camera_document, in_band, out_of_band, photometric_system, read_camera
 from ..io.outputs import catalog_csv_bytes, json_bytes, sha256_bytes
 from ..io.readers._text import sha256_of
+from ..io.readers.csvfile import read_csv_bytes
 from ..io.readers import READERS
 from ..io.readers.embedded import embedded_provenance
 from ..io.rundir import check_output_file, claim, open_run, write_file
@@ -31,7 +32,7 @@ from ..screening.steps import magnitude_limit
 from ..screening.verification_tier import verification_tier
 from ..sensor import Sensor, parse_fov
 from ..screening.pool_search import POOL_STEP, shallowest_proved_pool
-from ..identify.flight import check_field_range
+from ..identify.flight import FLIGHT_FILE, check_field_range, flight_of_build
 from .common import Progress, catalog_inputs, load_catalog_args, parse_boresight, require, sensor_from
 
 
@@ -156,6 +157,10 @@ def cmd_build(args):
             files["verify.csv"] = vcsv
             record["outputs"]["verify.csv"] = {"stars": len(tier), "sha256": sha256_bytes(vcsv),
                                                "epoch_yr": tier.epoch_yr}
+        if args.fov_max is not None:  # a build for a range of cameras: the flight image solve opens in place
+            flight = _flight_file(files, record)
+            files[FLIGHT_FILE] = flight
+            record["outputs"][FLIGHT_FILE] = {"bytes": len(flight), "sha256": sha256_bytes(flight)}
         files["report.json"] = json_bytes(record)
         if args.report:
             files.update(report_files(record, nav))
@@ -184,10 +189,23 @@ def cmd_build(args):
         print(f"verification tier: {v['stars']} more stars to {v['mag']} {v['mag_limit']:.2f} ({v['source']}), "
               "what a solution is confirmed against")
     extra = ", report.html" if args.report else ""
-    tier_file = ", verify.csv" if "verify.csv" in files else ""
+    tier_file = (", verify.csv" if "verify.csv" in files else "") + (f", {FLIGHT_FILE}" if FLIGHT_FILE in files else "")
     print(f"wrote {args.out}/catalog.csv ({len(result.catalog)} stars){tier_file}, report.json{extra} and "
           "manifest.json")
     return _proof_outcome(record)
+
+
+def _flight_file(files, record):
+    """The flight image of the build's files (identify.flight.flight_of_build): its catalog and tier as read back
+    from catalog.csv and verify.csv, as ``export --format flight`` reads them, so both write the same bytes."""
+    out = record["outputs"]
+
+    def back(name):
+        return read_csv_bytes(files[name], name, epoch_yr=float(out[name]["epoch_yr"])) if name in files else None
+
+    v = record.get("verification") or {}
+    return flight_of_build(back("catalog.csv"), back("verify.csv"), Sensor.from_record(record["sensor"]),
+                           record["parameters"], v.get("mag_limit"))
 
 
 def _tier_mag(args, sensor, model):

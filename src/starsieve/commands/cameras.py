@@ -10,9 +10,6 @@ import sys
 from ..camera import Camera, field_deg, focal_px, read_camera
 from ..errors import StarsieveError
 from ..numbers import parse_float
-from ..identify.simulate import Detection
-from ..images.render import ImageModel, camera_exposure
-from ..sensor import parse_fov
 
 __all__ = ["pinhole_of", "camera_fov", "check_fov_height", "taken_with", "detection_of", "image_model_of", "LENS_FLAGS", "parse_principal_point"]
 
@@ -28,6 +25,8 @@ FOV_HEIGHT_TOLERANCE = 0.01  # FY of --fov FXxFY against a detector's given heig
 def camera_fov(text):
     """(FX, FY or None): a camera's --fov, F across its width or FXxFY (FY None when one number is given); the
     one grammar of every command's camera field (a circle is no camera's)."""
+    from ..sensor import parse_fov
+
     fx, fy, shape = parse_fov(text)
     if shape == "circle":
         raise StarsieveError(f"--fov = {text!r}: a camera's field is a rectangle, FXxFY (or F across)")
@@ -108,6 +107,8 @@ def taken_with(args, sensor, band=None, camera_fov=True):
 
 def detection_of(args):
     """What simulated frames add to the camera's stars: magnitude noise, false stars, blends."""
+    from ..identify.simulate import Detection
+
     return Detection(mag_noise=args.mag_noise, false_stars=args.false_stars, blend_px=args.blend)
 
 
@@ -119,6 +120,8 @@ def image_model_of(args, camera=None):
     """The exposure of simulated images: the flags' over ImageModel's defaults; with ``camera`` (a camera file's),
     that camera's own (:func:`~starsieve.images.render.camera_exposure`: its PSF, zero point and a sky at its
     detection limit), each flag given overriding it, and said."""
+    from ..images.render import ImageModel, camera_exposure
+
     given = {field: getattr(args, name) for _, name, field in EXPOSURE_FLAGS if getattr(args, name, None) is not None}
     base = ImageModel(hot_pixels=args.hot_pixels, cosmic_rays=args.cosmic_rays,
                       **({k: v for k, v in given.items() if k == "read_noise_e"}))

@@ -8,13 +8,11 @@ import importlib.util
 import sys
 import time
 
-from ..epoch import check_epoch, propagate
 from ..errors import StarsieveError
 from ..numbers import NotANumber, parse_float, parse_int
-from ..io.readers import catalog_file, load_catalog
-from ..io.readers.csvfile import parse_column_mapping
-from ..screening.close_pair_rule import DETECTOR_WIDTH_PX, close_pair_rule
-from ..sensor import Sensor, parse_fov
+
+# The argument types are imported by the CLI before it knows its command: what only some commands use (the
+# catalog readers, pyerfa, the screening's rules) is imported by the function that uses it.
 
 __all__ = ["counted", "sensor_from", "load_catalog_args", "catalog_inputs", "parse_boresight", "Progress", "require", "seed_type",
            "positive_int", "int_in", "float_in"]
@@ -69,6 +67,9 @@ def sensor_from(args, rule=None):
     """The :class:`Sensor` the arguments describe; its close-pair distance ``--min-sep``, else the detector's
     (:func:`~starsieve.screening.close_pair_rule.close_pair_rule` of ``--width``, or of ``rule``'s camera
     keywords), and the rule's record in ``args.close_pair_rule``."""
+    from ..screening.close_pair_rule import DETECTOR_WIDTH_PX, close_pair_rule
+    from ..sensor import Sensor, parse_fov
+
     fx, fy, shape = parse_fov(args.fov or DEFAULT_FOV)
     try:
         rule = close_pair_rule(fx, fy, args.min_sep, **(rule or {"width_px": getattr(args, "width", None)}))
@@ -146,6 +147,8 @@ class Progress:
 def catalog_inputs(spec):
     """The files a ``--catalog`` spec reads ([] for the embedded catalog): inputs of the command, which no
     output of it may be."""
+    from ..io.readers import catalog_file
+
     path = catalog_file(spec)
     return [] if path is None else [path]
 
@@ -164,6 +167,10 @@ def source_inputs(build_dir):
 
 def load_catalog_args(args):
     """(catalog as read, catalog at ``--epoch``) from the catalog arguments."""
+    from ..epoch import check_epoch, propagate
+    from ..io.readers import load_catalog
+    from ..io.readers.csvfile import parse_column_mapping
+
     epoch = check_epoch(args.epoch, "--epoch")
     source_epoch = None if args.source_epoch is None else check_epoch(args.source_epoch, "--source-epoch")
     cat = load_catalog(args.catalog, columns=parse_column_mapping(args.columns), ra_unit=args.ra_unit,

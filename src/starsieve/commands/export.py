@@ -72,14 +72,10 @@ def cmd_export(args):
 def _export_flight(build, out, name):
     """export --format flight: the build's flight image (identify.flight), searched as solve searches a
     build with no field given (its range, from the build's field to its --fov-max), on its detector's width."""
-    from ..identify.flight import flight_bytes, flight_search_camera
+    from ..identify.flight import flight_of_build
 
-    params, sensor = build.report["parameters"], build.sensor
-    cam = params.get("camera") or {}
-    width = int(cam.get("width_px") or params.get("width_px") or 1024)
-    camera, tol = flight_search_camera(sensor.fov_x_deg, sensor.fov_y_deg, params.get("fov_max_deg"), width)
-    tier = build.verify
-    data = flight_bytes(build.catalog, camera, tol, tier, (build.report.get("verification") or {}).get("mag_limit"))
+    data = flight_of_build(build.catalog, build.verify, build.sensor, build.report["parameters"],
+                           (build.report.get("verification") or {}).get("mag_limit"))
     write_files(out.parent if str(out.parent) else ".", {name: data})
     print(f"wrote {out} ({len(data)} bytes)")
     _print_flight(check_flight(data)[2])

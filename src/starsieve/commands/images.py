@@ -11,13 +11,10 @@ import numpy as np
 
 from ..errors import StarsieveError
 from ..numbers import parse_float
-from ..evaluation.record import versions
-from ..identify.frames import Centroids, found_csv_bytes
 from ..images.read import image_files, read_image
-from ..images.calibrate import BLIND_FOV_DEG, calibrate
 from ..camera import camera_json_bytes
 from ..images.stars import StarFinder, find_in_files
-from ..identify.matcher import MIN_MATCH_STARS
+from ..identify.options import MIN_MATCH_STARS
 from ..io.rundir import check_output_file, write_file
 from .cameras import camera_fov, check_fov_height
 from .common import Progress, catalog_inputs, counted, load_catalog_args
@@ -50,6 +47,8 @@ def centroids_of_images(paths, finder, first=None):
     """(images, found, centroids): the image files ``paths`` (from :func:`~starsieve.images.read.image_files`),
     their stars, and the stars as :class:`~starsieve.identify.frames.Centroids` (frame k: the k-th image);
     ``first``: the first image, already read."""
+    from ..identify.frames import Centroids
+
     with Progress() as progress:
         images, found = find_in_files(paths, finder, progress, first=first)
     counts = np.array([len(f) for f in found], np.int64)
@@ -75,12 +74,17 @@ def cmd_centroids(args):
     if few:  # written, as found: but no solve can use them, and a screenshot finds a star or two
         print(f"starsieve: note: {counted(len(few), 'image')} ({', '.join(few[:3])}{', ...' if len(few) > 3 else ''}) "
               f"held fewer than the {MIN_MATCH_STARS} stars a solve needs: is it a night-sky image?", file=sys.stderr)
+    from ..identify.frames import found_csv_bytes
+
     write_file(out, found_csv_bytes(found, names))
     print(f"wrote {out} ({counted(len(images), 'frame')}, {counted(sum(len(s) for s in found), 'star')})")
     return 0
 
 
 def cmd_calibrate(args):
+    from ..evaluation.record import versions  # the calibration's modules, when it runs (solve imports finder_from)
+    from ..images.calibrate import BLIND_FOV_DEG, calibrate
+
     paths = image_files(args.images)
     out = check_output_file(args.out, inputs=[*paths, *catalog_inputs(args.catalog)])
     fov_x, fov_y = camera_fov(args.fov) if args.fov else (None, None)

@@ -14,16 +14,15 @@ import numpy as np
 
 from ..camera import Camera, field_deg, fields_as_share, read_camera
 from ..errors import StarsieveError
-from ..identify.frames import read_centroids, read_truth, truth_path
-from ..identify.score import score
-from ..identify.matcher import MIN_MATCH_STARS
-from ..identify.search import search_for_share
-from ..images.pixels import PixelSolver, solve_image
-from ..identify.solvers import Solver, parse_solver_options
+from ..identify.options import MIN_MATCH_STARS, parse_solver_options
+from ..images.pixels import PixelSolver
 from ..images.read import image_files, read_image
-from ..io.outputs import json_bytes
-from ..images.wcs import wcs_file_bytes, wcs_header
 from ..io.rundir import check_output_file, claim, open_run, write_file
+from ..onboard import FLIGHT_FILE
+
+# What a solve of images over a build's flight image does not use (the Python database, the other solvers,
+# the scores of simulated frames, FITS headers) is imported where it is used: a solve of one image waits for
+# no import it does not need.
 from .cameras import camera_fov, check_fov_height, pinhole_of
 from .common import Progress, counted, require
 from .images import finder_from, parse_fov_error
@@ -132,7 +131,12 @@ def cmd_solve(args):
         raise StarsieveError("give one of --centroids FRAMES.csv or --images IMAGE|DIR...")
     # every argument is checked, and every input named, before the first image is read
     paths = image_files(args.images) if args.images else None
-    inputs = [args.dir, *(paths or [args.centroids, truth_path(Path(args.centroids))])]
+    if paths:
+        inputs = [args.dir, *paths]
+    else:
+        from ..identify.frames import truth_path
+
+        inputs = [args.dir, args.centroids, truth_path(Path(args.centroids))]
     if args.wcs is None:
         return _solve(args, paths, inputs, None)
     if paths is None:
@@ -194,7 +198,15 @@ def _solve(args, paths, inputs, wcs_run):
     # no field given, images or centroids alike: a build made for a range of cameras searches its range (a
     # build of one field solves at its own)
     ranged = model is None and not args.fov and (bool(paths) or build.report["parameters"].get("fov_max_deg"))
-    if ranged:
+    # images searched over the range by the C core: the build's flight image, opened in place, is what is
+    # searched (nothing built again, the report not read)
+    flight = bool(ranged and paths and FLIGHT_FILE in build.files and args.solver == "builtin" and
+                  (args.engine or "c") == "c")
+    if flight and args.fov_error is not None:
+        raise StarsieveError("--fov-error needs --fov: with no field given the build's range is searched")
+    if flight:  # read and hashed while the first image is read
+        build.files.prefetch(FLIGHT_FILE)
+    if ranged and not flight:
         fov_x, fov_error = _build_range(args, build)
     truth, names = None, None
     if paths:
@@ -206,11 +218,15 @@ def _solve(args, paths, inputs, wcs_run):
                 raise StarsieveError(f"{first.path}: {first.width} x {first.height} pixels, but the camera of "
                                      f"{args.camera} is {model.width_px} x {model.height_px}")
             camera = model
+        elif flight:
+            camera = None  # the flight image's search, below
         else:
             if fov:
                 check_fov_height(args.fov, *fov, first.width, first.height, f"the images ({first.path}) are")
             camera = Camera.of_field(fov_x, width_px=first.width, height_px=first.height)
     else:
+        from ..identify.frames import read_centroids, read_truth
+
         cent = read_centroids(args.centroids)
         truth = read_truth(args.centroids, cent)
         if truth is not None:  # every frame of the truth, those the CSV has no row of too
@@ -234,17 +250,31 @@ def _solve(args, paths, inputs, wcs_run):
     engine = args.engine or ("c" if args.solver == "builtin" else "python")
     search = camera
     if fov_error is not None and args.solver == "builtin":  # the fields F (1 +- E), by pairs or by shape
+        from ..identify.search import search_for_share
+
         plan = search_for_share(camera, fov_error)
         search = plan.camera
         opts.update(plan.options)
     finder = finder_from(args)
-    if args.solver == "builtin":  # confirmed against the build's verification tier too
-        opts["verify"] = build.verify
+    if args.solver == "builtin" and not flight:  # confirmed against the build's verification tier too (a
+        opts["verify"] = build.verify  # flight image holds its own)
+    if flight:
+        solver = build.files.opened(FLIGHT_FILE, lambda data: PixelSolver.of_flight(
+            data, first.width, first.height, finder, distortion, **opts))  # the image checked beside its sha256
+        camera = solver.camera
+        s = solver.flight_search
+        print(f"starsieve: note: no field given: searching the build's range, {s['fov_min_deg']:g} to "
+              f"{s['fov_max_deg']:g} deg across (its flight image)", file=sys.stderr)
     if paths:  # frame by frame: each image's time is its read, its stars and its solve
-        if args.solver == "builtin" and engine == "c" and finder.engine == "c":
+        if flight:
+            solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
+        elif args.solver == "builtin" and engine == "c" and finder.engine == "c":
             solver = PixelSolver(build.catalog, search, finder, distortion, **opts)  # one C call an image
             solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
         else:
+            from ..identify.solvers import Solver
+            from ..images.pixels import solve_image
+
             solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
             solve_one = (lambda im: solve_image(solver, finder, im))
         with Progress() as progress:
@@ -252,6 +282,8 @@ def _solve(args, paths, inputs, wcs_run):
         names = [p.name for p in paths]
         cent = _Numbered(len(paths), counts)
     else:
+        from ..identify.solvers import Solver
+
         solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
         with Progress() as progress:
             results = solver.solve_frames(cent, progress)
@@ -262,12 +294,16 @@ def _solve(args, paths, inputs, wcs_run):
     if len(frames) > args.show:
         print(f"... {len(frames) - args.show} more frames" + (f" (all in {args.json})" if args.json else
                                                                " (--json PATH writes them all)"))
-    tier = opts.get("verify")
-    more = f" (+ {len(tier)} to confirm)" if tier is not None else ""
-    print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {len(build.catalog)} stars{more}, "
+    if flight:
+        n_catalog, n_tier = solver.flight_search["stars"], solver.flight_search["tier_stars"]
+    else:
+        tier = opts.get("verify")
+        n_catalog, n_tier = len(build.catalog), (None if tier is None else len(tier))
+    more = f" (+ {n_tier} to confirm)" if n_tier else ""
+    print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {n_catalog} stars{more}, "
           f"database {solver.database_bytes} bytes")
-    doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": len(build.catalog),
-           "verify_stars": 0 if tier is None else len(tier),
+    doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": n_catalog,
+           "verify_stars": n_tier or 0,
            "database_bytes": solver.database_bytes, "frames": frames}
     focal = [f["fit"]["focal_px"] for f in frames if "fit" in f]  # fitted frame by frame
     if len(focal) >= 2:
@@ -277,12 +313,16 @@ def _solve(args, paths, inputs, wcs_run):
         print(f"focal length over {len(focal)} solved frames: {med:.1f} px (field "
               f"{field_deg(med, camera.width_px):.4f} deg), spread {100 * spread:.3f}%")
     if truth is not None:
+        from ..identify.score import score
+
         sc = score(truth, results, build.catalog.id)
         doc["score"] = sc
         print(f"against {Path(args.centroids).name.removesuffix('.csv')}.truth.json: available "
               f"{100 * sc['availability']:.2f}%, false identifications {sc['false']}, unsolved {sc['unsolved']}, "
               f"median {sc['ms_per_frame']['median']} ms")
     if args.json:
+        from ..io.outputs import json_bytes
+
         write_file(args.json, json_bytes(doc))
     if wcs_run is not None and solved:
         files = _wcs_files(paths, results, camera, build)
@@ -353,6 +393,7 @@ def _wcs_files(paths, results, camera, build):
     """{name.wcs: FITS bytes} of every solved image: its WCS (the principal axis, the attitude, the lens) and
     cards saying what made it."""
     from .. import __version__
+    from ..images.wcs import wcs_file_bytes, wcs_header
 
     out = {}
     for path, name, f in zip(paths, wcs_names(paths), results):

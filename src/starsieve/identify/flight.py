@@ -18,12 +18,13 @@ import struct
 from .. import _core
 from ..camera import Camera, field_deg, widest_field_deg
 from ..errors import ParameterError, StarsieveError
-from ..onboard import MIN_STARS
-from .matcher import MAX_FOCAL_TOLERANCE
+from ..onboard import FLIGHT_FILE, MIN_STARS  # noqa: F401 (FLIGHT_FILE: the build's name for it)
+from .options import MAX_FOCAL_TOLERANCE
 from .search import Search, search_for_fields
 from .solvers import matcher_image, pattern_table, tier_image
 
-__all__ = ["FLIGHT_MAGIC", "flight_bytes", "flight_search_camera", "check_field_range", "check_flight"]
+__all__ = ["FLIGHT_MAGIC", "FLIGHT_FILE", "flight_bytes", "flight_of_build", "flight_search_camera", "check_field_range",
+           "check_flight"]
 
 FLIGHT_MAGIC = b"SSFLIGHT"
 FLIGHT_VERSION = 1
@@ -104,6 +105,17 @@ def flight_bytes(catalog, camera, tolerance, verify=None, tier_mag=None):
     if status != 0:
         raise StarsieveError(f"this catalog makes a flight image the C reader refuses: {message}")
     return data
+
+
+def flight_of_build(catalog, verify, sensor, parameters, tier_mag):
+    """The flight image of a build: its navigation ``catalog`` and tier ``verify`` (as read back from its files),
+    searched as solve searches it with no field given (its range, from the build's field to its ``fov_max_deg``)
+    on its detector's width (its camera's, its ``width_px``, else 1024). What ``export --format flight`` writes,
+    and what ``build --fov-max`` writes as flight.img for ``solve`` to open in place."""
+    cam = parameters.get("camera") or {}
+    width = int(cam.get("width_px") or parameters.get("width_px") or 1024)
+    camera, tol = flight_search_camera(sensor.fov_x_deg, sensor.fov_y_deg, parameters.get("fov_max_deg"), width)
+    return flight_bytes(catalog, camera, tol, verify, tier_mag)
 
 
 def check_flight(data):

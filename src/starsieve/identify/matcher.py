@@ -47,17 +47,22 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import bdtrc
 
-from .. import _core
 from ..camera.match import match, one_to_one
 from ..errors import ParameterError
 from ..onboard import KEY_SCALE, VECTOR_SCALE, PairTable
 from ..sky.mesh import MeshIndex
 from .attitude import wahba_svd
 from .pattern_search import search_patterns
+from .options import (BAND_TOLERANCE, MATCHER_DEFAULTS, MAX_CENTROIDS, MAX_FOCAL_TOLERANCE, MAX_NOISE_STEPS,
+                      MAX_PATTERN_STARS, MAX_WORK, MIN_MATCH_STARS, NOISE_STEP, PATTERN_COMBOS, Rung, focal_bands,
+                      focal_passes, matcher_options, noise_ladder, widest_match_radius_px)
 
-__all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order"]
+# the options' names (identify/options.py), re-exported: where they were first defined
+__all__ = ["PairCatalog", "PyramidMatcher", "MatchResult", "pyramid_order", "BAND_TOLERANCE", "MATCHER_DEFAULTS",
+           "MAX_CENTROIDS", "MAX_FOCAL_TOLERANCE", "MAX_NOISE_STEPS", "MAX_PATTERN_STARS", "MAX_WORK",
+           "MIN_MATCH_STARS", "NOISE_STEP", "PATTERN_COMBOS", "Rung", "focal_bands", "focal_passes",
+           "matcher_options", "noise_ladder", "widest_match_radius_px"]
 
 
 class _Window:
@@ -165,87 +170,6 @@ class MatchResult:
     extra: dict = field(default_factory=dict)
 
 
-#: The built-in matcher's options and their defaults, for both engines (the C core's ss_lis_defaults gives
-#: the same numbers: tests/test_identify.py checks it).
-MATCHER_DEFAULTS = {"centroid_noise_px": 0.3, "noise_steps": 3, "tolerance_px": None, "focal_tolerance": (0.001, 0.01),
-                    "match_radius_px": None, "rms_limit_px": None, "pattern_stars": 10, "deep_pattern_stars": 16,
-                    "max_triads": 200, "max_pyramids": 100, "max_false_probability": 1e-7}
-
-
-MIN_MATCH_STARS = 4  # the stars of a pyramid: a frame of fewer is never solved
-PATTERN_COMBOS = 5  # a pattern pass looks at most this many times max_triads combinations of four centroids
-
-#: Each rung of the noise ladder assumes this many times the noise of the one before (SS_LIS_NOISE_STEP).
-NOISE_STEP = _core.LIS_NOISE_STEP
-MAX_NOISE_STEPS = _core.LIS_MAX_NOISE_STEPS  # SS_LIS_MAX_NOISE_STEPS
-MAX_FOCAL_TOLERANCE = _core.LIS_MAX_FOCAL_TOLERANCE  # a field of 90 deg known to 50% (camera.focal_range)
-MAX_CENTROIDS = _core.LIS_MAX_CENTROIDS  # SS_LIS_MAX_CENTROIDS: the brightest a frame's search takes
-
-
-@dataclass(frozen=True)
-class Rung:
-    """One rung of the noise ladder: the assumed centroid noise and the tolerances that follow from it
-    (pixels), those the caller gave kept as given."""
-    sigma: float
-    tolerance_px: float
-    match_radius_px: float
-    rms_limit_px: float
-
-    @classmethod
-    def of(cls, options, k):
-        sigma = float(options["centroid_noise_px"]) * NOISE_STEP ** k
-        return cls(sigma, options["tolerance_px"] or max(1.5, 4.0 * sigma),
-                   options["match_radius_px"] or max(3.0, 8.0 * sigma), options["rms_limit_px"] or max(1.0, 2.5 * sigma))
-
-
-def noise_ladder(options):
-    """The rungs a frame is searched at, in order (``noise_steps`` of them), checked."""
-    steps = options["noise_steps"]
-    if not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_NOISE_STEPS:
-        raise ParameterError(f"noise_steps = {steps!r} is out of range [1, {MAX_NOISE_STEPS}]")
-    return tuple(Rung.of(options, k) for k in range(int(steps)))
-
-
-def widest_match_radius_px(centroid_noise_px=MATCHER_DEFAULTS["centroid_noise_px"]):
-    """How far from its projected star the matcher's noisiest rung takes a centroid, pixels: two catalog stars
-    more than twice this apart can never both claim one centroid."""
-    return noise_ladder(matcher_options({"centroid_noise_px": float(centroid_noise_px)}))[-1].match_radius_px
-
-
-def focal_passes(options):
-    """The focal tolerances of the passes, checked: one or two, each in [0, MAX_FOCAL_TOLERANCE]."""
-    passes = tuple(np.atleast_1d(options["focal_tolerance"]).astype(float).tolist())
-    if not 1 <= len(passes) <= 2 or not all(0.0 <= t <= MAX_FOCAL_TOLERANCE for t in passes):
-        raise ParameterError(f"focal_tolerance = {options['focal_tolerance']!r}: one or two passes, each in "
-                             f"[0, {MAX_FOCAL_TOLERANCE:g}]")
-    return passes
-
-
-BAND_TOLERANCE = _core.LIS_BAND_TOLERANCE  # SS_LIS_BAND_TOLERANCE: a pass wider than this is searched in bands
-
-
-def focal_bands(focal_px, focal_tolerance):
-    """The bands a pass of ``focal_tolerance`` about ``focal_px`` is searched in, in order: (centre focal
-    length, tolerance) each, the fewest of one ratio, each at most BAND_TOLERANCE wide, tiling the pass;
-    the middle first, then outward, the shorter focal length first of two (ss_lis_band: the same numbers)."""
-    t = float(focal_tolerance)
-    if t <= BAND_TOLERANCE:
-        return [(float(focal_px), t)]
-    total = math.log((1.0 + t) / (1.0 - t))
-    bands = int(math.ceil(total / math.log((1.0 + BAND_TOLERANCE) / (1.0 - BAND_TOLERANCE)) - 1e-9))
-    ratio = math.exp(total / bands)
-    tb = (ratio - 1.0) / (ratio + 1.0)
-    lo = (bands - 1) // 2
-    out = []
-    for b in range(bands):
-        if bands % 2:
-            idx = lo - (b + 1) // 2 if b % 2 else lo + b // 2
-        else:
-            idx = lo + (b + 1) // 2 if b % 2 else lo - b // 2
-        out.append((focal_px * (1.0 - t) * math.pow(ratio, idx) / (1.0 - tb), tb))
-    return out
-
-
 def check_pattern_range(patterns, camera, focal_tolerance):
     """Refused unless the pattern table serves every field a pass of ``focal_tolerance`` on ``camera`` searches."""
     from ..camera import field_deg
@@ -261,43 +185,6 @@ def widest_radius_deg(camera, focal_tolerance):
     """The half-diagonal (deg) of ``camera``'s field at its focal length short by ``focal_tolerance``: the
     widest field a pass of that tolerance searches, to which the pair catalog reaches."""
     return camera.replace(focal_px=camera.focal_px * (1.0 - focal_tolerance)).radius_deg
-
-
-MAX_PATTERN_STARS = _core.LIS_MAX_PATTERN  # SS_LIS_MAX_PATTERN: the most centroids a pass draws its patterns from
-MAX_WORK = 1_000_000  # triads or pyramids a pass may spend at most
-
-
-def matcher_options(options):
-    """``options`` over :data:`MATCHER_DEFAULTS`, each checked against the range both engines take (the C core's
-    ss_identify_lis refuses the same); a key it does not know raises TypeError (as a keyword would)."""
-    unknown = sorted(set(options) - set(MATCHER_DEFAULTS))
-    if unknown:
-        raise TypeError(f"unexpected option {unknown[0]!r}")
-    o = {**MATCHER_DEFAULTS, **options}
-
-    def whole(name, lo, hi):
-        v = o[name]
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-            raise ParameterError(f"{name} = {v!r} is not a whole number in [{lo}, {hi}]")
-
-    def number(name, lo, hi, lo_open=False, optional=False):
-        v = o[name]
-        if optional and v is None:
-            return
-        ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v) \
-            and (v > lo if lo_open else v >= lo) and v <= hi
-        if not ok:
-            raise ParameterError(f"{name} = {v!r} is out of range {'(' if lo_open else '['}{lo:g}, {hi:g}]")
-
-    whole("pattern_stars", 3, MAX_PATTERN_STARS)
-    whole("deep_pattern_stars", 0, MAX_PATTERN_STARS)
-    whole("max_triads", 1, MAX_WORK)
-    whole("max_pyramids", 1, MAX_WORK)
-    number("centroid_noise_px", 0.0, 50.0)
-    number("max_false_probability", 0.0, 1.0, lo_open=True)
-    for name in ("tolerance_px", "match_radius_px", "rms_limit_px"):
-        number(name, 0.0, 1e4, lo_open=True, optional=True)
-    return o
 
 
 class PyramidMatcher:
@@ -513,7 +400,7 @@ class PyramidMatcher:
             return None
         p_hit = min(1.0, n_proj * math.pi * rung.match_radius_px ** 2 / (self.camera.width_px * self.camera.height_px))
         others, extra = x.size - 4, mc.size - 4
-        p_extra = 1.0 if extra <= 0 else float(bdtrc(extra - 1, others, p_hit))
+        p_extra = 1.0 if extra <= 0 else _binomial_tail(extra, others, p_hit)
         p_false = min(1.0, tried * chance) * p_extra
         return wahba_svd(d[mc], self.vxyz[ms]), mc, ms, p_false, f  # the attitude of the matches it reports
 
@@ -666,3 +553,11 @@ class PyramidMatcher:
         return MatchResult(False, None, ids, 0 if best is None else int(best[1].size),
                            1.0 if best is None else best[3], triads, time.perf_counter() - t0, reason,
                            extra={"pyramids": tried})
+
+
+def _binomial_tail(k, n, p):
+    """P(X >= k), X ~ Binomial(n, p): scipy's bdtrc (imported on the first use: a C engine's solve never
+    reaches it)."""
+    from scipy.special import bdtrc
+
+    return float(bdtrc(k - 1, n, p))

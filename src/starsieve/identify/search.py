@@ -9,7 +9,7 @@ four-star patterns, whose keys need no scale (identify/patterns.py), over the wh
 from __future__ import annotations
 
 from ..camera import field_deg, fields_as_share, focal_range
-from .matcher import BAND_TOLERANCE
+from .options import BAND_TOLERANCE
 
 __all__ = ["Search", "search_for_share", "search_for_fields"]
 

@@ -27,9 +27,7 @@ import numpy as np
 
 from .. import _core
 from ..camera import model as camera_model
-from ..numbers import NotANumber, parse_float
 from ..errors import StarsieveError
-from ..io.export.formats import gdr3_bytes, hip_main_bytes
 from ..io.export.image import decode_image, image_bytes, image_size
 from ..onboard import MIN_STARS
 from ..sensor import Sensor
@@ -37,37 +35,11 @@ from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .patterns import PatternTable
 from .distortion import DISTORTION_TERMS, fit_record, refine
+from .options import SOLVER_NAMES, lis_params, parse_solver_options, radec_roll as _radec_roll
 from .matcher import (MATCHER_DEFAULTS, MAX_CENTROIDS, MatchResult, PyramidMatcher, focal_passes,
                       matcher_options, noise_ladder, widest_radius_deg)
 
 __all__ = ["SOLVERS", "Solver", "parse_solver_options"]
-
-
-def parse_solver_options(items, running=None):
-    """``['tetra3rs.match_threshold=1e-7', 'builtin.pattern_stars=14']`` -> {solver: {key: number}}; an option
-    for a solver the command does not run (``running``: names) is refused, not ignored."""
-    out = {}
-    for item in items or ():
-        key, sep, value = item.partition("=")
-        solver, dot, name = key.partition(".")
-        if not sep or not dot or not name:
-            raise StarsieveError(f"--solver-option {item!r} is not SOLVER.KEY=VALUE (e.g. tetra3rs.match_threshold=1e-7)")
-        if solver not in SOLVERS:
-            raise StarsieveError(f"--solver-option {item!r}: {solver!r} is not one of {', '.join(SOLVERS)}")
-        if running is not None and solver not in running:
-            raise StarsieveError(f"--solver-option {item!r}: this command runs {', '.join(running)}, not {solver}")
-        try:
-            number = parse_float(value)
-        except NotANumber as exc:
-            raise StarsieveError(f"--solver-option {item!r}: {exc}") from None
-        out.setdefault(solver, {})[name] = int(number) if number == int(number) and "." not in value and \
-            "e" not in value.lower() else number
-        if solver == "builtin" and name in MATCHER_DEFAULTS:  # its range checked now, before any work
-            try:
-                matcher_options({name: out[solver][name]})
-            except StarsieveError as exc:
-                raise StarsieveError(f"--solver-option {item!r}: {exc}") from None
-    return out
 
 
 def _option_names(backend):
@@ -77,21 +49,6 @@ def _option_names(backend):
     skip = {"self", "catalog", "camera", "engine", "options"}
     return [p.name for p in inspect.signature(backend.__init__).parameters.values()
             if p.name not in skip and p.kind is not p.VAR_KEYWORD]
-
-
-def _radec_roll(R):
-    """(ra_deg, dec_deg, roll_deg) of one ICRS-to-camera rotation (a 3 x 3 array or 9 numbers), in scalar
-    arithmetic: :func:`~starsieve.identify.attitude.boresight_roll`'s formulas, without numpy's per-call
-    overhead (the binding's time is the user's)."""
-    r = R.ravel().tolist() if hasattr(R, "ravel") else list(R)
-    bx, by, bz, yx, yy, yz = r[6], r[7], r[8], r[3], r[4], r[5]
-    ra = math.degrees(math.atan2(by, bx)) % 360.0
-    dec = math.degrees(math.asin(max(-1.0, min(1.0, bz))))
-    a = math.radians(ra)
-    ex, ey = -math.sin(a), math.cos(a)  # east, z 0
-    nx, ny, nz = by * 0.0 - bz * ey, bz * ex - bx * 0.0, bx * ey - by * ex  # north = b x east
-    roll = math.degrees(math.atan2(yx * ex + yy * ey, yx * nx + yy * ny + yz * nz)) % 360.0
-    return ra, dec, roll
 
 
 def _result(solved, R, ids, seconds, matches=0, reason="", focal_px=None):
@@ -187,19 +144,6 @@ class CoreDatabase:
     def size(self):
         """Its bytes: the image, the table as the core holds it, the tier."""
         return len(self.image) + (self.patterns.core_bytes if self.patterns else 0) + len(self.tier or b"")
-
-
-def lis_params(options):
-    """The C core's ss_lis_params of the matcher's ``options``, by name (the camera it searches is given beside
-    it: :meth:`~starsieve.camera.Camera.core` of the pinhole)."""
-    o = matcher_options(options)
-    return _core.lis_params(centroid_noise_px=float(o["centroid_noise_px"]),
-                            noise_steps=int(o["noise_steps"]), tolerance_px=float(o["tolerance_px"] or 0.0),
-                            match_radius_px=float(o["match_radius_px"] or 0.0),
-                            rms_limit_px=float(o["rms_limit_px"] or 0.0), focal_tolerance=focal_passes(o),
-                            pattern_stars=int(o["pattern_stars"]), deep_pattern_stars=int(o["deep_pattern_stars"]),
-                            max_triads=int(o["max_triads"]), max_pyramids=int(o["max_pyramids"]),
-                            max_false_probability=float(o["max_false_probability"]))
 
 
 class _CMatcher:
@@ -312,6 +256,8 @@ class _Tetra3rs:
         self.max_patterns = max_patterns_checked
         self.match_radius = match_radius
         self.match_threshold = match_threshold
+        from ..io.export.formats import gdr3_bytes  # written for this solver alone
+
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "catalog.bin")
             with open(path, "wb") as f:
@@ -365,6 +311,8 @@ class _Cedar:
 
         self.camera = camera
         self.xyz = {int(i): v for i, v in zip(catalog.id, catalog.unit_vectors())}
+        from ..io.export.formats import hip_main_bytes  # written for this solver alone
+
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "hip_main.dat")
             with open(path, "wb") as f:
@@ -427,6 +375,7 @@ SOLVERS = {s.name: s for s in (
     SolverKind("cedar", _Cedar, "tetra3", "pip install --no-deps cedar-solve (it pins Pillow<9, which Python 3.11 "
                                           "has no wheel for)"),
 )}
+assert tuple(SOLVERS) == SOLVER_NAMES
 
 
 class Solver:

@@ -19,8 +19,7 @@ import numpy as np
 from .. import _core
 from ..errors import StarsieveError
 from ..identify.distortion import DISTORTION_TERMS, fit_record
-from ..identify.matcher import MATCHER_DEFAULTS, MAX_CENTROIDS, matcher_options, noise_ladder
-from ..identify.solvers import CoreDatabase, _radec_roll, lis_params
+from ..identify.options import MATCHER_DEFAULTS, MAX_CENTROIDS, lis_params, matcher_options, noise_ladder, radec_roll
 from .stars import STAR_RECORD, StarFinder
 
 __all__ = ["PixelSolver", "solve_image", "SECOND_LOOK_STARS", "SECOND_LOOK_SIGMA"]
@@ -45,8 +44,14 @@ class PixelSolver:
             raise StarsieveError(f"solver builtin: {exc}; its options are {', '.join(MATCHER_DEFAULTS)}") from None
         pinhole = camera.pinhole()
         pinhole.check_search_range(noise_ladder(o)[-1].tolerance_px)
+        if isinstance(catalog, _Flight):  # the flight image's parts, opened in place
+            db = catalog
+        else:
+            from ..identify.solvers import CoreDatabase  # the Python-built database (not a flight image's)
+
+            db = CoreDatabase.of(catalog, pinhole, o, patterns, verify)
         self.camera = camera
-        db = CoreDatabase.of(catalog, pinhole, o, patterns, verify)
+        self.flight_search = db.search if isinstance(db, _Flight) else None  # what a flight image holds
         self.image, self.patterns, self.tier, self.handle, self.record_id = \
             db.image, db.patterns, db.tier, db.handle, db.record_id
         self.database_bytes = db.size
@@ -84,10 +89,49 @@ class PixelSolver:
                              else f"best solution's false-match bound {r['false_probability']:.1e} above limit")
             return out
         out["focal_px"] = r["focal_px"]
-        out["ra_deg"], out["dec_deg"], out["roll_deg"] = _radec_roll(r["R"])
+        out["ra_deg"], out["dec_deg"], out["roll_deg"] = radec_roll(r["R"])
         if self.distortion is not None:
             out["fit"] = fit_record(r["refit"], r["matches"], r["k1"], r["k2"], r["focal_px"])
         return out
+
+
+    @classmethod
+    def of_flight(cls, data, width_px, height_px, finder=None, distortion=None, **options):
+        """The solver of a flight image (``data``: its bytes, as ``build --fov-max`` writes flight.img and
+        ``export --format flight`` does) for frames of ``width_px`` x ``height_px``: the image opened in place by
+        the core (ss_flight_open checks every part), searched over its range of fields as the core's
+        ss_flight_search says (the pinhole at the range's middle focal length, the tolerance that spans it), as
+        flight software runs it. Nothing is built again: what the build wrote is what is searched."""
+        from ..camera import Camera
+        from ..identify.search import Search
+
+        fl = _Flight.open(data, width_px)
+        camera = Camera(width_px=width_px, height_px=height_px, focal_px=fl.search["focal_px"])
+        plan = Search(camera, fl.search["focal_tolerance"])
+        return cls(fl, camera, finder, distortion, **{**options, **plan.options})
+
+
+@dataclasses.dataclass(frozen=True)
+class _Flight:
+    """A flight image opened in place: the core's handle on it, its records' catalog ids, its search."""
+    handle: object
+    record_id: np.ndarray
+    search: dict
+    size: int
+    image: bytes | None = None
+    patterns: object = None
+    tier: bytes | None = None
+
+    @classmethod
+    def open(cls, data, width_px):
+        try:
+            handle = _core.flight_handle(data)
+        except _core.CoreError as exc:
+            raise StarsieveError(f"the flight image: {exc}") from None
+        search = _core.flight_search(handle, int(width_px))
+        ids = np.empty(search["stars"] + search["tier_stars"], np.int64)
+        _core.handle_ids(handle, ids)
+        return cls(handle, ids, search, int(search["size"]))
 
 
 SECOND_LOOK_STARS, SECOND_LOOK_SIGMA = _core.SECOND_LOOK_STARS, _core.SECOND_LOOK_SIGMA  # ss_solve_pixels's

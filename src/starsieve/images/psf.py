@@ -11,8 +11,6 @@ the close pairs it cannot tell apart (:mod:`starsieve.screening.close_pair_rule`
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.special import erf
 
 __all__ = ["psf_sigma_px", "PSF_STARS", "PSF_HALF"]
 
@@ -23,6 +21,9 @@ SIGMA_RANGE = (0.2, 0.6 * PSF_HALF)  # a fit outside is not a star's PSF (a hot 
 
 def _fit(stamp, x0, y0):
     """(sigma, ok) of a circular Gaussian plus sky fitted to ``stamp`` from the centre (x0, y0)."""
+    from scipy.optimize import least_squares  # scipy, when a PSF is fitted
+    from scipy.special import erf
+
     sky0 = float(np.median(np.concatenate([stamp[0], stamp[-1], stamp[:, 0], stamp[:, -1]])))
     amp0 = float(stamp.max() - sky0)
     if not amp0 > 0.0:

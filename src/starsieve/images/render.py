@@ -23,7 +23,6 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.special import erf
 
 from ..camera import Camera, band_of
 from ..errors import ParameterError, check_fields
@@ -133,6 +132,8 @@ class RenderedFrame:
 
 def _psf_stamp(x0, y0, flux, sigma, half):
     """A star's electrons on the pixels around it: the Gaussian integrated over each pixel (erf)."""
+    from scipy.special import erf  # scipy, when an image is rendered
+
     cx, cy = int(round(x0)), int(round(y0))
     xs = np.arange(cx - half, cx + half + 1)
     ys = np.arange(cy - half, cy + half + 1)

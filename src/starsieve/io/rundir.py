@@ -35,19 +35,14 @@ import hashlib
 import json
 import os
 import re
-import secrets
-import socket
 import stat
 import sys
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..epoch import propagate
 from ..errors import StarsieveError
-from ..sensor import Sensor
-from .readers import load_catalog
-from .readers.csvfile import parse_column_mapping, read_csv_bytes
 from .schema import RECORD, REPORT, load_json, unique_keys
 
 __all__ = ["MANIFEST", "RunDir", "claim", "open_run", "check_output_file", "refuse_over_inputs", "write_file",
@@ -192,9 +187,19 @@ def _check_manifest(man, mpath):
     return man
 
 
-def _read_regular(path, limit, what):
-    """The bytes of ``path``, which must be a regular file (not a symlink, FIFO or device) of at most
-    ``limit`` bytes, or of exactly ``limit`` bytes when ``what`` says so; opened without following links."""
+def _regular_size(path, size, what):
+    """Refused unless ``path`` is a regular file (no symlink, FIFO or device) of ``size`` bytes."""
+    _size_is(path, _regular(path, what).st_size, size)
+
+
+def _size_is(path, n, size):
+    if n != size:
+        raise StarsieveError(f"{path}: {n} bytes, which differs from {MANIFEST} ({size} bytes); the file was "
+                             "changed after the run (run it again)")
+
+
+def _regular(path, what):
+    """The lstat of ``path``, which must be a regular file (not a symlink, FIFO or device)."""
     try:
         st = os.lstat(path)
     except FileNotFoundError:
@@ -205,6 +210,13 @@ def _read_regular(path, limit, what):
     if not stat.S_ISREG(st.st_mode):
         kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, socket or device)"
         raise StarsieveError(f"{path}: is {kind}; {what}")
+    return st
+
+
+def _read_regular(path, limit, what):
+    """The bytes of ``path``, which must be a regular file (not a symlink, FIFO or device) of at most
+    ``limit`` bytes; opened without following links."""
+    st = _regular(path, what)
     if st.st_size > limit:
         raise StarsieveError(f"{path}: {st.st_size} bytes, more than the {limit} its {MANIFEST} allows")
     try:
@@ -352,6 +364,18 @@ def _recover(out):
             _note(f"cleared {stray.name}, the previous run an interrupted commit left")
 
 
+def _host():
+    import socket  # a lock's: a run that reads a build takes none
+
+    return socket.gethostname()
+
+
+def _token(n):
+    import secrets
+
+    return secrets.token_hex(n)
+
+
 def _proc_start(pid):
     """The start time of process ``pid`` (clock ticks since boot, /proc), or None where unknown."""
     try:
@@ -443,15 +467,15 @@ class _Lock:
     def __init__(self, path, flag="--out"):
         self.path, self.flag = path, flag
         me = os.getpid()
-        self.payload = json.dumps({"pid": me, "host": socket.gethostname(), "start": _proc_start(me),
-                                   "token": secrets.token_hex(8)}).encode() + b"\n"
+        self.payload = json.dumps({"pid": me, "host": _host(), "start": _proc_start(me),
+                                   "token": _token(8)}).encode() + b"\n"
 
     @staticmethod
     def _holder(info):
         """(live, description) of a starsieve lock's record ``info``."""
         pid, host = info["pid"], info["host"]
         what = f"pid {pid} on {host}"
-        if host != socket.gethostname():
+        if host != _host():
             return True, what + " (another host: remove the lock if that run is gone)"
         if not _pid_alive(pid):
             return False, what + ", which has ended"
@@ -493,7 +517,7 @@ class _Lock:
                 raise StarsieveError(f"{where} is being written by another starsieve run ({who}, lock "
                                      f"{self.path}); wait for it or remove the lock if that run is gone")
             # break the stale lock: move it aside, and put it back if what moved is no longer what was judged
-            aside = self.path.with_name(f".{self.path.name}.stale-{secrets.token_hex(4)}")
+            aside = self.path.with_name(f".{self.path.name}.stale-{_token(4)}")
             try:
                 os.rename(self.path, aside)
             except FileNotFoundError:
@@ -661,7 +685,7 @@ class RunDir:
     path: Path
     kind: str
     manifest: dict
-    files: dict = field(repr=False)  # name -> bytes
+    files: Mapping = field(repr=False)  # name -> bytes (RunFiles: each read and checked when asked for)
 
     def json(self, name):
         """A JSON file of the run, checked against its schema (:mod:`starsieve.io.schema`)."""
@@ -678,6 +702,8 @@ class RunDir:
 
     @property
     def sensor(self):
+        from ..sensor import Sensor
+
         record = self.report.get("sensor", {})  # the report checked first: its own errors name their place
         try:
             return Sensor.from_record(record)
@@ -708,6 +734,8 @@ class RunDir:
     def _listed_catalog(self, name):
         """The catalog file ``name`` of the run, read at the epoch its report's outputs record gives and checked
         against the star count it gives."""
+        from .readers.csvfile import read_csv_bytes
+
         try:
             out = self.report["outputs"][name]
             epoch, stars = float(out["epoch_yr"]), int(out["stars"])
@@ -721,6 +749,9 @@ class RunDir:
     def source_catalog(self):
         """The build's source catalog, read again as the build read it and checked against its sha256, at
         the build's epoch (the truth sky of simulated frames: never the navigation catalog)."""
+        from ..epoch import propagate
+        from .readers import load_catalog
+        from .readers.csvfile import parse_column_mapping
 
         p, want = self.report.get("parameters", {}), self.report.get("input", {}).get("sha256")
         try:
@@ -760,14 +791,100 @@ def open_run(path, kind="build"):
     for name in need:
         if name not in man["files"]:
             raise _bad_manifest(d / MANIFEST, f"a {kind} run lists {name}, and this one does not")
-    files = {}
-    for name, meta in man["files"].items():
+    for name, meta in man["files"].items():  # each there, a regular file of its size; read when asked for
         p = d / name
         if not _real_dir(d, name):
             raise StarsieveError(f"{p}: under a symlink or a file; a run directory holds only its own directories")
+        _regular_size(p, meta["bytes"], f"listed in {MANIFEST}")
+    return RunDir(d, kind, man, RunFiles(d, man["files"]))
+
+
+class RunFiles(Mapping):
+    """A verified run's files by name -> bytes: each read, and checked against its manifest entry (size and
+    sha256), when first asked for; :meth:`prefetch` reads and hashes one in the background, :meth:`opened`
+    checks one beside the work that opens it."""
+
+    def __init__(self, d, listing):
+        self._dir, self._listing, self._bytes, self._pending = d, listing, {}, {}
+
+    def __getitem__(self, name):
+        if name not in self._bytes:
+            data, sha256 = self._fetched(name) or (lambda d: (d, _sha256(d)))(self._read(name))
+            self._check(name, sha256)
+            self._bytes[name] = data
+        return self._bytes[name]
+
+    def prefetch(self, name):
+        """Start reading file ``name`` and computing its sha256 in a thread (file reads and hashlib free the
+        GIL): the caller's next work (an image read) runs beside it; the file is checked, as ever, when it is
+        asked for."""
+        if name in self._bytes or name in self._pending or name not in self._listing:
+            return
+        import threading
+
+        box = {}
+
+        def work():
+            try:
+                box["data"] = self._read(name)
+                box["sha256"] = _sha256(box["data"])
+            except BaseException as exc:  # raised where the file is asked for
+                box["error"] = exc
+
+        worker = threading.Thread(target=work, name=f"read {name}", daemon=True)
+        worker.start()
+        self._pending[name] = (worker, box)
+
+    def _fetched(self, name):
+        """(bytes, sha256) of a prefetched file, once its thread is done; None if it was not prefetched."""
+        if name not in self._pending:
+            return None
+        worker, box = self._pending.pop(name)
+        worker.join()
+        if "error" in box:
+            raise box["error"]
+        return box["data"], box["sha256"]
+
+    def __iter__(self):
+        return iter(self._listing)
+
+    def __len__(self):
+        return len(self._listing)
+
+    def __contains__(self, name):
+        return name in self._listing
+
+    def opened(self, name, opener):
+        """``opener(bytes)`` of file ``name``, run while its sha256 is computed beside it (on two cores the wait
+        is the longer of the two, not their sum: a large flight image's open checks its own CRC); the result
+        is returned only once the file matches its manifest, whose error comes first if it does not."""
+        if name in self._bytes or name in self._pending:
+            return opener(self[name])
+        import threading
+
+        data = self._read(name)
+        digest = {}
+        worker = threading.Thread(target=lambda: digest.setdefault("sha256", _sha256(data)))  # hashlib frees the GIL
+        worker.start()
+        try:
+            result = opener(data)
+        except BaseException:
+            worker.join()
+            self._check(name, digest["sha256"])
+            raise
+        worker.join()
+        self._check(name, digest["sha256"])
+        self._bytes[name] = data
+        return result
+
+    def _read(self, name):
+        meta, p = self._listing[name], self._dir / name
         data = _read_regular(p, meta["bytes"], f"listed in {MANIFEST}")
-        if len(data) != meta["bytes"] or _sha256(data) != meta["sha256"]:
-            raise StarsieveError(f"{p}: sha256 {_sha256(data)[:12]}… differs from {MANIFEST} "
-                                 f"({meta['sha256'][:12]}…); the file was changed after the run (run it again)")
-        files[name] = data
-    return RunDir(d, kind, man, files)
+        _size_is(p, len(data), meta["bytes"])
+        return data
+
+    def _check(self, name, sha256):
+        want = self._listing[name]["sha256"]
+        if sha256 != want:
+            raise StarsieveError(f"{self._dir / name}: sha256 {sha256[:12]}… differs from {MANIFEST} "
+                                 f"({want[:12]}…); the file was changed after the run (run it again)")

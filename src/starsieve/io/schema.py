@@ -10,9 +10,8 @@ refused as they are parsed (jsonschema's bounds would let NaN through).
 
 from __future__ import annotations
 
+import functools
 import json
-
-import jsonschema
 
 from ..errors import StarsieveError
 
@@ -201,10 +200,15 @@ def unique_keys(pairs):
 
 # "integer" is a JSON number written without a fraction or exponent (1, not 1.0): jsonschema's own would take
 # 1.0, and a file that says version 1.0 was not written by starsieve
-_Strict = jsonschema.validators.extend(
-    jsonschema.Draft202012Validator,
-    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
-        "integer", lambda _checker, x: isinstance(x, int) and not isinstance(x, bool)))
+@functools.cache
+def _strict():
+    """The validator class (jsonschema imported when a file is first checked, not with the package)."""
+    import jsonschema
+
+    return jsonschema.validators.extend(
+        jsonschema.Draft202012Validator,
+        type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
+            "integer", lambda _checker, x: isinstance(x, int) and not isinstance(x, bool)))
 
 
 def _where(path_parts):
@@ -230,7 +234,9 @@ def load_json(data, path, schema):
         what = f"its format is {str(doc.get('format'))[:40]!r}" if isinstance(doc, dict) else "not a JSON object"
         raise StarsieveError(f"{path}: not a {want} file ({what})")
     try:
-        error = jsonschema.exceptions.best_match(_Strict(schema).iter_errors(doc))
+        import jsonschema.exceptions
+
+        error = jsonschema.exceptions.best_match(_strict()(schema).iter_errors(doc))
     except RecursionError:
         raise StarsieveError(f"{path}: nested too deeply to be a starsieve file") from None
     if error is not None:

@@ -22,7 +22,7 @@ import math
 
 from ..camera import focal_px as focal_of_field
 from ..errors import ParameterError
-from ..identify.matcher import MATCHER_DEFAULTS, widest_match_radius_px
+from ..identify.options import MATCHER_DEFAULTS, widest_match_radius_px
 
 __all__ = ["close_pair_rule", "camera_detector", "PAPER_MIN_SEP_DEG", "PAPER_FOV_DEG", "DETECTOR_WIDTH_PX", "BLEND_FWHM",
            "DEFAULT_PSF_SIGMA_PX"]
