@@ -16,7 +16,7 @@ ifeq ($(SAN),1)
   LDFLAGS += -fsanitize=address,undefined
 endif
 BUILD ?= build
-SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_roll.c src/ss_lis.c src/ss_patterns.c src/ss_track.c src/ss_attitude.c src/ss_image.c src/ss_sort.c src/ss_status.c src/ss_camera.c src/ss_match.c src/ss_find.c src/ss_refit.c src/ss_solve.c src/ss_flight.c
+SRC = src/ss_mesh.c src/ss_cap.c src/ss_index.c src/ss_cellcap.c src/ss_exact.c src/ss_roll.c src/ss_lis.c src/ss_patterns.c src/ss_track.c src/ss_attitude.c src/ss_image.c src/ss_sort.c src/ss_status.c src/ss_camera.c src/ss_match.c src/ss_find.c src/ss_refit.c src/ss_solve.c src/ss_uncertainty.c src/ss_flight.c
 OBJ = $(SRC:src/%.c=$(BUILD)/%.o)
 
 all: test

@@ -233,6 +233,15 @@ def test_solve_wcs_headers_of_the_real_images(camera_catalog, tetra3rs_reference
             warnings.simplefilter("ignore", FITSFixedWarning)  # a header alone: no image axes
             w = WCS(header)
         centre = w.pixel_to_world_values(511.5, 383.5)  # 0-based: the centre of 1024 x 768
+        # the image centre solve names in its JSON is the header's (the principal axis is CRVAL's)
+        named = f["image_centre"]
+        assert abs(named["ra_deg"] - float(centre[0])) * math.cos(math.radians(named["dec_deg"])) * 3600 < 0.05
+        assert abs(named["dec_deg"] - float(centre[1])) * 3600 < 0.05
+        assert (header["CRVAL1"], header["CRVAL2"]) == pytest.approx((f["ra_deg"], f["dec_deg"]), abs=1e-6)
+        # the principal axis's random error: the frame's uncertainty, about an arcsecond on this camera
+        u = f["uncertainty"]
+        assert header["CRDER2"] * 3600 == pytest.approx(u["cross_arcsec"] / math.sqrt(2), rel=0.02)
+        assert 0.2 < header["CRDER2"] * 3600 < 5.0 and header["CRDER1"] > header["CRDER2"]
         R_ref, _ = tetra3rs_reference[f["image"]]
         ra, dec = np.radians(centre)
         c = np.array([np.cos(dec) * np.cos(ra), np.cos(dec) * np.sin(ra), np.sin(dec)])

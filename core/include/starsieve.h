@@ -953,6 +953,16 @@ int ss_camera_pinhole_uv(const double d[3], double *u, double *v);
 int ss_camera_pixel(const ss_camera *cam, const double d[3], double *x_px, double *y_px);
 
 /*
+ * ss_camera_pixel_partials: the partial derivatives of ss_camera_pixel's pixel at a camera-frame direction:
+ *   against a small rotation of the direction about the camera's x, y and z axes (d + e x d, radians), and
+ *   against the focal length (px), k1 and k2.
+ *   Given:    cam, d
+ *   Returned: dx[6], dy[6]: d(x_px) and d(y_px) by e_x, e_y, e_z, focal_px, k1, k2 (untouched behind the camera)
+ *   Status:   1 in front of the camera, 0 behind it
+ */
+int ss_camera_pixel_partials(const ss_camera *cam, const double d[3], double dx[6], double dy[6]);
+
+/*
  * ss_camera_sees: ss_camera_pixel, and whether that pixel lands on the detector grown by margin_px, inside
  *   the radius the lens model holds to (twice the detector's corner: starsieve.camera's Camera.project).
  *   Given:    cam, d, margin_px
@@ -1119,10 +1129,29 @@ typedef struct {
     int64_t matches;       /* stars identified */
     int second_look;       /* 1: the stars are the second look's (SS_SECOND_LOOK_*), the first solved nothing */
     double false_probability;
+    double covariance[9];  /* the attitude's, rad^2 about the camera's x, y and z axes (ss_attitude_covariance);
+                              zero where the matches cannot give one */
+    double noise_px;       /* the centroids' noise per axis the solution's residuals infer (0: none inferred) */
     ss_find_result find;
     ss_lis_result lis;
     ss_refit_result refit;
 } ss_solve_result;
+
+/*
+ * ss_attitude_covariance: the covariance of a solved frame's attitude R from its m matches: the pixel least
+ *   squares of a small rotation e about the camera's axes (R = (I + [e]x) R_true to first order) beside the lens
+ *   terms the frame fitted, which share its uncertainty, the noise the residuals' own (ss_uncertainty.c).
+ *   Given:    img, lens (the solution's pinhole: focal_px, k1, k2; principal point 0), terms (-1: no lens term
+ *             fitted; 0: the focal length; 1: and k1; 2: and k2), R[9], m matches centroid[m] -> record[m]
+ *             (image records), the centroids' pinhole pixels x_px[], y_px[] (from the centre)
+ *   Returned: cov[9] (rad^2, row-major; zero unless SS_OK), *noise_px (per axis: sqrt(SSR / (2m - p)))
+ *   Status:   SS_OK, SS_EDOMAIN (terms, fewer matches than the parameters, a star behind the camera, a
+ *             geometry that fixes no attitude), SS_ENULL
+ *   Notes:    No allocation; m <= SS_LIS_MAX_CENTROIDS.
+ */
+int ss_attitude_covariance(const ss_image *img, const ss_camera *lens, int terms, const double R[9], int64_t m,
+                           const int64_t *centroid, const int64_t *record, const double *x_px, const double *y_px,
+                           double cov[9], double *noise_px);
 
 /*
  * ss_solve_defaults: the finder's and the search's defaults, no per-frame fit.

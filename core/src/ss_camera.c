@@ -136,6 +136,27 @@ int ss_camera_pixel(const ss_camera *cam, const double d[3], double *x_px, doubl
     return 1;
 }
 
+int ss_camera_pixel_partials(const ss_camera *cam, const double d[3], double dx[6], double dy[6])
+{
+    if (!(d[2] > 0.0)) return 0;
+    double u = d[0] / d[2], v = d[1] / d[2], r2 = u * u + v * v, f = cam->focal_px;
+    double s = 1.0 + cam->k1 * r2 + cam->k2 * r2 * r2, ds = cam->k1 + 2.0 * cam->k2 * r2; /* s and ds/d(r^2) */
+    /* the pixel against the pinhole coordinates, and those against the direction */
+    double xu = f * (s + 2.0 * u * u * ds), xv = f * 2.0 * u * v * ds, yu = xv, yv = f * (s + 2.0 * v * v * ds);
+    double iz = 1.0 / d[2];
+    /* d turned by a small rotation e: d + e x d; its partials about the camera's x, y and z axes */
+    const double turn[3][3] = {{0.0, -d[2], d[1]}, {d[2], 0.0, -d[0]}, {-d[1], d[0], 0.0}};
+    for (int k = 0; k < 3; k++) {
+        double du = (turn[k][0] - u * turn[k][2]) * iz, dv = (turn[k][1] - v * turn[k][2]) * iz;
+        dx[k] = xu * du + xv * dv;
+        dy[k] = yu * du + yv * dv;
+    }
+    dx[3] = u * s, dy[3] = v * s;                       /* the focal length */
+    dx[4] = f * u * r2, dy[4] = f * v * r2;             /* k1 */
+    dx[5] = f * u * r2 * r2, dy[5] = f * v * r2 * r2;   /* k2 */
+    return 1;
+}
+
 int ss_camera_on_detector(const ss_camera *cam, double x_px, double y_px, double margin_px)
 {
     return fabs(x_px) <= cam->width_px / 2.0 + margin_px && fabs(y_px) <= cam->height_px / 2.0 + margin_px;

@@ -75,7 +75,13 @@ static int solve_stars(const ss_image *img, const ss_solve_params *p, int64_t n,
     for (int64_t i = 0; i < n; i++)
         if (record[i] >= 0) mc[m] = i, ms[m++] = record[i];
     res->matches = m;
-    if (p->refit_terms < 0 || m < 4) return SS_OK;
+    if (p->refit_terms < 0 || m < 4) { /* the search's attitude: its focal length fitted if the field was not told */
+        ss_camera lens = pin;
+        lens.focal_px = res->focal_px;
+        int terms = p->lis.focal_tolerance[0] > 0.0 || p->lis.focal_tolerance[1] > 0.0 ? 0 : -1;
+        (void)ss_attitude_covariance(img, &lens, terms, res->R, m, mc, ms, xp, yp, res->covariance, &res->noise_px);
+        return SS_OK;
+    }
     /* 4: the per-frame fit, about the pinhole's centre */
     double radius = p->refit_radius_px > 0.0 ? p->refit_radius_px : fmax(3.0, 8.0 * p->lis.centroid_noise_px);
     int64_t *oc = rest, *os = rest + SS_LIS_MAX_CENTROIDS;
@@ -89,6 +95,10 @@ static int solve_stars(const ss_image *img, const ss_solve_params *p, int64_t n,
     res->matches = res->refit.matches;
     for (int64_t i = 0; i < n; i++) record[i] = -1;
     for (int64_t t = 0; t < res->refit.matches; t++) record[oc[t]] = os[t];
+    ss_camera lens = pin;
+    lens.focal_px = res->focal_px, lens.k1 = res->k1, lens.k2 = res->k2;
+    (void)ss_attitude_covariance(img, &lens, res->refit.order, res->R, res->refit.matches, oc, os, xp, yp,
+                                 res->covariance, &res->noise_px);
     return SS_OK;
 }
 

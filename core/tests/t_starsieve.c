@@ -2139,6 +2139,54 @@ static void attitude_of(double ra_deg, double dec_deg, double roll_deg, double R
     for (int k = 0; k < 3; k++) R[k] = x[k], R[3 + k] = y[k], R[6 + k] = z[k];
 }
 
+static void t_attitude_covariance(void)
+{
+    /* the image's stars in a 15 deg field, their pinhole pixels moved by a known +-s pattern: the inferred
+     * noise is that pattern's, and the attitude's variances those of m stars at focal f (s^2 / (f^2 m) across
+     * the boresight to a few per cent in so small a field, s^2 / (f^2 sum r^2) in roll) */
+    static unsigned char img[1 << 16];
+    size_t nb = read_corpus("fuzz/corpus/valid_l3_150_pairs.img", img, sizeof img);
+    ss_image im;
+    viv(ss_image_open(img, nb, &im), SS_OK, "the catalog image");
+    ss_camera lens = {1024, 1024, 512.0 / tan(7.5 * SS_DEG2RAD), 0.0, 0.0, 0.0, 0.0};
+    double R[9], x[64], y[64], s = 0.5, r2 = 0.0;
+    attitude_of(83.8, -1.2, 30.0, R);
+    int64_t cent[64], rec[64], m = 0;
+    for (int64_t k = 0; k < im.n_stars && m < 64; k++) {
+        double v[3], c[3];
+        ss_image_star(&im, k, NULL, v, NULL, NULL);
+        for (int q = 0; q < 3; q++) c[q] = R[3 * q] * v[0] + R[3 * q + 1] * v[1] + R[3 * q + 2] * v[2];
+        double px, py;
+        if (!ss_camera_sees(&lens, c, 0.0, &px, &py)) continue;
+        x[m] = px + ((m & 1) ? s : -s), y[m] = py + ((m & 2) ? s : -s);
+        r2 += px * px + py * py;
+        cent[m] = m, rec[m] = k, m++;
+    }
+    viv(m >= 6, 1, "the field holds 6 stars or more");
+    double cov[9], noise;
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, x, y, cov, &noise), SS_OK, "covariance");
+    double var = s * s * (2.0 * m) / (2.0 * m - 3.0), f = lens.focal_px;
+    vvd(noise, sqrt(var), 0.02 * s, "the noise the residuals give");
+    vvd(sqrt(cov[0]) * f * sqrt((double)m), sqrt(var), 0.1 * sqrt(var), "across the boresight, x");
+    vvd(sqrt(cov[4]) * f * sqrt((double)m), sqrt(var), 0.1 * sqrt(var), "across the boresight, y");
+    vvd(sqrt(cov[8]) * sqrt(r2), sqrt(var), 0.15 * sqrt(var), "roll");
+    viv(cov[1] == cov[3] && cov[2] == cov[6] && cov[5] == cov[7], 1, "symmetric");
+    double cf[9];
+    viv(ss_attitude_covariance(&im, &lens, 0, R, m, cent, rec, x, y, cf, &noise), SS_OK, "with the focal length");
+    viv(cf[0] >= cov[0] && cf[4] >= cov[4] && cf[8] >= cov[8], 1, "a free focal length only adds uncertainty");
+    /* bad input: a status, the covariance zero */
+    viv(ss_attitude_covariance(&im, &lens, 3, R, m, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "terms 3");
+    viv(cov[0] == 0.0 && noise == 0.0, 1, "zero when refused");
+    viv(ss_attitude_covariance(&im, &lens, -1, R, 1, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "one star");
+    rec[0] = im.n_stars;
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "a record past");
+    rec[0] = 0, x[0] = NAN;
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "a NaN centroid");
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, NULL, x, y, cov, &noise), SS_ENULL, "no records");
+    viv(ss_attitude_covariance(&im, &lens, -1, R, SS_LIS_MAX_CENTROIDS + 1, cent, rec, x, y, cov, &noise),
+        SS_EDOMAIN, "more than the core's centroids");
+}
+
 static void t_ss_solve_pixels(void)
 {
     /* the image's own stars seen through a camera with a principal point (+12, -8) px and k1 0.1, rendered
@@ -2562,6 +2610,7 @@ int main(void)
     t_ss_attitude_angles();
     t_ss_find_stars();
     t_ss_fewest_over_roll_polygon();
+    t_attitude_covariance();
     t_ss_solve_pixels();
     t_tier_and_flight();
     t_bad_input();

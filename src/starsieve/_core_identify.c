@@ -143,11 +143,13 @@ static PyObject *solve_dict(const ss_solve_result *r)
         Py_XDECREF(find), Py_XDECREF(refit), Py_XDECREF(lis);
         return NULL;
     }
-    return Py_BuildValue("{s:O,s:N,s:d,s:d,s:d,s:L,s:L,s:d,s:O,s:N,s:N,s:N}", "solved", r->solved ? Py_True : Py_False,
-                         "R", rotation_or_none(r->solved, r->R), "focal_px", r->focal_px, "k1", r->k1, "k2", r->k2,
-                         "stars", (long long)r->stars, "matches", (long long)r->matches, "false_probability",
-                         r->false_probability, "second_look", r->second_look ? Py_True : Py_False, "find", find,
-                         "lis", lis, "refit", refit);
+    int told = r->covariance[0] > 0.0; /* a covariance the matches gave (zero where they gave none) */
+    return Py_BuildValue("{s:O,s:N,s:d,s:d,s:d,s:L,s:L,s:d,s:O,s:N,s:d,s:N,s:N,s:N}", "solved",
+                         r->solved ? Py_True : Py_False, "R", rotation_or_none(r->solved, r->R), "focal_px",
+                         r->focal_px, "k1", r->k1, "k2", r->k2, "stars", (long long)r->stars, "matches",
+                         (long long)r->matches, "false_probability", r->false_probability, "second_look",
+                         r->second_look ? Py_True : Py_False, "covariance", rotation_or_none(told, r->covariance),
+                         "noise_px", r->noise_px, "find", find, "lis", lis, "refit", refit);
 }
 
 /* A frame's arrays as the core takes them: x and y float64 of one length, record int64 of it, work int64
@@ -407,7 +409,8 @@ PyMethodDef ss_py_identify_methods[] = {
      "roll_deg, seconds}"},
     {"solve_pixels", py_solve_pixels, METH_VARARGS,
      "solve_pixels(handle, params, pixels, stars, record, work) -> the solve's result by name: solved, R, focal_px, "
-     "k1, k2, stars, matches, false_probability, second_look, find {...}, lis {...}, refit {...}"},
+     "k1, k2, stars, matches, false_probability, second_look, covariance (3 x 3, rad^2, or None), noise_px, "
+     "find {...}, lis {...}, refit {...}"},
     {"lis_work_size", py_lis_work_size, METH_VARARGS,
      "lis_work_size(handle, camera, params) -> int64 entries"},
     {"identify_track", py_identify_track, METH_VARARGS,

@@ -336,6 +336,28 @@ class Camera:
             on &= (u * u + v * v) <= (2.0 * self.corner_radius) ** 2
         return x, y, on
 
+    def pixel_partials(self, d_cam):
+        """(dx, dy, front): the partial derivatives (n, 6) of :meth:`project`'s pixels at camera-frame directions
+        (n, 3) against a small rotation of each direction about the camera's x, y and z axes (d + e x d,
+        radians), then the focal length (px), k1 and k2; ``front`` as :func:`pinhole_uv` (ss_camera_pixel_partials)."""
+        d = np.asarray(d_cam, float)
+        u, v, front = pinhole_uv(d)
+        f, r2 = self.focal_px, u * u + v * v
+        s, ds = 1.0 + self.k1 * r2 + self.k2 * r2 * r2, self.k1 + 2.0 * self.k2 * r2
+        xu, xv, yv = f * (s + 2.0 * u * u * ds), f * 2.0 * u * v * ds, f * (s + 2.0 * v * v * ds)
+        zero = np.zeros(len(d))
+        turn = [np.stack(t, axis=1) for t in ((zero, -d[:, 2], d[:, 1]), (d[:, 2], zero, -d[:, 0]),
+                                              (-d[:, 1], d[:, 0], zero))]
+        dx, dy = np.empty((len(d), 6)), np.empty((len(d), 6))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for k, t in enumerate(turn):
+                du, dv = (t[:, 0] - u * t[:, 2]) / d[:, 2], (t[:, 1] - v * t[:, 2]) / d[:, 2]
+                dx[:, k], dy[:, k] = xu * du + xv * dv, xv * du + yv * dv
+        dx[:, 3], dy[:, 3] = u * s, v * s
+        dx[:, 4], dy[:, 4] = f * u * r2, f * v * r2
+        dx[:, 5], dy[:, 5] = f * u * r2 * r2, f * v * r2 * r2
+        return dx, dy, front
+
     def directions(self, x_px, y_px):
         """Unit camera-frame vectors (n, 3) of pixels (the lens taken out)."""
         xp, yp = self.to_pinhole(x_px, y_px)

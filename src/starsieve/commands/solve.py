@@ -55,15 +55,23 @@ def _build_range(args, build):
     return mid, max(share, 0.001)
 
 
-def _frame_record(k, r, name=None):
+def _frame_record(k, r, camera, name=None):
+    from ..identify.uncertainty import uncertainty_record
+
     f = {"frame": k, **({"image": name} if name else {}), "solved": r["solved"], "ms": round(r["seconds"] * 1e3, 4),
          "matches": r["matches"]}
     if r["solved"]:
+        # ra_deg, dec_deg: the principal axis (the attitude's third row); the image centre's beside it
         f.update(ra_deg=round(r["ra_deg"], 6), dec_deg=round(r["dec_deg"], 6), roll_deg=round(r["roll_deg"], 6))
+        ra_c, dec_c = image_centre(camera, r)
+        f["image_centre"] = {"ra_deg": round(ra_c, 6), "dec_deg": round(dec_c, 6)}
         if "focal_px" in r:
             f["focal_px"] = round(r["focal_px"], 4)
         if "fit" in r:
             f["fit"] = r["fit"]
+        unc = uncertainty_record(r.get("covariance"), r.get("noise_px", 0.0))
+        if unc is not None:
+            f["uncertainty"] = unc
     else:
         f["reason"] = r["reason"]
     f["ids"] = [int(i) for i in r["ids"]]
@@ -77,6 +85,12 @@ def _frame_line(f, camera):
     if not f["solved"]:
         return f"not solved: {f['reason']}"
     line = f"RA {f['ra_deg']:.4f} Dec {f['dec_deg']:+.4f} roll {f['roll_deg']:.3f}, {f['matches']} stars"
+    c = f["image_centre"]
+    if (c["ra_deg"], c["dec_deg"]) != (f["ra_deg"], f["dec_deg"]):  # the principal point is not the centre
+        line += f" (principal axis; image centre RA {c['ra_deg']:.4f} Dec {c['dec_deg']:+.4f})"
+    if "uncertainty" in f:
+        u = f["uncertainty"]
+        line += f"; 1-sigma {u['cross_arcsec']:.1f}\" across, {u['roll_arcsec']:.0f}\" roll"
     if "fit" in f:
         fit = f["fit"]
         fov = field_deg(fit["focal_px"], camera.width_px)
@@ -287,7 +301,7 @@ def _solve(args, paths, inputs, wcs_run):
         solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
         with Progress() as progress:
             results = solver.solve_frames(cent, progress)
-    frames = [_frame_record(k, r, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
+    frames = [_frame_record(k, r, camera, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
     solved = sum(f["solved"] for f in frames)
     for f in frames[:args.show]:
         print(f"{f.get('image', 'frame ' + str(f['frame']))}: {_frame_line(f, camera)} ({f['ms']:.3f} ms)")
@@ -374,6 +388,14 @@ def _solve_images(paths, first, first_seconds, solve_one, progress):
     return results, counts
 
 
+def image_centre(camera, result):
+    """(RA, Dec) deg of the detector's centre (pixel (0, 0)) in a solved frame: the principal axis's
+    direction unless the camera's principal point is off the centre."""
+    cam = camera.replace(focal_px=result.get("focal_px") or camera.focal_px)
+    d = cam.directions(np.zeros(1), np.zeros(1))[0] @ np.asarray(result["R"], float)  # to ICRS
+    return math.degrees(math.atan2(d[1], d[0])) % 360.0, math.degrees(math.asin(max(-1.0, min(1.0, d[2]))))
+
+
 def frame_camera(camera, result):
     """The camera a solved frame was solved through: ``camera`` itself, or, where the solve fitted the frame's
     lens (a camera without one: the fit is about the image centre), that lens at its fitted focal length."""
@@ -404,6 +426,12 @@ def _wcs_files(paths, results, camera, build):
         cards = [("MATCHED", f["matches"], "stars identified"),
                  ("HISTORY", f"starsieve {__version__} solve of {ascii_name(Path(path).name)}"),
                  ("HISTORY", f"catalog: {len(build.catalog)} stars at epoch {build.catalog.epoch_yr:g}")]
+        if f.get("covariance") is not None:  # the principal axis's random error, per axis (FITS CRDERi, deg)
+            from ..identify.uncertainty import axis_sigma_deg
+
+            sigma = axis_sigma_deg(f["covariance"])
+            cards[1:1] = [("CRDER1", sigma / max(math.cos(math.radians(f["dec_deg"])), 1e-9),
+                           "random error of CRVAL1, deg (of RA)"), ("CRDER2", sigma, "random error of CRVAL2, deg")]
         out[name] = wcs_file_bytes(wcs_header(cam, R, f.get("focal_px"), cards))
     return out
 

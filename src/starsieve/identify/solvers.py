@@ -35,6 +35,7 @@ from ..sky.mesh import auto_level
 from .attitude import wahba_svd
 from .patterns import PatternTable
 from .distortion import DISTORTION_TERMS, fit_record, refine
+from .uncertainty import attitude_covariance
 from .options import SOLVER_NAMES, lis_params, parse_solver_options, radec_roll as _radec_roll
 from .matcher import (MATCHER_DEFAULTS, MAX_CENTROIDS, MatchResult, PyramidMatcher, focal_passes,
                       matcher_options, noise_ladder, widest_radius_deg)
@@ -58,6 +59,13 @@ def _result(solved, R, ids, seconds, matches=0, reason="", focal_px=None):
         out["focal_px"] = float(focal_px)
     if solved:
         out["ra_deg"], out["dec_deg"], out["roll_deg"] = _radec_roll(R)
+    return out
+
+
+def _with_uncertainty(out, lens, terms, xyz, x, y):
+    """``out`` with the attitude's covariance (rad^2, camera axes; None where its matches fix none) and the noise
+    its residuals infer, from its matched stars ``xyz`` and their pinhole centroids (:mod:`.uncertainty`)."""
+    out["covariance"], out["noise_px"] = attitude_covariance(lens, out["R"], xyz, x, y, terms)
     return out
 
 
@@ -223,6 +231,7 @@ class _CMatcher:
                "roll_deg": frame["roll_deg"]}
         if self.fits:
             out["fit"] = fit_record(r["refit"], r["matches"], r["k1"], r["k2"], r["focal_px"])
+        out["covariance"], out["noise_px"] = r["covariance"], r["noise_px"]
         return out
 
     def track(self, x, y, mag, R_prior, sigma_deg):
@@ -425,13 +434,15 @@ class Solver:
             raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
         self.name, self.camera, self.distortion = solver, camera, distortion
         pinhole = camera.pinhole()
-        if distortion is not None:  # the fit matches the tier's stars too, as the core's does
-            self._xyz = catalog.unit_vectors() if verify is None else \
-                np.concatenate([catalog.unit_vectors(), verify.unit_vectors()])
-            self._ids = np.asarray(catalog.id if verify is None else np.concatenate([catalog.id, verify.id]),
-                                   np.int64)
-            self._row = {int(i): k for k, i in enumerate(self._ids.tolist())}
-            self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px", MATCHER_DEFAULTS["centroid_noise_px"])))
+        # the stars a solution is matched to (the tier's too, as the core's): the fit's and the uncertainty's
+        self._xyz = catalog.unit_vectors() if verify is None else \
+            np.concatenate([catalog.unit_vectors(), verify.unit_vectors()])
+        self._ids = np.asarray(catalog.id if verify is None else np.concatenate([catalog.id, verify.id]), np.int64)
+        self._row = {int(i): k for k, i in enumerate(self._ids.tolist())}
+        self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px", MATCHER_DEFAULTS["centroid_noise_px"])))
+        # whether a solution's focal length is its own (a field not told exactly, or a solver that fits it)
+        self._focal_fitted = solver != "builtin" or max(focal_passes(matcher_options(
+            {k: v for k, v in options.items() if k in MATCHER_DEFAULTS}))) > 0.0
         self._in_core = solver == "builtin" and engine == "c"  # the lens and the fit in the core too
         t = time.perf_counter()
         try:
@@ -456,18 +467,24 @@ class Solver:
             x, y = self.camera.to_pinhole(x, y)
         out = self.backend.solve(x, y, m)
         rows = out.pop("rows", None)
-        if self.distortion is None or not out["solved"]:
+        if not out["solved"]:
             return out
         f0 = out.get("focal_px") or self.camera.focal_px
         hit = np.flatnonzero(out["ids"] > 0)
-        star = rows[hit] if rows is not None else np.array([self._row[int(i)] for i in out["ids"][hit]], np.int64)
-        fit = refine(x, y, self._xyz, out["R"], f0, hit, star, self.camera.pinhole(), self.distortion,
-                     self._match_px)
+        star = rows[hit] if rows is not None else \
+            np.array([self._row.get(int(i), -1) for i in out["ids"][hit]], np.int64)
+        hit, star = hit[star >= 0], star[star >= 0]  # an outside solver's id the catalog lacks: no star to weigh
+        pin = self.camera.pinhole()
+        if self.distortion is None:
+            terms = 0 if self._focal_fitted and "focal_px" in out else -1
+            return _with_uncertainty(out, pin.replace(focal_px=f0), terms, self._xyz[star], x[hit], y[hit])
+        fit = refine(x, y, self._xyz, out["R"], f0, hit, star, pin, self.distortion, self._match_px)
         ids = np.zeros(x.size, np.int64)
         ids[fit.centroid] = self._ids[fit.star]
         refined = _result(True, fit.R, ids, out["seconds"], fit.centroid.size, focal_px=fit.focal_px)
         refined["fit"] = fit.record()
-        return refined
+        lens = pin.replace(focal_px=fit.focal_px, k1=fit.k1, k2=fit.k2)
+        return _with_uncertainty(refined, lens, fit.order, self._xyz[fit.star], x[fit.centroid], y[fit.centroid])
 
     def track(self, x_px, y_px, mag, R_prior, sigma_deg=1.0):
         """One frame from a prior attitude ``R_prior`` (ICRS to camera) good to ``sigma_deg``: the C engine's

@@ -92,8 +92,8 @@ class PixelSolver:
         out["ra_deg"], out["dec_deg"], out["roll_deg"] = radec_roll(r["R"])
         if self.distortion is not None:
             out["fit"] = fit_record(r["refit"], r["matches"], r["k1"], r["k2"], r["focal_px"])
+        out["covariance"], out["noise_px"] = r["covariance"], r["noise_px"]
         return out
-
 
     @classmethod
     def of_flight(cls, data, width_px, height_px, finder=None, distortion=None, **options):
