@@ -49,7 +49,8 @@ def test_the_tier_defaults_to_the_sensors_depth_and_none_writes_none(tmp_path):
     code, out, err = cli("build", *ARGS, "--out", tmp_path / "a")
     assert code == 0, err
     rec = json.loads((tmp_path / "a" / "report.json").read_text())["verification"]
-    assert rec["mag_limit"] == 5.6 and rec["source"] == "--mag-limit" and rec["stars"] > 0
+    # what the camera simulate assumes detects: --mag-limit 5.6 + DETECTION_MARGIN_MAG
+    assert rec["mag_limit"] == 6.0 and rec["source"] == "the sensor's detection limit" and rec["stars"] > 0
     code, out, err = cli("build", *ARGS, "--verify-mag", "none", "--out", tmp_path / "b")
     assert code == 0, err
     assert not (tmp_path / "b" / "verify.csv").exists() and "verify.csv" not in out
@@ -136,7 +137,7 @@ def test_a_flight_image_holds_the_range_the_tier_and_the_patterns(tmp_path):
     st, msg, f = check_flight(data)
     tier = json.loads((tmp_path / "wide" / "report.json").read_text())["verification"]
     assert st == 0 and f["tier_stars"] == tier["stars"] > 0 and f["patterns"] > 1000
-    assert f"verification tier: {tier['stars']} stars to 5.60" in out and f"pattern table: {f['patterns']}" in out
+    assert f"verification tier: {tier['stars']} stars to 6.00" in out and f"pattern table: {f['patterns']}" in out
     # the pattern table is the one solve builds for the C engine over that range
     from starsieve.identify.flight import flight_search_camera
     from starsieve.identify.solvers import matcher_image, pattern_table

@@ -303,8 +303,9 @@ COMMANDS = (
              help="also prove a lower bound on the true field's stars at every attitude (report.json)"),
         _arg("--verify-mag", type=_verify_mag, default="auto", metavar="V|auto|none",
              help="the verification tier, verify.csv: the source's stars to V that the catalog does not hold, "
-             "against which a solution is confirmed (auto, the default: the camera's detection limit with "
-             "--camera, else the pool's depth or --mag-limit; none: no tier)"),
+             "against which a solution is confirmed and weighed (auto, the default: what the camera detects, its "
+             f"detection limit with --camera, else --mag-limit + {_c.DETECTION_MARGIN_MAG:g}, or the pool's depth if "
+             "deeper; none: no tier)"),
         _arg("--width", type=int_in(16, 65536), default=None, metavar="PX",
              help="the detector's width, pixels: the close-pair distance follows from its pixel (default 1024, "
              "the paper's)"),
@@ -442,6 +443,12 @@ COMMANDS = (
         _arg("--solver-option", action="append", default=[], metavar="SOLVER.KEY=VALUE",
              help="an option of a solver, repeatable, e.g. tetra3rs.match_threshold=1e-7, "
              "builtin.pattern_stars=14"),
+        _arg("--time", default=None, metavar="ISO-8601",
+             help="when the frames were taken, UTC (e.g. 2019-07-29T20:47:26): the catalog and its tier moved to "
+             "that date, and the Earth's annual aberration taken out unless --velocity says the observer's"),
+        _arg("--velocity", default=None, metavar="VX,VY,VZ",
+             help="the observer's barycentric velocity, km/s, ICRS axes (a spacecraft's): its aberration taken "
+             "out (default with --time: the Earth's)"),
         _arg("--show", type=int_in(0, 10**7), default=10, help="frames printed (default 10)"),
         _arg("--json", default=None, metavar="PATH", help="every frame's result as JSON"),
         _arg("--wcs", default=None, metavar="DIR", help="a FITS WCS header (TAN, SIP for the lens) of each solved "

@@ -209,17 +209,20 @@ def _flight_file(files, record):
 
 
 def _tier_mag(args, sensor, model):
-    """(magnitude, where it comes from) of the verification tier: --verify-mag, else the camera's detection
-    limit, else the deepest the build assumes its sensor sees (its pool, or --mag-limit); None: no tier."""
+    """(magnitude, where it comes from) of the verification tier: --verify-mag, else what the camera detects
+    (its detection limit; without a camera the sensor's assumed one, --mag-limit + DETECTION_MARGIN_MAG, the
+    camera simulate assumes), or the pool's depth where that is deeper; None: no tier. Every star a solution
+    can match is then one it is confirmed and weighed against: the attitude reaches the bound of the stars
+    detected (docs/identification.md)."""
     if args.verify_mag == "none":
         return None
     if args.verify_mag != "auto":
         return float(args.verify_mag), "--verify-mag"
     if model is not None:
         return float(model.detection_limit_mag), "the camera's detection limit"
-    if isinstance(args.pool_mag, float):
+    if isinstance(args.pool_mag, float) and args.pool_mag > sensor.detect_mag:
         return float(args.pool_mag), "the pool's depth"
-    return float(sensor.mag_limit), "--mag-limit"
+    return float(sensor.detect_mag), "the sensor's detection limit"
 
 
 def _note_past_the_catalog(cat, mag_limit, pool_mag, mag):

@@ -55,6 +55,30 @@ def _build_range(args, build):
     return mid, max(share, 0.001)
 
 
+def _observation(args):
+    """The frames' :class:`~starsieve.observer.Observation` from --time and --velocity (the Earth's velocity
+    at --time when no --velocity is given), None with neither."""
+    if args.time is None and args.velocity is None:
+        return None
+    from ..observer import Observation, earth_velocity_km_s, parse_time, parse_velocity
+
+    jd = None if args.time is None else parse_time(args.time)
+    if args.velocity is not None:
+        return Observation(jd, parse_velocity(args.velocity), "--time" if jd else None, "--velocity")
+    return Observation(jd, earth_velocity_km_s(jd), "--time", "the Earth's (annual aberration)")
+
+
+def _observation_words(obs, build_epoch):
+    words = []
+    if obs.jd_tt is not None:
+        words.append(f"the catalog moved from epoch {build_epoch:g} to {obs.epoch_yr:.4f} (--time)")
+    else:
+        words.append(f"no --time: the catalog is taken at its epoch, {build_epoch:g}")
+    speed = float(np.linalg.norm(obs.velocity_km_s))
+    words.append(f"aberration of an observer at {speed:.2f} km/s taken out ({obs.velocity_source})")
+    return "; ".join(words)
+
+
 def _frame_record(k, r, camera, name=None):
     from ..identify.uncertainty import uncertainty_record
 
@@ -208,6 +232,7 @@ def _solve(args, paths, inputs, wcs_run):
         raise StarsieveError(f"--fov-error is the built-in matcher's; give {args.solver} its own options "
                              "(--solver-option)")
     opts.update(parse_solver_options(args.solver_option, running=[args.solver]).get(args.solver, {}))
+    observation = _observation(args)  # checked before any file is read
     build = open_run(args.dir, "build")
     # no field given, images or centroids alike: a build made for a range of cameras searches its range (a
     # build of one field solves at its own)
@@ -215,7 +240,13 @@ def _solve(args, paths, inputs, wcs_run):
     # images searched over the range by the C core: the build's flight image, opened in place, is what is
     # searched (nothing built again, the report not read)
     flight = bool(ranged and paths and FLIGHT_FILE in build.files and args.solver == "builtin" and
-                  (args.engine or "c") == "c")
+                  (args.engine or "c") == "c" and observation is None)  # (its stars are at the build's epoch)
+    catalog, verify = build.catalog, build.verify
+    if observation is not None:  # the sky the frames saw: the catalog at their date, through their observer
+        from ..observer import observed
+
+        catalog, verify = observed(catalog, observation), observed(verify, observation)
+        print(f"starsieve: note: {_observation_words(observation, build.catalog.epoch_yr)}", file=sys.stderr)
     if flight and args.fov_error is not None:
         raise StarsieveError("--fov-error needs --fov: with no field given the build's range is searched")
     if flight:  # read and hashed while the first image is read
@@ -271,7 +302,7 @@ def _solve(args, paths, inputs, wcs_run):
         opts.update(plan.options)
     finder = finder_from(args)
     if args.solver == "builtin" and not flight:  # confirmed against the build's verification tier too (a
-        opts["verify"] = build.verify  # flight image holds its own)
+        opts["verify"] = verify  # flight image holds its own)
     if flight:
         solver = build.files.opened(FLIGHT_FILE, lambda data: PixelSolver.of_flight(
             data, first.width, first.height, finder, distortion, **opts))  # the image checked beside its sha256
@@ -283,13 +314,13 @@ def _solve(args, paths, inputs, wcs_run):
         if flight:
             solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
         elif args.solver == "builtin" and engine == "c" and finder.engine == "c":
-            solver = PixelSolver(build.catalog, search, finder, distortion, **opts)  # one C call an image
+            solver = PixelSolver(catalog, search, finder, distortion, **opts)  # one C call an image
             solve_one = (lambda im: _with_stars(solver.solve(im.pixels)))
         else:
             from ..identify.solvers import Solver
             from ..images.pixels import solve_image
 
-            solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
+            solver = Solver(catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
             solve_one = (lambda im: solve_image(solver, finder, im))
         with Progress() as progress:
             results, counts = _solve_images(paths, first, first_seconds, solve_one, progress)
@@ -298,7 +329,7 @@ def _solve(args, paths, inputs, wcs_run):
     else:
         from ..identify.solvers import Solver
 
-        solver = Solver(build.catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
+        solver = Solver(catalog, search, args.solver, engine=engine, distortion=distortion, **opts)
         with Progress() as progress:
             results = solver.solve_frames(cent, progress)
     frames = [_frame_record(k, r, camera, names[k] if names else None) for k, r in zip(cent.numbers.tolist(), results)]
@@ -312,13 +343,15 @@ def _solve(args, paths, inputs, wcs_run):
         n_catalog, n_tier = solver.flight_search["stars"], solver.flight_search["tier_stars"]
     else:
         tier = opts.get("verify")
-        n_catalog, n_tier = len(build.catalog), (None if tier is None else len(tier))
+        n_catalog, n_tier = len(catalog), (None if tier is None else len(tier))
     more = f" (+ {n_tier} to confirm)" if n_tier else ""
     print(f"{args.solver}: {solved} of {len(frames)} frames solved; catalog {n_catalog} stars{more}, "
           f"database {solver.database_bytes} bytes")
     doc = {"solver": args.solver, "camera": camera.record(), "catalog_stars": n_catalog,
            "verify_stars": n_tier or 0,
            "database_bytes": solver.database_bytes, "frames": frames}
+    if observation is not None:
+        doc["observation"] = observation.record()
     focal = [f["fit"]["focal_px"] for f in frames if "fit" in f]  # fitted frame by frame
     if len(focal) >= 2:
         med = float(np.median(focal))
@@ -329,7 +362,7 @@ def _solve(args, paths, inputs, wcs_run):
     if truth is not None:
         from ..identify.score import score
 
-        sc = score(truth, results, build.catalog.id)
+        sc = score(truth, results, catalog.id)
         doc["score"] = sc
         print(f"against {Path(args.centroids).name.removesuffix('.csv')}.truth.json: available "
               f"{100 * sc['availability']:.2f}%, false identifications {sc['false']}, unsolved {sc['unsolved']}, "
