@@ -241,7 +241,8 @@ def _solve(args, paths, inputs, wcs_run):
     # searched (nothing built again, the report not read)
     flight = bool(ranged and paths and FLIGHT_FILE in build.files and args.solver == "builtin" and
                   (args.engine or "c") == "c" and observation is None)  # (its stars are at the build's epoch)
-    catalog, verify = build.catalog, build.verify
+    # the catalog and its tier, read unless the flight image holds them
+    catalog, verify = (None, None) if flight else (build.catalog, build.verify)
     if observation is not None:  # the sky the frames saw: the catalog at their date, through their observer
         from ..observer import observed
 
