@@ -137,3 +137,10 @@ def test_bench_any_lens_smoke():
     rows = [line for line in out.splitlines() if line.startswith(("| 14 deg +-", "| none"))]
     assert len(rows) == 3 and all(line.rstrip(" |").endswith("of 20") for line in rows)
     assert all(line.split("|")[4].strip() == "20 of 20" for line in rows)  # the engines' ids alike
+
+
+def test_bench_accuracy_smoke():
+    out = run("bench_accuracy.py", "--frames", "20")
+    rows = [line for line in out.splitlines() if line.startswith("| 0.3 px, starsieve") or
+            line.startswith("| 1.0 px, starsieve")]
+    assert len(rows) == 2 and all("x |" in r and "%" in r for r in rows), out
