@@ -1143,15 +1143,15 @@ typedef struct {
  *   terms the frame fitted, which share its uncertainty, the noise the residuals' own (ss_uncertainty.c).
  *   Given:    img, lens (the solution's pinhole: focal_px, k1, k2; principal point 0), terms (-1: no lens term
  *             fitted; 0: the focal length; 1: and k1; 2: and k2), R[9], m matches centroid[m] -> record[m]
- *             (image records), the centroids' pinhole pixels x_px[], y_px[] (from the centre)
+ *             (image records), the n centroids' pinhole pixels x_px[n], y_px[n] (from the centre)
  *   Returned: cov[9] (rad^2, row-major; zero unless SS_OK), *noise_px (per axis: sqrt(SSR / (2m - p)))
- *   Status:   SS_OK, SS_EDOMAIN (terms, fewer matches than the parameters, a star behind the camera, a
- *             geometry that fixes no attitude), SS_ENULL
+ *   Status:   SS_OK, SS_EDOMAIN (terms, fewer matches than the parameters, a centroid or record index out
+ *             of range, a star behind the camera, a geometry that fixes no attitude), SS_ENULL
  *   Notes:    No allocation; m <= SS_LIS_MAX_CENTROIDS.
  */
 int ss_attitude_covariance(const ss_image *img, const ss_camera *lens, int terms, const double R[9], int64_t m,
-                           const int64_t *centroid, const int64_t *record, const double *x_px, const double *y_px,
-                           double cov[9], double *noise_px);
+                           const int64_t *centroid, const int64_t *record, int64_t n, const double *x_px,
+                           const double *y_px, double cov[9], double *noise_px);
 
 /*
  * ss_solve_defaults: the finder's and the search's defaults, no per-frame fit.

@@ -79,7 +79,8 @@ static int solve_stars(const ss_image *img, const ss_solve_params *p, int64_t n,
         ss_camera lens = pin;
         lens.focal_px = res->focal_px;
         int terms = p->lis.focal_tolerance[0] > 0.0 || p->lis.focal_tolerance[1] > 0.0 ? 0 : -1;
-        (void)ss_attitude_covariance(img, &lens, terms, res->R, m, mc, ms, xp, yp, res->covariance, &res->noise_px);
+        (void)ss_attitude_covariance(img, &lens, terms, res->R, m, mc, ms, n, xp, yp, res->covariance,
+                                     &res->noise_px);
         return SS_OK;
     }
     /* 4: the per-frame fit, about the pinhole's centre */
@@ -97,7 +98,7 @@ static int solve_stars(const ss_image *img, const ss_solve_params *p, int64_t n,
     for (int64_t t = 0; t < res->refit.matches; t++) record[oc[t]] = os[t];
     ss_camera lens = pin;
     lens.focal_px = res->focal_px, lens.k1 = res->k1, lens.k2 = res->k2;
-    (void)ss_attitude_covariance(img, &lens, res->refit.order, res->R, res->refit.matches, oc, os, xp, yp,
+    (void)ss_attitude_covariance(img, &lens, res->refit.order, res->R, res->refit.matches, oc, os, n, xp, yp,
                                  res->covariance, &res->noise_px);
     return SS_OK;
 }

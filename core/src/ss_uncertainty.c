@@ -46,20 +46,20 @@ static void chol_solve(double L[PARAMS][PARAMS], int p, const double *b, double 
 }
 
 int ss_attitude_covariance(const ss_image *img, const ss_camera *lens, int terms, const double R[9], int64_t m,
-                           const int64_t *centroid, const int64_t *record, const double *x_px, const double *y_px,
-                           double cov[9], double *noise_px)
+                           const int64_t *centroid, const int64_t *record, int64_t n, const double *x_px,
+                           const double *y_px, double cov[9], double *noise_px)
 {
     if (!img || !lens || !R || !cov || !noise_px || (m > 0 && (!centroid || !record || !x_px || !y_px)))
         return SS_ENULL;
     memset(cov, 0, 9 * sizeof *cov);
     *noise_px = 0.0;
-    if (terms < -1 || terms > 2 || m < 0 || m > SS_LIS_MAX_CENTROIDS) return SS_EDOMAIN;
+    if (terms < -1 || terms > 2 || m < 0 || m > SS_LIS_MAX_CENTROIDS || n < 0) return SS_EDOMAIN;
     int p = 3 + (terms >= 0 ? terms + 1 : 0);
     if (2 * m - p < 1) return SS_EDOMAIN;
     int64_t stars = (int64_t)img->n_stars + (img->tier ? (int64_t)img->tier->n_stars : 0);
     double N[PARAMS][PARAMS] = {{0}}, ssr = 0.0;
     for (int64_t t = 0; t < m; t++) {
-        if (record[t] < 0 || record[t] >= stars || centroid[t] < 0) return SS_EDOMAIN;
+        if (record[t] < 0 || record[t] >= stars || centroid[t] < 0 || centroid[t] >= n) return SS_EDOMAIN;
         double v[3], d[3], x, y, dx[PARAMS], dy[PARAMS];
         ss_star_xyz(img, record[t], v);
         for (int i = 0; i < 3; i++) d[i] = R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];

@@ -2164,7 +2164,7 @@ static void t_attitude_covariance(void)
     }
     viv(m >= 6, 1, "the field holds 6 stars or more");
     double cov[9], noise;
-    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, x, y, cov, &noise), SS_OK, "covariance");
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, m, x, y, cov, &noise), SS_OK, "covariance");
     double var = s * s * (2.0 * m) / (2.0 * m - 3.0), f = lens.focal_px;
     vvd(noise, sqrt(var), 0.02 * s, "the noise the residuals give");
     vvd(sqrt(cov[0]) * f * sqrt((double)m), sqrt(var), 0.1 * sqrt(var), "across the boresight, x");
@@ -2172,18 +2172,21 @@ static void t_attitude_covariance(void)
     vvd(sqrt(cov[8]) * sqrt(r2), sqrt(var), 0.15 * sqrt(var), "roll");
     viv(cov[1] == cov[3] && cov[2] == cov[6] && cov[5] == cov[7], 1, "symmetric");
     double cf[9];
-    viv(ss_attitude_covariance(&im, &lens, 0, R, m, cent, rec, x, y, cf, &noise), SS_OK, "with the focal length");
+    viv(ss_attitude_covariance(&im, &lens, 0, R, m, cent, rec, m, x, y, cf, &noise), SS_OK, "with the focal length");
     viv(cf[0] >= cov[0] && cf[4] >= cov[4] && cf[8] >= cov[8], 1, "a free focal length only adds uncertainty");
     /* bad input: a status, the covariance zero */
-    viv(ss_attitude_covariance(&im, &lens, 3, R, m, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "terms 3");
+    viv(ss_attitude_covariance(&im, &lens, 3, R, m, cent, rec, m, x, y, cov, &noise), SS_EDOMAIN, "terms 3");
     viv(cov[0] == 0.0 && noise == 0.0, 1, "zero when refused");
-    viv(ss_attitude_covariance(&im, &lens, -1, R, 1, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "one star");
-    rec[0] = im.n_stars;
-    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "a record past");
+    viv(ss_attitude_covariance(&im, &lens, -1, R, 1, cent, rec, m, x, y, cov, &noise), SS_EDOMAIN, "one star");
+    cent[0] = m;
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, m, x, y, cov, &noise), SS_EDOMAIN,
+        "a centroid past the n given");
+    cent[0] = 0, rec[0] = im.n_stars;
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, m, x, y, cov, &noise), SS_EDOMAIN, "a record past");
     rec[0] = 0, x[0] = NAN;
-    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, x, y, cov, &noise), SS_EDOMAIN, "a NaN centroid");
-    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, NULL, x, y, cov, &noise), SS_ENULL, "no records");
-    viv(ss_attitude_covariance(&im, &lens, -1, R, SS_LIS_MAX_CENTROIDS + 1, cent, rec, x, y, cov, &noise),
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, rec, m, x, y, cov, &noise), SS_EDOMAIN, "a NaN centroid");
+    viv(ss_attitude_covariance(&im, &lens, -1, R, m, cent, NULL, m, x, y, cov, &noise), SS_ENULL, "no records");
+    viv(ss_attitude_covariance(&im, &lens, -1, R, SS_LIS_MAX_CENTROIDS + 1, cent, rec, m, x, y, cov, &noise),
         SS_EDOMAIN, "more than the core's centroids");
 }
 
