@@ -24,11 +24,16 @@ def build(tmp_path_factory):
     return out
 
 
-def _frames(noise_px, n, seed):
+def _camera(noise_px):
     from starsieve.camera import Camera
+
+    return Camera.of_field(15.0, width_px=1024, height_px=1024, detection_limit_mag=6.0, centroid_noise_px=noise_px)
+
+
+def _frames(noise_px, n, seed):
     from starsieve.identify.simulate import Detection, simulate_frames
 
-    cam = Camera.of_field(15.0, width_px=1024, height_px=1024, detection_limit_mag=6.0, centroid_noise_px=noise_px)
+    cam = _camera(noise_px)
     source = starsieve.propagate(starsieve.read_embedded(), 2000.0)
     return cam, simulate_frames(source, cam, Detection(), n, seed=seed)
 
@@ -107,11 +112,10 @@ def test_the_uncertainty_grows_with_the_noise(build):
     from starsieve.io.rundir import open_run
 
     b = open_run(build)
-    s = Solver(b.catalog, _frames(0.3, 1, 0)[0], engine="c", verify=b.verify)
+    s = Solver(b.catalog, _camera(0.3), engine="c", verify=b.verify)  # the noise is not told: one solver
     med = {}
     for noise in (0.3, 1.0):
-        cam, fr = _frames(noise, 80, seed=11)
-        s.camera = cam
+        _, fr = _frames(noise, 80, seed=11)
         d2, err, sig, inferred = _errors(s.solve_frames(fr), fr)
         assert np.median(inferred) == pytest.approx(noise, rel=0.1)
         med[noise] = np.median(sig[:, 0])

@@ -18,6 +18,7 @@ import warnings
 import numpy as np
 
 from .errors import ParameterError
+from .sky.geometry import unit_to_radec
 
 __all__ = ["Observation", "parse_time", "parse_velocity", "earth_velocity_km_s", "aberrate", "observed",
            "LIGHT_KM_S", "MAX_SPEED_KM_S"]
@@ -109,11 +110,7 @@ def aberrate(catalog, velocity_km_s):
     if len(catalog) == 0 or not v.any():
         return catalog
     bm1 = math.sqrt(1.0 - float(v @ v))
-    p = erfa.ab(catalog.unit_vectors(), v, 1.0, bm1)
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    ra = np.degrees(np.arctan2(p[:, 1], p[:, 0])) % 360.0
-    ra = np.where(ra >= 360.0, 0.0, ra)
-    dec = np.degrees(np.arcsin(np.clip(p[:, 2], -1.0, 1.0)))
+    ra, dec = unit_to_radec(erfa.ab(catalog.unit_vectors(), v, 1.0, bm1))
     speed = float(np.linalg.norm(velocity_km_s))
     return catalog.replace(ra_deg=ra, dec_deg=dec, notes=catalog.notes + (
         {"kind": "aberration", "count": len(catalog),

@@ -425,9 +425,11 @@ def _solve_images(paths, first, first_seconds, solve_one, progress):
 def image_centre(camera, result):
     """(RA, Dec) deg of the detector's centre (pixel (0, 0)) in a solved frame: the principal axis's
     direction unless the camera's principal point is off the centre."""
+    from ..sky.geometry import unit_to_radec
+
     cam = camera.replace(focal_px=result.get("focal_px") or camera.focal_px)
-    d = cam.directions(np.zeros(1), np.zeros(1))[0] @ np.asarray(result["R"], float)  # to ICRS
-    return math.degrees(math.atan2(d[1], d[0])) % 360.0, math.degrees(math.asin(max(-1.0, min(1.0, d[2]))))
+    ra, dec = unit_to_radec(cam.directions(np.zeros(1), np.zeros(1))[0] @ np.asarray(result["R"], float))
+    return float(ra), float(dec)
 
 
 def frame_camera(camera, result):

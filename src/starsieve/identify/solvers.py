@@ -434,16 +434,19 @@ class Solver:
             raise StarsieveError(f"distortion = {distortion!r} is not one of {', '.join(DISTORTION_TERMS)}")
         self.name, self.camera, self.distortion = solver, camera, distortion
         pinhole = camera.pinhole()
-        # the stars a solution is matched to (the tier's too, as the core's): the fit's and the uncertainty's
-        self._xyz = catalog.unit_vectors() if verify is None else \
-            np.concatenate([catalog.unit_vectors(), verify.unit_vectors()])
-        self._ids = np.asarray(catalog.id if verify is None else np.concatenate([catalog.id, verify.id]), np.int64)
-        self._row = {int(i): k for k, i in enumerate(self._ids.tolist())}
-        self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px", MATCHER_DEFAULTS["centroid_noise_px"])))
-        # whether a solution's focal length is its own (a field not told exactly, or a solver that fits it)
-        self._focal_fitted = solver != "builtin" or max(focal_passes(matcher_options(
-            {k: v for k, v in options.items() if k in MATCHER_DEFAULTS}))) > 0.0
-        self._in_core = solver == "builtin" and engine == "c"  # the lens and the fit in the core too
+        self._in_core = solver == "builtin" and engine == "c"  # the lens, the fit and the uncertainty in the core
+        if not self._in_core:
+            # the stars a solution is matched to (the tier's too, as the core's): the fit's and the uncertainty's
+            self._xyz = catalog.unit_vectors() if verify is None else \
+                np.concatenate([catalog.unit_vectors(), verify.unit_vectors()])
+            self._ids = np.asarray(catalog.id if verify is None else np.concatenate([catalog.id, verify.id]),
+                                   np.int64)
+            self._row = {int(i): k for k, i in enumerate(self._ids.tolist())}
+            self._match_px = max(3.0, 8.0 * float(options.get("centroid_noise_px",
+                                                              MATCHER_DEFAULTS["centroid_noise_px"])))
+            # whether a solution's focal length is its own (a field not told exactly, or a solver that fits it)
+            self._focal_fitted = solver != "builtin" or max(focal_passes(matcher_options(
+                {k: v for k, v in options.items() if k in MATCHER_DEFAULTS}))) > 0.0
         t = time.perf_counter()
         try:
             self.backend = kind.backend(catalog, camera if solver == "builtin" else pinhole, **options)
